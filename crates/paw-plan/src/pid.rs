@@ -57,19 +57,15 @@ impl<T: Real> Pid<T> {
     /// One control update over `dt` seconds; returns the clamped control input `u`.
     ///
     /// Non-finite measurements or a non-positive `dt` are errors and leave the state untouched.
-    pub fn update(
-        &mut self,
-        desired: (T, T),
-        actual: (T, T),
-        dt: T,
-    ) -> Result<T, PlanError> {
+    pub fn update(&mut self, desired: (T, T), actual: (T, T), dt: T) -> Result<T, PlanError> {
         let dt = positive("dt", dt)?;
         let e = finite("position error", desired.0 - actual.0)?;
         let ed = finite("velocity error", desired.1 - actual.1)?;
         let g = &self.gains;
         let grown = self.integral + e * dt;
         let u_grown = g.kp * e + g.kd * ed + g.ki * grown;
-        let deepens = (u_grown > g.out_max && e > T::zero()) || (u_grown < g.out_min && e < T::zero());
+        let deepens =
+            (u_grown > g.out_max && e > T::zero()) || (u_grown < g.out_min && e < T::zero());
         if !deepens && grown.is_finite() {
             self.integral = grown;
         }

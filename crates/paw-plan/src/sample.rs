@@ -55,20 +55,22 @@ pub trait Trajectory<T: Real> {
 ///
 /// Times are computed from the sample index, never accumulated, so they do not drift.
 #[derive(Debug, Clone)]
-pub struct Sampler<'a, T: Real, P: Trajectory<T>> {
+pub struct Sampler<'a, T: Real, P: Trajectory<T> + ?Sized> {
     traj: &'a P,
     dt: T,
     k: u64,
     done: bool,
 }
 
-impl<'a, T: Real, P: Trajectory<T>> Sampler<'a, T, P> {
+impl<'a, T: Real, P: Trajectory<T> + ?Sized> Sampler<'a, T, P> {
     /// Samples `traj` at `rate_hz` samples per second.
     pub fn new(traj: &'a P, rate_hz: T) -> Result<Self, PlanError> {
         let rate = positive("rate", rate_hz)?;
         let dt = T::one() / rate;
         if !(dt > T::zero()) || !dt.is_finite() {
-            return Err(PlanError::Overflow { what: "sample period" });
+            return Err(PlanError::Overflow {
+                what: "sample period",
+            });
         }
         Ok(Self {
             traj,
@@ -84,7 +86,7 @@ impl<'a, T: Real, P: Trajectory<T>> Sampler<'a, T, P> {
     }
 }
 
-impl<T: Real, P: Trajectory<T>> Iterator for Sampler<'_, T, P> {
+impl<T: Real, P: Trajectory<T> + ?Sized> Iterator for Sampler<'_, T, P> {
     type Item = (T, P::Point);
 
     fn next(&mut self) -> Option<Self::Item> {

@@ -74,7 +74,11 @@ impl<T: Real> StepScale<T> {
 
     /// A rotary joint measured in degrees: `degrees_per_step` full-step angle, microstep divisor,
     /// and `gear_ratio` motor turns per joint turn.
-    pub fn rotary(degrees_per_step: T, microstep: Microstep, gear_ratio: T) -> Result<Self, PlanError> {
+    pub fn rotary(
+        degrees_per_step: T,
+        microstep: Microstep,
+        gear_ratio: T,
+    ) -> Result<Self, PlanError> {
         let deg = positive("degrees per step", degrees_per_step)?;
         let gear = positive("gear ratio", gear_ratio)?;
         Self::from_steps_per_unit(T::lit(f64::from(microstep.divisor())) * gear / deg)
@@ -98,7 +102,8 @@ impl<T: Real> StepScale<T> {
         // i32::MAX is not exact in f32, so compare against 2^31 which is.
         let limit = T::lit(2_147_483_648.0);
         if s >= -limit && s < limit {
-            s.to_i32().ok_or(PlanError::StepsOutOfRange { value: x.wide() })
+            s.to_i32()
+                .ok_or(PlanError::StepsOutOfRange { value: x.wide() })
         } else {
             Err(PlanError::StepsOutOfRange { value: x.wide() })
         }

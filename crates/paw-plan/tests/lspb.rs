@@ -39,12 +39,30 @@ fn a_negative_move_mirrors_the_positive_one() {
 #[test]
 fn a_zero_length_move_holds_its_position() {
     for spec in [
-        LspbSpec::DurationBlend { duration: 2.0, blend: 0.3 },
-        LspbSpec::VelocityBlend { velocity: 5.0, blend: 0.3 },
-        LspbSpec::DurationVelocity { duration: 2.0, velocity: 5.0 },
-        LspbSpec::VelocityAccel { velocity: 5.0, accel: 2.0 },
-        LspbSpec::DurationAccel { duration: 2.0, accel: 2.0 },
-        LspbSpec::AccelBlend { accel: 2.0, blend: 0.3 },
+        LspbSpec::DurationBlend {
+            duration: 2.0,
+            blend: 0.3,
+        },
+        LspbSpec::VelocityBlend {
+            velocity: 5.0,
+            blend: 0.3,
+        },
+        LspbSpec::DurationVelocity {
+            duration: 2.0,
+            velocity: 5.0,
+        },
+        LspbSpec::VelocityAccel {
+            velocity: 5.0,
+            accel: 2.0,
+        },
+        LspbSpec::DurationAccel {
+            duration: 2.0,
+            accel: 2.0,
+        },
+        LspbSpec::AccelBlend {
+            accel: 2.0,
+            blend: 0.3,
+        },
     ] {
         let p = Lspb::new(7.0, 7.0, spec).unwrap();
         for t in [0.0, 0.5, 1.0, 2.0] {
@@ -74,21 +92,45 @@ fn a_long_move_with_velocity_and_accel_cruises_at_exactly_the_velocity() {
 
 #[test]
 fn duration_and_velocity_solve_the_blend_time() {
-    let p = Lspb::new(0.0, 60.0, LspbSpec::DurationVelocity { duration: 2.0, velocity: 40.0 }).unwrap();
+    let p = Lspb::new(
+        0.0,
+        60.0,
+        LspbSpec::DurationVelocity {
+            duration: 2.0,
+            velocity: 40.0,
+        },
+    )
+    .unwrap();
     assert!(close(p.blend_time(), 0.5));
     assert!(close(p.acceleration(), 80.0));
 }
 
 #[test]
 fn duration_and_accel_solve_the_blend_time() {
-    let p = Lspb::new(20.0, 80.0, LspbSpec::DurationAccel { duration: 2.0, accel: 80.0 }).unwrap();
+    let p = Lspb::new(
+        20.0,
+        80.0,
+        LspbSpec::DurationAccel {
+            duration: 2.0,
+            accel: 80.0,
+        },
+    )
+    .unwrap();
     assert!(close(p.blend_time(), 0.5));
     assert!(close(p.velocity(), 40.0));
 }
 
 #[test]
 fn accel_and_blend_solve_the_duration() {
-    let p = Lspb::new(20.0, 80.0, LspbSpec::AccelBlend { accel: 80.0, blend: 0.25 }).unwrap();
+    let p = Lspb::new(
+        20.0,
+        80.0,
+        LspbSpec::AccelBlend {
+            accel: 80.0,
+            blend: 0.25,
+        },
+    )
+    .unwrap();
     assert!(close(p.duration(), 2.0));
 }
 
@@ -105,24 +147,42 @@ fn a_blend_outside_zero_to_half_is_an_error() {
 
 #[test]
 fn a_velocity_too_low_or_too_high_for_the_duration_names_its_bound() {
-    let low = LspbSpec::DurationVelocity { duration: 2.0, velocity: 30.0 };
+    let low = LspbSpec::DurationVelocity {
+        duration: 2.0,
+        velocity: 30.0,
+    };
     assert_eq!(
         Lspb::new(0.0, 60.0, low),
-        Err(PlanError::VelocityTooLow { value: 30.0, min: 30.0 })
+        Err(PlanError::VelocityTooLow {
+            value: 30.0,
+            min: 30.0
+        })
     );
-    let high = LspbSpec::DurationVelocity { duration: 2.0, velocity: 61.0 };
+    let high = LspbSpec::DurationVelocity {
+        duration: 2.0,
+        velocity: 61.0,
+    };
     assert_eq!(
         Lspb::new(0.0, 60.0, high),
-        Err(PlanError::VelocityTooHigh { value: 61.0, max: 60.0 })
+        Err(PlanError::VelocityTooHigh {
+            value: 61.0,
+            max: 60.0
+        })
     );
 }
 
 #[test]
 fn an_accel_too_low_for_the_duration_names_its_bound() {
-    let spec = LspbSpec::DurationAccel { duration: 2.0, accel: 10.0 };
+    let spec = LspbSpec::DurationAccel {
+        duration: 2.0,
+        accel: 10.0,
+    };
     assert_eq!(
         Lspb::new(0.0, 60.0, spec),
-        Err(PlanError::AccelTooLow { value: 10.0, min: 60.0 })
+        Err(PlanError::AccelTooLow {
+            value: 10.0,
+            min: 60.0
+        })
     );
 }
 
@@ -138,11 +198,17 @@ fn non_finite_and_non_positive_inputs_are_errors_that_name_the_input() {
     );
     assert_eq!(
         Lspb::with_duration_blend(0.0, 1.0, 0.0, 0.2),
-        Err(PlanError::NotPositive { what: "duration", value: 0.0 })
+        Err(PlanError::NotPositive {
+            what: "duration",
+            value: 0.0
+        })
     );
     assert_eq!(
         Lspb::with_duration_blend(0.0, 1.0, -1.0, 0.2),
-        Err(PlanError::NotPositive { what: "duration", value: -1.0 })
+        Err(PlanError::NotPositive {
+            what: "duration",
+            value: -1.0
+        })
     );
     assert_eq!(
         Lspb::with_velocity_accel(0.0, 1.0, 1.0, f64::NAN),

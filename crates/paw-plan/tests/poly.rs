@@ -63,7 +63,11 @@ fn the_quintic_global_coefficients_reproduce_the_local_polynomial() {
     let q = Quintic::new(3.0, 4.0, (0.0, 0.0, 0.0), (1.0, 0.0, 0.0)).unwrap();
     let g = q.global_coefficients();
     for t in [3.0_f64, 3.25, 3.5, 4.0] {
-        let v: f64 = g.iter().enumerate().map(|(k, c)| c * t.powi(k as i32)).sum();
+        let v: f64 = g
+            .iter()
+            .enumerate()
+            .map(|(k, c)| c * t.powi(k as i32))
+            .sum();
         assert!((v - q.at(t).q).abs() < 1e-7);
     }
 }
