@@ -1,1 +1,41 @@
-fn main() {}
+//! `paw`: plan, plot and stream motion. Run `paw --help` for the commands.
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+use paw::{plan, UsageError};
+
+/// paw — motion from intent to step pulses.
+#[derive(Debug, Parser)]
+#[command(name = "paw", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Plan a profile and print it as CSV or JSON (optionally plot it).
+    Plan {
+        #[command(subcommand)]
+        what: plan::PlanCommand,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match &cli.command {
+        Command::Plan { what } => plan::run(what),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) if e.is::<UsageError>() => {
+            eprintln!("error: {e}");
+            ExitCode::from(2)
+        }
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(1)
+        }
+    }
+}

@@ -1,0 +1,21 @@
+//! The library behind the `paw` command-line tool.
+//!
+//! - [`plan`]: `paw plan` — build profiles from arguments or files, tabulate, plot.
+//! - [`table`]: sampled columns as CSV or JSON.
+//! - [`plot`]: q, q̇, q̈ against time as PNG or SVG (plotters).
+
+pub mod plan;
+pub mod plot;
+pub mod table;
+
+/// A mistake in what the user asked for: the CLI prints it and exits with status 2.
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct UsageError(pub String);
+
+impl UsageError {
+    /// An error about one argument, e.g. `--velocity: must be greater than zero`.
+    pub fn arg(arg: &str, why: impl std::fmt::Display) -> Self {
+        Self(format!("{arg}: {why}"))
+    }
+}

@@ -1,0 +1,306 @@
+//! `paw plan`: build a profile from arguments (or a spline file), then print or plot it.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::Result;
+use clap::{Args, Subcommand, ValueEnum};
+use paw_plan::{Cubic, KeypointSpline, Lspb, LspbSpec, PlanError, Quintic, SplineKind, Trajectory};
+use serde::Deserialize;
+
+use crate::plot::{check_plot_path, plot_profile};
+use crate::table::{tabulate, Joint, Table, Times};
+use crate::UsageError;
+
+/// Most keypoints a spline file may hold.
+pub const MAX_KEYPOINTS: usize = 256;
+
+/// Output options common to every `paw plan` profile.
+#[derive(Debug, Args, Clone)]
+pub struct Output {
+    /// Sample rate in Hz (samples from the start every 1/rate, plus the end time).
+    #[arg(long, default_value_t = paw_plan::DEFAULT_RATE_HZ, allow_negative_numbers = true)]
+    pub rate: f64,
+    /// Evaluate at these times instead (comma-separated).
+    #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
+    pub at: Option<Vec<f64>>,
+    /// Output format.
+    #[arg(long, value_enum, default_value_t = Format::Csv)]
+    pub format: Format,
+    /// Also draw q, q̇, q̈ to this .png or .svg file.
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
+}
+
+/// How `paw plan` prints its table.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum Format {
+    /// Comma-separated values with a header line.
+    Csv,
+    /// One JSON object, one array per column.
+    Json,
+}
+
+/// The profiles `paw plan` can build.
+#[derive(Debug, Subcommand)]
+pub enum PlanCommand {
+    /// Linear segments with parabolic blends; give two of --duration/--velocity/--accel, or one
+    /// of them with --blend. Starts at t = 0.
+    Lspb {
+        /// Start position q0.
+        #[arg(long = "from", allow_negative_numbers = true)]
+        from: f64,
+        /// End position qf.
+        #[arg(long = "to", allow_negative_numbers = true)]
+        to: f64,
+        /// Total duration tf (s).
+        #[arg(long, allow_negative_numbers = true)]
+        duration: Option<f64>,
+        /// Cruise velocity V (magnitude).
+        #[arg(long, allow_negative_numbers = true)]
+        velocity: Option<f64>,
+        /// Blend fraction p in (0, 0.5]: tb = p·tf.
+        #[arg(long, allow_negative_numbers = true)]
+        blend: Option<f64>,
+        /// Blend acceleration a (magnitude).
+        #[arg(long, allow_negative_numbers = true)]
+        accel: Option<f64>,
+        /// Output options.
+        #[command(flatten)]
+        out: Output,
+    },
+    /// Cubic from position and velocity at both ends.
+    Cubic {
+        /// Segment end conditions.
+        #[command(flatten)]
+        ends: Ends,
+        /// Output options.
+        #[command(flatten)]
+        out: Output,
+    },
+    /// Quintic from position, velocity and acceleration at both ends.
+    Quintic {
+        /// Segment end conditions.
+        #[command(flatten)]
+        ends: Ends,
+        /// Start acceleration.
+        #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+        a0: f64,
+        /// End acceleration.
+        #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+        a1: f64,
+        /// Output options.
+        #[command(flatten)]
+        out: Output,
+    },
+    /// Keypoint spline from a TOML file (docs/math.md shows the format).
+    Spline {
+        /// The spline file.
+        file: PathBuf,
+        /// Output options.
+        #[command(flatten)]
+        out: Output,
+    },
+}
+
+/// Times, positions and velocities at the two ends of a polynomial segment.
+#[derive(Debug, Args, Clone)]
+pub struct Ends {
+    /// Start time.
+    #[arg(long, allow_negative_numbers = true)]
+    pub t0: f64,
+    /// End time.
+    #[arg(long, allow_negative_numbers = true)]
+    pub t1: f64,
+    /// Start position.
+    #[arg(long = "from", allow_negative_numbers = true)]
+    pub from: f64,
+    /// End position.
+    #[arg(long = "to", allow_negative_numbers = true)]
+    pub to: f64,
+    /// Start velocity.
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    pub v0: f64,
+    /// End velocity.
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    pub v1: f64,
+}
+
+/// The command-line argument a planner error is about.
+fn arg_of(e: &PlanError) -> &'static str {
+    match e {
+        PlanError::NonFinite { what } | PlanError::NotPositive { what, .. } => match *what {
+            "q0" => "--from",
+            "qf" | "q1" | "distance qf - q0" => "--to",
+            "duration" => "--duration",
+            "velocity" => "--velocity",
+            "accel" => "--accel",
+            "blend" => "--blend",
+            "t0" => "--t0",
+            "t1" | "duration t1 - t0" => "--t1",
+            "v0" => "--v0",
+            "v1" => "--v1",
+            "a0" => "--a0",
+            "a1" => "--a1",
+            _ => "arguments",
+        },
+        PlanError::BlendOutOfRange { .. } => "--blend",
+        PlanError::VelocityTooLow { .. } | PlanError::VelocityTooHigh { .. } => "--velocity",
+        PlanError::AccelTooLow { .. } => "--accel",
+        _ => "arguments",
+    }
+}
+
+fn usage(e: PlanError) -> UsageError {
+    UsageError::arg(arg_of(&e), e)
+}
+
+/// Chooses the LSPB parametrisation from which options were given.
+pub fn lspb_spec(
+    duration: Option<f64>,
+    velocity: Option<f64>,
+    accel: Option<f64>,
+    blend: Option<f64>,
+) -> Result<LspbSpec<f64>, UsageError> {
+    Ok(match (duration, velocity, accel, blend) {
+        (Some(duration), None, None, Some(blend)) => LspbSpec::DurationBlend { duration, blend },
+        (None, Some(velocity), None, Some(blend)) => LspbSpec::VelocityBlend { velocity, blend },
+        (None, None, Some(accel), Some(blend)) => LspbSpec::AccelBlend { accel, blend },
+        (Some(duration), Some(velocity), None, None) => {
+            LspbSpec::DurationVelocity { duration, velocity }
+        }
+        (None, Some(velocity), Some(accel), None) => LspbSpec::VelocityAccel { velocity, accel },
+        (Some(duration), None, Some(accel), None) => LspbSpec::DurationAccel { duration, accel },
+        _ => {
+            return Err(UsageError(
+                "lspb: give --duration --blend, --velocity --blend, --accel --blend, \
+                 --duration --velocity, --velocity --accel, or --duration --accel"
+                    .into(),
+            ))
+        }
+    })
+}
+
+/// The keypoint spline file of `paw plan spline`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SplineFile {
+    /// Keypoint times (s), strictly increasing.
+    pub times: Vec<f64>,
+    /// One array of keypoint positions per joint.
+    pub positions: Vec<Vec<f64>>,
+    /// One array of keypoint velocities per joint; with `c2 = true` only the first and last
+    /// entries (the end velocities) are used, and the whole key may be left out (rest).
+    #[serde(default)]
+    pub velocities: Option<Vec<Vec<f64>>>,
+    /// Solve the interior velocities for a C² spline instead of using the given ones.
+    #[serde(default)]
+    pub c2: bool,
+}
+
+/// Builds one spline per joint from a spline file's text; `name` is used in messages.
+pub fn splines_from_toml(
+    name: &str,
+    text: &str,
+) -> Result<Vec<KeypointSpline<f64, MAX_KEYPOINTS>>, UsageError> {
+    let file: SplineFile =
+        toml::from_str(text).map_err(|e| UsageError(format!("{name}: {e}")))?;
+    let kind = if file.c2 {
+        SplineKind::C2
+    } else {
+        SplineKind::Hermite
+    };
+    if file.positions.is_empty() {
+        return Err(UsageError(format!("{name}: positions: no joints given")));
+    }
+    let m = file.times.len();
+    let rest = vec![0.0; m];
+    let mut joints = Vec::new();
+    for (j, q) in file.positions.iter().enumerate() {
+        let v = match (&file.velocities, kind) {
+            (Some(v), _) => v.get(j).ok_or_else(|| {
+                UsageError(format!("{name}: velocities: no entry for joint {}", j + 1))
+            })?,
+            (None, SplineKind::C2) => &rest,
+            (None, SplineKind::Hermite) => {
+                return Err(UsageError(format!(
+                    "{name}: velocities are required unless c2 = true"
+                )))
+            }
+        };
+        let s = KeypointSpline::new(kind, &file.times, q, v)
+            .map_err(|e| UsageError(format!("{name}: joint {}: {e}", j + 1)))?;
+        joints.push(s);
+    }
+    Ok(joints)
+}
+
+/// Runs one `paw plan` command, printing the table to stdout.
+pub fn run(cmd: &PlanCommand) -> Result<()> {
+    let (table, title, out) = build(cmd)?;
+    match out.format {
+        Format::Csv => print!("{}", table.to_csv()),
+        Format::Json => println!("{}", table.to_json()),
+    }
+    if let Some(path) = &out.plot {
+        plot_profile(&table, &title, path)?;
+    }
+    Ok(())
+}
+
+/// Builds and tabulates the profile of `cmd`; returns the table, a plot title and the options.
+pub fn build(cmd: &PlanCommand) -> Result<(Table, String, &Output)> {
+    let out = match cmd {
+        PlanCommand::Lspb { out, .. }
+        | PlanCommand::Cubic { out, .. }
+        | PlanCommand::Quintic { out, .. }
+        | PlanCommand::Spline { out, .. } => out,
+    };
+    if let Some(p) = &out.plot {
+        check_plot_path(p)?;
+    }
+    let times = match &out.at {
+        Some(list) => Times::At(list.clone()),
+        None => Times::Rate(out.rate),
+    };
+    let (table, title) = match cmd {
+        PlanCommand::Lspb {
+            from,
+            to,
+            duration,
+            velocity,
+            blend,
+            accel,
+            ..
+        } => {
+            let spec = lspb_spec(*duration, *velocity, *accel, *blend)?;
+            let p = Lspb::new(*from, *to, spec).map_err(usage)?;
+            let title = format!(
+                "LSPB {from} → {to}: tf = {:.4} s, tb = {:.4} s, V = {:.4}, a = {:.4}",
+                p.duration(),
+                p.blend_time(),
+                p.velocity(),
+                p.acceleration()
+            );
+            (tabulate(&[&p], &times)?, title)
+        }
+        PlanCommand::Cubic { ends: e, .. } => {
+            let c = Cubic::new(e.t0, e.t1, e.from, e.to, e.v0, e.v1).map_err(usage)?;
+            (tabulate(&[&c], &times)?, format!("cubic {} → {}", e.from, e.to))
+        }
+        PlanCommand::Quintic { ends: e, a0, a1, .. } => {
+            let q = Quintic::new(e.t0, e.t1, (e.from, e.v0, *a0), (e.to, e.v1, *a1)).map_err(usage)?;
+            (tabulate(&[&q], &times)?, format!("quintic {} → {}", e.from, e.to))
+        }
+        PlanCommand::Spline { file, .. } => {
+            let text = read(file)?;
+            let splines = splines_from_toml(&file.display().to_string(), &text)?;
+            let joints: Vec<Joint<'_>> = splines.iter().map(|s| s as Joint<'_>).collect();
+            (tabulate(&joints, &times)?, format!("spline {}", file.display()))
+        }
+    };
+    Ok((table, title, out))
+}
+
+fn read(path: &Path) -> Result<String, UsageError> {
+    std::fs::read_to_string(path).map_err(|e| UsageError(format!("{}: {e}", path.display())))
+}

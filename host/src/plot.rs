@@ -1,0 +1,123 @@
+//! Plots of q, q̇ and q̈ against time, as PNG or SVG, with plotters.
+
+use std::path::Path;
+use std::sync::Once;
+
+use anyhow::{anyhow, Context, Result};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+use crate::table::Table;
+use crate::UsageError;
+
+/// Registers the embedded DejaVu Sans as plotters' "sans-serif" (no system fonts needed).
+fn register_font() {
+    static ONCE: Once = Once::new();
+    ONCE.call_once(|| {
+        // The embedded font is valid TrueType; a failure would only lose the labels.
+        let _ = plotters::style::register_font(
+            "sans-serif",
+            FontStyle::Normal,
+            dejavu::sans::regular(),
+        );
+    });
+}
+
+/// Checks that `path` ends in `.png` or `.svg`, the formats `--plot` writes.
+pub fn check_plot_path(path: &Path) -> Result<(), UsageError> {
+    match path.extension().and_then(|e| e.to_str()) {
+        Some("png" | "svg") => Ok(()),
+        _ => Err(UsageError::arg(
+            "--plot",
+            format!("{} must end in .png or .svg", path.display()),
+        )),
+    }
+}
+
+/// Draws the table's q, q̇ and q̈ columns in three stacked panels.
+pub fn plot_profile(table: &Table, title: &str, path: &Path) -> Result<()> {
+    register_font();
+    let size = (900, 900);
+    if path.extension().and_then(|e| e.to_str()) == Some("svg") {
+        let root = SVGBackend::new(path, size).into_drawing_area();
+        draw(table, title, &root)?;
+        root.present().map_err(|e| anyhow!("{e}"))?;
+    } else {
+        let root = BitMapBackend::new(path, size).into_drawing_area();
+        draw(table, title, &root)?;
+        root.present().map_err(|e| anyhow!("{e}"))?;
+    }
+    Ok(())
+}
+
+fn draw<DB: DrawingBackend>(table: &Table, title: &str, root: &DrawingArea<DB, Shift>) -> Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE).map_err(|e| anyhow!("{e}"))?;
+    let root = root
+        .titled(title, ("sans-serif", 24))
+        .map_err(|e| anyhow!("{e}"))?;
+    let t = table.column("t").context("table has no t column")?;
+    let panels = root.split_evenly((3, 1));
+    for (panel, (prefix, label)) in panels
+        .iter()
+        .zip([("q", "position q"), ("qd", "velocity dq/dt"), ("qdd", "acceleration d²q/dt²")])
+    {
+        let series: Vec<(String, Vec<f64>)> = table
+            .columns
+            .iter()
+            .filter(|c| {
+                c.strip_prefix(prefix)
+                    .is_some_and(|rest| rest.chars().all(|ch| ch.is_ascii_digit()))
+            })
+            .filter_map(|c| table.column(c).map(|v| (c.clone(), v)))
+            .collect();
+        let (lo, hi) = bounds(series.iter().flat_map(|(_, v)| v.iter().copied()));
+        let (t0, t1) = bounds(t.iter().copied());
+        let mut chart = ChartBuilder::on(panel)
+            .margin(10)
+            .x_label_area_size(35)
+            .y_label_area_size(60)
+            .build_cartesian_2d(t0..t1, lo..hi)
+            .map_err(|e| anyhow!("{e}"))?;
+        chart
+            .configure_mesh()
+            .x_desc("t (s)")
+            .y_desc(label)
+            .draw()
+            .map_err(|e| anyhow!("{e}"))?;
+        for (k, (name, values)) in series.iter().enumerate() {
+            let color = Palette99::pick(k).to_rgba();
+            chart
+                .draw_series(LineSeries::new(
+                    t.iter().copied().zip(values.iter().copied()),
+                    color.stroke_width(2),
+                ))
+                .map_err(|e| anyhow!("{e}"))?
+                .label(name.clone())
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .draw()
+            .map_err(|e| anyhow!("{e}"))?;
+    }
+    Ok(())
+}
+
+/// The range of the values, widened a little (and made non-empty) for an axis.
+fn bounds(values: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (lo, hi) = values
+        .filter(|v| v.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+            (lo.min(v), hi.max(v))
+        });
+    if !lo.is_finite() {
+        return (-1.0, 1.0);
+    }
+    let pad = ((hi - lo) * 0.05).max(1e-9 * lo.abs().max(1.0));
+    (lo - pad, hi + pad)
+}
