@@ -202,8 +202,7 @@ pub fn splines_from_toml(
     name: &str,
     text: &str,
 ) -> Result<Vec<KeypointSpline<f64, MAX_KEYPOINTS>>, UsageError> {
-    let file: SplineFile =
-        toml::from_str(text).map_err(|e| UsageError(format!("{name}: {e}")))?;
+    let file: SplineFile = toml::from_str(text).map_err(|e| UsageError(format!("{name}: {e}")))?;
     let kind = if file.c2 {
         SplineKind::C2
     } else {
@@ -285,17 +284,29 @@ pub fn build(cmd: &PlanCommand) -> Result<(Table, String, &Output)> {
         }
         PlanCommand::Cubic { ends: e, .. } => {
             let c = Cubic::new(e.t0, e.t1, e.from, e.to, e.v0, e.v1).map_err(usage)?;
-            (tabulate(&[&c], &times)?, format!("cubic {} → {}", e.from, e.to))
+            (
+                tabulate(&[&c], &times)?,
+                format!("cubic {} → {}", e.from, e.to),
+            )
         }
-        PlanCommand::Quintic { ends: e, a0, a1, .. } => {
-            let q = Quintic::new(e.t0, e.t1, (e.from, e.v0, *a0), (e.to, e.v1, *a1)).map_err(usage)?;
-            (tabulate(&[&q], &times)?, format!("quintic {} → {}", e.from, e.to))
+        PlanCommand::Quintic {
+            ends: e, a0, a1, ..
+        } => {
+            let q =
+                Quintic::new(e.t0, e.t1, (e.from, e.v0, *a0), (e.to, e.v1, *a1)).map_err(usage)?;
+            (
+                tabulate(&[&q], &times)?,
+                format!("quintic {} → {}", e.from, e.to),
+            )
         }
         PlanCommand::Spline { file, .. } => {
             let text = read(file)?;
             let splines = splines_from_toml(&file.display().to_string(), &text)?;
             let joints: Vec<Joint<'_>> = splines.iter().map(|s| s as Joint<'_>).collect();
-            (tabulate(&joints, &times)?, format!("spline {}", file.display()))
+            (
+                tabulate(&joints, &times)?,
+                format!("spline {}", file.display()),
+            )
         }
     };
     Ok((table, title, out))

@@ -60,10 +60,11 @@ where
         .map_err(|e| anyhow!("{e}"))?;
     let t = table.column("t").context("table has no t column")?;
     let panels = root.split_evenly((3, 1));
-    for (panel, (prefix, label)) in panels
-        .iter()
-        .zip([("q", "position q"), ("qd", "velocity dq/dt"), ("qdd", "acceleration d²q/dt²")])
-    {
+    for (panel, (prefix, label)) in panels.iter().zip([
+        ("q", "position q"),
+        ("qd", "velocity dq/dt"),
+        ("qdd", "acceleration d²q/dt²"),
+    ]) {
         let series: Vec<(String, Vec<f64>)> = table
             .columns
             .iter()

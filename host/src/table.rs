@@ -50,7 +50,10 @@ pub fn tabulate(joints: &[Joint<'_>], times: &Times) -> Result<Table, UsageError
             .collect(),
         Times::At(list) => {
             if let Some(bad) = list.iter().find(|t| !t.is_finite()) {
-                return Err(UsageError::arg("--at", format!("{bad} is not a finite time")));
+                return Err(UsageError::arg(
+                    "--at",
+                    format!("{bad} is not a finite time"),
+                ));
             }
             list.clone()
         }

@@ -3,7 +3,8 @@
 //! `test` is the one command CI runs (`.ci/run`); it installs what a fresh machine lacks (the
 //! thumb targets) and says so.
 
-use std::process::{exit, Command};
+use std::io::{BufRead, BufReader};
+use std::process::{exit, Command, Stdio};
 
 /// The no_std crates proven to build for both microcontroller targets.
 const NO_STD_CRATES: &[&str] = &["paw-plan"];
@@ -70,7 +71,7 @@ fn test() -> Result<(), String> {
         "-D",
         "warnings",
     ])?;
-    cargo(&["test", "--workspace"])?;
+    let (passed, failed) = cargo_test(&["test", "--workspace"])?;
     ensure_targets()?;
     for krate in NO_STD_CRATES {
         for target in THUMB_TARGETS {
@@ -78,7 +79,49 @@ fn test() -> Result<(), String> {
         }
     }
     eprintln!("xtask: all checks passed");
+    println!("tests: {passed} passed, {failed} failed");
     Ok(())
+}
+
+/// Runs `cargo test ...`, passing its output through, and totals its `test result:` lines.
+fn cargo_test(args: &[&str]) -> Result<(u64, u64), String> {
+    let line = format!("cargo {}", args.join(" "));
+    eprintln!("xtask: {line}");
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let mut child = Command::new(cargo)
+        .args(args)
+        .stdout(Stdio::piped())
+        .spawn()
+        .map_err(|e| format!("{line}: {e}"))?;
+    let (mut passed, mut failed) = (0, 0);
+    if let Some(out) = child.stdout.take() {
+        for l in BufReader::new(out).lines().map_while(Result::ok) {
+            println!("{l}");
+            if let Some(rest) = l.strip_prefix("test result: ") {
+                passed += count(rest, " passed");
+                failed += count(rest, " failed");
+            }
+        }
+    }
+    match child.wait() {
+        Ok(s) if s.success() => Ok((passed, failed)),
+        _ => Err(line),
+    }
+}
+
+/// The number before `label` in a libtest summary such as `ok. 9 passed; 0 failed; ...`.
+fn count(summary: &str, label: &str) -> u64 {
+    summary
+        .split(';')
+        .find_map(|part| {
+            part.trim()
+                .trim_start_matches("ok. ")
+                .trim_start_matches("FAILED. ")
+                .strip_suffix(label.trim_start())
+                .map(str::trim)
+                .and_then(|n| n.trim_end().parse().ok())
+        })
+        .unwrap_or(0)
 }
 
 fn bench(extra: &[String]) -> Result<(), String> {

@@ -13,6 +13,20 @@
 //! - [`Microstep`], [`StepScale`], [`StepTracker`]: units to steps without drift.
 //!
 //! The derivations, and what was corrected from the seed notes, are in `docs/math.md`.
+//!
+//! ```
+//! use paw_plan::{Lspb, Sampler, Trajectory};
+//!
+//! // The seed's worked example, corrected: 20 → 80 in 2 s with 25 % blends.
+//! let p = Lspb::with_duration_blend(20.0, 80.0, 2.0, 0.25)?;
+//! assert_eq!((p.velocity(), p.acceleration(), p.blend_time()), (40.0, 80.0, 0.5));
+//! assert_eq!(p.at(1.0).q, 50.0);
+//!
+//! // Sampled at the default 300 Hz, the last sample is exactly the end.
+//! let last = Sampler::new(&p, 300.0)?.last().unwrap();
+//! assert_eq!((last.0, last.1.q), (2.0, 80.0));
+//! # Ok::<(), paw_plan::PlanError>(())
+//! ```
 #![no_std]
 #![deny(missing_docs)]
 

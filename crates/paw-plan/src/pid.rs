@@ -43,7 +43,7 @@ impl<T: Real> Pid<T> {
         }
         let lo = finite("out_min", gains.out_min)?;
         let hi = finite("out_max", gains.out_max)?;
-        if !(lo < hi) {
+        if lo >= hi {
             return Err(PlanError::EmptyRange {
                 what: "PID output limits",
             });

@@ -67,7 +67,7 @@ impl<'a, T: Real, P: Trajectory<T> + ?Sized> Sampler<'a, T, P> {
     pub fn new(traj: &'a P, rate_hz: T) -> Result<Self, PlanError> {
         let rate = positive("rate", rate_hz)?;
         let dt = T::one() / rate;
-        if !(dt > T::zero()) || !dt.is_finite() {
+        if !dt.is_finite() || dt <= T::zero() {
             return Err(PlanError::Overflow {
                 what: "sample period",
             });

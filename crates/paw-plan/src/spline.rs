@@ -59,7 +59,7 @@ impl<T: Real, const M: usize> KeypointSpline<T, M> {
             finite("keypoint time", times[i])?;
             finite("keypoint position", q[i])?;
             finite("keypoint velocity", v[i])?;
-            if i > 0 && !(times[i] > times[i - 1]) {
+            if i > 0 && times[i] <= times[i - 1] {
                 return Err(PlanError::TimesNotIncreasing { index: i });
             }
         }

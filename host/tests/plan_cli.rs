@@ -1,0 +1,293 @@
+//! `paw plan` from the outside: output shape, exact values, exit codes and messages.
+
+use std::process::{Command, Output};
+
+fn paw(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_paw"))
+        .args(args)
+        .output()
+        .expect("run paw")
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn rows(csv: &str) -> Vec<Vec<f64>> {
+    csv.lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect()
+}
+
+fn example(name: &str) -> String {
+    format!("{}/../examples/{name}", env!("CARGO_MANIFEST_DIR"))
+}
+
+#[test]
+fn lspb_prints_the_corrected_seed_example_at_the_given_times() {
+    let o = paw(&[
+        "plan",
+        "lspb",
+        "--from",
+        "20",
+        "--to",
+        "80",
+        "--duration",
+        "2",
+        "--blend",
+        "0.25",
+        "--at",
+        "0,0.5,1,2",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = stdout(&o);
+    assert_eq!(out.lines().next(), Some("t,q,qd,qdd"));
+    let r = rows(&out);
+    assert_eq!(r[2], vec![1.0, 50.0, 40.0, 0.0]);
+    assert_eq!(r[3][1], 80.0);
+}
+
+#[test]
+fn lspb_samples_every_three_hundredth_of_a_second_and_ends_exactly_at_tf() {
+    let o = paw(&[
+        "plan",
+        "lspb",
+        "--from",
+        "0",
+        "--to",
+        "-10",
+        "--velocity",
+        "5",
+        "--accel",
+        "10",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let r = rows(&stdout(&o));
+    // tf = 10/5 + 5/10 = 2.5 s: 750 samples before the end, then t = 2.5.
+    assert_eq!(r.len(), 751);
+    assert_eq!(r.last().unwrap()[0], 2.5);
+    assert_eq!(r.last().unwrap()[1], -10.0);
+    assert!(r.iter().all(|row| row[2].abs() <= 5.0 + 1e-12));
+}
+
+#[test]
+fn an_lspb_combination_that_fixes_nothing_exits_2_naming_the_valid_ones() {
+    for args in [
+        &["--duration", "2"][..],
+        &["--duration", "2", "--velocity", "40", "--accel", "3"],
+    ] {
+        let mut full = vec!["plan", "lspb", "--from", "0", "--to", "60"];
+        full.extend_from_slice(args);
+        let o = paw(&full);
+        assert_eq!(o.status.code(), Some(2));
+        assert!(
+            stderr(&o).contains("--duration --velocity"),
+            "{}",
+            stderr(&o)
+        );
+        assert!(stdout(&o).is_empty());
+    }
+}
+
+#[test]
+fn an_infeasible_or_non_finite_argument_exits_2_naming_it() {
+    let cases: [(&[&str], &str); 5] = [
+        (
+            &[
+                "lspb",
+                "--from",
+                "0",
+                "--to",
+                "60",
+                "--duration",
+                "2",
+                "--velocity",
+                "10",
+            ],
+            "--velocity",
+        ),
+        (
+            &[
+                "lspb",
+                "--from",
+                "nan",
+                "--to",
+                "60",
+                "--duration",
+                "2",
+                "--blend",
+                "0.2",
+            ],
+            "--from",
+        ),
+        (
+            &[
+                "lspb",
+                "--from",
+                "0",
+                "--to",
+                "60",
+                "--duration",
+                "-2",
+                "--blend",
+                "0.2",
+            ],
+            "--duration",
+        ),
+        (
+            &[
+                "lspb",
+                "--from",
+                "0",
+                "--to",
+                "60",
+                "--duration",
+                "2",
+                "--blend",
+                "0.7",
+            ],
+            "--blend",
+        ),
+        (
+            &[
+                "cubic", "--t0", "1", "--t1", "1", "--from", "0", "--to", "1",
+            ],
+            "--t1",
+        ),
+    ];
+    for (args, name) in cases {
+        let mut full = vec!["plan"];
+        full.extend_from_slice(args);
+        let o = paw(&full);
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
+        assert!(stderr(&o).contains(name), "{args:?}: {}", stderr(&o));
+    }
+    let o = paw(&[
+        "plan", "cubic", "--t0", "0", "--t1", "1", "--from", "0", "--to", "1", "--rate", "0",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("--rate"));
+    let o = paw(&[
+        "plan", "cubic", "--t0", "0", "--t1", "1", "--from", "0", "--to", "1", "--format", "xml",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+}
+
+#[test]
+fn json_output_has_the_csv_columns_as_arrays() {
+    let args = [
+        "plan", "quintic", "--t0", "0", "--t1", "2", "--from", "1", "--to", "5", "--a0", "1",
+        "--a1", "-1",
+    ];
+    let csv = rows(&stdout(&paw(&args)));
+    let mut json_args = args.to_vec();
+    json_args.extend(["--format", "json"]);
+    let json: serde_json::Value = serde_json::from_str(&stdout(&paw(&json_args))).unwrap();
+    let keys: Vec<&String> = json.as_object().unwrap().keys().collect();
+    assert_eq!(keys, ["t", "q", "qd", "qdd"]);
+    assert_eq!(json["q"].as_array().unwrap().len(), csv.len());
+    let last = csv.last().unwrap();
+    assert_eq!(last[0], 2.0);
+    assert!((last[1] - 5.0).abs() < 1e-9 && last[2].abs() < 1e-9 && (last[3] + 1.0).abs() < 1e-9);
+    assert!((csv[0][3] - 1.0).abs() < 1e-12);
+}
+
+#[test]
+fn a_spline_file_prints_every_joint_and_passes_through_its_keypoints() {
+    let o = paw(&[
+        "plan",
+        "spline",
+        &example("spline.toml"),
+        "--at",
+        "0,1.1,2.1,3.1,4.1",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = stdout(&o);
+    assert_eq!(
+        out.lines().next(),
+        Some("t,q1,q2,q3,qd1,qd2,qd3,qdd1,qdd2,qdd3")
+    );
+    let r = rows(&out);
+    let q1 = [30.0, 40.0, 55.0, 62.0, 70.0];
+    let qd1 = [0.0, 12.0, 10.0, 8.0, 0.0];
+    for i in 0..5 {
+        assert!((r[i][1] - q1[i]).abs() < 1e-9 && (r[i][4] - qd1[i]).abs() < 1e-9);
+    }
+}
+
+#[test]
+fn a_c2_spline_file_needs_no_velocities() {
+    let o = paw(&["plan", "spline", &example("spline-c2.toml")]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let r = rows(&stdout(&o));
+    assert_eq!(r.last().unwrap()[0], 4.1);
+}
+
+#[test]
+fn a_bad_spline_file_exits_2_naming_the_joint_and_the_problem() {
+    let dir = std::env::temp_dir().join(format!("paw-plan-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let bad = dir.join("bad.toml");
+    std::fs::write(
+        &bad,
+        "times = [0.0, 1.0, 1.0]\nc2 = true\npositions = [[0.0, 1.0, 2.0]]\n",
+    )
+    .unwrap();
+    let o = paw(&["plan", "spline", bad.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("joint 1") && stderr(&o).contains("keypoint 2"),
+        "{}",
+        stderr(&o)
+    );
+    std::fs::write(&bad, "times = [0.0, 1.0]\npositions = [[0.0, 1.0]]\n").unwrap();
+    let o = paw(&["plan", "spline", bad.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("velocities are required"),
+        "{}",
+        stderr(&o)
+    );
+    std::fs::write(&bad, "times = [0.0, 1.0\n").unwrap();
+    let o = paw(&["plan", "spline", bad.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("line 1"), "{}", stderr(&o));
+}
+
+#[test]
+fn plot_writes_png_and_svg_files_and_refuses_other_extensions() {
+    let dir = std::env::temp_dir().join(format!("paw-plot-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let base = [
+        "plan",
+        "lspb",
+        "--from",
+        "20",
+        "--to",
+        "80",
+        "--duration",
+        "2",
+        "--blend",
+        "0.25",
+        "--plot",
+    ];
+    for (name, magic) in [("p.png", &b"\x89PNG"[..]), ("p.svg", &b"<svg"[..])] {
+        let path = dir.join(name);
+        let mut args = base.to_vec();
+        args.push(path.to_str().unwrap());
+        let o = paw(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let bytes = std::fs::read(&path).unwrap();
+        assert!(bytes.len() > 1000 && bytes.windows(magic.len()).any(|w| w == magic));
+    }
+    let mut args = base.to_vec();
+    args.push("p.pdf");
+    let o = paw(&args);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("--plot"));
+}
