@@ -1,0 +1,97 @@
+//! # paw-proto — the wire between the host and every board
+//!
+//! `#![no_std]` (the `std` feature adds [`transport`]). The single definition of every message,
+//! every limit and the version:
+//!
+//! - [`msg`]: host → device [`Command`]s and device → host [`Reply`]s (serde, postcard).
+//! - [`frame`]: link header + postcard body + CRC-16, COBS-encoded, 0x00-delimited,
+//!   at most [`frame::MAX_FRAME`] bytes.
+//! - [`link`]: the reliable sans-IO link (window, acks, naks, retransmit with backoff).
+//! - [`flow`]: host-side flow control from the device's advertised free slots.
+//!
+//! The byte-level format, with exact examples, is in `docs/protocol.md`.
+#![cfg_attr(not(feature = "std"), no_std)]
+#![deny(missing_docs)]
+
+pub mod flow;
+pub mod frame;
+pub mod link;
+pub mod msg;
+#[cfg(feature = "std")]
+pub mod transport;
+
+pub use flow::FlowControl;
+pub use frame::{Decoder, FrameError};
+pub use link::{Link, LinkConfig, LinkError, LinkStats};
+pub use msg::{Command, Reply};
+
+/// The protocol version; a host and a device must have the same one.
+pub const PROTOCOL_VERSION: u16 = 1;
+
+/// The message layouts this crate encodes, in words. Any change to a message type must change
+/// this text (the golden-bytes tests fail until it does), which changes the fingerprint.
+pub const SCHEMA: &str = "paw-proto 1: frame [kind<<4|seq][ack] postcard crc16-ibm-sdlc cobs 0x00; \
+Command{Hello{u16,u32},ConfigureAxis{u8,u32,u16,bool,u32,u32,Option<(i32,i32)>},\
+Move{[i32;4],u32,u8,u8,u8},Segment{u32,[i32;4],[i32;4]},Dwell{u32},SetPosition{[i32;4]},\
+FeedHold,Resume,EmergencyStop,QueryStatus}; \
+Reply{Hello{(u8,u8,u8),u16,u32,u32,u8,u16},Accepted{u32,u16},\
+Status{[i32;4],[i32;4],MachineState{Idle,Running,Hold,EStop,Error},u16,u32},\
+Error{u32,ErrorCode{VersionMismatch,OutOfRange,SoftLimit,InvalidMicrostep,QueueFull,EStopActive,NoSuchAxis}},\
+Event{MoveFinished{u32},LimitReached{u8}}}";
+
+/// CRC-32 of [`SCHEMA`]: exchanged in the hello so a host never misreads a device.
+pub const SCHEMA_FINGERPRINT: u32 =
+    crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC).checksum(SCHEMA.as_bytes());
+
+/// Why a hello was refused.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum HandshakeError {
+    /// The peer speaks another protocol version.
+    Version {
+        /// Ours.
+        ours: u16,
+        /// Theirs.
+        theirs: u16,
+    },
+    /// Same version, different message layouts.
+    Schema {
+        /// Ours.
+        ours: u32,
+        /// Theirs.
+        theirs: u32,
+    },
+}
+
+impl core::fmt::Display for HandshakeError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            Self::Version { ours, theirs } => write!(
+                f,
+                "protocol version mismatch: this side speaks {ours}, the peer {theirs}"
+            ),
+            Self::Schema { ours, theirs } => write!(
+                f,
+                "schema mismatch: fingerprint {ours:#010x} here, {theirs:#010x} on the peer"
+            ),
+        }
+    }
+}
+
+impl core::error::Error for HandshakeError {}
+
+/// Checks a peer's hello against ours.
+pub fn check_handshake(protocol: u16, schema: u32) -> Result<(), HandshakeError> {
+    if protocol != PROTOCOL_VERSION {
+        Err(HandshakeError::Version {
+            ours: PROTOCOL_VERSION,
+            theirs: protocol,
+        })
+    } else if schema != SCHEMA_FINGERPRINT {
+        Err(HandshakeError::Schema {
+            ours: SCHEMA_FINGERPRINT,
+            theirs: schema,
+        })
+    } else {
+        Ok(())
+    }
+}
