@@ -108,7 +108,8 @@ pub fn encode<M: Serialize>(
     raw[n..n + 2].copy_from_slice(&crc.to_le_bytes());
     let n = n + 2;
     let end = out.len().saturating_sub(1);
-    let k = cobs::try_encode(&raw[..n], &mut out[..end]).map_err(|_| FrameError::MessageTooLarge)?;
+    let k =
+        cobs::try_encode(&raw[..n], &mut out[..end]).map_err(|_| FrameError::MessageTooLarge)?;
     out[k] = 0;
     Ok(k + 1)
 }
@@ -175,7 +176,9 @@ fn parse(buf: &mut [u8]) -> Result<RawFrame, FrameError> {
         2 => Kind::Nak,
         _ => return Err(FrameError::BadHeader),
     };
-    if content[1] >= SEQ_MOD || (kind != Kind::Data && (content[0] & 0x0F != 0 || content.len() > 2)) {
+    if content[1] >= SEQ_MOD
+        || (kind != Kind::Data && (content[0] & 0x0F != 0 || content.len() > 2))
+    {
         return Err(FrameError::BadHeader);
     }
     let body = Vec::from_slice(&content[2..]).map_err(|_| FrameError::Oversized)?;

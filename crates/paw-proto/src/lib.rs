@@ -20,6 +20,11 @@ pub mod msg;
 #[cfg(feature = "std")]
 pub mod transport;
 
+/// The byte-exact examples of docs/protocol.md, run as doc tests.
+#[cfg(doctest)]
+#[doc = include_str!("../../../docs/protocol.md")]
+pub struct ProtocolDoc;
+
 pub use flow::FlowControl;
 pub use frame::{Decoder, FrameError};
 pub use link::{Link, LinkConfig, LinkError, LinkStats};

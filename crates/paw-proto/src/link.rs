@@ -147,7 +147,9 @@ impl<Tx: Serialize + Clone, Rx: DeserializeOwned, const W: usize, const R: usize
             msg,
             sent: false,
         };
-        self.window.push_back(slot).map_err(|_| LinkError::WindowFull)?;
+        self.window
+            .push_back(slot)
+            .map_err(|_| LinkError::WindowFull)?;
         self.next_seq = (self.next_seq + 1) % SEQ_MOD;
         Ok(())
     }

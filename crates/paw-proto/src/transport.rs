@@ -28,7 +28,10 @@ pub struct MemoryEnd {
 pub fn memory_pair() -> (MemoryEnd, MemoryEnd) {
     let (a, b) = (Queue::default(), Queue::default());
     (
-        MemoryEnd { tx: a.clone(), rx: b.clone() },
+        MemoryEnd {
+            tx: a.clone(),
+            rx: b.clone(),
+        },
         MemoryEnd { tx: b, rx: a },
     )
 }
@@ -85,7 +88,11 @@ impl<T: Transport> Faulty<T> {
         Self {
             inner,
             rng: StdRng::seed_from_u64(seed),
-            rate: if rate.is_finite() { rate.clamp(0.0, 1.0) } else { 0.0 },
+            rate: if rate.is_finite() {
+                rate.clamp(0.0, 1.0)
+            } else {
+                0.0
+            },
             stats: FaultStats::default(),
         }
     }

@@ -14,7 +14,11 @@ fn frame_of(i: u8) -> (Command, Vec<u8>) {
         exit: 0,
     });
     let mut out = [0u8; MAX_FRAME];
-    let h = Header { kind: Kind::Data, seq: i % 16, ack: 0 };
+    let h = Header {
+        kind: Kind::Data,
+        seq: i % 16,
+        ack: 0,
+    };
     let n = frame::encode(h, Some(&cmd), &mut out).unwrap();
     (cmd, out[..n].to_vec())
 }
@@ -65,9 +69,11 @@ proptest! {
                 }
             }
         }
+        // What is delivered is a subsequence of what was sent intact: garbage may swallow a
+        // frame (the link retransmits it), but nothing is invented, altered or reordered.
+        let mut rest = sent.iter();
         for c in &delivered {
-            let frames: Vec<Command> = pieces.iter().map(|p| frame_of(p.0).0).collect();
-            prop_assert!(frames.contains(c), "delivered a frame never sent: {c:?}");
+            prop_assert!(rest.any(|s| s == c), "delivered a frame not sent (or out of order): {c:?}");
         }
     }
 }

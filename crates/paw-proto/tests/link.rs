@@ -19,7 +19,12 @@ fn run(n: u32, rate: f64, seed: u64) -> (u64, End, End) {
     let mut now = 0u64;
     while got_a.len() < n as usize || got_b.len() < n as usize || !a.is_idle() || !b.is_idle() {
         now += 1;
-        assert!(now < 10_000_000, "link stalled: a got {}, b got {}", got_a.len(), got_b.len());
+        assert!(
+            now < 10_000_000,
+            "link stalled: a got {}, b got {}",
+            got_a.len(),
+            got_b.len()
+        );
         while next_a < n && a.send(next_a).is_ok() {
             next_a += 1;
         }
@@ -93,7 +98,10 @@ fn a_full_window_refuses_ordinary_messages_but_takes_an_urgent_one() {
 
 #[test]
 fn an_unanswered_frame_is_retransmitted_with_a_doubling_timeout_up_to_the_bound() {
-    let cfg = LinkConfig { rto_initial_ms: 10, rto_max_ms: 40 };
+    let cfg = LinkConfig {
+        rto_initial_ms: 10,
+        rto_max_ms: 40,
+    };
     let mut a = End::new(cfg);
     a.send(1).unwrap();
     let mut buf = [0u8; MAX_FRAME];

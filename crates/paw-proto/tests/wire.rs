@@ -5,7 +5,11 @@ use paw_proto::msg::*;
 use paw_proto::{check_handshake, HandshakeError, PROTOCOL_VERSION, SCHEMA_FINGERPRINT};
 
 fn data(seq: u8, ack: u8) -> Header {
-    Header { kind: Kind::Data, seq, ack }
+    Header {
+        kind: Kind::Data,
+        seq,
+        ack,
+    }
 }
 
 fn wire<M: serde::Serialize>(h: Header, m: Option<&M>) -> Vec<u8> {
@@ -32,7 +36,10 @@ fn typical_move() -> Command {
 
 fn every_command() -> Vec<Command> {
     vec![
-        Command::Hello { protocol: PROTOCOL_VERSION, schema: SCHEMA_FINGERPRINT },
+        Command::Hello {
+            protocol: PROTOCOL_VERSION,
+            schema: SCHEMA_FINGERPRINT,
+        },
         Command::ConfigureAxis(AxisConfig {
             axis: Axis(3),
             steps_per_mm_milli: u32::MAX,
@@ -43,10 +50,22 @@ fn every_command() -> Vec<Command> {
             soft_limits: Some((i32::MIN, i32::MAX)),
         }),
         typical_move(),
-        Command::Move(LinearMove { target: [i32::MIN; 4], feed: u32::MAX, ramp: 255, entry: 255, exit: 255 }),
-        Command::Segment(JointSegment { duration_us: u32::MAX, end: [i32::MAX; 4], end_velocity: [i32::MIN; 4] }),
+        Command::Move(LinearMove {
+            target: [i32::MIN; 4],
+            feed: u32::MAX,
+            ramp: 255,
+            entry: 255,
+            exit: 255,
+        }),
+        Command::Segment(JointSegment {
+            duration_us: u32::MAX,
+            end: [i32::MAX; 4],
+            end_velocity: [i32::MIN; 4],
+        }),
         Command::Dwell { ms: 250 },
-        Command::SetPosition { position: [0, -1, 2, -3] },
+        Command::SetPosition {
+            position: [0, -1, 2, -3],
+        },
         Command::FeedHold,
         Command::Resume,
         Command::EmergencyStop,
@@ -64,7 +83,10 @@ fn every_reply() -> Vec<Reply> {
             axes: 4,
             queue_capacity: 32,
         }),
-        Reply::Accepted { command: u32::MAX, free_slots: u16::MAX },
+        Reply::Accepted {
+            command: u32::MAX,
+            free_slots: u16::MAX,
+        },
         Reply::Status(Status {
             steps: [i32::MIN; 4],
             position: [i32::MAX; 4],
@@ -72,7 +94,10 @@ fn every_reply() -> Vec<Reply> {
             queue_depth: u16::MAX,
             trace_checksum: u32::MAX,
         }),
-        Reply::Error { command: 7, code: ErrorCode::SoftLimit },
+        Reply::Error {
+            command: 7,
+            code: ErrorCode::SoftLimit,
+        },
         Reply::Event(Event::MoveFinished { command: 12 }),
         Reply::Event(Event::LimitReached { axis: Axis(2) }),
     ]
@@ -91,7 +116,10 @@ fn every_command_and_reply_round_trips_through_a_frame_even_at_extreme_values() 
     for r in every_reply() {
         let bytes = wire(data(15, 15), Some(&r));
         let got = decode_all(&bytes);
-        assert_eq!(frame::decode_body::<Reply>(got[0].as_ref().unwrap()).unwrap(), r);
+        assert_eq!(
+            frame::decode_body::<Reply>(got[0].as_ref().unwrap()).unwrap(),
+            r
+        );
     }
 }
 
@@ -106,7 +134,18 @@ fn a_typical_four_axis_move_takes_23_bytes_on_the_wire_with_all_framing() {
 
 #[test]
 fn an_ack_frame_takes_6_bytes() {
-    assert_eq!(wire::<()>(Header { kind: Kind::Ack, seq: 0, ack: 9 }, None).len(), 6);
+    assert_eq!(
+        wire::<()>(
+            Header {
+                kind: Kind::Ack,
+                seq: 0,
+                ack: 9
+            },
+            None
+        )
+        .len(),
+        6
+    );
 }
 
 #[test]
@@ -141,19 +180,31 @@ fn a_run_longer_than_the_maximum_frame_is_an_oversized_error() {
 #[test]
 fn an_unknown_message_tag_is_a_body_error() {
     // A well-framed body whose enum tag (200) names no Command.
-    let raw = frame::RawFrame { header: data(0, 0), body: heapless::Vec::from_slice(&[200]).unwrap() };
+    let raw = frame::RawFrame {
+        header: data(0, 0),
+        body: heapless::Vec::from_slice(&[200]).unwrap(),
+    };
     assert_eq!(frame::decode_body::<Command>(&raw), Err(FrameError::Body));
     // Trailing bytes after a whole message are refused too.
-    let raw = frame::RawFrame { header: data(0, 0), body: heapless::Vec::from_slice(&[9, 0]).unwrap() };
+    let raw = frame::RawFrame {
+        header: data(0, 0),
+        body: heapless::Vec::from_slice(&[9, 0]).unwrap(),
+    };
     assert_eq!(frame::decode_body::<Command>(&raw), Err(FrameError::Body));
 }
 
 #[test]
 fn a_version_or_schema_mismatch_is_a_typed_error() {
-    assert_eq!(check_handshake(PROTOCOL_VERSION, SCHEMA_FINGERPRINT), Ok(()));
+    assert_eq!(
+        check_handshake(PROTOCOL_VERSION, SCHEMA_FINGERPRINT),
+        Ok(())
+    );
     assert_eq!(
         check_handshake(PROTOCOL_VERSION + 1, SCHEMA_FINGERPRINT),
-        Err(HandshakeError::Version { ours: PROTOCOL_VERSION, theirs: PROTOCOL_VERSION + 1 })
+        Err(HandshakeError::Version {
+            ours: PROTOCOL_VERSION,
+            theirs: PROTOCOL_VERSION + 1
+        })
     );
     assert!(matches!(
         check_handshake(PROTOCOL_VERSION, SCHEMA_FINGERPRINT ^ 1),
@@ -163,6 +214,12 @@ fn a_version_or_schema_mismatch_is_a_typed_error() {
 
 #[test]
 fn urgent_commands_are_exactly_hold_resume_and_estop() {
-    let urgent: Vec<_> = every_command().into_iter().filter(Command::is_urgent).collect();
-    assert_eq!(urgent, [Command::FeedHold, Command::Resume, Command::EmergencyStop]);
+    let urgent: Vec<_> = every_command()
+        .into_iter()
+        .filter(Command::is_urgent)
+        .collect();
+    assert_eq!(
+        urgent,
+        [Command::FeedHold, Command::Resume, Command::EmergencyStop]
+    );
 }
