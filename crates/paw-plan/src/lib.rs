@@ -43,7 +43,7 @@ mod via;
 pub use error::PlanError;
 pub use lspb::{Lspb, LspbSpec};
 pub use pid::{Pid, PidGains};
-pub use poly::{Cubic, Quintic};
+pub use poly::{Cubic, Polynomial, Quintic};
 pub use real::Real;
 pub use sample::{Sampler, State, Trajectory, DEFAULT_RATE_HZ};
 pub use spline::{JointSpline, KeypointSpline, SplineKind};

@@ -47,16 +47,54 @@ fn all_finite<T: Real, const K: usize>(what: &'static str, c: &[T; K]) -> Result
     }
 }
 
-/// A cubic `q(τ) = a0 + a1 τ + a2 τ² + a3 τ³` on `[t0, t1]`, `τ = t − t0`, meeting position and
-/// velocity at both ends.
+/// A polynomial `q(τ) = Σ c_k τ^k` of `K` coefficients on `[t0, t1]`, in local time
+/// `τ = t − t0`. [`Cubic`] and [`Quintic`] are its two instances; they share evaluation,
+/// coefficients and the [`Trajectory`] implementation.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Cubic<T> {
+pub struct Polynomial<T, const K: usize> {
     t0: T,
     t1: T,
-    c: [T; 4],
+    c: [T; K],
 }
 
-impl<T: Real> Cubic<T> {
+/// A cubic on `[t0, t1]` meeting position and velocity at both ends.
+pub type Cubic<T> = Polynomial<T, 4>;
+
+/// A quintic on `[t0, t1]` meeting position, velocity and acceleration at both ends.
+pub type Quintic<T> = Polynomial<T, 6>;
+
+impl<T: Real, const K: usize> Polynomial<T, K> {
+    /// The polynomial at any `t` (no clamping: outside `[t0, t1]` it extrapolates).
+    pub fn eval(&self, t: T) -> State<T> {
+        horner(&self.c, t - self.t0)
+    }
+
+    /// Coefficients in local time `τ = t − t0`, lowest order first.
+    pub fn local_coefficients(&self) -> [T; K] {
+        self.c
+    }
+
+    /// Coefficients in global time `t` — the seed's `[a0 a1 …]` from its 4×4 (cubic) or 6×6
+    /// (quintic) inverse.
+    pub fn global_coefficients(&self) -> [T; K] {
+        to_global(&self.c, self.t0)
+    }
+}
+
+impl<T: Real, const K: usize> Trajectory<T> for Polynomial<T, K> {
+    type Point = State<T>;
+    fn start_time(&self) -> T {
+        self.t0
+    }
+    fn end_time(&self) -> T {
+        self.t1
+    }
+    fn at(&self, t: T) -> State<T> {
+        self.eval(t.max(self.t0).min(self.t1))
+    }
+}
+
+impl<T: Real> Polynomial<T, 4> {
     /// Solves the cubic with `q(t0) = q0`, `q(t1) = q1`, `q̇(t0) = v0`, `q̇(t1) = v1`.
     pub fn new(t0: T, t1: T, q0: T, q1: T, v0: T, v1: T) -> Result<Self, PlanError> {
         let t0 = finite("t0", t0)?;
@@ -76,48 +114,12 @@ impl<T: Real> Cubic<T> {
         all_finite("cubic coefficients", &c)?;
         Ok(Self { t0, t1, c })
     }
-
-    /// The polynomial at any `t` (no clamping: outside `[t0, t1]` it extrapolates).
-    pub fn eval(&self, t: T) -> State<T> {
-        horner(&self.c, t - self.t0)
-    }
-
-    /// Coefficients in local time `τ = t − t0`, lowest order first.
-    pub fn local_coefficients(&self) -> [T; 4] {
-        self.c
-    }
-
-    /// Coefficients in global time `t` — the seed's `[a0 a1 a2 a3]` from its 4×4 inverse.
-    pub fn global_coefficients(&self) -> [T; 4] {
-        to_global(&self.c, self.t0)
-    }
-}
-
-impl<T: Real> Trajectory<T> for Cubic<T> {
-    type Point = State<T>;
-    fn start_time(&self) -> T {
-        self.t0
-    }
-    fn end_time(&self) -> T {
-        self.t1
-    }
-    fn at(&self, t: T) -> State<T> {
-        self.eval(t.max(self.t0).min(self.t1))
-    }
-}
-
-/// A quintic on `[t0, t1]` meeting position, velocity and acceleration at both ends.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Quintic<T> {
-    t0: T,
-    t1: T,
-    c: [T; 6],
 }
 
 /// Boundary state of one end of a quintic: position, velocity, acceleration.
 type Ends<T> = (T, T, T);
 
-impl<T: Real> Quintic<T> {
+impl<T: Real> Polynomial<T, 6> {
     /// Solves the quintic with `(q, q̇, q̈)` equal to `start` at `t0` and `end` at `t1`.
     pub fn new(t0: T, t1: T, start: Ends<T>, end: Ends<T>) -> Result<Self, PlanError> {
         let t0 = finite("t0", t0)?;
@@ -148,33 +150,5 @@ impl<T: Real> Quintic<T> {
         ];
         all_finite("quintic coefficients", &c)?;
         Ok(Self { t0, t1, c })
-    }
-
-    /// The polynomial at any `t` (no clamping).
-    pub fn eval(&self, t: T) -> State<T> {
-        horner(&self.c, t - self.t0)
-    }
-
-    /// Coefficients in local time `τ = t − t0`, lowest order first.
-    pub fn local_coefficients(&self) -> [T; 6] {
-        self.c
-    }
-
-    /// Coefficients in global time `t` — the seed's 6×6 inverse solution.
-    pub fn global_coefficients(&self) -> [T; 6] {
-        to_global(&self.c, self.t0)
-    }
-}
-
-impl<T: Real> Trajectory<T> for Quintic<T> {
-    type Point = State<T>;
-    fn start_time(&self) -> T {
-        self.t0
-    }
-    fn end_time(&self) -> T {
-        self.t1
-    }
-    fn at(&self, t: T) -> State<T> {
-        self.eval(t.max(self.t0).min(self.t1))
     }
 }
