@@ -9,6 +9,14 @@ fn paw(args: &[&str]) -> Output {
         .expect("run paw")
 }
 
+/// The seed's worked LSPB example as `paw` arguments.
+const SEED_LSPB: &str = "plan lspb --from 20 --to 80 --duration 2 --blend 0.25";
+
+/// Runs `paw` with a whitespace-separated argument line.
+fn paw_line(line: &str) -> Output {
+    paw(&line.split_whitespace().collect::<Vec<_>>())
+}
+
 fn stdout(o: &Output) -> String {
     String::from_utf8_lossy(&o.stdout).into_owned()
 }
@@ -30,20 +38,7 @@ fn example(name: &str) -> String {
 
 #[test]
 fn lspb_prints_the_corrected_seed_example_at_the_given_times() {
-    let o = paw(&[
-        "plan",
-        "lspb",
-        "--from",
-        "20",
-        "--to",
-        "80",
-        "--duration",
-        "2",
-        "--blend",
-        "0.25",
-        "--at",
-        "0,0.5,1,2",
-    ]);
+    let o = paw_line(&format!("{SEED_LSPB} --at 0,0.5,1,2"));
     assert!(o.status.success(), "{}", stderr(&o));
     let out = stdout(&o);
     assert_eq!(out.lines().next(), Some("t,q,qd,qdd"));
@@ -263,29 +258,17 @@ fn a_bad_spline_file_exits_2_naming_the_joint_and_the_problem() {
 fn plot_writes_png_and_svg_files_and_refuses_other_extensions() {
     let dir = std::env::temp_dir().join(format!("paw-plot-cli-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    let base = [
-        "plan",
-        "lspb",
-        "--from",
-        "20",
-        "--to",
-        "80",
-        "--duration",
-        "2",
-        "--blend",
-        "0.25",
-        "--plot",
-    ];
+    let base: Vec<&str> = SEED_LSPB.split_whitespace().chain(["--plot"]).collect();
     for (name, magic) in [("p.png", &b"\x89PNG"[..]), ("p.svg", &b"<svg"[..])] {
         let path = dir.join(name);
-        let mut args = base.to_vec();
+        let mut args = base.clone();
         args.push(path.to_str().unwrap());
         let o = paw(&args);
         assert!(o.status.success(), "{}", stderr(&o));
         let bytes = std::fs::read(&path).unwrap();
         assert!(bytes.len() > 1000 && bytes.windows(magic.len()).any(|w| w == magic));
     }
-    let mut args = base.to_vec();
+    let mut args = base.clone();
     args.push("p.pdf");
     let o = paw(&args);
     assert_eq!(o.status.code(), Some(2));
