@@ -14,7 +14,7 @@ use crate::PlanError;
 /// streamer holds the target at rest.
 #[derive(Debug, Clone)]
 pub struct ViaStreamer<T, const N: usize> {
-    segments: [Option<Cubic<T>>; N],
+    segments: Option<[Cubic<T>; N]>,
     hold: [T; N],
     end: T,
 }
@@ -27,7 +27,7 @@ impl<T: Real, const N: usize> ViaStreamer<T, N> {
             finite("q0", q)?;
         }
         Ok(Self {
-            segments: [None; N],
+            segments: None,
             hold: q0,
             end: t0,
         })
@@ -35,8 +35,8 @@ impl<T: Real, const N: usize> ViaStreamer<T, N> {
 
     /// The desired state of every axis at `t`.
     pub fn sample(&self, t: T) -> [State<T>; N] {
-        core::array::from_fn(|j| match &self.segments[j] {
-            Some(seg) if t < self.end => seg.eval(t.max(seg.start_time())),
+        core::array::from_fn(|j| match &self.segments {
+            Some(segs) if t < self.end => segs[j].eval(t.max(segs[j].start_time())),
             _ => State::rest(self.hold[j]),
         })
     }
@@ -54,19 +54,20 @@ impl<T: Real, const N: usize> ViaStreamer<T, N> {
         let now = finite("now", now)?;
         let t_nav = positive("T_nav", t_nav)?;
         let current = self.sample(now);
-        let mut next = [None; N];
-        for j in 0..N {
-            next[j] = Some(Cubic::new(
+        // Solve every axis before committing any: a bad point changes nothing.
+        let mut next =
+            [Cubic::new(now, now + t_nav, T::zero(), T::zero(), T::zero(), T::zero())?; N];
+        for (j, seg) in next.iter_mut().enumerate() {
+            *seg = Cubic::new(
                 now,
                 now + t_nav,
                 current[j].q,
                 target[j],
                 current[j].qd,
                 end_velocity[j],
-            )?);
+            )?;
         }
-        // Only commit once every axis solved: a bad point changes nothing.
-        self.segments = next;
+        self.segments = Some(next);
         self.hold = target;
         self.end = now + t_nav;
         Ok(())
