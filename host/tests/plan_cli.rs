@@ -91,85 +91,26 @@ fn an_lspb_combination_that_fixes_nothing_exits_2_naming_the_valid_ones() {
 
 #[test]
 fn an_infeasible_or_non_finite_argument_exits_2_naming_it() {
-    let cases: [(&[&str], &str); 5] = [
+    let cases = [
         (
-            &[
-                "lspb",
-                "--from",
-                "0",
-                "--to",
-                "60",
-                "--duration",
-                "2",
-                "--velocity",
-                "10",
-            ],
+            "lspb --from 0 --to 60 --duration 2 --velocity 10",
             "--velocity",
         ),
+        ("lspb --from nan --to 60 --duration 2 --blend 0.2", "--from"),
         (
-            &[
-                "lspb",
-                "--from",
-                "nan",
-                "--to",
-                "60",
-                "--duration",
-                "2",
-                "--blend",
-                "0.2",
-            ],
-            "--from",
-        ),
-        (
-            &[
-                "lspb",
-                "--from",
-                "0",
-                "--to",
-                "60",
-                "--duration",
-                "-2",
-                "--blend",
-                "0.2",
-            ],
+            "lspb --from 0 --to 60 --duration -2 --blend 0.2",
             "--duration",
         ),
-        (
-            &[
-                "lspb",
-                "--from",
-                "0",
-                "--to",
-                "60",
-                "--duration",
-                "2",
-                "--blend",
-                "0.7",
-            ],
-            "--blend",
-        ),
-        (
-            &[
-                "cubic", "--t0", "1", "--t1", "1", "--from", "0", "--to", "1",
-            ],
-            "--t1",
-        ),
+        ("lspb --from 0 --to 60 --duration 2 --blend 0.7", "--blend"),
+        ("cubic --t0 1 --t1 1 --from 0 --to 1", "--t1"),
+        ("cubic --t0 0 --t1 1 --from 0 --to 1 --rate 0", "--rate"),
     ];
     for (args, name) in cases {
-        let mut full = vec!["plan"];
-        full.extend_from_slice(args);
-        let o = paw(&full);
-        assert_eq!(o.status.code(), Some(2), "{args:?}");
-        assert!(stderr(&o).contains(name), "{args:?}: {}", stderr(&o));
+        let o = paw_line(&format!("plan {args}"));
+        assert_eq!(o.status.code(), Some(2), "{args}");
+        assert!(stderr(&o).contains(name), "{args}: {}", stderr(&o));
     }
-    let o = paw(&[
-        "plan", "cubic", "--t0", "0", "--t1", "1", "--from", "0", "--to", "1", "--rate", "0",
-    ]);
-    assert_eq!(o.status.code(), Some(2));
-    assert!(stderr(&o).contains("--rate"));
-    let o = paw(&[
-        "plan", "cubic", "--t0", "0", "--t1", "1", "--from", "0", "--to", "1", "--format", "xml",
-    ]);
+    let o = paw_line("plan cubic --t0 0 --t1 1 --from 0 --to 1 --format xml");
     assert_eq!(o.status.code(), Some(2));
 }
 

@@ -8,13 +8,7 @@ use paw_proto::frame::{decode_body, encode, Decoder, Header, Kind, MAX_FRAME};
 use paw_proto::msg::{Command, LinearMove};
 
 fn typical() -> Command {
-    Command::Move(LinearMove {
-        target: [123_456, 45_678, 300, 812_500],
-        feed: 3000,
-        ramp: 51,
-        entry: 153,
-        exit: 153,
-    })
+    Command::Move(LinearMove::EXAMPLE)
 }
 
 fn benches(c: &mut Criterion) {

@@ -10,13 +10,7 @@ fn show<M: serde::Serialize>(name: &str, h: Header, m: Option<&M>) {
 }
 
 fn main() {
-    let mv = Command::Move(LinearMove {
-        target: [123_456, 45_678, 300, 812_500],
-        feed: 3000,
-        ramp: 51,
-        entry: 153,
-        exit: 153,
-    });
+    let mv = Command::Move(LinearMove::EXAMPLE);
     show(
         "move",
         Header {

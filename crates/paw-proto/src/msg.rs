@@ -101,6 +101,18 @@ pub struct LinearMove {
     pub exit: u8,
 }
 
+impl LinearMove {
+    /// The typical 4-axis move the protocol's size figure is measured on (docs/protocol.md):
+    /// `X123.456 Y45.678 Z0.3 E812.5 F3000`, ramp 0.2, entering and leaving at 60 % of the feed.
+    pub const EXAMPLE: Self = Self {
+        target: [123_456, 45_678, 300, 812_500],
+        feed: 3000,
+        ramp: 51,
+        entry: 153,
+        exit: 153,
+    };
+}
+
 /// A joint-space cubic per axis from the current state to `end` over `duration_us`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct JointSegment {

@@ -24,14 +24,7 @@ fn decode_all(bytes: &[u8]) -> Vec<Result<frame::RawFrame, FrameError>> {
 }
 
 fn typical_move() -> Command {
-    // X 123.456 Y 45.678 Z 0.3 E 812.5 at F3000, ramp 0.2, blending in and out at 60 %.
-    Command::Move(LinearMove {
-        target: [123_456, 45_678, 300, 812_500],
-        feed: 3000,
-        ramp: 51,
-        entry: 153,
-        exit: 153,
-    })
+    Command::Move(LinearMove::EXAMPLE)
 }
 
 fn every_command() -> Vec<Command> {
