@@ -6,6 +6,7 @@
 
 use paw_plan::{
     Cubic, KeypointSpline, Lspb, LspbSpec, Quintic, Sampler, SplineKind, State, Trajectory,
+    Trapezoid,
 };
 use proptest::prelude::*;
 
@@ -182,6 +183,26 @@ proptest! {
             c2: false,
             vmax: Some(vmax),
         }).map_err(|e| TestCaseError::fail(format!("spec {which}: {e}")))?;
+    }
+
+    #[test]
+    fn a_trapezoid_with_entry_and_exit_speeds_keeps_its_promises(
+        d in 0.01..500.0f64, vmax in 1.0..200.0f64, a in 1.0..5000.0f64, fe in 0.0..=1.0f64, fx in 0.0..=1.0f64,
+    ) {
+        // Entry and exit speeds that the distance allows.
+        let reach = (2.0 * a * d).sqrt();
+        let ve = (fe * vmax).min(reach);
+        let vx = (fx * vmax).min((ve * ve + 2.0 * a * d).sqrt()).min(vmax);
+        let vx = if ve * ve - vx * vx > 2.0 * a * d { (ve * ve - 2.0 * a * d).sqrt() } else { vx };
+        let p = Trapezoid::new(d, ve, vx, vmax, a).unwrap();
+        let [t1, t2, _] = p.phase_times();
+        let tf = p.end_time();
+        check(&p, &Promise {
+            points: vec![(0.0, 0.0, ve, None), (tf, d, vx, None)],
+            boundaries: [t1, t1 + t2].into_iter().filter(|&b| b > 1e-9 && b < tf - 1e-9).collect(),
+            c2: false,
+            vmax: Some(vmax),
+        })?;
     }
 
     #[test]

@@ -38,6 +38,7 @@ mod real;
 mod sample;
 mod spline;
 mod stepper;
+mod trapezoid;
 mod via;
 
 pub use error::PlanError;
@@ -48,4 +49,5 @@ pub use real::Real;
 pub use sample::{Sampler, State, Trajectory, DEFAULT_RATE_HZ};
 pub use spline::{JointSpline, KeypointSpline, SplineKind};
 pub use stepper::{LengthUnit, Microstep, StepScale, StepTracker};
+pub use trapezoid::Trapezoid;
 pub use via::ViaStreamer;
