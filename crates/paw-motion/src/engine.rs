@@ -1,0 +1,343 @@
+//! The step engine: what the real-time interrupt runs, one `tick()` at a time.
+//!
+//! `tick` uses only integer adds, compares and a table CRC: no float, no division, no
+//! allocation, no panic path (all arithmetic wraps), and a bounded number of operations.
+
+use crc::{Crc, Digest, CRC_32_ISO_HDLC};
+use paw_hal::{StepOutputs, StepTiming, AXES};
+
+use crate::segment::{Coef, MicrostepChange, Segment, SegmentSource, HALF, PHASES};
+
+/// The step-trace checksum's CRC (CRC-32/ISO-HDLC).
+pub const TRACE_CRC: Crc<u32> = Crc::<u32>::new(&CRC_32_ISO_HDLC);
+
+/// What the engine is doing.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum EngineState {
+    /// No segment, queue empty.
+    Idle,
+    /// Executing segments.
+    Running,
+    /// Decelerating to a stop for a feed hold.
+    Holding,
+    /// Stopped by a feed hold; takes no new segment until resumed.
+    Held,
+    /// Emergency stop: no pulses until cleared.
+    EStop,
+}
+
+/// The running step-trace CRC (a newtype so the engine can derive `Debug`).
+#[derive(Clone)]
+struct Trace(Digest<'static, u32>);
+
+impl core::fmt::Debug for Trace {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        write!(f, "Trace({:#010x})", self.0.clone().finalize())
+    }
+}
+
+/// The real-time step engine for four axes.
+#[derive(Debug, Clone)]
+pub struct Engine {
+    timing: StepTiming,
+    /// Exact position, 2⁻³² steps.
+    x: [i64; AXES],
+    /// Emitted step count (the position the motors are at).
+    steps: [i32; AXES],
+    coef: [Coef; AXES],
+    err: [u32; AXES],
+    dir: [bool; AXES],
+    dir_wait: [u8; AXES],
+    pulse: [u8; AXES],
+    current: Option<Segment>,
+    phase: usize,
+    phase_ticks: u32,
+    left: u32,
+    tick_in_move: u32,
+    state: EngineState,
+    trace: Trace,
+    finished: Option<u32>,
+    ticks: u64,
+}
+
+impl Engine {
+    /// An idle engine at step 0 on every axis.
+    pub fn new(timing: StepTiming) -> Self {
+        Self {
+            timing,
+            x: [0; AXES],
+            steps: [0; AXES],
+            coef: [Coef::default(); AXES],
+            err: [0; AXES],
+            dir: [true; AXES],
+            dir_wait: [0; AXES],
+            pulse: [0; AXES],
+            current: None,
+            phase: 0,
+            phase_ticks: 0,
+            left: 0,
+            tick_in_move: 0,
+            state: EngineState::Idle,
+            trace: Trace(TRACE_CRC.digest()),
+            finished: None,
+            ticks: 0,
+        }
+    }
+
+    /// One real-time tick: finish pulses, advance the profile, emit due steps.
+    pub fn tick<O: StepOutputs, S: SegmentSource>(&mut self, out: &mut O, src: &mut S) {
+        self.ticks = self.ticks.wrapping_add(1);
+        for k in 0..AXES {
+            if self.pulse[k] > 0 {
+                self.pulse[k] -= 1;
+                if self.pulse[k] == 0 {
+                    out.set_step(k, false);
+                }
+            }
+            self.dir_wait[k] = self.dir_wait[k].saturating_sub(1);
+        }
+        if self.state == EngineState::EStop {
+            return;
+        }
+        if self.current.is_none() && matches!(self.state, EngineState::Idle | EngineState::Running)
+        {
+            match src.next_segment() {
+                Some(seg) => self.load(seg, out),
+                None => self.state = EngineState::Idle,
+            }
+        }
+        if self.current.is_some() {
+            self.advance();
+        }
+        self.emit(out);
+    }
+
+    fn load<O: StepOutputs>(&mut self, seg: Segment, out: &mut O) {
+        if let Some(ms) = seg.microstep {
+            self.apply_microstep(ms, out);
+        }
+        // Set each moving axis' direction now, so its first step is never delayed.
+        for k in 0..AXES {
+            let positive = i64::from(seg.target[k]) << 32 > self.x[k];
+            let moving = i64::from(seg.target[k]) << 32 != self.x[k];
+            if moving && positive != self.dir[k] {
+                self.set_dir(k, positive, out);
+            }
+        }
+        self.tick_in_move = 0;
+        self.state = if self.state == EngineState::Holding {
+            EngineState::Holding
+        } else {
+            EngineState::Running
+        };
+        self.current = Some(seg);
+        self.phase = 0;
+        self.enter_phase();
+    }
+
+    /// Enters the first phase at or after `self.phase` with ticks; ends the segment if none.
+    fn enter_phase(&mut self) {
+        while let Some(seg) = &self.current {
+            if self.phase >= PHASES {
+                self.finish();
+                return;
+            }
+            if seg.ticks[self.phase] > 0 {
+                self.left = seg.ticks[self.phase];
+                self.phase_ticks = self.left;
+                self.coef = seg.coef[self.phase];
+                self.err = [0; AXES];
+                return;
+            }
+            self.phase += 1;
+        }
+    }
+
+    fn finish(&mut self) {
+        if let Some(seg) = self.current.take() {
+            self.finished = Some(seg.index);
+            // The planner made the sum exact; this only removes rounding of a held segment.
+            for k in 0..AXES {
+                if self.state != EngineState::Holding {
+                    self.x[k] = i64::from(seg.target[k]) << 32;
+                }
+            }
+        }
+        self.coef = [Coef::default(); AXES];
+        if self.state == EngineState::Holding {
+            self.state = EngineState::Held;
+        }
+    }
+
+    fn advance(&mut self) {
+        for k in 0..AXES {
+            let c = &mut self.coef[k];
+            self.x[k] = self.x[k].wrapping_add(c.v);
+            c.v = c.v.wrapping_add(c.a);
+            c.a = c.a.wrapping_add(c.j);
+            self.err[k] = self.err[k].wrapping_add(c.rem);
+            if self.err[k] >= self.phase_ticks {
+                self.x[k] = self.x[k].wrapping_add(1);
+                self.err[k] = self.err[k].wrapping_sub(self.phase_ticks);
+            }
+        }
+        self.tick_in_move = self.tick_in_move.wrapping_add(1);
+        self.left = self.left.saturating_sub(1);
+        if self.left == 0 {
+            self.phase += 1;
+            self.enter_phase();
+        }
+    }
+
+    /// Rescales one axis' step counter to a new microstep divisor (a power-of-two shift), so
+    /// the physical position is kept, and switches the driver's MSx pins.
+    fn apply_microstep<O: StepOutputs>(&mut self, ms: MicrostepChange, out: &mut O) {
+        let k = usize::from(ms.axis);
+        if k >= AXES {
+            return;
+        }
+        let sh = u32::from(ms.shift.unsigned_abs()).min(8);
+        if ms.shift >= 0 {
+            self.steps[k] = self.steps[k].wrapping_shl(sh);
+        } else {
+            // Round to the nearest coarse step; the host only sends this at a coarse step.
+            self.steps[k] = (self.steps[k].wrapping_add((1 << sh) >> 1)) >> sh;
+        }
+        self.x[k] = i64::from(self.steps[k]) << 32;
+        out.set_microstep(k, ms.levels);
+    }
+
+    fn set_dir<O: StepOutputs>(&mut self, k: usize, positive: bool, out: &mut O) {
+        self.dir[k] = positive;
+        out.set_dir(k, positive);
+        self.dir_wait[k] = self.timing.dir_setup_ticks.max(1);
+    }
+
+    fn emit<O: StepOutputs>(&mut self, out: &mut O) {
+        for k in 0..AXES {
+            let here = i64::from(self.steps[k]) << 32;
+            let want = if self.x[k] >= here.wrapping_add(HALF) {
+                true
+            } else if self.x[k] < here.wrapping_sub(HALF) {
+                false
+            } else {
+                continue;
+            };
+            if want != self.dir[k] {
+                self.set_dir(k, want, out);
+                continue;
+            }
+            if self.dir_wait[k] > 0 || self.pulse[k] > 0 {
+                continue;
+            }
+            out.set_step(k, true);
+            self.pulse[k] = self.timing.pulse_ticks.max(1);
+            self.steps[k] = self.steps[k].wrapping_add(if want { 1 } else { -1 });
+            let index = self
+                .current
+                .as_ref()
+                .map_or(self.finished.unwrap_or(0), |s| s.index);
+            let mut rec = [0u8; 10];
+            rec[..4].copy_from_slice(&index.to_le_bytes());
+            rec[4..8].copy_from_slice(&self.tick_in_move.to_le_bytes());
+            rec[8] = k as u8;
+            rec[9] = u8::from(want);
+            self.trace.0.update(&rec);
+        }
+    }
+}
+
+impl Engine {
+    /// Emitted steps per axis: where the motors are.
+    pub fn steps(&self) -> [i32; AXES] {
+        self.steps
+    }
+    /// Exact planned position, 2⁻³² steps (the planner's start for the next segment).
+    pub fn position(&self) -> [i64; AXES] {
+        self.x
+    }
+    /// The increment each axis will move on the next tick (2⁻³² steps per tick).
+    pub fn velocity(&self) -> [i64; AXES] {
+        if self.current.is_some() {
+            core::array::from_fn(|k| self.coef[k].v)
+        } else {
+            [0; AXES]
+        }
+    }
+    /// The engine's state.
+    pub fn state(&self) -> EngineState {
+        self.state
+    }
+    /// The segment being executed.
+    pub fn current(&self) -> Option<&Segment> {
+        self.current.as_ref()
+    }
+    /// CRC-32 over every step event so far: (command index u32 LE, tick within the segment
+    /// u32 LE, axis u8, direction u8 with 1 = positive), in emission order.
+    pub fn trace_checksum(&self) -> u32 {
+        self.trace.0.clone().finalize()
+    }
+    /// The index of a segment that finished since the last call.
+    pub fn take_finished(&mut self) -> Option<u32> {
+        self.finished.take()
+    }
+    /// Ticks since start.
+    pub fn ticks(&self) -> u64 {
+        self.ticks
+    }
+
+    /// Feed hold: replaces the current segment by `decel` (planned from [`Engine::velocity`] to
+    /// a stop) and takes no new segment until [`Engine::resume`]. Returns the interrupted one.
+    pub fn begin_hold(&mut self, decel: Option<Segment>) -> Option<Segment> {
+        let interrupted = self.current.take();
+        self.state = EngineState::Holding;
+        match decel {
+            Some(seg) => {
+                self.current = Some(seg);
+                self.phase = 0;
+                self.tick_in_move = 0;
+                self.enter_phase();
+            }
+            None => self.state = EngineState::Held,
+        }
+        interrupted
+    }
+
+    /// Ends a hold: `rest` (the remainder of the interrupted move, if any) runs first, then the
+    /// queue continues.
+    pub fn resume(&mut self, rest: Option<Segment>) {
+        if self.state != EngineState::Held {
+            return;
+        }
+        self.state = EngineState::Running;
+        self.current = None;
+        if let Some(seg) = rest {
+            self.current = Some(seg);
+            self.phase = 0;
+            self.tick_in_move = 0;
+            self.enter_phase();
+        }
+    }
+
+    /// Emergency stop: no pulse after this call, the current segment is dropped, the position
+    /// becomes the steps emitted. The caller flushes the queue.
+    pub fn estop<O: StepOutputs>(&mut self, out: &mut O) {
+        self.current = None;
+        self.coef = [Coef::default(); AXES];
+        self.state = EngineState::EStop;
+        for k in 0..AXES {
+            self.pulse[k] = 0;
+            out.set_step(k, false);
+            self.x[k] = i64::from(self.steps[k]) << 32;
+        }
+        out.set_enabled(false);
+    }
+
+    /// Leaves emergency stop (idle, at the known position).
+    pub fn clear_estop<O: StepOutputs>(&mut self, out: &mut O) {
+        if self.state == EngineState::EStop {
+            self.state = EngineState::Idle;
+            out.set_enabled(true);
+        }
+    }
+}

@@ -1,0 +1,16 @@
+//! # paw-motion — the step engine
+//!
+//! `#![no_std]`, no alloc. [`planner`] (main loop) turns moves into [`Segment`]s of exact
+//! fixed-point forward differences; [`Engine::tick`] (the real-time interrupt) executes them
+//! with integer adds and compares only, emitting step/dir pulses through [`paw_hal::StepOutputs`].
+//! The design and its error bound are in docs/architecture.md.
+#![no_std]
+#![deny(missing_docs)]
+
+pub mod engine;
+pub mod planner;
+pub mod segment;
+
+pub use engine::{Engine, EngineState, TRACE_CRC};
+pub use planner::{plan_cubic, plan_linear, EngineConfig, LinearMove, MotionError};
+pub use segment::{Coef, MicrostepChange, Resume, Segment, SegmentSource, FRAC, HALF, ONE, PHASES};

@@ -1,0 +1,293 @@
+//! The planner: turns a move into a [`Segment`] of exact fixed-point forward differences.
+//!
+//! Runs in the main loop (floats and division allowed), never in the interrupt. The continuous
+//! profile comes from paw-plan ([`Trapezoid`] for linear moves, a cubic for joint segments); it
+//! is quantised to whole ticks, and every axis' distance is made exact with a remainder that the
+//! tick spreads Bresenham-style. So a move ends exactly on its target step on every axis.
+
+#[allow(unused_imports)] // float methods come from here on targets whose core lacks them
+use num_traits::Float;
+use paw_hal::{StepTiming, AXES};
+use paw_plan::{PlanError, Trajectory, Trapezoid};
+
+use crate::segment::{Coef, Resume, Segment, FRAC, ONE, PHASES};
+
+/// Why a move could not be planned.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
+pub enum MotionError {
+    /// The profile was infeasible or its inputs invalid.
+    Plan(PlanError),
+    /// The move would take longer than the tick counter allows (2³¹ ticks).
+    TooLong,
+    /// A joint segment would step an axis faster than the engine's maximum.
+    TooFast {
+        /// The axis.
+        axis: usize,
+    },
+    /// A target beyond the step counter's range (±2³⁰ steps).
+    OutOfRange,
+}
+
+impl From<PlanError> for MotionError {
+    fn from(e: PlanError) -> Self {
+        Self::Plan(e)
+    }
+}
+
+impl core::fmt::Display for MotionError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            Self::Plan(e) => write!(f, "{e}"),
+            Self::TooLong => f.write_str("move too long for the tick counter"),
+            Self::TooFast { axis } => {
+                write!(f, "axis {axis} would step faster than the engine's maximum")
+            }
+            Self::OutOfRange => f.write_str("target beyond the step counter's range"),
+        }
+    }
+}
+
+/// Tick rate and driver timing the planner plans for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct EngineConfig {
+    /// Real-time interrupt rate, Hz.
+    pub tick_hz: u32,
+    /// Driver pulse and direction-setup times.
+    pub timing: StepTiming,
+}
+
+impl EngineConfig {
+    /// The engine's maximum step rate per axis, steps per tick, in fixed point:
+    /// one step per `2 · pulse_ticks` ticks (pulse high, then as long low).
+    pub fn max_increment(&self) -> i64 {
+        ONE / (2 * i64::from(self.timing.pulse_ticks.max(1)))
+    }
+
+    /// The same maximum in steps per second.
+    pub fn max_step_rate(&self) -> f64 {
+        f64::from(self.tick_hz) / (2.0 * f64::from(self.timing.pulse_ticks.max(1)))
+    }
+}
+
+/// A coordinated linear move in the planner's terms.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LinearMove {
+    /// Command index.
+    pub index: u32,
+    /// Exact target step per axis.
+    pub target: [i32; AXES],
+    /// Resume data: speeds (mm/s, mm/s²) and each axis' path length per step.
+    pub limits: Resume,
+    /// Entry speed along the path, mm/s.
+    pub v_entry: f32,
+}
+
+const STEP_LIMIT: i64 = 1 << 30;
+
+fn ticks_of(t: f64, hz: u32) -> Result<u32, MotionError> {
+    let n = (t * f64::from(hz)).ceil();
+    if n.is_finite() && (0.0..2_147_483_648.0).contains(&n) {
+        Ok(n as u32)
+    } else {
+        Err(MotionError::TooLong)
+    }
+}
+
+/// Exact distance the forward differences travel in `n` ticks (without the remainder).
+fn travelled(c: &Coef, n: u32) -> i128 {
+    let n = i128::from(n);
+    i128::from(c.v) * n
+        + i128::from(c.a) * (n * (n - 1) / 2)
+        + i128::from(c.j) * (n * (n - 1) * (n - 2) / 6)
+}
+
+/// Sets `c.v` and `c.rem` so that `n` ticks travel exactly `distance`.
+fn make_exact(c: &mut Coef, n: u32, distance: i128) -> Result<(), MotionError> {
+    let r = distance - travelled(c, n);
+    let q = r.div_euclid(i128::from(n));
+    let rem = r.rem_euclid(i128::from(n));
+    c.v = i64::try_from(i128::from(c.v) + q).map_err(|_| MotionError::OutOfRange)?;
+    c.rem = u32::try_from(rem).map_err(|_| MotionError::OutOfRange)?;
+    Ok(())
+}
+
+/// Largest |increment| a phase produces (its ends, and the turning point of a cubic's).
+fn peak_increment(c: &Coef, n: u32) -> i64 {
+    let at = |k: f64| {
+        let (v, a, j) = (c.v as f64, c.a as f64, c.j as f64);
+        (v + a * k + j * k * (k - 1.0) / 2.0).abs() + if c.rem > 0 { 1.0 } else { 0.0 }
+    };
+    let last = f64::from(n.saturating_sub(1));
+    let mut peak = at(0.0).max(at(last));
+    if c.j != 0 {
+        let k = 0.5 - c.a as f64 / c.j as f64;
+        if k > 0.0 && k < last {
+            peak = peak.max(at(k));
+        }
+    }
+    peak as i64
+}
+
+/// Plans a linear move from the exact fixed-point position `start` (2⁻³² steps).
+pub fn plan_linear(
+    cfg: &EngineConfig,
+    start: [i64; AXES],
+    mv: &LinearMove,
+) -> Result<Segment, MotionError> {
+    let hz = f64::from(cfg.tick_hz);
+    let mut delta = [0i128; AXES];
+    let mut dist2 = 0.0f64;
+    for k in 0..AXES {
+        if i64::from(mv.target[k]).abs() > STEP_LIMIT {
+            return Err(MotionError::OutOfRange);
+        }
+        delta[k] = (i128::from(mv.target[k]) << FRAC) - i128::from(start[k]);
+        let d = delta[k] as f64 / ONE as f64 * f64::from(mv.limits.path_per_step[k]);
+        dist2 += d * d;
+    }
+    let dist = dist2.sqrt();
+    let mut seg = Segment {
+        index: mv.index,
+        ticks: [0; PHASES],
+        coef: [[Coef::default(); AXES]; PHASES],
+        target: mv.target,
+        resume: mv.limits,
+        microstep: None,
+    };
+    if delta.iter().all(|&d| d == 0) {
+        return Ok(seg);
+    }
+    // Axis steps per path unit; a move with no path length (all path_per_step zero on the
+    // moving axes) is planned as if one step were one unit.
+    let rho: [f64; AXES] = core::array::from_fn(|k| {
+        let steps = delta[k] as f64 / ONE as f64;
+        if dist > 0.0 {
+            steps / dist
+        } else {
+            steps
+        }
+    });
+    let dist = if dist > 0.0 { dist } else { 1.0 };
+    let fastest = rho.iter().fold(0.0f64, |m, r| m.max(r.abs()));
+    // Cap the path speed so no axis exceeds the engine's rate (a millionth of margin).
+    let v_cap = cfg.max_step_rate() / fastest * (1.0 - 1e-6);
+    let vmax = f64::from(mv.limits.v_max).min(v_cap);
+    let ve = f64::from(mv.v_entry).min(vmax);
+    let vx = f64::from(mv.limits.v_exit).min(vmax);
+    let accel = f64::from(mv.limits.accel);
+    // An exit speed the distance cannot reach (from this entry speed) is moved to the nearest
+    // one it can; the host's lookahead normally never asks for one.
+    let reach = 2.0 * accel * dist;
+    let vx = if vx * vx > ve * ve + reach {
+        (ve * ve + reach).sqrt()
+    } else if ve * ve > vx * vx + reach {
+        (ve * ve - reach).sqrt()
+    } else {
+        vx
+    };
+    let trap = Trapezoid::new(dist, ve, vx, vmax, accel)?;
+    let times = trap.phase_times();
+    let vp = trap.peak_velocity();
+    let speeds = [(ve, vp), (vp, vp), (vp, trap.exit_velocity())];
+    let mut bound = [0.0f64; PHASES];
+    let mut t_acc = 0.0;
+    for (i, t) in times.iter().enumerate() {
+        t_acc += t;
+        bound[i] = trap.at(t_acc).q / dist;
+    }
+    for (i, t) in times.iter().enumerate() {
+        seg.ticks[i] = ticks_of(*t, cfg.tick_hz)?;
+    }
+    if seg.ticks.iter().all(|&t| t == 0) {
+        seg.ticks[1] = 1;
+    }
+    let last = (0..PHASES).rev().find(|&i| seg.ticks[i] > 0).unwrap_or(1);
+    for k in 0..AXES {
+        let mut done: i128 = 0;
+        for i in 0..PHASES {
+            let n = seg.ticks[i];
+            if n == 0 {
+                continue;
+            }
+            let end = if i == last {
+                delta[k]
+            } else {
+                (delta[k] as f64 * bound[i]) as i128
+            };
+            let to_fixed = |v: f64| v * rho[k] / hz * ONE as f64;
+            let (u0, u1) = (to_fixed(speeds[i].0), to_fixed(speeds[i].1));
+            let acc = (u1 - u0) / f64::from(n);
+            let c = &mut seg.coef[i][k];
+            c.a = acc as i64;
+            c.v = (u0 + acc / 2.0) as i64;
+            make_exact(c, n, end - done)?;
+            done = end;
+        }
+    }
+    check_speed(cfg, &mut seg)?;
+    Ok(seg)
+}
+
+/// Verifies no axis exceeds the engine's step rate; lengthening cannot be done after the fact,
+/// so a violation (possible only through rounding at extreme inputs) is an error.
+fn check_speed(cfg: &EngineConfig, seg: &mut Segment) -> Result<(), MotionError> {
+    let max = cfg.max_increment();
+    for i in 0..PHASES {
+        for k in 0..AXES {
+            if seg.ticks[i] > 0 && peak_increment(&seg.coef[i][k], seg.ticks[i]) > max {
+                return Err(MotionError::TooFast { axis: k });
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Plans a joint-space cubic per axis from `start` (position, 2⁻³² steps) and `start_velocity`
+/// (2⁻³² steps per tick) to `target` steps with `end_velocity` steps/s, over `duration_s`.
+pub fn plan_cubic(
+    cfg: &EngineConfig,
+    index: u32,
+    start: [i64; AXES],
+    start_velocity: [i64; AXES],
+    target: [i32; AXES],
+    end_velocity: [f32; AXES],
+    duration_s: f32,
+) -> Result<Segment, MotionError> {
+    let n = ticks_of(f64::from(duration_s), cfg.tick_hz)?;
+    if n == 0 || duration_s.is_nan() || duration_s <= 0.0 {
+        return Err(PlanError::NotPositive {
+            what: "duration",
+            value: f64::from(duration_s),
+        }
+        .into());
+    }
+    let mut seg = Segment {
+        index,
+        ticks: [0, n, 0],
+        coef: [[Coef::default(); AXES]; PHASES],
+        target,
+        resume: Resume::default(),
+        microstep: None,
+    };
+    let h = f64::from(n);
+    for k in 0..AXES {
+        if i64::from(target[k]).abs() > STEP_LIMIT || !end_velocity[k].is_finite() {
+            return Err(MotionError::OutOfRange);
+        }
+        let d = (i128::from(target[k]) << FRAC) - i128::from(start[k]);
+        let df = d as f64;
+        let v0 = start_velocity[k] as f64;
+        let v1 = f64::from(end_velocity[k]) / f64::from(cfg.tick_hz) * ONE as f64;
+        // X(τ) = v0 τ + c2 τ² + c3 τ³ on τ ∈ [0, h] ticks (a paw-plan cubic in tick units).
+        let c2 = (3.0 * df / h - 2.0 * v0 - v1) / h;
+        let c3 = (v0 + v1 - 2.0 * df / h) / (h * h);
+        let c = &mut seg.coef[1][k];
+        c.v = (v0 + c2 + c3) as i64;
+        c.a = (2.0 * c2 + 6.0 * c3) as i64;
+        c.j = (6.0 * c3) as i64;
+        make_exact(c, n, d)?;
+    }
+    check_speed(cfg, &mut seg)?;
+    Ok(seg)
+}

@@ -1,0 +1,118 @@
+//! What the planner hands the interrupt: pre-computed fixed-point forward differences.
+
+use paw_hal::AXES;
+
+/// Fractional bits of positions and velocities: positions are in 2⁻³² steps.
+pub const FRAC: u32 = 32;
+/// One step in fixed point.
+pub const ONE: i64 = 1 << FRAC;
+/// Half a step in fixed point: the threshold at which a step is emitted.
+pub const HALF: i64 = 1 << (FRAC - 1);
+/// Phases per segment (accelerate, cruise, decelerate).
+pub const PHASES: usize = 3;
+
+/// Forward-difference coefficients of one axis in one phase.
+///
+/// Each tick: `x += v; v += a; a += j; err += rem; if err ≥ ticks { x += 1; err −= ticks }`.
+/// Over `ticks` ticks the axis moves exactly
+/// `v·N + a·N(N−1)/2 + j·N(N−1)(N−2)/6 + rem` (fixed point), which the planner makes equal to
+/// the wanted distance.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Coef {
+    /// First increment (2⁻³² steps per tick).
+    pub v: i64,
+    /// First change of the increment.
+    pub a: i64,
+    /// Change of `a` per tick (cubic segments only).
+    pub j: i64,
+    /// Remainder spread over the phase, `0 ≤ rem < ticks`.
+    pub rem: u32,
+}
+
+/// One move (or one piece of a held/resumed move), ready for the interrupt.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Segment {
+    /// Index of the command this segment executes (for the step trace and events).
+    pub index: u32,
+    /// Ticks of each phase, shared by all axes (a zero-length phase is skipped).
+    pub ticks: [u32; PHASES],
+    /// Coefficients per phase per axis.
+    pub coef: [[Coef; AXES]; PHASES],
+    /// The exact step every axis ends on.
+    pub target: [i32; AXES],
+    /// How to finish this move after a feed hold (the planner's inputs, not used by the tick).
+    pub resume: Resume,
+    /// A microstep change applied when the segment starts (in queue order).
+    pub microstep: Option<MicrostepChange>,
+}
+
+/// A change of one axis' microstep divisor, executed in queue order.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct MicrostepChange {
+    /// The axis.
+    pub axis: u8,
+    /// log2(new divisor) − log2(old divisor): the step counter is shifted by this.
+    pub shift: i8,
+    /// MS1..MS3 levels for the new divisor.
+    pub levels: u8,
+}
+
+impl Segment {
+    /// A segment that moves nothing (a marker, e.g. for a microstep change).
+    pub fn marker(index: u32, at: [i32; AXES]) -> Self {
+        Self {
+            index,
+            ticks: [0; PHASES],
+            coef: [[Coef::default(); AXES]; PHASES],
+            target: at,
+            resume: Resume::default(),
+            microstep: None,
+        }
+    }
+}
+
+/// What the main loop needs to re-plan the rest of a move after a feed hold.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Resume {
+    /// Path speed limit, path units (mm) per second.
+    pub v_max: f32,
+    /// Path acceleration.
+    pub accel: f32,
+    /// Exit speed the lookahead promised the next move.
+    pub v_exit: f32,
+    /// Path length contributed per step of each axis (mm per step; 0 for E unless the move is
+    /// E-only), so `D = √Σ(Δsteps·path_per_step)²`.
+    pub path_per_step: [f32; AXES],
+}
+
+impl Segment {
+    /// Total ticks.
+    pub fn duration_ticks(&self) -> u64 {
+        self.ticks.iter().map(|&t| u64::from(t)).sum()
+    }
+}
+
+/// Where the interrupt gets its next segment: a heapless spsc consumer on the MCU, a plain
+/// queue in single-threaded hosts.
+pub trait SegmentSource {
+    /// The next segment, if one is ready.
+    fn next_segment(&mut self) -> Option<Segment>;
+}
+
+impl<const N: usize> SegmentSource for heapless::spsc::Consumer<'_, Segment, N> {
+    fn next_segment(&mut self) -> Option<Segment> {
+        self.dequeue()
+    }
+}
+
+impl<const N: usize> SegmentSource for heapless::spsc::Queue<Segment, N> {
+    fn next_segment(&mut self) -> Option<Segment> {
+        self.dequeue()
+    }
+}
+
+impl<const N: usize> SegmentSource for heapless::Deque<Segment, N> {
+    fn next_segment(&mut self) -> Option<Segment> {
+        self.pop_front()
+    }
+}
