@@ -1,0 +1,85 @@
+//! Axis settings and exact unit ↔ step conversion.
+
+use paw_plan::Microstep;
+use paw_proto::msg::{AxisConfig, Micrometres};
+
+/// One axis as the device knows it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AxisSettings {
+    /// Full steps per mm × 1000.
+    pub steps_per_mm_milli: u32,
+    /// Microstep divisor.
+    pub microstep: Microstep,
+    /// Direction inverted.
+    pub invert: bool,
+    /// Max feed, mm/min.
+    pub max_feed: u32,
+    /// Max acceleration, mm/s².
+    pub max_accel: u32,
+    /// Soft limits in µm.
+    pub soft_limits: Option<(Micrometres, Micrometres)>,
+}
+
+impl Default for AxisSettings {
+    /// 80 full steps/mm at 1/16 microstepping — a common belt axis — 6000 mm/min, 1000 mm/s².
+    fn default() -> Self {
+        Self {
+            steps_per_mm_milli: 5_000,
+            microstep: Microstep::new(16).unwrap_or(Microstep::FULL),
+            invert: false,
+            max_feed: 6_000,
+            max_accel: 1_000,
+            soft_limits: None,
+        }
+    }
+}
+
+impl AxisSettings {
+    /// Validates a configuration message; `None` when a field is out of range.
+    pub fn from_config(c: &AxisConfig) -> Option<Self> {
+        let microstep = Microstep::new(u32::from(c.microstep)).ok()?;
+        if c.steps_per_mm_milli == 0 || c.max_feed == 0 || c.max_accel == 0 {
+            return None;
+        }
+        if let Some((lo, hi)) = c.soft_limits {
+            if lo >= hi {
+                return None;
+            }
+        }
+        Some(Self {
+            steps_per_mm_milli: c.steps_per_mm_milli,
+            microstep,
+            invert: c.invert,
+            max_feed: c.max_feed,
+            max_accel: c.max_accel,
+            soft_limits: c.soft_limits,
+        })
+    }
+
+    /// Microsteps per metre... per 10⁹ µm: steps = µm · spm_milli · microstep / 10⁶ (exact
+    /// integer product, rounded to the nearest step).
+    fn numerator(&self) -> i128 {
+        i128::from(self.steps_per_mm_milli) * i128::from(self.microstep.divisor())
+    }
+
+    /// The step nearest to `um`, if it fits the step counter (±2³⁰).
+    pub fn to_steps(&self, um: Micrometres) -> Option<i32> {
+        let p = i128::from(um) * self.numerator();
+        let d = 1_000_000i128;
+        let s = (p + p.signum() * d / 2) / d;
+        i32::try_from(s).ok().filter(|s| s.unsigned_abs() <= 1 << 30)
+    }
+
+    /// The position in µm of step `s` (rounded).
+    pub fn to_um(&self, s: i32) -> Micrometres {
+        let n = self.numerator().max(1);
+        let p = i128::from(s) * 1_000_000;
+        let um = (p + p.signum() * n / 2) / n;
+        i32::try_from(um).unwrap_or(if um > 0 { i32::MAX } else { i32::MIN })
+    }
+
+    /// Millimetres per microstep.
+    pub fn mm_per_step(&self) -> f32 {
+        1000.0 / (self.steps_per_mm_milli as f32 * self.microstep.divisor() as f32)
+    }
+}

@@ -1,0 +1,380 @@
+//! The device core.
+
+use heapless::{spsc::Queue, Deque};
+#[allow(unused_imports)] // float methods come from here on targets whose core lacks them
+use num_traits::Float;
+use paw_hal::{StepOutputs, StepTiming, AXES};
+use paw_motion::{plan_cubic, plan_linear, Coef, Engine, EngineConfig, EngineState, LinearMove, MicrostepChange, Resume, Segment, ONE};
+use paw_proto::frame::MAX_FRAME;
+use paw_proto::msg::{Command, DeviceInfo, ErrorCode, Event, JointSegment, LinearMove as WireMove, MachineState, Reply, Status};
+use paw_proto::{check_handshake, Link, LinkConfig, PROTOCOL_VERSION, SCHEMA_FINGERPRINT};
+
+use crate::axes::AxisSettings;
+
+/// Move-queue capacity (segments). The spsc queue holds one fewer than its size.
+pub const QUEUE: usize = 16;
+
+/// What a board tells the device about itself.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct DeviceConfig {
+    /// Real-time interrupt rate, Hz.
+    pub tick_hz: u32,
+    /// Driver timing.
+    pub timing: StepTiming,
+    /// Firmware version.
+    pub firmware: (u8, u8, u8),
+}
+
+/// The board application: owns the link, the axis settings, the planner state, the move queue
+/// and the step engine.
+///
+/// The main loop calls [`Device::receive`], [`Device::service`] and [`Device::poll_transmit`];
+/// the real-time interrupt calls [`Device::tick`].
+pub struct Device {
+    cfg: DeviceConfig,
+    link: Link<Reply, Command, 8, 8>,
+    axes: [AxisSettings; AXES],
+    engine: Engine,
+    queue: Queue<Segment, QUEUE>,
+    /// Exact position after the last queued segment (2⁻³² steps): where the next one starts.
+    planned: [i64; AXES],
+    /// Axis velocity at the end of the last queued segment (2⁻³² steps per tick).
+    planned_velocity: [i64; AXES],
+    /// G92 offset: machine µm = logical µm + offset.
+    offset: [i64; AXES],
+    next_command: u32,
+    outbox: Deque<Reply, 16>,
+    held: Option<Segment>,
+    handshake_ok: bool,
+}
+
+impl core::fmt::Debug for Device {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_struct("Device").field("engine", &self.engine).field("next_command", &self.next_command).finish()
+    }
+}
+
+impl Device {
+    /// A device with default axis settings, idle at step 0.
+    pub fn new(cfg: DeviceConfig) -> Self {
+        Self {
+            cfg,
+            link: Link::new(LinkConfig::default()),
+            axes: [AxisSettings::default(); AXES],
+            engine: Engine::new(cfg.timing),
+            queue: Queue::new(),
+            planned: [0; AXES],
+            planned_velocity: [0; AXES],
+            offset: [0; AXES],
+            next_command: 0,
+            outbox: Deque::new(),
+            held: None,
+            handshake_ok: false,
+        }
+    }
+
+    fn engine_cfg(&self) -> EngineConfig {
+        EngineConfig { tick_hz: self.cfg.tick_hz, timing: self.cfg.timing }
+    }
+
+    /// The interrupt's work: one engine tick.
+    pub fn tick<O: StepOutputs>(&mut self, out: &mut O) {
+        self.engine.tick(out, &mut self.queue);
+    }
+
+    /// Feeds received bytes and executes every command they complete.
+    pub fn receive<O: StepOutputs>(&mut self, bytes: &[u8], now_ms: u64, out: &mut O) {
+        self.link.handle_bytes(bytes, now_ms);
+        while let Some(cmd) = self.link.recv() {
+            let index = self.next_command;
+            self.next_command = self.next_command.wrapping_add(1);
+            let reply = match self.execute(index, cmd, out) {
+                Ok(Some(r)) => r,
+                Ok(None) => Reply::Accepted { command: index, free_slots: self.free_slots() },
+                Err(code) => Reply::Error { command: index, code },
+            };
+            self.reply(reply);
+        }
+    }
+
+    /// Main-loop housekeeping: reports finished moves, pushes queued replies into the link.
+    pub fn service(&mut self) {
+        if let Some(index) = self.engine.take_finished() {
+            self.reply(Reply::Event(Event::MoveFinished { command: index }));
+        }
+        while self.link.can_send() {
+            match self.outbox.pop_front() {
+                Some(r) => {
+                    let _ = self.link.send(r);
+                }
+                None => break,
+            }
+        }
+    }
+
+    /// The next frame to write to the host.
+    pub fn poll_transmit(&mut self, now_ms: u64, buf: &mut [u8; MAX_FRAME]) -> Option<usize> {
+        self.service();
+        self.link.poll_transmit(now_ms, buf)
+    }
+
+    fn reply(&mut self, r: Reply) {
+        if self.outbox.push_back(r).is_err() {
+            // The outbox only fills if the host stops reading; the oldest event is the one to
+            // lose last, so make room by sending now if the link allows.
+            let _ = self.link.send_urgent(r);
+        }
+        self.service();
+    }
+
+    /// Free move-queue slots.
+    pub fn free_slots(&self) -> u16 {
+        (self.queue.capacity() - self.queue.len()) as u16
+    }
+
+    /// The status report.
+    pub fn status(&self) -> Status {
+        let steps = self.engine.steps();
+        let position = core::array::from_fn(|k| {
+            let um = i64::from(self.axes[k].to_um(steps[k])) - self.offset[k];
+            um.clamp(i64::from(i32::MIN), i64::from(i32::MAX)) as i32
+        });
+        let state = match self.engine.state() {
+            EngineState::Idle if self.queue.is_empty() => MachineState::Idle,
+            EngineState::Idle | EngineState::Running => MachineState::Running,
+            EngineState::Holding | EngineState::Held => MachineState::Hold,
+            EngineState::EStop => MachineState::EStop,
+        };
+        Status {
+            steps,
+            position,
+            state,
+            queue_depth: self.queue.len() as u16,
+            trace_checksum: self.engine.trace_checksum(),
+        }
+    }
+
+    /// The hello reply.
+    pub fn info(&self) -> DeviceInfo {
+        DeviceInfo {
+            firmware: self.cfg.firmware,
+            protocol: PROTOCOL_VERSION,
+            schema: SCHEMA_FINGERPRINT,
+            tick_hz: self.cfg.tick_hz,
+            axes: AXES as u8,
+            queue_capacity: self.queue.capacity() as u16,
+        }
+    }
+
+    /// Whether the engine and the queue are both idle.
+    pub fn is_idle(&self) -> bool {
+        self.queue.is_empty() && matches!(self.engine.state(), EngineState::Idle | EngineState::EStop | EngineState::Held)
+    }
+
+    /// The link's counters.
+    pub fn link_stats(&self) -> paw_proto::LinkStats {
+        self.link.stats()
+    }
+
+    fn execute<O: StepOutputs>(&mut self, index: u32, cmd: Command, out: &mut O) -> Result<Option<Reply>, ErrorCode> {
+        match cmd {
+            Command::Hello { protocol, schema } => {
+                check_handshake(protocol, schema).map_err(|_| ErrorCode::VersionMismatch)?;
+                self.handshake_ok = true;
+                self.engine.clear_estop(out);
+                Ok(Some(Reply::Hello(self.info())))
+            }
+            Command::QueryStatus => Ok(Some(Reply::Status(self.status()))),
+            Command::EmergencyStop => {
+                self.engine.estop(out);
+                while self.queue.dequeue().is_some() {}
+                self.held = None;
+                self.planned = self.engine.position();
+                self.planned_velocity = [0; AXES];
+                Ok(None)
+            }
+            Command::FeedHold => {
+                self.hold();
+                Ok(None)
+            }
+            Command::Resume => {
+                self.resume();
+                Ok(None)
+            }
+            _ if self.engine.state() == EngineState::EStop => Err(ErrorCode::EStopActive),
+            Command::ConfigureAxis(c) => self.configure(index, &c).map(|()| None),
+            Command::Move(m) => self.linear(index, &m).map(|()| None),
+            Command::Segment(s) => self.joint(index, &s).map(|()| None),
+            Command::Dwell { ms } => {
+                let ticks = u64::from(ms) * u64::from(self.cfg.tick_hz) / 1000;
+                let mut seg = Segment::marker(index, self.planned_steps());
+                seg.ticks[1] = u32::try_from(ticks).map_err(|_| ErrorCode::OutOfRange)?;
+                self.enqueue(seg).map(|()| None)
+            }
+            Command::SetPosition { position } => {
+                // In queue order: the offset applies to the moves planned after it.
+                let at = self.planned_steps();
+                for k in 0..AXES {
+                    self.offset[k] = i64::from(self.axes[k].to_um(at[k])) - i64::from(position[k]);
+                }
+                Ok(None)
+            }
+            _ => Err(ErrorCode::OutOfRange),
+        }
+    }
+
+    fn planned_steps(&self) -> [i32; AXES] {
+        core::array::from_fn(|k| ((self.planned[k] + ONE / 2) >> 32) as i32)
+    }
+
+    fn enqueue(&mut self, seg: Segment) -> Result<(), ErrorCode> {
+        self.queue.enqueue(seg).map_err(|_| ErrorCode::QueueFull)?;
+        self.planned = core::array::from_fn(|k| i64::from(seg.target[k]) << 32);
+        Ok(())
+    }
+
+    fn configure(&mut self, index: u32, c: &paw_proto::msg::AxisConfig) -> Result<(), ErrorCode> {
+        let k = usize::from(c.axis.0);
+        if k >= AXES {
+            return Err(ErrorCode::NoSuchAxis);
+        }
+        if paw_plan::Microstep::new(u32::from(c.microstep)).is_err() {
+            return Err(ErrorCode::InvalidMicrostep);
+        }
+        let new = AxisSettings::from_config(c).ok_or(ErrorCode::OutOfRange)?;
+        let old = self.axes[k];
+        if new.microstep != old.microstep {
+            if self.queue.is_full() {
+                return Err(ErrorCode::QueueFull);
+            }
+            let shift = new.microstep.log2() as i8 - old.microstep.log2() as i8;
+            let mut at = self.planned_steps();
+            let mut seg = Segment::marker(index, at);
+            seg.microstep = Some(MicrostepChange { axis: k as u8, shift, levels: new.microstep.log2() as u8 });
+            // The marker's own target is the rescaled position, so planning continues from it.
+            at[k] = if shift >= 0 { at[k] << shift } else { (at[k] + ((1 << -shift) >> 1)) >> -shift };
+            seg.target = at;
+            self.enqueue(seg)?;
+        }
+        self.axes[k] = new;
+        Ok(())
+    }
+
+    fn targets(&self, um: &[i32; AXES]) -> Result<[i32; AXES], ErrorCode> {
+        let mut steps = [0; AXES];
+        for k in 0..AXES {
+            let machine = i64::from(um[k]) + self.offset[k];
+            let machine = i32::try_from(machine).map_err(|_| ErrorCode::OutOfRange)?;
+            if let Some((lo, hi)) = self.axes[k].soft_limits {
+                if machine < lo || machine > hi {
+                    return Err(ErrorCode::SoftLimit);
+                }
+            }
+            steps[k] = self.axes[k].to_steps(machine).ok_or(ErrorCode::OutOfRange)?;
+        }
+        Ok(steps)
+    }
+
+    fn path_per_step(&self, target: &[i32; AXES]) -> [f32; AXES] {
+        let start = self.planned_steps();
+        let xyz_moves = (0..3).any(|k| target[k] != start[k]);
+        core::array::from_fn(|k| if k < 3 || !xyz_moves { self.axes[k].mm_per_step() } else { 0.0 })
+    }
+
+    fn linear(&mut self, index: u32, m: &WireMove) -> Result<(), ErrorCode> {
+        if m.feed == 0 {
+            return Err(ErrorCode::OutOfRange);
+        }
+        let target = self.targets(&m.target)?;
+        let pps = self.path_per_step(&target);
+        let start = self.planned_steps();
+        // The slowest limit of the axes that move.
+        let moving = (0..AXES).filter(|&k| target[k] != start[k]);
+        let (mut max_feed, mut max_accel) = (u32::MAX, u32::MAX);
+        for k in moving {
+            max_feed = max_feed.min(self.axes[k].max_feed);
+            max_accel = max_accel.min(self.axes[k].max_accel);
+        }
+        let feed = m.feed.min(max_feed) as f32 / 60.0;
+        let mut accel = max_accel.min(1_000_000) as f32;
+        let dist = {
+            let d2: f32 = (0..AXES).map(|k| ((target[k] - start[k]) as f32 * pps[k]).powi(2)).sum();
+            d2.sqrt()
+        };
+        if m.ramp > 0 && dist > 0.0 {
+            // The seed's ramp: blends of p·tf at cruise V, a = V²(1 − p)/(p D), within the limit.
+            let p = (f32::from(m.ramp) / 255.0).min(0.5);
+            accel = accel.min(feed * feed * (1.0 - p) / (p * dist));
+        }
+        let frac = |x: u8| feed * f32::from(x) / 255.0;
+        let limits = Resume { v_max: feed, accel, v_exit: frac(m.exit), path_per_step: pps };
+        let mv = LinearMove { index, target, limits, v_entry: frac(m.entry) };
+        if self.queue.is_full() {
+            return Err(ErrorCode::QueueFull);
+        }
+        let seg = plan_linear(&self.engine_cfg(), self.planned, &mv).map_err(|_| ErrorCode::OutOfRange)?;
+        self.enqueue(seg)?;
+        self.planned_velocity = [0; AXES];
+        Ok(())
+    }
+
+    fn joint(&mut self, index: u32, s: &JointSegment) -> Result<(), ErrorCode> {
+        if s.duration_us == 0 {
+            return Err(ErrorCode::OutOfRange);
+        }
+        let target = self.targets(&s.end)?;
+        let v_end: [f32; AXES] = core::array::from_fn(|k| s.end_velocity[k] as f32 / 1000.0 / self.axes[k].mm_per_step());
+        if self.queue.is_full() {
+            return Err(ErrorCode::QueueFull);
+        }
+        let cfg = self.engine_cfg();
+        let seg = plan_cubic(&cfg, index, self.planned, self.planned_velocity, target, v_end, s.duration_us as f32 / 1e6)
+            .map_err(|_| ErrorCode::OutOfRange)?;
+        self.enqueue(seg)?;
+        self.planned_velocity = core::array::from_fn(|k| (v_end[k] / cfg.tick_hz as f32 * ONE as f32) as i64);
+        Ok(())
+    }
+
+    fn hold(&mut self) {
+        if matches!(self.engine.state(), EngineState::Holding | EngineState::Held | EngineState::EStop) {
+            return;
+        }
+        let v = self.engine.velocity();
+        let decel = self.engine.current().map(|cur| {
+            let hz = self.cfg.tick_hz as f32;
+            let pps = cur.resume.path_per_step;
+            let speed2: f32 = (0..AXES).map(|k| (v[k] as f32 / ONE as f32 * hz * pps[k]).powi(2)).sum();
+            let accel = if cur.resume.accel > 0.0 { cur.resume.accel } else { 1000.0 };
+            let n = ((speed2.sqrt() / accel * hz).ceil() as u32).max(1);
+            let mut seg = Segment::marker(cur.index, cur.target);
+            seg.ticks = [0, n, 0];
+            for (c, &vk) in seg.coef[1].iter_mut().zip(&v) {
+                *c = Coef { v: vk, a: -vk / i64::from(n), j: 0, rem: 0 };
+            }
+            seg.resume = cur.resume;
+            seg
+        });
+        self.held = self.engine.begin_hold(decel);
+    }
+
+    fn resume(&mut self) {
+        if self.engine.state() != EngineState::Held {
+            return;
+        }
+        let rest = self.held.take().and_then(|seg| {
+            let mut limits = seg.resume;
+            if limits.accel <= 0.0 || limits.v_max <= 0.0 {
+                // A joint segment or dwell: finish its position as a plain linear move.
+                limits = Resume {
+                    v_max: self.axes[0].max_feed as f32 / 60.0,
+                    accel: self.axes[0].max_accel as f32,
+                    v_exit: 0.0,
+                    path_per_step: core::array::from_fn(|k| self.axes[k].mm_per_step()),
+                };
+            }
+            let mv = LinearMove { index: seg.index, target: seg.target, limits, v_entry: 0.0 };
+            plan_linear(&self.engine_cfg(), self.engine.position(), &mv).ok()
+        });
+        self.engine.resume(rest);
+    }
+}
