@@ -3,9 +3,13 @@
 //! - [`plan`]: `paw plan` — build profiles from arguments or files, tabulate, plot.
 //! - [`table`]: sampled columns as CSV or JSON.
 //! - [`plot`]: q, q̇, q̈ against time as PNG or SVG (plotters).
+//! - [`sim`]: the simulated board; [`client`]: the host end of the link; [`serial`]: ports.
 
+pub mod client;
 pub mod plan;
 pub mod plot;
+pub mod serial;
+pub mod sim;
 pub mod table;
 
 /// A mistake in what the user asked for: the CLI prints it and exits with status 2.

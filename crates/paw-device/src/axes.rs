@@ -24,7 +24,7 @@ impl Default for AxisSettings {
     /// 80 full steps/mm at 1/16 microstepping — a common belt axis — 6000 mm/min, 1000 mm/s².
     fn default() -> Self {
         Self {
-            steps_per_mm_milli: 5_000,
+            steps_per_mm_milli: 80_000,
             microstep: Microstep::new(16).unwrap_or(Microstep::FULL),
             invert: false,
             max_feed: 6_000,
@@ -67,7 +67,9 @@ impl AxisSettings {
         let p = i128::from(um) * self.numerator();
         let d = 1_000_000i128;
         let s = (p + p.signum() * d / 2) / d;
-        i32::try_from(s).ok().filter(|s| s.unsigned_abs() <= 1 << 30)
+        i32::try_from(s)
+            .ok()
+            .filter(|s| s.unsigned_abs() <= 1 << 30)
     }
 
     /// The position in µm of step `s` (rounded).

@@ -4,15 +4,24 @@ use heapless::{spsc::Queue, Deque};
 #[allow(unused_imports)] // float methods come from here on targets whose core lacks them
 use num_traits::Float;
 use paw_hal::{StepOutputs, StepTiming, AXES};
-use paw_motion::{plan_cubic, plan_linear, Coef, Engine, EngineConfig, EngineState, LinearMove, MicrostepChange, Resume, Segment, ONE};
+use paw_motion::{
+    plan_cubic, plan_linear, Coef, Engine, EngineConfig, EngineState, LinearMove, MicrostepChange,
+    Resume, Segment, ONE,
+};
 use paw_proto::frame::MAX_FRAME;
-use paw_proto::msg::{Command, DeviceInfo, ErrorCode, Event, JointSegment, LinearMove as WireMove, MachineState, Reply, Status};
+use paw_proto::msg::{
+    Command, DeviceInfo, ErrorCode, Event, JointSegment, LinearMove as WireMove, MachineState,
+    Reply, Status,
+};
 use paw_proto::{check_handshake, Link, LinkConfig, PROTOCOL_VERSION, SCHEMA_FINGERPRINT};
 
 use crate::axes::AxisSettings;
 
 /// Move-queue capacity (segments). The spsc queue holds one fewer than its size.
 pub const QUEUE: usize = 16;
+
+/// Replies and events waiting for room in the link window.
+const OUTBOX: usize = 24;
 
 /// What a board tells the device about itself.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -43,14 +52,24 @@ pub struct Device {
     /// G92 offset: machine µm = logical µm + offset.
     offset: [i64; AXES],
     next_command: u32,
-    outbox: Deque<Reply, 16>,
+    outbox: Deque<Reply, OUTBOX>,
     held: Option<Segment>,
     handshake_ok: bool,
+    /// Indices of the queued segments not yet reported finished, in order.
+    in_queue: Deque<u32, { QUEUE + 2 }>,
+    /// Engine completions already reported.
+    reported: u32,
+    /// Segments queued so far: the move index of the step trace, which must not depend on how
+    /// many status queries the host interleaved.
+    queued: u32,
 }
 
 impl core::fmt::Debug for Device {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        f.debug_struct("Device").field("engine", &self.engine).field("next_command", &self.next_command).finish()
+        f.debug_struct("Device")
+            .field("engine", &self.engine)
+            .field("next_command", &self.next_command)
+            .finish()
     }
 }
 
@@ -70,11 +89,17 @@ impl Device {
             outbox: Deque::new(),
             held: None,
             handshake_ok: false,
+            in_queue: Deque::new(),
+            reported: 0,
+            queued: 0,
         }
     }
 
     fn engine_cfg(&self) -> EngineConfig {
-        EngineConfig { tick_hz: self.cfg.tick_hz, timing: self.cfg.timing }
+        EngineConfig {
+            tick_hz: self.cfg.tick_hz,
+            timing: self.cfg.timing,
+        }
     }
 
     /// The interrupt's work: one engine tick.
@@ -90,8 +115,14 @@ impl Device {
             self.next_command = self.next_command.wrapping_add(1);
             let reply = match self.execute(index, cmd, out) {
                 Ok(Some(r)) => r,
-                Ok(None) => Reply::Accepted { command: index, free_slots: self.free_slots() },
-                Err(code) => Reply::Error { command: index, code },
+                Ok(None) => Reply::Accepted {
+                    command: index,
+                    free_slots: self.free_slots(),
+                },
+                Err(code) => Reply::Error {
+                    command: index,
+                    code,
+                },
             };
             self.reply(reply);
         }
@@ -99,8 +130,15 @@ impl Device {
 
     /// Main-loop housekeeping: reports finished moves, pushes queued replies into the link.
     pub fn service(&mut self) {
-        if let Some(index) = self.engine.take_finished() {
-            self.reply(Reply::Event(Event::MoveFinished { command: index }));
+        // Events may fill the outbox only up to the room kept for replies: the host has at most
+        // a link window (8) of commands in flight, each owed exactly one reply.
+        while self.reported != self.engine.completed() && self.outbox.len() < OUTBOX - 8 {
+            self.reported = self.reported.wrapping_add(1);
+            if let Some(index) = self.in_queue.pop_front() {
+                let _ = self
+                    .outbox
+                    .push_back(Reply::Event(Event::MoveFinished { command: index }));
+            }
         }
         while self.link.can_send() {
             match self.outbox.pop_front() {
@@ -119,11 +157,9 @@ impl Device {
     }
 
     fn reply(&mut self, r: Reply) {
-        if self.outbox.push_back(r).is_err() {
-            // The outbox only fills if the host stops reading; the oldest event is the one to
-            // lose last, so make room by sending now if the link allows.
-            let _ = self.link.send_urgent(r);
-        }
+        // Each command gets one reply and the host keeps at most the link window in flight,
+        // so with the room `service` keeps free the outbox cannot overflow with replies.
+        let _ = self.outbox.push_back(r);
         self.service();
     }
 
@@ -168,7 +204,11 @@ impl Device {
 
     /// Whether the engine and the queue are both idle.
     pub fn is_idle(&self) -> bool {
-        self.queue.is_empty() && matches!(self.engine.state(), EngineState::Idle | EngineState::EStop | EngineState::Held)
+        self.queue.is_empty()
+            && matches!(
+                self.engine.state(),
+                EngineState::Idle | EngineState::EStop | EngineState::Held
+            )
     }
 
     /// The link's counters.
@@ -176,7 +216,12 @@ impl Device {
         self.link.stats()
     }
 
-    fn execute<O: StepOutputs>(&mut self, index: u32, cmd: Command, out: &mut O) -> Result<Option<Reply>, ErrorCode> {
+    fn execute<O: StepOutputs>(
+        &mut self,
+        index: u32,
+        cmd: Command,
+        out: &mut O,
+    ) -> Result<Option<Reply>, ErrorCode> {
         match cmd {
             Command::Hello { protocol, schema } => {
                 check_handshake(protocol, schema).map_err(|_| ErrorCode::VersionMismatch)?;
@@ -188,6 +233,8 @@ impl Device {
             Command::EmergencyStop => {
                 self.engine.estop(out);
                 while self.queue.dequeue().is_some() {}
+                self.in_queue.clear();
+                self.reported = self.engine.completed();
                 self.held = None;
                 self.planned = self.engine.position();
                 self.planned_velocity = [0; AXES];
@@ -207,9 +254,9 @@ impl Device {
             Command::Segment(s) => self.joint(index, &s).map(|()| None),
             Command::Dwell { ms } => {
                 let ticks = u64::from(ms) * u64::from(self.cfg.tick_hz) / 1000;
-                let mut seg = Segment::marker(index, self.planned_steps());
+                let mut seg = Segment::marker(self.queued, self.planned_steps());
                 seg.ticks[1] = u32::try_from(ticks).map_err(|_| ErrorCode::OutOfRange)?;
-                self.enqueue(seg).map(|()| None)
+                self.enqueue(index, seg).map(|()| None)
             }
             Command::SetPosition { position } => {
                 // In queue order: the offset applies to the moves planned after it.
@@ -227,8 +274,11 @@ impl Device {
         core::array::from_fn(|k| ((self.planned[k] + ONE / 2) >> 32) as i32)
     }
 
-    fn enqueue(&mut self, seg: Segment) -> Result<(), ErrorCode> {
+    /// Queues `seg` (whose `index` is the move ordinal) for command `command`.
+    fn enqueue(&mut self, command: u32, seg: Segment) -> Result<(), ErrorCode> {
         self.queue.enqueue(seg).map_err(|_| ErrorCode::QueueFull)?;
+        let _ = self.in_queue.push_back(command);
+        self.queued = self.queued.wrapping_add(1);
         self.planned = core::array::from_fn(|k| i64::from(seg.target[k]) << 32);
         Ok(())
     }
@@ -249,12 +299,20 @@ impl Device {
             }
             let shift = new.microstep.log2() as i8 - old.microstep.log2() as i8;
             let mut at = self.planned_steps();
-            let mut seg = Segment::marker(index, at);
-            seg.microstep = Some(MicrostepChange { axis: k as u8, shift, levels: new.microstep.log2() as u8 });
+            let mut seg = Segment::marker(self.queued, at);
+            seg.microstep = Some(MicrostepChange {
+                axis: k as u8,
+                shift,
+                levels: new.microstep.log2() as u8,
+            });
             // The marker's own target is the rescaled position, so planning continues from it.
-            at[k] = if shift >= 0 { at[k] << shift } else { (at[k] + ((1 << -shift) >> 1)) >> -shift };
+            at[k] = if shift >= 0 {
+                at[k] << shift
+            } else {
+                (at[k] + ((1 << -shift) >> 1)) >> -shift
+            };
             seg.target = at;
-            self.enqueue(seg)?;
+            self.enqueue(index, seg)?;
         }
         self.axes[k] = new;
         Ok(())
@@ -270,7 +328,9 @@ impl Device {
                     return Err(ErrorCode::SoftLimit);
                 }
             }
-            steps[k] = self.axes[k].to_steps(machine).ok_or(ErrorCode::OutOfRange)?;
+            steps[k] = self.axes[k]
+                .to_steps(machine)
+                .ok_or(ErrorCode::OutOfRange)?;
         }
         Ok(steps)
     }
@@ -278,7 +338,13 @@ impl Device {
     fn path_per_step(&self, target: &[i32; AXES]) -> [f32; AXES] {
         let start = self.planned_steps();
         let xyz_moves = (0..3).any(|k| target[k] != start[k]);
-        core::array::from_fn(|k| if k < 3 || !xyz_moves { self.axes[k].mm_per_step() } else { 0.0 })
+        core::array::from_fn(|k| {
+            if k < 3 || !xyz_moves {
+                self.axes[k].mm_per_step()
+            } else {
+                0.0
+            }
+        })
     }
 
     fn linear(&mut self, index: u32, m: &WireMove) -> Result<(), ErrorCode> {
@@ -298,7 +364,9 @@ impl Device {
         let feed = m.feed.min(max_feed) as f32 / 60.0;
         let mut accel = max_accel.min(1_000_000) as f32;
         let dist = {
-            let d2: f32 = (0..AXES).map(|k| ((target[k] - start[k]) as f32 * pps[k]).powi(2)).sum();
+            let d2: f32 = (0..AXES)
+                .map(|k| ((target[k] - start[k]) as f32 * pps[k]).powi(2))
+                .sum();
             d2.sqrt()
         };
         if m.ramp > 0 && dist > 0.0 {
@@ -307,13 +375,24 @@ impl Device {
             accel = accel.min(feed * feed * (1.0 - p) / (p * dist));
         }
         let frac = |x: u8| feed * f32::from(x) / 255.0;
-        let limits = Resume { v_max: feed, accel, v_exit: frac(m.exit), path_per_step: pps };
-        let mv = LinearMove { index, target, limits, v_entry: frac(m.entry) };
+        let limits = Resume {
+            v_max: feed,
+            accel,
+            v_exit: frac(m.exit),
+            path_per_step: pps,
+        };
+        let mv = LinearMove {
+            index: self.queued,
+            target,
+            limits,
+            v_entry: frac(m.entry),
+        };
         if self.queue.is_full() {
             return Err(ErrorCode::QueueFull);
         }
-        let seg = plan_linear(&self.engine_cfg(), self.planned, &mv).map_err(|_| ErrorCode::OutOfRange)?;
-        self.enqueue(seg)?;
+        let seg = plan_linear(&self.engine_cfg(), self.planned, &mv)
+            .map_err(|_| ErrorCode::OutOfRange)?;
+        self.enqueue(index, seg)?;
         self.planned_velocity = [0; AXES];
         Ok(())
     }
@@ -323,33 +402,58 @@ impl Device {
             return Err(ErrorCode::OutOfRange);
         }
         let target = self.targets(&s.end)?;
-        let v_end: [f32; AXES] = core::array::from_fn(|k| s.end_velocity[k] as f32 / 1000.0 / self.axes[k].mm_per_step());
+        let v_end: [f32; AXES] = core::array::from_fn(|k| {
+            s.end_velocity[k] as f32 / 1000.0 / self.axes[k].mm_per_step()
+        });
         if self.queue.is_full() {
             return Err(ErrorCode::QueueFull);
         }
         let cfg = self.engine_cfg();
-        let seg = plan_cubic(&cfg, index, self.planned, self.planned_velocity, target, v_end, s.duration_us as f32 / 1e6)
-            .map_err(|_| ErrorCode::OutOfRange)?;
-        self.enqueue(seg)?;
-        self.planned_velocity = core::array::from_fn(|k| (v_end[k] / cfg.tick_hz as f32 * ONE as f32) as i64);
+        let seg = plan_cubic(
+            &cfg,
+            self.queued,
+            self.planned,
+            self.planned_velocity,
+            target,
+            v_end,
+            s.duration_us as f32 / 1e6,
+        )
+        .map_err(|_| ErrorCode::OutOfRange)?;
+        self.enqueue(index, seg)?;
+        self.planned_velocity =
+            core::array::from_fn(|k| (v_end[k] / cfg.tick_hz as f32 * ONE as f32) as i64);
         Ok(())
     }
 
     fn hold(&mut self) {
-        if matches!(self.engine.state(), EngineState::Holding | EngineState::Held | EngineState::EStop) {
+        if matches!(
+            self.engine.state(),
+            EngineState::Holding | EngineState::Held | EngineState::EStop
+        ) {
             return;
         }
         let v = self.engine.velocity();
         let decel = self.engine.current().map(|cur| {
             let hz = self.cfg.tick_hz as f32;
             let pps = cur.resume.path_per_step;
-            let speed2: f32 = (0..AXES).map(|k| (v[k] as f32 / ONE as f32 * hz * pps[k]).powi(2)).sum();
-            let accel = if cur.resume.accel > 0.0 { cur.resume.accel } else { 1000.0 };
+            let speed2: f32 = (0..AXES)
+                .map(|k| (v[k] as f32 / ONE as f32 * hz * pps[k]).powi(2))
+                .sum();
+            let accel = if cur.resume.accel > 0.0 {
+                cur.resume.accel
+            } else {
+                1000.0
+            };
             let n = ((speed2.sqrt() / accel * hz).ceil() as u32).max(1);
             let mut seg = Segment::marker(cur.index, cur.target);
             seg.ticks = [0, n, 0];
             for (c, &vk) in seg.coef[1].iter_mut().zip(&v) {
-                *c = Coef { v: vk, a: -vk / i64::from(n), j: 0, rem: 0 };
+                *c = Coef {
+                    v: vk,
+                    a: -vk / i64::from(n),
+                    j: 0,
+                    rem: 0,
+                };
             }
             seg.resume = cur.resume;
             seg
@@ -372,7 +476,12 @@ impl Device {
                     path_per_step: core::array::from_fn(|k| self.axes[k].mm_per_step()),
                 };
             }
-            let mv = LinearMove { index: seg.index, target: seg.target, limits, v_entry: 0.0 };
+            let mv = LinearMove {
+                index: seg.index,
+                target: seg.target,
+                limits,
+                v_entry: 0.0,
+            };
             plan_linear(&self.engine_cfg(), self.engine.position(), &mv).ok()
         });
         self.engine.resume(rest);

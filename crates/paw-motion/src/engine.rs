@@ -57,6 +57,7 @@ pub struct Engine {
     state: EngineState,
     trace: Trace,
     finished: Option<u32>,
+    completed: u32,
     ticks: u64,
 }
 
@@ -80,6 +81,7 @@ impl Engine {
             state: EngineState::Idle,
             trace: Trace(TRACE_CRC.digest()),
             finished: None,
+            completed: 0,
             ticks: 0,
         }
     }
@@ -156,6 +158,9 @@ impl Engine {
     fn finish(&mut self) {
         if let Some(seg) = self.current.take() {
             self.finished = Some(seg.index);
+            if self.state != EngineState::Holding {
+                self.completed = self.completed.wrapping_add(1);
+            }
             // The planner made the sum exact; this only removes rounding of a held segment.
             for k in 0..AXES {
                 if self.state != EngineState::Holding {
@@ -277,9 +282,14 @@ impl Engine {
     pub fn trace_checksum(&self) -> u32 {
         self.trace.0.clone().finalize()
     }
-    /// The index of a segment that finished since the last call.
+    /// The index of the segment that finished last, if one finished since the last call.
     pub fn take_finished(&mut self) -> Option<u32> {
         self.finished.take()
+    }
+    /// Segments completed so far (wrapping; a hold's deceleration does not count, the resumed
+    /// remainder completes the move). The main loop compares it with what it has reported.
+    pub fn completed(&self) -> u32 {
+        self.completed
     }
     /// Ticks since start.
     pub fn ticks(&self) -> u64 {

@@ -70,10 +70,11 @@ pub struct FaultStats {
     pub truncated: u64,
 }
 
-/// Wraps a transport and corrupts what is written through it, reproducibly (seeded RNG).
+/// Wraps a transport and corrupts what goes through it both ways, reproducibly (seeded RNG).
 ///
 /// Each byte suffers a fault with probability `rate`: a flipped bit, a drop, a duplicate or an
-/// inserted garbage byte, equally likely; each write is also cut short with probability `rate`.
+/// inserted garbage byte, equally likely; each write (and each read) is also cut short with
+/// probability `rate`.
 #[derive(Debug)]
 pub struct Faulty<T> {
     inner: T,
@@ -103,10 +104,11 @@ impl<T: Transport> Faulty<T> {
     }
 }
 
-impl<T: Transport> Transport for Faulty<T> {
-    fn write_all(&mut self, bytes: &[u8]) -> io::Result<()> {
+impl<T: Transport> Faulty<T> {
+    /// Applies the faults to one chunk of bytes.
+    fn corrupt(&mut self, bytes: &[u8]) -> Vec<u8> {
         let mut out = Vec::with_capacity(bytes.len() + 4);
-        let keep = if self.rng.random_bool(self.rate) && !bytes.is_empty() {
+        let keep = if !bytes.is_empty() && self.rng.random_bool(self.rate) {
             self.stats.truncated += 1;
             self.rng.random_range(0..bytes.len())
         } else {
@@ -133,9 +135,25 @@ impl<T: Transport> Transport for Faulty<T> {
                 }
             }
         }
+        out
+    }
+}
+
+impl<T: Transport> Transport for Faulty<T> {
+    fn write_all(&mut self, bytes: &[u8]) -> io::Result<()> {
+        let out = self.corrupt(bytes);
         self.inner.write_all(&out)
     }
     fn read_available(&mut self, buf: &mut [u8]) -> io::Result<usize> {
-        self.inner.read_available(buf)
+        // Read at most half the buffer so duplicates and insertions still fit.
+        let half = (buf.len() / 2).max(1);
+        let n = self.inner.read_available(&mut buf[..half])?;
+        if n == 0 || self.rate == 0.0 {
+            return Ok(n);
+        }
+        let out = self.corrupt(&buf[..n]);
+        let m = out.len().min(buf.len());
+        buf[..m].copy_from_slice(&out[..m]);
+        Ok(m)
     }
 }

@@ -10,8 +10,9 @@ type End = Link<u32, u32, 8, 16>;
 /// Returns (rounds, link stats a, link stats b).
 fn run(n: u32, rate: f64, seed: u64) -> (u64, End, End) {
     let (ea, eb) = memory_pair();
+    // Faults on one end corrupt both directions (its writes and its reads): `rate` each way.
     let mut ta = Faulty::new(ea, rate, seed);
-    let mut tb = Faulty::new(eb, rate, seed ^ 0x9e37_79b9);
+    let mut tb = Faulty::new(eb, 0.0, 0);
     let mut a = End::new(LinkConfig::default());
     let mut b = End::new(LinkConfig::default());
     let (mut next_a, mut next_b) = (0u32, 0u32);

@@ -1,0 +1,243 @@
+//! The host end of the link: handshake, flow-controlled sending, replies, status.
+
+use std::io;
+use std::time::{Duration, Instant};
+
+use paw_proto::frame::MAX_FRAME;
+use paw_proto::msg::{Command, DeviceInfo, ErrorCode, Event, MachineState, Reply, Status};
+use paw_proto::transport::Transport;
+use paw_proto::{
+    check_handshake, FlowControl, HandshakeError, Link, LinkConfig, LinkStats, PROTOCOL_VERSION,
+    SCHEMA_FINGERPRINT,
+};
+
+/// Why talking to a board failed.
+#[derive(Debug, thiserror::Error)]
+pub enum ClientError {
+    /// The port failed.
+    #[error("serial I/O: {0}")]
+    Io(#[from] io::Error),
+    /// No answer in time.
+    #[error("the board did not answer within {0:?} (is it running, and on this port?)")]
+    Timeout(Duration),
+    /// The board speaks another protocol.
+    #[error("{0}")]
+    Handshake(#[from] HandshakeError),
+    /// The board refused the hello.
+    #[error("the board refused the handshake: {0:?}")]
+    Refused(ErrorCode),
+}
+
+/// A connection to a board (real, emulated or simulated) over any transport.
+pub struct Client<T: Transport> {
+    io: T,
+    link: Link<Command, Reply, 8, 64>,
+    flow: FlowControl<64>,
+    free: u16,
+    sent: u32,
+    answered: u32,
+    info: Option<DeviceInfo>,
+    status: Option<(u32, Status)>,
+    /// Commands the board refused, by index.
+    pub errors: Vec<(u32, ErrorCode)>,
+    /// Moves the board reported finished.
+    pub finished: u32,
+    status_pending: bool,
+    start: Instant,
+}
+
+impl<T: Transport> Client<T> {
+    /// A client on `io`; call [`Client::connect`] first.
+    pub fn new(io: T) -> Self {
+        Self {
+            io,
+            link: Link::new(LinkConfig::default()),
+            flow: FlowControl::new(),
+            free: 0,
+            sent: 0,
+            answered: 0,
+            info: None,
+            status: None,
+            errors: Vec::new(),
+            finished: 0,
+            status_pending: false,
+            start: Instant::now(),
+        }
+    }
+
+    fn now(&self) -> u64 {
+        self.start.elapsed().as_millis() as u64
+    }
+
+    /// Writes what the link has to send and handles what arrived.
+    pub fn pump(&mut self) -> io::Result<bool> {
+        let mut busy = false;
+        let mut frame = [0u8; MAX_FRAME];
+        while let Some(n) = self.link.poll_transmit(self.now(), &mut frame) {
+            self.io.write_all(&frame[..n])?;
+            busy = true;
+        }
+        let mut buf = [0u8; 1024];
+        loop {
+            let n = self.io.read_available(&mut buf)?;
+            if n == 0 {
+                break;
+            }
+            busy = true;
+            self.link.handle_bytes(&buf[..n], self.now());
+        }
+        while let Some(r) = self.link.recv() {
+            self.handle(r);
+        }
+        Ok(busy)
+    }
+
+    fn handle(&mut self, r: Reply) {
+        let index = self.answered;
+        match r {
+            Reply::Hello(info) => {
+                self.info = Some(info);
+                self.free = info.queue_capacity;
+                self.flow.on_accepted(index, info.queue_capacity);
+            }
+            Reply::Accepted {
+                command,
+                free_slots,
+            } => {
+                self.free = free_slots;
+                self.flow.on_accepted(command, free_slots);
+            }
+            Reply::Status(s) => {
+                self.status = Some((index, s));
+                let capacity = self.info.map_or(0, |i| i.queue_capacity);
+                self.free = capacity.saturating_sub(s.queue_depth);
+                self.flow.on_accepted(index, self.free);
+                self.status_pending = false;
+            }
+            Reply::Error { command, code } => {
+                self.errors.push((command, code));
+                self.flow.on_accepted(command, self.free);
+            }
+            Reply::Event(Event::MoveFinished { .. }) => {
+                self.finished += 1;
+                return;
+            }
+            _ => return,
+        }
+        self.answered += 1;
+    }
+
+    fn wait_until(
+        &mut self,
+        timeout: Duration,
+        mut done: impl FnMut(&Self) -> bool,
+    ) -> Result<(), ClientError> {
+        let end = Instant::now() + timeout;
+        while !done(self) {
+            if Instant::now() > end {
+                return Err(ClientError::Timeout(timeout));
+            }
+            if !self.pump()? {
+                std::thread::sleep(Duration::from_micros(100));
+            }
+        }
+        Ok(())
+    }
+
+    /// Handshake: protocol version and schema fingerprint must match.
+    pub fn connect(&mut self, timeout: Duration) -> Result<DeviceInfo, ClientError> {
+        let index = self.send(
+            Command::Hello {
+                protocol: PROTOCOL_VERSION,
+                schema: SCHEMA_FINGERPRINT,
+            },
+            timeout,
+        )?;
+        self.wait_until(timeout, |c| {
+            c.info.is_some() || c.errors.iter().any(|e| e.0 == index)
+        })?;
+        if let Some(&(_, code)) = self.errors.iter().find(|e| e.0 == index) {
+            return Err(ClientError::Refused(code));
+        }
+        let info = self.info.ok_or(ClientError::Timeout(timeout))?;
+        check_handshake(info.protocol, info.schema)?;
+        Ok(info)
+    }
+
+    /// Sends one command, waiting (up to `timeout`) for window space and, for queue commands,
+    /// for a free slot on the board. Returns the command's index.
+    pub fn send(&mut self, cmd: Command, timeout: Duration) -> Result<u32, ClientError> {
+        let urgent = cmd.is_urgent();
+        let queued = cmd.uses_queue_slot();
+        if !urgent {
+            let end = Instant::now() + timeout;
+            while !(self.link.can_send() && (!queued || self.flow.can_send())) {
+                if Instant::now() > end {
+                    return Err(ClientError::Timeout(timeout));
+                }
+                // Out of queue slots: ask how many the board has freed since.
+                if queued && self.link.can_send() && !self.flow.can_send() && !self.status_pending {
+                    self.status_pending = true;
+                    self.push(Command::QueryStatus)?;
+                }
+                if !self.pump()? {
+                    std::thread::sleep(Duration::from_micros(200));
+                }
+            }
+        }
+        let index = self.push(cmd)?;
+        if queued {
+            self.flow.on_sent(index);
+        }
+        Ok(index)
+    }
+
+    /// Hands one command to the link (which has room) and numbers it.
+    fn push(&mut self, cmd: Command) -> Result<u32, ClientError> {
+        let r = if cmd.is_urgent() {
+            self.link.send_urgent(cmd)
+        } else {
+            self.link.send(cmd)
+        };
+        r.map_err(|_| ClientError::Timeout(Duration::ZERO))?;
+        let index = self.sent;
+        self.sent += 1;
+        self.pump()?;
+        Ok(index)
+    }
+
+    /// One status report.
+    pub fn status(&mut self, timeout: Duration) -> Result<Status, ClientError> {
+        let index = self.send(Command::QueryStatus, timeout)?;
+        self.wait_until(timeout, |c| c.status.is_some_and(|(i, _)| i >= index))?;
+        self.status
+            .map(|s| s.1)
+            .ok_or(ClientError::Timeout(timeout))
+    }
+
+    /// Waits until every command was answered and the board is idle; returns its status.
+    pub fn wait_idle(&mut self, timeout: Duration) -> Result<Status, ClientError> {
+        let end = Instant::now() + timeout;
+        loop {
+            let s = self.status(timeout)?;
+            if s.state != MachineState::Running && s.queue_depth == 0 && self.answered == self.sent
+            {
+                return Ok(s);
+            }
+            if Instant::now() > end {
+                return Err(ClientError::Timeout(timeout));
+            }
+            std::thread::sleep(Duration::from_millis(2));
+        }
+    }
+
+    /// The link's counters.
+    pub fn link_stats(&self) -> LinkStats {
+        self.link.stats()
+    }
+
+    /// The board's hello, once connected.
+    pub fn info(&self) -> Option<DeviceInfo> {
+        self.info
+    }
+}

@@ -1,0 +1,153 @@
+//! The simulated board: paw-device on a virtual tick clock with recorded pins.
+//!
+//! It runs the same crates as the firmware (paw-device, paw-motion, paw-proto). Motion runs in
+//! virtual time — as fast as the host computes, or paced like a real board with `realtime` —
+//! while the link's timers use wall-clock milliseconds, as the host's do.
+
+use std::io::{self, Write};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+use paw_device::{Device, DeviceConfig};
+use paw_hal::{StepOutputs, StepTiming, AXES};
+use paw_proto::frame::MAX_FRAME;
+use paw_proto::transport::Transport;
+
+/// The simulated board's tick rate, Hz (what the firmware runs under QEMU).
+pub const SIM_TICK_HZ: u32 = 40_000;
+
+/// Pins that count and optionally record every step.
+#[derive(Debug, Default)]
+pub struct RecordingPins {
+    /// Virtual tick now.
+    pub now: u64,
+    /// Step pulses per axis.
+    pub pulses: [u64; AXES],
+    /// Current direction pin per axis.
+    pub dir: [bool; AXES],
+    /// (tick, axis, positive) of every step, when recording.
+    pub trace: Option<Vec<(u64, u8, bool)>>,
+    /// Driver enable state.
+    pub enabled: bool,
+}
+
+impl StepOutputs for RecordingPins {
+    fn set_step(&mut self, axis: usize, high: bool) {
+        if high && axis < AXES {
+            self.pulses[axis] += 1;
+            let dir = self.dir[axis];
+            if let Some(t) = self.trace.as_mut() {
+                t.push((self.now, axis as u8, dir));
+            }
+        }
+    }
+    fn set_dir(&mut self, axis: usize, positive: bool) {
+        if axis < AXES {
+            self.dir[axis] = positive;
+        }
+    }
+    fn set_enabled(&mut self, enabled: bool) {
+        self.enabled = enabled;
+    }
+}
+
+/// A simulated board.
+pub struct SimBoard {
+    /// The device core, exactly as in the firmware.
+    pub device: Device,
+    /// Its pins.
+    pub pins: RecordingPins,
+    /// Pace motion like a real board instead of running as fast as possible.
+    pub realtime: bool,
+    start: Instant,
+}
+
+impl SimBoard {
+    /// A board at the simulated tick rate with default driver timing.
+    pub fn new() -> Self {
+        let cfg = DeviceConfig {
+            tick_hz: SIM_TICK_HZ,
+            timing: StepTiming::default(),
+            firmware: (0, 1, 0),
+        };
+        Self {
+            device: Device::new(cfg),
+            pins: RecordingPins::default(),
+            realtime: false,
+            start: Instant::now(),
+        }
+    }
+
+    fn now_ms(&self) -> u64 {
+        self.start.elapsed().as_millis() as u64
+    }
+
+    /// One round: read, execute, answer, run motion. Returns whether anything happened.
+    pub fn step<T: Transport>(&mut self, io: &mut T) -> io::Result<bool> {
+        let mut busy = false;
+        let mut buf = [0u8; 512];
+        loop {
+            let n = io.read_available(&mut buf)?;
+            if n == 0 {
+                break;
+            }
+            busy = true;
+            let now = self.now_ms();
+            self.device.receive(&buf[..n], now, &mut self.pins);
+        }
+        let mut frame = [0u8; MAX_FRAME];
+        while let Some(len) = self.device.poll_transmit(self.now_ms(), &mut frame) {
+            io.write_all(&frame[..len])?;
+            busy = true;
+        }
+        if !self.device.is_idle() {
+            busy = true;
+            let budget = if self.realtime {
+                let due = self.start.elapsed().as_secs_f64() * f64::from(SIM_TICK_HZ);
+                (due as u64)
+                    .saturating_sub(self.pins.now)
+                    .min(u64::from(SIM_TICK_HZ))
+            } else {
+                20_000
+            };
+            for _ in 0..budget {
+                self.pins.now += 1;
+                self.device.tick(&mut self.pins);
+                if self.device.is_idle() {
+                    break;
+                }
+            }
+        }
+        Ok(busy)
+    }
+
+    /// Serves the link on `io` until `stop` is set.
+    pub fn run<T: Transport>(&mut self, io: &mut T, stop: &AtomicBool) -> io::Result<()> {
+        while !stop.load(Ordering::Relaxed) {
+            if !self.step(io)? {
+                std::thread::sleep(Duration::from_micros(200));
+            }
+        }
+        Ok(())
+    }
+
+    /// Writes the recorded step trace as CSV (`tick,axis,dir`).
+    pub fn write_trace(&self, out: &mut impl Write) -> io::Result<()> {
+        writeln!(out, "tick,axis,dir")?;
+        for (t, a, d) in self.pins.trace.iter().flatten() {
+            writeln!(
+                out,
+                "{t},{},{}",
+                ["x", "y", "z", "e"][usize::from(*a)],
+                if *d { 1 } else { -1 }
+            )?;
+        }
+        Ok(())
+    }
+}
+
+impl Default for SimBoard {
+    fn default() -> Self {
+        Self::new()
+    }
+}

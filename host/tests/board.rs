@@ -1,0 +1,195 @@
+//! The simulated board through the real link: in memory, over a pseudo-terminal, with faults.
+//! Final positions and step-trace checksums must equal a direct in-process run.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::thread;
+use std::time::Duration;
+
+use paw::client::Client;
+use paw::serial::SerialTransport;
+use paw::sim::SimBoard;
+use paw_device::AxisSettings;
+use paw_proto::msg::{Command, ErrorCode, LinearMove, MachineState, Status};
+use paw_proto::transport::{memory_pair, Faulty, Transport};
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
+use serialport::{SerialPort, TTYPort};
+
+const T: Duration = Duration::from_secs(60);
+
+fn random_moves(n: usize, seed: u64) -> Vec<Command> {
+    let mut rng = StdRng::seed_from_u64(seed);
+    (0..n)
+        .map(|_| {
+            let mut target = [0i32; 4];
+            for t in target.iter_mut() {
+                if rng.random_bool(0.7) {
+                    *t = rng.random_range(-5_000..5_000); // ±5 mm
+                }
+            }
+            Command::Move(LinearMove {
+                target,
+                feed: rng.random_range(1_000..6_000),
+                ramp: if rng.random_bool(0.5) { 51 } else { 0 },
+                entry: 0,
+                exit: 0,
+            })
+        })
+        .collect()
+}
+
+/// Serves a board on `io` in a thread; returns a stop flag and the thread.
+fn serve<T: Transport + Send + 'static>(
+    mut io: T,
+) -> (Arc<AtomicBool>, thread::JoinHandle<SimBoard>) {
+    let stop = Arc::new(AtomicBool::new(false));
+    let flag = stop.clone();
+    let h = thread::spawn(move || {
+        let mut board = SimBoard::new();
+        board.run(&mut io, &flag).unwrap();
+        board
+    });
+    (stop, h)
+}
+
+fn stream<T: Transport>(client: &mut Client<T>, cmds: &[Command]) -> Status {
+    client.connect(T).unwrap();
+    for c in cmds {
+        client.send(*c, T).unwrap();
+    }
+    client.wait_idle(T).unwrap()
+}
+
+/// The reference: the same commands through an in-memory link (no serial port, no faults).
+fn direct(cmds: &[Command]) -> Status {
+    let (host, dev) = memory_pair();
+    let (stop, h) = serve(dev);
+    let mut client = Client::new(host);
+    let s = stream(&mut client, cmds);
+    stop.store(true, Ordering::Relaxed);
+    h.join().unwrap();
+    s
+}
+
+fn expected_steps(um: [i32; 4]) -> [i32; 4] {
+    let s = AxisSettings::default();
+    um.map(|x| s.to_steps(x).unwrap())
+}
+
+fn last_target(cmds: &[Command]) -> [i32; 4] {
+    match cmds.last() {
+        Some(Command::Move(m)) => m.target,
+        _ => [0; 4],
+    }
+}
+
+#[test]
+fn moves_through_an_in_memory_link_end_exactly_where_they_were_sent() {
+    let cmds = random_moves(100, 1);
+    let (host, dev) = memory_pair();
+    let (stop, h) = serve(dev);
+    let mut client = Client::new(host);
+    let s = stream(&mut client, &cmds);
+    stop.store(true, Ordering::Relaxed);
+    h.join().unwrap();
+    assert_eq!(s.state, MachineState::Idle);
+    assert_eq!(s.steps, expected_steps(last_target(&cmds)));
+    assert_eq!(s.position, last_target(&cmds));
+    assert!(client.errors.is_empty(), "{:?}", client.errors);
+}
+
+#[test]
+fn a_thousand_moves_over_a_pseudo_terminal_match_a_direct_run_exactly() {
+    let cmds = random_moves(1000, 2);
+    let (master, slave) = TTYPort::pair().unwrap();
+    let path = slave.name().unwrap();
+    let (stop, h) = serve(SerialTransport::from_port(master).unwrap());
+    let mut client = Client::new(SerialTransport::open(&path, 115_200).unwrap());
+    let s = stream(&mut client, &cmds);
+    stop.store(true, Ordering::Relaxed);
+    let board = h.join().unwrap();
+    drop(slave);
+    let reference = direct(&cmds);
+    assert_eq!(s.steps, reference.steps);
+    assert_eq!(s.trace_checksum, reference.trace_checksum);
+    assert_eq!(s.steps, expected_steps(last_target(&cmds)));
+    assert_eq!(board.pins.pulses.iter().sum::<u64>() > 0, true);
+    assert_eq!(client.finished, 1000);
+}
+
+#[test]
+fn one_percent_faults_on_the_boards_link_lose_nothing() {
+    let cmds = random_moves(300, 3);
+    let (master, slave) = TTYPort::pair().unwrap();
+    let path = slave.name().unwrap();
+    let (stop, h) = serve(Faulty::new(
+        SerialTransport::from_port(master).unwrap(),
+        0.01,
+        42,
+    ));
+    let mut client = Client::new(SerialTransport::open(&path, 115_200).unwrap());
+    let s = stream(&mut client, &cmds);
+    stop.store(true, Ordering::Relaxed);
+    h.join().unwrap();
+    let reference = direct(&cmds);
+    assert_eq!(s.steps, reference.steps);
+    assert_eq!(s.trace_checksum, reference.trace_checksum);
+    assert_eq!(client.finished, 300);
+    assert!(client.link_stats().retransmits + client.link_stats().crc_errors > 0);
+}
+
+#[test]
+fn bad_commands_are_refused_with_a_code_and_move_nothing() {
+    let (host, dev) = memory_pair();
+    let (stop, h) = serve(dev);
+    let mut client = Client::new(host);
+    client.connect(T).unwrap();
+    let bad = [
+        Command::Move(LinearMove {
+            target: [1000, 0, 0, 0],
+            feed: 0,
+            ramp: 0,
+            entry: 0,
+            exit: 0,
+        }),
+        Command::Move(LinearMove {
+            target: [i32::MAX, 0, 0, 0],
+            feed: 1000,
+            ramp: 0,
+            entry: 0,
+            exit: 0,
+        }),
+        Command::ConfigureAxis(paw_proto::msg::AxisConfig {
+            axis: paw_proto::msg::Axis(0),
+            steps_per_mm_milli: 80_000,
+            microstep: 3,
+            invert: false,
+            max_feed: 6000,
+            max_accel: 1000,
+            soft_limits: None,
+        }),
+        Command::Segment(paw_proto::msg::JointSegment {
+            duration_us: 0,
+            end: [0; 4],
+            end_velocity: [0; 4],
+        }),
+    ];
+    for c in bad {
+        client.send(c, T).unwrap();
+    }
+    let s = client.wait_idle(T).unwrap();
+    stop.store(true, Ordering::Relaxed);
+    h.join().unwrap();
+    let codes: Vec<ErrorCode> = client.errors.iter().map(|e| e.1).collect();
+    assert_eq!(
+        codes,
+        [
+            ErrorCode::OutOfRange,
+            ErrorCode::OutOfRange,
+            ErrorCode::InvalidMicrostep,
+            ErrorCode::OutOfRange
+        ]
+    );
+    assert_eq!(s.steps, [0; 4]);
+}
