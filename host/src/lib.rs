@@ -9,6 +9,7 @@ pub mod client;
 pub mod plan;
 pub mod plot;
 pub mod serial;
+pub mod serve;
 pub mod sim;
 pub mod table;
 

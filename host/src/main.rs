@@ -3,7 +3,7 @@
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
-use paw::{plan, UsageError};
+use paw::{plan, serve, UsageError};
 
 /// paw — motion from intent to step pulses.
 #[derive(Debug, Parser)]
@@ -20,12 +20,25 @@ enum Command {
         #[command(subcommand)]
         what: plan::PlanCommand,
     },
+    /// Serve the simulated board on a pseudo-terminal (prints its path) until stopped.
+    Sim(serve::SimArgs),
+    /// Print one status report of the board on PORT.
+    Status {
+        /// Serial port (or pseudo-terminal) of the board.
+        #[arg(long)]
+        port: String,
+        /// Baud rate.
+        #[arg(long, default_value_t = 115_200)]
+        baud: u32,
+    },
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
         Command::Plan { what } => plan::run(what),
+        Command::Sim(args) => serve::sim(args),
+        Command::Status { port, baud } => serve::status(port, *baud),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

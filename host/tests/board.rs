@@ -114,7 +114,7 @@ fn a_thousand_moves_over_a_pseudo_terminal_match_a_direct_run_exactly() {
     assert_eq!(s.steps, reference.steps);
     assert_eq!(s.trace_checksum, reference.trace_checksum);
     assert_eq!(s.steps, expected_steps(last_target(&cmds)));
-    assert_eq!(board.pins.pulses.iter().sum::<u64>() > 0, true);
+    assert!(board.pins.pulses.iter().sum::<u64>() > 0);
     assert_eq!(client.finished, 1000);
 }
 

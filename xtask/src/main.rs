@@ -7,7 +7,13 @@ use std::io::{BufRead, BufReader};
 use std::process::{exit, Command, Stdio};
 
 /// The no_std crates proven to build for both microcontroller targets.
-const NO_STD_CRATES: &[&str] = &["paw-plan", "paw-proto"];
+const NO_STD_CRATES: &[&str] = &[
+    "paw-plan",
+    "paw-proto",
+    "paw-hal",
+    "paw-motion",
+    "paw-device",
+];
 /// The thumb targets named in rust-toolchain.toml.
 const THUMB_TARGETS: &[&str] = &["thumbv7em-none-eabihf", "thumbv6m-none-eabi"];
 

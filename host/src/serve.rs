@@ -1,0 +1,105 @@
+//! `paw sim` and `paw status`: serve the simulated board on a pseudo-terminal, ask a board.
+
+use std::path::PathBuf;
+use std::time::Duration;
+
+use anyhow::{Context, Result};
+use clap::Args;
+use paw_proto::transport::{Faulty, Transport};
+use serialport::{SerialPort, TTYPort};
+
+use crate::client::Client;
+use crate::serial::SerialTransport;
+use crate::sim::SimBoard;
+use crate::UsageError;
+
+/// Options of `paw sim`.
+#[derive(Debug, Args)]
+pub struct SimArgs {
+    /// Record every step to this CSV file (tick,axis,dir) when the board stops.
+    #[arg(long)]
+    pub trace: Option<PathBuf>,
+    /// Corrupt the board's link at this rate per byte (flips, drops, duplicates, garbage), both ways.
+    #[arg(long, default_value_t = 0.0)]
+    pub faults: f64,
+    /// Pace motion like a real board instead of as fast as possible.
+    #[arg(long)]
+    pub realtime: bool,
+    /// Stop after this many seconds (default: run until interrupted).
+    #[arg(long)]
+    pub seconds: Option<f64>,
+}
+
+/// Runs `paw sim`: prints the pseudo-terminal's path, then serves until stopped.
+pub fn sim(args: &SimArgs) -> Result<()> {
+    if !(0.0..=1.0).contains(&args.faults) {
+        return Err(UsageError::arg("--faults", "must be between 0 and 1").into());
+    }
+    let (master, slave) = TTYPort::pair().context("opening a pseudo-terminal")?;
+    let path = slave.name().context("pseudo-terminal has no name")?;
+    println!("{path}");
+    let mut board = SimBoard::new();
+    board.realtime = args.realtime;
+    if args.trace.is_some() {
+        board.pins.trace = Some(Vec::new());
+    }
+    let io = SerialTransport::from_port(master)?;
+    if args.faults > 0.0 {
+        serve_loop(
+            &mut board,
+            &mut Faulty::new(io, args.faults, 0x5eed),
+            args.seconds,
+        )?;
+    } else {
+        serve_loop(&mut board, &mut { io }, args.seconds)?;
+    }
+    drop(slave);
+    if let Some(path) = &args.trace {
+        let mut f = std::io::BufWriter::new(
+            std::fs::File::create(path).with_context(|| format!("{}", path.display()))?,
+        );
+        board.write_trace(&mut f)?;
+    }
+    Ok(())
+}
+
+/// Runs `paw status --port PATH`: one status report, as text.
+pub fn status(port: &str, baud: u32) -> Result<()> {
+    let mut client = Client::new(SerialTransport::open(port, baud)?);
+    let t = Duration::from_secs(3);
+    let info = client.connect(t)?;
+    let s = client.status(t)?;
+    println!(
+        "firmware {}.{}.{}  protocol {}  tick {} Hz  queue {}",
+        info.firmware.0,
+        info.firmware.1,
+        info.firmware.2,
+        info.protocol,
+        info.tick_hz,
+        info.queue_capacity
+    );
+    let mm = |um: i32| f64::from(um) / 1000.0;
+    println!(
+        "state {:?}  X {:.3} Y {:.3} Z {:.3} E {:.3} mm  steps {:?}  queue {}  trace {:#010x}",
+        s.state,
+        mm(s.position[0]),
+        mm(s.position[1]),
+        mm(s.position[2]),
+        mm(s.position[3]),
+        s.steps,
+        s.queue_depth,
+        s.trace_checksum
+    );
+    Ok(())
+}
+
+/// Serves `board` on `io` for `seconds` (forever when `None`).
+fn serve_loop<T: Transport>(board: &mut SimBoard, io: &mut T, seconds: Option<f64>) -> Result<()> {
+    let start = std::time::Instant::now();
+    while seconds.is_none_or(|s| start.elapsed().as_secs_f64() < s) {
+        if !board.step(io)? {
+            std::thread::sleep(Duration::from_micros(200));
+        }
+    }
+    Ok(())
+}
