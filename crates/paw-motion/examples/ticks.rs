@@ -1,0 +1,28 @@
+//! Runs N engine ticks of a four-axis move, for instruction counting:
+//! `valgrind --tool=callgrind target/release/examples/ticks N` for two values of N; the
+//! difference of the totals divided by the difference of N is the cost of one tick.
+use heapless::Deque;
+use paw_hal::{StepOutputs, StepTiming};
+use paw_motion::{plan_linear, Engine, EngineConfig, LinearMove, Resume, Segment};
+
+struct Null;
+impl StepOutputs for Null {
+    fn set_step(&mut self, _: usize, _: bool) {}
+    fn set_dir(&mut self, _: usize, _: bool) {}
+    fn set_enabled(&mut self, _: bool) {}
+}
+
+fn main() {
+    let n: u64 = std::env::args().nth(1).and_then(|a| a.parse().ok()).unwrap_or(1_000_000);
+    let cfg = EngineConfig { tick_hz: 40_000, timing: StepTiming::default() };
+    let limits = Resume { v_max: 150.0, accel: 3000.0, v_exit: 0.0, path_per_step: [0.0125, 0.0125, 0.0025, 0.0] };
+    let mv = LinearMove { index: 0, target: [800_000, 600_000, 200_000, 100_000], limits, v_entry: 0.0 };
+    let seg = plan_linear(&cfg, [0; 4], &mv).expect("plan");
+    let mut q: Deque<Segment, 2> = Deque::new();
+    let _ = q.push_back(seg);
+    let mut e = Engine::new(cfg.timing);
+    for _ in 0..n {
+        e.tick(&mut Null, &mut q);
+    }
+    println!("{:?} {:#x}", e.steps(), e.trace_checksum());
+}
