@@ -40,13 +40,20 @@ fn random_moves(n: usize, seed: u64) -> Vec<Command> {
 }
 
 /// Serves a board on `io` in a thread; returns a stop flag and the thread.
-fn serve<T: Transport + Send + 'static>(
+fn serve<T: Transport + Send + 'static>(io: T) -> (Arc<AtomicBool>, thread::JoinHandle<SimBoard>) {
+    serve_paced(io, false)
+}
+
+/// Like [`serve`]; `realtime` paces motion like a real board (for tests that act mid-move).
+fn serve_paced<T: Transport + Send + 'static>(
     mut io: T,
+    realtime: bool,
 ) -> (Arc<AtomicBool>, thread::JoinHandle<SimBoard>) {
     let stop = Arc::new(AtomicBool::new(false));
     let flag = stop.clone();
     let h = thread::spawn(move || {
         let mut board = SimBoard::new();
+        board.realtime = realtime;
         board.run(&mut io, &flag).unwrap();
         board
     });
@@ -192,4 +199,124 @@ fn bad_commands_are_refused_with_a_code_and_move_nothing() {
         ]
     );
     assert_eq!(s.steps, [0; 4]);
+}
+
+fn mv(x_um: i32, feed: u32) -> Command {
+    Command::Move(LinearMove {
+        target: [x_um, 0, 0, 0],
+        feed,
+        ramp: 0,
+        entry: 0,
+        exit: 0,
+    })
+}
+
+fn x_axis(microstep: u16) -> Command {
+    Command::ConfigureAxis(paw_proto::msg::AxisConfig {
+        axis: paw_proto::msg::Axis(0),
+        steps_per_mm_milli: 80_000,
+        microstep,
+        invert: false,
+        max_feed: 6000,
+        max_accel: 1000,
+        soft_limits: Some((-1_000, 300_000)),
+    })
+}
+
+#[test]
+fn a_microstep_change_takes_effect_in_queue_order_and_keeps_the_position() {
+    let (host, dev) = memory_pair();
+    let (stop, h) = serve(dev);
+    let mut client = Client::new(host);
+    client.connect(T).unwrap();
+    for c in [x_axis(16), mv(10_000, 3000), x_axis(32)] {
+        client.send(c, T).unwrap();
+    }
+    let s = client.wait_idle(T).unwrap();
+    // 10 mm at 80 full steps/mm: 12 800 steps at 1/16, the same place as 25 600 at 1/32.
+    assert_eq!((s.steps[0], s.position[0]), (25_600, 10_000));
+    client.send(mv(20_000, 3000), T).unwrap();
+    let s = client.wait_idle(T).unwrap();
+    stop.store(true, Ordering::Relaxed);
+    h.join().unwrap();
+    assert_eq!((s.steps[0], s.position[0]), (51_200, 20_000));
+}
+
+#[test]
+fn a_move_beyond_the_soft_limits_is_refused_and_moves_nothing() {
+    let (host, dev) = memory_pair();
+    let (stop, h) = serve(dev);
+    let mut client = Client::new(host);
+    client.connect(T).unwrap();
+    client.send(x_axis(16), T).unwrap();
+    client.send(mv(400_000, 3000), T).unwrap();
+    let s = client.wait_idle(T).unwrap();
+    stop.store(true, Ordering::Relaxed);
+    h.join().unwrap();
+    assert_eq!(
+        client.errors.iter().map(|e| e.1).collect::<Vec<_>>(),
+        [ErrorCode::SoftLimit]
+    );
+    assert_eq!(s.steps, [0; 4]);
+}
+
+#[test]
+fn a_feed_hold_mid_move_reports_the_steps_emitted_and_resume_finishes_the_move() {
+    let (host, dev) = memory_pair();
+    let (stop, h) = serve_paced(dev, true);
+    let mut client = Client::new(host);
+    client.connect(T).unwrap();
+    client.send(mv(40_000, 1200), T).unwrap(); // 40 mm at 20 mm/s: about two seconds
+    thread::sleep(Duration::from_millis(300));
+    client.send(Command::FeedHold, T).unwrap();
+    thread::sleep(Duration::from_millis(300));
+    let held = client.status(T).unwrap();
+    assert_eq!(held.state, MachineState::Hold);
+    assert!(
+        held.steps[0] > 0 && held.steps[0] < 51_200,
+        "{:?}",
+        held.steps
+    );
+    thread::sleep(Duration::from_millis(100));
+    assert_eq!(
+        client.status(T).unwrap().steps,
+        held.steps,
+        "held means still"
+    );
+    client.send(Command::Resume, T).unwrap();
+    let done = client.wait_idle(T).unwrap();
+    stop.store(true, Ordering::Relaxed);
+    let board = h.join().unwrap();
+    assert_eq!(done.steps[0], 51_200);
+    assert_eq!(
+        board.pins.pulses[0], 51_200,
+        "every step emitted exactly once"
+    );
+    assert_eq!(client.finished, 1);
+}
+
+#[test]
+fn an_emergency_stop_mid_move_keeps_the_emitted_position_and_refuses_further_moves() {
+    let (host, dev) = memory_pair();
+    let (stop, h) = serve_paced(dev, true);
+    let mut client = Client::new(host);
+    client.connect(T).unwrap();
+    client.send(mv(20_000, 1200), T).unwrap();
+    client.send(mv(0, 1200), T).unwrap();
+    thread::sleep(Duration::from_millis(300));
+    client.send(Command::EmergencyStop, T).unwrap();
+    let s = client.status(T).unwrap();
+    client.send(mv(5_000, 1200), T).unwrap();
+    thread::sleep(Duration::from_millis(100));
+    let after = client.status(T).unwrap();
+    stop.store(true, Ordering::Relaxed);
+    let board = h.join().unwrap();
+    assert_eq!(s.state, MachineState::EStop);
+    assert_eq!((s.queue_depth, after.steps), (0, s.steps));
+    assert_eq!(i64::from(s.steps[0]), board.pins.pulses[0] as i64);
+    assert!(s.steps[0] > 0 && s.steps[0] < 25_600);
+    assert_eq!(
+        client.errors.last().map(|e| e.1),
+        Some(ErrorCode::EStopActive)
+    );
 }

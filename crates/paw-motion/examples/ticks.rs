@@ -13,10 +13,26 @@ impl StepOutputs for Null {
 }
 
 fn main() {
-    let n: u64 = std::env::args().nth(1).and_then(|a| a.parse().ok()).unwrap_or(1_000_000);
-    let cfg = EngineConfig { tick_hz: 40_000, timing: StepTiming::default() };
-    let limits = Resume { v_max: 150.0, accel: 3000.0, v_exit: 0.0, path_per_step: [0.0125, 0.0125, 0.0025, 0.0] };
-    let mv = LinearMove { index: 0, target: [800_000, 600_000, 200_000, 100_000], limits, v_entry: 0.0 };
+    let n: u64 = std::env::args()
+        .nth(1)
+        .and_then(|a| a.parse().ok())
+        .unwrap_or(1_000_000);
+    let cfg = EngineConfig {
+        tick_hz: 40_000,
+        timing: StepTiming::default(),
+    };
+    let limits = Resume {
+        v_max: 150.0,
+        accel: 3000.0,
+        v_exit: 0.0,
+        path_per_step: [0.0125, 0.0125, 0.0025, 0.0],
+    };
+    let mv = LinearMove {
+        index: 0,
+        target: [800_000, 600_000, 200_000, 100_000],
+        limits,
+        v_entry: 0.0,
+    };
     let seg = plan_linear(&cfg, [0; 4], &mv).expect("plan");
     let mut q: Deque<Segment, 2> = Deque::new();
     let _ = q.push_back(seg);
