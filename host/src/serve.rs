@@ -1,5 +1,6 @@
 //! `paw sim` and `paw status`: serve the simulated board on a pseudo-terminal, ask a board.
 
+use std::io::Write;
 use std::path::PathBuf;
 use std::time::Duration;
 
@@ -16,7 +17,7 @@ use crate::UsageError;
 /// Options of `paw sim`.
 #[derive(Debug, Args)]
 pub struct SimArgs {
-    /// Record every step to this CSV file (tick,axis,dir) when the board stops.
+    /// Record every step to this CSV file (tick,axis,dir), written as the board runs.
     #[arg(long)]
     pub trace: Option<PathBuf>,
     /// Corrupt the board's link at this rate per byte (flips, drops, duplicates, garbage), both ways.
@@ -43,23 +44,23 @@ pub fn sim(args: &SimArgs) -> Result<()> {
     if args.trace.is_some() {
         board.pins.trace = Some(Vec::new());
     }
+    let mut trace = match &args.trace {
+        Some(path) => {
+            let f = std::fs::File::create(path).with_context(|| format!("{}", path.display()))?;
+            let mut w = std::io::BufWriter::new(f);
+            writeln!(w, "tick,axis,dir")?;
+            Some(w)
+        }
+        None => None,
+    };
     let io = SerialTransport::from_port(master)?;
     if args.faults > 0.0 {
-        serve_loop(
-            &mut board,
-            &mut Faulty::new(io, args.faults, 0x5eed),
-            args.seconds,
-        )?;
+        let mut io = Faulty::new(io, args.faults, 0x5eed);
+        serve_loop(&mut board, &mut io, args.seconds, &mut trace)?;
     } else {
-        serve_loop(&mut board, &mut { io }, args.seconds)?;
+        serve_loop(&mut board, &mut { io }, args.seconds, &mut trace)?;
     }
     drop(slave);
-    if let Some(path) = &args.trace {
-        let mut f = std::io::BufWriter::new(
-            std::fs::File::create(path).with_context(|| format!("{}", path.display()))?,
-        );
-        board.write_trace(&mut f)?;
-    }
     Ok(())
 }
 
@@ -93,11 +94,20 @@ pub fn status(port: &str, baud: u32) -> Result<()> {
     Ok(())
 }
 
-/// Serves `board` on `io` for `seconds` (forever when `None`).
-fn serve_loop<T: Transport>(board: &mut SimBoard, io: &mut T, seconds: Option<f64>) -> Result<()> {
+/// Serves `board` on `io` for `seconds` (forever when `None`), streaming the step trace.
+fn serve_loop<T: Transport>(
+    board: &mut SimBoard,
+    io: &mut T,
+    seconds: Option<f64>,
+    trace: &mut Option<impl Write>,
+) -> Result<()> {
     let start = std::time::Instant::now();
     while seconds.is_none_or(|s| start.elapsed().as_secs_f64() < s) {
-        if !board.step(io)? {
+        let busy = board.step(io)?;
+        if let Some(w) = trace.as_mut() {
+            board.drain_trace(w)?;
+        }
+        if !busy {
             std::thread::sleep(Duration::from_micros(200));
         }
     }

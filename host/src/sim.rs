@@ -131,16 +131,19 @@ impl SimBoard {
         Ok(())
     }
 
-    /// Writes the recorded step trace as CSV (`tick,axis,dir`).
-    pub fn write_trace(&self, out: &mut impl Write) -> io::Result<()> {
-        writeln!(out, "tick,axis,dir")?;
-        for (t, a, d) in self.pins.trace.iter().flatten() {
-            writeln!(
-                out,
-                "{t},{},{}",
-                ["x", "y", "z", "e"][usize::from(*a)],
-                if *d { 1 } else { -1 }
-            )?;
+    /// Writes the steps recorded since the last call as CSV rows (`tick,axis,dir`) and forgets
+    /// them.
+    pub fn drain_trace(&mut self, out: &mut impl Write) -> io::Result<()> {
+        if let Some(t) = self.pins.trace.as_mut() {
+            for (tick, a, d) in t.drain(..) {
+                writeln!(
+                    out,
+                    "{tick},{},{}",
+                    ["x", "y", "z", "e"][usize::from(a)],
+                    if d { 1 } else { -1 }
+                )?;
+            }
+            out.flush()?;
         }
         Ok(())
     }

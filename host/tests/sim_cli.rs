@@ -51,3 +51,43 @@ fn paw_status_on_a_port_nobody_serves_fails_with_a_clear_message() {
     assert_eq!(out.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&out.stderr).contains("/dev/nonexistent-paw"));
 }
+
+#[test]
+fn paw_sim_trace_records_every_step_of_a_move() {
+    use paw::client::Client;
+    use paw::serial::SerialTransport;
+    use paw_proto::msg::{Command as Cmd, LinearMove};
+    use std::time::Duration;
+
+    let file = std::env::temp_dir().join(format!("paw-trace-{}.csv", std::process::id()));
+    let mut child = Command::new(env!("CARGO_BIN_EXE_paw"))
+        .args(["sim", "--seconds", "4", "--trace", file.to_str().unwrap()])
+        .stdout(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut line = String::new();
+    BufReader::new(child.stdout.take().unwrap())
+        .read_line(&mut line)
+        .unwrap();
+    let mut guard = Guard(child);
+    let t = Duration::from_secs(3);
+    let mut client = Client::new(SerialTransport::open(line.trim(), 115_200).unwrap());
+    client.connect(t).unwrap();
+    let mv = LinearMove {
+        target: [1_000, -500, 0, 0],
+        feed: 3000,
+        ramp: 0,
+        entry: 0,
+        exit: 0,
+    };
+    client.send(Cmd::Move(mv), t).unwrap();
+    let s = client.wait_idle(t).unwrap();
+    assert_eq!(s.steps, [1280, -640, 0, 0]);
+    guard.0.wait().unwrap();
+    let text = std::fs::read_to_string(&file).unwrap();
+    let rows: Vec<&str> = text.lines().collect();
+    assert_eq!(rows[0], "tick,axis,dir");
+    assert_eq!(rows.iter().filter(|r| r.ends_with(",x,1")).count(), 1280);
+    assert_eq!(rows.iter().filter(|r| r.ends_with(",y,-1")).count(), 640);
+    assert_eq!(rows.len(), 1 + 1280 + 640);
+}

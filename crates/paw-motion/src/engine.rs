@@ -47,6 +47,8 @@ pub struct Engine {
     coef: [Coef; AXES],
     err: [u32; AXES],
     dir: [bool; AXES],
+    /// Whether the direction pin was ever driven (it is unknown after reset).
+    dir_known: [bool; AXES],
     dir_wait: [u8; AXES],
     pulse: [u8; AXES],
     current: Option<Segment>,
@@ -71,6 +73,7 @@ impl Engine {
             coef: [Coef::default(); AXES],
             err: [0; AXES],
             dir: [true; AXES],
+            dir_known: [false; AXES],
             dir_wait: [0; AXES],
             pulse: [0; AXES],
             current: None,
@@ -122,7 +125,7 @@ impl Engine {
         for k in 0..AXES {
             let positive = i64::from(seg.target[k]) << 32 > self.x[k];
             let moving = i64::from(seg.target[k]) << 32 != self.x[k];
-            if moving && positive != self.dir[k] {
+            if moving && (positive != self.dir[k] || !self.dir_known[k]) {
                 self.set_dir(k, positive, out);
             }
         }
@@ -214,6 +217,7 @@ impl Engine {
 
     fn set_dir<O: StepOutputs>(&mut self, k: usize, positive: bool, out: &mut O) {
         self.dir[k] = positive;
+        self.dir_known[k] = true;
         out.set_dir(k, positive);
         self.dir_wait[k] = self.timing.dir_setup_ticks.max(1);
     }
@@ -228,7 +232,7 @@ impl Engine {
             } else {
                 continue;
             };
-            if want != self.dir[k] {
+            if want != self.dir[k] || !self.dir_known[k] {
                 self.set_dir(k, want, out);
                 continue;
             }

@@ -163,6 +163,27 @@ fn check_pins(rec: &Recorder, timing: StepTiming) {
     }
 }
 
+/// The position a driver would reach from the pins alone: each rising step edge moves one step
+/// in the direction its direction pin shows (unknown before the first direction write).
+fn pin_position(rec: &Recorder) -> [i32; AXES] {
+    let mut dir = [None::<bool>; AXES];
+    let mut pos = [0; AXES];
+    for &(_, ev) in &rec.events {
+        match ev {
+            Pin::Dir(k, d) => dir[k] = Some(d),
+            Pin::StepHigh(k) => {
+                pos[k] += if dir[k].expect("a step before any direction was set") {
+                    1
+                } else {
+                    -1
+                }
+            }
+            _ => {}
+        }
+    }
+    pos
+}
+
 fn target() -> impl Strategy<Value = [i32; AXES]> {
     prop::array::uniform4(prop_oneof![Just(0i32), -600i32..600])
 }
@@ -180,6 +201,7 @@ proptest! {
         let cfg = EngineConfig { tick_hz: HZ, timing };
         let (rec, _) = run_checked(&cfg, &moves, v_max, accel);
         check_pins(&rec, timing);
+        prop_assert_eq!(pin_position(&rec), *moves.last().unwrap());
     }
 }
 
