@@ -6,6 +6,8 @@
 //! - [`sim`]: the simulated board; [`client`]: the host end of the link; [`serial`]: ports.
 
 pub mod client;
+pub mod config;
+pub mod gcode;
 pub mod plan;
 pub mod plot;
 pub mod serial;

@@ -230,6 +230,10 @@ impl Device {
                 Ok(Some(Reply::Hello(self.info())))
             }
             Command::QueryStatus => Ok(Some(Reply::Status(self.status()))),
+            Command::Motors { enabled } => {
+                out.set_enabled(enabled);
+                Ok(None)
+            }
             Command::EmergencyStop => {
                 self.engine.estop(out);
                 while self.queue.dequeue().is_some() {}

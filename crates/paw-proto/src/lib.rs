@@ -38,7 +38,7 @@ pub const PROTOCOL_VERSION: u16 = 1;
 pub const SCHEMA: &str = "paw-proto 1: frame [kind<<4|seq][ack] postcard crc16-ibm-sdlc cobs 0x00; \
 Command{Hello{u16,u32},ConfigureAxis{u8,u32,u16,bool,u32,u32,Option<(i32,i32)>},\
 Move{[i32;4],u32,u8,u8,u8},Segment{u32,[i32;4],[i32;4]},Dwell{u32},SetPosition{[i32;4]},\
-FeedHold,Resume,EmergencyStop,QueryStatus}; \
+FeedHold,Resume,EmergencyStop,QueryStatus,Motors{bool}}; \
 Reply{Hello{(u8,u8,u8),u16,u32,u32,u8,u16},Accepted{u32,u16},\
 Status{[i32;4],[i32;4],MachineState{Idle,Running,Hold,EStop,Error},u16,u32},\
 Error{u32,ErrorCode{VersionMismatch,OutOfRange,SoftLimit,InvalidMicrostep,QueueFull,EStopActive,NoSuchAxis}},\

@@ -50,6 +50,12 @@ pub enum Command {
     EmergencyStop,
     /// Asks for one [`Reply::Status`].
     QueryStatus,
+    /// Enables or disables the stepper drivers (M17 / M18, M84); the host sends it when the
+    /// queue is empty.
+    Motors {
+        /// Drivers on.
+        enabled: bool,
+    },
 }
 
 impl Command {

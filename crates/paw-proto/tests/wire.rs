@@ -63,6 +63,7 @@ fn every_command() -> Vec<Command> {
         Command::Resume,
         Command::EmergencyStop,
         Command::QueryStatus,
+        Command::Motors { enabled: false },
     ]
 }
 

@@ -1,0 +1,651 @@
+//! The modal machine: words to operations in machine millimetres.
+
+use super::arc::Arc;
+use super::lex::{lex_line, GcodeError, Word};
+use crate::config::MachineConfig;
+
+/// Axis letters in order.
+pub const AXIS_LETTERS: [char; 4] = ['X', 'Y', 'Z', 'E'];
+
+/// One straight move in machine coordinates (mm).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Move {
+    /// Start position.
+    pub from: [f64; 4],
+    /// End position.
+    pub to: [f64; 4],
+    /// Feed, mm/min (rapids use the axes' maximum).
+    pub feed: f64,
+    /// G0.
+    pub rapid: bool,
+    /// Blend fraction in force (0 = acceleration-limited).
+    pub ramp: f64,
+    /// Source line.
+    pub line: usize,
+}
+
+/// What a program asks the machine to do, in order.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Op {
+    /// A straight move (arcs arrive as several).
+    Move(Move),
+    /// G4: wait this many seconds.
+    Dwell(f64),
+    /// M92/M350/M203/M204 changed the machine configuration to this.
+    Configure(Box<MachineConfig>),
+    /// M400: wait until all moves are done.
+    Wait,
+    /// M112.
+    EmergencyStop,
+    /// M17 (true) / M18, M84 (false).
+    Motors(bool),
+    /// M114: report the position (planned, mm) at this point.
+    Report([f64; 4]),
+}
+
+/// A code paw accepts and skips, with why.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Warning {
+    /// Line.
+    pub line: usize,
+    /// Column.
+    pub col: usize,
+    /// Message.
+    pub msg: String,
+}
+
+/// A parsed program.
+#[derive(Debug, Clone, Default)]
+pub struct Program {
+    /// The operations.
+    pub ops: Vec<Op>,
+    /// Codes skipped.
+    pub warnings: Vec<Warning>,
+    /// Every error (a program with errors sends nothing unless lenient).
+    pub errors: Vec<GcodeError>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Motion {
+    Rapid,
+    Linear,
+    Cw,
+    Ccw,
+}
+
+struct State {
+    cfg: MachineConfig,
+    /// Logical position (what the program's coordinates mean), mm.
+    pos: [f64; 4],
+    /// G92 offset: machine = logical + offset.
+    offset: [f64; 4],
+    inch: bool,
+    relative: bool,
+    e_relative: bool,
+    plane: usize,
+    motion: Option<Motion>,
+    feed: Option<f64>,
+    ended: bool,
+}
+
+/// Codes for hardware paw does not drive: accepted with a warning and skipped.
+fn skipped_m(code: u32) -> Option<&'static str> {
+    Some(match code {
+        104 | 109 | 140 | 190 | 141 | 191 | 105 | 155 => "temperature",
+        106 | 107 => "fan",
+        3 | 4 | 5 => "spindle",
+        7..=9 => "coolant",
+        6 => "tool change",
+        117 | 73 | 118 => "display message",
+        201 | 205 | 566 | 900 => "firmware tuning",
+        220 | 221 => "feed/flow override",
+        80 | 81 => "power supply",
+        420 | 851 | 500..=503 => "bed levelling / settings storage",
+        115 | 119 | 120 | 121 | 302 | 907 | 0 | 1 => "firmware query or state",
+        _ => return None,
+    })
+}
+
+fn skipped_g(code: f64) -> Option<&'static str> {
+    let c = (code * 10.0).round() as i64;
+    Some(match c {
+        290..=299 | 300 | 310 | 382 => "bed levelling / probing",
+        _ => return None,
+    })
+}
+
+/// Codes that would change the geometry in ways paw does not implement.
+fn unsupported_g(code: f64) -> Option<&'static str> {
+    let c = (code * 10.0).round() as i64;
+    Some(match c {
+        410 | 420 | 411 | 421 => "cutter radius compensation",
+        430 | 431 => "tool length offset",
+        510 | 500 => "scaling",
+        680 | 690 => "coordinate rotation",
+        100 => "work offsets (G10)",
+        530 => "machine coordinates (G53)",
+        550..=599 => "work coordinate systems other than G54",
+        930 | 950 => "feed modes other than G94",
+        810..=890 => "canned cycles",
+        50..=59 => "splines",
+        _ => return None,
+    })
+}
+
+/// Parses a whole file. `name` is used in messages.
+pub fn parse_program(name: &str, text: &str, cfg: &MachineConfig) -> Program {
+    let mut st = State {
+        cfg: cfg.clone(),
+        pos: [0.0; 4],
+        offset: [0.0; 4],
+        inch: false,
+        relative: false,
+        e_relative: false,
+        plane: 0,
+        motion: None,
+        feed: None,
+        ended: false,
+    };
+    let mut prog = Program::default();
+    for (i, line) in text.lines().enumerate() {
+        if st.ended {
+            break;
+        }
+        let n = i + 1;
+        let err = |col: usize, msg: String| GcodeError {
+            file: name.to_string(),
+            line: n,
+            col,
+            msg,
+        };
+        let words = match lex_line(line) {
+            Ok(w) => w,
+            Err((col, msg)) => {
+                prog.errors.push(err(col, msg));
+                continue;
+            }
+        };
+        let mut ops = Vec::new();
+        let mut warns = Vec::new();
+        let before = StateSnapshot::of(&st);
+        match line_ops(&mut st, &words, n, &mut ops, &mut warns) {
+            Ok(()) => {
+                prog.ops.extend(ops);
+                prog.warnings.extend(warns);
+            }
+            Err((col, msg)) => {
+                before.restore(&mut st);
+                prog.errors.push(err(col, msg));
+            }
+        }
+    }
+    prog
+}
+
+/// The modal state before a line, restored when the line turns out to be bad.
+struct StateSnapshot(
+    MachineConfig,
+    [f64; 4],
+    [f64; 4],
+    bool,
+    bool,
+    bool,
+    usize,
+    Option<Motion>,
+    Option<f64>,
+);
+
+impl StateSnapshot {
+    fn of(s: &State) -> Self {
+        Self(
+            s.cfg.clone(),
+            s.pos,
+            s.offset,
+            s.inch,
+            s.relative,
+            s.e_relative,
+            s.plane,
+            s.motion,
+            s.feed,
+        )
+    }
+    fn restore(self, s: &mut State) {
+        (
+            s.cfg,
+            s.pos,
+            s.offset,
+            s.inch,
+            s.relative,
+            s.e_relative,
+            s.plane,
+            s.motion,
+            s.feed,
+        ) = (
+            self.0, self.1, self.2, self.3, self.4, self.5, self.6, self.7, self.8,
+        );
+    }
+}
+
+type LineResult = Result<(), (usize, String)>;
+
+fn line_ops(
+    st: &mut State,
+    words: &[Word],
+    line: usize,
+    ops: &mut Vec<Op>,
+    warns: &mut Vec<Warning>,
+) -> LineResult {
+    let mut axes: [Option<(f64, usize)>; 4] = [None; 4];
+    let mut ijk: [Option<f64>; 3] = [None; 3];
+    let (mut r, mut p, mut s, mut f) = (None, None, None, None);
+    let mut gs: Vec<(f64, usize)> = Vec::new();
+    let mut m: Option<(u32, usize)> = None;
+    for w in words {
+        match w.letter {
+            'G' => gs.push((w.value, w.col)),
+            'M' => {
+                if m.is_some() {
+                    return Err((w.col, "more than one M code on a line".into()));
+                }
+                if w.value.fract() != 0.0 || w.value < 0.0 {
+                    return Err((w.col, format!("M{} is not a valid M code", w.value)));
+                }
+                m = Some((w.value as u32, w.col));
+            }
+            'X' | 'Y' | 'Z' | 'E' => {
+                let k = AXIS_LETTERS
+                    .iter()
+                    .position(|&c| c == w.letter)
+                    .unwrap_or(0);
+                if axes[k].is_some() {
+                    return Err((w.col, format!("{} given twice", w.letter)));
+                }
+                axes[k] = Some((w.value, w.col));
+            }
+            'I' | 'J' | 'K' => ijk[(w.letter as u8 - b'I') as usize] = Some(w.value),
+            'R' => r = Some((w.value, w.col)),
+            'P' => p = Some((w.value, w.col)),
+            'S' => s = Some((w.value, w.col)),
+            'F' => f = Some((w.value, w.col)),
+            'N' => {}
+            'T' => warns.push(Warning {
+                line,
+                col: w.col,
+                msg: "tool change skipped (paw has no tool changer)".into(),
+            }),
+            'A' | 'B' | 'C' | 'U' | 'V' | 'W' => {
+                return Err((
+                    w.col,
+                    format!(
+                        "axis {} is not supported: paw drives X, Y, Z and E",
+                        w.letter
+                    ),
+                ))
+            }
+            other => return Err((w.col, format!("unknown word `{other}`"))),
+        }
+    }
+    let unit = if st.inch { 25.4 } else { 1.0 };
+    if let Some((v, col)) = f {
+        if !(v > 0.0) {
+            return Err((col, format!("feed F{v} must be greater than zero")));
+        }
+        st.feed = Some(v * unit);
+    }
+    // Modal G codes first, then the rest.
+    let mut action: Option<(f64, usize)> = None;
+    for &(g, col) in &gs {
+        let code = (g * 10.0).round() as i64;
+        match code {
+            200 => st.inch = true,
+            210 => st.inch = false,
+            900 => {
+                st.relative = false;
+                st.e_relative = false;
+            }
+            910 => {
+                st.relative = true;
+                st.e_relative = true;
+            }
+            170 => st.plane = 0,
+            180 => st.plane = 1,
+            190 => st.plane = 2,
+            940 | 540 | 400 | 800 | 490 | 610 | 640 => {}
+            0 | 10 | 20 | 30 | 40 | 280 | 920 => {
+                if action.is_some() {
+                    return Err((col, "two motion or setting codes on one line".into()));
+                }
+                action = Some((g, col));
+            }
+            _ => {
+                if let Some(why) = unsupported_g(g) {
+                    return Err((col, format!("G{g} ({why}) is not implemented")));
+                }
+                if let Some(why) = skipped_g(g) {
+                    warns.push(Warning {
+                        line,
+                        col,
+                        msg: format!("G{g} skipped ({why})"),
+                    });
+                    continue;
+                }
+                return Err((col, format!("unknown code G{g}")));
+            }
+        }
+    }
+    let unit = if st.inch { 25.4 } else { 1.0 };
+    if let Some((code, col)) = m {
+        mcode(st, code, col, &axes, p, s, line, ops, warns)?;
+        if action.is_none() {
+            return Ok(());
+        }
+    }
+    if let Some((_, col)) = s {
+        if m.is_none() {
+            warns.push(Warning {
+                line,
+                col,
+                msg: "S word skipped (spindle speed)".into(),
+            });
+        }
+    }
+    let any_axis = axes.iter().any(Option::is_some);
+    let code = match action {
+        Some((g, col)) => Some(((g * 10.0).round() as i64, col)),
+        None if any_axis => match st.motion {
+            Some(mo) => Some((
+                match mo {
+                    Motion::Rapid => 0,
+                    Motion::Linear => 10,
+                    Motion::Cw => 20,
+                    Motion::Ccw => 30,
+                },
+                1,
+            )),
+            None => {
+                return Err((
+                    axes.iter().flatten().next().map_or(1, |a| a.1),
+                    "coordinates without a motion mode (G0/G1/G2/G3)".into(),
+                ))
+            }
+        },
+        None => None,
+    };
+    let Some((code, col)) = code else {
+        return Ok(());
+    };
+    match code {
+        40 => {
+            let (v, c) = p
+                .map(|(v, c)| (v / 1000.0, c))
+                .or(s.map(|(v, c)| (v, c)))
+                .ok_or((col, "G4 needs P (ms) or S (s)".to_string()))?;
+            if !(v >= 0.0) {
+                return Err((c, "dwell must not be negative".into()));
+            }
+            ops.push(Op::Dwell(v));
+        }
+        920 => {
+            let mut any = false;
+            for k in 0..4 {
+                if let Some((v, _)) = axes[k] {
+                    let v = if k < 4 { v * unit } else { v };
+                    let machine = st.pos[k] + st.offset[k];
+                    st.pos[k] = v;
+                    st.offset[k] = machine - v;
+                    any = true;
+                }
+            }
+            if !any {
+                for k in 0..4 {
+                    st.offset[k] += st.pos[k];
+                    st.pos[k] = 0.0;
+                }
+            }
+        }
+        280 => {
+            // No endstops: home moves the named axes (all of X, Y, Z when none is named) to
+            // machine zero at rapid speed.
+            let named: Vec<usize> = (0..3).filter(|&k| axes[k].is_some()).collect();
+            let which = if named.is_empty() {
+                vec![0, 1, 2]
+            } else {
+                named
+            };
+            let mut target = st.pos;
+            for k in which {
+                target[k] = -st.offset[k];
+            }
+            linear(st, target, true, line, ops)?;
+        }
+        0 | 10 => {
+            st.motion = Some(if code == 0 {
+                Motion::Rapid
+            } else {
+                Motion::Linear
+            });
+            let target = targets(st, &axes, unit);
+            if code == 10 && st.feed.is_none() {
+                return Err((col, "G1 without a feed rate (F)".into()));
+            }
+            linear(st, target, code == 0, line, ops)?;
+        }
+        20 | 30 => {
+            st.motion = Some(if code == 20 { Motion::Cw } else { Motion::Ccw });
+            if st.feed.is_none() {
+                return Err((col, "arc without a feed rate (F)".into()));
+            }
+            let target = targets(st, &axes, unit);
+            arc(st, target, ijk, r, code == 20, unit, line, col, ops)?;
+        }
+        _ => {}
+    }
+    Ok(())
+}
+
+fn targets(st: &State, axes: &[Option<(f64, usize)>; 4], unit: f64) -> [f64; 4] {
+    core::array::from_fn(|k| match axes[k] {
+        Some((v, _)) => {
+            let rel = if k == 3 { st.e_relative } else { st.relative };
+            if rel {
+                st.pos[k] + v * unit
+            } else {
+                v * unit
+            }
+        }
+        None => st.pos[k],
+    })
+}
+
+fn linear(
+    st: &mut State,
+    target: [f64; 4],
+    rapid: bool,
+    line: usize,
+    ops: &mut Vec<Op>,
+) -> LineResult {
+    let from: [f64; 4] = core::array::from_fn(|k| st.pos[k] + st.offset[k]);
+    let to: [f64; 4] = core::array::from_fn(|k| target[k] + st.offset[k]);
+    for k in 0..4 {
+        if let Some((lo, hi)) = st.cfg.axes[k].soft_limits {
+            if to[k] < lo || to[k] > hi {
+                return Err((
+                    1,
+                    format!(
+                        "{} {:.3} is outside the soft limits [{lo}, {hi}]",
+                        AXIS_LETTERS[k], to[k]
+                    ),
+                ));
+            }
+        }
+    }
+    let feed = if rapid {
+        f64::INFINITY
+    } else {
+        st.feed.unwrap_or(0.0)
+    };
+    if from != to {
+        ops.push(Op::Move(Move {
+            from,
+            to,
+            feed,
+            rapid,
+            ramp: st.cfg.ramp,
+            line,
+        }));
+    }
+    st.pos = target;
+    Ok(())
+}
+
+#[allow(clippy::too_many_arguments)]
+fn arc(
+    st: &mut State,
+    target: [f64; 4],
+    ijk: [Option<f64>; 3],
+    r: Option<(f64, usize)>,
+    cw: bool,
+    unit: f64,
+    line: usize,
+    col: usize,
+    ops: &mut Vec<Op>,
+) -> LineResult {
+    // Plane axes (a, b) and the normal axis c; offsets from I, J, K accordingly.
+    let (a, b, c, ia, ib) = match st.plane {
+        0 => (0, 1, 2, 0, 1),
+        1 => (2, 0, 1, 2, 0),
+        _ => (1, 2, 0, 1, 2),
+    };
+    let start = [st.pos[a], st.pos[b]];
+    let end = [target[a], target[b]];
+    let center = match r {
+        Some((rv, rcol)) => {
+            Arc::center_from_radius(start, end, rv * unit, cw).map_err(|m| (rcol, m))?
+        }
+        None => {
+            if ijk[ia].is_none() && ijk[ib].is_none() {
+                return Err((col, "arc needs I/J/K offsets or R".into()));
+            }
+            [
+                start[0] + ijk[ia].unwrap_or(0.0) * unit,
+                start[1] + ijk[ib].unwrap_or(0.0) * unit,
+            ]
+        }
+    };
+    let geom = Arc {
+        start,
+        end,
+        center,
+        clockwise: cw,
+    };
+    geom.check().map_err(|m| (col, m))?;
+    let from = st.pos;
+    for (pt, frac) in geom.chords(st.cfg.arc_tolerance) {
+        let mut p = from;
+        p[a] = pt[0];
+        p[b] = pt[1];
+        p[c] = from[c] + (target[c] - from[c]) * frac;
+        p[3] = from[3] + (target[3] - from[3]) * frac;
+        if frac >= 1.0 {
+            p = target;
+        }
+        linear(st, p, false, line, ops)?;
+    }
+    Ok(())
+}
+
+#[allow(clippy::too_many_arguments)]
+fn mcode(
+    st: &mut State,
+    code: u32,
+    col: usize,
+    axes: &[Option<(f64, usize)>; 4],
+    p: Option<(f64, usize)>,
+    s: Option<(f64, usize)>,
+    line: usize,
+    ops: &mut Vec<Op>,
+    warns: &mut Vec<Warning>,
+) -> LineResult {
+    let named = |_: &State| -> Vec<(usize, f64, usize)> {
+        (0..4)
+            .filter_map(|k| axes[k].map(|(v, c)| (k, v, c)))
+            .collect()
+    };
+    match code {
+        82 => st.e_relative = false,
+        83 => st.e_relative = true,
+        2 | 30 => st.ended = true,
+        17 => ops.push(Op::Motors(true)),
+        18 | 84 => ops.push(Op::Motors(false)),
+        112 => ops.push(Op::EmergencyStop),
+        400 => ops.push(Op::Wait),
+        114 => ops.push(Op::Report(st.pos)),
+        92 => {
+            for (k, v, c) in named(st) {
+                if !(v > 0.0) {
+                    return Err((c, "steps per unit must be greater than zero".into()));
+                }
+                // Marlin's meaning: steps per mm at the current microstepping.
+                let ax = &mut st.cfg.axes[k];
+                ax.steps_per_mm = v / f64::from(ax.microstep);
+            }
+            ops.push(Op::Configure(Box::new(st.cfg.clone())));
+        }
+        350 => {
+            let given: Vec<(usize, f64, usize)> = match s {
+                Some((v, c)) if axes.iter().all(Option::is_none) => {
+                    (0..4).map(|k| (k, v, c)).collect()
+                }
+                _ => named(st),
+            };
+            for (k, v, c) in given {
+                let d = v as u32;
+                if v.fract() != 0.0 || paw_plan::Microstep::new(d).is_err() {
+                    return Err((c, format!("microstep {v} is not one of 1, 2, 4, … 256")));
+                }
+                st.cfg.axes[k].microstep = d;
+            }
+            ops.push(Op::Configure(Box::new(st.cfg.clone())));
+        }
+        203 => {
+            for (k, v, c) in named(st) {
+                if !(v > 0.0) {
+                    return Err((c, "maximum feed must be greater than zero".into()));
+                }
+                st.cfg.axes[k].max_feed = v * 60.0; // Marlin: mm/s
+            }
+            ops.push(Op::Configure(Box::new(st.cfg.clone())));
+        }
+        204 => {
+            let v = s
+                .or(p)
+                .ok_or((col, "M204 needs S (or P) acceleration".to_string()))?;
+            if !(v.0 > 0.0) {
+                return Err((v.1, "acceleration must be greater than zero".into()));
+            }
+            for ax in st.cfg.axes.iter_mut().take(3) {
+                ax.max_accel = v.0;
+            }
+            ops.push(Op::Configure(Box::new(st.cfg.clone())));
+        }
+        870 => {
+            let v = p.ok_or((
+                col,
+                "M870 needs P, the blend fraction (0 = off, up to 0.5)".to_string(),
+            ))?;
+            if !(0.0..=0.5).contains(&v.0) {
+                return Err((v.1, format!("blend fraction {} is outside [0, 0.5]", v.0)));
+            }
+            st.cfg.ramp = v.0;
+        }
+        other => match skipped_m(other) {
+            Some(why) => warns.push(Warning {
+                line,
+                col,
+                msg: format!("M{other} skipped ({why})"),
+            }),
+            None => return Err((col, format!("unknown code M{other}"))),
+        },
+    }
+    Ok(())
+}
