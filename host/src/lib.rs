@@ -8,8 +8,11 @@
 pub mod client;
 pub mod config;
 pub mod gcode;
+pub mod job;
+pub mod lookahead;
 pub mod plan;
 pub mod plot;
+pub mod send;
 pub mod serial;
 pub mod serve;
 pub mod sim;

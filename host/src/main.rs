@@ -3,7 +3,7 @@
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
-use paw::{plan, serve, UsageError};
+use paw::{plan, send, serve, UsageError};
 
 /// paw — motion from intent to step pulses.
 #[derive(Debug, Parser)]
@@ -19,6 +19,16 @@ enum Command {
     Plan {
         #[command(subcommand)]
         what: plan::PlanCommand,
+    },
+    /// Stream a G-code file to a board (the simulated one when no --port is given).
+    Send(send::SendArgs),
+    /// Parse and plan a G-code file only; list every error; exit 1 if any.
+    Check {
+        /// The G-code file.
+        file: std::path::PathBuf,
+        /// Machine configuration.
+        #[arg(long)]
+        config: Option<std::path::PathBuf>,
     },
     /// Serve the simulated board on a pseudo-terminal (prints its path) until stopped.
     Sim(serve::SimArgs),
@@ -38,6 +48,8 @@ fn main() -> ExitCode {
     let result = match &cli.command {
         Command::Plan { what } => plan::run(what),
         Command::Sim(args) => serve::sim(args),
+        Command::Send(args) => send::send(args),
+        Command::Check { file, config } => send::check(file, config.as_deref()),
         Command::Status { port, baud } => serve::status(port, *baud),
     };
     match result {

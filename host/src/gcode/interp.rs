@@ -235,6 +235,14 @@ fn line_ops(
     ops: &mut Vec<Op>,
     warns: &mut Vec<Warning>,
 ) -> LineResult {
+    // Only G28 may name axes without numbers (`G28 X Y`).
+    let homing = words.iter().any(|w| w.letter == 'G' && w.value == 28.0);
+    if let Some(w) = words
+        .iter()
+        .find(|w| w.value.is_nan() && !(homing && AXIS_LETTERS.contains(&w.letter)))
+    {
+        return Err((w.col, format!("word `{}` has no number", w.letter)));
+    }
     let mut axes: [Option<(f64, usize)>; 4] = [None; 4];
     let mut ijk: [Option<f64>; 3] = [None; 3];
     let (mut r, mut p, mut s, mut f) = (None, None, None, None);
@@ -267,7 +275,7 @@ fn line_ops(
             'P' => p = Some((w.value, w.col)),
             'S' => s = Some((w.value, w.col)),
             'F' => f = Some((w.value, w.col)),
-            'N' => {}
+            'N' | 'D' | 'H' => {}
             'T' => warns.push(Warning {
                 line,
                 col: w.col,
@@ -284,13 +292,6 @@ fn line_ops(
             }
             other => return Err((w.col, format!("unknown word `{other}`"))),
         }
-    }
-    let unit = if st.inch { 25.4 } else { 1.0 };
-    if let Some((v, col)) = f {
-        if !(v > 0.0) {
-            return Err((col, format!("feed F{v} must be greater than zero")));
-        }
-        st.feed = Some(v * unit);
     }
     // Modal G codes first, then the rest.
     let mut action: Option<(f64, usize)> = None;
@@ -334,9 +335,17 @@ fn line_ops(
         }
     }
     let unit = if st.inch { 25.4 } else { 1.0 };
+    if let Some((v, col)) = f {
+        if !(v > 0.0) {
+            return Err((col, format!("feed F{v} must be greater than zero")));
+        }
+        st.feed = Some(v * unit);
+    }
     if let Some((code, col)) = m {
         mcode(st, code, col, &axes, p, s, line, ops, warns)?;
-        if action.is_none() {
+        // Many M codes take axis letters as parameters (M92, M201, M203, M350 …): only an
+        // explicit G code, or the E-mode codes M82/M83, let coordinates on the line move.
+        if action.is_none() && !matches!(code, 82 | 83) {
             return Ok(());
         }
     }

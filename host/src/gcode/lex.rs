@@ -84,13 +84,13 @@ pub fn lex_line(text: &str) -> Result<Vec<Word>, (usize, String)> {
                     i += 1;
                 }
                 let num: String = chars[start..i].iter().map(|&(_, ch)| ch).collect();
-                let value = parse_number(&num).ok_or_else(|| {
-                    if num.is_empty() {
-                        (col, format!("word `{letter}` has no number"))
-                    } else {
-                        (col, format!("`{letter}{num}`: `{num}` is not a number"))
-                    }
-                })?;
+                // A bare letter (as in `G28 X`) carries NaN; the interpreter decides if that is allowed.
+                let value = if num.is_empty() {
+                    f64::NAN
+                } else {
+                    parse_number(&num)
+                        .ok_or_else(|| (col, format!("`{letter}{num}`: `{num}` is not a number")))?
+                };
                 words.push(Word { letter, value, col });
             }
             other => return Err((col, format!("unexpected character `{other}`"))),

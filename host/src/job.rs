@@ -1,0 +1,150 @@
+//! A parsed program turned into what is streamed: protocol commands with planned timing.
+
+use paw_proto::msg::{Axis, AxisConfig as WireAxis, Command, LinearMove};
+
+use crate::config::MachineConfig;
+use crate::gcode::{Op, Program};
+use crate::lookahead::{self, Planned};
+
+/// One thing the sender does.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Step {
+    /// Send this command. `planned` is the move it came from, for moves.
+    Send(Command, Option<Planned>),
+    /// Wait until the board is idle (M400, and before M18/M84).
+    Wait,
+    /// Print the planned position (M114).
+    Report([f64; 4]),
+    /// Emergency stop (M112): send it and stop streaming.
+    EmergencyStop,
+}
+
+/// A program ready to stream.
+#[derive(Debug, Clone, Default)]
+pub struct Job {
+    /// In order.
+    pub steps: Vec<Step>,
+}
+
+impl Job {
+    /// Moves in the job.
+    pub fn moves(&self) -> impl Iterator<Item = &Planned> {
+        self.steps.iter().filter_map(|s| match s {
+            Step::Send(_, Some(p)) => Some(p),
+            _ => None,
+        })
+    }
+
+    /// Total planned time of motion and dwells, s.
+    pub fn planned_duration(&self) -> f64 {
+        self.steps
+            .iter()
+            .map(|s| match s {
+                Step::Send(_, Some(p)) => p.duration(),
+                Step::Send(Command::Dwell { ms }, None) => f64::from(*ms) / 1000.0,
+                _ => 0.0,
+            })
+            .sum()
+    }
+
+    /// The commands only (what a board receives), for simulation.
+    pub fn commands(&self) -> Vec<Command> {
+        self.steps
+            .iter()
+            .filter_map(|s| {
+                if let Step::Send(c, _) = s {
+                    Some(*c)
+                } else {
+                    None
+                }
+            })
+            .collect()
+    }
+}
+
+/// The four `ConfigureAxis` commands for a configuration.
+pub fn configure(cfg: &MachineConfig) -> Vec<Command> {
+    let um = |mm: f64| {
+        (mm * 1000.0)
+            .round()
+            .clamp(f64::from(i32::MIN), f64::from(i32::MAX)) as i32
+    };
+    cfg.axes
+        .iter()
+        .enumerate()
+        .map(|(k, a)| {
+            Command::ConfigureAxis(WireAxis {
+                axis: Axis(k as u8),
+                steps_per_mm_milli: (a.steps_per_mm * 1000.0).round() as u32,
+                microstep: a.microstep as u16,
+                invert: a.invert,
+                max_feed: a.max_feed.round().max(1.0) as u32,
+                max_accel: a.max_accel.round().max(1.0) as u32,
+                soft_limits: a.soft_limits.map(|(lo, hi)| (um(lo), um(hi))),
+            })
+        })
+        .collect()
+}
+
+/// Plans a program for a board stepping at most `max_step_rate` steps/s per axis.
+pub fn build(prog: &Program, cfg: &MachineConfig, max_step_rate: f64) -> Job {
+    let mut steps: Vec<Step> = configure(cfg)
+        .into_iter()
+        .map(|c| Step::Send(c, None))
+        .collect();
+    let mut cfg = cfg.clone();
+    let mut run: Vec<Planned> = Vec::new();
+    let flush = |run: &mut Vec<Planned>, steps: &mut Vec<Step>, cfg: &MachineConfig| {
+        lookahead::plan(run, cfg.junction_deviation);
+        for p in run.drain(..) {
+            steps.push(Step::Send(Command::Move(wire_move(&p)), Some(p)));
+        }
+    };
+    for op in &prog.ops {
+        match op {
+            Op::Move(m) => run.push(lookahead::limits(m, &cfg, max_step_rate)),
+            other => {
+                flush(&mut run, &mut steps, &cfg);
+                match other {
+                    Op::Dwell(s) => steps.push(Step::Send(
+                        Command::Dwell {
+                            ms: (s * 1000.0).round() as u32,
+                        },
+                        None,
+                    )),
+                    Op::Configure(c) => {
+                        cfg = (**c).clone();
+                        steps.extend(configure(&cfg).into_iter().map(|c| Step::Send(c, None)));
+                    }
+                    Op::Wait => steps.push(Step::Wait),
+                    Op::EmergencyStop => steps.push(Step::EmergencyStop),
+                    Op::Motors(on) => {
+                        if !on {
+                            steps.push(Step::Wait);
+                        }
+                        steps.push(Step::Send(Command::Motors { enabled: *on }, None));
+                    }
+                    Op::Report(p) => steps.push(Step::Report(*p)),
+                    Op::Move(_) => {}
+                }
+            }
+        }
+    }
+    flush(&mut run, &mut steps, &cfg);
+    Job { steps }
+}
+
+fn wire_move(p: &Planned) -> LinearMove {
+    let um = |mm: f64| {
+        (mm * 1000.0)
+            .round()
+            .clamp(f64::from(i32::MIN), f64::from(i32::MAX)) as i32
+    };
+    LinearMove {
+        target: p.mv.to.map(um),
+        feed: p.mv.feed as u32,
+        ramp: lookahead::ramp_byte(p.mv.ramp),
+        entry: lookahead::fraction(p.entry, p.mv.feed),
+        exit: lookahead::fraction(p.exit, p.mv.feed),
+    }
+}

@@ -1,0 +1,145 @@
+//! Lookahead: junction speeds by junction deviation, then backward and forward passes, so
+//! consecutive moves blend without stopping. Gives every move its entry and exit speed.
+
+use paw_plan::{Trajectory, Trapezoid};
+
+use crate::config::MachineConfig;
+use crate::gcode::Move;
+
+/// A move with its path quantities and planned speeds (mm, mm/s, mm/s²).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Planned {
+    /// The move.
+    pub mv: Move,
+    /// Path length.
+    pub length: f64,
+    /// Speed limit along the path (feed, axis maxima, the engine's step rate).
+    pub v_max: f64,
+    /// Acceleration along the path.
+    pub accel: f64,
+    /// Entry speed.
+    pub entry: f64,
+    /// Exit speed.
+    pub exit: f64,
+    /// Unit direction in XYZ (zero for E-only moves).
+    pub dir: [f64; 3],
+}
+
+impl Planned {
+    /// The move's speed profile.
+    pub fn profile(&self) -> Option<Trapezoid<f64>> {
+        Trapezoid::new(self.length, self.entry, self.exit, self.v_max, self.accel).ok()
+    }
+    /// Planned duration, s.
+    pub fn duration(&self) -> f64 {
+        self.profile().map_or(0.0, |p| p.end_time())
+    }
+}
+
+/// Path geometry and limits of one move, mirroring the device's rules: the path is the XYZ
+/// distance (|E| for E-only moves); speed and acceleration are the tightest of the moving axes;
+/// a blend fraction p turns into a = V²(1 − p)/(pD); no axis may exceed `max_step_rate` steps/s.
+pub fn limits(mv: &Move, cfg: &MachineConfig, max_step_rate: f64) -> Planned {
+    let d: [f64; 4] = core::array::from_fn(|k| mv.to[k] - mv.from[k]);
+    let xyz = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+    let length = if xyz > 0.0 { xyz } else { d[3].abs() };
+    let moving = (0..4).filter(|&k| d[k] != 0.0);
+    let (mut feed_cap, mut accel) = (f64::INFINITY, f64::INFINITY);
+    let mut rate_cap = f64::INFINITY;
+    for k in moving {
+        feed_cap = feed_cap.min(cfg.axes[k].max_feed);
+        accel = accel.min(cfg.axes[k].max_accel);
+        let share = if length > 0.0 {
+            d[k].abs() / length
+        } else {
+            0.0
+        };
+        if share > 0.0 {
+            rate_cap = rate_cap.min(max_step_rate / (cfg.steps_per_mm(k) * share));
+        }
+    }
+    let feed = mv.feed.min(feed_cap).floor().max(1.0);
+    let v_max = (feed / 60.0).min(rate_cap * (1.0 - 1e-6));
+    // The ramp travels as a byte (1/255); plan with the value the device will use.
+    let p = (ramp_byte(mv.ramp) as f64 / 255.0).min(0.5);
+    if p > 0.0 && length > 0.0 {
+        accel = accel.min(v_max * v_max * (1.0 - p) / (p * length));
+    }
+    let dir = if xyz > 0.0 {
+        [d[0] / xyz, d[1] / xyz, d[2] / xyz]
+    } else {
+        [0.0; 3]
+    };
+    Planned {
+        mv: Move { feed, ..*mv },
+        length,
+        v_max,
+        accel,
+        entry: 0.0,
+        exit: 0.0,
+        dir,
+    }
+}
+
+/// The highest speed at the junction of `a` into `b` (GRBL's junction deviation `delta`).
+pub fn junction_speed(a: &Planned, b: &Planned, delta: f64) -> f64 {
+    let cos = -(a.dir[0] * b.dir[0] + a.dir[1] * b.dir[1] + a.dir[2] * b.dir[2]);
+    let vmax = a.v_max.min(b.v_max);
+    if a.dir == [0.0; 3] || b.dir == [0.0; 3] || cos > 0.999_999 {
+        return 0.0; // E-only moves, or a full reversal
+    }
+    if cos < -0.999_999 {
+        return vmax; // straight on
+    }
+    let sin_half = (0.5 * (1.0 - cos)).sqrt();
+    let accel = a.accel.min(b.accel);
+    (accel * delta * sin_half / (1.0 - sin_half))
+        .sqrt()
+        .min(vmax)
+}
+
+/// Plans entry and exit speeds for a run of consecutive moves (at rest before and after).
+pub fn plan(run: &mut [Planned], delta: f64) {
+    let n = run.len();
+    if n == 0 {
+        return;
+    }
+    let mut junction = vec![0.0; n + 1];
+    for i in 1..n {
+        junction[i] = junction_speed(&run[i - 1], &run[i], delta);
+    }
+    // Backward: every move must be able to slow to what follows it.
+    let mut next_entry = 0.0f64;
+    for i in (0..n).rev() {
+        let m = &mut run[i];
+        m.exit = next_entry.min(m.v_max);
+        m.entry = junction[i]
+            .min((m.exit * m.exit + 2.0 * m.accel * m.length).sqrt())
+            .min(m.v_max);
+        next_entry = m.entry;
+    }
+    // Forward: and able to reach it from what precedes it.
+    let mut prev_exit = 0.0f64;
+    for m in run.iter_mut() {
+        m.entry = m.entry.min(prev_exit);
+        m.exit = m
+            .exit
+            .min((m.entry * m.entry + 2.0 * m.accel * m.length).sqrt());
+        prev_exit = m.exit;
+    }
+}
+
+/// A speed as the wire's 1/255 fraction of the feed, rounded down (never above the plan).
+pub fn fraction(speed: f64, feed_mm_min: f64) -> u8 {
+    let f = speed / (feed_mm_min / 60.0) * 255.0;
+    if f.is_finite() {
+        f.floor().clamp(0.0, 255.0) as u8
+    } else {
+        0
+    }
+}
+
+/// A blend fraction as the wire's byte.
+pub fn ramp_byte(ramp: f64) -> u8 {
+    (ramp * 255.0).round().clamp(0.0, 255.0) as u8
+}

@@ -1,0 +1,339 @@
+//! `paw send` and `paw check`: parse, plan, stream, report.
+
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::thread;
+use std::time::{Duration, Instant};
+
+use anyhow::{anyhow, Context, Result};
+use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
+use paw_proto::msg::{Command, MachineState, Status};
+use paw_proto::transport::{memory_pair, Transport};
+use serde::Serialize;
+use serialport::{SerialPort, TTYPort};
+
+use crate::client::Client;
+use crate::config::MachineConfig;
+use crate::gcode::{parse_program, Program};
+use crate::job::{self, Job, Step};
+use crate::serial::SerialTransport;
+use crate::sim::{SimBoard, SIM_TICK_HZ};
+use crate::UsageError;
+
+/// The step rate of a 40 kHz board with one-tick pulses (the simulated board, the QEMU board).
+pub const SIM_MAX_STEP_RATE: f64 = SIM_TICK_HZ as f64 / 2.0;
+
+/// Options of `paw send`.
+#[derive(Debug, Args)]
+pub struct SendArgs {
+    /// The G-code file.
+    pub file: PathBuf,
+    /// Serial port of the board; without it paw starts the simulated board on a pseudo-terminal.
+    #[arg(long)]
+    pub port: Option<String>,
+    /// Baud rate (default: the config's, 115200).
+    #[arg(long)]
+    pub baud: Option<u32>,
+    /// Machine configuration (default search path: ./paw.toml, ~/.config/paw/config.toml).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Draw the XY path and the speed profile to this .png or .svg.
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
+    /// Write the summary as JSON to this file.
+    #[arg(long)]
+    pub report: Option<PathBuf>,
+    /// Skip bad lines with a warning instead of refusing the file.
+    #[arg(long)]
+    pub lenient: bool,
+    /// Pace the simulated board like a real one.
+    #[arg(long)]
+    pub realtime: bool,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// Reads, parses and reports a file; errors (all of them) make it unusable unless `lenient`.
+pub fn load(file: &Path, cfg: &MachineConfig, lenient: bool) -> Result<Program> {
+    let text = std::fs::read_to_string(file)
+        .map_err(|e| UsageError(format!("{}: {e}", file.display())))?;
+    let prog = parse_program(&file.display().to_string(), &text, cfg);
+    for w in &prog.warnings {
+        eprintln!(
+            "{}:{}:{}: warning: {}",
+            file.display(),
+            w.line,
+            w.col,
+            w.msg
+        );
+    }
+    for e in &prog.errors {
+        if lenient {
+            eprintln!("{e} (line skipped: --lenient)");
+        } else {
+            eprintln!("{e}");
+        }
+    }
+    if !prog.errors.is_empty() && !lenient {
+        return Err(anyhow!(
+            "{} error(s) in {}: nothing sent",
+            prog.errors.len(),
+            file.display()
+        ));
+    }
+    Ok(prog)
+}
+
+/// `paw check FILE`: parse and plan only.
+pub fn check(file: &Path, config: Option<&Path>) -> Result<()> {
+    let cfg = MachineConfig::load(config).map_err(UsageError)?;
+    let prog = load(file, &cfg, false)?;
+    let job = job::build(&prog, &cfg, SIM_MAX_STEP_RATE);
+    println!(
+        "{}: ok — {} moves, {} warnings, planned {:.1} s",
+        file.display(),
+        job.moves().count(),
+        prog.warnings.len(),
+        job.planned_duration()
+    );
+    Ok(())
+}
+
+/// The summary `paw send` prints and `--report` writes.
+#[derive(Debug, Clone, Serialize)]
+pub struct Report {
+    /// Moves sent.
+    pub moves: usize,
+    /// Final machine position, mm.
+    pub final_position_mm: Axes<f64>,
+    /// Final position in steps.
+    pub final_position_steps: Axes<i32>,
+    /// The board's step-trace checksum.
+    pub trace_checksum: u32,
+    /// Planned duration of motion and dwells, s.
+    pub planned_duration_s: f64,
+    /// Wall time of the stream, s.
+    pub elapsed_s: f64,
+    /// Frames retransmitted by the host.
+    pub retransmits: u64,
+    /// Frames the host received with a bad CRC.
+    pub crc_errors: u64,
+    /// Other framing errors the host saw.
+    pub frame_errors: u64,
+    /// Commands the board refused: "command N: Code".
+    pub errors: Vec<String>,
+    /// Whether the stream was stopped early (Ctrl-C or M112).
+    pub interrupted: bool,
+}
+
+/// One value per axis, named.
+#[derive(Debug, Clone, Copy, Serialize, PartialEq)]
+pub struct Axes<T> {
+    /// X.
+    pub x: T,
+    /// Y.
+    pub y: T,
+    /// Z.
+    pub z: T,
+    /// E.
+    pub e: T,
+}
+
+impl<T: Copy> Axes<T> {
+    fn of(v: [T; 4]) -> Self {
+        Self {
+            x: v[0],
+            y: v[1],
+            z: v[2],
+            e: v[3],
+        }
+    }
+}
+
+/// Streams a job over a connected client. `stop` requests a feed hold and a clean stop.
+pub fn stream<T: Transport>(
+    client: &mut Client<T>,
+    job: &Job,
+    bar: &ProgressBar,
+    stop: &AtomicBool,
+) -> Result<(Status, bool)> {
+    let t = Duration::from_secs(30);
+    let total = job.planned_duration();
+    let mut done_time = 0.0;
+    for step in &job.steps {
+        if stop.load(Ordering::Relaxed) {
+            client.send(Command::FeedHold, t)?;
+            let end = Instant::now() + t;
+            while client.status(t)?.state != MachineState::Hold && Instant::now() < end {
+                thread::sleep(Duration::from_millis(5));
+            }
+            bar.abandon_with_message("interrupted: feed hold, stream stopped");
+            return Ok((client.status(t)?, true));
+        }
+        match step {
+            Step::Send(cmd, planned) => {
+                client.send(*cmd, t)?;
+                if let Some(p) = planned {
+                    done_time += p.duration();
+                    bar.inc(1);
+                    bar.set_message(format!("planned {:.1}/{:.1} s", done_time, total));
+                }
+            }
+            Step::Wait => {
+                client.wait_idle(Duration::from_secs(3600))?;
+            }
+            Step::Report(p) => bar.println(format!(
+                "M114: X{:.3} Y{:.3} Z{:.3} E{:.3}",
+                p[0], p[1], p[2], p[3]
+            )),
+            Step::EmergencyStop => {
+                client.send(Command::EmergencyStop, t)?;
+                bar.abandon_with_message("M112: emergency stop");
+                return Ok((client.status(t)?, true));
+            }
+        }
+    }
+    let s = client.wait_idle(Duration::from_secs(24 * 3600))?;
+    bar.finish_with_message(format!("planned {total:.1} s"));
+    Ok((s, false))
+}
+
+/// Runs a job on an in-process simulated board through an in-memory link: the host's own
+/// simulation, which a board's final position and trace checksum must equal.
+pub fn simulate(job: &Job) -> Result<Status> {
+    let (host, dev) = memory_pair();
+    let (stop, handle) = serve_in_thread(dev, false);
+    let mut client = Client::new(host);
+    client.connect(Duration::from_secs(10))?;
+    let (s, _) = stream(
+        &mut client,
+        job,
+        &ProgressBar::hidden(),
+        &AtomicBool::new(false),
+    )?;
+    stop.store(true, Ordering::Relaxed);
+    handle
+        .join()
+        .map_err(|_| anyhow!("simulated board panicked"))??;
+    Ok(s)
+}
+
+/// Serves a simulated board on `io` in a thread until the flag is set.
+pub fn serve_in_thread<T: Transport + Send + 'static>(
+    mut io: T,
+    realtime: bool,
+) -> (Arc<AtomicBool>, thread::JoinHandle<std::io::Result<()>>) {
+    let stop = Arc::new(AtomicBool::new(false));
+    let flag = stop.clone();
+    let handle = thread::spawn(move || {
+        let mut board = SimBoard::new();
+        board.realtime = realtime;
+        board.run(&mut io, &flag)
+    });
+    (stop, handle)
+}
+
+/// `paw send`.
+pub fn send(args: &SendArgs) -> Result<()> {
+    let cfg = MachineConfig::load(args.config.as_deref()).map_err(UsageError)?;
+    if let Some(p) = &args.plot {
+        crate::plot::check_plot_path(p)?;
+    }
+    let prog = load(&args.file, &cfg, args.lenient)?;
+    let stop = Arc::new(AtomicBool::new(false));
+    let flag = stop.clone();
+    let _ = ctrlc::set_handler(move || flag.store(true, Ordering::Relaxed));
+    let port = args.port.clone().or(cfg.port.clone());
+    let baud = args.baud.unwrap_or(cfg.baud);
+    // Without a port: the simulated board behind a real pseudo-terminal.
+    let mut sim = None;
+    let path = match port {
+        Some(p) => p,
+        None => {
+            let (master, slave) =
+                TTYPort::pair().context("opening a pseudo-terminal for the simulated board")?;
+            let name = slave.name().context("pseudo-terminal has no name")?;
+            let (flag, handle) =
+                serve_in_thread(SerialTransport::from_port(master)?, args.realtime);
+            sim = Some((flag, handle, slave));
+            eprintln!("no --port: streaming to the simulated board on {name}");
+            name
+        }
+    };
+    let mut client = Client::new(SerialTransport::open(&path, baud)?);
+    let info = client.connect(Duration::from_secs(5))?;
+    let max_rate = f64::from(info.tick_hz) / 2.0;
+    let job = job::build(&prog, &cfg, max_rate);
+    let moves = job.moves().count();
+    let bar = if args.quiet {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::new(moves as u64)
+    };
+    bar.set_style(
+        ProgressStyle::with_template("{bar:40} {pos}/{len} moves  {msg}  [{elapsed_precise}]")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    let start = Instant::now();
+    let (status, interrupted) = stream(&mut client, &job, &bar, &stop)?;
+    let stats = client.link_stats();
+    let report = Report {
+        moves,
+        final_position_mm: Axes::of(status.position.map(|um| f64::from(um) / 1000.0)),
+        final_position_steps: Axes::of(status.steps),
+        trace_checksum: status.trace_checksum,
+        planned_duration_s: job.planned_duration(),
+        elapsed_s: start.elapsed().as_secs_f64(),
+        retransmits: stats.retransmits,
+        crc_errors: stats.crc_errors,
+        frame_errors: stats.frame_errors,
+        errors: client
+            .errors
+            .iter()
+            .map(|(i, c)| format!("command {i}: {c:?}"))
+            .collect(),
+        interrupted,
+    };
+    if let Some((flag, handle, slave)) = sim {
+        flag.store(true, Ordering::Relaxed);
+        let _ = handle.join();
+        drop(slave);
+    }
+    println!(
+        "{} moves, planned {:.2} s, streamed in {:.2} s; final X{:.3} Y{:.3} Z{:.3} E{:.3} mm; trace {:#010x}; frames {} retransmits {} crc errors {}",
+        report.moves,
+        report.planned_duration_s,
+        report.elapsed_s,
+        report.final_position_mm.x,
+        report.final_position_mm.y,
+        report.final_position_mm.z,
+        report.final_position_mm.e,
+        report.trace_checksum,
+        stats.frames_sent,
+        report.retransmits,
+        report.crc_errors
+    );
+    for e in &report.errors {
+        eprintln!("board refused {e}");
+    }
+    if let Some(p) = &args.report {
+        std::fs::write(p, serde_json::to_string_pretty(&report)? + "\n")
+            .with_context(|| p.display().to_string())?;
+    }
+    if let Some(p) = &args.plot {
+        crate::plot::plot_job(&job, &args.file.display().to_string(), p)?;
+    }
+    if interrupted {
+        return Err(anyhow!("stream stopped before the end"));
+    }
+    if !report.errors.is_empty() {
+        return Err(anyhow!(
+            "the board refused {} command(s)",
+            report.errors.len()
+        ));
+    }
+    Ok(())
+}

@@ -1,0 +1,250 @@
+//! The G-code dialect: every word, every spelling, every error with its line and column.
+
+use paw::config::MachineConfig;
+use paw::gcode::{parse_program, Op, Program};
+
+fn parse(text: &str) -> Program {
+    parse_program("t.gcode", text, &MachineConfig::default())
+}
+
+fn moves(p: &Program) -> Vec<([f64; 4], f64)> {
+    p.ops
+        .iter()
+        .filter_map(|o| {
+            if let Op::Move(m) = o {
+                Some((m.to, m.feed))
+            } else {
+                None
+            }
+        })
+        .collect()
+}
+
+fn ends(p: &Program) -> [f64; 4] {
+    moves(p).last().map_or([0.0; 4], |m| m.0)
+}
+
+fn close(a: [f64; 4], b: [f64; 4]) -> bool {
+    a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-9)
+}
+
+fn one_error(text: &str) -> (usize, usize, String) {
+    let p = parse(text);
+    assert_eq!(p.errors.len(), 1, "{text:?}: {:?}", p.errors);
+    let e = &p.errors[0];
+    (e.line, e.col, e.msg.clone())
+}
+
+#[test]
+fn g0_and_g1_move_and_bare_coordinates_continue_the_last_motion_mode() {
+    let p = parse("G1 X10 Y5 F600\nX20\nG0 Z3\nY7\n");
+    let m = moves(&p);
+    assert_eq!(m.len(), 4);
+    assert!(close(m[1].0, [20.0, 5.0, 0.0, 0.0]) && m[1].1 == 600.0);
+    assert!(m[3].1.is_infinite(), "Y7 continues G0, a rapid");
+    assert!(close(ends(&p), [20.0, 7.0, 3.0, 0.0]));
+}
+
+#[test]
+fn numbers_may_be_written_every_way_slicers_write_them_with_or_without_spaces() {
+    let p = parse("g1x5.y.5z-.25e+1f100\nG1 X 2 Y-3\n");
+    assert!(p.errors.is_empty(), "{:?}", p.errors);
+    let m = moves(&p);
+    assert!(close(m[0].0, [5.0, 0.5, -0.25, 1.0]));
+    assert!(close(m[1].0, [2.0, -3.0, -0.25, 1.0]));
+}
+
+#[test]
+fn comments_line_numbers_and_checksums_are_understood() {
+    let line = "N3 G1 X1 F100";
+    let sum = line.bytes().fold(0u8, |a, b| a ^ b);
+    let p = parse(&format!(
+        "(setup) G21 ; mm\nG1 (mid-line) X4 F50 ; end\n{line}*{sum}\n"
+    ));
+    assert!(p.errors.is_empty(), "{:?}", p.errors);
+    assert!(close(ends(&p), [1.0, 0.0, 0.0, 0.0]));
+    let (l, c, msg) = one_error("G1 X1 F100*7\n");
+    assert_eq!((l, c), (1, 11));
+    assert!(msg.contains("checksum"), "{msg}");
+}
+
+#[test]
+fn inches_relative_moves_and_relative_extrusion_follow_their_modes() {
+    let p = parse("G20 G91 G1 X1 F10\nG21 X1\nG90 M83 G1 E2\nE2\nM82 E1\n");
+    let m = moves(&p);
+    assert!(close(m[0].0, [25.4, 0.0, 0.0, 0.0]));
+    assert!((m[0].1 - 254.0).abs() < 1e-9, "inch feed is converted");
+    assert!(close(m[1].0, [26.4, 0.0, 0.0, 0.0]));
+    assert!(
+        close(m[3].0, [26.4, 0.0, 0.0, 4.0]),
+        "M83: E is relative even under G90"
+    );
+    assert!(close(m[4].0, [26.4, 0.0, 0.0, 1.0]), "M82: absolute again");
+}
+
+#[test]
+fn g92_sets_the_position_without_moving_and_g28_returns_to_machine_zero() {
+    let p = parse("G1 X10 Y10 F100\nG92 X0 Y0\nG1 X5\nG28 X\nG28\n");
+    let m = moves(&p);
+    assert!(
+        close(m[1].0, [15.0, 10.0, 0.0, 0.0]),
+        "X5 after G92 X0 at 10 is machine 15"
+    );
+    assert!(
+        close(m[2].0, [0.0, 10.0, 0.0, 0.0]),
+        "G28 X: X to machine zero"
+    );
+    assert!(close(m[3].0, [0.0, 0.0, 0.0, 0.0]));
+}
+
+#[test]
+fn an_arc_by_offsets_ends_on_its_end_point_with_chords_within_tolerance() {
+    let p = parse("G1 X10 Y0 F600\nG3 X0 Y10 I-10 J0\n");
+    let m = moves(&p);
+    assert!(close(ends(&p), [0.0, 10.0, 0.0, 0.0]));
+    // Every chord end lies on the radius-10 circle about the origin, counter-clockwise.
+    for (pt, _) in &m[1..] {
+        assert!((pt[0].hypot(pt[1]) - 10.0).abs() < 1e-9);
+    }
+    let max_angle = m[1..]
+        .windows(2)
+        .map(|w| (w[1].0[1].atan2(w[1].0[0]) - w[0].0[1].atan2(w[0].0[0])).abs())
+        .fold(0.0, f64::max);
+    // Sagitta r(1 − cos θ/2) within the 0.01 mm tolerance.
+    assert!(10.0 * (1.0 - (max_angle / 2.0).cos()) <= 0.01 + 1e-12);
+}
+
+#[test]
+fn an_arc_by_radius_takes_the_short_way_for_positive_r_and_the_long_way_for_negative() {
+    let short = parse("G1 X0 Y0 F600\nG2 X10 Y0 R5\n");
+    let long = parse("G1 X0 Y0 F600\nG2 X10 Y0 R-7\n");
+    assert!(
+        moves(&short).iter().all(|m| m.0[1] >= -1e-9),
+        "CW half circle over the top"
+    );
+    assert!(moves(&long).len() > moves(&short).len());
+    let (_, _, msg) = one_error("G1 X0 Y0 F600\nG2 X10 Y0 R2\n");
+    assert!(msg.contains("too small"), "{msg}");
+}
+
+#[test]
+fn a_full_circle_and_a_helix_in_the_other_planes_are_linearised() {
+    let p = parse("G1 X5 Y0 Z0 F600\nG2 X5 Y0 I-5 J0 Z2\n");
+    assert!(close(ends(&p), [5.0, 0.0, 2.0, 0.0]));
+    assert!(moves(&p).len() > 50, "a full circle, helical");
+    let zx = parse("G18 G1 X5 Z0 F600\nG3 X0 Z5 I-5 K0\n");
+    assert!(close(ends(&zx), [0.0, 0.0, 5.0, 0.0]));
+    let yz = parse("G19 G1 Y5 Z0 F600\nG3 Y0 Z5 J-5 K0\n");
+    assert!(close(ends(&yz), [0.0, 0.0, 5.0, 0.0]));
+}
+
+#[test]
+fn dwell_takes_milliseconds_with_p_and_seconds_with_s() {
+    let p = parse("G4 P250\nG4 S1.5\n");
+    assert_eq!(p.ops, [Op::Dwell(0.25), Op::Dwell(1.5)]);
+}
+
+#[test]
+fn machine_codes_become_operations() {
+    let p = parse("M17\nM92 X160\nM350 X32\nM203 X100\nM204 S500\nM870 P0.2\nG1 X1 F100\nM114\nM400\nM18\nM84\nM112\n");
+    assert!(p.errors.is_empty(), "{:?}", p.errors);
+    let kinds: Vec<&str> = p
+        .ops
+        .iter()
+        .map(|o| match o {
+            Op::Motors(true) => "on",
+            Op::Motors(false) => "off",
+            Op::Configure(_) => "cfg",
+            Op::Move(_) => "move",
+            Op::Report(_) => "report",
+            Op::Wait => "wait",
+            Op::EmergencyStop => "estop",
+            Op::Dwell(_) => "dwell",
+        })
+        .collect();
+    assert_eq!(
+        kinds,
+        ["on", "cfg", "cfg", "cfg", "cfg", "move", "report", "wait", "off", "off", "estop"]
+    );
+    let Op::Configure(last) = &p.ops[4] else {
+        panic!()
+    };
+    assert_eq!(last.axes[0].microstep, 32);
+    assert!(
+        (last.axes[0].steps_per_mm - 10.0).abs() < 1e-12,
+        "M92 X160 at 1/16 = 10 full steps/mm"
+    );
+    assert_eq!(last.axes[0].max_feed, 6000.0, "M203 is mm/s");
+    assert_eq!(last.axes[1].max_accel, 500.0);
+    let Op::Move(m) = &p.ops[5] else { panic!() };
+    assert_eq!(m.ramp, 0.2);
+}
+
+#[test]
+fn m2_and_m30_end_the_program() {
+    let p = parse("G1 X1 F100\nM30\nG1 X2\n");
+    assert!(close(ends(&p), [1.0, 0.0, 0.0, 0.0]));
+    assert!(p.errors.is_empty());
+}
+
+#[test]
+fn codes_for_other_hardware_are_skipped_with_a_warning() {
+    let p = parse("M104 S200\nM109 S200\nM140 S60\nM106 S255\nM107\nM3 S1000\nM5\nM8\nM9\nT1\nM6\nG29\nS500\n");
+    assert!(p.errors.is_empty(), "{:?}", p.errors);
+    assert_eq!(p.warnings.len(), 13);
+    assert!(p.ops.is_empty());
+}
+
+#[test]
+fn errors_name_the_line_and_column() {
+    let cases = [
+        ("G1 X1 F100\n  G1 Q5\n", 2, 6, "unknown word"),
+        ("G7\n", 1, 1, "unknown code G7"),
+        ("M999\n", 1, 1, "unknown code M999"),
+        ("G1 X F100\n", 1, 4, "has no number"),
+        ("G1 X1..2 F100\n", 1, 4, "not a number"),
+        ("G41 D1\n", 1, 1, "cutter radius compensation"),
+        ("G1 A5 F100\n", 1, 4, "axis A"),
+        ("G1 X1\n", 1, 1, "without a feed"),
+        ("G1 X1 F0\n", 1, 7, "greater than zero"),
+        ("X5\n", 1, 1, "without a motion mode"),
+        ("G1 (oops X1 F1\n", 1, 4, "never closed"),
+        ("G2 X10 Y0 I3 J0 F100\n", 1, 1, "not on the circle"),
+        ("M350 X3\n", 1, 6, "microstep"),
+        ("G1 X1 X2 F100\n", 1, 7, "twice"),
+        ("G55\n", 1, 1, "work coordinate"),
+        ("G4\n", 1, 1, "G4 needs"),
+    ];
+    for (text, line, col, what) in cases {
+        let (l, c, msg) = one_error(text);
+        assert_eq!((l, c), (line, col), "{text:?}: {msg}");
+        assert!(msg.contains(what), "{text:?}: {msg}");
+    }
+}
+
+#[test]
+fn soft_limits_apply_only_when_configured() {
+    assert!(parse("G1 X500 F100\n").errors.is_empty());
+    let mut cfg = MachineConfig::default();
+    cfg.axes[0].soft_limits = Some((0.0, 200.0));
+    let p = parse_program("t.gcode", "G1 X500 F100\n", &cfg);
+    assert!(p.errors[0].msg.contains("soft limits"), "{:?}", p.errors);
+}
+
+#[test]
+fn a_bad_line_changes_no_state() {
+    let p = parse("G1 X1 F100\nG91 G1 X1 Q1\nG1 X2\n");
+    assert_eq!(p.errors.len(), 1);
+    // G91 on the bad line did not stick: X2 is absolute.
+    assert!(close(ends(&p), [2.0, 0.0, 0.0, 0.0]));
+}
+
+#[test]
+fn every_shipped_example_parses_without_errors() {
+    for name in ["weld", "square", "polyline", "print"] {
+        let path = format!("{}/../examples/{name}.gcode", env!("CARGO_MANIFEST_DIR"));
+        let text = std::fs::read_to_string(&path).unwrap();
+        let p = parse_program(&path, &text, &MachineConfig::default());
+        assert!(p.errors.is_empty(), "{name}: {:?}", p.errors);
+    }
+}
