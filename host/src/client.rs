@@ -146,6 +146,9 @@ impl<T: Transport> Client<T> {
 
     /// Handshake: protocol version and schema fingerprint must match.
     pub fn connect(&mut self, timeout: Duration) -> Result<DeviceInfo, ClientError> {
+        // A new session first, so a board that served another host is not confused.
+        self.link.begin_reset(self.now());
+        self.wait_until(timeout, |c| !c.link.is_resetting())?;
         let index = self.send(
             Command::Hello {
                 protocol: PROTOCOL_VERSION,

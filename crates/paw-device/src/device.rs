@@ -110,6 +110,13 @@ impl Device {
     /// Feeds received bytes and executes every command they complete.
     pub fn receive<O: StepOutputs>(&mut self, bytes: &[u8], now_ms: u64, out: &mut O) {
         self.link.handle_bytes(bytes, now_ms);
+        if self.link.take_reset() {
+            // A new host session: its commands are numbered from 0 again; replies meant for the
+            // previous host are dropped. Motion, position and the step trace carry on.
+            self.next_command = 0;
+            self.outbox.clear();
+            self.handshake_ok = false;
+        }
         while let Some(cmd) = self.link.recv() {
             let index = self.next_command;
             self.next_command = self.next_command.wrapping_add(1);

@@ -30,6 +30,8 @@ pub enum Kind {
     Ack = 1,
     /// Like `Ack`, and asks the peer to retransmit from `ack` at once (a frame was lost or bad).
     Nak = 2,
+    /// Starts a new session: both ends' sequence numbers go back to 0 (see docs/protocol.md).
+    Reset = 3,
 }
 
 /// The two header bytes.
@@ -174,6 +176,7 @@ fn parse(buf: &mut [u8]) -> Result<RawFrame, FrameError> {
         0 => Kind::Data,
         1 => Kind::Ack,
         2 => Kind::Nak,
+        3 => Kind::Reset,
         _ => return Err(FrameError::BadHeader),
     };
     if content[1] >= SEQ_MOD

@@ -35,7 +35,7 @@ pub const PROTOCOL_VERSION: u16 = 1;
 
 /// The message layouts this crate encodes, in words. Any change to a message type must change
 /// this text (the golden-bytes tests fail until it does), which changes the fingerprint.
-pub const SCHEMA: &str = "paw-proto 1: frame [kind<<4|seq][ack] postcard crc16-ibm-sdlc cobs 0x00; \
+pub const SCHEMA: &str = "paw-proto 1: frame [kind<<4|seq][ack] kinds data,ack,nak,reset postcard crc16-ibm-sdlc cobs 0x00; \
 Command{Hello{u16,u32},ConfigureAxis{u8,u32,u16,bool,u32,u32,Option<(i32,i32)>},\
 Move{[i32;4],u32,u8,u8,u8},Segment{u32,[i32;4],[i32;4]},Dwell{u32},SetPosition{[i32;4]},\
 FeedHold,Resume,EmergencyStop,QueryStatus,Motors{bool}}; \

@@ -90,6 +90,13 @@ pub struct Link<Tx, Rx, const W: usize, const R: usize> {
     decoder: Decoder,
     stats: LinkStats,
     last_error: Option<FrameError>,
+    /// This end asked for a new session and waits for the peer's answer.
+    resetting: bool,
+    reset_deadline: u64,
+    /// The peer asked for a new session: answer it.
+    reset_reply_due: bool,
+    /// A session reset happened since the application last looked.
+    was_reset: bool,
 }
 
 /// Frames from `from` up to `to`, modulo the sequence space.
@@ -119,12 +126,48 @@ impl<Tx: Serialize + Clone, Rx: DeserializeOwned, const W: usize, const R: usize
             decoder: Decoder::new(),
             stats: LinkStats::default(),
             last_error: None,
+            resetting: false,
+            reset_deadline: 0,
+            reset_reply_due: false,
+            was_reset: false,
         }
+    }
+
+    /// Clears every sequence number, window, inbox and pending ack (statistics are kept).
+    fn clear(&mut self) {
+        self.window.clear();
+        self.inbox.clear();
+        self.next_seq = 0;
+        self.expected = 0;
+        self.rto = self.cfg.rto_initial_ms;
+        self.deadline = None;
+        self.ack_due = false;
+        self.nak_due = false;
+        self.nak_sent_for = None;
+    }
+
+    /// Starts a new session (a host connecting to a board that may have talked to another
+    /// host before): sends reset frames until the peer answers with one; nothing else is sent
+    /// meanwhile. Everything queued before is dropped.
+    pub fn begin_reset(&mut self, now_ms: u64) {
+        self.clear();
+        self.resetting = true;
+        self.reset_deadline = now_ms;
+    }
+
+    /// Whether a reset this end started is still waiting for the peer.
+    pub fn is_resetting(&self) -> bool {
+        self.resetting
+    }
+
+    /// True once after the peer reset the session (the application starts over too).
+    pub fn take_reset(&mut self) -> bool {
+        core::mem::take(&mut self.was_reset)
     }
 
     /// Whether [`Link::send`] would accept a message now.
     pub fn can_send(&self) -> bool {
-        self.window.len() < W - 1
+        !self.resetting && self.window.len() < W - 1
     }
 
     /// Queues a message; it is written by [`Link::poll_transmit`] and kept until acknowledged.
@@ -180,9 +223,22 @@ impl<Tx: Serialize + Clone, Rx: DeserializeOwned, const W: usize, const R: usize
 
     fn handle_frame(&mut self, frame: &RawFrame, now_ms: u64) {
         let h = frame.header;
+        if h.kind == Kind::Reset {
+            if self.resetting {
+                self.resetting = false; // the peer has started over: the session is open
+            } else {
+                self.clear();
+                self.reset_reply_due = true;
+                self.was_reset = true;
+            }
+            return;
+        }
+        if self.resetting {
+            return; // frames of the old session
+        }
         self.process_ack(h.ack, now_ms);
         match h.kind {
-            Kind::Ack => {}
+            Kind::Ack | Kind::Reset => {}
             Kind::Nak => {
                 self.stats.naks_received += 1;
                 self.rewind();
@@ -245,6 +301,17 @@ impl<Tx: Serialize + Clone, Rx: DeserializeOwned, const W: usize, const R: usize
 
     /// The next frame to write, if any, encoded into `out`; returns its length.
     pub fn poll_transmit(&mut self, now_ms: u64, out: &mut [u8; MAX_FRAME]) -> Option<usize> {
+        if self.reset_reply_due {
+            self.reset_reply_due = false;
+            return self.control(Kind::Reset, 0, out);
+        }
+        if self.resetting {
+            if now_ms >= self.reset_deadline {
+                self.reset_deadline = now_ms + u64::from(self.cfg.rto_initial_ms);
+                return self.control(Kind::Reset, 0, out);
+            }
+            return None;
+        }
         if self.deadline.is_some_and(|d| now_ms >= d) {
             self.deadline = None;
             self.rto = self.rto.saturating_mul(2).min(self.cfg.rto_max_ms);
@@ -300,7 +367,11 @@ impl<Tx: Serialize + Clone, Rx: DeserializeOwned, const W: usize, const R: usize
 
     /// True when nothing is waiting to be sent or acknowledged.
     pub fn is_idle(&self) -> bool {
-        self.window.is_empty() && !self.ack_due && !self.nak_due
+        self.window.is_empty()
+            && !self.ack_due
+            && !self.nak_due
+            && !self.resetting
+            && !self.reset_reply_due
     }
 
     /// When the retransmit timer fires next, if it is armed (ms).

@@ -134,3 +134,36 @@ fn a_duplicate_frame_is_dropped_and_re_acked() {
     a.handle_bytes(&ack[..k], 1);
     assert!(a.is_idle());
 }
+
+#[test]
+fn a_new_session_after_a_reset_starts_from_sequence_zero_on_both_ends() {
+    let (ea, eb) = memory_pair();
+    let (mut ta, mut tb) = (Faulty::new(ea, 0.0, 0), Faulty::new(eb, 0.0, 0));
+    let mut host = End::new(LinkConfig::default());
+    let mut board = End::new(LinkConfig::default());
+    // An old session leaves the board expecting sequence 5.
+    for i in 0..5 {
+        host.send(i).unwrap();
+        for now in 0..3 {
+            pump(&mut host, &mut ta, now);
+            pump(&mut board, &mut tb, now);
+        }
+    }
+    while board.recv().is_some() {}
+    // A new host: without a reset its frame 0 would be taken for an old duplicate.
+    let mut host = End::new(LinkConfig::default());
+    host.begin_reset(10);
+    assert!(!host.can_send());
+    for now in 10..20 {
+        pump(&mut host, &mut ta, now);
+        pump(&mut board, &mut tb, now);
+    }
+    assert!(!host.is_resetting() && board.take_reset());
+    host.send(77).unwrap();
+    for now in 20..30 {
+        pump(&mut host, &mut ta, now);
+        pump(&mut board, &mut tb, now);
+    }
+    assert_eq!(board.recv(), Some(77));
+    assert!(host.is_idle());
+}

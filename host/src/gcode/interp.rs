@@ -93,7 +93,7 @@ fn skipped_m(code: u32) -> Option<&'static str> {
     Some(match code {
         104 | 109 | 140 | 190 | 141 | 191 | 105 | 155 => "temperature",
         106 | 107 => "fan",
-        3 | 4 | 5 => "spindle",
+        3..=5 => "spindle",
         7..=9 => "coolant",
         6 => "tool change",
         117 | 73 | 118 => "display message",
@@ -387,7 +387,7 @@ fn line_ops(
         40 => {
             let (v, c) = p
                 .map(|(v, c)| (v / 1000.0, c))
-                .or(s.map(|(v, c)| (v, c)))
+                .or(s)
                 .ok_or((col, "G4 needs P (ms) or S (s)".to_string()))?;
             if !(v >= 0.0) {
                 return Err((c, "dwell must not be negative".into()));
@@ -396,9 +396,9 @@ fn line_ops(
         }
         920 => {
             let mut any = false;
-            for k in 0..4 {
-                if let Some((v, _)) = axes[k] {
-                    let v = if k < 4 { v * unit } else { v };
+            for (k, given) in axes.iter().enumerate() {
+                if let Some((v, _)) = *given {
+                    let v = v * unit;
                     let machine = st.pos[k] + st.offset[k];
                     st.pos[k] = v;
                     st.offset[k] = machine - v;
