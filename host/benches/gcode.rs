@@ -1,0 +1,56 @@
+//! G-code lines parsed + planned + encoded per second, and moves per second streamed to the
+//! simulated board (`cargo bench -p paw`).
+#![allow(missing_docs)] // criterion_group! generates undocumented functions
+
+use criterion::{criterion_group, criterion_main, Criterion, Throughput};
+use paw::config::MachineConfig;
+use paw::gcode::parse_program;
+use paw::job;
+use paw::send::{simulate, SIM_MAX_STEP_RATE};
+use paw_proto::frame::{encode, Header, Kind, MAX_FRAME};
+
+/// A slicer-like program: short extruding moves with comments, feed changes and arcs.
+fn program(lines: usize) -> String {
+    let mut s = String::from("G21 G90 M83\nG1 F3000\n");
+    for i in 0..lines {
+        let x = (i % 100) as f64 * 0.5;
+        let y = (i / 100) as f64 * 0.4;
+        if i % 50 == 49 {
+            s.push_str(&format!("G2 X{x:.3} Y{y:.3} I0.2 J0.2 E0.01 ; arc\n"));
+        } else {
+            s.push_str(&format!("G1 X{x:.3} Y{y:.3} E0.0123 F{}\n", 2400 + (i % 3) * 600));
+        }
+    }
+    s
+}
+
+fn benches(c: &mut Criterion) {
+    let cfg = MachineConfig::default();
+    let text = program(10_000);
+    let mut g = c.benchmark_group("gcode");
+    g.sample_size(10);
+    g.throughput(Throughput::Elements(10_000));
+    g.bench_function("parse_plan_encode_10k_lines", |b| {
+        b.iter(|| {
+            let prog = parse_program("bench.gcode", &text, &cfg);
+            let job = job::build(&prog, &cfg, SIM_MAX_STEP_RATE);
+            let mut out = [0u8; MAX_FRAME];
+            let mut bytes = 0;
+            for (i, cmd) in job.commands().iter().enumerate() {
+                let h = Header { kind: Kind::Data, seq: (i % 16) as u8, ack: 0 };
+                bytes += encode(h, Some(cmd), &mut out).unwrap_or(0);
+            }
+            bytes
+        })
+    });
+    let short = program(2_000);
+    let prog = parse_program("bench.gcode", &short, &cfg);
+    let job = job::build(&prog, &cfg, SIM_MAX_STEP_RATE);
+    let moves = job.moves().count() as u64;
+    g.throughput(Throughput::Elements(moves));
+    g.bench_function("stream_moves_to_simulated_board", |b| b.iter(|| simulate(&job).unwrap()));
+    g.finish();
+}
+
+criterion_group!(gcode, benches);
+criterion_main!(gcode);
