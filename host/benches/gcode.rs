@@ -18,7 +18,10 @@ fn program(lines: usize) -> String {
         if i % 50 == 49 {
             s.push_str(&format!("G2 X{x:.3} Y{y:.3} I0.2 J0.2 E0.01 ; arc\n"));
         } else {
-            s.push_str(&format!("G1 X{x:.3} Y{y:.3} E0.0123 F{}\n", 2400 + (i % 3) * 600));
+            s.push_str(&format!(
+                "G1 X{x:.3} Y{y:.3} E0.0123 F{}\n",
+                2400 + (i % 3) * 600
+            ));
         }
     }
     s
@@ -37,7 +40,11 @@ fn benches(c: &mut Criterion) {
             let mut out = [0u8; MAX_FRAME];
             let mut bytes = 0;
             for (i, cmd) in job.commands().iter().enumerate() {
-                let h = Header { kind: Kind::Data, seq: (i % 16) as u8, ack: 0 };
+                let h = Header {
+                    kind: Kind::Data,
+                    seq: (i % 16) as u8,
+                    ack: 0,
+                };
                 bytes += encode(h, Some(cmd), &mut out).unwrap_or(0);
             }
             bytes
@@ -48,7 +55,9 @@ fn benches(c: &mut Criterion) {
     let job = job::build(&prog, &cfg, SIM_MAX_STEP_RATE);
     let moves = job.moves().count() as u64;
     g.throughput(Throughput::Elements(moves));
-    g.bench_function("stream_moves_to_simulated_board", |b| b.iter(|| simulate(&job).unwrap()));
+    g.bench_function("stream_moves_to_simulated_board", |b| {
+        b.iter(|| simulate(&job).unwrap())
+    });
     g.finish();
 }
 

@@ -9,6 +9,7 @@ pub mod client;
 pub mod config;
 pub mod gcode;
 pub mod job;
+pub mod jog;
 pub mod lookahead;
 pub mod plan;
 pub mod plot;

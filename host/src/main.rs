@@ -3,7 +3,7 @@
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
-use paw::{plan, send, serve, UsageError};
+use paw::{jog, plan, send, serve, UsageError};
 
 /// paw — motion from intent to step pulses.
 #[derive(Debug, Parser)]
@@ -32,6 +32,15 @@ enum Command {
     },
     /// Serve the simulated board on a pseudo-terminal (prints its path) until stopped.
     Sim(serve::SimArgs),
+    /// Jog the board on PORT from the keyboard, through the via-point streamer.
+    Jog {
+        /// Serial port (or pseudo-terminal) of the board.
+        #[arg(long)]
+        port: String,
+        /// Baud rate.
+        #[arg(long, default_value_t = 115_200)]
+        baud: u32,
+    },
     /// Print one status report of the board on PORT.
     Status {
         /// Serial port (or pseudo-terminal) of the board.
@@ -51,6 +60,7 @@ fn main() -> ExitCode {
         Command::Send(args) => send::send(args),
         Command::Check { file, config } => send::check(file, config.as_deref()),
         Command::Status { port, baud } => serve::status(port, *baud),
+        Command::Jog { port, baud } => jog::run(port, *baud),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
