@@ -1,9 +1,11 @@
 //! `paw send` and `paw check` end to end: every example streams over a pseudo-terminal and the
 //! board's final position and trace checksum equal the host's own simulation of the file.
 
-use std::io::{BufRead, BufReader};
+mod common;
+
 use std::path::Path;
-use std::process::{Command, Output, Stdio};
+
+use common::{paw, Sim};
 
 use paw::config::MachineConfig;
 use paw::job;
@@ -11,13 +13,6 @@ use paw::send::{load, simulate, SIM_MAX_STEP_RATE};
 
 fn example(name: &str) -> String {
     format!("{}/../examples/{name}.gcode", env!("CARGO_MANIFEST_DIR"))
-}
-
-fn paw(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_paw"))
-        .args(args)
-        .output()
-        .unwrap()
 }
 
 fn tmp(name: &str) -> String {
@@ -82,34 +77,16 @@ fn the_weld_ends_at_home_after_welding_its_circle() {
     );
 }
 
-/// Kills a child process even when the test fails.
-struct Guard(std::process::Child);
-impl Drop for Guard {
-    fn drop(&mut self) {
-        let _ = self.0.kill();
-        let _ = self.0.wait();
-    }
-}
-
 #[test]
 fn a_board_whose_link_corrupts_one_percent_of_bytes_still_ends_identically() {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_paw"))
-        .args(["sim", "--faults", "0.01", "--seconds", "120"])
-        .stdout(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let mut line = String::new();
-    BufReader::new(child.stdout.take().unwrap())
-        .read_line(&mut line)
-        .unwrap();
-    let _guard = Guard(child);
+    let sim = Sim::start(&["--faults", "0.01", "--seconds", "120"]);
     for name in ["weld", "print"] {
         let report = tmp(&format!("faulty-{name}.json"));
         let o = paw(&[
             "send",
             &example(name),
             "--port",
-            line.trim(),
+            &sim.path,
             "--quiet",
             "--report",
             &report,

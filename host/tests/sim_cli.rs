@@ -1,35 +1,14 @@
 //! `paw sim` serves a board on a pseudo-terminal that another process (`paw status`) can use.
 
-use std::io::{BufRead, BufReader};
-use std::process::{Command, Stdio};
+mod common;
 
-/// Kills the simulator even when the test fails.
-struct Guard(std::process::Child);
-impl Drop for Guard {
-    fn drop(&mut self) {
-        let _ = self.0.kill();
-        let _ = self.0.wait();
-    }
-}
+use common::{paw, Sim};
 
 #[test]
 fn paw_status_reads_the_board_that_paw_sim_serves_on_a_pseudo_terminal() {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_paw"))
-        .args(["sim", "--seconds", "20"])
-        .stdout(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let mut line = String::new();
-    BufReader::new(child.stdout.take().unwrap())
-        .read_line(&mut line)
-        .unwrap();
-    let _guard = Guard(child);
-    let path = line.trim();
-    assert!(path.starts_with("/dev/pts/"), "{path}");
-    let out = Command::new(env!("CARGO_BIN_EXE_paw"))
-        .args(["status", "--port", path])
-        .output()
-        .unwrap();
+    let sim = Sim::start(&["--seconds", "20"]);
+    assert!(sim.path.starts_with("/dev/pts/"), "{}", sim.path);
+    let out = paw(&["status", "--port", &sim.path]);
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(
         out.status.success(),
@@ -44,10 +23,7 @@ fn paw_status_reads_the_board_that_paw_sim_serves_on_a_pseudo_terminal() {
 
 #[test]
 fn paw_status_on_a_port_nobody_serves_fails_with_a_clear_message() {
-    let out = Command::new(env!("CARGO_BIN_EXE_paw"))
-        .args(["status", "--port", "/dev/nonexistent-paw"])
-        .output()
-        .unwrap();
+    let out = paw(&["status", "--port", "/dev/nonexistent-paw"]);
     assert_eq!(out.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&out.stderr).contains("/dev/nonexistent-paw"));
 }
@@ -56,22 +32,13 @@ fn paw_status_on_a_port_nobody_serves_fails_with_a_clear_message() {
 fn paw_sim_trace_records_every_step_of_a_move() {
     use paw::client::Client;
     use paw::serial::SerialTransport;
-    use paw_proto::msg::{Command as Cmd, LinearMove};
+    use paw_proto::msg::{Command, LinearMove};
     use std::time::Duration;
 
     let file = std::env::temp_dir().join(format!("paw-trace-{}.csv", std::process::id()));
-    let mut child = Command::new(env!("CARGO_BIN_EXE_paw"))
-        .args(["sim", "--seconds", "4", "--trace", file.to_str().unwrap()])
-        .stdout(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let mut line = String::new();
-    BufReader::new(child.stdout.take().unwrap())
-        .read_line(&mut line)
-        .unwrap();
-    let mut guard = Guard(child);
+    let sim = Sim::start(&["--seconds", "4", "--trace", file.to_str().unwrap()]);
     let t = Duration::from_secs(3);
-    let mut client = Client::new(SerialTransport::open(line.trim(), 115_200).unwrap());
+    let mut client = Client::new(SerialTransport::open(&sim.path, 115_200).unwrap());
     client.connect(t).unwrap();
     let mv = LinearMove {
         target: [1_000, -500, 0, 0],
@@ -80,10 +47,10 @@ fn paw_sim_trace_records_every_step_of_a_move() {
         entry: 0,
         exit: 0,
     };
-    client.send(Cmd::Move(mv), t).unwrap();
+    client.send(Command::Move(mv), t).unwrap();
     let s = client.wait_idle(t).unwrap();
     assert_eq!(s.steps, [1280, -640, 0, 0]);
-    guard.0.wait().unwrap();
+    sim.wait();
     let text = std::fs::read_to_string(&file).unwrap();
     let rows: Vec<&str> = text.lines().collect();
     assert_eq!(rows[0], "tick,axis,dir");

@@ -5,8 +5,8 @@ use heapless::{spsc::Queue, Deque};
 use num_traits::Float;
 use paw_hal::{StepOutputs, StepTiming, AXES};
 use paw_motion::{
-    plan_cubic, plan_linear, Coef, Engine, EngineConfig, EngineState, LinearMove, MicrostepChange,
-    Resume, Segment, ONE,
+    plan_cubic, plan_linear, plan_stop, Engine, EngineConfig, EngineState, LinearMove,
+    MicrostepChange, Resume, Segment, ONE,
 };
 use paw_proto::frame::MAX_FRAME;
 use paw_proto::msg::{
@@ -444,31 +444,8 @@ impl Device {
             return;
         }
         let v = self.engine.velocity();
-        let decel = self.engine.current().map(|cur| {
-            let hz = self.cfg.tick_hz as f32;
-            let pps = cur.resume.path_per_step;
-            let speed2: f32 = (0..AXES)
-                .map(|k| (v[k] as f32 / ONE as f32 * hz * pps[k]).powi(2))
-                .sum();
-            let accel = if cur.resume.accel > 0.0 {
-                cur.resume.accel
-            } else {
-                1000.0
-            };
-            let n = ((speed2.sqrt() / accel * hz).ceil() as u32).max(1);
-            let mut seg = Segment::marker(cur.index, cur.target);
-            seg.ticks = [0, n, 0];
-            for (c, &vk) in seg.coef[1].iter_mut().zip(&v) {
-                *c = Coef {
-                    v: vk,
-                    a: -vk / i64::from(n),
-                    j: 0,
-                    rem: 0,
-                };
-            }
-            seg.resume = cur.resume;
-            seg
-        });
+        let cfg = self.engine_cfg();
+        let decel = self.engine.current().map(|cur| plan_stop(&cfg, v, cur));
         self.held = self.engine.begin_hold(decel);
     }
 

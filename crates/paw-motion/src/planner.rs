@@ -291,3 +291,32 @@ pub fn plan_cubic(
     check_speed(cfg, &mut seg)?;
     Ok(seg)
 }
+
+/// Plans a feed hold: every axis' current increment `velocity` (from `Engine::velocity`) falls
+/// linearly to zero, so the tool stops on its path, decelerating at the interrupted segment's
+/// path acceleration (1000 mm/s² for segments without one, such as joint cubics).
+pub fn plan_stop(cfg: &EngineConfig, velocity: [i64; AXES], current: &Segment) -> Segment {
+    let hz = cfg.tick_hz as f32;
+    let pps = current.resume.path_per_step;
+    let speed2: f32 = (0..AXES)
+        .map(|k| (velocity[k] as f32 / ONE as f32 * hz * pps[k]).powi(2))
+        .sum();
+    let accel = if current.resume.accel > 0.0 {
+        current.resume.accel
+    } else {
+        1000.0
+    };
+    let n = ((speed2.sqrt() / accel * hz).ceil() as u32).max(1);
+    let mut seg = Segment::marker(current.index, current.target);
+    seg.ticks = [0, n, 0];
+    for (c, &vk) in seg.coef[1].iter_mut().zip(&velocity) {
+        *c = Coef {
+            v: vk,
+            a: -vk / i64::from(n),
+            j: 0,
+            rem: 0,
+        };
+    }
+    seg.resume = current.resume;
+    seg
+}

@@ -244,19 +244,8 @@ fn a_feed_hold_mid_move_stops_with_the_position_equal_to_the_steps_emitted_and_r
     for _ in 0..20_000 {
         eng.tick(&mut rec, &mut src);
     }
-    // Decelerate every axis linearly to rest over 2000 ticks (what the device plans).
-    let v = eng.velocity();
-    let n = 2000u32;
-    let mut decel = Segment::marker(0, eng.steps());
-    decel.ticks = [0, n, 0];
-    for (c, &vk) in decel.coef[1].iter_mut().zip(&v) {
-        *c = Coef {
-            v: vk,
-            a: -vk / i64::from(n),
-            j: 0,
-            rem: 0,
-        };
-    }
+    // Decelerate every axis linearly to rest along the path (what the device does).
+    let decel = plan_stop(&cfg, eng.velocity(), eng.current().unwrap());
     let interrupted = eng.begin_hold(Some(decel)).unwrap();
     for _ in 0..5000 {
         eng.tick(&mut rec, &mut src);

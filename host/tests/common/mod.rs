@@ -1,0 +1,53 @@
+//! Helpers shared by the CLI tests: run `paw`, and serve `paw sim` in a child process.
+
+#![allow(dead_code)] // each test file uses part of it
+
+use std::io::{BufRead, BufReader};
+use std::process::{Child, Command, Output, Stdio};
+
+/// Runs `paw` with these arguments.
+pub fn paw(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_paw"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+/// A `paw sim` child process, killed when dropped (also when the test fails).
+pub struct Sim {
+    child: Child,
+    /// The pseudo-terminal it serves.
+    pub path: String,
+}
+
+impl Sim {
+    /// Starts `paw sim ARGS` and reads the path it prints.
+    pub fn start(args: &[&str]) -> Self {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_paw"))
+            .arg("sim")
+            .args(args)
+            .stdout(Stdio::piped())
+            .spawn()
+            .unwrap();
+        let mut line = String::new();
+        BufReader::new(child.stdout.take().unwrap())
+            .read_line(&mut line)
+            .unwrap();
+        Self {
+            child,
+            path: line.trim().to_string(),
+        }
+    }
+
+    /// Waits for the simulator to end by itself (`--seconds`).
+    pub fn wait(mut self) {
+        let _ = self.child.wait();
+    }
+}
+
+impl Drop for Sim {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
