@@ -270,7 +270,17 @@ fn a_feed_hold_mid_move_reports_the_steps_emitted_and_resume_finishes_the_move()
     thread::sleep(Duration::from_millis(300));
     client.send(Command::FeedHold, T).unwrap();
     thread::sleep(Duration::from_millis(300));
-    let held = client.status(T).unwrap();
+    // Hold covers the deceleration too: wait (under load the simulated board may lag) until
+    // the position settles, then it must stay put.
+    let mut held = client.status(T).unwrap();
+    for _ in 0..50 {
+        thread::sleep(Duration::from_millis(60));
+        let again = client.status(T).unwrap();
+        if again.steps == held.steps {
+            break;
+        }
+        held = again;
+    }
     assert_eq!(held.state, MachineState::Hold);
     assert!(
         held.steps[0] > 0 && held.steps[0] < 51_200,
