@@ -51,7 +51,8 @@ impl<T: Transport> Client<T> {
     pub fn new(io: T) -> Self {
         Self {
             io,
-            link: Link::new(LinkConfig::default()),
+            // The host starts sessions; late answers to its resets must not restart it.
+            link: Link::new(LinkConfig { answer_resets: false, ..LinkConfig::default() }),
             flow: FlowControl::new(),
             free: 0,
             sent: 0,

@@ -17,6 +17,9 @@ pub struct LinkConfig {
     pub rto_initial_ms: u32,
     /// The timeout doubles on each expiry up to this.
     pub rto_max_ms: u32,
+    /// Whether a reset frame from the peer starts a new session here (the board's side), or is
+    /// only the answer to this end's own reset and otherwise ignored (the host's side).
+    pub answer_resets: bool,
 }
 
 impl Default for LinkConfig {
@@ -24,6 +27,7 @@ impl Default for LinkConfig {
         Self {
             rto_initial_ms: 25,
             rto_max_ms: 1000,
+            answer_resets: true,
         }
     }
 }
@@ -226,7 +230,7 @@ impl<Tx: Serialize + Clone, Rx: DeserializeOwned, const W: usize, const R: usize
         if h.kind == Kind::Reset {
             if self.resetting {
                 self.resetting = false; // the peer has started over: the session is open
-            } else {
+            } else if self.cfg.answer_resets {
                 self.clear();
                 self.reset_reply_due = true;
                 self.was_reset = true;

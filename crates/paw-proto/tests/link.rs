@@ -102,6 +102,7 @@ fn an_unanswered_frame_is_retransmitted_with_a_doubling_timeout_up_to_the_bound(
     let cfg = LinkConfig {
         rto_initial_ms: 10,
         rto_max_ms: 40,
+        ..LinkConfig::default()
     };
     let mut a = End::new(cfg);
     a.send(1).unwrap();
