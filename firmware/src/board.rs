@@ -42,7 +42,9 @@ impl StepOutputs for Pins {
         let on = u32::from(levels & 0b111);
         let off = !on & 0b111;
         // SAFETY: any BSRR value is valid.
-        gpiob().bsrr().write(|w| unsafe { w.bits(on | (off << 16)) });
+        gpiob()
+            .bsrr()
+            .write(|w| unsafe { w.bits(on | (off << 16)) });
     }
 }
 
@@ -55,25 +57,41 @@ pub fn init_clocks_and_pins() -> bool {
     let emulated = rcc.cr().read().bits() == 0;
     if !emulated {
         // HSE 8 MHz → PLL: M = 8, N = 336, P = 2 (168 MHz), Q = 7; APB1 /4, APB2 /2.
-        rcc.cr().modify(|r, w| unsafe { w.bits(r.bits() | (1 << 16)) });
+        rcc.cr()
+            .modify(|r, w| unsafe { w.bits(r.bits() | (1 << 16)) });
         while rcc.cr().read().bits() & (1 << 17) == 0 {}
-        rcc.pllcfgr().write(|w| unsafe { w.bits(8 | (336 << 6) | (7 << 24) | (1 << 22)) });
-        rcc.cr().modify(|r, w| unsafe { w.bits(r.bits() | (1 << 24)) });
+        rcc.pllcfgr()
+            .write(|w| unsafe { w.bits(8 | (336 << 6) | (7 << 24) | (1 << 22)) });
+        rcc.cr()
+            .modify(|r, w| unsafe { w.bits(r.bits() | (1 << 24)) });
         while rcc.cr().read().bits() & (1 << 25) == 0 {}
-        dp.FLASH.acr().write(|w| unsafe { w.bits(5 | (1 << 8) | (1 << 9) | (1 << 10)) });
-        rcc.cfgr().write(|w| unsafe { w.bits((0b101 << 10) | (0b100 << 13) | 0b10) });
+        dp.FLASH
+            .acr()
+            .write(|w| unsafe { w.bits(5 | (1 << 8) | (1 << 9) | (1 << 10)) });
+        rcc.cfgr()
+            .write(|w| unsafe { w.bits((0b101 << 10) | (0b100 << 13) | 0b10) });
         while (rcc.cfgr().read().bits() >> 2) & 0b11 != 0b10 {}
     }
     // GPIOA, GPIOB, GPIOC clocks; USART1 clock.
-    rcc.ahb1enr().modify(|r, w| unsafe { w.bits(r.bits() | 0b111) });
-    rcc.apb2enr().modify(|r, w| unsafe { w.bits(r.bits() | (1 << 4)) });
+    rcc.ahb1enr()
+        .modify(|r, w| unsafe { w.bits(r.bits() | 0b111) });
+    rcc.apb2enr()
+        .modify(|r, w| unsafe { w.bits(r.bits() | (1 << 4)) });
     // PC0..PC8 outputs, drivers disabled (PC8 high) until the host enables them.
     set(8, true);
-    dp.GPIOC.moder().modify(|r, w| unsafe { w.bits((r.bits() & !0x3_FFFF) | 0x1_5555) });
-    dp.GPIOB.moder().modify(|r, w| unsafe { w.bits((r.bits() & !0x3F) | 0x15) });
+    dp.GPIOC
+        .moder()
+        .modify(|r, w| unsafe { w.bits((r.bits() & !0x3_FFFF) | 0x1_5555) });
+    dp.GPIOB
+        .moder()
+        .modify(|r, w| unsafe { w.bits((r.bits() & !0x3F) | 0x15) });
     // PA9 (TX), PA10 (RX): alternate function 7.
-    dp.GPIOA.moder().modify(|r, w| unsafe { w.bits((r.bits() & !(0xF << 18)) | (0b1010 << 18)) });
-    dp.GPIOA.afrh().modify(|r, w| unsafe { w.bits((r.bits() & !(0xFF << 4)) | (0x77 << 4)) });
+    dp.GPIOA
+        .moder()
+        .modify(|r, w| unsafe { w.bits((r.bits() & !(0xF << 18)) | (0b1010 << 18)) });
+    dp.GPIOA
+        .afrh()
+        .modify(|r, w| unsafe { w.bits((r.bits() & !(0xFF << 4)) | (0x77 << 4)) });
     set(8, false); // drivers on
     emulated
 }
@@ -83,9 +101,13 @@ pub fn init_usart1(emulated: bool, baud: u32) {
     // SAFETY: init before the USART interrupt is unmasked.
     let dp = unsafe { pac::Peripherals::steal() };
     let pclk = if emulated { 16_000_000 } else { 84_000_000 };
-    dp.USART1.brr().write(|w| unsafe { w.bits(((pclk + baud / 2) / baud) as u16) });
+    dp.USART1
+        .brr()
+        .write(|w| unsafe { w.bits(((pclk + baud / 2) / baud) as u16) });
     // UE | TE | RE | RXNEIE
-    dp.USART1.cr1().write(|w| unsafe { w.bits((1 << 13) | (1 << 3) | (1 << 2) | (1 << 5)) });
+    dp.USART1
+        .cr1()
+        .write(|w| unsafe { w.bits((1 << 13) | (1 << 3) | (1 << 2) | (1 << 5)) });
 }
 
 fn usart1() -> &'static pac::usart1::RegisterBlock {

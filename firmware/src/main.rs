@@ -108,7 +108,9 @@ fn with_device<R>(f: impl FnOnce(&mut Device) -> R) -> Option<R> {
             return None;
         }
         // SAFETY: initialised (READY), and the critical section excludes every other access.
-        Some(f(unsafe { (*core::ptr::addr_of_mut!(DEVICE)).assume_init_mut() }))
+        Some(f(unsafe {
+            (*core::ptr::addr_of_mut!(DEVICE)).assume_init_mut()
+        }))
     })
 }
 

@@ -52,7 +52,10 @@ impl<T: Transport> Client<T> {
         Self {
             io,
             // The host starts sessions; late answers to its resets must not restart it.
-            link: Link::new(LinkConfig { answer_resets: false, ..LinkConfig::default() }),
+            link: Link::new(LinkConfig {
+                answer_resets: false,
+                ..LinkConfig::default()
+            }),
             flow: FlowControl::new(),
             free: 0,
             sent: 0,

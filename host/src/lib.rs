@@ -13,6 +13,7 @@ pub mod jog;
 pub mod lookahead;
 pub mod plan;
 pub mod plot;
+pub mod qemu;
 pub mod send;
 pub mod serial;
 pub mod serve;

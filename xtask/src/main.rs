@@ -1,7 +1,8 @@
 //! `cargo xtask test | bench | fuzz`: the project's task runner.
 //!
 //! `test` is the one command CI runs (`.ci/run`); it installs what a fresh machine lacks (the
-//! thumb targets) and says so.
+//! thumb targets, qemu-system-arm) and says so. `qemu` serves the firmware in QEMU on a
+//! pseudo-terminal; `size` checks the firmware's flash and RAM budget.
 
 use std::io::{BufRead, BufReader};
 use std::process::{exit, Command, Stdio};
@@ -22,8 +23,10 @@ fn main() {
     let result = match args.first().map(String::as_str) {
         Some("test") => test(),
         Some("bench") => bench(&args[1..]),
+        Some("size") => size(),
+        Some("qemu") => qemu(),
         _ => {
-            eprintln!("usage: cargo xtask <test | bench [criterion args]>");
+            eprintln!("usage: cargo xtask <test | qemu | size | bench [criterion args]>");
             exit(2);
         }
     };
@@ -77,13 +80,18 @@ fn test() -> Result<(), String> {
         "-D",
         "warnings",
     ])?;
-    let (passed, failed) = cargo_test(&["test", "--workspace"])?;
     ensure_targets()?;
+    ensure_qemu()?;
+    firmware(&["fmt", "--", "--check"])?;
+    firmware(&["clippy", "--release", "--", "-D", "warnings"])?;
+    firmware(&["build", "--release"])?;
+    size()?;
     for krate in NO_STD_CRATES {
         for target in THUMB_TARGETS {
             cargo(&["build", "--release", "-p", krate, "--target", target])?;
         }
     }
+    let (passed, failed) = cargo_test(&["test", "--workspace"])?;
     eprintln!("xtask: all checks passed");
     println!("tests: {passed} passed, {failed} failed");
     Ok(())
@@ -128,6 +136,103 @@ fn count(summary: &str, label: &str) -> u64 {
                 .and_then(|n| n.trim_end().parse().ok())
         })
         .unwrap_or(0)
+}
+
+/// The repository root (xtask lives one level below it).
+fn repo() -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+/// Runs `cargo ARGS` inside firmware/ (its own workspace and target).
+fn firmware(args: &[&str]) -> Result<(), String> {
+    let line = format!("(firmware) cargo {}", args.join(" "));
+    eprintln!("xtask: {line}");
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    match Command::new(cargo)
+        .args(args)
+        .current_dir(repo().join("firmware"))
+        .env_remove("CARGO_TARGET_DIR")
+        .status()
+    {
+        Ok(s) if s.success() => Ok(()),
+        _ => Err(line),
+    }
+}
+
+/// Installs qemu-system-arm with apt when it is missing (as root, as on CI).
+fn ensure_qemu() -> Result<(), String> {
+    if Command::new("qemu-system-arm")
+        .arg("--version")
+        .output()
+        .is_ok_and(|o| o.status.success())
+    {
+        return Ok(());
+    }
+    eprintln!("xtask: qemu-system-arm is missing: installing it (apt-get install -y --no-install-recommends qemu-system-arm)");
+    let _ = Command::new("apt-get").args(["update", "-qq"]).status();
+    let ok = Command::new("apt-get")
+        .args([
+            "install",
+            "-y",
+            "-qq",
+            "--no-install-recommends",
+            "qemu-system-arm",
+        ])
+        .env("DEBIAN_FRONTEND", "noninteractive")
+        .status()
+        .is_ok_and(|s| s.success());
+    if ok {
+        Ok(())
+    } else {
+        Err("apt-get install qemu-system-arm".into())
+    }
+}
+
+/// Flash and RAM budget of the release firmware.
+const FLASH_BUDGET: u64 = 48 * 1024;
+const RAM_BUDGET: u64 = 16 * 1024;
+
+/// Prints the firmware's flash and RAM use and fails above the budget.
+fn size() -> Result<(), String> {
+    use object::{Object, ObjectSection};
+    let elf = paw::qemu::firmware_elf(&repo());
+    let data = std::fs::read(&elf)
+        .map_err(|e| format!("{}: {e} (build the firmware first)", elf.display()))?;
+    let file = object::File::parse(&*data).map_err(|e| format!("{}: {e}", elf.display()))?;
+    let (mut flash, mut ram) = (0u64, 0u64);
+    for s in file.sections() {
+        let name = s.name().unwrap_or("");
+        let size = s.size();
+        match name {
+            ".vector_table" | ".text" | ".rodata" => flash += size,
+            ".data" => {
+                flash += size; // its initial values live in flash
+                ram += size;
+            }
+            ".bss" | ".uninit" => ram += size,
+            _ => {}
+        }
+    }
+    println!("firmware: flash {flash} bytes ({:.1} KiB of {} KiB), static RAM {ram} bytes ({:.1} KiB of {} KiB)",
+        flash as f64 / 1024.0, FLASH_BUDGET / 1024, ram as f64 / 1024.0, RAM_BUDGET / 1024);
+    if flash > FLASH_BUDGET || ram > RAM_BUDGET {
+        return Err("firmware over its flash or RAM budget".into());
+    }
+    Ok(())
+}
+
+/// Builds the firmware, starts it in QEMU with USART1 on a pseudo-terminal, prints the path.
+fn qemu() -> Result<(), String> {
+    ensure_qemu()?;
+    let elf = paw::qemu::build_firmware(&repo()).map_err(|e| e.to_string())?;
+    let mut q = paw::qemu::Qemu::start(&elf, std::time::Duration::from_secs(20))
+        .map_err(|e| e.to_string())?;
+    println!("{}", q.pty);
+    eprintln!("xtask: the emulated board is on {} — e.g. cargo run -p paw -- send examples/weld.gcode --port {}; Ctrl-C stops it", q.pty, q.pty);
+    while q.is_running() {
+        std::thread::sleep(std::time::Duration::from_millis(200));
+    }
+    Ok(())
 }
 
 fn bench(extra: &[String]) -> Result<(), String> {

@@ -1,0 +1,183 @@
+//! End to end: the real firmware binary in QEMU (STM32F405) ↔ the real `paw` over a
+//! pseudo-terminal. Final steps and the step-trace checksum must equal the host's simulation.
+//!
+//! Needs `qemu-system-arm` (`cargo xtask test` installs it when missing). QEMU runs SysTick in
+//! real time, so these runs take their planned machine time; they compare step counts and
+//! checksums, never wall-clock rates.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use common::paw;
+use paw::client::Client;
+use paw::config::MachineConfig;
+use paw::job;
+use paw::qemu::{build_firmware, Qemu};
+use paw::send::{load, simulate, SIM_MAX_STEP_RATE};
+use paw::serial::SerialTransport;
+use paw_proto::msg::{Command, ErrorCode, LinearMove, MachineState};
+use paw_proto::transport::Transport;
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
+
+fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+fn firmware() -> PathBuf {
+    build_firmware(&repo()).expect("firmware builds")
+}
+
+/// One emulated board at a time: on a 2-core machine parallel QEMUs starve each other's
+/// real-time SysTick and every run gets slower.
+static ONE_AT_A_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+fn boot() -> (Qemu, std::sync::MutexGuard<'static, ()>) {
+    let guard = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let q = Qemu::start(&firmware(), Duration::from_secs(20))
+        .expect("qemu-system-arm starts (cargo xtask test installs it)");
+    (q, guard)
+}
+
+/// Streams `file` to a fresh emulated board with `paw send`; returns (steps, checksum).
+fn send_to_qemu(file: &str) -> ([i64; 4], u64) {
+    let (q, _one) = boot();
+    let report = std::env::temp_dir().join(format!(
+        "paw-qemu-{}-{}.json",
+        std::process::id(),
+        Path::new(file).file_stem().unwrap().to_string_lossy()
+    ));
+    let o = paw(&[
+        "send",
+        file,
+        "--port",
+        &q.pty,
+        "--quiet",
+        "--report",
+        report.to_str().unwrap(),
+    ]);
+    assert!(
+        o.status.success(),
+        "{file}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&report).unwrap()).unwrap();
+    let st = &v["final_position_steps"];
+    (
+        ["x", "y", "z", "e"].map(|k| st[k].as_i64().unwrap()),
+        v["trace_checksum"].as_u64().unwrap(),
+    )
+}
+
+fn simulated(file: &str) -> ([i64; 4], u64) {
+    let cfg = MachineConfig::default();
+    let prog = load(Path::new(file), &cfg, false).unwrap();
+    let s = simulate(&job::build(&prog, &cfg, SIM_MAX_STEP_RATE)).unwrap();
+    (s.steps.map(i64::from), u64::from(s.trace_checksum))
+}
+
+#[test]
+fn the_weld_example_on_the_emulated_board_matches_the_host_simulation_exactly() {
+    let file = repo().join("examples/weld.gcode").display().to_string();
+    assert_eq!(send_to_qemu(&file), simulated(&file));
+}
+
+#[test]
+fn random_moves_on_the_emulated_board_match_the_host_simulation_exactly() {
+    let mut rng = StdRng::seed_from_u64(6);
+    let mut text = String::from("G21 G90\n");
+    for _ in 0..40 {
+        let (x, y, z) = (
+            rng.random_range(-5.0..5.0),
+            rng.random_range(-5.0..5.0),
+            rng.random_range(0.0..1.0),
+        );
+        text.push_str(&format!(
+            "G1 X{x:.3} Y{y:.3} Z{z:.3} E{:.3} F{}\n",
+            rng.random_range(0.0..2.0),
+            rng.random_range(1000..9000)
+        ));
+    }
+    let file = std::env::temp_dir().join(format!("paw-qemu-random-{}.gcode", std::process::id()));
+    std::fs::write(&file, text).unwrap();
+    let file = file.display().to_string();
+    assert_eq!(send_to_qemu(&file), simulated(&file));
+}
+
+#[test]
+fn garbage_corrupt_frames_and_bad_moves_get_errors_and_the_board_keeps_running_right() {
+    let (q, _one) = boot();
+    let t = Duration::from_secs(10);
+    // Garbage and a corrupted frame straight onto the serial line first.
+    let mut raw = SerialTransport::open(&q.pty, 115_200).unwrap();
+    raw.write_all(&[
+        0x13, 0x37, 0xff, 0x00, 0x05, 0x30, 0x00, 0x99, 0x98, 0x00, 0x00,
+    ])
+    .unwrap();
+    raw.write_all(&[0x42; 200]).unwrap();
+    raw.write_all(&[0x00]).unwrap();
+    drop(raw);
+    let start = Instant::now();
+    let mut client = Client::new(SerialTransport::open(&q.pty, 115_200).unwrap());
+    client.connect(t).unwrap();
+    println!("boot-to-handshake (after garbage): {:?}", start.elapsed());
+    let bad = [
+        Command::Move(LinearMove {
+            target: [i32::MAX, 0, 0, 0],
+            feed: 1000,
+            ramp: 0,
+            entry: 0,
+            exit: 0,
+        }),
+        Command::Move(LinearMove {
+            target: [1000, 0, 0, 0],
+            feed: 0,
+            ramp: 0,
+            entry: 0,
+            exit: 0,
+        }),
+        Command::Dwell { ms: u32::MAX },
+    ];
+    for c in bad {
+        client.send(c, t).unwrap();
+    }
+    client
+        .send(
+            Command::Move(LinearMove {
+                target: [2000, -1000, 0, 0],
+                feed: 3000,
+                ramp: 0,
+                entry: 0,
+                exit: 0,
+            }),
+            t,
+        )
+        .unwrap();
+    let s = client.wait_idle(Duration::from_secs(30)).unwrap();
+    let codes: Vec<ErrorCode> = client.errors.iter().map(|e| e.1).collect();
+    assert_eq!(
+        codes,
+        [
+            ErrorCode::OutOfRange,
+            ErrorCode::OutOfRange,
+            ErrorCode::OutOfRange
+        ]
+    );
+    assert_eq!(s.state, MachineState::Idle);
+    // Default axes: 80 full steps/mm × 16.
+    assert_eq!(s.steps, [2560, -1280, 0, 0]);
+}
+
+#[test]
+fn the_emulated_board_answers_the_handshake_soon_after_boot() {
+    let (q, _one) = boot();
+    let started = q.started;
+    let mut client = Client::new(SerialTransport::open(&q.pty, 115_200).unwrap());
+    let info = client.connect(Duration::from_secs(10)).unwrap();
+    let took = started.elapsed();
+    println!("boot-to-handshake: {took:?}");
+    assert_eq!((info.tick_hz, info.axes), (40_000, 4));
+}
