@@ -7,6 +7,8 @@
 #![no_main]
 
 mod board;
+#[cfg(feature = "tickcount")]
+mod tickcount;
 
 use core::cell::RefCell;
 use core::mem::MaybeUninit;
@@ -36,9 +38,13 @@ static RX: Mutex<RefCell<Deque<u8, 1024>>> = Mutex::new(RefCell::new(Deque::new(
 static TICKS: AtomicU32 = AtomicU32::new(0);
 
 #[entry]
+// With the `tickcount` feature the measurement runs instead of the board and never returns.
+#[cfg_attr(feature = "tickcount", allow(unreachable_code, unused_variables))]
 fn main() -> ! {
     let mut cp = cortex_m::Peripherals::take().unwrap_or_else(|| board::halt());
     let emulated = board::init_clocks_and_pins();
+    #[cfg(feature = "tickcount")]
+    tickcount::run(&mut cp.SYST);
     let device = Device::new(DeviceConfig {
         tick_hz: TICK_HZ,
         timing: StepTiming::default(),

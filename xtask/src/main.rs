@@ -25,8 +25,9 @@ fn main() {
         Some("bench") => bench(&args[1..]),
         Some("size") => size(),
         Some("qemu") => qemu(),
+        Some("ticks") => ticks(),
         _ => {
-            eprintln!("usage: cargo xtask <test | qemu | size | bench [criterion args]>");
+            eprintln!("usage: cargo xtask <test | qemu | size | ticks | bench [criterion args]>");
             exit(2);
         }
     };
@@ -233,6 +234,39 @@ fn qemu() -> Result<(), String> {
         std::thread::sleep(std::time::Duration::from_millis(200));
     }
     Ok(())
+}
+
+/// Measures instructions per engine tick on the thumb code: the firmware's `tickcount` build
+/// under QEMU with `-icount shift=0` (1 ns of virtual time per instruction).
+fn ticks() -> Result<(), String> {
+    ensure_qemu()?;
+    firmware(&["build", "--release", "--features", "tickcount"])?;
+    let elf = paw::qemu::firmware_elf(&repo());
+    let status = Command::new("qemu-system-arm")
+        .args([
+            "-M",
+            "netduinoplus2",
+            "-nographic",
+            "-icount",
+            "shift=0",
+            "-semihosting-config",
+            "enable=on,target=native",
+            "-serial",
+            "null",
+            "-monitor",
+            "none",
+            "-kernel",
+        ])
+        .arg(&elf)
+        .status()
+        .map_err(|e| format!("qemu-system-arm: {e}"))?;
+    // Rebuild the normal firmware so the next run or test does not pick up the measuring one.
+    firmware(&["build", "--release"])?;
+    if status.success() {
+        Ok(())
+    } else {
+        Err("tick measurement failed".into())
+    }
 }
 
 fn bench(extra: &[String]) -> Result<(), String> {

@@ -1,0 +1,76 @@
+//! Instructions per engine tick on the thumb code, four axes moving.
+//!
+//! Under `qemu-system-arm -icount shift=0` virtual time advances 1 ns per instruction and SysTick
+//! counts 168 per µs, so SysTick counts × 1000/168 = instructions. Runs 20 000 ticks twice (to
+//! subtract the loop's own cost) and prints the result over semihosting.
+
+use cortex_m::peripheral::syst::SystClkSource;
+use cortex_m::peripheral::SYST;
+use cortex_m_semihosting::{debug, hprintln};
+use heapless::Deque;
+use paw_hal::StepTiming;
+use paw_motion::{plan_linear, Engine, EngineConfig, LinearMove, Resume, Segment};
+
+use crate::board::Pins;
+
+const N: u32 = 20_000;
+
+fn elapsed(syst: &mut SYST, f: impl FnOnce()) -> u32 {
+    syst.set_reload(0x00FF_FFFF);
+    syst.clear_current();
+    syst.set_clock_source(SystClkSource::Core);
+    syst.enable_counter();
+    let start = SYST::get_current();
+    f();
+    let end = SYST::get_current();
+    syst.disable_counter();
+    start.wrapping_sub(end) & 0x00FF_FFFF
+}
+
+pub fn run(syst: &mut SYST) -> ! {
+    let cfg = EngineConfig {
+        tick_hz: crate::TICK_HZ,
+        timing: StepTiming::default(),
+    };
+    let limits = Resume {
+        v_max: 150.0,
+        accel: 3000.0,
+        v_exit: 0.0,
+        path_per_step: [0.0125, 0.0125, 0.0025, 0.0],
+    };
+    let mv = LinearMove {
+        index: 0,
+        target: [800_000, 600_000, 200_000, 100_000],
+        limits,
+        v_entry: 0.0,
+    };
+    let seg = match plan_linear(&cfg, [0; 4], &mv) {
+        Ok(s) => s,
+        Err(_) => crate::board::halt(),
+    };
+    let mut q: Deque<Segment, 2> = Deque::new();
+    let _ = q.push_back(seg);
+    let mut e = Engine::new(cfg.timing);
+    // Get to cruise: all four axes stepping.
+    for _ in 0..100_000 {
+        e.tick(&mut Pins, &mut q);
+    }
+    let ticks = elapsed(syst, || {
+        for _ in 0..N {
+            e.tick(&mut Pins, &mut q);
+        }
+    });
+    let empty = elapsed(syst, || {
+        for _ in 0..N {
+            cortex_m::asm::nop();
+        }
+    });
+    let per_tick = (u64::from(ticks.saturating_sub(empty)) * 1000 / 168) / u64::from(N);
+    hprintln!(
+        "instructions per tick (4 axes): {} (steps {:?})",
+        per_tick,
+        e.steps()
+    );
+    debug::exit(debug::EXIT_SUCCESS);
+    crate::board::halt()
+}
