@@ -88,6 +88,25 @@ pub enum PlanError {
         /// Which limit pair.
         what: &'static str,
     },
+    /// A pose the arm cannot reach: its wrist is outside the annulus the links span.
+    Unreachable {
+        /// Distance of the wrist from the base.
+        distance: f64,
+        /// Closest reachable distance.
+        min: f64,
+        /// Farthest reachable distance.
+        max: f64,
+    },
+    /// A singular pose: the Jacobian's determinant is (nearly) zero.
+    Singular {
+        /// The determinant.
+        det: f64,
+    },
+    /// An iterative solver did not converge.
+    NotConverged {
+        /// Remaining error.
+        error: f64,
+    },
     /// A computed coefficient overflowed (inputs too extreme for the scalar type).
     Overflow {
         /// What overflowed.
@@ -142,6 +161,12 @@ impl fmt::Display for PlanError {
             }
             Self::EmptyRange { what } => write!(f, "{what}: the minimum must be below the maximum"),
             Self::Overflow { what } => write!(f, "{what} overflowed: inputs too extreme"),
+            Self::Unreachable { distance, min, max } => write!(
+                f,
+                "unreachable: the wrist would be {distance:.3} from the base, the arm reaches {min:.3} to {max:.3}"
+            ),
+            Self::Singular { det } => write!(f, "singular pose (det J = {det:.3e})"),
+            Self::NotConverged { error } => write!(f, "inverse kinematics did not converge (error {error:.3e})"),
         }
     }
 }

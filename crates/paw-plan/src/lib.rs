@@ -31,6 +31,7 @@
 #![deny(missing_docs)]
 
 mod error;
+pub mod kin;
 mod lspb;
 mod pid;
 mod poly;
