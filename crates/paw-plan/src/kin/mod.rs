@@ -2,6 +2,9 @@
 //! [`planar`] n-link arms with closed-form 3R inverse kinematics, [`serial`] DH chains with
 //! damped-least-squares IK, [`field`] potential-field path planning, and angle unwrapping.
 
+// Joint-indexed formulas (q[i], links[i], limits[i] together) read best as index loops.
+#![allow(clippy::needless_range_loop)]
+
 pub mod field;
 pub mod planar;
 pub mod serial;
