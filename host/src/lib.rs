@@ -5,8 +5,11 @@
 //! - [`plot`]: q, q̇, q̈ against time as PNG or SVG (plotters).
 //! - [`sim`]: the simulated board; [`client`]: the host end of the link; [`serial`]: ports.
 
+pub mod arm;
+pub mod arm_cli;
 pub mod client;
 pub mod config;
+pub mod field;
 pub mod gcode;
 pub mod job;
 pub mod jog;
@@ -24,6 +27,12 @@ pub mod table;
 #[derive(Debug, thiserror::Error)]
 #[error("{0}")]
 pub struct UsageError(pub String);
+
+/// Ends the CLI with a particular exit status and message (e.g. 3 for a field stuck in a local
+/// minimum).
+#[derive(Debug, thiserror::Error)]
+#[error("{1}")]
+pub struct ExitWith(pub u8, pub String);
 
 impl UsageError {
     /// An error about one argument, e.g. `--velocity: must be greater than zero`.

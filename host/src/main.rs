@@ -3,7 +3,7 @@
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
-use paw::{jog, plan, send, serve, UsageError};
+use paw::{jog, plan, send, serve, ExitWith, UsageError};
 
 /// paw — motion from intent to step pulses.
 #[derive(Debug, Parser)]
@@ -64,6 +64,11 @@ fn main() -> ExitCode {
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
+        Err(e) if e.is::<ExitWith>() => {
+            let code = e.downcast_ref::<ExitWith>().map_or(1, |x| x.0);
+            eprintln!("{e}");
+            ExitCode::from(code)
+        }
         Err(e) if e.is::<UsageError>() => {
             eprintln!("error: {e}");
             ExitCode::from(2)

@@ -92,6 +92,18 @@ pub enum PlanCommand {
         #[command(flatten)]
         out: Output,
     },
+    /// The robot-arm pipeline from a TOML file: task keypoints → IK → joint splines → samples
+    /// (degrees), optionally closed-loop on simulated joints or streamed to a board.
+    Arm(ArmArgs),
+    /// Potential-field path planning from a TOML file: prints `i,x,y[,z]`; exit 0 reached,
+    /// 3 stuck in a local minimum, 4 out of iterations.
+    Field {
+        /// The field file.
+        file: PathBuf,
+        /// Draw the path over the obstacles and the potential (2-D) to .png or .svg.
+        #[arg(long)]
+        plot: Option<PathBuf>,
+    },
     /// Keypoint spline from a TOML file (docs/math.md shows the format).
     Spline {
         /// The spline file.
@@ -100,6 +112,39 @@ pub enum PlanCommand {
         #[command(flatten)]
         out: Output,
     },
+}
+
+/// Options of `paw plan arm`.
+#[derive(Debug, Args, Clone)]
+pub struct ArmArgs {
+    /// The arm file (see examples/arm-line.toml).
+    pub file: PathBuf,
+    /// Print the joint positions and velocities at each keypoint and the cubic coefficients per
+    /// segment per joint (the seed's A_kp) instead of samples.
+    #[arg(long)]
+    pub keypoints: bool,
+    /// Follow the task-space line exactly: IK at every sample instead of joint-space splines.
+    #[arg(long)]
+    pub cartesian: bool,
+    /// Close the loop on simulated joints with the file's [pid] section; report tracking errors.
+    #[arg(long)]
+    pub pid: bool,
+    /// Stream the joint trajectory to a board as joint-space segments (the simulated board
+    /// unless --port).
+    #[arg(long)]
+    pub send: bool,
+    /// Serial port for --send.
+    #[arg(long)]
+    pub port: Option<String>,
+    /// Evaluate at these times instead (comma-separated).
+    #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
+    pub at: Option<Vec<f64>>,
+    /// Output format.
+    #[arg(long, value_enum, default_value_t = Format::Csv)]
+    pub format: Format,
+    /// Also draw the joint trajectory to this .png or .svg file.
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
 }
 
 /// Times, positions and velocities at the two ends of a polynomial segment.
@@ -235,6 +280,11 @@ pub fn splines_from_toml(
 
 /// Runs one `paw plan` command, printing the table to stdout.
 pub fn run(cmd: &PlanCommand) -> Result<()> {
+    match cmd {
+        PlanCommand::Arm(a) => return crate::arm_cli::run(a),
+        PlanCommand::Field { file, plot } => return crate::arm_cli::field(file, plot.as_deref()),
+        _ => {}
+    }
     let (table, title, out) = build(cmd)?;
     match out.format {
         Format::Csv => print!("{}", table.to_csv()),
@@ -253,6 +303,9 @@ pub fn build(cmd: &PlanCommand) -> Result<(Table, String, &Output)> {
         | PlanCommand::Cubic { out, .. }
         | PlanCommand::Quintic { out, .. }
         | PlanCommand::Spline { out, .. } => out,
+        PlanCommand::Arm(_) | PlanCommand::Field { .. } => {
+            return Err(UsageError("arm and field are not tabulated here".into()).into())
+        }
     };
     if let Some(p) = &out.plot {
         check_plot_path(p)?;
@@ -299,6 +352,7 @@ pub fn build(cmd: &PlanCommand) -> Result<(Table, String, &Output)> {
                 format!("quintic {} → {}", e.from, e.to),
             )
         }
+        PlanCommand::Arm(_) | PlanCommand::Field { .. } => unreachable_usage()?,
         PlanCommand::Spline { file, .. } => {
             let text = read(file)?;
             let splines = splines_from_toml(&file.display().to_string(), &text)?;
@@ -312,6 +366,11 @@ pub fn build(cmd: &PlanCommand) -> Result<(Table, String, &Output)> {
     Ok((table, title, out))
 }
 
-fn read(path: &Path) -> Result<String, UsageError> {
+fn unreachable_usage() -> Result<(Table, String), UsageError> {
+    Err(UsageError("arm and field are not tabulated here".into()))
+}
+
+/// Reads a file, naming it in the error.
+pub fn read(path: &Path) -> Result<String, UsageError> {
     std::fs::read_to_string(path).map_err(|e| UsageError(format!("{}: {e}", path.display())))
 }

@@ -23,6 +23,11 @@ fn register_font() {
     });
 }
 
+/// Makes the embedded font available to plots drawn elsewhere in the crate.
+pub fn register_font_pub() {
+    register_font();
+}
+
 /// Checks that `path` ends in `.png` or `.svg`, the formats `--plot` writes.
 pub fn check_plot_path(path: &Path) -> Result<(), UsageError> {
     match path.extension().and_then(|e| e.to_str()) {
@@ -69,8 +74,11 @@ where
             .columns
             .iter()
             .filter(|c| {
-                c.strip_prefix(prefix)
-                    .is_some_and(|rest| rest.chars().all(|ch| ch.is_ascii_digit()))
+                // Also the actual positions qa1… of a closed-loop run, beside the desired q.
+                let actual = prefix.eq("q") && c.starts_with("qa");
+                actual
+                    || c.strip_prefix(prefix)
+                        .is_some_and(|rest| rest.chars().all(|ch| ch.is_ascii_digit()))
             })
             .filter_map(|c| table.column(c).map(|v| (c.clone(), v)))
             .collect();

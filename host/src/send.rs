@@ -236,6 +236,50 @@ pub fn serve_in_thread<T: Transport + Send + 'static>(
     (stop, handle)
 }
 
+/// A connection to a board: a serial port, or (no port) the simulated board served in this
+/// process behind a real pseudo-terminal.
+pub struct Board {
+    /// The host end of the link.
+    pub client: Client<SerialTransport>,
+    sim: Option<(
+        Arc<AtomicBool>,
+        thread::JoinHandle<std::io::Result<()>>,
+        TTYPort,
+    )>,
+}
+
+impl Board {
+    /// Opens `port`, or starts the simulated board when `None`.
+    pub fn open(port: Option<&str>, baud: u32, realtime: bool) -> Result<Self> {
+        let mut sim = None;
+        let path = match port {
+            Some(p) => p.to_string(),
+            None => {
+                let (master, slave) =
+                    TTYPort::pair().context("opening a pseudo-terminal for the simulated board")?;
+                let name = slave.name().context("pseudo-terminal has no name")?;
+                let (flag, handle) = serve_in_thread(SerialTransport::from_port(master)?, realtime);
+                sim = Some((flag, handle, slave));
+                eprintln!("no --port: streaming to the simulated board on {name}");
+                name
+            }
+        };
+        Ok(Self {
+            client: Client::new(SerialTransport::open(&path, baud)?),
+            sim,
+        })
+    }
+
+    /// Stops the simulated board, if this started one.
+    pub fn close(self) {
+        if let Some((flag, handle, slave)) = self.sim {
+            flag.store(true, Ordering::Relaxed);
+            let _ = handle.join();
+            drop(slave);
+        }
+    }
+}
+
 /// `paw send`.
 pub fn send(args: &SendArgs) -> Result<()> {
     let cfg = MachineConfig::load(args.config.as_deref()).map_err(UsageError)?;
@@ -248,22 +292,8 @@ pub fn send(args: &SendArgs) -> Result<()> {
     let _ = ctrlc::set_handler(move || flag.store(true, Ordering::Relaxed));
     let port = args.port.clone().or(cfg.port.clone());
     let baud = args.baud.unwrap_or(cfg.baud);
-    // Without a port: the simulated board behind a real pseudo-terminal.
-    let mut sim = None;
-    let path = match port {
-        Some(p) => p,
-        None => {
-            let (master, slave) =
-                TTYPort::pair().context("opening a pseudo-terminal for the simulated board")?;
-            let name = slave.name().context("pseudo-terminal has no name")?;
-            let (flag, handle) =
-                serve_in_thread(SerialTransport::from_port(master)?, args.realtime);
-            sim = Some((flag, handle, slave));
-            eprintln!("no --port: streaming to the simulated board on {name}");
-            name
-        }
-    };
-    let mut client = Client::new(SerialTransport::open(&path, baud)?);
+    let mut board = Board::open(port.as_deref(), baud, args.realtime)?;
+    let client = &mut board.client;
     let info = client.connect(Duration::from_secs(5))?;
     let max_rate = f64::from(info.tick_hz) / 2.0;
     let job = job::build(&prog, &cfg, max_rate);
@@ -278,7 +308,7 @@ pub fn send(args: &SendArgs) -> Result<()> {
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
     let start = Instant::now();
-    let (status, interrupted) = stream(&mut client, &job, &bar, &stop)?;
+    let (status, interrupted) = stream(client, &job, &bar, &stop)?;
     let stats = client.link_stats();
     let report = Report {
         moves,
@@ -297,11 +327,7 @@ pub fn send(args: &SendArgs) -> Result<()> {
             .collect(),
         interrupted,
     };
-    if let Some((flag, handle, slave)) = sim {
-        flag.store(true, Ordering::Relaxed);
-        let _ = handle.join();
-        drop(slave);
-    }
+    board.close();
     println!(
         "{} moves, planned {:.2} s, streamed in {:.2} s; final X{:.3} Y{:.3} Z{:.3} E{:.3} mm; trace {:#010x}; frames {} retransmits {} crc errors {}",
         report.moves,

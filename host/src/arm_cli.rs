@@ -1,0 +1,262 @@
+//! The `paw plan arm` and `paw plan field` commands.
+
+use std::path::Path;
+use std::time::Duration;
+
+use anyhow::Result;
+use paw_plan::kin::field::Outcome;
+use paw_plan::kin::planar::Elbow;
+use paw_plan::Trajectory;
+use paw_proto::msg::{Axis, AxisConfig, Command, JointSegment};
+
+use crate::arm::{plan_arm, simulate_pid, StepsSection};
+use crate::field::{self, FieldFile};
+use crate::plan::{read, ArmArgs, Format};
+use crate::{ExitWith, UsageError};
+
+/// `paw plan arm FILE`.
+pub fn run(a: &ArmArgs) -> Result<()> {
+    if let Some(p) = &a.plot {
+        crate::plot::check_plot_path(p)?;
+    }
+    let name = a.file.display().to_string();
+    let (plan, file) = plan_arm(&name, &read(&a.file)?)?;
+    if a.keypoints {
+        println!("keypoint,t,q1,q2,q3,qd1,qd2,qd3");
+        for (i, (q, qd)) in plan.q.iter().zip(&plan.qd).enumerate() {
+            let d = |v: f64| v.to_degrees();
+            println!(
+                "{},{},{},{},{},{},{},{}",
+                i + 1,
+                plan.times[i],
+                d(q[0]),
+                d(q[1]),
+                d(q[2]),
+                d(qd[0]),
+                d(qd[1]),
+                d(qd[2])
+            );
+        }
+        println!("segment,joint,a0,a1,a2,a3");
+        for (j, s) in plan.splines.iter().enumerate() {
+            for (i, seg) in s.segments().iter().enumerate() {
+                let c = seg.global_coefficients().map(f64::to_degrees);
+                println!("{},{},{},{},{},{}", i + 1, j + 1, c[0], c[1], c[2], c[3]);
+            }
+        }
+        return Ok(());
+    }
+    let elbow = if file.arm.elbow == "up" {
+        Elbow::Up
+    } else {
+        Elbow::Down
+    };
+    let mut table = if a.cartesian {
+        plan.cartesian_table(elbow)?
+    } else {
+        plan.table(a.at.as_deref())?
+    };
+    let (dev, at) = plan.worst_deviation();
+    if a.cartesian {
+        eprintln!("cartesian: the tool follows the task-space path exactly (IK at every sample)");
+    } else {
+        eprintln!("worst deviation of the tool from the straight task-space path: {dev:.3} mm at t = {at:.3} s");
+    }
+    if a.pid {
+        let p = file
+            .pid
+            .ok_or_else(|| UsageError("--pid needs a [pid] section in the file".into()))?;
+        for (j, (rms, max)) in simulate_pid(&mut table, &p)?.iter().enumerate() {
+            eprintln!(
+                "joint {}: tracking error RMS {rms:.4}°, max {max:.4}°",
+                j + 1
+            );
+        }
+    }
+    if a.send {
+        send(
+            &plan,
+            file.steps.unwrap_or(StepsSection {
+                degrees_per_step: 1.8,
+                microstep: 16,
+                gear_ratio: 1.0,
+            }),
+            a.port.as_deref(),
+        )?;
+        return Ok(());
+    }
+    match a.format {
+        Format::Csv => print!("{}", table.to_csv()),
+        Format::Json => println!("{}", table.to_json()),
+    }
+    if let Some(p) = &a.plot {
+        crate::plot::plot_profile(&table, &format!("arm {name} (degrees)"), p)?;
+    }
+    Ok(())
+}
+
+/// Streams the joint splines as joint-space segments: joints 1–3 on axes X, Y, Z, in
+/// millidegrees (the board's "µm" for a rotary axis), steps from the `[steps]` section.
+fn send(plan: &crate::arm::ArmPlan, steps: StepsSection, port: Option<&str>) -> Result<()> {
+    if paw_plan::Microstep::new(steps.microstep).is_err()
+        || !(steps.degrees_per_step > 0.0)
+        || !(steps.gear_ratio > 0.0)
+    {
+        return Err(UsageError("steps: degrees_per_step and gear_ratio must be > 0, microstep a power of two up to 256".into()).into());
+    }
+    let full_per_degree = steps.gear_ratio / steps.degrees_per_step;
+    let t = Duration::from_secs(30);
+    let mut conn = crate::send::Board::open(port, 115_200, false)?;
+    let client = &mut conn.client;
+    client.connect(t)?;
+    for k in 0..3u8 {
+        client.send(
+            Command::ConfigureAxis(AxisConfig {
+                axis: Axis(k),
+                steps_per_mm_milli: (full_per_degree * 1000.0).round() as u32,
+                microstep: steps.microstep as u16,
+                invert: false,
+                max_feed: 60_000,
+                max_accel: 100_000,
+                soft_limits: None,
+            }),
+            t,
+        )?;
+    }
+    let mdeg = |r: f64| (r.to_degrees() * 1000.0).round() as i32;
+    // Move to the first keypoint, then one segment per spline segment.
+    let start = plan.q[0];
+    client.send(
+        Command::Segment(JointSegment {
+            duration_us: 500_000,
+            end: [mdeg(start[0]), mdeg(start[1]), mdeg(start[2]), 0],
+            end_velocity: [0; 4],
+        }),
+        t,
+    )?;
+    for i in 0..plan.times.len() - 1 {
+        let t1 = plan.times[i + 1];
+        let end: [f64; 3] = core::array::from_fn(|j| plan.splines[j].at(t1).q);
+        let vel: [f64; 3] = core::array::from_fn(|j| {
+            if i + 2 == plan.times.len() {
+                0.0
+            } else {
+                plan.splines[j].at(t1).qd
+            }
+        });
+        client.send(
+            Command::Segment(JointSegment {
+                duration_us: ((t1 - plan.times[i]) * 1e6).round() as u32,
+                end: [mdeg(end[0]), mdeg(end[1]), mdeg(end[2]), 0],
+                end_velocity: [mdeg(vel[0]), mdeg(vel[1]), mdeg(vel[2]), 0],
+            }),
+            t,
+        )?;
+    }
+    let s = client.wait_idle(Duration::from_secs(600))?;
+    let errors = client.errors.clone();
+    conn.close();
+    for (i, c) in &errors {
+        eprintln!("board refused command {i}: {c:?}");
+    }
+    println!(
+        "sent {} joint segments; joints at {:.3}° {:.3}° {:.3}° (steps {:?}), trace {:#010x}",
+        plan.times.len(),
+        f64::from(s.position[0]) / 1000.0,
+        f64::from(s.position[1]) / 1000.0,
+        f64::from(s.position[2]) / 1000.0,
+        &s.steps[..3],
+        s.trace_checksum
+    );
+    if errors.is_empty() {
+        Ok(())
+    } else {
+        Err(anyhow::anyhow!(
+            "the board refused {} command(s)",
+            errors.len()
+        ))
+    }
+}
+
+/// `paw plan field FILE`.
+pub fn field(file: &Path, plot: Option<&Path>) -> Result<()> {
+    if let Some(p) = plot {
+        crate::plot::check_plot_path(p)?;
+    }
+    let name = file.display().to_string();
+    let f: FieldFile =
+        toml::from_str(&read(file)?).map_err(|e| UsageError(format!("{name}: {e}")))?;
+    let (lines, outcome_text, code) = match f.start.len() {
+        2 => {
+            let r = field::run::<2>(&name, &f)?;
+            if let Some(p) = plot {
+                field::plot(&r, &name, p)?;
+            }
+            describe(r.path.iter().map(|p| p.to_vec()).collect(), r.outcome.map())
+        }
+        3 => {
+            if plot.is_some() {
+                return Err(UsageError("--plot draws 2-D fields only".into()).into());
+            }
+            let r = field::run::<3>(&name, &f)?;
+            describe(r.path.iter().map(|p| p.to_vec()).collect(), r.outcome.map())
+        }
+        n => {
+            return Err(UsageError(format!(
+                "{name}: start has {n} coordinates; fields are 2-D or 3-D"
+            ))
+            .into())
+        }
+    };
+    print!("{lines}");
+    if code == 0 {
+        eprintln!("{outcome_text}");
+        Ok(())
+    } else {
+        Err(ExitWith(code, outcome_text).into())
+    }
+}
+
+/// How a field run ended, without its dimension.
+pub enum Ended {
+    /// Reached after n steps.
+    Reached(usize),
+    /// Stuck at a point.
+    Stuck(Vec<f64>),
+    /// Out of iterations.
+    OutOfIterations,
+}
+
+trait MapOutcome {
+    fn map(self) -> Ended;
+}
+
+impl<const D: usize> MapOutcome for Outcome<D> {
+    fn map(self) -> Ended {
+        match self {
+            Outcome::Reached(n) => Ended::Reached(n),
+            Outcome::Stuck(p) => Ended::Stuck(p.to_vec()),
+            Outcome::OutOfIterations => Ended::OutOfIterations,
+        }
+    }
+}
+
+fn describe(path: Vec<Vec<f64>>, outcome: Ended) -> (String, String, u8) {
+    let dims = path.first().map_or(2, Vec::len);
+    let mut out = String::from(if dims == 3 { "i,x,y,z\n" } else { "i,x,y\n" });
+    for (i, p) in path.iter().enumerate() {
+        let cells: Vec<String> = p.iter().map(|v| v.to_string()).collect();
+        out.push_str(&format!("{i},{}\n", cells.join(",")));
+    }
+    let fmt = |p: &[f64]| {
+        p.iter()
+            .map(|v| format!("{v:.4}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    match outcome {
+        Ended::Reached(n) => (out, format!("reached the goal in {n} steps"), 0),
+        Ended::Stuck(p) => (out, format!("stuck in a local minimum at ({})", fmt(&p)), 3),
+        Ended::OutOfIterations => (out, "out of iterations before reaching the goal".into(), 4),
+    }
+}

@@ -1,0 +1,220 @@
+//! `paw plan field`: potential-field path planning from a TOML file.
+
+use std::path::Path;
+
+use anyhow::{anyhow, Result};
+use paw_plan::kin::field::{Field, Obstacle, Outcome};
+use plotters::prelude::*;
+use serde::Deserialize;
+
+use crate::UsageError;
+
+/// The field file.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FieldFile {
+    /// Start point (2 or 3 coordinates).
+    pub start: Vec<f64>,
+    /// Goal point.
+    pub goal: Vec<f64>,
+    /// Attractive gain ζ.
+    pub zeta: f64,
+    /// Quadratic-to-conic switch distance d*.
+    pub d_star: f64,
+    /// Repulsive gain η.
+    pub eta: f64,
+    /// Obstacle influence distance ρ0.
+    pub rho0: f64,
+    /// Step length α.
+    pub step: f64,
+    /// Reached when closer to the goal than this.
+    pub tolerance: f64,
+    /// Iteration limit.
+    pub max_iterations: usize,
+    /// Obstacles.
+    #[serde(default)]
+    pub obstacle: Vec<ObstacleEntry>,
+}
+
+/// `[[obstacle]]`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObstacleEntry {
+    /// Centre.
+    pub center: Vec<f64>,
+    /// Radius.
+    pub radius: f64,
+}
+
+/// The result of a descent: the path and how it ended.
+pub struct FieldRun<const D: usize> {
+    /// The field.
+    pub field: Field<D>,
+    /// Every point.
+    pub path: Vec<[f64; D]>,
+    /// How it ended.
+    pub outcome: Outcome<D>,
+}
+
+fn arr<const D: usize>(name: &str, what: &str, v: &[f64]) -> Result<[f64; D], UsageError> {
+    <[f64; D]>::try_from(v).map_err(|_| {
+        UsageError(format!(
+            "{name}: {what} has {} coordinates, expected {D}",
+            v.len()
+        ))
+    })
+}
+
+/// Parses and runs a field of dimension `D`.
+pub fn run<const D: usize>(name: &str, f: &FieldFile) -> Result<FieldRun<D>, UsageError> {
+    for (k, v) in [
+        ("zeta", f.zeta),
+        ("d_star", f.d_star),
+        ("eta", f.eta),
+        ("rho0", f.rho0),
+        ("step", f.step),
+        ("tolerance", f.tolerance),
+    ] {
+        if !(v.is_finite() && v > 0.0) {
+            return Err(UsageError(format!("{name}: {k} must be greater than zero")));
+        }
+    }
+    let mut field = Field {
+        goal: arr(name, "goal", &f.goal)?,
+        zeta: f.zeta,
+        d_star: f.d_star,
+        eta: f.eta,
+        rho0: f.rho0,
+        obstacles: heapless::Vec::new(),
+    };
+    for (i, o) in f.obstacle.iter().enumerate() {
+        if !(o.radius > 0.0) {
+            return Err(UsageError(format!(
+                "{name}: obstacle {}: radius must be greater than zero",
+                i + 1
+            )));
+        }
+        let center = arr(name, &format!("obstacle {} center", i + 1), &o.center)?;
+        field
+            .obstacles
+            .push(Obstacle {
+                center,
+                radius: o.radius,
+            })
+            .map_err(|_| UsageError(format!("{name}: too many obstacles")))?;
+    }
+    let start = arr(name, "start", &f.start)?;
+    let mut path = Vec::new();
+    let outcome = field.descend(start, f.step, f.tolerance, f.max_iterations, |_, q| {
+        path.push(*q)
+    });
+    Ok(FieldRun {
+        field,
+        path,
+        outcome,
+    })
+}
+
+/// Draws a 2-D run: potential contours (as shaded cells), obstacles, path.
+pub fn plot(run: &FieldRun<2>, title: &str, path: &Path) -> Result<()> {
+    crate::plot::register_font_pub();
+    let pts = run.path.iter().chain(std::iter::once(&run.field.goal));
+    let (mut x0, mut x1, mut y0, mut y1) = (
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    );
+    for p in pts {
+        x0 = x0.min(p[0]);
+        x1 = x1.max(p[0]);
+        y0 = y0.min(p[1]);
+        y1 = y1.max(p[1]);
+    }
+    for o in &run.field.obstacles {
+        x0 = x0.min(o.center[0] - o.radius);
+        x1 = x1.max(o.center[0] + o.radius);
+        y0 = y0.min(o.center[1] - o.radius);
+        y1 = y1.max(o.center[1] + o.radius);
+    }
+    let pad = 0.1 * (x1 - x0).max(y1 - y0).max(1.0);
+    let (x0, x1, y0, y1) = (x0 - pad, x1 + pad, y0 - pad, y1 + pad);
+    macro_rules! body {
+        ($root:expr) => {{
+            let root = $root;
+            root.fill(&WHITE).map_err(|e| anyhow!("{e}"))?;
+            let mut chart = ChartBuilder::on(&root)
+                .caption(title, ("sans-serif", 22))
+                .margin(15)
+                .x_label_area_size(35)
+                .y_label_area_size(45)
+                .build_cartesian_2d(x0..x1, y0..y1)
+                .map_err(|e| anyhow!("{e}"))?;
+            chart
+                .configure_mesh()
+                .x_desc("x")
+                .y_desc("y")
+                .draw()
+                .map_err(|e| anyhow!("{e}"))?;
+            // The potential as shaded cells (log scale), a contour map in colour bands.
+            let n = 120;
+            let (dx, dy) = ((x1 - x0) / n as f64, (y1 - y0) / n as f64);
+            let mut cells = Vec::new();
+            for i in 0..n {
+                for j in 0..n {
+                    let (x, y) = (x0 + (i as f64 + 0.5) * dx, y0 + (j as f64 + 0.5) * dy);
+                    cells.push((x, y, run.field.potential(&[x, y]).max(1e-9).ln()));
+                }
+            }
+            let (lo, hi) = cells
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), c| {
+                    (a.min(c.2), b.max(c.2))
+                });
+            chart
+                .draw_series(cells.iter().map(|&(x, y, u)| {
+                    let band = (((u - lo) / (hi - lo).max(1e-9)) * 12.0).floor() / 12.0;
+                    let c = (255.0 - band * 140.0) as u8;
+                    Rectangle::new(
+                        [(x - dx / 2.0, y - dy / 2.0), (x + dx / 2.0, y + dy / 2.0)],
+                        RGBColor(c, c, 255).filled(),
+                    )
+                }))
+                .map_err(|e| anyhow!("{e}"))?;
+            chart
+                .draw_series(run.field.obstacles.iter().map(|o| {
+                    let pts: Vec<(f64, f64)> = (0..=64)
+                        .map(|k| {
+                            let a = k as f64 / 64.0 * std::f64::consts::TAU;
+                            (
+                                o.center[0] + o.radius * a.cos(),
+                                o.center[1] + o.radius * a.sin(),
+                            )
+                        })
+                        .collect();
+                    Polygon::new(pts, RGBColor(90, 90, 90).filled())
+                }))
+                .map_err(|e| anyhow!("{e}"))?;
+            chart
+                .draw_series(LineSeries::new(
+                    run.path.iter().map(|p| (p[0], p[1])),
+                    RED.stroke_width(2),
+                ))
+                .map_err(|e| anyhow!("{e}"))?;
+            chart
+                .draw_series(std::iter::once(Circle::new(
+                    (run.field.goal[0], run.field.goal[1]),
+                    6,
+                    GREEN.filled(),
+                )))
+                .map_err(|e| anyhow!("{e}"))?;
+            root.present().map_err(|e| anyhow!("{e}"))?;
+        }};
+    }
+    if path.extension().and_then(|e| e.to_str()) == Some("svg") {
+        body!(SVGBackend::new(path, (800, 800)).into_drawing_area());
+    } else {
+        body!(BitMapBackend::new(path, (800, 800)).into_drawing_area());
+    }
+    Ok(())
+}
