@@ -108,7 +108,7 @@ fn send(plan: &crate::arm::ArmPlan, steps: StepsSection, port: Option<&str>) -> 
     let t = Duration::from_secs(30);
     let mut conn = crate::send::Board::open(port, 115_200, false)?;
     let client = &mut conn.client;
-    client.connect(t)?;
+    let info = client.connect(t)?;
     for k in 0..3u8 {
         client.send(
             Command::ConfigureAxis(AxisConfig {
@@ -124,11 +124,19 @@ fn send(plan: &crate::arm::ArmPlan, steps: StepsSection, port: Option<&str>) -> 
         )?;
     }
     let mdeg = |r: f64| (r.to_degrees() * 1000.0).round() as i32;
-    // Move to the first keypoint, then one segment per spline segment.
+    // Move to the first keypoint — slowly enough for the board's step rate (a rest-to-rest cubic
+    // peaks at 1.5× its mean speed) — then one segment per spline segment.
     let start = plan.q[0];
+    let steps_per_degree = full_per_degree * f64::from(steps.microstep);
+    let max_deg_per_s = 0.8 * f64::from(info.tick_hz) / 2.0 / steps_per_degree;
+    let travel = start
+        .iter()
+        .map(|q| q.to_degrees().abs())
+        .fold(0.0, f64::max);
+    let approach = (1.5 * travel / max_deg_per_s).max(0.5);
     client.send(
         Command::Segment(JointSegment {
-            duration_us: 500_000,
+            duration_us: (approach * 1e6).round() as u32,
             end: [mdeg(start[0]), mdeg(start[1]), mdeg(start[2]), 0],
             end_velocity: [0; 4],
         }),
