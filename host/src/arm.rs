@@ -332,6 +332,7 @@ fn distance_to_segment(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
     (p[0] - a[0] - s * dx).hypot(p[1] - a[1] - s * dy)
 }
 
+#[allow(clippy::needless_range_loop)] // joint- and row-indexed columns of one table
 /// Closes the loop on a simulated joint per axis at the controller rate: adds actual-position
 /// columns `qa1..qa3` to `table` and returns per-joint (RMS, max) tracking error in degrees.
 pub fn simulate_pid(table: &mut Table, p: &PidSection) -> Result<Vec<(f64, f64)>, UsageError> {
