@@ -186,14 +186,17 @@ fn send(plan: &crate::arm::ArmPlan, steps: StepsSection, port: Option<&str>) -> 
     }
 }
 
-/// `paw plan field FILE`.
-pub fn field(file: &Path, plot: Option<&Path>) -> Result<()> {
+/// `paw plan field FILE [--arm ARM]`.
+pub fn field(file: &Path, plot: Option<&Path>, arm: Option<&Path>) -> Result<()> {
     if let Some(p) = plot {
         crate::plot::check_plot_path(p)?;
     }
     let name = file.display().to_string();
     let f: FieldFile =
         toml::from_str(&read(file)?).map_err(|e| UsageError(format!("{name}: {e}")))?;
+    if let Some(arm) = arm {
+        return field_arm(&name, &f, arm);
+    }
     let (lines, outcome_text, code) = match f.start.len() {
         2 => {
             let r = field::run::<2>(&name, &f)?;
@@ -267,4 +270,58 @@ fn describe(path: Vec<Vec<f64>>, outcome: Ended) -> (String, String, u8) {
         Ended::Stuck(p) => (out, format!("stuck in a local minimum at ({})", fmt(&p)), 3),
         Ended::OutOfIterations => (out, "out of iterations before reaching the goal".into(), 4),
     }
+}
+
+/// The field in an arm's joint space; the path becomes keypoints of a C² joint spline.
+fn field_arm(name: &str, f: &FieldFile, arm_file: &Path) -> Result<()> {
+    let arm_name = arm_file.display().to_string();
+    let (plan, _) = plan_arm(&arm_name, &read(arm_file)?)?;
+    let run = field::run::<2>(name, f)?; // validates gains and obstacles (its task path is unused)
+    let (q0, q1) = (plan.q[0], plan.q[plan.q.len() - 1]);
+    let mut path = Vec::new();
+    let outcome = run.field.descend_arm(
+        &plan.arm,
+        q0,
+        q1,
+        f.step,
+        f.tolerance,
+        f.max_iterations,
+        |_, q| path.push(*q),
+    );
+    let (_, text, code) = describe(path.iter().map(|p| p.to_vec()).collect(), outcome.map());
+    if code != 0 {
+        return Err(ExitWith(code, format!("joint-space field: {text}")).into());
+    }
+    // Keypoints: up to 12 points spread along the path, over the arm file's duration.
+    let m = path.len().clamp(2, 12);
+    let total = plan.times[plan.times.len() - 1] - plan.times[0];
+    let idx: Vec<usize> = (0..m).map(|k| k * (path.len() - 1) / (m - 1)).collect();
+    let times: Vec<f64> = (0..m)
+        .map(|k| plan.times[0] + total * k as f64 / (m - 1) as f64)
+        .collect();
+    let mut splines = Vec::new();
+    for j in 0..3 {
+        let q: Vec<f64> = idx.iter().map(|&i| path[i][j]).collect();
+        let s = paw_plan::KeypointSpline::<f64, { crate::plan::MAX_KEYPOINTS }>::new(
+            paw_plan::SplineKind::C2,
+            &times,
+            &q,
+            &vec![0.0; m],
+        )
+        .map_err(|e| UsageError(format!("joint {}: {e}", j + 1)))?;
+        splines.push(s);
+    }
+    let joints: Vec<crate::table::Joint<'_>> = splines
+        .iter()
+        .map(|s| s as crate::table::Joint<'_>)
+        .collect();
+    let mut table = crate::table::tabulate(&joints, &crate::table::Times::Rate(plan.rate))?;
+    for row in &mut table.rows {
+        for v in row.iter_mut().skip(1) {
+            *v = v.to_degrees();
+        }
+    }
+    print!("{}", table.to_csv());
+    eprintln!("joint-space field: {text}; {m} keypoints handed to the C² joint spline");
+    Ok(())
 }

@@ -103,6 +103,10 @@ pub enum PlanCommand {
         /// Draw the path over the obstacles and the potential (2-D) to .png or .svg.
         #[arg(long)]
         plot: Option<PathBuf>,
+        /// Run the field in the joint space of this arm (its first and last keypoints are start
+        /// and goal; `step` and `tolerance` are radians) and hand the path to the arm pipeline.
+        #[arg(long)]
+        arm: Option<PathBuf>,
     },
     /// Keypoint spline from a TOML file (docs/math.md shows the format).
     Spline {
@@ -282,7 +286,9 @@ pub fn splines_from_toml(
 pub fn run(cmd: &PlanCommand) -> Result<()> {
     match cmd {
         PlanCommand::Arm(a) => return crate::arm_cli::run(a),
-        PlanCommand::Field { file, plot } => return crate::arm_cli::field(file, plot.as_deref()),
+        PlanCommand::Field { file, plot, arm } => {
+            return crate::arm_cli::field(file, plot.as_deref(), arm.as_deref())
+        }
         _ => {}
     }
     let (table, title, out) = build(cmd)?;

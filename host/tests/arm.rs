@@ -185,3 +185,27 @@ fn a_field_out_of_iterations_exits_with_status_4() {
     let o = paw(&["plan", "field", file.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(4), "{}", stderr(&o));
 }
+
+#[test]
+fn a_joint_space_field_hands_its_path_to_the_arm_pipeline() {
+    let o = paw(&[
+        "plan",
+        "field",
+        &example("field-arm.toml"),
+        "--arm",
+        &example("arm-line.toml"),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let r = rows(&String::from_utf8_lossy(&o.stdout));
+    assert_eq!(r.last().unwrap()[0], 4.1);
+    // Ends within the field's tolerance (0.01 rad) of the last keypoint's joint angles.
+    let goal = [1.4605, 74.0380, -165.4985];
+    for j in 0..3 {
+        assert!(
+            (r.last().unwrap()[1 + j] - goal[j]).abs() < 0.01f64.to_degrees(),
+            "joint {}",
+            j + 1
+        );
+    }
+    assert!(stderr(&o).contains("keypoints handed"));
+}

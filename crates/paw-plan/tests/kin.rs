@@ -231,3 +231,36 @@ fn the_force_is_the_negative_gradient_of_the_potential() {
         );
     }
 }
+
+#[test]
+fn a_joint_space_field_brings_the_arm_to_its_goal_with_every_link_end_clear_of_the_obstacle() {
+    let a = PlanarArm::new([500.0, 400.0, 100.0]).unwrap();
+    let q0 = a
+        .inverse(&Vector3::new(200.0, 300.0, -PI / 2.0), Elbow::Down)
+        .unwrap();
+    let q1 = a
+        .inverse(&Vector3::new(600.0, 300.0, -PI / 2.0), Elbow::Down)
+        .unwrap();
+    let mut f = Field {
+        goal: [0.0, 0.0],
+        zeta: 1.0,
+        d_star: 100.0,
+        eta: 2e7,
+        rho0: 80.0,
+        obstacles: heapless::Vec::new(),
+    };
+    f.obstacles
+        .push(Obstacle {
+            center: [420.0, 480.0],
+            radius: 40.0,
+        })
+        .unwrap();
+    let mut clear = f64::INFINITY;
+    let out = f.descend_arm(&a, q0, q1, 0.005, 0.01, 5000, |_, q| {
+        for p in a.link_ends(q) {
+            clear = clear.min((p[0] - 420.0).hypot(p[1] - 480.0) - 40.0);
+        }
+    });
+    assert!(matches!(out, Outcome::Reached(_)), "{out:?}");
+    assert!(clear > 0.0, "a link end entered the obstacle ({clear})");
+}

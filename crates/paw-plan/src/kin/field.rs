@@ -76,7 +76,13 @@ impl<const D: usize> Field<D> {
 
     /// The force F = −∇U at `q`.
     pub fn force(&self, q: &[f64; D]) -> [f64; D] {
-        let d = dist(q, &self.goal);
+        self.force_towards(q, &self.goal)
+    }
+
+    /// The force at `q` with the attraction towards `goal` instead of the field's own goal
+    /// (each control point of an arm is drawn to its own goal position).
+    pub fn force_towards(&self, q: &[f64; D], goal: &[f64; D]) -> [f64; D] {
+        let d = dist(q, goal);
         let mut f = [0.0; D];
         // Attractive: −ζ(q − g) inside d*, −ζ d* (q − g)/|q − g| outside.
         let k = if d <= self.d_star {
@@ -85,7 +91,7 @@ impl<const D: usize> Field<D> {
             self.zeta * self.d_star / d.max(1e-300)
         };
         for i in 0..D {
-            f[i] = -k * (q[i] - self.goal[i]);
+            f[i] = -k * (q[i] - goal[i]);
         }
         for o in &self.obstacles {
             let dc = dist(q, &o.center).max(1e-12);
@@ -142,6 +148,73 @@ impl<const D: usize> Field<D> {
             }
         }
         if dist(&q, &self.goal) < tolerance {
+            Outcome::Reached(max_iterations)
+        } else {
+            Outcome::OutOfIterations
+        }
+    }
+}
+
+impl Field<2> {
+    /// Descends in the joint space of a planar 3R arm: each link end is a control point drawn to
+    /// its position at `q_goal` and pushed from the obstacles; the joint-space direction is
+    /// `τ = Σ J_iᵀ F_i` (J_i the Jacobian of control point i), steps `q ← q + α τ/|τ|` (α in
+    /// rad). Ends as [`Field::descend`], with distances measured in joint space.
+    pub fn descend_arm(
+        &self,
+        arm: &crate::kin::planar::PlanarArm<3>,
+        q_start: [f64; 3],
+        q_goal: [f64; 3],
+        step: f64,
+        tolerance: f64,
+        max_iterations: usize,
+        mut visit: impl FnMut(usize, &[f64; 3]),
+    ) -> Outcome<3> {
+        let goals = arm.link_ends(&q_goal);
+        let links = arm.links();
+        let mut q = q_start;
+        visit(0, &q);
+        const WINDOW: usize = 200;
+        let mut best = dist(&q, &q_goal);
+        let mut best_at = 0;
+        for it in 1..=max_iterations {
+            if dist(&q, &q_goal) < tolerance {
+                return Outcome::Reached(it - 1);
+            }
+            let ends = arm.link_ends(&q);
+            let mut th = [0.0; 3];
+            let mut acc = 0.0;
+            for i in 0..3 {
+                acc += q[i];
+                th[i] = acc;
+            }
+            let mut tau = [0.0; 3];
+            for c in 0..3 {
+                let f = self.force_towards(&ends[c], &goals[c]);
+                // Column j of control point c's Jacobian (j ≤ c).
+                for j in 0..=c {
+                    let jx = -(j..=c).map(|k| links[k] * Float::sin(th[k])).sum::<f64>();
+                    let jy = (j..=c).map(|k| links[k] * Float::cos(th[k])).sum::<f64>();
+                    tau[j] += jx * f[0] + jy * f[1];
+                }
+            }
+            let n = Float::sqrt(tau.iter().map(|x| x * x).sum::<f64>());
+            if !(n > 1e-12) || !n.is_finite() {
+                return Outcome::Stuck(q);
+            }
+            for j in 0..3 {
+                q[j] += step * tau[j] / n;
+            }
+            visit(it, &q);
+            let d = dist(&q, &q_goal);
+            if d < best - step / 2.0 {
+                best = d;
+                best_at = it;
+            } else if it - best_at > WINDOW {
+                return Outcome::Stuck(q);
+            }
+        }
+        if dist(&q, &q_goal) < tolerance {
             Outcome::Reached(max_iterations)
         } else {
             Outcome::OutOfIterations
