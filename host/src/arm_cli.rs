@@ -281,11 +281,12 @@ fn field_arm(name: &str, f: &FieldFile, arm_file: &Path) -> Result<()> {
     let mut path = Vec::new();
     let outcome = run.field.descend_arm(
         &plan.arm,
-        q0,
-        q1,
-        f.step,
-        f.tolerance,
-        f.max_iterations,
+        (q0, q1),
+        paw_plan::kin::field::Descent {
+            step: f.step,
+            tolerance: f.tolerance,
+            max_iterations: f.max_iterations,
+        },
         |_, q| path.push(*q),
     );
     let (_, text, code) = describe(path.iter().map(|p| p.to_vec()).collect(), outcome.map());
@@ -299,18 +300,18 @@ fn field_arm(name: &str, f: &FieldFile, arm_file: &Path) -> Result<()> {
     let times: Vec<f64> = (0..m)
         .map(|k| plan.times[0] + total * k as f64 / (m - 1) as f64)
         .collect();
-    let mut splines = Vec::new();
-    for j in 0..3 {
-        let q: Vec<f64> = idx.iter().map(|&i| path[i][j]).collect();
-        let s = paw_plan::KeypointSpline::<f64, { crate::plan::MAX_KEYPOINTS }>::new(
-            paw_plan::SplineKind::C2,
-            &times,
-            &q,
-            &vec![0.0; m],
-        )
-        .map_err(|e| UsageError(format!("joint {}: {e}", j + 1)))?;
-        splines.push(s);
-    }
+    let splines = (0..3)
+        .map(|j| {
+            let q: Vec<f64> = idx.iter().map(|&i| path[i][j]).collect();
+            paw_plan::KeypointSpline::<f64, { crate::plan::MAX_KEYPOINTS }>::new(
+                paw_plan::SplineKind::C2,
+                &times,
+                &q,
+                &vec![0.0; m],
+            )
+            .map_err(|e| UsageError(format!("joint {}: {e}", j + 1)))
+        })
+        .collect::<Result<Vec<_>, _>>()?;
     let joints: Vec<crate::table::Joint<'_>> = splines
         .iter()
         .map(|s| s as crate::table::Joint<'_>)

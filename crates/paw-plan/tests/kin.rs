@@ -3,7 +3,7 @@
 use core::f64::consts::PI;
 
 use nalgebra::{Matrix4, Vector3};
-use paw_plan::kin::field::{Field, Obstacle, Outcome};
+use paw_plan::kin::field::{Descent, Field, Obstacle, Outcome};
 use paw_plan::kin::planar::{Elbow, PlanarArm};
 use paw_plan::kin::serial::{Dh, SerialChain};
 use paw_plan::kin::unwrap_angles;
@@ -256,11 +256,20 @@ fn a_joint_space_field_brings_the_arm_to_its_goal_with_every_link_end_clear_of_t
         })
         .unwrap();
     let mut clear = f64::INFINITY;
-    let out = f.descend_arm(&a, q0, q1, 0.005, 0.01, 5000, |_, q| {
-        for p in a.link_ends(q) {
-            clear = clear.min((p[0] - 420.0).hypot(p[1] - 480.0) - 40.0);
-        }
-    });
+    let out = f.descend_arm(
+        &a,
+        (q0, q1),
+        Descent {
+            step: 0.005,
+            tolerance: 0.01,
+            max_iterations: 5000,
+        },
+        |_, q| {
+            for p in a.link_ends(q) {
+                clear = clear.min((p[0] - 420.0).hypot(p[1] - 480.0) - 40.0);
+            }
+        },
+    );
     assert!(matches!(out, Outcome::Reached(_)), "{out:?}");
     assert!(clear > 0.0, "a link end entered the obstacle ({clear})");
 }

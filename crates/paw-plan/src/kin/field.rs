@@ -35,6 +35,17 @@ pub struct Field<const D: usize> {
     pub obstacles: Vec<Obstacle<D>, MAX_OBSTACLES>,
 }
 
+/// Step length, goal tolerance and iteration limit of a descent.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Descent {
+    /// Step length α.
+    pub step: f64,
+    /// Reached when closer to the goal than this.
+    pub tolerance: f64,
+    /// Iteration limit.
+    pub max_iterations: usize,
+}
+
 /// How a descent ended.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Outcome<const D: usize> {
@@ -163,13 +174,15 @@ impl Field<2> {
     pub fn descend_arm(
         &self,
         arm: &crate::kin::planar::PlanarArm<3>,
-        q_start: [f64; 3],
-        q_goal: [f64; 3],
-        step: f64,
-        tolerance: f64,
-        max_iterations: usize,
+        (q_start, q_goal): ([f64; 3], [f64; 3]),
+        descent: Descent,
         mut visit: impl FnMut(usize, &[f64; 3]),
     ) -> Outcome<3> {
+        let Descent {
+            step,
+            tolerance,
+            max_iterations,
+        } = descent;
         let goals = arm.link_ends(&q_goal);
         let links = arm.links();
         let mut q = q_start;
