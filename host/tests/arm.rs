@@ -200,12 +200,9 @@ fn a_joint_space_field_hands_its_path_to_the_arm_pipeline() {
     assert_eq!(r.last().unwrap()[0], 4.1);
     // Ends within the field's tolerance (0.01 rad) of the last keypoint's joint angles.
     let goal = [1.4605, 74.0380, -165.4985];
-    for j in 0..3 {
-        assert!(
-            (r.last().unwrap()[1 + j] - goal[j]).abs() < 0.01f64.to_degrees(),
-            "joint {}",
-            j + 1
-        );
+    for (j, g) in goal.iter().enumerate() {
+        let end = r.last().unwrap()[1 + j];
+        assert!((end - g).abs() < 0.01f64.to_degrees(), "joint {}", j + 1);
     }
     assert!(stderr(&o).contains("keypoints handed"));
 }
