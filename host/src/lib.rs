@@ -7,9 +7,11 @@
 
 pub mod arm;
 pub mod arm_cli;
+pub mod bootloader;
 pub mod client;
 pub mod config;
 pub mod field;
+pub mod flash;
 pub mod gcode;
 pub mod job;
 pub mod jog;

@@ -3,7 +3,7 @@
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
-use paw::{jog, plan, send, serve, ExitWith, UsageError};
+use paw::{flash, jog, plan, send, serve, ExitWith, UsageError};
 
 /// paw — motion from intent to step pulses.
 #[derive(Debug, Parser)]
@@ -30,6 +30,8 @@ enum Command {
         #[arg(long)]
         config: Option<std::path::PathBuf>,
     },
+    /// Write firmware to an STM32 through its UART bootloader (AN3155).
+    Flash(flash::FlashArgs),
     /// Serve the simulated board on a pseudo-terminal (prints its path) until stopped.
     Sim(serve::SimArgs),
     /// Jog the board on PORT from the keyboard, through the via-point streamer.
@@ -58,6 +60,7 @@ fn main() -> ExitCode {
         Command::Plan { what } => plan::run(what),
         Command::Sim(args) => serve::sim(args),
         Command::Send(args) => send::send(args),
+        Command::Flash(args) => flash::run(args),
         Command::Check { file, config } => send::check(file, config.as_deref()),
         Command::Status { port, baud } => serve::status(port, *baud),
         Command::Jog { port, baud } => jog::run(port, *baud),

@@ -22,6 +22,16 @@ impl SerialTransport {
         Ok(Self { port })
     }
 
+    /// Opens `path` at `baud` with 8E1, as the STM32 bootloader (AN3155) requires.
+    pub fn open_even(path: &str, baud: u32) -> io::Result<Self> {
+        let port = serialport::new(path, baud)
+            .parity(serialport::Parity::Even)
+            .timeout(Duration::from_millis(1))
+            .open_native()
+            .map_err(|e| io::Error::other(format!("{path}: {e}")))?;
+        Ok(Self { port })
+    }
+
     /// Wraps an already open port (e.g. the master side of a pseudo-terminal pair).
     pub fn from_port(mut port: TTYPort) -> io::Result<Self> {
         port.set_timeout(Duration::from_millis(1))

@@ -29,6 +29,22 @@ pub struct SimArgs {
     /// Stop after this many seconds (default: run until interrupted).
     #[arg(long)]
     pub seconds: Option<f64>,
+    /// Serve a simulated STM32 UART bootloader (AN3155) instead of the board.
+    #[arg(long)]
+    pub bootloader: bool,
+    /// Product ID the simulated bootloader reports (default 0x413, STM32F405/407).
+    #[arg(long, value_parser = parse_hex)]
+    pub chip_id: Option<u16>,
+    /// Pace the simulated bootloader like a serial line at this baud (8E1).
+    #[arg(long)]
+    pub pace: Option<u32>,
+    /// When the bootloader stops, write its whole flash (1 MiB) to this file.
+    #[arg(long)]
+    pub dump: Option<PathBuf>,
+}
+
+fn parse_hex(s: &str) -> Result<u16, String> {
+    u16::from_str_radix(s.trim_start_matches("0x"), 16).map_err(|e| format!("{s}: {e}"))
 }
 
 /// Runs `paw sim`: prints the pseudo-terminal's path, then serves until stopped.
@@ -39,6 +55,9 @@ pub fn sim(args: &SimArgs) -> Result<()> {
     let (master, slave) = TTYPort::pair().context("opening a pseudo-terminal")?;
     let path = slave.name().context("pseudo-terminal has no name")?;
     println!("{path}");
+    if args.bootloader {
+        return bootloader(args, master, slave);
+    }
     let mut board = SimBoard::new();
     board.realtime = args.realtime;
     if args.trace.is_some() {
@@ -61,6 +80,49 @@ pub fn sim(args: &SimArgs) -> Result<()> {
         serve_loop(&mut board, &mut { io }, args.seconds, &mut trace)?;
     }
     drop(slave);
+    Ok(())
+}
+
+/// `paw sim --bootloader`: the simulated AN3155 bootloader on the pseudo-terminal.
+fn bootloader(args: &SimArgs, master: TTYPort, slave: TTYPort) -> Result<()> {
+    use std::sync::atomic::{AtomicBool, Ordering};
+    use std::sync::Arc;
+    let mut bl = crate::bootloader::Bootloader::default();
+    bl.baud = args.pace;
+    if let Some(id) = args.chip_id {
+        bl.chip_id = id;
+    }
+    let stop = Arc::new(AtomicBool::new(false));
+    let flag = stop.clone();
+    let seconds = args.seconds;
+    let timer = std::thread::spawn(move || {
+        if let Some(s) = seconds {
+            std::thread::sleep(Duration::from_secs_f64(s));
+            flag.store(true, Ordering::Relaxed);
+        }
+    });
+    let mut io = SerialTransport::from_port(master)?;
+    bl.serve(&mut io, &stop)?;
+    drop(timer);
+    drop(slave);
+    if let Some(go) = bl.go {
+        let word = |a: usize| {
+            u32::from_le_bytes([
+                bl.flash.mem[a],
+                bl.flash.mem[a + 1],
+                bl.flash.mem[a + 2],
+                bl.flash.mem[a + 3],
+            ])
+        };
+        println!(
+            "go {go:#010x}: initial SP {:#010x}, reset vector {:#010x}",
+            word(0),
+            word(4)
+        );
+    }
+    if let Some(p) = &args.dump {
+        std::fs::write(p, &bl.flash.mem).with_context(|| p.display().to_string())?;
+    }
     Ok(())
 }
 
