@@ -120,8 +120,10 @@ pub struct Bootloader {
     pub baud: Option<u32>,
     /// The address of the last Go command: after it the "chip" runs the application.
     pub go: Option<u32>,
-    writes: usize,
-    dead: bool,
+    /// Write Memory commands received so far.
+    pub writes: usize,
+    /// Whether the simulated connection has dropped (it answers nothing any more).
+    pub dead: bool,
 }
 
 impl Default for Bootloader {

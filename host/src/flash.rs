@@ -130,6 +130,24 @@ impl Image {
     pub fn is_empty(&self) -> bool {
         self.len() == 0
     }
+
+    /// The image as one raw binary from its lowest address (gaps 0xFF, the erased value), with
+    /// that address — what tools without ELF support (stm32flash) take.
+    pub fn to_bin(&self) -> (u32, Vec<u8>) {
+        let base = self.chunks.first().map_or(FLASH_BASE, |c| c.addr);
+        let end = self
+            .chunks
+            .iter()
+            .map(|c| c.addr as usize + c.data.len())
+            .max()
+            .unwrap_or(base as usize);
+        let mut out = vec![0xFF; end - base as usize];
+        for c in &self.chunks {
+            let o = (c.addr - base) as usize;
+            out[o..o + c.data.len()].copy_from_slice(&c.data);
+        }
+        (base, out)
+    }
 }
 
 /// The physical address of the program header whose virtual address is `vaddr` (ELF32 LE).

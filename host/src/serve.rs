@@ -87,8 +87,10 @@ pub fn sim(args: &SimArgs) -> Result<()> {
 fn bootloader(args: &SimArgs, master: TTYPort, slave: TTYPort) -> Result<()> {
     use std::sync::atomic::{AtomicBool, Ordering};
     use std::sync::Arc;
-    let mut bl = crate::bootloader::Bootloader::default();
-    bl.baud = args.pace;
+    let mut bl = crate::bootloader::Bootloader {
+        baud: args.pace,
+        ..Default::default()
+    };
     if let Some(id) = args.chip_id {
         bl.chip_id = id;
     }

@@ -1,0 +1,315 @@
+//! Flashing: `stm32flash` (a client nobody here wrote) proves the simulated AN3155 bootloader
+//! faithful; then `paw flash` must do the same, leaving identical flash contents.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::thread;
+use std::time::Instant;
+
+use common::paw;
+use paw::bootloader::{Bootloader, Faults, FLASH_BASE};
+use paw::flash::Image;
+use paw::qemu::build_firmware;
+use paw::serial::SerialTransport;
+use serialport::{SerialPort, TTYPort};
+
+/// A simulated bootloader on a pseudo-terminal, in a thread; returns it when stopped.
+struct Sim {
+    path: String,
+    stop: Arc<AtomicBool>,
+    handle: Option<thread::JoinHandle<Bootloader>>,
+    _slave: TTYPort,
+}
+
+impl Sim {
+    fn start(bl: Bootloader) -> Self {
+        let (master, slave) = TTYPort::pair().unwrap();
+        let path = slave.name().unwrap();
+        let stop = Arc::new(AtomicBool::new(false));
+        let flag = stop.clone();
+        let handle = thread::spawn(move || {
+            let mut bl = bl;
+            let mut io = SerialTransport::from_port(master).unwrap();
+            bl.serve(&mut io, &flag).unwrap();
+            bl
+        });
+        Self {
+            path,
+            stop,
+            handle: Some(handle),
+            _slave: slave,
+        }
+    }
+
+    fn finish(mut self) -> Bootloader {
+        self.stop.store(true, Ordering::Relaxed);
+        self.handle.take().unwrap().join().unwrap()
+    }
+}
+
+impl Drop for Sim {
+    fn drop(&mut self) {
+        self.stop.store(true, Ordering::Relaxed);
+    }
+}
+
+fn firmware() -> PathBuf {
+    build_firmware(&Path::new(env!("CARGO_MANIFEST_DIR")).join("..")).unwrap()
+}
+
+fn tmp(name: &str) -> PathBuf {
+    std::env::temp_dir().join(format!("paw-flash-{}-{name}", std::process::id()))
+}
+
+fn stm32flash(args: &[&str]) -> std::process::Output {
+    std::process::Command::new("stm32flash")
+        .args(args)
+        .output()
+        .expect("stm32flash is installed (cargo xtask test installs it)")
+}
+
+#[test]
+fn stm32flash_and_paw_flash_write_verify_and_leave_identical_flash() {
+    let elf = firmware();
+    let image = Image::load(&elf, None).unwrap();
+    let (base, bin) = image.to_bin();
+    assert_eq!(base, FLASH_BASE);
+    let bin_path = tmp("fw.bin");
+    std::fs::write(&bin_path, &bin).unwrap();
+
+    // stm32flash: write + verify, then read back with a separate run.
+    let sim = Sim::start(Bootloader::default());
+    let o = stm32flash(&[
+        "-m",
+        "8n1",
+        "-b",
+        "115200",
+        "-w",
+        bin_path.to_str().unwrap(),
+        "-v",
+        "-S",
+        "0x08000000",
+        &sim.path,
+    ]);
+    assert!(
+        o.status.success(),
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let back = tmp("back.bin");
+    let range = format!("0x08000000:{}", bin.len());
+    let o = stm32flash(&[
+        "-m",
+        "8n1",
+        "-b",
+        "115200",
+        "-c",
+        "-r",
+        back.to_str().unwrap(),
+        "-S",
+        &range,
+        &sim.path,
+    ]);
+    assert!(
+        o.status.success(),
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert_eq!(
+        std::fs::read(&back).unwrap(),
+        bin,
+        "stm32flash read back what it wrote"
+    );
+    let by_stm32flash = sim.finish();
+
+    // paw flash: the ELF, verified, then Go.
+    let sim = Sim::start(Bootloader::default());
+    let o = paw(&[
+        "flash",
+        elf.to_str().unwrap(),
+        "--port",
+        &sim.path,
+        "--verify",
+        "--go",
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("flashed and verified"));
+    let by_paw = sim.finish();
+
+    assert!(
+        by_paw.flash.mem == by_stm32flash.flash.mem,
+        "both tools leave the same 1 MiB of flash"
+    );
+    assert_eq!(&by_paw.flash.mem[..bin.len()], &bin[..]);
+    // After Go the chip starts at the vector table: its reset vector is the ELF's entry point.
+    assert_eq!(by_paw.go, Some(FLASH_BASE));
+    let reset = u32::from_le_bytes(by_paw.flash.mem[4..8].try_into().unwrap());
+    assert_eq!(reset & !1, image.entry.unwrap() & !1);
+}
+
+#[test]
+fn a_wrong_chip_id_is_refused_and_nothing_is_written() {
+    let sim = Sim::start(Bootloader {
+        chip_id: 0x0410,
+        ..Bootloader::default()
+    });
+    let o = paw(&[
+        "flash",
+        firmware().to_str().unwrap(),
+        "--port",
+        &sim.path,
+        "--quiet",
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("chip ID 0x0410"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(sim.finish().flash.mem.iter().all(|&b| b == 0xFF));
+}
+
+#[test]
+fn a_nack_mid_write_is_an_error_naming_the_address_and_nothing_is_reported_flashed() {
+    let sim = Sim::start(Bootloader {
+        faults: Faults {
+            nack_write: Some(5),
+            ..Faults::default()
+        },
+        ..Bootloader::default()
+    });
+    let o = paw(&[
+        "flash",
+        firmware().to_str().unwrap(),
+        "--port",
+        &sim.path,
+        "--verify",
+        "--quiet",
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("Write Memory at 0x08000500") && err.contains("NACK"),
+        "{err}"
+    );
+    assert!(!String::from_utf8_lossy(&o.stdout).contains("flashed"));
+    sim.finish();
+}
+
+#[test]
+fn a_dropped_connection_is_a_timeout_error() {
+    let sim = Sim::start(Bootloader {
+        faults: Faults {
+            drop_after_writes: Some(3),
+            ..Faults::default()
+        },
+        ..Bootloader::default()
+    });
+    let o = paw(&[
+        "flash",
+        firmware().to_str().unwrap(),
+        "--port",
+        &sim.path,
+        "--verify",
+        "--quiet",
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("timeout"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(!String::from_utf8_lossy(&o.stdout).contains("flashed"));
+    sim.finish();
+}
+
+#[test]
+fn an_image_larger_than_the_flash_is_refused_before_anything_is_sent() {
+    let big = tmp("big.bin");
+    std::fs::write(&big, vec![0u8; 1024 * 1024 + 1]).unwrap();
+    let sim = Sim::start(Bootloader::default());
+    let o = paw(&[
+        "flash",
+        big.to_str().unwrap(),
+        "--address",
+        "0x08000000",
+        "--port",
+        &sim.path,
+        "--quiet",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("do not fit"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(sim.finish().flash.mem.iter().all(|&b| b == 0xFF));
+    let o = paw(&[
+        "flash",
+        big.to_str().unwrap(),
+        "--port",
+        "/dev/null",
+        "--quiet",
+    ]);
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("--address"),
+        "a .bin needs its address"
+    );
+}
+
+#[test]
+fn flashing_throughput_at_115200_baud_for_paw_and_stm32flash() {
+    let elf = firmware();
+    let image = Image::load(&elf, None).unwrap();
+    let (_, bin) = image.to_bin();
+    let bin_path = tmp("fw-paced.bin");
+    std::fs::write(&bin_path, &bin).unwrap();
+    let paced = || Bootloader {
+        baud: Some(115_200),
+        ..Bootloader::default()
+    };
+    let kib = bin.len() as f64 / 1024.0;
+
+    let sim = Sim::start(paced());
+    let t = Instant::now();
+    let o = paw(&[
+        "flash",
+        elf.to_str().unwrap(),
+        "--port",
+        &sim.path,
+        "--verify",
+        "--quiet",
+    ]);
+    let paw_s = t.elapsed().as_secs_f64();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    sim.finish();
+
+    let sim = Sim::start(paced());
+    let t = Instant::now();
+    let o = stm32flash(&[
+        "-m",
+        "8n1",
+        "-b",
+        "115200",
+        "-w",
+        bin_path.to_str().unwrap(),
+        "-v",
+        "-S",
+        "0x08000000",
+        &sim.path,
+    ]);
+    let st_s = t.elapsed().as_secs_f64();
+    assert!(o.status.success());
+    sim.finish();
+    println!(
+        "write+verify {kib:.1} KiB at 115200 baud (8E1-paced simulator): paw flash {paw_s:.2} s = {:.2} KiB/s, stm32flash {st_s:.2} s = {:.2} KiB/s",
+        kib / paw_s,
+        kib / st_s
+    );
+}
