@@ -194,8 +194,9 @@ fn a_nack_mid_write_is_an_error_naming_the_address_and_nothing_is_reported_flash
     ]);
     assert_eq!(o.status.code(), Some(1));
     let err = String::from_utf8_lossy(&o.stderr);
+    // The sixth block: after the vector table's two blocks, the fourth of .text.
     assert!(
-        err.contains("Write Memory at 0x08000500") && err.contains("NACK"),
+        err.contains("Write Memory at 0x08000488") && err.contains("NACK"),
         "{err}"
     );
     assert!(!String::from_utf8_lossy(&o.stdout).contains("flashed"));
