@@ -311,7 +311,7 @@ impl Bootloader {
                 let n = u16::from_be_bytes([h, l]);
                 if n >= 0xFFF0 {
                     let cs = get!();
-                    let ok = cs == h ^ l && matches!(n, 0xFFFF | 0xFFFE | 0xFFFD);
+                    let ok = cs == h ^ l && matches!(n, 0xFFFD..=0xFFFF);
                     if ok {
                         for s in 0..12 {
                             self.flash.erase_sector(s);

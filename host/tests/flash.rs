@@ -194,11 +194,15 @@ fn a_nack_mid_write_is_an_error_naming_the_address_and_nothing_is_reported_flash
     ]);
     assert_eq!(o.status.code(), Some(1));
     let err = String::from_utf8_lossy(&o.stderr);
-    // The sixth block: after the vector table's two blocks, the fourth of .text.
-    assert!(
-        err.contains("Write Memory at 0x08000488") && err.contains("NACK"),
-        "{err}"
-    );
+    // The sixth 256-byte block of the image (blocks restart at each load segment).
+    let image = Image::load(&firmware(), None).unwrap();
+    let blocks: Vec<u32> = image
+        .chunks
+        .iter()
+        .flat_map(|c| (0..c.data.len().div_ceil(256)).map(move |k| c.addr + 256 * k as u32))
+        .collect();
+    let at = format!("Write Memory at {:#010x}", blocks[5]);
+    assert!(err.contains(&at) && err.contains("NACK"), "{err}");
     assert!(!String::from_utf8_lossy(&o.stdout).contains("flashed"));
     sim.finish();
 }

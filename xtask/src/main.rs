@@ -1,7 +1,7 @@
 //! `cargo xtask test | bench | fuzz`: the project's task runner.
 //!
 //! `test` is the one command CI runs (`.ci/run`); it installs what a fresh machine lacks (the
-//! thumb targets, qemu-system-arm) and says so. `qemu` serves the firmware in QEMU on a
+//! thumb targets, qemu-system-arm, stm32flash) and says so. `qemu` serves the firmware in QEMU on a
 //! pseudo-terminal; `size` checks the firmware's flash and RAM budget.
 
 use std::io::{BufRead, BufReader};
@@ -83,6 +83,7 @@ fn test() -> Result<(), String> {
     ])?;
     ensure_targets()?;
     ensure_qemu()?;
+    ensure_tool("stm32flash", "-h", "stm32flash")?;
     firmware(&["fmt", "--", "--check"])?;
     firmware(&["clippy", "--release", "--", "-D", "warnings"])?;
     firmware(&["build", "--release"])?;
@@ -162,30 +163,26 @@ fn firmware(args: &[&str]) -> Result<(), String> {
 
 /// Installs qemu-system-arm with apt when it is missing (as root, as on CI).
 fn ensure_qemu() -> Result<(), String> {
-    if Command::new("qemu-system-arm")
-        .arg("--version")
-        .output()
-        .is_ok_and(|o| o.status.success())
-    {
+    ensure_tool("qemu-system-arm", "--version", "qemu-system-arm")
+}
+
+/// Installs Debian's package `package` when `tool` does not run (as root, as on CI).
+fn ensure_tool(tool: &str, probe: &str, package: &str) -> Result<(), String> {
+    // stm32flash has no --version: that it starts at all means it is there.
+    if Command::new(tool).arg(probe).output().is_ok() {
         return Ok(());
     }
-    eprintln!("xtask: qemu-system-arm is missing: installing it (apt-get install -y --no-install-recommends qemu-system-arm)");
+    eprintln!("xtask: {tool} is missing: installing it (apt-get install -y --no-install-recommends {package})");
     let _ = Command::new("apt-get").args(["update", "-qq"]).status();
     let ok = Command::new("apt-get")
-        .args([
-            "install",
-            "-y",
-            "-qq",
-            "--no-install-recommends",
-            "qemu-system-arm",
-        ])
+        .args(["install", "-y", "-qq", "--no-install-recommends", package])
         .env("DEBIAN_FRONTEND", "noninteractive")
         .status()
         .is_ok_and(|s| s.success());
     if ok {
         Ok(())
     } else {
-        Err("apt-get install qemu-system-arm".into())
+        Err(format!("apt-get install {package}"))
     }
 }
 
