@@ -9,7 +9,7 @@ use cortex_m::peripheral::SYST;
 use cortex_m_semihosting::{debug, hprintln};
 use heapless::Deque;
 use paw_hal::StepTiming;
-use paw_motion::{plan_linear, Engine, EngineConfig, LinearMove, Resume, Segment};
+use paw_motion::{reference_move, Engine, EngineConfig, Segment};
 
 use crate::board::Pins;
 
@@ -32,19 +32,7 @@ pub fn run(syst: &mut SYST) -> ! {
         tick_hz: crate::TICK_HZ,
         timing: StepTiming::default(),
     };
-    let limits = Resume {
-        v_max: 150.0,
-        accel: 3000.0,
-        v_exit: 0.0,
-        path_per_step: [0.0125, 0.0125, 0.0025, 0.0],
-    };
-    let mv = LinearMove {
-        index: 0,
-        target: [800_000, 600_000, 200_000, 100_000],
-        limits,
-        v_entry: 0.0,
-    };
-    let seg = match plan_linear(&cfg, [0; 4], &mv) {
+    let seg = match reference_move(&cfg) {
         Ok(s) => s,
         Err(_) => crate::board::halt(),
     };

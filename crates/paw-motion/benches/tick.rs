@@ -4,7 +4,7 @@
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use heapless::Deque;
 use paw_hal::{StepOutputs, StepTiming};
-use paw_motion::{plan_linear, Engine, EngineConfig, LinearMove, Resume, Segment};
+use paw_motion::{reference_move, Engine, EngineConfig, Segment};
 
 /// Pins that go nowhere, as cheap as a GPIO write.
 struct Null;
@@ -19,19 +19,7 @@ fn four_axis_move() -> (EngineConfig, Segment) {
         tick_hz: 40_000,
         timing: StepTiming::default(),
     };
-    let limits = Resume {
-        v_max: 150.0,
-        accel: 3000.0,
-        v_exit: 0.0,
-        path_per_step: [0.0125, 0.0125, 0.0025, 0.0],
-    };
-    let mv = LinearMove {
-        index: 0,
-        target: [80_000, 60_000, 20_000, 10_000],
-        limits,
-        v_entry: 0.0,
-    };
-    let seg = plan_linear(&cfg, [0; 4], &mv).unwrap();
+    let seg = reference_move(&cfg).unwrap();
     (cfg, seg)
 }
 

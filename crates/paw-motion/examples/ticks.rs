@@ -3,7 +3,7 @@
 //! difference of the totals divided by the difference of N is the cost of one tick.
 use heapless::Deque;
 use paw_hal::{StepOutputs, StepTiming};
-use paw_motion::{plan_linear, Engine, EngineConfig, LinearMove, Resume, Segment};
+use paw_motion::{reference_move, Engine, EngineConfig, Segment};
 
 struct Null;
 impl StepOutputs for Null {
@@ -21,19 +21,7 @@ fn main() {
         tick_hz: 40_000,
         timing: StepTiming::default(),
     };
-    let limits = Resume {
-        v_max: 150.0,
-        accel: 3000.0,
-        v_exit: 0.0,
-        path_per_step: [0.0125, 0.0125, 0.0025, 0.0],
-    };
-    let mv = LinearMove {
-        index: 0,
-        target: [800_000, 600_000, 200_000, 100_000],
-        limits,
-        v_entry: 0.0,
-    };
-    let seg = plan_linear(&cfg, [0; 4], &mv).expect("plan");
+    let seg = reference_move(&cfg).expect("plan");
     let mut q: Deque<Segment, 2> = Deque::new();
     let _ = q.push_back(seg);
     let mut e = Engine::new(cfg.timing);

@@ -12,5 +12,7 @@ pub mod planner;
 pub mod segment;
 
 pub use engine::{Engine, EngineState, TRACE_CRC};
-pub use planner::{plan_cubic, plan_linear, plan_stop, EngineConfig, LinearMove, MotionError};
+pub use planner::{
+    plan_cubic, plan_linear, plan_stop, reference_move, EngineConfig, LinearMove, MotionError,
+};
 pub use segment::{Coef, MicrostepChange, Resume, Segment, SegmentSource, FRAC, HALF, ONE, PHASES};

@@ -320,3 +320,22 @@ pub fn plan_stop(cfg: &EngineConfig, velocity: [i64; AXES], current: &Segment) -
     seg.resume = current.resume;
     seg
 }
+
+/// The reference move of the engine's measurements (criterion bench, callgrind example, the
+/// firmware's instruction count): all four axes moving — 800 000 / 600 000 / 200 000 / 100 000
+/// steps at up to 150 mm/s and 3000 mm/s², 80 steps/mm on X and Y, 400 on Z, E not in the path.
+pub fn reference_move(cfg: &EngineConfig) -> Result<Segment, MotionError> {
+    let limits = Resume {
+        v_max: 150.0,
+        accel: 3000.0,
+        v_exit: 0.0,
+        path_per_step: [0.0125, 0.0125, 0.0025, 0.0],
+    };
+    let mv = LinearMove {
+        index: 0,
+        target: [800_000, 600_000, 200_000, 100_000],
+        limits,
+        v_entry: 0.0,
+    };
+    plan_linear(cfg, [0; AXES], &mv)
+}
