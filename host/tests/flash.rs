@@ -60,6 +60,13 @@ fn firmware() -> PathBuf {
     build_firmware(&Path::new(env!("CARGO_MANIFEST_DIR")).join("..")).unwrap()
 }
 
+/// Runs `paw flash FILE --port PORT --quiet EXTRA…`.
+fn paw_flash(file: &Path, port: &str, extra: &[&str]) -> std::process::Output {
+    let mut args = vec!["flash", file.to_str().unwrap(), "--port", port, "--quiet"];
+    args.extend_from_slice(extra);
+    paw(&args)
+}
+
 fn tmp(name: &str) -> PathBuf {
     std::env::temp_dir().join(format!("paw-flash-{}-{name}", std::process::id()))
 }
@@ -129,15 +136,7 @@ fn stm32flash_and_paw_flash_write_verify_and_leave_identical_flash() {
 
     // paw flash: the ELF, verified, then Go.
     let sim = Sim::start(Bootloader::default());
-    let o = paw(&[
-        "flash",
-        elf.to_str().unwrap(),
-        "--port",
-        &sim.path,
-        "--verify",
-        "--go",
-        "--quiet",
-    ]);
+    let o = paw_flash(&elf, &sim.path, &["--verify", "--go"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(String::from_utf8_lossy(&o.stdout).contains("flashed and verified"));
     let by_paw = sim.finish();
@@ -159,13 +158,7 @@ fn a_wrong_chip_id_is_refused_and_nothing_is_written() {
         chip_id: 0x0410,
         ..Bootloader::default()
     });
-    let o = paw(&[
-        "flash",
-        firmware().to_str().unwrap(),
-        "--port",
-        &sim.path,
-        "--quiet",
-    ]);
+    let o = paw_flash(&firmware(), &sim.path, &[]);
     assert_eq!(o.status.code(), Some(1));
     assert!(
         String::from_utf8_lossy(&o.stderr).contains("chip ID 0x0410"),
@@ -184,14 +177,7 @@ fn a_nack_mid_write_is_an_error_naming_the_address_and_nothing_is_reported_flash
         },
         ..Bootloader::default()
     });
-    let o = paw(&[
-        "flash",
-        firmware().to_str().unwrap(),
-        "--port",
-        &sim.path,
-        "--verify",
-        "--quiet",
-    ]);
+    let o = paw_flash(&firmware(), &sim.path, &["--verify"]);
     assert_eq!(o.status.code(), Some(1));
     let err = String::from_utf8_lossy(&o.stderr);
     // The sixth 256-byte block of the image (blocks restart at each load segment).
@@ -216,14 +202,7 @@ fn a_dropped_connection_is_a_timeout_error() {
         },
         ..Bootloader::default()
     });
-    let o = paw(&[
-        "flash",
-        firmware().to_str().unwrap(),
-        "--port",
-        &sim.path,
-        "--verify",
-        "--quiet",
-    ]);
+    let o = paw_flash(&firmware(), &sim.path, &["--verify"]);
     assert_eq!(o.status.code(), Some(1));
     assert!(
         String::from_utf8_lossy(&o.stderr).contains("timeout"),
@@ -239,15 +218,7 @@ fn an_image_larger_than_the_flash_is_refused_before_anything_is_sent() {
     let big = tmp("big.bin");
     std::fs::write(&big, vec![0u8; 1024 * 1024 + 1]).unwrap();
     let sim = Sim::start(Bootloader::default());
-    let o = paw(&[
-        "flash",
-        big.to_str().unwrap(),
-        "--address",
-        "0x08000000",
-        "--port",
-        &sim.path,
-        "--quiet",
-    ]);
+    let o = paw_flash(&big, &sim.path, &["--address", "0x08000000"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(
         String::from_utf8_lossy(&o.stderr).contains("do not fit"),
@@ -255,13 +226,7 @@ fn an_image_larger_than_the_flash_is_refused_before_anything_is_sent() {
         String::from_utf8_lossy(&o.stderr)
     );
     assert!(sim.finish().flash.mem.iter().all(|&b| b == 0xFF));
-    let o = paw(&[
-        "flash",
-        big.to_str().unwrap(),
-        "--port",
-        "/dev/null",
-        "--quiet",
-    ]);
+    let o = paw_flash(&big, "/dev/null", &[]);
     assert!(
         String::from_utf8_lossy(&o.stderr).contains("--address"),
         "a .bin needs its address"
@@ -283,14 +248,7 @@ fn flashing_throughput_at_115200_baud_for_paw_and_stm32flash() {
 
     let sim = Sim::start(paced());
     let t = Instant::now();
-    let o = paw(&[
-        "flash",
-        elf.to_str().unwrap(),
-        "--port",
-        &sim.path,
-        "--verify",
-        "--quiet",
-    ]);
+    let o = paw_flash(&elf, &sim.path, &["--verify"]);
     let paw_s = t.elapsed().as_secs_f64();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     sim.finish();
