@@ -128,41 +128,14 @@ impl<const D: usize> Field<D> {
         step: f64,
         tolerance: f64,
         max_iterations: usize,
-        mut visit: impl FnMut(usize, &[f64; D]),
+        visit: impl FnMut(usize, &[f64; D]),
     ) -> Outcome<D> {
-        let mut q = start;
-        visit(0, &q);
-        // Progress check: over WINDOW steps the best distance to the goal must improve by at
-        // least a step; a path circling or rocking around a minimum does not.
-        const WINDOW: usize = 200;
-        let mut best = dist(&q, &self.goal);
-        let mut best_at = 0;
-        for i in 1..=max_iterations {
-            if dist(&q, &self.goal) < tolerance {
-                return Outcome::Reached(i - 1);
-            }
-            let f = self.force(&q);
-            let n = Float::sqrt(f.iter().map(|x| x * x).sum::<f64>());
-            if !(n > 1e-12) || !n.is_finite() {
-                return Outcome::Stuck(q);
-            }
-            for k in 0..D {
-                q[k] += step * f[k] / n;
-            }
-            visit(i, &q);
-            let d = dist(&q, &self.goal);
-            if d < best - step / 2.0 {
-                best = d;
-                best_at = i;
-            } else if i - best_at > WINDOW {
-                return Outcome::Stuck(q);
-            }
-        }
-        if dist(&q, &self.goal) < tolerance {
-            Outcome::Reached(max_iterations)
-        } else {
-            Outcome::OutOfIterations
-        }
+        let descent = Descent {
+            step,
+            tolerance,
+            max_iterations,
+        };
+        run_descent(start, self.goal, descent, |q| self.force(q), visit)
     }
 }
 
@@ -176,25 +149,12 @@ impl Field<2> {
         arm: &crate::kin::planar::PlanarArm<3>,
         (q_start, q_goal): ([f64; 3], [f64; 3]),
         descent: Descent,
-        mut visit: impl FnMut(usize, &[f64; 3]),
+        visit: impl FnMut(usize, &[f64; 3]),
     ) -> Outcome<3> {
-        let Descent {
-            step,
-            tolerance,
-            max_iterations,
-        } = descent;
         let goals = arm.link_ends(&q_goal);
         let links = arm.links();
-        let mut q = q_start;
-        visit(0, &q);
-        const WINDOW: usize = 200;
-        let mut best = dist(&q, &q_goal);
-        let mut best_at = 0;
-        for it in 1..=max_iterations {
-            if dist(&q, &q_goal) < tolerance {
-                return Outcome::Reached(it - 1);
-            }
-            let ends = arm.link_ends(&q);
+        let direction = |q: &[f64; 3]| {
+            let ends = arm.link_ends(q);
             let mut th = [0.0; 3];
             let mut acc = 0.0;
             for i in 0..3 {
@@ -211,26 +171,52 @@ impl Field<2> {
                     tau[j] += jx * f[0] + jy * f[1];
                 }
             }
-            let n = Float::sqrt(tau.iter().map(|x| x * x).sum::<f64>());
-            if !(n > 1e-12) || !n.is_finite() {
-                return Outcome::Stuck(q);
-            }
-            for j in 0..3 {
-                q[j] += step * tau[j] / n;
-            }
-            visit(it, &q);
-            let d = dist(&q, &q_goal);
-            if d < best - step / 2.0 {
-                best = d;
-                best_at = it;
-            } else if it - best_at > WINDOW {
-                return Outcome::Stuck(q);
-            }
+            tau
+        };
+        run_descent(q_start, q_goal, descent, direction, visit)
+    }
+}
+
+/// The descent both fields share: fixed-length steps along `direction(q)`, ending at the goal,
+/// in a local minimum (the direction vanishes, or the best distance to the goal has not improved
+/// by half a step within 200 steps — fixed steps rock across a minimum rather than settle), or
+/// out of iterations.
+fn run_descent<const K: usize>(
+    start: [f64; K],
+    goal: [f64; K],
+    d: Descent,
+    mut direction: impl FnMut(&[f64; K]) -> [f64; K],
+    mut visit: impl FnMut(usize, &[f64; K]),
+) -> Outcome<K> {
+    const WINDOW: usize = 200;
+    let mut q = start;
+    visit(0, &q);
+    let mut best = dist(&q, &goal);
+    let mut best_at = 0;
+    for i in 1..=d.max_iterations {
+        if dist(&q, &goal) < d.tolerance {
+            return Outcome::Reached(i - 1);
         }
-        if dist(&q, &q_goal) < tolerance {
-            Outcome::Reached(max_iterations)
-        } else {
-            Outcome::OutOfIterations
+        let f = direction(&q);
+        let n = Float::sqrt(f.iter().map(|x| x * x).sum::<f64>());
+        if !(n > 1e-12) || !n.is_finite() {
+            return Outcome::Stuck(q);
         }
+        for k in 0..K {
+            q[k] += d.step * f[k] / n;
+        }
+        visit(i, &q);
+        let now = dist(&q, &goal);
+        if now < best - d.step / 2.0 {
+            best = now;
+            best_at = i;
+        } else if i - best_at > WINDOW {
+            return Outcome::Stuck(q);
+        }
+    }
+    if dist(&q, &goal) < d.tolerance {
+        Outcome::Reached(d.max_iterations)
+    } else {
+        Outcome::OutOfIterations
     }
 }
