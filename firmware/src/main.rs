@@ -1,7 +1,9 @@
 //! paw firmware for STM32F405/407: USART1 ↔ paw-device, SysTick → the step engine.
 //!
 //! Plain cortex-m-rt (docs/firmware.md argues the choice): one interrupt for the real-time tick
-//! (SysTick, 40 kHz), one for USART1 receive, everything else in the main loop. Under QEMU
+//! (SysTick, 40 kHz), one for USART1 receive, everything else in the main loop. The engine and
+//! the consumer end of the segment queue belong to the interrupt; the device and the planner to
+//! the main loop. Under QEMU
 //! (netduinoplus2) RCC is not modelled, so the clock setup detects it and stays on the HSI.
 #![no_std]
 #![no_main]
@@ -11,15 +13,16 @@ mod board;
 mod tickcount;
 
 use core::cell::RefCell;
-use core::mem::MaybeUninit;
-use core::sync::atomic::{AtomicBool, AtomicU32, Ordering};
+use core::sync::atomic::{AtomicU32, Ordering};
 
 use cortex_m::peripheral::syst::SystClkSource;
 use cortex_m_rt::{entry, exception};
 use critical_section::Mutex;
+use heapless::spsc::{Consumer, Producer, Queue};
 use heapless::Deque;
-use paw_device::{Device, DeviceConfig};
+use paw_device::{Device, DeviceConfig, MotionPort};
 use paw_hal::StepTiming;
+use paw_motion::{Engine, QueueFull, Segment, SegmentSource};
 use stm32f4::stm32f405::{interrupt, Interrupt};
 
 use board::Pins;
@@ -29,11 +32,42 @@ pub const TICK_HZ: u32 = 40_000;
 /// SysTick counts the 168 MHz core clock (also under QEMU, whatever RCC says).
 const SYSTICK_HZ: u32 = 168_000_000;
 
-/// The device, shared by the main loop and the interrupts, touched only inside critical sections.
-/// Kept in `.uninit` so its ~10 KiB cost neither flash (an init image) nor boot time.
-#[link_section = ".uninit.DEVICE"]
-static mut DEVICE: MaybeUninit<Device> = MaybeUninit::uninit();
-static DEVICE_READY: AtomicBool = AtomicBool::new(false);
+/// The interrupt's side: the step engine and the consumer end of the segment queue. The main
+/// loop reaches it only for short reads and swaps (status, hold, e-stop) inside a critical
+/// section; planning happens outside, and segments cross through the lock-free spsc queue.
+struct IsrSide {
+    engine: Engine,
+    segments: Consumer<'static, Segment, { paw_motion::QUEUE + 1 }>,
+}
+
+static ISR_SIDE: Mutex<RefCell<Option<IsrSide>>> = Mutex::new(RefCell::new(None));
+/// The segment queue (an spsc queue of N holds N − 1).
+static mut SEGMENTS: Queue<Segment, { paw_motion::QUEUE + 1 }> = Queue::new();
+
+/// The main loop's handle on the engine: the producer end, and critical sections for the rest.
+struct SplitMotion {
+    segments: Producer<'static, Segment, { paw_motion::QUEUE + 1 }>,
+}
+
+impl MotionPort for SplitMotion {
+    fn engine<R>(&mut self, f: impl FnOnce(&mut Engine, &mut dyn SegmentSource) -> R) -> R {
+        critical_section::with(|cs| match ISR_SIDE.borrow_ref_mut(cs).as_mut() {
+            Some(side) => f(&mut side.engine, &mut side.segments),
+            // Set up before the device exists; unreachable.
+            None => board::halt(),
+        })
+    }
+    fn enqueue(&mut self, seg: Segment) -> Result<(), QueueFull> {
+        self.segments.enqueue(seg).map_err(|_| QueueFull)
+    }
+    fn queued(&self) -> usize {
+        self.segments.len()
+    }
+    fn capacity(&self) -> usize {
+        self.segments.capacity()
+    }
+}
+
 static RX: Mutex<RefCell<Deque<u8, 1024>>> = Mutex::new(RefCell::new(Deque::new()));
 static TICKS: AtomicU32 = AtomicU32::new(0);
 
@@ -45,16 +79,21 @@ fn main() -> ! {
     let emulated = board::init_clocks_and_pins();
     #[cfg(feature = "tickcount")]
     tickcount::run(&mut cp.SYST);
-    let device = Device::new(DeviceConfig {
+    let cfg = DeviceConfig {
         tick_hz: TICK_HZ,
         timing: StepTiming::default(),
         firmware: (0, 1, 0),
+    };
+    // SAFETY: the queue is split once, here, before any interrupt can run.
+    let (producer, consumer) = unsafe { (*core::ptr::addr_of_mut!(SEGMENTS)).split() };
+    critical_section::with(|cs| {
+        ISR_SIDE.borrow_ref_mut(cs).replace(IsrSide {
+            engine: Engine::new(cfg.timing),
+            segments: consumer,
+        });
     });
-    critical_section::with(|_| {
-        // SAFETY: interrupts are off inside the critical section; nothing else holds it.
-        unsafe { (*core::ptr::addr_of_mut!(DEVICE)).write(device) };
-        DEVICE_READY.store(true, Ordering::Release);
-    });
+    // The device lives in the main loop alone.
+    let mut device = Device::with_motion(cfg, SplitMotion { segments: producer });
     board::init_usart1(emulated, 115_200);
     // SAFETY: the handlers only touch state behind critical-section mutexes.
     unsafe { cortex_m::peripheral::NVIC::unmask(Interrupt::USART1) };
@@ -83,15 +122,10 @@ fn main() -> ! {
         });
         let now_ms = u64::from(TICKS.load(Ordering::Relaxed) / (TICK_HZ / 1000));
         if n > 0 {
-            with_device(|d| d.receive(&rx[..n], now_ms, &mut Pins));
+            device.receive(&rx[..n], now_ms, &mut Pins);
         }
-        // Copy each outgoing frame out of the critical section before writing it.
-        loop {
-            let len = with_device(|d| d.poll_transmit(now_ms, &mut frame)).flatten();
-            match len {
-                Some(len) => board::usart1_write(&frame[..len]),
-                None => break,
-            }
+        while let Some(len) = device.poll_transmit(now_ms, &mut frame) {
+            board::usart1_write(&frame[..len]);
         }
     }
 }
@@ -104,20 +138,11 @@ const fn paw_proto_frame_size() -> usize {
 #[exception]
 fn SysTick() {
     TICKS.fetch_add(1, Ordering::Relaxed);
-    with_device(|d| d.tick(&mut Pins));
-}
-
-/// Runs `f` on the device inside a critical section (`None` before it is set up).
-fn with_device<R>(f: impl FnOnce(&mut Device) -> R) -> Option<R> {
-    critical_section::with(|_| {
-        if !DEVICE_READY.load(Ordering::Acquire) {
-            return None;
+    critical_section::with(|cs| {
+        if let Some(side) = ISR_SIDE.borrow_ref_mut(cs).as_mut() {
+            side.engine.tick(&mut Pins, &mut side.segments);
         }
-        // SAFETY: initialised (READY), and the critical section excludes every other access.
-        Some(f(unsafe {
-            (*core::ptr::addr_of_mut!(DEVICE)).assume_init_mut()
-        }))
-    })
+    });
 }
 
 #[interrupt]

@@ -1,12 +1,12 @@
 //! The device core.
 
-use heapless::{spsc::Queue, Deque};
+use heapless::Deque;
 #[allow(unused_imports)] // float methods come from here on targets whose core lacks them
 use num_traits::Float;
 use paw_hal::{StepOutputs, StepTiming, AXES};
 use paw_motion::{
-    plan_cubic, plan_linear, plan_stop, Engine, EngineConfig, EngineState, LinearMove,
-    MicrostepChange, Resume, Segment, ONE,
+    plan_cubic, plan_linear, plan_stop, Engine, EngineConfig, EngineState, LinearMove, LocalMotion,
+    MicrostepChange, MotionPort, Resume, Segment, ONE,
 };
 use paw_proto::frame::MAX_FRAME;
 use paw_proto::msg::{
@@ -16,9 +16,6 @@ use paw_proto::msg::{
 use paw_proto::{check_handshake, Link, LinkConfig, PROTOCOL_VERSION, SCHEMA_FINGERPRINT};
 
 use crate::axes::AxisSettings;
-
-/// Move-queue capacity (segments). The spsc queue holds one fewer than its size.
-pub const QUEUE: usize = 16;
 
 /// Replies and events waiting for room in the link window.
 const OUTBOX: usize = 24;
@@ -39,12 +36,11 @@ pub struct DeviceConfig {
 ///
 /// The main loop calls [`Device::receive`], [`Device::service`] and [`Device::poll_transmit`];
 /// the real-time interrupt calls [`Device::tick`].
-pub struct Device {
+pub struct Device<M: MotionPort = LocalMotion> {
     cfg: DeviceConfig,
     link: Link<Reply, Command, 8, 8>,
     axes: [AxisSettings; AXES],
-    engine: Engine,
-    queue: Queue<Segment, QUEUE>,
+    motion: M,
     /// Exact position after the last queued segment (2⁻³² steps): where the next one starts.
     planned: [i64; AXES],
     /// Axis velocity at the end of the last queued segment (2⁻³² steps per tick).
@@ -56,7 +52,7 @@ pub struct Device {
     held: Option<Segment>,
     handshake_ok: bool,
     /// Indices of the queued segments not yet reported finished, in order.
-    in_queue: Deque<u32, { QUEUE + 2 }>,
+    in_queue: Deque<u32, { paw_motion::QUEUE + 2 }>,
     /// Engine completions already reported.
     reported: u32,
     /// Segments queued so far: the move index of the step trace, which must not depend on how
@@ -64,24 +60,35 @@ pub struct Device {
     queued: u32,
 }
 
-impl core::fmt::Debug for Device {
+impl<M: MotionPort> core::fmt::Debug for Device<M> {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         f.debug_struct("Device")
-            .field("engine", &self.engine)
             .field("next_command", &self.next_command)
             .finish()
     }
 }
 
-impl Device {
-    /// A device with default axis settings, idle at step 0.
+impl Device<LocalMotion> {
+    /// A device with default axis settings, idle at step 0, engine and queue in this thread.
     pub fn new(cfg: DeviceConfig) -> Self {
+        Self::with_motion(cfg, LocalMotion::new(Engine::new(cfg.timing)))
+    }
+
+    /// The interrupt's work: one engine tick (single-threaded hosts; the firmware ticks its
+    /// engine in the interrupt itself).
+    pub fn tick<O: StepOutputs>(&mut self, out: &mut O) {
+        self.motion.tick(out);
+    }
+}
+
+impl<M: MotionPort> Device<M> {
+    /// A device driving `motion` (an idle engine and an empty queue).
+    pub fn with_motion(cfg: DeviceConfig, motion: M) -> Self {
         Self {
             cfg,
             link: Link::new(LinkConfig::default()),
             axes: [AxisSettings::default(); AXES],
-            engine: Engine::new(cfg.timing),
-            queue: Queue::new(),
+            motion,
             planned: [0; AXES],
             planned_velocity: [0; AXES],
             offset: [0; AXES],
@@ -100,11 +107,6 @@ impl Device {
             tick_hz: self.cfg.tick_hz,
             timing: self.cfg.timing,
         }
-    }
-
-    /// The interrupt's work: one engine tick.
-    pub fn tick<O: StepOutputs>(&mut self, out: &mut O) {
-        self.engine.tick(out, &mut self.queue);
     }
 
     /// Feeds received bytes and executes every command they complete.
@@ -139,7 +141,8 @@ impl Device {
     pub fn service(&mut self) {
         // Events may fill the outbox only up to the room kept for replies: the host has at most
         // a link window (8) of commands in flight, each owed exactly one reply.
-        while self.reported != self.engine.completed() && self.outbox.len() < OUTBOX - 8 {
+        let completed = self.motion.engine(|e, _| e.completed());
+        while self.reported != completed && self.outbox.len() < OUTBOX - 8 {
             self.reported = self.reported.wrapping_add(1);
             if let Some(index) = self.in_queue.pop_front() {
                 let _ = self
@@ -172,18 +175,21 @@ impl Device {
 
     /// Free move-queue slots.
     pub fn free_slots(&self) -> u16 {
-        (self.queue.capacity() - self.queue.len()) as u16
+        (self.motion.capacity() - self.motion.queued()) as u16
     }
 
     /// The status report.
-    pub fn status(&self) -> Status {
-        let steps = self.engine.steps();
+    pub fn status(&mut self) -> Status {
+        let (steps, engine_state, trace_checksum) = self
+            .motion
+            .engine(|e, _| (e.steps(), e.state(), e.trace_checksum()));
+        let queued = self.motion.queued();
         let position = core::array::from_fn(|k| {
             let um = i64::from(self.axes[k].to_um(steps[k])) - self.offset[k];
             um.clamp(i64::from(i32::MIN), i64::from(i32::MAX)) as i32
         });
-        let state = match self.engine.state() {
-            EngineState::Idle if self.queue.is_empty() => MachineState::Idle,
+        let state = match engine_state {
+            EngineState::Idle if queued == 0 => MachineState::Idle,
             EngineState::Idle | EngineState::Running => MachineState::Running,
             EngineState::Holding | EngineState::Held => MachineState::Hold,
             EngineState::EStop => MachineState::EStop,
@@ -192,8 +198,8 @@ impl Device {
             steps,
             position,
             state,
-            queue_depth: self.queue.len() as u16,
-            trace_checksum: self.engine.trace_checksum(),
+            queue_depth: queued as u16,
+            trace_checksum,
         }
     }
 
@@ -205,15 +211,16 @@ impl Device {
             schema: SCHEMA_FINGERPRINT,
             tick_hz: self.cfg.tick_hz,
             axes: AXES as u8,
-            queue_capacity: self.queue.capacity() as u16,
+            queue_capacity: self.motion.capacity() as u16,
         }
     }
 
     /// Whether the engine and the queue are both idle.
-    pub fn is_idle(&self) -> bool {
-        self.queue.is_empty()
+    pub fn is_idle(&mut self) -> bool {
+        let state = self.motion.engine(|e, _| e.state());
+        self.motion.queued() == 0
             && matches!(
-                self.engine.state(),
+                state,
                 EngineState::Idle | EngineState::EStop | EngineState::Held
             )
     }
@@ -233,7 +240,7 @@ impl Device {
             Command::Hello { protocol, schema } => {
                 check_handshake(protocol, schema).map_err(|_| ErrorCode::VersionMismatch)?;
                 self.handshake_ok = true;
-                self.engine.clear_estop(out);
+                self.motion.engine(|e, _| e.clear_estop(out));
                 Ok(Some(Reply::Hello(self.info())))
             }
             Command::QueryStatus => Ok(Some(Reply::Status(self.status()))),
@@ -242,12 +249,15 @@ impl Device {
                 Ok(None)
             }
             Command::EmergencyStop => {
-                self.engine.estop(out);
-                while self.queue.dequeue().is_some() {}
+                let (completed, position) = self.motion.engine(|e, queue| {
+                    e.estop(out);
+                    while queue.next_segment().is_some() {}
+                    (e.completed(), e.position())
+                });
                 self.in_queue.clear();
-                self.reported = self.engine.completed();
+                self.reported = completed;
                 self.held = None;
-                self.planned = self.engine.position();
+                self.planned = position;
                 self.planned_velocity = [0; AXES];
                 Ok(None)
             }
@@ -259,7 +269,9 @@ impl Device {
                 self.resume();
                 Ok(None)
             }
-            _ if self.engine.state() == EngineState::EStop => Err(ErrorCode::EStopActive),
+            _ if self.motion.engine(|e, _| e.state()) == EngineState::EStop => {
+                Err(ErrorCode::EStopActive)
+            }
             Command::ConfigureAxis(c) => self.configure(index, &c).map(|()| None),
             Command::Move(m) => self.linear(index, &m).map(|()| None),
             Command::Segment(s) => self.joint(index, &s).map(|()| None),
@@ -287,7 +299,7 @@ impl Device {
 
     /// Queues `seg` (whose `index` is the move ordinal) for command `command`.
     fn enqueue(&mut self, command: u32, seg: Segment) -> Result<(), ErrorCode> {
-        self.queue.enqueue(seg).map_err(|_| ErrorCode::QueueFull)?;
+        self.motion.enqueue(seg).map_err(|_| ErrorCode::QueueFull)?;
         let _ = self.in_queue.push_back(command);
         self.queued = self.queued.wrapping_add(1);
         self.planned = core::array::from_fn(|k| i64::from(seg.target[k]) << 32);
@@ -305,7 +317,7 @@ impl Device {
         let new = AxisSettings::from_config(c).ok_or(ErrorCode::OutOfRange)?;
         let old = self.axes[k];
         if new.microstep != old.microstep {
-            if self.queue.is_full() {
+            if self.motion.queued() >= self.motion.capacity() {
                 return Err(ErrorCode::QueueFull);
             }
             let shift = new.microstep.log2() as i8 - old.microstep.log2() as i8;
@@ -398,7 +410,7 @@ impl Device {
             limits,
             v_entry: frac(m.entry),
         };
-        if self.queue.is_full() {
+        if self.motion.queued() >= self.motion.capacity() {
             return Err(ErrorCode::QueueFull);
         }
         let seg = plan_linear(&self.engine_cfg(), self.planned, &mv)
@@ -416,7 +428,7 @@ impl Device {
         let v_end: [f32; AXES] = core::array::from_fn(|k| {
             s.end_velocity[k] as f32 / 1000.0 / self.axes[k].mm_per_step()
         });
-        if self.queue.is_full() {
+        if self.motion.queued() >= self.motion.capacity() {
             return Err(ErrorCode::QueueFull);
         }
         let cfg = self.engine_cfg();
@@ -437,20 +449,29 @@ impl Device {
     }
 
     fn hold(&mut self) {
-        if matches!(
-            self.engine.state(),
-            EngineState::Holding | EngineState::Held | EngineState::EStop
-        ) {
-            return;
-        }
-        let v = self.engine.velocity();
         let cfg = self.engine_cfg();
-        let decel = self.engine.current().map(|cur| plan_stop(&cfg, v, cur));
-        self.held = self.engine.begin_hold(decel);
+        // One short critical section: read the motion and swap in its deceleration together.
+        let held = self.motion.engine(|e, _| {
+            if matches!(
+                e.state(),
+                EngineState::Holding | EngineState::Held | EngineState::EStop
+            ) {
+                return None;
+            }
+            let v = e.velocity();
+            let decel = e.current().map(|cur| plan_stop(&cfg, v, cur));
+            Some(e.begin_hold(decel))
+        });
+        if let Some(interrupted) = held {
+            self.held = interrupted;
+        }
     }
 
     fn resume(&mut self) {
-        if self.engine.state() != EngineState::Held {
+        // Held means still: the position read here stays valid while the rest is planned
+        // outside the critical section.
+        let (state, position) = self.motion.engine(|e, _| (e.state(), e.position()));
+        if state != EngineState::Held {
             return;
         }
         let rest = self.held.take().and_then(|seg| {
@@ -470,8 +491,8 @@ impl Device {
                 limits,
                 v_entry: 0.0,
             };
-            plan_linear(&self.engine_cfg(), self.engine.position(), &mv).ok()
+            plan_linear(&self.engine_cfg(), position, &mv).ok()
         });
-        self.engine.resume(rest);
+        self.motion.engine(|e, _| e.resume(rest));
     }
 }

@@ -11,4 +11,5 @@ mod axes;
 mod device;
 
 pub use axes::AxisSettings;
-pub use device::{Device, DeviceConfig, QUEUE};
+pub use device::{Device, DeviceConfig};
+pub use paw_motion::{LocalMotion, MotionPort, QUEUE};

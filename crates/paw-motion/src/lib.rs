@@ -9,10 +9,12 @@
 
 pub mod engine;
 pub mod planner;
+pub mod port;
 pub mod segment;
 
 pub use engine::{Engine, EngineState, TRACE_CRC};
 pub use planner::{
     plan_cubic, plan_linear, plan_stop, reference_move, EngineConfig, LinearMove, MotionError,
 };
+pub use port::{LocalMotion, MotionPort, QueueFull, QUEUE};
 pub use segment::{Coef, MicrostepChange, Resume, Segment, SegmentSource, FRAC, HALF, ONE, PHASES};

@@ -1,0 +1,72 @@
+//! How the main loop reaches the step engine and its queue: directly (one thread: the host's
+//! simulated board, tests) or across the interrupt boundary (the firmware: a heapless spsc
+//! producer in the main loop, the engine and the consumer in the interrupt).
+
+use heapless::Deque;
+use paw_hal::StepOutputs;
+
+use crate::engine::Engine;
+use crate::segment::{Segment, SegmentSource};
+
+/// Segments a queue holds.
+pub const QUEUE: usize = 16;
+
+/// The segment queue had no room.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct QueueFull;
+
+/// The engine and its segment queue, as the planner (main loop) sees them.
+pub trait MotionPort {
+    /// Runs `f` with the engine and the queue's consumer end — on an MCU inside a short critical
+    /// section, so keep `f` small (no planning in it).
+    fn engine<R>(&mut self, f: impl FnOnce(&mut Engine, &mut dyn SegmentSource) -> R) -> R;
+    /// Queues a segment for the interrupt.
+    fn enqueue(&mut self, seg: Segment) -> Result<(), QueueFull>;
+    /// Segments waiting.
+    fn queued(&self) -> usize;
+    /// Queue capacity.
+    fn capacity(&self) -> usize;
+}
+
+/// Engine and queue in one place, for a single thread (the simulated board, tests).
+#[derive(Debug)]
+pub struct LocalMotion {
+    engine: Engine,
+    queue: Deque<Segment, QUEUE>,
+}
+
+impl LocalMotion {
+    /// An idle engine with an empty queue.
+    pub fn new(engine: Engine) -> Self {
+        Self {
+            engine,
+            queue: Deque::new(),
+        }
+    }
+
+    /// One real-time tick.
+    pub fn tick<O: StepOutputs>(&mut self, out: &mut O) {
+        self.engine.tick(out, &mut self.queue);
+    }
+}
+
+impl MotionPort for LocalMotion {
+    fn engine<R>(&mut self, f: impl FnOnce(&mut Engine, &mut dyn SegmentSource) -> R) -> R {
+        f(&mut self.engine, &mut self.queue)
+    }
+    fn enqueue(&mut self, seg: Segment) -> Result<(), QueueFull> {
+        self.queue.push_back(seg).map_err(|_| QueueFull)
+    }
+    fn queued(&self) -> usize {
+        self.queue.len()
+    }
+    fn capacity(&self) -> usize {
+        self.queue.capacity()
+    }
+}
+
+impl SegmentSource for &mut dyn SegmentSource {
+    fn next_segment(&mut self) -> Option<Segment> {
+        (**self).next_segment()
+    }
+}
