@@ -3,10 +3,10 @@
 #![allow(missing_docs)] // criterion_group! generates undocumented functions
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use paw::config::MachineConfig;
-use paw::gcode::parse_program;
-use paw::job;
-use paw::send::{simulate, SIM_MAX_STEP_RATE};
+use paw_gcode::job;
+use paw_gcode::parse_program;
+use paw_gcode::MachineConfig;
+use paw_host::{simulate, SIM_MAX_STEP_RATE};
 use paw_proto::frame::{encode, Header, Kind, MAX_FRAME};
 
 /// A slicer-like program: short extruding moves with comments, feed changes and arcs.

@@ -9,10 +9,10 @@ use paw_plan::kin::planar::Elbow;
 use paw_plan::Trajectory;
 use paw_proto::msg::{Axis, AxisConfig, Command, JointSegment};
 
-use crate::arm::{plan_arm, simulate_pid, StepsSection};
-use crate::field::{self, FieldFile};
 use crate::plan::{read, ArmArgs, Format};
 use crate::{ExitWith, UsageError};
+use paw_arm::arm::{plan_arm, simulate_pid, StepsSection};
+use paw_arm::field::{self, FieldFile};
 
 /// `paw plan arm FILE`.
 pub fn run(a: &ArmArgs) -> Result<()> {
@@ -97,7 +97,7 @@ pub fn run(a: &ArmArgs) -> Result<()> {
 
 /// Streams the joint splines as joint-space segments: joints 1–3 on axes X, Y, Z, in
 /// millidegrees (the board's "µm" for a rotary axis), steps from the `[steps]` section.
-fn send(plan: &crate::arm::ArmPlan, steps: StepsSection, port: Option<&str>) -> Result<()> {
+fn send(plan: &paw_arm::arm::ArmPlan, steps: StepsSection, port: Option<&str>) -> Result<()> {
     if paw_plan::Microstep::new(steps.microstep).is_err()
         || !(steps.degrees_per_step > 0.0)
         || !(steps.gear_ratio > 0.0)
@@ -106,7 +106,7 @@ fn send(plan: &crate::arm::ArmPlan, steps: StepsSection, port: Option<&str>) -> 
     }
     let full_per_degree = steps.gear_ratio / steps.degrees_per_step;
     let t = Duration::from_secs(30);
-    let mut conn = crate::send::Board::open(port, 115_200, false)?;
+    let mut conn = paw_host::Board::open(port, 115_200, false)?;
     let client = &mut conn.client;
     let info = client.connect(t)?;
     for k in 0..3u8 {
@@ -201,7 +201,7 @@ pub fn field(file: &Path, plot: Option<&Path>, arm: Option<&Path>) -> Result<()>
         2 => {
             let r = field::run::<2>(&name, &f)?;
             if let Some(p) = plot {
-                field::plot(&r, &name, p)?;
+                crate::field::plot(&r, &name, p)?;
             }
             describe(r.path.iter().map(|p| p.to_vec()).collect(), r.outcome.map())
         }
@@ -303,7 +303,7 @@ fn field_arm(name: &str, f: &FieldFile, arm_file: &Path) -> Result<()> {
     let splines = (0..3)
         .map(|j| {
             let q: Vec<f64> = idx.iter().map(|&i| path[i][j]).collect();
-            paw_plan::KeypointSpline::<f64, { crate::plan::MAX_KEYPOINTS }>::new(
+            paw_plan::KeypointSpline::<f64, { paw_arm::spline_file::MAX_KEYPOINTS }>::new(
                 paw_plan::SplineKind::C2,
                 &times,
                 &q,
@@ -312,11 +312,11 @@ fn field_arm(name: &str, f: &FieldFile, arm_file: &Path) -> Result<()> {
             .map_err(|e| UsageError(format!("joint {}: {e}", j + 1)))
         })
         .collect::<Result<Vec<_>, _>>()?;
-    let joints: Vec<crate::table::Joint<'_>> = splines
+    let joints: Vec<paw_arm::table::Joint<'_>> = splines
         .iter()
-        .map(|s| s as crate::table::Joint<'_>)
+        .map(|s| s as paw_arm::table::Joint<'_>)
         .collect();
-    let mut table = crate::table::tabulate(&joints, &crate::table::Times::Rate(plan.rate))?;
+    let mut table = paw_arm::table::tabulate(&joints, &paw_arm::table::Times::Rate(plan.rate))?;
     for row in &mut table.rows {
         for v in row.iter_mut().skip(1) {
             *v = v.to_degrees();

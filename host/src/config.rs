@@ -1,193 +1,35 @@
-//! The machine configuration file (TOML) and its defaults (docs/gcode.md lists them).
+//! Finding and reading the machine configuration file (its contents: [`paw_gcode::config`]).
 
 use std::path::{Path, PathBuf};
 
-use serde::Deserialize;
+use paw_gcode::MachineConfig;
 
-/// One axis.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct AxisConfig {
-    /// Full (motor) steps per mm, before microstepping.
-    pub steps_per_mm: f64,
-    /// Microstep divisor (1, 2, 4, … 256).
-    pub microstep: u32,
-    /// Maximum feed, mm/min (also the G0 speed).
-    pub max_feed: f64,
-    /// Maximum acceleration, mm/s².
-    pub max_accel: f64,
-    /// Soft limits (min, max) in mm; none unless set.
-    pub soft_limits: Option<(f64, f64)>,
-    /// Reverse the direction pin.
-    pub invert: bool,
-}
+use crate::UsageError;
 
-impl AxisConfig {
-    fn with(steps_per_mm: f64, max_feed: f64, max_accel: f64) -> Self {
-        Self {
-            steps_per_mm,
-            microstep: 16,
-            max_feed,
-            max_accel,
-            soft_limits: None,
-            invert: false,
-        }
+/// The default search path: `./paw.toml`, then `$XDG_CONFIG_HOME/paw/config.toml`
+/// (or `~/.config/paw/config.toml`).
+pub fn search_path() -> Vec<PathBuf> {
+    let mut v = vec![PathBuf::from("paw.toml")];
+    if let Some(x) = std::env::var_os("XDG_CONFIG_HOME") {
+        v.push(Path::new(&x).join("paw/config.toml"));
+    } else if let Some(h) = std::env::var_os("HOME") {
+        v.push(Path::new(&h).join(".config/paw/config.toml"));
     }
+    v
 }
 
-impl Default for AxisConfig {
-    fn default() -> Self {
-        Self::with(5.0, 6000.0, 1000.0)
-    }
-}
-
-/// The axes by name.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct AxesFile {
-    #[serde(default = "x_default")]
-    x: AxisConfig,
-    #[serde(default = "x_default")]
-    y: AxisConfig,
-    #[serde(default = "z_default")]
-    z: AxisConfig,
-    #[serde(default = "e_default")]
-    e: AxisConfig,
-}
-
-fn x_default() -> AxisConfig {
-    // GT2 belt on a 20-tooth pulley: 200 steps / 40 mm.
-    AxisConfig::with(5.0, 12_000.0, 2000.0)
-}
-fn z_default() -> AxisConfig {
-    // 8 mm lead screw: 200 steps / 8 mm.
-    AxisConfig::with(25.0, 600.0, 100.0)
-}
-fn e_default() -> AxisConfig {
-    AxisConfig::with(6.25, 3000.0, 1000.0)
-}
-
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct File {
-    port: Option<String>,
-    baud: Option<u32>,
-    ramp: Option<f64>,
-    junction_deviation: Option<f64>,
-    arc_tolerance: Option<f64>,
-    axis: Option<AxesFile>,
-}
-
-/// Everything paw knows about the machine.
-#[derive(Debug, Clone, PartialEq)]
-pub struct MachineConfig {
-    /// X, Y, Z, E.
-    pub axes: [AxisConfig; 4],
-    /// Default blend fraction (0 = acceleration-limited moves).
-    pub ramp: f64,
-    /// Junction deviation for cornering speed, mm.
-    pub junction_deviation: f64,
-    /// Largest distance a chord may stray from a G2/G3 arc, mm.
-    pub arc_tolerance: f64,
-    /// Serial port of the board, if any.
-    pub port: Option<String>,
-    /// Baud rate.
-    pub baud: u32,
-}
-
-impl Default for MachineConfig {
-    fn default() -> Self {
-        Self {
-            axes: [x_default(), x_default(), z_default(), e_default()],
-            ramp: 0.0,
-            junction_deviation: 0.02,
-            arc_tolerance: 0.01,
-            port: None,
-            baud: 115_200,
+/// Loads `--config FILE`, or the first file on the search path, or the defaults.
+pub fn load_config(explicit: Option<&Path>) -> Result<MachineConfig, UsageError> {
+    let path = match explicit {
+        Some(p) => Some(p.to_path_buf()),
+        None => search_path().into_iter().find(|p| p.is_file()),
+    };
+    match path {
+        Some(p) => {
+            let text = std::fs::read_to_string(&p)
+                .map_err(|e| UsageError(format!("{}: {e}", p.display())))?;
+            MachineConfig::from_toml(&p.display().to_string(), &text).map_err(UsageError)
         }
-    }
-}
-
-impl MachineConfig {
-    /// Parses a configuration file's text; `name` is used in messages.
-    pub fn from_toml(name: &str, text: &str) -> Result<Self, String> {
-        let f: File = toml::from_str(text).map_err(|e| format!("{name}: {e}"))?;
-        let d = Self::default();
-        let axes = f.axis.map_or(d.axes.clone(), |a| [a.x, a.y, a.z, a.e]);
-        let cfg = Self {
-            axes,
-            ramp: f.ramp.unwrap_or(d.ramp),
-            junction_deviation: f.junction_deviation.unwrap_or(d.junction_deviation),
-            arc_tolerance: f.arc_tolerance.unwrap_or(d.arc_tolerance),
-            port: f.port,
-            baud: f.baud.unwrap_or(d.baud),
-        };
-        cfg.validate().map_err(|e| format!("{name}: {e}"))?;
-        Ok(cfg)
-    }
-
-    /// Checks every value is in range.
-    pub fn validate(&self) -> Result<(), String> {
-        for (a, name) in self.axes.iter().zip(["x", "y", "z", "e"]) {
-            let pos = |v: f64| v.is_finite() && v > 0.0;
-            if !pos(a.steps_per_mm) || !pos(a.max_feed) || !pos(a.max_accel) {
-                return Err(format!(
-                    "axis.{name}: steps_per_mm, max_feed and max_accel must be greater than zero"
-                ));
-            }
-            if paw_plan::Microstep::new(a.microstep).is_err() {
-                return Err(format!(
-                    "axis.{name}.microstep: {} is not one of 1, 2, 4, … 256",
-                    a.microstep
-                ));
-            }
-            if let Some((lo, hi)) = a.soft_limits {
-                if !(lo < hi) {
-                    return Err(format!(
-                        "axis.{name}.soft_limits: the minimum must be below the maximum"
-                    ));
-                }
-            }
-        }
-        if !(0.0..=0.5).contains(&self.ramp) {
-            return Err("ramp must be in [0, 0.5]".into());
-        }
-        if !(self.junction_deviation > 0.0) || !(self.arc_tolerance > 0.0) {
-            return Err("junction_deviation and arc_tolerance must be greater than zero".into());
-        }
-        Ok(())
-    }
-
-    /// The default search path: `./paw.toml`, then `$XDG_CONFIG_HOME/paw/config.toml`
-    /// (or `~/.config/paw/config.toml`).
-    pub fn search_path() -> Vec<PathBuf> {
-        let mut v = vec![PathBuf::from("paw.toml")];
-        if let Some(x) = std::env::var_os("XDG_CONFIG_HOME") {
-            v.push(Path::new(&x).join("paw/config.toml"));
-        } else if let Some(h) = std::env::var_os("HOME") {
-            v.push(Path::new(&h).join(".config/paw/config.toml"));
-        }
-        v
-    }
-
-    /// Loads `--config FILE`, or the first file on the search path, or the defaults.
-    pub fn load(explicit: Option<&Path>) -> Result<Self, String> {
-        let path = match explicit {
-            Some(p) => Some(p.to_path_buf()),
-            None => Self::search_path().into_iter().find(|p| p.is_file()),
-        };
-        match path {
-            Some(p) => {
-                let text =
-                    std::fs::read_to_string(&p).map_err(|e| format!("{}: {e}", p.display()))?;
-                Self::from_toml(&p.display().to_string(), &text)
-            }
-            None => Ok(Self::default()),
-        }
-    }
-
-    /// Microsteps per mm of axis `k`.
-    pub fn steps_per_mm(&self, k: usize) -> f64 {
-        self.axes[k].steps_per_mm * f64::from(self.axes[k].microstep)
+        None => Ok(MachineConfig::default()),
     }
 }

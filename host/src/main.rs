@@ -1,9 +1,31 @@
 //! `paw`: plan, plot and stream motion. Run `paw --help` for the commands.
+//!
+//! This crate is the command line only: argument parsing, printing and plots, each command a
+//! thin call into the libraries (paw-gcode, paw-host, paw-sim, paw-arm, paw-plan).
 
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
-use paw::{flash, jog, plan, send, serve, ExitWith, UsageError};
+
+mod arm_cli;
+mod config;
+mod field;
+mod flash;
+mod jog;
+mod plan;
+mod plot;
+mod send;
+mod serve;
+
+/// A mistake in what the user asked for: the CLI prints it and exits with status 2. The same
+/// type as the planning libraries' input error, so theirs exit 2 as well.
+pub use paw_arm::InputError as UsageError;
+
+/// Ends the CLI with a particular exit status and message (e.g. 3 for a field stuck in a local
+/// minimum).
+#[derive(Debug, thiserror::Error)]
+#[error("{1}")]
+pub struct ExitWith(pub u8, pub String);
 
 /// paw — motion from intent to step pulses.
 #[derive(Debug, Parser)]
@@ -43,6 +65,8 @@ enum Command {
         #[arg(long, default_value_t = 115_200)]
         baud: u32,
     },
+    /// List the serial ports this machine has.
+    Ports,
     /// Print one status report of the board on PORT.
     Status {
         /// Serial port (or pseudo-terminal) of the board.
@@ -64,6 +88,7 @@ fn main() -> ExitCode {
         Command::Check { file, config } => send::check(file, config.as_deref()),
         Command::Status { port, baud } => serve::status(port, *baud),
         Command::Jog { port, baud } => jog::run(port, *baud),
+        Command::Ports => serve::ports(),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

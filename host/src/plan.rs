@@ -4,15 +4,12 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Result;
 use clap::{Args, Subcommand, ValueEnum};
-use paw_plan::{Cubic, KeypointSpline, Lspb, LspbSpec, PlanError, Quintic, SplineKind, Trajectory};
-use serde::Deserialize;
+use paw_plan::{Cubic, Lspb, LspbSpec, PlanError, Quintic, Trajectory};
 
 use crate::plot::{check_plot_path, plot_profile};
-use crate::table::{tabulate, Joint, Table, Times};
 use crate::UsageError;
-
-/// Most keypoints a spline file may hold.
-pub const MAX_KEYPOINTS: usize = 256;
+use paw_arm::spline_file::splines_from_toml;
+use paw_arm::table::{tabulate, Joint, Table, Times};
 
 /// Output options common to every `paw plan` profile.
 #[derive(Debug, Args, Clone)]
@@ -227,59 +224,6 @@ pub fn lspb_spec(
             ))
         }
     })
-}
-
-/// The keypoint spline file of `paw plan spline`.
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct SplineFile {
-    /// Keypoint times (s), strictly increasing.
-    pub times: Vec<f64>,
-    /// One array of keypoint positions per joint.
-    pub positions: Vec<Vec<f64>>,
-    /// One array of keypoint velocities per joint; with `c2 = true` only the first and last
-    /// entries (the end velocities) are used, and the whole key may be left out (rest).
-    #[serde(default)]
-    pub velocities: Option<Vec<Vec<f64>>>,
-    /// Solve the interior velocities for a C² spline instead of using the given ones.
-    #[serde(default)]
-    pub c2: bool,
-}
-
-/// Builds one spline per joint from a spline file's text; `name` is used in messages.
-pub fn splines_from_toml(
-    name: &str,
-    text: &str,
-) -> Result<Vec<KeypointSpline<f64, MAX_KEYPOINTS>>, UsageError> {
-    let file: SplineFile = toml::from_str(text).map_err(|e| UsageError(format!("{name}: {e}")))?;
-    let kind = if file.c2 {
-        SplineKind::C2
-    } else {
-        SplineKind::Hermite
-    };
-    if file.positions.is_empty() {
-        return Err(UsageError(format!("{name}: positions: no joints given")));
-    }
-    let m = file.times.len();
-    let rest = vec![0.0; m];
-    let mut joints = Vec::new();
-    for (j, q) in file.positions.iter().enumerate() {
-        let v = match (&file.velocities, kind) {
-            (Some(v), _) => v.get(j).ok_or_else(|| {
-                UsageError(format!("{name}: velocities: no entry for joint {}", j + 1))
-            })?,
-            (None, SplineKind::C2) => &rest,
-            (None, SplineKind::Hermite) => {
-                return Err(UsageError(format!(
-                    "{name}: velocities are required unless c2 = true"
-                )))
-            }
-        };
-        let s = KeypointSpline::new(kind, &file.times, q, v)
-            .map_err(|e| UsageError(format!("{name}: joint {}: {e}", j + 1)))?;
-        joints.push(s);
-    }
-    Ok(joints)
 }
 
 /// Runs one `paw plan` command, printing the table to stdout.

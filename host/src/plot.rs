@@ -7,8 +7,8 @@ use anyhow::{anyhow, Context, Result};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use crate::table::Table;
 use crate::UsageError;
+use paw_arm::table::Table;
 
 /// Registers the embedded DejaVu Sans as plotters' "sans-serif" (no system fonts needed).
 fn register_font() {
@@ -132,7 +132,7 @@ fn bounds(values: impl Iterator<Item = f64>) -> (f64, f64) {
 }
 
 /// Draws a job's XY path (left) and its planned path speed against time (right).
-pub fn plot_job(job: &crate::job::Job, title: &str, path: &Path) -> Result<()> {
+pub fn plot_job(job: &paw_gcode::Job, title: &str, path: &Path) -> Result<()> {
     use paw_plan::Trajectory;
     register_font();
     let mut xy: Vec<(f64, f64)> = Vec::new();

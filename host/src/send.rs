@@ -3,27 +3,37 @@
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
-use std::thread;
 use std::time::{Duration, Instant};
 
 use anyhow::{anyhow, Context, Result};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
-use paw_proto::msg::{Command, MachineState, Status};
-use paw_proto::transport::{memory_pair, Transport};
+use paw_gcode::{job, parse_program, MachineConfig, Program};
+use paw_host::{stream, Board, Progress, SIM_MAX_STEP_RATE};
 use serde::Serialize;
-use serialport::{SerialPort, TTYPort};
 
-use crate::client::Client;
-use crate::config::MachineConfig;
-use crate::gcode::{parse_program, Program};
-use crate::job::{self, Job, Step};
-use crate::serial::SerialTransport;
-use crate::sim::{SimBoard, SIM_TICK_HZ};
+use crate::config::load_config;
 use crate::UsageError;
 
-/// The step rate of a 40 kHz board with one-tick pulses (the simulated board, the QEMU board).
-pub const SIM_MAX_STEP_RATE: f64 = SIM_TICK_HZ as f64 / 2.0;
+/// A progress bar on the terminal (hidden with `--quiet`), counting moves sent.
+struct Bar(ProgressBar);
+
+impl Progress for Bar {
+    fn moved(&self, done: f64, total: f64) {
+        self.0.inc(1);
+        self.0
+            .set_message(format!("planned {:.1}/{:.1} s", done, total));
+    }
+    fn note(&self, line: &str) {
+        self.0.println(line);
+    }
+    fn abandoned(&self, why: &str) {
+        self.0.abandon_with_message(why.to_string());
+    }
+    fn finished(&self, total: f64) {
+        self.0.finish_with_message(format!("planned {total:.1} s"));
+    }
+}
 
 /// Options of `paw send`.
 #[derive(Debug, Args)]
@@ -89,7 +99,7 @@ pub fn load(file: &Path, cfg: &MachineConfig, lenient: bool) -> Result<Program> 
 
 /// `paw check FILE`: parse and plan only.
 pub fn check(file: &Path, config: Option<&Path>) -> Result<()> {
-    let cfg = MachineConfig::load(config).map_err(UsageError)?;
+    let cfg = load_config(config)?;
     let prog = load(file, &cfg, false)?;
     let job = job::build(&prog, &cfg, SIM_MAX_STEP_RATE);
     println!(
@@ -153,136 +163,9 @@ impl<T: Copy> Axes<T> {
     }
 }
 
-/// Streams a job over a connected client. `stop` requests a feed hold and a clean stop.
-pub fn stream<T: Transport>(
-    client: &mut Client<T>,
-    job: &Job,
-    bar: &ProgressBar,
-    stop: &AtomicBool,
-) -> Result<(Status, bool)> {
-    let t = Duration::from_secs(30);
-    let total = job.planned_duration();
-    let mut done_time = 0.0;
-    for step in &job.steps {
-        if stop.load(Ordering::Relaxed) {
-            client.send(Command::FeedHold, t)?;
-            let end = Instant::now() + t;
-            while client.status(t)?.state != MachineState::Hold && Instant::now() < end {
-                thread::sleep(Duration::from_millis(5));
-            }
-            bar.abandon_with_message("interrupted: feed hold, stream stopped");
-            return Ok((client.status(t)?, true));
-        }
-        match step {
-            Step::Send(cmd, planned) => {
-                client.send(*cmd, t)?;
-                if let Some(p) = planned {
-                    done_time += p.duration();
-                    bar.inc(1);
-                    bar.set_message(format!("planned {:.1}/{:.1} s", done_time, total));
-                }
-            }
-            Step::Wait => {
-                client.wait_idle(Duration::from_secs(3600))?;
-            }
-            Step::Report(p) => bar.println(format!(
-                "M114: X{:.3} Y{:.3} Z{:.3} E{:.3}",
-                p[0], p[1], p[2], p[3]
-            )),
-            Step::EmergencyStop => {
-                client.send(Command::EmergencyStop, t)?;
-                bar.abandon_with_message("M112: emergency stop");
-                return Ok((client.status(t)?, true));
-            }
-        }
-    }
-    let s = client.wait_idle(Duration::from_secs(24 * 3600))?;
-    bar.finish_with_message(format!("planned {total:.1} s"));
-    Ok((s, false))
-}
-
-/// Runs a job on an in-process simulated board through an in-memory link: the host's own
-/// simulation, which a board's final position and trace checksum must equal.
-pub fn simulate(job: &Job) -> Result<Status> {
-    let (host, dev) = memory_pair();
-    let (stop, handle) = serve_in_thread(dev, false);
-    let mut client = Client::new(host);
-    client.connect(Duration::from_secs(10))?;
-    let (s, _) = stream(
-        &mut client,
-        job,
-        &ProgressBar::hidden(),
-        &AtomicBool::new(false),
-    )?;
-    stop.store(true, Ordering::Relaxed);
-    handle
-        .join()
-        .map_err(|_| anyhow!("simulated board panicked"))??;
-    Ok(s)
-}
-
-/// Serves a simulated board on `io` in a thread until the flag is set.
-pub fn serve_in_thread<T: Transport + Send + 'static>(
-    mut io: T,
-    realtime: bool,
-) -> (Arc<AtomicBool>, thread::JoinHandle<std::io::Result<()>>) {
-    let stop = Arc::new(AtomicBool::new(false));
-    let flag = stop.clone();
-    let handle = thread::spawn(move || {
-        let mut board = SimBoard::new();
-        board.realtime = realtime;
-        board.run(&mut io, &flag)
-    });
-    (stop, handle)
-}
-
-/// A connection to a board: a serial port, or (no port) the simulated board served in this
-/// process behind a real pseudo-terminal.
-pub struct Board {
-    /// The host end of the link.
-    pub client: Client<SerialTransport>,
-    sim: Option<(
-        Arc<AtomicBool>,
-        thread::JoinHandle<std::io::Result<()>>,
-        TTYPort,
-    )>,
-}
-
-impl Board {
-    /// Opens `port`, or starts the simulated board when `None`.
-    pub fn open(port: Option<&str>, baud: u32, realtime: bool) -> Result<Self> {
-        let mut sim = None;
-        let path = match port {
-            Some(p) => p.to_string(),
-            None => {
-                let (master, slave) =
-                    TTYPort::pair().context("opening a pseudo-terminal for the simulated board")?;
-                let name = slave.name().context("pseudo-terminal has no name")?;
-                let (flag, handle) = serve_in_thread(SerialTransport::from_port(master)?, realtime);
-                sim = Some((flag, handle, slave));
-                eprintln!("no --port: streaming to the simulated board on {name}");
-                name
-            }
-        };
-        Ok(Self {
-            client: Client::new(SerialTransport::open(&path, baud)?),
-            sim,
-        })
-    }
-
-    /// Stops the simulated board, if this started one.
-    pub fn close(self) {
-        if let Some((flag, handle, slave)) = self.sim {
-            flag.store(true, Ordering::Relaxed);
-            let _ = handle.join();
-            drop(slave);
-        }
-    }
-}
-
 /// `paw send`.
 pub fn send(args: &SendArgs) -> Result<()> {
-    let cfg = MachineConfig::load(args.config.as_deref()).map_err(UsageError)?;
+    let cfg = load_config(args.config.as_deref())?;
     if let Some(p) = &args.plot {
         crate::plot::check_plot_path(p)?;
     }
@@ -293,6 +176,12 @@ pub fn send(args: &SendArgs) -> Result<()> {
     let port = args.port.clone().or(cfg.port.clone());
     let baud = args.baud.unwrap_or(cfg.baud);
     let mut board = Board::open(port.as_deref(), baud, args.realtime)?;
+    if board.is_simulated() {
+        eprintln!(
+            "no --port: streaming to the simulated board on {}",
+            board.path
+        );
+    }
     let client = &mut board.client;
     let info = client.connect(Duration::from_secs(5))?;
     let max_rate = f64::from(info.tick_hz) / 2.0;
@@ -308,6 +197,7 @@ pub fn send(args: &SendArgs) -> Result<()> {
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
     let start = Instant::now();
+    let bar = Bar(bar);
     let (status, interrupted) = stream(client, &job, &bar, &stop)?;
     let stats = client.link_stats();
     let report = Report {

@@ -6,12 +6,10 @@ use std::time::Duration;
 
 use anyhow::{Context, Result};
 use clap::Args;
+use paw_host::{Client, SerialTransport};
 use paw_proto::transport::{Faulty, Transport};
-use serialport::{SerialPort, TTYPort};
+use paw_sim::SimBoard;
 
-use crate::client::Client;
-use crate::serial::SerialTransport;
-use crate::sim::SimBoard;
 use crate::UsageError;
 
 /// Options of `paw sim`.
@@ -52,11 +50,10 @@ pub fn sim(args: &SimArgs) -> Result<()> {
     if !(0.0..=1.0).contains(&args.faults) {
         return Err(UsageError::arg("--faults", "must be between 0 and 1").into());
     }
-    let (master, slave) = TTYPort::pair().context("opening a pseudo-terminal")?;
-    let path = slave.name().context("pseudo-terminal has no name")?;
+    let (io, slave, path) = open_pty()?;
     println!("{path}");
     if args.bootloader {
-        return bootloader(args, master, slave);
+        return bootloader(args, io, slave);
     }
     let mut board = SimBoard::new();
     board.realtime = args.realtime;
@@ -72,7 +69,6 @@ pub fn sim(args: &SimArgs) -> Result<()> {
         }
         None => None,
     };
-    let io = SerialTransport::from_port(master)?;
     if args.faults > 0.0 {
         let mut io = Faulty::new(io, args.faults, 0x5eed);
         serve_loop(&mut board, &mut io, args.seconds, &mut trace)?;
@@ -84,10 +80,10 @@ pub fn sim(args: &SimArgs) -> Result<()> {
 }
 
 /// `paw sim --bootloader`: the simulated AN3155 bootloader on the pseudo-terminal.
-fn bootloader(args: &SimArgs, master: TTYPort, slave: TTYPort) -> Result<()> {
+fn bootloader(args: &SimArgs, mut io: SerialTransport, slave: impl Sized) -> Result<()> {
     use std::sync::atomic::{AtomicBool, Ordering};
     use std::sync::Arc;
-    let mut bl = crate::bootloader::Bootloader {
+    let mut bl = paw_sim::Bootloader {
         baud: args.pace,
         ..Default::default()
     };
@@ -103,7 +99,6 @@ fn bootloader(args: &SimArgs, master: TTYPort, slave: TTYPort) -> Result<()> {
             flag.store(true, Ordering::Relaxed);
         }
     });
-    let mut io = SerialTransport::from_port(master)?;
     bl.serve(&mut io, &stop)?;
     drop(timer);
     drop(slave);
@@ -124,6 +119,20 @@ fn bootloader(args: &SimArgs, master: TTYPort, slave: TTYPort) -> Result<()> {
     }
     if let Some(p) = &args.dump {
         std::fs::write(p, &bl.flash.mem).with_context(|| p.display().to_string())?;
+    }
+    Ok(())
+}
+
+/// Runs `paw ports`: one line per serial port, path then what it is.
+pub fn ports() -> Result<()> {
+    let list = paw_host::serial::ports()?;
+    if list.is_empty() {
+        eprintln!(
+            "no serial ports found (with no board attached, `paw send` uses the simulated one)"
+        );
+    }
+    for (path, what) in list {
+        println!("{path}\t{what}");
     }
     Ok(())
 }
@@ -176,4 +185,16 @@ fn serve_loop<T: Transport>(
         }
     }
     Ok(())
+}
+
+/// A pseudo-terminal for `paw sim`: the transport the board serves, the slave end to keep open,
+/// and the path for the host to open.
+#[cfg(unix)]
+fn open_pty() -> Result<(SerialTransport, impl Sized, String)> {
+    Ok(paw_host::serial::pty_pair()?)
+}
+
+#[cfg(not(unix))]
+fn open_pty() -> Result<(SerialTransport, (), String)> {
+    anyhow::bail!("paw sim serves on a pseudo-terminal, which this system does not have")
 }

@@ -6,12 +6,12 @@ use std::sync::Arc;
 use std::thread;
 use std::time::Duration;
 
-use paw::client::Client;
-use paw::serial::SerialTransport;
-use paw::sim::SimBoard;
 use paw_device::AxisSettings;
+use paw_host::Client;
+use paw_host::SerialTransport;
 use paw_proto::msg::{Command, ErrorCode, LinearMove, MachineState, Status};
 use paw_proto::transport::{memory_pair, Faulty, Transport};
+use paw_sim::SimBoard;
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 use serialport::{SerialPort, TTYPort};
@@ -111,7 +111,7 @@ fn a_thousand_moves_over_a_pseudo_terminal_match_a_direct_run_exactly() {
     let cmds = random_moves(1000, 2);
     let (master, slave) = TTYPort::pair().unwrap();
     let path = slave.name().unwrap();
-    let (stop, h) = serve(SerialTransport::from_port(master).unwrap());
+    let (stop, h) = serve(SerialTransport::from_port(Box::new(master)).unwrap());
     let mut client = Client::new(SerialTransport::open(&path, 115_200).unwrap());
     let s = stream(&mut client, &cmds);
     stop.store(true, Ordering::Relaxed);
@@ -131,7 +131,7 @@ fn one_percent_faults_on_the_boards_link_lose_nothing() {
     let (master, slave) = TTYPort::pair().unwrap();
     let path = slave.name().unwrap();
     let (stop, h) = serve(Faulty::new(
-        SerialTransport::from_port(master).unwrap(),
+        SerialTransport::from_port(Box::new(master)).unwrap(),
         0.01,
         42,
     ));

@@ -10,10 +10,10 @@ use std::thread;
 use std::time::Instant;
 
 use common::paw;
-use paw::bootloader::{Bootloader, Faults, FLASH_BASE};
-use paw::flash::Image;
-use paw::qemu::build_firmware;
-use paw::serial::SerialTransport;
+use paw_host::flash::Image;
+use paw_host::qemu::build_firmware;
+use paw_host::SerialTransport;
+use paw_sim::bootloader::{Bootloader, Faults, FLASH_BASE};
 use serialport::{SerialPort, TTYPort};
 
 /// A simulated bootloader on a pseudo-terminal, in a thread; returns it when stopped.
@@ -32,7 +32,7 @@ impl Sim {
         let flag = stop.clone();
         let handle = thread::spawn(move || {
             let mut bl = bl;
-            let mut io = SerialTransport::from_port(master).unwrap();
+            let mut io = SerialTransport::from_port(Box::new(master)).unwrap();
             bl.serve(&mut io, &flag).unwrap();
             bl
         });

@@ -1,7 +1,7 @@
 //! The G-code dialect: every word, every spelling, every error with its line and column.
 
-use paw::config::MachineConfig;
-use paw::gcode::{parse_program, Op, Program};
+use paw_gcode::MachineConfig;
+use paw_gcode::{parse_program, Op, Program};
 
 fn parse(text: &str) -> Program {
     parse_program("t.gcode", text, &MachineConfig::default())

@@ -3,10 +3,10 @@
 use std::sync::atomic::Ordering;
 use std::time::Duration;
 
-use paw::client::Client;
-use paw::config::MachineConfig;
-use paw::jog::Jogger;
-use paw::send::serve_in_thread;
+use paw_gcode::MachineConfig;
+use paw_host::jog::Jogger;
+use paw_host::session::serve_in_thread;
+use paw_host::Client;
 use paw_proto::msg::{Command, MachineState};
 use paw_proto::transport::memory_pair;
 
@@ -34,7 +34,7 @@ fn holding_right_for_a_second_at_10_mm_s_jogs_10_mm_and_stops_on_release() {
     let mut client = Client::new(host);
     let t = Duration::from_secs(10);
     client.connect(t).unwrap();
-    for c in paw::job::configure(&MachineConfig::default()) {
+    for c in paw_gcode::job::configure(&MachineConfig::default()) {
         client.send(c, t).unwrap();
     }
     for c in cmds {

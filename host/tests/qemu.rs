@@ -10,13 +10,13 @@ mod common;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
-use common::paw;
-use paw::client::Client;
-use paw::config::MachineConfig;
-use paw::job;
-use paw::qemu::{build_firmware, Qemu};
-use paw::send::{load, simulate, SIM_MAX_STEP_RATE};
-use paw::serial::SerialTransport;
+use common::{load_program, paw};
+use paw_gcode::job;
+use paw_gcode::MachineConfig;
+use paw_host::qemu::{build_firmware, Qemu};
+use paw_host::Client;
+use paw_host::SerialTransport;
+use paw_host::{simulate, SIM_MAX_STEP_RATE};
 use paw_proto::msg::{Command, ErrorCode, LinearMove, MachineState};
 use paw_proto::transport::Transport;
 use rand::rngs::StdRng;
@@ -74,7 +74,7 @@ fn send_to_qemu(file: &str) -> ([i64; 4], u64) {
 
 fn simulated(file: &str) -> ([i64; 4], u64) {
     let cfg = MachineConfig::default();
-    let prog = load(Path::new(file), &cfg, false).unwrap();
+    let prog = load_program(Path::new(file), &cfg, false).unwrap();
     let s = simulate(&job::build(&prog, &cfg, SIM_MAX_STEP_RATE)).unwrap();
     (s.steps.map(i64::from), u64::from(s.trace_checksum))
 }

@@ -5,11 +5,11 @@ mod common;
 
 use std::path::Path;
 
-use common::{paw, Sim};
+use common::{load_program, paw, Sim};
 
-use paw::config::MachineConfig;
-use paw::job;
-use paw::send::{load, simulate, SIM_MAX_STEP_RATE};
+use paw_gcode::job;
+use paw_gcode::MachineConfig;
+use paw_host::{simulate, SIM_MAX_STEP_RATE};
 
 fn example(name: &str) -> String {
     format!("{}/../examples/{name}.gcode", env!("CARGO_MANIFEST_DIR"))
@@ -25,7 +25,7 @@ fn tmp(name: &str) -> String {
 /// (final steps, trace checksum) the host's own simulation gives for a file.
 fn expected(file: &str) -> ([i64; 4], u64) {
     let cfg = MachineConfig::default();
-    let prog = load(Path::new(file), &cfg, false).unwrap();
+    let prog = load_program(Path::new(file), &cfg, false).unwrap();
     let s = simulate(&job::build(&prog, &cfg, SIM_MAX_STEP_RATE)).unwrap();
     (s.steps.map(i64::from), u64::from(s.trace_checksum))
 }
@@ -156,7 +156,7 @@ fn check_accepts_every_example_including_the_slicer_style_print() {
 #[test]
 fn a_polyline_with_gentle_corners_never_stops_at_its_interior_corners() {
     let cfg = MachineConfig::default();
-    let prog = load(Path::new(&example("polyline")), &cfg, false).unwrap();
+    let prog = load_program(Path::new(&example("polyline")), &cfg, false).unwrap();
     let job = job::build(&prog, &cfg, SIM_MAX_STEP_RATE);
     let moves: Vec<_> = job.moves().collect();
     let interior = &moves[1..moves.len()];

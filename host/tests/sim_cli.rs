@@ -30,8 +30,8 @@ fn paw_status_on_a_port_nobody_serves_fails_with_a_clear_message() {
 
 #[test]
 fn paw_sim_trace_records_every_step_of_a_move() {
-    use paw::client::Client;
-    use paw::serial::SerialTransport;
+    use paw_host::Client;
+    use paw_host::SerialTransport;
     use paw_proto::msg::{Command, LinearMove};
     use std::time::Duration;
 

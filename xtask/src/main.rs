@@ -193,7 +193,7 @@ const RAM_BUDGET: u64 = 16 * 1024;
 /// Prints the firmware's flash and RAM use and fails above the budget.
 fn size() -> Result<(), String> {
     use object::{Object, ObjectSection};
-    let elf = paw::qemu::firmware_elf(&repo());
+    let elf = paw_host::qemu::firmware_elf(&repo());
     let data = std::fs::read(&elf)
         .map_err(|e| format!("{}: {e} (build the firmware first)", elf.display()))?;
     let file = object::File::parse(&*data).map_err(|e| format!("{}: {e}", elf.display()))?;
@@ -222,8 +222,8 @@ fn size() -> Result<(), String> {
 /// Builds the firmware, starts it in QEMU with USART1 on a pseudo-terminal, prints the path.
 fn qemu() -> Result<(), String> {
     ensure_qemu()?;
-    let elf = paw::qemu::build_firmware(&repo()).map_err(|e| e.to_string())?;
-    let mut q = paw::qemu::Qemu::start(&elf, std::time::Duration::from_secs(20))
+    let elf = paw_host::qemu::build_firmware(&repo()).map_err(|e| e.to_string())?;
+    let mut q = paw_host::qemu::Qemu::start(&elf, std::time::Duration::from_secs(20))
         .map_err(|e| e.to_string())?;
     println!("{}", q.pty);
     eprintln!("xtask: the emulated board is on {} — e.g. cargo run -p paw -- send examples/weld.gcode --port {}; Ctrl-C stops it", q.pty, q.pty);
@@ -238,7 +238,7 @@ fn qemu() -> Result<(), String> {
 fn ticks() -> Result<(), String> {
     ensure_qemu()?;
     firmware(&["build", "--release", "--features", "tickcount"])?;
-    let elf = paw::qemu::firmware_elf(&repo());
+    let elf = paw_host::qemu::firmware_elf(&repo());
     let status = Command::new("qemu-system-arm")
         .args([
             "-M",

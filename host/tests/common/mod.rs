@@ -51,3 +51,14 @@ impl Drop for Sim {
         let _ = self.child.wait();
     }
 }
+
+/// Reads and parses a G-code file, failing the test on any error in it.
+pub fn load_program(
+    path: &std::path::Path,
+    cfg: &paw_gcode::MachineConfig,
+    _lenient: bool,
+) -> Option<paw_gcode::Program> {
+    let text = std::fs::read_to_string(path).ok()?;
+    let prog = paw_gcode::parse_program(&path.display().to_string(), &text, cfg);
+    prog.errors.is_empty().then_some(prog)
+}

@@ -1,8 +1,8 @@
 //! The modal machine: words to operations in machine millimetres.
 
-use super::arc::Arc;
-use super::lex::{lex_line, GcodeError, Word};
+use crate::arc::Arc;
 use crate::config::MachineConfig;
+use crate::lex::{lex_line, GcodeError, Word};
 
 /// Axis letters in order.
 pub const AXIS_LETTERS: [char; 4] = ['X', 'Y', 'Z', 'E'];

@@ -2,7 +2,7 @@
 
 use paw_plan::{Sampler, State, Trajectory};
 
-use crate::UsageError;
+use crate::InputError;
 
 /// A trajectory of one joint, as the tabulator sees it.
 pub type Joint<'a> = &'a dyn Trajectory<f64, Point = State<f64>>;
@@ -39,18 +39,18 @@ pub fn column_names(n: usize) -> Vec<String> {
 }
 
 /// Evaluates every joint at the chosen times (the joints share the first joint's time span).
-pub fn tabulate(joints: &[Joint<'_>], times: &Times) -> Result<Table, UsageError> {
+pub fn tabulate(joints: &[Joint<'_>], times: &Times) -> Result<Table, InputError> {
     let first = joints
         .first()
-        .ok_or_else(|| UsageError("nothing to tabulate: no joints".into()))?;
+        .ok_or_else(|| InputError("nothing to tabulate: no joints".into()))?;
     let ts: Vec<f64> = match times {
         Times::Rate(rate) => Sampler::new(*first, *rate)
-            .map_err(|e| UsageError::arg("--rate", e))?
+            .map_err(|e| InputError::arg("--rate", e))?
             .map(|(t, _)| t)
             .collect(),
         Times::At(list) => {
             if let Some(bad) = list.iter().find(|t| !t.is_finite()) {
-                return Err(UsageError::arg(
+                return Err(InputError::arg(
                     "--at",
                     format!("{bad} is not a finite time"),
                 ));

@@ -7,7 +7,14 @@ use std::process::{Child, ChildStdin, Command, Stdio};
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
-use anyhow::{anyhow, bail, Context, Result};
+use std::io;
+
+/// What this module's calls return; errors name what failed.
+pub type Result<T> = io::Result<T>;
+
+fn fail(msg: impl Into<String>) -> io::Error {
+    io::Error::other(msg.into())
+}
 
 /// The firmware's ELF after `cargo build --release` in `firmware/`.
 pub fn firmware_elf(repo: &Path) -> PathBuf {
@@ -23,9 +30,9 @@ pub fn build_firmware(repo: &Path) -> Result<PathBuf> {
         .env_remove("CARGO_TARGET_DIR")
         .env_remove("RUSTFLAGS")
         .status()
-        .context("running cargo build in firmware/")?;
+        .map_err(|e| fail(format!("running cargo build in firmware/: {e}")))?;
     if !status.success() {
-        bail!("building the firmware failed");
+        return Err(fail("building the firmware failed"));
     }
     Ok(firmware_elf(repo))
 }
@@ -51,9 +58,9 @@ impl Qemu {
             .stdout(Stdio::piped())
             .stderr(Stdio::null())
             .spawn()
-            .map_err(|e| anyhow!("starting qemu-system-arm: {e} (apt-get install -y --no-install-recommends qemu-system-arm)"))?;
-        let monitor = child.stdin.take().context("qemu stdin")?;
-        let out = child.stdout.take().context("qemu stdout")?;
+            .map_err(|e| fail(format!("starting qemu-system-arm: {e} (apt-get install -y --no-install-recommends qemu-system-arm)")))?;
+        let monitor = child.stdin.take().ok_or_else(|| fail("qemu stdin"))?;
+        let out = child.stdout.take().ok_or_else(|| fail("qemu stdout"))?;
         let (tx, rx) = mpsc::channel();
         std::thread::spawn(move || {
             for line in BufReader::new(out).lines().map_while(Result::ok) {
@@ -67,7 +74,7 @@ impl Qemu {
             let left = deadline.saturating_duration_since(Instant::now());
             let line = rx
                 .recv_timeout(left)
-                .map_err(|_| anyhow!("qemu printed no pseudo-terminal in {timeout:?}"))?;
+                .map_err(|_| fail(format!("qemu printed no pseudo-terminal in {timeout:?}")))?;
             if let Some(i) = line.find("/dev/pts/") {
                 let path: String = line[i..]
                     .chars()
@@ -89,7 +96,7 @@ impl Qemu {
 
     /// Sends one command to the QEMU monitor.
     pub fn monitor_command(&mut self, cmd: &str) -> Result<()> {
-        writeln!(self.monitor, "{cmd}").context("writing to the qemu monitor")?;
+        writeln!(self.monitor, "{cmd}")?;
         self.monitor.flush()?;
         Ok(())
     }

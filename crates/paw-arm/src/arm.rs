@@ -1,18 +1,18 @@
-//! `paw plan arm`: the seed's nine-step pipeline — task-space keypoints → IK → joint positions
+//! The arm pipeline of `paw plan arm`, the nine steps of the lecture notes paw grew from
+//! (docs/math.md): task-space keypoints → IK → joint positions
 //! and velocities (q̇ = J⁻¹v) → joint splines → samples at the controller rate → a joint PID.
 
 use std::f64::consts::PI;
 
-use anyhow::Result;
 use nalgebra::Vector3;
 use paw_plan::kin::planar::{Elbow, PlanarArm};
 use paw_plan::kin::unwrap_angles;
 use paw_plan::{KeypointSpline, Pid, PidGains, Sampler, SplineKind, Trajectory};
 use serde::Deserialize;
 
-use crate::plan::MAX_KEYPOINTS;
+use crate::spline_file::MAX_KEYPOINTS;
 use crate::table::Table;
-use crate::UsageError;
+use crate::InputError;
 
 /// The arm file (see examples/arm-line.toml).
 #[derive(Debug, Deserialize)]
@@ -143,15 +143,15 @@ pub struct ArmPlan {
 }
 
 /// Parses and plans an arm file; every error names the key or keypoint.
-pub fn plan_arm(name: &str, text: &str) -> Result<(ArmPlan, ArmFile), UsageError> {
-    let f: ArmFile = toml::from_str(text).map_err(|e| UsageError(format!("{name}: {e}")))?;
+pub fn plan_arm(name: &str, text: &str) -> Result<(ArmPlan, ArmFile), InputError> {
+    let f: ArmFile = toml::from_str(text).map_err(|e| InputError(format!("{name}: {e}")))?;
     let arm =
-        PlanarArm::new(f.arm.links).map_err(|e| UsageError(format!("{name}: arm.links: {e}")))?;
+        PlanarArm::new(f.arm.links).map_err(|e| InputError(format!("{name}: arm.links: {e}")))?;
     let elbow = match f.arm.elbow.as_str() {
         "down" => Elbow::Down,
         "up" => Elbow::Up,
         other => {
-            return Err(UsageError(format!(
+            return Err(InputError(format!(
                 "{name}: arm.elbow: `{other}` is neither \"down\" nor \"up\""
             )))
         }
@@ -160,13 +160,13 @@ pub fn plan_arm(name: &str, text: &str) -> Result<(ArmPlan, ArmFile), UsageError
         "hermite" => SplineKind::Hermite,
         "c2" => SplineKind::C2,
         other => {
-            return Err(UsageError(format!(
+            return Err(InputError(format!(
                 "{name}: trajectory.spline: `{other}` is neither \"hermite\" nor \"c2\""
             )))
         }
     };
     if f.keypoint.len() != f.trajectory.times.len() {
-        return Err(UsageError(format!(
+        return Err(InputError(format!(
             "{name}: {} keypoints but {} times",
             f.keypoint.len(),
             f.trajectory.times.len()
@@ -182,7 +182,7 @@ pub fn plan_arm(name: &str, text: &str) -> Result<(ArmPlan, ArmFile), UsageError
         let v = Vector3::new(k.velocity[0], k.velocity[1], k.velocity[2] * rad);
         let qi = arm
             .inverse(&pose, elbow)
-            .map_err(|e| UsageError(format!("{name}: keypoint {}: {e}", i + 1)))?;
+            .map_err(|e| InputError(format!("{name}: keypoint {}: {e}", i + 1)))?;
         poses.push(pose);
         vels.push(v);
         q.push(qi);
@@ -198,7 +198,7 @@ pub fn plan_arm(name: &str, text: &str) -> Result<(ArmPlan, ArmFile), UsageError
     for (i, (qi, v)) in q.iter().zip(&vels).enumerate() {
         let d = arm
             .joint_velocity(qi, v)
-            .map_err(|e| UsageError(format!("{name}: keypoint {}: {e}", i + 1)))?;
+            .map_err(|e| InputError(format!("{name}: keypoint {}: {e}", i + 1)))?;
         qd.push(d);
     }
     let mut splines = Vec::new();
@@ -206,7 +206,7 @@ pub fn plan_arm(name: &str, text: &str) -> Result<(ArmPlan, ArmFile), UsageError
         let qj: Vec<f64> = q.iter().map(|x| x[j]).collect();
         let vj: Vec<f64> = qd.iter().map(|x| x[j]).collect();
         let s = KeypointSpline::new(kind, &f.trajectory.times, &qj, &vj)
-            .map_err(|e| UsageError(format!("{name}: trajectory: joint {}: {e}", j + 1)))?;
+            .map_err(|e| InputError(format!("{name}: trajectory: joint {}: {e}", j + 1)))?;
         splines.push(s);
     }
     let plan = ArmPlan {
@@ -224,7 +224,7 @@ pub fn plan_arm(name: &str, text: &str) -> Result<(ArmPlan, ArmFile), UsageError
 
 impl ArmPlan {
     /// Joint samples at the controller rate (or at `at`), in degrees.
-    pub fn table(&self, at: Option<&[f64]>) -> Result<Table, UsageError> {
+    pub fn table(&self, at: Option<&[f64]>) -> Result<Table, InputError> {
         let joints: Vec<crate::table::Joint<'_>> = self
             .splines
             .iter()
@@ -245,7 +245,7 @@ impl ArmPlan {
 
     /// The same samples, but following the task-space path exactly: a cubic Hermite per task
     /// coordinate through the keypoint poses and velocities, IK at every sample.
-    pub fn cartesian_table(&self, elbow: Elbow) -> Result<Table, UsageError> {
+    pub fn cartesian_table(&self, elbow: Elbow) -> Result<Table, InputError> {
         let kind = SplineKind::Hermite;
         let mut task = Vec::new();
         for c in 0..3 {
@@ -253,10 +253,10 @@ impl ArmPlan {
             let v: Vec<f64> = self.pose_velocities.iter().map(|x| x[c]).collect();
             task.push(
                 KeypointSpline::<f64, MAX_KEYPOINTS>::new(kind, &self.times, &p, &v)
-                    .map_err(|e| UsageError(e.to_string()))?,
+                    .map_err(|e| InputError(e.to_string()))?,
             );
         }
-        let sampler = Sampler::new(&task[0], self.rate).map_err(|e| UsageError::arg("rate", e))?;
+        let sampler = Sampler::new(&task[0], self.rate).map_err(|e| InputError::arg("rate", e))?;
         let mut rows = Vec::new();
         let mut prev: Option<(f64, [f64; 3])> = None;
         let mut qprev = self.q[0];
@@ -266,7 +266,7 @@ impl ArmPlan {
             let mut q = self
                 .arm
                 .inverse(&pose, elbow)
-                .map_err(|e| UsageError(format!("t = {t:.4}: {e}")))?;
+                .map_err(|e| InputError(format!("t = {t:.4}: {e}")))?;
             for j in 0..3 {
                 let mut pair = [qprev[j], q[j]];
                 unwrap_angles(&mut pair);
@@ -276,7 +276,7 @@ impl ArmPlan {
             let qd = self
                 .arm
                 .joint_velocity(&q, &vel)
-                .map_err(|e| UsageError(format!("t = {t:.4}: {e}")))?;
+                .map_err(|e| InputError(format!("t = {t:.4}: {e}")))?;
             let qdd = match prev {
                 Some((tp, qdp)) if t > tp => core::array::from_fn(|j| (qd[j] - qdp[j]) / (t - tp)),
                 _ => [0.0; 3],
@@ -335,7 +335,7 @@ fn distance_to_segment(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
 #[allow(clippy::needless_range_loop)] // joint- and row-indexed columns of one table
 /// Closes the loop on a simulated joint per axis at the controller rate: adds actual-position
 /// columns `qa1..qa3` to `table` and returns per-joint (RMS, max) tracking error in degrees.
-pub fn simulate_pid(table: &mut Table, p: &PidSection) -> Result<Vec<(f64, f64)>, UsageError> {
+pub fn simulate_pid(table: &mut Table, p: &PidSection) -> Result<Vec<(f64, f64)>, InputError> {
     let gains = PidGains {
         kp: p.kp,
         ki: p.ki,
@@ -344,7 +344,7 @@ pub fn simulate_pid(table: &mut Table, p: &PidSection) -> Result<Vec<(f64, f64)>
         out_max: p.torque_limit,
     };
     if !(p.inertia > 0.0) || !(p.friction >= 0.0) {
-        return Err(UsageError(
+        return Err(InputError(
             "pid: inertia must be > 0 and friction ≥ 0".into(),
         ));
     }
@@ -352,7 +352,7 @@ pub fn simulate_pid(table: &mut Table, p: &PidSection) -> Result<Vec<(f64, f64)>
     let rows = table.rows.len();
     let mut actual = vec![[0.0f64; 3]; rows];
     for j in 0..3 {
-        let mut pid = Pid::new(gains).map_err(|e| UsageError(format!("pid: {e}")))?;
+        let mut pid = Pid::new(gains).map_err(|e| InputError(format!("pid: {e}")))?;
         let (qc, vc) = (1 + j, 4 + j);
         let rad = PI / 180.0;
         let (mut q, mut v) = (table.rows[0][qc] * rad, table.rows[0][vc] * rad);
@@ -372,7 +372,7 @@ pub fn simulate_pid(table: &mut Table, p: &PidSection) -> Result<Vec<(f64, f64)>
             }
             let tau = pid
                 .update((qd, vd), (q, v), dt)
-                .map_err(|e| UsageError(format!("pid: {e}")))?;
+                .map_err(|e| InputError(format!("pid: {e}")))?;
             // The plant, integrated in 10 semi-implicit Euler substeps with τ held.
             let h = dt / 10.0;
             for _ in 0..10 {

@@ -4,7 +4,7 @@
 use paw_plan::{Trajectory, Trapezoid};
 
 use crate::config::MachineConfig;
-use crate::gcode::Move;
+use crate::Move;
 
 /// A move with its path quantities and planned speeds (mm, mm/s, mm/s²).
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -3,8 +3,8 @@
 use paw_proto::msg::{Axis, AxisConfig as WireAxis, Command, LinearMove};
 
 use crate::config::MachineConfig;
-use crate::gcode::{Op, Program};
 use crate::lookahead::{self, Planned};
+use crate::{Op, Program};
 
 /// One thing the sender does.
 #[derive(Debug, Clone, PartialEq)]

@@ -1,0 +1,20 @@
+//! # paw-gcode — the G-code dialect, from text to the commands a board runs
+//!
+//! Pure computation, no I/O (docs/gcode.md is the dialect):
+//! - [`lex`] splits lines into words; [`interp`] runs the modal machine and turns a program
+//!   into [`Op`]s in machine millimetres, with [`arc`]s linearised;
+//! - [`config`] is the machine configuration (TOML text → [`MachineConfig`]);
+//! - [`lookahead`] plans junction speeds over a run of moves;
+//! - [`job`] turns a program into the link's commands, in order.
+
+pub mod arc;
+pub mod config;
+pub mod interp;
+pub mod job;
+pub mod lex;
+pub mod lookahead;
+
+pub use config::MachineConfig;
+pub use interp::{parse_program, Move, Op, Program, Warning};
+pub use job::{Job, Step};
+pub use lex::{GcodeError, Word};

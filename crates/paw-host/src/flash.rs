@@ -1,0 +1,436 @@
+//! The flashing client: firmware onto an STM32 through its system-memory bootloader over USART
+//! (ST AN3155), with read-back verification. The chip's facts (flash map, product ID) come
+//! from the model in [`paw_sim::bootloader`], which the tests flash against.
+
+use std::path::Path;
+use std::time::{Duration, Instant};
+
+use paw_proto::transport::Transport;
+use paw_sim::bootloader::{sectors, ACK, FLASH_BASE, FLASH_SIZE, NACK, STM32F40X_PID};
+
+/// Why flashing failed.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum FlashError {
+    /// The image file is unusable (unreadable, not an image, does not fit the flash).
+    #[error("{0}")]
+    Image(String),
+    /// The bootloader did not answer in time.
+    #[error("timeout: no answer to {what} within {timeout:?} (is BOOT0 high, the board reset, the wiring right?)")]
+    Timeout {
+        /// The command that went unanswered.
+        what: String,
+        /// How long paw waited.
+        timeout: Duration,
+    },
+    /// The bootloader answered NACK.
+    #[error("the bootloader refused {0} (NACK)")]
+    Refused(String),
+    /// A byte that is neither ACK nor NACK.
+    #[error("unexpected byte {byte:#04x} in answer to {what}")]
+    Unexpected {
+        /// The byte.
+        byte: u8,
+        /// The command it answered.
+        what: String,
+    },
+    /// The bootloader lacks a command paw needs.
+    #[error("bootloader {major}.{minor} does not offer {name}")]
+    MissingCommand {
+        /// Bootloader major version.
+        major: u8,
+        /// Bootloader minor version.
+        minor: u8,
+        /// The command.
+        name: &'static str,
+    },
+    /// The chip is not an STM32F405/407.
+    #[error("chip ID {0:#06x} is not an STM32F405/407 (0x0413): nothing written")]
+    WrongChip(u16),
+    /// Read-back differs from what was written.
+    #[error("verify failed at {addr:#010x}: read {read:#04x}, wrote {wrote:#04x}")]
+    Verify {
+        /// First differing address.
+        addr: u32,
+        /// Byte read back.
+        read: u8,
+        /// Byte written.
+        wrote: u8,
+    },
+    /// The serial link failed.
+    #[error("serial link: {0}")]
+    Io(#[from] std::io::Error),
+}
+
+/// A contiguous piece of the image.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Chunk {
+    /// Load (physical) address.
+    pub addr: u32,
+    /// Bytes.
+    pub data: Vec<u8>,
+}
+
+/// The image to write: chunks, and the entry point of an ELF.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Image {
+    /// Chunks in address order, each within the flash.
+    pub chunks: Vec<Chunk>,
+    /// The ELF's entry point, if the image came from an ELF.
+    pub entry: Option<u32>,
+}
+
+impl Image {
+    /// Loads an ELF's PT_LOAD segments (at their physical addresses), or a raw binary at
+    /// `address`; refuses what does not fit the STM32F405's flash.
+    pub fn load(path: &Path, address: Option<u32>) -> Result<Self, FlashError> {
+        use object::{Object, ObjectSegment};
+        let data = std::fs::read(path)
+            .map_err(|e| FlashError::Image(format!("{}: {e}", path.display())))?;
+        let image = if data.starts_with(b"\x7fELF") {
+            let elf = object::File::parse(&*data)
+                .map_err(|e| FlashError::Image(format!("{}: {e}", path.display())))?;
+            let mut chunks = Vec::new();
+            for seg in elf.segments() {
+                let bytes = seg
+                    .data()
+                    .map_err(|e| FlashError::Image(format!("{}: {e}", path.display())))?;
+                if bytes.is_empty() {
+                    continue;
+                }
+                // The load address: the physical address, which object exposes for ELF via the
+                // file range's segment address when vaddr ≠ paddr is not modelled; use paddr.
+                let addr = elf_paddr(&data, seg.address()).unwrap_or(seg.address());
+                chunks.push(Chunk {
+                    addr: addr as u32,
+                    data: bytes.to_vec(),
+                });
+            }
+            chunks.sort_by_key(|c| c.addr);
+            Self {
+                chunks,
+                entry: Some(elf.entry() as u32),
+            }
+        } else {
+            let addr = address.ok_or_else(|| {
+                FlashError::Image("--address: a raw binary needs its load address".into())
+            })?;
+            Self {
+                chunks: vec![Chunk { addr, data }],
+                entry: None,
+            }
+        };
+        for c in &image.chunks {
+            let end = u64::from(c.addr) + c.data.len() as u64;
+            if c.addr < FLASH_BASE || end > u64::from(FLASH_BASE) + u64::from(FLASH_SIZE) {
+                return Err(FlashError::Image(format!(
+                    "{}: {} bytes at {:#010x} do not fit the flash ({:#010x}..{:#010x}, 1 MiB)",
+                    path.display(),
+                    c.data.len(),
+                    c.addr,
+                    FLASH_BASE,
+                    FLASH_BASE + FLASH_SIZE
+                )));
+            }
+        }
+        if image.chunks.is_empty() {
+            return Err(FlashError::Image(format!(
+                "{}: nothing to write",
+                path.display()
+            )));
+        }
+        Ok(image)
+    }
+
+    /// Total bytes.
+    pub fn len(&self) -> usize {
+        self.chunks.iter().map(|c| c.data.len()).sum()
+    }
+
+    /// Whether there is nothing to write.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The image as one raw binary from its lowest address (gaps 0xFF, the erased value), with
+    /// that address — what tools without ELF support (stm32flash) take.
+    pub fn to_bin(&self) -> (u32, Vec<u8>) {
+        let base = self.chunks.first().map_or(FLASH_BASE, |c| c.addr);
+        let end = self
+            .chunks
+            .iter()
+            .map(|c| c.addr as usize + c.data.len())
+            .max()
+            .unwrap_or(base as usize);
+        let mut out = vec![0xFF; end - base as usize];
+        for c in &self.chunks {
+            let o = (c.addr - base) as usize;
+            out[o..o + c.data.len()].copy_from_slice(&c.data);
+        }
+        (base, out)
+    }
+}
+
+/// The physical address of the program header whose virtual address is `vaddr` (ELF32 LE).
+fn elf_paddr(data: &[u8], vaddr: u64) -> Option<u64> {
+    let u32_at = |o: usize| {
+        data.get(o..o + 4)
+            .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+    };
+    let u16_at = |o: usize| data.get(o..o + 2).map(|b| u16::from_le_bytes([b[0], b[1]]));
+    if data.get(4) != Some(&1) {
+        return None; // not ELF32
+    }
+    let (phoff, phentsize, phnum) = (
+        u32_at(0x1C)? as usize,
+        u16_at(0x2A)? as usize,
+        u16_at(0x2C)? as usize,
+    );
+    (0..phnum).find_map(|i| {
+        let o = phoff + i * phentsize;
+        (u32_at(o)? == 1 && u64::from(u32_at(o + 8)?) == vaddr)
+            .then(|| u64::from(u32_at(o + 12).unwrap_or(0)))
+    })
+}
+
+/// The bootloader end of the wire: AN3155 commands over a transport, with timeouts.
+pub struct Stm32Boot<T: Transport> {
+    io: T,
+    timeout: Duration,
+    pending: Vec<u8>,
+}
+
+fn xor(b: &[u8]) -> u8 {
+    b.iter().fold(0, |a, x| a ^ x)
+}
+
+impl<T: Transport> Stm32Boot<T> {
+    /// A client on `io`; every reply must come within `timeout`.
+    pub fn new(io: T, timeout: Duration) -> Self {
+        Self {
+            io,
+            timeout,
+            pending: Vec::new(),
+        }
+    }
+
+    fn read(&mut self, n: usize, what: &str) -> Result<Vec<u8>, FlashError> {
+        let end = Instant::now() + self.timeout;
+        let mut buf = [0u8; 512];
+        while self.pending.len() < n {
+            if Instant::now() > end {
+                return Err(FlashError::Timeout {
+                    what: what.into(),
+                    timeout: self.timeout,
+                });
+            }
+            let k = self.io.read_available(&mut buf)?;
+            if k == 0 {
+                std::thread::sleep(Duration::from_micros(200));
+            }
+            self.pending.extend_from_slice(&buf[..k]);
+        }
+        Ok(self.pending.drain(..n).collect())
+    }
+
+    fn ack(&mut self, what: &str) -> Result<(), FlashError> {
+        match self.read(1, what)?[0] {
+            ACK => Ok(()),
+            NACK => Err(FlashError::Refused(what.into())),
+            other => Err(FlashError::Unexpected {
+                byte: other,
+                what: what.into(),
+            }),
+        }
+    }
+
+    fn command(&mut self, cmd: u8, what: &str) -> Result<(), FlashError> {
+        self.io.write_all(&[cmd, !cmd])?;
+        self.ack(what)
+    }
+
+    /// Synchronises (0x7F autobaud); a NACK means it already was.
+    pub fn sync(&mut self) -> Result<(), FlashError> {
+        self.io.write_all(&[0x7F])?;
+        match self.read(1, "the 0x7F sync")?[0] {
+            ACK | NACK => Ok(()),
+            other => Err(FlashError::Unexpected {
+                byte: other,
+                what: "the 0x7F sync".into(),
+            }),
+        }
+    }
+
+    /// Get: bootloader version and supported commands.
+    pub fn get(&mut self) -> Result<(u8, Vec<u8>), FlashError> {
+        self.command(0x00, "Get")?;
+        let n = usize::from(self.read(1, "Get")?[0]);
+        let body = self.read(n + 1, "Get")?;
+        self.ack("Get")?;
+        Ok((body[0], body[1..].to_vec()))
+    }
+
+    /// Get ID: the product ID.
+    pub fn get_id(&mut self) -> Result<u16, FlashError> {
+        self.command(0x02, "Get ID")?;
+        let n = usize::from(self.read(1, "Get ID")?[0]);
+        let id = self.read(n + 1, "Get ID")?;
+        self.ack("Get ID")?;
+        Ok(u16::from_be_bytes([id[0], id[n.min(1)]]))
+    }
+
+    fn address(&mut self, addr: u32, what: &str) -> Result<(), FlashError> {
+        let a = addr.to_be_bytes();
+        self.io.write_all(&[a[0], a[1], a[2], a[3], xor(&a)])?;
+        self.ack(what)
+    }
+
+    /// Read Memory: up to 256 bytes at `addr`.
+    pub fn read_memory(&mut self, addr: u32, len: usize) -> Result<Vec<u8>, FlashError> {
+        let what = format!("Read Memory at {addr:#010x}");
+        self.command(0x11, &what)?;
+        self.address(addr, &what)?;
+        let n = (len - 1) as u8;
+        self.io.write_all(&[n, !n])?;
+        self.ack(&what)?;
+        self.read(len, &what)
+    }
+
+    /// Write Memory: up to 256 bytes (a multiple of 4) at `addr`.
+    pub fn write_memory(&mut self, addr: u32, data: &[u8]) -> Result<(), FlashError> {
+        let what = format!("Write Memory at {addr:#010x}");
+        self.command(0x31, &what)?;
+        self.address(addr, &what)?;
+        let n = (data.len() - 1) as u8;
+        let mut out = vec![n];
+        out.extend_from_slice(data);
+        out.push(n ^ xor(data));
+        self.io.write_all(&out)?;
+        self.ack(&what)
+    }
+
+    /// Extended Erase of flash sectors.
+    pub fn erase_sectors(&mut self, list: &[u16]) -> Result<(), FlashError> {
+        self.command(0x44, "Extended Erase")?;
+        let mut out = ((list.len() - 1) as u16).to_be_bytes().to_vec();
+        for s in list {
+            out.extend(s.to_be_bytes());
+        }
+        out.push(xor(&out));
+        self.io.write_all(&out)?;
+        // Erasing a 128 KiB sector takes 1–2 s on silicon: allow for it.
+        let saved = self.timeout;
+        self.timeout = saved.max(Duration::from_secs(30));
+        let r = self.ack("Extended Erase");
+        self.timeout = saved;
+        r
+    }
+
+    /// Go: start the application at `addr`.
+    pub fn go(&mut self, addr: u32) -> Result<(), FlashError> {
+        let what = format!("Go {addr:#010x}");
+        self.command(0x21, &what)?;
+        self.address(addr, &what)
+    }
+}
+
+/// What a flash run did.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FlashReport {
+    /// Bytes written.
+    pub bytes: usize,
+    /// Whether every byte was read back and matched.
+    pub verified: bool,
+    /// Seconds the write (and verify) took.
+    pub seconds: f64,
+}
+
+/// Writes `image` through the bootloader on `io`: sync, check the chip, erase the sectors the
+/// image touches, write in 256-byte blocks, optionally verify and Go.
+pub fn flash<T: Transport>(
+    io: T,
+    image: &Image,
+    verify: bool,
+    go: bool,
+    progress: &mut dyn FnMut(u64, u64),
+) -> Result<FlashReport, FlashError> {
+    let mut b = Stm32Boot::new(io, Duration::from_secs(2));
+    b.sync()?;
+    let (version, cmds) = b.get()?;
+    for (c, name) in [
+        (0x11, "Read Memory"),
+        (0x31, "Write Memory"),
+        (0x44, "Extended Erase"),
+    ] {
+        if !cmds.contains(&c) {
+            return Err(FlashError::MissingCommand {
+                major: version >> 4,
+                minor: version & 0xF,
+                name,
+            });
+        }
+    }
+    let id = b.get_id()?;
+    if id != STM32F40X_PID {
+        return Err(FlashError::WrongChip(id));
+    }
+    let start = Instant::now();
+    let mut erase: Vec<u16> = Vec::new();
+    for c in &image.chunks {
+        let end = c.addr + c.data.len() as u32;
+        for (i, &(a, s)) in sectors().iter().enumerate() {
+            if a < end && c.addr < a + s && !erase.contains(&(i as u16)) {
+                erase.push(i as u16);
+            }
+        }
+    }
+    erase.sort_unstable();
+    b.erase_sectors(&erase)?;
+    let total = (image.len() * if verify { 2 } else { 1 }) as u64;
+    let mut done = 0u64;
+    progress(done, total);
+    for c in &image.chunks {
+        for (k, block) in c.data.chunks(256).enumerate() {
+            let mut block = block.to_vec();
+            while block.len() % 4 != 0 {
+                block.push(0xFF); // erased value: pads without changing anything
+            }
+            b.write_memory(c.addr + 256 * k as u32, &block)?;
+            done += block.len().min(c.data.len() - 256 * k) as u64;
+            progress(done, total);
+        }
+    }
+    let mut verified = false;
+    if verify {
+        for c in &image.chunks {
+            for (k, block) in c.data.chunks(256).enumerate() {
+                let addr = c.addr + 256 * k as u32;
+                let back = b.read_memory(addr, block.len())?;
+                if back != block {
+                    let i = back
+                        .iter()
+                        .zip(block)
+                        .position(|(x, y)| x != y)
+                        .unwrap_or(0);
+                    return Err(FlashError::Verify {
+                        addr: addr + i as u32,
+                        read: back[i],
+                        wrote: block[i],
+                    });
+                }
+                done += block.len() as u64;
+                progress(done, total);
+            }
+        }
+        verified = true;
+    }
+    let seconds = start.elapsed().as_secs_f64();
+    if go {
+        b.go(FLASH_BASE)?;
+    }
+    Ok(FlashReport {
+        bytes: image.len(),
+        verified,
+        seconds,
+    })
+}

@@ -1,0 +1,23 @@
+//! # paw-host — the host end of paw
+//!
+//! - [`client`]: the link session with a board (handshake, flow control, replies, status);
+//! - [`serial`]: serial ports and pseudo-terminals as a link transport, and the port list;
+//! - [`session`]: streaming a job, the host's own simulation, and the simulated board behind a
+//!   pseudo-terminal when no port is named;
+//! - [`jog`]: jogging by via points (keys or a joystick → joint segments);
+//! - [`flash`]: the STM32 UART-bootloader (AN3155) flashing client;
+//! - [`qemu`]: the real firmware under QEMU on a pseudo-terminal (for `cargo xtask qemu` and
+//!   the end-to-end tests).
+//!
+//! No argument parsing and no printing: the `paw` CLI does that.
+
+pub mod client;
+pub mod flash;
+pub mod jog;
+pub mod qemu;
+pub mod serial;
+pub mod session;
+
+pub use client::{Client, ClientError};
+pub use serial::SerialTransport;
+pub use session::{simulate, stream, Board, Progress, SessionError, Silent, SIM_MAX_STEP_RATE};
