@@ -119,6 +119,7 @@ fn send(plan: &paw_arm::arm::ArmPlan, steps: StepsSection, port: Option<&str>) -
                 max_feed: 60_000,
                 max_accel: 100_000,
                 soft_limits: None,
+                driver: None,
             }),
             t,
         )?;

@@ -175,6 +175,7 @@ fn bad_commands_are_refused_with_a_code_and_move_nothing() {
             max_feed: 6000,
             max_accel: 1000,
             soft_limits: None,
+            driver: None,
         }),
         Command::Segment(paw_proto::msg::JointSegment {
             duration_us: 0,
@@ -220,6 +221,7 @@ fn x_axis(microstep: u16) -> Command {
         max_feed: 6000,
         max_accel: 1000,
         soft_limits: Some((-1_000, 300_000)),
+        driver: Some(paw_proto::msg::Driver::Drv8825), // up to 1/32
     })
 }
 

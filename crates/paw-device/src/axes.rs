@@ -1,5 +1,6 @@
 //! Axis settings and exact unit ↔ step conversion.
 
+use paw_hal::Driver;
 use paw_plan::Microstep;
 use paw_proto::msg::{AxisConfig, Micrometres};
 
@@ -18,6 +19,8 @@ pub struct AxisSettings {
     pub max_accel: u32,
     /// Soft limits in µm.
     pub soft_limits: Option<(Micrometres, Micrometres)>,
+    /// The driver, which decides the microstep-select levels.
+    pub driver: Driver,
 }
 
 impl Default for AxisSettings {
@@ -30,13 +33,15 @@ impl Default for AxisSettings {
             max_feed: 6_000,
             max_accel: 1_000,
             soft_limits: None,
+            driver: Driver::Fixed,
         }
     }
 }
 
 impl AxisSettings {
-    /// Validates a configuration message; `None` when a field is out of range.
-    pub fn from_config(c: &AxisConfig) -> Option<Self> {
+    /// Validates a configuration message; `None` when a field is out of range. An axis with no
+    /// driver named keeps `driver`, the one it had.
+    pub fn from_config(c: &AxisConfig, driver: Driver) -> Option<Self> {
         let microstep = Microstep::new(u32::from(c.microstep)).ok()?;
         if c.steps_per_mm_milli == 0 || c.max_feed == 0 || c.max_accel == 0 {
             return None;
@@ -53,6 +58,7 @@ impl AxisSettings {
             max_feed: c.max_feed,
             max_accel: c.max_accel,
             soft_limits: c.soft_limits,
+            driver: c.driver.unwrap_or(driver),
         })
     }
 
@@ -78,6 +84,11 @@ impl AxisSettings {
         let p = i128::from(s) * 1_000_000;
         let um = (p + p.signum() * n / 2) / n;
         i32::try_from(um).unwrap_or(if um > 0 { i32::MAX } else { i32::MIN })
+    }
+
+    /// The microstep-select levels for the current divisor; `None` when the driver has no pins.
+    pub fn pin_levels(&self) -> Option<u8> {
+        self.driver.levels(self.microstep.log2())
     }
 
     /// Millimetres per microstep.

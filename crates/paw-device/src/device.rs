@@ -29,6 +29,9 @@ pub struct DeviceConfig {
     pub timing: StepTiming,
     /// Firmware version.
     pub firmware: (u8, u8, u8),
+    /// The drivers the board has fitted, per axis: what microstep pins mean until the host
+    /// names another driver.
+    pub drivers: [paw_hal::Driver; AXES],
 }
 
 /// The board application: owns the link, the axis settings, the planner state, the move queue
@@ -87,7 +90,10 @@ impl<M: MotionPort> Device<M> {
         Self {
             cfg,
             link: Link::new(LinkConfig::default()),
-            axes: [AxisSettings::default(); AXES],
+            axes: core::array::from_fn(|k| AxisSettings {
+                driver: cfg.drivers[k],
+                ..AxisSettings::default()
+            }),
             motion,
             planned: [0; AXES],
             planned_velocity: [0; AXES],
@@ -100,6 +106,21 @@ impl<M: MotionPort> Device<M> {
             reported: 0,
             queued: 0,
         }
+    }
+
+    /// Drives every axis' microstep-select pins to its divisor: the board calls this once at
+    /// boot, before the first step (later changes travel in queue order with the moves).
+    pub fn init_outputs<O: StepOutputs>(&self, out: &mut O) {
+        for (k, a) in self.axes.iter().enumerate() {
+            if let Some(levels) = a.pin_levels() {
+                out.set_microstep(k, levels);
+            }
+        }
+    }
+
+    /// The settings of axis `k` (X, Y, Z, E), as the last configuration left them.
+    pub fn axis(&self, k: usize) -> Option<&AxisSettings> {
+        self.axes.get(k)
     }
 
     fn engine_cfg(&self) -> EngineConfig {
@@ -314,9 +335,12 @@ impl<M: MotionPort> Device<M> {
         if paw_plan::Microstep::new(u32::from(c.microstep)).is_err() {
             return Err(ErrorCode::InvalidMicrostep);
         }
-        let new = AxisSettings::from_config(c).ok_or(ErrorCode::OutOfRange)?;
         let old = self.axes[k];
-        if new.microstep != old.microstep {
+        let new = AxisSettings::from_config(c, old.driver).ok_or(ErrorCode::OutOfRange)?;
+        if !new.driver.supports(new.microstep.log2()) {
+            return Err(ErrorCode::UnsupportedMicrostep);
+        }
+        if new.microstep != old.microstep || new.driver != old.driver {
             if self.motion.queued() >= self.motion.capacity() {
                 return Err(ErrorCode::QueueFull);
             }
@@ -326,7 +350,7 @@ impl<M: MotionPort> Device<M> {
             seg.microstep = Some(MicrostepChange {
                 axis: k as u8,
                 shift,
-                levels: new.microstep.log2() as u8,
+                levels: new.pin_levels(),
             });
             // The marker's own target is the rescaled position, so planning continues from it.
             at[k] = if shift >= 0 {

@@ -19,6 +19,9 @@ pub struct AxisConfig {
     pub soft_limits: Option<(f64, f64)>,
     /// Reverse the direction pin.
     pub invert: bool,
+    /// The stepper driver (`a4988`, `drv8825`, `tmc2209-standalone`, `fixed`), which decides
+    /// the microstep-select pin levels and the divisors there are; unset keeps the board's own.
+    pub driver: Option<paw_hal::Driver>,
 }
 
 impl AxisConfig {
@@ -30,6 +33,7 @@ impl AxisConfig {
             max_accel,
             soft_limits: None,
             invert: false,
+            driver: None,
         }
     }
 }
@@ -140,6 +144,8 @@ impl MachineConfig {
                     a.microstep
                 ));
             }
+            check_microstep(a.driver, a.microstep)
+                .map_err(|e| format!("axis.{name}.microstep: {e}"))?;
             if let Some((lo, hi)) = a.soft_limits {
                 if !(lo < hi) {
                     return Err(format!(
@@ -161,4 +167,22 @@ impl MachineConfig {
     pub fn steps_per_mm(&self, k: usize) -> f64 {
         self.axes[k].steps_per_mm * f64::from(self.axes[k].microstep)
     }
+}
+
+/// Whether `driver` (when named) can select a divisor of `microstep`: the message says which
+/// divisors it has.
+pub fn check_microstep(driver: Option<paw_hal::Driver>, microstep: u32) -> Result<(), String> {
+    let Some(d) = driver else {
+        return Ok(());
+    };
+    let log2 = microstep.trailing_zeros();
+    if microstep.is_power_of_two() && d.supports(log2) {
+        return Ok(());
+    }
+    let list: Vec<String> = d.divisors().map(|v| v.to_string()).collect();
+    Err(format!(
+        "{microstep} is not a divisor the {} driver can select ({})",
+        d.name(),
+        list.join(", ")
+    ))
 }

@@ -612,6 +612,7 @@ fn mcode(
                 if v.fract() != 0.0 || paw_plan::Microstep::new(d).is_err() {
                     return Err((c, format!("microstep {v} is not one of 1, 2, 4, … 256")));
                 }
+                crate::config::check_microstep(st.cfg.axes[k].driver, d).map_err(|e| (c, e))?;
                 st.cfg.axes[k].microstep = d;
             }
             ops.push(Op::Configure(Box::new(st.cfg.clone())));

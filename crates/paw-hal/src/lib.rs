@@ -49,25 +49,29 @@ pub trait StepOutputs {
 
 /// One axis' pins, any embedded-hal output pins; [`PinAxes`] combines four into [`StepOutputs`].
 #[derive(Debug)]
-pub struct AxisPins<S, D, E> {
+pub struct AxisPins<P> {
     /// Step pin.
-    pub step: S,
+    pub step: P,
     /// Direction pin.
-    pub dir: D,
-    /// Enable pin (active low, as on A4988/DRV8825/TMC drivers), if wired.
-    pub enable: Option<E>,
+    pub dir: P,
+    /// Enable pin (active low, as on A4988/DRV8825/TMC drivers), if wired to this axis.
+    pub enable: Option<P>,
+    /// Microstep-select pins MS1, MS2, MS3 of this axis' driver, where wired (many boards set
+    /// microstepping by jumpers or over UART and wire none).
+    pub ms: [Option<P>; 3],
     /// Reverse the direction pin.
     pub invert_dir: bool,
 }
 
-/// Four axes of embedded-hal pins as [`StepOutputs`].
+/// Four axes of embedded-hal pins as [`StepOutputs`]. Boards whose pins differ in type erase
+/// them first (every HAL paw uses has an erased pin type).
 #[derive(Debug)]
-pub struct PinAxes<S, D, E> {
+pub struct PinAxes<P> {
     /// X, Y, Z, E.
-    pub axes: [AxisPins<S, D, E>; AXES],
+    pub axes: [AxisPins<P>; AXES],
 }
 
-impl<S: OutputPin, D: OutputPin, E: OutputPin> StepOutputs for PinAxes<S, D, E> {
+impl<P: OutputPin> StepOutputs for PinAxes<P> {
     fn set_step(&mut self, axis: usize, high: bool) {
         if let Some(a) = self.axes.get_mut(axis) {
             let _ = a.step.set_state(PinState::from(high));
@@ -85,6 +89,15 @@ impl<S: OutputPin, D: OutputPin, E: OutputPin> StepOutputs for PinAxes<S, D, E> 
             }
         }
     }
+    fn set_microstep(&mut self, axis: usize, levels: u8) {
+        if let Some(a) = self.axes.get_mut(axis) {
+            for (i, pin) in a.ms.iter_mut().enumerate() {
+                if let Some(p) = pin.as_mut() {
+                    let _ = p.set_state(PinState::from(levels & (1 << i) != 0));
+                }
+            }
+        }
+    }
 }
 
 /// A microstep-select table: pin levels for each divisor (1, 2, 4, … 256 by log2 index).
@@ -97,7 +110,8 @@ pub struct MicrostepTable {
 }
 
 impl MicrostepTable {
-    /// Allegro A4988: full, 1/2, 1/4, 1/8, 1/16 (the seed's PTP bits).
+    /// Allegro A4988 (datasheet table 1, MS1 MS2 MS3): full 000, 1/2 100, 1/4 010, 1/8 110,
+    /// 1/16 111.
     pub const A4988: Self = Self {
         levels: [
             Some(0b000),
@@ -111,7 +125,8 @@ impl MicrostepTable {
             None,
         ],
     };
-    /// TI DRV8825: full to 1/32.
+    /// TI DRV8825 (MODE0 MODE1 MODE2): full 000, 1/2 100, 1/4 010, 1/8 110, 1/16 001,
+    /// 1/32 101 (and 011, 111).
     pub const DRV8825: Self = Self {
         levels: [
             Some(0b000),
@@ -125,6 +140,21 @@ impl MicrostepTable {
             None,
         ],
     };
+    /// Trinamic TMC2209 in standalone (step/dir) mode, MS1 MS2: 1/8 00, 1/16 11, 1/32 10,
+    /// 1/64 01 (interpolated to 1/256 inside the driver); no full, half or quarter steps.
+    pub const TMC2209_STANDALONE: Self = Self {
+        levels: [
+            None,
+            None,
+            None,
+            Some(0b00),
+            Some(0b11),
+            Some(0b01),
+            Some(0b10),
+            None,
+            None,
+        ],
+    };
 
     /// Pin levels for a divisor of `2^log2`, if the driver supports it.
     pub fn levels_for(&self, log2: u32) -> Option<u8> {
@@ -132,10 +162,64 @@ impl MicrostepTable {
     }
 }
 
-/// Microstep-select pins of the drivers.
-pub trait MicrostepSelect {
-    /// Applies MS1..MS3 levels (bit 0 = MS1) to `axis`.
-    fn select(&mut self, axis: usize, levels: u8);
+/// The stepper driver fitted to an axis: it decides which microstep divisors exist and which
+/// MS1..MS3 levels select them. Named in the machine configuration (`driver = "a4988"`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Driver {
+    /// Allegro A4988: 1, 2, 4, 8, 16.
+    A4988,
+    /// TI DRV8825: 1 … 32.
+    Drv8825,
+    /// Trinamic TMC2209 set by its MS1/MS2 pins: 8, 16, 32, 64.
+    Tmc2209Standalone,
+    /// Microstepping set off the board's pins (jumpers, or a driver configured over UART): any
+    /// divisor is taken as given and no pin is driven.
+    #[default]
+    Fixed,
+}
+
+impl Driver {
+    /// The driver's pin table; `None` for [`Driver::Fixed`], which has no pins to drive.
+    pub fn table(self) -> Option<MicrostepTable> {
+        match self {
+            Self::A4988 => Some(MicrostepTable::A4988),
+            Self::Drv8825 => Some(MicrostepTable::DRV8825),
+            Self::Tmc2209Standalone => Some(MicrostepTable::TMC2209_STANDALONE),
+            Self::Fixed => None,
+        }
+    }
+
+    /// Whether the driver can do a divisor of `2^log2` (1 … 256 for a fixed setting).
+    pub fn supports(self, log2: u32) -> bool {
+        match self.table() {
+            Some(t) => t.levels_for(log2).is_some(),
+            None => log2 <= 8,
+        }
+    }
+
+    /// The MS1..MS3 levels for `2^log2`: `None` when there are no pins to drive or the divisor
+    /// is not the driver's.
+    pub fn levels(self, log2: u32) -> Option<u8> {
+        self.table().and_then(|t| t.levels_for(log2))
+    }
+
+    /// The name used in the machine configuration.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::A4988 => "a4988",
+            Self::Drv8825 => "drv8825",
+            Self::Tmc2209Standalone => "tmc2209-standalone",
+            Self::Fixed => "fixed",
+        }
+    }
+
+    /// The divisors it supports, for messages: `1, 2, 4, 8, 16`.
+    pub fn divisors(self) -> impl Iterator<Item = u32> {
+        (0..=8u32)
+            .filter(move |&l| self.supports(l))
+            .map(|l| 1 << l)
+    }
 }
 
 /// The periodic real-time interrupt: SysTick under QEMU, SysTick or a TIMx on hardware.

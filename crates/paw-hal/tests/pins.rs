@@ -5,7 +5,7 @@ use std::convert::Infallible;
 use std::rc::Rc;
 
 use embedded_hal::digital::{ErrorType, OutputPin};
-use paw_hal::{AxisPins, MicrostepTable, PinAxes, StepOutputs};
+use paw_hal::{AxisPins, Driver, MicrostepTable, PinAxes, StepOutputs};
 
 #[derive(Clone, Default)]
 struct Pin(Rc<Cell<bool>>);
@@ -25,29 +25,88 @@ impl OutputPin for Pin {
     }
 }
 
-/// The adapter and, per axis, its step, direction and enable pins.
-type Rig = (PinAxes<Pin, Pin, Pin>, Vec<Pin>, Vec<Pin>, Vec<Pin>);
+/// The adapter and, per axis, its step, direction, enable and MS1..MS3 pins.
+type Rig = (PinAxes<Pin>, Vec<Pin>, Vec<Pin>, Vec<Pin>, Vec<[Pin; 3]>);
 
 fn axes() -> Rig {
-    let (s, d, e): (Vec<Pin>, Vec<Pin>, Vec<Pin>) = (
-        (0..4).map(|_| Pin::default()).collect(),
-        (0..4).map(|_| Pin::default()).collect(),
-        (0..4).map(|_| Pin::default()).collect(),
-    );
+    let pins = || (0..4).map(|_| Pin::default()).collect::<Vec<_>>();
+    let (s, d, e) = (pins(), pins(), pins());
+    let ms: Vec<[Pin; 3]> = (0..4).map(|_| Default::default()).collect();
     let p = PinAxes {
         axes: core::array::from_fn(|k| AxisPins {
             step: s[k].clone(),
             dir: d[k].clone(),
             enable: Some(e[k].clone()),
+            ms: [0, 1, 2].map(|i| Some(ms[k][i].clone())),
             invert_dir: k == 1,
         }),
     };
-    (p, s, d, e)
+    (p, s, d, e, ms)
+}
+
+/// MS1, MS2, MS3 as the pins show them.
+fn levels(ms: &[Pin; 3]) -> [bool; 3] {
+    [0, 1, 2].map(|i| ms[i].0.get())
+}
+
+/// The datasheets' tables as printed there (MS1 MS2 MS3, 1 = high), divisor by divisor.
+const A4988: &[(u32, [u8; 3])] = &[
+    (1, [0, 0, 0]),
+    (2, [1, 0, 0]),
+    (4, [0, 1, 0]),
+    (8, [1, 1, 0]),
+    (16, [1, 1, 1]),
+];
+const DRV8825: &[(u32, [u8; 3])] = &[
+    (1, [0, 0, 0]),
+    (2, [1, 0, 0]),
+    (4, [0, 1, 0]),
+    (8, [1, 1, 0]),
+    (16, [0, 0, 1]),
+    (32, [1, 0, 1]),
+];
+/// TMC2209 standalone: MS1 MS2 (no MS3).
+const TMC2209: &[(u32, [u8; 3])] = &[
+    (8, [0, 0, 0]),
+    (16, [1, 1, 0]),
+    (32, [1, 0, 0]),
+    (64, [0, 1, 0]),
+];
+
+#[test]
+fn every_driver_and_divisor_puts_the_datasheet_levels_on_that_axis_pins_only() {
+    for (driver, table) in [
+        (Driver::A4988, A4988),
+        (Driver::Drv8825, DRV8825),
+        (Driver::Tmc2209Standalone, TMC2209),
+    ] {
+        for &(divisor, want) in table {
+            let (mut p, _, _, _, ms) = axes();
+            let l = driver.levels(divisor.trailing_zeros()).unwrap();
+            p.set_microstep(2, l);
+            assert_eq!(
+                levels(&ms[2]),
+                want.map(|b| b == 1),
+                "{driver:?} 1/{divisor}"
+            );
+            for k in [0, 1, 3] {
+                assert_eq!(levels(&ms[k]), [false; 3], "{driver:?}: axis {k} untouched");
+            }
+        }
+        let supported: Vec<u32> = driver.divisors().collect();
+        let listed: Vec<u32> = table.iter().map(|t| t.0).collect();
+        assert_eq!(
+            supported, listed,
+            "{driver:?} offers exactly the datasheet's divisors"
+        );
+    }
+    assert_eq!(Driver::Fixed.levels(4), None, "fixed: no pins to drive");
+    assert!(Driver::Fixed.supports(8) && !Driver::Fixed.supports(9));
 }
 
 #[test]
 fn direction_inversion_and_active_low_enable_reach_the_pins() {
-    let (mut p, s, d, e) = axes();
+    let (mut p, s, d, e, _) = axes();
     p.set_dir(0, true);
     p.set_dir(1, true);
     assert!(d[0].0.get() && !d[1].0.get(), "axis 1 is inverted");

@@ -212,7 +212,9 @@ impl Engine {
             self.steps[k] = (self.steps[k].wrapping_add((1 << sh) >> 1)) >> sh;
         }
         self.x[k] = i64::from(self.steps[k]) << 32;
-        out.set_microstep(k, ms.levels);
+        if let Some(levels) = ms.levels {
+            out.set_microstep(k, levels);
+        }
     }
 
     fn set_dir<O: StepOutputs>(&mut self, k: usize, positive: bool, out: &mut O) {

@@ -53,8 +53,9 @@ pub struct MicrostepChange {
     pub axis: u8,
     /// log2(new divisor) − log2(old divisor): the step counter is shifted by this.
     pub shift: i8,
-    /// MS1..MS3 levels for the new divisor.
-    pub levels: u8,
+    /// MS1..MS3 levels for the new divisor (bit 0 = MS1); `None` when the axis has no
+    /// microstep pins to drive.
+    pub levels: Option<u8>,
 }
 
 impl Segment {

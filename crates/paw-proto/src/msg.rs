@@ -3,6 +3,7 @@
 //! Encodings are chosen for size: positions are exact fixed point in micrometres (`i32`, zigzag
 //! varints on the wire), speeds are integer mm/min varints, fractions are one byte.
 
+pub use paw_hal::Driver;
 use serde::{Deserialize, Serialize};
 
 /// Number of axes every position carries: X, Y, Z, E.
@@ -90,6 +91,9 @@ pub struct AxisConfig {
     pub max_accel: u32,
     /// Soft limits (min, max), if any.
     pub soft_limits: Option<(Micrometres, Micrometres)>,
+    /// The stepper driver on this axis, which decides the microstep-select pin levels; `None`
+    /// keeps the board's own (what it has fitted).
+    pub driver: Option<Driver>,
 }
 
 /// A coordinated linear move: every axis follows one path profile.
@@ -221,6 +225,8 @@ pub enum ErrorCode {
     EStopActive,
     /// An axis index beyond the device's axes.
     NoSuchAxis,
+    /// A microstep divisor the axis' driver cannot select (e.g. 1/32 on an A4988).
+    UnsupportedMicrostep,
 }
 
 /// Something the device reports without being asked.

@@ -41,6 +41,7 @@ fn every_command() -> Vec<Command> {
             max_feed: u32::MAX,
             max_accel: u32::MAX,
             soft_limits: Some((i32::MIN, i32::MAX)),
+            driver: None,
         }),
         typical_move(),
         Command::Move(LinearMove {

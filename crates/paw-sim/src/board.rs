@@ -9,14 +9,18 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use paw_device::{Device, DeviceConfig};
-use paw_hal::{StepOutputs, StepTiming, AXES};
+use paw_hal::{Driver, StepOutputs, StepTiming, AXES};
 use paw_proto::frame::MAX_FRAME;
 use paw_proto::transport::Transport;
 
 /// The simulated board's tick rate, Hz (what the firmware runs under QEMU).
 pub const SIM_TICK_HZ: u32 = 40_000;
 
-/// Pins that count and optionally record every step.
+/// The drivers the simulated board has fitted (as the STM32F405 board's firmware assumes):
+/// Pololu-style A4988 carriers with MS1..MS3 wired per axis.
+pub const SIM_DRIVERS: [Driver; AXES] = [Driver::A4988; AXES];
+
+/// Pins that count and optionally record every step, and hold the levels a driver would see.
 #[derive(Debug, Default)]
 pub struct RecordingPins {
     /// Virtual tick now.
@@ -29,6 +33,10 @@ pub struct RecordingPins {
     pub trace: Option<Vec<(u64, u8, bool)>>,
     /// Driver enable state.
     pub enabled: bool,
+    /// MS1..MS3 levels per axis (bit 0 = MS1); `None` until first driven.
+    pub ms: [Option<u8>; AXES],
+    /// (tick, axis, levels) of every microstep-pin change, in order.
+    pub ms_changes: Vec<(u64, u8, u8)>,
 }
 
 impl StepOutputs for RecordingPins {
@@ -48,6 +56,12 @@ impl StepOutputs for RecordingPins {
     }
     fn set_enabled(&mut self, enabled: bool) {
         self.enabled = enabled;
+    }
+    fn set_microstep(&mut self, axis: usize, levels: u8) {
+        if axis < AXES {
+            self.ms[axis] = Some(levels);
+            self.ms_changes.push((self.now, axis as u8, levels));
+        }
     }
 }
 
@@ -69,10 +83,15 @@ impl SimBoard {
             tick_hz: SIM_TICK_HZ,
             timing: StepTiming::default(),
             firmware: (0, 1, 0),
+            drivers: SIM_DRIVERS,
         };
+        let device = Device::new(cfg);
+        let mut pins = RecordingPins::default();
+        // As the firmware does at boot: microstep pins at the default divisor before any step.
+        device.init_outputs(&mut pins);
         Self {
-            device: Device::new(cfg),
-            pins: RecordingPins::default(),
+            device,
+            pins,
             realtime: false,
             start: Instant::now(),
         }

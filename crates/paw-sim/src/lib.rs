@@ -11,5 +11,5 @@
 pub mod board;
 pub mod bootloader;
 
-pub use board::{RecordingPins, SimBoard, SIM_TICK_HZ};
+pub use board::{RecordingPins, SimBoard, SIM_DRIVERS, SIM_TICK_HZ};
 pub use bootloader::{Bootloader, Faults, Flash};
