@@ -9,6 +9,7 @@
 
 mod axes;
 mod device;
+pub mod runtime;
 
 pub use axes::AxisSettings;
 pub use device::{Device, DeviceConfig};

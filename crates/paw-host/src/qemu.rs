@@ -16,21 +16,21 @@ fn fail(msg: impl Into<String>) -> io::Error {
     io::Error::other(msg.into())
 }
 
-/// The firmware's ELF after `cargo build --release` in `firmware/`.
+/// The STM32F405 firmware's ELF after `cargo build --release` in `firmware/stm32f405`.
 pub fn firmware_elf(repo: &Path) -> PathBuf {
-    repo.join("firmware/target/thumbv7em-none-eabihf/release/paw-firmware")
+    repo.join("firmware/stm32f405/target/thumbv7em-none-eabihf/release/paw-firmware-stm32f405")
 }
 
-/// Builds the firmware (release) in `repo/firmware`.
+/// Builds the STM32F405 firmware (release) in `repo/firmware/stm32f405`.
 pub fn build_firmware(repo: &Path) -> Result<PathBuf> {
     let status = Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()))
         .args(["build", "--release", "--quiet"])
-        .current_dir(repo.join("firmware"))
+        .current_dir(repo.join("firmware/stm32f405"))
         // The host workspace's settings must not leak into the firmware's own build.
         .env_remove("CARGO_TARGET_DIR")
         .env_remove("RUSTFLAGS")
         .status()
-        .map_err(|e| fail(format!("running cargo build in firmware/: {e}")))?;
+        .map_err(|e| fail(format!("running cargo build in firmware/stm32f405: {e}")))?;
     if !status.success() {
         return Err(fail("building the firmware failed"));
     }

@@ -27,25 +27,25 @@ fn elapsed(syst: &mut SYST, f: impl FnOnce()) -> u32 {
     start.wrapping_sub(end) & 0x00FF_FFFF
 }
 
-pub fn run(syst: &mut SYST) -> ! {
+pub fn run(syst: &mut SYST, pins: &mut Pins) -> ! {
     let cfg = EngineConfig {
         tick_hz: crate::TICK_HZ,
         timing: StepTiming::default(),
     };
     let seg = match reference_move(&cfg) {
         Ok(s) => s,
-        Err(_) => crate::board::halt(),
+        Err(_) => crate::halt(),
     };
     let mut q: Deque<Segment, 2> = Deque::new();
     let _ = q.push_back(seg);
     let mut e = Engine::new(cfg.timing);
     // Get to cruise: all four axes stepping.
     for _ in 0..100_000 {
-        e.tick(&mut Pins, &mut q);
+        e.tick(pins, &mut q);
     }
     let ticks = elapsed(syst, || {
         for _ in 0..N {
-            e.tick(&mut Pins, &mut q);
+            e.tick(pins, &mut q);
         }
     });
     let empty = elapsed(syst, || {
@@ -60,5 +60,5 @@ pub fn run(syst: &mut SYST) -> ! {
         e.steps()
     );
     debug::exit(debug::EXIT_SUCCESS);
-    crate::board::halt()
+    crate::halt()
 }

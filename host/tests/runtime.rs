@@ -1,0 +1,105 @@
+//! The firmware's runtime (engine in the interrupt behind a critical-section cell, device in the
+//! main loop, segments through the spsc queue, pins shared) gives exactly the host
+//! simulation's steps and trace: the split changes nothing.
+
+mod common;
+
+use std::cell::RefCell;
+use std::path::Path;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::thread;
+use std::time::{Duration, Instant};
+
+use common::load_program;
+use critical_section::Mutex;
+use paw_device::runtime::{tick, EngineCell, PinCell, SegmentQueue, SharedOutputs, SplitMotion};
+use paw_device::{Device, DeviceConfig};
+use paw_gcode::{job, MachineConfig};
+use paw_hal::StepTiming;
+use paw_host::{simulate, stream, Client, Silent, SIM_MAX_STEP_RATE};
+use paw_motion::Engine;
+use paw_proto::frame::MAX_FRAME;
+use paw_proto::transport::{memory_pair, Transport};
+use paw_sim::{RecordingPins, SIM_DRIVERS, SIM_TICK_HZ};
+
+/// A board as the firmware builds it, on the host: statics leaked instead of declared.
+fn serve_split<T: Transport + Send + 'static>(
+    mut io: T,
+    stop: Arc<AtomicBool>,
+) -> thread::JoinHandle<RecordingPins> {
+    thread::spawn(move || {
+        let engine: &'static EngineCell = Box::leak(Box::new(Mutex::new(RefCell::new(None))));
+        let pins: &'static PinCell<RecordingPins> =
+            Box::leak(Box::new(Mutex::new(RefCell::new(None))));
+        let queue: &'static mut SegmentQueue = Box::leak(Box::new(SegmentQueue::new()));
+        let cfg = DeviceConfig {
+            tick_hz: SIM_TICK_HZ,
+            timing: StepTiming::default(),
+            firmware: (0, 1, 0),
+            drivers: SIM_DRIVERS,
+        };
+        let motion = SplitMotion::new(Engine::new(cfg.timing), queue, engine);
+        let mut device = Device::with_motion(cfg, motion);
+        let mut out = SharedOutputs::new(RecordingPins::default(), pins);
+        device.init_outputs(&mut out);
+        let start = Instant::now();
+        let mut buf = [0u8; 512];
+        let mut frame = [0u8; MAX_FRAME];
+        while !stop.load(Ordering::Relaxed) {
+            let now = start.elapsed().as_millis() as u64;
+            let n = io.read_available(&mut buf).unwrap();
+            device.receive(&buf[..n], now, &mut out);
+            while let Some(len) = device.poll_transmit(now, &mut frame) {
+                io.write_all(&frame[..len]).unwrap();
+            }
+            for _ in 0..20_000 {
+                if device.is_idle() {
+                    break;
+                }
+                critical_section::with(|cs| {
+                    if let Some(p) = pins.borrow_ref_mut(cs).as_mut() {
+                        p.now += 1;
+                    }
+                });
+                tick(engine, pins);
+            }
+            if n == 0 {
+                thread::sleep(Duration::from_micros(200));
+            }
+        }
+        critical_section::with(|cs| pins.borrow_ref_mut(cs).take()).unwrap()
+    })
+}
+
+#[test]
+fn the_split_runtime_steps_the_weld_example_exactly_as_the_host_simulation() {
+    let cfg = MachineConfig::default();
+    let file = format!("{}/../examples/weld.gcode", env!("CARGO_MANIFEST_DIR"));
+    let prog = load_program(Path::new(&file), &cfg, false).unwrap();
+    let job = job::build(&prog, &cfg, SIM_MAX_STEP_RATE);
+    let want = simulate(&job).unwrap();
+
+    let (host, dev) = memory_pair();
+    let stop = Arc::new(AtomicBool::new(false));
+    let h = serve_split(dev, stop.clone());
+    let mut client = Client::new(host);
+    client.connect(Duration::from_secs(10)).unwrap();
+    let (got, interrupted) = stream(&mut client, &job, &Silent, &AtomicBool::new(false)).unwrap();
+    stop.store(true, Ordering::Relaxed);
+    let pins = h.join().unwrap();
+    assert!(!interrupted && client.errors.is_empty());
+    assert_eq!(
+        (got.steps, got.trace_checksum),
+        (want.steps, want.trace_checksum)
+    );
+    // Through the shared-pins seam: microstep pins driven at boot, every step on a pin.
+    assert_eq!(pins.ms, [Some(0b111); 4]);
+    for k in 0..4 {
+        assert!(
+            pins.pulses[k] >= u64::from(got.steps[k].unsigned_abs()),
+            "axis {k}"
+        );
+    }
+    assert!(pins.pulses[0] > 0 && pins.pulses[1] > 0);
+}
