@@ -195,6 +195,6 @@ fn open_pty() -> Result<(SerialTransport, impl Sized, String)> {
 }
 
 #[cfg(not(unix))]
-fn open_pty() -> Result<(SerialTransport, (), String)> {
+fn open_pty() -> Result<(SerialTransport, Box<()>, String)> {
     anyhow::bail!("paw sim serves on a pseudo-terminal, which this system does not have")
 }

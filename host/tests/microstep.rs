@@ -47,6 +47,9 @@ fn axis(k: u8, microstep: u16, driver: Option<Driver>) -> Command {
     })
 }
 
+/// One datasheet row: a divisor and its MS1, MS2, MS3 levels.
+type Row = (u16, [u8; 3]);
+
 /// MS1..MS3 bits (bit 0 = MS1) from the datasheet's printed rows (MS1 MS2 MS3).
 fn bits(row: [u8; 3]) -> u8 {
     row[0] | row[1] << 1 | row[2] << 2
@@ -62,7 +65,7 @@ fn the_board_drives_every_axis_microstep_pins_at_boot_before_any_step() {
 
 #[test]
 fn each_driver_and_divisor_reaches_the_pins_as_its_datasheet_table_says() {
-    let tables: [(Driver, &[(u16, [u8; 3])]); 3] = [
+    let tables: [(Driver, &[Row]); 3] = [
         (
             Driver::A4988,
             &[

@@ -1,8 +1,9 @@
 //! `cargo xtask test | bench | fuzz`: the project's task runner.
 //!
 //! `test` is the one command CI runs (`.ci/run`); it installs what a fresh machine lacks (the
-//! thumb targets, qemu-system-arm, stm32flash) and says so. `qemu` serves the firmware in QEMU on a
-//! pseudo-terminal; `size` checks the firmware's flash and RAM budget.
+//! thumb and Windows targets, qemu-system-arm, stm32flash) and says so. `qemu` serves the
+//! STM32F405 firmware in QEMU on a pseudo-terminal; `size` checks every firmware's flash and RAM
+//! budget.
 
 use std::io::{BufRead, BufReader};
 use std::process::{exit, Command, Stdio};
@@ -17,6 +18,32 @@ const NO_STD_CRATES: &[&str] = &[
 ];
 /// The thumb targets named in rust-toolchain.toml.
 const THUMB_TARGETS: &[&str] = &["thumbv7em-none-eabihf", "thumbv6m-none-eabi"];
+/// The target the host CLI is checked for, to keep it building off Linux.
+const WINDOWS_TARGET: &str = "x86_64-pc-windows-gnu";
+
+/// One firmware: its folder under firmware/, its release ELF, and its budget.
+struct Firmware {
+    dir: &'static str,
+    elf: &'static str,
+    flash_budget: u64,
+    ram_budget: u64,
+}
+
+/// Every board's firmware.
+const FIRMWARES: &[Firmware] = &[
+    Firmware {
+        dir: "stm32f405",
+        elf: "target/thumbv7em-none-eabihf/release/paw-firmware-stm32f405",
+        flash_budget: 48 * 1024,
+        ram_budget: 16 * 1024,
+    },
+    Firmware {
+        dir: "rp2040",
+        elf: "target/thumbv6m-none-eabi/release/paw-firmware-rp2040",
+        flash_budget: 64 * 1024,
+        ram_budget: 16 * 1024,
+    },
+];
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -48,15 +75,15 @@ fn cargo(args: &[&str]) -> Result<(), String> {
     }
 }
 
-/// Adds the thumb targets when rustup lacks them (rustup does not add the targets of an
-/// already-installed toolchain by itself).
+/// Adds the thumb and Windows targets when rustup lacks them (rustup does not add the targets
+/// of an already-installed toolchain by itself).
 fn ensure_targets() -> Result<(), String> {
     let out = Command::new("rustup")
         .args(["target", "list", "--installed"])
         .output()
         .map_err(|e| format!("rustup: {e}"))?;
     let installed = String::from_utf8_lossy(&out.stdout);
-    for t in THUMB_TARGETS {
+    for t in THUMB_TARGETS.iter().chain([&WINDOWS_TARGET]) {
         if !installed.lines().any(|l| l.trim() == *t) {
             eprintln!("xtask: installing missing target {t} (rustup target add {t})");
             let ok = Command::new("rustup")
@@ -84,10 +111,14 @@ fn test() -> Result<(), String> {
     ensure_targets()?;
     ensure_qemu()?;
     ensure_tool("stm32flash", "-h", "stm32flash")?;
-    firmware(&["fmt", "--", "--check"])?;
-    firmware(&["clippy", "--release", "--", "-D", "warnings"])?;
-    firmware(&["build", "--release"])?;
+    for fw in FIRMWARES {
+        firmware(fw.dir, &["fmt", "--", "--check"])?;
+        firmware(fw.dir, &["clippy", "--release", "--", "-D", "warnings"])?;
+        firmware(fw.dir, &["build", "--release"])?;
+    }
     size()?;
+    // The host CLI and its libraries keep building off Linux (no pseudo-terminals there).
+    cargo(&["check", "-p", "paw", "--target", WINDOWS_TARGET])?;
     for krate in NO_STD_CRATES {
         for target in THUMB_TARGETS {
             cargo(&["build", "--release", "-p", krate, "--target", target])?;
@@ -145,14 +176,14 @@ fn repo() -> std::path::PathBuf {
     std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
 }
 
-/// Runs `cargo ARGS` inside firmware/ (its own workspace and target).
-fn firmware(args: &[&str]) -> Result<(), String> {
-    let line = format!("(firmware) cargo {}", args.join(" "));
+/// Runs `cargo ARGS` inside firmware/DIR (its own workspace and target).
+fn firmware(dir: &str, args: &[&str]) -> Result<(), String> {
+    let line = format!("(firmware/{dir}) cargo {}", args.join(" "));
     eprintln!("xtask: {line}");
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
     match Command::new(cargo)
         .args(args)
-        .current_dir(repo().join("firmware"))
+        .current_dir(repo().join("firmware").join(dir))
         .env_remove("CARGO_TARGET_DIR")
         .status()
     {
@@ -186,37 +217,46 @@ fn ensure_tool(tool: &str, probe: &str, package: &str) -> Result<(), String> {
     }
 }
 
-/// Flash and RAM budget of the release firmware.
-const FLASH_BUDGET: u64 = 48 * 1024;
-const RAM_BUDGET: u64 = 16 * 1024;
-
-/// Prints the firmware's flash and RAM use and fails above the budget.
+/// Prints every firmware's flash and RAM use and fails above its budget.
 fn size() -> Result<(), String> {
     use object::{Object, ObjectSection};
-    let elf = paw_host::qemu::firmware_elf(&repo());
-    let data = std::fs::read(&elf)
-        .map_err(|e| format!("{}: {e} (build the firmware first)", elf.display()))?;
-    let file = object::File::parse(&*data).map_err(|e| format!("{}: {e}", elf.display()))?;
-    let (mut flash, mut ram) = (0u64, 0u64);
-    for s in file.sections() {
-        let name = s.name().unwrap_or("");
-        let size = s.size();
-        match name {
-            ".vector_table" | ".text" | ".rodata" => flash += size,
-            ".data" => {
-                flash += size; // its initial values live in flash
-                ram += size;
+    let mut over = Vec::new();
+    for fw in FIRMWARES {
+        let elf = repo().join("firmware").join(fw.dir).join(fw.elf);
+        let data = std::fs::read(&elf)
+            .map_err(|e| format!("{}: {e} (build the firmware first)", elf.display()))?;
+        let file = object::File::parse(&*data).map_err(|e| format!("{}: {e}", elf.display()))?;
+        let (mut flash, mut ram) = (0u64, 0u64);
+        for s in file.sections() {
+            let name = s.name().unwrap_or("");
+            let size = s.size();
+            match name {
+                ".vector_table" | ".boot2" | ".text" | ".rodata" => flash += size,
+                ".data" => {
+                    flash += size; // its initial values live in flash
+                    ram += size;
+                }
+                ".bss" | ".uninit" => ram += size,
+                _ => {}
             }
-            ".bss" | ".uninit" => ram += size,
-            _ => {}
+        }
+        println!(
+            "firmware {}: flash {flash} bytes ({:.1} KiB of {} KiB), static RAM {ram} bytes ({:.1} KiB of {} KiB)",
+            fw.dir,
+            flash as f64 / 1024.0,
+            fw.flash_budget / 1024,
+            ram as f64 / 1024.0,
+            fw.ram_budget / 1024
+        );
+        if flash > fw.flash_budget || ram > fw.ram_budget {
+            over.push(fw.dir);
         }
     }
-    println!("firmware: flash {flash} bytes ({:.1} KiB of {} KiB), static RAM {ram} bytes ({:.1} KiB of {} KiB)",
-        flash as f64 / 1024.0, FLASH_BUDGET / 1024, ram as f64 / 1024.0, RAM_BUDGET / 1024);
-    if flash > FLASH_BUDGET || ram > RAM_BUDGET {
-        return Err("firmware over its flash or RAM budget".into());
+    if over.is_empty() {
+        Ok(())
+    } else {
+        Err(format!("firmware over its flash or RAM budget: {}", over.join(", ")))
     }
-    Ok(())
 }
 
 /// Builds the firmware, starts it in QEMU with USART1 on a pseudo-terminal, prints the path.
@@ -237,7 +277,7 @@ fn qemu() -> Result<(), String> {
 /// under QEMU with `-icount shift=0` (1 ns of virtual time per instruction).
 fn ticks() -> Result<(), String> {
     ensure_qemu()?;
-    firmware(&["build", "--release", "--features", "tickcount"])?;
+    firmware("stm32f405", &["build", "--release", "--features", "tickcount"])?;
     let elf = paw_host::qemu::firmware_elf(&repo());
     let status = Command::new("qemu-system-arm")
         .args([
@@ -258,7 +298,7 @@ fn ticks() -> Result<(), String> {
         .status()
         .map_err(|e| format!("qemu-system-arm: {e}"))?;
     // Rebuild the normal firmware so the next run or test does not pick up the measuring one.
-    firmware(&["build", "--release"])?;
+    firmware("stm32f405", &["build", "--release"])?;
     if status.success() {
         Ok(())
     } else {

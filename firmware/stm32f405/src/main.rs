@@ -81,7 +81,10 @@ impl Clock for TickClock {
 
 #[entry]
 // With the `tickcount` feature the measurement runs instead of the board and never returns.
-#[cfg_attr(feature = "tickcount", allow(unreachable_code, unused_variables, unused_mut))]
+#[cfg_attr(
+    feature = "tickcount",
+    allow(unreachable_code, unused_variables, unused_mut)
+)]
 fn main() -> ! {
     let Some(mut b) = board::init(TICK_HZ, 115_200) else {
         halt()
@@ -108,13 +111,21 @@ fn main() -> ! {
     // SAFETY: the handlers only touch state behind critical-section mutexes.
     unsafe { cortex_m::peripheral::NVIC::unmask(Interrupt::USART1) };
     b.tick.start();
-    runtime::serve(&mut device, &mut UartLink { tx: b.tx }, &TickClock, &mut out)
+    runtime::serve(
+        &mut device,
+        &mut UartLink { tx: b.tx },
+        &TickClock,
+        &mut out,
+    )
 }
 
 #[exception]
 fn SysTick() {
     // Only this handler writes the counter: a load and a store need no read-modify-write.
-    TICKS.store(TICKS.load(Ordering::Relaxed).wrapping_add(1), Ordering::Relaxed);
+    TICKS.store(
+        TICKS.load(Ordering::Relaxed).wrapping_add(1),
+        Ordering::Relaxed,
+    );
     runtime::tick(&ENGINE, &PINS);
 }
 
