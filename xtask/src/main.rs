@@ -255,7 +255,10 @@ fn size() -> Result<(), String> {
     if over.is_empty() {
         Ok(())
     } else {
-        Err(format!("firmware over its flash or RAM budget: {}", over.join(", ")))
+        Err(format!(
+            "firmware over its flash or RAM budget: {}",
+            over.join(", ")
+        ))
     }
 }
 
@@ -277,7 +280,10 @@ fn qemu() -> Result<(), String> {
 /// under QEMU with `-icount shift=0` (1 ns of virtual time per instruction).
 fn ticks() -> Result<(), String> {
     ensure_qemu()?;
-    firmware("stm32f405", &["build", "--release", "--features", "tickcount"])?;
+    firmware(
+        "stm32f405",
+        &["build", "--release", "--features", "tickcount"],
+    )?;
     let elf = paw_host::qemu::firmware_elf(&repo());
     let status = Command::new("qemu-system-arm")
         .args([
