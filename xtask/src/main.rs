@@ -111,6 +111,22 @@ fn test() -> Result<(), String> {
     ensure_targets()?;
     ensure_qemu()?;
     ensure_tool("stm32flash", "-h", "stm32flash")?;
+    // The Cortex-M pieces both boards share, linted for both cores.
+    firmware("cortex-m", &["fmt", "--", "--check"])?;
+    for target in THUMB_TARGETS {
+        firmware(
+            "cortex-m",
+            &[
+                "clippy",
+                "--release",
+                "--target",
+                target,
+                "--",
+                "-D",
+                "warnings",
+            ],
+        )?;
+    }
     for fw in FIRMWARES {
         firmware(fw.dir, &["fmt", "--", "--check"])?;
         firmware(fw.dir, &["clippy", "--release", "--", "-D", "warnings"])?;

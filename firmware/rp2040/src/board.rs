@@ -1,9 +1,8 @@
 //! The BTT SKR Pico (RP2040): clocks, pins and UART0 through rp2040-hal, handed back as
 //! paw-hal types (pin table in docs/firmware.md). Nothing outside this module touches the chip.
 
-use cortex_m::peripheral::syst::SystClkSource;
-use cortex_m::peripheral::SYST;
-use paw_hal::{AxisPins, PinAxes, TickSource};
+use paw_cortex_m::SysTickSource;
+use paw_hal::{AxisPins, PinAxes};
 use rp2040_hal::clocks::{init_clocks_and_plls, Clock};
 use rp2040_hal::fugit::RateExtU32;
 use rp2040_hal::gpio::bank0::{Gpio0, Gpio1};
@@ -43,30 +42,6 @@ pub struct Board {
     pub rx: Rx,
     /// The real-time tick.
     pub tick: SysTickSource,
-}
-
-/// SysTick as paw-hal's tick source, counting the 125 MHz system clock.
-pub struct SysTickSource {
-    syst: SYST,
-    core_hz: u32,
-    rate_hz: u32,
-}
-
-impl TickSource for SysTickSource {
-    fn rate_hz(&self) -> u32 {
-        self.rate_hz
-    }
-    fn start(&mut self) {
-        self.syst.set_clock_source(SystClkSource::Core);
-        self.syst.set_reload(self.core_hz / self.rate_hz - 1);
-        self.syst.clear_current();
-        self.syst.enable_interrupt();
-        self.syst.enable_counter();
-    }
-    fn stop(&mut self) {
-        self.syst.disable_interrupt();
-        self.syst.disable_counter();
-    }
 }
 
 /// Brings the board up: 12 MHz crystal → PLL 125 MHz, every driver disabled, UART0 at `baud`.
@@ -134,11 +109,7 @@ pub fn init(tick_hz: u32, baud: u32) -> Option<Board> {
         pins,
         tx,
         rx,
-        tick: SysTickSource {
-            syst: core.SYST,
-            core_hz: clocks.system_clock.freq().to_Hz(),
-            rate_hz: tick_hz,
-        },
+        tick: SysTickSource::new(core.SYST, clocks.system_clock.freq().to_Hz(), tick_hz),
     })
 }
 

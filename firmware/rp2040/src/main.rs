@@ -9,19 +9,16 @@
 mod board;
 
 use core::cell::RefCell;
-use core::sync::atomic::{AtomicU32, Ordering};
 
 use cortex_m_rt::exception;
 use critical_section::Mutex;
-use embedded_hal_nb::serial::{Read, Write};
-use heapless::Deque;
-use paw_device::runtime::{self, EngineCell, PinCell, SegmentQueue, SharedOutputs, SplitMotion};
-use paw_device::{Device, DeviceConfig};
-use paw_hal::{ByteLink, Clock, Driver, StepTiming, TickSource, AXES};
-use paw_motion::Engine;
+use paw_cortex_m::{RxBuffer, TickClock, UartLink};
+use paw_device::runtime::{self, EngineCell, PinCell};
+use paw_device::DeviceConfig;
+use paw_hal::{Driver, StepTiming, TickSource, AXES};
 use rp2040_hal::pac::{interrupt, Interrupt};
 
-use board::{Pins, Rx, Tx};
+use board::{Pins, Rx};
 
 /// The second-stage bootloader for the board's W25Q16 QSPI flash.
 #[link_section = ".boot2"]
@@ -38,47 +35,8 @@ const DRIVERS: [Driver; AXES] = [Driver::Fixed; AXES];
 static ENGINE: EngineCell = Mutex::new(RefCell::new(None));
 static PINS: PinCell<Pins> = Mutex::new(RefCell::new(None));
 static RX_PORT: Mutex<RefCell<Option<Rx>>> = Mutex::new(RefCell::new(None));
-static RX: Mutex<RefCell<Deque<u8, 1024>>> = Mutex::new(RefCell::new(Deque::new()));
-static TICKS: AtomicU32 = AtomicU32::new(0);
-
-/// UART0 as paw-hal's byte link: received bytes from the interrupt's buffer, writes blocking.
-struct UartLink {
-    tx: Tx,
-}
-
-impl ByteLink for UartLink {
-    fn read(&mut self, buf: &mut [u8]) -> usize {
-        critical_section::with(|cs| {
-            let mut q = RX.borrow_ref_mut(cs);
-            let mut n = 0;
-            while n < buf.len() {
-                match q.pop_front() {
-                    Some(b) => {
-                        buf[n] = b;
-                        n += 1;
-                    }
-                    None => break,
-                }
-            }
-            n
-        })
-    }
-    fn write(&mut self, bytes: &[u8]) -> usize {
-        for &b in bytes {
-            let _ = nb::block!(self.tx.write(b));
-        }
-        bytes.len()
-    }
-}
-
-/// Milliseconds from the tick count.
-struct TickClock;
-
-impl Clock for TickClock {
-    fn now_ms(&self) -> u64 {
-        u64::from(TICKS.load(Ordering::Relaxed) / (TICK_HZ / 1000))
-    }
-}
+static RX: RxBuffer = RxBuffer::new();
+static CLOCK: TickClock = TickClock::new(TICK_HZ);
 
 #[rp2040_hal::entry]
 fn main() -> ! {
@@ -91,47 +49,29 @@ fn main() -> ! {
         firmware: (0, 1, 0),
         drivers: DRIVERS,
     };
-    let Some(queue) = cortex_m::singleton!(: SegmentQueue = SegmentQueue::new()) else {
+    let Some((mut device, mut out)) = paw_cortex_m::boot(cfg, &ENGINE, b.pins, &PINS) else {
         halt()
     };
-    let motion = SplitMotion::new(Engine::new(cfg.timing), queue, &ENGINE);
-    let mut device = Device::with_motion(cfg, motion);
-    let mut out = SharedOutputs::new(b.pins, &PINS);
-    device.init_outputs(&mut out);
     critical_section::with(|cs| {
         RX_PORT.borrow_ref_mut(cs).replace(b.rx);
     });
     // SAFETY: the handlers only touch state behind critical-section mutexes.
     unsafe { cortex_m::peripheral::NVIC::unmask(Interrupt::UART0_IRQ) };
     b.tick.start();
-    runtime::serve(
-        &mut device,
-        &mut UartLink { tx: b.tx },
-        &TickClock,
-        &mut out,
-    )
+    runtime::serve(&mut device, &mut UartLink::new(&RX, b.tx), &CLOCK, &mut out)
 }
 
 #[exception]
 fn SysTick() {
-    // Only this handler writes the counter (the M0+ has no atomic read-modify-write).
-    TICKS.store(
-        TICKS.load(Ordering::Relaxed).wrapping_add(1),
-        Ordering::Relaxed,
-    );
+    CLOCK.count();
     runtime::tick(&ENGINE, &PINS);
 }
 
 #[interrupt]
 fn UART0_IRQ() {
     critical_section::with(|cs| {
-        let mut port = RX_PORT.borrow_ref_mut(cs);
-        let mut q = RX.borrow_ref_mut(cs);
-        if let Some(rx) = port.as_mut() {
-            // A full buffer drops the byte; the link's CRC and retransmit recover it.
-            while let Ok(b) = rx.read() {
-                let _ = q.push_back(b);
-            }
+        if let Some(rx) = RX_PORT.borrow_ref_mut(cs).as_mut() {
+            RX.fill(rx);
         }
     });
 }
@@ -139,11 +79,7 @@ fn UART0_IRQ() {
 /// Stops everything safely: drivers disabled, no more ticks. Used by the panic handler.
 pub fn halt() -> ! {
     board::disable_drivers();
-    // SAFETY: stopping SysTick; nothing else will run.
-    unsafe {
-        let syst = &*cortex_m::peripheral::SYST::PTR;
-        syst.csr.modify(|v| v & !1);
-    }
+    paw_cortex_m::stop_systick();
     loop {
         cortex_m::asm::wfi();
     }

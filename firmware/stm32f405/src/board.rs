@@ -1,9 +1,8 @@
 //! The STM32F405 board: clocks, pins and USART1 through stm32f4xx-hal, handed back as paw-hal
 //! types (pin table in docs/firmware.md). Nothing outside this module touches the chip.
 
-use cortex_m::peripheral::syst::SystClkSource;
-use cortex_m::peripheral::SYST;
-use paw_hal::{AxisPins, PinAxes, TickSource};
+use paw_cortex_m::SysTickSource;
+use paw_hal::{AxisPins, PinAxes};
 use stm32f4xx_hal::gpio::{AnyPin, Output};
 use stm32f4xx_hal::pac::{self, USART1};
 use stm32f4xx_hal::prelude::*;
@@ -30,37 +29,6 @@ pub struct Board {
     pub rx: Rx<USART1>,
     /// The real-time tick.
     pub tick: SysTickSource,
-}
-
-/// SysTick as paw-hal's tick source.
-pub struct SysTickSource {
-    syst: SYST,
-    rate_hz: u32,
-}
-
-impl TickSource for SysTickSource {
-    fn rate_hz(&self) -> u32 {
-        self.rate_hz
-    }
-    fn start(&mut self) {
-        self.syst.set_clock_source(SystClkSource::Core);
-        self.syst.set_reload(CORE_HZ / self.rate_hz - 1);
-        self.syst.clear_current();
-        self.syst.enable_interrupt();
-        self.syst.enable_counter();
-    }
-    fn stop(&mut self) {
-        self.syst.disable_interrupt();
-        self.syst.disable_counter();
-    }
-}
-
-#[cfg(feature = "tickcount")]
-impl SysTickSource {
-    /// The SysTick peripheral itself (the tick-count measurement times with it).
-    pub fn syst(&mut self) -> &mut SYST {
-        &mut self.syst
-    }
 }
 
 /// Brings the board up: clocks (HSE 8 MHz → PLL 168 MHz on silicon; the HSI under QEMU, which
@@ -152,10 +120,7 @@ pub fn init(tick_hz: u32, baud: u32) -> Option<Board> {
         pins,
         tx,
         rx,
-        tick: SysTickSource {
-            syst: cp.SYST,
-            rate_hz: tick_hz,
-        },
+        tick: SysTickSource::new(cp.SYST, CORE_HZ, tick_hz),
     })
 }
 

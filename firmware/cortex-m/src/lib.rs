@@ -1,0 +1,190 @@
+//! # paw-cortex-m — what every Cortex-M board of paw shares
+//!
+//! A board crate (firmware/stm32f405, firmware/rp2040) brings its chip up through its HAL and
+//! then needs the same few pieces, all chip-independent on a Cortex-M core:
+//! - [`SysTickSource`]: SysTick as paw-hal's [`TickSource`];
+//! - [`RxBuffer`] + [`UartLink`]: the bytes the UART receive interrupt collected, and a blocking
+//!   writer over any embedded-hal-nb serial `Write`, as paw-hal's [`ByteLink`];
+//! - [`TickClock`]: milliseconds from the tick count, as paw-hal's [`Clock`];
+//! - [`boot`]: paw-device's split runtime put together (engine into its cell, pins into theirs,
+//!   microstep pins driven before the first tick).
+#![no_std]
+#![deny(missing_docs)]
+
+use core::cell::RefCell;
+use core::sync::atomic::{AtomicU32, Ordering};
+
+use cortex_m::peripheral::syst::SystClkSource;
+use cortex_m::peripheral::SYST;
+use critical_section::Mutex;
+use heapless::Deque;
+use paw_device::runtime::{EngineCell, PinCell, SegmentQueue, SharedOutputs, SplitMotion};
+use paw_device::{Device, DeviceConfig};
+use paw_hal::{ByteLink, Clock, StepOutputs, TickSource};
+use paw_motion::Engine;
+
+/// SysTick counting the core clock, as paw-hal's tick source.
+pub struct SysTickSource {
+    syst: SYST,
+    core_hz: u32,
+    rate_hz: u32,
+}
+
+impl SysTickSource {
+    /// SysTick at `rate_hz` interrupts per second of a `core_hz` core clock.
+    pub fn new(syst: SYST, core_hz: u32, rate_hz: u32) -> Self {
+        Self {
+            syst,
+            core_hz,
+            rate_hz,
+        }
+    }
+
+    /// The SysTick peripheral itself (a measurement build times with it).
+    pub fn syst(&mut self) -> &mut SYST {
+        &mut self.syst
+    }
+}
+
+impl TickSource for SysTickSource {
+    fn rate_hz(&self) -> u32 {
+        self.rate_hz
+    }
+    fn start(&mut self) {
+        self.syst.set_clock_source(SystClkSource::Core);
+        self.syst.set_reload(self.core_hz / self.rate_hz.max(1) - 1);
+        self.syst.clear_current();
+        self.syst.enable_interrupt();
+        self.syst.enable_counter();
+    }
+    fn stop(&mut self) {
+        self.syst.disable_interrupt();
+        self.syst.disable_counter();
+    }
+}
+
+/// Stops SysTick from anywhere (the panic path), without its owner.
+pub fn stop_systick() {
+    // SAFETY: clearing SysTick's enable bit; used only when nothing else will run.
+    unsafe {
+        let syst = &*SYST::PTR;
+        syst.csr.modify(|v| v & !1);
+    }
+}
+
+/// The UART receive interrupt's buffer: `static RX: RxBuffer = RxBuffer::new();`
+pub struct RxBuffer(Mutex<RefCell<Deque<u8, 1024>>>);
+
+impl RxBuffer {
+    /// An empty buffer.
+    pub const fn new() -> Self {
+        Self(Mutex::new(RefCell::new(Deque::new())))
+    }
+
+    /// Moves every byte `rx` has into the buffer (the receive interrupt's body). A full buffer
+    /// drops the byte; the link's CRC and retransmit recover it.
+    pub fn fill<R: embedded_hal_nb::serial::Read<u8>>(&self, rx: &mut R) {
+        critical_section::with(|cs| {
+            let mut q = self.0.borrow_ref_mut(cs);
+            while let Ok(b) = rx.read() {
+                let _ = q.push_back(b);
+            }
+        });
+    }
+
+    /// Copies buffered bytes into `buf`; how many.
+    pub fn drain(&self, buf: &mut [u8]) -> usize {
+        critical_section::with(|cs| {
+            let mut q = self.0.borrow_ref_mut(cs);
+            let mut n = 0;
+            while n < buf.len() {
+                match q.pop_front() {
+                    Some(b) => {
+                        buf[n] = b;
+                        n += 1;
+                    }
+                    None => break,
+                }
+            }
+            n
+        })
+    }
+}
+
+impl Default for RxBuffer {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+/// A UART as paw-hal's byte link: reads from the interrupt's [`RxBuffer`], writes blocking.
+pub struct UartLink<T: 'static> {
+    rx: &'static RxBuffer,
+    tx: T,
+}
+
+impl<T: embedded_hal_nb::serial::Write<u8>> UartLink<T> {
+    /// The link over `rx` (filled by the receive interrupt) and the transmit half `tx`.
+    pub fn new(rx: &'static RxBuffer, tx: T) -> Self {
+        Self { rx, tx }
+    }
+}
+
+impl<T: embedded_hal_nb::serial::Write<u8>> ByteLink for UartLink<T> {
+    fn read(&mut self, buf: &mut [u8]) -> usize {
+        self.rx.drain(buf)
+    }
+    fn write(&mut self, bytes: &[u8]) -> usize {
+        for &b in bytes {
+            let _ = nb::block!(self.tx.write(b));
+        }
+        bytes.len()
+    }
+}
+
+/// The tick count as a millisecond clock: `static TICKS: TickClock = TickClock::new(40_000);`
+pub struct TickClock {
+    ticks: AtomicU32,
+    tick_hz: u32,
+}
+
+impl TickClock {
+    /// A clock counting `tick_hz` ticks per second (a multiple of 1000).
+    pub const fn new(tick_hz: u32) -> Self {
+        Self {
+            ticks: AtomicU32::new(0),
+            tick_hz,
+        }
+    }
+
+    /// One tick: called by the tick interrupt only, so a load and a store suffice (the M0+ has
+    /// no atomic read-modify-write).
+    pub fn count(&self) {
+        let t = self.ticks.load(Ordering::Relaxed);
+        self.ticks.store(t.wrapping_add(1), Ordering::Relaxed);
+    }
+}
+
+impl Clock for TickClock {
+    fn now_ms(&self) -> u64 {
+        let per_ms = (self.tick_hz / 1000).max(1);
+        u64::from(self.ticks.load(Ordering::Relaxed) / per_ms)
+    }
+}
+
+/// paw-device's split runtime, put together: the engine and the queue's consumer into
+/// `engine`, `pins` into `pin_cell`, every axis' microstep pins driven to the boot divisor.
+/// `None` if called twice (the queue is a singleton).
+pub fn boot<O: StepOutputs>(
+    cfg: DeviceConfig,
+    engine: &'static EngineCell,
+    pins: O,
+    pin_cell: &'static PinCell<O>,
+) -> Option<(Device<SplitMotion>, SharedOutputs<O>)> {
+    let queue = cortex_m::singleton!(: SegmentQueue = SegmentQueue::new())?;
+    let motion = SplitMotion::new(Engine::new(cfg.timing), queue, engine);
+    let device = Device::with_motion(cfg, motion);
+    let mut out = SharedOutputs::new(pins, pin_cell);
+    device.init_outputs(&mut out);
+    Some((device, out))
+}
