@@ -6,8 +6,10 @@
 //! - [`RxBuffer`] + [`UartLink`]: the bytes the UART receive interrupt collected, and a blocking
 //!   writer over any embedded-hal-nb serial `Write`, as paw-hal's [`ByteLink`];
 //! - [`TickClock`]: milliseconds from the tick count, as paw-hal's [`Clock`];
-//! - [`boot`]: paw-device's split runtime put together (engine into its cell, pins into theirs,
-//!   microstep pins driven before the first tick).
+//! - [`Shared`]: the statics a board declares once (engine cell, pin cell, receive buffer,
+//!   clock), with the interrupt bodies ([`Shared::tick`], [`Shared::receive`]);
+//! - [`run`]: paw-device's split runtime put together and served — engine into its cell, pins
+//!   into theirs, microstep pins driven before the first tick, the tick started, the main loop.
 #![no_std]
 #![deny(missing_docs)]
 
@@ -18,7 +20,7 @@ use cortex_m::peripheral::syst::SystClkSource;
 use cortex_m::peripheral::SYST;
 use critical_section::Mutex;
 use heapless::Deque;
-use paw_device::runtime::{EngineCell, PinCell, SegmentQueue, SharedOutputs, SplitMotion};
+use paw_device::runtime::{self, EngineCell, PinCell, SegmentQueue, SharedOutputs, SplitMotion};
 use paw_device::{Device, DeviceConfig};
 use paw_hal::{ByteLink, Clock, StepOutputs, TickSource};
 use paw_motion::Engine;
@@ -118,7 +120,7 @@ impl Default for RxBuffer {
 }
 
 /// A UART as paw-hal's byte link: reads from the interrupt's [`RxBuffer`], writes blocking.
-pub struct UartLink<T: 'static> {
+pub struct UartLink<T> {
     rx: &'static RxBuffer,
     tx: T,
 }
@@ -172,19 +174,59 @@ impl Clock for TickClock {
     }
 }
 
-/// paw-device's split runtime, put together: the engine and the queue's consumer into
-/// `engine`, `pins` into `pin_cell`, every axis' microstep pins driven to the boot divisor.
-/// `None` if called twice (the queue is a singleton).
-pub fn boot<O: StepOutputs>(
+/// Everything a board shares between its interrupts and its main loop:
+/// `static SHARED: Shared<Pins> = Shared::new(TICK_HZ);`
+pub struct Shared<O: 'static> {
+    engine: EngineCell,
+    pins: PinCell<O>,
+    rx: RxBuffer,
+    clock: TickClock,
+}
+
+impl<O: StepOutputs> Shared<O> {
+    /// Empty cells, for a tick of `tick_hz`.
+    pub const fn new(tick_hz: u32) -> Self {
+        Self {
+            engine: Mutex::new(RefCell::new(None)),
+            pins: Mutex::new(RefCell::new(None)),
+            rx: RxBuffer::new(),
+            clock: TickClock::new(tick_hz),
+        }
+    }
+
+    /// The tick interrupt's body: count the tick, run one engine tick on the pins.
+    pub fn tick(&self) {
+        self.clock.count();
+        runtime::tick(&self.engine, &self.pins);
+    }
+
+    /// The UART receive interrupt's body: move every received byte into the buffer.
+    pub fn receive<R: embedded_hal_nb::serial::Read<u8>>(&self, rx: &mut R) {
+        self.rx.fill(rx);
+    }
+}
+
+/// paw-device's split runtime, put together and served: the engine and the queue's consumer
+/// into their cell, `pins` into theirs, every axis' microstep pins driven to the boot divisor,
+/// then `enable_interrupts` (the board unmasks its UART interrupt), the tick started, and the
+/// main loop forever. Returns only if called twice (the queue is a singleton).
+pub fn run<O: StepOutputs + 'static, T: embedded_hal_nb::serial::Write<u8>, S: TickSource>(
+    shared: &'static Shared<O>,
     cfg: DeviceConfig,
-    engine: &'static EngineCell,
     pins: O,
-    pin_cell: &'static PinCell<O>,
-) -> Option<(Device<SplitMotion>, SharedOutputs<O>)> {
-    let queue = cortex_m::singleton!(: SegmentQueue = SegmentQueue::new())?;
-    let motion = SplitMotion::new(Engine::new(cfg.timing), queue, engine);
-    let device = Device::with_motion(cfg, motion);
-    let mut out = SharedOutputs::new(pins, pin_cell);
+    tx: T,
+    tick: &mut S,
+    enable_interrupts: impl FnOnce(),
+) {
+    let Some(queue) = cortex_m::singleton!(: SegmentQueue = SegmentQueue::new()) else {
+        return;
+    };
+    let motion = SplitMotion::new(Engine::new(cfg.timing), queue, &shared.engine);
+    let mut device: Device<SplitMotion> = Device::with_motion(cfg, motion);
+    let mut out = SharedOutputs::new(pins, &shared.pins);
     device.init_outputs(&mut out);
-    Some((device, out))
+    enable_interrupts();
+    tick.start();
+    let mut link = UartLink::new(&shared.rx, tx);
+    runtime::serve(&mut device, &mut link, &shared.clock, &mut out)
 }

@@ -12,10 +12,9 @@ use core::cell::RefCell;
 
 use cortex_m_rt::exception;
 use critical_section::Mutex;
-use paw_cortex_m::{RxBuffer, TickClock, UartLink};
-use paw_device::runtime::{self, EngineCell, PinCell};
+use paw_cortex_m::Shared;
 use paw_device::DeviceConfig;
-use paw_hal::{Driver, StepTiming, TickSource, AXES};
+use paw_hal::{Driver, StepTiming, AXES};
 use rp2040_hal::pac::{interrupt, Interrupt};
 
 use board::{Pins, Rx};
@@ -32,11 +31,8 @@ pub const TICK_HZ: u32 = 40_000;
 /// divisor is whatever the machine configuration says (docs/firmware.md).
 const DRIVERS: [Driver; AXES] = [Driver::Fixed; AXES];
 
-static ENGINE: EngineCell = Mutex::new(RefCell::new(None));
-static PINS: PinCell<Pins> = Mutex::new(RefCell::new(None));
+static SHARED: Shared<Pins> = Shared::new(TICK_HZ);
 static RX_PORT: Mutex<RefCell<Option<Rx>>> = Mutex::new(RefCell::new(None));
-static RX: RxBuffer = RxBuffer::new();
-static CLOCK: TickClock = TickClock::new(TICK_HZ);
 
 #[rp2040_hal::entry]
 fn main() -> ! {
@@ -49,29 +45,26 @@ fn main() -> ! {
         firmware: (0, 1, 0),
         drivers: DRIVERS,
     };
-    let Some((mut device, mut out)) = paw_cortex_m::boot(cfg, &ENGINE, b.pins, &PINS) else {
-        halt()
-    };
-    critical_section::with(|cs| {
-        RX_PORT.borrow_ref_mut(cs).replace(b.rx);
+    paw_cortex_m::run(&SHARED, cfg, b.pins, b.tx, &mut b.tick, || {
+        critical_section::with(|cs| {
+            RX_PORT.borrow_ref_mut(cs).replace(b.rx);
+        });
+        // SAFETY: the handlers only touch state behind critical-section mutexes.
+        unsafe { cortex_m::peripheral::NVIC::unmask(Interrupt::UART0_IRQ) };
     });
-    // SAFETY: the handlers only touch state behind critical-section mutexes.
-    unsafe { cortex_m::peripheral::NVIC::unmask(Interrupt::UART0_IRQ) };
-    b.tick.start();
-    runtime::serve(&mut device, &mut UartLink::new(&RX, b.tx), &CLOCK, &mut out)
+    halt()
 }
 
 #[exception]
 fn SysTick() {
-    CLOCK.count();
-    runtime::tick(&ENGINE, &PINS);
+    SHARED.tick();
 }
 
 #[interrupt]
 fn UART0_IRQ() {
     critical_section::with(|cs| {
         if let Some(rx) = RX_PORT.borrow_ref_mut(cs).as_mut() {
-            RX.fill(rx);
+            SHARED.receive(rx);
         }
     });
 }

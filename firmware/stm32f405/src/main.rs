@@ -15,10 +15,9 @@ use core::cell::RefCell;
 
 use cortex_m_rt::{entry, exception};
 use critical_section::Mutex;
-use paw_cortex_m::{RxBuffer, TickClock, UartLink};
-use paw_device::runtime::{self, EngineCell, PinCell};
+use paw_cortex_m::Shared;
 use paw_device::DeviceConfig;
-use paw_hal::{Driver, StepTiming, TickSource, AXES};
+use paw_hal::{Driver, StepTiming, AXES};
 use stm32f4xx_hal::pac::{interrupt, Interrupt, USART1};
 use stm32f4xx_hal::serial::Rx;
 
@@ -31,11 +30,8 @@ pub const TICK_HZ: u32 = 40_000;
 /// carriers with MS1..MS3 wired (docs/firmware.md).
 const DRIVERS: [Driver; AXES] = [Driver::A4988; AXES];
 
-static ENGINE: EngineCell = Mutex::new(RefCell::new(None));
-static PINS: PinCell<Pins> = Mutex::new(RefCell::new(None));
+static SHARED: Shared<Pins> = Shared::new(TICK_HZ);
 static RX_PORT: Mutex<RefCell<Option<Rx<USART1>>>> = Mutex::new(RefCell::new(None));
-static RX: RxBuffer = RxBuffer::new();
-static CLOCK: TickClock = TickClock::new(TICK_HZ);
 
 #[entry]
 // With the `tickcount` feature the measurement runs instead of the board and never returns.
@@ -55,29 +51,26 @@ fn main() -> ! {
         firmware: (0, 1, 0),
         drivers: DRIVERS,
     };
-    let Some((mut device, mut out)) = paw_cortex_m::boot(cfg, &ENGINE, b.pins, &PINS) else {
-        halt()
-    };
-    critical_section::with(|cs| {
-        RX_PORT.borrow_ref_mut(cs).replace(b.rx);
+    paw_cortex_m::run(&SHARED, cfg, b.pins, b.tx, &mut b.tick, || {
+        critical_section::with(|cs| {
+            RX_PORT.borrow_ref_mut(cs).replace(b.rx);
+        });
+        // SAFETY: the handlers only touch state behind critical-section mutexes.
+        unsafe { cortex_m::peripheral::NVIC::unmask(Interrupt::USART1) };
     });
-    // SAFETY: the handlers only touch state behind critical-section mutexes.
-    unsafe { cortex_m::peripheral::NVIC::unmask(Interrupt::USART1) };
-    b.tick.start();
-    runtime::serve(&mut device, &mut UartLink::new(&RX, b.tx), &CLOCK, &mut out)
+    halt()
 }
 
 #[exception]
 fn SysTick() {
-    CLOCK.count();
-    runtime::tick(&ENGINE, &PINS);
+    SHARED.tick();
 }
 
 #[interrupt]
 fn USART1() {
     critical_section::with(|cs| {
         if let Some(rx) = RX_PORT.borrow_ref_mut(cs).as_mut() {
-            RX.fill(rx);
+            SHARED.receive(rx);
         }
     });
 }
