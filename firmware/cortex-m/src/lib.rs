@@ -174,21 +174,23 @@ impl Clock for TickClock {
     }
 }
 
-/// Everything a board shares between its interrupts and its main loop:
-/// `static SHARED: Shared<Pins> = Shared::new(TICK_HZ);`
-pub struct Shared<O: 'static> {
+/// Everything a board shares between its interrupts and its main loop, for step outputs `O`
+/// and a UART receive half `R`: `static SHARED: Shared<Pins, Rx> = Shared::new(TICK_HZ);`
+pub struct Shared<O: 'static, R: 'static> {
     engine: EngineCell,
     pins: PinCell<O>,
+    port: Mutex<RefCell<Option<R>>>,
     rx: RxBuffer,
     clock: TickClock,
 }
 
-impl<O: StepOutputs> Shared<O> {
+impl<O: StepOutputs, R: embedded_hal_nb::serial::Read<u8>> Shared<O, R> {
     /// Empty cells, for a tick of `tick_hz`.
     pub const fn new(tick_hz: u32) -> Self {
         Self {
             engine: Mutex::new(RefCell::new(None)),
             pins: Mutex::new(RefCell::new(None)),
+            port: Mutex::new(RefCell::new(None)),
             rx: RxBuffer::new(),
             clock: TickClock::new(tick_hz),
         }
@@ -201,23 +203,35 @@ impl<O: StepOutputs> Shared<O> {
     }
 
     /// The UART receive interrupt's body: move every received byte into the buffer.
-    pub fn receive<R: embedded_hal_nb::serial::Read<u8>>(&self, rx: &mut R) {
-        self.rx.fill(rx);
+    pub fn receive(&self) {
+        critical_section::with(|cs| {
+            if let Ok(mut port) = self.port.borrow(cs).try_borrow_mut() {
+                if let Some(rx) = port.as_mut() {
+                    self.rx.fill(rx);
+                }
+            }
+        });
     }
 }
 
 /// paw-device's split runtime, put together and served: the engine and the queue's consumer
-/// into their cell, `pins` into theirs, every axis' microstep pins driven to the boot divisor,
-/// then `enable_interrupts` (the board unmasks its UART interrupt), the tick started, and the
-/// main loop forever. Returns only if called twice (the queue is a singleton).
-pub fn run<O: StepOutputs + 'static, T: embedded_hal_nb::serial::Write<u8>, S: TickSource>(
-    shared: &'static Shared<O>,
+/// into their cell, `pins` and the UART's `rx` into theirs, every axis' microstep pins driven
+/// to the boot divisor, then `enable_interrupts` (the board unmasks its UART interrupt), the
+/// tick started, and the main loop forever. Returns only if called twice (the queue is a
+/// singleton).
+pub fn run<O, R, T, S>(
+    shared: &'static Shared<O, R>,
     cfg: DeviceConfig,
     pins: O,
-    tx: T,
+    (rx, tx): (R, T),
     tick: &mut S,
     enable_interrupts: impl FnOnce(),
-) {
+) where
+    O: StepOutputs + 'static,
+    R: embedded_hal_nb::serial::Read<u8> + 'static,
+    T: embedded_hal_nb::serial::Write<u8>,
+    S: TickSource,
+{
     let Some(queue) = cortex_m::singleton!(: SegmentQueue = SegmentQueue::new()) else {
         return;
     };
@@ -225,6 +239,9 @@ pub fn run<O: StepOutputs + 'static, T: embedded_hal_nb::serial::Write<u8>, S: T
     let mut device: Device<SplitMotion> = Device::with_motion(cfg, motion);
     let mut out = SharedOutputs::new(pins, &shared.pins);
     device.init_outputs(&mut out);
+    critical_section::with(|cs| {
+        shared.port.borrow_ref_mut(cs).replace(rx);
+    });
     enable_interrupts();
     tick.start();
     let mut link = UartLink::new(&shared.rx, tx);

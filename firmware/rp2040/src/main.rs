@@ -8,10 +8,7 @@
 
 mod board;
 
-use core::cell::RefCell;
-
 use cortex_m_rt::exception;
-use critical_section::Mutex;
 use paw_cortex_m::Shared;
 use paw_device::DeviceConfig;
 use paw_hal::{Driver, StepTiming, AXES};
@@ -31,8 +28,7 @@ pub const TICK_HZ: u32 = 40_000;
 /// divisor is whatever the machine configuration says (docs/firmware.md).
 const DRIVERS: [Driver; AXES] = [Driver::Fixed; AXES];
 
-static SHARED: Shared<Pins> = Shared::new(TICK_HZ);
-static RX_PORT: Mutex<RefCell<Option<Rx>>> = Mutex::new(RefCell::new(None));
+static SHARED: Shared<Pins, Rx> = Shared::new(TICK_HZ);
 
 #[rp2040_hal::entry]
 fn main() -> ! {
@@ -45,10 +41,7 @@ fn main() -> ! {
         firmware: (0, 1, 0),
         drivers: DRIVERS,
     };
-    paw_cortex_m::run(&SHARED, cfg, b.pins, b.tx, &mut b.tick, || {
-        critical_section::with(|cs| {
-            RX_PORT.borrow_ref_mut(cs).replace(b.rx);
-        });
+    paw_cortex_m::run(&SHARED, cfg, b.pins, (b.rx, b.tx), &mut b.tick, || {
         // SAFETY: the handlers only touch state behind critical-section mutexes.
         unsafe { cortex_m::peripheral::NVIC::unmask(Interrupt::UART0_IRQ) };
     });
@@ -62,11 +55,7 @@ fn SysTick() {
 
 #[interrupt]
 fn UART0_IRQ() {
-    critical_section::with(|cs| {
-        if let Some(rx) = RX_PORT.borrow_ref_mut(cs).as_mut() {
-            SHARED.receive(rx);
-        }
-    });
+    SHARED.receive();
 }
 
 /// Stops everything safely: drivers disabled, no more ticks. Used by the panic handler.

@@ -11,10 +11,7 @@ mod board;
 #[cfg(feature = "tickcount")]
 mod tickcount;
 
-use core::cell::RefCell;
-
 use cortex_m_rt::{entry, exception};
-use critical_section::Mutex;
 use paw_cortex_m::Shared;
 use paw_device::DeviceConfig;
 use paw_hal::{Driver, StepTiming, AXES};
@@ -30,8 +27,7 @@ pub const TICK_HZ: u32 = 40_000;
 /// carriers with MS1..MS3 wired (docs/firmware.md).
 const DRIVERS: [Driver; AXES] = [Driver::A4988; AXES];
 
-static SHARED: Shared<Pins> = Shared::new(TICK_HZ);
-static RX_PORT: Mutex<RefCell<Option<Rx<USART1>>>> = Mutex::new(RefCell::new(None));
+static SHARED: Shared<Pins, Rx<USART1>> = Shared::new(TICK_HZ);
 
 #[entry]
 // With the `tickcount` feature the measurement runs instead of the board and never returns.
@@ -51,10 +47,7 @@ fn main() -> ! {
         firmware: (0, 1, 0),
         drivers: DRIVERS,
     };
-    paw_cortex_m::run(&SHARED, cfg, b.pins, b.tx, &mut b.tick, || {
-        critical_section::with(|cs| {
-            RX_PORT.borrow_ref_mut(cs).replace(b.rx);
-        });
+    paw_cortex_m::run(&SHARED, cfg, b.pins, (b.rx, b.tx), &mut b.tick, || {
         // SAFETY: the handlers only touch state behind critical-section mutexes.
         unsafe { cortex_m::peripheral::NVIC::unmask(Interrupt::USART1) };
     });
@@ -68,11 +61,7 @@ fn SysTick() {
 
 #[interrupt]
 fn USART1() {
-    critical_section::with(|cs| {
-        if let Some(rx) = RX_PORT.borrow_ref_mut(cs).as_mut() {
-            SHARED.receive(rx);
-        }
-    });
+    SHARED.receive();
 }
 
 /// Stops everything safely: drivers disabled, no more ticks. Used by the panic handler.
