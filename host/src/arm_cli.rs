@@ -1,18 +1,53 @@
 //! The `paw plan arm` and `paw plan field` commands.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 use anyhow::Result;
+use clap::Args;
 use paw_plan::kin::field::Outcome;
 use paw_plan::kin::planar::Elbow;
 use paw_plan::Trajectory;
 use paw_proto::msg::{Axis, AxisConfig, Command, JointSegment};
 
-use crate::plan::{read, ArmArgs, Format};
-use crate::{ExitWith, UsageError};
 use paw_arm::arm::{plan_arm, simulate_pid, StepsSection};
 use paw_arm::field::{self, FieldFile};
+
+use crate::output::{read, Format};
+use crate::{ExitWith, UsageError};
+
+/// Options of `paw plan arm`.
+#[derive(Debug, Args, Clone)]
+pub struct ArmArgs {
+    /// The arm file (see examples/arm-line.toml).
+    pub file: PathBuf,
+    /// Print the joint positions and velocities at each keypoint and the cubic coefficients per
+    /// segment per joint (the A_kp array of docs/math.md) instead of samples.
+    #[arg(long)]
+    pub keypoints: bool,
+    /// Follow the task-space line exactly: IK at every sample instead of joint-space splines.
+    #[arg(long)]
+    pub cartesian: bool,
+    /// Close the loop on simulated joints with the file's [pid] section; report tracking errors.
+    #[arg(long)]
+    pub pid: bool,
+    /// Stream the joint trajectory to a board as joint-space segments (the simulated board
+    /// unless --port).
+    #[arg(long)]
+    pub send: bool,
+    /// Serial port for --send.
+    #[arg(long)]
+    pub port: Option<String>,
+    /// Evaluate at these times instead (comma-separated).
+    #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
+    pub at: Option<Vec<f64>>,
+    /// Output format.
+    #[arg(long, value_enum, default_value_t = Format::Csv)]
+    pub format: Format,
+    /// Also draw the joint trajectory to this .png or .svg file.
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
+}
 
 /// `paw plan arm FILE`.
 pub fn run(a: &ArmArgs) -> Result<()> {

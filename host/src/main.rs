@@ -12,6 +12,7 @@ mod config;
 mod field;
 mod flash;
 mod jog;
+mod output;
 mod plan;
 mod plot;
 mod send;

@@ -1,11 +1,13 @@
 //! `paw plan`: build a profile from arguments (or a spline file), then print or plot it.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use anyhow::Result;
-use clap::{Args, Subcommand, ValueEnum};
+use clap::{Args, Subcommand};
 use paw_plan::{Cubic, Lspb, LspbSpec, PlanError, Quintic, Trajectory};
 
+use crate::arm_cli::ArmArgs;
+use crate::output::{read, Format};
 use crate::plot::{check_plot_path, plot_profile};
 use crate::UsageError;
 use paw_arm::spline_file::splines_from_toml;
@@ -26,15 +28,6 @@ pub struct Output {
     /// Also draw q, q̇, q̈ to this .png or .svg file.
     #[arg(long)]
     pub plot: Option<PathBuf>,
-}
-
-/// How `paw plan` prints its table.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum Format {
-    /// Comma-separated values with a header line.
-    Csv,
-    /// One JSON object, one array per column.
-    Json,
 }
 
 /// The profiles `paw plan` can build.
@@ -113,39 +106,6 @@ pub enum PlanCommand {
         #[command(flatten)]
         out: Output,
     },
-}
-
-/// Options of `paw plan arm`.
-#[derive(Debug, Args, Clone)]
-pub struct ArmArgs {
-    /// The arm file (see examples/arm-line.toml).
-    pub file: PathBuf,
-    /// Print the joint positions and velocities at each keypoint and the cubic coefficients per
-    /// segment per joint (the seed's A_kp) instead of samples.
-    #[arg(long)]
-    pub keypoints: bool,
-    /// Follow the task-space line exactly: IK at every sample instead of joint-space splines.
-    #[arg(long)]
-    pub cartesian: bool,
-    /// Close the loop on simulated joints with the file's [pid] section; report tracking errors.
-    #[arg(long)]
-    pub pid: bool,
-    /// Stream the joint trajectory to a board as joint-space segments (the simulated board
-    /// unless --port).
-    #[arg(long)]
-    pub send: bool,
-    /// Serial port for --send.
-    #[arg(long)]
-    pub port: Option<String>,
-    /// Evaluate at these times instead (comma-separated).
-    #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
-    pub at: Option<Vec<f64>>,
-    /// Output format.
-    #[arg(long, value_enum, default_value_t = Format::Csv)]
-    pub format: Format,
-    /// Also draw the joint trajectory to this .png or .svg file.
-    #[arg(long)]
-    pub plot: Option<PathBuf>,
 }
 
 /// Times, positions and velocities at the two ends of a polynomial segment.
@@ -318,9 +278,4 @@ pub fn build(cmd: &PlanCommand) -> Result<(Table, String, &Output)> {
 
 fn unreachable_usage() -> Result<(Table, String), UsageError> {
     Err(UsageError("arm and field are not tabulated here".into()))
-}
-
-/// Reads a file, naming it in the error.
-pub fn read(path: &Path) -> Result<String, UsageError> {
-    std::fs::read_to_string(path).map_err(|e| UsageError(format!("{}: {e}", path.display())))
 }

@@ -1,0 +1,21 @@
+//! What the `paw plan` commands share: the output format, and reading an input file.
+
+use std::path::Path;
+
+use clap::ValueEnum;
+
+use crate::UsageError;
+
+/// How `paw plan` prints its table.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum Format {
+    /// Comma-separated values with a header line.
+    Csv,
+    /// One JSON object, one array per column.
+    Json,
+}
+
+/// Reads a file, naming it in the error.
+pub fn read(path: &Path) -> Result<String, UsageError> {
+    std::fs::read_to_string(path).map_err(|e| UsageError(format!("{}: {e}", path.display())))
+}
