@@ -8,8 +8,9 @@ use std::time::{Duration, Instant};
 use anyhow::{anyhow, Context, Result};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
-use paw_gcode::{job, parse_program, MachineConfig, Program};
-use paw_host::{stream, Board, Progress, SIM_MAX_STEP_RATE};
+use paw_gcode::{job, parse_bytes, Job, MachineConfig, Program, MAX_FILE_BYTES};
+use paw_host::{stream, validate, Board, Progress, SessionError, SIM_MAX_STEP_RATE};
+use paw_sim::{SIM_DRIVERS, SIM_TICK_HZ};
 use serde::Serialize;
 
 use crate::config::load_config;
@@ -68,9 +69,18 @@ pub struct SendArgs {
 
 /// Reads, parses and reports a file; errors (all of them) make it unusable unless `lenient`.
 pub fn load(file: &Path, cfg: &MachineConfig, lenient: bool) -> Result<Program> {
-    let text = std::fs::read_to_string(file)
-        .map_err(|e| UsageError(format!("{}: {e}", file.display())))?;
-    let prog = parse_program(&file.display().to_string(), &text, cfg);
+    let size = std::fs::metadata(file)
+        .map_err(|e| UsageError(format!("{}: {e}", file.display())))?
+        .len();
+    if size > MAX_FILE_BYTES as u64 {
+        return Err(UsageError(format!(
+            "{}: {size} bytes; paw reads G-code files of at most {MAX_FILE_BYTES} bytes (256 MiB)",
+            file.display()
+        ))
+        .into());
+    }
+    let bytes = std::fs::read(file).map_err(|e| UsageError(format!("{}: {e}", file.display())))?;
+    let prog = parse_bytes(&file.display().to_string(), &bytes, cfg);
     for w in &prog.warnings {
         eprintln!(
             "{}:{}:{}: warning: {}",
@@ -97,11 +107,49 @@ pub fn load(file: &Path, cfg: &MachineConfig, lenient: bool) -> Result<Program> 
     Ok(prog)
 }
 
+/// The board's own rules over every command of the job (paw-device, moving nothing): the
+/// first it would refuse is an error naming the file and line. The drivers are the config's,
+/// or the simulated board's where it names none.
+fn board_rules(file: &Path, job: &Job, tick_hz: u32, cfg: &MachineConfig) -> Result<()> {
+    let drivers = core::array::from_fn(|k| cfg.axes[k].driver.unwrap_or(SIM_DRIVERS[k]));
+    match validate(job, tick_hz, drivers) {
+        Ok(()) => Ok(()),
+        Err(SessionError::Refused { line, code }) => Err(anyhow!(
+            "{}:{line}: the board would refuse this line ({code:?}): nothing sent",
+            file.display()
+        )),
+        Err(e) => Err(e.into()),
+    }
+}
+
+/// Fails unless `path` can be written when the job is done: an existing file must open for
+/// writing, a new one needs an existing, writable folder. Nothing is created now.
+fn writable(path: &Path, flag: &str) -> Result<(), UsageError> {
+    let bad = |why: String| UsageError::arg(flag, format!("{}: {why}", path.display()));
+    if path.exists() {
+        return std::fs::OpenOptions::new()
+            .append(true)
+            .open(path)
+            .map(|_| ())
+            .map_err(|e| bad(e.to_string()));
+    }
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    match std::fs::metadata(dir) {
+        Ok(m) if m.is_dir() && !m.permissions().readonly() => Ok(()),
+        Ok(_) => Err(bad(format!("{} is not a writable folder", dir.display()))),
+        Err(e) => Err(bad(format!("{}: {e}", dir.display()))),
+    }
+}
+
 /// `paw check FILE`: parse and plan only.
 pub fn check(file: &Path, config: Option<&Path>) -> Result<()> {
     let cfg = load_config(config)?;
     let prog = load(file, &cfg, false)?;
     let job = job::build(&prog, &cfg, SIM_MAX_STEP_RATE);
+    board_rules(file, &job, SIM_TICK_HZ, &cfg)?;
     println!(
         "{}: ok — {} moves, {} warnings, planned {:.1} s",
         file.display(),
@@ -166,10 +214,21 @@ impl<T: Copy> Axes<T> {
 /// `paw send`.
 pub fn send(args: &SendArgs) -> Result<()> {
     let cfg = load_config(args.config.as_deref())?;
+    // Everything that can fail is checked before the machine moves.
     if let Some(p) = &args.plot {
         crate::plot::check_plot_path(p)?;
+        writable(p, "--plot")?;
+    }
+    if let Some(p) = &args.report {
+        writable(p, "--report")?;
     }
     let prog = load(&args.file, &cfg, args.lenient)?;
+    board_rules(
+        &args.file,
+        &job::build(&prog, &cfg, SIM_MAX_STEP_RATE),
+        SIM_TICK_HZ,
+        &cfg,
+    )?;
     let stop = Arc::new(AtomicBool::new(false));
     let flag = stop.clone();
     let _ = ctrlc::set_handler(move || flag.store(true, Ordering::Relaxed));
@@ -186,6 +245,7 @@ pub fn send(args: &SendArgs) -> Result<()> {
     let info = client.connect(Duration::from_secs(5))?;
     let max_rate = f64::from(info.tick_hz) / 2.0;
     let job = job::build(&prog, &cfg, max_rate);
+    board_rules(&args.file, &job, info.tick_hz, &cfg)?;
     let moves = job.moves().count();
     let bar = if args.quiet {
         ProgressBar::hidden()

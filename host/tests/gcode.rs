@@ -55,6 +55,19 @@ fn numbers_may_be_written_every_way_slicers_write_them_with_or_without_spaces() 
 }
 
 #[test]
+fn a_number_glued_to_an_e_in_a_spaced_line_is_refused_as_an_ambiguous_exponent() {
+    // Marlin would read X1000, paw's compact-line rule X1 E3: neither guess is safe.
+    let (line, col, msg) = one_error("G1 X1e3 F100\n");
+    assert_eq!((line, col), (1, 4));
+    assert!(msg.contains("exponent"), "{msg}");
+    let (_, col, _) = one_error("G1 Y2 X-1.5E+2 F100\n");
+    assert_eq!(col, 7);
+    // With a space it is an E word, as written.
+    let p = parse("G1 X1 E3 F100\n");
+    assert!(p.errors.is_empty() && close(moves(&p)[0].0, [1.0, 0.0, 0.0, 3.0]));
+}
+
+#[test]
 fn comments_line_numbers_and_checksums_are_understood() {
     let line = "N3 G1 X1 F100";
     let sum = line.bytes().fold(0u8, |a, b| a ^ b);

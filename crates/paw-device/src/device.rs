@@ -5,8 +5,8 @@ use heapless::Deque;
 use num_traits::Float;
 use paw_hal::{StepOutputs, StepTiming, AXES};
 use paw_motion::{
-    plan_cubic, plan_linear, plan_stop, Engine, EngineConfig, EngineState, LinearMove, LocalMotion,
-    MicrostepChange, MotionPort, Resume, Segment, ONE,
+    plan_cubic, plan_linear, plan_stop, DiscardMotion, Engine, EngineConfig, EngineState,
+    LinearMove, LocalMotion, MicrostepChange, MotionPort, Resume, Segment, ONE,
 };
 use paw_proto::frame::MAX_FRAME;
 use paw_proto::msg::{
@@ -82,6 +82,31 @@ impl Device<LocalMotion> {
     pub fn tick<O: StepOutputs>(&mut self, out: &mut O) {
         self.motion.tick(out);
     }
+}
+
+impl Device<DiscardMotion> {
+    /// A device that validates and plans every command as a board with `cfg` would, and moves
+    /// nothing: the one set of rules the host's `paw check` runs before anything is sent.
+    pub fn checker(cfg: DeviceConfig) -> Self {
+        Self::with_motion(cfg, DiscardMotion::new(Engine::new(cfg.timing)))
+    }
+
+    /// What the board would answer to `cmd` after the commands checked before it: `Err` with
+    /// the code it would refuse it with.
+    pub fn check(&mut self, cmd: Command) -> Result<(), ErrorCode> {
+        let index = self.next_command;
+        self.next_command = self.next_command.wrapping_add(1);
+        self.execute(index, cmd, &mut NoOutputs).map(|_| ())
+    }
+}
+
+/// Outputs that go nowhere (for [`Device::check`]).
+struct NoOutputs;
+
+impl StepOutputs for NoOutputs {
+    fn set_step(&mut self, _: usize, _: bool) {}
+    fn set_dir(&mut self, _: usize, _: bool) {}
+    fn set_enabled(&mut self, _: bool) {}
 }
 
 impl<M: MotionPort> Device<M> {

@@ -1,5 +1,10 @@
 //! G2/G3 arcs as chords within a tolerance, helical when the third axis moves.
 
+/// The smallest arc radius, mm: the 1 µm a board resolves.
+pub const MIN_RADIUS: f64 = 0.001;
+/// The most chords one arc becomes.
+pub const MAX_CHORDS: usize = 10_000;
+
 /// An arc in the selected plane: `a`, `b` are the plane's axes, `c` the one normal to it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Arc {
@@ -65,8 +70,10 @@ impl Arc {
     pub fn check(&self) -> Result<(), String> {
         let r0 = self.radius();
         let r1 = (self.end[0] - self.center[0]).hypot(self.end[1] - self.center[1]);
-        if r0 < 1e-9 {
-            return Err("arc radius is zero".into());
+        if !(r0 >= MIN_RADIUS) {
+            return Err(format!(
+                "arc radius {r0:.6} mm is below the {MIN_RADIUS} mm a board can resolve"
+            ));
         }
         if (r0 - r1).abs() > 0.002_f64.max(r0 * 1e-3) {
             return Err(format!(
@@ -77,16 +84,27 @@ impl Arc {
     }
 
     /// The chord end points (excluding the start, including the end) such that no chord strays
-    /// more than `tolerance` from the arc. Each point is (a, b, fraction of the sweep).
-    pub fn chords(&self, tolerance: f64) -> Vec<([f64; 2], f64)> {
+    /// more than `tolerance` from the arc. Each point is (a, b, fraction of the sweep). More
+    /// than [`MAX_CHORDS`] chords is an error that says so (checked before any is made).
+    pub fn chords(&self, tolerance: f64) -> Result<Vec<([f64; 2], f64)>, String> {
         let r = self.radius();
+        if !(r >= MIN_RADIUS) || !r.is_finite() {
+            return Err(format!("arc radius {r} mm is not usable"));
+        }
         let sweep = self.sweep();
-        let tol = tolerance.clamp(1e-6, r);
+        let tol = tolerance.max(1e-6).min(r);
         // A chord of angle θ deviates r(1 − cos θ/2) from the arc.
         let theta = 2.0 * (1.0 - tol / r).acos();
-        let n = ((sweep.abs() / theta).ceil() as usize).clamp(1, 100_000);
+        let needed = (sweep.abs() / theta).ceil();
+        if !(needed <= MAX_CHORDS as f64) {
+            return Err(format!(
+                "this arc (radius {r:.3} mm) needs {needed:.0} chords at arc_tolerance {tolerance} \
+                 mm; paw makes at most {MAX_CHORDS} per arc"
+            ));
+        }
+        let n = (needed as usize).max(1);
         let a0 = (self.start[1] - self.center[1]).atan2(self.start[0] - self.center[0]);
-        (1..=n)
+        Ok((1..=n)
             .map(|i| {
                 let f = i as f64 / n as f64;
                 if i == n {
@@ -98,6 +116,6 @@ impl Arc {
                     f,
                 )
             })
-            .collect()
+            .collect())
     }
 }

@@ -138,6 +138,26 @@ impl MachineConfig {
                     "axis.{name}: steps_per_mm, max_feed and max_accel must be greater than zero"
                 ));
             }
+            // What the board can be told: whole thousandths of a full step per mm, whole
+            // mm/min and mm/s² (docs/protocol.md), and a step rate that stays finite.
+            if !(a.steps_per_mm >= MIN_STEPS_PER_MM && a.steps_per_mm <= MAX_STEPS_PER_MM) {
+                return Err(format!(
+                    "axis.{name}.steps_per_mm: {} is outside {MIN_STEPS_PER_MM}…{MAX_STEPS_PER_MM} full steps per mm",
+                    a.steps_per_mm
+                ));
+            }
+            if !(a.max_feed >= 1.0 && a.max_feed <= 1.0e6) {
+                return Err(format!(
+                    "axis.{name}.max_feed: {} is outside 1…1000000 mm/min",
+                    a.max_feed
+                ));
+            }
+            if !(a.max_accel >= 1.0 && a.max_accel <= 1.0e6) {
+                return Err(format!(
+                    "axis.{name}.max_accel: {} is outside 1…1000000 mm/s²",
+                    a.max_accel
+                ));
+            }
             if paw_plan::Microstep::new(a.microstep).is_err() {
                 return Err(format!(
                     "axis.{name}.microstep: {} is not one of 1, 2, 4, … 256",
@@ -168,6 +188,11 @@ impl MachineConfig {
         self.axes[k].steps_per_mm * f64::from(self.axes[k].microstep)
     }
 }
+
+/// The fewest full steps per mm a board takes (its unit is a thousandth of a step per mm).
+pub const MIN_STEPS_PER_MM: f64 = 0.01;
+/// The most full steps per mm (so that microsteps × µm stay inside the board's step counter).
+pub const MAX_STEPS_PER_MM: f64 = 100_000.0;
 
 /// Whether `driver` (when named) can select a divisor of `microstep`: the message says which
 /// divisors it has.

@@ -59,6 +59,8 @@ pub struct Warning {
 pub struct Program {
     /// The operations.
     pub ops: Vec<Op>,
+    /// The line each operation came from, 1-based (parallel to `ops`).
+    pub lines: Vec<usize>,
     /// Codes skipped.
     pub warnings: Vec<Warning>,
     /// Every error (a program with errors sends nothing unless lenient).
@@ -132,8 +134,94 @@ fn unsupported_g(code: f64) -> Option<&'static str> {
     })
 }
 
+/// The farthest machine position a board can address: ±(2³¹ − 1) µm.
+pub const MAX_POSITION_MM: f64 = 2_147_483.647;
+/// The slowest and fastest feeds a move can carry to a board, mm/min (whole mm/min on the wire).
+pub const MIN_FEED: f64 = 1.0;
+/// See [`MIN_FEED`].
+pub const MAX_FEED: f64 = 1.0e6;
+/// The longest dwell, s.
+pub const MAX_DWELL_S: f64 = 86_400.0;
+/// The most moves one line may expand to (an arc's chords).
+pub const MAX_OPS_PER_LINE: usize = 10_000;
+
+/// The largest G-code file paw reads, bytes.
+pub const MAX_FILE_BYTES: usize = 256 * 1024 * 1024;
+/// The longest line paw reads, bytes.
+pub const MAX_LINE_BYTES: usize = 4 * 1024 * 1024;
+
+/// Lines of a file ended by LF, CR LF or a lone CR (old Mac files, some senders).
+fn split_lines(bytes: &[u8]) -> impl Iterator<Item = &[u8]> {
+    let mut rest = bytes;
+    std::iter::from_fn(move || {
+        if rest.is_empty() {
+            return None;
+        }
+        let end = rest
+            .iter()
+            .position(|&b| b == b'\n' || b == b'\r')
+            .unwrap_or(rest.len());
+        let line = &rest[..end];
+        let skip = match (rest.get(end), rest.get(end + 1)) {
+            (Some(b'\r'), Some(b'\n')) => 2,
+            (Some(_), _) => 1,
+            (None, _) => 0,
+        };
+        rest = &rest[end + skip..];
+        Some(line)
+    })
+}
+
+/// Parses a whole file's bytes: lines may end in LF, CR LF or CR; a line that is not UTF-8, or
+/// longer than [`MAX_LINE_BYTES`], is an error at its line and column, as is a file larger than
+/// [`MAX_FILE_BYTES`] (then nothing is parsed). `name` is used in messages.
+pub fn parse_bytes(name: &str, bytes: &[u8], cfg: &MachineConfig) -> Program {
+    let mut prog = Program::default();
+    if bytes.len() > MAX_FILE_BYTES {
+        prog.errors.push(GcodeError {
+            file: name.to_string(),
+            line: 1,
+            col: 1,
+            msg: format!(
+                "the file has {} bytes; paw reads at most {MAX_FILE_BYTES} (256 MiB)",
+                bytes.len()
+            ),
+        });
+        return prog;
+    }
+    let lines = split_lines(bytes).map(|line| {
+        if line.len() > MAX_LINE_BYTES {
+            return Err((
+                1,
+                format!(
+                    "the line has {} bytes; paw reads at most {MAX_LINE_BYTES} (4 MiB) per line",
+                    line.len()
+                ),
+            ));
+        }
+        std::str::from_utf8(line).map_err(|e| {
+            let good = &line[..e.valid_up_to()];
+            let col = String::from_utf8_lossy(good).chars().count() + 1;
+            (
+                col,
+                "not UTF-8 text (a binary file, or another encoding?)".to_string(),
+            )
+        })
+    });
+    parse_lines(name, lines, cfg, prog)
+}
+
 /// Parses a whole file. `name` is used in messages.
 pub fn parse_program(name: &str, text: &str, cfg: &MachineConfig) -> Program {
+    parse_bytes(name, text.as_bytes(), cfg)
+}
+
+fn parse_lines<'a>(
+    name: &str,
+    lines: impl Iterator<Item = Result<&'a str, (usize, String)>>,
+    cfg: &MachineConfig,
+    mut prog: Program,
+) -> Program {
     let mut st = State {
         cfg: cfg.clone(),
         pos: [0.0; 4],
@@ -146,8 +234,7 @@ pub fn parse_program(name: &str, text: &str, cfg: &MachineConfig) -> Program {
         feed: None,
         ended: false,
     };
-    let mut prog = Program::default();
-    for (i, line) in text.lines().enumerate() {
+    for (i, line) in lines.enumerate() {
         if st.ended {
             break;
         }
@@ -158,7 +245,7 @@ pub fn parse_program(name: &str, text: &str, cfg: &MachineConfig) -> Program {
             col,
             msg,
         };
-        let words = match lex_line(line) {
+        let words = match line.and_then(lex_line) {
             Ok(w) => w,
             Err((col, msg)) => {
                 prog.errors.push(err(col, msg));
@@ -170,6 +257,7 @@ pub fn parse_program(name: &str, text: &str, cfg: &MachineConfig) -> Program {
         let before = StateSnapshot::of(&st);
         match line_ops(&mut st, &words, n, &mut ops, &mut warns) {
             Ok(()) => {
+                prog.lines.extend(std::iter::repeat_n(n, ops.len()));
                 prog.ops.extend(ops);
                 prog.warnings.extend(warns);
             }
@@ -339,6 +427,14 @@ fn line_ops(
         if !(v > 0.0) {
             return Err((col, format!("feed F{v} must be greater than zero")));
         }
+        if !(v * unit >= MIN_FEED) || !(v * unit <= MAX_FEED) {
+            return Err((
+                col,
+                format!(
+                    "feed F{v} is outside the {MIN_FEED}…{MAX_FEED} mm/min a board can be told"
+                ),
+            ));
+        }
         st.feed = Some(v * unit);
     }
     if let Some((code, col)) = m {
@@ -349,8 +445,9 @@ fn line_ops(
             return Ok(());
         }
     }
+    let dwell = matches!(action, Some((g, _)) if (g * 10.0).round() as i64 == 40);
     if let Some((_, col)) = s {
-        if m.is_none() {
+        if m.is_none() && !dwell {
             warns.push(Warning {
                 line,
                 col,
@@ -392,6 +489,12 @@ fn line_ops(
             if !(v >= 0.0) {
                 return Err((c, "dwell must not be negative".into()));
             }
+            if v > MAX_DWELL_S {
+                return Err((
+                    c,
+                    format!("dwell of {v} s is longer than the {MAX_DWELL_S} s (24 h) paw allows"),
+                ));
+            }
             ops.push(Op::Dwell(v));
         }
         920 => {
@@ -425,7 +528,7 @@ fn line_ops(
             for k in which {
                 target[k] = -st.offset[k];
             }
-            linear(st, target, true, line, ops)?;
+            linear(st, target, true, line, [col; 4], ops)?;
         }
         0 | 10 => {
             st.motion = Some(if code == 0 {
@@ -437,7 +540,7 @@ fn line_ops(
             if code == 10 && st.feed.is_none() {
                 return Err((col, "G1 without a feed rate (F)".into()));
             }
-            linear(st, target, code == 0, line, ops)?;
+            linear(st, target, code == 0, line, columns(&axes, col), ops)?;
         }
         20 | 30 => {
             st.motion = Some(if code == 20 { Motion::Cw } else { Motion::Ccw });
@@ -445,7 +548,17 @@ fn line_ops(
                 return Err((col, "arc without a feed rate (F)".into()));
             }
             let target = targets(st, &axes, unit);
-            arc(st, target, ijk, r, code == 20, unit, line, col, ops)?;
+            arc(
+                st,
+                target,
+                ijk,
+                r,
+                code == 20,
+                unit,
+                (line, col),
+                columns(&axes, col),
+                ops,
+            )?;
         }
         _ => {}
     }
@@ -466,20 +579,35 @@ fn targets(st: &State, axes: &[Option<(f64, usize)>; 4], unit: f64) -> [f64; 4] 
     })
 }
 
+/// The column of each axis word, or `col` for axes not on the line.
+fn columns(axes: &[Option<(f64, usize)>; 4], col: usize) -> [usize; 4] {
+    core::array::from_fn(|k| axes[k].map_or(col, |a| a.1))
+}
+
 fn linear(
     st: &mut State,
     target: [f64; 4],
     rapid: bool,
     line: usize,
+    cols: [usize; 4],
     ops: &mut Vec<Op>,
 ) -> LineResult {
     let from: [f64; 4] = core::array::from_fn(|k| st.pos[k] + st.offset[k]);
     let to: [f64; 4] = core::array::from_fn(|k| target[k] + st.offset[k]);
     for k in 0..4 {
+        if !(to[k].abs() <= MAX_POSITION_MM) {
+            return Err((
+                cols[k],
+                format!(
+                    "{} {:.3} is beyond the ±{MAX_POSITION_MM} mm a board can address",
+                    AXIS_LETTERS[k], to[k]
+                ),
+            ));
+        }
         if let Some((lo, hi)) = st.cfg.axes[k].soft_limits {
             if to[k] < lo || to[k] > hi {
                 return Err((
-                    1,
+                    cols[k],
                     format!(
                         "{} {:.3} is outside the soft limits [{lo}, {hi}]",
                         AXIS_LETTERS[k], to[k]
@@ -494,6 +622,12 @@ fn linear(
         st.feed.unwrap_or(0.0)
     };
     if from != to {
+        if ops.len() >= MAX_OPS_PER_LINE {
+            return Err((
+                cols[0],
+                format!("the line expands to more than {MAX_OPS_PER_LINE} moves"),
+            ));
+        }
         ops.push(Op::Move(Move {
             from,
             to,
@@ -515,8 +649,8 @@ fn arc(
     r: Option<(f64, usize)>,
     cw: bool,
     unit: f64,
-    line: usize,
-    col: usize,
+    (line, col): (usize, usize),
+    cols: [usize; 4],
     ops: &mut Vec<Op>,
 ) -> LineResult {
     // Plane axes (a, b) and the normal axis c; offsets from I, J, K accordingly.
@@ -549,7 +683,8 @@ fn arc(
     };
     geom.check().map_err(|m| (col, m))?;
     let from = st.pos;
-    for (pt, frac) in geom.chords(st.cfg.arc_tolerance) {
+    let chords = geom.chords(st.cfg.arc_tolerance).map_err(|m| (col, m))?;
+    for (pt, frac) in chords {
         let mut p = from;
         p[a] = pt[0];
         p[b] = pt[1];
@@ -558,7 +693,7 @@ fn arc(
         if frac >= 1.0 {
             p = target;
         }
-        linear(st, p, false, line, ops)?;
+        linear(st, p, false, line, cols, ops)?;
     }
     Ok(())
 }
@@ -597,6 +732,7 @@ fn mcode(
                 // Marlin's meaning: steps per mm at the current microstepping.
                 let ax = &mut st.cfg.axes[k];
                 ax.steps_per_mm = v / f64::from(ax.microstep);
+                st.cfg.validate().map_err(|e| (c, e))?;
             }
             ops.push(Op::Configure(Box::new(st.cfg.clone())));
         }
@@ -623,6 +759,7 @@ fn mcode(
                     return Err((c, "maximum feed must be greater than zero".into()));
                 }
                 st.cfg.axes[k].max_feed = v * 60.0; // Marlin: mm/s
+                st.cfg.validate().map_err(|e| (c, e))?;
             }
             ops.push(Op::Configure(Box::new(st.cfg.clone())));
         }
@@ -636,6 +773,7 @@ fn mcode(
             for ax in st.cfg.axes.iter_mut().take(3) {
                 ax.max_accel = v.0;
             }
+            st.cfg.validate().map_err(|e| (v.1, e))?;
             ops.push(Op::Configure(Box::new(st.cfg.clone())));
         }
         870 => {

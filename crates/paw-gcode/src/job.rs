@@ -24,9 +24,17 @@ pub enum Step {
 pub struct Job {
     /// In order.
     pub steps: Vec<Step>,
+    /// The G-code line each step came from (parallel to `steps`; 0 for the configuration
+    /// sent before the program).
+    pub lines: Vec<usize>,
 }
 
 impl Job {
+    fn push(&mut self, step: Step, line: usize) {
+        self.steps.push(step);
+        self.lines.push(line);
+    }
+
     /// Moves in the job.
     pub fn moves(&self) -> impl Iterator<Item = &Planned> {
         self.steps.iter().filter_map(|s| match s {
@@ -89,50 +97,57 @@ pub fn configure(cfg: &MachineConfig) -> Vec<Command> {
 
 /// Plans a program for a board stepping at most `max_step_rate` steps/s per axis.
 pub fn build(prog: &Program, cfg: &MachineConfig, max_step_rate: f64) -> Job {
-    let mut steps: Vec<Step> = configure(cfg)
-        .into_iter()
-        .map(|c| Step::Send(c, None))
-        .collect();
+    let mut job = Job::default();
+    for c in configure(cfg) {
+        job.push(Step::Send(c, None), 0);
+    }
     let mut cfg = cfg.clone();
     let mut run: Vec<Planned> = Vec::new();
-    let flush = |run: &mut Vec<Planned>, steps: &mut Vec<Step>, cfg: &MachineConfig| {
+    let flush = |run: &mut Vec<Planned>, job: &mut Job, cfg: &MachineConfig| {
         lookahead::plan(run, cfg.junction_deviation);
         for p in run.drain(..) {
-            steps.push(Step::Send(Command::Move(wire_move(&p)), Some(p)));
+            let line = p.mv.line;
+            job.push(Step::Send(Command::Move(wire_move(&p)), Some(p)), line);
         }
     };
-    for op in &prog.ops {
+    for (i, op) in prog.ops.iter().enumerate() {
+        let line = prog.lines.get(i).copied().unwrap_or(0);
         match op {
             Op::Move(m) => run.push(lookahead::limits(m, &cfg, max_step_rate)),
             other => {
-                flush(&mut run, &mut steps, &cfg);
+                flush(&mut run, &mut job, &cfg);
                 match other {
-                    Op::Dwell(s) => steps.push(Step::Send(
-                        Command::Dwell {
-                            ms: (s * 1000.0).round() as u32,
-                        },
-                        None,
-                    )),
+                    Op::Dwell(s) => job.push(
+                        Step::Send(
+                            Command::Dwell {
+                                ms: (s * 1000.0).round() as u32,
+                            },
+                            None,
+                        ),
+                        line,
+                    ),
                     Op::Configure(c) => {
                         cfg = (**c).clone();
-                        steps.extend(configure(&cfg).into_iter().map(|c| Step::Send(c, None)));
+                        for c in configure(&cfg) {
+                            job.push(Step::Send(c, None), line);
+                        }
                     }
-                    Op::Wait => steps.push(Step::Wait),
-                    Op::EmergencyStop => steps.push(Step::EmergencyStop),
+                    Op::Wait => job.push(Step::Wait, line),
+                    Op::EmergencyStop => job.push(Step::EmergencyStop, line),
                     Op::Motors(on) => {
                         if !on {
-                            steps.push(Step::Wait);
+                            job.push(Step::Wait, line);
                         }
-                        steps.push(Step::Send(Command::Motors { enabled: *on }, None));
+                        job.push(Step::Send(Command::Motors { enabled: *on }, None), line);
                     }
-                    Op::Report(p) => steps.push(Step::Report(*p)),
+                    Op::Report(p) => job.push(Step::Report(*p), line),
                     Op::Move(_) => {}
                 }
             }
         }
     }
-    flush(&mut run, &mut steps, &cfg);
-    Job { steps }
+    flush(&mut run, &mut job, &cfg);
+    job
 }
 
 fn wire_move(p: &Planned) -> LinearMove {

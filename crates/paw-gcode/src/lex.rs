@@ -32,36 +32,47 @@ impl fmt::Display for GcodeError {
     }
 }
 
-/// Splits one line into words. Errors carry only the column; the caller adds file and line.
-pub fn lex_line(text: &str) -> Result<Vec<Word>, (usize, String)> {
-    // A checksum `*NN` covers every byte before the `*` (RepRap convention).
-    let body = match text.find('*') {
-        Some(star) if !text[..star].contains(';') => {
-            let digits = text[star + 1..].split(';').next().unwrap_or("").trim();
-            let want: u8 = digits
-                .parse()
-                .map_err(|_| (star + 1, format!("malformed checksum `*{digits}`")))?;
-            let got = text[..star].bytes().fold(0u8, |a, b| a ^ b);
-            if got != want {
-                return Err((
-                    star + 1,
-                    format!("checksum mismatch: line says {want}, bytes give {got}"),
-                ));
+/// The longest piece of the input an error message quotes; longer ones are cut with `…`.
+const QUOTE: usize = 24;
+
+/// `text` for an error message: control characters escaped, at most [`QUOTE`] characters.
+pub fn quote(text: &str) -> String {
+    let mut out: String = text
+        .chars()
+        .take(QUOTE)
+        .flat_map(|c| {
+            if c.is_control() {
+                c.escape_default().collect::<Vec<_>>()
+            } else {
+                vec![c]
             }
-            &text[..star]
-        }
-        _ => text,
-    };
-    let chars: Vec<(usize, char)> = body.char_indices().collect();
+        })
+        .collect();
+    if text.chars().nth(QUOTE).is_some() {
+        out.push('…');
+    }
+    out
+}
+
+/// Splits one line into words, in time linear in its length. Errors carry only the column
+/// (1-based, in characters); the caller adds file and line.
+pub fn lex_line(text: &str) -> Result<Vec<Word>, (usize, String)> {
+    let chars: Vec<char> = text.chars().collect();
+    let body = checksummed_body(text, &chars)?;
+    // Compact lines (`G1X5Y3E2`) glue every word to the next; in a line with spaces between its
+    // words, a number glued to an E (`X1e3`) is an exponent someone meant, and ambiguous.
+    let spaced = chars[..body]
+        .windows(2)
+        .any(|w| w[0].is_whitespace() && w[1].is_ascii_alphabetic());
     let mut words = Vec::new();
     let mut i = 0;
-    while i < chars.len() {
-        let (pos, c) = chars[i];
-        let col = body[..pos].chars().count() + 1;
+    while i < body {
+        let c = chars[i];
+        let col = i + 1;
         match c {
             ';' => break,
             '(' => {
-                match chars[i..].iter().position(|&(_, ch)| ch == ')') {
+                match chars[i..body].iter().position(|&ch| ch == ')') {
                     Some(k) => i += k + 1,
                     None => return Err((col, "comment `(` is never closed".into())),
                 }
@@ -74,29 +85,91 @@ pub fn lex_line(text: &str) -> Result<Vec<Word>, (usize, String)> {
             c if c.is_ascii_alphabetic() => {
                 let letter = c.to_ascii_uppercase();
                 i += 1;
-                while i < chars.len() && chars[i].1 == ' ' {
+                while i < body && chars[i] == ' ' {
                     i += 1;
                 }
                 let start = i;
-                while i < chars.len()
-                    && (chars[i].1.is_ascii_digit() || matches!(chars[i].1, '.' | '+' | '-'))
+                while i < body && (chars[i].is_ascii_digit() || matches!(chars[i], '.' | '+' | '-'))
                 {
                     i += 1;
                 }
-                let num: String = chars[start..i].iter().map(|&(_, ch)| ch).collect();
+                let num: String = chars[start..i].iter().collect();
+                if spaced
+                    && !num.is_empty()
+                    && i + 1 < body
+                    && matches!(chars[i], 'e' | 'E')
+                    && (chars[i + 1].is_ascii_digit() || matches!(chars[i + 1], '+' | '-' | '.'))
+                {
+                    return Err((
+                        col,
+                        format!(
+                            "`{letter}{}{}…`: exponent notation is not G-code (it would read as \
+                             {letter}{} and an E word); write the number out, or put a space \
+                             before E",
+                            quote(&num),
+                            chars[i],
+                            quote(&num)
+                        ),
+                    ));
+                }
                 // A bare letter (as in `G28 X`) carries NaN; the interpreter decides if that is allowed.
                 let value = if num.is_empty() {
                     f64::NAN
                 } else {
-                    parse_number(&num)
-                        .ok_or_else(|| (col, format!("`{letter}{num}`: `{num}` is not a number")))?
+                    parse_number(&num).ok_or_else(|| {
+                        (
+                            col,
+                            format!(
+                                "`{letter}{}`: `{}` is not a number",
+                                quote(&num),
+                                quote(&num)
+                            ),
+                        )
+                    })?
                 };
                 words.push(Word { letter, value, col });
             }
-            other => return Err((col, format!("unexpected character `{other}`"))),
+            other => {
+                return Err((
+                    col,
+                    format!("unexpected character `{}`", quote(&other.to_string())),
+                ))
+            }
         }
     }
     Ok(words)
+}
+
+/// Where the line's words end: at a checksum `*NN` outside comments (RepRap convention: the XOR
+/// of every byte before the `*`), which is checked, or at the end.
+fn checksummed_body(text: &str, chars: &[char]) -> Result<usize, (usize, String)> {
+    let mut in_paren = false;
+    let mut byte = 0;
+    for (i, &c) in chars.iter().enumerate() {
+        match c {
+            '(' if !in_paren => in_paren = true,
+            ')' if in_paren => in_paren = false,
+            ';' if !in_paren => return Ok(chars.len()),
+            '*' if !in_paren => {
+                let rest: String = chars[i + 1..].iter().collect();
+                let digits = rest.split(';').next().unwrap_or("").trim();
+                let want: u8 = digits
+                    .parse()
+                    .map_err(|_| (i + 1, format!("malformed checksum `*{}`", quote(digits))))?;
+                let got = text.as_bytes()[..byte].iter().fold(0u8, |a, b| a ^ b);
+                if got != want {
+                    return Err((
+                        i + 1,
+                        format!("checksum mismatch: line says {want}, bytes give {got}"),
+                    ));
+                }
+                return Ok(i);
+            }
+            _ => {}
+        }
+        byte += c.len_utf8();
+    }
+    Ok(chars.len())
 }
 
 /// Numbers as G-code writes them: `5`, `5.`, `.5`, `-.25`, `+1`; nothing else.

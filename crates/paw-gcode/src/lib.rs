@@ -15,6 +15,8 @@ pub mod lex;
 pub mod lookahead;
 
 pub use config::MachineConfig;
-pub use interp::{parse_program, Move, Op, Program, Warning};
+pub use interp::{
+    parse_bytes, parse_program, Move, Op, Program, Warning, MAX_FILE_BYTES, MAX_LINE_BYTES,
+};
 pub use job::{Job, Step};
 pub use lex::{GcodeError, Word};

@@ -225,8 +225,10 @@ impl<T: Transport> Client<T> {
     /// Waits until every command was answered and the board is idle; returns its status.
     pub fn wait_idle(&mut self, timeout: Duration) -> Result<Status, ClientError> {
         let end = Instant::now() + timeout;
+        // Each status query gets an answer in well under a second from a live board.
+        let ask = timeout.min(Duration::from_secs(10));
         loop {
-            let s = self.status(timeout)?;
+            let s = self.status(ask)?;
             if s.state != MachineState::Running && s.queue_depth == 0 && self.answered == self.sent
             {
                 return Ok(s);

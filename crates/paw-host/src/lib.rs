@@ -20,4 +20,6 @@ pub mod session;
 
 pub use client::{Client, ClientError};
 pub use serial::SerialTransport;
-pub use session::{simulate, stream, Board, Progress, SessionError, Silent, SIM_MAX_STEP_RATE};
+pub use session::{
+    simulate, stream, validate, Board, Progress, SessionError, Silent, SIM_MAX_STEP_RATE,
+};

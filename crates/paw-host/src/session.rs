@@ -6,8 +6,12 @@ use std::sync::Arc;
 use std::thread;
 use std::time::{Duration, Instant};
 
+use std::collections::HashMap;
+
+use paw_device::{Device, DeviceConfig};
 use paw_gcode::{Job, Step};
-use paw_proto::msg::{Command, MachineState, Status};
+use paw_hal::{Driver, StepTiming, AXES};
+use paw_proto::msg::{Command, ErrorCode, MachineState, Status};
 use paw_proto::transport::{memory_pair, Transport};
 use paw_sim::SimBoard;
 
@@ -30,6 +34,36 @@ pub enum SessionError {
     /// The in-process simulated board's thread died.
     #[error("the simulated board stopped: {0}")]
     Simulator(String),
+    /// The board refused a command (or would: `paw check`); the job stopped there.
+    #[error("line {line}: the board refuses this command ({code:?}): nothing after it was run")]
+    Refused {
+        /// The G-code line (0: the machine configuration sent first).
+        line: usize,
+        /// What the board answered.
+        code: ErrorCode,
+    },
+    /// The board kept moving far longer than planned.
+    #[error("the board was still busy {0:?} after the last command (planned: less)")]
+    Stalled(Duration),
+}
+
+/// Runs every command of `job` through the board's own validation and planning (paw-device on
+/// a board of `tick_hz` with `drivers`, moving nothing), in order: the first command the board
+/// would refuse, with its line. `paw check` runs this, and `paw send` before it sends anything.
+pub fn validate(job: &Job, tick_hz: u32, drivers: [Driver; AXES]) -> Result<(), SessionError> {
+    let mut dev = Device::checker(DeviceConfig {
+        tick_hz,
+        timing: StepTiming::default(),
+        firmware: (0, 0, 0),
+        drivers,
+    });
+    for (step, &line) in job.steps.iter().zip(&job.lines) {
+        if let Step::Send(cmd, _) = step {
+            dev.check(*cmd)
+                .map_err(|code| SessionError::Refused { line, code })?;
+        }
+    }
+    Ok(())
 }
 
 /// What a stream tells the person watching it (a progress bar on a terminal, nothing in tests).
@@ -66,7 +100,18 @@ pub fn stream<T: Transport>(
     let t = Duration::from_secs(30);
     let total = job.planned_duration();
     let mut done_time = 0.0;
-    for step in &job.steps {
+    let mut lines: HashMap<u32, usize> = HashMap::new();
+    let refused_before = client.errors.len();
+    for (step, &line) in job.steps.iter().zip(&job.lines) {
+        if let Some(&(index, code)) = client.errors.get(refused_before) {
+            // Never run past a refused command: stop the motion, drop the queue, say where.
+            halt(client, t)?;
+            progress.abandoned("the board refused a command: stopped");
+            return Err(SessionError::Refused {
+                line: lines.get(&index).copied().unwrap_or(line),
+                code,
+            });
+        }
         if stop.load(Ordering::Relaxed) {
             client.send(Command::FeedHold, t)?;
             let end = Instant::now() + t;
@@ -78,7 +123,8 @@ pub fn stream<T: Transport>(
         }
         match step {
             Step::Send(cmd, planned) => {
-                client.send(*cmd, t)?;
+                let index = client.send(*cmd, t)?;
+                lines.insert(index, line);
                 if let Some(p) = planned {
                     done_time += p.duration();
                     progress.moved(done_time, total);
@@ -98,9 +144,47 @@ pub fn stream<T: Transport>(
             }
         }
     }
-    let s = client.wait_idle(Duration::from_secs(24 * 3600))?;
+    // The board needs at most the planned time plus its queue's worth of slack; past twice
+    // that and a minute it is stuck, not busy.
+    let limit = Duration::from_secs_f64((2.0 * total).min(1.0e7) + 60.0);
+    let s = match client.wait_idle(limit) {
+        Err(ClientError::Timeout(_)) => {
+            if let Ok(s) = client.status(Duration::from_secs(5)) {
+                if s.state == MachineState::Running {
+                    return Err(SessionError::Stalled(limit));
+                }
+            }
+            return Err(ClientError::Timeout(Duration::from_secs(5)).into());
+        }
+        other => other?,
+    };
+    if let Some(&(index, code)) = client.errors.get(refused_before) {
+        return Err(SessionError::Refused {
+            line: lines.get(&index).copied().unwrap_or(0),
+            code,
+        });
+    }
     progress.finished(total);
     Ok((s, false))
+}
+
+/// Stops a board that refused a command: feed hold (decelerating, never a dead stop), then —
+/// once it stands — an emergency stop, which drops whatever is still queued.
+fn halt<T: Transport>(client: &mut Client<T>, t: Duration) -> Result<(), SessionError> {
+    client.send(Command::FeedHold, t)?;
+    let end = Instant::now() + t;
+    let mut last = client.status(t)?;
+    while Instant::now() < end {
+        thread::sleep(Duration::from_millis(20));
+        let s = client.status(t)?;
+        // Held (or idle) and no step since the last look: standing still.
+        if s.state != MachineState::Running && s.steps == last.steps {
+            break;
+        }
+        last = s;
+    }
+    client.send(Command::EmergencyStop, t)?;
+    Ok(())
 }
 
 /// Runs a job on an in-process simulated board through an in-memory link: the host's own

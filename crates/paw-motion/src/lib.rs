@@ -16,5 +16,5 @@ pub use engine::{Engine, EngineState, TRACE_CRC};
 pub use planner::{
     plan_cubic, plan_linear, plan_stop, reference_move, EngineConfig, LinearMove, MotionError,
 };
-pub use port::{LocalMotion, MotionPort, QueueFull, QUEUE};
+pub use port::{DiscardMotion, LocalMotion, MotionPort, QueueFull, QUEUE};
 pub use segment::{Coef, MicrostepChange, Resume, Segment, SegmentSource, FRAC, HALF, ONE, PHASES};

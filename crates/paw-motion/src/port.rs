@@ -65,6 +65,44 @@ impl MotionPort for LocalMotion {
     }
 }
 
+/// A port that plans and drops: every segment is accepted and discarded, the engine stays idle.
+/// With it a device validates and plans commands exactly as it would on a board, moving nothing
+/// (the host's `paw check` runs the board's own rules this way).
+#[derive(Debug)]
+pub struct DiscardMotion {
+    engine: Engine,
+}
+
+impl DiscardMotion {
+    /// An idle engine that never receives a segment.
+    pub fn new(engine: Engine) -> Self {
+        Self { engine }
+    }
+}
+
+struct Nothing;
+
+impl SegmentSource for Nothing {
+    fn next_segment(&mut self) -> Option<Segment> {
+        None
+    }
+}
+
+impl MotionPort for DiscardMotion {
+    fn engine<R>(&mut self, f: impl FnOnce(&mut Engine, &mut dyn SegmentSource) -> R) -> R {
+        f(&mut self.engine, &mut Nothing)
+    }
+    fn enqueue(&mut self, _: Segment) -> Result<(), QueueFull> {
+        Ok(())
+    }
+    fn queued(&self) -> usize {
+        0
+    }
+    fn capacity(&self) -> usize {
+        QUEUE
+    }
+}
+
 impl SegmentSource for &mut dyn SegmentSource {
     fn next_segment(&mut self) -> Option<Segment> {
         (**self).next_segment()
