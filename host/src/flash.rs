@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use anyhow::{Context, Result};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
-use paw_host::flash::{flash, FlashError, Image};
+use paw_host::flash::{flash, FlashError, FlashOptions, Image};
 use paw_host::SerialTransport;
 use paw_sim::bootloader::FLASH_BASE;
 
@@ -31,6 +31,9 @@ pub struct FlashArgs {
     /// Start the application (Go to the start of flash) when done.
     #[arg(long)]
     pub go: bool,
+    /// Erase the whole flash first (by default only the sectors the image covers are erased).
+    #[arg(long)]
+    pub mass_erase: bool,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -59,7 +62,12 @@ pub fn run(args: &FlashArgs) -> Result<()> {
         ProgressStyle::with_template("{bar:40} {bytes}/{total_bytes} {bytes_per_sec} {msg}")
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
-    let r = flash(io, &image, args.verify, args.go, &mut |done, total| {
+    let opts = FlashOptions {
+        verify: args.verify,
+        go: args.go,
+        mass_erase: args.mass_erase,
+    };
+    let r = flash(io, &image, opts, &mut |done, total| {
         bar.set_length(total);
         bar.set_position(done);
     })?;

@@ -276,3 +276,98 @@ fn flashing_throughput_at_115200_baud_for_paw_and_stm32flash() {
         kib / st_s
     );
 }
+
+/// A bootloader whose flash is all programmed (0x00), so any erase shows.
+fn programmed() -> Bootloader {
+    let mut bl = Bootloader::default();
+    bl.flash.mem.iter_mut().for_each(|b| *b = 0x00);
+    bl
+}
+
+#[test]
+fn an_empty_image_is_refused_and_nothing_is_erased() {
+    let sim = Sim::start(programmed());
+    let empty = tmp("empty.bin");
+    std::fs::write(&empty, b"").unwrap();
+    let o = paw_flash(&empty, &sim.path, &["--address", "0x08000000"]);
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(String::from_utf8_lossy(&o.stderr).contains("nothing to write"));
+    assert!(
+        sim.finish().flash.mem.iter().all(|&b| b == 0x00),
+        "not one byte erased"
+    );
+}
+
+#[test]
+fn an_image_starting_inside_a_sector_is_refused_so_the_vector_table_survives() {
+    let sim = Sim::start(programmed());
+    let bin = tmp("mid.bin");
+    std::fs::write(&bin, [0xAB; 64]).unwrap();
+    let o = paw_flash(&bin, &sim.path, &["--address", "0x08000100"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("0x08000100") && err.contains("sector boundary"),
+        "{err}"
+    );
+    assert!(sim.finish().flash.mem.iter().all(|&b| b == 0x00));
+}
+
+#[test]
+fn an_elf_for_another_architecture_is_refused_and_nothing_is_written() {
+    // The paw binary itself: an x86-64 ELF.
+    let sim = Sim::start(programmed());
+    let o = paw_flash(Path::new(env!("CARGO_BIN_EXE_paw")), &sim.path, &[]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("not 32-bit little-endian ARM"), "{err}");
+    assert!(sim.finish().flash.mem.iter().all(|&b| b == 0x00));
+}
+
+#[test]
+fn only_the_sectors_an_image_covers_are_erased_unless_a_mass_erase_is_asked_for() {
+    let bin = tmp("small.bin");
+    std::fs::write(&bin, [0xAB; 1000]).unwrap();
+    let sim = Sim::start(programmed());
+    let o = paw_flash(&bin, &sim.path, &["--address", "0x08000000", "--verify"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let mem = sim.finish().flash.mem;
+    assert!(mem[..1000].iter().all(|&b| b == 0xAB));
+    assert!(
+        mem[1000..16 * 1024].iter().all(|&b| b == 0xFF),
+        "sector 0 erased"
+    );
+    assert!(
+        mem[16 * 1024..].iter().all(|&b| b == 0x00),
+        "sectors 1–11 untouched"
+    );
+    let sim = Sim::start(programmed());
+    let o = paw_flash(
+        &bin,
+        &sim.path,
+        &["--address", "0x08000000", "--mass-erase"],
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let mem = sim.finish().flash.mem;
+    assert!(
+        mem[1000..].iter().all(|&b| b == 0xFF),
+        "everything else erased"
+    );
+}
+
+#[test]
+fn a_second_flash_in_the_same_bootloader_session_syncs_and_succeeds() {
+    let bin = tmp("twice.bin");
+    std::fs::write(&bin, [0x11; 256]).unwrap();
+    let sim = Sim::start(Bootloader::default());
+    for _ in 0..2 {
+        let o = paw_flash(&bin, &sim.path, &["--address", "0x08000000", "--verify"]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    assert!(sim.finish().flash.mem[..256].iter().all(|&b| b == 0x11));
+}

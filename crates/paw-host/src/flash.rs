@@ -90,6 +90,19 @@ impl Image {
         let image = if data.starts_with(b"\x7fELF") {
             let elf = object::File::parse(&*data)
                 .map_err(|e| FlashError::Image(format!("{}: {e}", path.display())))?;
+            // An STM32 runs 32-bit little-endian ARM code; anything else is the wrong file.
+            if elf.is_64()
+                || !elf.is_little_endian()
+                || elf.architecture() != object::Architecture::Arm
+            {
+                return Err(FlashError::Image(format!(
+                    "{}: a {}-bit {} {:?} ELF, not 32-bit little-endian ARM firmware: nothing written",
+                    path.display(),
+                    if elf.is_64() { 64 } else { 32 },
+                    if elf.is_little_endian() { "little-endian" } else { "big-endian" },
+                    elf.architecture()
+                )));
+            }
             let mut chunks = Vec::new();
             for seg in elf.segments() {
                 let bytes = seg
@@ -101,8 +114,14 @@ impl Image {
                 // The load address: the physical address, which object exposes for ELF via the
                 // file range's segment address when vaddr ≠ paddr is not modelled; use paddr.
                 let addr = elf_paddr(&data, seg.address()).unwrap_or(seg.address());
+                let addr = u32::try_from(addr).map_err(|_| {
+                    FlashError::Image(format!(
+                        "{}: a segment at {addr:#x}, beyond 32-bit addresses",
+                        path.display()
+                    ))
+                })?;
                 chunks.push(Chunk {
-                    addr: addr as u32,
+                    addr,
                     data: bytes.to_vec(),
                 });
             }
@@ -133,11 +152,31 @@ impl Image {
                 )));
             }
         }
-        if image.chunks.is_empty() {
+        if image.is_empty() {
             return Err(FlashError::Image(format!(
-                "{}: nothing to write",
+                "{}: nothing to write (an empty image would only erase): nothing done",
                 path.display()
             )));
+        }
+        let mut image = image;
+        image.chunks.retain(|c| !c.data.is_empty());
+        // Erasing is by whole sector: an image that starts inside one would wipe the bytes
+        // before it (at 0x0800_0100, the vector table), which it does not hold.
+        let start = image.chunks[0].addr;
+        if let Some(&(a, s)) = sectors()
+            .iter()
+            .find(|&&(a, s)| a <= start && start < a + s)
+        {
+            if a != start {
+                return Err(FlashError::Image(format!(
+                    "{}: starts at {start:#010x}, inside sector {:#010x}..{:#010x}: erasing it \
+                     would destroy the {} bytes before the image; start at a sector boundary",
+                    path.display(),
+                    a,
+                    a + s,
+                    start - a
+                )));
+            }
         }
         Ok(image)
     }
@@ -250,9 +289,25 @@ impl<T: Transport> Stm32Boot<T> {
     }
 
     /// Synchronises (0x7F autobaud); a NACK means it already was.
+    ///
+    /// A bootloader that an earlier session already synchronised reads the 0x7F as the first
+    /// byte of a command and waits for its complement: when no answer comes, paw sends 0x80,
+    /// the bootloader refuses that "command" with a NACK, and both sides are in step again.
     pub fn sync(&mut self) -> Result<(), FlashError> {
         self.io.write_all(&[0x7F])?;
-        match self.read(1, "the 0x7F sync")?[0] {
+        let saved = self.timeout;
+        self.timeout = saved.min(Duration::from_millis(300));
+        let first = self.read(1, "the 0x7F sync");
+        self.timeout = saved;
+        let answer = match first {
+            Ok(b) => b[0],
+            Err(FlashError::Timeout { .. }) => {
+                self.io.write_all(&[0x80])?;
+                self.read(1, "the 0x7F sync (sent again as a command)")?[0]
+            }
+            Err(e) => return Err(e),
+        };
+        match answer {
             ACK | NACK => Ok(()),
             other => Err(FlashError::Unexpected {
                 byte: other,
@@ -309,14 +364,30 @@ impl<T: Transport> Stm32Boot<T> {
         self.ack(&what)
     }
 
-    /// Extended Erase of flash sectors.
+    /// Extended Erase of these flash sectors (at least one: an empty list would be the
+    /// special code for a mass erase, which is [`Stm32Boot::mass_erase`]).
     pub fn erase_sectors(&mut self, list: &[u16]) -> Result<(), FlashError> {
-        self.command(0x44, "Extended Erase")?;
+        if list.is_empty() || list.len() > 0xFFF0 {
+            return Err(FlashError::Image(format!(
+                "{} sectors to erase: nothing erased",
+                list.len()
+            )));
+        }
         let mut out = ((list.len() - 1) as u16).to_be_bytes().to_vec();
         for s in list {
             out.extend(s.to_be_bytes());
         }
         out.push(xor(&out));
+        self.extended_erase(&out)
+    }
+
+    /// Extended Erase of the whole flash (the 0xFFFF special code): only when asked for.
+    pub fn mass_erase(&mut self) -> Result<(), FlashError> {
+        self.extended_erase(&[0xFF, 0xFF, 0x00])
+    }
+
+    fn extended_erase(&mut self, out: &[u8]) -> Result<(), FlashError> {
+        self.command(0x44, "Extended Erase")?;
         self.io.write_all(&out)?;
         // Erasing a 128 KiB sector takes 1–2 s on silicon: allow for it.
         let saved = self.timeout;
@@ -332,6 +403,17 @@ impl<T: Transport> Stm32Boot<T> {
         self.command(0x21, &what)?;
         self.address(addr, &what)
     }
+}
+
+/// How to flash.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct FlashOptions {
+    /// Read everything back and compare.
+    pub verify: bool,
+    /// Start the application at the start of flash when done.
+    pub go: bool,
+    /// Erase the whole flash first instead of just the sectors the image covers.
+    pub mass_erase: bool,
 }
 
 /// What a flash run did.
@@ -350,8 +432,7 @@ pub struct FlashReport {
 pub fn flash<T: Transport>(
     io: T,
     image: &Image,
-    verify: bool,
-    go: bool,
+    opts: FlashOptions,
     progress: &mut dyn FnMut(u64, u64),
 ) -> Result<FlashReport, FlashError> {
     let mut b = Stm32Boot::new(io, Duration::from_secs(2));
@@ -385,7 +466,12 @@ pub fn flash<T: Transport>(
         }
     }
     erase.sort_unstable();
-    b.erase_sectors(&erase)?;
+    if opts.mass_erase {
+        b.mass_erase()?;
+    } else {
+        b.erase_sectors(&erase)?;
+    }
+    let verify = opts.verify;
     let total = (image.len() * if verify { 2 } else { 1 }) as u64;
     let mut done = 0u64;
     progress(done, total);
@@ -425,7 +511,7 @@ pub fn flash<T: Transport>(
         verified = true;
     }
     let seconds = start.elapsed().as_secs_f64();
-    if go {
+    if opts.go {
         b.go(FLASH_BASE)?;
     }
     Ok(FlashReport {
