@@ -38,8 +38,8 @@ pub struct ArmArgs {
     /// Serial port for --send.
     #[arg(long)]
     pub port: Option<String>,
-    /// Evaluate at these times instead (comma-separated).
-    #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
+    /// Evaluate at these times instead (comma-separated; negative times allowed: `--at -1,2`).
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
     pub at: Option<Vec<f64>>,
     /// Output format.
     #[arg(long, value_enum, default_value_t = Format::Csv)]

@@ -19,8 +19,8 @@ pub struct Output {
     /// Sample rate in Hz (samples from the start every 1/rate, plus the end time).
     #[arg(long, default_value_t = paw_plan::DEFAULT_RATE_HZ, allow_negative_numbers = true)]
     pub rate: f64,
-    /// Evaluate at these times instead (comma-separated).
-    #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
+    /// Evaluate at these times instead (comma-separated; negative times allowed: `--at -1,2`).
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
     pub at: Option<Vec<f64>>,
     /// Output format.
     #[arg(long, value_enum, default_value_t = Format::Csv)]

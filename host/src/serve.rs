@@ -39,7 +39,16 @@ pub struct SimArgs {
     /// When the bootloader stops, write its whole flash (1 MiB) to this file.
     #[arg(long)]
     pub dump: Option<PathBuf>,
+    /// Bootloader fault: answer the N-th Write Memory (0-based) with a NACK.
+    #[arg(long, value_name = "N")]
+    pub nack_write: Option<usize>,
+    /// Bootloader fault: stop answering after N Write Memory commands (a dropped connection).
+    #[arg(long, value_name = "N")]
+    pub drop_after_writes: Option<usize>,
 }
+
+/// The longest `--seconds`: about 115 days.
+const MAX_SECONDS: f64 = 1.0e7;
 
 fn parse_hex(s: &str) -> Result<u16, String> {
     u16::from_str_radix(s.trim_start_matches("0x"), 16).map_err(|e| format!("{s}: {e}"))
@@ -49,6 +58,27 @@ fn parse_hex(s: &str) -> Result<u16, String> {
 pub fn sim(args: &SimArgs) -> Result<()> {
     if !(0.0..=1.0).contains(&args.faults) {
         return Err(UsageError::arg("--faults", "must be between 0 and 1").into());
+    }
+    if let Some(s) = args.seconds {
+        if !(s > 0.0 && s <= MAX_SECONDS) {
+            return Err(UsageError::arg(
+                "--seconds",
+                format!("{s} is not a time between 0 and {MAX_SECONDS} s"),
+            )
+            .into());
+        }
+    }
+    if !args.bootloader && (args.nack_write.is_some() || args.drop_after_writes.is_some()) {
+        return Err(UsageError(
+            "--nack-write and --drop-after-writes are bootloader faults: add --bootloader".into(),
+        )
+        .into());
+    }
+    if args.bootloader && (args.trace.is_some() || args.realtime) {
+        return Err(UsageError(
+            "--trace and --realtime are for the board, not --bootloader".into(),
+        )
+        .into());
     }
     let (io, slave, path) = open_pty()?;
     println!("{path}");
@@ -90,6 +120,10 @@ fn bootloader(args: &SimArgs, mut io: SerialTransport, slave: impl Sized) -> Res
     if let Some(id) = args.chip_id {
         bl.chip_id = id;
     }
+    bl.faults = paw_sim::Faults {
+        nack_write: args.nack_write,
+        drop_after_writes: args.drop_after_writes,
+    };
     let stop = Arc::new(AtomicBool::new(false));
     let flag = stop.clone();
     let seconds = args.seconds;
@@ -99,7 +133,12 @@ fn bootloader(args: &SimArgs, mut io: SerialTransport, slave: impl Sized) -> Res
             flag.store(true, Ordering::Relaxed);
         }
     });
-    bl.serve(&mut io, &stop)?;
+    if args.faults > 0.0 {
+        // Line noise on the bootloader's line too: the client must notice (checksums, NACKs).
+        bl.serve(&mut Faulty::new(io, args.faults, 0x5eed), &stop)?;
+    } else {
+        bl.serve(&mut io, &stop)?;
+    }
     drop(timer);
     drop(slave);
     if let Some(go) = bl.go {

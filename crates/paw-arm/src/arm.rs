@@ -14,6 +14,9 @@ use crate::spline_file::MAX_KEYPOINTS;
 use crate::table::Table;
 use crate::InputError;
 
+/// The largest magnitude of a keypoint coordinate (mm, degrees) or velocity (mm/s, °/s).
+pub const MAX_KEYPOINT_VALUE: f64 = 1.0e6;
+
 /// The arm file (see examples/arm-line.toml).
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -177,7 +180,24 @@ pub fn plan_arm(name: &str, text: &str) -> Result<(ArmPlan, ArmFile), InputError
     let mut qd = Vec::new();
     let mut poses = Vec::new();
     let mut vels = Vec::new();
+    if let (Some(t0), Some(t1)) = (f.trajectory.times.first(), f.trajectory.times.last()) {
+        crate::table::check_samples(
+            t1 - t0,
+            f.trajectory.rate,
+            &format!("{name}: trajectory.rate"),
+        )?;
+    }
     for (i, k) in f.keypoint.iter().enumerate() {
+        let bounded = |v: &[f64; 3]| {
+            v.iter()
+                .all(|x| x.is_finite() && x.abs() <= MAX_KEYPOINT_VALUE)
+        };
+        if !bounded(&k.pose) || !bounded(&k.velocity) {
+            return Err(InputError(format!(
+                "{name}: keypoint {}: pose and velocity must be finite and within ±{MAX_KEYPOINT_VALUE}",
+                i + 1
+            )));
+        }
         let pose = Vector3::new(k.pose[0], k.pose[1], k.pose[2] * rad);
         let v = Vector3::new(k.velocity[0], k.velocity[1], k.velocity[2] * rad);
         let qi = arm
@@ -257,6 +277,7 @@ impl ArmPlan {
             );
         }
         let sampler = Sampler::new(&task[0], self.rate).map_err(|e| InputError::arg("rate", e))?;
+        crate::table::check_samples(task[0].end_time() - task[0].start_time(), self.rate, "rate")?;
         let mut rows = Vec::new();
         let mut prev: Option<(f64, [f64; 3])> = None;
         let mut qprev = self.q[0];

@@ -53,7 +53,15 @@ pub struct FieldRun<const D: usize> {
     pub outcome: Outcome<D>,
 }
 
+/// The most descent steps a field run takes (each one a point of the path).
+pub const MAX_ITERATIONS: usize = 1_000_000;
+
 fn arr<const D: usize>(name: &str, what: &str, v: &[f64]) -> Result<[f64; D], InputError> {
+    if let Some(bad) = v.iter().find(|x| !x.is_finite()) {
+        return Err(InputError(format!(
+            "{name}: {what}: {bad} is not a finite number"
+        )));
+    }
     <[f64; D]>::try_from(v).map_err(|_| {
         InputError(format!(
             "{name}: {what} has {} coordinates, expected {D}",
@@ -101,6 +109,27 @@ pub fn run<const D: usize>(name: &str, f: &FieldFile) -> Result<FieldRun<D>, Inp
             .map_err(|_| InputError(format!("{name}: too many obstacles")))?;
     }
     let start = arr(name, "start", &f.start)?;
+    if f.max_iterations > MAX_ITERATIONS {
+        return Err(InputError(format!(
+            "{name}: max_iterations {} is above the {MAX_ITERATIONS} paw runs",
+            f.max_iterations
+        )));
+    }
+    // The obstacle's own surface is where the repulsion is infinite: starting on or inside it
+    // has no meaningful descent.
+    for (i, o) in field.obstacles.iter().enumerate() {
+        let d: f64 = (0..D)
+            .map(|k| (start[k] - o.center[k]).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        if d <= o.radius {
+            return Err(InputError(format!(
+                "{name}: start is inside obstacle {} (distance {d:.4} from its centre, radius {})",
+                i + 1,
+                o.radius
+            )));
+        }
+    }
     let mut path = Vec::new();
     let outcome = field.descend(start, f.step, f.tolerance, f.max_iterations, |_, q| {
         path.push(*q)

@@ -38,17 +38,43 @@ pub fn column_names(n: usize) -> Vec<String> {
     cols
 }
 
+/// The most samples a table holds (rate × duration), checked before any is made.
+pub const MAX_SAMPLES: usize = 1_000_000;
+
+/// Checks that sampling `duration` seconds at `rate` Hz stays within [`MAX_SAMPLES`]; `what`
+/// names the inputs in the error (`--rate`, `rate`).
+pub fn check_samples(duration: f64, rate: f64, what: &str) -> Result<usize, InputError> {
+    let n = duration * rate + 2.0;
+    if !(n.is_finite() && n <= MAX_SAMPLES as f64) {
+        return Err(InputError::arg(
+            what,
+            format!(
+                "{rate} Hz over {duration} s is {n:.3e} samples; paw tabulates at most \
+                 {MAX_SAMPLES} (lower the rate or shorten the motion)"
+            ),
+        ));
+    }
+    Ok(n as usize)
+}
+
 /// Evaluates every joint at the chosen times (the joints share the first joint's time span).
 pub fn tabulate(joints: &[Joint<'_>], times: &Times) -> Result<Table, InputError> {
     let first = joints
         .first()
         .ok_or_else(|| InputError("nothing to tabulate: no joints".into()))?;
     let ts: Vec<f64> = match times {
-        Times::Rate(rate) => Sampler::new(*first, *rate)
-            .map_err(|e| InputError::arg("--rate", e))?
-            .map(|(t, _)| t)
-            .collect(),
+        Times::Rate(rate) => {
+            let sampler = Sampler::new(*first, *rate).map_err(|e| InputError::arg("--rate", e))?;
+            check_samples(first.end_time() - first.start_time(), *rate, "--rate")?;
+            sampler.map(|(t, _)| t).collect()
+        }
         Times::At(list) => {
+            if list.len() > MAX_SAMPLES {
+                return Err(InputError::arg(
+                    "--at",
+                    format!("at most {MAX_SAMPLES} times"),
+                ));
+            }
             if let Some(bad) = list.iter().find(|t| !t.is_finite()) {
                 return Err(InputError::arg(
                     "--at",

@@ -61,6 +61,9 @@ pub struct Device<M: MotionPort = LocalMotion> {
     /// Segments queued so far: the move index of the step trace, which must not depend on how
     /// many status queries the host interleaved.
     queued: u32,
+    /// A command of this session was refused: every later one that would change the motion or
+    /// the settings is refused too, until a new hello.
+    refused: bool,
 }
 
 impl<M: MotionPort> core::fmt::Debug for Device<M> {
@@ -130,6 +133,7 @@ impl<M: MotionPort> Device<M> {
             in_queue: Deque::new(),
             reported: 0,
             queued: 0,
+            refused: false,
         }
     }
 
@@ -168,7 +172,17 @@ impl<M: MotionPort> Device<M> {
         while let Some(cmd) = self.link.recv() {
             let index = self.next_command;
             self.next_command = self.next_command.wrapping_add(1);
-            let reply = match self.execute(index, cmd, out) {
+            let gated =
+                !matches!(cmd, Command::Hello { .. } | Command::QueryStatus) && !cmd.is_urgent();
+            let result = if self.refused && gated {
+                Err(ErrorCode::AfterRefusal)
+            } else {
+                self.execute(index, cmd, out)
+            };
+            if result.is_err() && gated {
+                self.refused = true;
+            }
+            let reply = match result {
                 Ok(Some(r)) => r,
                 Ok(None) => Reply::Accepted {
                     command: index,
@@ -286,6 +300,7 @@ impl<M: MotionPort> Device<M> {
             Command::Hello { protocol, schema } => {
                 check_handshake(protocol, schema).map_err(|_| ErrorCode::VersionMismatch)?;
                 self.handshake_ok = true;
+                self.refused = false;
                 self.motion.engine(|e, _| e.clear_estop(out));
                 Ok(Some(Reply::Hello(self.info())))
             }

@@ -388,7 +388,7 @@ impl<T: Transport> Stm32Boot<T> {
 
     fn extended_erase(&mut self, out: &[u8]) -> Result<(), FlashError> {
         self.command(0x44, "Extended Erase")?;
-        self.io.write_all(&out)?;
+        self.io.write_all(out)?;
         // Erasing a 128 KiB sector takes 1–2 s on silicon: allow for it.
         let saved = self.timeout;
         self.timeout = saved.max(Duration::from_secs(30));

@@ -104,7 +104,8 @@ pub fn stream<T: Transport>(
     let refused_before = client.errors.len();
     for (step, &line) in job.steps.iter().zip(&job.lines) {
         if let Some(&(index, code)) = client.errors.get(refused_before) {
-            // Never run past a refused command: stop the motion, drop the queue, say where.
+            // Never run past a refused command (the board refuses everything after it, too):
+            // stop the motion, drop the queue, say where.
             halt(client, t)?;
             progress.abandoned("the board refused a command: stopped");
             return Err(SessionError::Refused {

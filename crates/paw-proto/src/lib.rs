@@ -41,7 +41,7 @@ Move{[i32;4],u32,u8,u8,u8},Segment{u32,[i32;4],[i32;4]},Dwell{u32},SetPosition{[
 FeedHold,Resume,EmergencyStop,QueryStatus,Motors{bool}}; \
 Reply{Hello{(u8,u8,u8),u16,u32,u32,u8,u16},Accepted{u32,u16},\
 Status{[i32;4],[i32;4],MachineState{Idle,Running,Hold,EStop,Error},u16,u32},\
-Error{u32,ErrorCode{VersionMismatch,OutOfRange,SoftLimit,InvalidMicrostep,QueueFull,EStopActive,NoSuchAxis,UnsupportedMicrostep}},\
+Error{u32,ErrorCode{VersionMismatch,OutOfRange,SoftLimit,InvalidMicrostep,QueueFull,EStopActive,NoSuchAxis,UnsupportedMicrostep,AfterRefusal}},\
 Event{MoveFinished{u32},LimitReached{u8}}}";
 
 /// CRC-32 of [`SCHEMA`]: exchanged in the hello so a host never misreads a device.

@@ -227,6 +227,9 @@ pub enum ErrorCode {
     NoSuchAxis,
     /// A microstep divisor the axis' driver cannot select (e.g. 1/32 on an A4988).
     UnsupportedMicrostep,
+    /// Not run because an earlier command of this session was refused: a job stops at its
+    /// first refused command (a new hello starts over).
+    AfterRefusal,
 }
 
 /// Something the device reports without being asked.

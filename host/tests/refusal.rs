@@ -1,0 +1,55 @@
+//! A command the board refuses stops the job there: nothing after it runs.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::thread;
+use std::time::Duration;
+
+use paw_gcode::{job, parse_program, MachineConfig, Step};
+use paw_host::{stream, Client, SessionError, Silent, SIM_MAX_STEP_RATE};
+use paw_proto::msg::{Command, ErrorCode, LinearMove};
+use paw_proto::transport::memory_pair;
+use paw_sim::SimBoard;
+
+#[test]
+fn a_refused_command_stops_the_stream_and_names_its_line() {
+    let cfg = MachineConfig::default();
+    let prog = parse_program("t.gcode", "G1 X10 F3000\nG1 X11\nG1 X20\n", &cfg);
+    let mut job = job::build(&prog, &cfg, SIM_MAX_STEP_RATE);
+    // Line 2's move made unacceptable (zero feed), as a board with other rules might see it.
+    let i = job.lines.iter().position(|&l| l == 2).unwrap();
+    job.steps[i] = Step::Send(
+        Command::Move(LinearMove {
+            target: [11_000, 0, 0, 0],
+            feed: 0,
+            ramp: 0,
+            entry: 0,
+            exit: 0,
+        }),
+        None,
+    );
+    let (host, mut dev) = memory_pair();
+    let stop = Arc::new(AtomicBool::new(false));
+    let flag = stop.clone();
+    let h = thread::spawn(move || {
+        let mut b = SimBoard::new();
+        b.realtime = true;
+        b.run(&mut dev, &flag).unwrap();
+        b
+    });
+    let mut client = Client::new(host);
+    client.connect(Duration::from_secs(10)).unwrap();
+    let r = stream(&mut client, &job, &Silent, &AtomicBool::new(false));
+    thread::sleep(Duration::from_millis(300));
+    stop.store(true, Ordering::Relaxed);
+    let board = h.join().unwrap();
+    match r {
+        Err(SessionError::Refused { line, code }) => {
+            assert_eq!((line, code), (2, ErrorCode::OutOfRange));
+        }
+        other => panic!("expected a refusal, got {other:?}"),
+    }
+    // X10 at 5 × 16 steps/mm is 800 steps; X20 (line 3) must never have run.
+    let x = board.pins.pulses[0];
+    assert!(x <= 800, "{x} steps: a move after the refused one ran");
+}
