@@ -53,8 +53,11 @@ fn main() {
         Some("size") => size(),
         Some("qemu") => qemu(),
         Some("ticks") => ticks(),
+        Some("fuzz") => fuzz(&args[1..]),
         _ => {
-            eprintln!("usage: cargo xtask <test | qemu | size | ticks | bench [criterion args]>");
+            eprintln!(
+                "usage: cargo xtask <test | qemu | size | ticks | fuzz [--minutes N] | bench [criterion args]>"
+            );
             exit(2);
         }
     };
@@ -335,4 +338,98 @@ fn bench(extra: &[String]) -> Result<(), String> {
         args.extend(extra.iter().map(String::as_str));
     }
     cargo(&args)
+}
+
+/// Every cargo-fuzz target: (folder, target).
+const FUZZ_TARGETS: &[(&str, &str)] = &[
+    ("fuzz", "gcode"),
+    ("crates/paw-proto/fuzz", "decode"),
+    ("fuzz", "machine_toml"),
+    ("fuzz", "arm_toml"),
+    ("fuzz", "field_toml"),
+    ("fuzz", "spline_toml"),
+];
+
+/// `cargo xtask fuzz [--minutes N]`: every target for N minutes (default 1), two at a time
+/// (the machine has two cores), with nightly cargo-fuzz (installed when missing); prints the
+/// executions of each and fails on any crash.
+fn fuzz(args: &[String]) -> Result<(), String> {
+    let minutes: f64 = match args {
+        [] => 1.0,
+        [flag, n] if flag == "--minutes" => n
+            .parse()
+            .ok()
+            .filter(|m: &f64| *m > 0.0 && *m <= 24.0 * 60.0)
+            .ok_or_else(|| format!("--minutes {n}: a number of minutes, at most a day"))?,
+        _ => return Err("usage: cargo xtask fuzz [--minutes N]".into()),
+    };
+    let has_fuzz = Command::new("cargo")
+        .args(["+nightly", "fuzz", "--version"])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !has_fuzz {
+        eprintln!("xtask: cargo-fuzz is missing: installing it (cargo install cargo-fuzz)");
+        cargo(&["install", "cargo-fuzz", "--locked"])?;
+    }
+    let seconds = (minutes * 60.0).round() as u64;
+    let mut results = Vec::new();
+    for pair in FUZZ_TARGETS.chunks(2) {
+        let running: Vec<_> = pair
+            .iter()
+            .map(|&(dir, target)| {
+                eprintln!("xtask: fuzzing {target} ({dir}) for {seconds} s");
+                let child = Command::new("cargo")
+                    .args([
+                        "+nightly",
+                        "fuzz",
+                        "run",
+                        target,
+                        "--",
+                        "-print_final_stats=1",
+                    ])
+                    .arg(format!("-max_total_time={seconds}"))
+                    .current_dir(repo().join(dir))
+                    .stdout(Stdio::null())
+                    .stderr(Stdio::piped())
+                    .env_remove("CARGO_TARGET_DIR")
+                    .spawn();
+                (target, child)
+            })
+            .collect();
+        for (target, child) in running {
+            let out = child
+                .and_then(|c| c.wait_with_output())
+                .map_err(|e| format!("cargo fuzz run {target}: {e}"))?;
+            let log = String::from_utf8_lossy(&out.stderr);
+            let execs = log
+                .lines()
+                .find_map(|l| l.strip_prefix("stat::number_of_executed_units:"))
+                .map_or("?".into(), |n| n.trim().to_string());
+            let crashed = !out.status.success();
+            println!(
+                "fuzz {target}: {execs} executions in {seconds} s, {}",
+                if crashed { "CRASHED" } else { "0 crashes" }
+            );
+            if crashed {
+                eprintln!(
+                    "{}",
+                    log.lines()
+                        .rev()
+                        .take(40)
+                        .collect::<Vec<_>>()
+                        .into_iter()
+                        .rev()
+                        .collect::<Vec<_>>()
+                        .join("\n")
+                );
+            }
+            results.push((target, crashed));
+        }
+    }
+    let crashed: Vec<&str> = results.iter().filter(|r| r.1).map(|r| r.0).collect();
+    if crashed.is_empty() {
+        Ok(())
+    } else {
+        Err(format!("fuzz targets crashed: {}", crashed.join(", ")))
+    }
 }
