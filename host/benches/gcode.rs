@@ -1,5 +1,5 @@
 //! G-code lines parsed + planned + encoded per second, and moves per second streamed to the
-//! simulated board (`cargo bench -p paw`).
+//! simulated board, and the lexer on megabyte lines (`cargo bench -p paw`).
 #![allow(missing_docs)] // criterion_group! generates undocumented functions
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
@@ -58,6 +58,17 @@ fn benches(c: &mut Criterion) {
     g.bench_function("stream_moves_to_simulated_board", |b| {
         b.iter(|| simulate(&job).unwrap())
     });
+    g.finish();
+    // Lexing is linear in line length: a line of 1, 2 and 4 MB of comments around one move.
+    let mut g = c.benchmark_group("long_lines");
+    g.sample_size(10);
+    for mb in [1usize, 2, 4] {
+        let line = format!("G1 X1 F100 {}\n", "(c)".repeat(mb * 1024 * 1024 / 3 - 5));
+        g.throughput(Throughput::Bytes(line.len() as u64));
+        g.bench_function(format!("{mb}_mb_line"), |b| {
+            b.iter(|| parse_program("long.gcode", &line, &cfg).ops.len())
+        });
+    }
     g.finish();
 }
 
