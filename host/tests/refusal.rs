@@ -53,3 +53,36 @@ fn a_refused_command_stops_the_stream_and_names_its_line() {
     let x = board.pins.pulses[0];
     assert!(x <= 800, "{x} steps: a move after the refused one ran");
 }
+
+#[test]
+fn a_board_that_stops_answering_in_the_final_wait_is_an_error_within_seconds_not_a_day() {
+    let cfg = MachineConfig::default();
+    let prog = parse_program("t.gcode", "G1 X40 F1200\n", &cfg); // two seconds of motion
+    let job = job::build(&prog, &cfg, SIM_MAX_STEP_RATE);
+    let (host, mut dev) = memory_pair();
+    let stop = Arc::new(AtomicBool::new(false));
+    let flag = stop.clone();
+    let h = thread::spawn(move || {
+        let mut b = SimBoard::new();
+        b.realtime = true;
+        b.run(&mut dev, &flag).unwrap();
+    });
+    let mut client = Client::new(host);
+    client.connect(Duration::from_secs(10)).unwrap();
+    // The board dies half a second into the move: the host is in its final wait by then.
+    let killer = thread::spawn(move || {
+        thread::sleep(Duration::from_millis(500));
+        stop.store(true, Ordering::Relaxed);
+    });
+    let start = std::time::Instant::now();
+    let r = stream(&mut client, &job, &Silent, &AtomicBool::new(false));
+    killer.join().unwrap();
+    h.join().unwrap();
+    let err = r.unwrap_err().to_string();
+    assert!(err.contains("did not answer"), "{err}");
+    assert!(
+        start.elapsed() < Duration::from_secs(30),
+        "{:?}",
+        start.elapsed()
+    );
+}

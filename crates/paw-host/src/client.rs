@@ -20,6 +20,9 @@ pub enum ClientError {
     /// No answer in time.
     #[error("the board did not answer within {0:?} (is it running, and on this port?)")]
     Timeout(Duration),
+    /// The board answered, but was still moving when the wait ran out.
+    #[error("the board was still busy after {0:?} of waiting for it to finish its moves")]
+    StillBusy(Duration),
     /// The board speaks another protocol.
     #[error("{0}")]
     Handshake(#[from] HandshakeError),
@@ -234,7 +237,7 @@ impl<T: Transport> Client<T> {
                 return Ok(s);
             }
             if Instant::now() > end {
-                return Err(ClientError::Timeout(timeout));
+                return Err(ClientError::StillBusy(timeout));
             }
             std::thread::sleep(Duration::from_millis(2));
         }

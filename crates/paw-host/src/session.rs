@@ -149,14 +149,7 @@ pub fn stream<T: Transport>(
     // that and a minute it is stuck, not busy.
     let limit = Duration::from_secs_f64((2.0 * total).min(1.0e7) + 60.0);
     let s = match client.wait_idle(limit) {
-        Err(ClientError::Timeout(_)) => {
-            if let Ok(s) = client.status(Duration::from_secs(5)) {
-                if s.state == MachineState::Running {
-                    return Err(SessionError::Stalled(limit));
-                }
-            }
-            return Err(ClientError::Timeout(Duration::from_secs(5)).into());
-        }
+        Err(ClientError::StillBusy(_)) => return Err(SessionError::Stalled(limit)),
         other => other?,
     };
     if let Some(&(index, code)) = client.errors.get(refused_before) {
