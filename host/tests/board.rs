@@ -183,12 +183,13 @@ fn bad_commands_are_refused_with_a_code_and_move_nothing() {
             end_velocity: [0; 4],
         }),
     ];
+    // Each in a session of its own: after a refusal the board refuses the rest of a session.
     for c in bad {
+        client.connect(T).unwrap();
         client.send(c, T).unwrap();
+        client.wait_idle(T).unwrap();
     }
     let s = client.wait_idle(T).unwrap();
-    stop.store(true, Ordering::Relaxed);
-    h.join().unwrap();
     let codes: Vec<ErrorCode> = client.errors.iter().map(|e| e.1).collect();
     assert_eq!(
         codes,
@@ -199,6 +200,22 @@ fn bad_commands_are_refused_with_a_code_and_move_nothing() {
             ErrorCode::OutOfRange
         ]
     );
+    // A good move after the refusal, same session: refused too, and nothing moves.
+    client.send(mv(1_000, 1000), T).unwrap();
+    let after = client.wait_idle(T).unwrap();
+    assert_eq!(
+        client.errors.last().map(|e| e.1),
+        Some(ErrorCode::AfterRefusal)
+    );
+    assert_eq!(after.steps, [0; 4]);
+    // A new session starts over.
+    client.connect(T).unwrap();
+    client.send(mv(1_000, 1000), T).unwrap();
+    let moved = client.wait_idle(T).unwrap();
+    stop.store(true, Ordering::Relaxed);
+    h.join().unwrap();
+    assert_eq!(client.errors.len(), 5);
+    assert!(moved.steps[0] > 0);
     assert_eq!(s.steps, [0; 4]);
 }
 

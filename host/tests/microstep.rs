@@ -125,6 +125,8 @@ fn each_driver_and_divisor_reaches_the_pins_as_its_datasheet_table_says() {
 fn a_divisor_the_driver_cannot_select_is_refused_and_changes_no_pin() {
     let (mut client, stop, h) = board();
     client.send(axis(0, 32, Some(Driver::A4988)), T).unwrap();
+    client.wait_idle(T).unwrap();
+    client.connect(T).unwrap(); // a refusal ends what a session may do: start another
     client
         .send(axis(0, 2, Some(Driver::Tmc2209Standalone)), T)
         .unwrap();

@@ -141,8 +141,11 @@ fn garbage_corrupt_frames_and_bad_moves_get_errors_and_the_board_keeps_running_r
         }),
         Command::Dwell { ms: u32::MAX },
     ];
+    // Each in its own session: after a refusal the board refuses the rest of a session.
     for c in bad {
         client.send(c, t).unwrap();
+        client.wait_idle(t).unwrap();
+        client.connect(t).unwrap();
     }
     client
         .send(

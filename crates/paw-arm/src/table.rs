@@ -49,12 +49,24 @@ pub fn check_samples(duration: f64, rate: f64, what: &str) -> Result<usize, Inpu
         return Err(InputError::arg(
             what,
             format!(
-                "{rate} Hz over {duration} s is {n:.3e} samples; paw tabulates at most \
-                 {MAX_SAMPLES} (lower the rate or shorten the motion)"
+                "{} Hz over {} s is {n:.3e} samples; paw tabulates at most {MAX_SAMPLES} \
+                 (lower the rate or shorten the motion)",
+                short(rate),
+                short(duration)
             ),
         ));
     }
     Ok(n as usize)
+}
+
+/// A number for a message: plain when it is of everyday size, in exponent form otherwise (a
+/// duration of 2e300 s is not printed as 301 digits).
+pub fn short(x: f64) -> String {
+    if x != 0.0 && !(1e-3..1e7).contains(&x.abs()) {
+        format!("{x:.3e}")
+    } else {
+        format!("{x}")
+    }
 }
 
 /// Evaluates every joint at the chosen times (the joints share the first joint's time span).
