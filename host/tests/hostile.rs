@@ -188,44 +188,21 @@ fn a_megabyte_line_lexes_in_linear_time() {
 
 #[test]
 fn plan_arguments_that_would_take_unbounded_memory_are_usage_errors() {
-    for args in [
-        &[
-            "plan",
-            "lspb",
-            "--from",
-            "0",
-            "--to",
-            "1",
-            "--duration",
-            "1",
-            "--blend",
-            "0.2",
-            "--rate",
-            "1e9",
-        ][..],
-        &[
-            "plan",
-            "lspb",
-            "--from",
-            "0",
-            "--to",
-            "1",
-            "--duration",
-            "1e12",
-            "--blend",
-            "0.2",
-        ],
-        &[
-            "plan", "cubic", "--t0", "-1e300", "--t1", "1e300", "--from", "0", "--to", "1",
-        ],
+    for line in [
+        "plan lspb --from 0 --to 1 --duration 1 --blend 0.2 --rate 1e9",
+        "plan lspb --from 0 --to 1 --duration 1e12 --blend 0.2",
+        "plan cubic --t0 -1e300 --t1 1e300 --from 0 --to 1",
+        "plan lspb --from 0 --to 1 --velocity 1 --accel 1e-300",
     ] {
-        let o = paw(args);
-        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+        let args: Vec<&str> = line.split_whitespace().collect();
+        let o = paw(&args);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{line}: {err}");
         assert!(
-            stderr(&o).contains("samples") || stderr(&o).contains("finite"),
-            "{args:?}: {}",
-            stderr(&o)
+            err.contains("samples") || err.contains("finite"),
+            "{line}: {err}"
         );
+        assert!(err.len() < 300, "no 300-digit numbers: {err}");
     }
 }
 
