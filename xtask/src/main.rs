@@ -350,19 +350,43 @@ const FUZZ_TARGETS: &[(&str, &str)] = &[
     ("fuzz", "spline_toml"),
 ];
 
-/// `cargo xtask fuzz [--minutes N]`: every target for N minutes (default 1), two at a time
+/// `cargo xtask fuzz [--minutes N] [--target T]`: every target (or T) for N minutes (default 1),
+/// two at a time
 /// (the machine has two cores), with nightly cargo-fuzz (installed when missing); prints the
 /// executions of each and fails on any crash.
 fn fuzz(args: &[String]) -> Result<(), String> {
-    let minutes: f64 = match args {
-        [] => 1.0,
-        [flag, n] if flag == "--minutes" => n
-            .parse()
-            .ok()
-            .filter(|m: &f64| *m > 0.0 && *m <= 24.0 * 60.0)
-            .ok_or_else(|| format!("--minutes {n}: a number of minutes, at most a day"))?,
-        _ => return Err("usage: cargo xtask fuzz [--minutes N]".into()),
-    };
+    let (mut minutes, mut only) = (1.0f64, None::<String>);
+    let mut it = args.iter();
+    while let Some(flag) = it.next() {
+        let value = it.next();
+        match (flag.as_str(), value) {
+            ("--minutes", Some(n)) => {
+                minutes = n
+                    .parse()
+                    .ok()
+                    .filter(|m: &f64| *m > 0.0 && *m <= 24.0 * 60.0)
+                    .ok_or_else(|| format!("--minutes {n}: a number of minutes, at most a day"))?
+            }
+            ("--target", Some(t)) if FUZZ_TARGETS.iter().any(|f| f.1 == t) => {
+                only = Some(t.clone())
+            }
+            _ => {
+                return Err(format!(
+                    "usage: cargo xtask fuzz [--minutes N] [--target {}]",
+                    FUZZ_TARGETS
+                        .iter()
+                        .map(|f| f.1)
+                        .collect::<Vec<_>>()
+                        .join("|")
+                ))
+            }
+        }
+    }
+    let targets: Vec<(&str, &str)> = FUZZ_TARGETS
+        .iter()
+        .copied()
+        .filter(|t| only.as_deref().is_none_or(|o| o == t.1))
+        .collect();
     let has_fuzz = Command::new("cargo")
         .args(["+nightly", "fuzz", "--version"])
         .output()
@@ -373,7 +397,7 @@ fn fuzz(args: &[String]) -> Result<(), String> {
     }
     let seconds = (minutes * 60.0).round() as u64;
     let mut results = Vec::new();
-    for pair in FUZZ_TARGETS.chunks(2) {
+    for pair in targets.chunks(2) {
         let running: Vec<_> = pair
             .iter()
             .map(|&(dir, target)| {
