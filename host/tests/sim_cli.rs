@@ -58,3 +58,34 @@ fn paw_sim_trace_records_every_step_of_a_move() {
     assert_eq!(rows.iter().filter(|r| r.ends_with(",y,-1")).count(), 640);
     assert_eq!(rows.len(), 1 + 1280 + 640);
 }
+
+#[test]
+fn paw_ports_lists_the_machines_serial_ports_and_exits_zero() {
+    let o = paw(&["ports"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // Each line is a path, a tab and what it is; none at all is said on stderr instead.
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(out.lines().all(|l| l.contains('\t')), "{out}");
+    if out.is_empty() {
+        assert!(String::from_utf8_lossy(&o.stderr).contains("no serial ports"));
+    }
+}
+
+#[test]
+fn the_bootloaders_faults_are_reachable_from_the_command_line() {
+    let sim = Sim::start(&["--bootloader", "--nack-write", "0", "--seconds", "20"]);
+    let bin = std::env::temp_dir().join(format!("paw-nack-{}.bin", std::process::id()));
+    std::fs::write(&bin, [0x22; 512]).unwrap();
+    let o = paw(&[
+        "flash",
+        bin.to_str().unwrap(),
+        "--port",
+        &sim.path,
+        "--address",
+        "0x08000000",
+        "--quiet",
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("NACK") && err.contains("0x08000000"), "{err}");
+}
