@@ -403,14 +403,10 @@ fn fuzz(args: &[String]) -> Result<(), String> {
             .map(|&(dir, target)| {
                 eprintln!("xtask: fuzzing {target} ({dir}) for {seconds} s");
                 let child = Command::new("cargo")
-                    .args([
-                        "+nightly",
-                        "fuzz",
-                        "run",
-                        target,
-                        "--",
-                        "-print_final_stats=1",
-                    ])
+                    // No sanitizer: paw's crates forbid `unsafe`, so AddressSanitizer has nothing to
+                    // find that a panic would not show, and it costs most of the speed.
+                    .args(["+nightly", "fuzz", "run", "-s", "none", target, "--"])
+                    .arg("-print_final_stats=1")
                     .arg(format!("-max_total_time={seconds}"))
                     .current_dir(repo().join(dir))
                     .stdout(Stdio::null())
