@@ -266,3 +266,20 @@ fn an_unwritable_report_path_is_refused_before_the_machine_moves() {
         "{err}"
     );
 }
+
+#[test]
+fn an_arm_keypoint_with_an_absurd_velocity_is_a_usage_error() {
+    let arm = format!("{}/../examples/arm-line.toml", env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(arm).unwrap().replacen(
+        "velocity = [100.0, 0.0, 0.0]",
+        "velocity = [1e300, 0.0, 0.0]",
+        1,
+    );
+    let o = paw_on("arm.toml", text.as_bytes(), &["plan", "arm"]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("keypoint 2") && err.contains("velocity"),
+        "{err}"
+    );
+}
