@@ -1,38 +1,17 @@
 //! Microstepping at the pin: the simulated board (the firmware's device code with recorded pin
 //! levels) puts each driver's datasheet levels on the right axis, in queue order, from boot.
 
+mod common;
+
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::Arc;
-use std::thread;
 use std::time::Duration;
 
 use paw_gcode::{job, parse_program, MachineConfig};
-use paw_host::{stream, Client, Silent};
+use paw_host::{stream, Silent};
 use paw_proto::msg::{Axis, AxisConfig, Command, Driver, ErrorCode};
-use paw_proto::transport::{memory_pair, MemoryEnd};
 use paw_sim::SimBoard;
 
 const T: Duration = Duration::from_secs(60);
-
-/// A connected client and the board serving it in a thread; joining gives the board back.
-fn board() -> (
-    Client<MemoryEnd>,
-    Arc<AtomicBool>,
-    thread::JoinHandle<SimBoard>,
-) {
-    let (host, mut dev) = memory_pair();
-    let stop = Arc::new(AtomicBool::new(false));
-    let flag = stop.clone();
-    let h = thread::spawn(move || {
-        let mut b = SimBoard::new();
-        b.pins.trace = Some(Vec::new());
-        b.run(&mut dev, &flag).unwrap();
-        b
-    });
-    let mut client = Client::new(host);
-    client.connect(T).unwrap();
-    (client, stop, h)
-}
 
 fn axis(k: u8, microstep: u16, driver: Option<Driver>) -> Command {
     Command::ConfigureAxis(AxisConfig {
@@ -99,7 +78,7 @@ fn each_driver_and_divisor_reaches_the_pins_as_its_datasheet_table_says() {
     ];
     for (driver, table) in tables {
         for &(divisor, row) in table {
-            let (mut client, stop, h) = board();
+            let (mut client, stop, h) = common::sim_board(false, true);
             client.send(axis(1, divisor, Some(driver)), T).unwrap();
             client.wait_idle(T).unwrap();
             stop.store(true, Ordering::Relaxed);
@@ -123,7 +102,7 @@ fn each_driver_and_divisor_reaches_the_pins_as_its_datasheet_table_says() {
 
 #[test]
 fn a_divisor_the_driver_cannot_select_is_refused_and_changes_no_pin() {
-    let (mut client, stop, h) = board();
+    let (mut client, stop, h) = common::sim_board(false, true);
     client.send(axis(0, 32, Some(Driver::A4988)), T).unwrap();
     client.wait_idle(T).unwrap();
     client.connect(T).unwrap(); // a refusal ends what a session may do: start another
@@ -149,7 +128,7 @@ fn m350_z2_switches_only_z_pins_and_only_after_the_move_before_it() {
     let prog = parse_program("t.gcode", "G1 X5 Z1 F3000\nM350 Z2\nG1 Z2 F300\n", &cfg);
     assert!(prog.errors.is_empty(), "{:?}", prog.errors);
     let job = job::build(&prog, &cfg, paw_host::SIM_MAX_STEP_RATE);
-    let (mut client, stop, h) = board();
+    let (mut client, stop, h) = common::sim_board(false, true);
     stream(&mut client, &job, &Silent, &AtomicBool::new(false)).unwrap();
     stop.store(true, Ordering::Relaxed);
     let b = h.join().unwrap();

@@ -1,35 +1,14 @@
 //! A command the board refuses stops the job there: nothing after it runs.
 
+mod common;
+
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::Arc;
 use std::thread;
 use std::time::Duration;
 
 use paw_gcode::{job, parse_program, MachineConfig, Step};
-use paw_host::{stream, Client, SessionError, Silent, SIM_MAX_STEP_RATE};
+use paw_host::{stream, SessionError, Silent, SIM_MAX_STEP_RATE};
 use paw_proto::msg::{Command, ErrorCode, LinearMove};
-use paw_proto::transport::{memory_pair, MemoryEnd};
-use paw_sim::SimBoard;
-
-/// A connected client and a simulated board paced like a real one, serving in a thread.
-fn paced_board() -> (
-    Client<MemoryEnd>,
-    Arc<AtomicBool>,
-    thread::JoinHandle<SimBoard>,
-) {
-    let (host, mut dev) = memory_pair();
-    let stop = Arc::new(AtomicBool::new(false));
-    let flag = stop.clone();
-    let h = thread::spawn(move || {
-        let mut b = SimBoard::new();
-        b.realtime = true;
-        b.run(&mut dev, &flag).unwrap();
-        b
-    });
-    let mut client = Client::new(host);
-    client.connect(Duration::from_secs(10)).unwrap();
-    (client, stop, h)
-}
 
 #[test]
 fn a_refused_command_stops_the_stream_and_names_its_line() {
@@ -48,7 +27,7 @@ fn a_refused_command_stops_the_stream_and_names_its_line() {
         }),
         None,
     );
-    let (mut client, stop, h) = paced_board();
+    let (mut client, stop, h) = common::sim_board(true, false);
     let r = stream(&mut client, &job, &Silent, &AtomicBool::new(false));
     thread::sleep(Duration::from_millis(300));
     stop.store(true, Ordering::Relaxed);
@@ -69,7 +48,7 @@ fn a_board_that_stops_answering_in_the_final_wait_is_an_error_within_seconds_not
     let cfg = MachineConfig::default();
     let prog = parse_program("t.gcode", "G1 X40 F1200\n", &cfg); // two seconds of motion
     let job = job::build(&prog, &cfg, SIM_MAX_STEP_RATE);
-    let (mut client, stop, h) = paced_board();
+    let (mut client, stop, h) = common::sim_board(true, false);
     // The board dies half a second into the move: the host is in its final wait by then.
     let killer = thread::spawn(move || {
         thread::sleep(Duration::from_millis(500));

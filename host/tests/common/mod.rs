@@ -62,3 +62,30 @@ pub fn load_program(
     let prog = paw_gcode::parse_program(&path.display().to_string(), &text, cfg);
     prog.errors.is_empty().then_some(prog)
 }
+
+/// A connected client and a simulated board serving it in a thread (`realtime` paces it like a
+/// real board; `record` keeps the step trace); stopping the flag and joining gives the board back.
+pub fn sim_board(
+    realtime: bool,
+    record: bool,
+) -> (
+    paw_host::Client<paw_proto::transport::MemoryEnd>,
+    std::sync::Arc<std::sync::atomic::AtomicBool>,
+    std::thread::JoinHandle<paw_sim::SimBoard>,
+) {
+    let (host, mut dev) = paw_proto::transport::memory_pair();
+    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let flag = stop.clone();
+    let h = std::thread::spawn(move || {
+        let mut b = paw_sim::SimBoard::new();
+        b.realtime = realtime;
+        if record {
+            b.pins.trace = Some(Vec::new());
+        }
+        b.run(&mut dev, &flag).unwrap();
+        b
+    });
+    let mut client = paw_host::Client::new(host);
+    client.connect(std::time::Duration::from_secs(60)).unwrap();
+    (client, stop, h)
+}
