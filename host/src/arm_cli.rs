@@ -148,7 +148,9 @@ fn send(plan: &paw_arm::arm::ArmPlan, steps: StepsSection, port: Option<&str>) -
         client.send(
             Command::ConfigureAxis(AxisConfig {
                 axis: Axis(k),
-                steps_per_mm_milli: (full_per_degree * 1000.0).round() as u32,
+                // Steps as the driver counts them: full steps × microstep.
+                steps_per_mm_milli: (full_per_degree * f64::from(steps.microstep) * 1000.0)
+                    .round() as u32,
                 microstep: steps.microstep as u16,
                 invert: false,
                 max_feed: 60_000,

@@ -30,7 +30,7 @@ fn random_moves(n: usize, seed: u64) -> Vec<Command> {
             }
             Command::Move(LinearMove {
                 target,
-                feed: rng.random_range(1_000..6_000),
+                feed: rng.random_range(1_000_000..6_000_000),
                 ramp: if rng.random_bool(0.5) { 51 } else { 0 },
                 entry: 0,
                 exit: 0,
@@ -63,7 +63,7 @@ fn serve_paced<T: Transport + Send + 'static>(
 fn stream<T: Transport>(client: &mut Client<T>, cmds: &[Command]) -> Status {
     client.connect(T).unwrap();
     for c in cmds {
-        client.send(*c, T).unwrap();
+        client.send(c.clone(), T).unwrap();
     }
     client.wait_idle(T).unwrap()
 }
@@ -162,7 +162,7 @@ fn bad_commands_are_refused_with_a_code_and_move_nothing() {
         }),
         Command::Move(LinearMove {
             target: [i32::MAX, 0, 0, 0],
-            feed: 1000,
+            feed: 1_000_000,
             ramp: 0,
             entry: 0,
             exit: 0,
@@ -219,20 +219,22 @@ fn bad_commands_are_refused_with_a_code_and_move_nothing() {
     assert_eq!(s.steps, [0; 4]);
 }
 
+/// A move of X to `x_um` at `feed` mm/min.
 fn mv(x_um: i32, feed: u32) -> Command {
     Command::Move(LinearMove {
         target: [x_um, 0, 0, 0],
-        feed,
+        feed: feed * 1000,
         ramp: 0,
         entry: 0,
         exit: 0,
     })
 }
 
+/// X at 80 full steps/mm (a 1.8° motor on a 2.5 mm/turn drive) at 1/`microstep`.
 fn x_axis(microstep: u16) -> Command {
     Command::ConfigureAxis(paw_proto::msg::AxisConfig {
         axis: paw_proto::msg::Axis(0),
-        steps_per_mm_milli: 80_000,
+        steps_per_mm_milli: 80_000 * u32::from(microstep),
         microstep,
         invert: false,
         max_feed: 6000,

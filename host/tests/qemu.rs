@@ -127,7 +127,7 @@ fn garbage_corrupt_frames_and_bad_moves_get_errors_and_the_board_keeps_running_r
     let bad = [
         Command::Move(LinearMove {
             target: [i32::MAX, 0, 0, 0],
-            feed: 1000,
+            feed: 1_000_000,
             ramp: 0,
             entry: 0,
             exit: 0,
@@ -151,7 +151,7 @@ fn garbage_corrupt_frames_and_bad_moves_get_errors_and_the_board_keeps_running_r
         .send(
             Command::Move(LinearMove {
                 target: [2000, -1000, 0, 0],
-                feed: 3000,
+                feed: 3_000_000,
                 ramp: 0,
                 entry: 0,
                 exit: 0,

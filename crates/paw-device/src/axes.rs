@@ -7,7 +7,7 @@ use paw_proto::msg::{AxisConfig, Micrometres};
 /// One axis as the device knows it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AxisSettings {
-    /// Full steps per mm × 1000.
+    /// Steps per mm as the driver counts them (at `microstep`) × 1000.
     pub steps_per_mm_milli: u32,
     /// Microstep divisor.
     pub microstep: Microstep,
@@ -24,10 +24,11 @@ pub struct AxisSettings {
 }
 
 impl Default for AxisSettings {
-    /// 80 full steps/mm at 1/16 microstepping — a common belt axis — 6000 mm/min, 1000 mm/s².
+    /// 1280 steps/mm: 80 full steps/mm (a 1.8° motor on a 2.5 mm/turn drive) at 1/16
+    /// microstepping, 6000 mm/min, 1000 mm/s². The host configures every axis before it moves.
     fn default() -> Self {
         Self {
-            steps_per_mm_milli: 80_000,
+            steps_per_mm_milli: 1_280_000,
             microstep: Microstep::new(16).unwrap_or(Microstep::FULL),
             invert: false,
             max_feed: 6_000,
@@ -62,10 +63,10 @@ impl AxisSettings {
         })
     }
 
-    /// Microsteps per metre... per 10⁹ µm: steps = µm · spm_milli · microstep / 10⁶ (exact
-    /// integer product, rounded to the nearest step).
+    /// Steps per 10⁶ µm: steps = µm · spm_milli / 10⁶ (exact integer product, rounded to the
+    /// nearest step).
     fn numerator(&self) -> i128 {
-        i128::from(self.steps_per_mm_milli) * i128::from(self.microstep.divisor())
+        i128::from(self.steps_per_mm_milli)
     }
 
     /// The step nearest to `um`, if it fits the step counter (±2³⁰).
@@ -93,6 +94,6 @@ impl AxisSettings {
 
     /// Millimetres per microstep.
     pub fn mm_per_step(&self) -> f32 {
-        1000.0 / (self.steps_per_mm_milli as f32 * self.microstep.divisor() as f32)
+        1000.0 / self.steps_per_mm_milli as f32
     }
 }

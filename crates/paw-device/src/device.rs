@@ -1,21 +1,21 @@
-//! The device core.
+//! The device core: the link, the commands, the status. The motion half (limits, the pending
+//! queue, conversion to engine segments, hold and resume) is in `motion`.
+
+mod motion;
 
 use heapless::Deque;
 #[allow(unused_imports)] // float methods come from here on targets whose core lacks them
 use num_traits::Float;
 use paw_hal::{StepOutputs, StepTiming, AXES};
 use paw_motion::{
-    plan_cubic, plan_linear, plan_stop, DiscardMotion, Engine, EngineConfig, EngineState,
-    LinearMove, LocalMotion, MicrostepChange, MotionPort, Resume, Segment, ONE,
+    DiscardMotion, Engine, EngineConfig, EngineState, LocalMotion, MotionPort, Segment,
 };
 use paw_proto::frame::MAX_FRAME;
-use paw_proto::msg::{
-    Command, DeviceInfo, ErrorCode, Event, JointSegment, LinearMove as WireMove, MachineState,
-    Reply, Status,
-};
+use paw_proto::msg::{Command, DeviceInfo, ErrorCode, Event, MachineState, Reply, Status};
 use paw_proto::{check_handshake, Link, LinkConfig, PROTOCOL_VERSION, SCHEMA_FINGERPRINT};
 
 use crate::axes::AxisSettings;
+use crate::queue::{Pending, PENDING};
 
 /// Replies and events waiting for room in the link window.
 const OUTBOX: usize = 24;
@@ -44,20 +44,39 @@ pub struct Device<M: MotionPort = LocalMotion> {
     link: Link<Reply, Command, 8, 8>,
     axes: [AxisSettings; AXES],
     motion: M,
-    /// Exact position after the last queued segment (2⁻³² steps): where the next one starts.
+    /// Received commands not yet converted to engine segments (the device's lookahead).
+    pending: Pending,
+    /// Exact position after the last converted segment (2⁻³² steps): where the next starts.
     planned: [i64; AXES],
-    /// Axis velocity at the end of the last queued segment (2⁻³² steps per tick).
+    /// Axis velocity at the end of the last converted segment (2⁻³² steps per tick).
     planned_velocity: [i64; AXES],
+    /// Path speed the last converted segment leaves at, mm/s: the next one's entry cap.
+    planned_exit: f32,
+    /// Steps after the last received command: where the next received move starts.
+    tail: [i32; AXES],
+    /// Logical µm target of the last received move: what batch deltas add to.
+    reference: [i32; AXES],
+    /// Feed of the last received move (0.001 mm/min), for batches that keep it; 0 = none yet.
+    feed: u32,
+    /// Junction cap of the last received move into the next (mm/s).
+    last_exit_cap: f32,
+    /// Starved stops since boot.
+    starved: u32,
     /// G92 offset: machine µm = logical µm + offset.
     offset: [i64; AXES],
     next_command: u32,
     outbox: Deque<Reply, OUTBOX>,
     held: Option<Segment>,
     handshake_ok: bool,
-    /// Indices of the queued segments not yet reported finished, in order.
-    in_queue: Deque<u32, { paw_motion::QUEUE + 2 }>,
-    /// Engine completions already reported.
+    /// (command index, ticks) of the converted segments not yet seen finished, in order.
+    in_queue: Deque<(u32, u32), { paw_motion::QUEUE + 2 }>,
+    /// Engine completions already accounted for.
     reported: u32,
+    /// The last command seen finished and how many have finished this session, when the host
+    /// has not been told yet.
+    finished: Option<(u32, u32)>,
+    /// Queued commands finished this session.
+    finished_count: u32,
     /// Segments queued so far: the move index of the step trace, which must not depend on how
     /// many status queries the host interleaved.
     queued: u32,
@@ -98,8 +117,13 @@ impl Device<DiscardMotion> {
     /// the code it would refuse it with.
     pub fn check(&mut self, cmd: Command) -> Result<(), ErrorCode> {
         let index = self.next_command;
-        self.next_command = self.next_command.wrapping_add(1);
-        self.execute(index, cmd, &mut NoOutputs).map(|_| ())
+        self.next_command = self.next_command.wrapping_add(cmd.indices());
+        let r = self.execute(index, cmd, &mut NoOutputs).map(|_| ());
+        // Plan every pending move now, as the board will (with the exit speeds of a board that
+        // received nothing more: the slowest it may run them).
+        while self.convert_head() {}
+        self.in_queue.clear();
+        r
     }
 }
 
@@ -123,8 +147,15 @@ impl<M: MotionPort> Device<M> {
                 ..AxisSettings::default()
             }),
             motion,
+            pending: Deque::new(),
             planned: [0; AXES],
             planned_velocity: [0; AXES],
+            planned_exit: 0.0,
+            tail: [0; AXES],
+            reference: [0; AXES],
+            feed: 0,
+            last_exit_cap: 0.0,
+            starved: 0,
             offset: [0; AXES],
             next_command: 0,
             outbox: Deque::new(),
@@ -132,6 +163,8 @@ impl<M: MotionPort> Device<M> {
             handshake_ok: false,
             in_queue: Deque::new(),
             reported: 0,
+            finished: None,
+            finished_count: 0,
             queued: 0,
             refused: false,
         }
@@ -159,7 +192,8 @@ impl<M: MotionPort> Device<M> {
         }
     }
 
-    /// Feeds received bytes and executes every command they complete.
+    /// Feeds received bytes (none is fine: the main loop calls it every round) and executes
+    /// the commands they complete, as far as their replies have room.
     pub fn receive<O: StepOutputs>(&mut self, bytes: &[u8], now_ms: u64, out: &mut O) {
         self.link.handle_bytes(bytes, now_ms);
         if self.link.take_reset() {
@@ -168,10 +202,17 @@ impl<M: MotionPort> Device<M> {
             self.next_command = 0;
             self.outbox.clear();
             self.handshake_ok = false;
+            self.finished = None;
+            self.finished_count = 0;
         }
-        while let Some(cmd) = self.link.recv() {
+        // A command is taken from the link only when its reply has room: the rest wait in
+        // the link's inbox, which stops acknowledging when full, so the host slows down and
+        // no reply is ever dropped.
+        while !self.outbox.is_full() {
+            let Some(cmd) = self.link.recv() else { break };
             let index = self.next_command;
-            self.next_command = self.next_command.wrapping_add(1);
+            let last = index.wrapping_add(cmd.indices() - 1);
+            self.next_command = self.next_command.wrapping_add(cmd.indices());
             let gated =
                 !matches!(cmd, Command::Hello { .. } | Command::QueryStatus) && !cmd.is_urgent();
             let result = if self.refused && gated {
@@ -185,7 +226,7 @@ impl<M: MotionPort> Device<M> {
             let reply = match result {
                 Ok(Some(r)) => r,
                 Ok(None) => Reply::Accepted {
-                    command: index,
+                    command: last,
                     free_slots: self.free_slots(),
                 },
                 Err(code) => Reply::Error {
@@ -197,25 +238,35 @@ impl<M: MotionPort> Device<M> {
         }
     }
 
-    /// Main-loop housekeeping: reports finished moves, pushes queued replies into the link.
+    /// Main-loop housekeeping: feeds the engine from the pending queue, reports finished
+    /// moves, pushes queued replies into the link.
     pub fn service(&mut self) {
-        // Events may fill the outbox only up to the room kept for replies: the host has at most
-        // a link window (8) of commands in flight, each owed exactly one reply.
-        let completed = self.motion.engine(|e, _| e.completed());
-        while self.reported != completed && self.outbox.len() < OUTBOX - 8 {
-            self.reported = self.reported.wrapping_add(1);
-            if let Some(index) = self.in_queue.pop_front() {
-                let _ = self
-                    .outbox
-                    .push_back(Reply::Event(Event::MoveFinished { command: index }));
-            }
-        }
+        self.account_finished();
+        self.feed();
         while self.link.can_send() {
-            match self.outbox.pop_front() {
-                Some(r) => {
-                    let _ = self.link.send(r);
-                }
-                None => break,
+            let r = match self.outbox.pop_front() {
+                Some(r) => r,
+                // One event stands for every command finished since the last: the link never
+                // carries more of them than it has room for.
+                None => match self.finished.take() {
+                    Some((command, finished)) => {
+                        Reply::Event(Event::MoveFinished { command, finished })
+                    }
+                    None => break,
+                },
+            };
+            let _ = self.link.send(r);
+        }
+    }
+
+    /// Moves the engine's completions from `in_queue` to the finished report.
+    fn account_finished(&mut self) {
+        let completed = self.motion.engine(|e, _| e.completed());
+        while self.reported != completed {
+            self.reported = self.reported.wrapping_add(1);
+            if let Some((command, _)) = self.in_queue.pop_front() {
+                self.finished_count = self.finished_count.wrapping_add(1);
+                self.finished = Some((command, self.finished_count));
             }
         }
     }
@@ -227,15 +278,15 @@ impl<M: MotionPort> Device<M> {
     }
 
     fn reply(&mut self, r: Reply) {
-        // Each command gets one reply and the host keeps at most the link window in flight,
-        // so with the room `service` keeps free the outbox cannot overflow with replies.
+        // Each command gets one reply, and `receive` takes a command only when the outbox has
+        // room for it.
         let _ = self.outbox.push_back(r);
         self.service();
     }
 
-    /// Free move-queue slots.
+    /// Free move-queue slots (the pending queue's: the engine's own is filled from it).
     pub fn free_slots(&self) -> u16 {
-        (self.motion.capacity() - self.motion.queued()) as u16
+        (PENDING - self.pending.len()) as u16
     }
 
     /// The status report.
@@ -243,7 +294,7 @@ impl<M: MotionPort> Device<M> {
         let (steps, engine_state, trace_checksum) = self
             .motion
             .engine(|e, _| (e.steps(), e.state(), e.trace_checksum()));
-        let queued = self.motion.queued();
+        let queued = self.motion.queued() + self.pending.len();
         let position = core::array::from_fn(|k| {
             let um = i64::from(self.axes[k].to_um(steps[k])) - self.offset[k];
             um.clamp(i64::from(i32::MIN), i64::from(i32::MAX)) as i32
@@ -260,6 +311,7 @@ impl<M: MotionPort> Device<M> {
             state,
             queue_depth: queued as u16,
             trace_checksum,
+            starved: self.starved,
         }
     }
 
@@ -271,7 +323,7 @@ impl<M: MotionPort> Device<M> {
             schema: SCHEMA_FINGERPRINT,
             tick_hz: self.cfg.tick_hz,
             axes: AXES as u8,
-            queue_capacity: self.motion.capacity() as u16,
+            queue_capacity: PENDING as u16,
         }
     }
 
@@ -279,10 +331,26 @@ impl<M: MotionPort> Device<M> {
     pub fn is_idle(&mut self) -> bool {
         let state = self.motion.engine(|e, _| e.state());
         self.motion.queued() == 0
+            && self.pending.is_empty()
             && matches!(
                 state,
                 EngineState::Idle | EngineState::EStop | EngineState::Held
             )
+    }
+
+    /// Whether the newest received move was promised a successor (its exit may be above
+    /// standstill) and the pending queue has room for a whole batch more: a board in virtual
+    /// time waits for the host then.
+    pub fn promised(&self) -> bool {
+        self.pending.len() + paw_proto::msg::BATCH <= PENDING
+            && self.pending.back().is_some_and(
+                |e| matches!(e.item, crate::queue::Item::Linear { mv, .. } if mv.limits.v_exit > 0.0),
+            )
+    }
+
+    /// Starved stops since boot (see [`paw_proto::msg::Status::starved`]).
+    pub fn starved(&self) -> u32 {
+        self.starved
     }
 
     /// The link's counters.
@@ -301,6 +369,8 @@ impl<M: MotionPort> Device<M> {
                 check_handshake(protocol, schema).map_err(|_| ErrorCode::VersionMismatch)?;
                 self.handshake_ok = true;
                 self.refused = false;
+                self.feed = 0;
+                self.reference = self.logical_um(self.tail);
                 self.motion.engine(|e, _| e.clear_estop(out));
                 Ok(Some(Reply::Hello(self.info())))
             }
@@ -316,10 +386,15 @@ impl<M: MotionPort> Device<M> {
                     (e.completed(), e.position())
                 });
                 self.in_queue.clear();
+                self.pending.clear();
                 self.reported = completed;
                 self.held = None;
                 self.planned = position;
                 self.planned_velocity = [0; AXES];
+                self.planned_exit = 0.0;
+                self.tail = self.planned_steps();
+                self.reference = self.logical_um(self.tail);
+                self.last_exit_cap = 0.0;
                 Ok(None)
             }
             Command::FeedHold => {
@@ -334,229 +409,24 @@ impl<M: MotionPort> Device<M> {
                 Err(ErrorCode::EStopActive)
             }
             Command::ConfigureAxis(c) => self.configure(index, &c).map(|()| None),
-            Command::Move(m) => self.linear(index, &m).map(|()| None),
+            Command::Move(m) => self.absolute(index, &m).map(|()| None),
+            Command::Moves(b) => self.batch(index, &b).map(|()| None),
             Command::Segment(s) => self.joint(index, &s).map(|()| None),
             Command::Dwell { ms } => {
                 let ticks = u64::from(ms) * u64::from(self.cfg.tick_hz) / 1000;
-                let mut seg = Segment::marker(self.queued, self.planned_steps());
-                seg.ticks[1] = u32::try_from(ticks).map_err(|_| ErrorCode::OutOfRange)?;
-                self.enqueue(index, seg).map(|()| None)
+                let ticks = u32::try_from(ticks).map_err(|_| ErrorCode::OutOfRange)?;
+                self.wait(index, ticks, None).map(|()| None)
             }
             Command::SetPosition { position } => {
-                // In queue order: the offset applies to the moves planned after it.
-                let at = self.planned_steps();
+                // In queue order: the offset applies to the moves received after it.
                 for k in 0..AXES {
-                    self.offset[k] = i64::from(self.axes[k].to_um(at[k])) - i64::from(position[k]);
+                    self.offset[k] =
+                        i64::from(self.axes[k].to_um(self.tail[k])) - i64::from(position[k]);
                 }
+                self.reference = position;
                 Ok(None)
             }
             _ => Err(ErrorCode::OutOfRange),
         }
-    }
-
-    fn planned_steps(&self) -> [i32; AXES] {
-        core::array::from_fn(|k| ((self.planned[k] + ONE / 2) >> 32) as i32)
-    }
-
-    /// Queues `seg` (whose `index` is the move ordinal) for command `command`.
-    fn enqueue(&mut self, command: u32, seg: Segment) -> Result<(), ErrorCode> {
-        self.motion.enqueue(seg).map_err(|_| ErrorCode::QueueFull)?;
-        let _ = self.in_queue.push_back(command);
-        self.queued = self.queued.wrapping_add(1);
-        self.planned = core::array::from_fn(|k| i64::from(seg.target[k]) << 32);
-        Ok(())
-    }
-
-    fn configure(&mut self, index: u32, c: &paw_proto::msg::AxisConfig) -> Result<(), ErrorCode> {
-        let k = usize::from(c.axis.0);
-        if k >= AXES {
-            return Err(ErrorCode::NoSuchAxis);
-        }
-        if paw_plan::Microstep::new(u32::from(c.microstep)).is_err() {
-            return Err(ErrorCode::InvalidMicrostep);
-        }
-        let old = self.axes[k];
-        let new = AxisSettings::from_config(c, old.driver).ok_or(ErrorCode::OutOfRange)?;
-        if !new.driver.supports(new.microstep.log2()) {
-            return Err(ErrorCode::UnsupportedMicrostep);
-        }
-        if new.microstep != old.microstep || new.driver != old.driver {
-            if self.motion.queued() >= self.motion.capacity() {
-                return Err(ErrorCode::QueueFull);
-            }
-            let shift = new.microstep.log2() as i8 - old.microstep.log2() as i8;
-            let mut at = self.planned_steps();
-            let mut seg = Segment::marker(self.queued, at);
-            seg.microstep = Some(MicrostepChange {
-                axis: k as u8,
-                shift,
-                levels: new.pin_levels(),
-            });
-            // The marker's own target is the rescaled position, so planning continues from it.
-            at[k] = if shift >= 0 {
-                at[k] << shift
-            } else {
-                (at[k] + ((1 << -shift) >> 1)) >> -shift
-            };
-            seg.target = at;
-            self.enqueue(index, seg)?;
-        }
-        self.axes[k] = new;
-        Ok(())
-    }
-
-    fn targets(&self, um: &[i32; AXES]) -> Result<[i32; AXES], ErrorCode> {
-        let mut steps = [0; AXES];
-        for k in 0..AXES {
-            let machine = i64::from(um[k]) + self.offset[k];
-            let machine = i32::try_from(machine).map_err(|_| ErrorCode::OutOfRange)?;
-            if let Some((lo, hi)) = self.axes[k].soft_limits {
-                if machine < lo || machine > hi {
-                    return Err(ErrorCode::SoftLimit);
-                }
-            }
-            steps[k] = self.axes[k]
-                .to_steps(machine)
-                .ok_or(ErrorCode::OutOfRange)?;
-        }
-        Ok(steps)
-    }
-
-    fn path_per_step(&self, target: &[i32; AXES]) -> [f32; AXES] {
-        let start = self.planned_steps();
-        let xyz_moves = (0..3).any(|k| target[k] != start[k]);
-        core::array::from_fn(|k| {
-            if k < 3 || !xyz_moves {
-                self.axes[k].mm_per_step()
-            } else {
-                0.0
-            }
-        })
-    }
-
-    fn linear(&mut self, index: u32, m: &WireMove) -> Result<(), ErrorCode> {
-        if m.feed == 0 {
-            return Err(ErrorCode::OutOfRange);
-        }
-        let target = self.targets(&m.target)?;
-        let pps = self.path_per_step(&target);
-        let start = self.planned_steps();
-        // The slowest limit of the axes that move.
-        let moving = (0..AXES).filter(|&k| target[k] != start[k]);
-        let (mut max_feed, mut max_accel) = (u32::MAX, u32::MAX);
-        for k in moving {
-            max_feed = max_feed.min(self.axes[k].max_feed);
-            max_accel = max_accel.min(self.axes[k].max_accel);
-        }
-        let feed = m.feed.min(max_feed) as f32 / 60.0;
-        let mut accel = max_accel.min(1_000_000) as f32;
-        let dist = {
-            let d2: f32 = (0..AXES)
-                .map(|k| ((target[k] - start[k]) as f32 * pps[k]).powi(2))
-                .sum();
-            d2.sqrt()
-        };
-        if m.ramp > 0 && dist > 0.0 {
-            // The seed's ramp: blends of p·tf at cruise V, a = V²(1 − p)/(p D), within the limit.
-            let p = (f32::from(m.ramp) / 255.0).min(0.5);
-            accel = accel.min(feed * feed * (1.0 - p) / (p * dist));
-        }
-        let frac = |x: u8| feed * f32::from(x) / 255.0;
-        let limits = Resume {
-            v_max: feed,
-            accel,
-            v_exit: frac(m.exit),
-            path_per_step: pps,
-        };
-        let mv = LinearMove {
-            index: self.queued,
-            target,
-            limits,
-            v_entry: frac(m.entry),
-        };
-        if self.motion.queued() >= self.motion.capacity() {
-            return Err(ErrorCode::QueueFull);
-        }
-        let seg = plan_linear(&self.engine_cfg(), self.planned, &mv)
-            .map_err(|_| ErrorCode::OutOfRange)?;
-        self.enqueue(index, seg)?;
-        self.planned_velocity = [0; AXES];
-        Ok(())
-    }
-
-    fn joint(&mut self, index: u32, s: &JointSegment) -> Result<(), ErrorCode> {
-        if s.duration_us == 0 {
-            return Err(ErrorCode::OutOfRange);
-        }
-        let target = self.targets(&s.end)?;
-        let v_end: [f32; AXES] = core::array::from_fn(|k| {
-            s.end_velocity[k] as f32 / 1000.0 / self.axes[k].mm_per_step()
-        });
-        if self.motion.queued() >= self.motion.capacity() {
-            return Err(ErrorCode::QueueFull);
-        }
-        let cfg = self.engine_cfg();
-        let seg = plan_cubic(
-            &cfg,
-            self.queued,
-            self.planned,
-            self.planned_velocity,
-            target,
-            v_end,
-            s.duration_us as f32 / 1e6,
-        )
-        .map_err(|_| ErrorCode::OutOfRange)?;
-        self.enqueue(index, seg)?;
-        self.planned_velocity =
-            core::array::from_fn(|k| (v_end[k] / cfg.tick_hz as f32 * ONE as f32) as i64);
-        Ok(())
-    }
-
-    fn hold(&mut self) {
-        let cfg = self.engine_cfg();
-        // One short critical section: read the motion and swap in its deceleration together.
-        let held = self.motion.engine(|e, _| {
-            if matches!(
-                e.state(),
-                EngineState::Holding | EngineState::Held | EngineState::EStop
-            ) {
-                return None;
-            }
-            let v = e.velocity();
-            let decel = e.current().map(|cur| plan_stop(&cfg, v, cur));
-            Some(e.begin_hold(decel))
-        });
-        if let Some(interrupted) = held {
-            self.held = interrupted;
-        }
-    }
-
-    fn resume(&mut self) {
-        // Held means still: the position read here stays valid while the rest is planned
-        // outside the critical section.
-        let (state, position) = self.motion.engine(|e, _| (e.state(), e.position()));
-        if state != EngineState::Held {
-            return;
-        }
-        let rest = self.held.take().and_then(|seg| {
-            let mut limits = seg.resume;
-            if limits.accel <= 0.0 || limits.v_max <= 0.0 {
-                // A joint segment or dwell: finish its position as a plain linear move.
-                limits = Resume {
-                    v_max: self.axes[0].max_feed as f32 / 60.0,
-                    accel: self.axes[0].max_accel as f32,
-                    v_exit: 0.0,
-                    path_per_step: core::array::from_fn(|k| self.axes[k].mm_per_step()),
-                };
-            }
-            let mv = LinearMove {
-                index: seg.index,
-                target: seg.target,
-                limits,
-                v_entry: 0.0,
-            };
-            plan_linear(&self.engine_cfg(), position, &mv).ok()
-        });
-        self.motion.engine(|e, _| e.resume(rest));
     }
 }

@@ -9,8 +9,10 @@
 
 mod axes;
 mod device;
+mod queue;
 pub mod runtime;
 
 pub use axes::AxisSettings;
 pub use device::{Device, DeviceConfig};
 pub use paw_motion::{LocalMotion, MotionPort, QUEUE};
+pub use queue::{LEAD_MS, PENDING};

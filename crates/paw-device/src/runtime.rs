@@ -168,9 +168,7 @@ pub fn serve<L: ByteLink, C: Clock, O: StepOutputs>(
     loop {
         let now_ms = clock.now_ms();
         let n = link.read(&mut rx);
-        if n > 0 {
-            device.receive(&rx[..n], now_ms, out);
-        }
+        device.receive(&rx[..n], now_ms, out);
         while let Some(len) = device.poll_transmit(now_ms, &mut frame) {
             let mut sent = 0;
             while sent < len {

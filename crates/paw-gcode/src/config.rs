@@ -4,10 +4,10 @@
 use serde::Deserialize;
 
 /// One axis.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields, default)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct AxisConfig {
-    /// Full (motor) steps per mm, before microstepping.
+    /// Steps per mm as the driver counts them, at `microstep` (GRBL's `$100`, Marlin's `M92`):
+    /// a GT2 belt on a 20-tooth pulley with a 1.8° motor at 1/16 is 80.
     pub steps_per_mm: f64,
     /// Microstep divisor (1, 2, 4, … 256).
     pub microstep: u32,
@@ -40,34 +40,61 @@ impl AxisConfig {
 
 impl Default for AxisConfig {
     fn default() -> Self {
-        Self::with(5.0, 6000.0, 1000.0)
+        x_default()
+    }
+}
+
+/// One axis as a file gives it: every key optional, the rest from that axis' defaults.
+#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct AxisFile {
+    steps_per_mm: Option<f64>,
+    microstep: Option<u32>,
+    max_feed: Option<f64>,
+    max_accel: Option<f64>,
+    soft_limits: Option<(f64, f64)>,
+    invert: Option<bool>,
+    driver: Option<paw_hal::Driver>,
+}
+
+impl AxisFile {
+    fn over(self, d: AxisConfig) -> AxisConfig {
+        AxisConfig {
+            steps_per_mm: self.steps_per_mm.unwrap_or(d.steps_per_mm),
+            microstep: self.microstep.unwrap_or(d.microstep),
+            max_feed: self.max_feed.unwrap_or(d.max_feed),
+            max_accel: self.max_accel.unwrap_or(d.max_accel),
+            soft_limits: self.soft_limits.or(d.soft_limits),
+            invert: self.invert.unwrap_or(d.invert),
+            driver: self.driver.or(d.driver),
+        }
     }
 }
 
 /// The axes by name.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct AxesFile {
-    #[serde(default = "x_default")]
-    x: AxisConfig,
-    #[serde(default = "x_default")]
-    y: AxisConfig,
-    #[serde(default = "z_default")]
-    z: AxisConfig,
-    #[serde(default = "e_default")]
-    e: AxisConfig,
+    #[serde(default)]
+    x: AxisFile,
+    #[serde(default)]
+    y: AxisFile,
+    #[serde(default)]
+    z: AxisFile,
+    #[serde(default)]
+    e: AxisFile,
 }
 
 fn x_default() -> AxisConfig {
-    // GT2 belt on a 20-tooth pulley: 200 steps / 40 mm.
-    AxisConfig::with(5.0, 12_000.0, 2000.0)
+    // GT2 belt on a 20-tooth pulley, 1.8° motor at 1/16: 3200 steps / 40 mm.
+    AxisConfig::with(80.0, 12_000.0, 2000.0)
 }
 fn z_default() -> AxisConfig {
-    // 8 mm lead screw: 200 steps / 8 mm.
-    AxisConfig::with(25.0, 600.0, 100.0)
+    // 8 mm lead screw, 1.8° motor at 1/16: 3200 steps / 8 mm.
+    AxisConfig::with(400.0, 600.0, 100.0)
 }
 fn e_default() -> AxisConfig {
-    AxisConfig::with(6.25, 3000.0, 1000.0)
+    AxisConfig::with(100.0, 3000.0, 1000.0)
 }
 
 #[derive(Debug, Deserialize)]
@@ -116,7 +143,9 @@ impl MachineConfig {
     pub fn from_toml(name: &str, text: &str) -> Result<Self, String> {
         let f: File = toml::from_str(text).map_err(|e| format!("{name}: {e}"))?;
         let d = Self::default();
-        let axes = f.axis.map_or(d.axes.clone(), |a| [a.x, a.y, a.z, a.e]);
+        let [dx, dy, dz, de] = d.axes.clone();
+        let a = f.axis.unwrap_or_default();
+        let axes = [a.x.over(dx), a.y.over(dy), a.z.over(dz), a.e.over(de)];
         let cfg = Self {
             axes,
             ramp: f.ramp.unwrap_or(d.ramp),
@@ -138,11 +167,11 @@ impl MachineConfig {
                     "axis.{name}: steps_per_mm, max_feed and max_accel must be greater than zero"
                 ));
             }
-            // What the board can be told: whole thousandths of a full step per mm, whole
-            // mm/min and mm/s² (docs/protocol.md), and a step rate that stays finite.
+            // What the board can be told: whole thousandths of a step per mm, whole mm/min and
+            // mm/s² (docs/protocol.md), and a step rate that stays finite.
             if !(a.steps_per_mm >= MIN_STEPS_PER_MM && a.steps_per_mm <= MAX_STEPS_PER_MM) {
                 return Err(format!(
-                    "axis.{name}.steps_per_mm: {} is outside {MIN_STEPS_PER_MM}…{MAX_STEPS_PER_MM} full steps per mm",
+                    "axis.{name}.steps_per_mm: {} is outside {MIN_STEPS_PER_MM}…{MAX_STEPS_PER_MM} steps per mm",
                     a.steps_per_mm
                 ));
             }
@@ -183,16 +212,35 @@ impl MachineConfig {
         Ok(())
     }
 
-    /// Microsteps per mm of axis `k`.
+    /// Steps (as the driver counts them) per mm of axis `k`.
     pub fn steps_per_mm(&self, k: usize) -> f64 {
-        self.axes[k].steps_per_mm * f64::from(self.axes[k].microstep)
+        self.axes[k].steps_per_mm
+    }
+
+    /// Checks the configuration against a board that steps at most `max_step_rate` steps/s per
+    /// axis: an axis whose `max_feed` needs more is refused, naming the key and the figures.
+    pub fn check_step_rate(&self, max_step_rate: f64) -> Result<(), String> {
+        for (k, name) in ["x", "y", "z", "e"].iter().enumerate() {
+            let a = &self.axes[k];
+            let rate = a.max_feed / 60.0 * a.steps_per_mm;
+            if rate > max_step_rate * (1.0 + 1e-9) {
+                return Err(format!(
+                    "axis.{name}.max_feed: {} mm/min at {} steps/mm is {rate:.0} steps/s; the board steps at most {max_step_rate:.0} steps/s per axis (at most {:.0} mm/min here)",
+                    a.max_feed,
+                    a.steps_per_mm,
+                    max_step_rate / a.steps_per_mm * 60.0
+                ));
+            }
+        }
+        Ok(())
     }
 }
 
-/// The fewest full steps per mm a board takes (its unit is a thousandth of a step per mm).
+/// The fewest steps per mm a board takes (its unit is a thousandth of a step per mm).
 pub const MIN_STEPS_PER_MM: f64 = 0.01;
-/// The most full steps per mm (so that microsteps × µm stay inside the board's step counter).
-pub const MAX_STEPS_PER_MM: f64 = 100_000.0;
+/// The most steps per mm (so that steps × µm stay inside the board's arithmetic, and an axis
+/// still has ±1 m of travel in the step counter's ±2³⁰ steps).
+pub const MAX_STEPS_PER_MM: f64 = 1_000_000.0;
 
 /// Whether `driver` (when named) can select a divisor of `microstep`: the message says which
 /// divisors it has.

@@ -87,6 +87,8 @@ struct State {
     plane: usize,
     motion: Option<Motion>,
     feed: Option<f64>,
+    /// Column of the F word that set `feed` (for errors about the feed).
+    feed_col: usize,
     ended: bool,
 }
 
@@ -136,12 +138,18 @@ fn unsupported_g(code: f64) -> Option<&'static str> {
 
 /// The farthest machine position a board can address: ±(2³¹ − 1) µm.
 pub const MAX_POSITION_MM: f64 = 2_147_483.647;
-/// The slowest and fastest feeds a move can carry to a board, mm/min (whole mm/min on the wire).
-pub const MIN_FEED: f64 = 1.0;
+/// The slowest and fastest feeds a move can carry to a board, mm/min (thousandths of mm/min
+/// on the wire).
+pub const MIN_FEED: f64 = 0.001;
 /// See [`MIN_FEED`].
 pub const MAX_FEED: f64 = 1.0e6;
 /// The longest dwell, s.
 pub const MAX_DWELL_S: f64 = 86_400.0;
+/// The longest one move may take, s: 12 h, inside what a 40 kHz board's tick counter times
+/// (2³¹ ticks = 14.9 h).
+pub const MAX_MOVE_S: f64 = 43_200.0;
+/// The farthest step a board's step counter holds, ±2³⁰.
+pub const MAX_STEPS: f64 = 1_073_741_824.0;
 /// The most moves one line may expand to (an arc's chords).
 pub const MAX_OPS_PER_LINE: usize = 10_000;
 
@@ -174,8 +182,20 @@ fn split_lines(bytes: &[u8]) -> impl Iterator<Item = &[u8]> {
 
 /// Parses a whole file's bytes: lines may end in LF, CR LF or CR; a line that is not UTF-8, or
 /// longer than [`MAX_LINE_BYTES`], is an error at its line and column, as is a file larger than
-/// [`MAX_FILE_BYTES`] (then nothing is parsed). `name` is used in messages.
+/// [`MAX_FILE_BYTES`] (then nothing is parsed). `name` is used in messages. The machine starts
+/// at 0 on every axis.
 pub fn parse_bytes(name: &str, bytes: &[u8], cfg: &MachineConfig) -> Program {
+    parse_bytes_from(name, bytes, cfg, [0.0; 4])
+}
+
+/// [`parse_bytes`] for a machine that starts at `start` (mm, the board's position): relative
+/// moves, lookahead and limits all begin there.
+pub fn parse_bytes_from(
+    name: &str,
+    bytes: &[u8],
+    cfg: &MachineConfig,
+    start: [f64; 4],
+) -> Program {
     let mut prog = Program::default();
     if bytes.len() > MAX_FILE_BYTES {
         prog.errors.push(GcodeError {
@@ -208,7 +228,7 @@ pub fn parse_bytes(name: &str, bytes: &[u8], cfg: &MachineConfig) -> Program {
             )
         })
     });
-    parse_lines(name, lines, cfg, prog)
+    parse_lines(name, lines, cfg, prog, start)
 }
 
 /// Parses a whole file. `name` is used in messages.
@@ -221,10 +241,11 @@ fn parse_lines<'a>(
     lines: impl Iterator<Item = Result<&'a str, (usize, String)>>,
     cfg: &MachineConfig,
     mut prog: Program,
+    start: [f64; 4],
 ) -> Program {
     let mut st = State {
         cfg: cfg.clone(),
-        pos: [0.0; 4],
+        pos: start,
         offset: [0.0; 4],
         inch: false,
         relative: false,
@@ -232,6 +253,7 @@ fn parse_lines<'a>(
         plane: 0,
         motion: None,
         feed: None,
+        feed_col: 1,
         ended: false,
     };
     for (i, line) in lines.enumerate() {
@@ -436,6 +458,7 @@ fn line_ops(
             ));
         }
         st.feed = Some(v * unit);
+        st.feed_col = col;
     }
     if let Some((code, col)) = m {
         mcode(st, code, col, &axes, p, s, line, ops, warns)?;
@@ -604,6 +627,18 @@ fn linear(
                 ),
             ));
         }
+        let spm = st.cfg.steps_per_mm(k);
+        if !(to[k].abs() * spm <= MAX_STEPS) {
+            return Err((
+                cols[k],
+                format!(
+                    "{} {:.3} is beyond the ±{:.3} mm the board's step counter holds at {spm} steps/mm",
+                    AXIS_LETTERS[k],
+                    to[k],
+                    MAX_STEPS / spm
+                ),
+            ));
+        }
         if let Some((lo, hi)) = st.cfg.axes[k].soft_limits {
             if to[k] < lo || to[k] > hi {
                 return Err((
@@ -622,6 +657,19 @@ fn linear(
         st.feed.unwrap_or(0.0)
     };
     if from != to {
+        let d: [f64; 4] = core::array::from_fn(|k| to[k] - from[k]);
+        let (length, cap) = crate::lookahead::path_speed_cap(&d, &st.cfg);
+        let t = length / (feed.min(cap) / 60.0);
+        if !(t <= MAX_MOVE_S) {
+            let col = if rapid { cols[0] } else { st.feed_col };
+            return Err((
+                col,
+                format!(
+                    "this move takes {t:.0} s at {:.3} mm/min; a board times moves of at most {MAX_MOVE_S} s (12 h)",
+                    feed.min(cap)
+                ),
+            ));
+        }
         if ops.len() >= MAX_OPS_PER_LINE {
             return Err((
                 cols[0],
@@ -729,9 +777,8 @@ fn mcode(
                 if !(v > 0.0) {
                     return Err((c, "steps per unit must be greater than zero".into()));
                 }
-                // Marlin's meaning: steps per mm at the current microstepping.
-                let ax = &mut st.cfg.axes[k];
-                ax.steps_per_mm = v / f64::from(ax.microstep);
+                // Marlin's meaning (and paw's): steps per mm at the current microstepping.
+                st.cfg.axes[k].steps_per_mm = v;
                 st.cfg.validate().map_err(|e| (c, e))?;
             }
             ops.push(Op::Configure(Box::new(st.cfg.clone())));
@@ -749,7 +796,11 @@ fn mcode(
                     return Err((c, format!("microstep {v} is not one of 1, 2, 4, … 256")));
                 }
                 crate::config::check_microstep(st.cfg.axes[k].driver, d).map_err(|e| (c, e))?;
-                st.cfg.axes[k].microstep = d;
+                // The motor's steps per mm stay; the driver counts d/old as many.
+                let ax = &mut st.cfg.axes[k];
+                ax.steps_per_mm *= f64::from(d) / f64::from(ax.microstep);
+                ax.microstep = d;
+                st.cfg.validate().map_err(|e| (c, e))?;
             }
             ops.push(Op::Configure(Box::new(st.cfg.clone())));
         }

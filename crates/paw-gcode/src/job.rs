@@ -61,7 +61,7 @@ impl Job {
             .iter()
             .filter_map(|s| {
                 if let Step::Send(c, _) = s {
-                    Some(*c)
+                    Some(c.clone())
                 } else {
                     None
                 }
@@ -158,7 +158,7 @@ fn wire_move(p: &Planned) -> LinearMove {
     };
     LinearMove {
         target: p.mv.to.map(um),
-        feed: p.mv.feed as u32,
+        feed: (p.mv.feed * 1000.0).round() as u32,
         ramp: lookahead::ramp_byte(p.mv.ramp),
         entry: lookahead::fraction(p.entry, p.mv.feed),
         exit: lookahead::fraction(p.exit, p.mv.feed),

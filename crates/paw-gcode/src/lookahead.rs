@@ -36,35 +36,57 @@ impl Planned {
     }
 }
 
-/// Path geometry and limits of one move, mirroring the device's rules: the path is the XYZ
-/// distance (|E| for E-only moves); speed and acceleration are the tightest of the moving axes;
-/// a blend fraction p turns into a = V²(1 − p)/(pD); no axis may exceed `max_step_rate` steps/s.
-pub fn limits(mv: &Move, cfg: &MachineConfig, max_step_rate: f64) -> Planned {
-    let d: [f64; 4] = core::array::from_fn(|k| mv.to[k] - mv.from[k]);
+/// Path length (mm) of a move by `d` (mm per axis) and the highest path feed (mm/min) that keeps
+/// every moving axis within its own `max_feed` for its share of the path (GRBL's rule). The path
+/// is the XYZ distance, or |E| for an E-only move.
+pub fn path_speed_cap(d: &[f64; 4], cfg: &MachineConfig) -> (f64, f64) {
+    let (length, share) = shares(d);
+    let cap = (0..4)
+        .filter(|&k| share[k] > 0.0)
+        .map(|k| cfg.axes[k].max_feed / share[k])
+        .fold(f64::INFINITY, f64::min);
+    (length, cap)
+}
+
+/// Path length and each axis' share of it (|dₖ| / length).
+fn shares(d: &[f64; 4]) -> (f64, [f64; 4]) {
     let xyz = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
     let length = if xyz > 0.0 { xyz } else { d[3].abs() };
-    let moving = (0..4).filter(|&k| d[k] != 0.0);
-    let (mut feed_cap, mut accel) = (f64::INFINITY, f64::INFINITY);
-    let mut rate_cap = f64::INFINITY;
-    for k in moving {
-        feed_cap = feed_cap.min(cfg.axes[k].max_feed);
-        accel = accel.min(cfg.axes[k].max_accel);
-        let share = if length > 0.0 {
+    let share = core::array::from_fn(|k| {
+        if length > 0.0 {
             d[k].abs() / length
         } else {
             0.0
-        };
-        if share > 0.0 {
-            rate_cap = rate_cap.min(max_step_rate / (cfg.steps_per_mm(k) * share));
         }
+    });
+    (length, share)
+}
+
+/// Path geometry and limits of one move, mirroring the device's rules: the path is the XYZ
+/// distance (|E| for E-only moves); speed and acceleration are the largest that keep every
+/// moving axis within its own limits for its share of the path; a blend fraction p turns into
+/// a = V²(1 − p)/(pD); no axis may exceed `max_step_rate` steps/s.
+pub fn limits(mv: &Move, cfg: &MachineConfig, max_step_rate: f64) -> Planned {
+    let d: [f64; 4] = core::array::from_fn(|k| mv.to[k] - mv.from[k]);
+    let (length, share) = shares(&d);
+    let xyz = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+    let (_, feed_cap) = path_speed_cap(&d, cfg);
+    let (mut accel, mut rate_cap) = (f64::INFINITY, f64::INFINITY);
+    for k in (0..4).filter(|&k| share[k] > 0.0) {
+        accel = accel.min(cfg.axes[k].max_accel / share[k]);
+        rate_cap = rate_cap.min(max_step_rate / (cfg.steps_per_mm(k) * share[k]));
     }
-    let feed = mv.feed.min(feed_cap).floor().max(1.0);
+    // The wire carries thousandths of mm/min; plan with the value the device will use.
+    let feed = (mv.feed.min(feed_cap) * 1000.0).floor().max(1.0) / 1000.0;
     let v_max = (feed / 60.0).min(rate_cap * (1.0 - 1e-6));
+    let accel = accel.min(1.0e6);
     // The ramp travels as a byte (1/255); plan with the value the device will use.
     let p = (ramp_byte(mv.ramp) as f64 / 255.0).min(0.5);
-    if p > 0.0 && length > 0.0 {
-        accel = accel.min(v_max * v_max * (1.0 - p) / (p * length));
-    }
+    let accel = if p > 0.0 && length > 0.0 {
+        accel.min(v_max * v_max * (1.0 - p) / (p * length))
+    } else {
+        accel
+    };
     let dir = if xyz > 0.0 {
         [d[0] / xyz, d[1] / xyz, d[2] / xyz]
     } else {

@@ -1,5 +1,6 @@
 //! The host end of the link: handshake, flow-controlled sending, replies, status.
 
+use std::collections::VecDeque;
 use std::io;
 use std::time::{Duration, Instant};
 
@@ -37,14 +38,20 @@ pub struct Client<T: Transport> {
     link: Link<Command, Reply, 8, 64>,
     flow: FlowControl<64>,
     free: u16,
+    /// The next command index.
     sent: u32,
+    /// Commands answered: every index below this one has its reply.
     answered: u32,
+    /// (first, last) command index of each command sent and not yet answered, in order.
+    spans: VecDeque<(u32, u32)>,
     info: Option<DeviceInfo>,
     status: Option<(u32, Status)>,
     /// Commands the board refused, by index.
     pub errors: Vec<(u32, ErrorCode)>,
-    /// Moves the board reported finished.
+    /// Queued commands the board reported finished.
     pub finished: u32,
+    /// The board's last status report's starved-stop count.
+    pub starved: u32,
     status_pending: bool,
     start: Instant,
 }
@@ -63,10 +70,12 @@ impl<T: Transport> Client<T> {
             free: 0,
             sent: 0,
             answered: 0,
+            spans: VecDeque::new(),
             info: None,
             status: None,
             errors: Vec::new(),
             finished: 0,
+            starved: 0,
             status_pending: false,
             start: Instant::now(),
         }
@@ -100,7 +109,17 @@ impl<T: Transport> Client<T> {
     }
 
     fn handle(&mut self, r: Reply) {
-        let index = self.answered;
+        if let Reply::Event(e) = r {
+            if let Event::MoveFinished { finished, .. } = e {
+                self.finished = finished;
+            }
+            return;
+        }
+        // Replies come in command order, one per command.
+        let (index, last) = self
+            .spans
+            .pop_front()
+            .unwrap_or((self.answered, self.answered));
         match r {
             Reply::Hello(info) => {
                 self.info = Some(info);
@@ -116,6 +135,7 @@ impl<T: Transport> Client<T> {
             }
             Reply::Status(s) => {
                 self.status = Some((index, s));
+                self.starved = s.starved;
                 let capacity = self.info.map_or(0, |i| i.queue_capacity);
                 self.free = capacity.saturating_sub(s.queue_depth);
                 self.flow.on_accepted(index, self.free);
@@ -125,13 +145,9 @@ impl<T: Transport> Client<T> {
                 self.errors.push((command, code));
                 self.flow.on_accepted(command, self.free);
             }
-            Reply::Event(Event::MoveFinished { .. }) => {
-                self.finished += 1;
-                return;
-            }
-            _ => return,
+            _ => {}
         }
-        self.answered += 1;
+        self.answered = last.wrapping_add(1);
     }
 
     fn wait_until(
@@ -178,15 +194,20 @@ impl<T: Transport> Client<T> {
     /// for a free slot on the board. Returns the command's index.
     pub fn send(&mut self, cmd: Command, timeout: Duration) -> Result<u32, ClientError> {
         let urgent = cmd.is_urgent();
-        let queued = cmd.uses_queue_slot();
+        let slots = cmd.queue_slots();
+        let queued = slots > 0;
         if !urgent {
             let end = Instant::now() + timeout;
-            while !(self.link.can_send() && (!queued || self.flow.can_send())) {
+            while !(self.link.can_send() && (!queued || self.flow.can_send_n(slots))) {
                 if Instant::now() > end {
                     return Err(ClientError::Timeout(timeout));
                 }
                 // Out of queue slots: ask how many the board has freed since.
-                if queued && self.link.can_send() && !self.flow.can_send() && !self.status_pending {
+                if queued
+                    && self.link.can_send()
+                    && !self.flow.can_send_n(slots)
+                    && !self.status_pending
+                {
                     self.status_pending = true;
                     self.push(Command::QueryStatus)?;
                 }
@@ -197,13 +218,19 @@ impl<T: Transport> Client<T> {
         }
         let index = self.push(cmd)?;
         if queued {
-            self.flow.on_sent(index);
+            self.flow.on_sent_n(index, slots);
         }
         Ok(index)
     }
 
+    /// Whether a command taking `slots` queue slots could be sent now without waiting.
+    pub fn can_send_now(&self, slots: u16) -> bool {
+        self.link.can_send() && self.flow.can_send_n(slots)
+    }
+
     /// Hands one command to the link (which has room) and numbers it.
     fn push(&mut self, cmd: Command) -> Result<u32, ClientError> {
+        let n = cmd.indices();
         let r = if cmd.is_urgent() {
             self.link.send_urgent(cmd)
         } else {
@@ -211,7 +238,8 @@ impl<T: Transport> Client<T> {
         };
         r.map_err(|_| ClientError::Timeout(Duration::ZERO))?;
         let index = self.sent;
-        self.sent += 1;
+        self.sent += n;
+        self.spans.push_back((index, index + n - 1));
         self.pump()?;
         Ok(index)
     }

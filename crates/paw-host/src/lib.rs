@@ -4,6 +4,7 @@
 //! - [`serial`]: serial ports and pseudo-terminals as a link transport, and the port list;
 //! - [`session`]: streaming a job, the host's own simulation, and the simulated board behind a
 //!   pseudo-terminal when no port is named;
+//! - [`pack`]: runs of moves packed into batches of deltas, one frame each;
 //! - [`jog`]: jogging by via points (keys or a joystick → joint segments);
 //! - [`flash`]: the STM32 UART-bootloader (AN3155) flashing client;
 //! - [`qemu`]: the real firmware under QEMU on a pseudo-terminal (for `cargo xtask qemu` and
@@ -14,6 +15,7 @@
 pub mod client;
 pub mod flash;
 pub mod jog;
+pub mod pack;
 pub mod qemu;
 pub mod serial;
 pub mod session;

@@ -16,6 +16,7 @@ use paw_proto::transport::{memory_pair, Transport};
 use paw_sim::SimBoard;
 
 use crate::client::{Client, ClientError};
+use crate::pack::Packer;
 use crate::serial::SerialTransport;
 
 /// The step rate of a 40 kHz board with one-tick pulses (the simulated board, the QEMU board).
@@ -59,7 +60,7 @@ pub fn validate(job: &Job, tick_hz: u32, drivers: [Driver; AXES]) -> Result<(), 
     });
     for (step, &line) in job.steps.iter().zip(&job.lines) {
         if let Step::Send(cmd, _) = step {
-            dev.check(*cmd)
+            dev.check(cmd.clone())
                 .map_err(|code| SessionError::Refused { line, code })?;
         }
     }
@@ -102,7 +103,10 @@ pub fn stream<T: Transport>(
     let mut done_time = 0.0;
     let mut lines: HashMap<u32, usize> = HashMap::new();
     let refused_before = client.errors.len();
-    for (step, &line) in job.steps.iter().zip(&job.lines) {
+    let mut packer = Packer::new();
+    let mut i = 0;
+    while i < job.steps.len() {
+        let (step, line) = (&job.steps[i], job.lines[i]);
         if let Some(&(index, code)) = client.errors.get(refused_before) {
             // Never run past a refused command (the board refuses everything after it, too):
             // stop the motion, drop the queue, say where.
@@ -122,9 +126,25 @@ pub fn stream<T: Transport>(
             progress.abandoned("interrupted: feed hold, stream stopped");
             return Ok((client.status(t)?, true));
         }
+        i += 1;
         match step {
+            Step::Send(Command::Move(_), _) => {
+                let Some((cmd, n)) = packer.pack(&job.steps[i - 1..]) else {
+                    continue;
+                };
+                let index = client.send(cmd, t)?;
+                for (k, s) in job.steps[i - 1..i - 1 + n].iter().enumerate() {
+                    lines.insert(index + k as u32, job.lines[i - 1 + k]);
+                    if let Step::Send(_, Some(p)) = s {
+                        done_time += p.duration();
+                        progress.moved(done_time, total);
+                    }
+                }
+                i += n - 1;
+            }
             Step::Send(cmd, planned) => {
-                let index = client.send(*cmd, t)?;
+                packer.sent(cmd);
+                let index = client.send(cmd.clone(), t)?;
                 lines.insert(index, line);
                 if let Some(p) = planned {
                     done_time += p.duration();

@@ -297,6 +297,19 @@ impl Engine {
     pub fn completed(&self) -> u32 {
         self.completed
     }
+    /// Ticks the current segment still runs (0 without one).
+    pub fn ticks_left(&self) -> u64 {
+        match &self.current {
+            Some(seg) => {
+                let later: u64 = seg.ticks[(self.phase + 1).min(PHASES)..]
+                    .iter()
+                    .map(|&t| u64::from(t))
+                    .sum();
+                u64::from(self.left) + later
+            }
+            None => 0,
+        }
+    }
     /// Ticks since start.
     pub fn ticks(&self) -> u64 {
         self.ticks

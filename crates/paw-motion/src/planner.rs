@@ -129,7 +129,9 @@ fn peak_increment(c: &Coef, n: u32) -> i64 {
     peak as i64
 }
 
-/// Plans a linear move from the exact fixed-point position `start` (2⁻³² steps).
+/// Plans a linear move from the exact fixed-point position `start` (2⁻³² steps). The
+/// segment's `resume.v_exit` is the exit speed actually planned (mm/s), which the next move's
+/// entry must not exceed.
 pub fn plan_linear(
     cfg: &EngineConfig,
     start: [i64; AXES],
@@ -225,6 +227,7 @@ pub fn plan_linear(
             done = end;
         }
     }
+    seg.resume.v_exit = trap.exit_velocity() as f32;
     check_speed(cfg, &mut seg)?;
     Ok(seg)
 }

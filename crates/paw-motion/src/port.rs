@@ -8,8 +8,9 @@ use paw_hal::StepOutputs;
 use crate::engine::Engine;
 use crate::segment::{Segment, SegmentSource};
 
-/// Segments a queue holds.
-pub const QUEUE: usize = 16;
+/// Segments the engine's queue holds (the device keeps its lookahead in its own, longer queue
+/// of moves not yet converted).
+pub const QUEUE: usize = 8;
 
 /// The segment queue had no room.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

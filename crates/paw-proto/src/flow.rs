@@ -35,12 +35,31 @@ impl<const N: usize> FlowControl<N> {
 
     /// Whether one more queue-using command may be sent.
     pub fn can_send(&self) -> bool {
-        self.available() > 0 && !self.outstanding.is_full()
+        self.can_send_n(1)
+    }
+
+    /// Whether a command taking `slots` queue slots may be sent.
+    pub fn can_send_n(&self, slots: u16) -> bool {
+        self.available() >= slots
+            && self.outstanding.len() + usize::from(slots) <= self.outstanding.capacity()
     }
 
     /// Records that queue-using command `command` was sent; false (and nothing recorded) if
     /// it was not allowed.
     pub fn on_sent(&mut self, command: u32) -> bool {
-        self.can_send() && self.outstanding.push_back(command).is_ok()
+        self.on_sent_n(command, 1)
+    }
+
+    /// Records that a command taking `slots` slots, numbered `first`, `first + 1`, … (one index
+    /// per slot, as a batch of moves is), was sent; false (and nothing recorded) if it was not
+    /// allowed.
+    pub fn on_sent_n(&mut self, first: u32, slots: u16) -> bool {
+        if !self.can_send_n(slots) {
+            return false;
+        }
+        for i in 0..u32::from(slots) {
+            let _ = self.outstanding.push_back(first.wrapping_add(i));
+        }
+        true
     }
 }

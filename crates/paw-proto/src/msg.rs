@@ -1,7 +1,8 @@
 //! Every message of the protocol: host → device [`Command`]s and device → host [`Reply`]s.
 //!
 //! Encodings are chosen for size: positions are exact fixed point in micrometres (`i32`, zigzag
-//! varints on the wire), speeds are integer mm/min varints, fractions are one byte.
+//! varints on the wire), feeds are thousandths of mm/min (varints), fractions are one byte, and
+//! streams of short moves travel as [`MoveBatch`]es of deltas.
 
 pub use paw_hal::Driver;
 use serde::{Deserialize, Serialize};
@@ -16,8 +17,11 @@ pub type Micrometres = i32;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Axis(pub u8);
 
+/// Moves a [`MoveBatch`] carries at most (one frame's worth of short moves).
+pub const BATCH: usize = 8;
+
 /// Host → device.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[non_exhaustive]
 pub enum Command {
     /// Opens a session: the host's protocol version and schema fingerprint.
@@ -33,6 +37,8 @@ pub enum Command {
     Move(LinearMove),
     /// A joint-space cubic segment per axis (keypoint splines, streamed via points).
     Segment(JointSegment),
+    /// Up to [`BATCH`] linear moves, each a delta from the previous move's target.
+    Moves(MoveBatch),
     /// Waits this many milliseconds, in queue order.
     Dwell {
         /// Duration in ms.
@@ -65,12 +71,22 @@ impl Command {
         matches!(self, Self::FeedHold | Self::Resume | Self::EmergencyStop)
     }
 
-    /// Commands that take a move-queue slot on the device (flow-controlled by the host).
-    pub fn uses_queue_slot(&self) -> bool {
-        matches!(
-            self,
-            Self::Move(_) | Self::Segment(_) | Self::Dwell { .. } | Self::SetPosition { .. }
-        )
+    /// Move-queue slots the command takes on the device (flow-controlled by the host).
+    pub fn queue_slots(&self) -> u16 {
+        match self {
+            Self::Moves(b) => b.moves.len() as u16,
+            Self::Move(_) | Self::Segment(_) | Self::Dwell { .. } | Self::SetPosition { .. } => 1,
+            _ => 0,
+        }
+    }
+
+    /// Command indices the command takes: one per move of a batch, one for anything else (an
+    /// empty batch too, so every command has an index to answer).
+    pub fn indices(&self) -> u32 {
+        match self {
+            Self::Moves(b) => (b.moves.len() as u32).max(1),
+            _ => 1,
+        }
     }
 }
 
@@ -79,7 +95,8 @@ impl Command {
 pub struct AxisConfig {
     /// Which axis.
     pub axis: Axis,
-    /// Full steps per mm, in thousandths (80 steps/mm = 80 000).
+    /// Steps per mm as the driver counts them (at `microstep`), in thousandths: GRBL's `$100`,
+    /// Marlin's `M92` (80 steps/mm = 80 000).
     pub steps_per_mm_milli: u32,
     /// Microstep divisor (1, 2, 4, … 256).
     pub microstep: u16,
@@ -101,13 +118,38 @@ pub struct AxisConfig {
 pub struct LinearMove {
     /// Absolute target per axis.
     pub target: [Micrometres; AXES],
-    /// Path feed rate, mm/min (≥ 1).
+    /// Path feed rate, thousandths of mm/min (≥ 1 = 0.001 mm/min).
     pub feed: u32,
     /// Blend (ramp) fraction in 1/255 units: 51 = 0.2, 0 = use the axis acceleration limits.
     pub ramp: u8,
-    /// Entry speed as a fraction of `feed` in 1/255 units (lookahead), 0 = from rest.
+    /// Highest entry speed as a fraction of `feed` in 1/255 units (the host's junction speed
+    /// into this move), 0 = from rest. The device never enters faster than the previous move
+    /// was planned to leave.
     pub entry: u8,
-    /// Exit speed as a fraction of `feed` in 1/255 units, 0 = to rest.
+    /// Highest exit speed as a fraction of `feed` in 1/255 units (the junction into the next
+    /// move), 0 = to rest. The device lowers it to what lets it stop before its queue ends.
+    pub exit: u8,
+}
+
+/// Linear moves in a row, each a delta from the previous one's target, sharing feed and ramp:
+/// a stream of short moves at a few bytes each.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct MoveBatch {
+    /// Feed of every move, thousandths of mm/min; `None` keeps the feed of the move before.
+    pub feed: Option<u32>,
+    /// Blend (ramp) fraction in 1/255 units, as [`LinearMove::ramp`].
+    pub ramp: u8,
+    /// The moves, in order.
+    pub moves: heapless::Vec<DeltaMove, BATCH>,
+}
+
+/// One move of a [`MoveBatch`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct DeltaMove {
+    /// Target minus the previous move's target, µm per axis.
+    pub delta: [Micrometres; AXES],
+    /// Highest exit speed (junction into the next move) as a fraction of the feed, 1/255
+    /// units; also the highest entry speed of the next move of the batch.
     pub exit: u8,
 }
 
@@ -116,7 +158,7 @@ impl LinearMove {
     /// `X123.456 Y45.678 Z0.3 E812.5 F3000`, ramp 0.2, entering and leaving at 60 % of the feed.
     pub const EXAMPLE: Self = Self {
         target: [123_456, 45_678, 300, 812_500],
-        feed: 3000,
+        feed: 3_000_000,
         ramp: 51,
         entry: 153,
         exit: 153,
@@ -205,6 +247,9 @@ pub struct Status {
     pub queue_depth: u16,
     /// CRC-32 over every step event so far (see docs/protocol.md).
     pub trace_checksum: u32,
+    /// Starved stops since boot: moves the board had to end at standstill because the next
+    /// one had not arrived in time (the host had promised a faster exit).
+    pub starved: u32,
 }
 
 /// Why a command was refused.
@@ -235,10 +280,13 @@ pub enum ErrorCode {
 /// Something the device reports without being asked.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Event {
-    /// The command with this index finished executing.
+    /// Queued commands finished executing, up to and including this one (one event may
+    /// stand for several).
     MoveFinished {
-        /// Index of the command.
+        /// Index of the last command finished.
         command: u32,
+        /// Queued commands (moves, dwells, settings changes) finished this session.
+        finished: u32,
     },
     /// An axis hit a limit.
     LimitReached {

@@ -56,6 +56,18 @@ fn every_command() -> Vec<Command> {
             end: [i32::MAX; 4],
             end_velocity: [i32::MIN; 4],
         }),
+        Command::Moves(MoveBatch {
+            feed: Some(u32::MAX),
+            ramp: 255,
+            moves: core::iter::repeat_n(
+                DeltaMove {
+                    delta: [-100, 0, 3, 0],
+                    exit: 200,
+                },
+                BATCH,
+            )
+            .collect(),
+        }),
         Command::Dwell { ms: 250 },
         Command::SetPosition {
             position: [0, -1, 2, -3],
@@ -88,12 +100,16 @@ fn every_reply() -> Vec<Reply> {
             state: MachineState::EStop,
             queue_depth: u16::MAX,
             trace_checksum: u32::MAX,
+            starved: u32::MAX,
         }),
         Reply::Error {
             command: 7,
             code: ErrorCode::SoftLimit,
         },
-        Reply::Event(Event::MoveFinished { command: 12 }),
+        Reply::Event(Event::MoveFinished {
+            command: 12,
+            finished: 13,
+        }),
         Reply::Event(Event::LimitReached { axis: Axis(2) }),
     ]
 }

@@ -1,8 +1,15 @@
 //! The simulated board: paw-device on a virtual tick clock with recorded pins.
 //!
-//! It runs the same crates as the firmware (paw-device, paw-motion, paw-proto). Motion runs in
-//! virtual time — as fast as the host computes, or paced like a real board with `realtime` —
-//! while the link's timers use wall-clock milliseconds, as the host's do.
+//! It runs the same crates as the firmware (paw-device, paw-motion, paw-proto), and calls the
+//! device's main-loop work every millisecond of board time, as the firmware's loop does.
+//!
+//! With `realtime` its tick clock is the wall clock: it keeps ticking while idle, so a trace
+//! shows every stop and every wait for the link as the bench would (pair it with
+//! [`crate::Paced`] for a serial line's rate). Without it, motion runs in virtual time as fast
+//! as the host computes — and waits for the host wherever the host has promised a next move
+//! (the newest move may leave faster than standstill), so a fast host never sees the board
+//! starve on its own latency and the result depends on the commands alone. The link's timers
+//! use wall-clock milliseconds, as the host's do.
 
 use std::io::{self, Write};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -74,7 +81,12 @@ pub struct SimBoard {
     /// Pace motion like a real board instead of running as fast as possible.
     pub realtime: bool,
     start: Instant,
+    /// When a byte last arrived (virtual time stops waiting for a host that went quiet).
+    last_rx: Instant,
 }
+
+/// Board ticks between two rounds of the device's main-loop work (1 ms at 40 kHz).
+const SERVICE_TICKS: u64 = SIM_TICK_HZ as u64 / 1000;
 
 impl SimBoard {
     /// A board at the simulated tick rate with default driver timing.
@@ -94,6 +106,7 @@ impl SimBoard {
             pins,
             realtime: false,
             start: Instant::now(),
+            last_rx: Instant::now(),
         }
     }
 
@@ -111,33 +124,51 @@ impl SimBoard {
                 break;
             }
             busy = true;
+            self.last_rx = Instant::now();
             let now = self.now_ms();
             self.device.receive(&buf[..n], now, &mut self.pins);
         }
+        // Commands left waiting for room in the outbox.
+        let now = self.now_ms();
+        self.device.receive(&[], now, &mut self.pins);
         let mut frame = [0u8; MAX_FRAME];
         while let Some(len) = self.device.poll_transmit(self.now_ms(), &mut frame) {
             io.write_all(&frame[..len])?;
             busy = true;
         }
-        if !self.device.is_idle() {
+        let budget = if self.realtime {
+            // The wall clock: every tick up to now, idle or not (at most a second per round).
+            let due = self.start.elapsed().as_secs_f64() * f64::from(SIM_TICK_HZ);
+            (due as u64)
+                .saturating_sub(self.pins.now)
+                .min(u64::from(SIM_TICK_HZ))
+        } else if self.device.is_idle() || self.waits_for_host() {
+            0
+        } else {
+            20_000
+        };
+        if budget > 0 && !self.device.is_idle() {
             busy = true;
-            let budget = if self.realtime {
-                let due = self.start.elapsed().as_secs_f64() * f64::from(SIM_TICK_HZ);
-                (due as u64)
-                    .saturating_sub(self.pins.now)
-                    .min(u64::from(SIM_TICK_HZ))
-            } else {
-                20_000
-            };
-            for _ in 0..budget {
-                self.pins.now += 1;
-                self.device.tick(&mut self.pins);
-                if self.device.is_idle() {
+        }
+        let mut done = 0;
+        while done < budget {
+            self.pins.now += 1;
+            self.device.tick(&mut self.pins);
+            done += 1;
+            if done % SERVICE_TICKS == 0 {
+                self.device.service();
+                if !self.realtime && (self.device.is_idle() || self.waits_for_host()) {
                     break;
                 }
             }
         }
         Ok(busy)
+    }
+
+    /// Virtual time only: the host promised a next move and has room to send it, and spoke
+    /// within the last 100 ms — so wait for it rather than starve on the host's latency.
+    fn waits_for_host(&self) -> bool {
+        self.device.promised() && self.last_rx.elapsed() < Duration::from_millis(100)
     }
 
     /// Serves the link on `io` until `stop` is set.

@@ -1,0 +1,434 @@
+//! The device's motion half: received moves → per-axis limits → the pending queue → engine
+//! segments, at the last moment (see `crate::queue`); feed hold and resume.
+
+#[allow(unused_imports)] // float methods come from here on targets whose core lacks them
+use num_traits::Float;
+use paw_hal::AXES;
+use paw_motion::{
+    plan_cubic, plan_linear, plan_stop, EngineState, LinearMove, MicrostepChange, MotionPort,
+    Resume, Segment, ONE,
+};
+use paw_proto::msg::{
+    AxisConfig, ErrorCode, JointSegment, LinearMove as WireMove, Micrometres, MoveBatch,
+};
+
+use super::Device;
+use crate::axes::AxisSettings;
+use crate::queue::{head_exit, Entry, Item, LEAD_MS};
+
+/// The longest move the tick counter can time (2³¹ ticks), in ticks.
+const MAX_TICKS: f32 = 2_147_483_648.0;
+
+impl<M: MotionPort> Device<M> {
+    pub(super) fn planned_steps(&self) -> [i32; AXES] {
+        core::array::from_fn(|k| ((self.planned[k] + ONE / 2) >> 32) as i32)
+    }
+
+    /// Logical µm (after the G92 offset) of step position `steps`.
+    pub(super) fn logical_um(&self, steps: [i32; AXES]) -> [Micrometres; AXES] {
+        core::array::from_fn(|k| {
+            let um = i64::from(self.axes[k].to_um(steps[k])) - self.offset[k];
+            um.clamp(i64::from(i32::MIN), i64::from(i32::MAX)) as i32
+        })
+    }
+
+    /// Appends `item` (ending at `at` steps) to the pending queue for command `command`.
+    fn push(&mut self, command: u32, item: Item, at: [i32; AXES]) -> Result<(), ErrorCode> {
+        self.pending
+            .push_back(Entry { command, item })
+            .map_err(|_| ErrorCode::QueueFull)?;
+        self.queued = self.queued.wrapping_add(1);
+        self.tail = at;
+        Ok(())
+    }
+
+    /// Queues a dwell (or a bare microstep change) of `ticks`.
+    pub(super) fn wait(
+        &mut self,
+        command: u32,
+        ticks: u32,
+        microstep: Option<(MicrostepChange, [i32; AXES])>,
+    ) -> Result<(), ErrorCode> {
+        let at = microstep.map_or(self.tail, |m| m.1);
+        let item = Item::Wait {
+            index: self.queued,
+            at,
+            ticks,
+            microstep: microstep.map(|m| m.0),
+        };
+        self.last_exit_cap = 0.0;
+        self.push(command, item, at)
+    }
+
+    /// Converts the oldest pending command into an engine segment; false when there was none
+    /// or the engine's queue is full.
+    pub(super) fn convert_head(&mut self) -> bool {
+        if self.pending.is_empty() || self.motion.queued() >= self.motion.capacity() {
+            return false;
+        }
+        let exit = head_exit(&self.pending);
+        let Some(entry) = self.pending.pop_front() else {
+            return false;
+        };
+        let cfg = self.engine_cfg();
+        let seg = match entry.item {
+            Item::Linear { mut mv, .. } => {
+                if self.pending.is_empty() && mv.limits.v_exit > 0.0 {
+                    // The host said more follows, and it has not arrived: stop in time.
+                    self.starved = self.starved.wrapping_add(1);
+                }
+                mv.limits.v_exit = exit;
+                mv.v_entry = mv.v_entry.min(self.planned_exit);
+                let seg = plan_linear(&cfg, self.planned, &mv).or_else(|_| {
+                    // Checked when received, so this does not happen; still, never run on
+                    // from a speed it cannot stop from.
+                    mv.limits.v_exit = 0.0;
+                    plan_linear(&cfg, self.planned, &mv)
+                });
+                self.planned_velocity = [0; AXES];
+                match seg {
+                    Ok(s) => {
+                        self.planned_exit = s.resume.v_exit;
+                        s
+                    }
+                    Err(_) => {
+                        self.planned_exit = 0.0;
+                        Segment::marker(mv.index, mv.target)
+                    }
+                }
+            }
+            Item::Joint {
+                index,
+                target,
+                v_end,
+                duration_s,
+            } => {
+                let seg = plan_cubic(
+                    &cfg,
+                    index,
+                    self.planned,
+                    self.planned_velocity,
+                    target,
+                    v_end,
+                    duration_s,
+                )
+                .unwrap_or_else(|_| Segment::marker(index, target));
+                self.planned_velocity =
+                    core::array::from_fn(|k| (v_end[k] / cfg.tick_hz as f32 * ONE as f32) as i64);
+                self.planned_exit = 0.0;
+                seg
+            }
+            Item::Wait {
+                index,
+                at,
+                ticks,
+                microstep,
+            } => {
+                let mut seg = Segment::marker(index, at);
+                seg.ticks[1] = ticks;
+                seg.microstep = microstep;
+                self.planned_velocity = [0; AXES];
+                self.planned_exit = 0.0;
+                seg
+            }
+        };
+        if self.motion.enqueue(seg).is_err() {
+            return false; // cannot happen: room was checked above
+        }
+        let _ = self
+            .in_queue
+            .push_back((entry.command, seg.ticks.iter().sum()));
+        self.planned = core::array::from_fn(|k| i64::from(seg.target[k]) << 32);
+        true
+    }
+
+    /// Ticks of motion converted and not yet run.
+    fn buffered_ticks(&mut self) -> u64 {
+        let (left, running) = self
+            .motion
+            .engine(|e, _| (e.ticks_left(), e.current().is_some()));
+        let queued: u64 = self
+            .in_queue
+            .iter()
+            .skip(usize::from(running))
+            .map(|&(_, t)| u64::from(t))
+            .sum();
+        left + queued
+    }
+
+    /// Keeps the engine supplied: converts pending commands while it has less than
+    /// [`LEAD_MS`] of motion left (not while a hold is in progress).
+    pub(super) fn feed(&mut self) {
+        let state = self.motion.engine(|e, _| e.state());
+        if !matches!(state, EngineState::Idle | EngineState::Running) {
+            return;
+        }
+        let lead = u64::from(self.cfg.tick_hz) * u64::from(LEAD_MS) / 1000;
+        while !self.pending.is_empty() && self.buffered_ticks() < lead {
+            if !self.convert_head() {
+                break;
+            }
+        }
+    }
+
+    pub(super) fn configure(&mut self, index: u32, c: &AxisConfig) -> Result<(), ErrorCode> {
+        let k = usize::from(c.axis.0);
+        if k >= AXES {
+            return Err(ErrorCode::NoSuchAxis);
+        }
+        if paw_plan::Microstep::new(u32::from(c.microstep)).is_err() {
+            return Err(ErrorCode::InvalidMicrostep);
+        }
+        let old = self.axes[k];
+        let new = AxisSettings::from_config(c, old.driver).ok_or(ErrorCode::OutOfRange)?;
+        if !new.driver.supports(new.microstep.log2()) {
+            return Err(ErrorCode::UnsupportedMicrostep);
+        }
+        if new.microstep != old.microstep || new.driver != old.driver {
+            if self.pending.is_full() {
+                return Err(ErrorCode::QueueFull);
+            }
+            let shift = new.microstep.log2() as i8 - old.microstep.log2() as i8;
+            let mut at = self.tail;
+            // The marker ends on the rescaled position, so planning continues from it.
+            at[k] = if shift >= 0 {
+                at[k] << shift
+            } else {
+                (at[k] + ((1 << -shift) >> 1)) >> -shift
+            };
+            let change = MicrostepChange {
+                axis: k as u8,
+                shift,
+                levels: new.pin_levels(),
+            };
+            self.wait(index, 0, Some((change, at)))?;
+        }
+        self.axes[k] = new;
+        Ok(())
+    }
+
+    fn targets(&self, um: &[i32; AXES]) -> Result<[i32; AXES], ErrorCode> {
+        let mut steps = [0; AXES];
+        for k in 0..AXES {
+            let machine = i64::from(um[k]) + self.offset[k];
+            let machine = i32::try_from(machine).map_err(|_| ErrorCode::OutOfRange)?;
+            if let Some((lo, hi)) = self.axes[k].soft_limits {
+                if machine < lo || machine > hi {
+                    return Err(ErrorCode::SoftLimit);
+                }
+            }
+            steps[k] = self.axes[k]
+                .to_steps(machine)
+                .ok_or(ErrorCode::OutOfRange)?;
+        }
+        Ok(steps)
+    }
+
+    /// An absolute move (`Command::Move`).
+    pub(super) fn absolute(&mut self, index: u32, m: &WireMove) -> Result<(), ErrorCode> {
+        let entry = f32::from(m.entry) / 255.0 * m.feed as f32 / 60_000.0;
+        self.linear(index, m.target, m.feed, m.ramp, entry, m.exit)
+    }
+
+    /// A batch of delta moves (`Command::Moves`): each its own command index, in order; the
+    /// first refused one ends the batch.
+    pub(super) fn batch(&mut self, index: u32, b: &MoveBatch) -> Result<(), ErrorCode> {
+        if b.moves.is_empty() {
+            return Err(ErrorCode::OutOfRange);
+        }
+        if self.pending.capacity() - self.pending.len() < b.moves.len() {
+            return Err(ErrorCode::QueueFull);
+        }
+        let feed = b.feed.unwrap_or(self.feed);
+        for (i, m) in b.moves.iter().enumerate() {
+            let mut target = self.reference;
+            for k in 0..AXES {
+                target[k] = target[k]
+                    .checked_add(m.delta[k])
+                    .ok_or(ErrorCode::OutOfRange)?;
+            }
+            let entry = self.last_exit_cap;
+            self.linear(
+                index.wrapping_add(i as u32),
+                target,
+                feed,
+                b.ramp,
+                entry,
+                m.exit,
+            )?;
+        }
+        Ok(())
+    }
+
+    /// Resolves one linear move's limits and queues it. `entry` is the cap on its entry speed
+    /// (mm/s), `exit` the junction cap into the next as a 1/255 fraction of `feed`.
+    fn linear(
+        &mut self,
+        index: u32,
+        target_um: [Micrometres; AXES],
+        feed_milli: u32,
+        ramp: u8,
+        entry: f32,
+        exit: u8,
+    ) -> Result<(), ErrorCode> {
+        if feed_milli == 0 {
+            return Err(ErrorCode::OutOfRange);
+        }
+        let target = self.targets(&target_um)?;
+        let start = self.tail;
+        let steps: [f32; AXES] = core::array::from_fn(|k| (target[k] - start[k]) as f32);
+        let mm: [f32; AXES] = core::array::from_fn(|k| steps[k] * self.axes[k].mm_per_step());
+        let xyz = (mm[0] * mm[0] + mm[1] * mm[1] + mm[2] * mm[2]).sqrt();
+        // The path is XYZ; E rides along, unless it moves alone.
+        let pps: [f32; AXES] = core::array::from_fn(|k| {
+            if k < 3 || xyz == 0.0 {
+                self.axes[k].mm_per_step()
+            } else {
+                0.0
+            }
+        });
+        let length = if xyz > 0.0 { xyz } else { mm[3].abs() };
+        // Per-axis limits: each moving axis keeps within its own feed and acceleration, for
+        // its share of the path (GRBL's rule).
+        let mut v_max = feed_milli as f32 / 60_000.0;
+        let mut accel = f32::INFINITY;
+        for k in 0..AXES {
+            let share = if length > 0.0 {
+                mm[k].abs() / length
+            } else {
+                0.0
+            };
+            if share > 0.0 {
+                v_max = v_max.min(self.axes[k].max_feed as f32 / 60.0 / share);
+                accel = accel.min(self.axes[k].max_accel as f32 / share);
+            }
+        }
+        let accel = accel.min(1.0e6);
+        let accel = if ramp > 0 && length > 0.0 {
+            // The seed's ramp: blends of p·tf at cruise V, a = V²(1 − p)/(p D), within the limit.
+            let p = (f32::from(ramp) / 255.0).min(0.5);
+            accel.min(v_max * v_max * (1.0 - p) / (p * length))
+        } else {
+            accel
+        };
+        // The longest this move can take (from rest to rest at the engine's step rate).
+        let fastest = steps.iter().fold(0.0f32, |m, s| m.max(s.abs()));
+        let rate = self.engine_cfg().max_step_rate() as f32;
+        let v = if length > 0.0 {
+            v_max.min(rate * length / fastest.max(1.0))
+        } else {
+            v_max
+        };
+        let worst = (length / v + v / accel) * self.cfg.tick_hz as f32 + 4.0;
+        if !(worst < MAX_TICKS) || !(accel > 0.0) {
+            return Err(ErrorCode::OutOfRange);
+        }
+        let feed = feed_milli as f32 / 60_000.0;
+        let exit_cap = (feed * f32::from(exit) / 255.0).min(v_max);
+        let mv = LinearMove {
+            index: self.queued,
+            target,
+            limits: Resume {
+                v_max,
+                accel,
+                v_exit: exit_cap,
+                path_per_step: pps,
+            },
+            v_entry: entry.min(v_max),
+        };
+        self.push(index, Item::Linear { mv, length }, target)?;
+        self.reference = target_um;
+        self.feed = feed_milli;
+        self.last_exit_cap = exit_cap;
+        Ok(())
+    }
+
+    pub(super) fn joint(&mut self, index: u32, s: &JointSegment) -> Result<(), ErrorCode> {
+        if s.duration_us == 0 {
+            return Err(ErrorCode::OutOfRange);
+        }
+        let target = self.targets(&s.end)?;
+        let v_end: [f32; AXES] = core::array::from_fn(|k| {
+            s.end_velocity[k] as f32 / 1000.0 / self.axes[k].mm_per_step()
+        });
+        if self.pending.is_full() {
+            return Err(ErrorCode::QueueFull);
+        }
+        // Plan it now from where the queue will be, to refuse what cannot run; the segment is
+        // planned again, identically, when the engine needs it.
+        let cfg = self.engine_cfg();
+        let duration_s = s.duration_us as f32 / 1e6;
+        let start = core::array::from_fn(|k| i64::from(self.tail[k]) << 32);
+        let v0 = self.tail_velocity();
+        plan_cubic(&cfg, self.queued, start, v0, target, v_end, duration_s)
+            .map_err(|_| ErrorCode::OutOfRange)?;
+        let item = Item::Joint {
+            index: self.queued,
+            target,
+            v_end,
+            duration_s,
+        };
+        self.last_exit_cap = 0.0;
+        self.reference = s.end;
+        self.push(index, item, target)
+    }
+
+    /// Axis velocities (2⁻³² steps per tick) at the end of the last received command.
+    fn tail_velocity(&self) -> [i64; AXES] {
+        match self.pending.back().map(|e| e.item) {
+            Some(Item::Joint { v_end, .. }) => {
+                core::array::from_fn(|k| (v_end[k] / self.cfg.tick_hz as f32 * ONE as f32) as i64)
+            }
+            Some(_) => [0; AXES],
+            None => self.planned_velocity,
+        }
+    }
+
+    pub(super) fn hold(&mut self) {
+        let cfg = self.engine_cfg();
+        // One short critical section: read the motion and swap in its deceleration together.
+        let held = self.motion.engine(|e, _| {
+            if matches!(
+                e.state(),
+                EngineState::Holding | EngineState::Held | EngineState::EStop
+            ) {
+                return None;
+            }
+            let v = e.velocity();
+            let decel = e.current().map(|cur| plan_stop(&cfg, v, cur));
+            Some(e.begin_hold(decel))
+        });
+        if let Some(interrupted) = held {
+            self.held = interrupted;
+        }
+    }
+
+    pub(super) fn resume(&mut self) {
+        // Held means still: the position read here stays valid while the rest is planned
+        // outside the critical section.
+        let (state, position) = self.motion.engine(|e, _| (e.state(), e.position()));
+        if state != EngineState::Held {
+            return;
+        }
+        let rest = self.held.take().and_then(|seg| {
+            let mut limits = seg.resume;
+            if limits.accel <= 0.0 || limits.v_max <= 0.0 {
+                // A joint segment or dwell: finish its position as a plain linear move.
+                limits = Resume {
+                    v_max: self.axes[0].max_feed as f32 / 60.0,
+                    accel: self.axes[0].max_accel as f32,
+                    v_exit: 0.0,
+                    path_per_step: core::array::from_fn(|k| self.axes[k].mm_per_step()),
+                };
+            }
+            let mv = LinearMove {
+                index: seg.index,
+                target: seg.target,
+                limits,
+                v_entry: 0.0,
+            };
+            plan_linear(&self.engine_cfg(), position, &mv).ok()
+        });
+        self.motion.engine(|e, _| e.resume(rest));
+    }
+}
