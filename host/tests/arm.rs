@@ -153,9 +153,9 @@ fn send_streams_the_joint_segments_and_the_board_ends_at_the_last_keypoint() {
     let o = paw(&["plan", "arm", &example("arm-line.toml"), "--send"]);
     assert!(o.status.success(), "{}", stderr(&o));
     let out = String::from_utf8_lossy(&o.stdout);
-    // Last keypoint: q = (1.4605°, 74.0380°, −165.4985°); 10:1 gear, 1.8°, 1/16 → 88.896
-    // steps/°: the nearest steps are 130, 6582, −14712.
-    assert!(out.contains("(steps [130, 6582, -14712])"), "{out}");
+    // Last keypoint: q = (1.4605°, 74.0380°, −165.4985°); 10:1 gear, 1.8°, 1/16 → 88.889
+    // steps/° (sent as 88 889 thousandths): the nearest steps are 130, 6581, −14711.
+    assert!(out.contains("(steps [130, 6581, -14711])"), "{out}");
 }
 
 #[test]

@@ -184,8 +184,8 @@ fn machine_codes_become_operations() {
     };
     assert_eq!(last.axes[0].microstep, 32);
     assert!(
-        (last.axes[0].steps_per_mm - 10.0).abs() < 1e-12,
-        "M92 X160 at 1/16 = 10 full steps/mm"
+        (last.axes[0].steps_per_mm - 320.0).abs() < 1e-12,
+        "M92 X160 at 1/16 is 10 full steps/mm: 320 steps/mm once M350 X32 doubles the microsteps"
     );
     assert_eq!(last.axes[0].max_feed, 6000.0, "M203 is mm/s");
     assert_eq!(last.axes[1].max_accel, 500.0);

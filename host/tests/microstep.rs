@@ -161,8 +161,8 @@ fn m350_z2_switches_only_z_pins_and_only_after_the_move_before_it() {
         .min()
         .unwrap();
     assert!(first_move_end <= tick && tick < second_move_start);
-    // 1 mm at 1/16 then 1 mm at 1/2 on Z (5 full steps/mm): 80 + 10 microsteps.
-    assert_eq!(b.pins.pulses[2], 80 + 10);
+    // 1 mm at 1/16 then 1 mm at 1/2 on Z (400 steps/mm at 1/16: 25 full steps/mm): 400 + 50.
+    assert_eq!(b.pins.pulses[2], 400 + 50);
 }
 
 #[test]

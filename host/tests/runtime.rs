@@ -53,9 +53,14 @@ fn serve_split<T: Transport + Send + 'static>(
             while let Some(len) = device.poll_transmit(now, &mut frame) {
                 io.write_all(&frame[..len]).unwrap();
             }
-            for _ in 0..20_000 {
-                if device.is_idle() {
+            // Virtual time, as the simulated board keeps it: the main loop's work every
+            // millisecond of ticks, and a wait for the host where it promised a next move.
+            for i in 0..20_000 {
+                if device.is_idle() || device.promised() {
                     break;
+                }
+                if i % 40 == 39 {
+                    device.service();
                 }
                 critical_section::with(|cs| {
                     if let Some(p) = pins.borrow_ref_mut(cs).as_mut() {

@@ -295,6 +295,7 @@ impl<M: MotionPort> Device<M> {
             .motion
             .engine(|e, _| (e.steps(), e.state(), e.trace_checksum()));
         let queued = self.motion.queued() + self.pending.len();
+        let depth = self.pending.len();
         let position = core::array::from_fn(|k| {
             let um = i64::from(self.axes[k].to_um(steps[k])) - self.offset[k];
             um.clamp(i64::from(i32::MIN), i64::from(i32::MAX)) as i32
@@ -309,7 +310,7 @@ impl<M: MotionPort> Device<M> {
             steps,
             position,
             state,
-            queue_depth: queued as u16,
+            queue_depth: depth as u16,
             trace_checksum,
             starved: self.starved,
         }

@@ -243,7 +243,8 @@ pub struct Status {
     pub position: [Micrometres; AXES],
     /// Machine state.
     pub state: MachineState,
-    /// Moves waiting in the queue.
+    /// Commands waiting in the move queue (its capacity is [`DeviceInfo::queue_capacity`];
+    /// those already handed to the step engine are not counted, `state` shows them).
     pub queue_depth: u16,
     /// CRC-32 over every step event so far (see docs/protocol.md).
     pub trace_checksum: u32,

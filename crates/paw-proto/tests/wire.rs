@@ -135,12 +135,59 @@ fn every_command_and_reply_round_trips_through_a_frame_even_at_extreme_values() 
 }
 
 #[test]
-fn a_typical_four_axis_move_takes_23_bytes_on_the_wire_with_all_framing() {
+fn a_typical_four_axis_move_takes_25_bytes_on_the_wire_with_all_framing() {
     let bytes = wire(data(5, 2), Some(&typical_move()));
-    // The budget is 24; COBS 1 + header 2 + tag 1 + targets 3+3+2+3 + feed 2 + 3 bytes + CRC 2 + 0x00.
-    assert_eq!(bytes.len(), 23, "{bytes:02x?}");
+    // COBS 1 + header 2 + tag 1 + targets 3+3+2+3 + feed 4 (3 000 000 thousandths of mm/min)
+    // + 3 bytes + CRC 2 + 0x00.
+    assert_eq!(bytes.len(), 25, "{bytes:02x?}");
     assert_eq!(*bytes.last().unwrap(), 0);
-    assert!(!bytes[..22].contains(&0));
+    assert!(!bytes[..24].contains(&0));
+}
+
+fn short_moves(n: usize, feed: Option<u32>) -> Command {
+    Command::Moves(MoveBatch {
+        feed,
+        ramp: 0,
+        moves: core::iter::repeat_n(
+            DeltaMove {
+                delta: [100, 0, 0, 0],
+                exit: 255,
+            },
+            n,
+        )
+        .collect(),
+    })
+}
+
+#[test]
+fn eight_short_moves_travel_in_one_58_byte_frame_7_25_bytes_each() {
+    let bytes = wire(data(7, 3), Some(&short_moves(BATCH, None)));
+    assert_eq!(bytes.len(), 58, "{bytes:02x?}");
+    // With the feed (0.001 mm/min units, 720 000 = F720) it still fits one frame.
+    assert!(wire(data(7, 3), Some(&short_moves(BATCH, Some(720_000)))).len() <= MAX_FRAME);
+    // At 115 200 baud, 8N1: 11 520 bytes/s carry 1 588 such moves per second.
+    assert_eq!(11_520 * BATCH / bytes.len(), 1_588);
+}
+
+#[test]
+fn a_batch_that_does_not_fit_a_frame_is_refused_by_the_encoder_not_cut() {
+    let b = Command::Moves(MoveBatch {
+        feed: Some(u32::MAX),
+        ramp: 255,
+        moves: core::iter::repeat_n(
+            DeltaMove {
+                delta: [i32::MIN; 4],
+                exit: 255,
+            },
+            BATCH,
+        )
+        .collect(),
+    });
+    let mut out = [0u8; MAX_FRAME];
+    assert_eq!(
+        frame::encode(data(0, 0), Some(&b), &mut out),
+        Err(FrameError::MessageTooLarge)
+    );
 }
 
 #[test]
