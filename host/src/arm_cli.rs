@@ -141,7 +141,7 @@ fn send(plan: &paw_arm::arm::ArmPlan, steps: StepsSection, port: Option<&str>) -
     }
     let full_per_degree = steps.gear_ratio / steps.degrees_per_step;
     let t = Duration::from_secs(30);
-    let mut conn = paw_host::Board::open(port, 115_200, false)?;
+    let mut conn = paw_host::Board::open(port, 115_200, paw_host::Pacing::default())?;
     let client = &mut conn.client;
     let info = client.connect(t)?;
     for k in 0..3u8 {
@@ -149,8 +149,8 @@ fn send(plan: &paw_arm::arm::ArmPlan, steps: StepsSection, port: Option<&str>) -
             Command::ConfigureAxis(AxisConfig {
                 axis: Axis(k),
                 // Steps as the driver counts them: full steps × microstep.
-                steps_per_mm_milli: (full_per_degree * f64::from(steps.microstep) * 1000.0)
-                    .round() as u32,
+                steps_per_mm_milli: (full_per_degree * f64::from(steps.microstep) * 1000.0).round()
+                    as u32,
                 microstep: steps.microstep as u16,
                 invert: false,
                 max_feed: 60_000,

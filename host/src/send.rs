@@ -8,8 +8,8 @@ use std::time::{Duration, Instant};
 use anyhow::{anyhow, Context, Result};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
-use paw_gcode::{job, parse_bytes, Job, MachineConfig, Program, MAX_FILE_BYTES};
-use paw_host::{stream, validate, Board, Progress, SessionError, SIM_MAX_STEP_RATE};
+use paw_gcode::{job, parse_bytes_from, Job, MachineConfig, Program, MAX_FILE_BYTES};
+use paw_host::{stream, validate, Board, Pacing, Progress, SessionError, SIM_MAX_STEP_RATE};
 use paw_sim::{SIM_DRIVERS, SIM_TICK_HZ};
 use serde::Serialize;
 
@@ -17,10 +17,23 @@ use crate::config::load_config;
 use crate::UsageError;
 
 /// A progress bar on the terminal (hidden with `--quiet`), counting moves sent.
-struct Bar(ProgressBar);
+/// Also notes when the first and the last move went out (the link's throughput).
+struct Bar(ProgressBar, std::cell::Cell<Option<(Instant, Instant)>>);
+
+impl Bar {
+    /// Moves per second between the first move sent and the last.
+    fn send_rate(&self, moves: usize) -> Option<f64> {
+        let (a, b) = self.1.get()?;
+        let t = (b - a).as_secs_f64();
+        (moves > 1 && t > 0.0).then(|| (moves - 1) as f64 / t)
+    }
+}
 
 impl Progress for Bar {
     fn moved(&self, done: f64, total: f64) {
+        let now = Instant::now();
+        self.1
+            .set(Some(self.1.get().map_or((now, now), |(a, _)| (a, now))));
         self.0.inc(1);
         self.0
             .set_message(format!("planned {:.1}/{:.1} s", done, total));
@@ -59,9 +72,13 @@ pub struct SendArgs {
     /// Skip bad lines with a warning instead of refusing the file.
     #[arg(long)]
     pub lenient: bool,
-    /// Pace the simulated board like a real one.
+    /// Pace the simulated board like a real one: its clock runs on the wall clock, idle too.
     #[arg(long)]
     pub realtime: bool,
+    /// Pace the simulated board's link like a UART at this baud, 8N1, both ways (implies
+    /// --realtime; only without --port).
+    #[arg(long, value_name = "BAUD")]
+    pub pace: Option<u32>,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -69,6 +86,16 @@ pub struct SendArgs {
 
 /// Reads, parses and reports a file; errors (all of them) make it unusable unless `lenient`.
 pub fn load(file: &Path, cfg: &MachineConfig, lenient: bool) -> Result<Program> {
+    load_from(file, cfg, lenient, [0.0; 4])
+}
+
+/// [`load`] for a machine standing at `start` (mm).
+pub fn load_from(
+    file: &Path,
+    cfg: &MachineConfig,
+    lenient: bool,
+    start: [f64; 4],
+) -> Result<Program> {
     let size = std::fs::metadata(file)
         .map_err(|e| UsageError(format!("{}: {e}", file.display())))?
         .len();
@@ -80,7 +107,7 @@ pub fn load(file: &Path, cfg: &MachineConfig, lenient: bool) -> Result<Program> 
         .into());
     }
     let bytes = std::fs::read(file).map_err(|e| UsageError(format!("{}: {e}", file.display())))?;
-    let prog = parse_bytes(&file.display().to_string(), &bytes, cfg);
+    let prog = parse_bytes_from(&file.display().to_string(), &bytes, cfg, start);
     for w in &prog.warnings {
         eprintln!(
             "{}:{}:{}: warning: {}",
@@ -147,6 +174,7 @@ fn writable(path: &Path, flag: &str) -> Result<(), UsageError> {
 /// `paw check FILE`: parse and plan only.
 pub fn check(file: &Path, config: Option<&Path>) -> Result<()> {
     let cfg = load_config(config)?;
+    cfg.check_step_rate(SIM_MAX_STEP_RATE).map_err(UsageError)?;
     let prog = load(file, &cfg, false)?;
     let job = job::build(&prog, &cfg, SIM_MAX_STEP_RATE);
     board_rules(file, &job, SIM_TICK_HZ, &cfg)?;
@@ -175,6 +203,9 @@ pub struct Report {
     pub planned_duration_s: f64,
     /// Wall time of the stream, s.
     pub elapsed_s: f64,
+    /// Moves handed to the link per second, from the first to the last (what the line and
+    /// the board's queue let through); absent for fewer than two moves.
+    pub send_rate_moves_per_s: Option<f64>,
     /// Frames retransmitted by the host.
     pub retransmits: u64,
     /// Frames the host received with a bad CRC.
@@ -183,6 +214,11 @@ pub struct Report {
     pub frame_errors: u64,
     /// Commands the board refused: "command N: Code".
     pub errors: Vec<String>,
+    /// Where the board stood when the job started, mm (the job was planned from there).
+    pub start_position_mm: Axes<f64>,
+    /// Starved stops during the job: moves the board had to end at standstill because the
+    /// next one had not arrived in time (decelerated at the axis limits, never a dead stop).
+    pub starved: u32,
     /// Whether the stream was stopped early (Ctrl-C or M112).
     pub interrupted: bool,
 }
@@ -222,6 +258,17 @@ pub fn send(args: &SendArgs) -> Result<()> {
     if let Some(p) = &args.report {
         writable(p, "--report")?;
     }
+    if args.pace.is_some() && (args.port.is_some() || cfg.port.is_some()) {
+        return Err(UsageError::arg(
+            "--pace",
+            "paces the simulated board's link; a real board's port has its own rate",
+        )
+        .into());
+    }
+    if args.pace == Some(0) {
+        return Err(UsageError::arg("--pace", "a baud rate must be greater than zero").into());
+    }
+    cfg.check_step_rate(SIM_MAX_STEP_RATE).map_err(UsageError)?;
     let prog = load(&args.file, &cfg, args.lenient)?;
     board_rules(
         &args.file,
@@ -234,7 +281,11 @@ pub fn send(args: &SendArgs) -> Result<()> {
     let _ = ctrlc::set_handler(move || flag.store(true, Ordering::Relaxed));
     let port = args.port.clone().or(cfg.port.clone());
     let baud = args.baud.unwrap_or(cfg.baud);
-    let mut board = Board::open(port.as_deref(), baud, args.realtime)?;
+    let pacing = Pacing {
+        realtime: args.realtime,
+        baud: args.pace,
+    };
+    let mut board = Board::open(port.as_deref(), baud, pacing)?;
     if board.is_simulated() {
         eprintln!(
             "no --port: streaming to the simulated board on {}",
@@ -244,6 +295,15 @@ pub fn send(args: &SendArgs) -> Result<()> {
     let client = &mut board.client;
     let info = client.connect(Duration::from_secs(5))?;
     let max_rate = f64::from(info.tick_hz) / 2.0;
+    cfg.check_step_rate(max_rate).map_err(UsageError)?;
+    // Plan from where the board stands (a job that left it at X10 continues from X10).
+    let before = client.status(Duration::from_secs(5))?;
+    let origin = before.position.map(|um| f64::from(um) / 1000.0);
+    let prog = if origin == [0.0; 4] {
+        prog
+    } else {
+        load_from(&args.file, &cfg, args.lenient, origin)?
+    };
     let job = job::build(&prog, &cfg, max_rate);
     board_rules(&args.file, &job, info.tick_hz, &cfg)?;
     let moves = job.moves().count();
@@ -257,7 +317,7 @@ pub fn send(args: &SendArgs) -> Result<()> {
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
     let start = Instant::now();
-    let bar = Bar(bar);
+    let bar = Bar(bar, std::cell::Cell::new(None));
     let (status, interrupted) = stream(client, &job, &bar, &stop)?;
     let stats = client.link_stats();
     let report = Report {
@@ -267,6 +327,7 @@ pub fn send(args: &SendArgs) -> Result<()> {
         trace_checksum: status.trace_checksum,
         planned_duration_s: job.planned_duration(),
         elapsed_s: start.elapsed().as_secs_f64(),
+        send_rate_moves_per_s: bar.send_rate(moves),
         retransmits: stats.retransmits,
         crc_errors: stats.crc_errors,
         frame_errors: stats.frame_errors,
@@ -276,10 +337,12 @@ pub fn send(args: &SendArgs) -> Result<()> {
             .map(|(i, c)| format!("command {i}: {c:?}"))
             .collect(),
         interrupted,
+        start_position_mm: Axes::of(origin),
+        starved: status.starved.wrapping_sub(before.starved),
     };
     board.close();
     println!(
-        "{} moves, planned {:.2} s, streamed in {:.2} s; final X{:.3} Y{:.3} Z{:.3} E{:.3} mm; trace {:#010x}; frames {} retransmits {} crc errors {}",
+        "{} moves, planned {:.2} s, streamed in {:.2} s; final X{:.3} Y{:.3} Z{:.3} E{:.3} mm; trace {:#010x}; starved stops {}; frames {} retransmits {} crc errors {}",
         report.moves,
         report.planned_duration_s,
         report.elapsed_s,
@@ -288,6 +351,7 @@ pub fn send(args: &SendArgs) -> Result<()> {
         report.final_position_mm.z,
         report.final_position_mm.e,
         report.trace_checksum,
+        report.starved,
         stats.frames_sent,
         report.retransmits,
         report.crc_errors

@@ -8,7 +8,7 @@ use anyhow::{Context, Result};
 use clap::Args;
 use paw_host::{Client, SerialTransport};
 use paw_proto::transport::{Faulty, Transport};
-use paw_sim::SimBoard;
+use paw_sim::{Paced, SimBoard};
 
 use crate::UsageError;
 
@@ -33,8 +33,9 @@ pub struct SimArgs {
     /// Product ID the simulated bootloader reports (default 0x413, STM32F405/407).
     #[arg(long, value_parser = parse_hex)]
     pub chip_id: Option<u16>,
-    /// Pace the simulated bootloader like a serial line at this baud (8E1).
-    #[arg(long)]
+    /// Pace the link like a serial line at this baud, both ways: 8N1 for the board (which then
+    /// runs on the wall clock, as with --realtime), 8E1 for --bootloader.
+    #[arg(long, value_name = "BAUD")]
     pub pace: Option<u32>,
     /// When the bootloader stops, write its whole flash (1 MiB) to this file.
     #[arg(long)]
@@ -85,8 +86,11 @@ pub fn sim(args: &SimArgs) -> Result<()> {
     if args.bootloader {
         return bootloader(args, io, slave);
     }
+    if args.pace == Some(0) {
+        return Err(UsageError::arg("--pace", "a baud rate must be greater than zero").into());
+    }
     let mut board = SimBoard::new();
-    board.realtime = args.realtime;
+    board.realtime = args.realtime || args.pace.is_some();
     if args.trace.is_some() {
         board.pins.trace = Some(Vec::new());
     }
@@ -99,11 +103,24 @@ pub fn sim(args: &SimArgs) -> Result<()> {
         }
         None => None,
     };
-    if args.faults > 0.0 {
-        let mut io = Faulty::new(io, args.faults, 0x5eed);
-        serve_loop(&mut board, &mut io, args.seconds, &mut trace)?;
-    } else {
-        serve_loop(&mut board, &mut { io }, args.seconds, &mut trace)?;
+    match (args.faults > 0.0, args.pace) {
+        (true, Some(baud)) => {
+            let mut io = Paced::new(Faulty::new(io, args.faults, 0x5eed), baud);
+            serve_loop(&mut board, &mut io, args.seconds, &mut trace)?;
+        }
+        (true, None) => {
+            let mut io = Faulty::new(io, args.faults, 0x5eed);
+            serve_loop(&mut board, &mut io, args.seconds, &mut trace)?;
+        }
+        (false, Some(baud)) => {
+            serve_loop(
+                &mut board,
+                &mut Paced::new(io, baud),
+                args.seconds,
+                &mut trace,
+            )?;
+        }
+        (false, None) => serve_loop(&mut board, &mut { io }, args.seconds, &mut trace)?,
     }
     drop(slave);
     Ok(())
@@ -193,7 +210,7 @@ pub fn status(port: &str, baud: u32) -> Result<()> {
     );
     let mm = |um: i32| f64::from(um) / 1000.0;
     println!(
-        "state {:?}  X {:.3} Y {:.3} Z {:.3} E {:.3} mm  steps {:?}  queue {}  trace {:#010x}",
+        "state {:?}  X {:.3} Y {:.3} Z {:.3} E {:.3} mm  steps {:?}  queue {}  trace {:#010x}  starved stops {}",
         s.state,
         mm(s.position[0]),
         mm(s.position[1]),
@@ -201,7 +218,8 @@ pub fn status(port: &str, baud: u32) -> Result<()> {
         mm(s.position[3]),
         s.steps,
         s.queue_depth,
-        s.trace_checksum
+        s.trace_checksum,
+        s.starved
     );
     Ok(())
 }

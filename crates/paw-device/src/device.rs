@@ -75,6 +75,8 @@ pub struct Device<M: MotionPort = LocalMotion> {
     /// The last command seen finished and how many have finished this session, when the host
     /// has not been told yet.
     finished: Option<(u32, u32)>,
+    /// Free slots the host was last told of (in an `Accepted` or a `Room` event).
+    advertised: u16,
     /// Queued commands finished this session.
     finished_count: u32,
     /// Segments queued so far: the move index of the step trace, which must not depend on how
@@ -164,6 +166,7 @@ impl<M: MotionPort> Device<M> {
             in_queue: Deque::new(),
             reported: 0,
             finished: None,
+            advertised: 0,
             finished_count: 0,
             queued: 0,
             refused: false,
@@ -225,10 +228,13 @@ impl<M: MotionPort> Device<M> {
             }
             let reply = match result {
                 Ok(Some(r)) => r,
-                Ok(None) => Reply::Accepted {
-                    command: last,
-                    free_slots: self.free_slots(),
-                },
+                Ok(None) => {
+                    self.advertised = self.free_slots();
+                    Reply::Accepted {
+                        command: last,
+                        free_slots: self.advertised,
+                    }
+                }
                 Err(code) => Reply::Error {
                     command: index,
                     code,
@@ -252,11 +258,30 @@ impl<M: MotionPort> Device<M> {
                     Some((command, finished)) => {
                         Reply::Event(Event::MoveFinished { command, finished })
                     }
-                    None => break,
+                    None => match self.room() {
+                        Some(r) => r,
+                        None => break,
+                    },
                 },
             };
             let _ = self.link.send(r);
         }
+    }
+
+    /// A `Room` event when a batch's worth of slots (or the whole queue) has come free since
+    /// the host was last told: a streaming host need not ask.
+    fn room(&mut self) -> Option<Reply> {
+        let free = self.free_slots();
+        let grown = free >= self.advertised.saturating_add(paw_proto::msg::BATCH as u16)
+            || (self.pending.is_empty() && free > self.advertised);
+        if !self.handshake_ok || !grown || self.outbox.len() > 0 {
+            return None;
+        }
+        self.advertised = free;
+        Some(Reply::Event(Event::Room {
+            command: self.next_command.wrapping_sub(1),
+            free_slots: free,
+        }))
     }
 
     /// Moves the engine's completions from `in_queue` to the finished report.
@@ -372,6 +397,7 @@ impl<M: MotionPort> Device<M> {
                 self.refused = false;
                 self.feed = 0;
                 self.reference = self.logical_um(self.tail);
+                self.advertised = self.free_slots();
                 self.motion.engine(|e, _| e.clear_estop(out));
                 Ok(Some(Reply::Hello(self.info())))
             }

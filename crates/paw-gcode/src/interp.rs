@@ -190,12 +190,7 @@ pub fn parse_bytes(name: &str, bytes: &[u8], cfg: &MachineConfig) -> Program {
 
 /// [`parse_bytes`] for a machine that starts at `start` (mm, the board's position): relative
 /// moves, lookahead and limits all begin there.
-pub fn parse_bytes_from(
-    name: &str,
-    bytes: &[u8],
-    cfg: &MachineConfig,
-    start: [f64; 4],
-) -> Program {
+pub fn parse_bytes_from(name: &str, bytes: &[u8], cfg: &MachineConfig, start: [f64; 4]) -> Program {
     let mut prog = Program::default();
     if bytes.len() > MAX_FILE_BYTES {
         prog.errors.push(GcodeError {

@@ -64,6 +64,9 @@ impl<T: Transport> Client<T> {
             // The host starts sessions; late answers to its resets must not restart it.
             link: Link::new(LinkConfig {
                 answer_resets: false,
+                // Acks ride on the next command when one follows soon: on a 115 200-baud line
+                // a separate 6-byte ack per reply would take a third of what moves need.
+                ack_delay_ms: 3,
                 ..LinkConfig::default()
             }),
             flow: FlowControl::new(),
@@ -110,8 +113,16 @@ impl<T: Transport> Client<T> {
 
     fn handle(&mut self, r: Reply) {
         if let Reply::Event(e) = r {
-            if let Event::MoveFinished { finished, .. } = e {
-                self.finished = finished;
+            match e {
+                Event::MoveFinished { finished, .. } => self.finished = finished,
+                Event::Room {
+                    command,
+                    free_slots,
+                } => {
+                    self.free = free_slots;
+                    self.flow.on_accepted(command, free_slots);
+                }
+                _ => {}
             }
             return;
         }

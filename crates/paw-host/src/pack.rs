@@ -55,7 +55,14 @@ impl Packer {
             let Some(delta) = delta(&reference, &m.target) else {
                 break;
             };
-            if batch.moves.push(DeltaMove { delta, exit: m.exit }).is_err() {
+            if batch
+                .moves
+                .push(DeltaMove {
+                    delta,
+                    exit: m.exit,
+                })
+                .is_err()
+            {
                 break;
             }
             if !fits(&batch) {

@@ -65,6 +65,11 @@ impl Transport for SerialTransport {
     }
 
     fn read_available(&mut self, buf: &mut [u8]) -> io::Result<usize> {
+        // Ask first: a read of an empty port would wait out its timeout (1 ms), and a link
+        // loop reads until nothing is left, so that wait would cap it at one round per ms.
+        if matches!(self.port.bytes_to_read(), Ok(0)) {
+            return Ok(0);
+        }
         match self.port.read(buf) {
             Ok(n) => Ok(n),
             Err(e)

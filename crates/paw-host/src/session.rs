@@ -13,7 +13,7 @@ use paw_gcode::{Job, Step};
 use paw_hal::{Driver, StepTiming, AXES};
 use paw_proto::msg::{Command, ErrorCode, MachineState, Status};
 use paw_proto::transport::{memory_pair, Transport};
-use paw_sim::SimBoard;
+use paw_sim::{Paced, SimBoard};
 
 use crate::client::{Client, ClientError};
 use crate::pack::Packer;
@@ -205,7 +205,7 @@ fn halt<T: Transport>(client: &mut Client<T>, t: Duration) -> Result<(), Session
 /// simulation, which a board's final position and trace checksum must equal.
 pub fn simulate(job: &Job) -> Result<Status, SessionError> {
     let (host, dev) = memory_pair();
-    let (stop, handle) = serve_in_thread(dev, false);
+    let (stop, handle) = serve_in_thread(dev, Pacing::default());
     let mut client = Client::new(host);
     client.connect(Duration::from_secs(10))?;
     let (s, _) = stream(&mut client, job, &Silent, &AtomicBool::new(false))?;
@@ -219,14 +219,26 @@ pub fn simulate(job: &Job) -> Result<Status, SessionError> {
 /// A simulated board serving in a thread: the flag that stops it, and the thread.
 pub type ServedBoard = (Arc<AtomicBool>, thread::JoinHandle<std::io::Result<()>>);
 
+/// How the in-process simulated board keeps time.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Pacing {
+    /// Tick on the wall clock (idle too) instead of in virtual time.
+    pub realtime: bool,
+    /// Pace its link like a UART at this baud, 8N1, both ways (implies `realtime`).
+    pub baud: Option<u32>,
+}
+
 /// Serves a simulated board on `io` in a thread until the flag is set.
-pub fn serve_in_thread<T: Transport + Send + 'static>(mut io: T, realtime: bool) -> ServedBoard {
+pub fn serve_in_thread<T: Transport + Send + 'static>(io: T, pacing: Pacing) -> ServedBoard {
     let stop = Arc::new(AtomicBool::new(false));
     let flag = stop.clone();
     let handle = thread::spawn(move || {
         let mut board = SimBoard::new();
-        board.realtime = realtime;
-        board.run(&mut io, &flag)
+        board.realtime = pacing.realtime || pacing.baud.is_some();
+        match pacing.baud {
+            Some(baud) => board.run(&mut Paced::new(io, baud), &flag),
+            None => board.run(&mut { io }, &flag),
+        }
     });
     (stop, handle)
 }
@@ -252,12 +264,12 @@ impl std::fmt::Debug for Board {
 
 impl Board {
     /// Opens `port`, or starts the simulated board when `None`.
-    pub fn open(port: Option<&str>, baud: u32, realtime: bool) -> Result<Self, SessionError> {
+    pub fn open(port: Option<&str>, baud: u32, pacing: Pacing) -> Result<Self, SessionError> {
         let mut sim = None;
         let path = match port {
             Some(p) => p.to_string(),
             None => {
-                let (served, slave, name) = simulated_on_pty(realtime)?;
+                let (served, slave, name) = simulated_on_pty(pacing)?;
                 sim = Some((served, slave));
                 name
             }
@@ -286,15 +298,15 @@ impl Board {
 
 #[cfg(unix)]
 fn simulated_on_pty(
-    realtime: bool,
+    pacing: Pacing,
 ) -> Result<(ServedBoard, Box<dyn std::any::Any>, String), SessionError> {
     let (master, slave, name) = crate::serial::pty_pair()?;
-    Ok((serve_in_thread(master, realtime), Box::new(slave), name))
+    Ok((serve_in_thread(master, pacing), Box::new(slave), name))
 }
 
 #[cfg(not(unix))]
 fn simulated_on_pty(
-    _realtime: bool,
+    _pacing: Pacing,
 ) -> Result<(ServedBoard, Box<dyn std::any::Any>, String), SessionError> {
     Err(SessionError::Io(std::io::Error::other(
         "the simulated board needs a pseudo-terminal (Unix); name a board with --port",

@@ -42,7 +42,7 @@ FeedHold,Resume,EmergencyStop,QueryStatus,Motors{bool}}; \
 Reply{Hello{(u8,u8,u8),u16,u32,u32,u8,u16},Accepted{u32,u16},\
 Status{[i32;4],[i32;4],MachineState{Idle,Running,Hold,EStop,Error},u16,u32,u32},\
 Error{u32,ErrorCode{VersionMismatch,OutOfRange,SoftLimit,InvalidMicrostep,QueueFull,EStopActive,NoSuchAxis,UnsupportedMicrostep,AfterRefusal}},\
-Event{MoveFinished{u32,u32},LimitReached{u8}}}";
+Event{MoveFinished{u32,u32},Room{u32,u16},LimitReached{u8}}}";
 
 /// CRC-32 of [`SCHEMA`]: exchanged in the hello so a host never misreads a device.
 pub const SCHEMA_FINGERPRINT: u32 =

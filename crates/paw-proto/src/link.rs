@@ -20,6 +20,10 @@ pub struct LinkConfig {
     /// Whether a reset frame from the peer starts a new session here (the board's side), or is
     /// only the answer to this end's own reset and otherwise ignored (the host's side).
     pub answer_resets: bool,
+    /// How long an acknowledgement may wait for a data frame to ride on, ms (0: an ack frame
+    /// goes out at once). It goes out alone after this, or once 4 frames wait for it — well
+    /// inside the peer's retransmit timeout and window.
+    pub ack_delay_ms: u32,
 }
 
 impl Default for LinkConfig {
@@ -28,6 +32,7 @@ impl Default for LinkConfig {
             rto_initial_ms: 25,
             rto_max_ms: 1000,
             answer_resets: true,
+            ack_delay_ms: 0,
         }
     }
 }
@@ -88,6 +93,8 @@ pub struct Link<Tx, Rx, const W: usize, const R: usize> {
     deadline: Option<u64>,
     expected: u8,
     ack_due: bool,
+    /// When the oldest frame not yet acknowledged arrived, and how many wait.
+    ack_wait: Option<(u64, u8)>,
     nak_due: bool,
     nak_sent_for: Option<u8>,
     inbox: Deque<Rx, R>,
@@ -124,6 +131,7 @@ impl<Tx: Serialize + Clone, Rx: DeserializeOwned, const W: usize, const R: usize
             deadline: None,
             expected: 0,
             ack_due: false,
+            ack_wait: None,
             nak_due: false,
             nak_sent_for: None,
             inbox: Deque::new(),
@@ -146,6 +154,7 @@ impl<Tx: Serialize + Clone, Rx: DeserializeOwned, const W: usize, const R: usize
         self.rto = self.cfg.rto_initial_ms;
         self.deadline = None;
         self.ack_due = false;
+        self.ack_wait = None;
         self.nak_due = false;
         self.nak_sent_for = None;
     }
@@ -263,6 +272,10 @@ impl<Tx: Serialize + Clone, Rx: DeserializeOwned, const W: usize, const R: usize
                 }
                 self.expected = (self.expected + 1) % SEQ_MOD;
                 self.ack_due = true;
+                self.ack_wait = Some(match self.ack_wait {
+                    Some((t, n)) => (t, n.saturating_add(1)),
+                    None => (now_ms, 1),
+                });
                 self.nak_sent_for = None;
             }
             Kind::Data => {
@@ -339,6 +352,7 @@ impl<Tx: Serialize + Clone, Rx: DeserializeOwned, const W: usize, const R: usize
             let n = frame::encode(header, Some(&slot.msg), out).ok()?;
             slot.sent = true;
             self.ack_due = false;
+            self.ack_wait = None;
             self.stats.frames_sent += 1;
             if self.deadline.is_none() {
                 self.deadline = Some(now_ms + u64::from(self.rto));
@@ -346,8 +360,14 @@ impl<Tx: Serialize + Clone, Rx: DeserializeOwned, const W: usize, const R: usize
             return Some(n);
         }
         if self.ack_due {
-            self.ack_due = false;
-            return self.control(Kind::Ack, ack, out);
+            let waited = self.ack_wait.is_none_or(|(t, n)| {
+                n >= 4 || now_ms >= t.saturating_add(u64::from(self.cfg.ack_delay_ms))
+            });
+            if waited {
+                self.ack_due = false;
+                self.ack_wait = None;
+                return self.control(Kind::Ack, ack, out);
+            }
         }
         None
     }

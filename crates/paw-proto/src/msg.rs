@@ -289,6 +289,14 @@ pub enum Event {
         /// Queued commands (moves, dwells, settings changes) finished this session.
         finished: u32,
     },
+    /// Move-queue slots came free (moves went to the step engine): after every command up to
+    /// `command` there are `free_slots`, as an `Accepted` for that command would say.
+    Room {
+        /// Index of the last command received.
+        command: u32,
+        /// Free move-queue slots.
+        free_slots: u16,
+    },
     /// An axis hit a limit.
     LimitReached {
         /// Which axis.

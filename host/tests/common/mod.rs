@@ -73,16 +73,33 @@ pub fn sim_board(
     std::sync::Arc<std::sync::atomic::AtomicBool>,
     std::thread::JoinHandle<paw_sim::SimBoard>,
 ) {
-    let (host, mut dev) = paw_proto::transport::memory_pair();
+    paced_sim_board(realtime, record, None)
+}
+
+/// [`sim_board`] whose link runs like a UART at `baud` (8N1, both ways) when given; a paced
+/// board always runs on the wall clock.
+pub fn paced_sim_board(
+    realtime: bool,
+    record: bool,
+    baud: Option<u32>,
+) -> (
+    paw_host::Client<paw_proto::transport::MemoryEnd>,
+    std::sync::Arc<std::sync::atomic::AtomicBool>,
+    std::thread::JoinHandle<paw_sim::SimBoard>,
+) {
+    let (host, dev) = paw_proto::transport::memory_pair();
     let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
     let flag = stop.clone();
     let h = std::thread::spawn(move || {
         let mut b = paw_sim::SimBoard::new();
-        b.realtime = realtime;
+        b.realtime = realtime || baud.is_some();
         if record {
             b.pins.trace = Some(Vec::new());
         }
-        b.run(&mut dev, &flag).unwrap();
+        match baud {
+            Some(baud) => b.run(&mut paw_sim::Paced::new(dev, baud), &flag).unwrap(),
+            None => b.run(&mut { dev }, &flag).unwrap(),
+        }
         b
     });
     let mut client = paw_host::Client::new(host);

@@ -1,0 +1,119 @@
+//! Motion that holds on a real line: thousands of short fast moves through a 115 200-baud link
+//! to a board whose clock runs on the wall clock. The board must never change an axis' speed
+//! faster than its acceleration limit — whatever the line lets through in time — and must end on
+//! the exact step; the stops the line forces are counted.
+
+mod common;
+
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use paw_gcode::{job, parse_program, MachineConfig};
+use paw_host::{stream, Silent, SIM_MAX_STEP_RATE};
+
+/// A straight line on X in `n` moves of `step` mm at `feed` mm/min.
+fn line(n: usize, step: f64, feed: f64) -> String {
+    let mut g = format!("G21 G90\nG1 X0 F{feed}\n");
+    for i in 1..=n {
+        g.push_str(&format!("G1 X{:.3}\n", i as f64 * step));
+    }
+    g
+}
+
+/// Steps emitted on `axis` by each tick, from a board's (tick, axis, positive) trace.
+fn position_per_tick(trace: &[(u64, u8, bool)], axis: u8, ticks: u64) -> Vec<i64> {
+    let mut p = vec![0i64; ticks as usize + 1];
+    for &(t, a, up) in trace {
+        if a == axis {
+            p[t as usize] += if up { 1 } else { -1 };
+        }
+    }
+    for i in 1..p.len() {
+        p[i] += p[i - 1];
+    }
+    p
+}
+
+/// The largest second difference |p(t + 2T) − 2p(t + T) + p(t)| over every t: a profile whose
+/// acceleration never exceeds `a` gives at most a·T², plus the steps' quantisation (each sample
+/// within a step of the ideal position).
+fn largest_second_difference(p: &[i64], window: usize) -> i64 {
+    (0..p.len().saturating_sub(2 * window))
+        .map(|t| (p[t + 2 * window] - 2 * p[t + window] + p[t]).abs())
+        .max()
+        .unwrap_or(0)
+}
+
+/// T = 2.5 ms (100 ticks at 40 kHz).
+const WINDOW: usize = 100;
+
+/// The largest second difference over [`WINDOW`] an X axis at 80 steps/mm may show at
+/// acceleration `a` (mm/s²): a·T² in steps, plus 4 for the quantisation (a sample is within a
+/// step of the ideal position: half a step of rounding, at most a tick late).
+fn bound(a: f64) -> f64 {
+    a * 80.0 * 0.0025f64.powi(2) + 4.0
+}
+
+fn run_paced(text: &str, cfg: &MachineConfig) -> (paw_proto::msg::Status, paw_sim::SimBoard) {
+    let prog = parse_program("line.gcode", text, cfg);
+    assert!(prog.errors.is_empty(), "{:?}", prog.errors);
+    let job = job::build(&prog, cfg, SIM_MAX_STEP_RATE);
+    let (mut client, stop, h) = common::paced_sim_board(true, true, Some(115_200));
+    let (status, interrupted) =
+        stream(&mut client, &job, &Silent, &AtomicBool::new(false)).unwrap();
+    stop.store(true, Ordering::Relaxed);
+    let board = h.join().unwrap();
+    assert!(
+        !interrupted && client.errors.is_empty(),
+        "{:?}",
+        client.errors
+    );
+    (status, board)
+}
+
+#[test]
+fn short_fast_moves_through_a_paced_line_never_change_speed_faster_than_the_axis_allows() {
+    // 3000 moves of 0.1 mm at F12000 (200 mm/s): the motion wants 2000 moves/s, more than any
+    // 115 200-baud line carries, so the board must slow down — at its limit, never dead.
+    let cfg = MachineConfig::from_toml("paw.toml", "[axis.x]\nmax_accel = 20000\n").unwrap();
+    let (status, board) = run_paced(&line(3000, 0.1, 12_000.0), &cfg);
+    assert_eq!(status.steps[0], 300 * 80, "X ends on its exact step");
+    assert_eq!(&status.steps[1..], &[0, 0, 0]);
+    assert!(
+        status.starved > 0,
+        "the line cannot keep up: stops are counted"
+    );
+    let trace = board.pins.trace.as_ref().unwrap();
+    let p = position_per_tick(trace, 0, board.pins.now);
+    let worst = largest_second_difference(&p, WINDOW);
+    assert!(
+        worst as f64 <= bound(20_000.0),
+        "second difference {worst} steps over 2.5 ms: more than {} (an acceleration above the limit)",
+        bound(20_000.0)
+    );
+}
+
+#[test]
+fn the_acceleration_check_sees_a_dead_stop() {
+    // The check above must be able to fail: a profile that runs at 200 mm/s and stops within a
+    // tick, as a board that ran dry did before it could plan to stop.
+    let mut p = vec![0i64; 4000];
+    for (t, v) in p.iter_mut().enumerate() {
+        let t = t.min(2000) as f64;
+        *v = (t / 40_000.0 * 200.0 * 80.0) as i64; // 200 mm/s for 50 ms, then standing
+    }
+    // 16 000 steps/s · 2.5 ms = 40 steps in one window, against 10 + 4 allowed.
+    assert!(largest_second_difference(&p, WINDOW) as f64 > bound(20_000.0));
+}
+
+#[test]
+fn a_line_the_link_keeps_up_with_runs_without_a_starved_stop_after_the_first_move() {
+    // 600 moves of 1 mm at F3000 (50 mm/s: 50 moves/s) — the line carries far more.
+    let cfg = MachineConfig::default();
+    let (status, board) = run_paced(&line(600, 1.0, 3000.0), &cfg);
+    assert_eq!(status.steps[0], 600 * 80);
+    // Only the very first move may run before its successor arrives.
+    assert!(status.starved <= 1, "starved {}", status.starved);
+    let trace = board.pins.trace.as_ref().unwrap();
+    let p = position_per_tick(trace, 0, board.pins.now);
+    assert!(largest_second_difference(&p, WINDOW) as f64 <= bound(2000.0));
+}
