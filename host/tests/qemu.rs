@@ -184,3 +184,58 @@ fn the_emulated_board_answers_the_handshake_soon_after_boot() {
     println!("boot-to-handshake: {took:?}");
     assert_eq!((info.tick_hz, info.axes), (40_000, 4));
 }
+
+/// Runs `paw send FILE --port PTY --report` against a board already running; returns the
+/// report.
+fn send_report(pty: &str, file: &Path, tag: &str) -> serde_json::Value {
+    let report = std::env::temp_dir().join(format!("paw-qemu-{}-{tag}.json", std::process::id()));
+    let o = paw(&[
+        "send",
+        file.to_str().unwrap(),
+        "--port",
+        pty,
+        "--quiet",
+        "--report",
+        report.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    serde_json::from_str(&std::fs::read_to_string(&report).unwrap()).unwrap()
+}
+
+fn temp_gcode(tag: &str, text: &str) -> PathBuf {
+    let file = std::env::temp_dir().join(format!("paw-qemu-{}-{tag}.gcode", std::process::id()));
+    std::fs::write(&file, text).unwrap();
+    file
+}
+
+#[test]
+fn thousands_of_short_fast_moves_end_on_the_same_steps_under_qemu_without_a_dead_stop() {
+    let mut text = String::from("G21 G90\nG1 X0 F12000\n");
+    for i in 1..=2000 {
+        text.push_str(&format!("G1 X{:.1}\n", f64::from(i) * 0.1));
+    }
+    let file = temp_gcode("short", &text);
+    let (q, _one) = boot();
+    let r = send_report(&q.pty, &file, "short");
+    let st = &r["final_position_steps"];
+    let steps = ["x", "y", "z", "e"].map(|k| st[k].as_i64().unwrap());
+    assert_eq!(steps, [200 * 80, 0, 0, 0]);
+    assert_eq!(steps, simulated(file.to_str().unwrap()).0);
+    // The board plans every move to be able to stop: a stop the link forces is a decelerated
+    // one, counted. The emulated UART outruns the motion, so only the first move (sent before
+    // its successor could be) may end at standstill.
+    println!("starved stops under QEMU: {}", r["starved"]);
+    assert!(r["starved"].as_u64().unwrap() <= 1, "{r}");
+}
+
+#[test]
+fn a_relative_move_after_a_job_continues_from_where_the_board_stands() {
+    let first = temp_gcode("rel-a", "G21 G90\nG1 X10 F3000\n");
+    let second = temp_gcode("rel-b", "G91\nG1 X5 F3000\n");
+    let (q, _one) = boot();
+    send_report(&q.pty, &first, "rel-a");
+    let r = send_report(&q.pty, &second, "rel-b");
+    assert_eq!(r["start_position_mm"]["x"].as_f64(), Some(10.0));
+    assert_eq!(r["final_position_mm"]["x"].as_f64(), Some(15.0));
+    assert_eq!(r["final_position_steps"]["x"].as_i64(), Some(15 * 80));
+}

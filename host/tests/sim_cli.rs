@@ -42,7 +42,7 @@ fn paw_sim_trace_records_every_step_of_a_move() {
     client.connect(t).unwrap();
     let mv = LinearMove {
         target: [1_000, -500, 0, 0],
-        feed: 3000,
+        feed: 3_000_000,
         ramp: 0,
         entry: 0,
         exit: 0,
@@ -88,4 +88,76 @@ fn the_bootloaders_faults_are_reachable_from_the_command_line() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(1), "{err}");
     assert!(err.contains("NACK") && err.contains("0x08000000"), "{err}");
+}
+
+#[test]
+fn a_realtime_board_keeps_its_clock_running_while_idle_so_the_trace_shows_the_wait() {
+    use paw_host::Client;
+    use paw_host::SerialTransport;
+    use paw_proto::msg::{Command, LinearMove};
+    use std::time::Duration;
+
+    let file = std::env::temp_dir().join(format!("paw-idle-{}.csv", std::process::id()));
+    let sim = Sim::start(&[
+        "--seconds",
+        "4",
+        "--realtime",
+        "--trace",
+        file.to_str().unwrap(),
+    ]);
+    let t = Duration::from_secs(3);
+    let mut client = Client::new(SerialTransport::open(&sim.path, 115_200).unwrap());
+    client.connect(t).unwrap();
+    let mv = |x: i32| {
+        Command::Move(LinearMove {
+            target: [x, 0, 0, 0],
+            feed: 6_000_000,
+            ramp: 0,
+            entry: 0,
+            exit: 0,
+        })
+    };
+    client.send(mv(1_000), t).unwrap();
+    client.wait_idle(t).unwrap();
+    std::thread::sleep(Duration::from_millis(500));
+    client.send(mv(2_000), t).unwrap();
+    client.wait_idle(t).unwrap();
+    sim.wait();
+    let text = std::fs::read_to_string(&file).unwrap();
+    let ticks: Vec<u64> = text
+        .lines()
+        .skip(1)
+        .map(|r| r.split(',').next().unwrap().parse().unwrap())
+        .collect();
+    assert_eq!(ticks.len(), 2 * 1280);
+    // Half a second standing still is 20 000 ticks of a 40 kHz board, on its own clock.
+    let gap = ticks[1280] - ticks[1279];
+    assert!(gap >= 18_000, "gap between the moves: {gap} ticks");
+}
+
+#[test]
+fn a_relative_move_after_a_job_on_paw_sim_continues_from_where_the_board_stands() {
+    let dir = std::env::temp_dir();
+    let first = dir.join(format!("paw-rel-a-{}.gcode", std::process::id()));
+    let second = dir.join(format!("paw-rel-b-{}.gcode", std::process::id()));
+    let report = dir.join(format!("paw-rel-{}.json", std::process::id()));
+    std::fs::write(&first, "G21 G90\nG1 X10 F3000\n").unwrap();
+    std::fs::write(&second, "G91\nG1 X5 F3000\n").unwrap();
+    let sim = Sim::start(&["--seconds", "20"]);
+    for f in [&first, &second] {
+        let o = paw(&[
+            "send",
+            f.to_str().unwrap(),
+            "--port",
+            &sim.path,
+            "--quiet",
+            "--report",
+            report.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    let r: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&report).unwrap()).unwrap();
+    assert_eq!(r["start_position_mm"]["x"].as_f64(), Some(10.0));
+    assert_eq!(r["final_position_mm"]["x"].as_f64(), Some(15.0));
 }

@@ -85,6 +85,16 @@ pub struct LinearMove {
 
 const STEP_LIMIT: i64 = 1 << 30;
 
+/// Fractional bits dropped before a distance becomes a float: i64 holds it then (a distance is
+/// below 2⁶³ · 2⁻³²… steps), and the float conversion is a cheap 64-bit one.
+const COARSE: u32 = 16;
+const COARSE_ONE: i64 = 1 << (FRAC - COARSE);
+
+/// A fixed-point distance (2⁻³² steps) in units of 2⁻¹⁶ steps.
+fn coarse(d: i128) -> i64 {
+    (d >> COARSE) as i64
+}
+
 fn ticks_of(t: f64, hz: u32) -> Result<u32, MotionError> {
     let n = (t * f64::from(hz)).ceil();
     if n.is_finite() && (0.0..2_147_483_648.0).contains(&n) {
@@ -105,8 +115,18 @@ fn travelled(c: &Coef, n: u32) -> i128 {
 /// Sets `c.v` and `c.rem` so that `n` ticks travel exactly `distance`.
 fn make_exact(c: &mut Coef, n: u32, distance: i128) -> Result<(), MotionError> {
     let r = distance - travelled(c, n);
-    let q = r.div_euclid(i128::from(n));
-    let rem = r.rem_euclid(i128::from(n));
+    // One division, in 64 bits when the residual fits (it nearly always does): 128-bit
+    // division is a long software routine on a Cortex-M.
+    let (q, rem) = match i64::try_from(r) {
+        Ok(r64) => {
+            let q = r64.div_euclid(i64::from(n));
+            (i128::from(q), i128::from(r64 - q * i64::from(n)))
+        }
+        Err(_) => {
+            let q = r.div_euclid(i128::from(n));
+            (q, r - q * i128::from(n))
+        }
+    };
     c.v = i64::try_from(i128::from(c.v) + q).map_err(|_| MotionError::OutOfRange)?;
     c.rem = u32::try_from(rem).map_err(|_| MotionError::OutOfRange)?;
     Ok(())
@@ -114,14 +134,14 @@ fn make_exact(c: &mut Coef, n: u32, distance: i128) -> Result<(), MotionError> {
 
 /// Largest |increment| a phase produces (its ends, and the turning point of a cubic's).
 fn peak_increment(c: &Coef, n: u32) -> i64 {
-    let at = |k: f64| {
-        let (v, a, j) = (c.v as f64, c.a as f64, c.j as f64);
+    let at = |k: f32| {
+        let (v, a, j) = (c.v as f32, c.a as f32, c.j as f32);
         (v + a * k + j * k * (k - 1.0) / 2.0).abs() + if c.rem > 0 { 1.0 } else { 0.0 }
     };
-    let last = f64::from(n.saturating_sub(1));
+    let last = n.saturating_sub(1) as f32;
     let mut peak = at(0.0).max(at(last));
     if c.j != 0 {
-        let k = 0.5 - c.a as f64 / c.j as f64;
+        let k = 0.5 - c.a as f32 / c.j as f32;
         if k > 0.0 && k < last {
             peak = peak.max(at(k));
         }
@@ -137,15 +157,19 @@ pub fn plan_linear(
     start: [i64; AXES],
     mv: &LinearMove,
 ) -> Result<Segment, MotionError> {
-    let hz = f64::from(cfg.tick_hz);
+    // The profile in f32 (the Cortex-M4's FPU; f64 is a software routine there); positions stay
+    // exact integers, and only the split of the distance between phases rounds.
+    let hz = cfg.tick_hz as f32;
     let mut delta = [0i128; AXES];
-    let mut dist2 = 0.0f64;
+    let mut steps = [0.0f32; AXES];
+    let mut dist2 = 0.0f32;
     for k in 0..AXES {
         if i64::from(mv.target[k]).abs() > STEP_LIMIT {
             return Err(MotionError::OutOfRange);
         }
         delta[k] = (i128::from(mv.target[k]) << FRAC) - i128::from(start[k]);
-        let d = delta[k] as f64 / ONE as f64 * f64::from(mv.limits.path_per_step[k]);
+        steps[k] = coarse(delta[k]) as f32 / COARSE_ONE as f32;
+        let d = steps[k] * mv.limits.path_per_step[k];
         dist2 += d * d;
     }
     let dist = dist2.sqrt();
@@ -162,25 +186,24 @@ pub fn plan_linear(
     }
     // Axis steps per path unit; a move with no path length (all path_per_step zero on the
     // moving axes) is planned as if one step were one unit.
-    let rho: [f64; AXES] = core::array::from_fn(|k| {
-        let steps = delta[k] as f64 / ONE as f64;
+    let rho: [f32; AXES] = core::array::from_fn(|k| {
         if dist > 0.0 {
-            steps / dist
+            steps[k] / dist
         } else {
-            steps
+            steps[k]
         }
     });
     let dist = if dist > 0.0 { dist } else { 1.0 };
-    let fastest = rho.iter().fold(0.0f64, |m, r| m.max(r.abs()));
-    // Cap the path speed so no axis exceeds the engine's rate (a millionth of margin).
-    let v_cap = cfg.max_step_rate() / fastest * (1.0 - 1e-6);
-    let vmax = f64::from(mv.limits.v_max).min(v_cap);
-    let ve = f64::from(mv.v_entry).min(vmax);
-    let vx = f64::from(mv.limits.v_exit).min(vmax);
-    let accel = f64::from(mv.limits.accel);
+    let fastest = rho.iter().fold(0.0f32, |m, r| m.max(r.abs()));
+    // Cap the path speed so no axis exceeds the engine's rate (a hundred-thousandth of margin).
+    let v_cap = cfg.max_step_rate() as f32 / fastest * (1.0 - 1e-5);
+    let vmax = mv.limits.v_max.min(v_cap);
+    let ve = mv.v_entry.min(vmax);
+    let vx = mv.limits.v_exit.min(vmax);
+    let accel = mv.limits.accel;
     // An exit speed the distance cannot reach (from this entry speed) is moved to the nearest
-    // one it can; the host's lookahead normally never asks for one.
-    let reach = 2.0 * accel * dist;
+    // one it can, with a margin for f32 rounding; the lookahead normally never asks for one.
+    let reach = 2.0 * accel * dist * (1.0 - 1e-5);
     let vx = if vx * vx > ve * ve + reach {
         (ve * ve + reach).sqrt()
     } else if ve * ve > vx * vx + reach {
@@ -188,7 +211,7 @@ pub fn plan_linear(
     } else {
         vx
     };
-    let trap = Trapezoid::new(dist, ve, vx, vmax, accel)?;
+    let trap = Trapezoid::new(dist, ve, vx.min(vmax), vmax, accel)?;
     let times = trap.phase_times();
     let vp = trap.peak_velocity();
     let speeds = [(ve, vp), (vp, vp), (vp, trap.exit_velocity())];
@@ -196,10 +219,10 @@ pub fn plan_linear(
     let mut t_acc = 0.0;
     for (i, t) in times.iter().enumerate() {
         t_acc += t;
-        bound[i] = trap.at(t_acc).q / dist;
+        bound[i] = f64::from(trap.at(t_acc).q / dist);
     }
     for (i, t) in times.iter().enumerate() {
-        seg.ticks[i] = ticks_of(*t, cfg.tick_hz)?;
+        seg.ticks[i] = ticks_of(f64::from(*t), cfg.tick_hz)?;
     }
     if seg.ticks.iter().all(|&t| t == 0) {
         seg.ticks[1] = 1;
@@ -215,11 +238,11 @@ pub fn plan_linear(
             let end = if i == last {
                 delta[k]
             } else {
-                (delta[k] as f64 * bound[i]) as i128
+                i128::from((coarse(delta[k]) as f64 * bound[i]) as i64) << COARSE
             };
-            let to_fixed = |v: f64| v * rho[k] / hz * ONE as f64;
+            let to_fixed = |v: f32| v * rho[k] / hz * ONE as f32;
             let (u0, u1) = (to_fixed(speeds[i].0), to_fixed(speeds[i].1));
-            let acc = (u1 - u0) / f64::from(n);
+            let acc = (u1 - u0) / n as f32;
             let c = &mut seg.coef[i][k];
             c.a = acc as i64;
             c.v = (u0 + acc / 2.0) as i64;
@@ -227,7 +250,7 @@ pub fn plan_linear(
             done = end;
         }
     }
-    seg.resume.v_exit = trap.exit_velocity() as f32;
+    seg.resume.v_exit = trap.exit_velocity();
     check_speed(cfg, &mut seg)?;
     Ok(seg)
 }

@@ -166,9 +166,10 @@ impl SimBoard {
     }
 
     /// Virtual time only: the host promised a next move and has room to send it, and spoke
-    /// within the last 100 ms — so wait for it rather than starve on the host's latency.
+    /// within the last 2 s (longer than the link's longest retransmit backoff, 1 s) — so wait
+    /// for it rather than starve on the host's latency or a lost frame.
     fn waits_for_host(&self) -> bool {
-        self.device.promised() && self.last_rx.elapsed() < Duration::from_millis(100)
+        self.device.promised() && self.last_rx.elapsed() < Duration::from_secs(2)
     }
 
     /// Serves the link on `io` until `stop` is set.

@@ -1,15 +1,22 @@
-//! Instructions per engine tick on the thumb code, four axes moving.
+//! Instructions per engine tick on the thumb code, four axes moving, and per planned move.
 //!
 //! Under `qemu-system-arm -icount shift=0` virtual time advances 1 ns per instruction and SysTick
 //! counts 168 per µs, so SysTick counts × 1000/168 = instructions. Runs 20 000 ticks twice (to
-//! subtract the loop's own cost) and prints the result over semihosting.
+//! subtract the loop's own cost) and prints the result over semihosting. Then streams batches of
+//! short moves into a device whose move queue is full, as a host at full line rate does, and
+//! counts everything the main loop spends on them: frame decoding, per-axis limits, the
+//! lookahead's backward pass over the whole queue and the step-engine planning.
 
 use cortex_m::peripheral::syst::SystClkSource;
 use cortex_m::peripheral::SYST;
 use cortex_m_semihosting::{debug, hprintln};
 use heapless::Deque;
+use paw_device::{Device, DeviceConfig};
 use paw_hal::StepTiming;
 use paw_motion::{reference_move, Engine, EngineConfig, Segment};
+use paw_proto::frame::{encode, Decoder, Header, Kind, MAX_FRAME};
+use paw_proto::msg::{Command, DeltaMove, LinearMove, MoveBatch, BATCH};
+use paw_proto::{PROTOCOL_VERSION, SCHEMA_FINGERPRINT};
 
 use crate::board::Pins;
 
@@ -59,6 +66,133 @@ pub fn run(syst: &mut SYST, pins: &mut Pins) -> ! {
         per_tick,
         e.steps()
     );
+    let mut start = [0i64; 4];
+    let mut plan_counts = 0u32;
+    for i in 1..=240 {
+        let mv = paw_motion::LinearMove {
+            index: i,
+            target: [i as i32 * 8, i as i32 * 4, 0, 0],
+            limits: paw_motion::Resume {
+                v_max: 200.0,
+                accel: 2000.0,
+                v_exit: 150.0,
+                path_per_step: [0.0125, 0.0125, 0.0025, 0.0],
+            },
+            v_entry: 150.0,
+        };
+        let mut seg = None;
+        plan_counts += elapsed(syst, || {
+            seg = paw_motion::plan_linear(&cfg, start, &mv).ok()
+        });
+        if let Some(s) = seg {
+            start = s.target.map(|t| i64::from(t) << 32);
+        }
+    }
+    hprintln!(
+        "instructions per plan_linear (short move): {}",
+        u64::from(plan_counts) * 1000 / 168 / 240
+    );
+    let (moves, counts) = planning(syst, pins);
+    hprintln!(
+        "instructions per planned move (batches of 8, queue of {} full): {} ({} moves)",
+        paw_device::PENDING,
+        u64::from(counts) * 1000 / 168 / u64::from(moves.max(1)),
+        moves
+    );
     debug::exit(debug::EXIT_SUCCESS);
     crate::halt()
+}
+
+/// The device end of a link fed by hand: frames in, its frames out and acknowledged.
+struct Host {
+    seq: u8,
+    ack: u8,
+}
+
+impl Host {
+    fn send(&mut self, dev: &mut Device, pins: &mut Pins, cmd: &Command) {
+        let mut buf = [0u8; MAX_FRAME];
+        let h = Header {
+            kind: Kind::Data,
+            seq: self.seq,
+            ack: self.ack,
+        };
+        if let Ok(n) = encode(h, Some(cmd), &mut buf) {
+            dev.receive(&buf[..n], 0, pins);
+        }
+        self.seq = (self.seq + 1) % 16;
+        self.drain(dev);
+    }
+
+    /// Takes the device's frames, so its window and outbox never fill.
+    fn drain(&mut self, dev: &mut Device) {
+        let mut frame = [0u8; MAX_FRAME];
+        while let Some(n) = dev.poll_transmit(0, &mut frame) {
+            let mut d = Decoder::new();
+            for &b in &frame[..n] {
+                if let Some(Ok(f)) = d.push(b) {
+                    if f.header.kind == Kind::Data {
+                        self.ack = (f.header.seq + 1) % 16;
+                    }
+                }
+            }
+        }
+    }
+}
+
+fn batch() -> Command {
+    let mut moves = heapless::Vec::new();
+    for _ in 0..BATCH {
+        let _ = moves.push(DeltaMove {
+            delta: [100, 50, 0, 0],
+            exit: 255,
+        });
+    }
+    Command::Moves(MoveBatch {
+        feed: None,
+        ramp: 0,
+        moves,
+    })
+}
+
+/// Moves planned and SysTick counts spent on them.
+fn planning(syst: &mut SYST, pins: &mut Pins) -> (u32, u32) {
+    let mut dev = Device::new(DeviceConfig {
+        tick_hz: crate::TICK_HZ,
+        timing: StepTiming::default(),
+        firmware: (0, 1, 0),
+        drivers: crate::DRIVERS,
+    });
+    let mut host = Host { seq: 0, ack: 0 };
+    host.send(
+        &mut dev,
+        pins,
+        &Command::Hello {
+            protocol: PROTOCOL_VERSION,
+            schema: SCHEMA_FINGERPRINT,
+        },
+    );
+    let first = LinearMove {
+        target: [0, 0, 0, 0],
+        feed: 12_000_000,
+        ramp: 0,
+        entry: 0,
+        exit: 255,
+    };
+    host.send(&mut dev, pins, &Command::Move(first));
+    while dev.free_slots() >= BATCH as u16 {
+        host.send(&mut dev, pins, &batch());
+    }
+    let (mut counts, mut moves) = (0u32, 0u32);
+    for _ in 0..30 {
+        while dev.free_slots() < BATCH as u16 {
+            for _ in 0..40 {
+                dev.tick(pins);
+            }
+            counts += elapsed(syst, || dev.service());
+        }
+        counts += elapsed(syst, || host.send(&mut dev, pins, &batch()));
+        moves += BATCH as u32;
+    }
+    (moves, counts)
 }
