@@ -274,7 +274,7 @@ impl<M: MotionPort> Device<M> {
         let free = self.free_slots();
         let grown = free >= self.advertised.saturating_add(paw_proto::msg::BATCH as u16)
             || (self.pending.is_empty() && free > self.advertised);
-        if !self.handshake_ok || !grown || self.outbox.len() > 0 {
+        if !self.handshake_ok || !grown || !self.outbox.is_empty() {
             return None;
         }
         self.advertised = free;
@@ -446,9 +446,8 @@ impl<M: MotionPort> Device<M> {
             }
             Command::SetPosition { position } => {
                 // In queue order: the offset applies to the moves received after it.
-                for k in 0..AXES {
-                    self.offset[k] =
-                        i64::from(self.axes[k].to_um(self.tail[k])) - i64::from(position[k]);
+                for (k, p) in position.iter().enumerate() {
+                    self.offset[k] = i64::from(self.axes[k].to_um(self.tail[k])) - i64::from(*p);
                 }
                 self.reference = position;
                 Ok(None)

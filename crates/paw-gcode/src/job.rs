@@ -8,6 +8,8 @@ use crate::{Op, Program};
 
 /// One thing the sender does.
 #[derive(Debug, Clone, PartialEq)]
+// Nearly every step is a `Send`: boxing it would add an allocation per move and save nothing.
+#[allow(clippy::large_enum_variant)]
 pub enum Step {
     /// Send this command. `planned` is the move it came from, for moves.
     Send(Command, Option<Planned>),

@@ -242,10 +242,8 @@ impl<M: MotionPort> Device<M> {
         let feed = b.feed.unwrap_or(self.feed);
         for (i, m) in b.moves.iter().enumerate() {
             let mut target = self.reference;
-            for k in 0..AXES {
-                target[k] = target[k]
-                    .checked_add(m.delta[k])
-                    .ok_or(ErrorCode::OutOfRange)?;
+            for (t, d) in target.iter_mut().zip(m.delta) {
+                *t = t.checked_add(d).ok_or(ErrorCode::OutOfRange)?;
             }
             let entry = self.last_exit_cap;
             self.linear(
@@ -292,15 +290,11 @@ impl<M: MotionPort> Device<M> {
         // its share of the path (GRBL's rule).
         let mut v_max = feed_milli as f32 / 60_000.0;
         let mut accel = f32::INFINITY;
-        for k in 0..AXES {
-            let share = if length > 0.0 {
-                mm[k].abs() / length
-            } else {
-                0.0
-            };
+        for (axis, d) in self.axes.iter().zip(mm) {
+            let share = if length > 0.0 { d.abs() / length } else { 0.0 };
             if share > 0.0 {
-                v_max = v_max.min(self.axes[k].max_feed as f32 / 60.0 / share);
-                accel = accel.min(self.axes[k].max_accel as f32 / share);
+                v_max = v_max.min(axis.max_feed as f32 / 60.0 / share);
+                accel = accel.min(axis.max_accel as f32 / share);
             }
         }
         let accel = accel.min(1.0e6);
