@@ -86,15 +86,17 @@ pub struct SendArgs {
 
 /// Reads, parses and reports a file; errors (all of them) make it unusable unless `lenient`.
 pub fn load(file: &Path, cfg: &MachineConfig, lenient: bool) -> Result<Program> {
-    load_from(file, cfg, lenient, [0.0; 4])
+    load_from(file, cfg, lenient, [0.0; 4], true)
 }
 
-/// [`load`] for a machine standing at `start` (mm).
+/// [`load`] for a machine standing at `start` (mm); `warn` prints the warnings (a second
+/// parse of the same file does not repeat them).
 pub fn load_from(
     file: &Path,
     cfg: &MachineConfig,
     lenient: bool,
     start: [f64; 4],
+    warn: bool,
 ) -> Result<Program> {
     let size = std::fs::metadata(file)
         .map_err(|e| UsageError(format!("{}: {e}", file.display())))?
@@ -108,7 +110,7 @@ pub fn load_from(
     }
     let bytes = std::fs::read(file).map_err(|e| UsageError(format!("{}: {e}", file.display())))?;
     let prog = parse_bytes_from(&file.display().to_string(), &bytes, cfg, start);
-    for w in &prog.warnings {
+    for w in prog.warnings.iter().filter(|_| warn) {
         eprintln!(
             "{}:{}:{}: warning: {}",
             file.display(),
@@ -302,7 +304,7 @@ pub fn send(args: &SendArgs) -> Result<()> {
     let prog = if origin == [0.0; 4] {
         prog
     } else {
-        load_from(&args.file, &cfg, args.lenient, origin)?
+        load_from(&args.file, &cfg, args.lenient, origin, false)?
     };
     let job = job::build(&prog, &cfg, max_rate);
     board_rules(&args.file, &job, info.tick_hz, &cfg)?;

@@ -62,6 +62,8 @@ pub struct Device<M: MotionPort = LocalMotion> {
     last_exit_cap: f32,
     /// Starved stops since boot.
     starved: u32,
+    /// The command index a refusal names: the command's own, or the move of a batch refused.
+    refused_index: u32,
     /// G92 offset: machine µm = logical µm + offset.
     offset: [i64; AXES],
     next_command: u32,
@@ -158,6 +160,7 @@ impl<M: MotionPort> Device<M> {
             feed: 0,
             last_exit_cap: 0.0,
             starved: 0,
+            refused_index: 0,
             offset: [0; AXES],
             next_command: 0,
             outbox: Deque::new(),
@@ -218,6 +221,7 @@ impl<M: MotionPort> Device<M> {
             self.next_command = self.next_command.wrapping_add(cmd.indices());
             let gated =
                 !matches!(cmd, Command::Hello { .. } | Command::QueryStatus) && !cmd.is_urgent();
+            self.refused_index = index;
             let result = if self.refused && gated {
                 Err(ErrorCode::AfterRefusal)
             } else {
@@ -236,7 +240,7 @@ impl<M: MotionPort> Device<M> {
                     }
                 }
                 Err(code) => Reply::Error {
-                    command: index,
+                    command: self.refused_index,
                     code,
                 },
             };

@@ -135,9 +135,8 @@ impl<M: MotionPort> Device<M> {
         if self.motion.enqueue(seg).is_err() {
             return false; // cannot happen: room was checked above
         }
-        let _ = self
-            .in_queue
-            .push_back((entry.command, seg.ticks.iter().sum()));
+        let ticks = seg.ticks.iter().fold(0u32, |a, &t| a.saturating_add(t));
+        let _ = self.in_queue.push_back((entry.command, ticks));
         self.planned = core::array::from_fn(|k| i64::from(seg.target[k]) << 32);
         true
     }
@@ -242,6 +241,7 @@ impl<M: MotionPort> Device<M> {
         let feed = b.feed.unwrap_or(self.feed);
         for (i, m) in b.moves.iter().enumerate() {
             let mut target = self.reference;
+            self.refused_index = index.wrapping_add(i as u32);
             for (t, d) in target.iter_mut().zip(m.delta) {
                 *t = t.checked_add(d).ok_or(ErrorCode::OutOfRange)?;
             }
