@@ -173,6 +173,7 @@ fn machine_codes_become_operations() {
             Op::Wait => "wait",
             Op::EmergencyStop => "estop",
             Op::Dwell(_) => "dwell",
+            Op::Tool { .. } => "tool",
         })
         .collect();
     assert_eq!(
@@ -202,10 +203,45 @@ fn m2_and_m30_end_the_program() {
 
 #[test]
 fn codes_for_other_hardware_are_skipped_with_a_warning() {
-    let p = parse("M104 S200\nM109 S200\nM140 S60\nM106 S255\nM107\nM3 S1000\nM5\nM8\nM9\nT1\nM6\nG29\nS500\n");
+    let p = parse("M104 S200\nM109 S200\nM140 S60\nT1\nM6\nG29\n");
     assert!(p.errors.is_empty(), "{:?}", p.errors);
-    assert_eq!(p.warnings.len(), 13);
+    assert_eq!(p.warnings.len(), 6);
     assert!(p.ops.is_empty());
+}
+
+#[test]
+fn spindle_coolant_and_fan_codes_become_tool_outputs_in_order() {
+    use paw_hal::Tool;
+    let p = parse("M106 S255\nM107\nM3 S500\nS1000\nM5\nM8\nM9\nS250\nM4 S500\n");
+    assert!(
+        p.errors.is_empty() && p.warnings.is_empty(),
+        "{:?} {:?}",
+        p.errors,
+        p.warnings
+    );
+    let tools: Vec<(Tool, u16, bool)> = p
+        .ops
+        .iter()
+        .map(|o| match o {
+            Op::Tool { tool, value, laser } => (*tool, *value, *laser),
+            other => panic!("{other:?}"),
+        })
+        .collect();
+    assert_eq!(
+        tools,
+        [
+            (Tool::Fan, 65_535, false),
+            (Tool::Fan, 0, false),
+            (Tool::Spindle, 32_768, false), // S500 of max_s 1000
+            (Tool::Spindle, 65_535, false), // a new S while the spindle runs
+            (Tool::Spindle, 0, false),
+            (Tool::CoolantFlood, 1, false),
+            (Tool::CoolantMist, 0, false),
+            (Tool::CoolantFlood, 0, false),
+            // S250 with the spindle off only sets the speed; M4 S500 is laser mode at half.
+            (Tool::Spindle, 32_768, true),
+        ]
+    );
 }
 
 #[test]

@@ -62,6 +62,8 @@ pub struct Device<M: MotionPort = LocalMotion> {
     last_exit_cap: f32,
     /// Starved stops since boot.
     starved: u32,
+    /// Laser mode's power at cruise (M4), for the moves received from now on.
+    laser: Option<u16>,
     /// The command index a refusal names: the command's own, or the move of a batch refused.
     refused_index: u32,
     /// G92 offset: machine µm = logical µm + offset.
@@ -160,6 +162,7 @@ impl<M: MotionPort> Device<M> {
             feed: 0,
             last_exit_cap: 0.0,
             starved: 0,
+            laser: None,
             refused_index: 0,
             offset: [0; AXES],
             next_command: 0,
@@ -211,10 +214,11 @@ impl<M: MotionPort> Device<M> {
             self.finished = None;
             self.finished_count = 0;
         }
-        // A command is taken from the link only when its reply has room: the rest wait in
+        // A command is taken from the link only when its reply (and the finished event a status
+        // reply may need ahead of it) has room: the rest wait in
         // the link's inbox, which stops acknowledging when full, so the host slows down and
         // no reply is ever dropped.
-        while !self.outbox.is_full() {
+        while self.outbox.len() + 2 <= OUTBOX {
             let Some(cmd) = self.link.recv() else { break };
             let index = self.next_command;
             let last = index.wrapping_add(cmd.indices() - 1);
@@ -308,7 +312,16 @@ impl<M: MotionPort> Device<M> {
 
     fn reply(&mut self, r: Reply) {
         // Each command gets one reply, and `receive` takes a command only when the outbox has
-        // room for it.
+        // room for it. A status reply says what has finished: the event telling the host so
+        // goes first, so a host that sees the board idle has heard of every finished move.
+        if matches!(r, Reply::Status(_)) {
+            self.account_finished();
+            if let Some((command, finished)) = self.finished.take() {
+                let _ = self
+                    .outbox
+                    .push_back(Reply::Event(Event::MoveFinished { command, finished }));
+            }
+        }
         let _ = self.outbox.push_back(r);
         self.service();
     }
@@ -372,9 +385,15 @@ impl<M: MotionPort> Device<M> {
     /// standstill) and the pending queue has room for a whole batch more: a board in virtual
     /// time waits for the host then.
     pub fn promised(&self) -> bool {
+        use crate::queue::Item;
+        let newest = self
+            .pending
+            .iter()
+            .rev()
+            .find(|e| !matches!(e.item, Item::Tool { .. }));
         self.pending.len() + paw_proto::msg::BATCH <= PENDING
-            && self.pending.back().is_some_and(
-                |e| matches!(e.item, crate::queue::Item::Linear { mv, .. } if mv.limits.v_exit > 0.0),
+            && newest.is_some_and(
+                |e| matches!(e.item, Item::Linear { mv, .. } if mv.limits.v_exit > 0.0),
             )
     }
 
@@ -442,6 +461,7 @@ impl<M: MotionPort> Device<M> {
             Command::ConfigureAxis(c) => self.configure(index, &c).map(|()| None),
             Command::Move(m) => self.absolute(index, &m).map(|()| None),
             Command::Moves(b) => self.batch(index, &b).map(|()| None),
+            Command::Tool(t) => self.tool(index, &t).map(|()| None),
             Command::Segment(s) => self.joint(index, &s).map(|()| None),
             Command::Dwell { ms } => {
                 let ticks = u64::from(ms) * u64::from(self.cfg.tick_hz) / 1000;

@@ -16,3 +16,6 @@ pub use axes::AxisSettings;
 pub use device::{Device, DeviceConfig};
 pub use paw_motion::{LocalMotion, MotionPort, QUEUE};
 pub use queue::{LEAD_MS, PENDING};
+
+/// RC servo outputs a board may have (`Tool::Servo(0)` … `Tool::Servo(SERVOS − 1)`).
+pub const SERVOS: usize = 4;

@@ -14,7 +14,7 @@ use heapless::Deque;
 #[allow(unused_imports)] // float methods come from here on targets whose core lacks them
 use num_traits::Float;
 use paw_hal::AXES;
-use paw_motion::{LinearMove, MicrostepChange};
+use paw_motion::{LinearMove, MicrostepChange, ToolSet};
 
 /// Moves (and other queued commands) the device holds before they become engine segments.
 pub const PENDING: usize = 48;
@@ -28,8 +28,19 @@ pub const LEAD_MS: u32 = 20;
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) enum Item {
     /// A linear move: limits resolved, `limits.v_exit` the junction cap into the next move,
-    /// `v_entry` the cap into this one, `length` the path length (mm).
-    Linear { mv: LinearMove, length: f32 },
+    /// `v_entry` the cap into this one, `length` the path length (mm); `laser` the spindle
+    /// duty at cruise when laser mode (M4) is on.
+    Linear {
+        mv: LinearMove,
+        length: f32,
+        laser: Option<u16>,
+    },
+    /// A tool output set between two moves, at `at`: it takes no time and does not stop them.
+    Tool {
+        index: u32,
+        at: [i32; AXES],
+        set: ToolSet,
+    },
     /// A joint-space cubic to `target` steps, ending at `v_end` steps/s.
     Joint {
         index: u32,
@@ -68,10 +79,11 @@ pub(crate) fn head_exit(pending: &Pending) -> f32 {
     let mut next_entry = 0.0f32;
     for e in pending.iter().rev().take(pending.len().saturating_sub(1)) {
         next_entry = match e.item {
-            Item::Linear { mv, length } => {
+            Item::Linear { mv, length, .. } => {
                 let exit = mv.limits.v_exit.min(next_entry);
                 entry_cap(&mv, length, exit)
             }
+            Item::Tool { .. } => next_entry,
             _ => 0.0,
         };
     }
@@ -79,4 +91,14 @@ pub(crate) fn head_exit(pending: &Pending) -> f32 {
         Some(Item::Linear { mv, .. }) => mv.limits.v_exit.min(next_entry),
         _ => 0.0,
     }
+}
+
+/// Whether the queue holds a linear move after the oldest entry, past tool changes only: the
+/// oldest move's successor has arrived.
+pub(crate) fn successor_arrived(pending: &Pending) -> bool {
+    pending
+        .iter()
+        .skip(1)
+        .find(|e| !matches!(e.item, Item::Tool { .. }))
+        .is_some()
 }

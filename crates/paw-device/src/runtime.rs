@@ -136,6 +136,9 @@ impl<O: StepOutputs> StepOutputs for SharedOutputs<O> {
     fn set_microstep(&mut self, axis: usize, levels: u8) {
         self.with(|p| p.set_microstep(axis, levels));
     }
+    fn set_tool(&mut self, tool: paw_hal::Tool, value: u16) {
+        self.with(|p| p.set_tool(tool, value));
+    }
 }
 
 /// The real-time interrupt's whole body: one engine tick on the pins. No float, no division,

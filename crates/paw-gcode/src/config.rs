@@ -106,7 +106,55 @@ struct File {
     junction_deviation: Option<f64>,
     arc_tolerance: Option<f64>,
     axis: Option<AxesFile>,
+    spindle: Option<SpindleFile>,
+    servo: Option<std::collections::BTreeMap<String, ServoConfig>>,
 }
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SpindleFile {
+    max_s: Option<f64>,
+}
+
+/// One RC servo output (`[servo.N]`): the pulse widths of its end angles (50 Hz frames).
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ServoConfig {
+    /// Pulse width at `min_deg`, µs.
+    pub min_us: f64,
+    /// Pulse width at `max_deg`, µs.
+    pub max_us: f64,
+    /// The smallest angle it is sent, degrees.
+    pub min_deg: f64,
+    /// The largest angle it is sent, degrees.
+    pub max_deg: f64,
+}
+
+impl Default for ServoConfig {
+    /// The common hobby servo: 1000–2000 µs over 0–180°.
+    fn default() -> Self {
+        Self {
+            min_us: 1000.0,
+            max_us: 2000.0,
+            min_deg: 0.0,
+            max_deg: 180.0,
+        }
+    }
+}
+
+impl ServoConfig {
+    /// The pulse width for `deg`, to the nearest µs; `None` outside [min_deg, max_deg].
+    pub fn pulse_us(&self, deg: f64) -> Option<u16> {
+        if !(deg >= self.min_deg && deg <= self.max_deg) {
+            return None;
+        }
+        let f = (deg - self.min_deg) / (self.max_deg - self.min_deg);
+        Some((self.min_us + f * (self.max_us - self.min_us)).round() as u16)
+    }
+}
+
+/// The most RC servos a configuration names (`[servo.0]` … `[servo.3]`), as boards have.
+pub const MAX_SERVOS: usize = 4;
 
 /// Everything paw knows about the machine.
 #[derive(Debug, Clone, PartialEq)]
@@ -123,6 +171,10 @@ pub struct MachineConfig {
     pub port: Option<String>,
     /// Baud rate.
     pub baud: u32,
+    /// The S value of full spindle (or laser) power (`[spindle] max_s`).
+    pub spindle_max_s: f64,
+    /// RC servos by number (`[servo.N]`); `None` where not configured.
+    pub servos: [Option<ServoConfig>; MAX_SERVOS],
 }
 
 impl Default for MachineConfig {
@@ -134,6 +186,8 @@ impl Default for MachineConfig {
             arc_tolerance: 0.01,
             port: None,
             baud: 115_200,
+            spindle_max_s: 1000.0,
+            servos: [None; MAX_SERVOS],
         }
     }
 }
@@ -153,6 +207,8 @@ impl MachineConfig {
             arc_tolerance: f.arc_tolerance.unwrap_or(d.arc_tolerance),
             port: f.port,
             baud: f.baud.unwrap_or(d.baud),
+            spindle_max_s: f.spindle.and_then(|s| s.max_s).unwrap_or(d.spindle_max_s),
+            servos: servos(f.servo.unwrap_or_default()).map_err(|e| format!("{name}: {e}"))?,
         };
         cfg.validate().map_err(|e| format!("{name}: {e}"))?;
         Ok(cfg)
@@ -203,6 +259,21 @@ impl MachineConfig {
                 }
             }
         }
+        if !(self.spindle_max_s > 0.0 && self.spindle_max_s.is_finite()) {
+            return Err("spindle.max_s must be greater than zero".into());
+        }
+        for (n, sv) in self.servos.iter().enumerate() {
+            let Some(sv) = sv else { continue };
+            let us = |v: f64| (1.0..=20_000.0).contains(&v);
+            if !us(sv.min_us) || !us(sv.max_us) {
+                return Err(format!(
+                    "servo.{n}: min_us and max_us must be pulse widths of 1…20000 µs (a 50 Hz frame)"
+                ));
+            }
+            if !(sv.min_deg < sv.max_deg) || !sv.min_deg.is_finite() || !sv.max_deg.is_finite() {
+                return Err(format!("servo.{n}: min_deg must be below max_deg"));
+            }
+        }
         if !(0.0..=0.5).contains(&self.ramp) {
             return Err("ramp must be in [0, 0.5]".into());
         }
@@ -234,6 +305,25 @@ impl MachineConfig {
         }
         Ok(())
     }
+}
+
+/// `[servo.N]` tables by number.
+fn servos(
+    map: std::collections::BTreeMap<String, ServoConfig>,
+) -> Result<[Option<ServoConfig>; MAX_SERVOS], String> {
+    let mut out = [None; MAX_SERVOS];
+    for (key, sv) in map {
+        match key.parse::<usize>() {
+            Ok(n) if n < MAX_SERVOS => out[n] = Some(sv),
+            _ => {
+                return Err(format!(
+                    "servo.{key}: servos are numbered 0…{} (the board's servo outputs)",
+                    MAX_SERVOS - 1
+                ))
+            }
+        }
+    }
+    Ok(out)
 }
 
 /// The fewest steps per mm a board takes (its unit is a thousandth of a step per mm).

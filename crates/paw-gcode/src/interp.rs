@@ -41,6 +41,15 @@ pub enum Op {
     Motors(bool),
     /// M114: report the position (planned, mm) at this point.
     Report([f64; 4]),
+    /// A tool output (M3/M4/M5/S, M7/M8/M9, M106/M107, M280), in queue order with the moves.
+    Tool {
+        /// Which output.
+        tool: paw_hal::Tool,
+        /// Its value (duty in 1/65 535, on/off, or servo pulse µs).
+        value: u16,
+        /// Laser mode: power follows the path speed.
+        laser: bool,
+    },
 }
 
 /// A code paw accepts and skips, with why.
@@ -89,6 +98,9 @@ struct State {
     feed: Option<f64>,
     /// Column of the F word that set `feed` (for errors about the feed).
     feed_col: usize,
+    spindle: crate::tools::Spindle,
+    /// The modal spindle speed (S).
+    spindle_speed: f64,
     ended: bool,
 }
 
@@ -96,9 +108,6 @@ struct State {
 fn skipped_m(code: u32) -> Option<&'static str> {
     Some(match code {
         104 | 109 | 140 | 190 | 141 | 191 | 105 | 155 => "temperature",
-        106 | 107 => "fan",
-        3..=5 => "spindle",
-        7..=9 => "coolant",
         6 => "tool change",
         117 | 73 | 118 => "display message",
         201 | 205 | 566 | 900 => "firmware tuning",
@@ -249,6 +258,8 @@ fn parse_lines<'a>(
         motion: None,
         feed: None,
         feed_col: 1,
+        spindle: crate::tools::Spindle::Off,
+        spindle_speed: 0.0,
         ended: false,
     };
     for (i, line) in lines.enumerate() {
@@ -298,6 +309,7 @@ struct StateSnapshot(
     usize,
     Option<Motion>,
     Option<f64>,
+    (crate::tools::Spindle, f64),
 );
 
 impl StateSnapshot {
@@ -312,6 +324,7 @@ impl StateSnapshot {
             s.plane,
             s.motion,
             s.feed,
+            (s.spindle, s.spindle_speed),
         )
     }
     fn restore(self, s: &mut State) {
@@ -325,8 +338,9 @@ impl StateSnapshot {
             s.plane,
             s.motion,
             s.feed,
+            (s.spindle, s.spindle_speed),
         ) = (
-            self.0, self.1, self.2, self.3, self.4, self.5, self.6, self.7, self.8,
+            self.0, self.1, self.2, self.3, self.4, self.5, self.6, self.7, self.8, self.9,
         );
     }
 }
@@ -464,13 +478,17 @@ fn line_ops(
         }
     }
     let dwell = matches!(action, Some((g, _)) if (g * 10.0).round() as i64 == 40);
-    if let Some((_, col)) = s {
+    if let Some(w) = s {
         if m.is_none() && !dwell {
-            warns.push(Warning {
-                line,
-                col,
-                msg: "S word skipped (spindle speed)".into(),
-            });
+            // A new spindle speed (or laser power) from here on, applied between the moves.
+            st.spindle_speed = crate::tools::speed(w)?;
+            if st.spindle != crate::tools::Spindle::Off {
+                ops.push(crate::tools::spindle_op(
+                    st.spindle,
+                    st.spindle_speed,
+                    &st.cfg,
+                ));
+            }
         }
     }
     let any_axis = axes.iter().any(Option::is_some);
@@ -758,6 +776,18 @@ fn mcode(
             .filter_map(|k| axes[k].map(|(v, c)| (k, v, c)))
             .collect()
     };
+    if let Some(r) = crate::tools::mcode(
+        code,
+        col,
+        p,
+        s,
+        &mut st.spindle,
+        &mut st.spindle_speed,
+        &st.cfg,
+    ) {
+        ops.extend(r?);
+        return Ok(());
+    }
     match code {
         82 => st.e_relative = false,
         83 => st.e_relative = true,

@@ -1,6 +1,6 @@
 //! A parsed program turned into what is streamed: protocol commands with planned timing.
 
-use paw_proto::msg::{Axis, AxisConfig as WireAxis, Command, LinearMove};
+use paw_proto::msg::{Axis, AxisConfig as WireAxis, Command, LinearMove, ToolChange};
 
 use crate::config::MachineConfig;
 use crate::lookahead::{self, Planned};
@@ -104,20 +104,22 @@ pub fn build(prog: &Program, cfg: &MachineConfig, max_step_rate: f64) -> Job {
         job.push(Step::Send(c, None), 0);
     }
     let mut cfg = cfg.clone();
-    let mut run: Vec<Planned> = Vec::new();
-    let flush = |run: &mut Vec<Planned>, job: &mut Job, cfg: &MachineConfig| {
-        lookahead::plan(run, cfg.junction_deviation);
-        for p in run.drain(..) {
-            let line = p.mv.line;
-            job.push(Step::Send(Command::Move(wire_move(&p)), Some(p)), line);
-        }
-    };
+    let mut run = Run::default();
     for (i, op) in prog.ops.iter().enumerate() {
         let line = prog.lines.get(i).copied().unwrap_or(0);
         match op {
-            Op::Move(m) => run.push(lookahead::limits(m, &cfg, max_step_rate)),
+            Op::Move(m) => run.moves.push(lookahead::limits(m, &cfg, max_step_rate)),
+            // A tool change rides between the moves of a run: it does not stop them.
+            Op::Tool { tool, value, laser } => {
+                let cmd = Command::Tool(ToolChange {
+                    tool: *tool,
+                    value: *value,
+                    laser: *laser,
+                });
+                run.tools.push((run.moves.len(), cmd, line));
+            }
             other => {
-                flush(&mut run, &mut job, &cfg);
+                run.flush(&mut job, &cfg);
                 match other {
                     Op::Dwell(s) => job.push(
                         Step::Send(
@@ -143,13 +145,38 @@ pub fn build(prog: &Program, cfg: &MachineConfig, max_step_rate: f64) -> Job {
                         job.push(Step::Send(Command::Motors { enabled: *on }, None), line);
                     }
                     Op::Report(p) => job.push(Step::Report(*p), line),
-                    Op::Move(_) => {}
+                    Op::Move(_) | Op::Tool { .. } => {}
                 }
             }
         }
     }
-    flush(&mut run, &mut job, &cfg);
+    run.flush(&mut job, &cfg);
     job
+}
+
+/// Consecutive moves planned together, and the tool changes between them (each before the
+/// move at its index).
+#[derive(Default)]
+struct Run {
+    moves: Vec<Planned>,
+    tools: Vec<(usize, Command, usize)>,
+}
+
+impl Run {
+    fn flush(&mut self, job: &mut Job, cfg: &MachineConfig) {
+        lookahead::plan(&mut self.moves, cfg.junction_deviation);
+        let mut tools = std::mem::take(&mut self.tools).into_iter().peekable();
+        for (i, p) in self.moves.drain(..).enumerate() {
+            while let Some((_, cmd, line)) = tools.next_if(|t| t.0 == i) {
+                job.push(Step::Send(cmd, None), line);
+            }
+            let line = p.mv.line;
+            job.push(Step::Send(Command::Move(wire_move(&p)), Some(p)), line);
+        }
+        for (_, cmd, line) in tools {
+            job.push(Step::Send(cmd, None), line);
+        }
+    }
 }
 
 fn wire_move(p: &Planned) -> LinearMove {

@@ -13,6 +13,7 @@ pub mod interp;
 pub mod job;
 pub mod lex;
 pub mod lookahead;
+mod tools;
 
 pub use config::MachineConfig;
 pub use interp::{

@@ -8,6 +8,9 @@
 
 use embedded_hal::digital::{OutputPin, PinState};
 
+pub mod tool;
+pub use tool::{PwmTool, ServoTool, Tool, ToolPins, FULL_DUTY};
+
 /// Number of axes paw drives: X, Y, Z, E.
 pub const AXES: usize = 4;
 
@@ -44,6 +47,11 @@ pub trait StepOutputs {
     /// MSx pins ignore it.
     fn set_microstep(&mut self, axis: usize, levels: u8) {
         let _ = (axis, levels);
+    }
+    /// Sets a tool output (spindle, coolant, fan, servo; see [`Tool`] for what `value`
+    /// means); boards without that output ignore it.
+    fn set_tool(&mut self, tool: Tool, value: u16) {
+        let _ = (tool, value);
     }
 }
 

@@ -4,9 +4,9 @@
 //! allocation, no panic path (all arithmetic wraps), and a bounded number of operations.
 
 use crc::{Crc, Digest, CRC_32_ISO_HDLC};
-use paw_hal::{StepOutputs, StepTiming, AXES};
+use paw_hal::{StepOutputs, StepTiming, Tool, AXES, FULL_DUTY};
 
-use crate::segment::{Coef, MicrostepChange, Segment, SegmentSource, HALF, PHASES};
+use crate::segment::{Coef, LaserScale, MicrostepChange, Segment, SegmentSource, HALF, PHASES};
 
 /// The step-trace checksum's CRC (CRC-32/ISO-HDLC).
 pub const TRACE_CRC: Crc<u32> = Crc::<u32>::new(&CRC_32_ISO_HDLC);
@@ -61,7 +61,14 @@ pub struct Engine {
     finished: Option<u32>,
     completed: u32,
     ticks: u64,
+    /// Laser power following the speed, while a segment with it runs, and the duty last set.
+    laser: Option<LaserScale>,
+    laser_duty: u16,
 }
+
+/// Segments without ticks (tool and microstep markers) one tick may take before the next
+/// moving one: enough for every marker the host sends between two moves, and a bound.
+const MARKERS_PER_TICK: usize = 4;
 
 impl Engine {
     /// An idle engine at step 0 on every axis.
@@ -86,6 +93,8 @@ impl Engine {
             finished: None,
             completed: 0,
             ticks: 0,
+            laser: None,
+            laser_duty: 0,
         }
     }
 
@@ -106,20 +115,70 @@ impl Engine {
         }
         if self.current.is_none() && matches!(self.state, EngineState::Idle | EngineState::Running)
         {
-            match src.next_segment() {
-                Some(seg) => self.load(seg, out),
-                None => self.state = EngineState::Idle,
+            // Markers take no time: the next moving segment starts in the same tick, so a
+            // tool change between two moves does not stall the motion.
+            for _ in 0..MARKERS_PER_TICK {
+                match src.next_segment() {
+                    Some(seg) => self.load(seg, out),
+                    None => {
+                        self.state = EngineState::Idle;
+                        self.set_laser(None, out);
+                        break;
+                    }
+                }
+                if self.current.is_some() {
+                    break;
+                }
             }
         }
         if self.current.is_some() {
             self.advance();
+            self.laser_tick(out);
+            if self.state == EngineState::Held {
+                self.set_laser(None, out); // a hold's deceleration ended: the laser stands off
+            }
         }
         self.emit(out);
+    }
+
+    /// Starts or ends speed-following laser power; ending it turns the spindle output off.
+    fn set_laser<O: StepOutputs>(&mut self, laser: Option<LaserScale>, out: &mut O) {
+        if self.laser.is_some() && laser.is_none() && self.laser_duty != 0 {
+            self.laser_duty = 0;
+            out.set_tool(Tool::Spindle, 0);
+        }
+        self.laser = laser;
+    }
+
+    /// Laser power for this tick's speed: set when it moved by 1/256 of full (or to 0 or full).
+    fn laser_tick<O: StepOutputs>(&mut self, out: &mut O) {
+        let Some(l) = self.laser else { return };
+        // Both factors clamped (increment below 2³¹, k at most 2³²): the product fits 64 bits.
+        let v = self.coef[usize::from(l.axis) % AXES]
+            .v
+            .unsigned_abs()
+            .min(1 << 31);
+        let duty = ((v * l.k.min(1 << 32)) >> 32).min(u64::from(FULL_DUTY)) as u16;
+        let edge = duty != self.laser_duty && (duty == 0 || duty == FULL_DUTY);
+        let moved = duty.abs_diff(self.laser_duty) >= 256 || edge;
+        if moved {
+            self.laser_duty = duty;
+            out.set_tool(Tool::Spindle, duty);
+        }
     }
 
     fn load<O: StepOutputs>(&mut self, seg: Segment, out: &mut O) {
         if let Some(ms) = seg.microstep {
             self.apply_microstep(ms, out);
+        }
+        if let Some(t) = seg.tool {
+            if t.tool == Tool::Spindle {
+                self.laser_duty = t.value;
+            }
+            out.set_tool(t.tool, t.value);
+        }
+        if seg.duration_ticks() > 0 {
+            self.set_laser(seg.laser, out);
         }
         // Set each moving axis' direction now, so its first step is never delayed.
         for k in 0..AXES {

@@ -17,4 +17,7 @@ pub use planner::{
     plan_cubic, plan_linear, plan_stop, reference_move, EngineConfig, LinearMove, MotionError,
 };
 pub use port::{DiscardMotion, LocalMotion, MotionPort, QueueFull, QUEUE};
-pub use segment::{Coef, MicrostepChange, Resume, Segment, SegmentSource, FRAC, HALF, ONE, PHASES};
+pub use segment::{
+    Coef, LaserScale, MicrostepChange, Resume, Segment, SegmentSource, ToolSet, FRAC, HALF, ONE,
+    PHASES,
+};

@@ -180,6 +180,8 @@ pub fn plan_linear(
         target: mv.target,
         resume: mv.limits,
         microstep: None,
+        tool: None,
+        laser: None,
     };
     if delta.iter().all(|&d| d == 0) {
         return Ok(seg);
@@ -295,6 +297,8 @@ pub fn plan_cubic(
         target,
         resume: Resume::default(),
         microstep: None,
+        tool: None,
+        laser: None,
     };
     let h = f64::from(n);
     for k in 0..AXES {

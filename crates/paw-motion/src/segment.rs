@@ -1,6 +1,6 @@
 //! What the planner hands the interrupt: pre-computed fixed-point forward differences.
 
-use paw_hal::AXES;
+use paw_hal::{Tool, AXES};
 
 /// Fractional bits of positions and velocities: positions are in 2⁻³² steps.
 pub const FRAC: u32 = 32;
@@ -44,6 +44,30 @@ pub struct Segment {
     pub resume: Resume,
     /// A microstep change applied when the segment starts (in queue order).
     pub microstep: Option<MicrostepChange>,
+    /// A tool output set when the segment starts (in queue order).
+    pub tool: Option<ToolSet>,
+    /// Laser power that follows the speed while the segment runs (M4).
+    pub laser: Option<LaserScale>,
+}
+
+/// A tool output's new value, set by the engine when the segment carrying it starts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ToolSet {
+    /// Which output.
+    pub tool: Tool,
+    /// Its value (see [`Tool`]).
+    pub value: u16,
+}
+
+/// Laser power proportional to the speed (GRBL's laser mode, M4): each tick the spindle duty is
+/// `|increment of axis| · k >> 32`, at most full, so it is the programmed power at the move's
+/// cruise speed and falls with the speed in accelerations and corners. A multiply and a shift.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct LaserScale {
+    /// The axis whose increment measures the speed (the one moving most).
+    pub axis: u8,
+    /// Duty per increment, × 2³².
+    pub k: u64,
 }
 
 /// A change of one axis' microstep divisor, executed in queue order.
@@ -68,6 +92,8 @@ impl Segment {
             target: at,
             resume: Resume::default(),
             microstep: None,
+            tool: None,
+            laser: None,
         }
     }
 }

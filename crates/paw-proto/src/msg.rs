@@ -4,7 +4,7 @@
 //! varints on the wire), feeds are thousandths of mm/min (varints), fractions are one byte, and
 //! streams of short moves travel as [`MoveBatch`]es of deltas.
 
-pub use paw_hal::Driver;
+pub use paw_hal::{Driver, Tool};
 use serde::{Deserialize, Serialize};
 
 /// Number of axes every position carries: X, Y, Z, E.
@@ -63,6 +63,21 @@ pub enum Command {
         /// Drivers on.
         enabled: bool,
     },
+    /// Sets a tool output in queue order: between the move before it and the move after it,
+    /// without stopping the motion.
+    Tool(ToolChange),
+}
+
+/// A tool output's new value, in queue order.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ToolChange {
+    /// Which output.
+    pub tool: Tool,
+    /// Its value (see [`Tool`]: duty in 1/65 535, on/off, or servo pulse µs).
+    pub value: u16,
+    /// Laser mode (M4): the spindle's power follows the path speed, `value` at the feed of
+    /// each move, so a laser burns evenly through accelerations and corners.
+    pub laser: bool,
 }
 
 impl Command {
@@ -75,7 +90,11 @@ impl Command {
     pub fn queue_slots(&self) -> u16 {
         match self {
             Self::Moves(b) => b.moves.len() as u16,
-            Self::Move(_) | Self::Segment(_) | Self::Dwell { .. } | Self::SetPosition { .. } => 1,
+            Self::Move(_)
+            | Self::Segment(_)
+            | Self::Dwell { .. }
+            | Self::SetPosition { .. }
+            | Self::Tool(_) => 1,
             _ => 0,
         }
     }

@@ -16,7 +16,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use paw_device::{Device, DeviceConfig};
-use paw_hal::{Driver, StepOutputs, StepTiming, AXES};
+use paw_hal::{Driver, StepOutputs, StepTiming, Tool, AXES, FULL_DUTY};
 use paw_proto::frame::MAX_FRAME;
 use paw_proto::transport::Transport;
 
@@ -44,6 +44,22 @@ pub struct RecordingPins {
     pub ms: [Option<u8>; AXES],
     /// (tick, axis, levels) of every microstep-pin change, in order.
     pub ms_changes: Vec<(u64, u8, u8)>,
+    /// (tick, output, value) of every tool-output change, in order (see [`Tool`]).
+    pub tool_changes: Vec<(u64, Tool, u16)>,
+    /// Tool changes not yet written to the trace file.
+    unwritten_tools: usize,
+}
+
+/// A tool output's name and value as the trace writes them: duties 0–1, coolant 0/1, servo µs.
+pub fn tool_row(tool: Tool, value: u16) -> (String, String) {
+    let duty = || format!("{:.4}", f64::from(value) / f64::from(FULL_DUTY));
+    match tool {
+        Tool::Spindle => ("spindle".into(), duty()),
+        Tool::Fan => ("fan".into(), duty()),
+        Tool::CoolantMist => ("coolant_mist".into(), u8::from(value != 0).to_string()),
+        Tool::CoolantFlood => ("coolant_flood".into(), u8::from(value != 0).to_string()),
+        Tool::Servo(n) => (format!("servo{n}"), value.to_string()),
+    }
 }
 
 impl StepOutputs for RecordingPins {
@@ -69,6 +85,9 @@ impl StepOutputs for RecordingPins {
             self.ms[axis] = Some(levels);
             self.ms_changes.push((self.now, axis as u8, levels));
         }
+    }
+    fn set_tool(&mut self, tool: Tool, value: u16) {
+        self.tool_changes.push((self.now, tool, value));
     }
 }
 
@@ -182,11 +201,23 @@ impl SimBoard {
         Ok(())
     }
 
-    /// Writes the steps recorded since the last call as CSV rows (`tick,axis,dir`) and forgets
-    /// them.
+    /// Writes the steps and output changes recorded since the last call as CSV rows, in board
+    /// time (`tick,axis,dir` for a step, `tick,output,value` for an output), and forgets the
+    /// steps.
     pub fn drain_trace(&mut self, out: &mut impl Write) -> io::Result<()> {
-        if let Some(t) = self.pins.trace.as_mut() {
+        let pins = &mut self.pins;
+        let tools = &pins.tool_changes[pins.unwritten_tools..];
+        let mut tools = tools.iter().peekable();
+        if let Some(t) = pins.trace.as_mut() {
             for (tick, a, d) in t.drain(..) {
+                while let Some(&&(tt, tool, v)) = tools.peek() {
+                    if tt > tick {
+                        break;
+                    }
+                    let (name, value) = tool_row(tool, v);
+                    writeln!(out, "{tt},{name},{value}")?;
+                    tools.next();
+                }
                 writeln!(
                     out,
                     "{tick},{},{}",
@@ -194,9 +225,13 @@ impl SimBoard {
                     if d { 1 } else { -1 }
                 )?;
             }
-            out.flush()?;
         }
-        Ok(())
+        for &(tt, tool, v) in tools {
+            let (name, value) = tool_row(tool, v);
+            writeln!(out, "{tt},{name},{value}")?;
+        }
+        pins.unwritten_tools = pins.tool_changes.len();
+        out.flush()
     }
 }
 

@@ -14,6 +14,6 @@ pub mod board;
 pub mod bootloader;
 pub mod uart;
 
-pub use board::{RecordingPins, SimBoard, SIM_DRIVERS, SIM_TICK_HZ};
+pub use board::{tool_row, RecordingPins, SimBoard, SIM_DRIVERS, SIM_TICK_HZ};
 pub use bootloader::{Bootloader, Faults, Flash};
 pub use uart::Paced;

@@ -4,17 +4,18 @@
 #[allow(unused_imports)] // float methods come from here on targets whose core lacks them
 use num_traits::Float;
 use paw_hal::AXES;
+use paw_hal::Tool;
 use paw_motion::{
-    plan_cubic, plan_linear, plan_stop, EngineState, LinearMove, MicrostepChange, MotionPort,
-    Resume, Segment, ONE,
+    plan_cubic, plan_linear, plan_stop, EngineState, LaserScale, LinearMove, MicrostepChange,
+    MotionPort, Resume, Segment, ToolSet, ONE,
 };
 use paw_proto::msg::{
-    AxisConfig, ErrorCode, JointSegment, LinearMove as WireMove, Micrometres, MoveBatch,
+    AxisConfig, ErrorCode, JointSegment, LinearMove as WireMove, Micrometres, MoveBatch, ToolChange,
 };
 
 use super::Device;
 use crate::axes::AxisSettings;
-use crate::queue::{head_exit, Entry, Item, LEAD_MS};
+use crate::queue::{head_exit, successor_arrived, Entry, Item, LEAD_MS};
 
 /// The longest move the tick counter can time (2³¹ ticks), in ticks.
 const MAX_TICKS: f32 = 2_147_483_648.0;
@@ -67,13 +68,18 @@ impl<M: MotionPort> Device<M> {
             return false;
         }
         let exit = head_exit(&self.pending);
+        let successor_arrived_after_head = successor_arrived(&self.pending);
         let Some(entry) = self.pending.pop_front() else {
             return false;
         };
         let cfg = self.engine_cfg();
         let seg = match entry.item {
-            Item::Linear { mut mv, .. } => {
-                if self.pending.is_empty() && mv.limits.v_exit > 0.0 {
+            Item::Linear {
+                mut mv,
+                length,
+                laser,
+            } => {
+                if !successor_arrived_after_head && mv.limits.v_exit > 0.0 {
                     // The host said more follows, and it has not arrived: stop in time.
                     self.starved = self.starved.wrapping_add(1);
                 }
@@ -87,8 +93,10 @@ impl<M: MotionPort> Device<M> {
                 });
                 self.planned_velocity = [0; AXES];
                 match seg {
-                    Ok(s) => {
+                    Ok(mut s) => {
                         self.planned_exit = s.resume.v_exit;
+                        s.laser =
+                            laser.map(|duty| laser_scale(duty, &mv, length, self.planned, &cfg));
                         s
                     }
                     Err(_) => {
@@ -116,6 +124,11 @@ impl<M: MotionPort> Device<M> {
                 self.planned_velocity =
                     core::array::from_fn(|k| (v_end[k] / cfg.tick_hz as f32 * ONE as f32) as i64);
                 self.planned_exit = 0.0;
+                seg
+            }
+            Item::Tool { index, at, set } => {
+                let mut seg = Segment::marker(index, at);
+                seg.tool = Some(set);
                 seg
             }
             Item::Wait {
@@ -330,10 +343,38 @@ impl<M: MotionPort> Device<M> {
             },
             v_entry: entry.min(v_max),
         };
-        self.push(index, Item::Linear { mv, length }, target)?;
+        let laser = self.laser;
+        self.push(index, Item::Linear { mv, length, laser }, target)?;
         self.reference = target_um;
         self.feed = feed_milli;
         self.last_exit_cap = exit_cap;
+        Ok(())
+    }
+
+    /// A tool output change in queue order (`Command::Tool`). In laser mode the spindle stays
+    /// off at standstill and each move after it carries the power, scaled by its speed.
+    pub(super) fn tool(&mut self, index: u32, t: &ToolChange) -> Result<(), ErrorCode> {
+        if let Tool::Servo(n) = t.tool {
+            if usize::from(n) >= crate::SERVOS {
+                return Err(ErrorCode::OutOfRange);
+            }
+        }
+        if t.laser && t.tool != Tool::Spindle {
+            return Err(ErrorCode::OutOfRange);
+        }
+        let value = if t.laser { 0 } else { t.value };
+        let item = Item::Tool {
+            index: self.queued,
+            at: self.tail,
+            set: ToolSet {
+                tool: t.tool,
+                value,
+            },
+        };
+        self.push(index, item, self.tail)?;
+        if t.tool == Tool::Spindle {
+            self.laser = (t.laser && t.value > 0).then_some(t.value);
+        }
         Ok(())
     }
 
@@ -424,5 +465,34 @@ impl<M: MotionPort> Device<M> {
             plan_linear(&self.engine_cfg(), position, &mv).ok()
         });
         self.motion.engine(|e, _| e.resume(rest));
+    }
+}
+
+/// The speed-following laser power of a planned move: `duty` at its cruise speed. The axis that
+/// moves most measures the speed; `k` = duty / (its increment at cruise) × 2³².
+fn laser_scale(
+    duty: u16,
+    mv: &LinearMove,
+    length: f32,
+    start: [i64; AXES],
+    cfg: &paw_motion::EngineConfig,
+) -> LaserScale {
+    let steps: [f32; AXES] =
+        core::array::from_fn(|k| ((i64::from(mv.target[k]) << 32) - start[k]) as f32 / ONE as f32);
+    let (axis, most) =
+        steps.iter().enumerate().fold(
+            (0, 0.0f32),
+            |(a, m), (k, s)| if s.abs() > m { (k, s.abs()) } else { (a, m) },
+        );
+    let per_mm = if length > 0.0 { most / length } else { most };
+    let cruise = mv.limits.v_max * per_mm / cfg.tick_hz as f32 * ONE as f32;
+    let k = if cruise > 0.0 {
+        (f32::from(duty) / cruise * 4_294_967_296.0).min(4_294_967_296.0)
+    } else {
+        0.0
+    };
+    LaserScale {
+        axis: axis as u8,
+        k: k as u64,
     }
 }
