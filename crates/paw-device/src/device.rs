@@ -64,6 +64,10 @@ pub struct Device<M: MotionPort = LocalMotion> {
     starved: u32,
     /// Laser mode's power at cruise (M4), for the moves received from now on.
     laser: Option<u16>,
+    /// The main loop's clock (from `receive`), ms.
+    now_ms: u64,
+    /// Since when a move at rest waits for its promised successor.
+    start_wait: Option<u64>,
     /// The command index a refusal names: the command's own, or the move of a batch refused.
     refused_index: u32,
     /// G92 offset: machine µm = logical µm + offset.
@@ -163,6 +167,8 @@ impl<M: MotionPort> Device<M> {
             last_exit_cap: 0.0,
             starved: 0,
             laser: None,
+            now_ms: 0,
+            start_wait: None,
             refused_index: 0,
             offset: [0; AXES],
             next_command: 0,
@@ -204,6 +210,7 @@ impl<M: MotionPort> Device<M> {
     /// Feeds received bytes (none is fine: the main loop calls it every round) and executes
     /// the commands they complete, as far as their replies have room.
     pub fn receive<O: StepOutputs>(&mut self, bytes: &[u8], now_ms: u64, out: &mut O) {
+        self.now_ms = now_ms;
         self.link.handle_bytes(bytes, now_ms);
         if self.link.take_reset() {
             // A new host session: its commands are numbered from 0 again; replies meant for the

@@ -15,7 +15,7 @@ pub mod runtime;
 pub use axes::AxisSettings;
 pub use device::{Device, DeviceConfig};
 pub use paw_motion::{LocalMotion, MotionPort, QUEUE};
-pub use queue::{LEAD_MS, PENDING};
+pub use queue::{LEAD_MS, PENDING, START_WAIT_MS};
 
 /// RC servo outputs a board may have (`Tool::Servo(0)` … `Tool::Servo(SERVOS − 1)`).
 pub const SERVOS: usize = 4;

@@ -24,6 +24,10 @@ pub const PENDING: usize = 48;
 /// raise the exit speeds.
 pub const LEAD_MS: u32 = 20;
 
+/// How long a machine at rest waits for the successor a move's host promised before it starts
+/// the move alone, ms (a job's first move, or the first after the queue ran dry).
+pub const START_WAIT_MS: u32 = 20;
+
 /// One queued command, before it becomes a segment.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) enum Item {

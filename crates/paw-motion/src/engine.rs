@@ -152,7 +152,10 @@ impl Engine {
 
     /// Laser power for this tick's speed: set when it moved by 1/256 of full (or to 0 or full).
     fn laser_tick<O: StepOutputs>(&mut self, out: &mut O) {
-        let Some(l) = self.laser else { return };
+        // A segment that just ended leaves the power as it was until the next one starts.
+        let (Some(l), Some(_)) = (self.laser, &self.current) else {
+            return;
+        };
         // Both factors clamped (increment below 2³¹, k at most 2³²): the product fits 64 bits.
         let v = self.coef[usize::from(l.axis) % AXES]
             .v

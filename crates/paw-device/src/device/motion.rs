@@ -3,8 +3,8 @@
 
 #[allow(unused_imports)] // float methods come from here on targets whose core lacks them
 use num_traits::Float;
-use paw_hal::AXES;
 use paw_hal::Tool;
+use paw_hal::AXES;
 use paw_motion::{
     plan_cubic, plan_linear, plan_stop, EngineState, LaserScale, LinearMove, MicrostepChange,
     MotionPort, Resume, Segment, ToolSet, ONE,
@@ -15,7 +15,7 @@ use paw_proto::msg::{
 
 use super::Device;
 use crate::axes::AxisSettings;
-use crate::queue::{head_exit, successor_arrived, Entry, Item, LEAD_MS};
+use crate::queue::{head_exit, successor_arrived, Entry, Item, LEAD_MS, START_WAIT_MS};
 
 /// The longest move the tick counter can time (2³¹ ticks), in ticks.
 const MAX_TICKS: f32 = 2_147_483_648.0;
@@ -177,10 +177,33 @@ impl<M: MotionPort> Device<M> {
         }
         let lead = u64::from(self.cfg.tick_hz) * u64::from(LEAD_MS) / 1000;
         while !self.pending.is_empty() && self.buffered_ticks() < lead {
+            if self.waits_to_start() {
+                break;
+            }
             if !self.convert_head() {
                 break;
             }
         }
+    }
+
+    /// A machine at rest does not start a move whose successor was promised and has not come,
+    /// for up to [`START_WAIT_MS`]: the move then runs into the next one instead of stopping
+    /// at its end. (Once moving, the queue's own lead covers the link's gaps.)
+    fn waits_to_start(&mut self) -> bool {
+        let promised = matches!(
+            self.pending.front().map(|e| e.item),
+            Some(Item::Linear { mv, .. }) if mv.limits.v_exit > 0.0
+        );
+        if !promised || successor_arrived(&self.pending) || self.planned_exit > 0.0 {
+            self.start_wait = None;
+            return false;
+        }
+        // At rest: nothing converted is left to run (markers take no time).
+        if self.buffered_ticks() > 0 {
+            return false;
+        }
+        let since = *self.start_wait.get_or_insert(self.now_ms);
+        self.now_ms.saturating_sub(since) < u64::from(START_WAIT_MS)
     }
 
     pub(super) fn configure(&mut self, index: u32, c: &AxisConfig) -> Result<(), ErrorCode> {
