@@ -141,7 +141,7 @@ fn send(plan: &paw_arm::arm::ArmPlan, steps: StepsSection, port: Option<&str>) -
     }
     let full_per_degree = steps.gear_ratio / steps.degrees_per_step;
     let t = Duration::from_secs(30);
-    let mut conn = paw_host::Board::open(port, 115_200, paw_host::Pacing::default())?;
+    let mut conn = paw_host::Board::open(port, 115_200, paw_host::SimOptions::default())?;
     let client = &mut conn.client;
     let info = client.connect(t)?;
     for k in 0..3u8 {

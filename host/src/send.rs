@@ -9,7 +9,7 @@ use anyhow::{anyhow, Context, Result};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use paw_gcode::{job, parse_bytes_from, Job, MachineConfig, Program, MAX_FILE_BYTES};
-use paw_host::{stream, validate, Board, Pacing, Progress, SessionError, SIM_MAX_STEP_RATE};
+use paw_host::{stream, validate, Board, Progress, SessionError, SimOptions, SIM_MAX_STEP_RATE};
 use paw_sim::{SIM_DRIVERS, SIM_TICK_HZ};
 use serde::Serialize;
 
@@ -283,9 +283,10 @@ pub fn send(args: &SendArgs) -> Result<()> {
     let _ = ctrlc::set_handler(move || flag.store(true, Ordering::Relaxed));
     let port = args.port.clone().or(cfg.port.clone());
     let baud = args.baud.unwrap_or(cfg.baud);
-    let pacing = Pacing {
+    let pacing = SimOptions {
         realtime: args.realtime,
         baud: args.pace,
+        endstops_mm: cfg.sim.endstops.mm(),
     };
     let mut board = Board::open(port.as_deref(), baud, pacing)?;
     if board.is_simulated() {
@@ -320,7 +321,13 @@ pub fn send(args: &SendArgs) -> Result<()> {
     );
     let start = Instant::now();
     let bar = Bar(bar, std::cell::Cell::new(None));
-    let (status, interrupted) = stream(client, &job, &bar, &stop)?;
+    let (status, interrupted) = stream(client, &job, &bar, &stop).map_err(|e| match e {
+        SessionError::Alarm { line, switches } => anyhow!(
+            "{}:{line}: the board stopped at a hard limit ({switches}) while running this line; it is in alarm and refuses motion until the alarm is cleared",
+            args.file.display()
+        ),
+        other => other.into(),
+    })?;
     let stats = client.link_stats();
     let report = Report {
         moves,

@@ -24,6 +24,9 @@ pub struct SimArgs {
     /// Pace motion like a real board instead of as fast as possible.
     #[arg(long)]
     pub realtime: bool,
+    /// Machine configuration whose `[sim]` table places the switches the board sees.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
     /// Stop after this many seconds (default: run until interrupted).
     #[arg(long)]
     pub seconds: Option<f64>,
@@ -91,6 +94,9 @@ pub fn sim(args: &SimArgs) -> Result<()> {
     }
     let mut board = SimBoard::new();
     board.realtime = args.realtime || args.pace.is_some();
+    if let Some(p) = &args.config {
+        board.endstops_mm = crate::config::load_config(Some(p))?.sim.endstops.mm();
+    }
     if args.trace.is_some() {
         board.pins.trace = Some(Vec::new());
     }

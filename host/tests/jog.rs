@@ -30,7 +30,7 @@ fn holding_right_for_a_second_at_10_mm_s_jogs_10_mm_and_stops_on_release() {
     assert_eq!(last.end[0], 10_000);
 
     let (host, dev) = memory_pair();
-    let (stop, h) = serve_in_thread(dev, paw_host::Pacing::default());
+    let (stop, h) = serve_in_thread(dev, paw_host::SimOptions::default());
     let mut client = Client::new(host);
     let t = Duration::from_secs(10);
     client.connect(t).unwrap();

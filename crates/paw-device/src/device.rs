@@ -64,6 +64,10 @@ pub struct Device<M: MotionPort = LocalMotion> {
     starved: u32,
     /// Laser mode's power at cruise (M4), for the moves received from now on.
     laser: Option<u16>,
+    /// A hard limit's alarm: the switches that tripped it and the command then executing.
+    alarm: Option<(u16, u32)>,
+    /// The alarm event is still to be sent.
+    alarm_due: bool,
     /// The main loop's clock (from `receive`), ms.
     now_ms: u64,
     /// Since when a move at rest waits for its promised successor.
@@ -167,6 +171,8 @@ impl<M: MotionPort> Device<M> {
             last_exit_cap: 0.0,
             starved: 0,
             laser: None,
+            alarm: None,
+            alarm_due: false,
             now_ms: 0,
             start_wait: None,
             refused_index: 0,
@@ -221,11 +227,11 @@ impl<M: MotionPort> Device<M> {
             self.finished = None;
             self.finished_count = 0;
         }
-        // A command is taken from the link only when its reply (and the finished event a status
-        // reply may need ahead of it) has room: the rest wait in
+        // A command is taken from the link only when its reply (and the alarm and finished
+        // events a status reply may need ahead of it) has room: the rest wait in
         // the link's inbox, which stops acknowledging when full, so the host slows down and
         // no reply is ever dropped.
-        while self.outbox.len() + 2 <= OUTBOX {
+        while self.outbox.len() + 3 <= OUTBOX {
             let Some(cmd) = self.link.recv() else { break };
             let index = self.next_command;
             let last = index.wrapping_add(cmd.indices() - 1);
@@ -263,10 +269,15 @@ impl<M: MotionPort> Device<M> {
     /// moves, pushes queued replies into the link.
     pub fn service(&mut self) {
         self.account_finished();
+        self.check_alarm();
         self.feed();
         while self.link.can_send() {
             let r = match self.outbox.pop_front() {
                 Some(r) => r,
+                None if self.alarm_due => {
+                    self.alarm_due = false;
+                    self.alarm_event()
+                }
                 // One event stands for every command finished since the last: the link never
                 // carries more of them than it has room for.
                 None => match self.finished.take() {
@@ -299,6 +310,49 @@ impl<M: MotionPort> Device<M> {
         }))
     }
 
+    fn alarm_event(&self) -> Reply {
+        let (switches, command) = self.alarm.unwrap_or((0, 0));
+        Reply::Event(Event::Alarm { switches, command })
+    }
+
+    /// When the engine tripped a hard limit: note the switches and the command it was
+    /// executing, and drop everything queued (nothing of it may run).
+    fn check_alarm(&mut self) {
+        if self.alarm.is_some() {
+            return;
+        }
+        let (tripped, position) = self.motion.engine(|e, queue| {
+            if e.state() != EngineState::Alarm {
+                return (0, [0; AXES]);
+            }
+            while queue.next_segment().is_some() {}
+            (e.tripped(), e.position())
+        });
+        if tripped == 0 {
+            return;
+        }
+        let command = self.in_queue.front().map_or(0, |c| c.0);
+        self.alarm = Some((tripped, command));
+        self.alarm_due = true;
+        let completed = self.motion.engine(|e, _| e.completed());
+        self.drop_queue(completed, position);
+    }
+
+    /// Forgets every queued command after the engine dropped its own (e-stop, alarm): planning
+    /// starts again from `position`, the engine's exact one, at rest.
+    fn drop_queue(&mut self, completed: u32, position: [i64; AXES]) {
+        self.in_queue.clear();
+        self.pending.clear();
+        self.reported = completed;
+        self.held = None;
+        self.planned = position;
+        self.planned_velocity = [0; AXES];
+        self.planned_exit = 0.0;
+        self.tail = self.planned_steps();
+        self.reference = self.logical_um(self.tail);
+        self.last_exit_cap = 0.0;
+    }
+
     /// Moves the engine's completions from `in_queue` to the finished report.
     fn account_finished(&mut self) {
         let completed = self.motion.engine(|e, _| e.completed());
@@ -322,6 +376,11 @@ impl<M: MotionPort> Device<M> {
         // room for it. A status reply says what has finished: the event telling the host so
         // goes first, so a host that sees the board idle has heard of every finished move.
         if matches!(r, Reply::Status(_)) {
+            self.check_alarm();
+            if self.alarm_due {
+                self.alarm_due = false;
+                let _ = self.outbox.push_back(self.alarm_event());
+            }
             self.account_finished();
             if let Some((command, finished)) = self.finished.take() {
                 let _ = self
@@ -354,6 +413,7 @@ impl<M: MotionPort> Device<M> {
             EngineState::Idle | EngineState::Running => MachineState::Running,
             EngineState::Holding | EngineState::Held => MachineState::Hold,
             EngineState::EStop => MachineState::EStop,
+            EngineState::Alarm => MachineState::Alarm,
         };
         Status {
             steps,
@@ -384,7 +444,7 @@ impl<M: MotionPort> Device<M> {
             && self.pending.is_empty()
             && matches!(
                 state,
-                EngineState::Idle | EngineState::EStop | EngineState::Held
+                EngineState::Idle | EngineState::EStop | EngineState::Held | EngineState::Alarm
             )
     }
 
@@ -442,16 +502,7 @@ impl<M: MotionPort> Device<M> {
                     while queue.next_segment().is_some() {}
                     (e.completed(), e.position())
                 });
-                self.in_queue.clear();
-                self.pending.clear();
-                self.reported = completed;
-                self.held = None;
-                self.planned = position;
-                self.planned_velocity = [0; AXES];
-                self.planned_exit = 0.0;
-                self.tail = self.planned_steps();
-                self.reference = self.logical_um(self.tail);
-                self.last_exit_cap = 0.0;
+                self.drop_queue(completed, position);
                 Ok(None)
             }
             Command::FeedHold => {
@@ -461,6 +512,15 @@ impl<M: MotionPort> Device<M> {
             Command::Resume => {
                 self.resume();
                 Ok(None)
+            }
+            Command::HardLimits { mask } => {
+                self.motion.engine(|e, _| e.set_limits(mask));
+                Ok(None)
+            }
+            _ if self.alarm.is_some()
+                || self.motion.engine(|e, _| e.state()) == EngineState::Alarm =>
+            {
+                Err(ErrorCode::Alarm)
             }
             _ if self.motion.engine(|e, _| e.state()) == EngineState::EStop => {
                 Err(ErrorCode::EStopActive)

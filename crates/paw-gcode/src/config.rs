@@ -22,6 +22,18 @@ pub struct AxisConfig {
     /// The stepper driver (`a4988`, `drv8825`, `tmc2209-standalone`, `fixed`), which decides
     /// the microstep-select pin levels and the divisors there are; unset keeps the board's own.
     pub driver: Option<paw_hal::Driver>,
+    /// The axis' limit switch, at its minimum or its maximum end; none unless set.
+    pub endstop: Option<Endstop>,
+}
+
+/// Which end of its travel an axis' switch sits at.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Endstop {
+    /// At the minimum (the usual: homing moves towards −).
+    Min,
+    /// At the maximum.
+    Max,
 }
 
 impl AxisConfig {
@@ -34,6 +46,7 @@ impl AxisConfig {
             soft_limits: None,
             invert: false,
             driver: None,
+            endstop: None,
         }
     }
 }
@@ -55,6 +68,7 @@ struct AxisFile {
     soft_limits: Option<(f64, f64)>,
     invert: Option<bool>,
     driver: Option<paw_hal::Driver>,
+    endstop: Option<Endstop>,
 }
 
 impl AxisFile {
@@ -67,6 +81,7 @@ impl AxisFile {
             soft_limits: self.soft_limits.or(d.soft_limits),
             invert: self.invert.unwrap_or(d.invert),
             driver: self.driver.or(d.driver),
+            endstop: self.endstop.or(d.endstop),
         }
     }
 }
@@ -108,6 +123,37 @@ struct File {
     axis: Option<AxesFile>,
     spindle: Option<SpindleFile>,
     servo: Option<std::collections::BTreeMap<String, ServoConfig>>,
+    hard_limits: Option<bool>,
+    sim: Option<SimConfig>,
+}
+
+/// The machine the simulated board pretends to be part of (`[sim]`): where its switches sit.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimConfig {
+    /// Where X, Y and Z's switches close, mm from where the board powered on (at or beyond it,
+    /// on its side of 0); none unless set.
+    #[serde(default)]
+    pub endstops: SimEndstops,
+}
+
+/// `[sim] endstops = { x = -12.5, y = -3.0, z = 7.5 }`.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimEndstops {
+    /// X's switch, mm.
+    pub x: Option<f64>,
+    /// Y's switch, mm.
+    pub y: Option<f64>,
+    /// Z's switch, mm.
+    pub z: Option<f64>,
+}
+
+impl SimEndstops {
+    /// X, Y, Z in order.
+    pub fn mm(&self) -> [Option<f64>; 3] {
+        [self.x, self.y, self.z]
+    }
 }
 
 #[derive(Debug, Deserialize)]
@@ -175,6 +221,11 @@ pub struct MachineConfig {
     pub spindle_max_s: f64,
     /// RC servos by number (`[servo.N]`); `None` where not configured.
     pub servos: [Option<ServoConfig>; MAX_SERVOS],
+    /// Whether the axes' switches are hard limits: one closing during motion stops the machine
+    /// and raises the board's alarm (GRBL's `$21`).
+    pub hard_limits: bool,
+    /// The simulated board's machine (`[sim]`).
+    pub sim: SimConfig,
 }
 
 impl Default for MachineConfig {
@@ -188,6 +239,8 @@ impl Default for MachineConfig {
             baud: 115_200,
             spindle_max_s: 1000.0,
             servos: [None; MAX_SERVOS],
+            hard_limits: false,
+            sim: SimConfig::default(),
         }
     }
 }
@@ -209,6 +262,8 @@ impl MachineConfig {
             baud: f.baud.unwrap_or(d.baud),
             spindle_max_s: f.spindle.and_then(|s| s.max_s).unwrap_or(d.spindle_max_s),
             servos: servos(f.servo.unwrap_or_default()).map_err(|e| format!("{name}: {e}"))?,
+            hard_limits: f.hard_limits.unwrap_or(d.hard_limits),
+            sim: f.sim.unwrap_or_default(),
         };
         cfg.validate().map_err(|e| format!("{name}: {e}"))?;
         Ok(cfg)
@@ -259,6 +314,25 @@ impl MachineConfig {
                 }
             }
         }
+        if self.axes[3].endstop.is_some() {
+            return Err("axis.e.endstop: the extruder has no limit switch (X, Y and Z do)".into());
+        }
+        if self.hard_limits && self.limit_mask() == 0 {
+            return Err(
+                "hard_limits: no axis has an endstop (set [axis.N] endstop = \"min\" or \"max\")"
+                    .into(),
+            );
+        }
+        if self
+            .sim
+            .endstops
+            .mm()
+            .iter()
+            .flatten()
+            .any(|v| !v.is_finite())
+        {
+            return Err("sim.endstops: positions must be finite numbers of mm".into());
+        }
         if !(self.spindle_max_s > 0.0 && self.spindle_max_s.is_finite()) {
             return Err("spindle.max_s must be greater than zero".into());
         }
@@ -281,6 +355,17 @@ impl MachineConfig {
             return Err("junction_deviation and arc_tolerance must be greater than zero".into());
         }
         Ok(())
+    }
+
+    /// The board's hard-limit switch mask (`paw_hal::switch`): the axes with a switch, when
+    /// `hard_limits` is on.
+    pub fn limit_mask(&self) -> u16 {
+        if !self.hard_limits {
+            return 0;
+        }
+        (0..3)
+            .filter(|&k| self.axes[k].endstop.is_some())
+            .fold(0, |m, k| m | paw_hal::switch::limit(k))
     }
 
     /// Steps (as the driver counts them) per mm of axis `k`.

@@ -72,7 +72,7 @@ impl Job {
     }
 }
 
-/// The four `ConfigureAxis` commands for a configuration.
+/// The four `ConfigureAxis` commands for a configuration, and which switches are hard limits.
 pub fn configure(cfg: &MachineConfig) -> Vec<Command> {
     let um = |mm: f64| {
         (mm * 1000.0)
@@ -94,6 +94,9 @@ pub fn configure(cfg: &MachineConfig) -> Vec<Command> {
                 driver: a.driver,
             })
         })
+        .chain(std::iter::once(Command::HardLimits {
+            mask: cfg.limit_mask(),
+        }))
         .collect()
 }
 

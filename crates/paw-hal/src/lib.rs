@@ -8,6 +8,7 @@
 
 use embedded_hal::digital::{OutputPin, PinState};
 
+pub mod switch;
 pub mod tool;
 pub use tool::{PwmTool, ServoTool, Tool, ToolPins, FULL_DUTY};
 
@@ -52,6 +53,11 @@ pub trait StepOutputs {
     /// means); boards without that output ignore it.
     fn set_tool(&mut self, tool: Tool, value: u16) {
         let _ = (tool, value);
+    }
+    /// The switches closed now (a [`switch`] mask; the engine reads it once per tick); boards
+    /// without switch inputs report none.
+    fn switches(&mut self) -> u16 {
+        0
     }
 }
 

@@ -52,6 +52,8 @@ pub struct Client<T: Transport> {
     pub finished: u32,
     /// The board's last status report's starved-stop count.
     pub starved: u32,
+    /// The hard-limit alarm the board reported: switches and the command executing.
+    pub alarm: Option<(u16, u32)>,
     status_pending: bool,
     start: Instant,
 }
@@ -79,6 +81,7 @@ impl<T: Transport> Client<T> {
             errors: Vec::new(),
             finished: 0,
             starved: 0,
+            alarm: None,
             status_pending: false,
             start: Instant::now(),
         }
@@ -115,6 +118,7 @@ impl<T: Transport> Client<T> {
         if let Reply::Event(e) = r {
             match e {
                 Event::MoveFinished { finished, .. } => self.finished = finished,
+                Event::Alarm { switches, command } => self.alarm = Some((switches, command)),
                 Event::Room {
                     command,
                     free_slots,

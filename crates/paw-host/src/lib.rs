@@ -23,5 +23,6 @@ pub mod session;
 pub use client::{Client, ClientError};
 pub use serial::SerialTransport;
 pub use session::{
-    simulate, stream, validate, Board, Pacing, Progress, SessionError, Silent, SIM_MAX_STEP_RATE,
+    simulate, stream, validate, Board, Progress, SessionError, Silent, SimOptions,
+    SIM_MAX_STEP_RATE,
 };

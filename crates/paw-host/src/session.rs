@@ -43,6 +43,14 @@ pub enum SessionError {
         /// What the board answered.
         code: ErrorCode,
     },
+    /// A hard limit tripped: the board stopped and stands in alarm.
+    #[error("line {line}: the board stopped at a hard limit ({switches}): it is in alarm and refuses motion until the alarm is cleared")]
+    Alarm {
+        /// The line that was executing.
+        line: usize,
+        /// The switches that tripped, by name (`limit_x`, …).
+        switches: String,
+    },
     /// The board kept moving far longer than planned.
     #[error("the board was still busy {0:?} after the last command (planned: less)")]
     Stalled(Duration),
@@ -108,6 +116,9 @@ pub fn stream<T: Transport>(
     while i < job.steps.len() {
         let (step, line) = (&job.steps[i], job.lines[i]);
         if let Some(&(index, code)) = client.errors.get(refused_before) {
+            if code == ErrorCode::Alarm {
+                return Err(alarm(client, &lines, t)?);
+            }
             // Never run past a refused command (the board refuses everything after it, too):
             // stop the motion, drop the queue, say where.
             halt(client, t)?;
@@ -172,6 +183,9 @@ pub fn stream<T: Transport>(
         Err(ClientError::StillBusy(_)) => return Err(SessionError::Stalled(limit)),
         other => other?,
     };
+    if s.state == MachineState::Alarm {
+        return Err(alarm(client, &lines, t)?);
+    }
     if let Some(&(index, code)) = client.errors.get(refused_before) {
         return Err(SessionError::Refused {
             line: lines.get(&index).copied().unwrap_or(0),
@@ -180,6 +194,26 @@ pub fn stream<T: Transport>(
     }
     progress.finished(total);
     Ok((s, false))
+}
+
+/// The alarm a board stands in, with the line it was executing and the switches' names.
+fn alarm<T: Transport>(
+    client: &mut Client<T>,
+    lines: &HashMap<u32, usize>,
+    t: Duration,
+) -> Result<SessionError, SessionError> {
+    // The board sends its alarm event ahead of any later status reply.
+    client.status(t)?;
+    let (mask, command) = client.alarm.unwrap_or((0, u32::MAX));
+    let switches: Vec<&str> = paw_hal::switch::names(mask).collect();
+    Ok(SessionError::Alarm {
+        line: lines.get(&command).copied().unwrap_or(0),
+        switches: if switches.is_empty() {
+            "a switch of another session".into()
+        } else {
+            switches.join(", ")
+        },
+    })
 }
 
 /// Stops a board that refused a command: feed hold (decelerating, never a dead stop), then —
@@ -205,7 +239,7 @@ fn halt<T: Transport>(client: &mut Client<T>, t: Duration) -> Result<(), Session
 /// simulation, which a board's final position and trace checksum must equal.
 pub fn simulate(job: &Job) -> Result<Status, SessionError> {
     let (host, dev) = memory_pair();
-    let (stop, handle) = serve_in_thread(dev, Pacing::default());
+    let (stop, handle) = serve_in_thread(dev, SimOptions::default());
     let mut client = Client::new(host);
     client.connect(Duration::from_secs(10))?;
     let (s, _) = stream(&mut client, job, &Silent, &AtomicBool::new(false))?;
@@ -219,22 +253,25 @@ pub fn simulate(job: &Job) -> Result<Status, SessionError> {
 /// A simulated board serving in a thread: the flag that stops it, and the thread.
 pub type ServedBoard = (Arc<AtomicBool>, thread::JoinHandle<std::io::Result<()>>);
 
-/// How the in-process simulated board keeps time.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
-pub struct Pacing {
+/// How the in-process simulated board keeps time, and the machine around it.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct SimOptions {
     /// Tick on the wall clock (idle too) instead of in virtual time.
     pub realtime: bool,
     /// Pace its link like a UART at this baud, 8N1, both ways (implies `realtime`).
     pub baud: Option<u32>,
+    /// Where X, Y and Z's switches close, mm from where the board powered on.
+    pub endstops_mm: [Option<f64>; 3],
 }
 
 /// Serves a simulated board on `io` in a thread until the flag is set.
-pub fn serve_in_thread<T: Transport + Send + 'static>(io: T, pacing: Pacing) -> ServedBoard {
+pub fn serve_in_thread<T: Transport + Send + 'static>(io: T, pacing: SimOptions) -> ServedBoard {
     let stop = Arc::new(AtomicBool::new(false));
     let flag = stop.clone();
     let handle = thread::spawn(move || {
         let mut board = SimBoard::new();
         board.realtime = pacing.realtime || pacing.baud.is_some();
+        board.endstops_mm = pacing.endstops_mm;
         match pacing.baud {
             Some(baud) => board.run(&mut Paced::new(io, baud), &flag),
             None => board.run(&mut { io }, &flag),
@@ -264,7 +301,7 @@ impl std::fmt::Debug for Board {
 
 impl Board {
     /// Opens `port`, or starts the simulated board when `None`.
-    pub fn open(port: Option<&str>, baud: u32, pacing: Pacing) -> Result<Self, SessionError> {
+    pub fn open(port: Option<&str>, baud: u32, pacing: SimOptions) -> Result<Self, SessionError> {
         let mut sim = None;
         let path = match port {
             Some(p) => p.to_string(),
@@ -298,7 +335,7 @@ impl Board {
 
 #[cfg(unix)]
 fn simulated_on_pty(
-    pacing: Pacing,
+    pacing: SimOptions,
 ) -> Result<(ServedBoard, Box<dyn std::any::Any>, String), SessionError> {
     let (master, slave, name) = crate::serial::pty_pair()?;
     Ok((serve_in_thread(master, pacing), Box::new(slave), name))
@@ -306,7 +343,7 @@ fn simulated_on_pty(
 
 #[cfg(not(unix))]
 fn simulated_on_pty(
-    _pacing: Pacing,
+    _pacing: SimOptions,
 ) -> Result<(ServedBoard, Box<dyn std::any::Any>, String), SessionError> {
     Err(SessionError::Io(std::io::Error::other(
         "the simulated board needs a pseudo-terminal (Unix); name a board with --port",

@@ -24,6 +24,8 @@ pub enum EngineState {
     Held,
     /// Emergency stop: no pulses until cleared.
     EStop,
+    /// A hard limit tripped: no pulses until the alarm is cleared (a new session does not).
+    Alarm,
 }
 
 /// The running step-trace CRC (a newtype so the engine can derive `Debug`).
@@ -64,6 +66,11 @@ pub struct Engine {
     /// Laser power following the speed, while a segment with it runs, and the duty last set.
     laser: Option<LaserScale>,
     laser_duty: u16,
+    /// The switches that stop all motion when they close (hard limits), the switches last
+    /// read, and those that tripped the alarm.
+    limit_mask: u16,
+    switches: u16,
+    tripped: u16,
 }
 
 /// Segments without ticks (tool and microstep markers) one tick may take before the next
@@ -95,6 +102,9 @@ impl Engine {
             ticks: 0,
             laser: None,
             laser_duty: 0,
+            limit_mask: 0,
+            switches: 0,
+            tripped: 0,
         }
     }
 
@@ -110,8 +120,18 @@ impl Engine {
             }
             self.dir_wait[k] = self.dir_wait[k].saturating_sub(1);
         }
-        if self.state == EngineState::EStop {
+        if matches!(self.state, EngineState::EStop | EngineState::Alarm) {
             return;
+        }
+        if self.limit_mask != 0 {
+            // A hard limit that closes while the machine moves stops every pulse this tick.
+            let now = out.switches();
+            let closed = now & !self.switches & self.limit_mask;
+            self.switches = now;
+            if closed != 0 && self.current.is_some() {
+                self.trip(closed, out);
+                return;
+            }
         }
         if self.current.is_none() && matches!(self.state, EngineState::Idle | EngineState::Running)
         {
@@ -415,13 +435,42 @@ impl Engine {
     pub fn estop<O: StepOutputs>(&mut self, out: &mut O) {
         self.current = None;
         self.coef = [Coef::default(); AXES];
-        self.state = EngineState::EStop;
+        if self.state != EngineState::Alarm {
+            self.state = EngineState::EStop; // an alarm stays: only clearing it ends it
+        }
         for k in 0..AXES {
             self.pulse[k] = 0;
             out.set_step(k, false);
             self.x[k] = i64::from(self.steps[k]) << 32;
         }
         out.set_enabled(false);
+    }
+
+    /// The switches that are hard limits (a `paw_hal::switch` mask; 0: none).
+    pub fn set_limits(&mut self, mask: u16) {
+        self.limit_mask = mask;
+    }
+
+    /// The switches that tripped the alarm (0 without one).
+    pub fn tripped(&self) -> u16 {
+        self.tripped
+    }
+
+    /// A hard limit closed: no pulse after this tick, the current segment is dropped (the
+    /// caller flushes the queue), the position becomes the steps emitted, the spindle stops.
+    fn trip<O: StepOutputs>(&mut self, closed: u16, out: &mut O) {
+        self.current = None;
+        self.coef = [Coef::default(); AXES];
+        self.state = EngineState::Alarm;
+        self.tripped = closed;
+        for k in 0..AXES {
+            self.pulse[k] = 0;
+            out.set_step(k, false);
+            self.x[k] = i64::from(self.steps[k]) << 32;
+        }
+        self.laser = None;
+        self.laser_duty = 0;
+        out.set_tool(Tool::Spindle, 0);
     }
 
     /// Leaves emergency stop (idle, at the known position).

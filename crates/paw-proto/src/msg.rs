@@ -66,6 +66,12 @@ pub enum Command {
     /// Sets a tool output in queue order: between the move before it and the move after it,
     /// without stopping the motion.
     Tool(ToolChange),
+    /// Which switches are hard limits (a `paw_hal::switch` mask; 0 = none): one that closes
+    /// while the machine moves stops every pulse within a tick and raises the alarm.
+    HardLimits {
+        /// The switch mask.
+        mask: u16,
+    },
 }
 
 /// A tool output's new value, in queue order.
@@ -251,6 +257,9 @@ pub enum MachineState {
     EStop,
     /// Stopped by an error.
     Error,
+    /// A hard limit tripped: motion is refused until the alarm is cleared; a new session does
+    /// not clear it.
+    Alarm,
 }
 
 /// A status report.
@@ -295,6 +304,8 @@ pub enum ErrorCode {
     /// Not run because an earlier command of this session was refused: a job stops at its
     /// first refused command (a new hello starts over).
     AfterRefusal,
+    /// Refused while a hard limit's alarm stands.
+    Alarm,
 }
 
 /// Something the device reports without being asked.
@@ -315,6 +326,14 @@ pub enum Event {
         command: u32,
         /// Free move-queue slots.
         free_slots: u16,
+    },
+    /// A hard limit tripped: the machine stopped and stands in alarm (sent once, ahead of any
+    /// later status reply).
+    Alarm {
+        /// The switches that closed (a `paw_hal::switch` mask).
+        switches: u16,
+        /// The command that was executing.
+        command: u32,
     },
     /// An axis hit a limit.
     LimitReached {

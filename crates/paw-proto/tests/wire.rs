@@ -77,6 +77,12 @@ fn every_command() -> Vec<Command> {
         Command::EmergencyStop,
         Command::QueryStatus,
         Command::Motors { enabled: false },
+        Command::Tool(ToolChange {
+            tool: Tool::Servo(3),
+            value: u16::MAX,
+            laser: true,
+        }),
+        Command::HardLimits { mask: u16::MAX },
     ]
 }
 
@@ -111,6 +117,10 @@ fn every_reply() -> Vec<Reply> {
             finished: 13,
         }),
         Reply::Event(Event::LimitReached { axis: Axis(2) }),
+        Reply::Event(Event::Alarm {
+            switches: u16::MAX,
+            command: u32::MAX,
+        }),
     ]
 }
 

@@ -16,7 +16,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use paw_device::{Device, DeviceConfig};
-use paw_hal::{Driver, StepOutputs, StepTiming, Tool, AXES, FULL_DUTY};
+use paw_hal::{switch, Driver, StepOutputs, StepTiming, Tool, AXES, FULL_DUTY};
 use paw_proto::frame::MAX_FRAME;
 use paw_proto::transport::Transport;
 
@@ -48,6 +48,17 @@ pub struct RecordingPins {
     pub tool_changes: Vec<(u64, Tool, u16)>,
     /// Tool changes not yet written to the trace file.
     unwritten_tools: usize,
+    /// Signed step position per axis (where the motors are).
+    pub position: [i64; AXES],
+    /// Where each of X, Y, Z's switches closes, in steps from power-on: at or beyond it (on
+    /// its side of 0) the switch reads closed.
+    pub endstop_steps: [Option<i64>; 3],
+    /// The switches last read, and (tick, mask) of every change the engine saw, in order.
+    pub switches_now: u16,
+    /// See [`RecordingPins::switches_now`].
+    pub switch_changes: Vec<(u64, u16)>,
+    unwritten_switches: usize,
+    switches_written: u16,
 }
 
 /// A tool output's name and value as the trace writes them: duties 0–1, coolant 0/1, servo µs.
@@ -67,6 +78,7 @@ impl StepOutputs for RecordingPins {
         if high && axis < AXES {
             self.pulses[axis] += 1;
             let dir = self.dir[axis];
+            self.position[axis] += if dir { 1 } else { -1 };
             if let Some(t) = self.trace.as_mut() {
                 t.push((self.now, axis as u8, dir));
             }
@@ -89,6 +101,21 @@ impl StepOutputs for RecordingPins {
     fn set_tool(&mut self, tool: Tool, value: u16) {
         self.tool_changes.push((self.now, tool, value));
     }
+    fn switches(&mut self) -> u16 {
+        let mut mask = 0;
+        for (k, at) in self.endstop_steps.iter().enumerate() {
+            let Some(at) = *at else { continue };
+            let p = self.position[k];
+            if (at <= 0 && p <= at) || (at > 0 && p >= at) {
+                mask |= switch::limit(k);
+            }
+        }
+        if mask != self.switches_now {
+            self.switches_now = mask;
+            self.switch_changes.push((self.now, mask));
+        }
+        mask
+    }
 }
 
 /// A simulated board.
@@ -102,6 +129,9 @@ pub struct SimBoard {
     start: Instant,
     /// When a byte last arrived (virtual time stops waiting for a host that went quiet).
     last_rx: Instant,
+    /// The machine around the board: where X, Y, Z's switches close, mm from where the board
+    /// powered on (`[sim] endstops` of the machine config).
+    pub endstops_mm: [Option<f64>; 3],
 }
 
 /// Board ticks between two rounds of the device's main-loop work (1 ms at 40 kHz).
@@ -126,6 +156,7 @@ impl SimBoard {
             realtime: false,
             start: Instant::now(),
             last_rx: Instant::now(),
+            endstops_mm: [None; 3],
         }
     }
 
@@ -150,6 +181,7 @@ impl SimBoard {
         // Commands left waiting for room in the outbox.
         let now = self.now_ms();
         self.device.receive(&[], now, &mut self.pins);
+        self.place_switches();
         let mut frame = [0u8; MAX_FRAME];
         while let Some(len) = self.device.poll_transmit(self.now_ms(), &mut frame) {
             io.write_all(&frame[..len])?;
@@ -184,6 +216,19 @@ impl SimBoard {
         Ok(busy)
     }
 
+    /// The switches' places in steps, at the axes' current resolution.
+    fn place_switches(&mut self) {
+        for k in 0..3 {
+            self.pins.endstop_steps[k] = self.endstops_mm[k].and_then(|mm| {
+                let um = (mm * 1000.0).round() as i32;
+                self.device
+                    .axis(k)
+                    .and_then(|a| a.to_steps(um))
+                    .map(i64::from)
+            });
+        }
+    }
+
     /// Virtual time only: the host promised a next move and has room to send it, and spoke
     /// within the last 2 s (longer than the link's longest retransmit backoff, 1 s) — so wait
     /// for it rather than starve on the host's latency or a lost frame.
@@ -201,36 +246,47 @@ impl SimBoard {
         Ok(())
     }
 
-    /// Writes the steps and output changes recorded since the last call as CSV rows, in board
-    /// time (`tick,axis,dir` for a step, `tick,output,value` for an output), and forgets the
-    /// steps.
+    /// Writes what the pins saw since the last call as CSV rows in board-time order —
+    /// `tick,axis,dir` for a step, `tick,output,value` for an output change, `tick,switch,level`
+    /// for a switch the engine saw change — and forgets the steps.
     pub fn drain_trace(&mut self, out: &mut impl Write) -> io::Result<()> {
         let pins = &mut self.pins;
-        let tools = &pins.tool_changes[pins.unwritten_tools..];
-        let mut tools = tools.iter().peekable();
-        if let Some(t) = pins.trace.as_mut() {
-            for (tick, a, d) in t.drain(..) {
-                while let Some(&&(tt, tool, v)) = tools.peek() {
-                    if tt > tick {
-                        break;
-                    }
-                    let (name, value) = tool_row(tool, v);
-                    writeln!(out, "{tt},{name},{value}")?;
-                    tools.next();
-                }
-                writeln!(
-                    out,
-                    "{tick},{},{}",
-                    ["x", "y", "z", "e"][usize::from(a)],
-                    if d { 1 } else { -1 }
-                )?;
-            }
-        }
-        for &(tt, tool, v) in tools {
+        // (tick, rank, row): at one tick an output set at a segment's start comes first, then
+        // the switches read, then the steps emitted (the engine's order within a tick).
+        let mut rows: Vec<(u64, u8, String)> = Vec::new();
+        for &(t, tool, v) in &pins.tool_changes[pins.unwritten_tools..] {
             let (name, value) = tool_row(tool, v);
-            writeln!(out, "{tt},{name},{value}")?;
+            rows.push((t, 0, format!("{t},{name},{value}")));
         }
         pins.unwritten_tools = pins.tool_changes.len();
+        let mut before = pins.switches_written;
+        for &(t, mask) in &pins.switch_changes[pins.unwritten_switches..] {
+            for name in switch::names(mask ^ before) {
+                let bit = [
+                    switch::LIMIT_X,
+                    switch::LIMIT_Y,
+                    switch::LIMIT_Z,
+                    switch::PROBE,
+                ]
+                .into_iter()
+                .find(|&b| switch::names(b).next() == Some(name))
+                .unwrap_or(0);
+                rows.push((t, 1, format!("{t},{name},{}", u8::from(mask & bit != 0))));
+            }
+            before = mask;
+        }
+        pins.switches_written = before;
+        pins.unwritten_switches = pins.switch_changes.len();
+        if let Some(trace) = pins.trace.as_mut() {
+            for (t, a, d) in trace.drain(..) {
+                let axis = ["x", "y", "z", "e"][usize::from(a)];
+                rows.push((t, 2, format!("{t},{axis},{}", if d { 1 } else { -1 })));
+            }
+        }
+        rows.sort_by_key(|r| (r.0, r.1));
+        for (_, _, row) in rows {
+            writeln!(out, "{row}")?;
+        }
         out.flush()
     }
 }

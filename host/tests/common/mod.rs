@@ -87,12 +87,27 @@ pub fn paced_sim_board(
     std::sync::Arc<std::sync::atomic::AtomicBool>,
     std::thread::JoinHandle<paw_sim::SimBoard>,
 ) {
+    machine_sim_board(realtime, record, baud, [None; 3])
+}
+
+/// [`paced_sim_board`] with X, Y, Z switches that close at these positions (mm from power-on).
+pub fn machine_sim_board(
+    realtime: bool,
+    record: bool,
+    baud: Option<u32>,
+    endstops_mm: [Option<f64>; 3],
+) -> (
+    paw_host::Client<paw_proto::transport::MemoryEnd>,
+    std::sync::Arc<std::sync::atomic::AtomicBool>,
+    std::thread::JoinHandle<paw_sim::SimBoard>,
+) {
     let (host, dev) = paw_proto::transport::memory_pair();
     let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
     let flag = stop.clone();
     let h = std::thread::spawn(move || {
         let mut b = paw_sim::SimBoard::new();
         b.realtime = realtime || baud.is_some();
+        b.endstops_mm = endstops_mm;
         if record {
             b.pins.trace = Some(Vec::new());
         }

@@ -1,0 +1,122 @@
+//! Switch inputs — limit switches and the probe — as the step engine reads them: one bit each
+//! in a mask, active when closed, debounced over embedded-hal `InputPin`s.
+
+use embedded_hal::digital::InputPin;
+
+/// X's limit switch.
+pub const LIMIT_X: u16 = 1 << 0;
+/// Y's limit switch.
+pub const LIMIT_Y: u16 = 1 << 1;
+/// Z's limit switch.
+pub const LIMIT_Z: u16 = 1 << 2;
+/// The probe input.
+pub const PROBE: u16 = 1 << 8;
+
+/// The limit switch of axis `k` (0 = X … 2 = Z); none for E.
+pub fn limit(k: usize) -> u16 {
+    match k {
+        0 => LIMIT_X,
+        1 => LIMIT_Y,
+        2 => LIMIT_Z,
+        _ => 0,
+    }
+}
+
+/// The names of the switches in `mask` (`limit_x`, `limit_y`, `limit_z`, `probe`), as the trace
+/// and the host's messages write them.
+pub fn names(mask: u16) -> impl Iterator<Item = &'static str> {
+    [
+        (LIMIT_X, "limit_x"),
+        (LIMIT_Y, "limit_y"),
+        (LIMIT_Z, "limit_z"),
+        (PROBE, "probe"),
+    ]
+    .into_iter()
+    .filter(move |(bit, _)| mask & bit != 0)
+    .map(|(_, n)| n)
+}
+
+/// A switch on an input pin: active high or low as wired, and closed only after `debounce`
+/// consecutive reads agree (one read per engine tick: 25 µs each at 40 kHz).
+#[derive(Debug)]
+pub struct SwitchInput<P> {
+    pin: P,
+    active_high: bool,
+    debounce: u8,
+    run: u8,
+    closed: bool,
+}
+
+impl<P: InputPin> SwitchInput<P> {
+    /// A switch on `pin`, closed when the pin reads `active_high`, after `debounce` agreeing
+    /// reads (at least one).
+    pub fn new(pin: P, active_high: bool, debounce: u8) -> Self {
+        Self {
+            pin,
+            active_high,
+            debounce: debounce.max(1),
+            run: 0,
+            closed: false,
+        }
+    }
+
+    /// Reads the pin once and returns the debounced state (a pin that cannot be read keeps it).
+    pub fn read(&mut self) -> bool {
+        let Ok(high) = self.pin.is_high() else {
+            return self.closed;
+        };
+        let now = high == self.active_high;
+        if now == self.closed {
+            self.run = 0;
+        } else {
+            self.run += 1;
+            if self.run >= self.debounce {
+                self.closed = now;
+                self.run = 0;
+            }
+        }
+        self.closed
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use core::convert::Infallible;
+
+    struct Pin<'a>(&'a [bool], usize);
+    impl embedded_hal::digital::ErrorType for Pin<'_> {
+        type Error = Infallible;
+    }
+    impl InputPin for Pin<'_> {
+        fn is_high(&mut self) -> Result<bool, Infallible> {
+            let v = self.0[self.1.min(self.0.len() - 1)];
+            self.1 += 1;
+            Ok(v)
+        }
+        fn is_low(&mut self) -> Result<bool, Infallible> {
+            self.is_high().map(|h| !h)
+        }
+    }
+
+    #[test]
+    fn a_bounce_shorter_than_the_debounce_is_ignored_and_a_steady_level_is_taken() {
+        // Active low (a switch to ground with a pull-up): low = closed.
+        let levels = [true, false, true, false, false, false, false, true];
+        let mut s = SwitchInput::new(Pin(&levels, 0), false, 3);
+        let mut seen = [false; 8];
+        for v in seen.iter_mut() {
+            *v = s.read();
+        }
+        assert_eq!(seen, [false, false, false, false, false, true, true, true]);
+    }
+
+    #[test]
+    fn the_names_of_a_mask_are_the_trace_names() {
+        let mut n = names(LIMIT_X | PROBE);
+        assert_eq!(
+            (n.next(), n.next(), n.next()),
+            (Some("limit_x"), Some("probe"), None)
+        );
+    }
+}
