@@ -117,3 +117,30 @@ fn a_line_the_link_keeps_up_with_runs_without_a_starved_stop_after_the_first_mov
     let p = position_per_tick(trace, 0, board.pins.now);
     assert!(largest_second_difference(&p, WINDOW) as f64 <= bound(2000.0));
 }
+
+#[test]
+fn random_lengths_and_feeds_through_the_paced_line_keep_every_speed_change_within_the_limit() {
+    use rand::rngs::StdRng;
+    use rand::{Rng, SeedableRng};
+    // Moves of 0.05–2 mm on X, forward and back, at F600–F12000: feed changes split the
+    // batches, reversals stop at the junction, short ones starve the queue.
+    let mut rng = StdRng::seed_from_u64(13);
+    let mut text = String::from("G21 G90\n");
+    let mut x = 0.0f64;
+    for _ in 0..600 {
+        let step = rng.random_range(0.05..2.0) * if rng.random_bool(0.1) { -1.0 } else { 1.0 };
+        x = (x + step).max(0.0);
+        text.push_str(&format!("G1 X{x:.3} F{}\n", rng.random_range(600..12_000)));
+    }
+    let cfg = MachineConfig::default();
+    let (status, board) = run_paced(&text, &cfg);
+    let target = (x * 1000.0).round() as i64 * 80 / 1000;
+    assert!(
+        (i64::from(status.steps[0]) - target).abs() <= 1,
+        "ends on its step"
+    );
+    let trace = board.pins.trace.as_ref().unwrap();
+    let p = position_per_tick(trace, 0, board.pins.now);
+    let worst = largest_second_difference(&p, WINDOW);
+    assert!(worst as f64 <= bound(2000.0), "second difference {worst}");
+}
