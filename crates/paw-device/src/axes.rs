@@ -76,7 +76,7 @@ impl AxisSettings {
         let s = (p + p.signum() * d / 2) / d;
         i32::try_from(s)
             .ok()
-            .filter(|s| s.unsigned_abs() <= 1 << 30)
+            .filter(|s| i64::from(*s).abs() <= paw_hal::MAX_STEPS)
     }
 
     /// The position in µm of step `s` (rounded).

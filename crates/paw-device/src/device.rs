@@ -280,14 +280,9 @@ impl<M: MotionPort> Device<M> {
                 }
                 // One event stands for every command finished since the last: the link never
                 // carries more of them than it has room for.
-                None => match self.finished.take() {
-                    Some((command, finished)) => {
-                        Reply::Event(Event::MoveFinished { command, finished })
-                    }
-                    None => match self.room() {
-                        Some(r) => r,
-                        None => break,
-                    },
+                None => match self.finished_event().or_else(|| self.room()) {
+                    Some(r) => r,
+                    None => break,
                 },
             };
             let _ = self.link.send(r);
@@ -308,6 +303,12 @@ impl<M: MotionPort> Device<M> {
             command: self.next_command.wrapping_sub(1),
             free_slots: free,
         }))
+    }
+
+    /// The one event that stands for every command finished since the host was last told.
+    fn finished_event(&mut self) -> Option<Reply> {
+        let (command, finished) = self.finished.take()?;
+        Some(Reply::Event(Event::MoveFinished { command, finished }))
     }
 
     fn alarm_event(&self) -> Reply {
@@ -382,10 +383,8 @@ impl<M: MotionPort> Device<M> {
                 let _ = self.outbox.push_back(self.alarm_event());
             }
             self.account_finished();
-            if let Some((command, finished)) = self.finished.take() {
-                let _ = self
-                    .outbox
-                    .push_back(Reply::Event(Event::MoveFinished { command, finished }));
+            if let Some(e) = self.finished_event() {
+                let _ = self.outbox.push_back(e);
             }
         }
         let _ = self.outbox.push_back(r);
@@ -404,10 +403,7 @@ impl<M: MotionPort> Device<M> {
             .engine(|e, _| (e.steps(), e.state(), e.trace_checksum()));
         let queued = self.motion.queued() + self.pending.len();
         let depth = self.pending.len();
-        let position = core::array::from_fn(|k| {
-            let um = i64::from(self.axes[k].to_um(steps[k])) - self.offset[k];
-            um.clamp(i64::from(i32::MIN), i64::from(i32::MAX)) as i32
-        });
+        let position = self.logical_um(steps);
         let state = match engine_state {
             EngineState::Idle if queued == 0 => MachineState::Idle,
             EngineState::Idle | EngineState::Running => MachineState::Running,
@@ -459,9 +455,7 @@ impl<M: MotionPort> Device<M> {
             .rev()
             .find(|e| !matches!(e.item, Item::Tool { .. }));
         self.pending.len() + paw_proto::msg::BATCH <= PENDING
-            && newest.is_some_and(
-                |e| matches!(e.item, Item::Linear { mv, .. } if mv.limits.v_exit > 0.0),
-            )
+            && newest.is_some_and(|e| e.item.promises_successor())
     }
 
     /// Starved stops since boot (see [`paw_proto::msg::Status::starved`]).

@@ -61,6 +61,13 @@ pub(crate) enum Item {
     },
 }
 
+impl Item {
+    /// A linear move the host promised a successor (an exit above standstill).
+    pub(crate) fn promises_successor(&self) -> bool {
+        matches!(self, Self::Linear { mv, .. } if mv.limits.v_exit > 0.0)
+    }
+}
+
 /// A queued command and the command index it answers for.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct Entry {

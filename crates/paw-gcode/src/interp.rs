@@ -158,7 +158,7 @@ pub const MAX_DWELL_S: f64 = 86_400.0;
 /// (2³¹ ticks = 14.9 h).
 pub const MAX_MOVE_S: f64 = 43_200.0;
 /// The farthest step a board's step counter holds, ±2³⁰.
-pub const MAX_STEPS: f64 = 1_073_741_824.0;
+pub const MAX_STEPS: f64 = paw_hal::MAX_STEPS as f64;
 /// The most moves one line may expand to (an arc's chords).
 pub const MAX_OPS_PER_LINE: usize = 10_000;
 

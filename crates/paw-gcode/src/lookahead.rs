@@ -1,7 +1,7 @@
 //! Lookahead: junction speeds by junction deviation, then backward and forward passes, so
 //! consecutive moves blend without stopping. Gives every move its entry and exit speed.
 
-use paw_plan::{Trajectory, Trapezoid};
+use paw_plan::{path_limits, ramp_accel, PathLimits, Trajectory, Trapezoid};
 
 use crate::config::MachineConfig;
 use crate::Move;
@@ -36,54 +36,44 @@ impl Planned {
     }
 }
 
+/// Per-axis feed (mm/min) and acceleration limits of the config, as paw-plan's `path_limits`
+/// takes them.
+fn axis_limits(cfg: &MachineConfig, d: &[f64; 4]) -> PathLimits<f64, 4> {
+    let feed = core::array::from_fn(|k| cfg.axes[k].max_feed);
+    let accel = core::array::from_fn(|k| cfg.axes[k].max_accel);
+    path_limits(d, 3, &feed, &accel)
+}
+
 /// Path length (mm) of a move by `d` (mm per axis) and the highest path feed (mm/min) that keeps
 /// every moving axis within its own `max_feed` for its share of the path (GRBL's rule). The path
 /// is the XYZ distance, or |E| for an E-only move.
 pub fn path_speed_cap(d: &[f64; 4], cfg: &MachineConfig) -> (f64, f64) {
-    let (length, share) = shares(d);
-    let cap = (0..4)
-        .filter(|&k| share[k] > 0.0)
-        .map(|k| cfg.axes[k].max_feed / share[k])
-        .fold(f64::INFINITY, f64::min);
-    (length, cap)
+    let l = axis_limits(cfg, d);
+    (l.length, l.speed)
 }
 
-/// Path length and each axis' share of it (|dₖ| / length).
-fn shares(d: &[f64; 4]) -> (f64, [f64; 4]) {
-    let xyz = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
-    let length = if xyz > 0.0 { xyz } else { d[3].abs() };
-    let share = core::array::from_fn(|k| {
-        if length > 0.0 {
-            d[k].abs() / length
-        } else {
-            0.0
-        }
-    });
-    (length, share)
-}
-
-/// Path geometry and limits of one move, mirroring the device's rules: the path is the XYZ
-/// distance (|E| for E-only moves); speed and acceleration are the largest that keep every
-/// moving axis within its own limits for its share of the path; a blend fraction p turns into
-/// a = V²(1 − p)/(pD); no axis may exceed `max_step_rate` steps/s.
+/// Path geometry and limits of one move, the board's rules (paw-plan's `path_limits`, which the
+/// board plans with too): the path is the XYZ distance (|E| for E-only moves); speed and
+/// acceleration are the largest that keep every moving axis within its own limits for its share
+/// of the path; a blend fraction p turns into a = V²(1 − p)/(pD); no axis may exceed
+/// `max_step_rate` steps/s.
 pub fn limits(mv: &Move, cfg: &MachineConfig, max_step_rate: f64) -> Planned {
     let d: [f64; 4] = core::array::from_fn(|k| mv.to[k] - mv.from[k]);
-    let (length, share) = shares(&d);
+    let l = axis_limits(cfg, &d);
+    let length = l.length;
     let xyz = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
-    let (_, feed_cap) = path_speed_cap(&d, cfg);
-    let (mut accel, mut rate_cap) = (f64::INFINITY, f64::INFINITY);
-    for k in (0..4).filter(|&k| share[k] > 0.0) {
-        accel = accel.min(cfg.axes[k].max_accel / share[k]);
-        rate_cap = rate_cap.min(max_step_rate / (cfg.steps_per_mm(k) * share[k]));
-    }
+    let rate_cap = (0..4)
+        .filter(|&k| l.share[k] > 0.0)
+        .map(|k| max_step_rate / (cfg.steps_per_mm(k) * l.share[k]))
+        .fold(f64::INFINITY, f64::min);
     // The wire carries thousandths of mm/min; plan with the value the device will use.
-    let feed = (mv.feed.min(feed_cap) * 1000.0).floor().max(1.0) / 1000.0;
+    let feed = (mv.feed.min(l.speed) * 1000.0).floor().max(1.0) / 1000.0;
     let v_max = (feed / 60.0).min(rate_cap * (1.0 - 1e-6));
-    let accel = accel.min(1.0e6);
+    let accel = l.accel.min(1.0e6);
     // The ramp travels as a byte (1/255); plan with the value the device will use.
     let p = (ramp_byte(mv.ramp) as f64 / 255.0).min(0.5);
     let accel = if p > 0.0 && length > 0.0 {
-        accel.min(v_max * v_max * (1.0 - p) / (p * length))
+        accel.min(ramp_accel(v_max, p, length))
     } else {
         accel
     };

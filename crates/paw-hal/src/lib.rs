@@ -15,6 +15,10 @@ pub use tool::{PwmTool, ServoTool, Tool, ToolPins, FULL_DUTY};
 /// Number of axes paw drives: X, Y, Z, E.
 pub const AXES: usize = 4;
 
+/// The farthest step a board's step counter holds, ±2³⁰ (the engine's fixed point keeps 32
+/// fractional bits in an `i64`, with headroom).
+pub const MAX_STEPS: i64 = 1 << 30;
+
 /// Timing of a step/dir driver, in real-time-interrupt ticks.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct StepTiming {

@@ -22,18 +22,19 @@ pub fn limit(k: usize) -> u16 {
     }
 }
 
-/// The names of the switches in `mask` (`limit_x`, `limit_y`, `limit_z`, `probe`), as the trace
-/// and the host's messages write them.
+/// Every switch with its name, as the trace and the host's messages write it.
+pub const ALL: [(u16, &str); 4] = [
+    (LIMIT_X, "limit_x"),
+    (LIMIT_Y, "limit_y"),
+    (LIMIT_Z, "limit_z"),
+    (PROBE, "probe"),
+];
+
+/// The names of the switches in `mask` (`limit_x`, `limit_y`, `limit_z`, `probe`).
 pub fn names(mask: u16) -> impl Iterator<Item = &'static str> {
-    [
-        (LIMIT_X, "limit_x"),
-        (LIMIT_Y, "limit_y"),
-        (LIMIT_Z, "limit_z"),
-        (PROBE, "probe"),
-    ]
-    .into_iter()
-    .filter(move |(bit, _)| mask & bit != 0)
-    .map(|(_, n)| n)
+    ALL.into_iter()
+        .filter(move |(bit, _)| mask & bit != 0)
+        .map(|(_, n)| n)
 }
 
 /// A switch on an input pin: active high or low as wired, and closed only after `debounce`

@@ -114,6 +114,12 @@ impl<T: Transport> Client<T> {
         Ok(busy)
     }
 
+    /// The board's queue has `free` slots after command `command` (an `Accepted` or a `Room`).
+    fn room(&mut self, command: u32, free: u16) {
+        self.free = free;
+        self.flow.on_accepted(command, free);
+    }
+
     fn handle(&mut self, r: Reply) {
         if let Reply::Event(e) = r {
             match e {
@@ -122,10 +128,7 @@ impl<T: Transport> Client<T> {
                 Event::Room {
                     command,
                     free_slots,
-                } => {
-                    self.free = free_slots;
-                    self.flow.on_accepted(command, free_slots);
-                }
+                } => self.room(command, free_slots),
                 _ => {}
             }
             return;
@@ -144,10 +147,7 @@ impl<T: Transport> Client<T> {
             Reply::Accepted {
                 command,
                 free_slots,
-            } => {
-                self.free = free_slots;
-                self.flow.on_accepted(command, free_slots);
-            }
+            } => self.room(command, free_slots),
             Reply::Status(s) => {
                 self.status = Some((index, s));
                 self.starved = s.starved;

@@ -433,17 +433,23 @@ impl Engine {
     /// Emergency stop: no pulse after this call, the current segment is dropped, the position
     /// becomes the steps emitted. The caller flushes the queue.
     pub fn estop<O: StepOutputs>(&mut self, out: &mut O) {
-        self.current = None;
-        self.coef = [Coef::default(); AXES];
+        self.halt(out);
         if self.state != EngineState::Alarm {
             self.state = EngineState::EStop; // an alarm stays: only clearing it ends it
         }
+        out.set_enabled(false);
+    }
+
+    /// Stops dead, for an e-stop or a hard limit: the current segment is dropped (the caller
+    /// flushes the queue), no pulse after this call, the position becomes the steps emitted.
+    fn halt<O: StepOutputs>(&mut self, out: &mut O) {
+        self.current = None;
+        self.coef = [Coef::default(); AXES];
         for k in 0..AXES {
             self.pulse[k] = 0;
             out.set_step(k, false);
             self.x[k] = i64::from(self.steps[k]) << 32;
         }
-        out.set_enabled(false);
     }
 
     /// The switches that are hard limits (a `paw_hal::switch` mask; 0: none).
@@ -459,15 +465,9 @@ impl Engine {
     /// A hard limit closed: no pulse after this tick, the current segment is dropped (the
     /// caller flushes the queue), the position becomes the steps emitted, the spindle stops.
     fn trip<O: StepOutputs>(&mut self, closed: u16, out: &mut O) {
-        self.current = None;
-        self.coef = [Coef::default(); AXES];
+        self.halt(out);
         self.state = EngineState::Alarm;
         self.tripped = closed;
-        for k in 0..AXES {
-            self.pulse[k] = 0;
-            out.set_step(k, false);
-            self.x[k] = i64::from(self.steps[k]) << 32;
-        }
         self.laser = None;
         self.laser_duty = 0;
         out.set_tool(Tool::Spindle, 0);

@@ -83,8 +83,6 @@ pub struct LinearMove {
     pub v_entry: f32,
 }
 
-const STEP_LIMIT: i64 = 1 << 30;
-
 /// Fractional bits dropped before a distance becomes a float: i64 holds it then (a distance is
 /// below 2⁶³ · 2⁻³²… steps), and the float conversion is a cheap 64-bit one.
 const COARSE: u32 = 16;
@@ -164,7 +162,7 @@ pub fn plan_linear(
     let mut steps = [0.0f32; AXES];
     let mut dist2 = 0.0f32;
     for k in 0..AXES {
-        if i64::from(mv.target[k]).abs() > STEP_LIMIT {
+        if i64::from(mv.target[k]).abs() > paw_hal::MAX_STEPS {
             return Err(MotionError::OutOfRange);
         }
         delta[k] = (i128::from(mv.target[k]) << FRAC) - i128::from(start[k]);
@@ -302,7 +300,7 @@ pub fn plan_cubic(
     };
     let h = f64::from(n);
     for k in 0..AXES {
-        if i64::from(target[k]).abs() > STEP_LIMIT || !end_velocity[k].is_finite() {
+        if i64::from(target[k]).abs() > paw_hal::MAX_STEPS || !end_velocity[k].is_finite() {
             return Err(MotionError::OutOfRange);
         }
         let d = (i128::from(target[k]) << FRAC) - i128::from(start[k]);

@@ -10,6 +10,7 @@
 //! - [`ViaStreamer`]: real-time via-point streaming (the seed's joystick example).
 //! - [`Sampler`]: walks any [`Trajectory`] at a controller rate (300 Hz by default).
 //! - [`Pid`]: a joint PID with output clamp and anti-windup.
+//! - [`path_limits`]: a coordinated move's path length and per-axis speed and acceleration caps.
 //! - [`Microstep`], [`StepScale`], [`StepTracker`]: units to steps without drift.
 //!
 //! The derivations, and what was corrected from the seed notes, are in `docs/math.md`.
@@ -33,6 +34,7 @@
 mod error;
 pub mod kin;
 mod lspb;
+pub mod path;
 mod pid;
 mod poly;
 mod real;
@@ -44,6 +46,7 @@ mod via;
 
 pub use error::PlanError;
 pub use lspb::{Lspb, LspbSpec};
+pub use path::{path_limits, ramp_accel, PathLimits};
 pub use pid::{Pid, PidGains};
 pub use poly::{Cubic, Polynomial, Quintic};
 pub use real::Real;

@@ -261,16 +261,10 @@ impl SimBoard {
         pins.unwritten_tools = pins.tool_changes.len();
         let mut before = pins.switches_written;
         for &(t, mask) in &pins.switch_changes[pins.unwritten_switches..] {
-            for name in switch::names(mask ^ before) {
-                let bit = [
-                    switch::LIMIT_X,
-                    switch::LIMIT_Y,
-                    switch::LIMIT_Z,
-                    switch::PROBE,
-                ]
+            for (bit, name) in switch::ALL
                 .into_iter()
-                .find(|&b| switch::names(b).next() == Some(name))
-                .unwrap_or(0);
+                .filter(|s| (mask ^ before) & s.0 != 0)
+            {
                 rows.push((t, 1, format!("{t},{name},{}", u8::from(mask & bit != 0))));
             }
             before = mask;

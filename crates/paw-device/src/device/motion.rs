@@ -121,8 +121,7 @@ impl<M: MotionPort> Device<M> {
                     duration_s,
                 )
                 .unwrap_or_else(|_| Segment::marker(index, target));
-                self.planned_velocity =
-                    core::array::from_fn(|k| (v_end[k] / cfg.tick_hz as f32 * ONE as f32) as i64);
+                self.planned_velocity = per_tick(&v_end, cfg.tick_hz);
                 self.planned_exit = 0.0;
                 seg
             }
@@ -190,10 +189,10 @@ impl<M: MotionPort> Device<M> {
     /// for up to [`START_WAIT_MS`]: the move then runs into the next one instead of stopping
     /// at its end. (Once moving, the queue's own lead covers the link's gaps.)
     fn waits_to_start(&mut self) -> bool {
-        let promised = matches!(
-            self.pending.front().map(|e| e.item),
-            Some(Item::Linear { mv, .. }) if mv.limits.v_exit > 0.0
-        );
+        let promised = self
+            .pending
+            .front()
+            .is_some_and(|e| e.item.promises_successor());
         if !promised || successor_arrived(&self.pending) || self.planned_exit > 0.0 {
             self.start_wait = None;
             return false;
@@ -312,32 +311,27 @@ impl<M: MotionPort> Device<M> {
         let start = self.tail;
         let steps: [f32; AXES] = core::array::from_fn(|k| (target[k] - start[k]) as f32);
         let mm: [f32; AXES] = core::array::from_fn(|k| steps[k] * self.axes[k].mm_per_step());
-        let xyz = (mm[0] * mm[0] + mm[1] * mm[1] + mm[2] * mm[2]).sqrt();
+        // Per-axis limits: each moving axis keeps within its own feed and acceleration, for
+        // its share of the path (GRBL's rule; paw-plan's, which the host plans with too).
+        let max_speed = core::array::from_fn(|k| self.axes[k].max_feed as f32 / 60.0);
+        let max_accel = core::array::from_fn(|k| self.axes[k].max_accel as f32);
+        let path = paw_plan::path_limits(&mm, 3, &max_speed, &max_accel);
+        let length = path.length;
         // The path is XYZ; E rides along, unless it moves alone.
+        let xyz_moves = mm[..3].iter().any(|&d| d != 0.0);
         let pps: [f32; AXES] = core::array::from_fn(|k| {
-            if k < 3 || xyz == 0.0 {
+            if k < 3 || !xyz_moves {
                 self.axes[k].mm_per_step()
             } else {
                 0.0
             }
         });
-        let length = if xyz > 0.0 { xyz } else { mm[3].abs() };
-        // Per-axis limits: each moving axis keeps within its own feed and acceleration, for
-        // its share of the path (GRBL's rule).
-        let mut v_max = feed_milli as f32 / 60_000.0;
-        let mut accel = f32::INFINITY;
-        for (axis, d) in self.axes.iter().zip(mm) {
-            let share = if length > 0.0 { d.abs() / length } else { 0.0 };
-            if share > 0.0 {
-                v_max = v_max.min(axis.max_feed as f32 / 60.0 / share);
-                accel = accel.min(axis.max_accel as f32 / share);
-            }
-        }
-        let accel = accel.min(1.0e6);
+        let v_max = (feed_milli as f32 / 60_000.0).min(path.speed);
+        let accel = path.accel.min(1.0e6);
         let accel = if ramp > 0 && length > 0.0 {
-            // The seed's ramp: blends of p·tf at cruise V, a = V²(1 − p)/(p D), within the limit.
+            // The seed's ramp: blends of p·tf at cruise V, within the limit.
             let p = (f32::from(ramp) / 255.0).min(0.5);
-            accel.min(v_max * v_max * (1.0 - p) / (p * length))
+            accel.min(paw_plan::ramp_accel(v_max, p, length))
         } else {
             accel
         };
@@ -434,9 +428,7 @@ impl<M: MotionPort> Device<M> {
     /// Axis velocities (2⁻³² steps per tick) at the end of the last received command.
     fn tail_velocity(&self) -> [i64; AXES] {
         match self.pending.back().map(|e| e.item) {
-            Some(Item::Joint { v_end, .. }) => {
-                core::array::from_fn(|k| (v_end[k] / self.cfg.tick_hz as f32 * ONE as f32) as i64)
-            }
+            Some(Item::Joint { v_end, .. }) => per_tick(&v_end, self.cfg.tick_hz),
             Some(_) => [0; AXES],
             None => self.planned_velocity,
         }
@@ -489,6 +481,11 @@ impl<M: MotionPort> Device<M> {
         });
         self.motion.engine(|e, _| e.resume(rest));
     }
+}
+
+/// Axis velocities in steps/s as the engine's fixed-point increments (2⁻³² steps per tick).
+fn per_tick(v: &[f32; AXES], tick_hz: u32) -> [i64; AXES] {
+    core::array::from_fn(|k| (v[k] / tick_hz as f32 * ONE as f32) as i64)
 }
 
 /// The speed-following laser power of a planned move: `duty` at its cruise speed. The axis that
