@@ -166,3 +166,20 @@ fn servo_and_spindle_codes_refuse_what_the_machine_cannot_do() {
         assert!(e.col == col && e.msg.contains(what), "{text}: {e}");
     }
 }
+
+#[test]
+fn an_emergency_stop_turns_the_spindle_coolant_and_fan_off() {
+    let prog_text = "M3 S1000\nM8\nM106\nG1 X10 F600\nM112\n";
+    let cfg = MachineConfig::default();
+    let prog = parse_program("t.gcode", prog_text, &cfg);
+    let job = job::build(&prog, &cfg, SIM_MAX_STEP_RATE);
+    let (mut client, stop, h) = common::sim_board(true, true);
+    let (_, interrupted) = stream(&mut client, &job, &Silent, &AtomicBool::new(false)).unwrap();
+    stop.store(true, Ordering::Relaxed);
+    let b = h.join().unwrap();
+    assert!(interrupted);
+    for tool in [Tool::Spindle, Tool::CoolantFlood, Tool::Fan] {
+        let c = changes(&b, tool);
+        assert_eq!(c.last().map(|c| c.1), Some(0), "{tool:?}: {c:?}");
+    }
+}

@@ -441,7 +441,8 @@ impl Engine {
     }
 
     /// Stops dead, for an e-stop or a hard limit: the current segment is dropped (the caller
-    /// flushes the queue), no pulse after this call, the position becomes the steps emitted.
+    /// flushes the queue), no pulse after this call, the position becomes the steps emitted,
+    /// and the spindle or laser, the coolant and the fan go off (servos hold where they are).
     fn halt<O: StepOutputs>(&mut self, out: &mut O) {
         self.current = None;
         self.coef = [Coef::default(); AXES];
@@ -449,6 +450,16 @@ impl Engine {
             self.pulse[k] = 0;
             out.set_step(k, false);
             self.x[k] = i64::from(self.steps[k]) << 32;
+        }
+        self.laser = None;
+        self.laser_duty = 0;
+        for tool in [
+            Tool::Spindle,
+            Tool::CoolantMist,
+            Tool::CoolantFlood,
+            Tool::Fan,
+        ] {
+            out.set_tool(tool, 0);
         }
     }
 
@@ -462,15 +473,11 @@ impl Engine {
         self.tripped
     }
 
-    /// A hard limit closed: no pulse after this tick, the current segment is dropped (the
-    /// caller flushes the queue), the position becomes the steps emitted, the spindle stops.
+    /// A hard limit closed: [`Engine::halt`] in this tick, and the alarm.
     fn trip<O: StepOutputs>(&mut self, closed: u16, out: &mut O) {
         self.halt(out);
         self.state = EngineState::Alarm;
         self.tripped = closed;
-        self.laser = None;
-        self.laser_duty = 0;
-        out.set_tool(Tool::Spindle, 0);
     }
 
     /// Leaves emergency stop (idle, at the known position).
