@@ -8,8 +8,10 @@ use std::time::{Duration, Instant};
 use anyhow::{anyhow, Context, Result};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
-use paw_gcode::{job, parse_bytes_from, Job, MachineConfig, Program, MAX_FILE_BYTES};
-use paw_host::{stream, validate, Board, Progress, SessionError, SimOptions, SIM_MAX_STEP_RATE};
+use paw_gcode::{job, parse_bytes_probed, Job, MachineConfig, Program, MAX_FILE_BYTES};
+use paw_host::{
+    stream_replanned, validate, Board, Progress, SessionError, SimOptions, SIM_MAX_STEP_RATE,
+};
 use paw_sim::{SIM_DRIVERS, SIM_TICK_HZ};
 use serde::Serialize;
 
@@ -89,6 +91,10 @@ pub fn load(file: &Path, cfg: &MachineConfig, lenient: bool) -> Result<Program> 
     load_from(file, cfg, lenient, [0.0; 4], true)
 }
 
+/// Where a program starts: the board's position, and where it stood after each probing move
+/// of the file already run (machine mm).
+type Start<'a> = ([f64; 4], &'a [[f64; 4]]);
+
 /// [`load`] for a machine standing at `start` (mm); `warn` prints the warnings (a second
 /// parse of the same file does not repeat them).
 pub fn load_from(
@@ -96,6 +102,17 @@ pub fn load_from(
     cfg: &MachineConfig,
     lenient: bool,
     start: [f64; 4],
+    warn: bool,
+) -> Result<Program> {
+    load_probed(file, cfg, lenient, (start, &[]), warn)
+}
+
+/// [`load_from`] after probing moves ran (see [`Start`]).
+fn load_probed(
+    file: &Path,
+    cfg: &MachineConfig,
+    lenient: bool,
+    (start, probes): Start<'_>,
     warn: bool,
 ) -> Result<Program> {
     let size = std::fs::metadata(file)
@@ -109,7 +126,7 @@ pub fn load_from(
         .into());
     }
     let bytes = std::fs::read(file).map_err(|e| UsageError(format!("{}: {e}", file.display())))?;
-    let prog = parse_bytes_from(&file.display().to_string(), &bytes, cfg, start);
+    let prog = parse_bytes_probed(&file.display().to_string(), &bytes, cfg, start, probes);
     for w in prog.warnings.iter().filter(|_| warn) {
         eprintln!(
             "{}:{}:{}: warning: {}",
@@ -223,6 +240,9 @@ pub struct Report {
     pub starved: u32,
     /// Whether the stream was stopped early (Ctrl-C or M112).
     pub interrupted: bool,
+    /// The last probing move's contact (where the probe changed), mm; absent when the job
+    /// probed nothing or the probe never changed.
+    pub probe_mm: Option<Axes<f64>>,
 }
 
 /// One value per axis, named.
@@ -287,6 +307,7 @@ pub fn send(args: &SendArgs) -> Result<()> {
         realtime: args.realtime,
         baud: args.pace,
         endstops_mm: cfg.sim.endstops.mm(),
+        probe_z_mm: cfg.sim.probe_z,
     };
     let mut board = Board::open(port.as_deref(), baud, pacing)?;
     if board.is_simulated() {
@@ -321,7 +342,17 @@ pub fn send(args: &SendArgs) -> Result<()> {
     );
     let start = Instant::now();
     let bar = Bar(bar, std::cell::Cell::new(None));
-    let (status, interrupted) = stream(client, &job, &bar, &stop).map_err(|e| match e {
+    // After a probe, the rest of the file is planned again from where the machine stopped.
+    let replan = |probes: &[[f64; 4]]| -> Result<Job, String> {
+        let start = (origin, probes);
+        let prog =
+            load_probed(&args.file, &cfg, args.lenient, start, false).map_err(|e| e.to_string())?;
+        let job = job::build(&prog, &cfg, max_rate);
+        board_rules(&args.file, &job, info.tick_hz, &cfg).map_err(|e| e.to_string())?;
+        Ok(job)
+    };
+    let streamed = stream_replanned(client, &job, &bar, &stop, Some(&replan));
+    let (status, interrupted) = streamed.map_err(|e| match e {
         SessionError::Alarm { line, switches } => anyhow!(
             "{}:{line}: the board stopped at a hard limit ({switches}) while running this line; it is in alarm and refuses motion until the alarm is cleared",
             args.file.display()
@@ -348,6 +379,10 @@ pub fn send(args: &SendArgs) -> Result<()> {
         interrupted,
         start_position_mm: Axes::of(origin),
         starved: status.starved.wrapping_sub(before.starved),
+        probe_mm: client
+            .probed
+            .filter(|p| p.1.contact)
+            .map(|p| Axes::of(p.1.position.map(|um| f64::from(um) / 1000.0))),
     };
     board.close();
     println!(

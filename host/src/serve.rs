@@ -95,7 +95,9 @@ pub fn sim(args: &SimArgs) -> Result<()> {
     let mut board = SimBoard::new();
     board.realtime = args.realtime || args.pace.is_some();
     if let Some(p) = &args.config {
-        board.endstops_mm = crate::config::load_config(Some(p))?.sim.endstops.mm();
+        let sim = crate::config::load_config(Some(p))?.sim;
+        board.endstops_mm = sim.endstops.mm();
+        board.probe_z_mm = sim.probe_z;
     }
     if args.trace.is_some() {
         board.pins.trace = Some(Vec::new());
@@ -227,6 +229,9 @@ pub fn status(port: &str, baud: u32) -> Result<()> {
         s.trace_checksum,
         s.starved
     );
+    if let Some(p) = client.last_probe(t)? {
+        println!("{}", paw_host::cycles::probe_line(&p));
+    }
     Ok(())
 }
 

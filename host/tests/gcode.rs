@@ -174,6 +174,8 @@ fn machine_codes_become_operations() {
             Op::EmergencyStop => "estop",
             Op::Dwell(_) => "dwell",
             Op::Tool { .. } => "tool",
+            Op::Home(_) => "home",
+            Op::Probe { .. } => "probe",
         })
         .collect();
     assert_eq!(

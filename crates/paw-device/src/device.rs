@@ -1,7 +1,10 @@
 //! The device core: the link, the commands, the status. The motion half (limits, the pending
 //! queue, conversion to engine segments, hold and resume) is in `motion`.
 
+mod cycle;
 mod motion;
+
+pub(crate) use cycle::Cycle;
 
 use heapless::Deque;
 #[allow(unused_imports)] // float methods come from here on targets whose core lacks them
@@ -11,7 +14,9 @@ use paw_motion::{
     DiscardMotion, Engine, EngineConfig, EngineState, LocalMotion, MotionPort, Segment,
 };
 use paw_proto::frame::MAX_FRAME;
-use paw_proto::msg::{Command, DeviceInfo, ErrorCode, Event, MachineState, Reply, Status};
+use paw_proto::msg::{
+    Command, DeviceInfo, ErrorCode, Event, MachineState, ProbeResult, Reply, Status,
+};
 use paw_proto::{check_handshake, Link, LinkConfig, PROTOCOL_VERSION, SCHEMA_FINGERPRINT};
 
 use crate::axes::AxisSettings;
@@ -76,6 +81,15 @@ pub struct Device<M: MotionPort = LocalMotion> {
     refused_index: u32,
     /// G92 offset: machine µm = logical µm + offset.
     offset: [i64; AXES],
+    /// Where machine 0 is, µm of the step counter: machine µm = counted µm − origin (0 until
+    /// the axis is homed).
+    origin: [i64; AXES],
+    /// The homing or probing cycle running, if any.
+    cycle: Option<cycle::Active>,
+    /// A cycle's end, still to be reported.
+    cycle_event: Option<Event>,
+    /// The last probing move's result since power-on.
+    last_probe: Option<ProbeResult>,
     next_command: u32,
     outbox: Deque<Reply, OUTBOX>,
     held: Option<Segment>,
@@ -134,8 +148,10 @@ impl Device<DiscardMotion> {
         self.next_command = self.next_command.wrapping_add(cmd.indices());
         let r = self.execute(index, cmd, &mut NoOutputs).map(|_| ());
         // Plan every pending move now, as the board will (with the exit speeds of a board that
-        // received nothing more: the slowest it may run them).
-        while self.convert_head() {}
+        // received nothing more: the slowest it may run them); a cycle ends where it aims.
+        while self.convert_head() {
+            self.assume_cycle_done();
+        }
         self.in_queue.clear();
         r
     }
@@ -177,6 +193,10 @@ impl<M: MotionPort> Device<M> {
             start_wait: None,
             refused_index: 0,
             offset: [0; AXES],
+            origin: [0; AXES],
+            cycle: None,
+            cycle_event: None,
+            last_probe: None,
             next_command: 0,
             outbox: Deque::new(),
             held: None,
@@ -231,13 +251,15 @@ impl<M: MotionPort> Device<M> {
         // events a status reply may need ahead of it) has room: the rest wait in
         // the link's inbox, which stops acknowledging when full, so the host slows down and
         // no reply is ever dropped.
-        while self.outbox.len() + 3 <= OUTBOX {
+        while self.outbox.len() + 4 <= OUTBOX {
             let Some(cmd) = self.link.recv() else { break };
             let index = self.next_command;
             let last = index.wrapping_add(cmd.indices() - 1);
             self.next_command = self.next_command.wrapping_add(cmd.indices());
-            let gated =
-                !matches!(cmd, Command::Hello { .. } | Command::QueryStatus) && !cmd.is_urgent();
+            let gated = !matches!(
+                cmd,
+                Command::Hello { .. } | Command::QueryStatus | Command::QueryProbe
+            ) && !cmd.is_urgent();
             self.refused_index = index;
             let result = if self.refused && gated {
                 Err(ErrorCode::AfterRefusal)
@@ -270,6 +292,7 @@ impl<M: MotionPort> Device<M> {
     pub fn service(&mut self) {
         self.account_finished();
         self.check_alarm();
+        self.run_cycle();
         self.feed();
         while self.link.can_send() {
             let r = match self.outbox.pop_front() {
@@ -278,6 +301,10 @@ impl<M: MotionPort> Device<M> {
                     self.alarm_due = false;
                     self.alarm_event()
                 }
+                None if self.cycle_event.is_some() => match self.cycle_event.take() {
+                    Some(e) => Reply::Event(e),
+                    None => break,
+                },
                 // One event stands for every command finished since the last: the link never
                 // carries more of them than it has room for.
                 None => match self.finished_event().or_else(|| self.room()) {
@@ -346,6 +373,12 @@ impl<M: MotionPort> Device<M> {
         self.pending.clear();
         self.reported = completed;
         self.held = None;
+        self.cycle = None;
+        self.resync(position);
+    }
+
+    /// Planning continues from `position` (the engine's exact one), at rest.
+    fn resync(&mut self, position: [i64; AXES]) {
         self.planned = position;
         self.planned_velocity = [0; AXES];
         self.planned_exit = 0.0;
@@ -357,6 +390,11 @@ impl<M: MotionPort> Device<M> {
     /// Moves the engine's completions from `in_queue` to the finished report.
     fn account_finished(&mut self) {
         let completed = self.motion.engine(|e, _| e.completed());
+        if self.cycle.is_some() {
+            // A cycle's moves finish as one command, when it reports.
+            self.reported = completed;
+            return;
+        }
         while self.reported != completed {
             self.reported = self.reported.wrapping_add(1);
             if let Some((command, _)) = self.in_queue.pop_front() {
@@ -382,6 +420,9 @@ impl<M: MotionPort> Device<M> {
                 self.alarm_due = false;
                 let _ = self.outbox.push_back(self.alarm_event());
             }
+            if let Some(e) = self.cycle_event.take() {
+                let _ = self.outbox.push_back(Reply::Event(e));
+            }
             self.account_finished();
             if let Some(e) = self.finished_event() {
                 let _ = self.outbox.push_back(e);
@@ -405,7 +446,7 @@ impl<M: MotionPort> Device<M> {
         let depth = self.pending.len();
         let position = self.logical_um(steps);
         let state = match engine_state {
-            EngineState::Idle if queued == 0 => MachineState::Idle,
+            EngineState::Idle if queued == 0 && self.cycle.is_none() => MachineState::Idle,
             EngineState::Idle | EngineState::Running => MachineState::Running,
             EngineState::Holding | EngineState::Held => MachineState::Hold,
             EngineState::EStop => MachineState::EStop,
@@ -438,6 +479,7 @@ impl<M: MotionPort> Device<M> {
         let state = self.motion.engine(|e, _| e.state());
         self.motion.queued() == 0
             && self.pending.is_empty()
+            && self.cycle.is_none()
             && matches!(
                 state,
                 EngineState::Idle | EngineState::EStop | EngineState::Held | EngineState::Alarm
@@ -486,6 +528,7 @@ impl<M: MotionPort> Device<M> {
                 Ok(Some(Reply::Hello(self.info())))
             }
             Command::QueryStatus => Ok(Some(Reply::Status(self.status()))),
+            Command::QueryProbe => Ok(Some(Reply::Probe(self.last_probe))),
             Command::Motors { enabled } => {
                 out.set_enabled(enabled);
                 Ok(None)
@@ -519,6 +562,9 @@ impl<M: MotionPort> Device<M> {
             _ if self.motion.engine(|e, _| e.state()) == EngineState::EStop => {
                 Err(ErrorCode::EStopActive)
             }
+            _ if self.cycle_busy() => Err(ErrorCode::Busy),
+            Command::Home(h) => self.home(index, &h).map(|()| None),
+            Command::Probe(p) => self.probe(index, &p).map(|()| None),
             Command::ConfigureAxis(c) => self.configure(index, &c).map(|()| None),
             Command::Move(m) => self.absolute(index, &m).map(|()| None),
             Command::Moves(b) => self.batch(index, &b).map(|()| None),
@@ -532,7 +578,8 @@ impl<M: MotionPort> Device<M> {
             Command::SetPosition { position } => {
                 // In queue order: the offset applies to the moves received after it.
                 for (k, p) in position.iter().enumerate() {
-                    self.offset[k] = i64::from(self.axes[k].to_um(self.tail[k])) - i64::from(*p);
+                    let machine = i64::from(self.axes[k].to_um(self.tail[k])) - self.origin[k];
+                    self.offset[k] = machine - i64::from(*p);
                 }
                 self.reference = position;
                 Ok(None)

@@ -52,6 +52,11 @@ pub(crate) enum Item {
         v_end: [f32; AXES],
         duration_s: f32,
     },
+    /// A homing or probing cycle: it runs alone, when the engine has run everything before it.
+    Cycle {
+        index: u32,
+        cycle: crate::device::Cycle,
+    },
     /// A dwell (or a marker with a microstep change) of `ticks` at `at`.
     Wait {
         index: u32,

@@ -24,6 +24,16 @@ pub struct AxisConfig {
     pub driver: Option<paw_hal::Driver>,
     /// The axis' limit switch, at its minimum or its maximum end; none unless set.
     pub endstop: Option<Endstop>,
+    /// Homing: the seek feed towards the switch, mm/min (GRBL's `$25`).
+    pub homing_seek: f64,
+    /// Homing: the slow approach's feed, mm/min (GRBL's `$24`).
+    pub homing_feed: f64,
+    /// Homing: how far the axis backs off the switch, mm (GRBL's `$27`).
+    pub pull_off: f64,
+    /// Homing: the machine position the axis ends at, `pull_off` from the switch, mm.
+    pub home_position: f64,
+    /// The axis' travel, mm (GRBL's `$130`): homing looks for the switch over 1.5 × this.
+    pub travel: f64,
 }
 
 /// Which end of its travel an axis' switch sits at.
@@ -47,6 +57,11 @@ impl AxisConfig {
             invert: false,
             driver: None,
             endstop: None,
+            homing_seek: max_feed.min(500.0),
+            homing_feed: max_feed.min(50.0),
+            pull_off: 1.0,
+            home_position: 0.0,
+            travel: 200.0,
         }
     }
 }
@@ -69,6 +84,11 @@ struct AxisFile {
     invert: Option<bool>,
     driver: Option<paw_hal::Driver>,
     endstop: Option<Endstop>,
+    homing_seek: Option<f64>,
+    homing_feed: Option<f64>,
+    pull_off: Option<f64>,
+    home_position: Option<f64>,
+    travel: Option<f64>,
 }
 
 impl AxisFile {
@@ -82,6 +102,11 @@ impl AxisFile {
             invert: self.invert.unwrap_or(d.invert),
             driver: self.driver.or(d.driver),
             endstop: self.endstop.or(d.endstop),
+            homing_seek: self.homing_seek.unwrap_or(d.homing_seek),
+            homing_feed: self.homing_feed.unwrap_or(d.homing_feed),
+            pull_off: self.pull_off.unwrap_or(d.pull_off),
+            home_position: self.home_position.unwrap_or(d.home_position),
+            travel: self.travel.unwrap_or(d.travel),
         }
     }
 }
@@ -124,6 +149,7 @@ struct File {
     spindle: Option<SpindleFile>,
     servo: Option<std::collections::BTreeMap<String, ServoConfig>>,
     hard_limits: Option<bool>,
+    homing_order: Option<Vec<String>>,
     sim: Option<SimConfig>,
 }
 
@@ -135,6 +161,9 @@ pub struct SimConfig {
     /// on its side of 0); none unless set.
     #[serde(default)]
     pub endstops: SimEndstops,
+    /// The work surface under the probe, Z mm from where the board powered on: the probe
+    /// reads closed at or below it; none unless set.
+    pub probe_z: Option<f64>,
 }
 
 /// `[sim] endstops = { x = -12.5, y = -3.0, z = 7.5 }`.
@@ -224,6 +253,9 @@ pub struct MachineConfig {
     /// Whether the axes' switches are hard limits: one closing during motion stops the machine
     /// and raises the board's alarm (GRBL's `$21`).
     pub hard_limits: bool,
+    /// The order G28 homes the axes that have a switch (`homing_order`, Z first by default:
+    /// the tool rises clear before X and Y move).
+    pub homing_order: Vec<usize>,
     /// The simulated board's machine (`[sim]`).
     pub sim: SimConfig,
 }
@@ -240,6 +272,7 @@ impl Default for MachineConfig {
             spindle_max_s: 1000.0,
             servos: [None; MAX_SERVOS],
             hard_limits: false,
+            homing_order: vec![2, 0, 1],
             sim: SimConfig::default(),
         }
     }
@@ -263,6 +296,10 @@ impl MachineConfig {
             spindle_max_s: f.spindle.and_then(|s| s.max_s).unwrap_or(d.spindle_max_s),
             servos: servos(f.servo.unwrap_or_default()).map_err(|e| format!("{name}: {e}"))?,
             hard_limits: f.hard_limits.unwrap_or(d.hard_limits),
+            homing_order: match f.homing_order {
+                Some(v) => homing_order(&v).map_err(|e| format!("{name}: homing_order: {e}"))?,
+                None => d.homing_order,
+            },
             sim: f.sim.unwrap_or_default(),
         };
         cfg.validate().map_err(|e| format!("{name}: {e}"))?;
@@ -313,6 +350,15 @@ impl MachineConfig {
                     ));
                 }
             }
+            check_homing(a).map_err(|e| format!("axis.{name}.{e}"))?;
+        }
+        for k in (0..3).filter(|&k| self.axes[k].endstop.is_some()) {
+            if !self.homing_order.contains(&k) {
+                return Err(format!(
+                    "homing_order: axis {} has an endstop but is not in the order",
+                    ["x", "y", "z"][k]
+                ));
+            }
         }
         if self.axes[3].endstop.is_some() {
             return Err("axis.e.endstop: the extruder has no limit switch (X, Y and Z do)".into());
@@ -332,6 +378,9 @@ impl MachineConfig {
             .any(|v| !v.is_finite())
         {
             return Err("sim.endstops: positions must be finite numbers of mm".into());
+        }
+        if self.sim.probe_z.is_some_and(|v| !v.is_finite()) {
+            return Err("sim.probe_z: must be a finite number of mm".into());
         }
         if !(self.spindle_max_s > 0.0 && self.spindle_max_s.is_finite()) {
             return Err("spindle.max_s must be greater than zero".into());
@@ -390,6 +439,62 @@ impl MachineConfig {
         }
         Ok(())
     }
+}
+
+/// How long the device's main loop may take to see a contact and start the stop, s: the
+/// homing checks allow for it on top of the braking distance.
+const CONTACT_LATENCY_S: f64 = 0.002;
+
+/// An axis' homing keys: speeds within the axis' feed, and a pull-off longer than the distance
+/// the seek needs to stop in (else the pull-off could not release the switch).
+fn check_homing(a: &AxisConfig) -> Result<(), String> {
+    for (key, v) in [
+        ("homing_seek", a.homing_seek),
+        ("homing_feed", a.homing_feed),
+    ] {
+        if !(v > 0.0 && v <= a.max_feed) {
+            return Err(format!(
+                "{key}: {v} mm/min must be greater than zero and at most max_feed ({} mm/min)",
+                a.max_feed
+            ));
+        }
+    }
+    if !(a.travel > 0.0 && a.travel <= 1.0e6) {
+        return Err(format!("travel: {} mm must be in (0, 1000000]", a.travel));
+    }
+    if !a.home_position.is_finite() || a.home_position.abs() > 1.0e6 {
+        return Err(format!(
+            "home_position: {} mm is out of range",
+            a.home_position
+        ));
+    }
+    let v = a.homing_seek / 60.0;
+    let stop = v * v / (2.0 * a.max_accel) + v * CONTACT_LATENCY_S;
+    if !(a.pull_off > stop && a.pull_off <= a.travel) {
+        return Err(format!(
+            "pull_off: {} mm must be longer than the {stop:.3} mm the seek at {} mm/min needs to stop (at max_accel {} mm/s²), and at most the travel",
+            a.pull_off, a.homing_seek, a.max_accel
+        ));
+    }
+    Ok(())
+}
+
+/// `homing_order = ["z", "x", "y"]`: axis names to indices, each once.
+fn homing_order(names: &[String]) -> Result<Vec<usize>, String> {
+    let mut out = Vec::new();
+    for n in names {
+        let k = match n.to_ascii_lowercase().as_str() {
+            "x" => 0,
+            "y" => 1,
+            "z" => 2,
+            _ => return Err(format!("`{n}` is not an axis with a switch (x, y or z)")),
+        };
+        if out.contains(&k) {
+            return Err(format!("`{n}` is named twice"));
+        }
+        out.push(k);
+    }
+    Ok(out)
 }
 
 /// `[servo.N]` tables by number.

@@ -41,6 +41,19 @@ pub enum Op {
     Motors(bool),
     /// M114: report the position (planned, mm) at this point.
     Report([f64; 4]),
+    /// G28 on axes with switches: home them, one after another in this order (each ends at its
+    /// `home_position`).
+    Home(Vec<usize>),
+    /// G38.2–G38.5: move towards `mv.to` until the probe closes (or opens, `away`); `require`
+    /// (G38.2, G38.4): no contact is an error.
+    Probe {
+        /// The move if the probe never changes.
+        mv: Move,
+        /// Until the probe opens (G38.4, G38.5).
+        away: bool,
+        /// No contact is an error (G38.2, G38.4).
+        require: bool,
+    },
     /// A tool output (M3/M4/M5/S, M7/M8/M9, M106/M107, M280), in queue order with the moves.
     Tool {
         /// Which output.
@@ -84,24 +97,29 @@ enum Motion {
     Ccw,
 }
 
-struct State {
-    cfg: MachineConfig,
+pub(crate) struct State {
+    pub(crate) cfg: MachineConfig,
     /// Logical position (what the program's coordinates mean), mm.
-    pos: [f64; 4],
+    pub(crate) pos: [f64; 4],
     /// G92 offset: machine = logical + offset.
-    offset: [f64; 4],
-    inch: bool,
-    relative: bool,
-    e_relative: bool,
-    plane: usize,
+    pub(crate) offset: [f64; 4],
+    pub(crate) inch: bool,
+    pub(crate) relative: bool,
+    pub(crate) e_relative: bool,
+    pub(crate) plane: usize,
     motion: Option<Motion>,
-    feed: Option<f64>,
+    pub(crate) feed: Option<f64>,
     /// Column of the F word that set `feed` (for errors about the feed).
-    feed_col: usize,
-    spindle: crate::tools::Spindle,
+    pub(crate) feed_col: usize,
+    pub(crate) spindle: crate::tools::Spindle,
     /// The modal spindle speed (S).
-    spindle_speed: f64,
-    ended: bool,
+    pub(crate) spindle_speed: f64,
+    pub(crate) ended: bool,
+    /// Where the machine stood after each probing move already run (machine mm), in order:
+    /// a probe with a result continues from there; one without, from its target.
+    pub(crate) probes: Vec<[f64; 4]>,
+    /// Probing moves seen so far.
+    pub(crate) probe_count: usize,
 }
 
 /// Codes for hardware paw does not drive: accepted with a warning and skipped.
@@ -122,7 +140,7 @@ fn skipped_m(code: u32) -> Option<&'static str> {
 fn skipped_g(code: f64) -> Option<&'static str> {
     let c = (code * 10.0).round() as i64;
     Some(match c {
-        290..=299 | 300 | 310 | 382 => "bed levelling / probing",
+        290..=299 | 300 | 310 => "bed levelling",
         _ => return None,
     })
 }
@@ -200,6 +218,18 @@ pub fn parse_bytes(name: &str, bytes: &[u8], cfg: &MachineConfig) -> Program {
 /// [`parse_bytes`] for a machine that starts at `start` (mm, the board's position): relative
 /// moves, lookahead and limits all begin there.
 pub fn parse_bytes_from(name: &str, bytes: &[u8], cfg: &MachineConfig, start: [f64; 4]) -> Program {
+    parse_bytes_probed(name, bytes, cfg, start, &[])
+}
+
+/// [`parse_bytes_from`] after the first probing moves of the file have run: `probes` are where
+/// the machine stood after each (machine mm), and the program after them continues from there.
+pub fn parse_bytes_probed(
+    name: &str,
+    bytes: &[u8],
+    cfg: &MachineConfig,
+    start: [f64; 4],
+    probes: &[[f64; 4]],
+) -> Program {
     let mut prog = Program::default();
     if bytes.len() > MAX_FILE_BYTES {
         prog.errors.push(GcodeError {
@@ -232,7 +262,7 @@ pub fn parse_bytes_from(name: &str, bytes: &[u8], cfg: &MachineConfig, start: [f
             )
         })
     });
-    parse_lines(name, lines, cfg, prog, start)
+    parse_lines(name, lines, cfg, prog, (start, probes))
 }
 
 /// Parses a whole file. `name` is used in messages.
@@ -245,7 +275,7 @@ fn parse_lines<'a>(
     lines: impl Iterator<Item = Result<&'a str, (usize, String)>>,
     cfg: &MachineConfig,
     mut prog: Program,
-    start: [f64; 4],
+    (start, probes): ([f64; 4], &[[f64; 4]]),
 ) -> Program {
     let mut st = State {
         cfg: cfg.clone(),
@@ -261,6 +291,8 @@ fn parse_lines<'a>(
         spindle: crate::tools::Spindle::Off,
         spindle_speed: 0.0,
         ended: false,
+        probes: probes.to_vec(),
+        probe_count: 0,
     };
     for (i, line) in lines.enumerate() {
         if st.ended {
@@ -345,7 +377,7 @@ impl StateSnapshot {
     }
 }
 
-type LineResult = Result<(), (usize, String)>;
+pub(crate) type LineResult = Result<(), (usize, String)>;
 
 fn line_ops(
     st: &mut State,
@@ -431,7 +463,7 @@ fn line_ops(
             180 => st.plane = 1,
             190 => st.plane = 2,
             940 | 540 | 400 | 800 | 490 | 610 | 640 => {}
-            0 | 10 | 20 | 30 | 40 | 280 | 920 => {
+            0 | 10 | 20 | 30 | 40 | 280 | 920 | 382..=385 => {
                 if action.is_some() {
                     return Err((col, "two motion or setting codes on one line".into()));
                 }
@@ -551,20 +583,10 @@ fn line_ops(
                 }
             }
         }
-        280 => {
-            // No endstops: home moves the named axes (all of X, Y, Z when none is named) to
-            // machine zero at rapid speed.
-            let named: Vec<usize> = (0..3).filter(|&k| axes[k].is_some()).collect();
-            let which = if named.is_empty() {
-                vec![0, 1, 2]
-            } else {
-                named
-            };
-            let mut target = st.pos;
-            for k in which {
-                target[k] = -st.offset[k];
-            }
-            linear(st, target, true, line, [col; 4], ops)?;
+        280 => crate::cycles::home(st, &axes, line, col, ops)?,
+        382..=385 => {
+            let target = targets(st, &axes, unit);
+            crate::cycles::probe(st, target, code, (line, col), columns(&axes, col), ops)?;
         }
         0 | 10 => {
             st.motion = Some(if code == 0 {
@@ -620,7 +642,7 @@ fn columns(axes: &[Option<(f64, usize)>; 4], col: usize) -> [usize; 4] {
     core::array::from_fn(|k| axes[k].map_or(col, |a| a.1))
 }
 
-fn linear(
+pub(crate) fn linear(
     st: &mut State,
     target: [f64; 4],
     rapid: bool,

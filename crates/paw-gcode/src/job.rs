@@ -1,6 +1,8 @@
 //! A parsed program turned into what is streamed: protocol commands with planned timing.
 
-use paw_proto::msg::{Axis, AxisConfig as WireAxis, Command, LinearMove, ToolChange};
+use paw_proto::msg::{
+    Axis, AxisConfig as WireAxis, Command, HomeAxis, LinearMove, ProbeMove, ToolChange,
+};
 
 use crate::config::MachineConfig;
 use crate::lookahead::{self, Planned};
@@ -19,6 +21,15 @@ pub enum Step {
     Report([f64; 4]),
     /// Emergency stop (M112): send it and stop streaming.
     EmergencyStop,
+    /// A homing or probing cycle (`Command::Home`, `Command::Probe`): sent when the board is
+    /// idle, and the stream waits for its result. `require`: anything but homed (homing) or a
+    /// contact (G38.2, G38.4) is an error that ends the job.
+    Cycle {
+        /// The command.
+        command: Command,
+        /// Whether a failed cycle ends the job.
+        require: bool,
+    },
 }
 
 /// A program ready to stream.
@@ -61,12 +72,9 @@ impl Job {
     pub fn commands(&self) -> Vec<Command> {
         self.steps
             .iter()
-            .filter_map(|s| {
-                if let Step::Send(c, _) = s {
-                    Some(c.clone())
-                } else {
-                    None
-                }
+            .filter_map(|s| match s {
+                Step::Send(c, _) | Step::Cycle { command: c, .. } => Some(c.clone()),
+                _ => None,
             })
             .collect()
     }
@@ -74,11 +82,6 @@ impl Job {
 
 /// The four `ConfigureAxis` commands for a configuration, and which switches are hard limits.
 pub fn configure(cfg: &MachineConfig) -> Vec<Command> {
-    let um = |mm: f64| {
-        (mm * 1000.0)
-            .round()
-            .clamp(f64::from(i32::MIN), f64::from(i32::MAX)) as i32
-    };
     cfg.axes
         .iter()
         .enumerate()
@@ -148,6 +151,32 @@ pub fn build(prog: &Program, cfg: &MachineConfig, max_step_rate: f64) -> Job {
                         job.push(Step::Send(Command::Motors { enabled: *on }, None), line);
                     }
                     Op::Report(p) => job.push(Step::Report(*p), line),
+                    Op::Home(axes) => {
+                        for &k in axes {
+                            let command = home_command(&cfg, k);
+                            job.push(
+                                Step::Cycle {
+                                    command,
+                                    require: true,
+                                },
+                                line,
+                            );
+                        }
+                    }
+                    Op::Probe { mv, away, require } => {
+                        let command = Command::Probe(ProbeMove {
+                            target: mv.to.map(um),
+                            feed: (mv.feed * 1000.0).round() as u32,
+                            away: *away,
+                        });
+                        job.push(
+                            Step::Cycle {
+                                command,
+                                require: *require,
+                            },
+                            line,
+                        );
+                    }
                     Op::Move(_) | Op::Tool { .. } => {}
                 }
             }
@@ -182,12 +211,29 @@ impl Run {
     }
 }
 
+/// mm → µm, as the wire carries positions.
+fn um(mm: f64) -> i32 {
+    (mm * 1000.0)
+        .round()
+        .clamp(f64::from(i32::MIN), f64::from(i32::MAX)) as i32
+}
+
+/// The homing cycle of axis `k` from its configuration: the switch is looked for over 1.5 ×
+/// the travel (as Grbl does), so a machine started anywhere on the axis finds it.
+fn home_command(cfg: &MachineConfig, k: usize) -> Command {
+    let a = &cfg.axes[k];
+    Command::Home(HomeAxis {
+        axis: Axis(k as u8),
+        positive: a.endstop == Some(crate::config::Endstop::Max),
+        seek: (a.homing_seek * 1000.0).round() as u32,
+        feed: (a.homing_feed * 1000.0).round() as u32,
+        search: um(1.5 * a.travel),
+        pull_off: um(a.pull_off),
+        home: um(a.home_position),
+    })
+}
+
 fn wire_move(p: &Planned) -> LinearMove {
-    let um = |mm: f64| {
-        (mm * 1000.0)
-            .round()
-            .clamp(f64::from(i32::MIN), f64::from(i32::MAX)) as i32
-    };
     LinearMove {
         target: p.mv.to.map(um),
         feed: (p.mv.feed * 1000.0).round() as u32,

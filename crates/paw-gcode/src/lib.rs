@@ -9,6 +9,7 @@
 
 pub mod arc;
 pub mod config;
+mod cycles;
 pub mod interp;
 pub mod job;
 pub mod lex;
@@ -17,9 +18,9 @@ mod tools;
 
 pub use config::MachineConfig;
 pub use interp::{
-    parse_bytes, parse_bytes_from, parse_program, Move, Op, Program, Warning, MAX_DWELL_S,
-    MAX_FEED, MAX_FILE_BYTES, MAX_LINE_BYTES, MAX_MOVE_S, MAX_OPS_PER_LINE, MAX_POSITION_MM,
-    MAX_STEPS, MIN_FEED,
+    parse_bytes, parse_bytes_from, parse_bytes_probed, parse_program, Move, Op, Program, Warning,
+    MAX_DWELL_S, MAX_FEED, MAX_FILE_BYTES, MAX_LINE_BYTES, MAX_MOVE_S, MAX_OPS_PER_LINE,
+    MAX_POSITION_MM, MAX_STEPS, MIN_FEED,
 };
 pub use job::{Job, Step};
 pub use lex::{GcodeError, Word};

@@ -5,7 +5,9 @@ use std::io;
 use std::time::{Duration, Instant};
 
 use paw_proto::frame::MAX_FRAME;
-use paw_proto::msg::{Command, DeviceInfo, ErrorCode, Event, MachineState, Reply, Status};
+use paw_proto::msg::{
+    Command, DeviceInfo, ErrorCode, Event, HomeOutcome, MachineState, ProbeResult, Reply, Status,
+};
 use paw_proto::transport::Transport;
 use paw_proto::{
     check_handshake, FlowControl, HandshakeError, Link, LinkConfig, LinkStats, PROTOCOL_VERSION,
@@ -54,6 +56,12 @@ pub struct Client<T: Transport> {
     pub starved: u32,
     /// The hard-limit alarm the board reported: switches and the command executing.
     pub alarm: Option<(u16, u32)>,
+    /// The last probing move the board reported: its command index and result.
+    pub probed: Option<(u32, ProbeResult)>,
+    /// The last homing cycle the board reported: its command index and outcome.
+    pub homed: Option<(u32, HomeOutcome)>,
+    /// The answer to the last [`Command::QueryProbe`].
+    probe_answer: Option<(u32, Option<ProbeResult>)>,
     status_pending: bool,
     start: Instant,
 }
@@ -82,6 +90,9 @@ impl<T: Transport> Client<T> {
             finished: 0,
             starved: 0,
             alarm: None,
+            probed: None,
+            homed: None,
+            probe_answer: None,
             status_pending: false,
             start: Instant::now(),
         }
@@ -125,6 +136,8 @@ impl<T: Transport> Client<T> {
             match e {
                 Event::MoveFinished { finished, .. } => self.finished = finished,
                 Event::Alarm { switches, command } => self.alarm = Some((switches, command)),
+                Event::Probed { command, result } => self.probed = Some((command, result)),
+                Event::Homed { command, outcome } => self.homed = Some((command, outcome)),
                 Event::Room {
                     command,
                     free_slots,
@@ -156,6 +169,7 @@ impl<T: Transport> Client<T> {
                 self.flow.on_accepted(index, self.free);
                 self.status_pending = false;
             }
+            Reply::Probe(p) => self.probe_answer = Some((index, p)),
             Reply::Error { command, code } => {
                 self.errors.push((command, code));
                 self.flow.on_accepted(command, self.free);
@@ -266,6 +280,13 @@ impl<T: Transport> Client<T> {
         self.status
             .map(|s| s.1)
             .ok_or(ClientError::Timeout(timeout))
+    }
+
+    /// The board's last probing result since it powered on (`None`: it has not probed).
+    pub fn last_probe(&mut self, timeout: Duration) -> Result<Option<ProbeResult>, ClientError> {
+        let index = self.send(Command::QueryProbe, timeout)?;
+        self.wait_until(timeout, |c| c.probe_answer.is_some_and(|(i, _)| i >= index))?;
+        Ok(self.probe_answer.and_then(|p| p.1))
     }
 
     /// Waits until every command was answered and the board is idle; returns its status.

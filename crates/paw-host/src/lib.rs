@@ -13,6 +13,7 @@
 //! No argument parsing and no printing: the `paw` CLI does that.
 
 pub mod client;
+pub mod cycles;
 pub mod flash;
 pub mod jog;
 pub mod pack;
@@ -23,6 +24,6 @@ pub mod session;
 pub use client::{Client, ClientError};
 pub use serial::SerialTransport;
 pub use session::{
-    simulate, stream, validate, Board, Progress, SessionError, Silent, SimOptions,
-    SIM_MAX_STEP_RATE,
+    simulate, stream, stream_replanned, validate, Board, Progress, Replan, SessionError, Silent,
+    SimOptions, SIM_MAX_STEP_RATE,
 };

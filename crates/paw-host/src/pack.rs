@@ -28,6 +28,8 @@ impl Packer {
                 self.feed = Some(m.feed);
             }
             Command::Hello { .. } | Command::EmergencyStop => *self = Self::new(),
+            // The board stands where the cycle left it: the next move travels absolute.
+            Command::Home(_) | Command::Probe(_) => self.reference = None,
             _ => {}
         }
     }

@@ -51,10 +51,51 @@ pub enum SessionError {
         /// The switches that tripped, by name (`limit_x`, …).
         switches: String,
     },
+    /// A homing cycle failed.
+    #[error("line {line}: homing {axis} failed: {}", homing_why(*.outcome))]
+    Homing {
+        /// The G-code line.
+        line: usize,
+        /// The axis.
+        axis: &'static str,
+        /// What the board reported.
+        outcome: paw_proto::msg::HomeOutcome,
+    },
+    /// A G38.2/G38.4 probing move ended without contact.
+    #[error("line {line}: the probe did not change before the end of the move (G38.2/G38.4 need a contact): the job stopped here")]
+    NoContact {
+        /// The G-code line.
+        line: usize,
+    },
+    /// The board finished a cycle without reporting its result.
+    #[error("line {line}: the board did not report the cycle's result")]
+    CycleLost {
+        /// The G-code line.
+        line: usize,
+    },
+    /// Re-planning the program after a probe failed.
+    #[error("re-planning after the probe: {0}")]
+    Replan(String),
     /// The board kept moving far longer than planned.
     #[error("the board was still busy {0:?} after the last command (planned: less)")]
     Stalled(Duration),
 }
+
+fn homing_why(o: paw_proto::msg::HomeOutcome) -> &'static str {
+    match o {
+        paw_proto::msg::HomeOutcome::NotFound => {
+            "the switch did not close within the search distance (1.5 × travel; on the slow approach, 2 × pull_off): check the switch, its wiring and `endstop`"
+        }
+        paw_proto::msg::HomeOutcome::Stuck => {
+            "the switch stayed closed after the pull-off (pressed and will not release): check the switch, or raise `pull_off`"
+        }
+        paw_proto::msg::HomeOutcome::Homed => "homed",
+    }
+}
+
+/// Plans the program again after its first probes ran: given where the machine stood after
+/// each (machine mm, in order), the job from the start, continuing from the last of them.
+pub type Replan<'a> = &'a dyn Fn(&[[f64; 4]]) -> Result<Job, String>;
 
 /// Runs every command of `job` through the board's own validation and planning (paw-device on
 /// a board of `tick_hz` with `drivers`, moving nothing), in order: the first command the board
@@ -106,7 +147,22 @@ pub fn stream<T: Transport>(
     progress: &dyn Progress,
     stop: &AtomicBool,
 ) -> Result<(Status, bool), SessionError> {
+    stream_replanned(client, job, progress, stop, None)
+}
+
+/// [`stream`], re-planning the rest of the job with `replan` after each probing move (where
+/// the machine stopped is known only then). Without it the job continues as planned, from the
+/// probe's target.
+pub fn stream_replanned<T: Transport>(
+    client: &mut Client<T>,
+    job: &Job,
+    progress: &dyn Progress,
+    stop: &AtomicBool,
+    replan: Option<Replan<'_>>,
+) -> Result<(Status, bool), SessionError> {
     let t = Duration::from_secs(30);
+    let mut job = std::borrow::Cow::Borrowed(job);
+    let mut probes: Vec<[f64; 4]> = Vec::new();
     let total = job.planned_duration();
     let mut done_time = 0.0;
     let mut lines: HashMap<u32, usize> = HashMap::new();
@@ -114,7 +170,7 @@ pub fn stream<T: Transport>(
     let mut packer = Packer::new();
     let mut i = 0;
     while i < job.steps.len() {
-        let (step, line) = (&job.steps[i], job.lines[i]);
+        let (step, line) = (job.steps[i].clone(), job.lines[i]);
         if let Some(&(index, code)) = client.errors.get(refused_before) {
             if code == ErrorCode::Alarm {
                 return Err(alarm(client, &lines, t)?);
@@ -154,7 +210,7 @@ pub fn stream<T: Transport>(
                 i += n - 1;
             }
             Step::Send(cmd, planned) => {
-                packer.sent(cmd);
+                packer.sent(&cmd);
                 let index = client.send(cmd.clone(), t)?;
                 lines.insert(index, line);
                 if let Some(p) = planned {
@@ -165,14 +221,62 @@ pub fn stream<T: Transport>(
             Step::Wait => {
                 client.wait_idle(Duration::from_secs(3600))?;
             }
-            Step::Report(p) => progress.note(&format!(
-                "M114: X{:.3} Y{:.3} Z{:.3} E{:.3}",
-                p[0], p[1], p[2], p[3]
-            )),
+            Step::Report(p) => {
+                let probe = client.probed.map(|(_, r)| {
+                    let mm = r.position.map(|um| f64::from(um) / 1000.0);
+                    format!(
+                        " PRB X{:.3} Y{:.3} Z{:.3}:{}",
+                        mm[0],
+                        mm[1],
+                        mm[2],
+                        u8::from(r.contact)
+                    )
+                });
+                progress.note(&format!(
+                    "M114: X{:.3} Y{:.3} Z{:.3} E{:.3}{}",
+                    p[0],
+                    p[1],
+                    p[2],
+                    p[3],
+                    probe.unwrap_or_default()
+                ));
+            }
             Step::EmergencyStop => {
                 client.send(Command::EmergencyStop, t)?;
                 progress.abandoned("M112: emergency stop");
                 return Ok((client.status(t)?, true));
+            }
+            Step::Cycle { command, require } => {
+                packer.sent(&command);
+                let Some(done) = crate::cycles::run_cycle(client, &command, require, line)? else {
+                    continue; // refused: the top of the loop reports it
+                };
+                lines.insert(done.index, line);
+                let Some(result) = done.probe else { continue };
+                progress.note(&crate::cycles::probe_line(&result));
+                probes.push(done.status.position.map(|um| f64::from(um) / 1000.0));
+                if let Some(replan) = replan {
+                    let next = replan(&probes).map_err(SessionError::Replan)?;
+                    // The program up to this probe is the same: continue after it.
+                    let at = next
+                        .steps
+                        .iter()
+                        .enumerate()
+                        .filter(|(_, s)| {
+                            matches!(
+                                s,
+                                Step::Cycle {
+                                    command: Command::Probe(_),
+                                    ..
+                                }
+                            )
+                        })
+                        .nth(probes.len() - 1)
+                        .map(|(k, _)| k + 1)
+                        .ok_or_else(|| SessionError::Replan("the probe is gone".into()))?;
+                    job = std::borrow::Cow::Owned(next);
+                    i = at;
+                }
             }
         }
     }
@@ -262,6 +366,8 @@ pub struct SimOptions {
     pub baud: Option<u32>,
     /// Where X, Y and Z's switches close, mm from where the board powered on.
     pub endstops_mm: [Option<f64>; 3],
+    /// The work surface under the probe, Z mm from where the board powered on.
+    pub probe_z_mm: Option<f64>,
 }
 
 /// Serves a simulated board on `io` in a thread until the flag is set.
@@ -272,6 +378,7 @@ pub fn serve_in_thread<T: Transport + Send + 'static>(io: T, pacing: SimOptions)
         let mut board = SimBoard::new();
         board.realtime = pacing.realtime || pacing.baud.is_some();
         board.endstops_mm = pacing.endstops_mm;
+        board.probe_z_mm = pacing.probe_z_mm;
         match pacing.baud {
             Some(baud) => board.run(&mut Paced::new(io, baud), &flag),
             None => board.run(&mut { io }, &flag),

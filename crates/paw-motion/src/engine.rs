@@ -71,6 +71,10 @@ pub struct Engine {
     limit_mask: u16,
     switches: u16,
     tripped: u16,
+    /// Where a watching segment's switches met their condition (steps), until the next one.
+    contact: Option<[i32; AXES]>,
+    /// The current segment is the stop after a contact: it ends where it stops.
+    stopping: bool,
 }
 
 /// Segments without ticks (tool and microstep markers) one tick may take before the next
@@ -105,6 +109,8 @@ impl Engine {
             limit_mask: 0,
             switches: 0,
             tripped: 0,
+            contact: None,
+            stopping: false,
         }
     }
 
@@ -123,14 +129,22 @@ impl Engine {
         if matches!(self.state, EngineState::EStop | EngineState::Alarm) {
             return;
         }
-        if self.limit_mask != 0 {
-            // A hard limit that closes while the machine moves stops every pulse this tick.
+        let watch = self.current.as_ref().and_then(|s| s.watch);
+        if self.limit_mask != 0 || watch.is_some() {
+            // A hard limit that closes while the machine moves stops every pulse this tick
+            // (except the switches a homing or probing segment is looking for).
             let now = out.switches();
-            let closed = now & !self.switches & self.limit_mask;
+            let ignored = watch.map_or(0, |w| w.mask);
+            let closed = now & !self.switches & self.limit_mask & !ignored;
             self.switches = now;
             if closed != 0 && self.current.is_some() {
                 self.trip(closed, out);
                 return;
+            }
+            if let Some(w) = watch {
+                if self.contact.is_none() && w.met(now) {
+                    self.contact = Some(self.steps);
+                }
             }
         }
         if self.current.is_none() && matches!(self.state, EngineState::Idle | EngineState::Running)
@@ -219,6 +233,18 @@ impl Engine {
         };
         self.current = Some(seg);
         self.phase = 0;
+        if let Some(w) = seg.watch {
+            self.contact = None;
+            self.switches = out.switches();
+            if w.met(self.switches) {
+                // Already there (a switch pressed before homing starts): not a step is made.
+                self.contact = Some(self.steps);
+                self.stopping = true;
+                self.coef = [Coef::default(); AXES];
+                self.finish();
+                return;
+            }
+        }
         self.enter_phase();
     }
 
@@ -247,12 +273,14 @@ impl Engine {
                 self.completed = self.completed.wrapping_add(1);
             }
             // The planner made the sum exact; this only removes rounding of a held segment.
+            // A stop after a contact ends where it stopped, not on the segment's target.
             for k in 0..AXES {
-                if self.state != EngineState::Holding {
+                if self.state != EngineState::Holding && !self.stopping {
                     self.x[k] = i64::from(seg.target[k]) << 32;
                 }
             }
         }
+        self.stopping = false;
         self.coef = [Coef::default(); AXES];
         if self.state == EngineState::Holding {
             self.state = EngineState::Held;
@@ -445,6 +473,7 @@ impl Engine {
     /// and the spindle or laser, the coolant and the fan go off (servos hold where they are).
     fn halt<O: StepOutputs>(&mut self, out: &mut O) {
         self.current = None;
+        self.stopping = false;
         self.coef = [Coef::default(); AXES];
         for k in 0..AXES {
             self.pulse[k] = 0;
@@ -466,6 +495,31 @@ impl Engine {
     /// The switches that are hard limits (a `paw_hal::switch` mask; 0: none).
     pub fn set_limits(&mut self, mask: u16) {
         self.limit_mask = mask;
+    }
+
+    /// Where the last watching segment's switches met their condition, in steps (`None` while
+    /// it runs without contact, or when it ended without one).
+    pub fn contact(&self) -> Option<[i32; AXES]> {
+        self.contact
+    }
+
+    /// Whether the current segment watches switches and has seen its contact: the main loop
+    /// then replaces it by [`Engine::stop_at_contact`].
+    pub fn needs_stop(&self) -> bool {
+        self.contact.is_some() && self.current.as_ref().is_some_and(|s| s.watch.is_some())
+    }
+
+    /// Replaces the watching segment, after its contact, by `decel` (planned from
+    /// [`Engine::velocity`] to a stop, as a feed hold's): the segment then ends where the
+    /// deceleration stops, and counts as completed once.
+    pub fn stop_at_contact(&mut self, decel: Segment) {
+        if !self.needs_stop() {
+            return;
+        }
+        self.current = Some(decel);
+        self.stopping = true;
+        self.phase = 0;
+        self.enter_phase();
     }
 
     /// The switches that tripped the alarm (0 without one).

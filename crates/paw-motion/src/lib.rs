@@ -18,6 +18,6 @@ pub use planner::{
 };
 pub use port::{DiscardMotion, LocalMotion, MotionPort, QueueFull, QUEUE};
 pub use segment::{
-    Coef, LaserScale, MicrostepChange, Resume, Segment, SegmentSource, ToolSet, FRAC, HALF, ONE,
-    PHASES,
+    Coef, LaserScale, MicrostepChange, Resume, Segment, SegmentSource, ToolSet, Watch, FRAC, HALF,
+    ONE, PHASES,
 };

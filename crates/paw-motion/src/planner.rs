@@ -180,6 +180,7 @@ pub fn plan_linear(
         microstep: None,
         tool: None,
         laser: None,
+        watch: None,
     };
     if delta.iter().all(|&d| d == 0) {
         return Ok(seg);
@@ -297,6 +298,7 @@ pub fn plan_cubic(
         microstep: None,
         tool: None,
         laser: None,
+        watch: None,
     };
     let h = f64::from(n);
     for k in 0..AXES {

@@ -48,6 +48,29 @@ pub struct Segment {
     pub tool: Option<ToolSet>,
     /// Laser power that follows the speed while the segment runs (M4).
     pub laser: Option<LaserScale>,
+    /// Switches the segment watches (homing, probing): where they reach the level, the engine
+    /// latches the contact position for the main loop, which then brings the motion to a stop.
+    pub watch: Option<Watch>,
+}
+
+/// What a homing or probing segment waits for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Watch {
+    /// The switches (a `paw_hal::switch` mask).
+    pub mask: u16,
+    /// `true`: until any of them is closed; `false`: until all of them are open.
+    pub closed: bool,
+}
+
+impl Watch {
+    /// Whether `switches` (the levels read) meet the condition.
+    pub fn met(&self, switches: u16) -> bool {
+        if self.closed {
+            switches & self.mask != 0
+        } else {
+            switches & self.mask == 0
+        }
+    }
 }
 
 /// A tool output's new value, set by the engine when the segment carrying it starts.
@@ -94,6 +117,7 @@ impl Segment {
             microstep: None,
             tool: None,
             laser: None,
+            watch: None,
         }
     }
 }

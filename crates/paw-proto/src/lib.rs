@@ -38,11 +38,13 @@ pub const PROTOCOL_VERSION: u16 = 2;
 pub const SCHEMA: &str = "paw-proto 2: frame [kind<<4|seq][ack] kinds data,ack,nak,reset postcard crc16-ibm-sdlc cobs 0x00; \
 Command{Hello{u16,u32},ConfigureAxis{u8,u32 driver-steps/mm/1000,u16,bool,u32,u32,Option<(i32,i32)>,Option<Driver{A4988,Drv8825,Tmc2209Standalone,Fixed}>},\
 Move{[i32;4],u32 feed/1000,u8,u8,u8},Segment{u32,[i32;4],[i32;4]},Moves{Option<u32>,u8,Vec<{[i32;4],u8};8>},Dwell{u32},SetPosition{[i32;4]},\
-FeedHold,Resume,EmergencyStop,QueryStatus,Motors{bool},Tool{Tool{Spindle,CoolantMist,CoolantFlood,Fan,Servo(u8)},u16,bool},HardLimits{u16}}; \
+FeedHold,Resume,EmergencyStop,QueryStatus,Motors{bool},Tool{Tool{Spindle,CoolantMist,CoolantFlood,Fan,Servo(u8)},u16,bool},HardLimits{u16},\
+Home{u8,bool,u32,u32,i32,i32,i32},Probe{[i32;4],u32,bool},QueryProbe}; \
 Reply{Hello{(u8,u8,u8),u16,u32,u32,u8,u16},Accepted{u32,u16},\
 Status{[i32;4],[i32;4],MachineState{Idle,Running,Hold,EStop,Error,Alarm},u16,u32,u32},\
-Error{u32,ErrorCode{VersionMismatch,OutOfRange,SoftLimit,InvalidMicrostep,QueueFull,EStopActive,NoSuchAxis,UnsupportedMicrostep,AfterRefusal,Alarm}},\
-Event{MoveFinished{u32,u32},Room{u32,u16},Alarm{u16,u32},LimitReached{u8}}}";
+Error{u32,ErrorCode{VersionMismatch,OutOfRange,SoftLimit,InvalidMicrostep,QueueFull,EStopActive,NoSuchAxis,UnsupportedMicrostep,AfterRefusal,Alarm,Busy}},\
+Event{MoveFinished{u32,u32},Room{u32,u16},Alarm{u16,u32},Probed{u32,{bool,[i32;4]}},Homed{u32,HomeOutcome{Homed,NotFound,Stuck}},LimitReached{u8}},\
+Probe(Option<{bool,[i32;4]}>)}";
 
 /// CRC-32 of [`SCHEMA`]: exchanged in the hello so a host never misreads a device.
 pub const SCHEMA_FINGERPRINT: u32 =

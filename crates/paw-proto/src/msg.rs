@@ -72,6 +72,68 @@ pub enum Command {
         /// The switch mask.
         mask: u16,
     },
+    /// Homes one axis on its switch (G28 with endstops): seek, pull off, approach slowly, set
+    /// the position, pull off to the home position. It runs alone: when everything before it
+    /// has run, and the board takes no queued command after it until it reports
+    /// [`Event::Homed`] (they are refused as [`ErrorCode::Busy`]).
+    Home(HomeAxis),
+    /// A probing move (G38.2–G38.5): a linear move that stops, at the acceleration limit, where
+    /// the probe input changes, and reports [`Event::Probed`]. It runs alone, as [`Command::Home`].
+    Probe(ProbeMove),
+    /// Asks for the last probe's result (a [`Reply::Probe`]).
+    QueryProbe,
+}
+
+/// One axis' homing cycle, in the axis' machine coordinates.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct HomeAxis {
+    /// Which axis (X, Y or Z: the ones with a switch).
+    pub axis: Axis,
+    /// The switch is at the axis' maximum (seek towards +); otherwise at its minimum.
+    pub positive: bool,
+    /// Seek feed, thousandths of mm/min.
+    pub seek: u32,
+    /// Approach feed (the slow second touch), thousandths of mm/min.
+    pub feed: u32,
+    /// How far the seek looks for the switch, µm (> 0).
+    pub search: Micrometres,
+    /// How far the axis backs off the switch, µm (> 0).
+    pub pull_off: Micrometres,
+    /// The machine position the axis ends at, µm: `pull_off` away from where the switch
+    /// closes on the slow approach.
+    pub home: Micrometres,
+}
+
+/// A probing move.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ProbeMove {
+    /// Absolute target per axis: where the move ends if the probe never changes.
+    pub target: [Micrometres; AXES],
+    /// Feed, thousandths of mm/min.
+    pub feed: u32,
+    /// Away from the work (G38.4/G38.5): until the probe opens; otherwise until it closes.
+    pub away: bool,
+}
+
+/// What a probing move found.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ProbeResult {
+    /// The probe changed during the move.
+    pub contact: bool,
+    /// Where it changed (the step at which the board read it), µm; the move's end without a
+    /// contact.
+    pub position: [Micrometres; AXES],
+}
+
+/// How a homing cycle ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum HomeOutcome {
+    /// The axis stands at its home position.
+    Homed,
+    /// The switch did not close within the search distance.
+    NotFound,
+    /// The switch stayed closed after the pull-off (pressed and will not release).
+    Stuck,
 }
 
 /// A tool output's new value, in queue order.
@@ -100,7 +162,9 @@ impl Command {
             | Self::Segment(_)
             | Self::Dwell { .. }
             | Self::SetPosition { .. }
-            | Self::Tool(_) => 1,
+            | Self::Tool(_)
+            | Self::Home(_)
+            | Self::Probe(_) => 1,
             _ => 0,
         }
     }
@@ -225,6 +289,8 @@ pub enum Reply {
     },
     /// Something happened on the board.
     Event(Event),
+    /// Answer to [`Command::QueryProbe`]: the last probing move's result since power-on.
+    Probe(Option<ProbeResult>),
 }
 
 /// What a device tells about itself in its hello.
@@ -306,6 +372,9 @@ pub enum ErrorCode {
     AfterRefusal,
     /// Refused while a hard limit's alarm stands.
     Alarm,
+    /// A queued command sent while a homing or probing cycle is queued or running: the host
+    /// sends the next one after the cycle's result.
+    Busy,
 }
 
 /// Something the device reports without being asked.
@@ -334,6 +403,20 @@ pub enum Event {
         switches: u16,
         /// The command that was executing.
         command: u32,
+    },
+    /// A probing move ended (after its stop).
+    Probed {
+        /// The probing command.
+        command: u32,
+        /// What it found.
+        result: ProbeResult,
+    },
+    /// A homing cycle ended.
+    Homed {
+        /// The homing command.
+        command: u32,
+        /// How.
+        outcome: HomeOutcome,
     },
     /// An axis hit a limit.
     LimitReached {

@@ -53,6 +53,9 @@ pub struct RecordingPins {
     /// Where each of X, Y, Z's switches closes, in steps from power-on: at or beyond it (on
     /// its side of 0) the switch reads closed.
     pub endstop_steps: [Option<i64>; 3],
+    /// Where the probe touches the work, Z steps from power-on: at or below it the probe
+    /// reads closed.
+    pub probe_steps: Option<i64>,
     /// The switches last read, and (tick, mask) of every change the engine saw, in order.
     pub switches_now: u16,
     /// See [`RecordingPins::switches_now`].
@@ -110,6 +113,9 @@ impl StepOutputs for RecordingPins {
                 mask |= switch::limit(k);
             }
         }
+        if self.probe_steps.is_some_and(|at| self.position[2] <= at) {
+            mask |= switch::PROBE;
+        }
         if mask != self.switches_now {
             self.switches_now = mask;
             self.switch_changes.push((self.now, mask));
@@ -132,6 +138,9 @@ pub struct SimBoard {
     /// The machine around the board: where X, Y, Z's switches close, mm from where the board
     /// powered on (`[sim] endstops` of the machine config).
     pub endstops_mm: [Option<f64>; 3],
+    /// The work surface the probe touches, Z mm from where the board powered on (`[sim]
+    /// probe_z`).
+    pub probe_z_mm: Option<f64>,
 }
 
 /// Board ticks between two rounds of the device's main-loop work (1 ms at 40 kHz).
@@ -157,6 +166,7 @@ impl SimBoard {
             start: Instant::now(),
             last_rx: Instant::now(),
             endstops_mm: [None; 3],
+            probe_z_mm: None,
         }
     }
 
@@ -216,17 +226,18 @@ impl SimBoard {
         Ok(busy)
     }
 
-    /// The switches' places in steps, at the axes' current resolution.
+    /// The switches' and the probe's places in steps, at the axes' current resolution.
     fn place_switches(&mut self) {
-        for k in 0..3 {
-            self.pins.endstop_steps[k] = self.endstops_mm[k].and_then(|mm| {
-                let um = (mm * 1000.0).round() as i32;
-                self.device
-                    .axis(k)
-                    .and_then(|a| a.to_steps(um))
-                    .map(i64::from)
-            });
-        }
+        let steps = |k: usize, mm: f64| {
+            let um = (mm * 1000.0).round() as i32;
+            self.device
+                .axis(k)
+                .and_then(|a| a.to_steps(um))
+                .map(i64::from)
+        };
+        self.pins.endstop_steps =
+            core::array::from_fn(|k| self.endstops_mm[k].and_then(|mm| steps(k, mm)));
+        self.pins.probe_steps = self.probe_z_mm.and_then(|mm| steps(2, mm));
     }
 
     /// Virtual time only: the host promised a next move and has room to send it, and spoke

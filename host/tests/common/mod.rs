@@ -101,6 +101,29 @@ pub fn machine_sim_board(
     std::sync::Arc<std::sync::atomic::AtomicBool>,
     std::thread::JoinHandle<paw_sim::SimBoard>,
 ) {
+    let sim = paw_gcode::config::SimConfig {
+        endstops: paw_gcode::config::SimEndstops {
+            x: endstops_mm[0],
+            y: endstops_mm[1],
+            z: endstops_mm[2],
+        },
+        probe_z: None,
+    };
+    sim_machine(realtime, record, baud, sim)
+}
+
+/// A simulated board (stepping recorded or not) in the machine of a config's `[sim]` table.
+pub fn sim_machine(
+    realtime: bool,
+    record: bool,
+    baud: Option<u32>,
+    sim: paw_gcode::config::SimConfig,
+) -> (
+    paw_host::Client<paw_proto::transport::MemoryEnd>,
+    std::sync::Arc<std::sync::atomic::AtomicBool>,
+    std::thread::JoinHandle<paw_sim::SimBoard>,
+) {
+    let endstops_mm = sim.endstops.mm();
     let (host, dev) = paw_proto::transport::memory_pair();
     let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
     let flag = stop.clone();
@@ -108,6 +131,7 @@ pub fn machine_sim_board(
         let mut b = paw_sim::SimBoard::new();
         b.realtime = realtime || baud.is_some();
         b.endstops_mm = endstops_mm;
+        b.probe_z_mm = sim.probe_z;
         if record {
             b.pins.trace = Some(Vec::new());
         }

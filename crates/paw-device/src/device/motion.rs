@@ -28,13 +28,18 @@ impl<M: MotionPort> Device<M> {
     /// Logical µm (after the G92 offset) of step position `steps`.
     pub(super) fn logical_um(&self, steps: [i32; AXES]) -> [Micrometres; AXES] {
         core::array::from_fn(|k| {
-            let um = i64::from(self.axes[k].to_um(steps[k])) - self.offset[k];
+            let um = i64::from(self.axes[k].to_um(steps[k])) - self.origin[k] - self.offset[k];
             um.clamp(i64::from(i32::MIN), i64::from(i32::MAX)) as i32
         })
     }
 
     /// Appends `item` (ending at `at` steps) to the pending queue for command `command`.
-    fn push(&mut self, command: u32, item: Item, at: [i32; AXES]) -> Result<(), ErrorCode> {
+    pub(super) fn push(
+        &mut self,
+        command: u32,
+        item: Item,
+        at: [i32; AXES],
+    ) -> Result<(), ErrorCode> {
         self.pending
             .push_back(Entry { command, item })
             .map_err(|_| ErrorCode::QueueFull)?;
@@ -64,8 +69,22 @@ impl<M: MotionPort> Device<M> {
     /// Converts the oldest pending command into an engine segment; false when there was none
     /// or the engine's queue is full.
     pub(super) fn convert_head(&mut self) -> bool {
-        if self.pending.is_empty() || self.motion.queued() >= self.motion.capacity() {
+        if self.pending.is_empty()
+            || self.cycle.is_some()
+            || self.motion.queued() >= self.motion.capacity()
+        {
             return false;
+        }
+        if let Some(Item::Cycle { index, cycle }) = self.pending.front().map(|e| e.item) {
+            // A cycle runs alone: once everything before it has run.
+            let running = self.motion.engine(|e, _| e.current().is_some());
+            if running || self.motion.queued() > 0 {
+                return false;
+            }
+            if let Some(entry) = self.pending.pop_front() {
+                self.start_cycle(entry.command, index, cycle);
+            }
+            return true;
         }
         let exit = head_exit(&self.pending);
         let successor_arrived_after_head = successor_arrived(&self.pending);
@@ -130,6 +149,7 @@ impl<M: MotionPort> Device<M> {
                 seg.tool = Some(set);
                 seg
             }
+            Item::Cycle { index, .. } => Segment::marker(index, self.tail),
             Item::Wait {
                 index,
                 at,
@@ -241,7 +261,7 @@ impl<M: MotionPort> Device<M> {
         Ok(())
     }
 
-    fn targets(&self, um: &[i32; AXES]) -> Result<[i32; AXES], ErrorCode> {
+    pub(super) fn targets(&self, um: &[i32; AXES]) -> Result<[i32; AXES], ErrorCode> {
         let mut steps = [0; AXES];
         for k in 0..AXES {
             let machine = i64::from(um[k]) + self.offset[k];
@@ -251,8 +271,11 @@ impl<M: MotionPort> Device<M> {
                     return Err(ErrorCode::SoftLimit);
                 }
             }
+            // Machine coordinates count from the homed origin (power-on until homed).
+            let counted = i64::from(machine) + self.origin[k];
+            let counted = i32::try_from(counted).map_err(|_| ErrorCode::OutOfRange)?;
             steps[k] = self.axes[k]
-                .to_steps(machine)
+                .to_steps(counted)
                 .ok_or(ErrorCode::OutOfRange)?;
         }
         Ok(steps)
@@ -308,7 +331,39 @@ impl<M: MotionPort> Device<M> {
             return Err(ErrorCode::OutOfRange);
         }
         let target = self.targets(&target_um)?;
-        let start = self.tail;
+        let (limits, length) = self.limits(self.tail, target, feed_milli, ramp)?;
+        let feed = feed_milli as f32 / 60_000.0;
+        let exit_cap = (feed * f32::from(exit) / 255.0).min(limits.v_max);
+        let mv = LinearMove {
+            index: self.queued,
+            target,
+            limits: Resume {
+                v_exit: exit_cap,
+                ..limits
+            },
+            v_entry: entry.min(limits.v_max),
+        };
+        let laser = self.laser;
+        self.push(index, Item::Linear { mv, length, laser }, target)?;
+        self.reference = target_um;
+        self.feed = feed_milli;
+        self.last_exit_cap = exit_cap;
+        Ok(())
+    }
+
+    /// A linear move's path limits from `start` to `target` (steps): per-axis feeds and
+    /// accelerations, the ramp, the engine's step rate; and the path length (mm). Refused when
+    /// the move could not be timed.
+    pub(super) fn limits(
+        &self,
+        start: [i32; AXES],
+        target: [i32; AXES],
+        feed_milli: u32,
+        ramp: u8,
+    ) -> Result<(Resume, f32), ErrorCode> {
+        if feed_milli == 0 {
+            return Err(ErrorCode::OutOfRange);
+        }
         let steps: [f32; AXES] = core::array::from_fn(|k| (target[k] - start[k]) as f32);
         let mm: [f32; AXES] = core::array::from_fn(|k| steps[k] * self.axes[k].mm_per_step());
         // Per-axis limits: each moving axis keeps within its own feed and acceleration, for
@@ -347,25 +402,13 @@ impl<M: MotionPort> Device<M> {
         if !(worst < MAX_TICKS) || !(accel > 0.0) {
             return Err(ErrorCode::OutOfRange);
         }
-        let feed = feed_milli as f32 / 60_000.0;
-        let exit_cap = (feed * f32::from(exit) / 255.0).min(v_max);
-        let mv = LinearMove {
-            index: self.queued,
-            target,
-            limits: Resume {
-                v_max,
-                accel,
-                v_exit: exit_cap,
-                path_per_step: pps,
-            },
-            v_entry: entry.min(v_max),
+        let limits = Resume {
+            v_max,
+            accel,
+            v_exit: 0.0,
+            path_per_step: pps,
         };
-        let laser = self.laser;
-        self.push(index, Item::Linear { mv, length, laser }, target)?;
-        self.reference = target_um;
-        self.feed = feed_milli;
-        self.last_exit_cap = exit_cap;
-        Ok(())
+        Ok((limits, length))
     }
 
     /// A tool output change in queue order (`Command::Tool`). In laser mode the spindle stays
@@ -477,7 +520,13 @@ impl<M: MotionPort> Device<M> {
                 limits,
                 v_entry: 0.0,
             };
-            plan_linear(&self.engine_cfg(), position, &mv).ok()
+            // A homing or probing move keeps watching its switches.
+            plan_linear(&self.engine_cfg(), position, &mv)
+                .ok()
+                .map(|s| Segment {
+                    watch: seg.watch,
+                    ..s
+                })
         });
         self.motion.engine(|e, _| e.resume(rest));
     }

@@ -1,0 +1,93 @@
+//! Running a homing or probing cycle from a stream: it starts on an idle board, and the stream
+//! waits for its result before anything after it is sent (the board refuses queued commands
+//! meanwhile).
+
+use std::time::Duration;
+
+use paw_proto::msg::{Command, HomeOutcome, ProbeResult, Status};
+use paw_proto::transport::Transport;
+
+use crate::client::Client;
+use crate::session::SessionError;
+
+/// The longest a cycle may take (a homing seek over 1.5 × a long travel at a slow feed).
+const CYCLE_TIMEOUT: Duration = Duration::from_secs(3600);
+
+/// What a cycle left: the board's status after it, and a probe's result.
+#[derive(Debug, Clone, Copy)]
+pub struct CycleDone {
+    /// The board's index of the cycle command.
+    pub index: u32,
+    /// The board after the cycle (idle, where it stopped).
+    pub status: Status,
+    /// A probing move's result.
+    pub probe: Option<ProbeResult>,
+}
+
+/// Sends `command` (a `Home` or a `Probe`) once the board is idle and waits for its result.
+/// `require`: a homing cycle that does not home, or a G38.2/G38.4 without contact, is an error
+/// naming `line`. `Ok(None)`: the board refused the command (the caller reports it).
+pub fn run_cycle<T: Transport>(
+    client: &mut Client<T>,
+    command: &Command,
+    require: bool,
+    line: usize,
+) -> Result<Option<CycleDone>, SessionError> {
+    let refused = client.errors.len();
+    client.wait_idle(CYCLE_TIMEOUT)?;
+    if client.errors.len() > refused {
+        return Ok(None);
+    }
+    let index = client.send(command.clone(), Duration::from_secs(30))?;
+    let status = client.wait_idle(CYCLE_TIMEOUT)?;
+    if client.errors.iter().skip(refused).any(|e| e.0 == index) {
+        return Ok(None);
+    }
+    match command {
+        Command::Home(h) => {
+            let axis = ["X", "Y", "Z", "E"][usize::from(h.axis.0).min(3)];
+            let outcome = match client.homed {
+                Some((i, o)) if i == index => o,
+                _ => return Err(SessionError::CycleLost { line }),
+            };
+            if outcome != HomeOutcome::Homed && require {
+                return Err(SessionError::Homing {
+                    line,
+                    axis,
+                    outcome,
+                });
+            }
+            Ok(Some(CycleDone {
+                index,
+                status,
+                probe: None,
+            }))
+        }
+        _ => {
+            let result = match client.probed {
+                Some((i, r)) if i == index => r,
+                _ => return Err(SessionError::CycleLost { line }),
+            };
+            if !result.contact && require {
+                return Err(SessionError::NoContact { line });
+            }
+            Ok(Some(CycleDone {
+                index,
+                status,
+                probe: Some(result),
+            }))
+        }
+    }
+}
+
+/// A probe's result as a report line: `PRB X… Y… Z…` and whether it touched.
+pub fn probe_line(r: &ProbeResult) -> String {
+    let mm = r.position.map(|um| f64::from(um) / 1000.0);
+    format!(
+        "probe: X{:.3} Y{:.3} Z{:.3} ({})",
+        mm[0],
+        mm[1],
+        mm[2],
+        if r.contact { "contact" } else { "no contact" }
+    )
+}

@@ -1,0 +1,231 @@
+//! Homing (G28 with switches) and probing (G38.2–G38.5) on the simulated board, whose switches
+//! and probe surface sit where the config's `[sim]` table puts them.
+
+mod common;
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
+
+use paw_gcode::{job, parse_bytes_probed, parse_program, Job, MachineConfig};
+use paw_host::{stream, stream_replanned, SessionError, Silent, SIM_MAX_STEP_RATE};
+use paw_proto::msg::{Command, ErrorCode, HomeOutcome, LinearMove, MachineState, Status};
+use paw_sim::SimBoard;
+
+/// X's switch at its minimum 12.5 mm below power-on, Y's at −3, Z's at its maximum 7.5 mm up;
+/// each axis with its own pull-off and home position.
+const MACHINE: &str = "\
+[axis.x]\nendstop = \"min\"\npull_off = 2.0\nhome_position = 0.0\n\
+[axis.y]\nendstop = \"min\"\npull_off = 1.0\nhome_position = -1.0\n\
+[axis.z]\nendstop = \"max\"\npull_off = 1.5\nhome_position = 20.0\n\
+[sim]\nendstops = { x = -12.5, y = -3.0, z = 7.5 }\nprobe_z = -7.25\n";
+
+fn run(cfg_text: &str, gcode: &str) -> (Result<(Status, bool), SessionError>, SimBoard) {
+    let cfg = MachineConfig::from_toml("paw.toml", cfg_text).unwrap();
+    let prog = parse_program("t.gcode", gcode, &cfg);
+    assert!(prog.errors.is_empty(), "{:?}", prog.errors);
+    let job = job::build(&prog, &cfg, SIM_MAX_STEP_RATE);
+    let (mut client, stop, h) = common::sim_machine(false, true, None, cfg.sim);
+    let replan = |probes: &[[f64; 4]]| -> Result<Job, String> {
+        let p = parse_bytes_probed("t.gcode", gcode.as_bytes(), &cfg, [0.0; 4], probes);
+        Ok(job::build(&p, &cfg, SIM_MAX_STEP_RATE))
+    };
+    let r = stream_replanned(
+        &mut client,
+        &job,
+        &Silent,
+        &AtomicBool::new(false),
+        Some(&replan),
+    );
+    stop.store(true, Ordering::Relaxed);
+    (r, h.join().unwrap())
+}
+
+/// Lengths of the runs of same-direction steps of `axis` in the trace, signed.
+fn runs(b: &SimBoard, axis: u8) -> Vec<i64> {
+    let mut out: Vec<i64> = Vec::new();
+    for &(_, a, positive) in b.pins.trace.as_ref().unwrap() {
+        if a != axis {
+            continue;
+        }
+        let d = if positive { 1 } else { -1 };
+        match out.last_mut() {
+            Some(r) if (*r > 0) == (d > 0) => *r += d,
+            _ => out.push(d),
+        }
+    }
+    out
+}
+
+#[test]
+fn homing_ends_every_axis_at_its_home_position_pulled_off_its_switch() {
+    let (r, b) = run(MACHINE, "G28\n");
+    let (s, _) = r.unwrap();
+    assert_eq!(s.state, MachineState::Idle);
+    // The board's machine coordinates: each axis at its home position, exactly.
+    assert_eq!(s.position[..3], [0, -1_000, 20_000]);
+    // Physically: pull_off away from where the switch closes (80, 80, 400 steps/mm).
+    assert_eq!(b.pins.position[..3], [-1_000 + 160, -240 + 80, 3_000 - 600]);
+    // Z first, then X, then Y.
+    let trace = b.pins.trace.as_ref().unwrap();
+    let first = |axis: u8| trace.iter().position(|s| s.1 == axis).unwrap();
+    assert!(first(2) < first(0) && first(0) < first(1));
+}
+
+#[test]
+fn the_steps_between_the_two_approaches_are_exactly_the_pull_off() {
+    let (r, b) = run(MACHINE, "G28 X\nG28 Z\n");
+    r.unwrap();
+    // X: seek (−), pull-off (+), slow approach (−), back to home (+).
+    let x = runs(&b, 0);
+    assert_eq!(x.len(), 4, "{x:?}");
+    assert!(x[0] < -900 && x[2] < 0);
+    assert_eq!(x[1], 160, "2 mm at 80 steps/mm");
+    // Z homes towards +: the pull-off is 1.5 mm at 400 steps/mm.
+    let z = runs(&b, 2);
+    assert_eq!(z.len(), 4, "{z:?}");
+    assert_eq!(z[1], -600);
+    // The seek stopped at the acceleration limit past the switch, and the approach, slower,
+    // overshot less.
+    assert!(x[0].abs() > 1_000 && x[2].abs() < x[0].abs() - 1_000 + 160);
+}
+
+#[test]
+fn a_switch_pressed_before_homing_starts_is_left_then_found_again() {
+    // X's switch closes at or below power-on: it is pressed from the start.
+    let cfg = MACHINE.replace("x = -12.5", "x = 0.0");
+    let (r, b) = run(&cfg, "G28 X\n");
+    let (s, _) = r.unwrap();
+    assert_eq!(s.position[0], 0);
+    assert_eq!(b.pins.position[0], 160);
+    // No step towards the switch before the pull-off: the seek found it at once.
+    assert_eq!(runs(&b, 0)[0], 160);
+}
+
+#[test]
+fn a_switch_out_of_reach_fails_homing_naming_the_axis_and_the_line() {
+    let cfg = MACHINE.replace("pull_off = 2.0", "pull_off = 2.0\ntravel = 5.0");
+    let (r, b) = run(&cfg, "G1 X1 F600\nG28 X\nG1 X5\n");
+    match r {
+        Err(SessionError::Homing {
+            line: 2,
+            axis: "X",
+            outcome: HomeOutcome::NotFound,
+        }) => {}
+        other => panic!("expected the homing error, got {other:?}"),
+    }
+    // It looked 1.5 × the travel, then stopped; line 3 never ran.
+    assert_eq!(b.pins.position[0], 80 + (-7.5f64 * 80.0) as i64);
+}
+
+#[test]
+fn g28_without_switches_still_moves_to_machine_zero() {
+    let (r, b) = run("", "G1 X10 Y5 F3000\nG28\n");
+    let (s, _) = r.unwrap();
+    assert_eq!(s.position, [0; 4]);
+    assert_eq!(b.pins.position, [0; 4]);
+}
+
+#[test]
+fn g38_2_reports_contact_at_the_surface_within_one_step_and_stops_past_it() {
+    let (r, b) = run(MACHINE, "G38.2 Z-20 F100\n");
+    let (s, _) = r.unwrap();
+    let touched = b.pins.switch_changes.first().unwrap();
+    assert_eq!(touched.1, paw_hal::switch::PROBE);
+    // Z at 400 steps/mm: one step is 2.5 µm; the probe closes at −7.25 mm (−2900 steps).
+    let stop_um = s.position[2];
+    assert!(
+        (-7_250 - 100..-7_250).contains(&stop_um),
+        "stopped at {stop_um} µm"
+    );
+    // The contact the board reports (also what `paw send --report` writes as probe_mm).
+    let (_, result) = contact(MACHINE, "G38.2 Z-20 F100\n");
+    assert!(result.contact);
+    assert!(
+        (result.position[2] + 7_250).abs() <= 3,
+        "{:?}",
+        result.position
+    );
+}
+
+/// The probe result a job's last probing move reported.
+fn contact(cfg_text: &str, gcode: &str) -> (Status, paw_proto::msg::ProbeResult) {
+    let cfg = MachineConfig::from_toml("paw.toml", cfg_text).unwrap();
+    let job = job::build(
+        &parse_program("t.gcode", gcode, &cfg),
+        &cfg,
+        SIM_MAX_STEP_RATE,
+    );
+    let (mut client, stop, h) = common::sim_machine(false, false, None, cfg.sim);
+    let (s, _) = stream(&mut client, &job, &Silent, &AtomicBool::new(false)).unwrap();
+    let last = client.last_probe(Duration::from_secs(10)).unwrap().unwrap();
+    assert_eq!(client.probed.map(|p| p.1), Some(last));
+    stop.store(true, Ordering::Relaxed);
+    h.join().unwrap();
+    (s, last)
+}
+
+#[test]
+fn moves_after_a_probe_start_from_where_the_machine_stopped() {
+    let (r, b) = run(MACHINE, "G38.2 Z-20 F100\nG91 G0 Z5\nG90 G1 X3 F600\n");
+    let (s, _) = r.unwrap();
+    // Relative Z5 from the stop, not from the probe's target −20.
+    let (stopped, _) = contact(MACHINE, "G38.2 Z-20 F100\n");
+    assert_eq!(s.position[2], stopped.position[2] + 5_000);
+    assert_eq!(s.position[0], 3_000);
+    assert_eq!(b.pins.position[2], i64::from(stopped.steps[2]) + 2_000);
+}
+
+#[test]
+fn g38_2_without_contact_stops_the_job_and_g38_3_carries_on() {
+    let (r, _) = run(MACHINE, "G38.2 Z-5 F100\nG1 X10 F600\n");
+    assert!(
+        matches!(r, Err(SessionError::NoContact { line: 1 })),
+        "{r:?}"
+    );
+    let (r, _) = run(MACHINE, "G38.3 Z-5 F100\nG1 X10 F600\n");
+    let (s, _) = r.unwrap();
+    assert_eq!((s.position[0], s.position[2]), (10_000, -5_000));
+}
+
+#[test]
+fn g38_4_moves_away_until_the_probe_opens() {
+    // The probe touches the work at power-on (the surface at Z 0).
+    let cfg = MACHINE.replace("probe_z = -7.25", "probe_z = 0.0");
+    let (_, result) = contact(&cfg, "G38.4 Z5 F100\n");
+    assert!(result.contact);
+    assert_eq!(result.position[2], 3, "the first step up opens it (2.5 µm)");
+}
+
+#[test]
+fn a_queued_command_sent_during_a_cycle_is_refused_as_busy() {
+    let cfg = MachineConfig::from_toml("paw.toml", MACHINE).unwrap();
+    let (mut client, stop, h) = common::sim_machine(false, false, None, cfg.sim);
+    let t = Duration::from_secs(10);
+    for c in job::configure(&cfg) {
+        client.send(c, t).unwrap();
+    }
+    let probe = job::build(
+        &parse_program("t.gcode", "G38.2 Z-20 F100\n", &cfg),
+        &cfg,
+        SIM_MAX_STEP_RATE,
+    )
+    .commands()
+    .pop()
+    .unwrap();
+    assert!(matches!(probe, Command::Probe(_)));
+    client.send(probe, t).unwrap();
+    let mv = Command::Move(LinearMove {
+        target: [1_000, 0, 0, 0],
+        feed: 600_000,
+        ramp: 0,
+        entry: 0,
+        exit: 0,
+    });
+    let index = client.send(mv, t).unwrap();
+    client.wait_idle(Duration::from_secs(60)).unwrap();
+    assert_eq!(client.errors, vec![(index, ErrorCode::Busy)]);
+    assert!(client.probed.is_some_and(|p| p.1.contact));
+    stop.store(true, Ordering::Relaxed);
+    let b = h.join().unwrap();
+    assert_eq!(b.pins.position[0], 0, "the refused move did not run");
+}
