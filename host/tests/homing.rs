@@ -90,6 +90,24 @@ fn the_steps_between_the_two_approaches_are_exactly_the_pull_off() {
 }
 
 #[test]
+fn homing_and_probing_stop_at_the_acceleration_limit_never_dead() {
+    let (r, b) = run(MACHINE, "G28\nG1 X5 Y5 F3000\nG38.2 Z-30 F300\n");
+    r.unwrap();
+    let trace = b.pins.trace.as_ref().unwrap();
+    // Over 2.5 ms windows, the second difference of each axis' position is at most a·T² in
+    // steps plus 4 for quantisation: X, Y at 2000 mm/s² and 80 steps/mm, Z at 100 and 400.
+    for (axis, accel, spm) in [(0u8, 2000.0, 80.0), (1, 2000.0, 80.0), (2, 100.0, 400.0)] {
+        let p = common::position_per_tick(trace, axis, b.pins.now);
+        let worst = common::largest_second_difference(&p, 100);
+        let bound = accel * spm * 0.0025f64.powi(2) + 4.0;
+        assert!(
+            worst as f64 <= bound,
+            "axis {axis}: second difference {worst} steps over 2.5 ms, more than {bound}"
+        );
+    }
+}
+
+#[test]
 fn a_switch_pressed_before_homing_starts_is_left_then_found_again() {
     // X's switch closes at or below power-on: it is pressed from the start.
     let cfg = MACHINE.replace("x = -12.5", "x = 0.0");
@@ -115,6 +133,35 @@ fn a_switch_out_of_reach_fails_homing_naming_the_axis_and_the_line() {
     }
     // It looked 1.5 × the travel, then stopped; line 3 never ran.
     assert_eq!(b.pins.position[0], 80 + (-7.5f64 * 80.0) as i64);
+}
+
+#[test]
+fn a_switch_that_will_not_release_fails_homing_as_stuck() {
+    let cfg = MachineConfig::from_toml("paw.toml", MACHINE).unwrap();
+    let job = job::build(
+        &parse_program("t.gcode", "G28 Y\n", &cfg),
+        &cfg,
+        SIM_MAX_STEP_RATE,
+    );
+    let (mut client, stop, h) = common::sim_machine_with(false, true, None, cfg.sim, |b| {
+        b.pins.stuck_closed = paw_hal::switch::LIMIT_Y;
+    });
+    let r = stream(&mut client, &job, &Silent, &AtomicBool::new(false));
+    assert!(
+        matches!(
+            r,
+            Err(SessionError::Homing {
+                line: 1,
+                axis: "Y",
+                outcome: HomeOutcome::Stuck
+            })
+        ),
+        "{r:?}"
+    );
+    stop.store(true, Ordering::Relaxed);
+    let b = h.join().unwrap();
+    // It pulled off once (1 mm, 80 steps) and tried again: the switch was still closed.
+    assert_eq!(runs(&b, 1), [80]);
 }
 
 #[test]

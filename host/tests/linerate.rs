@@ -5,6 +5,8 @@
 
 mod common;
 
+use common::{largest_second_difference, position_per_tick};
+
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use paw_gcode::{job, parse_program, MachineConfig};
@@ -17,30 +19,6 @@ fn line(n: usize, step: f64, feed: f64) -> String {
         g.push_str(&format!("G1 X{:.3}\n", i as f64 * step));
     }
     g
-}
-
-/// Steps emitted on `axis` by each tick, from a board's (tick, axis, positive) trace.
-fn position_per_tick(trace: &[(u64, u8, bool)], axis: u8, ticks: u64) -> Vec<i64> {
-    let mut p = vec![0i64; ticks as usize + 1];
-    for &(t, a, up) in trace {
-        if a == axis {
-            p[t as usize] += if up { 1 } else { -1 };
-        }
-    }
-    for i in 1..p.len() {
-        p[i] += p[i - 1];
-    }
-    p
-}
-
-/// The largest second difference |p(t + 2T) − 2p(t + T) + p(t)| over every t: a profile whose
-/// acceleration never exceeds `a` gives at most a·T², plus the steps' quantisation (each sample
-/// within a step of the ideal position).
-fn largest_second_difference(p: &[i64], window: usize) -> i64 {
-    (0..p.len().saturating_sub(2 * window))
-        .map(|t| (p[t + 2 * window] - 2 * p[t + window] + p[t]).abs())
-        .max()
-        .unwrap_or(0)
 }
 
 /// T = 2.5 ms (100 ticks at 40 kHz).

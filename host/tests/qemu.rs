@@ -86,6 +86,17 @@ fn the_weld_example_on_the_emulated_board_matches_the_host_simulation_exactly() 
 }
 
 #[test]
+fn a_probing_move_runs_as_a_cycle_on_the_emulated_board_and_matches_the_simulation() {
+    // QEMU models no GPIO inputs, so the firmware wires no switches there: the probe never
+    // changes, G38.3 runs to its target (no error), and the moves after it go on from there.
+    let text = "G1 X2 Y1 F3000\nG38.3 Z-1.5 F300\nG91 G1 X1 Z1 F1200\nG90 G38.3 X0 F600\nG1 Y0\n";
+    let file = std::env::temp_dir().join(format!("paw-qemu-probe-{}.gcode", std::process::id()));
+    std::fs::write(&file, text).unwrap();
+    let file = file.display().to_string();
+    assert_eq!(send_to_qemu(&file), simulated(&file));
+}
+
+#[test]
 fn random_moves_on_the_emulated_board_match_the_host_simulation_exactly() {
     let mut rng = StdRng::seed_from_u64(6);
     let mut text = String::from("G21 G90\n");

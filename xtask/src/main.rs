@@ -34,7 +34,7 @@ const FIRMWARES: &[Firmware] = &[
     Firmware {
         dir: "stm32f405",
         elf: "target/thumbv7em-none-eabihf/release/paw-firmware-stm32f405",
-        flash_budget: 48 * 1024,
+        flash_budget: 64 * 1024,
         ram_budget: 16 * 1024,
     },
     Firmware {

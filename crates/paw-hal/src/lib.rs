@@ -8,8 +8,10 @@
 
 use embedded_hal::digital::{OutputPin, PinState};
 
+pub mod machine;
 pub mod switch;
 pub mod tool;
+pub use machine::MachinePins;
 pub use tool::{PwmTool, ServoTool, Tool, ToolPins, FULL_DUTY};
 
 /// Number of axes paw drives: X, Y, Z, E.

@@ -56,6 +56,8 @@ pub struct RecordingPins {
     /// Where the probe touches the work, Z steps from power-on: at or below it the probe
     /// reads closed.
     pub probe_steps: Option<i64>,
+    /// Switches that read closed wherever the axes are (a jammed or shorted switch).
+    pub stuck_closed: u16,
     /// The switches last read, and (tick, mask) of every change the engine saw, in order.
     pub switches_now: u16,
     /// See [`RecordingPins::switches_now`].
@@ -105,7 +107,7 @@ impl StepOutputs for RecordingPins {
         self.tool_changes.push((self.now, tool, value));
     }
     fn switches(&mut self) -> u16 {
-        let mut mask = 0;
+        let mut mask = self.stuck_closed;
         for (k, at) in self.endstop_steps.iter().enumerate() {
             let Some(at) = *at else { continue };
             let p = self.position[k];

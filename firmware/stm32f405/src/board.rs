@@ -1,19 +1,65 @@
 //! The STM32F405 board: clocks, pins and USART1 through stm32f4xx-hal, handed back as paw-hal
 //! types (pin table in docs/firmware.md). Nothing outside this module touches the chip.
 
+use core::convert::Infallible;
+
 use paw_cortex_m::SysTickSource;
-use paw_hal::{AxisPins, PinAxes};
-use stm32f4xx_hal::gpio::{AnyPin, Output};
-use stm32f4xx_hal::pac::{self, USART1};
+use paw_hal::switch::SwitchInput;
+use paw_hal::{AxisPins, MachinePins, PinAxes, PwmTool, ServoTool, ToolPins};
+use stm32f4xx_hal::gpio::{AnyPin, Input, Output};
+use stm32f4xx_hal::pac::{self, TIM2, TIM3, USART1};
 use stm32f4xx_hal::prelude::*;
 use stm32f4xx_hal::rcc::Config;
 use stm32f4xx_hal::serial::{Rx, Serial, Tx};
+use stm32f4xx_hal::timer::ErasedChannel;
 
 /// A push-pull output with its port and number erased, so one type serves every axis.
 pub type Pin = AnyPin<Output>;
 
-/// The step/dir/enable/MSx outputs as paw-hal drives them.
-pub type Pins = PinAxes<Pin>;
+/// Every machine output and input as paw-hal drives them: step/dir/enable/MSx, spindle and fan
+/// PWM, coolant, four RC servos, the limit switches and the probe.
+pub type Pins = MachinePins<Pin, Channel, Pin, AnyPin<Input>, 4>;
+
+/// Switches are wired to ground with the input's pull-up (normally open): closed reads low.
+/// Normally-closed switches (wire breaks read as closed) want `true` here.
+const SWITCH_ACTIVE_HIGH: bool = false;
+
+/// Agreeing reads (one per engine tick, 25 µs) before a switch change is believed.
+const SWITCH_DEBOUNCE: u8 = 2;
+
+/// Spindle/laser and fan PWM frequency (Grbl's laser default is 1 kHz).
+const SPINDLE_PWM_HZ: u32 = 1_000;
+
+/// RC servo frame: 50 Hz, 20 000 µs.
+const SERVO_PERIOD_US: u32 = 20_000;
+
+/// A hardware-timer PWM channel: TIM3 (spindle, fan) or TIM2 (servos), one type for paw-hal.
+pub enum Channel {
+    /// TIM3 at [`SPINDLE_PWM_HZ`].
+    Tool(ErasedChannel<TIM3>),
+    /// TIM2 at 50 Hz.
+    Servo(ErasedChannel<TIM2>),
+}
+
+impl embedded_hal::pwm::ErrorType for Channel {
+    type Error = Infallible;
+}
+
+impl embedded_hal::pwm::SetDutyCycle for Channel {
+    fn max_duty_cycle(&self) -> u16 {
+        match self {
+            Self::Tool(c) => c.get_max_duty(),
+            Self::Servo(c) => c.get_max_duty(),
+        }
+    }
+    fn set_duty_cycle(&mut self, duty: u16) -> Result<(), Infallible> {
+        match self {
+            Self::Tool(c) => c.set_duty(duty),
+            Self::Servo(c) => c.set_duty(duty),
+        }
+        Ok(())
+    }
+}
 
 /// The core clock SysTick counts: 168 MHz on silicon after the PLL, and 168 MHz under QEMU
 /// whatever RCC says (docs/firmware.md).
@@ -66,7 +112,7 @@ pub fn init(tick_hz: u32, baud: u32) -> Option<Board> {
         gpioc.pc7.into_push_pull_output().erase(),
     ];
     let ms = |a: Pin, b: Pin, c: Pin| [Some(a), Some(b), Some(c)];
-    let pins = PinAxes {
+    let axes = PinAxes {
         axes: [
             axis(
                 s0,
@@ -110,6 +156,54 @@ pub fn init(tick_hz: u32, baud: u32) -> Option<Board> {
             ),
         ],
     };
+    // Spindle PA6 (TIM3_CH1) and fan PA7 (TIM3_CH2); servos PA0–PA3 (TIM2_CH1–4). Started at
+    // duty 0: the tools are off, the servos get no pulse until the first M280.
+    let (_, (t1, t2, ..)) = dp.TIM3.pwm_hz(SPINDLE_PWM_HZ.Hz(), &mut rcc);
+    let tool = |c: ErasedChannel<TIM3>| {
+        let mut c = Channel::Tool(c);
+        if let Channel::Tool(t) = &mut c {
+            t.set_duty(0);
+            t.enable();
+        }
+        PwmTool::new(c)
+    };
+    let spindle = tool(t1.with(gpioa.pa6).erase());
+    let fan = tool(t2.with(gpioa.pa7).erase());
+    let (_, (c1, c2, c3, c4)) = dp.TIM2.pwm_hz((1_000_000 / SERVO_PERIOD_US).Hz(), &mut rcc);
+    let servo = |mut c: ErasedChannel<TIM2>| {
+        c.set_duty(0);
+        c.enable();
+        Some(ServoTool::new(Channel::Servo(c), SERVO_PERIOD_US))
+    };
+    let servos = [
+        servo(c1.with(gpioa.pa0).erase()),
+        servo(c2.with(gpioa.pa1).erase()),
+        servo(c3.with(gpioa.pa2).erase()),
+        servo(c4.with(gpioa.pa3).erase()),
+    ];
+    let tools = ToolPins {
+        spindle: Some(spindle),
+        fan: Some(fan),
+        mist: Some(gpioc.pc10.into_push_pull_output().erase()),
+        flood: Some(gpioc.pc11.into_push_pull_output().erase()),
+        servos,
+    };
+    // Limit X PA4, Y PA5, Z PA8, probe PA15. QEMU reads every GPIO input as 0, which would be
+    // a closed switch: under emulation the board has none.
+    let input = |p: AnyPin<Input>| {
+        (!emulated).then(|| SwitchInput::new(p, SWITCH_ACTIVE_HIGH, SWITCH_DEBOUNCE))
+    };
+    let switches = [
+        input(gpioa.pa4.into_pull_up_input().erase()),
+        input(gpioa.pa5.into_pull_up_input().erase()),
+        input(gpioa.pa8.into_pull_up_input().erase()),
+        input(gpioa.pa15.into_pull_up_input().erase()),
+    ];
+    let pins = MachinePins {
+        axes,
+        tools,
+        switches,
+    };
     let serial: Serial<USART1> = dp
         .USART1
         .serial((gpioa.pa9, gpioa.pa10), baud.bps(), &mut rcc)
@@ -134,10 +228,17 @@ fn axis(step: Pin, dir: Pin, enable: Option<Pin>, ms: [Option<Pin>; 3]) -> AxisP
     }
 }
 
-/// Disables the drivers without going through anything that may be borrowed (the panic
-/// handler's path): steals GPIOC and sets PC8, the active-low enable, high.
+/// Disables the drivers and turns the tools off without going through anything that may be
+/// borrowed (the panic handler's path): PC8, the active-low enable, high; spindle and fan duty
+/// (TIM3 CCR1, CCR2) 0; coolant PC10, PC11 low.
 pub fn disable_drivers() {
-    // SAFETY: a single atomic BSRR write to a pin the board owns as an output.
+    // SAFETY: single register writes to outputs the board owns: atomic BSRR sets and resets,
+    // and the two compare registers of the tool PWM channels.
     let gpioc = unsafe { &*pac::GPIOC::ptr() };
-    gpioc.bsrr().write(|w| w.bs8().set_bit());
+    gpioc
+        .bsrr()
+        .write(|w| w.bs8().set_bit().br10().set_bit().br11().set_bit());
+    let tim3 = unsafe { &*pac::TIM3::ptr() };
+    tim3.ccr1().write(|w| w.ccr().set(0));
+    tim3.ccr2().write(|w| w.ccr().set(0));
 }

@@ -123,6 +123,21 @@ pub fn sim_machine(
     std::sync::Arc<std::sync::atomic::AtomicBool>,
     std::thread::JoinHandle<paw_sim::SimBoard>,
 ) {
+    sim_machine_with(realtime, record, baud, sim, |_| {})
+}
+
+/// [`sim_machine`], with `setup` applied to the board before it serves.
+pub fn sim_machine_with(
+    realtime: bool,
+    record: bool,
+    baud: Option<u32>,
+    sim: paw_gcode::config::SimConfig,
+    setup: impl FnOnce(&mut paw_sim::SimBoard) + Send + 'static,
+) -> (
+    paw_host::Client<paw_proto::transport::MemoryEnd>,
+    std::sync::Arc<std::sync::atomic::AtomicBool>,
+    std::thread::JoinHandle<paw_sim::SimBoard>,
+) {
     let endstops_mm = sim.endstops.mm();
     let (host, dev) = paw_proto::transport::memory_pair();
     let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
@@ -132,6 +147,7 @@ pub fn sim_machine(
         b.realtime = realtime || baud.is_some();
         b.endstops_mm = endstops_mm;
         b.probe_z_mm = sim.probe_z;
+        setup(&mut b);
         if record {
             b.pins.trace = Some(Vec::new());
         }
@@ -144,4 +160,28 @@ pub fn sim_machine(
     let mut client = paw_host::Client::new(host);
     client.connect(std::time::Duration::from_secs(60)).unwrap();
     (client, stop, h)
+}
+
+/// Steps emitted on `axis` by each tick, from a board's (tick, axis, positive) trace.
+pub fn position_per_tick(trace: &[(u64, u8, bool)], axis: u8, ticks: u64) -> Vec<i64> {
+    let mut p = vec![0i64; ticks as usize + 1];
+    for &(t, a, up) in trace {
+        if a == axis {
+            p[t as usize] += if up { 1 } else { -1 };
+        }
+    }
+    for i in 1..p.len() {
+        p[i] += p[i - 1];
+    }
+    p
+}
+
+/// The largest second difference |p(t + 2T) − 2p(t + T) + p(t)| over every t: a profile whose
+/// acceleration never exceeds `a` gives at most a·T², plus the steps' quantisation (each sample
+/// within a step of the ideal position).
+pub fn largest_second_difference(p: &[i64], window: usize) -> i64 {
+    (0..p.len().saturating_sub(2 * window))
+        .map(|t| (p[t + 2 * window] - 2 * p[t + window] + p[t]).abs())
+        .max()
+        .unwrap_or(0)
 }
