@@ -357,6 +357,9 @@ pub fn send(args: &SendArgs) -> Result<()> {
             "{}:{line}: the board stopped at a hard limit ({switches}) while running this line; it is in alarm and refuses motion until the alarm is cleared",
             args.file.display()
         ),
+        e @ (SessionError::Homing { .. } | SessionError::NoContact { .. }) => {
+            anyhow!("{}: {e}", args.file.display())
+        }
         other => other.into(),
     })?;
     let stats = client.link_stats();

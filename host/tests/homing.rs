@@ -276,3 +276,65 @@ fn a_queued_command_sent_during_a_cycle_is_refused_as_busy() {
     let b = h.join().unwrap();
     assert_eq!(b.pins.position[0], 0, "the refused move did not run");
 }
+
+#[test]
+fn paw_send_homes_probes_and_reports_the_contact_as_probe_mm() {
+    let dir = std::env::temp_dir().join(format!("paw-homing-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let (cfg, gcode, report) = (
+        dir.join("machine.toml"),
+        dir.join("probe.gcode"),
+        dir.join("r.json"),
+    );
+    // No homing of Z here: its switch is 7.5 mm up, so machine Z is where the board started.
+    std::fs::write(&cfg, MACHINE).unwrap();
+    std::fs::write(&gcode, "G28 X Y\nG1 X10 Y10 F3000\nG38.2 Z-20 F100\nM114\n").unwrap();
+    let o = common::paw(&[
+        "send",
+        gcode.to_str().unwrap(),
+        "--config",
+        cfg.to_str().unwrap(),
+        "--quiet",
+        "--report",
+        report.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&report).unwrap()).unwrap();
+    let z = v["probe_mm"]["z"].as_f64().unwrap();
+    assert!((z + 7.25).abs() <= 0.0025, "probe_mm.z = {z}");
+    assert_eq!(v["probe_mm"]["x"].as_f64(), Some(10.0));
+    // A probe that touches nothing ends the job with exit 1, naming the line.
+    std::fs::write(&gcode, "G1 X1 F600\nG38.2 Z-3 F100\nG1 X2\n").unwrap();
+    let o = common::paw(&[
+        "send",
+        gcode.to_str().unwrap(),
+        "--config",
+        cfg.to_str().unwrap(),
+        "--quiet",
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("probe.gcode: line 2: the probe did not change"),
+        "{err}"
+    );
+}
+
+#[test]
+fn a_pull_off_the_seek_cannot_stop_within_or_an_unordered_switch_is_refused_by_the_config() {
+    let e = MachineConfig::from_toml("m.toml", "[axis.z]\nendstop = \"max\"\npull_off = 0.1\n")
+        .unwrap_err();
+    assert!(
+        e.contains("axis.z.pull_off") && e.contains("0.364 mm the seek"),
+        "{e}"
+    );
+    // Without a switch the homing keys are not checked (a slow Z without homing is fine).
+    MachineConfig::from_toml("m.toml", "[axis.z]\nmax_accel = 10\n").unwrap();
+    let e = MachineConfig::from_toml(
+        "m.toml",
+        "homing_order = [\"x\"]\n[axis.y]\nendstop = \"min\"\n",
+    )
+    .unwrap_err();
+    assert!(e.contains("homing_order: axis y has an endstop"), "{e}");
+}

@@ -93,17 +93,19 @@ struct AxisFile {
 
 impl AxisFile {
     fn over(self, d: AxisConfig) -> AxisConfig {
+        let max_feed = self.max_feed.unwrap_or(d.max_feed);
         AxisConfig {
             steps_per_mm: self.steps_per_mm.unwrap_or(d.steps_per_mm),
             microstep: self.microstep.unwrap_or(d.microstep),
-            max_feed: self.max_feed.unwrap_or(d.max_feed),
+            max_feed,
             max_accel: self.max_accel.unwrap_or(d.max_accel),
             soft_limits: self.soft_limits.or(d.soft_limits),
             invert: self.invert.unwrap_or(d.invert),
             driver: self.driver.or(d.driver),
             endstop: self.endstop.or(d.endstop),
-            homing_seek: self.homing_seek.unwrap_or(d.homing_seek),
-            homing_feed: self.homing_feed.unwrap_or(d.homing_feed),
+            // The default homing speeds never exceed the axis' own feed.
+            homing_seek: self.homing_seek.unwrap_or(d.homing_seek.min(max_feed)),
+            homing_feed: self.homing_feed.unwrap_or(d.homing_feed.min(max_feed)),
             pull_off: self.pull_off.unwrap_or(d.pull_off),
             home_position: self.home_position.unwrap_or(d.home_position),
             travel: self.travel.unwrap_or(d.travel),
@@ -350,7 +352,9 @@ impl MachineConfig {
                     ));
                 }
             }
-            check_homing(a).map_err(|e| format!("axis.{name}.{e}"))?;
+            if a.endstop.is_some() {
+                check_homing(a).map_err(|e| format!("axis.{name}.{e}"))?;
+            }
         }
         for k in (0..3).filter(|&k| self.axes[k].endstop.is_some()) {
             if !self.homing_order.contains(&k) {
