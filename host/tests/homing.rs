@@ -338,3 +338,31 @@ fn a_pull_off_the_seek_cannot_stop_within_or_an_unordered_switch_is_refused_by_t
     .unwrap_err();
     assert!(e.contains("homing_order: axis y has an endstop"), "{e}");
 }
+
+#[test]
+fn homing_with_hard_limits_armed_does_not_trip_on_the_switch_it_homes_on() {
+    let (r, _) = run(
+        &format!("hard_limits = true\n{MACHINE}"),
+        "G28\nG1 X5 F3000\n",
+    );
+    let (s, _) = r.unwrap();
+    assert_eq!(s.state, MachineState::Idle);
+    assert_eq!(s.position[0], 5_000);
+}
+
+#[test]
+fn paw_status_prints_the_last_probe_of_the_board_that_paw_sim_serves() {
+    let dir = std::env::temp_dir().join(format!("paw-status-probe-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let (cfg, gcode) = (dir.join("machine.toml"), dir.join("p.gcode"));
+    std::fs::write(&cfg, MACHINE).unwrap();
+    std::fs::write(&gcode, "G38.3 Z-10 F200\n").unwrap();
+    let sim = common::Sim::start(&["--config", cfg.to_str().unwrap()]);
+    let (g, c) = (gcode.to_str().unwrap(), cfg.to_str().unwrap());
+    let o = common::paw(&["send", g, "--port", &sim.path, "--config", c, "--quiet"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = common::paw(&["status", "--port", &sim.path]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(out.contains("probe: X0.000 Y0.000 Z-7.25"), "{out}");
+    assert!(out.contains("(contact)"), "{out}");
+}

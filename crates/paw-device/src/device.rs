@@ -439,10 +439,12 @@ impl<M: MotionPort> Device<M> {
 
     /// The status report.
     pub fn status(&mut self) -> Status {
+        // The queue before the engine: a segment the interrupt takes in between then shows as
+        // running, never as gone.
+        let queued = self.motion.queued() + self.pending.len();
         let (steps, engine_state, trace_checksum) = self
             .motion
             .engine(|e, _| (e.steps(), e.state(), e.trace_checksum()));
-        let queued = self.motion.queued() + self.pending.len();
         let depth = self.pending.len();
         let position = self.logical_um(steps);
         let state = match engine_state {
@@ -476,8 +478,9 @@ impl<M: MotionPort> Device<M> {
 
     /// Whether the engine and the queue are both idle.
     pub fn is_idle(&mut self) -> bool {
+        let queued = self.motion.queued();
         let state = self.motion.engine(|e, _| e.state());
-        self.motion.queued() == 0
+        queued == 0
             && self.pending.is_empty()
             && self.cycle.is_none()
             && matches!(

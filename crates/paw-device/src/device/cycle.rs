@@ -205,7 +205,10 @@ impl<M: MotionPort> Device<M> {
     pub(super) fn run_cycle(&mut self) {
         let Some(mut act) = self.cycle else { return };
         let cfg = self.engine_cfg();
-        let (busy, contact, position) = self.motion.engine(|e, _| {
+        // The queue first, then the engine: the interrupt may take a segment in between, and
+        // only this order never sees both empty while one runs.
+        let queued = self.motion.queued();
+        let (busy, contact, position, completed) = self.motion.engine(|e, _| {
             if e.needs_stop() {
                 if let Some(cur) = e.current() {
                     let decel = plan_stop(&cfg, e.velocity(), cur);
@@ -213,11 +216,15 @@ impl<M: MotionPort> Device<M> {
                 }
             }
             let running = matches!(e.state(), EngineState::Idle | EngineState::Running);
-            (e.current().is_some() || !running, e.contact(), e.position())
+            let busy = e.current().is_some() || !running;
+            (busy, e.contact(), e.position(), e.completed())
         });
-        if busy || self.motion.queued() > 0 {
+        if busy || queued > 0 {
             return;
         }
+        // Every move of the cycle is accounted for (the last may have ended after this
+        // round's accounting): they finish as the one cycle command.
+        self.reported = completed;
         self.resync(position);
         let here = self.planned_steps();
         let next = match (act.cycle, act.phase) {

@@ -76,9 +76,11 @@ impl<M: MotionPort> Device<M> {
             return false;
         }
         if let Some(Item::Cycle { index, cycle }) = self.pending.front().map(|e| e.item) {
-            // A cycle runs alone: once everything before it has run.
+            // A cycle runs alone: once everything before it has run and been accounted for
+            // (the queue read before the engine: see `run_cycle`).
+            let queued = self.motion.queued();
             let running = self.motion.engine(|e, _| e.current().is_some());
-            if running || self.motion.queued() > 0 {
+            if running || queued > 0 || !self.in_queue.is_empty() {
                 return false;
             }
             if let Some(entry) = self.pending.pop_front() {
