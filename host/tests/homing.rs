@@ -366,3 +366,19 @@ fn paw_status_prints_the_last_probe_of_the_board_that_paw_sim_serves() {
     assert!(out.contains("probe: X0.000 Y0.000 Z-7.25"), "{out}");
     assert!(out.contains("(contact)"), "{out}");
 }
+
+#[test]
+fn homing_through_a_paced_115200_line_on_the_wall_clock_ends_exactly_at_home() {
+    let cfg = MachineConfig::from_toml("paw.toml", MACHINE).unwrap();
+    let job = job::build(
+        &parse_program("t.gcode", "G28 X\n", &cfg),
+        &cfg,
+        SIM_MAX_STEP_RATE,
+    );
+    let (mut client, stop, h) = common::sim_machine(true, false, Some(115_200), cfg.sim);
+    let (s, _) = stream(&mut client, &job, &Silent, &AtomicBool::new(false)).unwrap();
+    stop.store(true, Ordering::Relaxed);
+    let b = h.join().unwrap();
+    assert_eq!(s.position[0], 0);
+    assert_eq!(b.pins.position[0], -1_000 + 160);
+}

@@ -291,6 +291,16 @@ impl<T: Transport> Client<T> {
 
     /// Waits until every command was answered and the board is idle; returns its status.
     pub fn wait_idle(&mut self, timeout: Duration) -> Result<Status, ClientError> {
+        self.wait_idle_polling(timeout, Duration::from_millis(2))
+    }
+
+    /// [`Client::wait_idle`], asking for a status every `every` (a long wait, such as a homing
+    /// cycle, need not fill the line with status replies).
+    pub fn wait_idle_polling(
+        &mut self,
+        timeout: Duration,
+        every: Duration,
+    ) -> Result<Status, ClientError> {
         let end = Instant::now() + timeout;
         // Each status query gets an answer in well under a second from a live board.
         let ask = timeout.min(Duration::from_secs(10));
@@ -303,7 +313,7 @@ impl<T: Transport> Client<T> {
             if Instant::now() > end {
                 return Err(ClientError::StillBusy(timeout));
             }
-            std::thread::sleep(Duration::from_millis(2));
+            std::thread::sleep(every);
         }
     }
 

@@ -13,6 +13,10 @@ use crate::session::SessionError;
 /// The longest a cycle may take (a homing seek over 1.5 × a long travel at a slow feed).
 const CYCLE_TIMEOUT: Duration = Duration::from_secs(3600);
 
+/// How often the host asks how a running cycle is doing: 50 status replies a second are about
+/// a fifth of a 115 200-baud line.
+const CYCLE_POLL: Duration = Duration::from_millis(20);
+
 /// What a cycle left: the board's status after it, and a probe's result.
 #[derive(Debug, Clone, Copy)]
 pub struct CycleDone {
@@ -39,7 +43,7 @@ pub fn run_cycle<T: Transport>(
         return Ok(None);
     }
     let index = client.send(command.clone(), Duration::from_secs(30))?;
-    let status = client.wait_idle(CYCLE_TIMEOUT)?;
+    let status = client.wait_idle_polling(CYCLE_TIMEOUT, CYCLE_POLL)?;
     if client.errors.iter().skip(refused).any(|e| e.0 == index) {
         return Ok(None);
     }
