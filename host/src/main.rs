@@ -77,6 +77,15 @@ enum Command {
         #[arg(long, default_value_t = 115_200)]
         baud: u32,
     },
+    /// Clear the board's latched emergency stop or alarm (GRBL's `$X`): check the machine first.
+    Unlock {
+        /// Serial port (or pseudo-terminal) of the board.
+        #[arg(long)]
+        port: String,
+        /// Baud rate.
+        #[arg(long, default_value_t = 115_200)]
+        baud: u32,
+    },
 }
 
 fn main() -> ExitCode {
@@ -88,6 +97,7 @@ fn main() -> ExitCode {
         Command::Flash(args) => flash::run(args),
         Command::Check { file, config } => send::check(file, config.as_deref()),
         Command::Status { port, baud } => serve::status(port, *baud),
+        Command::Unlock { port, baud } => serve::unlock(port, *baud),
         Command::Jog { port, baud } => jog::run(port, *baud),
         Command::Ports => serve::ports(),
     };

@@ -9,9 +9,11 @@ use anyhow::{anyhow, Context, Result};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use paw_gcode::{job, parse_bytes_probed, Job, MachineConfig, Program, MAX_FILE_BYTES};
+use paw_host::operator::OperatorInput;
 use paw_host::{
     stream_replanned, validate, Board, Progress, SessionError, SimOptions, SIM_MAX_STEP_RATE,
 };
+use paw_proto::msg::{Command, MachineState};
 use paw_sim::{SIM_DRIVERS, SIM_TICK_HZ};
 use serde::Serialize;
 
@@ -84,6 +86,15 @@ pub struct SendArgs {
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
+    /// Pause at `M1` too (optional stops), as at `M0`.
+    #[arg(long)]
+    pub optional_stop: bool,
+    /// The board holds a job from an earlier send (feed hold): finish it first, then send.
+    #[arg(long, conflicts_with = "flush")]
+    pub resume: bool,
+    /// The board holds a job from an earlier send (feed hold): drop it, then send.
+    #[arg(long)]
+    pub flush: bool,
 }
 
 /// Reads, parses and reports a file; errors (all of them) make it unusable unless `lenient`.
@@ -269,6 +280,40 @@ impl<T: Copy> Axes<T> {
     }
 }
 
+/// Refuses to start on a board in e-stop or alarm (they stay until `paw unlock`), and on a
+/// held job unless `--resume` (finish it) or `--flush` (drop it) says what to do with it.
+fn latched(
+    client: &mut paw_host::Client<paw_host::SerialTransport>,
+    path: &str,
+    args: &SendArgs,
+) -> Result<()> {
+    let t = Duration::from_secs(5);
+    let s = client.status(t)?;
+    let why = match s.state {
+        MachineState::EStop => "is in emergency stop",
+        MachineState::Alarm => "stands in alarm (a hard limit tripped)",
+        MachineState::Hold if args.resume => {
+            client.send(Command::Resume, t)?;
+            client.wait_idle(Duration::from_secs(3600))?;
+            return Ok(());
+        }
+        MachineState::Hold if args.flush => {
+            paw_host::operator::abort(client)?;
+            return Ok(());
+        }
+        MachineState::Hold => {
+            return Err(anyhow!(
+                "the board holds a job from an earlier send ({} commands queued): `paw send --resume …` finishes it first, `paw send --flush …` drops it",
+                s.queue_depth
+            ))
+        }
+        _ => return Ok(()),
+    };
+    Err(anyhow!(
+        "the board {why}: nothing sent. Check the machine, then run `paw unlock --port {path}`"
+    ))
+}
+
 /// `paw send`.
 pub fn send(args: &SendArgs) -> Result<()> {
     let cfg = load_config(args.config.as_deref())?;
@@ -320,6 +365,7 @@ pub fn send(args: &SendArgs) -> Result<()> {
     let info = client.connect(Duration::from_secs(5))?;
     let max_rate = f64::from(info.tick_hz) / 2.0;
     cfg.check_step_rate(max_rate).map_err(UsageError)?;
+    latched(client, &board.path, args)?;
     // Plan from where the board stands (a job that left it at X10 continues from X10).
     let before = client.status(Duration::from_secs(5))?;
     let origin = before.position.map(|um| f64::from(um) / 1000.0);
@@ -328,7 +374,7 @@ pub fn send(args: &SendArgs) -> Result<()> {
     } else {
         load_from(&args.file, &cfg, args.lenient, origin, false)?
     };
-    let job = job::build(&prog, &cfg, max_rate);
+    let mut job = job::build(&prog, &cfg, max_rate);
     board_rules(&args.file, &job, info.tick_hz, &cfg)?;
     let moves = job.moves().count();
     let bar = if args.quiet {
@@ -351,7 +397,13 @@ pub fn send(args: &SendArgs) -> Result<()> {
         board_rules(&args.file, &job, info.tick_hz, &cfg).map_err(|e| e.to_string())?;
         Ok(job)
     };
-    let streamed = stream_replanned(client, &job, &bar, &stop, Some(&replan));
+    // The operator (or a script) drives the job with lines on stdin: hold, resume, stop.
+    let controls =
+        OperatorInput::with_lines(stop.clone(), std::io::BufReader::new(std::io::stdin()));
+    if !args.optional_stop {
+        job.drop_optional_stops();
+    }
+    let streamed = stream_replanned(client, &job, &bar, &controls, Some(&replan));
     let (status, interrupted) = streamed.map_err(|e| match e {
         SessionError::Alarm { line, switches } => anyhow!(
             "{}:{line}: the board stopped at a hard limit ({switches}) while running this line; it is in alarm and refuses motion until the alarm is cleared",

@@ -235,6 +235,18 @@ pub fn status(port: &str, baud: u32) -> Result<()> {
     Ok(())
 }
 
+/// Runs `paw unlock --port PATH`: clears a latched e-stop or alarm and says what the board is.
+pub fn unlock(port: &str, baud: u32) -> Result<()> {
+    let mut client = Client::new(SerialTransport::open(port, baud)?);
+    let t = Duration::from_secs(3);
+    client.connect(t)?;
+    let before = client.status(t)?.state;
+    client.send(paw_proto::msg::Command::Unlock, t)?;
+    let after = client.status(t)?;
+    println!("was {before:?}, now {:?}", after.state);
+    Ok(())
+}
+
 /// Serves `board` on `io` for `seconds` (forever when `None`), streaming the step trace.
 fn serve_loop<T: Transport>(
     board: &mut SimBoard,

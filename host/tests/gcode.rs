@@ -176,6 +176,7 @@ fn machine_codes_become_operations() {
             Op::Tool { .. } => "tool",
             Op::Home(_) => "home",
             Op::Probe { .. } => "probe",
+            Op::Pause { .. } => "pause",
         })
         .collect();
     assert_eq!(

@@ -90,6 +90,8 @@ pub struct Device<M: MotionPort = LocalMotion> {
     cycle_event: Option<Event>,
     /// The last probing move's result since power-on.
     last_probe: Option<ProbeResult>,
+    /// An abort waits for the machine to stand before it drops the queue.
+    aborting: bool,
     next_command: u32,
     outbox: Deque<Reply, OUTBOX>,
     held: Option<Segment>,
@@ -197,6 +199,7 @@ impl<M: MotionPort> Device<M> {
             cycle: None,
             cycle_event: None,
             last_probe: None,
+            aborting: false,
             next_command: 0,
             outbox: Deque::new(),
             held: None,
@@ -292,6 +295,7 @@ impl<M: MotionPort> Device<M> {
     pub fn service(&mut self) {
         self.account_finished();
         self.check_alarm();
+        self.finish_abort();
         self.run_cycle();
         self.feed();
         while self.link.can_send() {
@@ -375,6 +379,30 @@ impl<M: MotionPort> Device<M> {
         self.held = None;
         self.cycle = None;
         self.resync(position);
+    }
+
+    /// An abort's second half: once the hold has brought the machine to a stand, everything
+    /// queued and the held remainder go, and the board is idle where it stands.
+    fn finish_abort(&mut self) {
+        if !self.aborting {
+            return;
+        }
+        let done = self.motion.engine(|e, queue| {
+            let standing = matches!(
+                e.state(),
+                EngineState::Held | EngineState::EStop | EngineState::Alarm
+            );
+            if !standing {
+                return None;
+            }
+            e.flush_held();
+            while queue.next_segment().is_some() {}
+            Some((e.completed(), e.position()))
+        });
+        if let Some((completed, position)) = done {
+            self.aborting = false;
+            self.drop_queue(completed, position);
+        }
     }
 
     /// Planning continues from `position` (the engine's exact one), at rest.
@@ -527,7 +555,7 @@ impl<M: MotionPort> Device<M> {
                 self.feed = 0;
                 self.reference = self.logical_um(self.tail);
                 self.advertised = self.free_slots();
-                self.motion.engine(|e, _| e.clear_estop(out));
+                // An e-stop or an alarm stays latched across sessions: only `Unlock` ends it.
                 Ok(Some(Reply::Hello(self.info())))
             }
             Command::QueryStatus => Ok(Some(Reply::Status(self.status()))),
@@ -547,6 +575,19 @@ impl<M: MotionPort> Device<M> {
             }
             Command::FeedHold => {
                 self.hold();
+                Ok(None)
+            }
+            Command::Abort => {
+                self.aborting = true;
+                self.hold();
+                self.finish_abort();
+                Ok(None)
+            }
+            Command::Unlock => {
+                self.motion.engine(|e, _| e.unlock(out));
+                self.alarm = None;
+                self.alarm_due = false;
+                self.refused = false;
                 Ok(None)
             }
             Command::Resume => {

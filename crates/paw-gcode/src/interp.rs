@@ -39,6 +39,11 @@ pub enum Op {
     EmergencyStop,
     /// M17 (true) / M18, M84 (false).
     Motors(bool),
+    /// M0 (and M1, `optional`): pause after the moves before it until the operator resumes.
+    Pause {
+        /// M1: only with optional stops on.
+        optional: bool,
+    },
     /// M114: report the position (planned, mm) at this point.
     Report([f64; 4]),
     /// G28 on axes with switches: home them, one after another in this order (each ends at its
@@ -132,7 +137,7 @@ fn skipped_m(code: u32) -> Option<&'static str> {
         220 | 221 => "feed/flow override",
         80 | 81 => "power supply",
         420 | 851 | 500..=503 => "bed levelling / settings storage",
-        115 | 119 | 120 | 121 | 302 | 907 | 0 | 1 => "firmware query or state",
+        115 | 119 | 120 | 121 | 302 | 907 => "firmware query or state",
         _ => return None,
     })
 }
@@ -818,6 +823,9 @@ fn mcode(
         18 | 84 => ops.push(Op::Motors(false)),
         112 => ops.push(Op::EmergencyStop),
         400 => ops.push(Op::Wait),
+        0 | 1 => ops.push(Op::Pause {
+            optional: code == 1,
+        }),
         114 => ops.push(Op::Report(st.pos)),
         92 => {
             for (k, v, c) in named(st) {

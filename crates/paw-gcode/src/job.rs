@@ -21,6 +21,12 @@ pub enum Step {
     Report([f64; 4]),
     /// Emergency stop (M112): send it and stop streaming.
     EmergencyStop,
+    /// M0 / M1 (`optional`): once everything before it has run, hold and wait for the
+    /// operator to resume.
+    Pause {
+        /// M1.
+        optional: bool,
+    },
     /// A homing or probing cycle (`Command::Home`, `Command::Probe`): sent when the board is
     /// idle, and the stream waits for its result. `require`: anything but homed (homing) or a
     /// contact (G38.2, G38.4) is an error that ends the job.
@@ -46,6 +52,19 @@ impl Job {
     fn push(&mut self, step: Step, line: usize) {
         self.steps.push(step);
         self.lines.push(line);
+    }
+
+    /// Leaves out the optional stops (`M1`), as a run without `--optional-stop` does.
+    pub fn drop_optional_stops(&mut self) {
+        let keep: Vec<bool> = self
+            .steps
+            .iter()
+            .map(|s| !matches!(s, Step::Pause { optional: true }))
+            .collect();
+        let mut k = keep.iter();
+        self.steps.retain(|_| *k.next().unwrap_or(&true));
+        let mut k = keep.iter();
+        self.lines.retain(|_| *k.next().unwrap_or(&true));
     }
 
     /// Moves in the job.
@@ -151,6 +170,12 @@ pub fn build(prog: &Program, cfg: &MachineConfig, max_step_rate: f64) -> Job {
                         job.push(Step::Send(Command::Motors { enabled: *on }, None), line);
                     }
                     Op::Report(p) => job.push(Step::Report(*p), line),
+                    Op::Pause { optional } => job.push(
+                        Step::Pause {
+                            optional: *optional,
+                        },
+                        line,
+                    ),
                     Op::Home(axes) => {
                         for &k in axes {
                             let command = home_command(&cfg, k);

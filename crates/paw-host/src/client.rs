@@ -56,6 +56,8 @@ pub struct Client<T: Transport> {
     pub starved: u32,
     /// The hard-limit alarm the board reported: switches and the command executing.
     pub alarm: Option<(u16, u32)>,
+    /// The last queued command the board reported finished.
+    pub last_finished: Option<u32>,
     /// The last probing move the board reported: its command index and result.
     pub probed: Option<(u32, ProbeResult)>,
     /// The last homing cycle the board reported: its command index and outcome.
@@ -90,6 +92,7 @@ impl<T: Transport> Client<T> {
             finished: 0,
             starved: 0,
             alarm: None,
+            last_finished: None,
             probed: None,
             homed: None,
             probe_answer: None,
@@ -134,7 +137,10 @@ impl<T: Transport> Client<T> {
     fn handle(&mut self, r: Reply) {
         if let Reply::Event(e) = r {
             match e {
-                Event::MoveFinished { finished, .. } => self.finished = finished,
+                Event::MoveFinished { finished, command } => {
+                    self.finished = finished;
+                    self.last_finished = Some(command);
+                }
                 Event::Alarm { switches, command } => self.alarm = Some((switches, command)),
                 Event::Probed { command, result } => self.probed = Some((command, result)),
                 Event::Homed { command, outcome } => self.homed = Some((command, outcome)),
@@ -306,8 +312,7 @@ impl<T: Transport> Client<T> {
         let ask = timeout.min(Duration::from_secs(10));
         loop {
             let s = self.status(ask)?;
-            if s.state != MachineState::Running && s.queue_depth == 0 && self.answered == self.sent
-            {
+            if s.state != MachineState::Running && s.queue_depth == 0 && self.all_answered() {
                 return Ok(s);
             }
             if Instant::now() > end {
@@ -315,6 +320,11 @@ impl<T: Transport> Client<T> {
             }
             std::thread::sleep(every);
         }
+    }
+
+    /// Whether every command sent has its reply.
+    pub fn all_answered(&self) -> bool {
+        self.answered == self.sent
     }
 
     /// The link's counters.

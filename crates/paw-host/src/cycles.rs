@@ -8,6 +8,7 @@ use paw_proto::msg::{Command, HomeOutcome, ProbeResult, Status};
 use paw_proto::transport::Transport;
 
 use crate::client::Client;
+use crate::operator::{self, Controls};
 use crate::session::SessionError;
 
 /// The longest a cycle may take (a homing seek over 1.5 × a long travel at a slow feed).
@@ -30,22 +31,32 @@ pub struct CycleDone {
 
 /// Sends `command` (a `Home` or a `Probe`) once the board is idle and waits for its result.
 /// `require`: a homing cycle that does not home, or a G38.2/G38.4 without contact, is an error
-/// naming `line`. `Ok(None)`: the board refused the command (the caller reports it).
+/// naming `line`. `Ok(Ok(None))`: the board refused the command (the caller reports it);
+/// `Ok(Err(status))`: the operator stopped the job meanwhile (the board stands idle).
 pub fn run_cycle<T: Transport>(
     client: &mut Client<T>,
+    controls: &dyn Controls,
     command: &Command,
     require: bool,
     line: usize,
-) -> Result<Option<CycleDone>, SessionError> {
+) -> Result<Result<Option<CycleDone>, Status>, SessionError> {
     let refused = client.errors.len();
-    client.wait_idle(CYCLE_TIMEOUT)?;
+    let mut halted = None;
+    let every = Duration::from_millis(2);
+    if operator::wait_idle(client, controls, CYCLE_TIMEOUT, every, &mut halted)?.is_none() {
+        return Ok(Err(stopped(client, halted)?));
+    }
     if client.errors.len() > refused {
-        return Ok(None);
+        return Ok(Ok(None));
     }
     let index = client.send(command.clone(), Duration::from_secs(30))?;
-    let status = client.wait_idle_polling(CYCLE_TIMEOUT, CYCLE_POLL)?;
+    let Some(status) =
+        operator::wait_idle(client, controls, CYCLE_TIMEOUT, CYCLE_POLL, &mut halted)?
+    else {
+        return Ok(Err(stopped(client, halted)?));
+    };
     if client.errors.iter().skip(refused).any(|e| e.0 == index) {
-        return Ok(None);
+        return Ok(Ok(None));
     }
     match command {
         Command::Home(h) => {
@@ -61,11 +72,11 @@ pub fn run_cycle<T: Transport>(
                     outcome,
                 });
             }
-            Ok(Some(CycleDone {
+            Ok(Ok(Some(CycleDone {
                 index,
                 status,
                 probe: None,
-            }))
+            })))
         }
         _ => {
             let result = match client.probed {
@@ -75,12 +86,23 @@ pub fn run_cycle<T: Transport>(
             if !result.contact && require {
                 return Err(SessionError::NoContact { line });
             }
-            Ok(Some(CycleDone {
+            Ok(Ok(Some(CycleDone {
                 index,
                 status,
                 probe: Some(result),
-            }))
+            })))
         }
+    }
+}
+
+/// The status of a board the operator stopped during a cycle.
+fn stopped<T: Transport>(
+    client: &mut Client<T>,
+    halted: Option<Status>,
+) -> Result<Status, SessionError> {
+    match halted {
+        Some(s) => Ok(s),
+        None => Ok(client.status(Duration::from_secs(30))?),
     }
 }
 

@@ -16,6 +16,7 @@ pub mod client;
 pub mod cycles;
 pub mod flash;
 pub mod jog;
+pub mod operator;
 pub mod pack;
 pub mod qemu;
 pub mod serial;

@@ -4,7 +4,7 @@
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::thread;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use std::collections::HashMap;
 
@@ -16,6 +16,7 @@ use paw_proto::transport::{memory_pair, Transport};
 use paw_sim::{Paced, SimBoard};
 
 use crate::client::{Client, ClientError};
+use crate::operator::{self, Controls, Handled};
 use crate::pack::Packer;
 use crate::serial::SerialTransport;
 
@@ -139,15 +140,18 @@ impl Progress for Silent {
     fn finished(&self, _: f64) {}
 }
 
-/// Streams a job over a connected client. `stop` requests a feed hold and a clean stop.
-/// Returns the final status and whether the stream was stopped early.
+/// Streams a job over a connected client, acting on the operator's `controls` (hold, resume,
+/// stop; a bare `&AtomicBool` is a stop flag) at any moment of it — between commands, in `M400`
+/// and cycle waits, and while the last moves run. A stop leaves the board idle at its exact
+/// position with nothing queued. Returns the final status (at standstill) and whether the
+/// stream was stopped early.
 pub fn stream<T: Transport>(
     client: &mut Client<T>,
     job: &Job,
     progress: &dyn Progress,
-    stop: &AtomicBool,
+    controls: &dyn Controls,
 ) -> Result<(Status, bool), SessionError> {
-    stream_replanned(client, job, progress, stop, None)
+    stream_replanned(client, job, progress, controls, None)
 }
 
 /// [`stream`], re-planning the rest of the job with `replan` after each probing move (where
@@ -157,7 +161,7 @@ pub fn stream_replanned<T: Transport>(
     client: &mut Client<T>,
     job: &Job,
     progress: &dyn Progress,
-    stop: &AtomicBool,
+    controls: &dyn Controls,
     replan: Option<Replan<'_>>,
 ) -> Result<(Status, bool), SessionError> {
     let t = Duration::from_secs(30);
@@ -184,14 +188,8 @@ pub fn stream_replanned<T: Transport>(
                 code,
             });
         }
-        if stop.load(Ordering::Relaxed) {
-            client.send(Command::FeedHold, t)?;
-            let end = Instant::now() + t;
-            while client.status(t)?.state != MachineState::Hold && Instant::now() < end {
-                thread::sleep(Duration::from_millis(5));
-            }
-            progress.abandoned("interrupted: feed hold, stream stopped");
-            return Ok((client.status(t)?, true));
+        if let Handled::Stopped(s) = operator::handle(client, controls, None)? {
+            return Ok(stopped(client, &lines, progress, s));
         }
         i += 1;
         match step {
@@ -219,7 +217,12 @@ pub fn stream_replanned<T: Transport>(
                 }
             }
             Step::Wait => {
-                client.wait_idle(Duration::from_secs(3600))?;
+                let mut halted = None;
+                let every = Duration::from_millis(2);
+                let idle = operator::wait_idle(client, controls, HOUR, every, &mut halted)?;
+                if let (None, Some(s)) = (idle, halted) {
+                    return Ok(stopped(client, &lines, progress, s));
+                }
             }
             Step::Report(p) => {
                 let probe = client.probed.map(|(_, r)| {
@@ -241,6 +244,25 @@ pub fn stream_replanned<T: Transport>(
                     probe.unwrap_or_default()
                 ));
             }
+            Step::Pause { .. } => {
+                let mut halted = None;
+                let every = Duration::from_millis(2);
+                if operator::wait_idle(client, controls, HOUR, every, &mut halted)?.is_none() {
+                    let s = match halted {
+                        Some(s) => s,
+                        None => client.status(t)?,
+                    };
+                    return Ok(stopped(client, &lines, progress, s));
+                }
+                progress.note(&format!(
+                    "M0 at line {line}: paused — type `resume` to continue, `stop` to end the job"
+                ));
+                if let Handled::Stopped(s) =
+                    operator::handle(client, controls, Some(operator::Operator::Hold))?
+                {
+                    return Ok(stopped(client, &lines, progress, s));
+                }
+            }
             Step::EmergencyStop => {
                 client.send(Command::EmergencyStop, t)?;
                 progress.abandoned("M112: emergency stop");
@@ -248,9 +270,12 @@ pub fn stream_replanned<T: Transport>(
             }
             Step::Cycle { command, require } => {
                 packer.sent(&command);
-                let Some(done) = crate::cycles::run_cycle(client, &command, require, line)? else {
-                    continue; // refused: the top of the loop reports it
-                };
+                let done =
+                    match crate::cycles::run_cycle(client, controls, &command, require, line)? {
+                        Ok(Some(done)) => done,
+                        Ok(None) => continue, // refused: the top of the loop reports it
+                        Err(s) => return Ok(stopped(client, &lines, progress, s)),
+                    };
                 lines.insert(done.index, line);
                 let Some(result) = done.probe else { continue };
                 progress.note(&crate::cycles::probe_line(&result));
@@ -283,9 +308,17 @@ pub fn stream_replanned<T: Transport>(
     // The board needs at most the planned time plus its queue's worth of slack; past twice
     // that and a minute it is stuck, not busy.
     let limit = Duration::from_secs_f64((2.0 * total).min(1.0e7) + 60.0);
-    let s = match client.wait_idle(limit) {
-        Err(ClientError::StillBusy(_)) => return Err(SessionError::Stalled(limit)),
-        other => other?,
+    let mut halted = None;
+    let every = Duration::from_millis(2);
+    let s = match operator::wait_idle(client, controls, limit, every, &mut halted)? {
+        Some(s) => s,
+        None => {
+            let s = match halted {
+                Some(s) => s,
+                None => client.status(t)?,
+            };
+            return Ok(stopped(client, &lines, progress, s));
+        }
     };
     if s.state == MachineState::Alarm {
         return Err(alarm(client, &lines, t)?);
@@ -320,23 +353,31 @@ fn alarm<T: Transport>(
     })
 }
 
-/// Stops a board that refused a command: feed hold (decelerating, never a dead stop), then —
-/// once it stands — an emergency stop, which drops whatever is still queued.
-fn halt<T: Transport>(client: &mut Client<T>, t: Duration) -> Result<(), SessionError> {
-    client.send(Command::FeedHold, t)?;
-    let end = Instant::now() + t;
-    let mut last = client.status(t)?;
-    while Instant::now() < end {
-        thread::sleep(Duration::from_millis(20));
-        let s = client.status(t)?;
-        // Held (or idle) and no step since the last look: standing still.
-        if s.state != MachineState::Running && s.steps == last.steps {
-            break;
-        }
-        last = s;
-    }
-    client.send(Command::EmergencyStop, t)?;
-    Ok(())
+/// Stops a board that refused a command: an abort (a feed hold — decelerating, never a dead
+/// stop — then everything still queued dropped once it stands).
+fn halt<T: Transport>(client: &mut Client<T>, _t: Duration) -> Result<(), SessionError> {
+    operator::abort(client).map(|_| ())
+}
+
+/// The longest a wait for the board (M400) may take.
+const HOUR: Duration = Duration::from_secs(3600);
+
+/// The stream's end after the operator stopped it: says which line the board was executing.
+fn stopped<T: Transport>(
+    client: &Client<T>,
+    lines: &HashMap<u32, usize>,
+    progress: &dyn Progress,
+    s: Status,
+) -> (Status, bool) {
+    let next = client.last_finished.map_or(0, |c| c.wrapping_add(1));
+    let line = lines.get(&next).copied();
+    let mm = s.position.map(|um| f64::from(um) / 1000.0);
+    let at = line.map_or_else(String::new, |l| format!(" at line {l}"));
+    progress.abandoned(&format!(
+        "stopped{at}: the board stands idle at X{:.3} Y{:.3} Z{:.3} E{:.3}, nothing queued",
+        mm[0], mm[1], mm[2], mm[3]
+    ));
+    (s, true)
 }
 
 /// Runs a job on an in-process simulated board through an in-memory link: the host's own

@@ -534,11 +534,24 @@ impl Engine {
         self.tripped = closed;
     }
 
-    /// Leaves emergency stop (idle, at the known position).
-    pub fn clear_estop<O: StepOutputs>(&mut self, out: &mut O) {
-        if self.state == EngineState::EStop {
+    /// Leaves a latched emergency stop (drivers on again) or alarm: idle, at the known
+    /// position.
+    pub fn unlock<O: StepOutputs>(&mut self, out: &mut O) {
+        match self.state {
+            EngineState::EStop => out.set_enabled(true),
+            EngineState::Alarm => self.tripped = 0,
+            _ => return,
+        }
+        self.state = EngineState::Idle;
+    }
+
+    /// Ends a feed hold without resuming: the held machine stands idle where it stopped (the
+    /// caller drops the queue and the held remainder).
+    pub fn flush_held(&mut self) {
+        if self.state == EngineState::Held {
+            self.current = None;
+            self.coef = [Coef::default(); AXES];
             self.state = EngineState::Idle;
-            out.set_enabled(true);
         }
     }
 }

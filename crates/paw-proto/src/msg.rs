@@ -82,6 +82,12 @@ pub enum Command {
     Probe(ProbeMove),
     /// Asks for the last probe's result (a [`Reply::Probe`]).
     QueryProbe,
+    /// Clears a latched emergency stop or alarm (GRBL's `$X`), leaving the board idle where it
+    /// stands (urgent). A new session never clears them.
+    Unlock,
+    /// Stops the job (urgent): a feed hold, and once the machine stands, everything queued and
+    /// the held remainder are dropped; the board is then idle at its exact position.
+    Abort,
 }
 
 /// One axis' homing cycle, in the axis' machine coordinates.
@@ -151,7 +157,10 @@ pub struct ToolChange {
 impl Command {
     /// Urgent commands act at once, ahead of queued motion, even when the queue is full.
     pub fn is_urgent(&self) -> bool {
-        matches!(self, Self::FeedHold | Self::Resume | Self::EmergencyStop)
+        matches!(
+            self,
+            Self::FeedHold | Self::Resume | Self::EmergencyStop | Self::Unlock | Self::Abort
+        )
     }
 
     /// Move-queue slots the command takes on the device (flow-controlled by the host).
@@ -319,11 +328,12 @@ pub enum MachineState {
     Running,
     /// Stopped by a feed hold; resumable.
     Hold,
-    /// Stopped by an emergency stop; the queue was flushed.
+    /// Stopped by an emergency stop; the queue was flushed. Latched: motion is refused until
+    /// [`Command::Unlock`]; a new session does not clear it.
     EStop,
     /// Stopped by an error.
     Error,
-    /// A hard limit tripped: motion is refused until the alarm is cleared; a new session does
+    /// A hard limit tripped: motion is refused until [`Command::Unlock`]; a new session does
     /// not clear it.
     Alarm,
 }

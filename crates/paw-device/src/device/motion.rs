@@ -485,7 +485,7 @@ impl<M: MotionPort> Device<M> {
         let held = self.motion.engine(|e, _| {
             if matches!(
                 e.state(),
-                EngineState::Holding | EngineState::Held | EngineState::EStop
+                EngineState::Holding | EngineState::Held | EngineState::EStop | EngineState::Alarm
             ) {
                 return None;
             }

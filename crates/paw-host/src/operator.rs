@@ -1,0 +1,204 @@
+//! The operator's controls while a job streams: hold, resume, stop — from Ctrl-C, from lines on
+//! standard input (`hold`, `resume`, `stop`) when it is not a terminal, or from a test.
+
+use std::io::BufRead;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::{channel, Receiver};
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
+
+use paw_proto::msg::{Command, MachineState, Status};
+use paw_proto::transport::Transport;
+
+use crate::client::Client;
+use crate::session::SessionError;
+
+/// What the operator asks for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Operator {
+    /// Feed hold: decelerate along the path and wait.
+    Hold,
+    /// Continue after a hold or a pause (`M0`).
+    Resume,
+    /// Stop the job: hold, then drop everything queued; the board stands idle where it stopped.
+    Stop,
+}
+
+impl Operator {
+    /// A control line (`hold`, `resume`, `stop`; case and surrounding blanks ignored).
+    pub fn parse(line: &str) -> Option<Self> {
+        match line.trim().to_ascii_lowercase().as_str() {
+            "hold" | "!" => Some(Self::Hold),
+            "resume" | "~" => Some(Self::Resume),
+            "stop" => Some(Self::Stop),
+            _ => None,
+        }
+    }
+}
+
+/// Where operator actions come from.
+pub trait Controls {
+    /// The next action, if one is waiting.
+    fn poll(&self) -> Option<Operator>;
+}
+
+/// A stop flag (Ctrl-C's handler sets it): `Stop` once it is set.
+impl Controls for AtomicBool {
+    fn poll(&self) -> Option<Operator> {
+        self.load(Ordering::Relaxed).then_some(Operator::Stop)
+    }
+}
+
+/// Ctrl-C's flag and, when standard input is not a terminal, its lines.
+pub struct OperatorInput {
+    stop: std::sync::Arc<AtomicBool>,
+    lines: Option<Mutex<Receiver<Operator>>>,
+}
+
+impl OperatorInput {
+    /// Controls from `stop` only.
+    pub fn new(stop: std::sync::Arc<AtomicBool>) -> Self {
+        Self { stop, lines: None }
+    }
+
+    /// Controls from `stop` and from the lines of `input`, read in a thread (unknown lines are
+    /// reported on stderr and ignored).
+    pub fn with_lines(
+        stop: std::sync::Arc<AtomicBool>,
+        input: impl BufRead + Send + 'static,
+    ) -> Self {
+        let (tx, rx) = channel();
+        std::thread::spawn(move || {
+            for line in input.lines() {
+                let Ok(line) = line else { break };
+                if line.trim().is_empty() {
+                    continue;
+                }
+                match Operator::parse(&line) {
+                    Some(op) => {
+                        if tx.send(op).is_err() {
+                            break;
+                        }
+                    }
+                    None => eprintln!(
+                        "paw: `{}` is not a control (hold, resume, stop)",
+                        line.trim()
+                    ),
+                }
+            }
+        });
+        Self {
+            stop,
+            lines: Some(Mutex::new(rx)),
+        }
+    }
+}
+
+impl Controls for OperatorInput {
+    fn poll(&self) -> Option<Operator> {
+        if self.stop.load(Ordering::Relaxed) {
+            return Some(Operator::Stop);
+        }
+        let rx = self.lines.as_ref()?.lock().ok()?;
+        rx.try_recv().ok()
+    }
+}
+
+/// How an operator action that was handled ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Handled {
+    /// Nothing asked, or a hold that was resumed: carry on.
+    Continue,
+    /// Stopped: the board stands idle with nothing queued.
+    Stopped(Status),
+}
+
+/// Acts on what the operator asked for, if anything: a hold waits (the link kept alive) until
+/// resume or stop; a stop aborts the job and waits until the board stands.
+pub fn handle<T: Transport>(
+    client: &mut Client<T>,
+    controls: &dyn Controls,
+    first: Option<Operator>,
+) -> Result<Handled, SessionError> {
+    let t = Duration::from_secs(30);
+    let mut next = first.or_else(|| controls.poll());
+    loop {
+        match next {
+            None | Some(Operator::Resume) => return Ok(Handled::Continue),
+            Some(Operator::Stop) => return abort(client).map(Handled::Stopped),
+            Some(Operator::Hold) => {
+                client.send(Command::FeedHold, t)?;
+                eprintln!("paw: feed hold — `resume` to continue, `stop` to end the job");
+                next = wait_for_operator(client, controls)?;
+                if next == Some(Operator::Resume) {
+                    client.send(Command::Resume, t)?;
+                }
+            }
+        }
+    }
+}
+
+/// Waits for resume or stop, pumping the link (a further hold is ignored).
+pub fn wait_for_operator<T: Transport>(
+    client: &mut Client<T>,
+    controls: &dyn Controls,
+) -> Result<Option<Operator>, SessionError> {
+    let mut last = Instant::now();
+    loop {
+        if let Some(op @ (Operator::Resume | Operator::Stop)) = controls.poll() {
+            return Ok(Some(op));
+        }
+        client.pump().map_err(SessionError::Io)?;
+        if last.elapsed() > Duration::from_secs(1) {
+            // Keep the session alive: a status now and then.
+            client.status(Duration::from_secs(30))?;
+            last = Instant::now();
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+}
+
+/// Stops the job: `Abort` (a feed hold, then everything queued dropped at standstill), and
+/// waits until the board stands idle; its status then.
+pub fn abort<T: Transport>(client: &mut Client<T>) -> Result<Status, SessionError> {
+    let t = Duration::from_secs(30);
+    client.send(Command::Abort, t)?;
+    let end = Instant::now() + Duration::from_secs(60);
+    loop {
+        let s = client.status(t)?;
+        if s.state != MachineState::Running && s.state != MachineState::Hold && s.queue_depth == 0 {
+            return Ok(s);
+        }
+        if Instant::now() > end {
+            return Err(SessionError::Stalled(Duration::from_secs(60)));
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+}
+
+/// Waits until the board is idle with every command answered, polling every `every`, and acts
+/// on the operator meanwhile: `None` when the operator stopped the job (the board then stands
+/// idle with nothing queued; its status is in `stopped`).
+pub fn wait_idle<T: Transport>(
+    client: &mut Client<T>,
+    controls: &dyn Controls,
+    timeout: Duration,
+    every: Duration,
+    stopped: &mut Option<Status>,
+) -> Result<Option<Status>, SessionError> {
+    let end = Instant::now() + timeout;
+    loop {
+        if let Handled::Stopped(s) = handle(client, controls, None)? {
+            *stopped = Some(s);
+            return Ok(None);
+        }
+        let s = client.status(Duration::from_secs(10))?;
+        if s.state != MachineState::Running && s.queue_depth == 0 && client.all_answered() {
+            return Ok(Some(s));
+        }
+        if Instant::now() > end {
+            return Err(SessionError::Stalled(timeout));
+        }
+        std::thread::sleep(every);
+    }
+}

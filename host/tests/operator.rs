@@ -1,0 +1,182 @@
+//! Operator control while a job runs: hold, resume and stop against the realtime simulated
+//! board, M0 pauses, and the latched e-stop that only `paw unlock` clears.
+
+mod common;
+
+use std::cell::RefCell;
+use std::io::Write;
+use std::process::{Command, Stdio};
+use std::sync::atomic::Ordering;
+use std::time::{Duration, Instant};
+
+use paw_gcode::{job, parse_program, MachineConfig};
+use paw_host::operator::{Controls, Operator};
+use paw_host::{stream, Silent, SIM_MAX_STEP_RATE};
+use paw_proto::msg::MachineState;
+
+/// Operator actions at set times from the first poll, and a record of the board's state seen.
+struct Script {
+    start: RefCell<Option<Instant>>,
+    events: RefCell<Vec<(Duration, Operator)>>,
+}
+
+impl Script {
+    fn new(events: &[(u64, Operator)]) -> Self {
+        Self {
+            start: RefCell::new(None),
+            events: RefCell::new(
+                events
+                    .iter()
+                    .rev()
+                    .map(|&(ms, op)| (Duration::from_millis(ms), op))
+                    .collect(),
+            ),
+        }
+    }
+}
+
+impl Controls for Script {
+    fn poll(&self) -> Option<Operator> {
+        let start = *self.start.borrow_mut().get_or_insert_with(Instant::now);
+        let mut ev = self.events.borrow_mut();
+        match ev.last() {
+            Some(&(at, op)) if start.elapsed() >= at => {
+                ev.pop();
+                Some(op)
+            }
+            _ => None,
+        }
+    }
+}
+
+/// A 100 mm line on X at F3000 (2 s of motion).
+const LINE: &str = "G1 X100 F3000\n";
+
+fn run(gcode: &str, script: &Script) -> (paw_proto::msg::Status, bool, paw_sim::SimBoard) {
+    let cfg = MachineConfig::default();
+    let prog = parse_program("t.gcode", gcode, &cfg);
+    assert!(prog.errors.is_empty(), "{:?}", prog.errors);
+    let job = job::build(&prog, &cfg, SIM_MAX_STEP_RATE);
+    let (mut client, stop, h) = common::paced_sim_board(true, true, None);
+    let (s, interrupted) = stream(&mut client, &job, &Silent, script).unwrap();
+    stop.store(true, Ordering::Relaxed);
+    (s, interrupted, h.join().unwrap())
+}
+
+#[test]
+fn hold_then_resume_finishes_the_move_with_every_step_emitted_once() {
+    let script = Script::new(&[(500, Operator::Hold), (1200, Operator::Resume)]);
+    let (s, interrupted, b) = run(LINE, &script);
+    assert!(!interrupted);
+    assert_eq!(s.steps[0], 100 * 80);
+    // Every step once: as many pulses as the position moved, all forwards.
+    assert_eq!(b.pins.pulses[0], 100 * 80);
+    let trace = b.pins.trace.as_ref().unwrap();
+    assert!(trace.iter().all(|t| t.2));
+    // The hold decelerated at the axis limit (2000 mm/s² at 80 steps/mm), and the machine
+    // stood for a while in the middle.
+    let p = common::position_per_tick(trace, 0, b.pins.now);
+    let bound = 2000.0 * 80.0 * 0.0025f64.powi(2) + 4.0;
+    assert!(common::largest_second_difference(&p, 100) as f64 <= bound);
+    let longest_gap = trace.windows(2).map(|w| w[1].0 - w[0].0).max().unwrap();
+    assert!(longest_gap > 40 * 500, "no standstill: {longest_gap} ticks");
+}
+
+#[test]
+fn stop_leaves_the_board_idle_with_nothing_queued_where_its_last_step_was() {
+    let script = Script::new(&[(600, Operator::Stop)]);
+    let (s, interrupted, b) = run(&format!("{LINE}G1 X0\nG1 X50\n"), &script);
+    assert!(interrupted);
+    assert_eq!((s.state, s.queue_depth), (MachineState::Idle, 0));
+    // The status is taken at standstill: it agrees with the last step the pins saw.
+    assert_eq!(i64::from(s.steps[0]), b.pins.position[0]);
+    assert!(s.steps[0] > 0 && s.steps[0] < 100 * 80, "{}", s.steps[0]);
+    // Stopped at the acceleration limit, not dead.
+    let trace = b.pins.trace.as_ref().unwrap();
+    let p = common::position_per_tick(trace, 0, b.pins.now);
+    let bound = 2000.0 * 80.0 * 0.0025f64.powi(2) + 4.0;
+    assert!(common::largest_second_difference(&p, 100) as f64 <= bound);
+}
+
+#[test]
+fn a_stop_during_the_final_wait_still_stops_the_machine() {
+    // Everything is queued at once; the stop comes while the host waits for the end.
+    let script = Script::new(&[(800, Operator::Stop)]);
+    let (s, interrupted, _) = run(LINE, &script);
+    assert!(interrupted, "the stream ran to the end");
+    assert!(s.steps[0] < 100 * 80);
+}
+
+#[test]
+fn m0_waits_for_resume_then_finishes() {
+    let script = Script::new(&[(1500, Operator::Resume)]);
+    let t = Instant::now();
+    let (s, interrupted, b) = run("G1 X10 F3000\nM0\nG1 X20\n", &script);
+    assert!(!interrupted);
+    assert_eq!(s.steps[0], 20 * 80);
+    assert!(t.elapsed() > Duration::from_millis(1500), "did not wait");
+    // Nothing of the second move before the resume: a long standstill between the moves.
+    let trace = b.pins.trace.as_ref().unwrap();
+    let gap = trace.windows(2).map(|w| w[1].0 - w[0].0).max().unwrap();
+    assert!(gap > 40 * 1000, "{gap} ticks");
+}
+
+#[test]
+fn m112_latches_until_paw_unlock_and_paw_send_refuses_meanwhile() {
+    let dir = std::env::temp_dir().join(format!("paw-latch-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let (stop_file, move_file) = (dir.join("stop.gcode"), dir.join("move.gcode"));
+    std::fs::write(&stop_file, "G1 X1 F600\nM400\nM112\n").unwrap();
+    std::fs::write(&move_file, "G1 X2 F600\n").unwrap();
+    let sim = common::Sim::start(&[]);
+    let send = |f: &std::path::Path| {
+        common::paw(&["send", f.to_str().unwrap(), "--port", &sim.path, "--quiet"])
+    };
+    let o = send(&stop_file);
+    assert_eq!(o.status.code(), Some(1), "M112 ends the stream early");
+    let o = common::paw(&["status", "--port", &sim.path]);
+    assert!(String::from_utf8_lossy(&o.stdout).contains("state EStop"));
+    let o = send(&move_file);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("emergency stop") && err.contains("paw unlock --port"),
+        "{err}"
+    );
+    let o = common::paw(&["unlock", "--port", &sim.path]);
+    assert!(String::from_utf8_lossy(&o.stdout).contains("was EStop, now Idle"));
+    let o = send(&move_file);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+#[test]
+fn paw_send_takes_stop_as_a_line_on_stdin() {
+    let dir = std::env::temp_dir().join(format!("paw-stdin-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let (file, report) = (dir.join("line.gcode"), dir.join("r.json"));
+    std::fs::write(&file, LINE).unwrap();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_paw"))
+        .args([
+            "send",
+            file.to_str().unwrap(),
+            "--realtime",
+            "--quiet",
+            "--report",
+        ])
+        .arg(&report)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(700));
+    child.stdin.as_mut().unwrap().write_all(b"stop\n").unwrap();
+    let o = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&report).unwrap()).unwrap();
+    assert_eq!(v["interrupted"], true);
+    let x = v["final_position_mm"]["x"].as_f64().unwrap();
+    assert!(x > 0.0 && x < 100.0, "{x}");
+}
