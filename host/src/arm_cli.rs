@@ -57,11 +57,11 @@ pub fn run(a: &ArmArgs) -> Result<()> {
     let name = a.file.display().to_string();
     let (plan, file) = plan_arm(&name, &read(&a.file)?)?;
     if a.keypoints {
-        println!("keypoint,t,q1,q2,q3,qd1,qd2,qd3");
+        let mut out = String::from("keypoint,t,q1,q2,q3,qd1,qd2,qd3\n");
         for (i, (q, qd)) in plan.q.iter().zip(&plan.qd).enumerate() {
             let d = |v: f64| v.to_degrees();
-            println!(
-                "{},{},{},{},{},{},{},{}",
+            out += &format!(
+                "{},{},{},{},{},{},{},{}\n",
                 i + 1,
                 plan.times[i],
                 d(q[0]),
@@ -72,13 +72,14 @@ pub fn run(a: &ArmArgs) -> Result<()> {
                 d(qd[2])
             );
         }
-        println!("segment,joint,a0,a1,a2,a3");
+        out += "segment,joint,a0,a1,a2,a3\n";
         for (j, s) in plan.splines.iter().enumerate() {
             for (i, seg) in s.segments().iter().enumerate() {
                 let c = seg.global_coefficients().map(f64::to_degrees);
-                println!("{},{},{},{},{},{}", i + 1, j + 1, c[0], c[1], c[2], c[3]);
+                out += &format!("{},{},{},{},{},{}\n", i + 1, j + 1, c[0], c[1], c[2], c[3]);
             }
         }
+        crate::output::emit(&out)?;
         return Ok(());
     }
     let elbow = if file.arm.elbow == "up" {
@@ -121,8 +122,8 @@ pub fn run(a: &ArmArgs) -> Result<()> {
         return Ok(());
     }
     match a.format {
-        Format::Csv => print!("{}", table.to_csv()),
-        Format::Json => println!("{}", table.to_json()),
+        Format::Csv => crate::output::emit(&table.to_csv())?,
+        Format::Json => crate::output::emit(&format!("{}\n", table.to_json()))?,
     }
     if let Some(p) = &a.plot {
         crate::plot::plot_profile(&table, &format!("arm {name} (degrees)"), p)?;
@@ -257,7 +258,7 @@ pub fn field(file: &Path, plot: Option<&Path>, arm: Option<&Path>) -> Result<()>
             .into())
         }
     };
-    print!("{lines}");
+    crate::output::emit(&lines)?;
     if code == 0 {
         eprintln!("{outcome_text}");
         Ok(())
@@ -360,7 +361,7 @@ fn field_arm(name: &str, f: &FieldFile, arm_file: &Path) -> Result<()> {
             *v = v.to_degrees();
         }
     }
-    print!("{}", table.to_csv());
+    crate::output::emit(&table.to_csv())?;
     eprintln!("joint-space field: {text}; {m} keypoints handed to the C² joint spline");
     Ok(())
 }

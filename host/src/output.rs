@@ -1,5 +1,6 @@
 //! What the `paw plan` commands share: the output format, and reading an input file.
 
+use std::io::Write;
 use std::path::Path;
 
 use clap::ValueEnum;
@@ -18,4 +19,14 @@ pub enum Format {
 /// Reads a file, naming it in the error.
 pub fn read(path: &Path) -> Result<String, UsageError> {
     std::fs::read_to_string(path).map_err(|e| UsageError(format!("{}: {e}", path.display())))
+}
+
+/// Writes `text` to standard output. A reader that went away (`paw plan … | head`) ends the
+/// output quietly: what it did not read is not an error.
+pub fn emit(text: &str) -> std::io::Result<()> {
+    let mut out = std::io::stdout().lock();
+    match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
+        other => other,
+    }
 }

@@ -197,8 +197,8 @@ pub fn run(cmd: &PlanCommand) -> Result<()> {
     }
     let (table, title, out) = build(cmd)?;
     match out.format {
-        Format::Csv => print!("{}", table.to_csv()),
-        Format::Json => println!("{}", table.to_json()),
+        Format::Csv => crate::output::emit(&table.to_csv())?,
+        Format::Json => crate::output::emit(&format!("{}\n", table.to_json()))?,
     }
     if let Some(path) = &out.plot {
         plot_profile(&table, &title, path)?;

@@ -215,3 +215,26 @@ fn plot_writes_png_and_svg_files_and_refuses_other_extensions() {
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("--plot"));
 }
+
+#[test]
+fn a_reader_that_stops_early_ends_paw_plan_quietly_without_a_panic() {
+    use std::io::{BufRead, BufReader};
+    use std::process::{Command, Stdio};
+    let mut child = Command::new(env!("CARGO_BIN_EXE_paw"))
+        .args(["plan", "lspb", "--from", "0", "--to", "100", "--velocity", "10"])
+        .args(["--accel", "5", "--rate", "50000"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Read the header and one row, as `| head -2` does, then close the pipe.
+    let mut out = BufReader::new(child.stdout.take().unwrap());
+    let mut line = String::new();
+    out.read_line(&mut line).unwrap();
+    assert_eq!(line.trim(), "t,q,qd,qdd");
+    drop(out);
+    let o = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{:?}: {err}", o.status);
+    assert!(!err.contains("panicked"), "{err}");
+}
