@@ -11,45 +11,90 @@ use indicatif::{ProgressBar, ProgressStyle};
 use paw_gcode::{job, parse_bytes_probed, Job, MachineConfig, Program, MAX_FILE_BYTES};
 use paw_host::operator::OperatorInput;
 use paw_host::{
-    stream_replanned, validate, Board, Progress, SessionError, SimOptions, SIM_MAX_STEP_RATE,
+    stream_replanned, validate, Board, Done, Progress, SessionError, SimOptions, SIM_MAX_STEP_RATE,
 };
 use paw_proto::msg::{Command, MachineState};
 use paw_sim::{SIM_DRIVERS, SIM_TICK_HZ};
 use serde::Serialize;
+use std::cell::Cell;
+use std::io::IsTerminal;
 
 use crate::config::load_config;
 use crate::UsageError;
 
-/// A progress bar on the terminal (hidden with `--quiet`), counting moves sent.
-/// Also notes when the first and the last move went out (the link's throughput).
-struct Bar(ProgressBar, std::cell::Cell<Option<(Instant, Instant)>>);
+/// A progress bar on the terminal (hidden with `--quiet`), counting the moves the board has
+/// *finished*, with the line it is on and the planned time left; off a terminal, a progress
+/// line on stderr each second instead. Notes (M114, probes) and the reason a job stopped go to
+/// stderr when there is no bar. Also notes when the first and the last move went out (the
+/// link's throughput).
+struct Bar {
+    bar: ProgressBar,
+    sent: Cell<Option<(Instant, Instant)>>,
+    done: Cell<Done>,
+    total: f64,
+    moves: usize,
+    /// Off a terminal: when the last progress line was written.
+    plain: Option<Cell<Instant>>,
+}
 
 impl Bar {
     /// Moves per second between the first move sent and the last.
     fn send_rate(&self, moves: usize) -> Option<f64> {
-        let (a, b) = self.1.get()?;
+        let (a, b) = self.sent.get()?;
         let t = (b - a).as_secs_f64();
         (moves > 1 && t > 0.0).then(|| (moves - 1) as f64 / t)
+    }
+
+    fn say(&self, line: &str) {
+        if self.bar.is_hidden() {
+            eprintln!("{line}");
+        } else {
+            self.bar.println(line);
+        }
     }
 }
 
 impl Progress for Bar {
-    fn moved(&self, done: f64, total: f64) {
+    fn moved(&self, _: f64, _: f64) {
         let now = Instant::now();
-        self.1
-            .set(Some(self.1.get().map_or((now, now), |(a, _)| (a, now))));
-        self.0.inc(1);
-        self.0
-            .set_message(format!("planned {:.1}/{:.1} s", done, total));
+        self.sent
+            .set(Some(self.sent.get().map_or((now, now), |(a, _)| (a, now))));
+    }
+    fn progressed(&self, d: &Done) {
+        self.done.set(*d);
+        self.bar.set_position(d.moves as u64);
+        let left = (self.total - d.planned_s).max(0.0);
+        self.bar.set_message(format!(
+            "line {} · {:.1}/{:.1} s planned · {left:.1} s left",
+            d.line, d.planned_s, self.total
+        ));
+        if let Some(last) = &self.plain {
+            if last.get().elapsed() >= Duration::from_secs(1) {
+                last.set(Instant::now());
+                eprintln!(
+                    "progress: {}/{} moves finished, line {}, {:.1} of {:.1} s planned, {left:.1} s left",
+                    d.moves, self.moves, d.line, d.planned_s, self.total
+                );
+            }
+        }
     }
     fn note(&self, line: &str) {
-        self.0.println(line);
+        self.say(line);
     }
     fn abandoned(&self, why: &str) {
-        self.0.abandon_with_message(why.to_string());
+        if self.bar.is_hidden() {
+            eprintln!("{why}");
+        }
+        self.bar.abandon_with_message(why.to_string());
     }
     fn finished(&self, total: f64) {
-        self.0.finish_with_message(format!("planned {total:.1} s"));
+        self.done.set(Done {
+            moves: self.moves,
+            planned_s: total,
+            ..self.done.get()
+        });
+        self.bar
+            .finish_with_message(format!("planned {total:.1} s"));
     }
 }
 
@@ -138,14 +183,8 @@ fn load_probed(
     }
     let bytes = std::fs::read(file).map_err(|e| UsageError(format!("{}: {e}", file.display())))?;
     let prog = parse_bytes_probed(&file.display().to_string(), &bytes, cfg, start, probes);
-    for w in prog.warnings.iter().filter(|_| warn) {
-        eprintln!(
-            "{}:{}:{}: warning: {}",
-            file.display(),
-            w.line,
-            w.col,
-            w.msg
-        );
+    if warn {
+        warnings(file, &prog);
     }
     for e in &prog.errors {
         if lenient {
@@ -162,6 +201,26 @@ fn load_probed(
         ));
     }
     Ok(prog)
+}
+
+/// Prints the program's warnings, each kind once: where it first occurs, and how often (a
+/// slicer file's 700 skipped temperatures are one line, `×700`).
+fn warnings(file: &Path, prog: &Program) {
+    let mut seen: Vec<(&str, usize, usize, usize)> = Vec::new();
+    for w in &prog.warnings {
+        match seen.iter_mut().find(|s| s.0 == w.msg) {
+            Some(s) => s.3 += 1,
+            None => seen.push((&w.msg, w.line, w.col, 1)),
+        }
+    }
+    for (msg, line, col, n) in seen {
+        let times = if n > 1 {
+            format!(" ×{n} (first here)")
+        } else {
+            String::new()
+        };
+        eprintln!("{}:{line}:{col}: warning: {msg}{times}", file.display());
+    }
 }
 
 /// The board's own rules over every command of the job (paw-device, moving nothing): the
@@ -221,8 +280,10 @@ pub fn check(file: &Path, config: Option<&Path>) -> Result<()> {
 /// The summary `paw send` prints and `--report` writes.
 #[derive(Debug, Clone, Serialize)]
 pub struct Report {
-    /// Moves sent.
+    /// Moves in the job.
     pub moves: usize,
+    /// Moves the board finished (fewer than `moves` when the job stopped early).
+    pub moves_finished: usize,
     /// Final machine position, mm.
     pub final_position_mm: Axes<f64>,
     /// Final position in steps.
@@ -383,11 +444,21 @@ pub fn send(args: &SendArgs) -> Result<()> {
         ProgressBar::new(moves as u64)
     };
     bar.set_style(
-        ProgressStyle::with_template("{bar:40} {pos}/{len} moves  {msg}  [{elapsed_precise}]")
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        ProgressStyle::with_template(
+            "{bar:40} {pos}/{len} moves finished  {msg}  [{elapsed_precise}]",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
     let start = Instant::now();
-    let bar = Bar(bar, std::cell::Cell::new(None));
+    let plain = (!args.quiet && !std::io::stderr().is_terminal()).then(|| Cell::new(start));
+    let bar = Bar {
+        bar,
+        sent: Cell::new(None),
+        done: Cell::new(Done::default()),
+        total: job.planned_duration(),
+        moves,
+        plain,
+    };
     // After a probe, the rest of the file is planned again from where the machine stopped.
     let replan = |probes: &[[f64; 4]]| -> Result<Job, String> {
         let start = (origin, probes);
@@ -417,6 +488,7 @@ pub fn send(args: &SendArgs) -> Result<()> {
     let stats = client.link_stats();
     let report = Report {
         moves,
+        moves_finished: bar.done.get().moves,
         final_position_mm: Axes::of(status.position.map(|um| f64::from(um) / 1000.0)),
         final_position_steps: Axes::of(status.steps),
         trace_checksum: status.trace_checksum,
@@ -441,7 +513,8 @@ pub fn send(args: &SendArgs) -> Result<()> {
     };
     board.close();
     println!(
-        "{} moves, planned {:.2} s, streamed in {:.2} s; final X{:.3} Y{:.3} Z{:.3} E{:.3} mm; trace {:#010x}; starved stops {}; frames {} retransmits {} crc errors {}",
+        "{} of {} moves finished, planned {:.2} s, streamed in {:.2} s; final X{:.3} Y{:.3} Z{:.3} E{:.3} mm; trace {:#010x}; starved stops {}; frames {} retransmits {} crc errors {}",
+        report.moves_finished,
         report.moves,
         report.planned_duration_s,
         report.elapsed_s,

@@ -179,4 +179,60 @@ fn paw_send_takes_stop_as_a_line_on_stdin() {
     assert_eq!(v["interrupted"], true);
     let x = v["final_position_mm"]["x"].as_f64().unwrap();
     assert!(x > 0.0 && x < 100.0, "{x}");
+    // What was done, not what was sent: the one move was sent and did not finish.
+    assert_eq!(
+        (v["moves"].as_u64(), v["moves_finished"].as_u64()),
+        (Some(1), Some(0))
+    );
+    assert!(String::from_utf8_lossy(&o.stdout).contains("0 of 1 moves finished"));
+    assert!(
+        err.contains("stopped at line 1: the board stands idle at X"),
+        "{err}"
+    );
+}
+
+#[test]
+fn progress_off_a_terminal_counts_the_moves_the_board_finished() {
+    let dir = std::env::temp_dir().join(format!("paw-progress-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("four.gcode");
+    // Four moves of 0.5 s each, all sent at once: a count of moves sent would read 4/4 at once.
+    std::fs::write(&file, "G1 X25 F3000\nG1 X0\nG1 X25\nG1 X0\n").unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_paw"))
+        .args(["send", file.to_str().unwrap(), "--realtime"])
+        .stdin(Stdio::null())
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    let counts: Vec<&str> = err
+        .lines()
+        .filter_map(|l| l.strip_prefix("progress: "))
+        .collect();
+    assert!(!counts.is_empty(), "{err}");
+    assert!(
+        counts.iter().any(|c| !c.starts_with("4/4")),
+        "only complete counts: {counts:?}"
+    );
+    assert!(String::from_utf8_lossy(&o.stdout).contains("4 of 4 moves finished"));
+}
+
+#[test]
+fn repeated_warnings_are_one_line_with_a_count_and_the_first_place() {
+    let dir = std::env::temp_dir().join(format!("paw-warn-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("w.gcode");
+    std::fs::write(
+        &file,
+        "M104 S200\nG1 X1 F600\nM104 S210\nM104 S220\nM140 S60\n",
+    )
+    .unwrap();
+    let o = common::paw(&["check", file.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    let warnings: Vec<&str> = err.lines().filter(|l| l.contains("warning")).collect();
+    assert_eq!(warnings.len(), 2, "{err}");
+    assert!(
+        warnings[0].ends_with("w.gcode:1:1: warning: M104 skipped (temperature) ×3 (first here)"),
+        "{err}"
+    );
 }

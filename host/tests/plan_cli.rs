@@ -221,7 +221,16 @@ fn a_reader_that_stops_early_ends_paw_plan_quietly_without_a_panic() {
     use std::io::{BufRead, BufReader};
     use std::process::{Command, Stdio};
     let mut child = Command::new(env!("CARGO_BIN_EXE_paw"))
-        .args(["plan", "lspb", "--from", "0", "--to", "100", "--velocity", "10"])
+        .args([
+            "plan",
+            "lspb",
+            "--from",
+            "0",
+            "--to",
+            "100",
+            "--velocity",
+            "10",
+        ])
         .args(["--accel", "5", "--rate", "50000"])
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())

@@ -43,15 +43,30 @@ pub fn run_cycle<T: Transport>(
     let refused = client.errors.len();
     let mut halted = None;
     let every = Duration::from_millis(2);
-    if operator::wait_idle(client, controls, CYCLE_TIMEOUT, every, &mut halted)?.is_none() {
+    if operator::wait_idle(
+        client,
+        controls,
+        CYCLE_TIMEOUT,
+        every,
+        &mut halted,
+        &mut |_| {},
+    )?
+    .is_none()
+    {
         return Ok(Err(stopped(client, halted)?));
     }
     if client.errors.len() > refused {
         return Ok(Ok(None));
     }
     let index = client.send(command.clone(), Duration::from_secs(30))?;
-    let Some(status) =
-        operator::wait_idle(client, controls, CYCLE_TIMEOUT, CYCLE_POLL, &mut halted)?
+    let Some(status) = operator::wait_idle(
+        client,
+        controls,
+        CYCLE_TIMEOUT,
+        CYCLE_POLL,
+        &mut halted,
+        &mut |_| {},
+    )?
     else {
         return Ok(Err(stopped(client, halted)?));
     };

@@ -25,6 +25,6 @@ pub mod session;
 pub use client::{Client, ClientError};
 pub use serial::SerialTransport;
 pub use session::{
-    simulate, stream, stream_replanned, validate, Board, Progress, Replan, SessionError, Silent,
-    SimOptions, SIM_MAX_STEP_RATE,
+    simulate, stream, stream_replanned, validate, Board, Done, Progress, Replan, SessionError,
+    Silent, SimOptions, SIM_MAX_STEP_RATE,
 };

@@ -176,8 +176,8 @@ pub fn abort<T: Transport>(client: &mut Client<T>) -> Result<Status, SessionErro
     }
 }
 
-/// Waits until the board is idle with every command answered, polling every `every`, and acts
-/// on the operator meanwhile: `None` when the operator stopped the job (the board then stands
+/// Waits until the board is idle with every command answered, polling every `every` (and
+/// calling `tick` each time, for progress), and acts on the operator meanwhile: `None` when the operator stopped the job (the board then stands
 /// idle with nothing queued; its status is in `stopped`).
 pub fn wait_idle<T: Transport>(
     client: &mut Client<T>,
@@ -185,9 +185,11 @@ pub fn wait_idle<T: Transport>(
     timeout: Duration,
     every: Duration,
     stopped: &mut Option<Status>,
+    tick: &mut dyn FnMut(&Client<T>),
 ) -> Result<Option<Status>, SessionError> {
     let end = Instant::now() + timeout;
     loop {
+        tick(client);
         if let Handled::Stopped(s) = handle(client, controls, None)? {
             *stopped = Some(s);
             return Ok(None);

@@ -6,7 +6,7 @@ use std::sync::Arc;
 use std::thread;
 use std::time::Duration;
 
-use std::collections::HashMap;
+use std::collections::{BTreeMap, HashMap};
 
 use paw_device::{Device, DeviceConfig};
 use paw_gcode::{Job, Step};
@@ -117,10 +117,25 @@ pub fn validate(job: &Job, tick_hz: u32, drivers: [Driver; AXES]) -> Result<(), 
     Ok(())
 }
 
+/// How far the board has got: what it has reported finished.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Done {
+    /// Moves finished.
+    pub moves: usize,
+    /// Planned time of the motion and dwells finished, s.
+    pub planned_s: f64,
+    /// The G-code line the board is executing (the one after the last finished).
+    pub line: usize,
+}
+
 /// What a stream tells the person watching it (a progress bar on a terminal, nothing in tests).
 pub trait Progress {
-    /// A move was sent: `done` of `total` planned seconds.
+    /// A move was sent: `done` of `total` planned seconds sent so far.
     fn moved(&self, done: f64, total: f64);
+    /// The board reported more finished (moves, planned time, the line it is on).
+    fn progressed(&self, done: &Done) {
+        let _ = done;
+    }
     /// A line to print above the progress (e.g. an M114 report).
     fn note(&self, line: &str);
     /// The stream ended early, for `why`.
@@ -169,7 +184,10 @@ pub fn stream_replanned<T: Transport>(
     let mut probes: Vec<[f64; 4]> = Vec::new();
     let total = job.planned_duration();
     let mut done_time = 0.0;
-    let mut lines: HashMap<u32, usize> = HashMap::new();
+    let mut sent_moves = 0usize;
+    // For each command sent: the moves and planned time done once it has finished.
+    let mut done_at: HashMap<u32, (usize, f64)> = HashMap::new();
+    let mut lines: BTreeMap<u32, usize> = BTreeMap::new();
     let refused_before = client.errors.len();
     let mut packer = Packer::new();
     let mut i = 0;
@@ -189,7 +207,7 @@ pub fn stream_replanned<T: Transport>(
             });
         }
         if let Handled::Stopped(s) = operator::handle(client, controls, None)? {
-            return Ok(stopped(client, &lines, progress, s));
+            return Ok(stopped(client, &lines, &done_at, progress, s));
         }
         i += 1;
         match step {
@@ -202,10 +220,13 @@ pub fn stream_replanned<T: Transport>(
                     lines.insert(index + k as u32, job.lines[i - 1 + k]);
                     if let Step::Send(_, Some(p)) = s {
                         done_time += p.duration();
+                        sent_moves += 1;
                         progress.moved(done_time, total);
                     }
+                    done_at.insert(index + k as u32, (sent_moves, done_time));
                 }
                 i += n - 1;
+                tracked(client, &done_at, &lines, progress);
             }
             Step::Send(cmd, planned) => {
                 packer.sent(&cmd);
@@ -213,15 +234,24 @@ pub fn stream_replanned<T: Transport>(
                 lines.insert(index, line);
                 if let Some(p) = planned {
                     done_time += p.duration();
+                    sent_moves += 1;
                     progress.moved(done_time, total);
                 }
+                if let Command::Dwell { ms } = cmd {
+                    done_time += f64::from(ms) / 1000.0;
+                }
+                done_at.insert(index, (sent_moves, done_time));
+                tracked(client, &done_at, &lines, progress);
             }
             Step::Wait => {
                 let mut halted = None;
                 let every = Duration::from_millis(2);
-                let idle = operator::wait_idle(client, controls, HOUR, every, &mut halted)?;
+                let idle =
+                    operator::wait_idle(client, controls, HOUR, every, &mut halted, &mut |c| {
+                        tracked(c, &done_at, &lines, progress)
+                    })?;
                 if let (None, Some(s)) = (idle, halted) {
-                    return Ok(stopped(client, &lines, progress, s));
+                    return Ok(stopped(client, &lines, &done_at, progress, s));
                 }
             }
             Step::Report(p) => {
@@ -247,12 +277,16 @@ pub fn stream_replanned<T: Transport>(
             Step::Pause { .. } => {
                 let mut halted = None;
                 let every = Duration::from_millis(2);
-                if operator::wait_idle(client, controls, HOUR, every, &mut halted)?.is_none() {
+                if operator::wait_idle(client, controls, HOUR, every, &mut halted, &mut |c| {
+                    tracked(c, &done_at, &lines, progress)
+                })?
+                .is_none()
+                {
                     let s = match halted {
                         Some(s) => s,
                         None => client.status(t)?,
                     };
-                    return Ok(stopped(client, &lines, progress, s));
+                    return Ok(stopped(client, &lines, &done_at, progress, s));
                 }
                 progress.note(&format!(
                     "M0 at line {line}: paused — type `resume` to continue, `stop` to end the job"
@@ -260,7 +294,7 @@ pub fn stream_replanned<T: Transport>(
                 if let Handled::Stopped(s) =
                     operator::handle(client, controls, Some(operator::Operator::Hold))?
                 {
-                    return Ok(stopped(client, &lines, progress, s));
+                    return Ok(stopped(client, &lines, &done_at, progress, s));
                 }
             }
             Step::EmergencyStop => {
@@ -274,7 +308,7 @@ pub fn stream_replanned<T: Transport>(
                     match crate::cycles::run_cycle(client, controls, &command, require, line)? {
                         Ok(Some(done)) => done,
                         Ok(None) => continue, // refused: the top of the loop reports it
-                        Err(s) => return Ok(stopped(client, &lines, progress, s)),
+                        Err(s) => return Ok(stopped(client, &lines, &done_at, progress, s)),
                     };
                 lines.insert(done.index, line);
                 let Some(result) = done.probe else { continue };
@@ -310,14 +344,16 @@ pub fn stream_replanned<T: Transport>(
     let limit = Duration::from_secs_f64((2.0 * total).min(1.0e7) + 60.0);
     let mut halted = None;
     let every = Duration::from_millis(2);
-    let s = match operator::wait_idle(client, controls, limit, every, &mut halted)? {
+    let s = match operator::wait_idle(client, controls, limit, every, &mut halted, &mut |c| {
+        tracked(c, &done_at, &lines, progress)
+    })? {
         Some(s) => s,
         None => {
             let s = match halted {
                 Some(s) => s,
                 None => client.status(t)?,
             };
-            return Ok(stopped(client, &lines, progress, s));
+            return Ok(stopped(client, &lines, &done_at, progress, s));
         }
     };
     if s.state == MachineState::Alarm {
@@ -336,7 +372,7 @@ pub fn stream_replanned<T: Transport>(
 /// The alarm a board stands in, with the line it was executing and the switches' names.
 fn alarm<T: Transport>(
     client: &mut Client<T>,
-    lines: &HashMap<u32, usize>,
+    lines: &BTreeMap<u32, usize>,
     t: Duration,
 ) -> Result<SessionError, SessionError> {
     // The board sends its alarm event ahead of any later status reply.
@@ -359,18 +395,49 @@ fn halt<T: Transport>(client: &mut Client<T>, _t: Duration) -> Result<(), Sessio
     operator::abort(client).map(|_| ())
 }
 
+/// Tells `progress` how far the board has got, from its last finished command.
+fn tracked<T: Transport>(
+    client: &Client<T>,
+    done_at: &HashMap<u32, (usize, f64)>,
+    lines: &BTreeMap<u32, usize>,
+    progress: &dyn Progress,
+) {
+    let Some(last) = client.last_finished else {
+        return;
+    };
+    let Some(&(moves, planned_s)) = done_at.get(&last) else {
+        return;
+    };
+    let line = executing(lines, Some(last))
+        .or_else(|| lines.get(&last).copied())
+        .unwrap_or(0);
+    progress.progressed(&Done {
+        moves,
+        planned_s,
+        line,
+    });
+}
+
+/// The G-code line of the first command sent after `last_finished` (the one the board is
+/// executing), leaving out the configuration sent before the program (line 0).
+fn executing(lines: &BTreeMap<u32, usize>, last_finished: Option<u32>) -> Option<usize> {
+    let from = last_finished.map_or(0, |c| c.saturating_add(1));
+    lines.range(from..).map(|(_, &l)| l).find(|&l| l > 0)
+}
+
 /// The longest a wait for the board (M400) may take.
 const HOUR: Duration = Duration::from_secs(3600);
 
 /// The stream's end after the operator stopped it: says which line the board was executing.
 fn stopped<T: Transport>(
     client: &Client<T>,
-    lines: &HashMap<u32, usize>,
+    lines: &BTreeMap<u32, usize>,
+    done_at: &HashMap<u32, (usize, f64)>,
     progress: &dyn Progress,
     s: Status,
 ) -> (Status, bool) {
-    let next = client.last_finished.map_or(0, |c| c.wrapping_add(1));
-    let line = lines.get(&next).copied();
+    tracked(client, done_at, lines, progress);
+    let line = executing(lines, client.last_finished);
     let mm = s.position.map(|um| f64::from(um) / 1000.0);
     let at = line.map_or_else(String::new, |l| format!(" at line {l}"));
     progress.abandoned(&format!(
