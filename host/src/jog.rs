@@ -1,24 +1,127 @@
-//! `paw jog`: the keyboard loop around [`paw_host::jog::Jogger`].
+//! `paw jog`: the keyboard loop around [`paw_host::jog::Jogger`], or jog lines from stdin.
 
+use std::io::{BufRead, IsTerminal};
+use std::path::Path;
 use std::time::Duration;
 
-use anyhow::Result;
+use anyhow::{anyhow, Result};
+use paw_gcode::MachineConfig;
 use paw_host::jog::{Held, Jogger};
+use paw_host::{Client, SerialTransport};
+use paw_proto::msg::{Command, LinearMove, Status};
 
-/// `paw jog --port PATH`: arrows move X/Y, PageUp/PageDown Z, `+`/`-` change the speed, `q` quits.
-pub fn run(port: &str, baud: u32) -> Result<()> {
+use crate::config::load_config;
+
+/// `paw jog --port PATH [--config FILE]`. The board keeps the axis settings it has (the last
+/// `paw send` configured them); positions travel in µm, so a jog moves exactly what it prints.
+pub fn run(port: &str, baud: u32, config: Option<&Path>) -> Result<()> {
+    let cfg = load_config(config)?;
+    let mut client = Client::new(SerialTransport::open(port, baud)?);
+    let t = Duration::from_secs(3);
+    client.connect(t)?;
+    let s = client.status(t)?;
+    if std::io::stdin().is_terminal() {
+        keys(&mut client, &cfg, &s)
+    } else {
+        lines(&mut client, &cfg, std::io::stdin().lock())
+    }
+}
+
+/// The position of `s` in mm.
+fn mm(s: &Status) -> [f64; 4] {
+    s.position.map(|um| f64::from(um) / 1000.0)
+}
+
+fn print_position(s: &Status) {
+    let p = mm(s);
+    println!("at X{:.3} Y{:.3} Z{:.3} E{:.3}", p[0], p[1], p[2], p[3]);
+}
+
+/// Jog lines: `X 1` / `y -0.1` / `Z 10` move that axis by so many mm (at the axis' own feed,
+/// capped at 1000 mm/min), `stop` stops the motion; each jog waits for the board and prints
+/// where it stands.
+fn lines(
+    client: &mut Client<SerialTransport>,
+    cfg: &MachineConfig,
+    input: impl BufRead,
+) -> Result<()> {
+    let t = Duration::from_secs(30);
+    for line in input.lines() {
+        let line = line?;
+        let words: Vec<&str> = line.split_whitespace().collect();
+        match words.as_slice() {
+            [] => continue,
+            ["stop"] => {
+                let s = paw_host::operator::abort(client)?;
+                print_position(&s);
+            }
+            [axis, dist] => {
+                let k = match axis.to_ascii_uppercase().as_str() {
+                    "X" => 0,
+                    "Y" => 1,
+                    "Z" => 2,
+                    "E" => 3,
+                    _ => return Err(anyhow!("`{line}`: the axis is one of X, Y, Z, E")),
+                };
+                let d: f64 = dist
+                    .parse()
+                    .ok()
+                    .filter(|d: &f64| d.is_finite() && d.abs() <= 10_000.0)
+                    .ok_or_else(|| {
+                        anyhow!("`{line}`: the distance is a number of mm, at most 10000")
+                    })?;
+                let s = client.status(t)?;
+                let mut target = mm(&s);
+                target[k] += d;
+                if let Some((lo, hi)) = cfg.axes[k].soft_limits {
+                    if target[k] < lo || target[k] > hi {
+                        eprintln!(
+                            "`{line}`: {:.3} is outside the soft limits [{lo}, {hi}]: not moved",
+                            target[k]
+                        );
+                        continue;
+                    }
+                }
+                let feed = cfg.axes[k].max_feed.min(1000.0);
+                client.send(
+                    Command::Move(LinearMove {
+                        target: target.map(|v| (v * 1000.0).round() as i32),
+                        feed: (feed * 1000.0).round() as u32,
+                        ramp: 0,
+                        entry: 0,
+                        exit: 0,
+                    }),
+                    t,
+                )?;
+                let s = client.wait_idle(Duration::from_secs(3600))?;
+                if let Some((i, code)) = client.errors.last() {
+                    return Err(anyhow!("the board refused the jog (command {i}: {code:?})"));
+                }
+                print_position(&s);
+            }
+            _ => {
+                return Err(anyhow!(
+                    "`{line}`: a jog is an axis and a distance (`X 1`), or `stop`"
+                ))
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The keyboard: arrows move X/Y, PageUp/PageDown Z, `+`/`-` change the speed, `q` quits.
+fn keys(client: &mut Client<SerialTransport>, cfg: &MachineConfig, s: &Status) -> Result<()> {
     use crossterm::event::{poll, read, Event, KeyCode, KeyEventKind};
     use crossterm::terminal::{disable_raw_mode, enable_raw_mode};
 
-    let mut client = paw_host::Client::new(paw_host::SerialTransport::open(port, baud)?);
     let t = Duration::from_secs(3);
-    client.connect(t)?;
-    for c in paw_gcode::job::configure(&paw_gcode::MachineConfig::default()) {
-        client.send(c, t)?;
-    }
-    let s = client.status(t)?;
     let start = [0, 1, 2].map(|k| f64::from(s.position[k]) / 1000.0);
-    let mut jog = Jogger::new(start, 0.1, 10.0)?;
+    // The slowest of X, Y, Z bounds the jog speed (mm/s).
+    let top = cfg.axes[..3]
+        .iter()
+        .fold(f64::INFINITY, |m, a| m.min(a.max_feed / 60.0));
+    let mut jog = Jogger::new(start, 0.1, 10.0f64.min(top))?;
+    jog.hold_e(s.position[3]);
     println!("paw jog: arrows X/Y, PgUp/PgDn Z, +/- speed, q quits");
     enable_raw_mode()?;
     let result = (|| -> Result<()> {
@@ -40,7 +143,7 @@ pub fn run(port: &str, baud: u32) -> Result<()> {
                         KeyCode::Up => held[1] = 1,
                         KeyCode::PageDown => held[2] = -1,
                         KeyCode::PageUp => held[2] = 1,
-                        KeyCode::Char('+') => jog.speed = (jog.speed * 2.0).min(100.0),
+                        KeyCode::Char('+') => jog.speed = (jog.speed * 2.0).min(top),
                         KeyCode::Char('-') => jog.speed = (jog.speed / 2.0).max(0.5),
                         KeyCode::Char('q') | KeyCode::Esc => return Ok(()),
                         _ => {}
@@ -49,17 +152,19 @@ pub fn run(port: &str, baud: u32) -> Result<()> {
             }
             if let Some(cmd) = jog.step(held)? {
                 client.send(cmd, t)?;
+                let p = jog.target();
+                print!(
+                    "\rX{:.3} Y{:.3} Z{:.3}  {:.1} mm/s   ",
+                    p[0], p[1], p[2], jog.speed
+                );
+                let _ = std::io::Write::flush(&mut std::io::stdout());
             }
         }
     })();
     disable_raw_mode()?;
     result?;
     let s = client.wait_idle(Duration::from_secs(30))?;
-    println!(
-        "at X{:.3} Y{:.3} Z{:.3}",
-        f64::from(s.position[0]) / 1000.0,
-        f64::from(s.position[1]) / 1000.0,
-        f64::from(s.position[2]) / 1000.0
-    );
+    println!();
+    print_position(&s);
     Ok(())
 }

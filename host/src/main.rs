@@ -57,7 +57,9 @@ enum Command {
     Flash(flash::FlashArgs),
     /// Serve the simulated board on a pseudo-terminal (prints its path) until stopped.
     Sim(serve::SimArgs),
-    /// Jog the board on PORT from the keyboard, through the via-point streamer.
+    /// Jog the board on PORT from the keyboard (through the via-point streamer), or by lines
+    /// on stdin (`X 1`, `Y -0.1`, `stop`) when it is not a terminal. The board's axis settings
+    /// are left as they are.
     Jog {
         /// Serial port (or pseudo-terminal) of the board.
         #[arg(long)]
@@ -65,6 +67,10 @@ enum Command {
         /// Baud rate.
         #[arg(long, default_value_t = 115_200)]
         baud: u32,
+        /// Machine configuration (as `paw send`'s): the jog feed is kept within each axis'
+        /// `max_feed`, and a jog outside the soft limits is refused.
+        #[arg(long)]
+        config: Option<std::path::PathBuf>,
     },
     /// List the serial ports this machine has.
     Ports,
@@ -98,7 +104,7 @@ fn main() -> ExitCode {
         Command::Check { file, config } => send::check(file, config.as_deref()),
         Command::Status { port, baud } => serve::status(port, *baud),
         Command::Unlock { port, baud } => serve::unlock(port, *baud),
-        Command::Jog { port, baud } => jog::run(port, *baud),
+        Command::Jog { port, baud, config } => jog::run(port, *baud, config.as_deref()),
         Command::Ports => serve::ports(),
     };
     match result {

@@ -1,5 +1,7 @@
 //! Jogging through the via-point streamer, with scripted keys against the simulated board.
 
+mod common;
+
 use std::sync::atomic::Ordering;
 use std::time::Duration;
 
@@ -58,4 +60,52 @@ fn diagonal_and_z_jogs_follow_every_held_key() {
     jog.step([0, 0, 1]).unwrap();
     let t = jog.target();
     assert!((t[0] - 9.0).abs() < 1e-9 && (t[1] - 1.0).abs() < 1e-9 && (t[2] - 6.0).abs() < 1e-9);
+}
+
+#[test]
+fn jog_lines_move_exactly_the_jog_and_leave_the_boards_axis_settings_alone() {
+    use std::io::Write;
+    use std::process::{Command as Process, Stdio};
+    let dir = std::env::temp_dir().join(format!("paw-jog-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let (cfg, file) = (dir.join("fine.toml"), dir.join("to10.gcode"));
+    // A fine X: 1280 µsteps per mm (not the default 80).
+    std::fs::write(&cfg, "[axis.x]\nsteps_per_mm = 1280.0\nmax_feed = 900.0\n").unwrap();
+    std::fs::write(&file, "G1 X10 F900\n").unwrap();
+    let sim = common::Sim::start(&[]);
+    let (f, c) = (file.to_str().unwrap(), cfg.to_str().unwrap());
+    let o = common::paw(&["send", f, "--port", &sim.path, "--config", c, "--quiet"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let mut child = Process::new(env!("CARGO_BIN_EXE_paw"))
+        .args(["jog", "--port", &sim.path, "--config", c])
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    child
+        .stdin
+        .as_mut()
+        .unwrap()
+        .write_all(b"X 1\nY -0.5\nX -0.25\n")
+        .unwrap();
+    let o = child.wait_with_output().unwrap();
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success(),
+        "{out} {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert_eq!(
+        out.lines().collect::<Vec<_>>(),
+        [
+            "at X11.000 Y0.000 Z0.000 E0.000",
+            "at X11.000 Y-0.500 Z0.000 E0.000",
+            "at X10.750 Y-0.500 Z0.000 E0.000"
+        ]
+    );
+    // Still 1280 steps per mm on X: 10.75 mm is 13 760 steps.
+    let o = common::paw(&["status", "--port", &sim.path]);
+    let status = String::from_utf8_lossy(&o.stdout);
+    assert!(status.contains("steps [13760, -40, 0, 0]"), "{status}");
 }

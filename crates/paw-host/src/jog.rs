@@ -20,6 +20,8 @@ pub struct Jogger {
     target: [f64; 3],
     moving: bool,
     t: f64,
+    /// Where E stays during the jog, µm (the board's E when the jog began).
+    e: i32,
     /// Navigation period, s.
     pub t_nav: f64,
     /// Jog speed, mm/s.
@@ -33,10 +35,16 @@ impl Jogger {
             via: ViaStreamer::new(0.0, start)?,
             target: start,
             moving: false,
+            e: 0,
             t: 0.0,
             t_nav,
             speed,
         })
+    }
+
+    /// Keeps E at `um` (the board's E position) in every segment: a jog never moves E.
+    pub fn hold_e(&mut self, um: i32) {
+        self.e = um;
     }
 
     /// The segment for the next navigation period, given the keys held now; `None` when
@@ -62,7 +70,7 @@ impl Jogger {
                 um(self.target[0]),
                 um(self.target[1]),
                 um(self.target[2]),
-                0,
+                self.e,
             ],
             end_velocity: [um(v_end[0]), um(v_end[1]), um(v_end[2]), 0],
         })))
