@@ -177,6 +177,7 @@ fn machine_codes_become_operations() {
             Op::Home(_) => "home",
             Op::Probe { .. } => "probe",
             Op::Pause { .. } => "pause",
+            Op::FeedOverride(_) => "override",
         })
         .collect();
     assert_eq!(

@@ -236,3 +236,28 @@ fn repeated_warnings_are_one_line_with_a_count_and_the_first_place() {
         "{err}"
     );
 }
+
+#[test]
+fn feed_50_halves_the_path_speed_in_the_step_trace_without_an_acceleration_jump() {
+    // 150 moves of 1 mm on X at F6000 (100 mm/s) through junctions that need no slowing.
+    let mut g = String::from("G1 X0 F6000\n");
+    for i in 1..=150 {
+        g.push_str(&format!("G1 X{i}\n"));
+    }
+    let script = Script::new(&[(500, Operator::Feed(50))]);
+    let (s, interrupted, b) = run(&g, &script);
+    assert!(!interrupted);
+    assert_eq!(s.steps[0], 150 * 80, "every move ran to its exact end");
+    let trace = b.pins.trace.as_ref().unwrap();
+    let p = common::position_per_tick(trace, 0, b.pins.now);
+    // Speed (steps per 10 ms window) before the override, and in the middle of the rest.
+    let first = trace[0].0 as usize;
+    let last = trace.last().unwrap().0 as usize;
+    let rate = |at: usize| (p[at + 400] - p[at]) as f64 / 400.0 * 40_000.0 / 80.0;
+    let before = rate(first + 40 * 250);
+    let after = rate((last - 40 * 300).max(first));
+    assert!((before - 100.0).abs() < 2.0, "before: {before} mm/s");
+    assert!((after - 50.0).abs() < 2.0, "after: {after} mm/s");
+    let bound = 2000.0 * 80.0 * 0.0025f64.powi(2) + 4.0;
+    assert!(common::largest_second_difference(&p, 100) as f64 <= bound);
+}

@@ -92,6 +92,8 @@ pub struct Device<M: MotionPort = LocalMotion> {
     last_probe: Option<ProbeResult>,
     /// An abort waits for the machine to stand before it drops the queue.
     aborting: bool,
+    /// Feed override, percent of the programmed feed (100 until the host sets it).
+    feed_override: u8,
     next_command: u32,
     outbox: Deque<Reply, OUTBOX>,
     held: Option<Segment>,
@@ -200,6 +202,7 @@ impl<M: MotionPort> Device<M> {
             cycle_event: None,
             last_probe: None,
             aborting: false,
+            feed_override: 100,
             next_command: 0,
             outbox: Deque::new(),
             held: None,
@@ -583,6 +586,7 @@ impl<M: MotionPort> Device<M> {
                 self.finish_abort();
                 Ok(None)
             }
+            Command::FeedOverride { percent } => self.set_override(percent).map(|()| None),
             Command::Unlock => {
                 self.motion.engine(|e, _| e.unlock(out));
                 self.alarm = None;

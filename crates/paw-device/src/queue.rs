@@ -38,6 +38,10 @@ pub(crate) enum Item {
         mv: LinearMove,
         length: f32,
         laser: Option<u16>,
+        /// The programmed feed (mm/s) and the axes' cap on the path speed: the feed override
+        /// sets `mv.limits.v_max` from them.
+        feed: f32,
+        cap: f32,
     },
     /// A tool output set between two moves, at `at`: it takes no time and does not stop them.
     Tool {

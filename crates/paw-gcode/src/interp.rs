@@ -44,6 +44,8 @@ pub enum Op {
         /// M1: only with optional stops on.
         optional: bool,
     },
+    /// M220 S: the feed override, percent (sent when the stream reaches it).
+    FeedOverride(u8),
     /// M114: report the position (planned, mm) at this point.
     Report([f64; 4]),
     /// G28 on axes with switches: home them, one after another in this order (each ends at its
@@ -134,7 +136,7 @@ fn skipped_m(code: u32) -> Option<&'static str> {
         6 => "tool change",
         117 | 73 | 118 => "display message",
         201 | 205 | 566 | 900 => "firmware tuning",
-        220 | 221 => "feed/flow override",
+        221 => "flow override",
         80 | 81 => "power supply",
         420 | 851 | 500..=503 => "bed levelling / settings storage",
         115 | 119 | 120 | 121 | 302 | 907 => "firmware query or state",
@@ -823,6 +825,16 @@ fn mcode(
         18 | 84 => ops.push(Op::Motors(false)),
         112 => ops.push(Op::EmergencyStop),
         400 => ops.push(Op::Wait),
+        220 => {
+            let (v, c) = s.ok_or((
+                col,
+                "M220 needs S, the feed override in percent".to_string(),
+            ))?;
+            if !(10.0..=200.0).contains(&v) {
+                return Err((c, format!("feed override S{v} is outside 10…200 %")));
+            }
+            ops.push(Op::FeedOverride(v.round() as u8));
+        }
         0 | 1 => ops.push(Op::Pause {
             optional: code == 1,
         }),

@@ -170,6 +170,10 @@ pub fn build(prog: &Program, cfg: &MachineConfig, max_step_rate: f64) -> Job {
                         job.push(Step::Send(Command::Motors { enabled: *on }, None), line);
                     }
                     Op::Report(p) => job.push(Step::Report(*p), line),
+                    Op::FeedOverride(percent) => job.push(
+                        Step::Send(Command::FeedOverride { percent: *percent }, None),
+                        line,
+                    ),
                     Op::Pause { optional } => job.push(
                         Step::Pause {
                             optional: *optional,

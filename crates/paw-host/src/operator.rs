@@ -1,5 +1,5 @@
-//! The operator's controls while a job streams: hold, resume, stop — from Ctrl-C, from lines on
-//! standard input (`hold`, `resume`, `stop`) when it is not a terminal, or from a test.
+//! The operator's controls while a job streams: hold, resume, stop, feed override — from
+//! Ctrl-C, from lines on standard input (`hold`, `resume`, `stop`, `feed 50`), or from a test.
 
 use std::io::BufRead;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -22,16 +22,22 @@ pub enum Operator {
     Resume,
     /// Stop the job: hold, then drop everything queued; the board stands idle where it stopped.
     Stop,
+    /// Feed override, percent (10…200).
+    Feed(u8),
 }
 
 impl Operator {
     /// A control line (`hold`, `resume`, `stop`; case and surrounding blanks ignored).
     pub fn parse(line: &str) -> Option<Self> {
-        match line.trim().to_ascii_lowercase().as_str() {
+        let line = line.trim().to_ascii_lowercase();
+        match line.as_str() {
             "hold" | "!" => Some(Self::Hold),
             "resume" | "~" => Some(Self::Resume),
             "stop" => Some(Self::Stop),
-            _ => None,
+            _ => {
+                let pct: u8 = line.strip_prefix("feed ")?.trim().parse().ok()?;
+                (10..=200).contains(&pct).then_some(Self::Feed(pct))
+            }
         }
     }
 }
@@ -125,6 +131,11 @@ pub fn handle<T: Transport>(
     loop {
         match next {
             None | Some(Operator::Resume) => return Ok(Handled::Continue),
+            Some(Operator::Feed(percent)) => {
+                client.send(Command::FeedOverride { percent }, t)?;
+                eprintln!("paw: feed override {percent} %");
+                next = controls.poll();
+            }
             Some(Operator::Stop) => return abort(client).map(Handled::Stopped),
             Some(Operator::Hold) => {
                 client.send(Command::FeedHold, t)?;
@@ -145,8 +156,12 @@ pub fn wait_for_operator<T: Transport>(
 ) -> Result<Option<Operator>, SessionError> {
     let mut last = Instant::now();
     loop {
-        if let Some(op @ (Operator::Resume | Operator::Stop)) = controls.poll() {
-            return Ok(Some(op));
+        match controls.poll() {
+            Some(op @ (Operator::Resume | Operator::Stop)) => return Ok(Some(op)),
+            Some(Operator::Feed(percent)) => {
+                client.send(Command::FeedOverride { percent }, Duration::from_secs(30))?;
+            }
+            _ => {}
         }
         client.pump().map_err(SessionError::Io)?;
         if last.elapsed() > Duration::from_secs(1) {

@@ -88,6 +88,12 @@ pub enum Command {
     /// Stops the job (urgent): a feed hold, and once the machine stands, everything queued and
     /// the held remainder are dropped; the board is then idle at its exact position.
     Abort,
+    /// Feed override (urgent): every move the board has not yet planned runs at this percentage
+    /// of its feed (10…200; capped by the axes' limits), reached at the acceleration limit.
+    FeedOverride {
+        /// Percent of the programmed feed.
+        percent: u8,
+    },
 }
 
 /// One axis' homing cycle, in the axis' machine coordinates.
@@ -159,7 +165,12 @@ impl Command {
     pub fn is_urgent(&self) -> bool {
         matches!(
             self,
-            Self::FeedHold | Self::Resume | Self::EmergencyStop | Self::Unlock | Self::Abort
+            Self::FeedHold
+                | Self::Resume
+                | Self::EmergencyStop
+                | Self::Unlock
+                | Self::Abort
+                | Self::FeedOverride { .. }
         )
     }
 

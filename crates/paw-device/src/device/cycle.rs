@@ -176,7 +176,7 @@ impl<M: MotionPort> Device<M> {
         let seg = self
             .limits(here, target, feed, 0)
             .ok()
-            .and_then(|(limits, _)| {
+            .and_then(|(limits, _, _)| {
                 let mv = LinearMove {
                     index: act.index,
                     target,

@@ -99,6 +99,7 @@ impl<M: MotionPort> Device<M> {
                 mut mv,
                 length,
                 laser,
+                ..
             } => {
                 if !successor_arrived_after_head && mv.limits.v_exit > 0.0 {
                     // The host said more follows, and it has not arrived: stop in time.
@@ -106,6 +107,10 @@ impl<M: MotionPort> Device<M> {
                 }
                 mv.limits.v_exit = exit;
                 mv.v_entry = mv.v_entry.min(self.planned_exit);
+                // A lower feed override than the one the move before was planned with: cruise
+                // at the entry speed, never below it (the deceleration to the new speed is in
+                // the exit the backward pass gave).
+                mv.limits.v_max = mv.limits.v_max.max(mv.v_entry);
                 let seg = plan_linear(&cfg, self.planned, &mv).or_else(|_| {
                     // Checked when received, so this does not happen; still, never run on
                     // from a speed it cannot stop from.
@@ -333,8 +338,9 @@ impl<M: MotionPort> Device<M> {
             return Err(ErrorCode::OutOfRange);
         }
         let target = self.targets(&target_um)?;
-        let (limits, length) = self.limits(self.tail, target, feed_milli, ramp)?;
+        let (mut limits, length, cap) = self.limits(self.tail, target, feed_milli, ramp)?;
         let feed = feed_milli as f32 / 60_000.0;
+        limits.v_max = (feed * self.override_factor()).min(cap);
         let exit_cap = (feed * f32::from(exit) / 255.0).min(limits.v_max);
         let mv = LinearMove {
             index: self.queued,
@@ -346,7 +352,14 @@ impl<M: MotionPort> Device<M> {
             v_entry: entry.min(limits.v_max),
         };
         let laser = self.laser;
-        self.push(index, Item::Linear { mv, length, laser }, target)?;
+        let item = Item::Linear {
+            mv,
+            length,
+            laser,
+            feed,
+            cap,
+        };
+        self.push(index, item, target)?;
         self.reference = target_um;
         self.feed = feed_milli;
         self.last_exit_cap = exit_cap;
@@ -354,15 +367,15 @@ impl<M: MotionPort> Device<M> {
     }
 
     /// A linear move's path limits from `start` to `target` (steps): per-axis feeds and
-    /// accelerations, the ramp, the engine's step rate; and the path length (mm). Refused when
-    /// the move could not be timed.
+    /// accelerations, the ramp, the engine's step rate; the path length (mm) and the axes' cap
+    /// on the path speed (mm/s), whatever the feed. Refused when the move could not be timed.
     pub(super) fn limits(
         &self,
         start: [i32; AXES],
         target: [i32; AXES],
         feed_milli: u32,
         ramp: u8,
-    ) -> Result<(Resume, f32), ErrorCode> {
+    ) -> Result<(Resume, f32, f32), ErrorCode> {
         if feed_milli == 0 {
             return Err(ErrorCode::OutOfRange);
         }
@@ -410,7 +423,28 @@ impl<M: MotionPort> Device<M> {
             v_exit: 0.0,
             path_per_step: pps,
         };
-        Ok((limits, length))
+        Ok((limits, length, path.speed))
+    }
+
+    /// The feed override as a factor.
+    fn override_factor(&self) -> f32 {
+        f32::from(self.feed_override) / 100.0
+    }
+
+    /// Sets the feed override (`Command::FeedOverride`, 10…200 %): the moves not yet planned
+    /// take it at once; those the engine has run at the speed they were planned with.
+    pub(super) fn set_override(&mut self, percent: u8) -> Result<(), ErrorCode> {
+        if !(10..=200).contains(&percent) {
+            return Err(ErrorCode::OutOfRange);
+        }
+        self.feed_override = percent;
+        let f = self.override_factor();
+        for e in self.pending.iter_mut() {
+            if let Item::Linear { mv, feed, cap, .. } = &mut e.item {
+                mv.limits.v_max = (*feed * f).min(*cap);
+            }
+        }
+        Ok(())
     }
 
     /// A tool output change in queue order (`Command::Tool`). In laser mode the spindle stays
