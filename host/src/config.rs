@@ -20,10 +20,44 @@ pub fn search_path() -> Vec<PathBuf> {
 
 /// Loads `--config FILE`, or the first file on the search path, or the defaults.
 pub fn load_config(explicit: Option<&Path>) -> Result<MachineConfig, UsageError> {
-    let path = match explicit {
+    load_config_from(config_path(explicit).as_deref())
+}
+
+/// The configuration file `load_config` reads: `--config FILE`, or the first on the search
+/// path; `None` means the defaults.
+pub fn config_path(explicit: Option<&Path>) -> Option<PathBuf> {
+    match explicit {
         Some(p) => Some(p.to_path_buf()),
         None => search_path().into_iter().find(|p| p.is_file()),
-    };
+    }
+}
+
+/// The effective per-axis figures of `cfg`, as `paw check --show-config` prints them.
+pub fn describe(cfg: &MachineConfig) -> String {
+    let mut out = String::from(
+        "axis  steps/mm  microstep  max_feed mm/min  max_accel mm/s²  soft limits mm  endstop  driver\n",
+    );
+    for (a, name) in cfg.axes.iter().zip(["x", "y", "z", "e"]) {
+        let limits = a
+            .soft_limits
+            .map_or("-".into(), |(lo, hi)| format!("[{lo}, {hi}]"));
+        let endstop = a
+            .endstop
+            .map_or("-".into(), |e| format!("{e:?}").to_lowercase());
+        let driver = a.driver.map_or("board's".into(), |d| d.name().to_string());
+        out += &format!(
+            "{name:<5} {:<9} {:<10} {:<16} {:<16} {limits:<15} {endstop:<8} {driver}\n",
+            a.steps_per_mm, a.microstep, a.max_feed, a.max_accel
+        );
+    }
+    out += &format!(
+        "junction_deviation {} mm, arc_tolerance {} mm, ramp {}, hard_limits {}, spindle max_s {}\n",
+        cfg.junction_deviation, cfg.arc_tolerance, cfg.ramp, cfg.hard_limits, cfg.spindle_max_s
+    );
+    out
+}
+
+fn load_config_from(path: Option<&Path>) -> Result<MachineConfig, UsageError> {
     match path {
         Some(p) => {
             let text = std::fs::read_to_string(&p)

@@ -52,6 +52,9 @@ enum Command {
         /// Machine configuration.
         #[arg(long)]
         config: Option<std::path::PathBuf>,
+        /// Also print the effective per-axis figures of the configuration used.
+        #[arg(long)]
+        show_config: bool,
     },
     /// Write firmware to an STM32 through its UART bootloader (AN3155).
     Flash(flash::FlashArgs),
@@ -74,7 +77,7 @@ enum Command {
     },
     /// List the serial ports this machine has.
     Ports,
-    /// Print one status report of the board on PORT.
+    /// Print one status report of the board on PORT (or keep printing with --watch).
     Status {
         /// Serial port (or pseudo-terminal) of the board.
         #[arg(long)]
@@ -82,6 +85,13 @@ enum Command {
         /// Baud rate.
         #[arg(long, default_value_t = 115_200)]
         baud: u32,
+        /// Keep printing a line four times a second (position, state, speed, queue) until
+        /// Ctrl-C, or `--count` lines.
+        #[arg(long)]
+        watch: bool,
+        /// With --watch: stop after this many lines.
+        #[arg(long, requires = "watch")]
+        count: Option<u64>,
     },
     /// Clear the board's latched emergency stop or alarm (GRBL's `$X`): check the machine first.
     Unlock {
@@ -101,8 +111,23 @@ fn main() -> ExitCode {
         Command::Sim(args) => serve::sim(args),
         Command::Send(args) => send::send(args),
         Command::Flash(args) => flash::run(args),
-        Command::Check { file, config } => send::check(file, config.as_deref()),
-        Command::Status { port, baud } => serve::status(port, *baud),
+        Command::Check {
+            file,
+            config,
+            show_config,
+        } => send::check(file, config.as_deref(), *show_config),
+        Command::Status {
+            port,
+            baud,
+            watch,
+            count,
+        } => {
+            if *watch {
+                serve::watch(port, *baud, *count)
+            } else {
+                serve::status(port, *baud)
+            }
+        }
         Command::Unlock { port, baud } => serve::unlock(port, *baud),
         Command::Jog { port, baud, config } => jog::run(port, *baud, config.as_deref()),
         Command::Ports => serve::ports(),

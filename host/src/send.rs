@@ -260,9 +260,19 @@ fn writable(path: &Path, flag: &str) -> Result<(), UsageError> {
     }
 }
 
-/// `paw check FILE`: parse and plan only.
-pub fn check(file: &Path, config: Option<&Path>) -> Result<()> {
+/// `paw check FILE`: parse and plan only; says which configuration it used (and with
+/// `show_config` its effective figures).
+pub fn check(file: &Path, config: Option<&Path>, show_config: bool) -> Result<()> {
     let cfg = load_config(config)?;
+    match crate::config::config_path(config) {
+        Some(p) => eprintln!("config: {}", p.display()),
+        None => {
+            eprintln!("config: none found (./paw.toml, ~/.config/paw/config.toml): the defaults")
+        }
+    }
+    if show_config {
+        print!("{}", crate::config::describe(&cfg));
+    }
     cfg.check_step_rate(SIM_MAX_STEP_RATE).map_err(UsageError)?;
     let prog = load(file, &cfg, false)?;
     let job = job::build(&prog, &cfg, SIM_MAX_STEP_RATE);

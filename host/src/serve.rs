@@ -235,6 +235,35 @@ pub fn status(port: &str, baud: u32) -> Result<()> {
     Ok(())
 }
 
+/// Runs `paw status --port PATH --watch`: a line every 250 ms — state, position, path speed
+/// (from the last two reports), queue depth — until Ctrl-C or `count` lines.
+pub fn watch(port: &str, baud: u32, count: Option<u64>) -> Result<()> {
+    let mut client = Client::new(SerialTransport::open(port, baud)?);
+    let t = Duration::from_secs(3);
+    client.connect(t)?;
+    let mut last: Option<(std::time::Instant, [i32; 4])> = None;
+    let mut n = 0u64;
+    while count.is_none_or(|c| n < c) {
+        let s = client.status(t)?;
+        let now = std::time::Instant::now();
+        let mm = s.position.map(|um| f64::from(um) / 1000.0);
+        let speed = last.map_or(0.0, |(at, p)| {
+            let d: f64 = (0..3)
+                .map(|k| (f64::from(s.position[k] - p[k]) / 1000.0).powi(2))
+                .sum();
+            d.sqrt() / now.duration_since(at).as_secs_f64().max(1e-6) * 60.0
+        });
+        println!(
+            "{:?}  X {:.3} Y {:.3} Z {:.3} E {:.3} mm  {speed:.0} mm/min  queue {}",
+            s.state, mm[0], mm[1], mm[2], mm[3], s.queue_depth
+        );
+        last = Some((now, s.position));
+        n += 1;
+        std::thread::sleep(Duration::from_millis(250));
+    }
+    Ok(())
+}
+
 /// Runs `paw unlock --port PATH`: clears a latched e-stop or alarm and says what the board is.
 pub fn unlock(port: &str, baud: u32) -> Result<()> {
     let mut client = Client::new(SerialTransport::open(port, baud)?);

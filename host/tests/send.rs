@@ -180,3 +180,30 @@ fn a_bad_config_file_is_refused_with_its_name() {
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("microstep"));
 }
+
+#[test]
+fn paw_check_says_which_config_it_used_and_shows_its_effective_figures() {
+    let dir = std::env::temp_dir().join(format!("paw-showcfg-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let (cfg, file) = (dir.join("m.toml"), dir.join("a.gcode"));
+    std::fs::write(&cfg, "[axis.z]\nmax_feed = 300\nendstop = \"max\"\n").unwrap();
+    std::fs::write(&file, "G1 X1 F600\n").unwrap();
+    let o = common::paw(&[
+        "check",
+        file.to_str().unwrap(),
+        "--config",
+        cfg.to_str().unwrap(),
+        "--show-config",
+    ]);
+    let (out, err) = (
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr),
+    );
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains(&format!("config: {}", cfg.display())), "{err}");
+    // Z keeps its 400 steps/mm and 100 mm/s² with the file's feed and switch.
+    let z = out.lines().find(|l| l.starts_with("z ")).unwrap();
+    let cols: Vec<&str> = z.split_whitespace().collect();
+    assert_eq!(cols[..6], ["z", "400", "16", "300", "100", "-"], "{z}");
+    assert_eq!(cols[6], "max");
+}

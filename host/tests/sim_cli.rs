@@ -161,3 +161,20 @@ fn a_relative_move_after_a_job_on_paw_sim_continues_from_where_the_board_stands(
     assert_eq!(r["start_position_mm"]["x"].as_f64(), Some(10.0));
     assert_eq!(r["final_position_mm"]["x"].as_f64(), Some(15.0));
 }
+
+#[test]
+fn paw_status_watch_prints_a_line_per_report_until_its_count() {
+    let sim = common::Sim::start(&[]);
+    let out = paw(&["status", "--port", &sim.path, "--watch", "--count", "3"]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines.len(), 3, "{text}");
+    assert!(lines
+        .iter()
+        .all(|l| l.starts_with("Idle  X 0.000 Y 0.000 Z 0.000 E 0.000 mm  0 mm/min  queue 0")));
+}
