@@ -9,6 +9,7 @@ use clap::{Parser, Subcommand};
 
 mod arm_cli;
 mod config;
+mod console;
 mod field;
 mod flash;
 mod jog;
@@ -75,6 +76,19 @@ enum Command {
         #[arg(long)]
         config: Option<std::path::PathBuf>,
     },
+    /// Type G-code and paw's own commands (status, unlock) at the board on PORT, one line of
+    /// stdin at a time, and see the replies.
+    Console {
+        /// Serial port (or pseudo-terminal) of the board.
+        #[arg(long)]
+        port: String,
+        /// Baud rate.
+        #[arg(long, default_value_t = 115_200)]
+        baud: u32,
+        /// Machine configuration (as `paw send`'s).
+        #[arg(long)]
+        config: Option<std::path::PathBuf>,
+    },
     /// List the serial ports this machine has.
     Ports,
     /// Print one status report of the board on PORT (or keep printing with --watch).
@@ -131,6 +145,7 @@ fn main() -> ExitCode {
         Command::Unlock { port, baud } => serve::unlock(port, *baud),
         Command::Jog { port, baud, config } => jog::run(port, *baud, config.as_deref()),
         Command::Ports => serve::ports(),
+        Command::Console { port, baud, config } => console::run(port, *baud, config.as_deref()),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,0 +1,103 @@
+//! `paw console`: type G-code (and a few of paw's own commands) at a board and see its replies
+//! — the MDI line of GRBL senders.
+
+use std::io::BufRead;
+use std::path::Path;
+use std::sync::atomic::AtomicBool;
+use std::time::Duration;
+
+use anyhow::Result;
+use paw_gcode::{job, parse_bytes_from, Program};
+use paw_host::{stream, Client, Progress, SerialTransport};
+use paw_proto::msg::Command;
+
+use crate::config::load_config;
+
+/// Prints what a stream says, prefixed as a console reply.
+struct Replies;
+
+impl Progress for Replies {
+    fn moved(&self, _: f64, _: f64) {}
+    fn note(&self, line: &str) {
+        println!("{line}");
+    }
+    fn abandoned(&self, why: &str) {
+        println!("{why}");
+    }
+    fn finished(&self, _: f64) {}
+}
+
+const HELP: &str = "G-code lines run one at a time (modal state carries over: G91, F, G92 …); \
+paw's own: status, unlock, help, quit";
+
+/// `paw console --port PATH [--config FILE]`: one line of stdin at a time. Each G-code line is
+/// interpreted after the ones before it (so modes carry over), planned, checked and run to its
+/// end, then answered `ok` or with its error; nothing of a bad line runs.
+pub fn run(port: &str, baud: u32, config: Option<&Path>) -> Result<()> {
+    let cfg = load_config(config)?;
+    let mut client = Client::new(SerialTransport::open(port, baud)?);
+    let t = Duration::from_secs(3);
+    let info = client.connect(t)?;
+    let rate = f64::from(info.tick_hz) / 2.0;
+    let start = client.status(t)?.position.map(|um| f64::from(um) / 1000.0);
+    for c in job::configure(&cfg) {
+        client.send(c, t)?;
+    }
+    println!("paw console on {port}: {HELP}");
+    let mut history = String::new();
+    let mut done = 0usize;
+    let nothing = AtomicBool::new(false);
+    for line in std::io::stdin().lock().lines() {
+        let line = line?;
+        match line.trim().to_ascii_lowercase().as_str() {
+            "" => continue,
+            "quit" | "exit" => break,
+            "help" => println!("{HELP}"),
+            "status" => {
+                let s = client.status(t)?;
+                let mm = s.position.map(|um| f64::from(um) / 1000.0);
+                println!(
+                    "{:?} X{:.3} Y{:.3} Z{:.3} E{:.3} queue {}",
+                    s.state, mm[0], mm[1], mm[2], mm[3], s.queue_depth
+                );
+            }
+            "unlock" => {
+                client.send(Command::Unlock, t)?;
+                println!("ok");
+            }
+            _ => {
+                let text = format!("{history}{line}\n");
+                let prog = parse_bytes_from("console", text.as_bytes(), &cfg, start);
+                if let Some(e) = prog.errors.first() {
+                    println!("error: {}", e.msg);
+                    continue;
+                }
+                let new = Program {
+                    ops: prog.ops[done..].to_vec(),
+                    lines: prog.lines[done..].to_vec(),
+                    ..Program::default()
+                };
+                for w in &prog.warnings {
+                    if w.line == text.lines().count() {
+                        println!("warning: {}", w.msg);
+                    }
+                }
+                let job = job::build(&new, &cfg, rate);
+                match stream(&mut client, &job, &Replies, &nothing) {
+                    Ok(_) if client.errors.is_empty() => {
+                        history = text;
+                        done = prog.ops.len();
+                        println!("ok");
+                    }
+                    Ok(_) => {
+                        let (i, code) = client.errors[0];
+                        println!("error: the board refused command {i} ({code:?})");
+                        client.errors.clear();
+                    }
+                    Err(e) => println!("error: {e}"),
+                }
+            }
+        }
+    }
+    Ok(())
+}
