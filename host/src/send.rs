@@ -131,6 +131,11 @@ pub struct SendArgs {
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
+    /// Start at this line: the configuration and tool outputs in force there are replayed, the
+    /// machine goes to where the line starts (up in Z first, across, down), and the job
+    /// continues from it.
+    #[arg(long, value_name = "N")]
+    pub from_line: Option<usize>,
     /// Pause at `M1` too (optional stops), as at `M0`.
     #[arg(long)]
     pub optional_stop: bool,
@@ -385,6 +390,21 @@ fn latched(
     ))
 }
 
+/// The program from line `n` (`--from-line`) for a board at `at`; the whole program without.
+fn from_line(
+    prog: Program,
+    cfg: &MachineConfig,
+    n: Option<usize>,
+    at: [f64; 4],
+) -> Result<Program> {
+    match n {
+        None => Ok(prog),
+        Some(n) => paw_gcode::resume::from_line(&prog, cfg, n, at)
+            .map(|(p, _)| p)
+            .map_err(|e| UsageError(e).into()),
+    }
+}
+
 /// `paw send`.
 pub fn send(args: &SendArgs) -> Result<()> {
     let cfg = load_config(args.config.as_deref())?;
@@ -445,6 +465,7 @@ pub fn send(args: &SendArgs) -> Result<()> {
     } else {
         load_from(&args.file, &cfg, args.lenient, origin, false)?
     };
+    let prog = from_line(prog, &cfg, args.from_line, origin)?;
     let mut job = job::build(&prog, &cfg, max_rate);
     board_rules(&args.file, &job, info.tick_hz, &cfg)?;
     let moves = job.moves().count();
@@ -474,6 +495,7 @@ pub fn send(args: &SendArgs) -> Result<()> {
         let start = (origin, probes);
         let prog =
             load_probed(&args.file, &cfg, args.lenient, start, false).map_err(|e| e.to_string())?;
+        let prog = from_line(prog, &cfg, args.from_line, origin).map_err(|e| e.to_string())?;
         let job = job::build(&prog, &cfg, max_rate);
         board_rules(&args.file, &job, info.tick_hz, &cfg).map_err(|e| e.to_string())?;
         Ok(job)

@@ -261,3 +261,59 @@ fn feed_50_halves_the_path_speed_in_the_step_trace_without_an_acceleration_jump(
     let bound = 2000.0 * 80.0 * 0.0025f64.powi(2) + 4.0;
     assert!(common::largest_second_difference(&p, 100) as f64 <= bound);
 }
+
+#[test]
+fn from_line_replays_the_tools_and_goes_up_across_and_down_to_where_the_line_starts() {
+    use paw_gcode::Op;
+    let cfg = MachineConfig::default();
+    let text = "G21 G90\nG0 Z5\nM3 S500\nG1 X10 Y10 F1000\nG1 Z2\nG1 X20\nM5\n";
+    let prog = parse_program("t.gcode", text, &cfg);
+    // The machine stands at Z 0, below line 6's start (X10 Y10 Z2).
+    let (p, _) = paw_gcode::resume::from_line(&prog, &cfg, 6, [0.0; 4]).unwrap();
+    let moves: Vec<[f64; 4]> = p
+        .ops
+        .iter()
+        .filter_map(|o| match o {
+            Op::Move(m) => Some(m.to),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(
+        moves,
+        [
+            [0.0, 0.0, 2.0, 0.0],   // up first
+            [10.0, 10.0, 2.0, 0.0], // across
+            [20.0, 10.0, 2.0, 0.0]  // line 6 itself (already at its Z: no move down)
+        ]
+    );
+    let spindle_on = p
+        .ops
+        .iter()
+        .position(|o| matches!(o, Op::Tool { value, .. } if *value > 0));
+    let first_move = p.ops.iter().position(|o| matches!(o, Op::Move(_)));
+    assert!(
+        spindle_on < first_move,
+        "M3 S500 replayed before the approach"
+    );
+    // On the board: the spindle is on before the first step, and the job ends on line 6's
+    // target with the spindle off (line 7).
+    let job = job::build(&p, &cfg, SIM_MAX_STEP_RATE);
+    let (mut client, stop, h) = common::paced_sim_board(false, true, None);
+    let (s, _) = stream(
+        &mut client,
+        &job,
+        &Silent,
+        &std::sync::atomic::AtomicBool::new(false),
+    )
+    .unwrap();
+    stop.store(true, Ordering::Relaxed);
+    let b = h.join().unwrap();
+    assert_eq!(s.position[..3], [20_000, 10_000, 2_000]);
+    let first_step = b.pins.trace.as_ref().unwrap()[0].0;
+    let on = b.pins.tool_changes.iter().find(|c| c.2 > 0).unwrap();
+    assert!(on.0 <= first_step);
+    assert_eq!(b.pins.tool_changes.last().unwrap().2, 0);
+    // Past the end is an error that names the range.
+    let e = paw_gcode::resume::from_line(&prog, &cfg, 99, [0.0; 4]).unwrap_err();
+    assert!(e.contains("lines 1…7"), "{e}");
+}

@@ -14,6 +14,7 @@ pub mod interp;
 pub mod job;
 pub mod lex;
 pub mod lookahead;
+pub mod resume;
 mod tools;
 
 pub use config::MachineConfig;
