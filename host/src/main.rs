@@ -12,6 +12,7 @@ mod config;
 mod console;
 mod field;
 mod flash;
+mod jobplot;
 mod jog;
 mod output;
 mod plan;

@@ -118,7 +118,7 @@ where
 }
 
 /// The range of the values, widened a little (and made non-empty) for an axis.
-fn bounds(values: impl Iterator<Item = f64>) -> (f64, f64) {
+pub(crate) fn bounds(values: impl Iterator<Item = f64>) -> (f64, f64) {
     let (lo, hi) = values
         .filter(|v| v.is_finite())
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
@@ -129,95 +129,4 @@ fn bounds(values: impl Iterator<Item = f64>) -> (f64, f64) {
     }
     let pad = ((hi - lo) * 0.05).max(1e-9 * lo.abs().max(1.0));
     (lo - pad, hi + pad)
-}
-
-/// Draws a job's XY path (left) and its planned path speed against time (right).
-pub fn plot_job(job: &paw_gcode::Job, title: &str, path: &Path) -> Result<()> {
-    use paw_plan::Trajectory;
-    register_font();
-    let mut xy: Vec<(f64, f64)> = Vec::new();
-    let mut speed: Vec<(f64, f64)> = Vec::new();
-    let mut t0 = 0.0;
-    for p in job.moves() {
-        if xy.is_empty() {
-            xy.push((p.mv.from[0], p.mv.from[1]));
-        }
-        xy.push((p.mv.to[0], p.mv.to[1]));
-        if let Some(prof) = p.profile() {
-            let d = prof.end_time();
-            for i in 0..=20 {
-                let t = d * f64::from(i) / 20.0;
-                speed.push((t0 + t, prof.at(t).qd));
-            }
-            t0 += d;
-        }
-    }
-    let size = (1400, 650);
-    if path.extension().and_then(|e| e.to_str()) == Some("svg") {
-        let root = SVGBackend::new(path, size).into_drawing_area();
-        draw_job(&root, title, &xy, &speed)?;
-        root.present().map_err(|e| anyhow!("{e}"))?;
-    } else {
-        let root = BitMapBackend::new(path, size).into_drawing_area();
-        draw_job(&root, title, &xy, &speed)?;
-        root.present().map_err(|e| anyhow!("{e}"))?;
-    }
-    Ok(())
-}
-
-fn draw_job<DB: DrawingBackend>(
-    root: &DrawingArea<DB, Shift>,
-    title: &str,
-    xy: &[(f64, f64)],
-    speed: &[(f64, f64)],
-) -> Result<()>
-where
-    DB::ErrorType: 'static,
-{
-    root.fill(&WHITE).map_err(|e| anyhow!("{e}"))?;
-    let root = root
-        .titled(title, ("sans-serif", 22))
-        .map_err(|e| anyhow!("{e}"))?;
-    let (left, right) = root.split_horizontally(650);
-    let (x0, x1) = bounds(xy.iter().map(|p| p.0));
-    let (y0, y1) = bounds(xy.iter().map(|p| p.1));
-    // Equal scales on both axes so circles look round.
-    let span = (x1 - x0).max(y1 - y0);
-    let (cx, cy) = ((x0 + x1) / 2.0, (y0 + y1) / 2.0);
-    let mut chart = ChartBuilder::on(&left)
-        .margin(15)
-        .x_label_area_size(35)
-        .y_label_area_size(50)
-        .build_cartesian_2d(
-            cx - span / 2.0..cx + span / 2.0,
-            cy - span / 2.0..cy + span / 2.0,
-        )
-        .map_err(|e| anyhow!("{e}"))?;
-    chart
-        .configure_mesh()
-        .x_desc("X (mm)")
-        .y_desc("Y (mm)")
-        .draw()
-        .map_err(|e| anyhow!("{e}"))?;
-    chart
-        .draw_series(LineSeries::new(xy.iter().copied(), BLUE.stroke_width(2)))
-        .map_err(|e| anyhow!("{e}"))?;
-    let (t0, t1) = bounds(speed.iter().map(|p| p.0));
-    let (v0, v1) = bounds(speed.iter().map(|p| p.1).chain([0.0]));
-    let mut chart = ChartBuilder::on(&right)
-        .margin(15)
-        .x_label_area_size(35)
-        .y_label_area_size(55)
-        .build_cartesian_2d(t0..t1, v0..v1)
-        .map_err(|e| anyhow!("{e}"))?;
-    chart
-        .configure_mesh()
-        .x_desc("t (s)")
-        .y_desc("path speed (mm/s)")
-        .draw()
-        .map_err(|e| anyhow!("{e}"))?;
-    chart
-        .draw_series(LineSeries::new(speed.iter().copied(), RED.stroke_width(2)))
-        .map_err(|e| anyhow!("{e}"))?;
-    Ok(())
 }

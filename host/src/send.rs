@@ -568,7 +568,8 @@ pub fn send(args: &SendArgs) -> Result<()> {
             .with_context(|| p.display().to_string())?;
     }
     if let Some(p) = &args.plot {
-        crate::plot::plot_job(&job, &args.file.display().to_string(), p)?;
+        let stopped_at = interrupted.then(|| bar.done.get().planned_s);
+        crate::jobplot::plot_job(&job, &args.file.display().to_string(), p, stopped_at)?;
     }
     if interrupted {
         return Err(anyhow!("stream stopped before the end"));

@@ -1,0 +1,245 @@
+//! `paw send --plot`: a job at a glance — the XY path with rapids, cuts and extrusion in their
+//! own colours, and against time the path speed and Z, with dwells, pauses, cycles and where the
+//! job was stopped marked.
+
+use std::path::Path;
+
+use anyhow::{anyhow, Result};
+use paw_gcode::{Job, Step};
+use paw_plan::Trajectory;
+use paw_proto::msg::Command;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+use crate::plot::{bounds, register_font_pub};
+
+/// What a stretch of path does.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Kind {
+    /// G0: travel.
+    Rapid,
+    /// A feed move without extrusion: a cut.
+    Cut,
+    /// E advancing: extrusion.
+    Extrude,
+}
+
+impl Kind {
+    fn color(self) -> RGBColor {
+        match self {
+            Self::Rapid => RGBColor(170, 170, 170),
+            Self::Cut => BLUE,
+            Self::Extrude => RGBColor(230, 120, 0),
+        }
+    }
+    fn label(self) -> &'static str {
+        match self {
+            Self::Rapid => "rapid / travel",
+            Self::Cut => "feed move (cut, or travel without E)",
+            Self::Extrude => "extrusion",
+        }
+    }
+}
+
+/// The job as drawn: path pieces, speed and Z over time, marks on the time axis.
+#[derive(Default)]
+struct Picture {
+    paths: Vec<(Kind, Vec<(f64, f64)>)>,
+    speed: Vec<(f64, f64)>,
+    z: Vec<(f64, f64)>,
+    marks: Vec<(f64, String)>,
+}
+
+fn picture(job: &Job, stopped_at: Option<f64>) -> Picture {
+    let mut pic = Picture::default();
+    let mut t = 0.0;
+    for step in &job.steps {
+        match step {
+            Step::Send(_, Some(p)) => {
+                let m = &p.mv;
+                let kind = if m.rapid {
+                    Kind::Rapid
+                } else if m.to[3] > m.from[3] {
+                    Kind::Extrude
+                } else {
+                    Kind::Cut
+                };
+                match pic.paths.last_mut() {
+                    Some((k, pts)) if *k == kind => pts.push((m.to[0], m.to[1])),
+                    _ => pic
+                        .paths
+                        .push((kind, vec![(m.from[0], m.from[1]), (m.to[0], m.to[1])])),
+                }
+                if let Some(prof) = p.profile() {
+                    let d = prof.end_time();
+                    for i in 0..=20 {
+                        let s = d * f64::from(i) / 20.0;
+                        let f = if d > 0.0 { s / d } else { 1.0 };
+                        pic.speed.push((t + s, prof.at(s).qd));
+                        pic.z.push((t + s, m.from[2] + (m.to[2] - m.from[2]) * f));
+                    }
+                    t += d;
+                }
+            }
+            Step::Send(Command::Dwell { ms }, None) => {
+                let d = f64::from(*ms) / 1000.0;
+                pic.speed.extend([(t, 0.0), (t + d, 0.0)]);
+                pic.marks.push((t, format!("dwell {d:.1} s")));
+                t += d;
+            }
+            Step::Pause { .. } => pic.marks.push((t, "M0 pause".into())),
+            Step::Cycle { command, .. } => {
+                let what = match command {
+                    Command::Home(_) => "homing",
+                    _ => "probe",
+                };
+                pic.marks.push((t, what.into()));
+            }
+            _ => {}
+        }
+    }
+    if let Some(at) = stopped_at {
+        pic.marks.push((at, "stopped here".into()));
+    }
+    pic
+}
+
+/// Draws `job` to `path` (.png or .svg); `stopped_at`: the planned time the job had reached
+/// when it was stopped.
+pub fn plot_job(job: &Job, title: &str, path: &Path, stopped_at: Option<f64>) -> Result<()> {
+    register_font_pub();
+    let pic = picture(job, stopped_at);
+    let size = (1500, 700);
+    if path.extension().and_then(|e| e.to_str()) == Some("svg") {
+        let root = SVGBackend::new(path, size).into_drawing_area();
+        draw(&root, title, &pic)?;
+        root.present().map_err(|e| anyhow!("{e}"))?;
+    } else {
+        let root = BitMapBackend::new(path, size).into_drawing_area();
+        draw(&root, title, &pic)?;
+        root.present().map_err(|e| anyhow!("{e}"))?;
+    }
+    Ok(())
+}
+
+fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, title: &str, pic: &Picture) -> Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    let e = |e: DrawingAreaErrorKind<DB::ErrorType>| anyhow!("{e}");
+    root.fill(&WHITE).map_err(e)?;
+    let root = root.titled(title, ("sans-serif", 22)).map_err(e)?;
+    let (left, right) = root.split_horizontally(680);
+    let pts = || pic.paths.iter().flat_map(|p| p.1.iter());
+    let (x0, x1) = bounds(pts().map(|p| p.0));
+    let (y0, y1) = bounds(pts().map(|p| p.1));
+    // Equal scales on both axes so circles look round.
+    let span = (x1 - x0).max(y1 - y0);
+    let (cx, cy) = ((x0 + x1) / 2.0, (y0 + y1) / 2.0);
+    let mut xy = ChartBuilder::on(&left)
+        .margin(15)
+        .x_label_area_size(35)
+        .y_label_area_size(50)
+        .build_cartesian_2d(
+            cx - span / 2.0..cx + span / 2.0,
+            cy - span / 2.0..cy + span / 2.0,
+        )
+        .map_err(e)?;
+    xy.configure_mesh()
+        .x_desc("X (mm)")
+        .y_desc("Y (mm)")
+        .draw()
+        .map_err(e)?;
+    let mut labelled = Vec::new();
+    for (kind, pts) in &pic.paths {
+        let c = kind.color();
+        let width = if *kind == Kind::Rapid { 1 } else { 2 };
+        let series = xy
+            .draw_series(LineSeries::new(pts.iter().copied(), c.stroke_width(width)))
+            .map_err(e)?;
+        if !labelled.contains(kind) {
+            labelled.push(*kind);
+            series.label(kind.label()).legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
+            });
+        }
+    }
+    xy.configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()
+        .map_err(e)?;
+    let (top, bottom) = right.split_vertically(400);
+    let (t0, t1) = bounds(
+        pic.speed
+            .iter()
+            .chain(&pic.z)
+            .map(|p| p.0)
+            .chain(pic.marks.iter().map(|m| m.0)),
+    );
+    for (area, series, desc, colour) in [
+        (&top, &pic.speed, "path speed (mm/s)", RED),
+        (&bottom, &pic.z, "Z (mm)", GREEN),
+    ] {
+        let (v0, v1) = bounds(series.iter().map(|p| p.1).chain([0.0]));
+        let mut chart = ChartBuilder::on(area)
+            .margin(15)
+            .x_label_area_size(35)
+            .y_label_area_size(55)
+            .build_cartesian_2d(t0..t1, v0..v1)
+            .map_err(e)?;
+        chart
+            .configure_mesh()
+            .x_desc("t (s)")
+            .y_desc(desc)
+            .draw()
+            .map_err(e)?;
+        chart
+            .draw_series(LineSeries::new(
+                series.iter().copied(),
+                colour.stroke_width(2),
+            ))
+            .map_err(e)?;
+        for (t, what) in &pic.marks {
+            let c = if what.starts_with("stopped") {
+                RED
+            } else {
+                BLACK
+            };
+            chart
+                .draw_series(LineSeries::new(
+                    [(*t, v0), (*t, v1)],
+                    c.mix(0.6).stroke_width(1),
+                ))
+                .map_err(e)?;
+            chart
+                .draw_series([Text::new(
+                    what.clone(),
+                    (*t, v1),
+                    ("sans-serif", 13).into_font().color(&c),
+                )])
+                .map_err(e)?;
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use paw_gcode::{job, parse_program, MachineConfig};
+
+    #[test]
+    fn rapids_cuts_and_extrusion_are_told_apart_and_dwells_pauses_and_the_stop_are_marked() {
+        let cfg = MachineConfig::default();
+        let text = "G0 X10\nG1 X20 F600\nG1 X30 E1\nG4 P500\nM0\nG1 X40\n";
+        let j = job::build(&parse_program("t.gcode", text, &cfg), &cfg, 20_000.0);
+        let pic = picture(&j, Some(1.0));
+        let kinds: Vec<Kind> = pic.paths.iter().map(|p| p.0).collect();
+        assert_eq!(kinds, [Kind::Rapid, Kind::Cut, Kind::Extrude, Kind::Cut]);
+        let marks: Vec<&str> = pic.marks.iter().map(|m| m.1.as_str()).collect();
+        assert_eq!(marks, ["dwell 0.5 s", "M0 pause", "stopped here"]);
+        // The dwell takes its time on the axis: the pause comes 0.5 s after it.
+        assert!((pic.marks[1].0 - pic.marks[0].0 - 0.5).abs() < 1e-9);
+    }
+}
