@@ -176,18 +176,8 @@ fn load_probed(
     (start, probes): Start<'_>,
     warn: bool,
 ) -> Result<Program> {
-    let size = std::fs::metadata(file)
-        .map_err(|e| UsageError(format!("{}: {e}", file.display())))?
-        .len();
-    if size > MAX_FILE_BYTES as u64 {
-        return Err(UsageError(format!(
-            "{}: {size} bytes; paw reads G-code files of at most {MAX_FILE_BYTES} bytes (256 MiB)",
-            file.display()
-        ))
-        .into());
-    }
-    let bytes = std::fs::read(file).map_err(|e| UsageError(format!("{}: {e}", file.display())))?;
-    let prog = parse_bytes_probed(&file.display().to_string(), &bytes, cfg, start, probes);
+    let bytes = read_program(file)?;
+    let prog = parse_bytes_probed(&name(file), &bytes, cfg, start, probes);
     if warn {
         warnings(file, &prog);
     }
@@ -202,10 +192,59 @@ fn load_probed(
         return Err(anyhow!(
             "{} error(s) in {}: nothing sent",
             prog.errors.len(),
-            file.display()
+            name(file)
         ));
     }
     Ok(prog)
+}
+
+/// Whether `file` is `-`: the program comes on standard input.
+fn is_stdin(file: &Path) -> bool {
+    file.as_os_str() == "-"
+}
+
+/// The file's name in messages (`<stdin>` for `-`).
+fn name(file: &Path) -> String {
+    if is_stdin(file) {
+        "<stdin>".into()
+    } else {
+        file.display().to_string()
+    }
+}
+
+/// The program's bytes: the file's (at most [`MAX_FILE_BYTES`]), or standard input's when the
+/// file is `-` (read to its end once; a re-plan after a probe reads the same text again).
+fn read_program(file: &Path) -> Result<Vec<u8>> {
+    static STDIN: std::sync::OnceLock<Vec<u8>> = std::sync::OnceLock::new();
+    if is_stdin(file) {
+        if let Some(b) = STDIN.get() {
+            return Ok(b.clone());
+        }
+        let mut bytes = Vec::new();
+        std::io::Read::read_to_end(
+            &mut std::io::Read::take(std::io::stdin(), MAX_FILE_BYTES as u64 + 1),
+            &mut bytes,
+        )
+        .map_err(|e| UsageError(format!("<stdin>: {e}")))?;
+        if bytes.len() > MAX_FILE_BYTES {
+            return Err(UsageError(format!(
+                "<stdin>: paw reads G-code programs of at most {MAX_FILE_BYTES} bytes (256 MiB)"
+            ))
+            .into());
+        }
+        return Ok(STDIN.get_or_init(|| bytes).clone());
+    }
+    let size = std::fs::metadata(file)
+        .map_err(|e| UsageError(format!("{}: {e}", file.display())))?
+        .len();
+    if size > MAX_FILE_BYTES as u64 {
+        return Err(UsageError(format!(
+            "{}: {size} bytes; paw reads G-code files of at most {MAX_FILE_BYTES} bytes (256 MiB)",
+            file.display()
+        ))
+        .into());
+    }
+    Ok(std::fs::read(file).map_err(|e| UsageError(format!("{}: {e}", file.display())))?)
 }
 
 /// Prints the program's warnings, each kind once: where it first occurs, and how often (a
@@ -224,7 +263,7 @@ fn warnings(file: &Path, prog: &Program) {
         } else {
             String::new()
         };
-        eprintln!("{}:{line}:{col}: warning: {msg}{times}", file.display());
+        eprintln!("{}:{line}:{col}: warning: {msg}{times}", name(file));
     }
 }
 
@@ -237,7 +276,7 @@ fn board_rules(file: &Path, job: &Job, tick_hz: u32, cfg: &MachineConfig) -> Res
         Ok(()) => Ok(()),
         Err(SessionError::Refused { line, code }) => Err(anyhow!(
             "{}:{line}: the board would refuse this line ({code:?}): nothing sent",
-            file.display()
+            name(file)
         )),
         Err(e) => Err(e.into()),
     }
@@ -284,7 +323,7 @@ pub fn check(file: &Path, config: Option<&Path>, show_config: bool) -> Result<()
     board_rules(file, &job, SIM_TICK_HZ, &cfg)?;
     println!(
         "{}: ok — {} moves, {} warnings, planned {:.1} s",
-        file.display(),
+        name(file),
         job.moves().count(),
         prog.warnings.len(),
         job.planned_duration()
@@ -500,9 +539,13 @@ pub fn send(args: &SendArgs) -> Result<()> {
         board_rules(&args.file, &job, info.tick_hz, &cfg).map_err(|e| e.to_string())?;
         Ok(job)
     };
-    // The operator (or a script) drives the job with lines on stdin: hold, resume, stop.
-    let controls =
-        OperatorInput::with_lines(stop.clone(), std::io::BufReader::new(std::io::stdin()));
+    // The operator (or a script) drives the job with lines on stdin: hold, resume, stop —
+    // unless stdin was the program (`paw send -`): then Ctrl-C alone.
+    let controls = if is_stdin(&args.file) {
+        OperatorInput::new(stop.clone())
+    } else {
+        OperatorInput::with_lines(stop.clone(), std::io::BufReader::new(std::io::stdin()))
+    };
     if !args.optional_stop {
         job.drop_optional_stops();
     }
@@ -510,10 +553,10 @@ pub fn send(args: &SendArgs) -> Result<()> {
     let (status, interrupted) = streamed.map_err(|e| match e {
         SessionError::Alarm { line, switches } => anyhow!(
             "{}:{line}: the board stopped at a hard limit ({switches}) while running this line; it is in alarm and refuses motion until the alarm is cleared",
-            args.file.display()
+            name(&args.file)
         ),
         e @ (SessionError::Homing { .. } | SessionError::NoContact { .. }) => {
-            anyhow!("{}: {e}", args.file.display())
+            anyhow!("{}: {e}", name(&args.file))
         }
         other => other.into(),
     })?;
@@ -569,7 +612,7 @@ pub fn send(args: &SendArgs) -> Result<()> {
     }
     if let Some(p) = &args.plot {
         let stopped_at = interrupted.then(|| bar.done.get().planned_s);
-        crate::jobplot::plot_job(&job, &args.file.display().to_string(), p, stopped_at)?;
+        crate::jobplot::plot_job(&job, &name(&args.file), p, stopped_at)?;
     }
     if interrupted {
         return Err(anyhow!("stream stopped before the end"));

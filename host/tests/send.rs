@@ -207,3 +207,26 @@ fn paw_check_says_which_config_it_used_and_shows_its_effective_figures() {
     assert_eq!(cols[..6], ["z", "400", "16", "300", "100", "-"], "{z}");
     assert_eq!(cols[6], "max");
 }
+
+#[test]
+fn paw_send_dash_reads_the_program_from_standard_input() {
+    use std::io::Write;
+    use std::process::{Command, Stdio};
+    let mut child = Command::new(env!("CARGO_BIN_EXE_paw"))
+        .args(["send", "-", "--quiet"])
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    child
+        .stdin
+        .take()
+        .unwrap()
+        .write_all(b"G91\nG1 X5 F600\nG1 X5\n")
+        .unwrap();
+    let o = child.wait_with_output().unwrap();
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(out.contains("final X10.000 Y0.000"), "{out}");
+}
