@@ -14,6 +14,7 @@ mod field;
 mod flash;
 mod jobplot;
 mod jog;
+mod keys;
 mod output;
 mod plan;
 mod plot;

@@ -541,15 +541,22 @@ pub fn send(args: &SendArgs) -> Result<()> {
     };
     // The operator (or a script) drives the job with lines on stdin: hold, resume, stop —
     // unless stdin was the program (`paw send -`): then Ctrl-C alone.
-    let controls = if is_stdin(&args.file) {
-        OperatorInput::new(stop.clone())
+    // On a terminal, keys (space, +/-, Esc); raw mode ends when `raw` goes, after the stream.
+    let (controls, raw) = if is_stdin(&args.file) {
+        (OperatorInput::new(stop.clone()), None)
+    } else if std::io::stdin().is_terminal() && std::io::stderr().is_terminal() {
+        let (c, raw) = crate::keys::controls(stop.clone())?;
+        bar.say("keys: space hold/resume · +/- feed override · Esc stop · Esc Esc e-stop");
+        (c, Some(raw))
     } else {
-        OperatorInput::with_lines(stop.clone(), std::io::BufReader::new(std::io::stdin()))
+        let lines = std::io::BufReader::new(std::io::stdin());
+        (OperatorInput::with_lines(stop.clone(), lines), None)
     };
     if !args.optional_stop {
         job.drop_optional_stops();
     }
     let streamed = stream_replanned(client, &job, &bar, &controls, Some(&replan));
+    drop(raw);
     let (status, interrupted) = streamed.map_err(|e| match e {
         SessionError::Alarm { line, switches } => anyhow!(
             "{}:{line}: the board stopped at a hard limit ({switches}) while running this line; it is in alarm and refuses motion until the alarm is cleared",

@@ -317,3 +317,41 @@ fn from_line_replays_the_tools_and_goes_up_across_and_down_to_where_the_line_sta
     let e = paw_gcode::resume::from_line(&prog, &cfg, 99, [0.0; 4]).unwrap_err();
     assert!(e.contains("lines 1…7"), "{e}");
 }
+
+#[test]
+fn on_a_terminal_space_holds_and_resumes_and_esc_stops() {
+    // `script` (util-linux) runs paw send on a pseudo-terminal of its own and passes our bytes
+    // through as key presses.
+    let dir = std::env::temp_dir().join(format!("paw-keys-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let (file, report) = (dir.join("line.gcode"), dir.join("r.json"));
+    std::fs::write(&file, "G1 X100 F3000\nG1 X0\n").unwrap();
+    let cmd = format!(
+        "{} send {} --realtime --report {}",
+        env!("CARGO_BIN_EXE_paw"),
+        file.display(),
+        report.display()
+    );
+    let mut child = Command::new("script")
+        .args(["-qec", &cmd, "/dev/null"])
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("script (util-linux) runs");
+    let keys = child.stdin.as_mut().unwrap();
+    for (ms, key) in [(800, b" "), (600, b" "), (400, b"\x1b")] {
+        std::thread::sleep(Duration::from_millis(ms));
+        keys.write_all(key).unwrap();
+        keys.flush().unwrap();
+    }
+    let o = child.wait_with_output().unwrap();
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(out.contains("feed hold"), "{out}");
+    assert!(out.contains("stopped at line 1"), "{out}");
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&report).unwrap()).unwrap();
+    assert_eq!(v["interrupted"], true);
+    let x = v["final_position_mm"]["x"].as_f64().unwrap();
+    assert!(x > 0.0 && x < 100.0, "{x}");
+}

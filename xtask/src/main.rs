@@ -114,6 +114,8 @@ fn test() -> Result<(), String> {
     ensure_targets()?;
     ensure_qemu()?;
     ensure_tool("stm32flash", "-h", "stm32flash")?;
+    // `script` gives the terminal-key test a pseudo-terminal of its own.
+    ensure_tool("script", "--version", "bsdutils")?;
     // The Cortex-M pieces both boards share, linted for both cores.
     firmware("cortex-m", &["fmt", "--", "--check"])?;
     for target in THUMB_TARGETS {

@@ -24,6 +24,9 @@ pub enum Operator {
     Stop,
     /// Feed override, percent (10…200).
     Feed(u8),
+    /// Emergency stop: pulses stop at once, the queue goes, the board latches in e-stop
+    /// until `paw unlock`.
+    EStop,
 }
 
 impl Operator {
@@ -34,6 +37,7 @@ impl Operator {
             "hold" | "!" => Some(Self::Hold),
             "resume" | "~" => Some(Self::Resume),
             "stop" => Some(Self::Stop),
+            "estop" => Some(Self::EStop),
             _ => {
                 let pct: u8 = line.strip_prefix("feed ")?.trim().parse().ok()?;
                 (10..=200).contains(&pct).then_some(Self::Feed(pct))
@@ -65,6 +69,14 @@ impl OperatorInput {
     /// Controls from `stop` only.
     pub fn new(stop: std::sync::Arc<AtomicBool>) -> Self {
         Self { stop, lines: None }
+    }
+
+    /// Controls from `stop` and from whatever sends on `rx` (the terminal's keys).
+    pub fn from_channel(stop: std::sync::Arc<AtomicBool>, rx: Receiver<Operator>) -> Self {
+        Self {
+            stop,
+            lines: Some(Mutex::new(rx)),
+        }
     }
 
     /// Controls from `stop` and from the lines of `input`, read in a thread (unknown lines are
@@ -137,6 +149,10 @@ pub fn handle<T: Transport>(
                 next = controls.poll();
             }
             Some(Operator::Stop) => return abort(client).map(Handled::Stopped),
+            Some(Operator::EStop) => {
+                client.send(Command::EmergencyStop, t)?;
+                return Ok(Handled::Stopped(client.status(t)?));
+            }
             Some(Operator::Hold) => {
                 client.send(Command::FeedHold, t)?;
                 eprintln!("paw: feed hold — `resume` to continue, `stop` to end the job");
@@ -157,7 +173,9 @@ pub fn wait_for_operator<T: Transport>(
     let mut last = Instant::now();
     loop {
         match controls.poll() {
-            Some(op @ (Operator::Resume | Operator::Stop)) => return Ok(Some(op)),
+            Some(op @ (Operator::Resume | Operator::Stop | Operator::EStop)) => {
+                return Ok(Some(op))
+            }
             Some(Operator::Feed(percent)) => {
                 client.send(Command::FeedOverride { percent }, Duration::from_secs(30))?;
             }

@@ -440,6 +440,13 @@ fn stopped<T: Transport>(
     let line = executing(lines, client.last_finished);
     let mm = s.position.map(|um| f64::from(um) / 1000.0);
     let at = line.map_or_else(String::new, |l| format!(" at line {l}"));
+    if s.state == paw_proto::msg::MachineState::EStop {
+        progress.abandoned(&format!(
+            "emergency stop{at}: the board stopped at X{:.3} Y{:.3} Z{:.3} E{:.3} and stays in e-stop until `paw unlock`",
+            mm[0], mm[1], mm[2], mm[3]
+        ));
+        return (s, true);
+    }
     progress.abandoned(&format!(
         "stopped{at}: the board stands idle at X{:.3} Y{:.3} Z{:.3} E{:.3}, nothing queued",
         mm[0], mm[1], mm[2], mm[3]
