@@ -45,7 +45,6 @@ fn lines(
     cfg: &MachineConfig,
     input: impl BufRead,
 ) -> Result<()> {
-    let t = Duration::from_secs(30);
     for line in input.lines() {
         let line = line?;
         let words: Vec<&str> = line.split_whitespace().collect();
@@ -70,34 +69,9 @@ fn lines(
                     .ok_or_else(|| {
                         anyhow!("`{line}`: the distance is a number of mm, at most 10000")
                     })?;
-                let s = client.status(t)?;
-                let mut target = mm(&s);
-                target[k] += d;
-                if let Some((lo, hi)) = cfg.axes[k].soft_limits {
-                    if target[k] < lo || target[k] > hi {
-                        eprintln!(
-                            "`{line}`: {:.3} is outside the soft limits [{lo}, {hi}]: not moved",
-                            target[k]
-                        );
-                        continue;
-                    }
+                if let Some(s) = jog_by(client, cfg, k, d)? {
+                    print_position(&s);
                 }
-                let feed = cfg.axes[k].max_feed.min(1000.0);
-                client.send(
-                    Command::Move(LinearMove {
-                        target: target.map(|v| (v * 1000.0).round() as i32),
-                        feed: (feed * 1000.0).round() as u32,
-                        ramp: 0,
-                        entry: 0,
-                        exit: 0,
-                    }),
-                    t,
-                )?;
-                let s = client.wait_idle(Duration::from_secs(3600))?;
-                if let Some((i, code)) = client.errors.last() {
-                    return Err(anyhow!("the board refused the jog (command {i}: {code:?})"));
-                }
-                print_position(&s);
             }
             _ => {
                 return Err(anyhow!(
@@ -109,7 +83,65 @@ fn lines(
     Ok(())
 }
 
-/// The keyboard: arrows move X/Y, PageUp/PageDown Z, `+`/`-` change the speed, `q` quits.
+/// One relative jog of axis `k` by `d` mm (at the axis' feed, at most 1000 mm/min), run to
+/// its end; `None` (and a message) when it would leave the soft limits.
+fn jog_by(
+    client: &mut Client<SerialTransport>,
+    cfg: &MachineConfig,
+    k: usize,
+    d: f64,
+) -> Result<Option<Status>> {
+    let t = Duration::from_secs(30);
+    let s = client.status(t)?;
+    let mut target = mm(&s);
+    target[k] += d;
+    if let Some((lo, hi)) = cfg.axes[k].soft_limits {
+        if target[k] < lo || target[k] > hi {
+            eprintln!(
+                "{:.3} is outside the soft limits [{lo}, {hi}]: not moved",
+                target[k]
+            );
+            return Ok(None);
+        }
+    }
+    let feed = cfg.axes[k].max_feed.min(1000.0);
+    client.send(
+        Command::Move(LinearMove {
+            target: target.map(|v| (v * 1000.0).round() as i32),
+            feed: (feed * 1000.0).round() as u32,
+            ramp: 0,
+            entry: 0,
+            exit: 0,
+        }),
+        t,
+    )?;
+    let s = client.wait_idle(Duration::from_secs(3600))?;
+    if let Some((i, code)) = client.errors.last() {
+        return Err(anyhow!("the board refused the jog (command {i}: {code:?})"));
+    }
+    Ok(Some(s))
+}
+
+/// The axis and direction of an arrow or page key.
+fn arrow(code: crossterm::event::KeyCode) -> Option<(usize, f64)> {
+    use crossterm::event::KeyCode;
+    Some(match code {
+        KeyCode::Left => (0, -1.0),
+        KeyCode::Right => (0, 1.0),
+        KeyCode::Down => (1, -1.0),
+        KeyCode::Up => (1, 1.0),
+        KeyCode::PageDown => (2, -1.0),
+        KeyCode::PageUp => (2, 1.0),
+        _ => return None,
+    })
+}
+
+/// Step sizes the digit keys `1`…`4` choose, mm.
+const STEPS: [f64; 4] = [0.01, 0.1, 1.0, 10.0];
+
+/// The keyboard: arrows move X/Y, PageUp/PageDown Z — continuously while held, or one step
+/// per press after `1`…`4` chose 0.01/0.1/1/10 mm (`0`: continuous again); `+`/`-` change the
+/// continuous speed, `q` quits.
 fn keys(client: &mut Client<SerialTransport>, cfg: &MachineConfig, s: &Status) -> Result<()> {
     use crossterm::event::{poll, read, Event, KeyCode, KeyEventKind};
     use crossterm::terminal::{disable_raw_mode, enable_raw_mode};
@@ -122,7 +154,10 @@ fn keys(client: &mut Client<SerialTransport>, cfg: &MachineConfig, s: &Status) -
         .fold(f64::INFINITY, |m, a| m.min(a.max_feed / 60.0));
     let mut jog = Jogger::new(start, 0.1, 10.0f64.min(top))?;
     jog.hold_e(s.position[3]);
-    println!("paw jog: arrows X/Y, PgUp/PgDn Z, +/- speed, q quits");
+    println!(
+        "paw jog: arrows X/Y, PgUp/PgDn Z, +/- speed; 1-4 steps of 0.01/0.1/1/10 mm, 0 continuous; q quits"
+    );
+    let mut step: Option<f64> = None;
     enable_raw_mode()?;
     let result = (|| -> Result<()> {
         loop {
@@ -136,7 +171,26 @@ fn keys(client: &mut Client<SerialTransport>, cfg: &MachineConfig, s: &Status) -
                     if k.kind == KeyEventKind::Release {
                         continue;
                     }
+                    if let (Some(size), Some((axis, sign))) = (step, arrow(k.code)) {
+                        // A step jog: exactly `size` mm from where the board stands.
+                        let s = jog_by(client, cfg, axis, sign * size)?;
+                        if let Some(s) = s {
+                            let p = mm(&s);
+                            jog = Jogger::new([p[0], p[1], p[2]], 0.1, jog.speed)?;
+                            jog.hold_e(s.position[3]);
+                            print!(
+                                "\rX{:.3} Y{:.3} Z{:.3}  step {size} mm   ",
+                                p[0], p[1], p[2]
+                            );
+                            let _ = std::io::Write::flush(&mut std::io::stdout());
+                        }
+                        continue;
+                    }
                     match k.code {
+                        KeyCode::Char(c @ '1'..='4') => {
+                            step = Some(STEPS[usize::from(c as u8 - b'1')]);
+                        }
+                        KeyCode::Char('0') => step = None,
                         KeyCode::Left => held[0] = -1,
                         KeyCode::Right => held[0] = 1,
                         KeyCode::Down => held[1] = -1,

@@ -109,3 +109,32 @@ fn jog_lines_move_exactly_the_jog_and_leave_the_boards_axis_settings_alone() {
     let status = String::from_utf8_lossy(&o.stdout);
     assert!(status.contains("steps [13760, -40, 0, 0]"), "{status}");
 }
+
+#[test]
+fn on_a_terminal_a_chosen_step_size_jogs_exactly_one_step_per_arrow_press() {
+    use std::io::Write;
+    use std::process::{Command as Process, Stdio};
+    let sim = common::Sim::start(&[]);
+    let cmd = format!("{} jog --port {}", env!("CARGO_BIN_EXE_paw"), sim.path);
+    let mut child = Process::new("script")
+        .args(["-qec", &cmd, "/dev/null"])
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("script (util-linux) runs");
+    let keys = child.stdin.as_mut().unwrap();
+    // `3`: steps of 1 mm; right arrow twice; `2`: 0.1 mm; up arrow; `q`.
+    for k in [&b"3"[..], b"\x1b[C", b"\x1b[C", b"2", b"\x1b[A", b"q"] {
+        std::thread::sleep(Duration::from_millis(300));
+        keys.write_all(k).unwrap();
+        keys.flush().unwrap();
+    }
+    let o = child.wait_with_output().unwrap();
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(out.contains("at X2.000 Y0.100 Z0.000"), "{out}");
+    // The board was never configured: its own 1280 steps/mm stay, and the jog is exact there.
+    let o = common::paw(&["status", "--port", &sim.path]);
+    let status = String::from_utf8_lossy(&o.stdout);
+    assert!(status.contains("steps [2560, 128, 0, 0]"), "{status}");
+}
