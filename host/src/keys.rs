@@ -1,6 +1,7 @@
 //! The terminal's keys while `paw send` runs: space holds and resumes, `+`/`-` change the feed
-//! override by 10 % (10–200 %), Esc or Ctrl-C stops the job, Esc twice within a second is an
-//! emergency stop. Raw mode lasts as long as the returned guard.
+//! override by 10 % (10–200 %), `r` the rapid override (100, 50, 25 %), Esc or Ctrl-C stops the
+//! job, Esc twice within a second is an emergency stop. Raw mode lasts as long as the returned
+//! guard.
 
 use std::sync::atomic::AtomicBool;
 use std::sync::mpsc::channel;
@@ -16,6 +17,7 @@ use paw_host::operator::{Operator, OperatorInput};
 pub struct Keys {
     held: bool,
     feed: u8,
+    rapid: u8,
     last_esc: Option<Instant>,
 }
 
@@ -24,6 +26,7 @@ impl Default for Keys {
         Self {
             held: false,
             feed: 100,
+            rapid: 100,
             last_esc: None,
         }
     }
@@ -58,6 +61,15 @@ impl Keys {
             KeyCode::Char('+') | KeyCode::Char('=') => {
                 self.feed = (self.feed + 10).min(200);
                 Some(Operator::Feed(self.feed))
+            }
+            KeyCode::Char('r') => {
+                // Grbl's steps: 100 → 50 → 25 → 100.
+                self.rapid = match self.rapid {
+                    100 => 50,
+                    50 => 25,
+                    _ => 100,
+                };
+                Some(Operator::Rapid(self.rapid))
             }
             KeyCode::Char('-') => {
                 self.feed = self.feed.saturating_sub(10).max(10);
@@ -139,5 +151,14 @@ mod tests {
         );
         let c = KeyEvent::new(KeyCode::Char('c'), KeyModifiers::CONTROL);
         assert_eq!(k.action(c, t), Some(Operator::Stop));
+        let r: Vec<_> = (0..4)
+            .map(|_| k.action(key(KeyCode::Char('r')), t))
+            .collect();
+        let r: Vec<_> = r.into_iter().flatten().collect();
+        assert_eq!(
+            r,
+            [50, 25, 100, 50].map(Operator::Rapid),
+            "Grbl's rapid steps"
+        );
     }
 }

@@ -546,7 +546,7 @@ pub fn send(args: &SendArgs) -> Result<()> {
         (OperatorInput::new(stop.clone()), None)
     } else if std::io::stdin().is_terminal() && std::io::stderr().is_terminal() {
         let (c, raw) = crate::keys::controls(stop.clone())?;
-        bar.say("keys: space hold/resume · +/- feed override · Esc stop · Esc Esc e-stop");
+        bar.say("keys: space hold/resume · +/- feed override · r rapid override · Esc stop · Esc Esc e-stop");
         (c, Some(raw))
     } else {
         let lines = std::io::BufReader::new(std::io::stdin());

@@ -355,3 +355,21 @@ fn on_a_terminal_space_holds_and_resumes_and_esc_stops() {
     let x = v["final_position_mm"]["x"].as_f64().unwrap();
     assert!(x > 0.0 && x < 100.0, "{x}");
 }
+
+#[test]
+fn the_rapid_override_scales_rapids_and_leaves_feed_moves_alone() {
+    // G0 runs at X's 12 000 mm/min (200 mm/s); at 50 % it cruises at 100 mm/s. The G1 after it
+    // keeps its F3000 (50 mm/s): the rapid override does not touch feed moves.
+    let script = Script::new(&[(0, Operator::Rapid(50))]);
+    let (s, _, b) = run("G0 X100\nG1 X0 F3000\n", &script);
+    assert_eq!(s.steps[0], 0);
+    let trace = b.pins.trace.as_ref().unwrap();
+    let p = common::position_per_tick(trace, 0, b.pins.now);
+    let turn = trace.iter().position(|t| !t.2).unwrap();
+    let (t_turn, first) = (trace[turn].0 as usize, trace[0].0 as usize);
+    let rate = |at: usize| (p[at + 400] - p[at]).abs() as f64 / 400.0 * 40_000.0 / 80.0;
+    let rapid = rate((first + t_turn) / 2);
+    let feed = rate(t_turn + (trace.last().unwrap().0 as usize - t_turn) / 2);
+    assert!((rapid - 100.0).abs() < 2.0, "rapid at {rapid} mm/s");
+    assert!((feed - 50.0).abs() < 2.0, "feed move at {feed} mm/s");
+}

@@ -94,6 +94,10 @@ pub struct Device<M: MotionPort = LocalMotion> {
     aborting: bool,
     /// Feed override, percent of the programmed feed (100 until the host sets it).
     feed_override: u8,
+    /// Rapid override, percent of the rapid speed.
+    rapid_override: u8,
+    /// The moves received now are rapids (`Command::MotionMode`).
+    rapid_mode: bool,
     next_command: u32,
     outbox: Deque<Reply, OUTBOX>,
     held: Option<Segment>,
@@ -203,6 +207,8 @@ impl<M: MotionPort> Device<M> {
             last_probe: None,
             aborting: false,
             feed_override: 100,
+            rapid_override: 100,
+            rapid_mode: false,
             next_command: 0,
             outbox: Deque::new(),
             held: None,
@@ -556,6 +562,7 @@ impl<M: MotionPort> Device<M> {
                 self.handshake_ok = true;
                 self.refused = false;
                 self.feed = 0;
+                self.rapid_mode = false;
                 self.reference = self.logical_um(self.tail);
                 self.advertised = self.free_slots();
                 // An e-stop or an alarm stays latched across sessions: only `Unlock` ends it.
@@ -586,7 +593,8 @@ impl<M: MotionPort> Device<M> {
                 self.finish_abort();
                 Ok(None)
             }
-            Command::FeedOverride { percent } => self.set_override(percent).map(|()| None),
+            Command::FeedOverride { percent } => self.set_override(true, percent).map(|()| None),
+            Command::RapidOverride { percent } => self.set_override(false, percent).map(|()| None),
             Command::Unlock => {
                 self.motion.engine(|e, _| e.unlock(out));
                 self.alarm = None;
@@ -612,6 +620,10 @@ impl<M: MotionPort> Device<M> {
             }
             _ if self.cycle_busy() => Err(ErrorCode::Busy),
             Command::Home(h) => self.home(index, &h).map(|()| None),
+            Command::MotionMode { rapid } => {
+                self.rapid_mode = rapid;
+                Ok(None)
+            }
             Command::Probe(p) => self.probe(index, &p).map(|()| None),
             Command::ConfigureAxis(c) => self.configure(index, &c).map(|()| None),
             Command::Move(m) => self.absolute(index, &m).map(|()| None),

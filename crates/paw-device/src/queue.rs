@@ -42,6 +42,8 @@ pub(crate) enum Item {
         /// sets `mv.limits.v_max` from them.
         feed: f32,
         cap: f32,
+        /// A rapid (G0): the rapid override applies, not the feed override.
+        rapid: bool,
     },
     /// A tool output set between two moves, at `at`: it takes no time and does not stop them.
     Tool {

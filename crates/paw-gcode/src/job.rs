@@ -130,6 +130,8 @@ pub fn build(prog: &Program, cfg: &MachineConfig, max_step_rate: f64) -> Job {
     }
     let mut cfg = cfg.clone();
     let mut run = Run::default();
+    // The board takes moves as feed moves after a hello; a switch to rapids (and back) is sent
+    // between the moves where it happens.
     for (i, op) in prog.ops.iter().enumerate() {
         let line = prog.lines.get(i).copied().unwrap_or(0);
         match op {
@@ -221,6 +223,8 @@ pub fn build(prog: &Program, cfg: &MachineConfig, max_step_rate: f64) -> Job {
 struct Run {
     moves: Vec<Planned>,
     tools: Vec<(usize, Command, usize)>,
+    /// Whether the board takes the moves now as rapids (`Command::MotionMode`).
+    rapid: bool,
 }
 
 impl Run {
@@ -232,6 +236,13 @@ impl Run {
                 job.push(Step::Send(cmd, None), line);
             }
             let line = p.mv.line;
+            if p.mv.rapid != self.rapid {
+                self.rapid = p.mv.rapid;
+                job.push(
+                    Step::Send(Command::MotionMode { rapid: self.rapid }, None),
+                    line,
+                );
+            }
             job.push(Step::Send(Command::Move(wire_move(&p)), Some(p)), line);
         }
         for (_, cmd, line) in tools {

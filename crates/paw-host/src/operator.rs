@@ -24,6 +24,8 @@ pub enum Operator {
     Stop,
     /// Feed override, percent (10…200).
     Feed(u8),
+    /// Rapid override, percent (1…100; Grbl's 25, 50, 100).
+    Rapid(u8),
     /// Emergency stop: pulses stop at once, the queue goes, the board latches in e-stop
     /// until `paw unlock`.
     EStop,
@@ -39,6 +41,10 @@ impl Operator {
             "stop" => Some(Self::Stop),
             "estop" => Some(Self::EStop),
             _ => {
+                if let Some(rest) = line.strip_prefix("rapid ") {
+                    let pct: u8 = rest.trim().parse().ok()?;
+                    return (1..=100).contains(&pct).then_some(Self::Rapid(pct));
+                }
                 let pct: u8 = line.strip_prefix("feed ")?.trim().parse().ok()?;
                 (10..=200).contains(&pct).then_some(Self::Feed(pct))
             }
@@ -148,6 +154,11 @@ pub fn handle<T: Transport>(
                 eprintln!("paw: feed override {percent} %");
                 next = controls.poll();
             }
+            Some(Operator::Rapid(percent)) => {
+                client.send(Command::RapidOverride { percent }, t)?;
+                eprintln!("paw: rapid override {percent} %");
+                next = controls.poll();
+            }
             Some(Operator::Stop) => return abort(client).map(Handled::Stopped),
             Some(Operator::EStop) => {
                 client.send(Command::EmergencyStop, t)?;
@@ -178,6 +189,9 @@ pub fn wait_for_operator<T: Transport>(
             }
             Some(Operator::Feed(percent)) => {
                 client.send(Command::FeedOverride { percent }, Duration::from_secs(30))?;
+            }
+            Some(Operator::Rapid(percent)) => {
+                client.send(Command::RapidOverride { percent }, Duration::from_secs(30))?;
             }
             _ => {}
         }

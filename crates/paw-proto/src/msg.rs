@@ -94,6 +94,19 @@ pub enum Command {
         /// Percent of the programmed feed.
         percent: u8,
     },
+    /// Rapid override (urgent): every rapid (G0) move the board has not yet planned runs at this
+    /// percentage of its speed (1…100; Grbl's 25 / 50 / 100).
+    RapidOverride {
+        /// Percent of the rapid speed.
+        percent: u8,
+    },
+    /// Whether the moves received from now on are rapids (G0) — the feed override leaves them
+    /// alone, the rapid override scales them. Sent when the program switches; `false` after a
+    /// hello.
+    MotionMode {
+        /// G0.
+        rapid: bool,
+    },
 }
 
 /// One axis' homing cycle, in the axis' machine coordinates.
@@ -171,6 +184,7 @@ impl Command {
                 | Self::Unlock
                 | Self::Abort
                 | Self::FeedOverride { .. }
+                | Self::RapidOverride { .. }
         )
     }
 

@@ -340,7 +340,8 @@ impl<M: MotionPort> Device<M> {
         let target = self.targets(&target_um)?;
         let (mut limits, length, cap) = self.limits(self.tail, target, feed_milli, ramp)?;
         let feed = feed_milli as f32 / 60_000.0;
-        limits.v_max = (feed * self.override_factor()).min(cap);
+        let rapid = self.rapid_mode;
+        limits.v_max = (feed * self.override_factor(rapid)).min(cap);
         let exit_cap = (feed * f32::from(exit) / 255.0).min(limits.v_max);
         let mv = LinearMove {
             index: self.queued,
@@ -358,6 +359,7 @@ impl<M: MotionPort> Device<M> {
             laser,
             feed,
             cap,
+            rapid,
         };
         self.push(index, item, target)?;
         self.reference = target_um;
@@ -426,22 +428,41 @@ impl<M: MotionPort> Device<M> {
         Ok((limits, length, path.speed))
     }
 
-    /// The feed override as a factor.
-    fn override_factor(&self) -> f32 {
-        f32::from(self.feed_override) / 100.0
+    /// The override of a move as a factor: the rapid override for rapids, the feed override
+    /// for the rest.
+    fn override_factor(&self, rapid: bool) -> f32 {
+        let pct = if rapid {
+            self.rapid_override
+        } else {
+            self.feed_override
+        };
+        f32::from(pct) / 100.0
     }
 
-    /// Sets the feed override (`Command::FeedOverride`, 10…200 %): the moves not yet planned
-    /// take it at once; those the engine has run at the speed they were planned with.
-    pub(super) fn set_override(&mut self, percent: u8) -> Result<(), ErrorCode> {
-        if !(10..=200).contains(&percent) {
+    /// Sets the feed override (`feed`: `Command::FeedOverride`, 10…200 %) or the rapid
+    /// override (`Command::RapidOverride`, 1…100 %): the moves not yet planned take it at once;
+    /// those the engine has run at the speed they were planned with.
+    pub(super) fn set_override(&mut self, feed: bool, percent: u8) -> Result<(), ErrorCode> {
+        let range = if feed { 10..=200 } else { 1..=100 };
+        if !range.contains(&percent) {
             return Err(ErrorCode::OutOfRange);
         }
-        self.feed_override = percent;
-        let f = self.override_factor();
+        if feed {
+            self.feed_override = percent;
+        } else {
+            self.rapid_override = percent;
+        }
+        let factors = [self.override_factor(false), self.override_factor(true)];
         for e in self.pending.iter_mut() {
-            if let Item::Linear { mv, feed, cap, .. } = &mut e.item {
-                mv.limits.v_max = (*feed * f).min(*cap);
+            if let Item::Linear {
+                mv,
+                feed,
+                cap,
+                rapid,
+                ..
+            } = &mut e.item
+            {
+                mv.limits.v_max = (*feed * factors[usize::from(*rapid)]).min(*cap);
             }
         }
         Ok(())
