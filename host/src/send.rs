@@ -64,15 +64,19 @@ impl Progress for Bar {
         self.done.set(*d);
         self.bar.set_position(d.moves as u64);
         let left = (self.total - d.planned_s).max(0.0);
+        let overrides = match d.overrides {
+            (100, 100) => String::new(),
+            (f, r) => format!(" · feed {f} % rapid {r} %"),
+        };
         self.bar.set_message(format!(
-            "line {} · {:.1}/{:.1} s planned · {left:.1} s left",
+            "line {} · {:.1}/{:.1} s planned · {left:.1} s left{overrides}",
             d.line, d.planned_s, self.total
         ));
         if let Some(last) = &self.plain {
             if last.get().elapsed() >= Duration::from_secs(1) {
                 last.set(Instant::now());
                 eprintln!(
-                    "progress: {}/{} moves finished, line {}, {:.1} of {:.1} s planned, {left:.1} s left",
+                    "progress: {}/{} moves finished, line {}, {:.1} of {:.1} s planned, {left:.1} s left{overrides}",
                     d.moves, self.moves, d.line, d.planned_s, self.total
                 );
             }

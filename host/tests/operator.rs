@@ -169,7 +169,14 @@ fn paw_send_takes_stop_as_a_line_on_stdin() {
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    std::thread::sleep(Duration::from_millis(700));
+    std::thread::sleep(Duration::from_millis(300));
+    child
+        .stdin
+        .as_mut()
+        .unwrap()
+        .write_all(b"feed 50\n")
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(1200));
     child.stdin.as_mut().unwrap().write_all(b"stop\n").unwrap();
     let o = child.wait_with_output().unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
@@ -189,6 +196,7 @@ fn paw_send_takes_stop_as_a_line_on_stdin() {
         err.contains("stopped at line 1: the board stands idle at X"),
         "{err}"
     );
+    assert!(err.contains("paw: feed override 50 %"), "{err}");
 }
 
 #[test]

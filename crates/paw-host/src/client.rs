@@ -58,6 +58,8 @@ pub struct Client<T: Transport> {
     pub alarm: Option<(u16, u32)>,
     /// The last queued command the board reported finished.
     pub last_finished: Option<u32>,
+    /// The feed and rapid overrides this client last sent, percent (100, 100 until then).
+    pub overrides: (u8, u8),
     /// The last probing move the board reported: its command index and result.
     pub probed: Option<(u32, ProbeResult)>,
     /// The last homing cycle the board reported: its command index and outcome.
@@ -93,6 +95,7 @@ impl<T: Transport> Client<T> {
             starved: 0,
             alarm: None,
             last_finished: None,
+            overrides: (100, 100),
             probed: None,
             homed: None,
             probe_answer: None,
@@ -228,6 +231,11 @@ impl<T: Transport> Client<T> {
     /// Sends one command, waiting (up to `timeout`) for window space and, for queue commands,
     /// for a free slot on the board. Returns the command's index.
     pub fn send(&mut self, cmd: Command, timeout: Duration) -> Result<u32, ClientError> {
+        match cmd {
+            Command::FeedOverride { percent } => self.overrides.0 = percent,
+            Command::RapidOverride { percent } => self.overrides.1 = percent,
+            _ => {}
+        }
         let urgent = cmd.is_urgent();
         let slots = cmd.queue_slots();
         let queued = slots > 0;

@@ -126,6 +126,8 @@ pub struct Done {
     pub planned_s: f64,
     /// The G-code line the board is executing (the one after the last finished).
     pub line: usize,
+    /// The feed and rapid overrides in force, percent.
+    pub overrides: (u8, u8),
 }
 
 /// What a stream tells the person watching it (a progress bar on a terminal, nothing in tests).
@@ -415,6 +417,7 @@ fn tracked<T: Transport>(
         moves,
         planned_s,
         line,
+        overrides: client.overrides,
     });
 }
 
