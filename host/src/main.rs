@@ -18,6 +18,8 @@ mod keys;
 mod output;
 mod plan;
 mod plot;
+mod program;
+mod progress;
 mod send;
 mod serve;
 

@@ -8,10 +8,10 @@ use std::time::{Duration, Instant};
 use anyhow::{anyhow, Context, Result};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
-use paw_gcode::{job, parse_bytes_probed, Job, MachineConfig, Program, MAX_FILE_BYTES};
+use paw_gcode::{job, Job, MachineConfig, Program};
 use paw_host::operator::OperatorInput;
 use paw_host::{
-    stream_replanned, validate, Board, Done, Progress, SessionError, SimOptions, SIM_MAX_STEP_RATE,
+    stream_replanned, validate, Board, Done, SessionError, SimOptions, SIM_MAX_STEP_RATE,
 };
 use paw_proto::msg::{Command, MachineState};
 use paw_sim::{SIM_DRIVERS, SIM_TICK_HZ};
@@ -20,87 +20,9 @@ use std::cell::Cell;
 use std::io::IsTerminal;
 
 use crate::config::load_config;
+use crate::program::{is_stdin, load, load_from, load_probed, name};
+use crate::progress::Bar;
 use crate::UsageError;
-
-/// A progress bar on the terminal (hidden with `--quiet`), counting the moves the board has
-/// *finished*, with the line it is on and the planned time left; off a terminal, a progress
-/// line on stderr each second instead. Notes (M114, probes) and the reason a job stopped go to
-/// stderr when there is no bar. Also notes when the first and the last move went out (the
-/// link's throughput).
-struct Bar {
-    bar: ProgressBar,
-    sent: Cell<Option<(Instant, Instant)>>,
-    done: Cell<Done>,
-    total: f64,
-    moves: usize,
-    /// Off a terminal: when the last progress line was written.
-    plain: Option<Cell<Instant>>,
-}
-
-impl Bar {
-    /// Moves per second between the first move sent and the last.
-    fn send_rate(&self, moves: usize) -> Option<f64> {
-        let (a, b) = self.sent.get()?;
-        let t = (b - a).as_secs_f64();
-        (moves > 1 && t > 0.0).then(|| (moves - 1) as f64 / t)
-    }
-
-    fn say(&self, line: &str) {
-        if self.bar.is_hidden() {
-            eprintln!("{line}");
-        } else {
-            self.bar.println(line);
-        }
-    }
-}
-
-impl Progress for Bar {
-    fn moved(&self, _: f64, _: f64) {
-        let now = Instant::now();
-        self.sent
-            .set(Some(self.sent.get().map_or((now, now), |(a, _)| (a, now))));
-    }
-    fn progressed(&self, d: &Done) {
-        self.done.set(*d);
-        self.bar.set_position(d.moves as u64);
-        let left = (self.total - d.planned_s).max(0.0);
-        let overrides = match d.overrides {
-            (100, 100) => String::new(),
-            (f, r) => format!(" · feed {f} % rapid {r} %"),
-        };
-        self.bar.set_message(format!(
-            "line {} · {:.1}/{:.1} s planned · {left:.1} s left{overrides}",
-            d.line, d.planned_s, self.total
-        ));
-        if let Some(last) = &self.plain {
-            if last.get().elapsed() >= Duration::from_secs(1) {
-                last.set(Instant::now());
-                eprintln!(
-                    "progress: {}/{} moves finished, line {}, {:.1} of {:.1} s planned, {left:.1} s left{overrides}",
-                    d.moves, self.moves, d.line, d.planned_s, self.total
-                );
-            }
-        }
-    }
-    fn note(&self, line: &str) {
-        self.say(line);
-    }
-    fn abandoned(&self, why: &str) {
-        if self.bar.is_hidden() {
-            eprintln!("{why}");
-        }
-        self.bar.abandon_with_message(why.to_string());
-    }
-    fn finished(&self, total: f64) {
-        self.done.set(Done {
-            moves: self.moves,
-            planned_s: total,
-            ..self.done.get()
-        });
-        self.bar
-            .finish_with_message(format!("planned {total:.1} s"));
-    }
-}
 
 /// Options of `paw send`.
 #[derive(Debug, Args)]
@@ -149,126 +71,6 @@ pub struct SendArgs {
     /// The board holds a job from an earlier send (feed hold): drop it, then send.
     #[arg(long)]
     pub flush: bool,
-}
-
-/// Reads, parses and reports a file; errors (all of them) make it unusable unless `lenient`.
-pub fn load(file: &Path, cfg: &MachineConfig, lenient: bool) -> Result<Program> {
-    load_from(file, cfg, lenient, [0.0; 4], true)
-}
-
-/// Where a program starts: the board's position, and where it stood after each probing move
-/// of the file already run (machine mm).
-type Start<'a> = ([f64; 4], &'a [[f64; 4]]);
-
-/// [`load`] for a machine standing at `start` (mm); `warn` prints the warnings (a second
-/// parse of the same file does not repeat them).
-pub fn load_from(
-    file: &Path,
-    cfg: &MachineConfig,
-    lenient: bool,
-    start: [f64; 4],
-    warn: bool,
-) -> Result<Program> {
-    load_probed(file, cfg, lenient, (start, &[]), warn)
-}
-
-/// [`load_from`] after probing moves ran (see [`Start`]).
-fn load_probed(
-    file: &Path,
-    cfg: &MachineConfig,
-    lenient: bool,
-    (start, probes): Start<'_>,
-    warn: bool,
-) -> Result<Program> {
-    let bytes = read_program(file)?;
-    let prog = parse_bytes_probed(&name(file), &bytes, cfg, start, probes);
-    if warn {
-        warnings(file, &prog);
-    }
-    for e in &prog.errors {
-        if lenient {
-            eprintln!("{e} (line skipped: --lenient)");
-        } else {
-            eprintln!("{e}");
-        }
-    }
-    if !prog.errors.is_empty() && !lenient {
-        return Err(anyhow!(
-            "{} error(s) in {}: nothing sent",
-            prog.errors.len(),
-            name(file)
-        ));
-    }
-    Ok(prog)
-}
-
-/// Whether `file` is `-`: the program comes on standard input.
-fn is_stdin(file: &Path) -> bool {
-    file.as_os_str() == "-"
-}
-
-/// The file's name in messages (`<stdin>` for `-`).
-fn name(file: &Path) -> String {
-    if is_stdin(file) {
-        "<stdin>".into()
-    } else {
-        file.display().to_string()
-    }
-}
-
-/// The program's bytes: the file's (at most [`MAX_FILE_BYTES`]), or standard input's when the
-/// file is `-` (read to its end once; a re-plan after a probe reads the same text again).
-fn read_program(file: &Path) -> Result<Vec<u8>> {
-    static STDIN: std::sync::OnceLock<Vec<u8>> = std::sync::OnceLock::new();
-    if is_stdin(file) {
-        if let Some(b) = STDIN.get() {
-            return Ok(b.clone());
-        }
-        let mut bytes = Vec::new();
-        std::io::Read::read_to_end(
-            &mut std::io::Read::take(std::io::stdin(), MAX_FILE_BYTES as u64 + 1),
-            &mut bytes,
-        )
-        .map_err(|e| UsageError(format!("<stdin>: {e}")))?;
-        if bytes.len() > MAX_FILE_BYTES {
-            return Err(UsageError(format!(
-                "<stdin>: paw reads G-code programs of at most {MAX_FILE_BYTES} bytes (256 MiB)"
-            ))
-            .into());
-        }
-        return Ok(STDIN.get_or_init(|| bytes).clone());
-    }
-    let size = std::fs::metadata(file)
-        .map_err(|e| UsageError(format!("{}: {e}", file.display())))?
-        .len();
-    if size > MAX_FILE_BYTES as u64 {
-        return Err(UsageError(format!(
-            "{}: {size} bytes; paw reads G-code files of at most {MAX_FILE_BYTES} bytes (256 MiB)",
-            file.display()
-        ))
-        .into());
-    }
-    Ok(std::fs::read(file).map_err(|e| UsageError(format!("{}: {e}", file.display())))?)
-}
-
-/// Prints the program's warnings, each kind once: where it first occurs, and how often (a
-/// slicer file's 700 skipped temperatures are one line, `×700`).
-fn warnings(file: &Path, prog: &Program) {
-    let mut seen: Vec<(&str, usize, usize, usize)> = Vec::new();
-    for w in &prog.warnings {
-        match seen.iter_mut().find(|s| s.0 == w.msg) {
-            Some(s) => s.3 += 1,
-            None => seen.push((&w.msg, w.line, w.col, 1)),
-        }
-    }
-    for (msg, line, col, n) in seen {
-        let times = if n > 1 {
-            format!(" ×{n} (first here)")
-        } else {
-            String::new()
-        };
-        eprintln!("{}:{line}:{col}: warning: {msg}{times}", name(file));
-    }
 }
 
 /// The board's own rules over every command of the job (paw-device, moving nothing): the
