@@ -212,7 +212,7 @@ fn latched(
     let s = client.status(t)?;
     let why = match s.state {
         MachineState::EStop => "is in emergency stop",
-        MachineState::Alarm => "stands in alarm (a hard limit tripped)",
+        MachineState::Alarm => "stands in alarm (a hard limit tripped, or homing failed)",
         MachineState::Hold if args.resume => {
             client.send(Command::Resume, t)?;
             client.wait_idle(Duration::from_secs(3600))?;

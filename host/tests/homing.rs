@@ -136,6 +136,29 @@ fn a_switch_out_of_reach_fails_homing_naming_the_axis_and_the_line() {
 }
 
 #[test]
+fn a_failed_homing_leaves_the_board_in_alarm_until_unlocked() {
+    let text = MACHINE.replace("pull_off = 2.0", "pull_off = 2.0\ntravel = 5.0");
+    let cfg = MachineConfig::from_toml("paw.toml", &text).unwrap();
+    let job = job::build(
+        &parse_program("t.gcode", "G28 X\n", &cfg),
+        &cfg,
+        SIM_MAX_STEP_RATE,
+    );
+    let (mut client, stop, h) = common::sim_machine(false, false, None, cfg.sim);
+    let r = stream(&mut client, &job, &Silent, &AtomicBool::new(false));
+    assert!(matches!(r, Err(SessionError::Homing { .. })), "{r:?}");
+    let t = Duration::from_secs(10);
+    // Latched: a new session still finds the alarm, and motion is refused.
+    client.connect(t).unwrap();
+    assert_eq!(client.status(t).unwrap().state, MachineState::Alarm);
+    assert_eq!(client.alarm.map(|a| a.0), Some(paw_hal::switch::LIMIT_X));
+    client.send(Command::Unlock, t).unwrap();
+    assert_eq!(client.status(t).unwrap().state, MachineState::Idle);
+    stop.store(true, Ordering::Relaxed);
+    h.join().unwrap();
+}
+
+#[test]
 fn a_switch_that_will_not_release_fails_homing_as_stuck() {
     let cfg = MachineConfig::from_toml("paw.toml", MACHINE).unwrap();
     let job = job::build(

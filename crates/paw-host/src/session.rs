@@ -53,7 +53,7 @@ pub enum SessionError {
         switches: String,
     },
     /// A homing cycle failed.
-    #[error("line {line}: homing {axis} failed: {}", homing_why(*.outcome))]
+    #[error("line {line}: homing {axis} failed: {}; the board stands in alarm until `paw unlock`", homing_why(*.outcome))]
     Homing {
         /// The G-code line.
         line: usize,

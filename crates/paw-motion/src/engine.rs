@@ -75,6 +75,8 @@ pub struct Engine {
     contact: Option<[i32; AXES]>,
     /// The current segment is the stop after a contact: it ends where it stops.
     stopping: bool,
+    /// An alarm raised from the main loop: the next tick halts the outputs.
+    halt_due: bool,
 }
 
 /// Segments without ticks (tool and microstep markers) one tick may take before the next
@@ -111,6 +113,7 @@ impl Engine {
             tripped: 0,
             contact: None,
             stopping: false,
+            halt_due: false,
         }
     }
 
@@ -127,6 +130,10 @@ impl Engine {
             self.dir_wait[k] = self.dir_wait[k].saturating_sub(1);
         }
         if matches!(self.state, EngineState::EStop | EngineState::Alarm) {
+            if self.halt_due {
+                self.halt_due = false;
+                self.halt(out);
+            }
             return;
         }
         let watch = self.current.as_ref().and_then(|s| s.watch);
@@ -525,6 +532,16 @@ impl Engine {
     /// The switches that tripped the alarm (0 without one).
     pub fn tripped(&self) -> u16 {
         self.tripped
+    }
+
+    /// Raises the alarm for the main loop (a homing cycle that failed, on `switches`): as a
+    /// tripped hard limit, no motion until unlocked; the next tick halts the outputs
+    /// ([`Engine::halt`]: the main loop has no pins).
+    pub fn raise_alarm(&mut self, switches: u16) {
+        self.current = None;
+        self.state = EngineState::Alarm;
+        self.tripped = switches;
+        self.halt_due = true;
     }
 
     /// A hard limit closed: [`Engine::halt`] in this tick, and the alarm.

@@ -262,13 +262,25 @@ impl<M: MotionPort> Device<M> {
                 self.cycle = Some(act);
                 self.begin(act);
             }
-            Err(outcome) => self.end_cycle(
-                act,
-                Event::Homed {
-                    command: act.command,
-                    outcome,
-                },
-            ),
+            Err(outcome) => {
+                if let (Cycle::Home { axis, .. }, HomeOutcome::NotFound | HomeOutcome::Stuck) =
+                    (act.cycle, outcome)
+                {
+                    // A failed homing leaves the machine's position unknown: the board stands
+                    // in alarm (latched until unlocked), as Grbl does.
+                    let mask = switch::limit(axis);
+                    self.motion.engine(|e, _| e.raise_alarm(mask));
+                    self.alarm = Some((mask, act.command));
+                    self.alarm_due = true;
+                }
+                self.end_cycle(
+                    act,
+                    Event::Homed {
+                        command: act.command,
+                        outcome,
+                    },
+                )
+            }
         }
     }
 
