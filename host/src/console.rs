@@ -8,7 +8,7 @@ use std::time::Duration;
 
 use anyhow::Result;
 use paw_gcode::{job, parse_bytes_from, Program};
-use paw_host::{stream, Client, Progress, SerialTransport};
+use paw_host::{stream, Progress};
 use paw_proto::msg::Command;
 
 use crate::config::load_config;
@@ -33,17 +33,16 @@ paw's own: status, unlock, help, quit";
 /// `paw console --port PATH [--config FILE]`: one line of stdin at a time. Each G-code line is
 /// interpreted after the ones before it (so modes carry over), planned, checked and run to its
 /// end, then answered `ok` or with its error; nothing of a bad line runs.
-pub fn run(port: &str, baud: u32, config: Option<&Path>) -> Result<()> {
+pub fn run(board: &crate::serve::PortArgs, config: Option<&Path>) -> Result<()> {
     let cfg = load_config(config)?;
-    let mut client = Client::new(SerialTransport::open(port, baud)?);
+    let (mut client, info) = board.connect()?;
     let t = Duration::from_secs(3);
-    let info = client.connect(t)?;
     let rate = f64::from(info.tick_hz) / 2.0;
     let start = client.status(t)?.position.map(|um| f64::from(um) / 1000.0);
     for c in job::configure(&cfg) {
         client.send(c, t)?;
     }
-    println!("paw console on {port}: {HELP}");
+    println!("paw console on {}: {HELP}", board.port);
     let mut history = String::new();
     let mut done = 0usize;
     let nothing = AtomicBool::new(false);

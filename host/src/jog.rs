@@ -14,11 +14,10 @@ use crate::config::load_config;
 
 /// `paw jog --port PATH [--config FILE]`. The board keeps the axis settings it has (the last
 /// `paw send` configured them); positions travel in µm, so a jog moves exactly what it prints.
-pub fn run(port: &str, baud: u32, config: Option<&Path>) -> Result<()> {
+pub fn run(board: &crate::serve::PortArgs, config: Option<&Path>) -> Result<()> {
     let cfg = load_config(config)?;
-    let mut client = Client::new(SerialTransport::open(port, baud)?);
+    let (mut client, _) = board.connect()?;
     let t = Duration::from_secs(3);
-    client.connect(t)?;
     let s = client.status(t)?;
     if std::io::stdin().is_terminal() {
         keys(&mut client, &cfg, &s)

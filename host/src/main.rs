@@ -69,12 +69,8 @@ enum Command {
     /// on stdin (`X 1`, `Y -0.1`, `stop`) when it is not a terminal. The board's axis settings
     /// are left as they are.
     Jog {
-        /// Serial port (or pseudo-terminal) of the board.
-        #[arg(long)]
-        port: String,
-        /// Baud rate.
-        #[arg(long, default_value_t = 115_200)]
-        baud: u32,
+        #[command(flatten)]
+        board: serve::PortArgs,
         /// Machine configuration (as `paw send`'s): the jog feed is kept within each axis'
         /// `max_feed`, and a jog outside the soft limits is refused.
         #[arg(long)]
@@ -83,12 +79,8 @@ enum Command {
     /// Type G-code and paw's own commands (status, unlock) at the board on PORT, one line of
     /// stdin at a time, and see the replies.
     Console {
-        /// Serial port (or pseudo-terminal) of the board.
-        #[arg(long)]
-        port: String,
-        /// Baud rate.
-        #[arg(long, default_value_t = 115_200)]
-        baud: u32,
+        #[command(flatten)]
+        board: serve::PortArgs,
         /// Machine configuration (as `paw send`'s).
         #[arg(long)]
         config: Option<std::path::PathBuf>,
@@ -97,12 +89,8 @@ enum Command {
     Ports,
     /// Print one status report of the board on PORT (or keep printing with --watch).
     Status {
-        /// Serial port (or pseudo-terminal) of the board.
-        #[arg(long)]
-        port: String,
-        /// Baud rate.
-        #[arg(long, default_value_t = 115_200)]
-        baud: u32,
+        #[command(flatten)]
+        board: serve::PortArgs,
         /// Keep printing a line four times a second (position, state, speed, queue) until
         /// Ctrl-C, or `--count` lines.
         #[arg(long)]
@@ -113,12 +101,8 @@ enum Command {
     },
     /// Clear the board's latched emergency stop or alarm (GRBL's `$X`): check the machine first.
     Unlock {
-        /// Serial port (or pseudo-terminal) of the board.
-        #[arg(long)]
-        port: String,
-        /// Baud rate.
-        #[arg(long, default_value_t = 115_200)]
-        baud: u32,
+        #[command(flatten)]
+        board: serve::PortArgs,
     },
 }
 
@@ -135,21 +119,20 @@ fn main() -> ExitCode {
             show_config,
         } => send::check(file, config.as_deref(), *show_config),
         Command::Status {
-            port,
-            baud,
+            board,
             watch,
             count,
         } => {
             if *watch {
-                serve::watch(port, *baud, *count)
+                serve::watch(board, *count)
             } else {
-                serve::status(port, *baud)
+                serve::status(board)
             }
         }
-        Command::Unlock { port, baud } => serve::unlock(port, *baud),
-        Command::Jog { port, baud, config } => jog::run(port, *baud, config.as_deref()),
+        Command::Unlock { board } => serve::unlock(board),
+        Command::Jog { board, config } => jog::run(board, config.as_deref()),
         Command::Ports => serve::ports(),
-        Command::Console { port, baud, config } => console::run(port, *baud, config.as_deref()),
+        Command::Console { board, config } => console::run(board, config.as_deref()),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

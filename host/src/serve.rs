@@ -201,11 +201,30 @@ pub fn ports() -> Result<()> {
     Ok(())
 }
 
+/// The board a command talks to: `--port PATH [--baud N]`.
+#[derive(Debug, Args)]
+pub struct PortArgs {
+    /// Serial port (or pseudo-terminal) of the board.
+    #[arg(long)]
+    pub port: String,
+    /// Baud rate.
+    #[arg(long, default_value_t = 115_200)]
+    pub baud: u32,
+}
+
+impl PortArgs {
+    /// Opens the port and shakes hands: the client and the board's hello.
+    pub fn connect(&self) -> Result<(Client<SerialTransport>, paw_proto::msg::DeviceInfo)> {
+        let mut client = Client::new(SerialTransport::open(&self.port, self.baud)?);
+        let info = client.connect(Duration::from_secs(3))?;
+        Ok((client, info))
+    }
+}
+
 /// Runs `paw status --port PATH`: one status report, as text.
-pub fn status(port: &str, baud: u32) -> Result<()> {
-    let mut client = Client::new(SerialTransport::open(port, baud)?);
+pub fn status(board: &PortArgs) -> Result<()> {
+    let (mut client, info) = board.connect()?;
     let t = Duration::from_secs(3);
-    let info = client.connect(t)?;
     let s = client.status(t)?;
     println!(
         "firmware {}.{}.{}  protocol {}  tick {} Hz  queue {}",
@@ -237,10 +256,9 @@ pub fn status(port: &str, baud: u32) -> Result<()> {
 
 /// Runs `paw status --port PATH --watch`: a line every 250 ms — state, position, path speed
 /// (from the last two reports), queue depth — until Ctrl-C or `count` lines.
-pub fn watch(port: &str, baud: u32, count: Option<u64>) -> Result<()> {
-    let mut client = Client::new(SerialTransport::open(port, baud)?);
+pub fn watch(board: &PortArgs, count: Option<u64>) -> Result<()> {
+    let (mut client, _) = board.connect()?;
     let t = Duration::from_secs(3);
-    client.connect(t)?;
     let mut last: Option<(std::time::Instant, [i32; 4])> = None;
     let mut n = 0u64;
     while count.is_none_or(|c| n < c) {
@@ -265,10 +283,9 @@ pub fn watch(port: &str, baud: u32, count: Option<u64>) -> Result<()> {
 }
 
 /// Runs `paw unlock --port PATH`: clears a latched e-stop or alarm and says what the board is.
-pub fn unlock(port: &str, baud: u32) -> Result<()> {
-    let mut client = Client::new(SerialTransport::open(port, baud)?);
+pub fn unlock(board: &PortArgs) -> Result<()> {
+    let (mut client, _) = board.connect()?;
     let t = Duration::from_secs(3);
-    client.connect(t)?;
     let before = client.status(t)?.state;
     client.send(paw_proto::msg::Command::Unlock, t)?;
     let after = client.status(t)?;

@@ -40,6 +40,15 @@ fn run(cfg_text: &str, gcode: &str) -> (Result<(Status, bool), SessionError>, Si
     (r, h.join().unwrap())
 }
 
+/// The job of `gcode` on the machine `cfg`.
+fn job_of(cfg: &MachineConfig, gcode: &str) -> Job {
+    job::build(
+        &parse_program("t.gcode", gcode, cfg),
+        cfg,
+        SIM_MAX_STEP_RATE,
+    )
+}
+
 /// Lengths of the runs of same-direction steps of `axis` in the trace, signed.
 fn runs(b: &SimBoard, axis: u8) -> Vec<i64> {
     let mut out: Vec<i64> = Vec::new();
@@ -139,11 +148,7 @@ fn a_switch_out_of_reach_fails_homing_naming_the_axis_and_the_line() {
 fn a_failed_homing_leaves_the_board_in_alarm_until_unlocked() {
     let text = MACHINE.replace("pull_off = 2.0", "pull_off = 2.0\ntravel = 5.0");
     let cfg = MachineConfig::from_toml("paw.toml", &text).unwrap();
-    let job = job::build(
-        &parse_program("t.gcode", "G28 X\n", &cfg),
-        &cfg,
-        SIM_MAX_STEP_RATE,
-    );
+    let job = job_of(&cfg, "G28 X\n");
     let (mut client, stop, h) = common::sim_machine(false, false, None, cfg.sim);
     let r = stream(&mut client, &job, &Silent, &AtomicBool::new(false));
     assert!(matches!(r, Err(SessionError::Homing { .. })), "{r:?}");
@@ -161,11 +166,7 @@ fn a_failed_homing_leaves_the_board_in_alarm_until_unlocked() {
 #[test]
 fn a_switch_that_will_not_release_fails_homing_as_stuck() {
     let cfg = MachineConfig::from_toml("paw.toml", MACHINE).unwrap();
-    let job = job::build(
-        &parse_program("t.gcode", "G28 Y\n", &cfg),
-        &cfg,
-        SIM_MAX_STEP_RATE,
-    );
+    let job = job_of(&cfg, "G28 Y\n");
     let (mut client, stop, h) = common::sim_machine_with(false, true, None, cfg.sim, |b| {
         b.pins.stuck_closed = paw_hal::switch::LIMIT_Y;
     });
@@ -220,11 +221,7 @@ fn g38_2_reports_contact_at_the_surface_within_one_step_and_stops_past_it() {
 /// The probe result a job's last probing move reported.
 fn contact(cfg_text: &str, gcode: &str) -> (Status, paw_proto::msg::ProbeResult) {
     let cfg = MachineConfig::from_toml("paw.toml", cfg_text).unwrap();
-    let job = job::build(
-        &parse_program("t.gcode", gcode, &cfg),
-        &cfg,
-        SIM_MAX_STEP_RATE,
-    );
+    let job = job_of(&cfg, gcode);
     let (mut client, stop, h) = common::sim_machine(false, false, None, cfg.sim);
     let (s, _) = stream(&mut client, &job, &Silent, &AtomicBool::new(false)).unwrap();
     let last = client.last_probe(Duration::from_secs(10)).unwrap().unwrap();
@@ -274,14 +271,7 @@ fn a_queued_command_sent_during_a_cycle_is_refused_as_busy() {
     for c in job::configure(&cfg) {
         client.send(c, t).unwrap();
     }
-    let probe = job::build(
-        &parse_program("t.gcode", "G38.2 Z-20 F100\n", &cfg),
-        &cfg,
-        SIM_MAX_STEP_RATE,
-    )
-    .commands()
-    .pop()
-    .unwrap();
+    let probe = job_of(&cfg, "G38.2 Z-20 F100\n").commands().pop().unwrap();
     assert!(matches!(probe, Command::Probe(_)));
     client.send(probe, t).unwrap();
     let mv = Command::Move(LinearMove {
@@ -302,8 +292,7 @@ fn a_queued_command_sent_during_a_cycle_is_refused_as_busy() {
 
 #[test]
 fn paw_send_homes_probes_and_reports_the_contact_as_probe_mm() {
-    let dir = std::env::temp_dir().join(format!("paw-homing-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = common::scratch("homing");
     let (cfg, gcode, report) = (
         dir.join("machine.toml"),
         dir.join("probe.gcode"),
@@ -312,15 +301,15 @@ fn paw_send_homes_probes_and_reports_the_contact_as_probe_mm() {
     // No homing of Z here: its switch is 7.5 mm up, so machine Z is where the board started.
     std::fs::write(&cfg, MACHINE).unwrap();
     std::fs::write(&gcode, "G28 X Y\nG1 X10 Y10 F3000\nG38.2 Z-20 F100\nM114\n").unwrap();
-    let o = common::paw(&[
-        "send",
-        gcode.to_str().unwrap(),
-        "--config",
-        cfg.to_str().unwrap(),
-        "--quiet",
-        "--report",
-        report.to_str().unwrap(),
-    ]);
+    let (g, c) = (gcode.to_str().unwrap(), cfg.to_str().unwrap());
+    let send = |more: &[&str]| {
+        let args: Vec<&str> = ["send", g, "--config", c, "--quiet"]
+            .into_iter()
+            .chain(more.iter().copied())
+            .collect();
+        common::paw(&args)
+    };
+    let o = send(&["--report", report.to_str().unwrap()]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let v: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&report).unwrap()).unwrap();
@@ -329,13 +318,7 @@ fn paw_send_homes_probes_and_reports_the_contact_as_probe_mm() {
     assert_eq!(v["probe_mm"]["x"].as_f64(), Some(10.0));
     // A probe that touches nothing ends the job with exit 1, naming the line.
     std::fs::write(&gcode, "G1 X1 F600\nG38.2 Z-3 F100\nG1 X2\n").unwrap();
-    let o = common::paw(&[
-        "send",
-        gcode.to_str().unwrap(),
-        "--config",
-        cfg.to_str().unwrap(),
-        "--quiet",
-    ]);
+    let o = send(&[]);
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(1), "{err}");
     assert!(
@@ -375,8 +358,7 @@ fn homing_with_hard_limits_armed_does_not_trip_on_the_switch_it_homes_on() {
 
 #[test]
 fn paw_status_prints_the_last_probe_of_the_board_that_paw_sim_serves() {
-    let dir = std::env::temp_dir().join(format!("paw-status-probe-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = common::scratch("status-probe");
     let (cfg, gcode) = (dir.join("machine.toml"), dir.join("p.gcode"));
     std::fs::write(&cfg, MACHINE).unwrap();
     std::fs::write(&gcode, "G38.3 Z-10 F200\n").unwrap();
@@ -393,11 +375,7 @@ fn paw_status_prints_the_last_probe_of_the_board_that_paw_sim_serves() {
 #[test]
 fn homing_through_a_paced_115200_line_on_the_wall_clock_ends_exactly_at_home() {
     let cfg = MachineConfig::from_toml("paw.toml", MACHINE).unwrap();
-    let job = job::build(
-        &parse_program("t.gcode", "G28 X\n", &cfg),
-        &cfg,
-        SIM_MAX_STEP_RATE,
-    );
+    let job = job_of(&cfg, "G28 X\n");
     let (mut client, stop, h) = common::sim_machine(true, false, Some(115_200), cfg.sim);
     let (s, _) = stream(&mut client, &job, &Silent, &AtomicBool::new(false)).unwrap();
     stop.store(true, Ordering::Relaxed);

@@ -64,10 +64,7 @@ fn diagonal_and_z_jogs_follow_every_held_key() {
 
 #[test]
 fn jog_lines_move_exactly_the_jog_and_leave_the_boards_axis_settings_alone() {
-    use std::io::Write;
-    use std::process::{Command as Process, Stdio};
-    let dir = std::env::temp_dir().join(format!("paw-jog-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = common::scratch("jog");
     let (cfg, file) = (dir.join("fine.toml"), dir.join("to10.gcode"));
     // A fine X: 1280 µsteps per mm (not the default 80).
     std::fs::write(&cfg, "[axis.x]\nsteps_per_mm = 1280.0\nmax_feed = 900.0\n").unwrap();
@@ -76,20 +73,8 @@ fn jog_lines_move_exactly_the_jog_and_leave_the_boards_axis_settings_alone() {
     let (f, c) = (file.to_str().unwrap(), cfg.to_str().unwrap());
     let o = common::paw(&["send", f, "--port", &sim.path, "--config", c, "--quiet"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let mut child = Process::new(env!("CARGO_BIN_EXE_paw"))
-        .args(["jog", "--port", &sim.path, "--config", c])
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    child
-        .stdin
-        .as_mut()
-        .unwrap()
-        .write_all(b"X 1\nY -0.5\nX -0.25\n")
-        .unwrap();
-    let o = child.wait_with_output().unwrap();
+    let jogs: &[u8] = b"X 1\nY -0.5\nX -0.25\n";
+    let o = common::paw_fed(&["jog", "--port", &sim.path, "--config", c], &[(0, jogs)]);
     let out = String::from_utf8_lossy(&o.stdout);
     assert!(
         o.status.success(),
@@ -112,25 +97,13 @@ fn jog_lines_move_exactly_the_jog_and_leave_the_boards_axis_settings_alone() {
 
 #[test]
 fn on_a_terminal_a_chosen_step_size_jogs_exactly_one_step_per_arrow_press() {
-    use std::io::Write;
-    use std::process::{Command as Process, Stdio};
     let sim = common::Sim::start(&[]);
-    let cmd = format!("{} jog --port {}", env!("CARGO_BIN_EXE_paw"), sim.path);
-    let mut child = Process::new("script")
-        .args(["-qec", &cmd, "/dev/null"])
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("script (util-linux) runs");
-    let keys = child.stdin.as_mut().unwrap();
     // `3`: steps of 1 mm; right arrow twice; `2`: 0.1 mm; up arrow; `q`.
-    for k in [&b"3"[..], b"\x1b[C", b"\x1b[C", b"2", b"\x1b[A", b"q"] {
-        std::thread::sleep(Duration::from_millis(300));
-        keys.write_all(k).unwrap();
-        keys.flush().unwrap();
-    }
-    let o = child.wait_with_output().unwrap();
+    let keys: Vec<(u64, &[u8])> = [&b"3"[..], b"\x1b[C", b"\x1b[C", b"2", b"\x1b[A", b"q"]
+        .into_iter()
+        .map(|k| (300, k))
+        .collect();
+    let o = common::paw_on_terminal(&["jog", "--port", &sim.path], &keys);
     let out = String::from_utf8_lossy(&o.stdout);
     assert!(out.contains("at X2.000 Y0.100 Z0.000"), "{out}");
     // The board was never configured: its own 1280 steps/mm stay, and the jog is exact there.

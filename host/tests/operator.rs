@@ -4,7 +4,6 @@
 mod common;
 
 use std::cell::RefCell;
-use std::io::Write;
 use std::process::{Command, Stdio};
 use std::sync::atomic::Ordering;
 use std::time::{Duration, Instant};
@@ -123,8 +122,7 @@ fn m0_waits_for_resume_then_finishes() {
 
 #[test]
 fn m112_latches_until_paw_unlock_and_paw_send_refuses_meanwhile() {
-    let dir = std::env::temp_dir().join(format!("paw-latch-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = common::scratch("latch");
     let (stop_file, move_file) = (dir.join("stop.gcode"), dir.join("move.gcode"));
     std::fs::write(&stop_file, "G1 X1 F600\nM400\nM112\n").unwrap();
     std::fs::write(&move_file, "G1 X2 F600\n").unwrap();
@@ -151,34 +149,12 @@ fn m112_latches_until_paw_unlock_and_paw_send_refuses_meanwhile() {
 
 #[test]
 fn paw_send_takes_stop_as_a_line_on_stdin() {
-    let dir = std::env::temp_dir().join(format!("paw-stdin-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = common::scratch("stdin");
     let (file, report) = (dir.join("line.gcode"), dir.join("r.json"));
     std::fs::write(&file, LINE).unwrap();
-    let mut child = Command::new(env!("CARGO_BIN_EXE_paw"))
-        .args([
-            "send",
-            file.to_str().unwrap(),
-            "--realtime",
-            "--quiet",
-            "--report",
-        ])
-        .arg(&report)
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    std::thread::sleep(Duration::from_millis(300));
-    child
-        .stdin
-        .as_mut()
-        .unwrap()
-        .write_all(b"feed 50\n")
-        .unwrap();
-    std::thread::sleep(Duration::from_millis(1200));
-    child.stdin.as_mut().unwrap().write_all(b"stop\n").unwrap();
-    let o = child.wait_with_output().unwrap();
+    let (f, r) = (file.to_str().unwrap(), report.to_str().unwrap());
+    let args = ["send", f, "--realtime", "--quiet", "--report", r];
+    let o = common::paw_fed(&args, &[(300, b"feed 50\n"), (1200, b"stop\n")]);
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(1), "{err}");
     let v: serde_json::Value =
@@ -201,8 +177,7 @@ fn paw_send_takes_stop_as_a_line_on_stdin() {
 
 #[test]
 fn progress_off_a_terminal_counts_the_moves_the_board_finished() {
-    let dir = std::env::temp_dir().join(format!("paw-progress-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = common::scratch("progress");
     let file = dir.join("four.gcode");
     // Four moves of 0.5 s each, all sent at once: a count of moves sent would read 4/4 at once.
     std::fs::write(&file, "G1 X25 F3000\nG1 X0\nG1 X25\nG1 X0\n").unwrap();
@@ -227,8 +202,7 @@ fn progress_off_a_terminal_counts_the_moves_the_board_finished() {
 
 #[test]
 fn repeated_warnings_are_one_line_with_a_count_and_the_first_place() {
-    let dir = std::env::temp_dir().join(format!("paw-warn-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = common::scratch("warn");
     let file = dir.join("w.gcode");
     std::fs::write(
         &file,
@@ -330,30 +304,12 @@ fn from_line_replays_the_tools_and_goes_up_across_and_down_to_where_the_line_sta
 fn on_a_terminal_space_holds_and_resumes_and_esc_stops() {
     // `script` (util-linux) runs paw send on a pseudo-terminal of its own and passes our bytes
     // through as key presses.
-    let dir = std::env::temp_dir().join(format!("paw-keys-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = common::scratch("keys");
     let (file, report) = (dir.join("line.gcode"), dir.join("r.json"));
     std::fs::write(&file, "G1 X100 F3000\nG1 X0\n").unwrap();
-    let cmd = format!(
-        "{} send {} --realtime --report {}",
-        env!("CARGO_BIN_EXE_paw"),
-        file.display(),
-        report.display()
-    );
-    let mut child = Command::new("script")
-        .args(["-qec", &cmd, "/dev/null"])
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("script (util-linux) runs");
-    let keys = child.stdin.as_mut().unwrap();
-    for (ms, key) in [(800, b" "), (600, b" "), (400, b"\x1b")] {
-        std::thread::sleep(Duration::from_millis(ms));
-        keys.write_all(key).unwrap();
-        keys.flush().unwrap();
-    }
-    let o = child.wait_with_output().unwrap();
+    let (f, r) = (file.to_str().unwrap(), report.to_str().unwrap());
+    let args = ["send", f, "--realtime", "--report", r];
+    let o = common::paw_on_terminal(&args, &[(800, b" "), (600, b" "), (400, b"\x1b")]);
     let out = String::from_utf8_lossy(&o.stdout);
     assert!(out.contains("feed hold"), "{out}");
     assert!(out.contains("stopped at line 1"), "{out}");

@@ -1,13 +1,10 @@
 //! `paw plan` from the outside: output shape, exact values, exit codes and messages.
 
-use std::process::{Command, Output};
+mod common;
 
-fn paw(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_paw"))
-        .args(args)
-        .output()
-        .expect("run paw")
-}
+use std::process::Output;
+
+use common::paw;
 
 /// The seed's worked LSPB example as `paw` arguments.
 const SEED_LSPB: &str = "plan lspb --from 20 --to 80 --duration 2 --blend 0.25";
@@ -166,8 +163,7 @@ fn a_c2_spline_file_needs_no_velocities() {
 
 #[test]
 fn a_bad_spline_file_exits_2_naming_the_joint_and_the_problem() {
-    let dir = std::env::temp_dir().join(format!("paw-plan-cli-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = common::scratch("plan-cli");
     let bad = dir.join("bad.toml");
     std::fs::write(
         &bad,
@@ -197,8 +193,7 @@ fn a_bad_spline_file_exits_2_naming_the_joint_and_the_problem() {
 
 #[test]
 fn plot_writes_png_and_svg_files_and_refuses_other_extensions() {
-    let dir = std::env::temp_dir().join(format!("paw-plot-cli-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = common::scratch("plot-cli");
     let base: Vec<&str> = SEED_LSPB.split_whitespace().chain(["--plot"]).collect();
     for (name, magic) in [("p.png", &b"\x89PNG"[..]), ("p.svg", &b"<svg"[..])] {
         let path = dir.join(name);

@@ -183,8 +183,7 @@ fn a_bad_config_file_is_refused_with_its_name() {
 
 #[test]
 fn paw_check_says_which_config_it_used_and_shows_its_effective_figures() {
-    let dir = std::env::temp_dir().join(format!("paw-showcfg-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = common::scratch("showcfg");
     let (cfg, file) = (dir.join("m.toml"), dir.join("a.gcode"));
     std::fs::write(&cfg, "[axis.z]\nmax_feed = 300\nendstop = \"max\"\n").unwrap();
     std::fs::write(&file, "G1 X1 F600\n").unwrap();
@@ -210,22 +209,8 @@ fn paw_check_says_which_config_it_used_and_shows_its_effective_figures() {
 
 #[test]
 fn paw_send_dash_reads_the_program_from_standard_input() {
-    use std::io::Write;
-    use std::process::{Command, Stdio};
-    let mut child = Command::new(env!("CARGO_BIN_EXE_paw"))
-        .args(["send", "-", "--quiet"])
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    child
-        .stdin
-        .take()
-        .unwrap()
-        .write_all(b"G91\nG1 X5 F600\nG1 X5\n")
-        .unwrap();
-    let o = child.wait_with_output().unwrap();
+    let program: &[u8] = b"G91\nG1 X5 F600\nG1 X5\n";
+    let o = common::paw_fed(&["send", "-", "--quiet"], &[(0, program)]);
     let out = String::from_utf8_lossy(&o.stdout);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(out.contains("final X10.000 Y0.000"), "{out}");

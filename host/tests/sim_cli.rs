@@ -181,23 +181,9 @@ fn paw_status_watch_prints_a_line_per_report_until_its_count() {
 
 #[test]
 fn paw_console_runs_lines_with_modal_state_answers_each_and_runs_nothing_of_a_bad_one() {
-    use std::io::Write;
-    use std::process::{Command, Stdio};
     let sim = Sim::start(&[]);
-    let mut child = Command::new(env!("CARGO_BIN_EXE_paw"))
-        .args(["console", "--port", &sim.path])
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    child
-        .stdin
-        .as_mut()
-        .unwrap()
-        .write_all(b"G91\nG1 X5 F600\nG1 X5 Y-2 Q1\nG1 X5\nstatus\n")
-        .unwrap();
-    let o = child.wait_with_output().unwrap();
+    let lines: &[u8] = b"G91\nG1 X5 F600\nG1 X5 Y-2 Q1\nG1 X5\nstatus\n";
+    let o = common::paw_fed(&["console", "--port", &sim.path], &[(0, lines)]);
     let out = String::from_utf8_lossy(&o.stdout);
     let replies: Vec<&str> = out.lines().skip(1).collect();
     assert_eq!(

@@ -4,8 +4,12 @@ use std::cell::Cell;
 use std::convert::Infallible;
 use std::rc::Rc;
 
-use embedded_hal::digital::{ErrorType, OutputPin};
-use paw_hal::{AxisPins, Driver, MicrostepTable, PinAxes, StepOutputs};
+use embedded_hal::digital::{ErrorType, InputPin, OutputPin};
+use embedded_hal::pwm::SetDutyCycle;
+use paw_hal::switch::{SwitchInput, LIMIT_Y, PROBE};
+use paw_hal::{
+    AxisPins, Driver, MachinePins, MicrostepTable, PinAxes, PwmTool, StepOutputs, Tool, ToolPins,
+};
 
 #[derive(Clone, Default)]
 struct Pin(Rc<Cell<bool>>);
@@ -21,6 +25,33 @@ impl OutputPin for Pin {
     }
     fn set_high(&mut self) -> Result<(), Infallible> {
         self.0.set(true);
+        Ok(())
+    }
+}
+
+impl InputPin for Pin {
+    fn is_high(&mut self) -> Result<bool, Infallible> {
+        Ok(self.0.get())
+    }
+    fn is_low(&mut self) -> Result<bool, Infallible> {
+        Ok(!self.0.get())
+    }
+}
+
+/// A PWM channel of 1000 counts that remembers its duty.
+#[derive(Clone, Default)]
+struct Pwm(Rc<Cell<u16>>);
+
+impl embedded_hal::pwm::ErrorType for Pwm {
+    type Error = Infallible;
+}
+
+impl SetDutyCycle for Pwm {
+    fn max_duty_cycle(&self) -> u16 {
+        1000
+    }
+    fn set_duty_cycle(&mut self, d: u16) -> Result<(), Infallible> {
+        self.0.set(d);
         Ok(())
     }
 }
@@ -125,4 +156,44 @@ fn microstep_tables_give_the_drivers_ms_levels_and_refuse_what_they_cannot_do() 
     assert_eq!(MicrostepTable::A4988.levels_for(5), None); // no 1/32 on an A4988
     assert_eq!(MicrostepTable::DRV8825.levels_for(5), Some(0b101)); // 1/32
     assert_eq!(MicrostepTable::DRV8825.levels_for(12), None);
+}
+
+#[test]
+fn one_board_drives_steps_tools_and_reads_active_low_switches_into_the_mask() {
+    let (axes, steps, ..) = axes();
+    let (duty, mist, y_in, probe_in) = (
+        Pwm::default(),
+        Pin::default(),
+        Pin::default(),
+        Pin::default(),
+    );
+    let mut m: MachinePins<Pin, Pwm, Pin, Pin, 0> = MachinePins {
+        axes,
+        tools: ToolPins {
+            spindle: Some(PwmTool::new(duty.clone())),
+            fan: None,
+            mist: Some(mist.clone()),
+            flood: None,
+            servos: [],
+        },
+        // Pull-ups: a switch reads high while open.
+        switches: [
+            None,
+            Some(SwitchInput::new(y_in.clone(), false, 1)),
+            None,
+            Some(SwitchInput::new(probe_in.clone(), false, 1)),
+        ],
+    };
+    y_in.0.set(true);
+    probe_in.0.set(true);
+    assert_eq!(m.switches(), 0);
+    probe_in.0.set(false);
+    assert_eq!(m.switches(), PROBE);
+    y_in.0.set(false);
+    assert_eq!(m.switches(), PROBE | LIMIT_Y);
+    m.set_step(0, true);
+    m.set_tool(Tool::Spindle, paw_hal::FULL_DUTY / 2);
+    m.set_tool(Tool::CoolantMist, 1);
+    assert!(steps[0].0.get() && mist.0.get());
+    assert_eq!(duty.0.get(), 500);
 }

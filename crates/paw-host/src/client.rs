@@ -320,7 +320,7 @@ impl<T: Transport> Client<T> {
         let ask = timeout.min(Duration::from_secs(10));
         loop {
             let s = self.status(ask)?;
-            if s.state != MachineState::Running && s.queue_depth == 0 && self.all_answered() {
+            if self.settled(&s) {
                 return Ok(s);
             }
             if Instant::now() > end {
@@ -333,6 +333,12 @@ impl<T: Transport> Client<T> {
     /// Whether every command sent has its reply.
     pub fn all_answered(&self) -> bool {
         self.answered == self.sent
+    }
+
+    /// Whether the board, reporting `s`, has nothing more to do for this client: not running,
+    /// nothing queued, every command answered (what [`Client::wait_idle`] waits for).
+    pub fn settled(&self, s: &Status) -> bool {
+        s.state != MachineState::Running && s.queue_depth == 0 && self.all_answered()
     }
 
     /// The link's counters.

@@ -41,35 +41,19 @@ pub fn run_cycle<T: Transport>(
     line: usize,
 ) -> Result<Result<Option<CycleDone>, Status>, SessionError> {
     let refused = client.errors.len();
-    let mut halted = None;
     let every = Duration::from_millis(2);
-    if operator::wait_idle(
-        client,
-        controls,
-        CYCLE_TIMEOUT,
-        every,
-        &mut halted,
-        &mut |_| {},
-    )?
-    .is_none()
-    {
-        return Ok(Err(stopped(client, halted)?));
+    if let Err(s) = operator::wait_idle(client, controls, CYCLE_TIMEOUT, every, &mut |_| {})? {
+        return Ok(Err(s));
     }
     if client.errors.len() > refused {
         return Ok(Ok(None));
     }
     let index = client.send(command.clone(), Duration::from_secs(30))?;
-    let Some(status) = operator::wait_idle(
-        client,
-        controls,
-        CYCLE_TIMEOUT,
-        CYCLE_POLL,
-        &mut halted,
-        &mut |_| {},
-    )?
-    else {
-        return Ok(Err(stopped(client, halted)?));
-    };
+    let status =
+        match operator::wait_idle(client, controls, CYCLE_TIMEOUT, CYCLE_POLL, &mut |_| {})? {
+            Ok(s) => s,
+            Err(s) => return Ok(Err(s)),
+        };
     if client.errors.iter().skip(refused).any(|e| e.0 == index) {
         return Ok(Ok(None));
     }
@@ -107,17 +91,6 @@ pub fn run_cycle<T: Transport>(
                 probe: Some(result),
             })))
         }
-    }
-}
-
-/// The status of a board the operator stopped during a cycle.
-fn stopped<T: Transport>(
-    client: &mut Client<T>,
-    halted: Option<Status>,
-) -> Result<Status, SessionError> {
-    match halted {
-        Some(s) => Ok(s),
-        None => Ok(client.status(Duration::from_secs(30))?),
     }
 }
 

@@ -224,26 +224,25 @@ pub fn abort<T: Transport>(client: &mut Client<T>) -> Result<Status, SessionErro
 }
 
 /// Waits until the board is idle with every command answered, polling every `every` (and
-/// calling `tick` each time, for progress), and acts on the operator meanwhile: `None` when the operator stopped the job (the board then stands
-/// idle with nothing queued; its status is in `stopped`).
+/// calling `tick` each time, for progress), and acts on the operator meanwhile: `Ok(status)`
+/// once idle, `Err(status)` when the operator stopped the job (the board then stands idle with
+/// nothing queued).
 pub fn wait_idle<T: Transport>(
     client: &mut Client<T>,
     controls: &dyn Controls,
     timeout: Duration,
     every: Duration,
-    stopped: &mut Option<Status>,
     tick: &mut dyn FnMut(&Client<T>),
-) -> Result<Option<Status>, SessionError> {
+) -> Result<Result<Status, Status>, SessionError> {
     let end = Instant::now() + timeout;
     loop {
         tick(client);
         if let Handled::Stopped(s) = handle(client, controls, None)? {
-            *stopped = Some(s);
-            return Ok(None);
+            return Ok(Err(s));
         }
         let s = client.status(Duration::from_secs(10))?;
-        if s.state != MachineState::Running && s.queue_depth == 0 && client.all_answered() {
-            return Ok(Some(s));
+        if client.settled(&s) {
+            return Ok(Ok(s));
         }
         if Instant::now() > end {
             return Err(SessionError::Stalled(timeout));

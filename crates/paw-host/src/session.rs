@@ -246,13 +246,8 @@ pub fn stream_replanned<T: Transport>(
                 tracked(client, &done_at, &lines, progress);
             }
             Step::Wait => {
-                let mut halted = None;
-                let every = Duration::from_millis(2);
-                let idle =
-                    operator::wait_idle(client, controls, HOUR, every, &mut halted, &mut |c| {
-                        tracked(c, &done_at, &lines, progress)
-                    })?;
-                if let (None, Some(s)) = (idle, halted) {
+                let waited = settle(client, controls, HOUR, (&done_at, &lines), progress)?;
+                if let Err(s) = waited {
                     return Ok(stopped(client, &lines, &done_at, progress, s));
                 }
             }
@@ -277,17 +272,8 @@ pub fn stream_replanned<T: Transport>(
                 ));
             }
             Step::Pause { .. } => {
-                let mut halted = None;
-                let every = Duration::from_millis(2);
-                if operator::wait_idle(client, controls, HOUR, every, &mut halted, &mut |c| {
-                    tracked(c, &done_at, &lines, progress)
-                })?
-                .is_none()
-                {
-                    let s = match halted {
-                        Some(s) => s,
-                        None => client.status(t)?,
-                    };
+                let waited = settle(client, controls, HOUR, (&done_at, &lines), progress)?;
+                if let Err(s) = waited {
                     return Ok(stopped(client, &lines, &done_at, progress, s));
                 }
                 progress.note(&format!(
@@ -344,19 +330,9 @@ pub fn stream_replanned<T: Transport>(
     // The board needs at most the planned time plus its queue's worth of slack; past twice
     // that and a minute it is stuck, not busy.
     let limit = Duration::from_secs_f64((2.0 * total).min(1.0e7) + 60.0);
-    let mut halted = None;
-    let every = Duration::from_millis(2);
-    let s = match operator::wait_idle(client, controls, limit, every, &mut halted, &mut |c| {
-        tracked(c, &done_at, &lines, progress)
-    })? {
-        Some(s) => s,
-        None => {
-            let s = match halted {
-                Some(s) => s,
-                None => client.status(t)?,
-            };
-            return Ok(stopped(client, &lines, &done_at, progress, s));
-        }
+    let s = match settle(client, controls, limit, (&done_at, &lines), progress)? {
+        Ok(s) => s,
+        Err(s) => return Ok(stopped(client, &lines, &done_at, progress, s)),
     };
     if s.state == MachineState::Alarm {
         return Err(alarm(client, &lines, t)?);
@@ -374,7 +350,7 @@ pub fn stream_replanned<T: Transport>(
 /// The alarm a board stands in, with the line it was executing and the switches' names.
 fn alarm<T: Transport>(
     client: &mut Client<T>,
-    lines: &BTreeMap<u32, usize>,
+    lines: &Lines,
     t: Duration,
 ) -> Result<SessionError, SessionError> {
     // The board sends its alarm event ahead of any later status reply.
@@ -397,11 +373,31 @@ fn halt<T: Transport>(client: &mut Client<T>, _t: Duration) -> Result<(), Sessio
     operator::abort(client).map(|_| ())
 }
 
+/// For each command sent: the moves and planned time done once it has finished.
+type DoneAt = HashMap<u32, (usize, f64)>;
+/// The G-code line of each command sent.
+type Lines = BTreeMap<u32, usize>;
+
+/// Waits (at most `timeout`) for the board to settle, acting on the operator and telling
+/// `progress` how far the board has got: `Err(status)` when the operator stopped the job.
+fn settle<T: Transport>(
+    client: &mut Client<T>,
+    controls: &dyn Controls,
+    timeout: Duration,
+    (done_at, lines): (&DoneAt, &Lines),
+    progress: &dyn Progress,
+) -> Result<Result<Status, Status>, SessionError> {
+    let every = Duration::from_millis(2);
+    operator::wait_idle(client, controls, timeout, every, &mut |c| {
+        tracked(c, done_at, lines, progress)
+    })
+}
+
 /// Tells `progress` how far the board has got, from its last finished command.
 fn tracked<T: Transport>(
     client: &Client<T>,
-    done_at: &HashMap<u32, (usize, f64)>,
-    lines: &BTreeMap<u32, usize>,
+    done_at: &DoneAt,
+    lines: &Lines,
     progress: &dyn Progress,
 ) {
     let Some(last) = client.last_finished else {
@@ -423,7 +419,7 @@ fn tracked<T: Transport>(
 
 /// The G-code line of the first command sent after `last_finished` (the one the board is
 /// executing), leaving out the configuration sent before the program (line 0).
-fn executing(lines: &BTreeMap<u32, usize>, last_finished: Option<u32>) -> Option<usize> {
+fn executing(lines: &Lines, last_finished: Option<u32>) -> Option<usize> {
     let from = last_finished.map_or(0, |c| c.saturating_add(1));
     lines.range(from..).map(|(_, &l)| l).find(|&l| l > 0)
 }
@@ -434,8 +430,8 @@ const HOUR: Duration = Duration::from_secs(3600);
 /// The stream's end after the operator stopped it: says which line the board was executing.
 fn stopped<T: Transport>(
     client: &Client<T>,
-    lines: &BTreeMap<u32, usize>,
-    done_at: &HashMap<u32, (usize, f64)>,
+    lines: &Lines,
+    done_at: &DoneAt,
     progress: &dyn Progress,
     s: Status,
 ) -> (Status, bool) {

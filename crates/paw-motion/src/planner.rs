@@ -198,7 +198,10 @@ pub fn plan_linear(
     let fastest = rho.iter().fold(0.0f32, |m, r| m.max(r.abs()));
     // Cap the path speed so no axis exceeds the engine's rate (a hundred-thousandth of margin).
     let v_cap = cfg.max_step_rate() as f32 / fastest * (1.0 - 1e-5);
-    let vmax = mv.limits.v_max.min(v_cap);
+    // The entry is the speed the move before leaves at: never cut (a speed jump). A move whose
+    // limit fell below it since (a lower feed override) cruises at the entry speed and slows
+    // within its own length for the exit the lookahead gave it.
+    let vmax = mv.limits.v_max.max(mv.v_entry).min(v_cap);
     let ve = mv.v_entry.min(vmax);
     let vx = mv.limits.v_exit.min(vmax);
     let accel = mv.limits.accel;

@@ -13,6 +13,49 @@ pub fn paw(args: &[&str]) -> Output {
         .unwrap()
 }
 
+/// A fresh scratch folder for one test (`paw-TAG-PID` in the temp dir).
+pub fn scratch(tag: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("paw-{tag}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// Runs `prog ARGS` with its stdin fed `input` — each chunk after its delay in ms — and then
+/// closed; its output.
+pub fn run_fed(prog: &str, args: &[&str], input: &[(u64, &[u8])]) -> Output {
+    use std::io::Write;
+    use std::process::Stdio;
+    let mut child = Command::new(prog)
+        .args(args)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap_or_else(|e| panic!("{prog} runs: {e}"));
+    let mut stdin = child.stdin.take().unwrap();
+    for (ms, bytes) in input {
+        std::thread::sleep(std::time::Duration::from_millis(*ms));
+        stdin.write_all(bytes).unwrap();
+        stdin.flush().unwrap();
+    }
+    drop(stdin);
+    child.wait_with_output().unwrap()
+}
+
+/// `paw ARGS` with `input` on its stdin (see [`run_fed`]).
+pub fn paw_fed(args: &[&str], input: &[(u64, &[u8])]) -> Output {
+    run_fed(env!("CARGO_BIN_EXE_paw"), args, input)
+}
+
+/// `paw ARGS` on a pseudo-terminal of its own (util-linux `script`), `keys` typed into it.
+pub fn paw_on_terminal(args: &[&str], keys: &[(u64, &[u8])]) -> Output {
+    let cmd = std::iter::once(env!("CARGO_BIN_EXE_paw"))
+        .chain(args.iter().copied())
+        .collect::<Vec<_>>()
+        .join(" ");
+    run_fed("script", &["-qec", &cmd, "/dev/null"], keys)
+}
+
 /// A `paw sim` child process, killed when dropped (also when the test fails).
 pub struct Sim {
     child: Child,

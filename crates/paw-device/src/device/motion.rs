@@ -107,10 +107,6 @@ impl<M: MotionPort> Device<M> {
                 }
                 mv.limits.v_exit = exit;
                 mv.v_entry = mv.v_entry.min(self.planned_exit);
-                // A lower feed override than the one the move before was planned with: cruise
-                // at the entry speed, never below it (the deceleration to the new speed is in
-                // the exit the backward pass gave).
-                mv.limits.v_max = mv.limits.v_max.max(mv.v_entry);
                 let seg = plan_linear(&cfg, self.planned, &mv).or_else(|_| {
                     // Checked when received, so this does not happen; still, never run on
                     // from a speed it cannot stop from.
@@ -341,7 +337,7 @@ impl<M: MotionPort> Device<M> {
         let (mut limits, length, cap) = self.limits(self.tail, target, feed_milli, ramp)?;
         let feed = feed_milli as f32 / 60_000.0;
         let rapid = self.rapid_mode;
-        limits.v_max = (feed * self.override_factor(rapid)).min(cap);
+        limits.v_max = overridden(feed, cap, self.override_pct(rapid));
         let exit_cap = (feed * f32::from(exit) / 255.0).min(limits.v_max);
         let mv = LinearMove {
             index: self.queued,
@@ -428,15 +424,14 @@ impl<M: MotionPort> Device<M> {
         Ok((limits, length, path.speed))
     }
 
-    /// The override of a move as a factor: the rapid override for rapids, the feed override
-    /// for the rest.
-    fn override_factor(&self, rapid: bool) -> f32 {
-        let pct = if rapid {
+    /// The override in force for a move: the rapid override for rapids, the feed override for
+    /// the rest, percent.
+    fn override_pct(&self, rapid: bool) -> u8 {
+        if rapid {
             self.rapid_override
         } else {
             self.feed_override
-        };
-        f32::from(pct) / 100.0
+        }
     }
 
     /// Sets the feed override (`feed`: `Command::FeedOverride`, 10…200 %) or the rapid
@@ -452,7 +447,7 @@ impl<M: MotionPort> Device<M> {
         } else {
             self.rapid_override = percent;
         }
-        let factors = [self.override_factor(false), self.override_factor(true)];
+        let pct = [self.override_pct(false), self.override_pct(true)];
         for e in self.pending.iter_mut() {
             if let Item::Linear {
                 mv,
@@ -462,7 +457,7 @@ impl<M: MotionPort> Device<M> {
                 ..
             } = &mut e.item
             {
-                mv.limits.v_max = (*feed * factors[usize::from(*rapid)]).min(*cap);
+                mv.limits.v_max = overridden(*feed, *cap, pct[usize::from(*rapid)]);
             }
         }
         Ok(())
@@ -589,6 +584,12 @@ impl<M: MotionPort> Device<M> {
     }
 }
 
+/// A move's speed limit under an override: its feed (mm/s) at `pct` percent, within the axes'
+/// cap on its path speed.
+fn overridden(feed: f32, cap: f32, pct: u8) -> f32 {
+    (feed * f32::from(pct) / 100.0).min(cap)
+}
+
 /// Axis velocities in steps/s as the engine's fixed-point increments (2⁻³² steps per tick).
 fn per_tick(v: &[f32; AXES], tick_hz: u32) -> [i64; AXES] {
     core::array::from_fn(|k| (v[k] / tick_hz as f32 * ONE as f32) as i64)
@@ -611,7 +612,9 @@ fn laser_scale(
             |(a, m), (k, s)| if s.abs() > m { (k, s.abs()) } else { (a, m) },
         );
     let per_mm = if length > 0.0 { most / length } else { most };
-    let cruise = mv.limits.v_max * per_mm / cfg.tick_hz as f32 * ONE as f32;
+    // The cruise speed as `plan_linear` plans it: never below the entry.
+    let v = mv.limits.v_max.max(mv.v_entry);
+    let cruise = v * per_mm / cfg.tick_hz as f32 * ONE as f32;
     let k = if cruise > 0.0 {
         (f32::from(duty) / cruise * 4_294_967_296.0).min(4_294_967_296.0)
     } else {
