@@ -10,6 +10,7 @@ use clap::{Parser, Subcommand};
 mod arm_cli;
 mod config;
 mod console;
+mod door;
 mod field;
 mod flash;
 mod jobplot;
@@ -65,6 +66,9 @@ enum Command {
     Flash(flash::FlashArgs),
     /// Serve the simulated board on a pseudo-terminal (prints its path) until stopped.
     Sim(serve::SimArgs),
+    /// Serve a board (the simulated one when no --port is given) to GRBL or Marlin senders:
+    /// cncjs, UGS, bCNC, gSender; OctoPrint, Printrun (prints where they connect).
+    Serve(door::ServeArgs),
     /// Jog the board on PORT from the keyboard (through the via-point streamer), or by lines
     /// on stdin (`X 1`, `Y -0.1`, `stop`) when it is not a terminal. The board's axis settings
     /// are left as they are.
@@ -111,6 +115,7 @@ fn main() -> ExitCode {
     let result = match &cli.command {
         Command::Plan { what } => plan::run(what),
         Command::Sim(args) => serve::sim(args),
+        Command::Serve(args) => door::run(args),
         Command::Send(args) => send::send(args),
         Command::Flash(args) => flash::run(args),
         Command::Check {

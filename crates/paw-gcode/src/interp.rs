@@ -2,7 +2,7 @@
 
 use crate::arc::Arc;
 use crate::config::MachineConfig;
-use crate::lex::{lex_line, GcodeError, Word};
+use crate::lex::{GcodeError, Word};
 
 /// Axis letters in order.
 pub const AXIS_LETTERS: [char; 4] = ['X', 'Y', 'Z', 'E'];
@@ -104,6 +104,8 @@ enum Motion {
     Ccw,
 }
 
+/// The modal machine's state between lines.
+#[derive(Clone)]
 pub(crate) struct State {
     pub(crate) cfg: MachineConfig,
     /// Logical position (what the program's coordinates mean), mm.
@@ -284,57 +286,75 @@ fn parse_lines<'a>(
     mut prog: Program,
     (start, probes): ([f64; 4], &[[f64; 4]]),
 ) -> Program {
-    let mut st = State {
-        cfg: cfg.clone(),
-        pos: start,
-        offset: [0.0; 4],
-        inch: false,
-        relative: false,
-        e_relative: false,
-        plane: 0,
-        motion: None,
-        feed: None,
-        feed_col: 1,
-        spindle: crate::tools::Spindle::Off,
-        spindle_speed: 0.0,
-        ended: false,
-        probes: probes.to_vec(),
-        probe_count: 0,
-    };
+    let mut it = crate::Interpreter::new(name, cfg, start);
+    it.set_probes(probes);
     for (i, line) in lines.enumerate() {
-        if st.ended {
+        if it.ended() {
             break;
         }
         let n = i + 1;
-        let err = |col: usize, msg: String| GcodeError {
-            file: name.to_string(),
-            line: n,
-            col,
-            msg,
-        };
-        let words = match line.and_then(lex_line) {
-            Ok(w) => w,
-            Err((col, msg)) => {
-                prog.errors.push(err(col, msg));
-                continue;
-            }
-        };
-        let mut ops = Vec::new();
-        let mut warns = Vec::new();
-        let before = StateSnapshot::of(&st);
-        match line_ops(&mut st, &words, n, &mut ops, &mut warns) {
-            Ok(()) => {
+        match it.line(n, line) {
+            Ok((ops, warns)) => {
                 prog.lines.extend(std::iter::repeat_n(n, ops.len()));
                 prog.ops.extend(ops);
                 prog.warnings.extend(warns);
             }
-            Err((col, msg)) => {
-                before.restore(&mut st);
-                prog.errors.push(err(col, msg));
-            }
+            Err(e) => prog.errors.push(e),
         }
     }
     prog
+}
+
+impl State {
+    /// A machine standing at `start` (mm) in the default modes.
+    pub(crate) fn new(cfg: &MachineConfig, start: [f64; 4]) -> Self {
+        Self {
+            cfg: cfg.clone(),
+            pos: start,
+            offset: [0.0; 4],
+            inch: false,
+            relative: false,
+            e_relative: false,
+            plane: 0,
+            motion: None,
+            feed: None,
+            feed_col: 1,
+            spindle: crate::tools::Spindle::Off,
+            spindle_speed: 0.0,
+            ended: false,
+            probes: Vec::new(),
+            probe_count: 0,
+        }
+    }
+
+    /// Runs one line's words: its operations and warnings, or the error (the state then is as
+    /// before the line).
+    pub(crate) fn run_line(
+        &mut self,
+        words: &[Word],
+        line: usize,
+    ) -> Result<(Vec<Op>, Vec<Warning>), (usize, String)> {
+        let mut ops = Vec::new();
+        let mut warns = Vec::new();
+        let before = StateSnapshot::of(self);
+        match line_ops(self, words, line, &mut ops, &mut warns) {
+            Ok(()) => Ok((ops, warns)),
+            Err(e) => {
+                before.restore(self);
+                Err(e)
+            }
+        }
+    }
+
+    /// The motion mode as its G number ×10 (0 G0, 10 G1, 20 G2, 30 G3), if one is set.
+    pub(crate) fn motion_code(&self) -> Option<u32> {
+        self.motion.map(|m| match m {
+            Motion::Rapid => 0,
+            Motion::Linear => 10,
+            Motion::Cw => 20,
+            Motion::Ccw => 30,
+        })
+    }
 }
 
 /// The modal state before a line, restored when the line turns out to be bad.

@@ -1,12 +1,11 @@
 //! A parsed program turned into what is streamed: protocol commands with planned timing.
 
-use paw_proto::msg::{
-    Axis, AxisConfig as WireAxis, Command, HomeAxis, LinearMove, ProbeMove, ToolChange,
-};
+use paw_proto::msg::{Axis, AxisConfig as WireAxis, Command, HomeAxis, LinearMove};
 
 use crate::config::MachineConfig;
 use crate::lookahead::{self, Planned};
-use crate::{Op, Program};
+use crate::stream::Streamer;
+use crate::Program;
 
 /// One thing the sender does.
 #[derive(Debug, Clone, PartialEq)]
@@ -128,131 +127,20 @@ pub fn build(prog: &Program, cfg: &MachineConfig, max_step_rate: f64) -> Job {
     for c in configure(cfg) {
         job.push(Step::Send(c, None), 0);
     }
-    let mut cfg = cfg.clone();
-    let mut run = Run::default();
-    // The board takes moves as feed moves after a hello; a switch to rapids (and back) is sent
-    // between the moves where it happens.
+    // The whole program is known: every run of moves is planned whole.
+    let mut s = Streamer::new(cfg, max_step_rate, usize::MAX);
     for (i, op) in prog.ops.iter().enumerate() {
-        let line = prog.lines.get(i).copied().unwrap_or(0);
-        match op {
-            Op::Move(m) => run.moves.push(lookahead::limits(m, &cfg, max_step_rate)),
-            // A tool change rides between the moves of a run: it does not stop them.
-            Op::Tool { tool, value, laser } => {
-                let cmd = Command::Tool(ToolChange {
-                    tool: *tool,
-                    value: *value,
-                    laser: *laser,
-                });
-                run.tools.push((run.moves.len(), cmd, line));
-            }
-            other => {
-                run.flush(&mut job, &cfg);
-                match other {
-                    Op::Dwell(s) => job.push(
-                        Step::Send(
-                            Command::Dwell {
-                                ms: (s * 1000.0).round() as u32,
-                            },
-                            None,
-                        ),
-                        line,
-                    ),
-                    Op::Configure(c) => {
-                        cfg = (**c).clone();
-                        for c in configure(&cfg) {
-                            job.push(Step::Send(c, None), line);
-                        }
-                    }
-                    Op::Wait => job.push(Step::Wait, line),
-                    Op::EmergencyStop => job.push(Step::EmergencyStop, line),
-                    Op::Motors(on) => {
-                        if !on {
-                            job.push(Step::Wait, line);
-                        }
-                        job.push(Step::Send(Command::Motors { enabled: *on }, None), line);
-                    }
-                    Op::Report(p) => job.push(Step::Report(*p), line),
-                    Op::FeedOverride(percent) => job.push(
-                        Step::Send(Command::FeedOverride { percent: *percent }, None),
-                        line,
-                    ),
-                    Op::Pause { optional } => job.push(
-                        Step::Pause {
-                            optional: *optional,
-                        },
-                        line,
-                    ),
-                    Op::Home(axes) => {
-                        for &k in axes {
-                            let command = home_command(&cfg, k);
-                            job.push(
-                                Step::Cycle {
-                                    command,
-                                    require: true,
-                                },
-                                line,
-                            );
-                        }
-                    }
-                    Op::Probe { mv, away, require } => {
-                        let command = Command::Probe(ProbeMove {
-                            target: mv.to.map(um),
-                            feed: (mv.feed * 1000.0).round() as u32,
-                            away: *away,
-                        });
-                        job.push(
-                            Step::Cycle {
-                                command,
-                                require: *require,
-                            },
-                            line,
-                        );
-                    }
-                    Op::Move(_) | Op::Tool { .. } => {}
-                }
-            }
-        }
+        s.push(op, prog.lines.get(i).copied().unwrap_or(0));
     }
-    run.flush(&mut job, &cfg);
+    s.flush();
+    while let Some((step, line)) = s.pop() {
+        job.push(step, line);
+    }
     job
 }
 
-/// Consecutive moves planned together, and the tool changes between them (each before the
-/// move at its index).
-#[derive(Default)]
-struct Run {
-    moves: Vec<Planned>,
-    tools: Vec<(usize, Command, usize)>,
-    /// Whether the board takes the moves now as rapids (`Command::MotionMode`).
-    rapid: bool,
-}
-
-impl Run {
-    fn flush(&mut self, job: &mut Job, cfg: &MachineConfig) {
-        lookahead::plan(&mut self.moves, cfg.junction_deviation);
-        let mut tools = std::mem::take(&mut self.tools).into_iter().peekable();
-        for (i, p) in self.moves.drain(..).enumerate() {
-            while let Some((_, cmd, line)) = tools.next_if(|t| t.0 == i) {
-                job.push(Step::Send(cmd, None), line);
-            }
-            let line = p.mv.line;
-            if p.mv.rapid != self.rapid {
-                self.rapid = p.mv.rapid;
-                job.push(
-                    Step::Send(Command::MotionMode { rapid: self.rapid }, None),
-                    line,
-                );
-            }
-            job.push(Step::Send(Command::Move(wire_move(&p)), Some(p)), line);
-        }
-        for (_, cmd, line) in tools {
-            job.push(Step::Send(cmd, None), line);
-        }
-    }
-}
-
 /// mm → µm, as the wire carries positions.
-fn um(mm: f64) -> i32 {
+pub(crate) fn um(mm: f64) -> i32 {
     (mm * 1000.0)
         .round()
         .clamp(f64::from(i32::MIN), f64::from(i32::MAX)) as i32
@@ -260,7 +148,7 @@ fn um(mm: f64) -> i32 {
 
 /// The homing cycle of axis `k` from its configuration: the switch is looked for over 1.5 ×
 /// the travel (as Grbl does), so a machine started anywhere on the axis finds it.
-fn home_command(cfg: &MachineConfig, k: usize) -> Command {
+pub(crate) fn home_command(cfg: &MachineConfig, k: usize) -> Command {
     let a = &cfg.axes[k];
     Command::Home(HomeAxis {
         axis: Axis(k as u8),
@@ -273,7 +161,7 @@ fn home_command(cfg: &MachineConfig, k: usize) -> Command {
     })
 }
 
-fn wire_move(p: &Planned) -> LinearMove {
+pub(crate) fn wire_move(p: &Planned) -> LinearMove {
     LinearMove {
         target: p.mv.to.map(um),
         feed: (p.mv.feed * 1000.0).round() as u32,

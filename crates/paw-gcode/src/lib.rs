@@ -3,9 +3,11 @@
 //! Pure computation, no I/O (docs/gcode.md is the dialect):
 //! - [`lex`] splits lines into words; [`interp`] runs the modal machine and turns a program
 //!   into [`Op`]s in machine millimetres, with [`arc`]s linearised;
+//! - [`Interpreter`] runs the same modal machine a line at a time, for streaming senders;
 //! - [`config`] is the machine configuration (TOML text → [`MachineConfig`]);
 //! - [`lookahead`] plans junction speeds over a run of moves;
-//! - [`job`] turns a program into the link's commands, in order.
+//! - [`job`] turns a program into the link's commands, in order; [`stream`] does it as
+//!   operations arrive, with the lookahead over a window of moves.
 
 pub mod arc;
 pub mod config;
@@ -13,8 +15,10 @@ mod cycles;
 pub mod interp;
 pub mod job;
 pub mod lex;
+mod live;
 pub mod lookahead;
 pub mod resume;
+pub mod stream;
 mod tools;
 
 pub use config::MachineConfig;
@@ -25,3 +29,5 @@ pub use interp::{
 };
 pub use job::{Job, Step};
 pub use lex::{GcodeError, Word};
+pub use live::{Interpreter, Modes};
+pub use stream::Streamer;

@@ -112,11 +112,18 @@ pub fn junction_speed(a: &Planned, b: &Planned, delta: f64) -> f64 {
 
 /// Plans entry and exit speeds for a run of consecutive moves (at rest before and after).
 pub fn plan(run: &mut [Planned], delta: f64) {
+    plan_from(run, delta, 0.0);
+}
+
+/// [`plan`] for a run entered at `entry` mm/s (the exit of the move before it, already sent)
+/// and at rest after its last move.
+pub fn plan_from(run: &mut [Planned], delta: f64, entry: f64) {
     let n = run.len();
     if n == 0 {
         return;
     }
     let mut junction = vec![0.0; n + 1];
+    junction[0] = entry;
     for i in 1..n {
         junction[i] = junction_speed(&run[i - 1], &run[i], delta);
     }
@@ -131,7 +138,7 @@ pub fn plan(run: &mut [Planned], delta: f64) {
         next_entry = m.entry;
     }
     // Forward: and able to reach it from what precedes it.
-    let mut prev_exit = 0.0f64;
+    let mut prev_exit = entry;
     for m in run.iter_mut() {
         m.entry = m.entry.min(prev_exit);
         m.exit = m

@@ -18,6 +18,17 @@ pub(crate) enum Spindle {
     Laser,
 }
 
+impl Spindle {
+    /// Its M code: 3, 4 or 5.
+    pub(crate) fn m_code(self) -> u32 {
+        match self {
+            Self::Off => 5,
+            Self::On => 3,
+            Self::Laser => 4,
+        }
+    }
+}
+
 type Word = Option<(f64, usize)>;
 
 /// Spindle power `s` as a duty (S / max_s, clamped to full).

@@ -271,6 +271,12 @@ impl<T: Transport> Client<T> {
         self.link.can_send() && self.flow.can_send_n(slots)
     }
 
+    /// Free slots in the board's queue, as far as this client knows (its last `Accepted`,
+    /// `Room` or status, less what it sent since).
+    pub fn queue_free(&self) -> u16 {
+        self.flow.available()
+    }
+
     /// Hands one command to the link (which has room) and numbers it.
     fn push(&mut self, cmd: Command) -> Result<u32, ClientError> {
         let n = cmd.indices();

@@ -5,6 +5,7 @@
 //! - [`session`]: streaming a job, the host's own simulation, and the simulated board behind a
 //!   pseudo-terminal when no port is named;
 //! - [`pack`]: runs of moves packed into batches of deltas, one frame each;
+//! - [`door`]: the GRBL 1.1 and Marlin front doors (text protocols over a paw board);
 //! - [`jog`]: jogging by via points (keys or a joystick → joint segments);
 //! - [`flash`]: the STM32 UART-bootloader (AN3155) flashing client;
 //! - [`qemu`]: the real firmware under QEMU on a pseudo-terminal (for `cargo xtask qemu` and
@@ -14,6 +15,7 @@
 
 pub mod client;
 pub mod cycles;
+pub mod door;
 pub mod flash;
 pub mod jog;
 pub mod operator;
@@ -26,5 +28,5 @@ pub use client::{Client, ClientError};
 pub use serial::SerialTransport;
 pub use session::{
     simulate, stream, stream_replanned, validate, Board, Done, Progress, Replan, SessionError,
-    Silent, SimOptions, SIM_MAX_STEP_RATE,
+    Silent, SimHandle, SimOptions, SIM_MAX_STEP_RATE,
 };

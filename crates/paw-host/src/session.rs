@@ -546,7 +546,23 @@ impl Board {
 
     /// Stops the simulated board, if this started one.
     pub fn close(self) {
-        if let Some(((flag, handle), slave)) = self.sim {
+        SimHandle(self.sim).close();
+    }
+
+    /// The client, and what stops the simulated board (if this started one) when done.
+    pub fn split(self) -> (Client<SerialTransport>, SimHandle) {
+        (self.client, SimHandle(self.sim))
+    }
+}
+
+/// The simulated board a [`Board`] started (its thread and pseudo-terminal), apart from the
+/// client ([`Board::split`]).
+pub struct SimHandle(Option<(ServedBoard, Box<dyn std::any::Any>)>);
+
+impl SimHandle {
+    /// Stops the simulated board, if there is one.
+    pub fn close(self) {
+        if let Some(((flag, handle), slave)) = self.0 {
             flag.store(true, Ordering::Relaxed);
             let _ = handle.join();
             drop(slave);

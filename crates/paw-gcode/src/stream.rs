@@ -1,0 +1,202 @@
+//! Operations to the steps a sender runs, as they arrive: runs of moves are planned by the
+//! lookahead over a window of moves not yet sent, so a sender that streams lines (the GRBL and
+//! Marlin doors) blends moves as `paw send` does with a whole file.
+
+use std::collections::VecDeque;
+
+use paw_proto::msg::{Command, ProbeMove, ToolChange};
+
+use crate::config::MachineConfig;
+use crate::job::{configure, home_command, um, wire_move, Step};
+use crate::lookahead::{self, Planned};
+use crate::Op;
+
+/// Turns operations into steps. Moves wait in a window of `window` until later moves (or a
+/// [`Streamer::flush`]) fix their exit speeds; everything else passes through in order.
+pub struct Streamer {
+    cfg: MachineConfig,
+    max_step_rate: f64,
+    window: usize,
+    moves: Vec<Planned>,
+    /// Tool changes between the waiting moves: (before move index, command, line).
+    tools: Vec<(usize, Command, usize)>,
+    /// Whether the board takes moves as rapids now (`Command::MotionMode`).
+    rapid: bool,
+    /// The exit speed of the last move handed out, mm/s (the next one enters at most at it).
+    entry: f64,
+    out: VecDeque<(Step, usize)>,
+}
+
+impl Streamer {
+    /// A streamer for a board stepping at most `max_step_rate` steps/s per axis, holding back
+    /// `window` moves for the lookahead (`usize::MAX`: until [`Streamer::flush`]).
+    pub fn new(cfg: &MachineConfig, max_step_rate: f64, window: usize) -> Self {
+        Self {
+            cfg: cfg.clone(),
+            max_step_rate,
+            window: window.max(1),
+            moves: Vec::new(),
+            tools: Vec::new(),
+            rapid: false,
+            entry: 0.0,
+            out: VecDeque::new(),
+        }
+    }
+
+    /// Takes one operation from G-code line `line`.
+    pub fn push(&mut self, op: &Op, line: usize) {
+        match op {
+            Op::Move(m) => {
+                let p = lookahead::limits(m, &self.cfg, self.max_step_rate);
+                self.moves.push(p);
+                if self.moves.len() > self.window {
+                    self.emit(self.moves.len() - self.window);
+                }
+            }
+            // A tool change rides between the moves of a run: it does not stop them.
+            Op::Tool { tool, value, laser } => {
+                let cmd = Command::Tool(ToolChange {
+                    tool: *tool,
+                    value: *value,
+                    laser: *laser,
+                });
+                self.tools.push((self.moves.len(), cmd, line));
+            }
+            other => {
+                self.flush();
+                self.other(other, line);
+            }
+        }
+    }
+
+    /// Plans and hands out every waiting move (the run ends at rest).
+    pub fn flush(&mut self) {
+        self.emit(self.moves.len());
+        for (_, cmd, line) in std::mem::take(&mut self.tools) {
+            self.out.push_back((Step::Send(cmd, None), line));
+        }
+        self.entry = 0.0;
+    }
+
+    /// The next step ready to run.
+    pub fn pop(&mut self) -> Option<(Step, usize)> {
+        self.out.pop_front()
+    }
+
+    /// The next step ready to run, left in place.
+    pub fn peek(&self) -> Option<&(Step, usize)> {
+        self.out.front()
+    }
+
+    /// The moves at the front of the ready steps (at most `n`), for packing into a batch.
+    pub fn leading_moves(&self, n: usize) -> Vec<Step> {
+        self.out
+            .iter()
+            .take(n)
+            .take_while(|(s, _)| matches!(s, Step::Send(Command::Move(_), _)))
+            .map(|(s, _)| s.clone())
+            .collect()
+    }
+
+    /// Steps ready to run.
+    pub fn ready(&self) -> usize {
+        self.out.len()
+    }
+
+    /// Moves waiting for the lookahead.
+    pub fn waiting(&self) -> usize {
+        self.moves.len()
+    }
+
+    /// The configuration moves are planned with (M92, M203 … change it).
+    pub fn config(&self) -> &MachineConfig {
+        &self.cfg
+    }
+
+    /// Drops everything not yet handed out (after a stop): the next move starts at rest.
+    pub fn clear(&mut self) {
+        self.moves.clear();
+        self.tools.clear();
+        self.out.clear();
+        self.entry = 0.0;
+    }
+
+    /// Plans the waiting moves (entered at the last exit, at rest after the last) and hands out
+    /// the first `n` with the tool changes before them.
+    fn emit(&mut self, n: usize) {
+        if n == 0 {
+            return;
+        }
+        lookahead::plan_from(&mut self.moves, self.cfg.junction_deviation, self.entry);
+        let rest = self.moves.split_off(n);
+        let sent = std::mem::replace(&mut self.moves, rest);
+        let mut tools = std::mem::take(&mut self.tools).into_iter().peekable();
+        for (i, p) in sent.iter().enumerate() {
+            while let Some((_, cmd, line)) = tools.next_if(|t| t.0 == i) {
+                self.out.push_back((Step::Send(cmd, None), line));
+            }
+            let line = p.mv.line;
+            if p.mv.rapid != self.rapid {
+                self.rapid = p.mv.rapid;
+                let mode = Command::MotionMode { rapid: self.rapid };
+                self.out.push_back((Step::Send(mode, None), line));
+            }
+            self.out
+                .push_back((Step::Send(Command::Move(wire_move(p)), Some(*p)), line));
+        }
+        self.tools = tools.map(|(i, c, l)| (i - n, c, l)).collect();
+        self.entry = sent.last().map_or(0.0, |p| p.exit);
+    }
+
+    fn other(&mut self, op: &Op, line: usize) {
+        let step = |s| (s, line);
+        match op {
+            Op::Dwell(s) => {
+                let ms = (s * 1000.0).round() as u32;
+                self.out
+                    .push_back(step(Step::Send(Command::Dwell { ms }, None)));
+            }
+            Op::Configure(c) => {
+                self.cfg = (**c).clone();
+                for c in configure(&self.cfg) {
+                    self.out.push_back(step(Step::Send(c, None)));
+                }
+            }
+            Op::Wait => self.out.push_back(step(Step::Wait)),
+            Op::EmergencyStop => self.out.push_back(step(Step::EmergencyStop)),
+            Op::Motors(on) => {
+                if !on {
+                    self.out.push_back(step(Step::Wait));
+                }
+                let cmd = Command::Motors { enabled: *on };
+                self.out.push_back(step(Step::Send(cmd, None)));
+            }
+            Op::Report(p) => self.out.push_back(step(Step::Report(*p))),
+            Op::FeedOverride(percent) => {
+                let cmd = Command::FeedOverride { percent: *percent };
+                self.out.push_back(step(Step::Send(cmd, None)));
+            }
+            Op::Pause { optional } => {
+                let optional = *optional;
+                self.out.push_back(step(Step::Pause { optional }));
+            }
+            Op::Home(axes) => {
+                for &k in axes {
+                    let command = home_command(&self.cfg, k);
+                    let require = true;
+                    self.out.push_back(step(Step::Cycle { command, require }));
+                }
+            }
+            Op::Probe { mv, away, require } => {
+                let command = Command::Probe(ProbeMove {
+                    target: mv.to.map(um),
+                    feed: (mv.feed * 1000.0).round() as u32,
+                    away: *away,
+                });
+                let require = *require;
+                self.out.push_back(step(Step::Cycle { command, require }));
+            }
+            Op::Move(_) | Op::Tool { .. } => {}
+        }
+    }
+}

@@ -1,0 +1,532 @@
+//! The GRBL 1.1 door: Grbl's serial interface (its interface documentation's message formats)
+//! over a [`Machine`]. Real-time bytes act at once; every other byte goes through a 128-byte
+//! receive buffer, as on Grbl, so character-counting senders can fill it exactly; one `ok` or
+//! `error:N` per line.
+
+use std::collections::VecDeque;
+use std::path::PathBuf;
+use std::time::Duration;
+
+use paw_gcode::Op;
+use paw_proto::msg::{Command, MachineState};
+use paw_proto::transport::Transport;
+
+use super::grbl_codes as code;
+use super::grbl_settings as settings;
+use super::{Happened, Machine};
+use crate::client::ClientError;
+
+/// Grbl's serial receive buffer, bytes.
+pub const RX_BUFFER: usize = 128;
+/// What Grbl prints after a reset; senders look for it.
+pub const WELCOME: &str = "\r\nGrbl 1.1h ['$' for help]\r\n";
+
+/// Whether the machine takes G-code.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Lock {
+    /// Yes.
+    Open,
+    /// Alarm: only `$` commands until `$X` or `$H`.
+    Alarm,
+    /// Critical alarm (a limit): nothing until a soft reset (Ctrl-X).
+    Critical,
+}
+
+/// The GRBL door's state.
+pub struct Grbl {
+    rx: VecDeque<u8>,
+    /// Bytes the sender sent into a full receive buffer (lost, as on Grbl): a correct
+    /// character-counting sender never causes one.
+    pub overflows: usize,
+    /// A line too long for the buffer is being dropped up to its end.
+    discarding: bool,
+    line_no: usize,
+    check: bool,
+    lock: Lock,
+    jogging: bool,
+    homing: bool,
+    /// The line whose `ok` waits for the machine ($H, G38.x, M400).
+    awaiting: Option<usize>,
+    config_path: Option<PathBuf>,
+    /// Feed, rapid and spindle overrides, percent.
+    ov: (u8, u8, u8),
+    out: Vec<u8>,
+    /// Lines answered (ok or error).
+    pub answered: usize,
+}
+
+fn mm3(p: [f64; 4]) -> String {
+    format!("{:.3},{:.3},{:.3}", p[0], p[1], p[2])
+}
+
+impl Grbl {
+    /// A door whose `$N=` writes go to `config_path` (kept in memory only when `None`).
+    pub fn new(config_path: Option<PathBuf>) -> Self {
+        Self {
+            rx: VecDeque::with_capacity(RX_BUFFER),
+            overflows: 0,
+            discarding: false,
+            line_no: 0,
+            check: false,
+            lock: Lock::Open,
+            jogging: false,
+            homing: false,
+            awaiting: None,
+            config_path,
+            ov: (100, 100, 100),
+            out: Vec::new(),
+            answered: 0,
+        }
+    }
+
+    /// What to send to the sender now.
+    pub fn take_output(&mut self) -> Vec<u8> {
+        std::mem::take(&mut self.out)
+    }
+
+    fn say(&mut self, line: &str) {
+        self.out.extend_from_slice(line.as_bytes());
+        self.out.extend_from_slice(b"\r\n");
+    }
+
+    fn ok(&mut self) {
+        self.answered += 1;
+        self.say("ok");
+    }
+
+    fn error(&mut self, n: u8, why: &str) {
+        self.answered += 1;
+        if !why.is_empty() {
+            self.say(&format!("[MSG:{}]", why.replace([']', '\r', '\n'], " ")));
+        }
+        self.say(&format!("error:{n}"));
+    }
+
+    /// The welcome and, for a board that stands latched, the alarm: what a reset prints.
+    pub fn greet<T: Transport>(&mut self, m: &mut Machine<T>) -> Result<(), ClientError> {
+        self.out.extend_from_slice(WELCOME.as_bytes());
+        let s = m.query()?;
+        if matches!(s.state, MachineState::Alarm | MachineState::EStop) {
+            self.lock = Lock::Alarm;
+        }
+        if self.lock != Lock::Open {
+            self.say("[MSG:'$H'|'$X' to unlock]");
+        }
+        Ok(())
+    }
+
+    /// Takes bytes from the sender: real-time commands act now, the rest fills the buffer.
+    pub fn input<T: Transport>(
+        &mut self,
+        m: &mut Machine<T>,
+        bytes: &[u8],
+    ) -> Result<(), ClientError> {
+        let t = Duration::from_secs(5);
+        for &b in bytes {
+            match b {
+                b'?' => {
+                    let report = self.status(m)?;
+                    self.say(&report);
+                }
+                b'!' => {
+                    m.client.send(Command::FeedHold, t)?;
+                }
+                b'~' => {
+                    m.client.send(Command::Resume, t)?;
+                }
+                0x18 => self.soft_reset(m)?,
+                0x85 if self.jogging => {
+                    m.cancel()?;
+                    self.jogging = false;
+                }
+                0x90..=0x97 => self.override_byte(m, b)?,
+                // Spindle overrides: paw's spindle power follows S only (reported at 100 %).
+                0x80..=0xff => {}
+                _ if self.discarding => self.discarding = b != b'\n' && b != b'\r',
+                _ if self.rx.len() < RX_BUFFER => self.rx.push_back(b),
+                _ => self.overflows += 1,
+            }
+        }
+        Ok(())
+    }
+
+    fn override_byte<T: Transport>(
+        &mut self,
+        m: &mut Machine<T>,
+        b: u8,
+    ) -> Result<(), ClientError> {
+        let (feed, rapid) = (i16::from(self.ov.0), self.ov.1);
+        let feed = match b {
+            0x90 => 100,
+            0x91 => feed + 10,
+            0x92 => feed - 10,
+            0x93 => feed + 1,
+            0x94 => feed - 1,
+            _ => feed,
+        }
+        .clamp(10, 200) as u8;
+        let rapid = match b {
+            0x95 => 100,
+            0x96 => 50,
+            0x97 => 25,
+            _ => rapid,
+        };
+        let t = Duration::from_secs(5);
+        if feed != self.ov.0 {
+            m.client.send(Command::FeedOverride { percent: feed }, t)?;
+        }
+        if rapid != self.ov.1 {
+            m.client
+                .send(Command::RapidOverride { percent: rapid }, t)?;
+        }
+        self.ov = (feed, rapid, self.ov.2);
+        Ok(())
+    }
+
+    /// Ctrl-X: the machine decelerates to a stop (paw keeps its exact position, so no alarm),
+    /// everything queued and buffered is dropped, modes and overrides go back to their defaults.
+    fn soft_reset<T: Transport>(&mut self, m: &mut Machine<T>) -> Result<(), ClientError> {
+        m.reset()?;
+        m.restart_modes()?;
+        self.rx.clear();
+        self.discarding = false;
+        self.awaiting = None;
+        self.jogging = false;
+        self.homing = false;
+        self.check = false;
+        self.line_no = 0;
+        if self.lock == Lock::Critical {
+            self.lock = Lock::Alarm;
+        }
+        self.ov = (100, 100, 100);
+        self.greet(m)
+    }
+
+    /// The real-time status report.
+    pub fn status<T: Transport>(&mut self, m: &mut Machine<T>) -> Result<String, ClientError> {
+        let s = m.query()?;
+        let state = match s.state {
+            _ if self.check => "Check",
+            MachineState::Alarm | MachineState::EStop | MachineState::Error => "Alarm",
+            _ if self.lock != Lock::Open => "Alarm",
+            MachineState::Hold if m.speed > 0.0 => "Hold:1",
+            MachineState::Hold => "Hold:0",
+            _ if self.homing => "Home",
+            _ if self.jogging && !m.is_idle() => "Jog",
+            MachineState::Running => "Run",
+            MachineState::Idle if !m.is_idle() => "Run",
+            MachineState::Idle => "Idle",
+        };
+        if m.is_idle() && s.state == MachineState::Idle {
+            self.jogging = false;
+        }
+        let pos = s.position.map(|um| f64::from(um) / 1000.0);
+        let modes = m.interp.modes();
+        let spindle = if modes.spindle == 5 {
+            0.0
+        } else {
+            modes.spindle_speed
+        };
+        Ok(format!(
+            "<{state}|MPos:{}|Bf:{},{}|FS:{:.0},{:.0}|Ov:{},{},{}|WCO:{}>",
+            mm3(pos),
+            m.free_blocks(),
+            RX_BUFFER - self.rx.len(),
+            m.speed,
+            spindle,
+            self.ov.0,
+            self.ov.1,
+            self.ov.2,
+            mm3(m.interp.offset())
+        ))
+    }
+
+    /// Runs the machine and takes the buffered lines it has room for.
+    pub fn run<T: Transport>(&mut self, m: &mut Machine<T>) -> Result<(), ClientError> {
+        for h in m.pump()? {
+            self.happened(h);
+        }
+        while self.awaiting.is_none() && self.lock != Lock::Critical && m.has_room() {
+            let Some(end) = self.rx.iter().position(|&b| b == b'\n' || b == b'\r') else {
+                if self.rx.len() == RX_BUFFER {
+                    // No line end in a full buffer: the line is too long for Grbl's buffer.
+                    self.rx.clear();
+                    self.discarding = true;
+                    self.error(
+                        code::OVERFLOW,
+                        "the line is longer than the 128-byte buffer",
+                    );
+                }
+                break;
+            };
+            let bytes: Vec<u8> = self.rx.drain(..=end).take(end).collect();
+            let text = String::from_utf8_lossy(&bytes).trim().to_string();
+            self.line(m, &text)?;
+            for h in m.pump()? {
+                self.happened(h);
+            }
+        }
+        Ok(())
+    }
+
+    fn happened(&mut self, h: Happened) {
+        match h {
+            Happened::Done { line } => {
+                if self.awaiting == Some(line) {
+                    self.awaiting = None;
+                    self.homing = false;
+                    self.ok();
+                }
+            }
+            Happened::HomingFailed { outcome, .. } => {
+                self.say(&format!("ALARM:{}", code::for_homing(outcome)));
+                self.lock = Lock::Alarm;
+                self.finish_awaited();
+            }
+            Happened::NoContact { .. } => {
+                self.say(&format!("ALARM:{}", code::ALARM_PROBE_FAIL));
+                self.lock = Lock::Alarm;
+                self.finish_awaited();
+            }
+            Happened::Probed(_) => {}
+            Happened::Refused { line, code: c } => {
+                self.say(&format!(
+                    "[MSG:paw: the board refused line {line} ({c:?}); it stopped there]"
+                ));
+                self.say(&format!("ALARM:{}", code::ALARM_ABORT_CYCLE));
+                self.lock = Lock::Alarm;
+                self.finish_awaited();
+            }
+            Happened::Alarm { .. } => {
+                self.say(&format!("ALARM:{}", code::ALARM_HARD_LIMIT));
+                self.say("[MSG:Reset to continue]");
+                self.lock = Lock::Critical;
+                self.awaiting = None;
+            }
+        }
+    }
+
+    fn finish_awaited(&mut self) {
+        if self.awaiting.take().is_some() {
+            self.homing = false;
+            self.ok();
+        }
+    }
+
+    fn line<T: Transport>(&mut self, m: &mut Machine<T>, text: &str) -> Result<(), ClientError> {
+        self.line_no += 1;
+        if text.is_empty() {
+            self.ok();
+            return Ok(());
+        }
+        if let Some(cmd) = text.strip_prefix('$') {
+            return self.system(m, cmd.trim());
+        }
+        if self.lock != Lock::Open {
+            self.error(code::SYSTEM_GC_LOCK, "");
+            return Ok(());
+        }
+        match m.line(self.line_no, text, self.check) {
+            Ok(taken) => {
+                for w in &taken.warnings {
+                    self.say(&format!("[MSG:paw: {w}]"));
+                }
+                if taken.blocking {
+                    self.awaiting = Some(self.line_no);
+                } else {
+                    self.ok();
+                }
+            }
+            Err(msg) if code::is_soft_limit(&msg) && !self.check => {
+                self.say(&format!("[MSG:paw: {msg}]"));
+                self.say(&format!("ALARM:{}", code::ALARM_SOFT_LIMIT));
+                self.say("[MSG:Reset to continue]");
+                self.lock = Lock::Critical;
+            }
+            Err(msg) => self.error(code::for_message(&msg), &format!("paw: {msg}")),
+        }
+        Ok(())
+    }
+
+    /// `$` commands.
+    fn system<T: Transport>(&mut self, m: &mut Machine<T>, cmd: &str) -> Result<(), ClientError> {
+        let upper = cmd.to_ascii_uppercase();
+        let idle = m.is_idle() && self.awaiting.is_none();
+        match upper.as_str() {
+            "" => {
+                self.say("[HLP:$$ $# $G $I $N $x=val $Nx=line $J=line $C $X $H ~ ! ? ctrl-x]");
+                self.ok();
+            }
+            "$" => {
+                for (n, v) in settings::list(m.interp.config()) {
+                    self.say(&format!("${n}={}", fmt_setting(v)));
+                }
+                self.ok();
+            }
+            "#" => {
+                for g in ["G54", "G55", "G56", "G57", "G58", "G59", "G28", "G30"] {
+                    self.say(&format!("[{g}:0.000,0.000,0.000]"));
+                }
+                self.say(&format!("[G92:{}]", mm3(m.interp.offset())));
+                self.say("[TLO:0.000]");
+                let (p, c) = m.probe.map_or(([0.0; 4], 0), |p| {
+                    (
+                        p.position.map(|um| f64::from(um) / 1000.0),
+                        u8::from(p.contact),
+                    )
+                });
+                self.say(&format!("[PRB:{}:{c}]", mm3(p)));
+                self.ok();
+            }
+            "G" => {
+                let g = m.interp.modes();
+                self.say(&format!(
+                    "[GC:G{} G54 G{} G{} G{} G94 M{} M9 T0 F{} S{}]",
+                    g.motion / 10,
+                    17 + g.plane,
+                    if g.inch { 20 } else { 21 },
+                    if g.relative { 91 } else { 90 },
+                    g.spindle,
+                    fmt_setting(g.feed),
+                    fmt_setting(g.spindle_speed)
+                ));
+                self.ok();
+            }
+            "I" => {
+                self.say(&format!("[VER:1.1h.paw-{}:]", env!("CARGO_PKG_VERSION")));
+                self.say(&format!("[OPT:VMH,{},{RX_BUFFER}]", super::BLOCKS));
+                self.ok();
+            }
+            "N" => {
+                self.say("$N0=");
+                self.say("$N1=");
+                self.ok();
+            }
+            "C" if !idle => self.error(code::IDLE_ERROR, ""),
+            "C" => {
+                self.check = !self.check;
+                if self.check {
+                    self.say("[MSG:Enabled]");
+                    self.ok();
+                } else {
+                    self.say("[MSG:Disabled]");
+                    self.ok();
+                    self.soft_reset(m)?;
+                }
+            }
+            "X" => {
+                m.client.send(Command::Unlock, Duration::from_secs(5))?;
+                if self.lock != Lock::Open {
+                    self.say("[MSG:Caution: Unlocked]");
+                }
+                self.lock = Lock::Open;
+                self.ok();
+            }
+            "H" | "HX" | "HY" | "HZ" => self.home(m, &upper[1..], idle),
+            _ if upper.starts_with("J=") => self.jog(m, &cmd[2..]),
+            _ if upper.starts_with('N') => self.error(
+                code::INVALID_STATEMENT,
+                "paw: startup lines are not stored (docs/frontends.md)",
+            ),
+            _ => self.setting(m, cmd, idle)?,
+        }
+        Ok(())
+    }
+
+    fn home<T: Transport>(&mut self, m: &mut Machine<T>, which: &str, idle: bool) {
+        if !idle {
+            return self.error(code::IDLE_ERROR, "");
+        }
+        let cfg = m.interp.config();
+        let axes: Vec<usize> = cfg
+            .homing_order
+            .iter()
+            .copied()
+            .filter(|&k| cfg.axes[k].endstop.is_some())
+            .filter(|&k| which.is_empty() || "XYZ".find(which) == Some(k))
+            .collect();
+        if axes.is_empty() {
+            return self.error(code::HOMING_DISABLED, "paw: no axis has an endstop ($22=0)");
+        }
+        self.lock = Lock::Open;
+        self.homing = true;
+        m.push(&Op::Home(axes), self.line_no);
+        self.awaiting = Some(self.line_no);
+    }
+
+    fn jog<T: Transport>(&mut self, m: &mut Machine<T>, text: &str) {
+        if self.lock != Lock::Open {
+            return self.error(code::SYSTEM_GC_LOCK, "");
+        }
+        let upper = text.to_ascii_uppercase();
+        if !upper.contains('F') || upper.contains(['M', 'S', 'T']) {
+            return self.error(code::INVALID_JOG, "paw: a jog is X/Y/Z words and F");
+        }
+        // The jog's own G90/G91/G20/G21 do not stay: run it on a copy of the modes.
+        let mut copy = m.interp.clone();
+        match copy.line(self.line_no, Ok(&format!("G1 {text}"))) {
+            Ok((ops, _)) => {
+                let target = ops.iter().rev().find_map(|o| match o {
+                    Op::Move(mv) => Some(mv.to),
+                    _ => None,
+                });
+                for op in ops.iter().filter(|o| matches!(o, Op::Move(_))) {
+                    m.push(op, self.line_no);
+                }
+                if let Some(to) = target {
+                    m.interp.resync(to);
+                    self.jogging = true;
+                }
+                self.ok();
+            }
+            Err(e) if code::is_soft_limit(&e.msg) => {
+                self.error(code::TRAVEL_EXCEEDED, &format!("paw: {}", e.msg));
+            }
+            Err(e) => self.error(code::for_message(&e.msg), &format!("paw: {}", e.msg)),
+        }
+    }
+
+    fn setting<T: Transport>(
+        &mut self,
+        m: &mut Machine<T>,
+        cmd: &str,
+        idle: bool,
+    ) -> Result<(), ClientError> {
+        let Some((n, v)) = cmd.split_once('=') else {
+            self.error(code::INVALID_STATEMENT, "");
+            return Ok(());
+        };
+        let (Ok(n), Ok(v)) = (n.trim().parse::<u32>(), v.trim().parse::<f64>()) else {
+            self.error(code::INVALID_STATEMENT, "");
+            return Ok(());
+        };
+        if !idle {
+            self.error(code::IDLE_ERROR, "");
+            return Ok(());
+        }
+        let mut cfg = m.interp.config().clone();
+        match settings::write(&mut cfg, n, v) {
+            Ok(edits) => {
+                if let Some(p) = &self.config_path {
+                    if let Err(e) = settings::save(p, edits) {
+                        self.error(code::INVALID_STATEMENT, &format!("paw: {e}"));
+                        return Ok(());
+                    }
+                }
+                m.set_config(cfg)?;
+                self.ok();
+            }
+            Err(e) => self.error(code::INVALID_STATEMENT, &format!("paw: {e}")),
+        }
+        Ok(())
+    }
+}
+
+/// A setting's value as Grbl prints it: integers bare, the rest to three decimals.
+fn fmt_setting(v: f64) -> String {
+    if v.fract() == 0.0 && v.abs() < 1e9 {
+        format!("{v:.0}")
+    } else {
+        format!("{v:.3}")
+    }
+}

@@ -1,0 +1,529 @@
+//! Front doors: the text protocols senders already speak — [`grbl`] (GRBL 1.1: cncjs,
+//! Universal G-code Sender, bCNC, gSender) and [`marlin`] (Marlin's host protocol: OctoPrint,
+//! Printrun, Pronterface) — served over a paw board. Each door reads lines, answers them as that
+//! firmware would, and drives a [`Machine`]: paw's interpreter, its lookahead over a window of
+//! moves, and the board's link, as `paw send` uses them (docs/frontends.md).
+
+pub mod grbl;
+mod grbl_codes;
+mod grbl_settings;
+pub mod listen;
+pub mod marlin;
+
+use std::collections::VecDeque;
+use std::io::Write;
+use std::time::{Duration, Instant};
+
+use paw_gcode::{job, Interpreter, MachineConfig, Op, Step, Streamer};
+use paw_proto::msg::{Command, ErrorCode, HomeOutcome, MachineState, ProbeResult, Status};
+use paw_proto::transport::Transport;
+
+use crate::client::{Client, ClientError};
+use crate::pack::Packer;
+
+/// Moves the door holds back for the lookahead before it sends the first of them.
+pub const WINDOW: usize = 8;
+/// Steps (moves and the rest) the door takes from the sender before the board has room: its
+/// planner buffer, as Grbl's 16 blocks.
+pub const BLOCKS: usize = 16;
+/// With no new line for this long, the moves held for the lookahead go out (ending at rest).
+const QUIET: Duration = Duration::from_millis(30);
+/// How often a wait (M400, a cycle) asks the board how it is doing.
+const POLL: Duration = Duration::from_millis(10);
+
+/// What the door waits for before it sends more.
+#[derive(Debug, Clone)]
+enum Wait {
+    /// The board to finish everything (M400, M0, before a cycle): then `then`.
+    Idle { line: usize, then: Then },
+    /// A cycle's result.
+    Cycle {
+        index: u32,
+        command: Command,
+        require: bool,
+        line: usize,
+    },
+}
+
+/// What follows an idle wait.
+#[derive(Debug, Clone)]
+enum Then {
+    Nothing,
+    Hold,
+    Cycle(Command, bool),
+}
+
+/// Something the door tells the sender about.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Happened {
+    /// The blocking step (M400, a cycle) of `line` finished.
+    Done {
+        /// Its line.
+        line: usize,
+    },
+    /// A homing cycle did not home.
+    HomingFailed {
+        /// Its line.
+        line: usize,
+        /// What the board said.
+        outcome: HomeOutcome,
+    },
+    /// A G38.2/G38.4 ended without contact.
+    NoContact {
+        /// Its line.
+        line: usize,
+    },
+    /// A probe's result.
+    Probed(ProbeResult),
+    /// The board refused a command of `line` (the door stopped and started a new session).
+    Refused {
+        /// Its line.
+        line: usize,
+        /// Why.
+        code: ErrorCode,
+    },
+    /// A hard limit tripped: the board stands in alarm.
+    Alarm {
+        /// The switches (`paw_hal::switch` mask).
+        switches: u16,
+    },
+}
+
+/// What taking a line did.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Taken {
+    /// Codes skipped, with why.
+    pub warnings: Vec<String>,
+    /// The line waits for the machine (M400, a homing or probing cycle): its answer comes
+    /// with [`Happened::Done`] (or the cycle's failure).
+    pub blocking: bool,
+}
+
+/// A board behind a door: the interpreter's modes, the lookahead window, the link.
+pub struct Machine<T: Transport> {
+    /// The link to the board.
+    pub client: Client<T>,
+    /// The modal state after every line taken.
+    pub interp: Interpreter,
+    streamer: Streamer,
+    packer: Packer,
+    wait: Option<Wait>,
+    polled: Instant,
+    max_step_rate: f64,
+    capacity: u16,
+    /// Lines with commands on the board not finished yet: (last command index, line).
+    running: VecDeque<(u32, usize)>,
+    /// The text of the last lines taken, for the journal.
+    texts: VecDeque<(usize, String)>,
+    journal: Option<Box<dyn Write + Send>>,
+    last_input: Instant,
+    status: Option<(Instant, Status)>,
+    /// The path speed the last two status reports give, mm/min.
+    pub speed: f64,
+    /// The last probe's result.
+    pub probe: Option<ProbeResult>,
+    refused: usize,
+    /// Lines whose commands have all finished, counted.
+    pub finished_lines: usize,
+    /// Commands sent to the board.
+    pub sent_commands: usize,
+    events: Vec<Happened>,
+}
+
+fn mm(um: [i32; 4]) -> [f64; 4] {
+    um.map(|v| f64::from(v) / 1000.0)
+}
+
+impl<T: Transport> Machine<T> {
+    /// Connects to the board on `client`, sends `cfg`'s axis settings, and starts the
+    /// interpreter where the board stands. `journal` gets `line<TAB>text` for every line whose
+    /// commands all finished on the board, in order.
+    pub fn start(
+        mut client: Client<T>,
+        cfg: &MachineConfig,
+        journal: Option<Box<dyn Write + Send>>,
+    ) -> Result<Self, ClientError> {
+        let info = client.connect(Duration::from_secs(5))?;
+        let max_step_rate = f64::from(info.tick_hz) / 2.0;
+        let mut m = Self {
+            client,
+            interp: Interpreter::new("line", cfg, [0.0; 4]),
+            streamer: Streamer::new(cfg, max_step_rate, WINDOW),
+            packer: Packer::new(),
+            wait: None,
+            polled: Instant::now(),
+            max_step_rate,
+            capacity: info.queue_capacity,
+            running: VecDeque::new(),
+            texts: VecDeque::new(),
+            journal,
+            last_input: Instant::now(),
+            status: None,
+            speed: 0.0,
+            probe: None,
+            refused: 0,
+            finished_lines: 0,
+            sent_commands: 0,
+            events: Vec::new(),
+        };
+        m.configure(cfg)?;
+        Ok(m)
+    }
+
+    /// Sends `cfg`'s axis settings and restarts the interpreter where the board stands, in
+    /// `cfg`'s default modes.
+    fn configure(&mut self, cfg: &MachineConfig) -> Result<(), ClientError> {
+        let t = Duration::from_secs(5);
+        for c in job::configure(cfg) {
+            self.client.send(c, t)?;
+        }
+        let s = self.client.status(t)?;
+        self.interp = Interpreter::new("line", cfg, mm(s.position));
+        self.streamer = Streamer::new(cfg, self.max_step_rate, WINDOW);
+        self.refused = self.client.errors.len();
+        Ok(())
+    }
+
+    /// Starts the modes over (as a Grbl reset does): defaults, no G92 offset, where the board
+    /// stands.
+    pub fn restart_modes(&mut self) -> Result<(), ClientError> {
+        let s = self.client.status(Duration::from_secs(3))?;
+        let cfg = self.interp.config().clone();
+        self.interp = Interpreter::new("line", &cfg, mm(s.position));
+        Ok(())
+    }
+
+    /// Whether another line may be taken now: no wait in progress and room in the buffer.
+    pub fn has_room(&self) -> bool {
+        self.wait.is_none() && self.streamer.ready() + self.streamer.waiting() < BLOCKS
+    }
+
+    /// Free blocks of the door's planner buffer (Grbl's `Bf:` first figure).
+    pub fn free_blocks(&self) -> usize {
+        BLOCKS.saturating_sub(self.streamer.ready() + self.streamer.waiting())
+    }
+
+    /// Whether the door and the board have nothing left to do.
+    pub fn is_idle(&self) -> bool {
+        self.wait.is_none()
+            && self.streamer.ready() == 0
+            && self.streamer.waiting() == 0
+            && self.running.is_empty()
+    }
+
+    /// Interprets line `n` and queues what it does; `Err` with the message when it is bad
+    /// (nothing of it runs). With `check`, the line is only interpreted (Grbl's `$C`).
+    pub fn line(&mut self, n: usize, text: &str, check: bool) -> Result<Taken, String> {
+        self.last_input = Instant::now();
+        let (ops, warns) = self.interp.line(n, Ok(text)).map_err(|e| e.msg)?;
+        if self.journal.is_some() {
+            if self.texts.len() >= usize::from(self.capacity) + 2 * BLOCKS + 8 {
+                self.texts.pop_front();
+            }
+            self.texts.push_back((n, text.to_string()));
+        }
+        let blocking = ops
+            .iter()
+            .any(|o| matches!(o, Op::Home(_) | Op::Probe { .. } | Op::Wait));
+        if !check {
+            for op in &ops {
+                self.push(op, n);
+            }
+        }
+        Ok(Taken {
+            warnings: warns.into_iter().map(|w| w.msg).collect(),
+            blocking: blocking && !check,
+        })
+    }
+
+    /// Queues one operation of line `n` (a jog's moves, a homing cycle).
+    pub fn push(&mut self, op: &Op, n: usize) {
+        self.last_input = Instant::now();
+        self.streamer.push(op, n);
+    }
+
+    /// Sends what can go now, follows waits and the board's reports; returns what the
+    /// sender should hear about.
+    pub fn pump(&mut self) -> Result<Vec<Happened>, ClientError> {
+        self.client.pump()?;
+        loop {
+            if self.wait.is_some() {
+                if !self.follow_wait()? {
+                    break;
+                }
+                continue;
+            }
+            if self.streamer.ready() == 0 {
+                let low = self.capacity.saturating_sub(self.client.queue_free()) < 2;
+                if self.streamer.waiting() > 0 && (low || self.last_input.elapsed() > QUIET) {
+                    self.streamer.flush();
+                    continue;
+                }
+                break;
+            }
+            if !self.send_next()? {
+                break;
+            }
+        }
+        self.track();
+        self.check_refusals()?;
+        Ok(std::mem::take(&mut self.events))
+    }
+
+    /// Sends the next ready step if the board has room; false if it must wait.
+    fn send_next(&mut self) -> Result<bool, ClientError> {
+        let t = Duration::from_secs(5);
+        let moves = self.streamer.leading_moves(paw_proto::msg::BATCH);
+        if !moves.is_empty() {
+            let mut probe = self.packer.clone();
+            let Some((cmd, n)) = probe.pack(&moves) else {
+                return Ok(false);
+            };
+            if !self.client.can_send_now(cmd.queue_slots()) {
+                return Ok(false);
+            }
+            self.packer = probe;
+            let index = self.client.send(cmd, t)?;
+            for k in 0..n {
+                if let Some((_, line)) = self.streamer.pop() {
+                    self.ran(index + k as u32, line);
+                }
+            }
+            return Ok(true);
+        }
+        let Some((step, line)) = self.streamer.peek().cloned() else {
+            return Ok(false);
+        };
+        match step {
+            Step::Send(cmd, _) => {
+                if !self.client.can_send_now(cmd.queue_slots()) {
+                    return Ok(false);
+                }
+                self.packer.sent(&cmd);
+                let queued = cmd.queue_slots() > 0;
+                let index = self.client.send(cmd, t)?;
+                // Only queued commands report finishing.
+                if queued {
+                    self.ran(index, line);
+                }
+            }
+            Step::Wait => self.wait_idle(line, Then::Nothing),
+            Step::Pause { .. } => self.wait_idle(line, Then::Hold),
+            Step::Cycle { command, require } => self.wait_idle(line, Then::Cycle(command, require)),
+            Step::EmergencyStop => {
+                self.client.send(Command::EmergencyStop, t)?;
+            }
+            Step::Report(_) => {}
+        }
+        self.streamer.pop();
+        Ok(true)
+    }
+
+    fn wait_idle(&mut self, line: usize, then: Then) {
+        self.wait = Some(Wait::Idle { line, then });
+    }
+
+    /// Follows the wait in progress: true when it ended.
+    fn follow_wait(&mut self) -> Result<bool, ClientError> {
+        if self.polled.elapsed() < POLL {
+            return Ok(false);
+        }
+        self.polled = Instant::now();
+        let s = self.query()?;
+        if !self.client.settled(&s) {
+            return Ok(false);
+        }
+        let t = Duration::from_secs(5);
+        match self.wait.take() {
+            Some(Wait::Idle { line, then }) => match then {
+                Then::Nothing => self.events.push(Happened::Done { line }),
+                Then::Hold => {
+                    self.client.send(Command::FeedHold, t)?;
+                    self.events.push(Happened::Done { line });
+                }
+                Then::Cycle(command, require) => {
+                    self.packer.sent(&command);
+                    let index = self.client.send(command.clone(), t)?;
+                    self.ran(index, line);
+                    self.wait = Some(Wait::Cycle {
+                        index,
+                        command,
+                        require,
+                        line,
+                    });
+                }
+            },
+            Some(Wait::Cycle {
+                index,
+                command,
+                require,
+                line,
+            }) => self.cycle_done(index, &command, require, line, &s),
+            None => {}
+        }
+        Ok(true)
+    }
+
+    fn cycle_done(
+        &mut self,
+        index: u32,
+        command: &Command,
+        require: bool,
+        line: usize,
+        s: &Status,
+    ) {
+        // Where the cycle left the machine is where the next line starts.
+        self.interp.resync(mm(s.position));
+        match command {
+            Command::Home(_) => match self.client.homed {
+                Some((i, HomeOutcome::Homed)) if i == index => {
+                    self.events.push(Happened::Done { line });
+                }
+                Some((i, outcome)) if i == index => {
+                    self.streamer.clear();
+                    self.events.push(Happened::HomingFailed { line, outcome });
+                }
+                _ => self.events.push(Happened::Done { line }),
+            },
+            _ => {
+                let result = self.client.probed.filter(|p| p.0 == index).map(|p| p.1);
+                if let Some(r) = result {
+                    self.probe = Some(r);
+                    self.events.push(Happened::Probed(r));
+                }
+                if require && !result.is_some_and(|r| r.contact) {
+                    self.streamer.clear();
+                    self.events.push(Happened::NoContact { line });
+                } else {
+                    self.events.push(Happened::Done { line });
+                }
+            }
+        }
+    }
+
+    /// Notes that command `index` of `line` went to the board.
+    fn ran(&mut self, index: u32, line: usize) {
+        self.sent_commands += 1;
+        match self.running.back_mut() {
+            Some(last) if last.1 == line => last.0 = index,
+            _ => self.running.push_back((index, line)),
+        }
+    }
+
+    /// Moves the lines whose commands all finished to the journal.
+    fn track(&mut self) {
+        let Some(done) = self.client.last_finished else {
+            return;
+        };
+        while self.running.front().is_some_and(|r| r.0 <= done) {
+            let Some((_, line)) = self.running.pop_front() else {
+                break;
+            };
+            self.finished_lines += 1;
+            if let Some(j) = self.journal.as_mut() {
+                let text = self.texts.iter().find(|t| t.0 == line).map_or("", |t| &t.1);
+                let _ = writeln!(j, "{line}\t{text}");
+            }
+        }
+        // Commands that never report finishing (settings, modes) finish with the next that does.
+        if self.running.is_empty() {
+            if let Some(j) = self.journal.as_mut() {
+                let _ = j.flush();
+            }
+        }
+    }
+
+    fn check_refusals(&mut self) -> Result<(), ClientError> {
+        if let Some(&(mask, _)) = self.client.alarm.as_ref() {
+            self.client.alarm = None;
+            self.streamer.clear();
+            self.wait = None;
+            self.events.push(Happened::Alarm { switches: mask });
+        }
+        let Some(&(index, code)) = self.client.errors.get(self.refused) else {
+            return Ok(());
+        };
+        let line = self
+            .running
+            .iter()
+            .find(|r| r.0 >= index)
+            .map_or(0, |r| r.1);
+        self.events.push(Happened::Refused { line, code });
+        self.reset()?;
+        Ok(())
+    }
+
+    /// Stops the board (decelerating), drops everything queued, starts a new session and
+    /// continues from where the machine stands, modes kept.
+    pub fn reset(&mut self) -> Result<Status, ClientError> {
+        let s = crate::operator::abort(&mut self.client).map_err(|e| match e {
+            crate::session::SessionError::Client(c) => c,
+            other => ClientError::Io(std::io::Error::other(other.to_string())),
+        })?;
+        self.streamer.clear();
+        self.wait = None;
+        self.running.clear();
+        self.packer = Packer::new();
+        self.client.connect(Duration::from_secs(5))?;
+        let cfg = self.interp.config().clone();
+        let t = Duration::from_secs(5);
+        for c in job::configure(&cfg) {
+            self.client.send(c, t)?;
+        }
+        self.refused = self.client.errors.len();
+        self.interp.resync(mm(s.position));
+        Ok(s)
+    }
+
+    /// Stops a jog (or anything else) without a new session: hold, drop, continue from where
+    /// the machine stands.
+    pub fn cancel(&mut self) -> Result<(), ClientError> {
+        self.streamer.clear();
+        let s = crate::operator::abort(&mut self.client).map_err(|e| match e {
+            crate::session::SessionError::Client(c) => c,
+            other => ClientError::Io(std::io::Error::other(other.to_string())),
+        })?;
+        self.running.clear();
+        self.packer = Packer::new();
+        self.interp.resync(mm(s.position));
+        Ok(())
+    }
+
+    /// A fresh status report (and the path speed from the one before).
+    pub fn query(&mut self) -> Result<Status, ClientError> {
+        let s = self.client.status(Duration::from_secs(3))?;
+        let now = Instant::now();
+        if let Some((at, p)) = self.status {
+            let dt = now.duration_since(at).as_secs_f64();
+            if dt >= 0.004 {
+                let d: f64 = (0..3)
+                    .map(|k| (f64::from(s.position[k] - p.position[k]) / 1000.0).powi(2))
+                    .sum();
+                self.speed = d.sqrt() / dt * 60.0;
+                self.status = Some((now, s));
+            }
+        } else {
+            self.status = Some((now, s));
+        }
+        if !matches!(s.state, MachineState::Running | MachineState::Hold) {
+            self.speed = 0.0;
+        }
+        Ok(s)
+    }
+
+    /// Writes a setting change into the interpreter and the board.
+    pub fn set_config(&mut self, cfg: MachineConfig) -> Result<(), ClientError> {
+        let t = Duration::from_secs(5);
+        for c in job::configure(&cfg) {
+            self.client.send(c, t)?;
+        }
+        self.interp.set_config(cfg.clone());
+        self.streamer = Streamer::new(&cfg, self.max_step_rate, WINDOW);
+        Ok(())
+    }
+
+    /// The machine position after everything taken so far, mm (what Marlin's `M114` reports).
+    pub fn planned(&self) -> [f64; 4] {
+        self.interp.machine_position()
+    }
+}

@@ -1,0 +1,160 @@
+//! `paw serve --grbl | --marlin`: the front doors for the senders people already use.
+
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, Result};
+use clap::Args;
+use paw_host::door::grbl::Grbl;
+use paw_host::door::listen::{self, Door};
+use paw_host::door::marlin::Marlin;
+use paw_host::door::Machine;
+use paw_host::{Board, SimOptions};
+
+use crate::config::{config_path, load_config};
+use crate::UsageError;
+
+/// Options of `paw serve`.
+#[derive(Debug, Args)]
+pub struct ServeArgs {
+    /// Speak GRBL 1.1 (cncjs, Universal G-code Sender, bCNC, gSender).
+    #[arg(long, conflicts_with = "marlin", required_unless_present = "marlin")]
+    pub grbl: bool,
+    /// Speak Marlin's host protocol (OctoPrint, Printrun, Pronterface).
+    #[arg(long)]
+    pub marlin: bool,
+    /// The board's serial port (the simulated board when absent).
+    #[arg(long)]
+    pub port: Option<String>,
+    /// The board's baud rate.
+    #[arg(long, default_value_t = 115_200)]
+    pub baud: u32,
+    /// Machine configuration; GRBL's `$N=value` writes settings back into it.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Where senders connect: `pty` (a new pseudo-terminal, whose path is printed) or
+    /// `tcp:HOST:PORT`.
+    #[arg(long, default_value = "pty")]
+    pub listen: String,
+    /// Run the simulated board on the wall clock (idle too), as a real board.
+    #[arg(long)]
+    pub realtime: bool,
+    /// Write `line<TAB>text` for every line whose moves the board finished, in order.
+    #[arg(long)]
+    pub journal: Option<PathBuf>,
+    /// At exit, write the board's final state as JSON (steps, position, trace checksum,
+    /// lines, buffer overflows, resends).
+    #[arg(long)]
+    pub report: Option<PathBuf>,
+    /// Stop after this many seconds (default: until interrupted).
+    #[arg(long)]
+    pub seconds: Option<f64>,
+}
+
+/// Runs `paw serve`.
+pub fn run(args: &ServeArgs) -> Result<()> {
+    let cfg = load_config(args.config.as_deref())?;
+    if let Some(s) = args.seconds {
+        if !(s > 0.0 && s <= 1.0e7) {
+            return Err(UsageError::arg("--seconds", format!("{s} is not a time in s")).into());
+        }
+    }
+    let tcp = match args.listen.as_str() {
+        "pty" => None,
+        other => Some(other.strip_prefix("tcp:").ok_or_else(|| {
+            UsageError::arg("--listen", format!("{other}: use `pty` or `tcp:HOST:PORT`"))
+        })?),
+    };
+    let pacing = SimOptions {
+        realtime: args.realtime,
+        baud: None,
+        endstops_mm: cfg.sim.endstops.mm(),
+        probe_z_mm: cfg.sim.probe_z,
+    };
+    let board = Board::open(args.port.as_deref(), args.baud, pacing)?;
+    let journal: Option<Box<dyn std::io::Write + Send>> = match &args.journal {
+        Some(p) => Some(Box::new(std::io::BufWriter::new(
+            std::fs::File::create(p).with_context(|| p.display().to_string())?,
+        ))),
+        None => None,
+    };
+    let stop = Arc::new(AtomicBool::new(false));
+    let flag = stop.clone();
+    let _ = ctrlc::set_handler(move || flag.store(true, Ordering::Relaxed));
+    let until = args
+        .seconds
+        .map(|s| Instant::now() + Duration::from_secs_f64(s));
+    let (client, rest) = board.split();
+    let mut m = Machine::start(client, &cfg, journal)?;
+    let saved = config_path(args.config.as_deref());
+    let summary = if args.grbl {
+        let mut door = Grbl::new(saved);
+        serve(&mut door, &mut m, tcp, &stop, until)?;
+        (door.answered, door.overflows, 0)
+    } else {
+        let mut door = Marlin::new();
+        serve(&mut door, &mut m, tcp, &stop, until)?;
+        (0, 0, door.resends)
+    };
+    finish(args, &mut m, summary)?;
+    drop(m);
+    rest.close();
+    Ok(())
+}
+
+fn serve<D: Door>(
+    door: &mut D,
+    m: &mut Machine<paw_host::SerialTransport>,
+    tcp: Option<&str>,
+    stop: &AtomicBool,
+    until: Option<Instant>,
+) -> Result<()> {
+    match tcp {
+        Some(addr) => {
+            let l = std::net::TcpListener::bind(addr)
+                .with_context(|| format!("--listen tcp:{addr}"))?;
+            println!("tcp:{}", l.local_addr()?);
+            listen::serve_tcp(door, m, &l, stop, until)?;
+        }
+        None => {
+            let (mut io, slave, path) = paw_host::serial::pty_pair()?;
+            println!("{path}");
+            // The sender may hang up and come back: the pty stays, so does the door.
+            listen::serve(door, m, &mut io, stop, until)?;
+            drop(slave);
+        }
+    }
+    Ok(())
+}
+
+/// Waits for the board to settle, prints the final state and writes `--report`.
+fn finish(
+    args: &ServeArgs,
+    m: &mut Machine<paw_host::SerialTransport>,
+    (answered, overflows, resends): (usize, usize, usize),
+) -> Result<()> {
+    let s = m.query()?;
+    let pos = s.position.map(|um| f64::from(um) / 1000.0);
+    eprintln!(
+        "served: {answered} lines answered, {} lines finished, {overflows} buffer overflows, {resends} resends; board {:?} at X{:.3} Y{:.3} Z{:.3} E{:.3}, steps {:?}, trace {:#010x}",
+        m.finished_lines, s.state, pos[0], pos[1], pos[2], pos[3], s.steps, s.trace_checksum
+    );
+    if let Some(p) = &args.report {
+        let json = serde_json::json!({
+            "state": format!("{:?}", s.state),
+            "steps": s.steps,
+            "position_mm": pos,
+            "trace_checksum": s.trace_checksum,
+            "lines_answered": answered,
+            "lines_finished": m.finished_lines,
+            "overflows": overflows,
+            "resends": resends,
+            "starved": s.starved,
+        });
+        std::fs::write(p, serde_json::to_string_pretty(&json)?)
+            .with_context(|| p.display().to_string())?;
+    }
+    Ok(())
+}
