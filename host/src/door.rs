@@ -90,6 +90,7 @@ pub fn run(args: &ServeArgs) -> Result<()> {
     let mut m = Machine::start(client, &cfg, journal)?;
     let saved = config_path(args.config.as_deref());
     let summary = if args.grbl {
+        m.grbl_dialect();
         let mut door = Grbl::new(saved);
         serve(&mut door, &mut m, tcp, &stop, until)?;
         (door.answered, door.overflows, 0)

@@ -129,6 +129,8 @@ pub(crate) struct State {
     pub(crate) probes: Vec<[f64; 4]>,
     /// Probing moves seen so far.
     pub(crate) probe_count: usize,
+    /// G4's P is seconds (Grbl) rather than milliseconds (Marlin, paw).
+    pub(crate) p_seconds: bool,
 }
 
 /// Codes for hardware paw does not drive: accepted with a warning and skipped.
@@ -324,6 +326,7 @@ impl State {
             ended: false,
             probes: Vec::new(),
             probe_count: 0,
+            p_seconds: false,
         }
     }
 
@@ -577,8 +580,9 @@ fn line_ops(
     };
     match code {
         40 => {
+            let per_s = if st.p_seconds { 1.0 } else { 1000.0 };
             let (v, c) = p
-                .map(|(v, c)| (v / 1000.0, c))
+                .map(|(v, c)| (v / per_s, c))
                 .or(s)
                 .ok_or((col, "G4 needs P (ms) or S (s)".to_string()))?;
             if !(v >= 0.0) {

@@ -67,6 +67,11 @@ impl Interpreter {
         self.st.run_line(&words, n).map_err(err)
     }
 
+    /// Reads G4's P as seconds, as Grbl does (paw and Marlin read milliseconds).
+    pub fn set_dwell_p_seconds(&mut self, on: bool) {
+        self.st.p_seconds = on;
+    }
+
     /// Whether the program ended (M2, M30, `%`): later lines are not run.
     pub fn ended(&self) -> bool {
         self.st.ended

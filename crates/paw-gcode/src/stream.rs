@@ -78,6 +78,12 @@ impl Streamer {
         self.entry = 0.0;
     }
 
+    /// Plans the waiting moves (ending at rest after the last) and hands out the first `n` of
+    /// them: a board about to run dry gets its next move without a stop being planned.
+    pub fn release(&mut self, n: usize) {
+        self.emit(n.min(self.moves.len()));
+    }
+
     /// The next step ready to run.
     pub fn pop(&mut self) -> Option<(Step, usize)> {
         self.out.pop_front()

@@ -105,6 +105,8 @@ pub struct Machine<T: Transport> {
     pub client: Client<T>,
     /// The modal state after every line taken.
     pub interp: Interpreter,
+    /// Grbl's reading of the dialect: G4 P in seconds, and a G4 answered once it has run.
+    grbl: bool,
     streamer: Streamer,
     packer: Packer,
     wait: Option<Wait>,
@@ -148,6 +150,7 @@ impl<T: Transport> Machine<T> {
         let mut m = Self {
             client,
             interp: Interpreter::new("line", cfg, [0.0; 4]),
+            grbl: false,
             streamer: Streamer::new(cfg, max_step_rate, WINDOW),
             packer: Packer::new(),
             wait: None,
@@ -178,10 +181,23 @@ impl<T: Transport> Machine<T> {
             self.client.send(c, t)?;
         }
         let s = self.client.status(t)?;
-        self.interp = Interpreter::new("line", cfg, mm(s.position));
+        self.interp = self.fresh(cfg, mm(s.position));
         self.streamer = Streamer::new(cfg, self.max_step_rate, WINDOW);
         self.refused = self.client.errors.len();
         Ok(())
+    }
+
+    /// Reads lines as Grbl does: G4's P in seconds, and a dwell's line answered when the
+    /// dwell has run (senders use `G4 P0` to wait for the machine).
+    pub fn grbl_dialect(&mut self) {
+        self.grbl = true;
+        self.interp.set_dwell_p_seconds(true);
+    }
+
+    fn fresh(&self, cfg: &MachineConfig, at: [f64; 4]) -> Interpreter {
+        let mut i = Interpreter::new("line", cfg, at);
+        i.set_dwell_p_seconds(self.grbl);
+        i
     }
 
     /// Starts the modes over (as a Grbl reset does): defaults, no G92 offset, where the board
@@ -189,7 +205,7 @@ impl<T: Transport> Machine<T> {
     pub fn restart_modes(&mut self) -> Result<(), ClientError> {
         let s = self.client.status(Duration::from_secs(3))?;
         let cfg = self.interp.config().clone();
-        self.interp = Interpreter::new("line", &cfg, mm(s.position));
+        self.interp = self.fresh(&cfg, mm(s.position));
         Ok(())
     }
 
@@ -222,12 +238,19 @@ impl<T: Transport> Machine<T> {
             }
             self.texts.push_back((n, text.to_string()));
         }
-        let blocking = ops
-            .iter()
-            .any(|o| matches!(o, Op::Home(_) | Op::Probe { .. } | Op::Wait));
+        // A program's end (M2, M30) ends it; the next line starts the next.
+        self.interp.restart();
+        let dwell = self.grbl && ops.iter().any(|o| matches!(o, Op::Dwell(_)));
+        let blocking = dwell
+            || ops
+                .iter()
+                .any(|o| matches!(o, Op::Home(_) | Op::Probe { .. } | Op::Wait));
         if !check {
             for op in &ops {
                 self.push(op, n);
+            }
+            if dwell {
+                self.push(&Op::Wait, n);
             }
         }
         Ok(Taken {
@@ -254,12 +277,19 @@ impl<T: Transport> Machine<T> {
                 continue;
             }
             if self.streamer.ready() == 0 {
-                let low = self.capacity.saturating_sub(self.client.queue_free()) < 2;
-                if self.streamer.waiting() > 0 && (low || self.last_input.elapsed() > QUIET) {
-                    self.streamer.flush();
-                    continue;
+                if self.streamer.waiting() == 0 {
+                    break;
                 }
-                break;
+                // The sender went quiet: what waits goes out, ending at rest. The board about
+                // to run dry: the oldest waiting move goes out, planned to stop after the rest.
+                if self.last_input.elapsed() > QUIET {
+                    self.streamer.flush();
+                } else if self.capacity.saturating_sub(self.client.queue_free()) < 2 {
+                    self.streamer.release(1);
+                } else {
+                    break;
+                }
+                continue;
             }
             if !self.send_next()? {
                 break;
