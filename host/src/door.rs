@@ -136,7 +136,17 @@ fn finish(
     m: &mut Machine<paw_host::SerialTransport>,
     (answered, overflows, resends): (usize, usize, usize),
 ) -> Result<()> {
-    let s = m.query()?;
+    // What the sender queued runs to its end first (at most a minute).
+    let end = Instant::now() + Duration::from_secs(60);
+    while !m.is_idle() && Instant::now() < end {
+        m.pump()?;
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    let s = m.client.wait_idle(Duration::from_secs(60))?;
+    let s = {
+        m.query()?;
+        s
+    };
     let pos = s.position.map(|um| f64::from(um) / 1000.0);
     eprintln!(
         "served: {answered} lines answered, {} lines finished, {overflows} buffer overflows, {resends} resends; board {:?} at X{:.3} Y{:.3} Z{:.3} E{:.3}, steps {:?}, trace {:#010x}",

@@ -210,6 +210,21 @@ impl<T: Transport> Client<T> {
         // A new session first, so a board that served another host is not confused.
         self.link.begin_reset(self.now());
         self.wait_until(timeout, |c| !c.link.is_resetting())?;
+        // The board numbers the new session's commands from 0, and so does the client.
+        self.sent = 0;
+        self.answered = 0;
+        self.spans.clear();
+        self.flow = FlowControl::new();
+        self.info = None;
+        self.status = None;
+        self.status_pending = false;
+        self.errors.clear();
+        self.finished = 0;
+        self.last_finished = None;
+        self.alarm = None;
+        self.probed = None;
+        self.homed = None;
+        self.probe_answer = None;
         let index = self.send(
             Command::Hello {
                 protocol: PROTOCOL_VERSION,
@@ -264,6 +279,17 @@ impl<T: Transport> Client<T> {
             self.flow.on_sent_n(index, slots);
         }
         Ok(index)
+    }
+
+    /// Asks the board how many queue slots it has freed (a status query), unless a question
+    /// is already out: for a caller that found no room with [`Client::can_send_now`] and will
+    /// not wait in [`Client::send`].
+    pub fn ask_for_room(&mut self) -> Result<(), ClientError> {
+        if !self.status_pending && self.link.can_send() {
+            self.status_pending = true;
+            self.push(Command::QueryStatus)?;
+        }
+        Ok(())
     }
 
     /// Whether a command taking `slots` queue slots could be sent now without waiting.

@@ -11,6 +11,8 @@ use serialport::SerialPort;
 /// A serial port with short timeouts, read without blocking.
 pub struct SerialTransport {
     port: Box<dyn SerialPort>,
+    /// A byte [`SerialTransport::wait_readable`] read, handed out by the next read.
+    held: Option<u8>,
 }
 
 impl std::fmt::Debug for SerialTransport {
@@ -38,14 +40,36 @@ impl SerialTransport {
             .timeout(Duration::from_millis(1))
             .open()
             .map_err(|e| io::Error::other(format!("{path}: {e}")))?;
-        Ok(Self { port })
+        Ok(Self { port, held: None })
     }
 
     /// Wraps an already open port (e.g. the master side of a pseudo-terminal pair).
     pub fn from_port(mut port: Box<dyn SerialPort>) -> io::Result<Self> {
         port.set_timeout(Duration::from_millis(1))
             .map_err(io::Error::other)?;
-        Ok(Self { port })
+        Ok(Self { port, held: None })
+    }
+}
+
+impl SerialTransport {
+    /// Waits until a byte arrives or `timeout` passes (for a loop with nothing else to do:
+    /// it wakes at once when the other end writes, where a sleep would add its whole length).
+    pub fn wait_readable(&mut self, timeout: Duration) -> io::Result<()> {
+        if self.held.is_some() || !matches!(self.port.bytes_to_read(), Ok(0)) {
+            return Ok(());
+        }
+        self.port.set_timeout(timeout).map_err(io::Error::other)?;
+        let mut b = [0u8; 1];
+        let r = self.port.read(&mut b);
+        self.port
+            .set_timeout(Duration::from_millis(1))
+            .map_err(io::Error::other)?;
+        match r {
+            Ok(1) => self.held = Some(b[0]),
+            Err(e) if e.raw_os_error() == Some(EIO) => std::thread::sleep(timeout),
+            _ => {}
+        }
+        Ok(())
     }
 }
 
@@ -65,6 +89,11 @@ impl Transport for SerialTransport {
     }
 
     fn read_available(&mut self, buf: &mut [u8]) -> io::Result<usize> {
+        if let (Some(b), Some(first)) = (self.held, buf.first_mut()) {
+            *first = b;
+            self.held = None;
+            return Ok(1);
+        }
         // Ask first: a read of an empty port would wait out its timeout (1 ms), and a link
         // loop reads until nothing is left, so that wait would cap it at one round per ms.
         if matches!(self.port.bytes_to_read(), Ok(0)) {

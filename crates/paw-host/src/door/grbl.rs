@@ -198,6 +198,13 @@ impl Grbl {
         if self.lock == Lock::Critical {
             self.lock = Lock::Alarm;
         }
+        let t = Duration::from_secs(5);
+        if self.ov.0 != 100 {
+            m.client.send(Command::FeedOverride { percent: 100 }, t)?;
+        }
+        if self.ov.1 != 100 {
+            m.client.send(Command::RapidOverride { percent: 100 }, t)?;
+        }
         self.ov = (100, 100, 100);
         self.greet(m)
     }

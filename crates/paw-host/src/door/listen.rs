@@ -13,6 +13,38 @@ use super::marlin::Marlin;
 use super::Machine;
 use crate::client::ClientError;
 
+/// Where a door's sender is: a byte transport that can also wait for the sender.
+pub trait Sender: Transport {
+    /// Waits until the sender writes or `timeout` passes.
+    fn wait(&mut self, timeout: Duration) -> io::Result<()>;
+}
+
+impl Sender for crate::SerialTransport {
+    fn wait(&mut self, timeout: Duration) -> io::Result<()> {
+        self.wait_readable(timeout)
+    }
+}
+
+impl Sender for TcpTransport {
+    fn wait(&mut self, timeout: Duration) -> io::Result<()> {
+        let mut b = [0u8; 1];
+        self.0.set_read_timeout(Some(timeout))?;
+        let r = self.0.peek(&mut b);
+        self.0.set_read_timeout(Some(Duration::from_millis(1)))?;
+        match r {
+            Err(e)
+                if !matches!(
+                    e.kind(),
+                    io::ErrorKind::WouldBlock | io::ErrorKind::TimedOut
+                ) =>
+            {
+                Err(e)
+            }
+            _ => Ok(()),
+        }
+    }
+}
+
 /// A text protocol served over a [`Machine`].
 pub trait Door {
     /// What a (re)connecting sender is told first.
@@ -90,7 +122,7 @@ impl Transport for TcpTransport {
 }
 
 /// Serves `door` on `io` until `stop` is set or the sender hangs up (`Ok(false)`: hung up).
-pub fn serve<D: Door, T: Transport, U: Transport>(
+pub fn serve<D: Door, T: Transport, U: Sender>(
     door: &mut D,
     m: &mut Machine<T>,
     io: &mut U,
@@ -112,7 +144,8 @@ pub fn serve<D: Door, T: Transport, U: Transport>(
             io.write_all(&out)?;
         }
         if n == 0 && out.is_empty() {
-            std::thread::sleep(Duration::from_micros(300));
+            // The board's replies wait at most this long; the sender's bytes not at all.
+            io.wait(Duration::from_micros(20))?;
         }
     }
     Ok(true)

@@ -296,6 +296,17 @@ impl<T: Transport> Machine<T> {
             }
         }
         self.track();
+        // Everything sent: ask now and then what has finished (the board says so with its
+        // status when no more commands come).
+        if self.wait.is_none()
+            && self.streamer.ready() + self.streamer.waiting() == 0
+            && !self.running.is_empty()
+            && self.polled.elapsed() >= POLL
+        {
+            self.polled = Instant::now();
+            self.query()?;
+            self.track();
+        }
         self.check_refusals()?;
         Ok(std::mem::take(&mut self.events))
     }
@@ -303,13 +314,22 @@ impl<T: Transport> Machine<T> {
     /// Sends the next ready step if the board has room; false if it must wait.
     fn send_next(&mut self) -> Result<bool, ClientError> {
         let t = Duration::from_secs(5);
-        let moves = self.streamer.leading_moves(paw_proto::msg::BATCH);
+        let batch = paw_proto::msg::BATCH;
+        let moves = self.streamer.leading_moves(batch);
+        // A board with plenty queued waits for a full batch (one frame for eight moves, as
+        // `paw send` packs them) while the sender keeps the moves coming.
+        let queued = self.capacity.saturating_sub(self.client.queue_free());
+        let coming = self.last_input.elapsed() < QUIET && moves.len() == self.streamer.ready();
+        if moves.len() < batch && usize::from(queued) >= 2 * batch && coming {
+            return Ok(false);
+        }
         if !moves.is_empty() {
             let mut probe = self.packer.clone();
             let Some((cmd, n)) = probe.pack(&moves) else {
                 return Ok(false);
             };
             if !self.client.can_send_now(cmd.queue_slots()) {
+                self.client.ask_for_room()?;
                 return Ok(false);
             }
             self.packer = probe;
@@ -327,6 +347,7 @@ impl<T: Transport> Machine<T> {
         match step {
             Step::Send(cmd, _) => {
                 if !self.client.can_send_now(cmd.queue_slots()) {
+                    self.client.ask_for_room()?;
                     return Ok(false);
                 }
                 self.packer.sent(&cmd);
