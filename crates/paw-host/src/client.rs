@@ -254,7 +254,19 @@ impl<T: Transport> Client<T> {
         let urgent = cmd.is_urgent();
         let slots = cmd.queue_slots();
         let queued = slots > 0;
-        if !urgent {
+        if urgent {
+            // Urgent commands pass the queue, not the link's window: many in a row (an
+            // operator holding an override key) wait for acks like the rest.
+            let end = Instant::now() + timeout;
+            while !self.link.can_send_urgent() {
+                if Instant::now() > end {
+                    return Err(ClientError::Timeout(timeout));
+                }
+                if !self.pump()? {
+                    std::thread::sleep(Duration::from_micros(200));
+                }
+            }
+        } else {
             let end = Instant::now() + timeout;
             while !(self.link.can_send() && (!queued || self.flow.can_send_n(slots))) {
                 if Instant::now() > end {

@@ -183,6 +183,11 @@ impl<Tx: Serialize + Clone, Rx: DeserializeOwned, const W: usize, const R: usize
         !self.resetting && self.window.len() < W - 1
     }
 
+    /// Whether an urgent message fits now (the window's last slot is kept for them).
+    pub fn can_send_urgent(&self) -> bool {
+        !self.resetting && self.window.len() < W
+    }
+
     /// Queues a message; it is written by [`Link::poll_transmit`] and kept until acknowledged.
     pub fn send(&mut self, msg: Tx) -> Result<(), LinkError> {
         if !self.can_send() {

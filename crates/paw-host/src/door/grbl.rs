@@ -139,7 +139,7 @@ impl Grbl {
                     m.cancel()?;
                     self.jogging = false;
                 }
-                0x90..=0x97 => self.override_byte(m, b)?,
+                0x90..=0x97 => self.override_byte(b),
                 // Spindle overrides: paw's spindle power follows S only (reported at 100 %).
                 0x80..=0xff => {}
                 _ if self.discarding => self.discarding = b != b'\n' && b != b'\r',
@@ -147,15 +147,12 @@ impl Grbl {
                 _ => self.overflows += 1,
             }
         }
-        Ok(())
+        self.send_overrides(m)
     }
 
-    fn override_byte<T: Transport>(
-        &mut self,
-        m: &mut Machine<T>,
-        b: u8,
-    ) -> Result<(), ClientError> {
-        let (feed, rapid) = (i16::from(self.ov.0), self.ov.1);
+    /// An override byte: the new percentages (sent once the bytes at hand are read).
+    fn override_byte(&mut self, b: u8) {
+        let feed = i16::from(self.ov.0);
         let feed = match b {
             0x90 => 100,
             0x91 => feed + 10,
@@ -169,17 +166,23 @@ impl Grbl {
             0x95 => 100,
             0x96 => 50,
             0x97 => 25,
-            _ => rapid,
+            _ => self.ov.1,
         };
+        self.ov = (feed, rapid, self.ov.2);
+    }
+
+    /// Sends the overrides the board does not have yet.
+    fn send_overrides<T: Transport>(&mut self, m: &mut Machine<T>) -> Result<(), ClientError> {
         let t = Duration::from_secs(5);
+        let (feed, rapid) = m.client.overrides;
         if feed != self.ov.0 {
-            m.client.send(Command::FeedOverride { percent: feed }, t)?;
+            m.client
+                .send(Command::FeedOverride { percent: self.ov.0 }, t)?;
         }
         if rapid != self.ov.1 {
             m.client
-                .send(Command::RapidOverride { percent: rapid }, t)?;
+                .send(Command::RapidOverride { percent: self.ov.1 }, t)?;
         }
-        self.ov = (feed, rapid, self.ov.2);
         Ok(())
     }
 
@@ -198,14 +201,8 @@ impl Grbl {
         if self.lock == Lock::Critical {
             self.lock = Lock::Alarm;
         }
-        let t = Duration::from_secs(5);
-        if self.ov.0 != 100 {
-            m.client.send(Command::FeedOverride { percent: 100 }, t)?;
-        }
-        if self.ov.1 != 100 {
-            m.client.send(Command::RapidOverride { percent: 100 }, t)?;
-        }
         self.ov = (100, 100, 100);
+        self.send_overrides(m)?;
         self.greet(m)
     }
 

@@ -431,6 +431,8 @@ impl<T: Transport> Machine<T> {
                     self.events.push(Happened::Done { line });
                 }
                 Some((i, outcome)) if i == index => {
+                    // The board's alarm is this failure's (it reported it ahead of the status).
+                    self.client.alarm = None;
                     self.streamer.clear();
                     self.events.push(Happened::HomingFailed { line, outcome });
                 }
@@ -485,7 +487,9 @@ impl<T: Transport> Machine<T> {
     }
 
     fn check_refusals(&mut self) -> Result<(), ClientError> {
-        if let Some(&(mask, _)) = self.client.alarm.as_ref() {
+        // A failed homing cycle leaves the board in alarm too: the cycle's result says why.
+        let cycling = matches!(self.wait, Some(Wait::Cycle { .. }));
+        if let Some(&(mask, _)) = self.client.alarm.as_ref().filter(|_| !cycling) {
             self.client.alarm = None;
             self.streamer.clear();
             self.wait = None;
