@@ -116,6 +116,9 @@ fn test() -> Result<(), String> {
     ensure_tool("stm32flash", "-h", "stm32flash")?;
     // `script` gives the terminal-key test a pseudo-terminal of its own.
     ensure_tool("script", "--version", "bsdutils")?;
+    // The front-door tests drive real senders: cncjs (npm) and printcore (pip).
+    ensure_tool("npm", "--version", "npm")?;
+    ensure_tool("python3", "--version", "python3-pip")?;
     // The Cortex-M pieces both boards share, linted for both cores.
     firmware("cortex-m", &["fmt", "--", "--check"])?;
     for target in THUMB_TARGETS {

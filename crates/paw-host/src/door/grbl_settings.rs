@@ -93,10 +93,10 @@ pub fn write(cfg: &mut MachineConfig, n: u32, v: f64) -> Result<Vec<Edit>, Strin
     let mut edits = Vec::new();
     match n {
         3 => {
-            for k in 0..3 {
+            for (k, &name) in AXES[..3].iter().enumerate() {
                 cfg.axes[k].invert = bits & (1 << k) != 0;
                 edits.push(edit(
-                    &["axis", AXES[k]],
+                    &["axis", name],
                     "invert",
                     Some(value(cfg.axes[k].invert)),
                 ));
@@ -111,7 +111,7 @@ pub fn write(cfg: &mut MachineConfig, n: u32, v: f64) -> Result<Vec<Edit>, Strin
             edits.push(edit(&[], "arc_tolerance", Some(value(v))));
         }
         20 => {
-            for k in 0..3 {
+            for (k, &name) in AXES[..3].iter().enumerate() {
                 let a = &mut cfg.axes[k];
                 a.soft_limits = flag.then_some((0.0, a.travel));
                 let item = a.soft_limits.map(|(lo, hi)| {
@@ -120,7 +120,7 @@ pub fn write(cfg: &mut MachineConfig, n: u32, v: f64) -> Result<Vec<Edit>, Strin
                     arr.push(hi);
                     value(arr)
                 });
-                edits.push(edit(&["axis", AXES[k]], "soft_limits", item));
+                edits.push(edit(&["axis", name], "soft_limits", item));
             }
         }
         21 => {
@@ -138,7 +138,7 @@ pub fn write(cfg: &mut MachineConfig, n: u32, v: f64) -> Result<Vec<Edit>, Strin
             } else {
                 read(cfg, 23).unwrap_or(7.0) as u32
             };
-            for k in 0..3 {
+            for (k, &name) in AXES[..3].iter().enumerate() {
                 let end =
                     if toward_min & (1 << k) != 0 || (n == 22 && cfg.axes[k].endstop.is_none()) {
                         Endstop::Min
@@ -147,7 +147,7 @@ pub fn write(cfg: &mut MachineConfig, n: u32, v: f64) -> Result<Vec<Edit>, Strin
                     };
                 cfg.axes[k].endstop = homing.then_some(end);
                 let item = homing.then(|| value(if end == Endstop::Min { "min" } else { "max" }));
-                edits.push(edit(&["axis", AXES[k]], "endstop", item));
+                edits.push(edit(&["axis", name], "endstop", item));
             }
         }
         24 | 25 | 27 => {
@@ -156,14 +156,14 @@ pub fn write(cfg: &mut MachineConfig, n: u32, v: f64) -> Result<Vec<Edit>, Strin
                 25 => "homing_seek",
                 _ => "pull_off",
             };
-            for k in 0..3 {
+            for (k, &name) in AXES[..3].iter().enumerate() {
                 let a = &mut cfg.axes[k];
                 *match n {
                     24 => &mut a.homing_feed,
                     25 => &mut a.homing_seek,
                     _ => &mut a.pull_off,
                 } = v;
-                edits.push(edit(&["axis", AXES[k]], key, Some(value(v))));
+                edits.push(edit(&["axis", name], key, Some(value(v))));
             }
         }
         30 => {
