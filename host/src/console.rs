@@ -7,7 +7,7 @@ use std::sync::atomic::AtomicBool;
 use std::time::Duration;
 
 use anyhow::Result;
-use paw_gcode::{job, parse_bytes_from, Program};
+use paw_gcode::{job, Interpreter, Program};
 use paw_host::{stream, Progress};
 use paw_proto::msg::Command;
 
@@ -43,11 +43,14 @@ pub fn run(board: &crate::serve::PortArgs, config: Option<&Path>) -> Result<()> 
         client.send(c, t)?;
     }
     println!("paw console on {}: {HELP}", board.port);
-    let mut history = String::new();
-    let mut done = 0usize;
+    // The dialect a line at a time (the interpreter `paw send` runs over a file): modes,
+    // position and offsets carry over; a line the board refuses leaves them as they were.
+    let mut interp = Interpreter::new("console", &cfg, start);
+    let mut n = 0usize;
     let nothing = AtomicBool::new(false);
     for line in std::io::stdin().lock().lines() {
         let line = line?;
+        n += 1;
         match line.trim().to_ascii_lowercase().as_str() {
             "" => continue,
             "quit" | "exit" => break,
@@ -65,35 +68,36 @@ pub fn run(board: &crate::serve::PortArgs, config: Option<&Path>) -> Result<()> 
                 println!("ok");
             }
             _ => {
-                let text = format!("{history}{line}\n");
-                let prog = parse_bytes_from("console", text.as_bytes(), &cfg, start);
-                if let Some(e) = prog.errors.first() {
-                    println!("error: {}", e.msg);
-                    continue;
+                let before = interp.clone();
+                let (ops, warnings) = match interp.line(n, Ok(&line)) {
+                    Ok(r) => r,
+                    Err(e) => {
+                        println!("error: {}", e.msg);
+                        continue;
+                    }
+                };
+                interp.restart();
+                for w in &warnings {
+                    println!("warning: {}", w.msg);
                 }
                 let new = Program {
-                    ops: prog.ops[done..].to_vec(),
-                    lines: prog.lines[done..].to_vec(),
+                    lines: vec![n; ops.len()],
+                    ops,
                     ..Program::default()
                 };
-                for w in &prog.warnings {
-                    if w.line == text.lines().count() {
-                        println!("warning: {}", w.msg);
-                    }
-                }
-                let job = job::build(&new, &cfg, rate);
+                let job = job::build(&new, before.config(), rate);
                 match stream(&mut client, &job, &Replies, &nothing) {
-                    Ok(_) if client.errors.is_empty() => {
-                        history = text;
-                        done = prog.ops.len();
-                        println!("ok");
-                    }
+                    Ok(_) if client.errors.is_empty() => println!("ok"),
                     Ok(_) => {
                         let (i, code) = client.errors[0];
                         println!("error: the board refused command {i} ({code:?})");
                         client.errors.clear();
+                        interp = before;
                     }
-                    Err(e) => println!("error: {e}"),
+                    Err(e) => {
+                        println!("error: {e}");
+                        interp = before;
+                    }
                 }
             }
         }

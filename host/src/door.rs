@@ -119,15 +119,39 @@ fn serve<D: Door>(
             println!("tcp:{}", l.local_addr()?);
             listen::serve_tcp(door, m, &l, stop, until)?;
         }
-        None => {
-            let (mut io, slave, path) = paw_host::serial::pty_pair()?;
-            println!("{path}");
-            // The sender may hang up and come back: the pty stays, so does the door.
-            listen::serve(door, m, &mut io, stop, until)?;
-            drop(slave);
-        }
+        None => serve_pty(door, m, stop, until)?,
     }
     Ok(())
+}
+
+/// Serves on a new pseudo-terminal (its path printed).
+#[cfg(unix)]
+fn serve_pty<D: Door>(
+    door: &mut D,
+    m: &mut Machine<paw_host::SerialTransport>,
+    stop: &AtomicBool,
+    until: Option<Instant>,
+) -> Result<()> {
+    let (mut io, slave, path) = paw_host::serial::pty_pair()?;
+    println!("{path}");
+    // The sender may hang up and come back: the pty stays, so does the door.
+    listen::serve(door, m, &mut io, stop, until)?;
+    drop(slave);
+    Ok(())
+}
+
+#[cfg(not(unix))]
+fn serve_pty<D: Door>(
+    _: &mut D,
+    _: &mut Machine<paw_host::SerialTransport>,
+    _: &AtomicBool,
+    _: Option<Instant>,
+) -> Result<()> {
+    Err(UsageError::arg(
+        "--listen",
+        "pseudo-terminals are Unix-only: use tcp:HOST:PORT",
+    )
+    .into())
 }
 
 /// Waits for the board to settle, prints the final state and writes `--report`.

@@ -37,6 +37,44 @@ fn the_grbl_door_greets_and_answers_queries_in_grbls_formats() {
 }
 
 #[test]
+fn the_grbl_door_listens_on_tcp_for_one_sender_after_another() {
+    use std::io::{BufRead, BufReader, Write};
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_paw"))
+        .args([
+            "serve",
+            "--grbl",
+            "--listen",
+            "tcp:127.0.0.1:0",
+            "--seconds",
+            "20",
+        ])
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut out = BufReader::new(child.stdout.take().unwrap());
+    let mut addr = String::new();
+    out.read_line(&mut addr).unwrap();
+    let addr = addr.trim().strip_prefix("tcp:").unwrap().to_string();
+    for _ in 0..2 {
+        let mut s = std::net::TcpStream::connect(&addr).unwrap();
+        s.set_read_timeout(Some(std::time::Duration::from_secs(10)))
+            .unwrap();
+        let mut r = BufReader::new(s.try_clone().unwrap());
+        let mut line = String::new();
+        while !line.starts_with("Grbl 1.1h") {
+            line.clear();
+            r.read_line(&mut line).unwrap();
+        }
+        s.write_all(b"G91 G1 X1 F600\n").unwrap();
+        line.clear();
+        r.read_line(&mut line).unwrap();
+        assert_eq!(line.trim(), "ok");
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+}
+
+#[test]
 fn bad_lines_get_grbls_error_codes_and_run_nothing() {
     let dir = scratch("door-errors");
     let door = Door::start("--grbl", &[], &dir);
