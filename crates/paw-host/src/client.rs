@@ -218,12 +218,9 @@ impl<T: Transport> Client<T> {
         self.info = None;
         self.status = None;
         self.status_pending = false;
-        self.errors.clear();
+        // `errors`, `alarm`, `probed` and `homed` stay: what earlier sessions were told.
         self.finished = 0;
         self.last_finished = None;
-        self.alarm = None;
-        self.probed = None;
-        self.homed = None;
         self.probe_answer = None;
         let index = self.send(
             Command::Hello {

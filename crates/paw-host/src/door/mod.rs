@@ -520,6 +520,8 @@ impl<T: Transport> Machine<T> {
         self.running.clear();
         self.packer = Packer::new();
         self.client.connect(Duration::from_secs(5))?;
+        // What the last session was told has been acted on.
+        self.client.alarm = None;
         let cfg = self.interp.config().clone();
         let t = Duration::from_secs(5);
         for c in job::configure(&cfg) {
