@@ -248,6 +248,10 @@ pub fn status(board: &PortArgs) -> Result<()> {
         s.trace_checksum,
         s.starved
     );
+    if s.switches != 0 {
+        let closed: Vec<&str> = paw_hal::switch::names(s.switches).collect();
+        println!("switches closed: {}", closed.join(", "));
+    }
     if let Some(p) = client.last_probe(t)? {
         println!("{}", paw_host::cycles::probe_line(&p));
     }

@@ -239,6 +239,33 @@ fn dollar_h_homes_on_the_simulated_switches_and_a_missing_switch_raises_alarm_9(
 }
 
 #[test]
+fn the_status_shows_a_closed_limit_switch_as_grbls_pin_letter() {
+    let dir = scratch("door-pins");
+    let cfg = config(
+        &dir,
+        "hard_limits = true\n[axis.x]\nendstop = \"min\"\n[sim]\nendstops = { x = 0.0 }\n",
+    );
+    let door = Door::start("--grbl", &["--config", &cfg, "--realtime"], &dir);
+    let mut l = Line::open(&door.pty);
+    l.reset();
+    std::thread::sleep(std::time::Duration::from_millis(100));
+    let on = l.status();
+    assert!(
+        on.contains("|Pn:X|"),
+        "the machine stands on its X switch: {on}"
+    );
+    assert_eq!(l.ask("G1 X5 F600").last().unwrap(), "ok");
+    let off = loop {
+        let s = l.status();
+        if s.starts_with("<Idle") {
+            break s;
+        }
+    };
+    assert!(!off.contains("Pn:") && off.contains("MPos:5.000"), "{off}");
+    door.finish();
+}
+
+#[test]
 fn a_feed_hold_stops_within_the_deceleration_distance_and_resumes_to_the_target() {
     let dir = scratch("door-hold");
     let door = Door::start("--grbl", &["--realtime"], &dir);

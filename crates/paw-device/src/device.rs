@@ -479,9 +479,9 @@ impl<M: MotionPort> Device<M> {
         // The queue before the engine: a segment the interrupt takes in between then shows as
         // running, never as gone.
         let queued = self.motion.queued() + self.pending.len();
-        let (steps, engine_state, trace_checksum) = self
+        let (steps, engine_state, trace_checksum, switches) = self
             .motion
-            .engine(|e, _| (e.steps(), e.state(), e.trace_checksum()));
+            .engine(|e, _| (e.steps(), e.state(), e.trace_checksum(), e.switches()));
         let depth = self.pending.len();
         let position = self.logical_um(steps);
         let state = match engine_state {
@@ -498,6 +498,7 @@ impl<M: MotionPort> Device<M> {
             queue_depth: depth as u16,
             trace_checksum,
             starved: self.starved,
+            switches,
         }
     }
 

@@ -400,6 +400,11 @@ impl Engine {
     pub fn current(&self) -> Option<&Segment> {
         self.current.as_ref()
     }
+    /// The switches closed when the engine last read them (a `paw_hal::switch` mask): it reads
+    /// them every tick while hard limits are armed or a homing or probing move watches one.
+    pub fn switches(&self) -> u16 {
+        self.switches
+    }
     /// CRC-32 over every step event so far: (command index u32 LE, tick within the segment
     /// u32 LE, axis u8, direction u8 with 1 = positive), in emission order.
     pub fn trace_checksum(&self) -> u32 {

@@ -41,7 +41,7 @@ Move{[i32;4],u32 feed/1000,u8,u8,u8},Segment{u32,[i32;4],[i32;4]},Moves{Option<u
 FeedHold,Resume,EmergencyStop,QueryStatus,Motors{bool},Tool{Tool{Spindle,CoolantMist,CoolantFlood,Fan,Servo(u8)},u16,bool},HardLimits{u16},\
 Home{u8,bool,u32,u32,i32,i32,i32},Probe{[i32;4],u32,bool},QueryProbe,Unlock,Abort,FeedOverride{u8},RapidOverride{u8},MotionMode{bool}}; \
 Reply{Hello{(u8,u8,u8),u16,u32,u32,u8,u16},Accepted{u32,u16},\
-Status{[i32;4],[i32;4],MachineState{Idle,Running,Hold,EStop,Error,Alarm},u16,u32,u32},\
+Status{[i32;4],[i32;4],MachineState{Idle,Running,Hold,EStop,Error,Alarm},u16,u32,u32,u16 switches},\
 Error{u32,ErrorCode{VersionMismatch,OutOfRange,SoftLimit,InvalidMicrostep,QueueFull,EStopActive,NoSuchAxis,UnsupportedMicrostep,AfterRefusal,Alarm,Busy}},\
 Event{MoveFinished{u32,u32},Room{u32,u16},Alarm{u16,u32},Probed{u32,{bool,[i32;4]}},Homed{u32,HomeOutcome{Homed,NotFound,Stuck}},LimitReached{u8}},\
 Probe(Option<{bool,[i32;4]}>)}";

@@ -380,6 +380,10 @@ pub struct Status {
     /// Starved stops since boot: moves the board had to end at standstill because the next
     /// one had not arrived in time (the host had promised a faster exit).
     pub starved: u32,
+    /// The switches closed (a `paw_hal::switch` mask: limits X Y Z, the probe) as the step
+    /// engine last read them — every tick while hard limits are armed or a homing or probing
+    /// move watches one; otherwise as of the last such read.
+    pub switches: u16,
 }
 
 /// Why a command was refused.

@@ -107,6 +107,7 @@ fn every_reply() -> Vec<Reply> {
             queue_depth: u16::MAX,
             trace_checksum: u32::MAX,
             starved: u32::MAX,
+            switches: u16::MAX,
         }),
         Reply::Error {
             command: 7,

@@ -231,8 +231,24 @@ impl Grbl {
         } else {
             modes.spindle_speed
         };
+        // Grbl's pin letters for the closed switches (left out when none is).
+        let pins: String = [
+            (paw_hal::switch::LIMIT_X, 'X'),
+            (paw_hal::switch::LIMIT_Y, 'Y'),
+            (paw_hal::switch::LIMIT_Z, 'Z'),
+            (paw_hal::switch::PROBE, 'P'),
+        ]
+        .iter()
+        .filter(|(bit, _)| s.switches & bit != 0)
+        .map(|(_, c)| *c)
+        .collect();
+        let pins = if pins.is_empty() {
+            pins
+        } else {
+            format!("|Pn:{pins}")
+        };
         Ok(format!(
-            "<{state}|MPos:{}|Bf:{},{}|FS:{:.0},{:.0}|Ov:{},{},{}|WCO:{}>",
+            "<{state}|MPos:{}|Bf:{},{}|FS:{:.0},{:.0}{pins}|Ov:{},{},{}|WCO:{}>",
             mm3(pos),
             m.free_blocks(),
             RX_BUFFER - self.rx.len(),
