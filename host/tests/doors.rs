@@ -423,7 +423,11 @@ fn m400_waits_for_the_moves_with_busy_keepalives_and_m112_halts_until_m999() {
     l.until(|x| x.starts_with("echo:paw"));
     let mut ask = |s: &str| {
         l.write(format!("{s}\n").as_bytes());
-        l.until(|x| x.starts_with("ok") || x.starts_with("Error"))
+        if s == "M112" {
+            // An emergency stop is not answered `ok` (Marlin's kill() is not).
+            return l.until(|x| x.starts_with("Error"));
+        }
+        l.until(|x| x.starts_with("ok"))
     };
     ask("G1 X150 F3000");
     let t = std::time::Instant::now();
@@ -441,7 +445,12 @@ fn m400_waits_for_the_moves_with_busy_keepalives_and_m112_halts_until_m999() {
         "X:150.00 Y:0.00 Z:0.00 E:0.00 Count X:12000 Y:0 Z:0"
     );
     assert!(ask("M112")[0].starts_with("Error:Printer halted"));
-    assert!(ask("G1 X0 F3000")[0].starts_with("Error:Printer halted"));
+    let refused = ask("G1 X0 F3000");
+    assert!(
+        refused[0].starts_with("Error:Printer halted"),
+        "{refused:?}"
+    );
+    assert_eq!(refused[1], "ok", "answered, so a host can send M999");
     assert_eq!(ask("M999"), ["ok"]);
     ask("G1 X149 F3000");
     ask("M400");

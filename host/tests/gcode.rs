@@ -301,3 +301,65 @@ fn every_shipped_example_parses_without_errors() {
         assert!(p.errors.is_empty(), "{name}: {:?}", p.errors);
     }
 }
+
+/// The planned moves of a job, in order.
+fn planned(steps: &[paw_gcode::Step]) -> Vec<paw_gcode::lookahead::Planned> {
+    steps
+        .iter()
+        .filter_map(|s| match s {
+            paw_gcode::Step::Send(_, Some(p)) => Some(*p),
+            _ => None,
+        })
+        .collect()
+}
+
+#[test]
+fn the_streamers_window_plans_no_faster_than_the_whole_file_and_joins_every_move_to_the_next() {
+    let mut text = String::from("G1 F6000\n");
+    let mut seed = 7u64;
+    for _ in 0..400 {
+        seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        let x = (seed >> 33) % 1000;
+        let y = (seed >> 13) % 1000;
+        text += &format!("G1 X{:.2} Y{:.2}\n", x as f64 / 10.0, y as f64 / 10.0);
+    }
+    let cfg = MachineConfig::default();
+    let prog = parse(&text);
+    let whole = planned(&paw_gcode::job::build(&prog, &cfg, 20_000.0).steps);
+    let mut s = paw_gcode::Streamer::new(&cfg, 20_000.0, 8);
+    for (op, &line) in prog.ops.iter().zip(&prog.lines) {
+        s.push(op, line);
+    }
+    s.flush();
+    let mut steps = Vec::new();
+    while let Some((step, _)) = s.pop() {
+        steps.push(step);
+    }
+    let win = planned(&steps);
+    assert_eq!(win.len(), whole.len());
+    for (i, (w, f)) in win.iter().zip(&whole).enumerate() {
+        assert!(
+            w.entry <= f.entry + 1e-9 && w.exit <= f.exit + 1e-9,
+            "move {i}"
+        );
+        assert!(
+            w.profile().is_some(),
+            "move {i} is feasible at its planned speeds"
+        );
+    }
+    for (i, pair) in win.windows(2).enumerate() {
+        assert!(
+            (pair[0].exit - pair[1].entry).abs() < 1e-9,
+            "junction {i}: no speed jump"
+        );
+    }
+    assert_eq!(win.last().unwrap().exit, 0.0, "the last move ends at rest");
+    // Most junctions are as fast as with the whole file in view.
+    let same = win
+        .iter()
+        .zip(&whole)
+        .filter(|(w, f)| (w.exit - f.exit).abs() < 1e-9);
+    assert!(same.count() * 10 >= whole.len() * 9);
+}

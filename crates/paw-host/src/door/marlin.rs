@@ -287,7 +287,9 @@ impl Marlin {
                 self.say("ok");
             }
             _ if self.halted => {
+                // Nothing runs; the `ok` lets a host that waits for it send M999.
                 self.say("Error:Printer halted. kill() called! (M999 clears it)");
+                self.say("ok");
             }
             _ => match m.line(self.count, &text, false) {
                 Ok(taken) => {
