@@ -149,6 +149,20 @@ fn a_cancelled_jog_stops_short_and_the_next_line_starts_where_the_machine_stands
     let door = Door::start("--grbl", &["--realtime"], &dir);
     let mut l = Line::open(&door.pty);
     l.reset();
+    assert_eq!(l.ask("G1 X2 F60").last().unwrap(), "ok");
+    assert_eq!(
+        l.ask("$J=G91 X50 F1200").last().unwrap(),
+        "error:8",
+        "no jog while the program moves"
+    );
+    std::thread::sleep(std::time::Duration::from_millis(500));
+    l.write(&[0x18]);
+    l.until(|x| x.starts_with("Grbl 1.1h"));
+    let from = mpos(&l.status())[0];
+    assert!(
+        from > 0.0 && from < 2.0,
+        "the reset stopped the program at X{from}"
+    );
     assert_eq!(l.ask("$J=G91 X50 F1200").last().unwrap(), "ok");
     std::thread::sleep(std::time::Duration::from_millis(400));
     assert!(l.status().starts_with("<Jog|"));
@@ -159,7 +173,10 @@ fn a_cancelled_jog_stops_short_and_the_next_line_starts_where_the_machine_stands
             break mpos(&s)[0];
         }
     };
-    assert!(stood > 1.0 && stood < 49.0, "stopped at X{stood}");
+    assert!(
+        stood > from + 1.0 && stood < from + 49.0,
+        "stopped at X{stood}"
+    );
     // The jog's G91 did not stay; the program continues from where the jog stopped.
     assert!(l.ask("$G")[0].contains(" G90 "));
     assert_eq!(l.ask("G91 G1 X1 F600").last().unwrap(), "ok");
@@ -370,6 +387,9 @@ fn the_marlin_door_asks_again_for_a_corrupted_or_skipped_line() {
         "Resend: 3",
         "a numbered line needs a checksum"
     );
+    let long = format!("G1 X9 F600 ;{}", "x".repeat(400));
+    let got = ok(&mut l, &long);
+    assert!(got[0].starts_with("Error:Line too long"), "{got:?}");
     let (report, journal) = door.finish();
     assert_eq!(
         steps(&report)[0],

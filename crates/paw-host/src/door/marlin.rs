@@ -19,7 +19,10 @@ const MAX_LINE: usize = 256;
 /// The Marlin door's state.
 pub struct Marlin {
     partial: Vec<u8>,
-    lines: VecDeque<String>,
+    /// The line being read is longer than [`MAX_LINE`]: it is refused whole at its end.
+    overlong: bool,
+    /// Lines read, or the length of one too long to keep.
+    lines: VecDeque<Result<String, usize>>,
     /// The last good line number (Marlin's `gcode_LastN`).
     last_n: i64,
     /// The line whose `ok` waits for the machine (M400, G28, G38.x), and since when.
@@ -53,6 +56,7 @@ impl Marlin {
     pub fn new() -> Self {
         let mut m = Self {
             partial: Vec::new(),
+            overlong: false,
             lines: VecDeque::new(),
             last_n: 0,
             awaiting: None,
@@ -85,12 +89,17 @@ impl Marlin {
         for &b in bytes {
             if b == b'\n' || b == b'\r' {
                 let line = String::from_utf8_lossy(&self.partial).trim().to_string();
-                self.partial.clear();
-                if !line.is_empty() {
-                    self.lines.push_back(line);
+                if self.overlong {
+                    self.lines.push_back(Err(self.partial.len()));
+                } else if !line.is_empty() {
+                    self.lines.push_back(Ok(line));
                 }
+                self.partial.clear();
+                self.overlong = false;
             } else if self.partial.len() < MAX_LINE {
                 self.partial.push(b);
+            } else {
+                self.overlong = true;
             }
         }
     }
@@ -110,7 +119,19 @@ impl Marlin {
             let Some(line) = self.lines.pop_front() else {
                 break;
             };
-            self.line(m, &line)?;
+            match line {
+                Ok(line) => self.line(m, &line)?,
+                Err(_) => {
+                    // Nothing of a line cut short runs; a numbered one is asked for again.
+                    self.resends += 1;
+                    self.say(&format!(
+                        "Error:Line too long (paw reads {MAX_LINE} bytes), Last Line: {}",
+                        self.last_n
+                    ));
+                    self.say(&format!("Resend: {}", self.last_n + 1));
+                    self.say("ok");
+                }
+            }
             for h in m.pump()? {
                 self.happened(h);
             }

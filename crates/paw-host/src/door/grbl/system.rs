@@ -128,6 +128,13 @@ impl Grbl {
         if self.lock != Lock::Open {
             return self.error(code::SYSTEM_GC_LOCK, "");
         }
+        // As on Grbl: a jog starts from Idle, or follows another jog.
+        if !(m.is_idle() || self.jogging) || self.awaiting.is_some() {
+            return self.error(
+                code::IDLE_ERROR,
+                "paw: a jog waits for the program to finish",
+            );
+        }
         let upper = text.to_ascii_uppercase();
         if !upper.contains('F') || upper.contains(['M', 'S', 'T']) {
             return self.error(code::INVALID_JOG, "paw: a jog is X/Y/Z words and F");
