@@ -5,7 +5,7 @@
 //! exactly at the end time; and no constructor or evaluation panics on arbitrary input.
 
 use paw_plan::{
-    Cubic, KeypointSpline, Lspb, LspbSpec, Quintic, Sampler, SplineKind, State, Trajectory,
+    Cubic, KeypointSpline, Lspb, LspbSpec, Quintic, SCurve, Sampler, SplineKind, State, Trajectory,
     Trapezoid,
 };
 use proptest::prelude::*;
@@ -43,8 +43,12 @@ fn check(traj: Dyn<'_>, p: &Promise) -> Result<(), TestCaseError> {
         }
     }
     // Derivative bounds from a dense grid, for the continuity tolerances.
+    // (Also at and around every boundary: a phase shorter than the grid's spacing is there.)
+    let eps = 1e-7 * (t1 - t0);
     let grid: Vec<State<f64>> = (0..=4000)
-        .map(|k| traj.at(t0 + (t1 - t0) * f64::from(k) / 4000.0))
+        .map(|k| t0 + (t1 - t0) * f64::from(k) / 4000.0)
+        .chain(p.boundaries.iter().flat_map(|&b| [b - eps, b, b + eps]))
+        .map(|t| traj.at(t))
         .collect();
     let max = |f: fn(&State<f64>) -> f64| grid.iter().map(f).fold(0.0, f64::max) * 1.5;
     let (vm, am, jm) = (
@@ -59,7 +63,6 @@ fn check(traj: Dyn<'_>, p: &Promise) -> Result<(), TestCaseError> {
             vm / 1.5
         );
     }
-    let eps = 1e-7 * (t1 - t0);
     for &b in &p.boundaries {
         let (l, r) = (traj.at(b - eps), traj.at(b + eps));
         prop_assert!(
@@ -206,6 +209,21 @@ proptest! {
     }
 
     #[test]
+    fn a_rest_to_rest_s_curve_keeps_its_promises(
+        q0 in pos(), d in -500.0..500.0f64, v in 1.0..200.0f64, a in 1.0..5000.0f64, j in 10.0..1e5f64,
+    ) {
+        let p = SCurve::rest_to_rest(q0, q0 + d, v, a, j).unwrap();
+        let tf = p.end_time();
+        let b = p.boundaries();
+        check(&p, &Promise {
+            points: vec![(0.0, q0, 0.0, Some(0.0)), (tf, q0 + d, 0.0, Some(0.0))],
+            boundaries: b[1..7].iter().copied().filter(|&x| x > 1e-9 && x < tf - 1e-9).collect(),
+            c2: true,
+            vmax: Some(v),
+        })?;
+    }
+
+    #[test]
     fn a_hermite_spline_keeps_its_promises((times, q, v) in keypoints()) {
         let s = KeypointSpline::<f64, 8>::new(SplineKind::Hermite, &times, &q, &v).unwrap();
         let points = (0..times.len()).map(|i| (times[i], q[i], v[i], None)).collect();
@@ -240,6 +258,10 @@ proptest! {
         if let Ok(p) = Lspb::new(x[0], x[1], spec) { trajs.push(Box::new(p)); }
         if let Ok(c) = Cubic::new(x[0], x[1], x[2], x[3], x[4], x[5]) { trajs.push(Box::new(c)); }
         if let Ok(c) = Quintic::new(x[0], x[1], (x[2], x[3], x[4]), (x[5], x[6], x[7])) { trajs.push(Box::new(c)); }
+        if let Ok(c) = SCurve::rest_to_rest(x[0], x[1], x[2], x[3], x[4]) {
+            prop_assert!(c.end_time().is_finite() && c.at(t).q.is_finite(), "S-curve: {c:?}");
+            trajs.push(Box::new(c));
+        }
         for kind in [SplineKind::Hermite, SplineKind::C2] {
             if let Ok(s) = KeypointSpline::<f64, 4>::new(kind, &x[0..3], &x[3..6], &x[5..8]) { trajs.push(Box::new(s)); }
         }

@@ -47,6 +47,13 @@ pub enum PlanError {
         /// The acceleration must be at least this (4|D|/tf²).
         min: f64,
     },
+    /// A duration shorter than the fastest profile the limits allow.
+    DurationTooShort {
+        /// The given duration.
+        value: f64,
+        /// The shortest possible.
+        min: f64,
+    },
     /// A spline needs at least two keypoints.
     TooFewKeypoints {
         /// How many were given.
@@ -135,6 +142,10 @@ impl fmt::Display for PlanError {
             Self::AccelTooLow { value, min } => write!(
                 f,
                 "acceleration {value} is too low to cover the distance in time: it must be at least {min}"
+            ),
+            Self::DurationTooShort { value, min } => write!(
+                f,
+                "duration {value} is shorter than the limits allow: it must be at least {min}"
             ),
             Self::TooFewKeypoints { given } => {
                 write!(f, "a spline needs at least 2 keypoints (got {given})")

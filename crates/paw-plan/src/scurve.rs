@@ -1,0 +1,240 @@
+//! Jerk-limited (S-curve) profiles for one degree of freedom: seven phases of constant jerk
+//! (+J, 0, −J, cruise, −J, 0, +J at most), so acceleration is continuous and bounded where a
+//! trapezoid's jumps at every phase change.
+//!
+//! This is the first part of the S-curve planner (docs/math.md, "S-curves"): the time-optimal
+//! profile from rest to rest under velocity, acceleration and jerk limits, the same stretched
+//! to a longer duration, N degrees of freedom ending together ([`SCurves`]), and the evaluator
+//! every profile of phases shares. Profiles from arbitrary states come next.
+
+use crate::real::{finite, positive, Real};
+use crate::sample::{State, Trajectory};
+use crate::PlanError;
+
+/// A profile of seven constant-jerk phases from a start state; phases may take no time.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SCurve<T> {
+    /// The state at each phase boundary: `at[0]` the start, `at[7]` the end (jerk unused).
+    at: [State<T>; 8],
+    /// Start time of each phase (`t[7]` the end time), from 0.
+    t: [T; 8],
+    /// The jerk of each phase.
+    jerk: [T; 7],
+}
+
+/// The state after `dt` of constant jerk `j` from `s`.
+fn advance<T: Real>(s: State<T>, j: T, dt: T) -> State<T> {
+    let (two, six) = (T::lit(2.0), T::lit(6.0));
+    State {
+        q: s.q + s.qd * dt + s.qdd * dt * dt / two + j * dt * dt * dt / six,
+        qd: s.qd + s.qdd * dt + j * dt * dt / two,
+        qdd: s.qdd + j * dt,
+        jerk: j,
+    }
+}
+
+impl<T: Real> SCurve<T> {
+    /// The profile of `durations` (each ≥ 0) at `jerks` from `start`.
+    fn from_phases(start: State<T>, durations: [T; 7], jerks: [T; 7]) -> Self {
+        let mut at = [start; 8];
+        let mut t = [T::zero(); 8];
+        for k in 0..7 {
+            at[k + 1] = advance(at[k], jerks[k], durations[k]);
+            t[k + 1] = t[k] + durations[k];
+        }
+        Self { at, t, jerk: jerks }
+    }
+
+    /// The time-optimal profile from rest at `q0` to rest at `qf` with |q̇| ≤ `v_max`,
+    /// |q̈| ≤ `a_max`, |q⃛| ≤ `j_max` (all finite, limits > 0).
+    ///
+    /// The acceleration phase ramps jerk up and down: it reaches `a_max` only when
+    /// `v_max · j_max ≥ a_max²`, and the cruise `v_max` only when the distance allows; otherwise
+    /// the peak velocity is the largest the distance takes (a quadratic with `a_max` reached, a
+    /// cube root without).
+    pub fn rest_to_rest(q0: T, qf: T, v_max: T, a_max: T, j_max: T) -> Result<Self, PlanError> {
+        let q0 = finite("start", q0)?;
+        let qf = finite("target", qf)?;
+        let v = positive("velocity", v_max)?;
+        let a = positive("accel", a_max)?;
+        let j = positive("jerk", j_max)?;
+        let d = (qf - q0).abs();
+        let sign = if qf < q0 { -T::one() } else { T::one() };
+        let (two, four) = (T::lit(2.0), T::lit(4.0));
+        // Peak velocity vp and its acceleration phase: jerk time tj, constant-accel time ta.
+        let phase = |vp: T| -> (T, T) {
+            if vp * j >= a * a {
+                (a / j, vp / a - a / j)
+            } else {
+                ((vp / j).sqrt(), T::zero())
+            }
+        };
+        // Distance of the accel and decel phases to and from vp: vp · (2 tj + ta).
+        let span = |vp: T| {
+            let (tj, ta) = phase(vp);
+            vp * (two * tj + ta)
+        };
+        let vp = if span(v) <= d {
+            v
+        } else {
+            // With a_max reached: d = vp²/a + vp·a/j; without: d = 2 vp^(3/2) / √j.
+            let b = a / j;
+            let with_a = (-b + (b * b + four * d / a).sqrt()) * a / two;
+            if with_a * j >= a * a {
+                with_a
+            } else {
+                (d * j.sqrt() / two).powf(T::lit(2.0 / 3.0))
+            }
+        };
+        let (tj, ta) = phase(vp);
+        let cruise = if vp > T::zero() {
+            ((d - span(vp)) / vp).max(T::zero())
+        } else {
+            T::zero()
+        };
+        let s = sign * j;
+        let durations = [tj, ta, tj, cruise, tj, ta, tj];
+        let jerks = [s, T::zero(), -s, T::zero(), -s, T::zero(), s];
+        let p = Self::from_phases(State::rest(q0), durations, jerks);
+        if p.t.iter().all(|x| x.is_finite()) && p.at.iter().all(|s| s.q.is_finite()) {
+            Ok(p.ending_at(qf))
+        } else {
+            Err(PlanError::NonFinite { what: "profile" })
+        }
+    }
+
+    /// The rest-to-rest profile that takes exactly `duration` (at least the time-optimal
+    /// one's): the same acceleration and jerk limits, the cruise velocity lowered until it does
+    /// (the duration falls as the velocity rises, so bisection finds it to the last bits).
+    /// This is how degrees of freedom are synchronised to the slowest.
+    pub fn rest_to_rest_in(
+        q0: T,
+        qf: T,
+        (v_max, a_max, j_max): (T, T, T),
+        duration: T,
+    ) -> Result<Self, PlanError> {
+        let fastest = Self::rest_to_rest(q0, qf, v_max, a_max, j_max)?;
+        let tf = finite("duration", duration)?;
+        let t_min = fastest.end_time();
+        if tf < t_min * (T::one() - T::lit(1e-12)) {
+            return Err(PlanError::DurationTooShort {
+                value: tf.wide(),
+                min: t_min.wide(),
+            });
+        }
+        if tf <= t_min || q0 == qf {
+            return Ok(fastest);
+        }
+        // Slow enough for tf: the whole distance at that speed takes at least tf.
+        let (mut lo, mut hi) = ((qf - q0).abs() / tf, v_max);
+        let mut best = fastest;
+        for _ in 0..200 {
+            let mid = (lo + hi) / T::lit(2.0);
+            if !(mid > lo && mid < hi) {
+                break;
+            }
+            let p = Self::rest_to_rest(q0, qf, mid, a_max, j_max)?;
+            if p.end_time() > tf {
+                lo = mid;
+            } else {
+                hi = mid;
+                best = p;
+            }
+        }
+        Ok(best)
+    }
+
+    /// The same profile with its last state exactly `qf` at rest (the phases' rounding left
+    /// out of the boundary, where it would show as a target missed by an ulp).
+    fn ending_at(mut self, qf: T) -> Self {
+        self.at[7] = State::rest(qf);
+        self
+    }
+
+    /// The phases' durations, in order.
+    pub fn durations(&self) -> [T; 7] {
+        core::array::from_fn(|k| self.t[k + 1] - self.t[k])
+    }
+
+    /// The times the phases start (and, last, the end time).
+    pub fn boundaries(&self) -> [T; 8] {
+        self.t
+    }
+}
+
+impl<T: Real> Trajectory<T> for SCurve<T> {
+    type Point = State<T>;
+
+    fn start_time(&self) -> T {
+        T::zero()
+    }
+
+    fn end_time(&self) -> T {
+        self.t[7]
+    }
+
+    fn at(&self, t: T) -> State<T> {
+        if !(t < self.t[7]) {
+            return self.at[7];
+        }
+        let t = t.max(T::zero());
+        let k = (0..7).rev().find(|&k| t >= self.t[k]).unwrap_or(0);
+        advance(self.at[k], self.jerk[k], t - self.t[k])
+    }
+}
+
+/// `N` rest-to-rest S-curves that start and end together: each degree of freedom stretched to
+/// the slowest one's time-optimal duration, each within its own limits.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SCurves<T, const N: usize> {
+    dofs: [SCurve<T>; N],
+}
+
+impl<T: Real, const N: usize> SCurves<T, N> {
+    /// Plans every degree of freedom `k` from rest at `q0[k]` to rest at `qf[k]` with its
+    /// limits `(v_max[k], a_max[k], j_max[k])`.
+    pub fn rest_to_rest(
+        q0: [T; N],
+        qf: [T; N],
+        v_max: [T; N],
+        a_max: [T; N],
+        j_max: [T; N],
+    ) -> Result<Self, PlanError> {
+        let mut dofs =
+            [SCurve::from_phases(State::rest(T::zero()), [T::zero(); 7], [T::zero(); 7]); N];
+        let mut slowest = T::zero();
+        for k in 0..N {
+            dofs[k] = SCurve::rest_to_rest(q0[k], qf[k], v_max[k], a_max[k], j_max[k])?;
+            slowest = slowest.max(dofs[k].end_time());
+        }
+        for k in 0..N {
+            let limits = (v_max[k], a_max[k], j_max[k]);
+            dofs[k] = SCurve::rest_to_rest_in(q0[k], qf[k], limits, slowest)?;
+        }
+        Ok(Self { dofs })
+    }
+
+    /// Degree of freedom `k`'s profile.
+    pub fn dof(&self, k: usize) -> Option<&SCurve<T>> {
+        self.dofs.get(k)
+    }
+}
+
+impl<T: Real, const N: usize> Trajectory<T> for SCurves<T, N> {
+    type Point = [State<T>; N];
+
+    fn start_time(&self) -> T {
+        T::zero()
+    }
+
+    fn end_time(&self) -> T {
+        self.dofs
+            .iter()
+            .map(|d| d.end_time())
+            .fold(T::zero(), T::max)
+    }
+
+    fn at(&self, t: T) -> [State<T>; N] {
+        core::array::from_fn(|k| self.dofs[k].at(t))
+    }
+}
