@@ -154,3 +154,28 @@ fn a_duration_below_the_fastest_is_refused() {
     let slow = SCurve::<f64>::rest_to_rest_in(0.0, 10.0, (1.0, 1.0, 1.0), 20.0).unwrap();
     assert!((slow.end_time() - 20.0).abs() < 1e-9, "{}", slow.end_time());
 }
+
+proptest! {
+    /// Against Biagiotti & Melchiorri's closed form ("Trajectory Planning for Automatic
+    /// Machines and Robots", double-S from rest to rest), written independently of paw's.
+    #[test]
+    fn the_duration_matches_the_double_s_closed_form_where_it_needs_no_iteration(
+        d in 0.01f64..500.0, v in 0.5f64..400.0, a in 0.5f64..5000.0, j in 1.0f64..2e5,
+    ) {
+        let p = SCurve::rest_to_rest(0.0, d, v, a, j).unwrap();
+        // With V reached: Ta from V, cruise from what is left.
+        let ta = if v * j < a * a { 2.0 * (v / j).sqrt() } else { a / j + v / a };
+        let tv = d / v - ta;
+        let want = if tv >= 0.0 {
+            Some(2.0 * ta + tv)
+        } else {
+            // No cruise, A reached: Ta = (A²/J + √(A⁴/J² + 4AD)) / 2A, valid when Ta ≥ 2 Tj.
+            let tj = a / j;
+            let ta = (a * a / j + (a.powi(4) / (j * j) + 4.0 * a * d).sqrt()) / (2.0 * a);
+            (ta >= 2.0 * tj).then_some(2.0 * ta)
+        };
+        if let Some(t) = want {
+            prop_assert!((p.end_time() - t).abs() <= 1e-9 * t, "{} vs {}", p.end_time(), t);
+        }
+    }
+}
