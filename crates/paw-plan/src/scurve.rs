@@ -105,8 +105,8 @@ impl<T: Real> SCurve<T> {
 
     /// The rest-to-rest profile that takes exactly `duration` (at least the time-optimal
     /// one's): the same acceleration and jerk limits, the cruise velocity lowered until it does
-    /// (the duration falls as the velocity rises, so bisection finds it to the last bits).
-    /// This is how degrees of freedom are synchronised to the slowest.
+    /// (in closed form; bisection where rounding defeats it). This is how degrees of freedom
+    /// are synchronised to the slowest.
     pub fn rest_to_rest_in(
         q0: T,
         qf: T,
@@ -125,11 +125,47 @@ impl<T: Real> SCurve<T> {
         if tf <= t_min || q0 == qf {
             return Ok(fastest);
         }
-        // Slow enough for tf: the whole distance at that speed takes at least tf.
-        let (mut lo, mut hi) = ((qf - q0).abs() / tf, v_max);
+        // The cruise speed whose profile takes tf, in closed form: without A reached,
+        // tf = 2√(vp/J) + D/vp (Newton on u = √vp from the left, where it is decreasing and
+        // convex); with it, tf = A/J + vp/A + D/vp (the smaller root of a quadratic).
+        let d = (qf - q0).abs();
+        let two = T::lit(2.0);
+        let sj = j_max.sqrt();
+        let mut u = (d / tf).sqrt();
+        for _ in 0..64 {
+            let f = two * u / sj + d / (u * u) - tf;
+            let df = two / sj - two * d / (u * u * u);
+            let next = u - f / df;
+            if !(next.is_finite() && next > T::zero()) || next == u {
+                break;
+            }
+            u = next;
+        }
+        let vp = if u * u * j_max <= a_max * a_max {
+            u * u
+        } else {
+            let b = tf * a_max - a_max * a_max / j_max;
+            (b - (b * b - T::lit(4.0) * d * a_max).max(T::zero()).sqrt()) / two
+        };
+        // Never past tf (it is the slowest one's end): a few ulps faster where rounding says so.
+        let mut vp = vp.min(v_max);
+        for _ in 0..8 {
+            let closed = Self::rest_to_rest(q0, qf, vp, a_max, j_max)?;
+            let late = closed.end_time() - tf;
+            if late <= T::zero() && -late <= T::lit(1e-9) * tf {
+                return Ok(closed);
+            }
+            if late < T::zero() || vp >= v_max {
+                break;
+            }
+            vp = (vp * (T::one() + T::lit(8.0) * T::epsilon())).min(v_max);
+        }
+        // Where rounding defeats the closed form, bisection on the speed: slow enough for tf
+        // at the low end (the whole distance at that speed takes at least tf).
+        let (mut lo, mut hi) = (d / tf, v_max);
         let mut best = fastest;
         for _ in 0..200 {
-            let mid = (lo + hi) / T::lit(2.0);
+            let mid = (lo + hi) / two;
             if !(mid > lo && mid < hi) {
                 break;
             }
