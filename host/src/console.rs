@@ -38,7 +38,7 @@ pub fn run(board: &crate::serve::PortArgs, config: Option<&Path>) -> Result<()> 
     let (mut client, info) = board.connect()?;
     let t = Duration::from_secs(3);
     let rate = f64::from(info.tick_hz) / 2.0;
-    let start = client.status(t)?.position.map(|um| f64::from(um) / 1000.0);
+    let start = paw_host::to_mm(client.status(t)?.position);
     for c in job::configure(&cfg) {
         client.send(c, t)?;
     }
@@ -57,7 +57,7 @@ pub fn run(board: &crate::serve::PortArgs, config: Option<&Path>) -> Result<()> 
             "help" => println!("{HELP}"),
             "status" => {
                 let s = client.status(t)?;
-                let mm = s.position.map(|um| f64::from(um) / 1000.0);
+                let mm = paw_host::to_mm(s.position);
                 println!(
                     "{:?} X{:.3} Y{:.3} Z{:.3} E{:.3} queue {}",
                     s.state, mm[0], mm[1], mm[2], mm[3], s.queue_depth

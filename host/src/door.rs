@@ -171,7 +171,7 @@ fn finish(
         m.query()?;
         s
     };
-    let pos = s.position.map(|um| f64::from(um) / 1000.0);
+    let pos = paw_host::to_mm(s.position);
     eprintln!(
         "served: {answered} lines answered, {} lines finished, {overflows} buffer overflows, {resends} resends; board {:?} at X{:.3} Y{:.3} Z{:.3} E{:.3}, steps {:?}, trace {:#010x}",
         m.finished_lines, s.state, pos[0], pos[1], pos[2], pos[3], s.steps, s.trace_checksum

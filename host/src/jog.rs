@@ -28,7 +28,7 @@ pub fn run(board: &crate::serve::PortArgs, config: Option<&Path>) -> Result<()> 
 
 /// The position of `s` in mm.
 fn mm(s: &Status) -> [f64; 4] {
-    s.position.map(|um| f64::from(um) / 1000.0)
+    paw_host::to_mm(s.position)
 }
 
 fn print_position(s: &Status) {

@@ -304,7 +304,7 @@ pub fn send(args: &SendArgs) -> Result<()> {
     latched(client, &board.path, args)?;
     // Plan from where the board stands (a job that left it at X10 continues from X10).
     let before = client.status(Duration::from_secs(5))?;
-    let origin = before.position.map(|um| f64::from(um) / 1000.0);
+    let origin = paw_host::to_mm(before.position);
     let prog = if origin == [0.0; 4] {
         prog
     } else {
@@ -377,7 +377,7 @@ pub fn send(args: &SendArgs) -> Result<()> {
     let report = Report {
         moves,
         moves_finished: bar.done.get().moves,
-        final_position_mm: Axes::of(status.position.map(|um| f64::from(um) / 1000.0)),
+        final_position_mm: Axes::of(paw_host::to_mm(status.position)),
         final_position_steps: Axes::of(status.steps),
         trace_checksum: status.trace_checksum,
         planned_duration_s: job.planned_duration(),
@@ -397,7 +397,7 @@ pub fn send(args: &SendArgs) -> Result<()> {
         probe_mm: client
             .probed
             .filter(|p| p.1.contact)
-            .map(|p| Axes::of(p.1.position.map(|um| f64::from(um) / 1000.0))),
+            .map(|p| Axes::of(paw_host::to_mm(p.1.position))),
     };
     board.close();
     println!(

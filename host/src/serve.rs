@@ -268,12 +268,9 @@ pub fn watch(board: &PortArgs, count: Option<u64>) -> Result<()> {
     while count.is_none_or(|c| n < c) {
         let s = client.status(t)?;
         let now = std::time::Instant::now();
-        let mm = s.position.map(|um| f64::from(um) / 1000.0);
+        let mm = paw_host::to_mm(s.position);
         let speed = last.map_or(0.0, |(at, p)| {
-            let d: f64 = (0..3)
-                .map(|k| (f64::from(s.position[k] - p[k]) / 1000.0).powi(2))
-                .sum();
-            d.sqrt() / now.duration_since(at).as_secs_f64().max(1e-6) * 60.0
+            paw_host::path_speed(p, s.position, now.duration_since(at).as_secs_f64())
         });
         println!(
             "{:?}  X {:.3} Y {:.3} Z {:.3} E {:.3} mm  {speed:.0} mm/min  queue {}",

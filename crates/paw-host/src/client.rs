@@ -14,6 +14,20 @@ use paw_proto::{
     SCHEMA_FINGERPRINT,
 };
 
+/// A position as the board reports it (µm per axis) in millimetres.
+pub fn to_mm(position: [i32; 4]) -> [f64; 4] {
+    position.map(|um| f64::from(um) / 1000.0)
+}
+
+/// The path speed (mm/min, over X Y Z) of a machine that went from `from` to `to` (µm per
+/// axis) in `seconds`.
+pub fn path_speed(from: [i32; 4], to: [i32; 4], seconds: f64) -> f64 {
+    let d2: f64 = (0..3)
+        .map(|k| (f64::from(to[k].wrapping_sub(from[k])) / 1000.0).powi(2))
+        .sum();
+    d2.sqrt() / seconds.max(1e-6) * 60.0
+}
+
 /// Why talking to a board failed.
 #[derive(Debug, thiserror::Error)]
 pub enum ClientError {
@@ -251,36 +265,27 @@ impl<T: Transport> Client<T> {
         let urgent = cmd.is_urgent();
         let slots = cmd.queue_slots();
         let queued = slots > 0;
-        if urgent {
-            // Urgent commands pass the queue, not the link's window: many in a row (an
-            // operator holding an override key) wait for acks like the rest.
-            let end = Instant::now() + timeout;
-            while !self.link.can_send_urgent() {
-                if Instant::now() > end {
-                    return Err(ClientError::Timeout(timeout));
-                }
-                if !self.pump()? {
-                    std::thread::sleep(Duration::from_micros(200));
-                }
+        // Urgent commands pass the queue, not the link's window: many in a row (an operator
+        // holding an override key) wait for acks like the rest.
+        let end = Instant::now() + timeout;
+        loop {
+            let ready = if urgent {
+                self.link.can_send_urgent()
+            } else {
+                self.link.can_send() && (!queued || self.flow.can_send_n(slots))
+            };
+            if ready {
+                break;
             }
-        } else {
-            let end = Instant::now() + timeout;
-            while !(self.link.can_send() && (!queued || self.flow.can_send_n(slots))) {
-                if Instant::now() > end {
-                    return Err(ClientError::Timeout(timeout));
-                }
-                // Out of queue slots: ask how many the board has freed since.
-                if queued
-                    && self.link.can_send()
-                    && !self.flow.can_send_n(slots)
-                    && !self.status_pending
-                {
-                    self.status_pending = true;
-                    self.push(Command::QueryStatus)?;
-                }
-                if !self.pump()? {
-                    std::thread::sleep(Duration::from_micros(200));
-                }
+            if Instant::now() > end {
+                return Err(ClientError::Timeout(timeout));
+            }
+            // Out of queue slots: ask how many the board has freed since.
+            if !urgent && queued && !self.flow.can_send_n(slots) {
+                self.ask_for_room()?;
+            }
+            if !self.pump()? {
+                std::thread::sleep(Duration::from_micros(200));
             }
         }
         let index = self.push(cmd)?;

@@ -96,7 +96,7 @@ pub fn run_cycle<T: Transport>(
 
 /// A probe's result as a report line: `PRB X… Y… Z…` and whether it touched.
 pub fn probe_line(r: &ProbeResult) -> String {
-    let mm = r.position.map(|um| f64::from(um) / 1000.0);
+    let mm = crate::to_mm(r.position);
     format!(
         "probe: X{:.3} Y{:.3} Z{:.3} ({})",
         mm[0],

@@ -24,7 +24,7 @@ pub mod qemu;
 pub mod serial;
 pub mod session;
 
-pub use client::{Client, ClientError};
+pub use client::{path_speed, to_mm, Client, ClientError};
 pub use serial::SerialTransport;
 pub use session::{
     simulate, stream, stream_replanned, validate, Board, Done, Progress, Replan, SessionError,

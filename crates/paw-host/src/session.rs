@@ -253,7 +253,7 @@ pub fn stream_replanned<T: Transport>(
             }
             Step::Report(p) => {
                 let probe = client.probed.map(|(_, r)| {
-                    let mm = r.position.map(|um| f64::from(um) / 1000.0);
+                    let mm = crate::to_mm(r.position);
                     format!(
                         " PRB X{:.3} Y{:.3} Z{:.3}:{}",
                         mm[0],
@@ -301,7 +301,7 @@ pub fn stream_replanned<T: Transport>(
                 lines.insert(done.index, line);
                 let Some(result) = done.probe else { continue };
                 progress.note(&crate::cycles::probe_line(&result));
-                probes.push(done.status.position.map(|um| f64::from(um) / 1000.0));
+                probes.push(crate::to_mm(done.status.position));
                 if let Some(replan) = replan {
                     let next = replan(&probes).map_err(SessionError::Replan)?;
                     // The program up to this probe is the same: continue after it.
@@ -437,7 +437,7 @@ fn stopped<T: Transport>(
 ) -> (Status, bool) {
     tracked(client, done_at, lines, progress);
     let line = executing(lines, client.last_finished);
-    let mm = s.position.map(|um| f64::from(um) / 1000.0);
+    let mm = crate::to_mm(s.position);
     let at = line.map_or_else(String::new, |l| format!(" at line {l}"));
     if s.state == paw_proto::msg::MachineState::EStop {
         progress.abandoned(&format!(

@@ -1,7 +1,7 @@
 //! Helpers for the front-door tests: a `paw serve` child, a line-by-line GRBL/Marlin client on
 //! its pseudo-terminal, a character-counting GRBL sender, and `paw send`'s final steps.
 
-use std::io::{BufRead, BufReader, Read, Write};
+use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
@@ -30,10 +30,7 @@ impl Door {
             .stderr(Stdio::piped())
             .spawn()
             .unwrap();
-        let mut line = String::new();
-        BufReader::new(child.stdout.take().unwrap())
-            .read_line(&mut line)
-            .unwrap();
+        let line = super::first_line(&mut child);
         assert!(line.starts_with("/dev/"), "paw serve printed {line:?}");
         Self {
             child,

@@ -15,6 +15,16 @@ pub fn paw(args: &[&str]) -> Output {
         .unwrap()
 }
 
+/// The first line a child prints on its piped stdout (where `paw sim` and `paw serve` say
+/// where to connect).
+pub fn first_line(child: &mut Child) -> String {
+    let mut line = String::new();
+    BufReader::new(child.stdout.take().unwrap())
+        .read_line(&mut line)
+        .unwrap();
+    line
+}
+
 /// A fresh scratch folder for one test (`paw-TAG-PID` in the temp dir).
 pub fn scratch(tag: &str) -> std::path::PathBuf {
     let dir = std::env::temp_dir().join(format!("paw-{tag}-{}", std::process::id()));
@@ -74,10 +84,7 @@ impl Sim {
             .stdout(Stdio::piped())
             .spawn()
             .unwrap();
-        let mut line = String::new();
-        BufReader::new(child.stdout.take().unwrap())
-            .read_line(&mut line)
-            .unwrap();
+        let line = first_line(&mut child);
         Self {
             child,
             path: line.trim().to_string(),

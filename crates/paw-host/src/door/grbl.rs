@@ -224,7 +224,7 @@ impl Grbl {
         if m.is_idle() && s.state == MachineState::Idle {
             self.jogging = false;
         }
-        let pos = s.position.map(|um| f64::from(um) / 1000.0);
+        let pos = crate::to_mm(s.position);
         let modes = m.interp.modes();
         let spindle = if modes.spindle == 5 {
             0.0

@@ -158,7 +158,7 @@ impl Marlin {
                 self.finish_awaited();
             }
             Happened::Probed(p) => {
-                let mm = p.position.map(|um| f64::from(um) / 1000.0);
+                let mm = crate::to_mm(p.position);
                 self.say(&format!(
                     "echo:probe X:{:.3} Y:{:.3} Z:{:.3} ({})",
                     mm[0],

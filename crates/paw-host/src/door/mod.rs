@@ -133,9 +133,7 @@ pub struct Machine<T: Transport> {
     events: Vec<Happened>,
 }
 
-fn mm(um: [i32; 4]) -> [f64; 4] {
-    um.map(|v| f64::from(v) / 1000.0)
-}
+use crate::client::to_mm as mm;
 
 impl<T: Transport> Machine<T> {
     /// Connects to the board on `client`, sends `cfg`'s axis settings, and starts the
@@ -315,10 +313,7 @@ impl<T: Transport> Machine<T> {
     /// Stops the board (decelerating), drops everything queued, starts a new session and
     /// continues from where the machine stands, modes kept.
     pub fn reset(&mut self) -> Result<Status, ClientError> {
-        let s = crate::operator::abort(&mut self.client).map_err(|e| match e {
-            crate::session::SessionError::Client(c) => c,
-            other => ClientError::Io(std::io::Error::other(other.to_string())),
-        })?;
+        let s = self.abort()?;
         self.streamer.clear();
         self.wait = None;
         self.running.clear();
@@ -340,14 +335,20 @@ impl<T: Transport> Machine<T> {
     /// the machine stands.
     pub fn cancel(&mut self) -> Result<(), ClientError> {
         self.streamer.clear();
-        let s = crate::operator::abort(&mut self.client).map_err(|e| match e {
-            crate::session::SessionError::Client(c) => c,
-            other => ClientError::Io(std::io::Error::other(other.to_string())),
-        })?;
+        let s = self.abort()?;
         self.running.clear();
         self.packer = Packer::new();
         self.interp.resync(mm(s.position));
         Ok(())
+    }
+
+    /// The operator's stop (`Abort`: hold, then drop the queue at standstill); the board's
+    /// status once it stands.
+    fn abort(&mut self) -> Result<Status, ClientError> {
+        crate::operator::abort(&mut self.client).map_err(|e| match e {
+            crate::session::SessionError::Client(c) => c,
+            other => ClientError::Io(std::io::Error::other(other.to_string())),
+        })
     }
 
     /// A fresh status report (and the path speed from the one before).
@@ -357,10 +358,7 @@ impl<T: Transport> Machine<T> {
         if let Some((at, p)) = self.status {
             let dt = now.duration_since(at).as_secs_f64();
             if dt >= 0.004 {
-                let d: f64 = (0..3)
-                    .map(|k| (f64::from(s.position[k] - p.position[k]) / 1000.0).powi(2))
-                    .sum();
-                self.speed = d.sqrt() / dt * 60.0;
+                self.speed = crate::client::path_speed(p.position, s.position, dt);
                 self.status = Some((now, s));
             }
         } else {

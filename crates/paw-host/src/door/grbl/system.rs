@@ -40,10 +40,7 @@ impl Grbl {
                 self.say(&format!("[G92:{}]", mm3(m.interp.offset())));
                 self.say("[TLO:0.000]");
                 let (p, c) = m.probe.map_or(([0.0; 4], 0), |p| {
-                    (
-                        p.position.map(|um| f64::from(um) / 1000.0),
-                        u8::from(p.contact),
-                    )
+                    (crate::to_mm(p.position), u8::from(p.contact))
                 });
                 self.say(&format!("[PRB:{}:{c}]", mm3(p)));
                 self.ok();
