@@ -54,6 +54,19 @@ pub enum PlanError {
         /// The shortest possible.
         min: f64,
     },
+    /// A target state beyond a limit (a velocity or an acceleration the profile may not end
+    /// on).
+    OutsideLimits {
+        /// Which quantity.
+        what: &'static str,
+        /// The given value.
+        value: f64,
+        /// Its limit.
+        limit: f64,
+    },
+    /// No profile of the solver's families met the target (a solver defect, never expected
+    /// for valid input: reported, never a panic).
+    NoProfile,
     /// A spline needs at least two keypoints.
     TooFewKeypoints {
         /// How many were given.
@@ -147,6 +160,10 @@ impl fmt::Display for PlanError {
                 f,
                 "duration {value} is shorter than the limits allow: it must be at least {min}"
             ),
+            Self::OutsideLimits { what, value, limit } => {
+                write!(f, "{what} {value} is beyond its limit {limit}")
+            }
+            Self::NoProfile => f.write_str("no jerk-limited profile found for these states"),
             Self::TooFewKeypoints { given } => {
                 write!(f, "a spline needs at least 2 keypoints (got {given})")
             }

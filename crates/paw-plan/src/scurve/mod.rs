@@ -2,24 +2,42 @@
 //! (+J, 0, −J, cruise, −J, 0, +J at most), so acceleration is continuous and bounded where a
 //! trapezoid's jumps at every phase change.
 //!
-//! This is the first part of the S-curve planner (docs/math.md, "S-curves"): the time-optimal
-//! profile from rest to rest under velocity, acceleration and jerk limits, the same stretched
-//! to a longer duration, N degrees of freedom ending together ([`SCurves`]), and the evaluator
-//! every profile of phases shares. Profiles from arbitrary states come next.
+//! docs/math.md, "S-curves": the time-optimal profile from rest to rest in closed form, the
+//! same stretched to a longer duration, the time-optimal profile from any state to any state
+//! ([`SCurve::between`], in `any`), N degrees of freedom ending together ([`SCurves`], in
+//! `sync`), and the evaluator every profile of phases shares.
+
+mod any;
+mod roots;
+mod sync;
+mod vc;
+
+pub use any::JerkLimits;
+pub use sync::SCurves;
 
 use crate::real::{finite, positive, Real};
 use crate::sample::{State, Trajectory};
 use crate::PlanError;
 
-/// A profile of seven constant-jerk phases from a start state; phases may take no time.
+/// Phases a profile holds: three of the brake pre-phase, seven of the profile proper.
+const PH: usize = 10;
+
+/// A profile of constant-jerk phases from a start state: up to three braking a start beyond
+/// the limits back into them, then seven (+J, 0, −J, cruise, −J, 0, +J in one direction or
+/// the other); phases may take no time.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SCurve<T> {
-    /// The state at each phase boundary: `at[0]` the start, `at[7]` the end (jerk unused).
-    at: [State<T>; 8],
-    /// Start time of each phase (`t[7]` the end time), from 0.
-    t: [T; 8],
+    /// The state at each phase boundary: `at[0]` the start, `at[PH]` the end (jerk unused).
+    at: [State<T>; PH + 1],
+    /// Start time of each phase (`t[PH]` the end time), from 0.
+    t: [T; PH + 1],
     /// The jerk of each phase.
-    jerk: [T; 7],
+    jerk: [T; PH],
+}
+
+/// The state after `phases` (duration, jerk) from `s`.
+pub(crate) fn run<T: Real>(s: State<T>, phases: &[(T, T)]) -> State<T> {
+    phases.iter().fold(s, |x, &(dt, j)| advance(x, j, dt))
 }
 
 /// The state after `dt` of constant jerk `j` from `s`.
@@ -34,15 +52,28 @@ fn advance<T: Real>(s: State<T>, j: T, dt: T) -> State<T> {
 }
 
 impl<T: Real> SCurve<T> {
-    /// The profile of `durations` (each ≥ 0) at `jerks` from `start`.
-    fn from_phases(start: State<T>, durations: [T; 7], jerks: [T; 7]) -> Self {
-        let mut at = [start; 8];
-        let mut t = [T::zero(); 8];
-        for k in 0..7 {
-            at[k + 1] = advance(at[k], jerks[k], durations[k]);
-            t[k + 1] = t[k] + durations[k];
+    /// The profile of `phases` (duration ≥ 0, jerk) from `start`.
+    fn from_phases(start: State<T>, phases: [(T, T); PH]) -> Self {
+        let mut at = [start; PH + 1];
+        let mut t = [T::zero(); PH + 1];
+        for k in 0..PH {
+            at[k + 1] = advance(at[k], phases[k].1, phases[k].0);
+            t[k + 1] = t[k] + phases[k].0;
         }
-        Self { at, t, jerk: jerks }
+        Self {
+            at,
+            t,
+            jerk: phases.map(|p| p.1),
+        }
+    }
+
+    /// The profile of the seven main phases `durations` at `jerks` from `start` (no brake).
+    fn from_main(start: State<T>, durations: [T; 7], jerks: [T; 7]) -> Self {
+        let mut phases = [(T::zero(), T::zero()); PH];
+        for k in 0..7 {
+            phases[3 + k] = (durations[k], jerks[k]);
+        }
+        Self::from_phases(start, phases)
     }
 
     /// The time-optimal profile from rest at `q0` to rest at `qf` with |q̇| ≤ `v_max`,
@@ -95,9 +126,9 @@ impl<T: Real> SCurve<T> {
         let s = sign * j;
         let durations = [tj, ta, tj, cruise, tj, ta, tj];
         let jerks = [s, T::zero(), -s, T::zero(), -s, T::zero(), s];
-        let p = Self::from_phases(State::rest(q0), durations, jerks);
+        let p = Self::from_main(State::rest(q0), durations, jerks);
         if p.t.iter().all(|x| x.is_finite()) && p.at.iter().all(|s| s.q.is_finite()) {
-            Ok(p.ending_at(qf))
+            Ok(p.ending_on(State::rest(qf)))
         } else {
             Err(PlanError::NonFinite { what: "profile" })
         }
@@ -180,20 +211,35 @@ impl<T: Real> SCurve<T> {
         Ok(best)
     }
 
-    /// The same profile with its last state exactly `qf` at rest (the phases' rounding left
-    /// out of the boundary, where it would show as a target missed by an ulp).
-    fn ending_at(mut self, qf: T) -> Self {
-        self.at[7] = State::rest(qf);
+    /// The same profile with its last state exactly `target`'s position, velocity and
+    /// acceleration (the phases' rounding left out of the boundary, where it would show as a
+    /// target missed by an ulp).
+    fn ending_on(mut self, target: State<T>) -> Self {
+        self.at[PH] = State {
+            jerk: T::zero(),
+            ..target
+        };
         self
     }
 
-    /// The phases' durations, in order.
+    /// The main phases' durations, in order (+J, 0, −J, cruise, −J, 0, +J for a profile that
+    /// first pushes towards +q; the signs mirrored for one that first pushes towards −q).
     pub fn durations(&self) -> [T; 7] {
+        core::array::from_fn(|k| self.t[k + 4] - self.t[k + 3])
+    }
+
+    /// The brake pre-phase's durations (all zero for a start within the limits).
+    pub fn brake_durations(&self) -> [T; 3] {
         core::array::from_fn(|k| self.t[k + 1] - self.t[k])
     }
 
+    /// The jerk of each phase: three of the brake, seven of the profile proper.
+    pub fn jerks(&self) -> [T; PH] {
+        self.jerk
+    }
+
     /// The times the phases start (and, last, the end time).
-    pub fn boundaries(&self) -> [T; 8] {
+    pub fn boundaries(&self) -> [T; PH + 1] {
         self.t
     }
 }
@@ -206,71 +252,15 @@ impl<T: Real> Trajectory<T> for SCurve<T> {
     }
 
     fn end_time(&self) -> T {
-        self.t[7]
+        self.t[PH]
     }
 
     fn at(&self, t: T) -> State<T> {
-        if !(t < self.t[7]) {
-            return self.at[7];
+        if !(t < self.t[PH]) {
+            return self.at[PH];
         }
         let t = t.max(T::zero());
-        let k = (0..7).rev().find(|&k| t >= self.t[k]).unwrap_or(0);
+        let k = (0..PH).rev().find(|&k| t >= self.t[k]).unwrap_or(0);
         advance(self.at[k], self.jerk[k], t - self.t[k])
-    }
-}
-
-/// `N` rest-to-rest S-curves that start and end together: each degree of freedom stretched to
-/// the slowest one's time-optimal duration, each within its own limits.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct SCurves<T, const N: usize> {
-    dofs: [SCurve<T>; N],
-}
-
-impl<T: Real, const N: usize> SCurves<T, N> {
-    /// Plans every degree of freedom `k` from rest at `q0[k]` to rest at `qf[k]` with its
-    /// limits `(v_max[k], a_max[k], j_max[k])`.
-    pub fn rest_to_rest(
-        q0: [T; N],
-        qf: [T; N],
-        v_max: [T; N],
-        a_max: [T; N],
-        j_max: [T; N],
-    ) -> Result<Self, PlanError> {
-        let mut dofs =
-            [SCurve::from_phases(State::rest(T::zero()), [T::zero(); 7], [T::zero(); 7]); N];
-        let mut slowest = T::zero();
-        for k in 0..N {
-            dofs[k] = SCurve::rest_to_rest(q0[k], qf[k], v_max[k], a_max[k], j_max[k])?;
-            slowest = slowest.max(dofs[k].end_time());
-        }
-        for k in 0..N {
-            let limits = (v_max[k], a_max[k], j_max[k]);
-            dofs[k] = SCurve::rest_to_rest_in(q0[k], qf[k], limits, slowest)?;
-        }
-        Ok(Self { dofs })
-    }
-
-    /// Degree of freedom `k`'s profile.
-    pub fn dof(&self, k: usize) -> Option<&SCurve<T>> {
-        self.dofs.get(k)
-    }
-}
-
-impl<T: Real, const N: usize> Trajectory<T> for SCurves<T, N> {
-    type Point = [State<T>; N];
-
-    fn start_time(&self) -> T {
-        T::zero()
-    }
-
-    fn end_time(&self) -> T {
-        self.dofs
-            .iter()
-            .map(|d| d.end_time())
-            .fold(T::zero(), T::max)
-    }
-
-    fn at(&self, t: T) -> [State<T>; N] {
-        core::array::from_fn(|k| self.dofs[k].at(t))
     }
 }

@@ -1,0 +1,205 @@
+//! Degrees of freedom that end together: each profile stretched to the slowest one's
+//! duration. A stretched profile from any state is a velocity change to a cruise speed `vc`,
+//! the cruise, and a velocity change to the target; `vc` is the root of "the profile takes
+//! `T`" (scanned on both sides of zero, as a profile may cruise backwards).
+
+use super::any::{brake, finite_state, fits, JerkLimits};
+use super::roots::each_root;
+use super::vc::{self, total};
+use super::{run, SCurve, PH};
+use crate::real::{finite, Real};
+use crate::sample::{State, Trajectory};
+use crate::PlanError;
+
+impl<T: Real> SCurve<T> {
+    /// A profile from `start` to `target` within `limits` that takes exactly `duration`
+    /// (within 1e-9 relative, never longer), or `None` where no cruise speed gives one —
+    /// with a non-zero start or target acceleration some durations just above the fastest
+    /// cannot be met by any profile of this family; a slightly longer one then can.
+    pub fn between_in(
+        start: State<T>,
+        target: State<T>,
+        limits: JerkLimits<T>,
+        duration: T,
+    ) -> Result<Option<Self>, PlanError> {
+        let fastest = Self::between(start, target, limits)?;
+        let tf = finite("duration", duration)?;
+        let t_min = fastest.end_time();
+        if tf < t_min * (T::one() - T::lit(1e-12)) {
+            return Err(PlanError::DurationTooShort {
+                value: tf.wide(),
+                min: t_min.wide(),
+            });
+        }
+        if tf <= t_min * (T::one() + T::lit(1e-12)) {
+            return Ok(Some(fastest));
+        }
+        let (start, target) = (
+            finite_state("start", start)?,
+            finite_state("target", target)?,
+        );
+        let l = limits;
+        let pre = brake(start, &l);
+        let from = run(start, &pre);
+        let left = tf - total(&pre);
+        let d = target.q - from.q;
+        let mut best: Option<(T, [(T, T); 7])> = None;
+        let profile = |vc_: T| -> Option<[(T, T); 7]> {
+            let h1 = vc::fastest((from.qd, from.qdd), (vc_, T::zero()), l.accel, l.jerk)?;
+            let h2 = vc::fastest((vc_, T::zero()), (target.qd, target.qdd), l.accel, l.jerk)?;
+            let d1 = run(
+                State::rest(T::zero())
+                    .with_velocity(from.qd)
+                    .with_accel(from.qdd),
+                &h1,
+            )
+            .q;
+            let d2 = run(State::rest(T::zero()).with_velocity(vc_), &h2).q;
+            let cruise = (d - d1 - d2) / vc_;
+            Some([
+                h1[0],
+                h1[1],
+                h1[2],
+                (cruise, T::zero()),
+                h2[0],
+                h2[1],
+                h2[2],
+            ])
+        };
+        // The time left over once the profile at `vc` has run (a large value where the
+        // velocity changes do not exist, so no false root is bracketed there).
+        let late = |vc_: T| match profile(vc_) {
+            Some(p) => total(&p) - left,
+            None => T::max_value().sqrt(),
+        };
+        let tiny = l.velocity * T::lit(1e-9);
+        for (lo, hi) in [(tiny, l.velocity), (-l.velocity, -tiny)] {
+            each_root(lo, hi, late, |x| {
+                if let Some(p) = profile(x) {
+                    let err = (total(&p) - left).abs();
+                    if best.is_none_or(|b| err < b.0) && fits(from, target, &l, p) {
+                        best = Some((err, p));
+                    }
+                }
+            });
+        }
+        let Some((err, main)) = best else {
+            return Ok(None);
+        };
+        if err > T::lit(1e-9) * tf + super::vc::tol(tf) {
+            return Ok(None);
+        }
+        let mut phases = [(T::zero(), T::zero()); PH];
+        phases[..3].copy_from_slice(&pre);
+        phases[3..].copy_from_slice(&main);
+        Ok(Some(Self::from_phases(start, phases).ending_on(target)))
+    }
+}
+
+/// `N` S-curves that start and end together: each degree of freedom stretched to the slowest
+/// one's time-optimal duration, each within its own limits.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SCurves<T, const N: usize> {
+    dofs: [SCurve<T>; N],
+}
+
+impl<T: Real, const N: usize> SCurves<T, N> {
+    /// Plans every degree of freedom `k` from rest at `q0[k]` to rest at `qf[k]` with its
+    /// limits `(v_max[k], a_max[k], j_max[k])`.
+    pub fn rest_to_rest(
+        q0: [T; N],
+        qf: [T; N],
+        v_max: [T; N],
+        a_max: [T; N],
+        j_max: [T; N],
+    ) -> Result<Self, PlanError> {
+        let mut dofs =
+            [SCurve::from_main(State::rest(T::zero()), [T::zero(); 7], [T::zero(); 7]); N];
+        let mut slowest = T::zero();
+        for k in 0..N {
+            dofs[k] = SCurve::rest_to_rest(q0[k], qf[k], v_max[k], a_max[k], j_max[k])?;
+            slowest = slowest.max(dofs[k].end_time());
+        }
+        for k in 0..N {
+            let limits = (v_max[k], a_max[k], j_max[k]);
+            dofs[k] = SCurve::rest_to_rest_in(q0[k], qf[k], limits, slowest)?;
+        }
+        Ok(Self { dofs })
+    }
+
+    /// Plans every degree of freedom `k` from `start[k]` to `target[k]` within `limits[k]`,
+    /// all ending at the slowest one's time-optimal end; where a degree of freedom cannot be
+    /// stretched to exactly that (a non-zero acceleration at an end can make a short range of
+    /// durations unreachable), the common end is moved later until every one can.
+    pub fn between(
+        start: [State<T>; N],
+        target: [State<T>; N],
+        limits: [JerkLimits<T>; N],
+    ) -> Result<Self, PlanError> {
+        let mut fastest =
+            [SCurve::from_main(State::rest(T::zero()), [T::zero(); 7], [T::zero(); 7]); N];
+        let mut slowest = T::zero();
+        for k in 0..N {
+            fastest[k] = SCurve::between(start[k], target[k], limits[k])?;
+            slowest = slowest.max(fastest[k].end_time());
+        }
+        let all = |tf: T| -> Result<Option<[SCurve<T>; N]>, PlanError> {
+            let mut dofs = fastest;
+            for k in 0..N {
+                match SCurve::between_in(start[k], target[k], limits[k], tf)? {
+                    Some(p) => dofs[k] = p,
+                    None => return Ok(None),
+                }
+            }
+            Ok(Some(dofs))
+        };
+        if let Some(dofs) = all(slowest)? {
+            return Ok(Self { dofs });
+        }
+        // Later until every one fits, then back towards the earliest that does.
+        let (mut bad, mut step) = (slowest, slowest * T::lit(1e-6) + T::epsilon());
+        let mut good = None;
+        for _ in 0..60 {
+            let tf = slowest + step;
+            if let Some(dofs) = all(tf)? {
+                good = Some((tf, dofs));
+                break;
+            }
+            bad = tf;
+            step = step * T::lit(2.0);
+        }
+        let (mut hi, mut dofs) = good.ok_or(PlanError::NoProfile)?;
+        for _ in 0..40 {
+            let mid = (bad + hi) / T::lit(2.0);
+            match all(mid)? {
+                Some(d) => (hi, dofs) = (mid, d),
+                None => bad = mid,
+            }
+        }
+        Ok(Self { dofs })
+    }
+
+    /// Degree of freedom `k`'s profile.
+    pub fn dof(&self, k: usize) -> Option<&SCurve<T>> {
+        self.dofs.get(k)
+    }
+}
+
+impl<T: Real, const N: usize> Trajectory<T> for SCurves<T, N> {
+    type Point = [State<T>; N];
+
+    fn start_time(&self) -> T {
+        T::zero()
+    }
+
+    fn end_time(&self) -> T {
+        self.dofs
+            .iter()
+            .map(|d| d.end_time())
+            .fold(T::zero(), T::max)
+    }
+
+    fn at(&self, t: T) -> [State<T>; N] {
+        core::array::from_fn(|k| self.dofs[k].at(t))
+    }
+}

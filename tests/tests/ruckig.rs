@@ -1,0 +1,130 @@
+//! Time-optimality of paw's S-curves against an independent solver: Ruckig (installed from
+//! PyPI by the test into target/clients/ruckig; its Python module computes the reference).
+//! On random states within the limits, paw's duration must equal Ruckig's to 1e-9 relative:
+//! not longer (paw would not be time-optimal), not shorter (paw would break a limit).
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+
+use paw_plan::{JerkLimits, SCurve, State, Trajectory};
+
+const RUCKIG: &str = "ruckig==0.19.4";
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+/// Ruckig installed under target/clients/ruckig (once): the PYTHONPATH.
+fn ruckig() -> PathBuf {
+    let dir = root().join("target/clients/ruckig");
+    if !dir.join("ruckig").exists() {
+        let out = Command::new("python3")
+            .args(["-m", "pip", "install", "--no-deps", "--target"])
+            .arg(&dir)
+            .arg(RUCKIG)
+            .output()
+            .expect("python3 runs");
+        assert!(
+            out.status.success(),
+            "pip could not install {RUCKIG} (is PyPI reachable?): {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    dir
+}
+
+/// Ruckig's durations for `cases` (p0 v0 a0 pf vf af vmax amax jmax each).
+fn reference(cases: &[[f64; 9]]) -> Vec<Option<f64>> {
+    let mut child = Command::new("python3")
+        .arg(root().join("tests/ruckig_durations.py"))
+        .env("PYTHONPATH", ruckig())
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .spawn()
+        .expect("python3 runs");
+    let mut input = String::new();
+    for c in cases {
+        let row: Vec<String> = c.iter().map(|x| format!("{x:e}")).collect();
+        input += &row.join(" ");
+        input.push('\n');
+    }
+    // Written from a thread: the answers fill their pipe while the questions are written.
+    let mut stdin = child.stdin.take().unwrap();
+    let writer = std::thread::spawn(move || stdin.write_all(input.as_bytes()));
+    let out = child.wait_with_output().unwrap();
+    writer.join().unwrap().expect("the Ruckig driver read every case");
+    assert!(out.status.success(), "the Ruckig driver failed");
+    String::from_utf8(out.stdout)
+        .unwrap()
+        .lines()
+        .map(|l| l.trim().parse().ok())
+        .collect()
+}
+
+/// A reproducible uniform generator (xorshift64*), so a failure names a case that reruns.
+struct Rng(u64);
+
+impl Rng {
+    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        let u = (self.0.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11) as f64 / (1u64 << 53) as f64;
+        lo + (hi - lo) * u
+    }
+}
+
+/// Random states within the limits: a start that needs no brake (Ruckig brakes otherwise
+/// differently from paw), any target velocity and acceleration within the limits.
+fn cases(n: usize, seed: u64, zero_accel: bool) -> Vec<[f64; 9]> {
+    let mut r = Rng(seed);
+    let mut out = Vec::new();
+    while out.len() < n {
+        let (vm, am, jm) = (r.uniform(0.2, 3.0), r.uniform(0.2, 3.0), r.uniform(0.2, 6.0));
+        let pick = |r: &mut Rng, lim: f64| if zero_accel { 0.0 } else { r.uniform(-lim, lim) };
+        let (v0, vf) = (r.uniform(-vm, vm), r.uniform(-vm, vm));
+        let (a0, af) = (pick(&mut r, am), pick(&mut r, am));
+        let coast = v0 + a0 * a0.abs() / (2.0 * jm);
+        let arrival = vf - af * af.abs() / (2.0 * jm);
+        if coast.abs() > vm || arrival.abs() > vm {
+            continue;
+        }
+        let (p0, pf) = (r.uniform(-4.0, 4.0), r.uniform(-4.0, 4.0));
+        out.push([p0, v0, a0, pf, vf, af, vm, am, jm]);
+    }
+    out
+}
+
+fn compare(cases: &[[f64; 9]]) {
+    let want = reference(cases);
+    assert_eq!(want.len(), cases.len(), "Ruckig answered every case");
+    let mut bad = Vec::new();
+    for (c, w) in cases.iter().zip(&want) {
+        let st = |q, qd, qdd| State { q, qd, qdd, jerk: 0.0 };
+        let l = JerkLimits::new(c[6], c[7], c[8]).unwrap();
+        let got = SCurve::between(st(c[0], c[1], c[2]), st(c[3], c[4], c[5]), l)
+            .map(|p| p.end_time());
+        match (got, w) {
+            (Ok(t), Some(w)) if ((t - w) / w).abs() <= 1e-9 => {}
+            (got, w) => bad.push(format!("{c:?}: paw {got:?}, Ruckig {w:?}")),
+        }
+    }
+    assert!(
+        bad.is_empty(),
+        "{} of {} cases differ from Ruckig:\n{}",
+        bad.len(),
+        cases.len(),
+        bad[..bad.len().min(20)].join("\n")
+    );
+}
+
+#[test]
+fn s_curves_between_moving_states_are_as_fast_as_ruckigs() {
+    compare(&cases(2000, 0x5eed_0017, false));
+}
+
+#[test]
+fn s_curves_between_states_without_acceleration_are_as_fast_as_ruckigs() {
+    compare(&cases(1000, 0x0017_5eed, true));
+}
