@@ -11,8 +11,8 @@
 //! limits is first brought within them (the brake pre-phase). docs/math.md derives the cases.
 
 use super::roots::{each_root, refine};
-use super::vc::{self, tol, Three};
-use super::{run, SCurve};
+use super::vc::{self, tol};
+use super::{run, SCurve, BRAKE};
 use crate::real::{finite, positive, Real};
 use crate::sample::State;
 use crate::PlanError;
@@ -56,31 +56,38 @@ pub(crate) fn finite_state<T: Real>(
     })
 }
 
-/// The brake pre-phase: nothing when `s` is within the limits and can stay so; else the
-/// velocity change to (±V, 0) when the velocity is (or, with the acceleration it has, will
-/// be) beyond ±V, or the ramp of an acceleration beyond ±A back to it.
-pub(crate) fn brake<T: Real>(s: State<T>, l: &JerkLimits<T>) -> Three<T> {
-    let (v, a, vm, am, j) = (s.qd, s.qdd, l.velocity, l.accel, l.jerk);
-    let none = [(T::zero(), T::zero()); 3];
+/// The brake pre-phase: nothing when `s` is within the limits and can stay so. Else an
+/// acceleration beyond ±A is first ramped back to it (at full jerk towards zero, which leaves
+/// the velocity it coasts to unchanged), then, when the velocity is (or, with the acceleration
+/// it has, will be) beyond ±V, the fastest velocity change to (±V, 0).
+pub(crate) fn brake<T: Real>(s: State<T>, l: &JerkLimits<T>) -> [(T, T); BRAKE] {
+    let (vm, am, j) = (l.velocity, l.accel, l.jerk);
+    let mut out = [(T::zero(), T::zero()); BRAKE];
+    if s.qdd.abs() > am {
+        out[0] = ((s.qdd.abs() - am) / j, -s.qdd.signum() * j);
+    }
+    let s = run(s, &out[..1]);
+    let (v, a) = (s.qd, s.qdd);
     // The velocity once the acceleration has been ramped to zero as fast as allowed.
     let coast = v + a * a.abs() / (T::lit(2.0) * j);
     let over = |x: T| x > vm + tol(vm);
-    if over(v) || over(coast) {
-        return vc::fastest((v, a), (vm, T::zero()), am, j).unwrap_or(none);
+    let to = if over(v) || over(coast) {
+        vm
+    } else if over(-v) || over(-coast) {
+        -vm
+    } else {
+        return out;
+    };
+    if let Some(change) = vc::fastest((v, a), (to, T::zero()), am, j) {
+        out[1..].copy_from_slice(&change);
     }
-    if over(-v) || over(-coast) {
-        return vc::fastest((v, a), (-vm, T::zero()), am, j).unwrap_or(none);
-    }
-    if a.abs() > am {
-        return [((a.abs() - am) / j, -a.signum() * j), none[1], none[2]];
-    }
-    none
+    out
 }
 
 impl<T: Real> SCurve<T> {
     /// The time-optimal profile from `start` to `target` (position, velocity, acceleration;
     /// jerk ignored) under `limits`. The target's velocity and acceleration must be within the
-    /// limits; a start beyond them is first braked into them (three phases at most, before the
+    /// limits; a start beyond them is first braked into them (four phases at most, before the
     /// seven of the profile proper).
     pub fn between(
         start: State<T>,
@@ -96,7 +103,11 @@ impl<T: Real> SCurve<T> {
         for (what, value, limit) in [
             ("target velocity", target.qd, l.velocity),
             ("target acceleration", target.qdd, l.accel),
-            ("target velocity before its acceleration", arrival, l.velocity),
+            (
+                "target velocity before its acceleration",
+                arrival,
+                l.velocity,
+            ),
         ] {
             if value.abs() > limit {
                 return Err(PlanError::OutsideLimits {
@@ -125,10 +136,10 @@ impl<T: Real> SCurve<T> {
             });
         }
         let (_, d, s) = best.ok_or(PlanError::NoProfile)?;
-        let mut phases = [(T::zero(), T::zero()); 10];
-        phases[..3].copy_from_slice(&pre);
+        let mut phases = [(T::zero(), T::zero()); super::PH];
+        phases[..BRAKE].copy_from_slice(&pre);
         for k in 0..7 {
-            phases[3 + k] = (d[k], T::lit(PATTERN[k]) * s * l.jerk);
+            phases[BRAKE + k] = (d[k], T::lit(PATTERN[k]) * s * l.jerk);
         }
         Ok(Self::from_phases(start, phases).ending_on(target))
     }

@@ -19,10 +19,12 @@ use crate::real::{finite, positive, Real};
 use crate::sample::{State, Trajectory};
 use crate::PlanError;
 
-/// Phases a profile holds: three of the brake pre-phase, seven of the profile proper.
-const PH: usize = 10;
+/// Phases a profile holds: four of the brake pre-phase, seven of the profile proper.
+const PH: usize = 11;
+/// Phases of the brake pre-phase.
+const BRAKE: usize = 4;
 
-/// A profile of constant-jerk phases from a start state: up to three braking a start beyond
+/// A profile of constant-jerk phases from a start state: up to four braking a start beyond
 /// the limits back into them, then seven (+J, 0, −J, cruise, −J, 0, +J in one direction or
 /// the other); phases may take no time.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -37,7 +39,17 @@ pub struct SCurve<T> {
 
 /// The state after `phases` (duration, jerk) from `s`.
 pub(crate) fn run<T: Real>(s: State<T>, phases: &[(T, T)]) -> State<T> {
-    phases.iter().fold(s, |x, &(dt, j)| advance(x, j, dt))
+    phases.iter().fold(s, |x, &(dt, j)| step(x, j, dt))
+}
+
+/// [`advance`], with a ramp that ends within rounding of zero acceleration ending on zero: a
+/// cruise after it then holds its velocity instead of drifting by the residue times its length.
+fn step<T: Real>(s: State<T>, j: T, dt: T) -> State<T> {
+    let mut x = advance(s, j, dt);
+    if x.qdd.abs() <= vc::tol(s.qdd.abs() + (j * dt).abs()) {
+        x.qdd = T::zero();
+    }
+    x
 }
 
 /// The state after `dt` of constant jerk `j` from `s`.
@@ -57,7 +69,7 @@ impl<T: Real> SCurve<T> {
         let mut at = [start; PH + 1];
         let mut t = [T::zero(); PH + 1];
         for k in 0..PH {
-            at[k + 1] = advance(at[k], phases[k].1, phases[k].0);
+            at[k + 1] = step(at[k], phases[k].1, phases[k].0);
             t[k + 1] = t[k] + phases[k].0;
         }
         Self {
@@ -71,7 +83,7 @@ impl<T: Real> SCurve<T> {
     fn from_main(start: State<T>, durations: [T; 7], jerks: [T; 7]) -> Self {
         let mut phases = [(T::zero(), T::zero()); PH];
         for k in 0..7 {
-            phases[3 + k] = (durations[k], jerks[k]);
+            phases[BRAKE + k] = (durations[k], jerks[k]);
         }
         Self::from_phases(start, phases)
     }
@@ -225,15 +237,15 @@ impl<T: Real> SCurve<T> {
     /// The main phases' durations, in order (+J, 0, −J, cruise, −J, 0, +J for a profile that
     /// first pushes towards +q; the signs mirrored for one that first pushes towards −q).
     pub fn durations(&self) -> [T; 7] {
-        core::array::from_fn(|k| self.t[k + 4] - self.t[k + 3])
+        core::array::from_fn(|k| self.t[BRAKE + k + 1] - self.t[BRAKE + k])
     }
 
     /// The brake pre-phase's durations (all zero for a start within the limits).
-    pub fn brake_durations(&self) -> [T; 3] {
+    pub fn brake_durations(&self) -> [T; BRAKE] {
         core::array::from_fn(|k| self.t[k + 1] - self.t[k])
     }
 
-    /// The jerk of each phase: three of the brake, seven of the profile proper.
+    /// The jerk of each phase: four of the brake, seven of the profile proper.
     pub fn jerks(&self) -> [T; PH] {
         self.jerk
     }

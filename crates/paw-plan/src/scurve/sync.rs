@@ -6,7 +6,7 @@
 use super::any::{brake, finite_state, fits, JerkLimits};
 use super::roots::each_root;
 use super::vc::{self, total};
-use super::{run, SCurve, PH};
+use super::{run, SCurve, BRAKE, PH};
 use crate::real::{finite, Real};
 use crate::sample::{State, Trajectory};
 use crate::PlanError;
@@ -43,6 +43,14 @@ impl<T: Real> SCurve<T> {
         let from = run(start, &pre);
         let left = tf - total(&pre);
         let d = target.q - from.q;
+        let rest = |x: State<T>| x.qd == T::zero() && x.qdd == T::zero();
+        if d == T::zero() && rest(from) && rest(target) {
+            // Nothing to move: standing still for the time.
+            let mut phases = [(T::zero(), T::zero()); PH];
+            phases[..BRAKE].copy_from_slice(&pre);
+            phases[BRAKE + 3] = (left, T::zero());
+            return Ok(Some(Self::from_phases(start, phases).ending_on(target)));
+        }
         let mut best: Option<(T, [(T, T); 7])> = None;
         let profile = |vc_: T| -> Option<[(T, T); 7]> {
             let h1 = vc::fastest((from.qd, from.qdd), (vc_, T::zero()), l.accel, l.jerk)?;
@@ -90,8 +98,8 @@ impl<T: Real> SCurve<T> {
             return Ok(None);
         }
         let mut phases = [(T::zero(), T::zero()); PH];
-        phases[..3].copy_from_slice(&pre);
-        phases[3..].copy_from_slice(&main);
+        phases[..BRAKE].copy_from_slice(&pre);
+        phases[BRAKE..].copy_from_slice(&main);
         Ok(Some(Self::from_phases(start, phases).ending_on(target)))
     }
 }

@@ -29,6 +29,12 @@ pub(crate) fn shaped<T: Real>(
     let (a0, a1, dv) = (a0 * sigma, a1 * sigma, (v1 - v0) * sigma);
     let two = T::lit(2.0);
     let k = j * dv + (a0 * a0 + a1 * a1) / two;
+    // A change of zero computed as an ulp below it (a brake that ended on V) is zero.
+    let k = if k < T::zero() && k >= -tol(j * (v0.abs() + v1.abs()) + a0 * a0 + a1 * a1) {
+        T::zero()
+    } else {
+        k
+    };
     if !(k >= T::zero()) {
         return None;
     }
