@@ -1,11 +1,12 @@
-//! ns per S-curve solve: 3 degrees of freedom from rest to rest, synchronised, from random
-//! targets and limits (a fixed seed, so runs compare).
+//! ns per S-curve solve: 3 degrees of freedom from rest to rest, and from arbitrary states
+//! (position, velocity, acceleration) to arbitrary states, synchronised, from random states
+//! and limits (a fixed seed, so runs compare).
 //!
 //! Run with `cargo bench -p paw-plan --bench scurve`.
 #![allow(missing_docs)] // criterion_group! generates undocumented functions
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
-use paw_plan::{SCurve, SCurves};
+use paw_plan::{JerkLimits, SCurve, SCurves, State};
 
 /// A small LCG: the same cases every run.
 fn cases(n: usize) -> Vec<[[f64; 3]; 5]> {
@@ -49,5 +50,60 @@ fn benches(c: &mut Criterion) {
     });
 }
 
-criterion_group!(scurve, benches);
+/// Arbitrary states within random limits, each within its limits and arrivable (no brake):
+/// `[from, to]` and the limits per DoF.
+fn moving(n: usize) -> Vec<([State<f64>; 3], [State<f64>; 3], [JerkLimits<f64>; 3])> {
+    let raw = cases(n * 3);
+    (0..n)
+        .map(|i| {
+            let k = |d: usize| raw[i * 3 + d];
+            let l: [JerkLimits<f64>; 3] = core::array::from_fn(|d| {
+                let [_, _, v, a, j] = k(d);
+                JerkLimits::new(v[0], a[0], j[0]).unwrap()
+            });
+            let state = |d: usize, side: usize, ahead: f64| {
+                let [q, f, _, _, _] = k(d);
+                let (vm, am, jm) = (l[d].velocity, l[d].accel, l[d].jerk);
+                let a = f[side] / 100.0 * am.min(0.99 * (2.0 * jm * vm).sqrt());
+                let shift = ahead * a * a.abs() / (2.0 * jm);
+                let (lo, hi) = ((-vm).max(-vm - shift), vm.min(vm - shift));
+                State {
+                    q: q[side],
+                    qd: lo + (hi - lo) * (q[2] + 100.0) / 200.0,
+                    qdd: a,
+                    jerk: 0.0,
+                }
+            };
+            (
+                core::array::from_fn(|d| state(d, 0, 1.0)),
+                core::array::from_fn(|d| state(d, 1, -1.0)),
+                l,
+            )
+        })
+        .collect()
+}
+
+fn any_state(c: &mut Criterion) {
+    let cs = moving(256);
+    assert!(cs
+        .iter()
+        .all(|(f, t, l)| SCurves::between(*f, *t, *l).is_ok()));
+    let mut i = 0;
+    c.bench_function("scurve/any_state_1dof", |b| {
+        b.iter(|| {
+            let (f, t, l) = cs[i % cs.len()];
+            i += 1;
+            black_box(SCurve::between(f[0], t[0], l[0]).ok())
+        })
+    });
+    c.bench_function("scurve/any_state_3dof_synchronised", |b| {
+        b.iter(|| {
+            let (f, t, l) = cs[i % cs.len()];
+            i += 1;
+            black_box(SCurves::between(f, t, l).ok())
+        })
+    });
+}
+
+criterion_group!(scurve, benches, any_state);
 criterion_main!(scurve);

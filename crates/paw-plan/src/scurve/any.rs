@@ -10,7 +10,7 @@
 //! is checked against the limits, and the fastest valid profile is taken. A start beyond the
 //! limits is first brought within them (the brake pre-phase). docs/math.md derives the cases.
 
-use super::roots::{each_root, refine};
+use super::roots::{each_root, each_root_outside, refine};
 use super::vc::{self, tol};
 use super::{run, SCurve, BRAKE};
 use crate::real::{finite, positive, Real};
@@ -220,25 +220,53 @@ fn cases<T: Real>(from: State<T>, to: State<T>, l: &JerkLimits<T>, mut keep: imp
     };
     let k = (two * j * dv + a0 * a0 - af * af) / two;
     let root_k = k.max(T::zero()).sqrt();
+    // Each case is scanned only where its durations and the valley are within bounds.
+    let sqrt_pos = |x: T| x.max(T::zero()).sqrt();
     // NONE: 2ap² − 2low² = 2J·Δv + a0² − af², the valley below zero or (k ≥ 0) above it.
-    for branch in [-T::one(), T::one()] {
-        if branch > T::zero() && k < T::zero() {
-            continue;
-        }
-        let lo = a0.max(-am).max(if k >= T::zero() { root_k } else { -am });
-        let low = move |ap: T| branch * (ap * ap - k).max(T::zero()).sqrt();
+    // Below: low ≥ −A needs ap² ≤ k + A²; low ≤ af < 0 needs ap² ≥ k + af².
+    if k + am * am >= T::zero() {
+        let lo = a0.max(-am).max(if k > T::zero() { root_k } else { -am });
+        let hi = am.min((k + am * am).sqrt());
+        let s = if af < T::zero() {
+            sqrt_pos(k + af * af)
+        } else {
+            T::zero()
+        };
+        let low = move |ap: T| -sqrt_pos(ap * ap - k);
         let p = move |ap: T| phases(ap, T::zero(), low(ap), T::zero());
-        each_root(lo, am, |ap| miss(p(ap)), |ap| keep(p(ap)));
+        each_root_outside(lo, hi, s, |ap| miss(p(ap)), |ap| keep(p(ap)));
     }
-    // ACC0: the peak at +A, held; the valley `low` free.
+    // Above (0 ≤ low ≤ min(af, A)): ap² ≤ k + min(af, A)².
+    if k >= T::zero() && af >= T::zero() {
+        let top = af.min(am);
+        let (lo, hi) = (a0.max(root_k), am.min((k + top * top).sqrt()));
+        let low = move |ap: T| sqrt_pos(ap * ap - k);
+        let p = move |ap: T| phases(ap, T::zero(), low(ap), T::zero());
+        each_root(lo, hi, |ap| miss(p(ap)), |ap| keep(p(ap)));
+    }
+    // ACC0: the peak at +A, held (t2 ≥ 0 where low² ≥ m0); the valley `low` free.
     let hold0 =
         |low: T| (dv - (two * am * am - two * low * low - a0 * a0 + af * af) / (two * j)) / am;
+    let m0 = (two * am * am - a0 * a0 + af * af - two * j * dv) / two;
     let p0 = |low: T| phases(am, hold0(low), low, T::zero());
-    each_root(-am, af.min(am), |x| miss(p0(x)), |x| keep(p0(x)));
-    // ACC1: the valley at −A, held; the peak free.
+    each_root_outside(
+        -am,
+        af.min(am),
+        sqrt_pos(m0),
+        |x| miss(p0(x)),
+        |x| keep(p0(x)),
+    );
+    // ACC1: the valley at −A, held (t6 ≥ 0 where ap² ≥ m1); the peak free.
     let hold1 = |ap: T| ((two * ap * ap - two * am * am - a0 * a0 + af * af) / (two * j) - dv) / am;
+    let m1 = (two * am * am + a0 * a0 - af * af + two * j * dv) / two;
     let p1 = |ap: T| phases(ap, T::zero(), -am, hold1(ap));
-    each_root(a0.max(-am), am, |x| miss(p1(x)), |x| keep(p1(x)));
+    each_root_outside(
+        a0.max(-am),
+        am,
+        sqrt_pos(m1),
+        |x| miss(p1(x)),
+        |x| keep(p1(x)),
+    );
     // ACC0_ACC1: both held; t6 = t2 − c, and the position a quadratic in t2.
     let c = (dv - (af * af - a0 * a0) / (two * j)) / am;
     let p01 = |t2: T| phases(am, t2, -am, t2 - c);

@@ -45,6 +45,9 @@ pub(crate) fn run<T: Real>(s: State<T>, phases: &[(T, T)]) -> State<T> {
 /// [`advance`], with a ramp that ends within rounding of zero acceleration ending on zero: a
 /// cruise after it then holds its velocity instead of drifting by the residue times its length.
 fn step<T: Real>(s: State<T>, j: T, dt: T) -> State<T> {
+    if dt == T::zero() {
+        return State { jerk: j, ..s };
+    }
     let mut x = advance(s, j, dt);
     if x.qdd.abs() <= vc::tol(s.qdd.abs() + (j * dt).abs()) {
         x.qdd = T::zero();

@@ -78,3 +78,20 @@ pub(crate) fn refine<T: Real>(mut a: T, mut fa: T, mut b: T, mut fb: T, f: &impl
         b
     }
 }
+
+/// [`each_root`] on `[lo, hi]` without the open interval `(−s, s)` (nothing left out when
+/// `s` is not positive): where a case's hold time would be negative.
+pub(crate) fn each_root_outside<T: Real>(
+    lo: T,
+    hi: T,
+    s: T,
+    f: impl Fn(T) -> T,
+    mut found: impl FnMut(T),
+) {
+    if s > T::zero() {
+        each_root(lo, hi.min(-s), &f, &mut found);
+        each_root(lo.max(s), hi, &f, &mut found);
+    } else {
+        each_root(lo, hi, f, found);
+    }
+}

@@ -13,9 +13,10 @@ use crate::PlanError;
 
 impl<T: Real> SCurve<T> {
     /// A profile from `start` to `target` within `limits` that takes exactly `duration`
-    /// (within 1e-9 relative, never longer), or `None` where no cruise speed gives one —
-    /// with a non-zero start or target acceleration some durations just above the fastest
-    /// cannot be met by any profile of this family; a slightly longer one then can.
+    /// (within 1e-9 relative, never longer), or `None` where none is found: a cruise speed
+    /// below the limit is tried first, then (where a non-zero acceleration at an end leaves
+    /// durations just above the fastest that no cruise meets) the time-optimal profile under
+    /// a lower jerk.
     pub fn between_in(
         start: State<T>,
         target: State<T>,
@@ -24,6 +25,21 @@ impl<T: Real> SCurve<T> {
     ) -> Result<Option<Self>, PlanError> {
         let fastest = Self::between(start, target, limits)?;
         let tf = finite("duration", duration)?;
+        stretch(start, target, limits, &fastest, tf, true)
+    }
+}
+
+/// [`SCurve::between_in`] with the time-optimal profile `fastest` already known; `soft`:
+/// try a lower jerk where no cruise speed meets `tf` (64 solves: not inside a search).
+fn stretch<T: Real>(
+    start: State<T>,
+    target: State<T>,
+    limits: JerkLimits<T>,
+    fastest: &SCurve<T>,
+    tf: T,
+    soft: bool,
+) -> Result<Option<SCurve<T>>, PlanError> {
+    {
         let t_min = fastest.end_time();
         if tf < t_min * (T::one() - T::lit(1e-12)) {
             return Err(PlanError::DurationTooShort {
@@ -32,7 +48,7 @@ impl<T: Real> SCurve<T> {
             });
         }
         if tf <= t_min * (T::one() + T::lit(1e-12)) {
-            return Ok(Some(fastest));
+            return Ok(Some(*fastest));
         }
         let (start, target) = (
             finite_state("start", start)?,
@@ -49,7 +65,7 @@ impl<T: Real> SCurve<T> {
             let mut phases = [(T::zero(), T::zero()); PH];
             phases[..BRAKE].copy_from_slice(&pre);
             phases[BRAKE + 3] = (left, T::zero());
-            return Ok(Some(Self::from_phases(start, phases).ending_on(target)));
+            return Ok(Some(SCurve::from_phases(start, phases).ending_on(target)));
         }
         let mut best: Option<(T, [(T, T); 7])> = None;
         let profile = |vc_: T| -> Option<[(T, T); 7]> {
@@ -91,17 +107,46 @@ impl<T: Real> SCurve<T> {
                 }
             });
         }
-        let Some((err, main)) = best else {
-            return Ok(None);
-        };
-        if err > T::lit(1e-9) * tf + super::vc::tol(tf) {
-            return Ok(None);
+        match best {
+            Some((err, main)) if err <= T::lit(1e-9) * tf + super::vc::tol(tf) => {
+                let mut phases = [(T::zero(), T::zero()); PH];
+                phases[..BRAKE].copy_from_slice(&pre);
+                phases[BRAKE..].copy_from_slice(&main);
+                Ok(Some(SCurve::from_phases(start, phases).ending_on(target)))
+            }
+            _ => Ok(if soft {
+                softer(start, target, l, tf)
+            } else {
+                None
+            }),
         }
-        let mut phases = [(T::zero(), T::zero()); PH];
-        phases[..BRAKE].copy_from_slice(&pre);
-        phases[BRAKE..].copy_from_slice(&main);
-        Ok(Some(Self::from_phases(start, phases).ending_on(target)))
     }
+}
+
+/// The time-optimal profile under a lower jerk whose duration is `tf` (bisection on the
+/// jerk: the optimum only lengthens as the jerk allowed falls), never ending after `tf`.
+fn softer<T: Real>(
+    start: State<T>,
+    target: State<T>,
+    l: JerkLimits<T>,
+    tf: T,
+) -> Option<SCurve<T>> {
+    let (mut lo, mut hi) = (T::zero(), l.jerk);
+    let mut best = None;
+    for _ in 0..64 {
+        let mid = (lo + hi) / T::lit(2.0);
+        match SCurve::between(start, target, JerkLimits { jerk: mid, ..l }) {
+            Ok(p) if p.end_time() <= tf => {
+                if tf - p.end_time() <= T::lit(1e-9) * tf {
+                    return Some(p);
+                }
+                best = Some(p);
+                hi = mid;
+            }
+            _ => lo = mid,
+        }
+    }
+    best.filter(|p| tf - p.end_time() <= T::lit(1e-9) * tf)
 }
 
 /// `N` S-curves that start and end together: each degree of freedom stretched to the slowest
@@ -151,12 +196,18 @@ impl<T: Real, const N: usize> SCurves<T, N> {
             fastest[k] = SCurve::between(start[k], target[k], limits[k])?;
             slowest = slowest.max(fastest[k].end_time());
         }
-        let all = |tf: T| -> Result<Option<[SCurve<T>; N]>, PlanError> {
+        // Every DoF at `tf`, the one that failed last tried first (a failing probe is cheap).
+        let mut first = 0;
+        let mut all = |tf: T| -> Result<Option<[SCurve<T>; N]>, PlanError> {
             let mut dofs = fastest;
-            for k in 0..N {
-                match SCurve::between_in(start[k], target[k], limits[k], tf)? {
+            for i in 0..N {
+                let k = (first + i) % N;
+                match stretch(start[k], target[k], limits[k], &fastest[k], tf, false)? {
                     Some(p) => dofs[k] = p,
-                    None => return Ok(None),
+                    None => {
+                        first = k;
+                        return Ok(None);
+                    }
                 }
             }
             Ok(Some(dofs))
@@ -177,7 +228,7 @@ impl<T: Real, const N: usize> SCurves<T, N> {
             step = step * T::lit(2.0);
         }
         let (mut hi, mut dofs) = good.ok_or(PlanError::NoProfile)?;
-        for _ in 0..40 {
+        for _ in 0..24 {
             let mid = (bad + hi) / T::lit(2.0);
             match all(mid)? {
                 Some(d) => (hi, dofs) = (mid, d),
