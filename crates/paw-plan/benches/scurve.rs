@@ -52,7 +52,10 @@ fn benches(c: &mut Criterion) {
 
 /// Arbitrary states within random limits, each within its limits and arrivable (no brake):
 /// `[from, to]` and the limits per DoF.
-fn moving(n: usize) -> Vec<([State<f64>; 3], [State<f64>; 3], [JerkLimits<f64>; 3])> {
+/// One synchronised case: start states, target states, limits.
+type Case = ([State<f64>; 3], [State<f64>; 3], [JerkLimits<f64>; 3]);
+
+fn moving(n: usize) -> Vec<Case> {
     let raw = cases(n * 3);
     (0..n)
         .map(|i| {
