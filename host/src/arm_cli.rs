@@ -156,6 +156,7 @@ fn send(plan: &paw_arm::arm::ArmPlan, steps: StepsSection, port: Option<&str>) -
                 invert: false,
                 max_feed: 60_000,
                 max_accel: 100_000,
+                max_jerk: 0,
                 soft_limits: None,
                 driver: None,
             }),

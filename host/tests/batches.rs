@@ -90,6 +90,7 @@ fn a_refused_move_inside_a_batch_is_named_by_its_own_index_and_the_ones_before_i
                 invert: false,
                 max_feed: 6000,
                 max_accel: 1000,
+                max_jerk: 0,
                 soft_limits: Some((0, 2_500)),
                 driver: None,
             }),

@@ -174,6 +174,7 @@ fn bad_commands_are_refused_with_a_code_and_move_nothing() {
             invert: false,
             max_feed: 6000,
             max_accel: 1000,
+            max_jerk: 0,
             soft_limits: None,
             driver: None,
         }),
@@ -239,6 +240,7 @@ fn x_axis(microstep: u16) -> Command {
         invert: false,
         max_feed: 6000,
         max_accel: 1000,
+        max_jerk: 0,
         soft_limits: Some((-1_000, 300_000)),
         driver: Some(paw_proto::msg::Driver::Drv8825), // up to 1/32
     })

@@ -21,6 +21,7 @@ fn axis(k: u8, microstep: u16, driver: Option<Driver>) -> Command {
         invert: false,
         max_feed: 6000,
         max_accel: 1000,
+        max_jerk: 0,
         soft_limits: None,
         driver,
     })

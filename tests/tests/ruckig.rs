@@ -53,7 +53,10 @@ fn reference(cases: &[[f64; 9]]) -> Vec<Option<f64>> {
     let mut stdin = child.stdin.take().unwrap();
     let writer = std::thread::spawn(move || stdin.write_all(input.as_bytes()));
     let out = child.wait_with_output().unwrap();
-    writer.join().unwrap().expect("the Ruckig driver read every case");
+    writer
+        .join()
+        .unwrap()
+        .expect("the Ruckig driver read every case");
     assert!(out.status.success(), "the Ruckig driver failed");
     String::from_utf8(out.stdout)
         .unwrap()
@@ -81,8 +84,18 @@ fn cases(n: usize, seed: u64, zero_accel: bool) -> Vec<[f64; 9]> {
     let mut r = Rng(seed);
     let mut out = Vec::new();
     while out.len() < n {
-        let (vm, am, jm) = (r.uniform(0.2, 3.0), r.uniform(0.2, 3.0), r.uniform(0.2, 6.0));
-        let pick = |r: &mut Rng, lim: f64| if zero_accel { 0.0 } else { r.uniform(-lim, lim) };
+        let (vm, am, jm) = (
+            r.uniform(0.2, 3.0),
+            r.uniform(0.2, 3.0),
+            r.uniform(0.2, 6.0),
+        );
+        let pick = |r: &mut Rng, lim: f64| {
+            if zero_accel {
+                0.0
+            } else {
+                r.uniform(-lim, lim)
+            }
+        };
         let (v0, vf) = (r.uniform(-vm, vm), r.uniform(-vm, vm));
         let (a0, af) = (pick(&mut r, am), pick(&mut r, am));
         let coast = v0 + a0 * a0.abs() / (2.0 * jm);
@@ -101,10 +114,15 @@ fn compare(cases: &[[f64; 9]]) {
     assert_eq!(want.len(), cases.len(), "Ruckig answered every case");
     let mut bad = Vec::new();
     for (c, w) in cases.iter().zip(&want) {
-        let st = |q, qd, qdd| State { q, qd, qdd, jerk: 0.0 };
+        let st = |q, qd, qdd| State {
+            q,
+            qd,
+            qdd,
+            jerk: 0.0,
+        };
         let l = JerkLimits::new(c[6], c[7], c[8]).unwrap();
-        let got = SCurve::between(st(c[0], c[1], c[2]), st(c[3], c[4], c[5]), l)
-            .map(|p| p.end_time());
+        let got =
+            SCurve::between(st(c[0], c[1], c[2]), st(c[3], c[4], c[5]), l).map(|p| p.end_time());
         match (got, w) {
             (Ok(t), Some(w)) if ((t - w) / w).abs() <= 1e-9 => {}
             (got, w) => bad.push(format!("{c:?}: paw {got:?}, Ruckig {w:?}")),

@@ -17,6 +17,8 @@ pub struct AxisSettings {
     pub max_feed: u32,
     /// Max acceleration, mm/s².
     pub max_accel: u32,
+    /// Max jerk, mm/s³ (0: none).
+    pub max_jerk: u32,
     /// Soft limits in µm.
     pub soft_limits: Option<(Micrometres, Micrometres)>,
     /// The driver, which decides the microstep-select levels.
@@ -33,6 +35,7 @@ impl Default for AxisSettings {
             invert: false,
             max_feed: 6_000,
             max_accel: 1_000,
+            max_jerk: 0,
             soft_limits: None,
             driver: Driver::Fixed,
         }
@@ -58,6 +61,7 @@ impl AxisSettings {
             invert: c.invert,
             max_feed: c.max_feed,
             max_accel: c.max_accel,
+            max_jerk: c.max_jerk,
             soft_limits: c.soft_limits,
             driver: c.driver.unwrap_or(driver),
         })

@@ -91,7 +91,7 @@ pub(crate) type Pending = Deque<Entry, PENDING>;
 
 /// Highest speed move `mv` may enter at so that it can leave at `exit` (mm/s).
 fn entry_cap(mv: &LinearMove, length: f32, exit: f32) -> f32 {
-    let braking = (exit * exit + 2.0 * mv.limits.accel * length).sqrt();
+    let braking = paw_plan::reach(exit, length, mv.limits.accel, mv.limits.jerk);
     mv.v_entry.min(mv.limits.v_max).min(braking)
 }
 

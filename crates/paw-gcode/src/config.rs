@@ -15,6 +15,9 @@ pub struct AxisConfig {
     pub max_feed: f64,
     /// Maximum acceleration, mm/s².
     pub max_accel: f64,
+    /// Maximum jerk, mm/s³ (`M871`); 0, the default, is none: linear moves are trapezoids.
+    /// With it on every axis a move uses, the move is a jerk-limited S-curve.
+    pub max_jerk: f64,
     /// Soft limits (min, max) in mm; none unless set.
     pub soft_limits: Option<(f64, f64)>,
     /// Reverse the direction pin.
@@ -53,6 +56,7 @@ impl AxisConfig {
             microstep: 16,
             max_feed,
             max_accel,
+            max_jerk: 0.0,
             soft_limits: None,
             invert: false,
             driver: None,
@@ -80,6 +84,7 @@ struct AxisFile {
     microstep: Option<u32>,
     max_feed: Option<f64>,
     max_accel: Option<f64>,
+    max_jerk: Option<f64>,
     soft_limits: Option<(f64, f64)>,
     invert: Option<bool>,
     driver: Option<paw_hal::Driver>,
@@ -99,6 +104,7 @@ impl AxisFile {
             microstep: self.microstep.unwrap_or(d.microstep),
             max_feed,
             max_accel: self.max_accel.unwrap_or(d.max_accel),
+            max_jerk: self.max_jerk.unwrap_or(d.max_jerk),
             soft_limits: self.soft_limits.or(d.soft_limits),
             invert: self.invert.unwrap_or(d.invert),
             driver: self.driver.or(d.driver),
@@ -335,6 +341,12 @@ impl MachineConfig {
                 return Err(format!(
                     "axis.{name}.max_accel: {} is outside 1…1000000 mm/s²",
                     a.max_accel
+                ));
+            }
+            if !(a.max_jerk == 0.0 || (a.max_jerk >= 10.0 && a.max_jerk <= 1.0e9)) {
+                return Err(format!(
+                    "axis.{name}.max_jerk: {} is outside 10…1000000000 mm/s³ (0: none)",
+                    a.max_jerk
                 ));
             }
             if paw_plan::Microstep::new(a.microstep).is_err() {

@@ -918,6 +918,25 @@ fn mcode(
             st.cfg.validate().map_err(|e| (v.1, e))?;
             ops.push(Op::Configure(Box::new(st.cfg.clone())));
         }
+        871 => {
+            // Maximum jerk, mm/s³: S for X, Y and Z, or per axis; 0 turns S-curves off.
+            let mut set: Vec<(usize, f64, usize)> = named(st);
+            if let Some((v, c)) = s {
+                set.extend((0..3).filter(|k| axes[*k].is_none()).map(|k| (k, v, c)));
+            }
+            if set.is_empty() {
+                return Err((
+                    col,
+                    "M871 needs S (X, Y and Z) or axis letters: the maximum jerk in mm/s³, 0 = off"
+                        .to_string(),
+                ));
+            }
+            for (k, v, c) in set {
+                st.cfg.axes[k].max_jerk = v;
+                st.cfg.validate().map_err(|e| (c, e))?;
+            }
+            ops.push(Op::Configure(Box::new(st.cfg.clone())));
+        }
         870 => {
             let v = p.ok_or((
                 col,

@@ -111,6 +111,7 @@ pub fn configure(cfg: &MachineConfig) -> Vec<Command> {
                 invert: a.invert,
                 max_feed: a.max_feed.round().max(1.0) as u32,
                 max_accel: a.max_accel.round().max(1.0) as u32,
+                max_jerk: a.max_jerk.round().clamp(0.0, 4.0e9) as u32,
                 soft_limits: a.soft_limits.map(|(lo, hi)| (um(lo), um(hi))),
                 driver: a.driver,
             })

@@ -1,7 +1,10 @@
 //! Lookahead: junction speeds by junction deviation, then backward and forward passes, so
 //! consecutive moves blend without stopping. Gives every move its entry and exit speed.
 
-use paw_plan::{path_limits, ramp_accel, PathLimits, Trajectory, Trapezoid};
+use paw_plan::{
+    path_jerk, path_limits, ramp_accel, reach, JerkLimits, PathLimits, SCurve, State, Trajectory,
+    Trapezoid,
+};
 
 use crate::config::MachineConfig;
 use crate::Move;
@@ -17,6 +20,8 @@ pub struct Planned {
     pub v_max: f64,
     /// Acceleration along the path.
     pub accel: f64,
+    /// Jerk along the path; 0: none (a trapezoid).
+    pub jerk: f64,
     /// Entry speed.
     pub entry: f64,
     /// Exit speed.
@@ -25,10 +30,52 @@ pub struct Planned {
     pub dir: [f64; 3],
 }
 
+/// A move's speed profile along its path.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Profile {
+    /// Constant acceleration phases (no jerk limit).
+    Trapezoid(Trapezoid<f64>),
+    /// A jerk-limited S-curve, acceleration zero at both ends.
+    SCurve(SCurve<f64>),
+}
+
+impl Trajectory<f64> for Profile {
+    type Point = State<f64>;
+    fn start_time(&self) -> f64 {
+        0.0
+    }
+    fn end_time(&self) -> f64 {
+        match self {
+            Self::Trapezoid(p) => p.end_time(),
+            Self::SCurve(p) => p.end_time(),
+        }
+    }
+    fn at(&self, t: f64) -> State<f64> {
+        match self {
+            Self::Trapezoid(p) => p.at(t),
+            Self::SCurve(p) => p.at(t),
+        }
+    }
+}
+
 impl Planned {
-    /// The move's speed profile.
-    pub fn profile(&self) -> Option<Trapezoid<f64>> {
-        Trapezoid::new(self.length, self.entry, self.exit, self.v_max, self.accel).ok()
+    /// The move's speed profile: the board's (a trapezoid, or an S-curve with a jerk limit).
+    pub fn profile(&self) -> Option<Profile> {
+        if self.jerk > 0.0 {
+            let l = JerkLimits::new(self.v_max, self.accel, self.jerk).ok()?;
+            let from = State {
+                qd: self.entry,
+                ..State::rest(0.0)
+            };
+            let to = State {
+                qd: self.exit,
+                ..State::rest(self.length)
+            };
+            return SCurve::between(from, to, l).ok().map(Profile::SCurve);
+        }
+        Trapezoid::new(self.length, self.entry, self.exit, self.v_max, self.accel)
+            .ok()
+            .map(Profile::Trapezoid)
     }
     /// Planned duration, s.
     pub fn duration(&self) -> f64 {
@@ -82,11 +129,14 @@ pub fn limits(mv: &Move, cfg: &MachineConfig, max_step_rate: f64) -> Planned {
     } else {
         [0.0; 3]
     };
+    // The board is told whole mm/s³: plan with what it will use.
+    let max_jerk = core::array::from_fn(|k| cfg.axes[k].max_jerk.round());
     Planned {
         mv: Move { feed, ..*mv },
         length,
         v_max,
         accel,
+        jerk: path_jerk(&l.share, &max_jerk),
         entry: 0.0,
         exit: 0.0,
         dir,
@@ -133,7 +183,7 @@ pub fn plan_from(run: &mut [Planned], delta: f64, entry: f64) {
         let m = &mut run[i];
         m.exit = next_entry.min(m.v_max);
         m.entry = junction[i]
-            .min((m.exit * m.exit + 2.0 * m.accel * m.length).sqrt())
+            .min(reach(m.exit, m.length, m.accel, m.jerk))
             .min(m.v_max);
         next_entry = m.entry;
     }
@@ -141,9 +191,7 @@ pub fn plan_from(run: &mut [Planned], delta: f64, entry: f64) {
     let mut prev_exit = entry;
     for m in run.iter_mut() {
         m.entry = m.entry.min(prev_exit);
-        m.exit = m
-            .exit
-            .min((m.entry * m.entry + 2.0 * m.accel * m.length).sqrt());
+        m.exit = m.exit.min(reach(m.entry, m.length, m.accel, m.jerk));
         prev_exit = m.exit;
     }
 }

@@ -392,6 +392,15 @@ impl Engine {
             [0; AXES]
         }
     }
+    /// Each axis' current change of increment per tick (2⁻³² steps per tick²): the
+    /// acceleration a jerk-limited hold starts from.
+    pub fn acceleration(&self) -> [i64; AXES] {
+        if self.current.is_some() {
+            core::array::from_fn(|k| self.coef[k].a)
+        } else {
+            [0; AXES]
+        }
+    }
     /// The engine's state.
     pub fn state(&self) -> EngineState {
         self.state

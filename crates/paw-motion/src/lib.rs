@@ -8,6 +8,7 @@
 #![deny(missing_docs)]
 
 pub mod engine;
+mod jerk;
 pub mod planner;
 pub mod port;
 pub mod segment;

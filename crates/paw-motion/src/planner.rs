@@ -85,11 +85,11 @@ pub struct LinearMove {
 
 /// Fractional bits dropped before a distance becomes a float: i64 holds it then (a distance is
 /// below 2⁶³ · 2⁻³²… steps), and the float conversion is a cheap 64-bit one.
-const COARSE: u32 = 16;
+pub(crate) const COARSE: u32 = 16;
 const COARSE_ONE: i64 = 1 << (FRAC - COARSE);
 
 /// A fixed-point distance (2⁻³² steps) in units of 2⁻¹⁶ steps.
-fn coarse(d: i128) -> i64 {
+pub(crate) fn coarse(d: i128) -> i64 {
     (d >> COARSE) as i64
 }
 
@@ -111,7 +111,7 @@ fn travelled(c: &Coef, n: u32) -> i128 {
 }
 
 /// Sets `c.v` and `c.rem` so that `n` ticks travel exactly `distance`.
-fn make_exact(c: &mut Coef, n: u32, distance: i128) -> Result<(), MotionError> {
+pub(crate) fn make_exact(c: &mut Coef, n: u32, distance: i128) -> Result<(), MotionError> {
     let r = distance - travelled(c, n);
     // One division, in 64 bits when the residual fits (it nearly always does): 128-bit
     // division is a long software routine on a Cortex-M.
@@ -205,6 +205,40 @@ pub fn plan_linear(
     let ve = mv.v_entry.min(vmax);
     let vx = mv.limits.v_exit.min(vmax);
     let accel = mv.limits.accel;
+    if mv.limits.jerk > 0.0 {
+        // Jerk-limited: the S-curve's own reach, with the same margin for f32 rounding.
+        let room = dist * (1.0 - 1e-5);
+        let jerk = mv.limits.jerk;
+        let up = paw_plan::reach(ve, room, accel, jerk);
+        let vx = if vx > up {
+            up
+        } else if paw_plan::reach(vx, room, accel, jerk) < ve {
+            // The lowest exit `ve` can slow to within the move: reach(v) = ve, by bisection.
+            let (mut lo, mut hi) = (vx, ve);
+            for _ in 0..40 {
+                let mid = (lo + hi) / 2.0;
+                if paw_plan::reach(mid, room, accel, jerk) < ve {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+            hi
+        } else {
+            vx
+        };
+        // Room below the engine's rate for the integer jerk's speed error (δj·n²/12, n the
+        // longest jerk phase in ticks; see `jerk`), in mm/s.
+        let n = (accel / jerk).min((vmax / jerk).sqrt()) * hz;
+        let room_units = n * n / 24.0 + 8.0;
+        let vmax =
+            vmax.min((v_cap - room_units / ONE as f32 * hz / fastest.max(1e-9)).max(v_cap / 2.0));
+        let limits = paw_plan::JerkLimits::new(vmax, accel, jerk)?;
+        crate::jerk::fill_scurve(cfg, &mut seg, &delta, &rho, dist, (ve, vx), limits)?;
+        seg.resume.v_exit = vx;
+        check_speed(cfg, &mut seg)?;
+        return Ok(seg);
+    }
     // An exit speed the distance cannot reach (from this entry speed) is moved to the nearest
     // one it can, with a margin for f32 rounding; the lookahead normally never asks for one.
     let reach = 2.0 * accel * dist * (1.0 - 1e-5);
@@ -294,7 +328,7 @@ pub fn plan_cubic(
     }
     let mut seg = Segment {
         index,
-        ticks: [0, n, 0],
+        ticks: [0, n, 0, 0, 0, 0, 0],
         coef: [[Coef::default(); AXES]; PHASES],
         target,
         resume: Resume::default(),
@@ -328,7 +362,19 @@ pub fn plan_cubic(
 /// Plans a feed hold: every axis' current increment `velocity` (from `Engine::velocity`) falls
 /// linearly to zero, so the tool stops on its path, decelerating at the interrupted segment's
 /// path acceleration (1000 mm/s² for segments without one, such as joint cubics).
-pub fn plan_stop(cfg: &EngineConfig, velocity: [i64; AXES], current: &Segment) -> Segment {
+///
+/// With a jerk limit on the path the stop is the fastest jerk-limited one from the current
+/// speed and `acceleration` (each axis' increment change per tick, from
+/// `Engine::acceleration`), so the hold does not jump the acceleration either.
+pub fn plan_stop(
+    cfg: &EngineConfig,
+    velocity: [i64; AXES],
+    acceleration: [i64; AXES],
+    current: &Segment,
+) -> Segment {
+    if let Some(seg) = crate::jerk::scurve_stop(cfg, velocity, acceleration, current) {
+        return seg;
+    }
     let hz = cfg.tick_hz as f32;
     let pps = current.resume.path_per_step;
     let speed2: f32 = (0..AXES)
@@ -341,7 +387,7 @@ pub fn plan_stop(cfg: &EngineConfig, velocity: [i64; AXES], current: &Segment) -
     };
     let n = ((speed2.sqrt() / accel * hz).ceil() as u32).max(1);
     let mut seg = Segment::marker(current.index, current.target);
-    seg.ticks = [0, n, 0];
+    seg.ticks = [0, n, 0, 0, 0, 0, 0];
     for (c, &vk) in seg.coef[1].iter_mut().zip(&velocity) {
         *c = Coef {
             v: vk,
@@ -361,6 +407,7 @@ pub fn reference_move(cfg: &EngineConfig) -> Result<Segment, MotionError> {
     let limits = Resume {
         v_max: 150.0,
         accel: 3000.0,
+        jerk: 0.0,
         v_exit: 0.0,
         path_per_step: [0.0125, 0.0125, 0.0025, 0.0],
     };

@@ -8,8 +8,9 @@ pub const FRAC: u32 = 32;
 pub const ONE: i64 = 1 << FRAC;
 /// Half a step in fixed point: the threshold at which a step is emitted.
 pub const HALF: i64 = 1 << (FRAC - 1);
-/// Phases per segment (accelerate, cruise, decelerate).
-pub const PHASES: usize = 3;
+/// Phases per segment: a trapezoid uses three (accelerate, cruise, decelerate), a
+/// jerk-limited S-curve up to seven (each of constant jerk).
+pub const PHASES: usize = 7;
 
 /// Forward-difference coefficients of one axis in one phase.
 ///
@@ -129,6 +130,8 @@ pub struct Resume {
     pub v_max: f32,
     /// Path acceleration.
     pub accel: f32,
+    /// Path jerk, mm/s³; 0: none (the move is a trapezoid).
+    pub jerk: f32,
     /// Exit speed the lookahead promised the next move.
     pub v_exit: f32,
     /// Path length contributed per step of each axis (mm per step; 0 for E unless the move is

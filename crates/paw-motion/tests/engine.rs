@@ -45,6 +45,7 @@ fn limits(v_max: f32, accel: f32) -> Resume {
     Resume {
         v_max,
         accel,
+        jerk: 0.0,
         v_exit: 0.0,
         path_per_step: [1.0 / 80.0, 1.0 / 80.0, 1.0 / 400.0, 0.0],
     }
@@ -68,6 +69,17 @@ fn run_checked(
     v_max: f32,
     accel: f32,
 ) -> (Recorder, Engine) {
+    run_checked_jerk(cfg, moves, v_max, accel, 0.0)
+}
+
+/// [`run_checked`] with a path jerk limit (S-curve segments; 0: trapezoids).
+fn run_checked_jerk(
+    cfg: &EngineConfig,
+    moves: &[[i32; AXES]],
+    v_max: f32,
+    accel: f32,
+    jerk: f32,
+) -> (Recorder, Engine) {
     let mut eng = Engine::new(cfg.timing);
     let mut rec = Recorder::default();
     let mut src: Deque<Segment, 4> = Deque::new();
@@ -75,7 +87,10 @@ fn run_checked(
         let mv = LinearMove {
             index: i as u32,
             target: *target,
-            limits: limits(v_max, accel),
+            limits: Resume {
+                jerk,
+                ..limits(v_max, accel)
+            },
             v_entry: 0.0,
         };
         let seg = plan_linear(cfg, eng.position(), &mv).unwrap();
@@ -205,6 +220,23 @@ proptest! {
     }
 }
 
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 40, failure_persistence: None, ..ProptestConfig::default() })]
+
+    #[test]
+    fn random_jerk_limited_moves_end_exactly_with_every_step_within_a_tick_of_its_time(
+        moves in prop::collection::vec(target(), 1..4),
+        v_max in 20.0f32..300.0, accel in 50.0f32..20_000.0, jerk in 500.0f32..1.0e6,
+        pulse in 1u8..3, setup in 1u8..3,
+    ) {
+        let timing = StepTiming { pulse_ticks: pulse, dir_setup_ticks: setup };
+        let cfg = EngineConfig { tick_hz: HZ, timing };
+        let (rec, _) = run_checked_jerk(&cfg, &moves, v_max, accel, jerk);
+        check_pins(&rec, timing);
+        prop_assert_eq!(pin_position(&rec), *moves.last().unwrap());
+    }
+}
+
 #[test]
 fn a_fast_diagonal_move_is_capped_at_the_engines_maximum_rate() {
     let timing = StepTiming::default();
@@ -245,7 +277,12 @@ fn a_feed_hold_mid_move_stops_with_the_position_equal_to_the_steps_emitted_and_r
         eng.tick(&mut rec, &mut src);
     }
     // Decelerate every axis linearly to rest along the path (what the device does).
-    let decel = plan_stop(&cfg, eng.velocity(), eng.current().unwrap());
+    let decel = plan_stop(
+        &cfg,
+        eng.velocity(),
+        eng.acceleration(),
+        eng.current().unwrap(),
+    );
     let interrupted = eng.begin_hold(Some(decel)).unwrap();
     for _ in 0..5000 {
         eng.tick(&mut rec, &mut src);

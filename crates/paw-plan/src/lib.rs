@@ -52,7 +52,7 @@ pub use pid::{Pid, PidGains};
 pub use poly::{Cubic, Polynomial, Quintic};
 pub use real::Real;
 pub use sample::{Sampler, State, Trajectory, DEFAULT_RATE_HZ};
-pub use scurve::{JerkLimits, SCurve, SCurves};
+pub use scurve::{path_jerk, reach, JerkLimits, SCurve, SCurves};
 pub use spline::{JointSpline, KeypointSpline, SplineKind};
 pub use stepper::{LengthUnit, Microstep, StepScale, StepTracker};
 pub use trapezoid::Trapezoid;

@@ -229,6 +229,9 @@ pub struct AxisConfig {
     pub max_feed: u32,
     /// Maximum acceleration, mm/s².
     pub max_accel: u32,
+    /// Maximum jerk, mm/s³; 0 = none (linear moves as trapezoids). With it, every linear move
+    /// that moves only axes with a jerk limit runs as a jerk-limited S-curve.
+    pub max_jerk: u32,
     /// Soft limits (min, max), if any.
     pub soft_limits: Option<(Micrometres, Micrometres)>,
     /// The stepper driver on this axis, which decides the microstep-select pin levels; `None`

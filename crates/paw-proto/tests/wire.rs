@@ -40,6 +40,7 @@ fn every_command() -> Vec<Command> {
             invert: true,
             max_feed: u32::MAX,
             max_accel: u32::MAX,
+            max_jerk: u32::MAX,
             soft_limits: Some((i32::MIN, i32::MAX)),
             driver: None,
         }),

@@ -211,7 +211,7 @@ impl<M: MotionPort> Device<M> {
         let (busy, contact, position, completed) = self.motion.engine(|e, _| {
             if e.needs_stop() {
                 if let Some(cur) = e.current() {
-                    let decel = plan_stop(&cfg, e.velocity(), cur);
+                    let decel = plan_stop(&cfg, e.velocity(), e.acceleration(), cur);
                     e.stop_at_contact(decel);
                 }
             }

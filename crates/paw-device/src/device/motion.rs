@@ -384,6 +384,8 @@ impl<M: MotionPort> Device<M> {
         let max_speed = core::array::from_fn(|k| self.axes[k].max_feed as f32 / 60.0);
         let max_accel = core::array::from_fn(|k| self.axes[k].max_accel as f32);
         let path = paw_plan::path_limits(&mm, 3, &max_speed, &max_accel);
+        let max_jerk = core::array::from_fn(|k| self.axes[k].max_jerk as f32);
+        let jerk = paw_plan::path_jerk(&path.share, &max_jerk);
         let length = path.length;
         // The path is XYZ; E rides along, unless it moves alone.
         let xyz_moves = mm[..3].iter().any(|&d| d != 0.0);
@@ -418,6 +420,7 @@ impl<M: MotionPort> Device<M> {
         let limits = Resume {
             v_max,
             accel,
+            jerk,
             v_exit: 0.0,
             path_per_step: pps,
         };
@@ -539,8 +542,8 @@ impl<M: MotionPort> Device<M> {
             ) {
                 return None;
             }
-            let v = e.velocity();
-            let decel = e.current().map(|cur| plan_stop(&cfg, v, cur));
+            let (v, a) = (e.velocity(), e.acceleration());
+            let decel = e.current().map(|cur| plan_stop(&cfg, v, a, cur));
             Some(e.begin_hold(decel))
         });
         if let Some(interrupted) = held {
@@ -562,6 +565,7 @@ impl<M: MotionPort> Device<M> {
                 limits = Resume {
                     v_max: self.axes[0].max_feed as f32 / 60.0,
                     accel: self.axes[0].max_accel as f32,
+                    jerk: 0.0,
                     v_exit: 0.0,
                     path_per_step: core::array::from_fn(|k| self.axes[k].mm_per_step()),
                 };

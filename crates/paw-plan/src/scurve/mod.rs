@@ -8,11 +8,13 @@
 //! `sync`), and the evaluator every profile of phases shares.
 
 mod any;
+mod path;
 mod roots;
 mod sync;
 mod vc;
 
 pub use any::JerkLimits;
+pub use path::{path_jerk, reach};
 pub use sync::SCurves;
 
 use crate::real::{finite, positive, Real};
@@ -251,6 +253,21 @@ impl<T: Real> SCurve<T> {
     /// The jerk of each phase: four of the brake, seven of the profile proper.
     pub fn jerks(&self) -> [T; PH] {
         self.jerk
+    }
+
+    /// The state at each phase boundary (the start, then the end of each phase).
+    pub fn boundary_states(&self) -> [State<T>; PH + 1] {
+        self.at
+    }
+
+    /// The state `dt` after the start of phase `k` on that phase's own polynomial (extended
+    /// beyond the phase where `dt` is negative or past its end): what a sampler that rounds
+    /// phase boundaries to its own clock evaluates, so a cruise stays a cruise.
+    pub fn in_phase(&self, k: usize, dt: T) -> State<T> {
+        match (self.at.get(k), self.jerk.get(k)) {
+            (Some(&s), Some(&j)) => advance(s, j, dt),
+            _ => self.at[PH],
+        }
     }
 
     /// The times the phases start (and, last, the end time).

@@ -1,0 +1,194 @@
+//! Jerk-limited moves and holds: a paw-plan S-curve along the path, quantised to whole ticks
+//! and turned into each axis' cubic forward differences (`a += j` every tick).
+//!
+//! Phase boundaries are rounded to the nearest tick; each phase starts from the continuous
+//! profile's state at its rounded start, with its own jerk, so the acceleration the engine
+//! runs differs from the continuous one at a boundary by at most the jerk times half a tick,
+//! plus what the integer jerk (2⁻³² steps per tick³, rounded by δj ≤ ½) gathers over the
+//! phase: δj·n per tick² of acceleration, δj·n²/12 of speed at its ends (n its ticks), which
+//! a jerk-limited move's speed cap leaves room for. Every phase's distance is made exact as in
+//! a trapezoid.
+
+#[allow(unused_imports)] // float methods come from here on targets whose core lacks them
+use num_traits::Float;
+use paw_hal::AXES;
+use paw_plan::{JerkLimits, PlanError, SCurve, State, Trajectory};
+
+use crate::planner::{make_exact, EngineConfig, MotionError};
+use crate::segment::{Coef, Segment, ONE, PHASES};
+
+/// The tick nearest time `t` (s).
+fn nearest(t: f32, hz: u32) -> Result<u32, MotionError> {
+    let n = (f64::from(t) * f64::from(hz)).round();
+    if n.is_finite() && (0.0..2_147_483_648.0).contains(&n) {
+        Ok(n as u32)
+    } else {
+        Err(MotionError::TooLong)
+    }
+}
+
+/// Fills `seg`'s phases with the S-curve from `ve` to `vx` (mm/s, acceleration zero at both
+/// ends) over `dist` mm within `limits`; axis `k` moves `rho[k]` steps per mm and ends
+/// `delta[k]` (2⁻³² steps) from where it starts.
+pub(crate) fn fill_scurve(
+    cfg: &EngineConfig,
+    seg: &mut Segment,
+    delta: &[i128; AXES],
+    rho: &[f32; AXES],
+    dist: f32,
+    (ve, vx): (f32, f32),
+    limits: JerkLimits<f32>,
+) -> Result<(), MotionError> {
+    let from = State {
+        qd: ve,
+        ..State::rest(0.0)
+    };
+    let to = State {
+        qd: vx,
+        ..State::rest(dist)
+    };
+    let p = SCurve::between(from, to, limits)?;
+    let hz = cfg.tick_hz as f32;
+    // The phases that take time, with their (rounded) start tick.
+    let (bounds, jerks) = (p.boundaries(), p.jerks());
+    // Each phase: start tick, end tick, jerk, and which phase of the profile it is.
+    let mut phases = [(0u32, 0u32, 0.0f32, 0usize); PHASES];
+    let mut n = 0;
+    for k in 0..jerks.len() {
+        let (t0, t1) = (bounds[k], bounds[k + 1]);
+        if t1 > t0 {
+            if n == PHASES {
+                return Err(PlanError::NoProfile.into());
+            }
+            phases[n] = (
+                nearest(t0, cfg.tick_hz)?,
+                nearest(t1, cfg.tick_hz)?,
+                jerks[k],
+                k,
+            );
+            n += 1;
+        }
+    }
+    for (i, &(a, b, _, _)) in phases[..n].iter().enumerate() {
+        seg.ticks[i] = b - a;
+    }
+    if seg.ticks.iter().all(|&t| t == 0) {
+        seg.ticks[0] = 1;
+        phases[0] = (0, 1, 0.0, jerks.len() - 1);
+        n = n.max(1);
+    }
+    let last = (0..n).rev().find(|&i| seg.ticks[i] > 0).unwrap_or(0);
+    for k in 0..AXES {
+        let mut done: i128 = 0;
+        for i in 0..n {
+            let ticks = seg.ticks[i];
+            if ticks == 0 {
+                continue;
+            }
+            // On the phase's own polynomial (a cruise stays a cruise at its speed).
+            let (start, end_tick, j, ph) = phases[i];
+            let t0 = bounds[ph];
+            let s = p.in_phase(ph, start as f32 / hz - t0);
+            let end = if i == last {
+                delta[k]
+            } else {
+                let frac = f64::from(p.in_phase(ph, end_tick as f32 / hz - t0).q / dist);
+                i128::from((crate::planner::coarse(delta[k]) as f64 * frac) as i64)
+                    << crate::planner::COARSE
+            };
+            // Steps per tick (and its derivatives) in fixed point, then forward differences.
+            let scale = rho[k] * ONE as f32;
+            let (v, a, jt) = (
+                s.qd * scale / hz,
+                s.qdd * scale / (hz * hz),
+                j * scale / (hz * hz * hz),
+            );
+            // The integer jerk is off by δj: its m²·δj/2 in each tick's increment is balanced
+            // by −m·n·δj/2 (and the distance by make_exact), so the speed error is symmetric
+            // over the phase, at most δj·n²/12 at its ends rather than δj·n²/3 at one.
+            let j_int = jt.round();
+            let dj = j_int - jt;
+            let c = &mut seg.coef[i][k];
+            *c = Coef {
+                v: (v + a / 2.0 + jt / 6.0).round() as i64,
+                a: (a + jt + dj / 2.0 - dj * ticks as f32 / 2.0).round() as i64,
+                j: j_int as i64,
+                rem: 0,
+            };
+            make_exact(c, ticks, end - done)?;
+            done = end;
+        }
+    }
+    Ok(())
+}
+
+/// The fastest jerk-limited stop from the engine's increments `velocity` and their change
+/// `acceleration` (2⁻³² steps per tick, per tick²) along the path of `current`: the path
+/// speed and acceleration fall to zero under the segment's acceleration and jerk, each axis
+/// keeping its share. `None` where the path has no jerk limit or the stop cannot be planned.
+pub(crate) fn scurve_stop(
+    cfg: &EngineConfig,
+    velocity: [i64; AXES],
+    acceleration: [i64; AXES],
+    current: &Segment,
+) -> Option<Segment> {
+    let r = current.resume;
+    if !(r.jerk > 0.0 && r.accel > 0.0) {
+        return None;
+    }
+    let hz = cfg.tick_hz as f32;
+    // Path speed (mm/s) and acceleration along the motion (mm/s²), from the axes' increments.
+    let mm = |x: i64, k: usize, per: f32| x as f32 / ONE as f32 * per * r.path_per_step[k];
+    let speed: f32 = (0..AXES)
+        .map(|k| mm(velocity[k], k, hz).powi(2))
+        .sum::<f32>()
+        .sqrt();
+    if !(speed > 0.0) {
+        return None;
+    }
+    let along: f32 = (0..AXES)
+        .map(|k| mm(velocity[k], k, hz) * mm(acceleration[k], k, hz * hz))
+        .sum::<f32>()
+        / speed;
+    let limits = JerkLimits::new(r.v_max.max(speed), r.accel, r.jerk).ok()?;
+    let from = State {
+        qd: speed,
+        qdd: along,
+        ..State::rest(0.0)
+    };
+    let p = SCurve::stop(from, limits).ok()?;
+    let mut seg = Segment::marker(current.index, current.target);
+    seg.resume = r;
+    let (bounds, jerks) = (p.boundaries(), p.jerks());
+    let mut i = 0;
+    for k in 0..jerks.len() {
+        let (t0, t1) = (bounds[k], bounds[k + 1]);
+        if t1 <= t0 || i == PHASES {
+            continue;
+        }
+        let a = nearest(t0, cfg.tick_hz).ok()?;
+        let b = nearest(t1, cfg.tick_hz).ok()?;
+        if b <= a {
+            continue;
+        }
+        seg.ticks[i] = b - a;
+        let s = p.at(a as f32 / hz);
+        for (ax, c) in seg.coef[i].iter_mut().enumerate() {
+            // Each axis' increment is its share of the path speed.
+            let ratio = velocity[ax] as f32 / (speed / hz);
+            let (v, acc, jt) = (
+                s.qd / hz * ratio,
+                s.qdd / (hz * hz) * ratio,
+                jerks[k] / (hz * hz * hz) * ratio,
+            );
+            *c = Coef {
+                v: (v + acc / 2.0 + jt / 6.0).round() as i64,
+                a: (acc + jt).round() as i64,
+                j: jt.round() as i64,
+                rem: 0,
+            };
+        }
+        i += 1;
+    }
+    (i > 0).then_some(seg)
+}
