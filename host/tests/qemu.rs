@@ -86,6 +86,13 @@ fn the_weld_example_on_the_emulated_board_matches_the_host_simulation_exactly() 
 }
 
 #[test]
+fn the_s_curve_example_on_the_emulated_board_matches_the_host_simulation_exactly() {
+    // Jerk-limited moves (M871): the same f32 S-curve solve on the MCU as on the host.
+    let file = repo().join("examples/scurve.gcode").display().to_string();
+    assert_eq!(send_to_qemu(&file), simulated(&file));
+}
+
+#[test]
 fn a_probing_move_runs_as_a_cycle_on_the_emulated_board_and_matches_the_simulation() {
     // QEMU models no GPIO inputs, so the firmware wires no switches there: the probe never
     // changes, G38.3 runs to its target (no error), and the moves after it go on from there.

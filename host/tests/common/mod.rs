@@ -237,3 +237,13 @@ pub fn largest_second_difference(p: &[i64], window: usize) -> i64 {
         .max()
         .unwrap_or(0)
 }
+
+/// The largest third difference |p(t+3T) − 3p(t+2T) + 3p(t+T) − p(t)| over every t: a profile
+/// whose jerk never exceeds `j` gives at most j·T³, plus 8 for the steps' quantisation (each of
+/// the four samples within a step of the ideal position, weighted 1, 3, 3, 1).
+pub fn largest_third_difference(p: &[i64], window: usize) -> i64 {
+    (0..p.len().saturating_sub(3 * window))
+        .map(|t| (p[t + 3 * window] - 3 * p[t + 2 * window] + 3 * p[t + window] - p[t]).abs())
+        .max()
+        .unwrap_or(0)
+}
