@@ -18,6 +18,7 @@ mod jog;
 mod keys;
 mod output;
 mod plan;
+mod plan_scurve;
 mod plot;
 mod program;
 mod progress;

@@ -98,6 +98,11 @@ pub enum PlanCommand {
         #[arg(long)]
         arm: Option<PathBuf>,
     },
+    /// Time-optimal jerk-limited S-curves from any state (position, velocity, acceleration) to
+    /// any state, one or more degrees of freedom ending together: comma-separated lists, one
+    /// value per degree of freedom (one value serves all). CSV `t,q,qd,qdd` (one DoF) or
+    /// `t,q1..qN,qd1..qdN,qdd1..qddN`.
+    Scurve(crate::plan_scurve::ScurveArgs),
     /// Keypoint spline from a TOML file (docs/math.md shows the format).
     Spline {
         /// The spline file.
@@ -190,6 +195,7 @@ pub fn lspb_spec(
 pub fn run(cmd: &PlanCommand) -> Result<()> {
     match cmd {
         PlanCommand::Arm(a) => return crate::arm_cli::run(a),
+        PlanCommand::Scurve(a) => return crate::plan_scurve::run(a),
         PlanCommand::Field { file, plot, arm } => {
             return crate::arm_cli::field(file, plot.as_deref(), arm.as_deref())
         }
@@ -213,8 +219,8 @@ pub fn build(cmd: &PlanCommand) -> Result<(Table, String, &Output)> {
         | PlanCommand::Cubic { out, .. }
         | PlanCommand::Quintic { out, .. }
         | PlanCommand::Spline { out, .. } => out,
-        PlanCommand::Arm(_) | PlanCommand::Field { .. } => {
-            return Err(UsageError("arm and field are not tabulated here".into()).into())
+        PlanCommand::Arm(_) | PlanCommand::Field { .. } | PlanCommand::Scurve(_) => {
+            return Err(UsageError("arm, field and scurve are not tabulated here".into()).into())
         }
     };
     if let Some(p) = &out.plot {
@@ -262,7 +268,9 @@ pub fn build(cmd: &PlanCommand) -> Result<(Table, String, &Output)> {
                 format!("quintic {} → {}", e.from, e.to),
             )
         }
-        PlanCommand::Arm(_) | PlanCommand::Field { .. } => unreachable_usage()?,
+        PlanCommand::Arm(_) | PlanCommand::Field { .. } | PlanCommand::Scurve(_) => {
+            unreachable_usage()?
+        }
         PlanCommand::Spline { file, .. } => {
             let text = read(file)?;
             let splines = splines_from_toml(&file.display().to_string(), &text)?;

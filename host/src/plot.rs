@@ -41,36 +41,14 @@ pub fn check_plot_path(path: &Path) -> Result<(), UsageError> {
 
 /// Draws the table's q, q̇ and q̈ columns in three stacked panels.
 pub fn plot_profile(table: &Table, title: &str, path: &Path) -> Result<()> {
-    register_font();
-    let size = (900, 900);
-    if path.extension().and_then(|e| e.to_str()) == Some("svg") {
-        let root = SVGBackend::new(path, size).into_drawing_area();
-        draw(table, title, &root)?;
-        root.present().map_err(|e| anyhow!("{e}"))?;
-    } else {
-        let root = BitMapBackend::new(path, size).into_drawing_area();
-        draw(table, title, &root)?;
-        root.present().map_err(|e| anyhow!("{e}"))?;
-    }
-    Ok(())
-}
-
-fn draw<DB: DrawingBackend>(table: &Table, title: &str, root: &DrawingArea<DB, Shift>) -> Result<()>
-where
-    DB::ErrorType: 'static,
-{
-    root.fill(&WHITE).map_err(|e| anyhow!("{e}"))?;
-    let root = root
-        .titled(title, ("sans-serif", 24))
-        .map_err(|e| anyhow!("{e}"))?;
-    let t = table.column("t").context("table has no t column")?;
-    let panels = root.split_evenly((3, 1));
-    for (panel, (prefix, label)) in panels.iter().zip([
+    let panels: Vec<(&str, Vec<String>)> = [
         ("q", "position q"),
         ("qd", "velocity dq/dt"),
         ("qdd", "acceleration d²q/dt²"),
-    ]) {
-        let series: Vec<(String, Vec<f64>)> = table
+    ]
+    .into_iter()
+    .map(|(prefix, label)| {
+        let cols = table
             .columns
             .iter()
             .filter(|c| {
@@ -80,6 +58,53 @@ where
                     || c.strip_prefix(prefix)
                         .is_some_and(|rest| rest.chars().all(|ch| ch.is_ascii_digit()))
             })
+            .cloned()
+            .collect();
+        (label, cols)
+    })
+    .collect();
+    plot_panels(table, title, path, &panels)
+}
+
+/// Draws stacked panels, each `(y label, the columns it shows)`, against the `t` column.
+pub fn plot_panels(
+    table: &Table,
+    title: &str,
+    path: &Path,
+    panels: &[(&str, Vec<String>)],
+) -> Result<()> {
+    register_font();
+    let size = (900, 300 * panels.len() as u32);
+    if path.extension().and_then(|e| e.to_str()) == Some("svg") {
+        let root = SVGBackend::new(path, size).into_drawing_area();
+        draw(table, title, &root, panels)?;
+        root.present().map_err(|e| anyhow!("{e}"))?;
+    } else {
+        let root = BitMapBackend::new(path, size).into_drawing_area();
+        draw(table, title, &root, panels)?;
+        root.present().map_err(|e| anyhow!("{e}"))?;
+    }
+    Ok(())
+}
+
+fn draw<DB: DrawingBackend>(
+    table: &Table,
+    title: &str,
+    root: &DrawingArea<DB, Shift>,
+    panels: &[(&str, Vec<String>)],
+) -> Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE).map_err(|e| anyhow!("{e}"))?;
+    let root = root
+        .titled(title, ("sans-serif", 24))
+        .map_err(|e| anyhow!("{e}"))?;
+    let t = table.column("t").context("table has no t column")?;
+    let areas = root.split_evenly((panels.len(), 1));
+    for (panel, (label, cols)) in areas.iter().zip(panels) {
+        let series: Vec<(String, Vec<f64>)> = cols
+            .iter()
             .filter_map(|c| table.column(c).map(|v| (c.clone(), v)))
             .collect();
         let (lo, hi) = bounds(series.iter().flat_map(|(_, v)| v.iter().copied()));
@@ -93,7 +118,7 @@ where
         chart
             .configure_mesh()
             .x_desc("t (s)")
-            .y_desc(label)
+            .y_desc(*label)
             .draw()
             .map_err(|e| anyhow!("{e}"))?;
         for (k, (name, values)) in series.iter().enumerate() {

@@ -242,3 +242,145 @@ fn a_reader_that_stops_early_ends_paw_plan_quietly_without_a_panic() {
     assert!(o.status.success(), "{:?}: {err}", o.status);
     assert!(!err.contains("panicked"), "{err}");
 }
+
+#[test]
+fn plan_scurve_prints_one_dof_from_rest_to_rest_in_its_time_optimal_duration() {
+    // 10 units at V = A = J = 1: 1 s jerk up, 1 s down, 8 s cruise… 12 s.
+    let o = paw_line("plan scurve --from 0 --to 10 --vmax 1 --amax 1 --jmax 1 --at 0,1,6,12");
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = stdout(&o);
+    assert_eq!(out.lines().next(), Some("t,q,qd,qdd"));
+    let r = rows(&out);
+    assert_eq!(r[0], vec![0.0, 0.0, 0.0, 0.0]);
+    // After the first second of jerk 1: q = 1/6, q̇ = 1/2, q̈ = 1.
+    assert!((r[1][1] - 1.0 / 6.0).abs() < 1e-12 && (r[1][2] - 0.5).abs() < 1e-12);
+    assert!((r[1][3] - 1.0).abs() < 1e-12);
+    assert!(
+        (r[2][1] - 5.0).abs() < 1e-12,
+        "the middle at 6 s: {:?}",
+        r[2]
+    );
+    assert_eq!(r[3], vec![12.0, 10.0, 0.0, 0.0]);
+}
+
+#[test]
+fn plan_scurve_synchronises_several_dofs_from_moving_states_in_json() {
+    let o = paw_line(
+        "plan scurve --from 0,1,-2 --to 5,-3,0 --v0 0.5,0,-1 --a0 0,0.3,0 --vf 0,0.2,0 \
+         --vmax 2 --amax 1,2,3 --jmax 4 --format json --rate 50",
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    let duration = v["duration"].as_f64().unwrap();
+    let t = v["t"].as_array().unwrap();
+    assert_eq!(t.last().unwrap().as_f64().unwrap(), duration);
+    let last = |key: &str, k: usize| {
+        v[key][k]
+            .as_array()
+            .unwrap()
+            .last()
+            .unwrap()
+            .as_f64()
+            .unwrap()
+    };
+    let first = |key: &str, k: usize| v[key][k][0].as_f64().unwrap();
+    for (k, (q0, qf, v0, vf)) in [
+        (0.0, 5.0, 0.5, 0.0),
+        (1.0, -3.0, 0.0, 0.2),
+        (-2.0, 0.0, -1.0, 0.0),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        assert_eq!(v["q"][k].as_array().unwrap().len(), t.len());
+        assert!((first("q", k) - q0).abs() < 1e-12 && (first("qd", k) - v0).abs() < 1e-12);
+        assert!(
+            (last("q", k) - qf).abs() < 1e-9,
+            "dof {k} ends on its target"
+        );
+        assert!((last("qd", k) - vf).abs() < 1e-9 && last("qdd", k).abs() < 1e-9);
+        let speeds = v["qd"][k].as_array().unwrap();
+        assert!(speeds
+            .iter()
+            .all(|s| s.as_f64().unwrap().abs() <= 2.0 + 1e-9));
+    }
+}
+
+#[test]
+fn plan_scurve_bad_arguments_exit_2_naming_the_argument() {
+    for (line, arg) in [
+        (
+            "plan scurve --from 0 --to 1 --vmax 0 --amax 1 --jmax 1",
+            "--vmax",
+        ),
+        (
+            "plan scurve --from 0 --to 1 --vmax 1 --amax -1 --jmax 1",
+            "--amax",
+        ),
+        (
+            "plan scurve --from 0 --to 1 --vmax 1 --amax 1 --jmax nan",
+            "--jmax",
+        ),
+        (
+            "plan scurve --from 0 --to inf --vmax 1 --amax 1 --jmax 1",
+            "--to",
+        ),
+        (
+            "plan scurve --from 0,1,2 --to 1,2 --vmax 1 --amax 1 --jmax 1",
+            "--to",
+        ),
+        (
+            "plan scurve --from 0 --to 1 --vf 2 --vmax 1 --amax 1 --jmax 1",
+            "--vf",
+        ),
+        (
+            "plan scurve --from 0 --to 1 --af 3 --vmax 1 --amax 1 --jmax 1",
+            "--af",
+        ),
+        (
+            "plan scurve --from 0 --to 1 --v0 nan --vmax 1 --amax 1 --jmax 1",
+            "--v0",
+        ),
+        (
+            "plan scurve --from 0 --to 1 --vmax 1 --amax 1 --jmax 1 --rate 0",
+            "--rate",
+        ),
+        (
+            "plan scurve --from 0 --to 1 --vmax 1 --amax 1 --jmax 1 --compare",
+            "--compare",
+        ),
+    ] {
+        let o = paw_line(line);
+        assert_eq!(o.status.code(), Some(2), "{line}: {}", stderr(&o));
+        assert!(stderr(&o).contains(arg), "{line}: {}", stderr(&o));
+        assert!(stdout(&o).is_empty(), "{line}: nothing printed");
+    }
+}
+
+#[test]
+fn plan_scurve_plots_the_s_curve_against_the_trapezoid() {
+    let dir = common::scratch("scurve-plot");
+    let png = dir.join("s.png");
+    let o = paw(&[
+        "plan",
+        "scurve",
+        "--from",
+        "0",
+        "--to",
+        "10",
+        "--vmax",
+        "4",
+        "--amax",
+        "4",
+        "--jmax",
+        "16",
+        "--compare",
+        "--plot",
+        png.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        std::fs::metadata(&png).unwrap().len() > 10_000,
+        "a plot was drawn"
+    );
+}

@@ -31,12 +31,13 @@ pub struct Planned {
 }
 
 /// A move's speed profile along its path.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub enum Profile {
     /// Constant acceleration phases (no jerk limit).
     Trapezoid(Trapezoid<f64>),
-    /// A jerk-limited S-curve, acceleration zero at both ends.
-    SCurve(SCurve<f64>),
+    /// A jerk-limited S-curve, acceleration zero at both ends (boxed: it carries its eleven
+    /// phases' states).
+    SCurve(Box<SCurve<f64>>),
 }
 
 impl Trajectory<f64> for Profile {
@@ -71,7 +72,9 @@ impl Planned {
                 qd: self.exit,
                 ..State::rest(self.length)
             };
-            return SCurve::between(from, to, l).ok().map(Profile::SCurve);
+            return SCurve::between(from, to, l)
+                .ok()
+                .map(|p| Profile::SCurve(Box::new(p)));
         }
         Trapezoid::new(self.length, self.entry, self.exit, self.v_max, self.accel)
             .ok()

@@ -80,13 +80,12 @@ pub(crate) fn fill_scurve(
     let last = (0..n).rev().find(|&i| seg.ticks[i] > 0).unwrap_or(0);
     for k in 0..AXES {
         let mut done: i128 = 0;
-        for i in 0..n {
+        for (i, &(start, end_tick, j, ph)) in phases[..n].iter().enumerate() {
             let ticks = seg.ticks[i];
             if ticks == 0 {
                 continue;
             }
             // On the phase's own polynomial (a cruise stays a cruise at its speed).
-            let (start, end_tick, j, ph) = phases[i];
             let t0 = bounds[ph];
             let s = p.in_phase(ph, start as f32 / hz - t0);
             let end = if i == last {

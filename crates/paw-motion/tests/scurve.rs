@@ -86,10 +86,10 @@ proptest! {
                 continue;
             }
             let next = (i + 1..PHASES).find(|&m| seg.ticks[m] > 0);
-            for k in 0..2 {
+            for (k, pk) in pos.iter_mut().enumerate() {
                 let co = &seg.coef[i][k];
                 let nn = i128::from(n);
-                pos[k] += i128::from(co.v) * nn + i128::from(co.a) * nn * (nn - 1) / 2
+                *pk += i128::from(co.v) * nn + i128::from(co.a) * nn * (nn - 1) / 2
                     + i128::from(co.j) * nn * (nn - 1) * (nn - 2) / 6 + i128::from(co.rem);
                 if let Some(m) = next {
                     // Second differences less the jerk: the continuous acceleration at the
