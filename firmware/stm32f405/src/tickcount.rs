@@ -75,6 +75,7 @@ pub fn run(syst: &mut SYST, pins: &mut Pins) -> ! {
             limits: paw_motion::Resume {
                 v_max: 200.0,
                 accel: 2000.0,
+                jerk: 0.0,
                 v_exit: 150.0,
                 path_per_step: [0.0125, 0.0125, 0.0025, 0.0],
             },
