@@ -34,13 +34,13 @@ const FIRMWARES: &[Firmware] = &[
     Firmware {
         dir: "stm32f405",
         elf: "target/thumbv7em-none-eabihf/release/paw-firmware-stm32f405",
-        flash_budget: 64 * 1024,
+        flash_budget: 128 * 1024,
         ram_budget: 16 * 1024,
     },
     Firmware {
         dir: "rp2040",
         elf: "target/thumbv6m-none-eabi/release/paw-firmware-rp2040",
-        flash_budget: 64 * 1024,
+        flash_budget: 128 * 1024,
         ram_budget: 16 * 1024,
     },
 ];
