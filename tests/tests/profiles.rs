@@ -5,8 +5,8 @@
 //! exactly at the end time; and no constructor or evaluation panics on arbitrary input.
 
 use paw_plan::{
-    Cubic, KeypointSpline, Lspb, LspbSpec, Quintic, SCurve, Sampler, SplineKind, State, Trajectory,
-    Trapezoid,
+    Cubic, JerkLimits, KeypointSpline, Lspb, LspbSpec, Quintic, SCurve, Sampler, SplineKind, State,
+    Trajectory, Trapezoid,
 };
 use proptest::prelude::*;
 
@@ -217,7 +217,31 @@ proptest! {
         let b = p.boundaries();
         check(&p, &Promise {
             points: vec![(0.0, q0, 0.0, Some(0.0)), (tf, q0 + d, 0.0, Some(0.0))],
-            boundaries: b[1..7].iter().copied().filter(|&x| x > 1e-9 && x < tf - 1e-9).collect(),
+            boundaries: b[1..b.len() - 1].iter().copied().filter(|&x| x > 1e-9 && x < tf - 1e-9).collect(),
+            c2: true,
+            vmax: Some(v),
+        })?;
+    }
+
+    #[test]
+    fn an_s_curve_between_moving_states_keeps_its_promises(
+        q0 in pos(), qf in pos(), fv in (-1.0..1.0f64, -1.0..1.0f64), fa in (-1.0..1.0f64, -1.0..1.0f64),
+        v in 1.0..200.0f64, a in 1.0..5000.0f64, j in 10.0..1e5f64,
+    ) {
+        // States within the limits that need no brake (start) and can be arrived at (target).
+        let state = |q: f64, fv: f64, fa: f64, ahead: f64| {
+            let acc = fa * a.min(0.99 * (2.0 * j * v).sqrt());
+            let shift = ahead * acc * acc.abs() / (2.0 * j);
+            let (lo, hi) = ((-v).max(-v - shift), v.min(v - shift));
+            State { q, qd: lo + (hi - lo) * (fv + 1.0) / 2.0, qdd: acc, jerk: 0.0 }
+        };
+        let (s, e) = (state(q0, fv.0, fa.0, 1.0), state(qf, fv.1, fa.1, -1.0));
+        let p = SCurve::between(s, e, JerkLimits::new(v, a, j).unwrap()).unwrap();
+        let tf = p.end_time();
+        let b = p.boundaries();
+        check(&p, &Promise {
+            points: vec![(0.0, s.q, s.qd, Some(s.qdd)), (tf, e.q, e.qd, Some(e.qdd))],
+            boundaries: b[1..b.len() - 1].iter().copied().filter(|&x| x > 1e-9 && x < tf - 1e-9).collect(),
             c2: true,
             vmax: Some(v),
         })?;
@@ -261,6 +285,18 @@ proptest! {
         if let Ok(c) = SCurve::rest_to_rest(x[0], x[1], x[2], x[3], x[4]) {
             prop_assert!(c.end_time().is_finite() && c.at(t).q.is_finite(), "S-curve: {c:?}");
             trajs.push(Box::new(c));
+        }
+        let st = |q, qd, qdd| State { q, qd, qdd, jerk: 0.0 };
+        let limits = JerkLimits { velocity: x[6], accel: x[7], jerk: x[2].abs() };
+        if let Ok(c) = SCurve::between(st(x[0], x[1], x[2]), st(x[3], x[4], x[5]), limits) {
+            prop_assert!(c.end_time().is_finite() && c.at(t).q.is_finite(), "S-curve: {c:?}");
+            trajs.push(Box::new(c));
+        }
+        if let Ok(Some(c)) = SCurve::between_in(st(x[0], x[1], x[2]), st(x[3], x[4], x[5]), limits, t) {
+            prop_assert!(c.end_time().is_finite() && c.at(t).q.is_finite(), "stretched: {c:?}");
+        }
+        if let Ok(c) = SCurve::stop(st(x[0], x[1], x[2]), limits) {
+            prop_assert!(c.end_time().is_finite() && c.at(t).q.is_finite(), "stop: {c:?}");
         }
         for kind in [SplineKind::Hermite, SplineKind::C2] {
             if let Ok(s) = KeypointSpline::<f64, 4>::new(kind, &x[0..3], &x[3..6], &x[5..8]) { trajs.push(Box::new(s)); }

@@ -64,15 +64,8 @@ impl Planned {
     pub fn profile(&self) -> Option<Profile> {
         if self.jerk > 0.0 {
             let l = JerkLimits::new(self.v_max, self.accel, self.jerk).ok()?;
-            let from = State {
-                qd: self.entry,
-                ..State::rest(0.0)
-            };
-            let to = State {
-                qd: self.exit,
-                ..State::rest(self.length)
-            };
-            return SCurve::between(from, to, l)
+            // The board's own path profile.
+            return SCurve::along(self.length, self.entry, self.exit, l)
                 .ok()
                 .map(|p| Profile::SCurve(Box::new(p)));
         }

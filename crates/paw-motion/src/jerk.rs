@@ -39,15 +39,8 @@ pub(crate) fn fill_scurve(
     (ve, vx): (f32, f32),
     limits: JerkLimits<f32>,
 ) -> Result<(), MotionError> {
-    let from = State {
-        qd: ve,
-        ..State::rest(0.0)
-    };
-    let to = State {
-        qd: vx,
-        ..State::rest(dist)
-    };
-    let p = SCurve::between(from, to, limits)?;
+    // The path profile (time-optimal between two speeds, no case enumeration: cheap).
+    let p = SCurve::along(dist, ve, vx, limits)?;
     let hz = cfg.tick_hz as f32;
     // The phases that take time, with their (rounded) start tick.
     let (bounds, jerks) = (p.boundaries(), p.jerks());

@@ -75,7 +75,8 @@ proptest! {
         // Two ticks of jerk per axis (each boundary rounded to its nearest tick by up to half
         // a tick, a phase shorter than a tick between two others, at up to 2J between
         // them), in the engine's units (2⁻³² steps per tick³), plus the
-        // integer jerk's rounding (half a unit per tick of the phase) and a and j's own.
+        // integer jerk's rounding (half a unit per tick of the phases on both sides, each
+        // balanced about its middle) and a and j's own.
         let one_tick = |k: usize| f64::from(jerk) * [x, y][k].unsigned_abs() as f64 / f64::from(dist)
             / f64::from(HZ).powi(3) * 2f64.powi(32);
         let mut t = 0u32;
@@ -97,7 +98,7 @@ proptest! {
                     let a_end = after(co, n).1 - co.j as f64;
                     let a_next = seg.coef[m][k].a as f64 - seg.coef[m][k].j as f64;
                     let jump = (a_next - a_end).abs();
-                    prop_assert!(jump <= 2.0 * one_tick(k) + 2.0 + f64::from(n) * 0.5,
+                    prop_assert!(jump <= 2.0 * one_tick(k) + 2.0 + f64::from(n + seg.ticks[m]) * 0.5,
                         "axis {k}: acceleration jumps {jump} at phase {i}→{m} (one tick of jerk {})", one_tick(k));
                 }
             }

@@ -99,6 +99,23 @@ fn any_state(c: &mut Criterion) {
             black_box(SCurve::between(f[0], t[0], l[0]).ok())
         })
     });
+    // The board's path profile: between two speeds, acceleration zero at both ends.
+    c.bench_function("scurve/along_a_path_1dof", |b| {
+        b.iter(|| {
+            let (f, t, l) = cs[i % cs.len()];
+            i += 1;
+            let d = (t[0].q - f[0].q).abs() + 1.0;
+            let ve = f[0]
+                .qd
+                .abs()
+                .min(paw_plan::reach(0.0, d, l[0].accel, l[0].jerk));
+            let vx = t[0]
+                .qd
+                .abs()
+                .min(paw_plan::reach(ve, d, l[0].accel, l[0].jerk));
+            black_box(SCurve::along(d, ve, vx, l[0]).ok())
+        })
+    });
     c.bench_function("scurve/any_state_3dof_synchronised", |b| {
         b.iter(|| {
             let (f, t, l) = cs[i % cs.len()];

@@ -288,3 +288,43 @@ fn the_f32_solver_gives_the_f64_profile_to_single_precision() {
         );
     }
 }
+
+proptest! {
+    #[test]
+    fn the_path_profile_is_the_time_optimal_one_between_its_speeds(
+        d in 0.01f64..500.0, fe in 0.0f64..=1.0, fx in 0.0f64..=1.0,
+        v in 0.5f64..400.0, a in 0.5f64..5000.0, j in 1.0f64..2e5,
+    ) {
+        let l = JerkLimits::new(v, a, j).unwrap();
+        let ve = fe * v.min(paw_plan::reach(0.0, d, a, j));
+        // An exit the distance reaches from the entry, and the entry from the exit.
+        let vx = (fx * v).min(paw_plan::reach(ve, d, a, j) * (1.0 - 1e-9));
+        prop_assume!(paw_plan::reach(vx, d, a, j) >= ve * (1.0 + 1e-9));
+        let p = SCurve::along(d, ve, vx, l).unwrap();
+        let best = SCurve::between(st(0.0, ve, 0.0), st(d, vx, 0.0), l).unwrap();
+        // Never slower than the general solver (to the rounding of a speed change over a tiny
+        // distance at a tiny jerk); faster only by what its roots' rounding
+        // leaves where the exit is at the very edge of the reach (a change with no room).
+        prop_assert!(p.end_time() <= best.end_time() * (1.0 + 1e-8),
+            "{} against {}", p.end_time(), best.end_time());
+        prop_assert!(p.end_time() >= best.end_time() * (1.0 - 1e-7),
+            "{} against {}", p.end_time(), best.end_time());
+        check(&p, st(0.0, ve, 0.0), st(d, vx, 0.0), l)?;
+    }
+
+    #[test]
+    fn reach_is_the_speed_whose_fastest_change_takes_exactly_the_distance(
+        v0 in 0.0f64..300.0, d in 0.001f64..500.0, a in 0.5f64..5000.0, j in 1.0f64..2e5,
+    ) {
+        let v1 = paw_plan::reach(v0, d, a, j);
+        // (A change within a millionth of the speed is rounding, not a profile.)
+        prop_assume!(v1 - v0 >= 1e-6 * v0.max(1.0));
+        // The fastest change v0 → v1 with q̈ = 0 at both ends covers d (time-reversed too).
+        let l = JerkLimits::new(v1.max(v0) * 2.0 + 1.0, a, j).unwrap();
+        let p = SCurve::along(d, v0, v1, l).unwrap();
+        prop_assert!(p.durations()[3] <= 1e-9 * p.end_time(), "no cruise at the reach: {:?}", p.durations());
+        prop_assert!((p.at(p.end_time()).q - d).abs() <= 1e-9 * d.max(1.0));
+        let trap = (v0 * v0 + 2.0 * a * d).sqrt();
+        prop_assert!(v1 <= trap * (1.0 + 1e-12), "a jerk limit never reaches further than the trapezoid");
+    }
+}

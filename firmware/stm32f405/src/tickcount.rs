@@ -66,33 +66,37 @@ pub fn run(syst: &mut SYST, pins: &mut Pins) -> ! {
         per_tick,
         e.steps()
     );
-    let mut start = [0i64; 4];
-    let mut plan_counts = 0u32;
-    for i in 1..=240 {
-        let mv = paw_motion::LinearMove {
-            index: i,
-            target: [i as i32 * 8, i as i32 * 4, 0, 0],
-            limits: paw_motion::Resume {
-                v_max: 200.0,
-                accel: 2000.0,
-                jerk: 0.0,
-                v_exit: 150.0,
-                path_per_step: [0.0125, 0.0125, 0.0025, 0.0],
-            },
-            v_entry: 150.0,
-        };
-        let mut seg = None;
-        plan_counts += elapsed(syst, || {
-            seg = paw_motion::plan_linear(&cfg, start, &mv).ok()
-        });
-        if let Some(s) = seg {
-            start = s.target.map(|t| i64::from(t) << 32);
+    // The same 240 short moves as trapezoids, then as S-curves (jerk 50 000 mm/s³).
+    for (jerk, what) in [(0.0, "short move"), (50_000.0, "short move, S-curve")] {
+        let mut start = [0i64; 4];
+        let mut plan_counts = 0u32;
+        for i in 1..=240 {
+            let mv = paw_motion::LinearMove {
+                index: i,
+                target: [i as i32 * 8, i as i32 * 4, 0, 0],
+                limits: paw_motion::Resume {
+                    v_max: 200.0,
+                    accel: 2000.0,
+                    jerk,
+                    v_exit: 150.0,
+                    path_per_step: [0.0125, 0.0125, 0.0025, 0.0],
+                },
+                v_entry: 150.0,
+            };
+            let mut seg = None;
+            plan_counts += elapsed(syst, || {
+                seg = paw_motion::plan_linear(&cfg, start, &mv).ok()
+            });
+            if let Some(s) = seg {
+                start = s.target.map(|t| i64::from(t) << 32);
+            }
         }
+        hprintln!(
+            "instructions per plan_linear ({}): {}",
+            what,
+            u64::from(plan_counts) * 1000 / 168 / 240
+        );
     }
-    hprintln!(
-        "instructions per plan_linear (short move): {}",
-        u64::from(plan_counts) * 1000 / 168 / 240
-    );
     let (moves, counts) = planning(syst, pins);
     hprintln!(
         "instructions per planned move (batches of 8, queue of {} full): {} ({} moves)",

@@ -72,7 +72,87 @@ pub fn path_jerk<T: Real, const N: usize>(share: &[T; N], max_jerk: &[T; N]) -> 
     }
 }
 
+/// Duration and distance of the fastest speed change from `v0` to `v1` (both ≥ 0) with zero
+/// acceleration at both ends: `T = Δ/a + a/j` with `a` reached, else `2√(Δ/j)`, and the
+/// distance `(v0 + v1)/2 · T` (the acceleration pulse is symmetric).
+fn change<T: Real>(v0: T, v1: T, a: T, j: T) -> (T, T) {
+    let dv = (v1 - v0).abs();
+    let t = if dv * j >= a * a {
+        dv / a + a / j
+    } else {
+        T::lit(2.0) * (dv / j).sqrt()
+    };
+    (t, (v0 + v1) / T::lit(2.0) * t)
+}
+
 impl<T: Real> SCurve<T> {
+    /// The time-optimal S-curve along a path of length `d` from speed `ve` to speed `vx` (both
+    /// within `[0, V]`), acceleration zero at both ends: what a linear move on a jerk-limited
+    /// machine runs. Up to a peak speed `vp`, a cruise, down to `vx`; `vp` is `V` when the
+    /// distance allows a cruise there, else the root of `d(ve→vp) + d(vp→vx) = d`, which is
+    /// increasing in `vp` (bisection; no case enumeration, so cheap enough for the board's
+    /// planner). A `d` shorter than the direct change `ve → vx` takes is refused (`NoProfile`;
+    /// a lookahead within [`reach`] never asks for one).
+    pub fn along(d: T, ve: T, vx: T, limits: JerkLimits<T>) -> Result<Self, PlanError> {
+        let l = JerkLimits::new(limits.velocity, limits.accel, limits.jerk)?;
+        let d = crate::real::finite("distance", d)?.max(T::zero());
+        let (a, j, vm) = (l.accel, l.jerk, l.velocity);
+        let ve = crate::real::finite("entry speed", ve)?.clamp(T::zero(), vm);
+        let vx = crate::real::finite("exit speed", vx)?.clamp(T::zero(), vm);
+        let span = |vp: T| change(ve, vp, a, j).1 + change(vp, vx, a, j).1;
+        let low = ve.max(vx);
+        let vp = if span(vm) <= d {
+            vm
+        } else if span(low) >= d {
+            // Rounding of a speed change near an ulp of the speeds is not a short distance:
+            // the change's time, hence its distance, is as uncertain as Δv is.
+            let dv = (vx - ve).abs().max(T::min_positive_value());
+            let slack = d * (T::lit(1e-4) + T::lit(8.0) * T::epsilon() * (ve + vx) / dv);
+            if span(low) > d + slack {
+                return Err(PlanError::NoProfile);
+            }
+            low
+        } else {
+            let (mut lo, mut hi) = (low, vm);
+            for _ in 0..64 {
+                let mid = (lo + hi) / T::lit(2.0);
+                if !(mid > lo && mid < hi) {
+                    break;
+                }
+                if span(mid) > d {
+                    hi = mid;
+                } else {
+                    lo = mid;
+                }
+            }
+            lo
+        };
+        let up = vc::shaped((ve, T::zero()), (vp, T::zero()), a, j, T::one());
+        let down = vc::shaped((vp, T::zero()), (vx, T::zero()), a, j, -T::one());
+        let (Some(up), Some(down)) = (up, down) else {
+            return Err(PlanError::NoProfile);
+        };
+        let cruise = if vp > T::zero() {
+            ((d - span(vp)) / vp).max(T::zero())
+        } else {
+            T::zero()
+        };
+        let mut phases = [(T::zero(), T::zero()); PH];
+        phases[BRAKE..BRAKE + 3].copy_from_slice(&up);
+        phases[BRAKE + 3] = (cruise, T::zero());
+        phases[BRAKE + 4..].copy_from_slice(&down);
+        let start = State {
+            qd: ve,
+            ..State::rest(T::zero())
+        };
+        let p = Self::from_phases(start, phases);
+        let end = p.at[PH];
+        Ok(p.ending_on(State {
+            qd: vx,
+            ..State::rest(end.q)
+        }))
+    }
+
     /// The fastest stop from `from` (its velocity and acceleration) to rest, wherever that is:
     /// a velocity change to zero under the acceleration and jerk limits (a start beyond them
     /// braked first). A feed hold on a jerk-limited machine.

@@ -10,33 +10,89 @@ use crate::real::Real;
 pub(crate) const PARTS: usize = 12;
 
 /// Calls `found` with every root of `f` in `[lo, hi]` that the scan brackets (roots exactly
-/// at a sample point included once).
+/// at a sample point included once), with an end `f` falls towards, and with the roots of a
+/// dip between samples: where three
+/// samples show |f| falling and rising again, the extremum between them is found (golden
+/// section) when a parabola through them says it nears or crosses zero — two close roots, or
+/// a double root where the profile just reaches its target (an exit at the edge of what the
+/// distance allows), which no sign change shows.
 pub(crate) fn each_root<T: Real>(lo: T, hi: T, f: impl Fn(T) -> T, mut found: impl FnMut(T)) {
     if !(lo <= hi) || !lo.is_finite() || !hi.is_finite() {
         return;
     }
     let n = T::lit(PARTS as f64);
-    let at = |i: usize| {
+    let xs: [T; PARTS + 1] = core::array::from_fn(|i| {
         if i == PARTS {
             hi
         } else {
             lo + (hi - lo) * T::lit(i as f64) / n
         }
-    };
-    let (mut x0, mut f0) = (lo, f(lo));
-    if f0 == T::zero() {
-        found(x0);
+    });
+    let fs: [T; PARTS + 1] = core::array::from_fn(|i| f(xs[i]));
+    // An end the function falls towards may be a root to rounding (a case's boundary, where
+    // its hold or valley just vanishes): offered, for the caller's check to accept or not.
+    if fs[0] == T::zero() || fs[0].abs() < fs[1].abs() {
+        found(xs[0]);
+    }
+    if fs[PARTS] != T::zero() && fs[PARTS].abs() < fs[PARTS - 1].abs() {
+        found(xs[PARTS]);
     }
     for i in 1..=PARTS {
-        let x1 = at(i);
-        let f1 = f(x1);
-        if f1 == T::zero() {
-            found(x1);
-        } else if f0 * f1 < T::zero() {
-            found(refine(x0, f0, x1, f1, &f));
+        if fs[i] == T::zero() {
+            found(xs[i]);
+        } else if fs[i - 1] * fs[i] < T::zero() {
+            found(refine(xs[i - 1], fs[i - 1], xs[i], fs[i], &f));
+        } else if i < PARTS && dips(fs[i - 1], fs[i], fs[i + 1]) {
+            // Minimise |f| (with f's sign there) between the neighbours.
+            let s = fs[i].signum();
+            let m = golden(xs[i - 1], xs[i + 1], |x| f(x) * s);
+            let fm = f(m);
+            if fm * s <= T::zero() {
+                if fm == T::zero() {
+                    found(m);
+                } else {
+                    found(refine(xs[i - 1], fs[i - 1], m, fm, &f));
+                    found(refine(m, fm, xs[i + 1], fs[i + 1], &f));
+                }
+            } else {
+                // Nearest approach: a double root to rounding, which the caller's check of
+                // the end state accepts or not.
+                found(m);
+            }
         }
-        (x0, f0) = (x1, f1);
     }
+}
+
+/// Whether samples `a`, `b`, `c` (one sign, equally spaced) dip towards zero at `b` and a
+/// parabola through them comes within half of `b` of zero, or crosses it.
+fn dips<T: Real>(a: T, b: T, c: T) -> bool {
+    if !(a * b > T::zero() && b * c > T::zero() && b.abs() < a.abs() && b.abs() < c.abs()) {
+        return false;
+    }
+    let curve = a - T::lit(2.0) * b + c;
+    let least = b - (c - a) * (c - a) / (T::lit(8.0) * curve);
+    least * b.signum() <= b.abs() / T::lit(2.0)
+}
+
+/// The minimiser of `g` on `[a, b]` (golden-section search, 48 steps).
+fn golden<T: Real>(mut a: T, mut b: T, g: impl Fn(T) -> T) -> T {
+    let r = T::lit(0.618_033_988_749_894_8);
+    let (mut c, mut d) = (b - (b - a) * r, a + (b - a) * r);
+    let (mut gc, mut gd) = (g(c), g(d));
+    for _ in 0..48 {
+        if gc < gd {
+            b = d;
+            (d, gd) = (c, gc);
+            c = b - (b - a) * r;
+            gc = g(c);
+        } else {
+            a = c;
+            (c, gc) = (d, gd);
+            d = a + (b - a) * r;
+            gd = g(d);
+        }
+    }
+    (a + b) / T::lit(2.0)
 }
 
 /// The root between `a` and `b` (`f(a)`, `f(b)` of opposite signs).
