@@ -17,6 +17,22 @@ use paw_plan::{JerkLimits, PlanError, SCurve, State, Trajectory};
 use crate::planner::{make_exact, EngineConfig, MotionError};
 use crate::segment::{Coef, Segment, ONE, PHASES};
 
+/// Forward differences of a cubic with increment `v`, its change `a` and that change's change
+/// `jt` per tick (2⁻³² steps) over `ticks`: `v + a/2 + jt/6`, `a + jt`, `jt`. The integer
+/// jerk is off by δj: its m²·δj/2 in each tick's increment is balanced by −m·n·δj/2, so the
+/// speed error is symmetric over the phase, at most δj·n²/12 at its ends rather than δj·n²/3
+/// at one (the distance is the caller's, by `make_exact`).
+fn cubic(v: f32, a: f32, jt: f32, ticks: u32) -> Coef {
+    let j_int = jt.round();
+    let dj = j_int - jt;
+    Coef {
+        v: (v + a / 2.0 + jt / 6.0).round() as i64,
+        a: (a + jt + dj / 2.0 - dj * ticks as f32 / 2.0).round() as i64,
+        j: j_int as i64,
+        rem: 0,
+    }
+}
+
 /// The tick nearest time `t` (s).
 fn nearest(t: f32, hz: u32) -> Result<u32, MotionError> {
     let n = (f64::from(t) * f64::from(hz)).round();
@@ -95,18 +111,8 @@ pub(crate) fn fill_scurve(
                 s.qdd * scale / (hz * hz),
                 j * scale / (hz * hz * hz),
             );
-            // The integer jerk is off by δj: its m²·δj/2 in each tick's increment is balanced
-            // by −m·n·δj/2 (and the distance by make_exact), so the speed error is symmetric
-            // over the phase, at most δj·n²/12 at its ends rather than δj·n²/3 at one.
-            let j_int = jt.round();
-            let dj = j_int - jt;
             let c = &mut seg.coef[i][k];
-            *c = Coef {
-                v: (v + a / 2.0 + jt / 6.0).round() as i64,
-                a: (a + jt + dj / 2.0 - dj * ticks as f32 / 2.0).round() as i64,
-                j: j_int as i64,
-                rem: 0,
-            };
+            *c = cubic(v, a, jt, ticks);
             make_exact(c, ticks, end - done)?;
             done = end;
         }
@@ -173,12 +179,7 @@ pub(crate) fn scurve_stop(
                 s.qdd / (hz * hz) * ratio,
                 jerks[k] / (hz * hz * hz) * ratio,
             );
-            *c = Coef {
-                v: (v + acc / 2.0 + jt / 6.0).round() as i64,
-                a: (acc + jt).round() as i64,
-                j: jt.round() as i64,
-                rem: 0,
-            };
+            *c = cubic(v, acc, jt, b - a);
         }
         i += 1;
     }
