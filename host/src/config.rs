@@ -35,7 +35,7 @@ pub fn config_path(explicit: Option<&Path>) -> Option<PathBuf> {
 /// The effective per-axis figures of `cfg`, as `paw check --show-config` prints them.
 pub fn describe(cfg: &MachineConfig) -> String {
     let mut out = String::from(
-        "axis  steps/mm  microstep  max_feed mm/min  max_accel mm/s²  soft limits mm  endstop  driver\n",
+        "axis  steps/mm  microstep  max_feed mm/min  max_accel mm/s²  max_jerk mm/s³  soft limits mm  endstop  driver\n",
     );
     for (a, name) in cfg.axes.iter().zip(["x", "y", "z", "e"]) {
         let limits = a
@@ -45,8 +45,13 @@ pub fn describe(cfg: &MachineConfig) -> String {
             .endstop
             .map_or("-".into(), |e| format!("{e:?}").to_lowercase());
         let driver = a.driver.map_or("board's".into(), |d| d.name().to_string());
+        let jerk = if a.max_jerk > 0.0 {
+            a.max_jerk.to_string()
+        } else {
+            "-".into()
+        };
         out += &format!(
-            "{name:<5} {:<9} {:<10} {:<16} {:<16} {limits:<15} {endstop:<8} {driver}\n",
+            "{name:<5} {:<9} {:<10} {:<16} {:<16} {jerk:<15} {limits:<15} {endstop:<8} {driver}\n",
             a.steps_per_mm, a.microstep, a.max_feed, a.max_accel
         );
     }

@@ -185,7 +185,11 @@ fn a_bad_config_file_is_refused_with_its_name() {
 fn paw_check_says_which_config_it_used_and_shows_its_effective_figures() {
     let dir = common::scratch("showcfg");
     let (cfg, file) = (dir.join("m.toml"), dir.join("a.gcode"));
-    std::fs::write(&cfg, "[axis.z]\nmax_feed = 300\nendstop = \"max\"\n").unwrap();
+    std::fs::write(
+        &cfg,
+        "[axis.z]\nmax_feed = 300\nendstop = \"max\"\nmax_jerk = 5000\n",
+    )
+    .unwrap();
     std::fs::write(&file, "G1 X1 F600\n").unwrap();
     let o = common::paw(&[
         "check",
@@ -200,11 +204,15 @@ fn paw_check_says_which_config_it_used_and_shows_its_effective_figures() {
     );
     assert!(o.status.success(), "{err}");
     assert!(err.contains(&format!("config: {}", cfg.display())), "{err}");
-    // Z keeps its 400 steps/mm and 100 mm/s² with the file's feed and switch.
+    // Z keeps its 400 steps/mm and 100 mm/s² with the file's feed, jerk and switch.
     let z = out.lines().find(|l| l.starts_with("z ")).unwrap();
     let cols: Vec<&str> = z.split_whitespace().collect();
-    assert_eq!(cols[..6], ["z", "400", "16", "300", "100", "-"], "{z}");
-    assert_eq!(cols[6], "max");
+    assert_eq!(
+        cols[..7],
+        ["z", "400", "16", "300", "100", "5000", "-"],
+        "{z}"
+    );
+    assert_eq!(cols[7], "max");
 }
 
 #[test]
