@@ -68,28 +68,7 @@ fn stretch<T: Real>(
             return Ok(Some(SCurve::from_phases(start, phases).ending_on(target)));
         }
         let mut best: Option<(T, [(T, T); 7])> = None;
-        let profile = |vc_: T| -> Option<[(T, T); 7]> {
-            let h1 = vc::fastest((from.qd, from.qdd), (vc_, T::zero()), l.accel, l.jerk)?;
-            let h2 = vc::fastest((vc_, T::zero()), (target.qd, target.qdd), l.accel, l.jerk)?;
-            let d1 = run(
-                State::rest(T::zero())
-                    .with_velocity(from.qd)
-                    .with_accel(from.qdd),
-                &h1,
-            )
-            .q;
-            let d2 = run(State::rest(T::zero()).with_velocity(vc_), &h2).q;
-            let cruise = (d - d1 - d2) / vc_;
-            Some([
-                h1[0],
-                h1[1],
-                h1[2],
-                (cruise, T::zero()),
-                h2[0],
-                h2[1],
-                h2[2],
-            ])
-        };
+        let profile = |vc_: T| cruising(from, target, &l, vc_);
         // The time left over once the profile at `vc` has run (a large value where the
         // velocity changes do not exist, so no false root is bracketed there).
         let late = |vc_: T| match profile(vc_) {
@@ -97,7 +76,16 @@ fn stretch<T: Real>(
             None => T::max_value().sqrt(),
         };
         let tiny = l.velocity * T::lit(1e-9);
-        for (lo, hi) in [(tiny, l.velocity), (-l.velocity, -tiny)] {
+        // The side of zero the target lies on first; the other only if that one has no fit.
+        let mut sides = [(tiny, l.velocity), (-l.velocity, -tiny)];
+        if d < T::zero() {
+            sides.swap(0, 1);
+        }
+        let close = T::lit(1e-9) * tf + super::vc::tol(tf);
+        for (lo, hi) in sides {
+            if best.is_some_and(|b| b.0 <= close) {
+                break;
+            }
             each_root(lo, hi, late, |x| {
                 if let Some(p) = profile(x) {
                     let err = (total(&p) - left).abs();
@@ -108,7 +96,7 @@ fn stretch<T: Real>(
             });
         }
         match best {
-            Some((err, main)) if err <= T::lit(1e-9) * tf + super::vc::tol(tf) => {
+            Some((err, main)) if err <= close => {
                 let mut phases = [(T::zero(), T::zero()); PH];
                 phases[..BRAKE].copy_from_slice(&pre);
                 phases[BRAKE..].copy_from_slice(&main);
@@ -121,6 +109,76 @@ fn stretch<T: Real>(
             }),
         }
     }
+}
+
+/// The profile of the stretch family at cruise speed `vc`: the fastest velocity change from
+/// `from` to (`vc`, 0), the cruise, the fastest change to the target (the cruise's duration
+/// negative where the changes alone overshoot; `None` where a change does not exist).
+fn cruising<T: Real>(
+    from: State<T>,
+    target: State<T>,
+    l: &JerkLimits<T>,
+    vc_: T,
+) -> Option<[(T, T); 7]> {
+    let h1 = vc::fastest((from.qd, from.qdd), (vc_, T::zero()), l.accel, l.jerk)?;
+    let h2 = vc::fastest((vc_, T::zero()), (target.qd, target.qdd), l.accel, l.jerk)?;
+    let at0 = State::rest(T::zero())
+        .with_velocity(from.qd)
+        .with_accel(from.qdd);
+    let d1 = run(at0, &h1).q;
+    let d2 = run(State::rest(T::zero()).with_velocity(vc_), &h2).q;
+    let cruise = (target.q - from.q - d1 - d2) / vc_;
+    Some([
+        h1[0],
+        h1[1],
+        h1[2],
+        (cruise, T::zero()),
+        h2[0],
+        h2[1],
+        h2[2],
+    ])
+}
+
+/// About the earliest duration the stretch family reaches from `start` to `target` (brake
+/// included): its fastest valid profile over a grid of cruise speeds on both sides of zero,
+/// refined by golden section around the best — where a degree of freedom cannot be stretched
+/// to the slowest one's time, the time it can be.
+fn earliest<T: Real>(start: State<T>, target: State<T>, l: &JerkLimits<T>) -> Option<T> {
+    let pre = brake(start, l);
+    let from = run(start, &pre);
+    let valid = |vc_: T| -> Option<T> {
+        let p = cruising(from, target, l, vc_)?;
+        (p[3].0 >= T::zero() && fits(from, target, l, p)).then(|| total(&p))
+    };
+    const GRID: usize = 48;
+    let tiny = l.velocity * T::lit(1e-9);
+    let mut best: Option<(T, T, T)> = None; // (time, vc, grid step)
+    for (lo, hi) in [(tiny, l.velocity), (-l.velocity, -tiny)] {
+        let step = (hi - lo) / T::lit(GRID as f64);
+        for i in 0..=GRID {
+            let x = lo + step * T::lit(i as f64);
+            if let Some(t) = valid(x) {
+                if best.is_none_or(|b| t < b.0) {
+                    best = Some((t, x, step));
+                }
+            }
+        }
+    }
+    let (mut t_best, x, step) = best?;
+    // Golden section between the neighbours, keeping only valid improvements.
+    let g = |v: T| valid(v).unwrap_or(T::max_value());
+    let (mut a, mut b) = (x - step, x + step);
+    let r = T::lit(0.618_033_988_749_894_8);
+    for _ in 0..40 {
+        let (c, d) = (b - (b - a) * r, a + (b - a) * r);
+        if g(c) < g(d) {
+            b = d;
+        } else {
+            a = c;
+        }
+    }
+    t_best = t_best.min(g((a + b) / T::lit(2.0)));
+    Some(total(&pre) + t_best)
 }
 
 /// The time-optimal profile under a lower jerk whose duration is `tf` (bisection on the
@@ -215,11 +273,26 @@ impl<T: Real, const N: usize> SCurves<T, N> {
         if let Some(dofs) = all(slowest)? {
             return Ok(Self { dofs });
         }
-        // Later until every one fits, then back towards the earliest that does.
-        let (mut bad, mut step) = (slowest, slowest * T::lit(1e-6) + T::epsilon());
+        // The earliest each degree of freedom's stretch family reaches: the common end there.
+        let mut tf = slowest;
+        for k in 0..N {
+            if stretch(start[k], target[k], limits[k], &fastest[k], slowest, false)?.is_none() {
+                if let Some(t) = earliest(start[k], target[k], &limits[k]) {
+                    tf = tf.max(t * (T::one() + T::lit(1e-12)));
+                }
+            }
+        }
+        if tf > slowest {
+            if let Some(dofs) = all(tf)? {
+                return Ok(Self { dofs });
+            }
+        }
+        // Later until every one fits, then back towards the earliest that does (to 2⁻¹²
+        // of the last step: the common end a little later than it need be, not earlier).
+        let (mut bad, mut step) = (tf, tf * T::lit(1e-5) + T::epsilon());
         let mut good = None;
         for _ in 0..60 {
-            let tf = slowest + step;
+            let tf = bad + step;
             if let Some(dofs) = all(tf)? {
                 good = Some((tf, dofs));
                 break;
@@ -228,7 +301,7 @@ impl<T: Real, const N: usize> SCurves<T, N> {
             step = step * T::lit(2.0);
         }
         let (mut hi, mut dofs) = good.ok_or(PlanError::NoProfile)?;
-        for _ in 0..24 {
+        for _ in 0..12 {
             let mid = (bad + hi) / T::lit(2.0);
             match all(mid)? {
                 Some(d) => (hi, dofs) = (mid, d),
