@@ -141,7 +141,7 @@ impl<T: Real> SCurve<T> {
         for k in 0..7 {
             phases[BRAKE + k] = (d[k], T::lit(PATTERN[k]) * s * l.jerk);
         }
-        Ok(Self::from_phases(start, phases).ending_on(target))
+        Self::from_phases(start, phases).ending_on(target).checked()
     }
 }
 

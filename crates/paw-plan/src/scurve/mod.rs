@@ -239,6 +239,17 @@ impl<T: Real> SCurve<T> {
         self
     }
 
+    /// The profile, or `NonFinite` where its inputs were so extreme that a time or a state
+    /// overflowed (never a NaN out).
+    fn checked(self) -> Result<Self, PlanError> {
+        let ok = |s: &State<T>| s.q.is_finite() && s.qd.is_finite() && s.qdd.is_finite();
+        if self.t.iter().all(|x| x.is_finite()) && self.at.iter().all(ok) {
+            Ok(self)
+        } else {
+            Err(PlanError::NonFinite { what: "profile" })
+        }
+    }
+
     /// The main phases' durations, in order (+J, 0, −J, cruise, −J, 0, +J for a profile that
     /// first pushes towards +q; the signs mirrored for one that first pushes towards −q).
     pub fn durations(&self) -> [T; 7] {

@@ -147,10 +147,11 @@ impl<T: Real> SCurve<T> {
         };
         let p = Self::from_phases(start, phases);
         let end = p.at[PH];
-        Ok(p.ending_on(State {
+        p.ending_on(State {
             qd: vx,
             ..State::rest(end.q)
-        }))
+        })
+        .checked()
     }
 
     /// The fastest stop from `from` (its velocity and acceleration) to rest, wherever that is:
@@ -172,6 +173,6 @@ impl<T: Real> SCurve<T> {
         phases[BRAKE..BRAKE + 3].copy_from_slice(&change);
         let p = Self::from_phases(from, phases);
         let end = p.at[PH];
-        Ok(p.ending_on(State::rest(end.q)))
+        p.ending_on(State::rest(end.q)).checked()
     }
 }

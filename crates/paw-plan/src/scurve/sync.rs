@@ -65,7 +65,10 @@ fn stretch<T: Real>(
             let mut phases = [(T::zero(), T::zero()); PH];
             phases[..BRAKE].copy_from_slice(&pre);
             phases[BRAKE + 3] = (left, T::zero());
-            return Ok(Some(SCurve::from_phases(start, phases).ending_on(target)));
+            return SCurve::from_phases(start, phases)
+                .ending_on(target)
+                .checked()
+                .map(Some);
         }
         let mut best: Option<(T, [(T, T); 7])> = None;
         let profile = |vc_: T| cruising(from, target, &l, vc_);
@@ -100,7 +103,10 @@ fn stretch<T: Real>(
                 let mut phases = [(T::zero(), T::zero()); PH];
                 phases[..BRAKE].copy_from_slice(&pre);
                 phases[BRAKE..].copy_from_slice(&main);
-                Ok(Some(SCurve::from_phases(start, phases).ending_on(target)))
+                SCurve::from_phases(start, phases)
+                    .ending_on(target)
+                    .checked()
+                    .map(Some)
             }
             _ => Ok(if soft {
                 softer(start, target, l, tf)
