@@ -127,3 +127,62 @@ fn m871_sets_the_jerk_and_refuses_what_the_board_cannot_take() {
         assert!(e.msg.contains(why), "{line:?}: {}", e.msg);
     }
 }
+
+/// Sends `text`'s job to a realtime simulated board, holds it `hold_after` into the motion,
+/// resumes once it stands, and returns the final status and the board.
+fn held_run(text: &str) -> (paw_proto::msg::Status, paw_sim::SimBoard) {
+    use paw_gcode::job::Step;
+    use paw_proto::msg::Command;
+    use std::time::Duration;
+    const T: Duration = Duration::from_secs(60);
+    let cfg = MachineConfig::default();
+    let prog = parse_program("hold.gcode", text, &cfg);
+    assert!(prog.errors.is_empty(), "{:?}", prog.errors);
+    let job = job::build(&prog, &cfg, SIM_MAX_STEP_RATE);
+    let (mut client, stop, h) = common::sim_board(true, true);
+    for step in &job.steps {
+        if let Step::Send(cmd, _) = step {
+            client.send(cmd.clone(), T).unwrap();
+        }
+    }
+    // 0.3 s in: the end of the acceleration, 100 mm/s reached at 2000 mm/s² and 10⁴ mm/s³.
+    std::thread::sleep(Duration::from_millis(300));
+    client.send(Command::FeedHold, T).unwrap();
+    let mut held = client.status(T).unwrap();
+    for _ in 0..100 {
+        std::thread::sleep(Duration::from_millis(50));
+        let again = client.status(T).unwrap();
+        if again.steps == held.steps {
+            break;
+        }
+        held = again;
+    }
+    assert!(
+        held.steps[0] > 0 && held.steps[0] < 60 * 80,
+        "held mid-move: {:?}",
+        held.steps
+    );
+    client.send(Command::Resume, T).unwrap();
+    let done = client.wait_idle(T).unwrap();
+    stop.store(true, Ordering::Relaxed);
+    (done, h.join().unwrap())
+}
+
+#[test]
+fn a_feed_hold_during_an_s_curve_stops_and_resumes_without_a_jerk_above_the_limit() {
+    let (done, board) = held_run("G21 G90\nM871 S10000\nG1 X60 F6000\n");
+    assert_eq!(done.steps[0], 60 * 80, "the resumed move ends on its step");
+    assert_eq!(board.pins.pulses[0], 60 * 80, "every step emitted once");
+    let w = worst(&board);
+    eprintln!("held S-curve: largest third difference over 25 ms: {w:?} steps");
+    assert!(
+        w[0] as f64 <= bound(10_000.0, 80.0),
+        "X: {} (hold or resume jumped the acceleration)",
+        w[0]
+    );
+    // The same hold on a trapezoid move: its stop starts with a jump in acceleration.
+    let (done, board) = held_run("G21 G90\nG1 X60 F6000\n");
+    assert_eq!(done.steps[0], 60 * 80);
+    let w = worst(&board);
+    assert!(w[0] as f64 > bound(10_000.0, 80.0), "trapezoid hold: {w:?}");
+}
