@@ -4,10 +4,10 @@
 
 use crate::real::Real;
 
-/// Parts the interval is scanned in: the case equations have at most four roots, which
-/// this many parts separate except where two roots nearly coincide (a case boundary, which the
-/// neighbouring case also reaches).
-pub(crate) const PARTS: usize = 12;
+/// Parts the interval is scanned in: the case equations have at most four roots, which this
+/// many parts separate except where two nearly coincide — which the dip search finds. (Against
+/// Ruckig on 40 000 random cases three parts were still enough, two not: eight keep a margin.)
+pub(crate) const PARTS: usize = 8;
 
 /// Calls `found` with every root of `f` in `[lo, hi]` that the scan brackets (roots exactly
 /// at a sample point included once), with an end `f` falls towards, and with the roots of a
