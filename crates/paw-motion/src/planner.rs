@@ -228,11 +228,14 @@ pub fn plan_linear(
             vx
         };
         // Room below the engine's rate for the integer jerk's speed error (δj·n²/12, n the
-        // longest jerk phase in ticks; see `jerk`), in mm/s.
+        // longest jerk phase in ticks; see `jerk`), in mm/s, and a thousandth for the f32
+        // phase boundaries' rounding spread over a short phase.
         let n = (accel / jerk).min((vmax / jerk).sqrt()) * hz;
         let room_units = n * n / 24.0 + 8.0;
-        let vmax =
-            vmax.min((v_cap - room_units / ONE as f32 * hz / fastest.max(1e-9)).max(v_cap / 2.0));
+        let vmax = vmax.min(
+            (v_cap * (1.0 - 1e-3) - room_units / ONE as f32 * hz / fastest.max(1e-9))
+                .max(v_cap / 2.0),
+        );
         let limits = paw_plan::JerkLimits::new(vmax, accel, jerk)?;
         crate::jerk::fill_scurve(cfg, &mut seg, &delta, &rho, dist, (ve, vx), limits)?;
         seg.resume.v_exit = vx;

@@ -24,7 +24,13 @@ fn check(
 ) -> Result<(), TestCaseError> {
     let (v, a, j) = (l.velocity, l.accel, l.jerk);
     let end = p.end_time();
-    let scale = from.q.abs().max(to.q.abs()).max(1.0);
+    // Positions round at the size of the farthest the profile goes (a brake from far beyond
+    // the limits can overshoot by thousands), 1e-9 of it.
+    let far = p
+        .boundary_states()
+        .iter()
+        .fold(0.0f64, |m, s| m.max(s.q.abs()));
+    let scale = from.q.abs().max(to.q.abs()).max(far).max(1.0);
     let s0 = p.at(0.0);
     prop_assert_eq!((s0.q, s0.qd, s0.qdd), (from.q, from.qd, from.qdd));
     // The phases arrive at the target (not only the stored end state): δ before the end.

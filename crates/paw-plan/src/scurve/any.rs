@@ -117,8 +117,7 @@ impl<T: Real> SCurve<T> {
                 });
             }
         }
-        let pre = brake(start, &l);
-        let from = run(start, &pre);
+        let (pre, from) = braked(start, &l);
         let mut best: Option<(T, [T; 7], T)> = None;
         for s in [T::one(), -T::one()] {
             let flip = |x: State<T>| State {
@@ -130,7 +129,7 @@ impl<T: Real> SCurve<T> {
             cases(flip(from), flip(target), &l, |d| {
                 let t = d.iter().fold(T::zero(), |a, &b| a + b);
                 let main = core::array::from_fn(|k| (d[k], T::lit(PATTERN[k]) * s * l.jerk));
-                if best.is_none_or(|b| t < b.0) && fits(from, target, &l, main) {
+                if best.is_none_or(|b| t < b.0) && fits(start, from, target, &l, main) {
                     best = Some((t, d, s));
                 }
             });
@@ -141,14 +140,32 @@ impl<T: Real> SCurve<T> {
         for k in 0..7 {
             phases[BRAKE + k] = (d[k], T::lit(PATTERN[k]) * s * l.jerk);
         }
-        Self::from_phases(start, phases).ending_on(target).checked()
+        Self::from_phases(start, phases)
+            .rebased(from)
+            .ending_on(target)
+            .checked()
     }
 }
 
-/// Whether the main phases (duration, jerk) take `from` to `target` within the limits:
+/// The brake pre-phase from `start` and the state it ends in: after a velocity change to
+/// (±V, 0) exactly that (a long brake's rounding left out, which would put the start of the
+/// profile proper an ulp beyond the limit).
+pub(crate) fn braked<T: Real>(start: State<T>, l: &JerkLimits<T>) -> ([(T, T); BRAKE], State<T>) {
+    let pre = brake(start, l);
+    let mut from = run(start, &pre);
+    if pre[1..].iter().any(|p| p.0 > T::zero()) {
+        from.qd = from.qd.signum() * l.velocity;
+        from.qdd = T::zero();
+    }
+    (pre, from)
+}
+
+/// Whether the main phases (duration, jerk) take `from` (the state after the brake from
+/// `start`) to `target` within the limits:
 /// every duration ≥ 0, the end state met, |q̇| ≤ V and |q̈| ≤ A at every phase boundary and
 /// wherever the acceleration crosses zero inside a phase.
 pub(crate) fn fits<T: Real>(
+    start: State<T>,
     from: State<T>,
     target: State<T>,
     l: &JerkLimits<T>,
@@ -156,8 +173,15 @@ pub(crate) fn fits<T: Real>(
 ) -> bool {
     let (vm, am, j) = (l.velocity, l.accel, l.jerk);
     let loose = T::epsilon().sqrt();
-    // Limits are met to rounding: a cruise at V computed as V + 1 ulp still fits.
-    let over = |x: T, lim: T| x.abs() > lim * (T::one() + T::lit(1024.0) * T::epsilon());
+    // Limits are met to rounding — of the limit (a cruise at V computed as V + 1 ulp still
+    // fits) and of the speeds a brake from far beyond the limits came down from.
+    // (`start`: where the profile began, before its brake: the scale of its rounding.)
+    let coast = start.qd.abs() + start.qdd * start.qdd / (T::lit(2.0) * j);
+    let (sv, sa) = (vm.max(coast), am.max(start.qdd.abs()));
+    let over = |x: T, lim: T| {
+        let scale = if lim == vm { sv } else { sa };
+        x.abs() > lim + T::lit(1024.0) * T::epsilon() * scale
+    };
     let mut x = from;
     for &(dk, jk) in &main {
         if !(dk >= -tol(am / j + dk.abs())) {
@@ -316,10 +340,5 @@ impl<T: Real> State<T> {
     /// The same state with velocity `v`.
     pub(crate) fn with_velocity(self, v: T) -> Self {
         Self { qd: v, ..self }
-    }
-
-    /// The same state with acceleration `a`.
-    pub(crate) fn with_accel(self, a: T) -> Self {
-        Self { qdd: a, ..self }
     }
 }

@@ -84,6 +84,20 @@ impl<T: Real> SCurve<T> {
         }
     }
 
+    /// The same profile with the state after the brake exactly `from` (the brake's end, ±V at
+    /// rest acceleration, without the rounding of a long brake), the phases after it re-run
+    /// from there.
+    fn rebased(mut self, from: State<T>) -> Self {
+        self.at[BRAKE] = State {
+            jerk: self.at[BRAKE].jerk,
+            ..from
+        };
+        for k in BRAKE..PH {
+            self.at[k + 1] = step(self.at[k], self.jerk[k], self.t[k + 1] - self.t[k]);
+        }
+        self
+    }
+
     /// The profile of the seven main phases `durations` at `jerks` from `start` (no brake).
     fn from_main(start: State<T>, durations: [T; 7], jerks: [T; 7]) -> Self {
         let mut phases = [(T::zero(), T::zero()); PH];

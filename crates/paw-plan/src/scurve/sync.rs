@@ -3,10 +3,10 @@
 //! the cruise, and a velocity change to the target; `vc` is the root of "the profile takes
 //! `T`" (scanned on both sides of zero, as a profile may cruise backwards).
 
-use super::any::{brake, finite_state, fits, JerkLimits};
+use super::any::{braked, finite_state, fits, JerkLimits};
 use super::roots::each_root;
 use super::vc::{self, total};
-use super::{run, SCurve, BRAKE, PH};
+use super::{SCurve, BRAKE, PH};
 use crate::real::{finite, Real};
 use crate::sample::{State, Trajectory};
 use crate::PlanError;
@@ -55,8 +55,7 @@ fn stretch<T: Real>(
             finite_state("target", target)?,
         );
         let l = limits;
-        let pre = brake(start, &l);
-        let from = run(start, &pre);
+        let (pre, from) = braked(start, &l);
         let left = tf - total(&pre);
         let d = target.q - from.q;
         let rest = |x: State<T>| x.qd == T::zero() && x.qdd == T::zero();
@@ -66,6 +65,7 @@ fn stretch<T: Real>(
             phases[..BRAKE].copy_from_slice(&pre);
             phases[BRAKE + 3] = (left, T::zero());
             return SCurve::from_phases(start, phases)
+                .rebased(from)
                 .ending_on(target)
                 .checked()
                 .map(Some);
@@ -92,7 +92,7 @@ fn stretch<T: Real>(
             each_root(lo, hi, late, |x| {
                 if let Some(p) = profile(x) {
                     let err = (total(&p) - left).abs();
-                    if best.is_none_or(|b| err < b.0) && fits(from, target, &l, p) {
+                    if best.is_none_or(|b| err < b.0) && fits(start, from, target, &l, p) {
                         best = Some((err, p));
                     }
                 }
@@ -104,6 +104,7 @@ fn stretch<T: Real>(
                 phases[..BRAKE].copy_from_slice(&pre);
                 phases[BRAKE..].copy_from_slice(&main);
                 SCurve::from_phases(start, phases)
+                    .rebased(from)
                     .ending_on(target)
                     .checked()
                     .map(Some)
@@ -128,11 +129,8 @@ fn cruising<T: Real>(
 ) -> Option<[(T, T); 7]> {
     let h1 = vc::fastest((from.qd, from.qdd), (vc_, T::zero()), l.accel, l.jerk)?;
     let h2 = vc::fastest((vc_, T::zero()), (target.qd, target.qdd), l.accel, l.jerk)?;
-    let at0 = State::rest(T::zero())
-        .with_velocity(from.qd)
-        .with_accel(from.qdd);
-    let d1 = run(at0, &h1).q;
-    let d2 = run(State::rest(T::zero()).with_velocity(vc_), &h2).q;
+    let d1 = distance(from.qd, from.qdd, &h1);
+    let d2 = distance(vc_, T::zero(), &h2);
     let cruise = (target.q - from.q - d1 - d2) / vc_;
     Some([
         h1[0],
@@ -145,16 +143,28 @@ fn cruising<T: Real>(
     ])
 }
 
+/// The distance `phases` (duration, jerk) cover from velocity `v` and acceleration `a`
+/// (Horner form: the search's inner function).
+fn distance<T: Real>(mut v: T, mut a: T, phases: &[(T, T)]) -> T {
+    let (half, sixth) = (T::lit(0.5), T::one() / T::lit(6.0));
+    let mut q = T::zero();
+    for &(dt, j) in phases {
+        q = q + dt * (v + dt * (a * half + dt * j * sixth));
+        v = v + dt * (a + dt * j * half);
+        a = a + j * dt;
+    }
+    q
+}
+
 /// About the earliest duration the stretch family reaches from `start` to `target` (brake
 /// included): its fastest valid profile over a grid of cruise speeds on both sides of zero,
 /// refined by golden section around the best — where a degree of freedom cannot be stretched
 /// to the slowest one's time, the time it can be.
 fn earliest<T: Real>(start: State<T>, target: State<T>, l: &JerkLimits<T>) -> Option<T> {
-    let pre = brake(start, l);
-    let from = run(start, &pre);
+    let (pre, from) = braked(start, l);
     let valid = |vc_: T| -> Option<T> {
         let p = cruising(from, target, l, vc_)?;
-        (p[3].0 >= T::zero() && fits(from, target, l, p)).then(|| total(&p))
+        (p[3].0 >= T::zero() && fits(start, from, target, l, p)).then(|| total(&p))
     };
     const GRID: usize = 48;
     let tiny = l.velocity * T::lit(1e-9);
