@@ -141,7 +141,7 @@ impl<T: Real> SCurve<T> {
             phases[BRAKE + k] = (d[k], T::lit(PATTERN[k]) * s * l.jerk);
         }
         Self::from_phases(start, phases)
-            .rebased(from)
+            .rebased(from, &phases)
             .ending_on(target)
             .checked()
     }

@@ -87,13 +87,17 @@ impl<T: Real> SCurve<T> {
     /// The same profile with the state after the brake exactly `from` (the brake's end, ±V at
     /// rest acceleration, without the rounding of a long brake), the phases after it re-run
     /// from there.
-    fn rebased(mut self, from: State<T>) -> Self {
+    fn rebased(mut self, from: State<T>, phases: &[(T, T); PH]) -> Self {
+        if self.at[BRAKE].qd == from.qd && self.at[BRAKE].qdd == from.qdd {
+            return self;
+        }
         self.at[BRAKE] = State {
             jerk: self.at[BRAKE].jerk,
             ..from
         };
+        // From the phases' own durations (differences of the boundary times would round).
         for k in BRAKE..PH {
-            self.at[k + 1] = step(self.at[k], self.jerk[k], self.t[k + 1] - self.t[k]);
+            self.at[k + 1] = step(self.at[k], phases[k].1, phases[k].0);
         }
         self
     }

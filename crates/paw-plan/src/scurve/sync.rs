@@ -65,7 +65,7 @@ fn stretch<T: Real>(
             phases[..BRAKE].copy_from_slice(&pre);
             phases[BRAKE + 3] = (left, T::zero());
             return SCurve::from_phases(start, phases)
-                .rebased(from)
+                .rebased(from, &phases)
                 .ending_on(target)
                 .checked()
                 .map(Some);
@@ -104,7 +104,7 @@ fn stretch<T: Real>(
                 phases[..BRAKE].copy_from_slice(&pre);
                 phases[BRAKE..].copy_from_slice(&main);
                 SCurve::from_phases(start, phases)
-                    .rebased(from)
+                    .rebased(from, &phases)
                     .ending_on(target)
                     .checked()
                     .map(Some)
