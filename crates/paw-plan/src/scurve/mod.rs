@@ -96,8 +96,8 @@ impl<T: Real> SCurve<T> {
             ..from
         };
         // From the phases' own durations (differences of the boundary times would round).
-        for k in BRAKE..PH {
-            self.at[k + 1] = step(self.at[k], phases[k].1, phases[k].0);
+        for (k, &(dt, j)) in phases.iter().enumerate().skip(BRAKE) {
+            self.at[k + 1] = step(self.at[k], j, dt);
         }
         self
     }
