@@ -7,10 +7,10 @@ mod common;
 
 use common::{largest_third_difference, position_per_tick};
 
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::Ordering;
 
 use paw_gcode::{job, parse_program, MachineConfig};
-use paw_host::{stream, Silent, SIM_MAX_STEP_RATE};
+use paw_host::SIM_MAX_STEP_RATE;
 
 /// T = 25 ms (1000 ticks at 40 kHz).
 const WINDOW: usize = 1000;
@@ -36,22 +36,10 @@ fn bound(j: f64, rho: f64) -> f64 {
     j * rho * T.powi(3) + 8.0
 }
 
+/// Straight moves planned with a tiny junction deviation (no corner speed), paced.
 fn run_paced(text: &str) -> (paw_proto::msg::Status, paw_sim::SimBoard) {
     let cfg = MachineConfig::from_toml("paw.toml", "junction_deviation = 0.0001\n").unwrap();
-    let prog = parse_program("jerk.gcode", text, &cfg);
-    assert!(prog.errors.is_empty(), "{:?}", prog.errors);
-    let job = job::build(&prog, &cfg, SIM_MAX_STEP_RATE);
-    let (mut client, stop, h) = common::paced_sim_board(true, true, Some(115_200));
-    let (status, interrupted) =
-        stream(&mut client, &job, &Silent, &AtomicBool::new(false)).unwrap();
-    stop.store(true, Ordering::Relaxed);
-    let board = h.join().unwrap();
-    assert!(
-        !interrupted && client.errors.is_empty(),
-        "{:?}",
-        client.errors
-    );
-    (status, board)
+    common::run_paced(text, &cfg)
 }
 
 /// The largest third difference per axis (X, Y, Z).

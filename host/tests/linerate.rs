@@ -5,12 +5,9 @@
 
 mod common;
 
-use common::{largest_second_difference, position_per_tick};
+use common::{largest_second_difference, position_per_tick, run_paced};
 
-use std::sync::atomic::{AtomicBool, Ordering};
-
-use paw_gcode::{job, parse_program, MachineConfig};
-use paw_host::{stream, Silent, SIM_MAX_STEP_RATE};
+use paw_gcode::MachineConfig;
 
 /// A straight line on X in `n` moves of `step` mm at `feed` mm/min.
 fn line(n: usize, step: f64, feed: f64) -> String {
@@ -29,23 +26,6 @@ const WINDOW: usize = 100;
 /// step of the ideal position: half a step of rounding, at most a tick late).
 fn bound(a: f64) -> f64 {
     a * 80.0 * 0.0025f64.powi(2) + 4.0
-}
-
-fn run_paced(text: &str, cfg: &MachineConfig) -> (paw_proto::msg::Status, paw_sim::SimBoard) {
-    let prog = parse_program("line.gcode", text, cfg);
-    assert!(prog.errors.is_empty(), "{:?}", prog.errors);
-    let job = job::build(&prog, cfg, SIM_MAX_STEP_RATE);
-    let (mut client, stop, h) = common::paced_sim_board(true, true, Some(115_200));
-    let (status, interrupted) =
-        stream(&mut client, &job, &Silent, &AtomicBool::new(false)).unwrap();
-    stop.store(true, Ordering::Relaxed);
-    let board = h.join().unwrap();
-    assert!(
-        !interrupted && client.errors.is_empty(),
-        "{:?}",
-        client.errors
-    );
-    (status, board)
 }
 
 #[test]

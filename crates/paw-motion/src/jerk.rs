@@ -12,9 +12,9 @@
 #[allow(unused_imports)] // float methods come from here on targets whose core lacks them
 use num_traits::Float;
 use paw_hal::AXES;
-use paw_plan::{JerkLimits, PlanError, SCurve, State, Trajectory};
+use paw_plan::{JerkLimits, PlanError, SCurve, State};
 
-use crate::planner::{make_exact, EngineConfig, MotionError};
+use crate::planner::{make_exact, path_speed, whole_ticks, EngineConfig, MotionError};
 use crate::segment::{Coef, Segment, ONE, PHASES};
 
 /// Forward differences of a cubic with increment `v`, its change `a` and that change's change
@@ -35,12 +35,36 @@ fn cubic(v: f32, a: f32, jt: f32, ticks: u32) -> Coef {
 
 /// The tick nearest time `t` (s).
 fn nearest(t: f32, hz: u32) -> Result<u32, MotionError> {
-    let n = (f64::from(t) * f64::from(hz)).round();
-    if n.is_finite() && (0.0..2_147_483_648.0).contains(&n) {
-        Ok(n as u32)
-    } else {
-        Err(MotionError::TooLong)
+    whole_ticks((f64::from(t) * f64::from(hz)).round())
+}
+
+/// One phase of a profile on the tick grid: start and end tick, jerk, and which phase of the
+/// profile it is.
+type Timed = (u32, u32, f32, usize);
+
+/// The phases of `p` that take time, their boundaries rounded to the nearest tick (at most
+/// [`PHASES`]: a segment holds no more); how many there are.
+fn on_ticks(p: &SCurve<f32>, hz: u32) -> Result<([Timed; PHASES], usize), MotionError> {
+    let (bounds, jerks) = (p.boundaries(), p.jerks());
+    let mut phases = [(0u32, 0u32, 0.0f32, 0usize); PHASES];
+    let mut n = 0;
+    for k in 0..jerks.len() {
+        let (t0, t1) = (bounds[k], bounds[k + 1]);
+        if t1 > t0 {
+            if n == PHASES {
+                return Err(PlanError::NoProfile.into());
+            }
+            phases[n] = (nearest(t0, hz)?, nearest(t1, hz)?, jerks[k], k);
+            n += 1;
+        }
     }
+    Ok((phases, n))
+}
+
+/// The profile's state at tick `tick` on phase `ph`'s own polynomial (so a cruise whose
+/// rounded start falls in the ramp before it still cruises at its speed).
+fn state_at(p: &SCurve<f32>, ph: usize, tick: u32, hz: f32) -> State<f32> {
+    p.in_phase(ph, tick as f32 / hz - p.boundaries()[ph])
 }
 
 /// Fills `seg`'s phases with the S-curve from `ve` to `vx` (mm/s, acceleration zero at both
@@ -58,32 +82,13 @@ pub(crate) fn fill_scurve(
     // The path profile (time-optimal between two speeds, no case enumeration: cheap).
     let p = SCurve::along(dist, ve, vx, limits)?;
     let hz = cfg.tick_hz as f32;
-    // The phases that take time, with their (rounded) start tick.
-    let (bounds, jerks) = (p.boundaries(), p.jerks());
-    // Each phase: start tick, end tick, jerk, and which phase of the profile it is.
-    let mut phases = [(0u32, 0u32, 0.0f32, 0usize); PHASES];
-    let mut n = 0;
-    for k in 0..jerks.len() {
-        let (t0, t1) = (bounds[k], bounds[k + 1]);
-        if t1 > t0 {
-            if n == PHASES {
-                return Err(PlanError::NoProfile.into());
-            }
-            phases[n] = (
-                nearest(t0, cfg.tick_hz)?,
-                nearest(t1, cfg.tick_hz)?,
-                jerks[k],
-                k,
-            );
-            n += 1;
-        }
-    }
+    let (mut phases, mut n) = on_ticks(&p, cfg.tick_hz)?;
     for (i, &(a, b, _, _)) in phases[..n].iter().enumerate() {
         seg.ticks[i] = b - a;
     }
     if seg.ticks.iter().all(|&t| t == 0) {
         seg.ticks[0] = 1;
-        phases[0] = (0, 1, 0.0, jerks.len() - 1);
+        phases[0] = (0, 1, 0.0, p.jerks().len() - 1);
         n = n.max(1);
     }
     let last = (0..n).rev().find(|&i| seg.ticks[i] > 0).unwrap_or(0);
@@ -94,13 +99,11 @@ pub(crate) fn fill_scurve(
             if ticks == 0 {
                 continue;
             }
-            // On the phase's own polynomial (a cruise stays a cruise at its speed).
-            let t0 = bounds[ph];
-            let s = p.in_phase(ph, start as f32 / hz - t0);
+            let s = state_at(&p, ph, start, hz);
             let end = if i == last {
                 delta[k]
             } else {
-                let frac = f64::from(p.in_phase(ph, end_tick as f32 / hz - t0).q / dist);
+                let frac = f64::from(state_at(&p, ph, end_tick, hz).q / dist);
                 i128::from((crate::planner::coarse(delta[k]) as f64 * frac) as i64)
                     << crate::planner::COARSE
             };
@@ -136,14 +139,11 @@ pub(crate) fn scurve_stop(
     }
     let hz = cfg.tick_hz as f32;
     // Path speed (mm/s) and acceleration along the motion (mm/s²), from the axes' increments.
-    let mm = |x: i64, k: usize, per: f32| x as f32 / ONE as f32 * per * r.path_per_step[k];
-    let speed: f32 = (0..AXES)
-        .map(|k| mm(velocity[k], k, hz).powi(2))
-        .sum::<f32>()
-        .sqrt();
+    let speed = path_speed(&velocity, &r.path_per_step, hz);
     if !(speed > 0.0) {
         return None;
     }
+    let mm = |x: i64, k: usize, per: f32| x as f32 / ONE as f32 * per * r.path_per_step[k];
     let along: f32 = (0..AXES)
         .map(|k| mm(velocity[k], k, hz) * mm(acceleration[k], k, hz * hz))
         .sum::<f32>()
@@ -157,27 +157,18 @@ pub(crate) fn scurve_stop(
     let p = SCurve::stop(from, limits).ok()?;
     let mut seg = Segment::marker(current.index, current.target);
     seg.resume = r;
-    let (bounds, jerks) = (p.boundaries(), p.jerks());
+    let (phases, n) = on_ticks(&p, cfg.tick_hz).ok()?;
     let mut i = 0;
-    for k in 0..jerks.len() {
-        let (t0, t1) = (bounds[k], bounds[k + 1]);
-        if t1 <= t0 || i == PHASES {
-            continue;
-        }
-        let a = nearest(t0, cfg.tick_hz).ok()?;
-        let b = nearest(t1, cfg.tick_hz).ok()?;
-        if b <= a {
-            continue;
-        }
+    for &(a, b, j, ph) in phases[..n].iter().filter(|ph| ph.1 > ph.0) {
         seg.ticks[i] = b - a;
-        let s = p.at(a as f32 / hz);
+        let s = state_at(&p, ph, a, hz);
         for (ax, c) in seg.coef[i].iter_mut().enumerate() {
             // Each axis' increment is its share of the path speed.
             let ratio = velocity[ax] as f32 / (speed / hz);
             let (v, acc, jt) = (
                 s.qd / hz * ratio,
                 s.qdd / (hz * hz) * ratio,
-                jerks[k] / (hz * hz * hz) * ratio,
+                j / (hz * hz * hz) * ratio,
             );
             *c = cubic(v, acc, jt, b - a);
         }

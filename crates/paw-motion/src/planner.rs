@@ -94,12 +94,25 @@ pub(crate) fn coarse(d: i128) -> i64 {
 }
 
 fn ticks_of(t: f64, hz: u32) -> Result<u32, MotionError> {
-    let n = (t * f64::from(hz)).ceil();
+    whole_ticks((t * f64::from(hz)).ceil())
+}
+
+/// A whole number of ticks as the tick counter takes it (below 2³¹), or `TooLong`.
+pub(crate) fn whole_ticks(n: f64) -> Result<u32, MotionError> {
     if n.is_finite() && (0.0..2_147_483_648.0).contains(&n) {
         Ok(n as u32)
     } else {
         Err(MotionError::TooLong)
     }
+}
+
+/// The path speed (mm/s) of the engine's increments `v` (2⁻³² steps per tick) at `hz`, each
+/// axis contributing `path_per_step[k]` mm per step (a linear move's path, as planned).
+pub(crate) fn path_speed(v: &[i64; AXES], path_per_step: &[f32; AXES], hz: f32) -> f32 {
+    (0..AXES)
+        .map(|k| (v[k] as f32 / ONE as f32 * hz * path_per_step[k]).powi(2))
+        .sum::<f32>()
+        .sqrt()
 }
 
 /// Exact distance the forward differences travel in `n` ticks (without the remainder).
@@ -379,16 +392,13 @@ pub fn plan_stop(
         return seg;
     }
     let hz = cfg.tick_hz as f32;
-    let pps = current.resume.path_per_step;
-    let speed2: f32 = (0..AXES)
-        .map(|k| (velocity[k] as f32 / ONE as f32 * hz * pps[k]).powi(2))
-        .sum();
+    let speed = path_speed(&velocity, &current.resume.path_per_step, hz);
     let accel = if current.resume.accel > 0.0 {
         current.resume.accel
     } else {
         1000.0
     };
-    let n = ((speed2.sqrt() / accel * hz).ceil() as u32).max(1);
+    let n = ((speed / accel * hz).ceil() as u32).max(1);
     let mut seg = Segment::marker(current.index, current.target);
     seg.ticks = [0, n, 0, 0, 0, 0, 0];
     for (c, &vk) in seg.coef[1].iter_mut().zip(&velocity) {

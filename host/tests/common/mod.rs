@@ -247,3 +247,32 @@ pub fn largest_third_difference(p: &[i64], window: usize) -> i64 {
         .max()
         .unwrap_or(0)
 }
+
+/// Streams `text` (planned with `cfg`) through a 115 200-baud line to a simulated board on the
+/// wall clock that records its step trace; the final status and the board. Fails the test on
+/// a parse error, an interruption or a refused command.
+pub fn run_paced(
+    text: &str,
+    cfg: &paw_gcode::MachineConfig,
+) -> (paw_proto::msg::Status, paw_sim::SimBoard) {
+    use std::sync::atomic::{AtomicBool, Ordering};
+    let prog = paw_gcode::parse_program("paced.gcode", text, cfg);
+    assert!(prog.errors.is_empty(), "{:?}", prog.errors);
+    let job = paw_gcode::job::build(&prog, cfg, paw_host::SIM_MAX_STEP_RATE);
+    let (mut client, stop, h) = paced_sim_board(true, true, Some(115_200));
+    let (status, interrupted) = paw_host::stream(
+        &mut client,
+        &job,
+        &paw_host::Silent,
+        &AtomicBool::new(false),
+    )
+    .unwrap();
+    stop.store(true, Ordering::Relaxed);
+    let board = h.join().unwrap();
+    assert!(
+        !interrupted && client.errors.is_empty(),
+        "{:?}",
+        client.errors
+    );
+    (status, board)
+}

@@ -12,7 +12,7 @@
 
 use super::roots::{each_root, each_root_outside, refine};
 use super::vc::{self, tol};
-use super::{run, SCurve, BRAKE};
+use super::{distance, run, SCurve, BRAKE};
 use crate::real::{finite, positive, Real};
 use crate::sample::State;
 use crate::PlanError;
@@ -234,24 +234,16 @@ fn cases<T: Real>(from: State<T>, to: State<T>, l: &JerkLimits<T>, mut keep: imp
             (af - low) / j,
         ]
     };
-    // How far the no-cruise profile `p` ends from the target (its slots 3 and 4 are empty):
-    // the scans' function, so lean — Horner form, no state kept but q, q̇, q̈.
-    let half = T::lit(0.5);
-    let sixth = T::one() / T::lit(6.0);
+    // How far the no-cruise profile `p` ends from the target (its slots 3 and 4 are empty).
     let miss = |p: [T; 7]| {
-        let (mut q, mut v, mut a) = (from.q, from.qd, from.qdd);
-        for (dt, jk) in [
+        let ramps = [
             (p[0], j),
             (p[1], T::zero()),
             (p[2], -j),
             (p[5], T::zero()),
             (p[6], j),
-        ] {
-            q = q + dt * (v + dt * (a * half + dt * jk * sixth));
-            v = v + dt * (a + dt * jk * half);
-            a = a + jk * dt;
-        }
-        q - d
+        ];
+        from.q + distance(v0, a0, &ramps) - d
     };
     let k = (two * j * dv + a0 * a0 - af * af) / two;
     let root_k = k.max(T::zero()).sqrt();

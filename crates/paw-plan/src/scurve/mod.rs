@@ -57,6 +57,19 @@ fn step<T: Real>(s: State<T>, j: T, dt: T) -> State<T> {
     x
 }
 
+/// The distance `phases` (duration, jerk) cover from velocity `v` and acceleration `a`
+/// (Horner form, no state kept but q, q̇, q̈: the searches' inner function).
+pub(crate) fn distance<T: Real>(mut v: T, mut a: T, phases: &[(T, T)]) -> T {
+    let (half, sixth) = (T::lit(0.5), T::one() / T::lit(6.0));
+    let mut q = T::zero();
+    for &(dt, j) in phases {
+        q = q + dt * (v + dt * (a * half + dt * j * sixth));
+        v = v + dt * (a + dt * j * half);
+        a = a + j * dt;
+    }
+    q
+}
+
 /// The state after `dt` of constant jerk `j` from `s`.
 fn advance<T: Real>(s: State<T>, j: T, dt: T) -> State<T> {
     let (two, six) = (T::lit(2.0), T::lit(6.0));

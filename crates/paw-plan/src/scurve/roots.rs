@@ -75,7 +75,7 @@ fn dips<T: Real>(a: T, b: T, c: T) -> bool {
 }
 
 /// The minimiser of `g` on `[a, b]` (golden-section search, 48 steps).
-fn golden<T: Real>(mut a: T, mut b: T, g: impl Fn(T) -> T) -> T {
+pub(crate) fn golden<T: Real>(mut a: T, mut b: T, g: impl Fn(T) -> T) -> T {
     let r = T::lit(0.618_033_988_749_894_8);
     let (mut c, mut d) = (b - (b - a) * r, a + (b - a) * r);
     let (mut gc, mut gd) = (g(c), g(d));

@@ -4,9 +4,9 @@
 //! `T`" (scanned on both sides of zero, as a profile may cruise backwards).
 
 use super::any::{braked, finite_state, fits, JerkLimits};
-use super::roots::each_root;
+use super::roots::{each_root, golden};
 use super::vc::{self, total};
-use super::{SCurve, BRAKE, PH};
+use super::{distance, SCurve, BRAKE, PH};
 use crate::real::{finite, Real};
 use crate::sample::{State, Trajectory};
 use crate::PlanError;
@@ -143,19 +143,6 @@ fn cruising<T: Real>(
     ])
 }
 
-/// The distance `phases` (duration, jerk) cover from velocity `v` and acceleration `a`
-/// (Horner form: the search's inner function).
-fn distance<T: Real>(mut v: T, mut a: T, phases: &[(T, T)]) -> T {
-    let (half, sixth) = (T::lit(0.5), T::one() / T::lit(6.0));
-    let mut q = T::zero();
-    for &(dt, j) in phases {
-        q = q + dt * (v + dt * (a * half + dt * j * sixth));
-        v = v + dt * (a + dt * j * half);
-        a = a + j * dt;
-    }
-    q
-}
-
 /// About the earliest duration the stretch family reaches from `start` to `target` (brake
 /// included): its fastest valid profile over a grid of cruise speeds on both sides of zero,
 /// refined by golden section around the best — where a degree of freedom cannot be stretched
@@ -183,17 +170,7 @@ fn earliest<T: Real>(start: State<T>, target: State<T>, l: &JerkLimits<T>) -> Op
     let (mut t_best, x, step) = best?;
     // Golden section between the neighbours, keeping only valid improvements.
     let g = |v: T| valid(v).unwrap_or(T::max_value());
-    let (mut a, mut b) = (x - step, x + step);
-    let r = T::lit(0.618_033_988_749_894_8);
-    for _ in 0..40 {
-        let (c, d) = (b - (b - a) * r, a + (b - a) * r);
-        if g(c) < g(d) {
-            b = d;
-        } else {
-            a = c;
-        }
-    }
-    t_best = t_best.min(g((a + b) / T::lit(2.0)));
+    t_best = t_best.min(g(golden(x - step, x + step, g)));
     Some(total(&pre) + t_best)
 }
 
