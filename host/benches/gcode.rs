@@ -6,7 +6,7 @@ use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use paw_gcode::job;
 use paw_gcode::parse_program;
 use paw_gcode::MachineConfig;
-use paw_host::{simulate, SIM_MAX_STEP_RATE};
+use paw_host::{simulate, SIM_TICK_HZ};
 use paw_proto::frame::{encode, Header, Kind, MAX_FRAME};
 
 /// A slicer-like program: short extruding moves with comments, feed changes and arcs.
@@ -36,7 +36,7 @@ fn benches(c: &mut Criterion) {
     g.bench_function("parse_plan_encode_10k_lines", |b| {
         b.iter(|| {
             let prog = parse_program("bench.gcode", &text, &cfg);
-            let job = job::build(&prog, &cfg, SIM_MAX_STEP_RATE);
+            let job = job::build(&prog, &cfg, SIM_TICK_HZ);
             let mut out = [0u8; MAX_FRAME];
             let mut bytes = 0;
             for (i, cmd) in job.commands().iter().enumerate() {
@@ -52,7 +52,7 @@ fn benches(c: &mut Criterion) {
     });
     let short = program(2_000);
     let prog = parse_program("bench.gcode", &short, &cfg);
-    let job = job::build(&prog, &cfg, SIM_MAX_STEP_RATE);
+    let job = job::build(&prog, &cfg, SIM_TICK_HZ);
     let moves = job.moves().count() as u64;
     g.throughput(Throughput::Elements(moves));
     g.bench_function("stream_moves_to_simulated_board", |b| {

@@ -159,6 +159,9 @@ fn send(plan: &paw_arm::arm::ArmPlan, steps: StepsSection, port: Option<&str>) -
                 max_jerk: 0,
                 soft_limits: None,
                 driver: None,
+                pulse_ns: 0,
+                dir_setup_ns: 0,
+                dual_edge: false,
             }),
             t,
         )?;
@@ -168,7 +171,12 @@ fn send(plan: &paw_arm::arm::ArmPlan, steps: StepsSection, port: Option<&str>) -
     // peaks at 1.5× its mean speed) — then one segment per spline segment.
     let start = plan.q[0];
     let steps_per_degree = full_per_degree * f64::from(steps.microstep);
-    let max_deg_per_s = 0.8 * f64::from(info.tick_hz) / 2.0 / steps_per_degree;
+    // The joints' drivers are the board's own: the slowest timing paw knows bounds their rate.
+    let rate = paw_hal::Driver::Fixed
+        .timing()
+        .ticks(info.tick_hz)
+        .max_rate_hz(info.tick_hz);
+    let max_deg_per_s = 0.8 * rate / steps_per_degree;
     let travel = start
         .iter()
         .map(|q| q.to_degrees().abs())

@@ -37,7 +37,6 @@ pub fn run(board: &crate::serve::PortArgs, config: Option<&Path>) -> Result<()> 
     let cfg = load_config(config)?;
     let (mut client, info) = board.connect()?;
     let t = Duration::from_secs(3);
-    let rate = f64::from(info.tick_hz) / 2.0;
     let start = paw_host::to_mm(client.status(t)?.position);
     for c in job::configure(&cfg) {
         client.send(c, t)?;
@@ -85,7 +84,7 @@ pub fn run(board: &crate::serve::PortArgs, config: Option<&Path>) -> Result<()> 
                     ops,
                     ..Program::default()
                 };
-                let job = job::build(&new, before.config(), rate);
+                let job = job::build(&new, before.config(), info.tick_hz);
                 match stream(&mut client, &job, &Replies, &nothing) {
                     Ok(_) if client.errors.is_empty() => println!("ok"),
                     Ok(_) => {

@@ -10,9 +10,7 @@ use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use paw_gcode::{job, Job, MachineConfig, Program};
 use paw_host::operator::OperatorInput;
-use paw_host::{
-    stream_replanned, validate, Board, Done, SessionError, SimOptions, SIM_MAX_STEP_RATE,
-};
+use paw_host::{stream_replanned, validate, Board, Done, SessionError, SimOptions};
 use paw_proto::msg::{Command, MachineState};
 use paw_sim::{SIM_DRIVERS, SIM_TICK_HZ};
 use serde::Serialize;
@@ -76,6 +74,14 @@ pub struct SendArgs {
 /// The board's own rules over every command of the job (paw-device, moving nothing): the
 /// first it would refuse is an error naming the file and line. The drivers are the config's,
 /// or the simulated board's where it names none.
+/// Says, once per file, that a feed was capped by the board's step rate (with the first line,
+/// the axis and the figures).
+fn say_step_rate_cap(job: &Job) {
+    if let Some(cap) = job.step_rate_cap {
+        eprintln!("note: {cap}");
+    }
+}
+
 fn board_rules(file: &Path, job: &Job, tick_hz: u32, cfg: &MachineConfig) -> Result<()> {
     let drivers = core::array::from_fn(|k| cfg.axes[k].driver.unwrap_or(SIM_DRIVERS[k]));
     match validate(job, tick_hz, drivers) {
@@ -123,10 +129,10 @@ pub fn check(file: &Path, config: Option<&Path>, show_config: bool) -> Result<()
     if show_config {
         print!("{}", crate::config::describe(&cfg));
     }
-    cfg.check_step_rate(SIM_MAX_STEP_RATE).map_err(UsageError)?;
     let prog = load(file, &cfg, false)?;
-    let job = job::build(&prog, &cfg, SIM_MAX_STEP_RATE);
+    let job = job::build(&prog, &cfg, SIM_TICK_HZ);
     board_rules(file, &job, SIM_TICK_HZ, &cfg)?;
+    say_step_rate_cap(&job);
     println!(
         "{}: ok — {} moves, {} warnings, planned {:.1} s",
         name(file),
@@ -271,11 +277,10 @@ pub fn send(args: &SendArgs) -> Result<()> {
     if args.pace == Some(0) {
         return Err(UsageError::arg("--pace", "a baud rate must be greater than zero").into());
     }
-    cfg.check_step_rate(SIM_MAX_STEP_RATE).map_err(UsageError)?;
     let prog = load(&args.file, &cfg, args.lenient)?;
     board_rules(
         &args.file,
-        &job::build(&prog, &cfg, SIM_MAX_STEP_RATE),
+        &job::build(&prog, &cfg, SIM_TICK_HZ),
         SIM_TICK_HZ,
         &cfg,
     )?;
@@ -299,8 +304,6 @@ pub fn send(args: &SendArgs) -> Result<()> {
     }
     let client = &mut board.client;
     let info = client.connect(Duration::from_secs(5))?;
-    let max_rate = f64::from(info.tick_hz) / 2.0;
-    cfg.check_step_rate(max_rate).map_err(UsageError)?;
     latched(client, &board.path, args)?;
     // Plan from where the board stands (a job that left it at X10 continues from X10).
     let before = client.status(Duration::from_secs(5))?;
@@ -311,8 +314,9 @@ pub fn send(args: &SendArgs) -> Result<()> {
         load_from(&args.file, &cfg, args.lenient, origin, false)?
     };
     let prog = from_line(prog, &cfg, args.from_line, origin)?;
-    let mut job = job::build(&prog, &cfg, max_rate);
+    let mut job = job::build(&prog, &cfg, info.tick_hz);
     board_rules(&args.file, &job, info.tick_hz, &cfg)?;
+    say_step_rate_cap(&job);
     let moves = job.moves().count();
     let bar = if args.quiet {
         ProgressBar::hidden()
@@ -341,7 +345,7 @@ pub fn send(args: &SendArgs) -> Result<()> {
         let prog =
             load_probed(&args.file, &cfg, args.lenient, start, false).map_err(|e| e.to_string())?;
         let prog = from_line(prog, &cfg, args.from_line, origin).map_err(|e| e.to_string())?;
-        let job = job::build(&prog, &cfg, max_rate);
+        let job = job::build(&prog, &cfg, info.tick_hz);
         board_rules(&args.file, &job, info.tick_hz, &cfg).map_err(|e| e.to_string())?;
         Ok(job)
     };

@@ -7,7 +7,6 @@ use std::sync::atomic::Ordering;
 use std::time::Duration;
 
 use paw_device::{Device, DeviceConfig};
-use paw_hal::StepTiming;
 use paw_proto::msg::{Axis, AxisConfig, Command, DeltaMove, ErrorCode, LinearMove, MoveBatch};
 use paw_proto::{PROTOCOL_VERSION, SCHEMA_FINGERPRINT};
 use paw_sim::{SIM_DRIVERS, SIM_TICK_HZ};
@@ -17,7 +16,6 @@ const T: Duration = Duration::from_secs(30);
 fn checker() -> Device<paw_motion::DiscardMotion> {
     let mut d = Device::checker(DeviceConfig {
         tick_hz: SIM_TICK_HZ,
-        timing: StepTiming::default(),
         firmware: (0, 0, 0),
         drivers: SIM_DRIVERS,
     });
@@ -93,6 +91,9 @@ fn a_refused_move_inside_a_batch_is_named_by_its_own_index_and_the_ones_before_i
                 max_jerk: 0,
                 soft_limits: Some((0, 2_500)),
                 driver: None,
+                pulse_ns: 0,
+                dir_setup_ns: 0,
+                dual_edge: false,
             }),
             T,
         )

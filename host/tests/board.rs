@@ -177,6 +177,9 @@ fn bad_commands_are_refused_with_a_code_and_move_nothing() {
             max_jerk: 0,
             soft_limits: None,
             driver: None,
+            pulse_ns: 0,
+            dir_setup_ns: 0,
+            dual_edge: false,
         }),
         Command::Segment(paw_proto::msg::JointSegment {
             duration_us: 0,
@@ -243,6 +246,9 @@ fn x_axis(microstep: u16) -> Command {
         max_jerk: 0,
         soft_limits: Some((-1_000, 300_000)),
         driver: Some(paw_proto::msg::Driver::Drv8825), // up to 1/32
+        pulse_ns: 0,
+        dir_setup_ns: 0,
+        dual_edge: false,
     })
 }
 

@@ -327,8 +327,8 @@ fn the_streamers_window_plans_no_faster_than_the_whole_file_and_joins_every_move
     }
     let cfg = MachineConfig::default();
     let prog = parse(&text);
-    let whole = planned(&paw_gcode::job::build(&prog, &cfg, 20_000.0).steps);
-    let mut s = paw_gcode::Streamer::new(&cfg, 20_000.0, 8);
+    let whole = planned(&paw_gcode::job::build(&prog, &cfg, 40_000).steps);
+    let mut s = paw_gcode::Streamer::new(&cfg, 40_000, 8);
     for (op, &line) in prog.ops.iter().zip(&prog.lines) {
         s.push(op, line);
     }

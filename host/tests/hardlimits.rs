@@ -9,7 +9,7 @@ use std::time::Duration;
 
 use common::paw;
 use paw_gcode::{job, parse_program, MachineConfig};
-use paw_host::{stream, SessionError, Silent, SIM_MAX_STEP_RATE};
+use paw_host::{stream, SessionError, Silent, SIM_TICK_HZ};
 use paw_proto::msg::{Command, ErrorCode, LinearMove, MachineState};
 
 const CONFIG: &str =
@@ -19,7 +19,7 @@ const CONFIG: &str =
 fn a_move_into_a_limit_switch_stops_within_a_tick_and_the_board_stays_in_alarm() {
     let cfg = MachineConfig::from_toml("paw.toml", CONFIG).unwrap();
     let prog = parse_program("t.gcode", "G1 X10 F3000\nG1 X100\nG1 X0\n", &cfg);
-    let job = job::build(&prog, &cfg, SIM_MAX_STEP_RATE);
+    let job = job::build(&prog, &cfg, SIM_TICK_HZ);
     let (mut client, stop, h) = common::machine_sim_board(false, true, None, cfg.sim.endstops.mm());
     let r = stream(&mut client, &job, &Silent, &AtomicBool::new(false));
     match &r {
@@ -72,7 +72,7 @@ fn a_switch_that_is_already_closed_does_not_stop_a_move_away_from_it() {
     )
     .unwrap();
     let prog = parse_program("t.gcode", "G1 X5 F3000\n", &cfg);
-    let job = job::build(&prog, &cfg, SIM_MAX_STEP_RATE);
+    let job = job::build(&prog, &cfg, SIM_TICK_HZ);
     let (mut client, stop, h) =
         common::machine_sim_board(false, false, None, cfg.sim.endstops.mm());
     let (s, _) = stream(&mut client, &job, &Silent, &AtomicBool::new(false)).unwrap();

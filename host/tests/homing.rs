@@ -7,7 +7,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
 use paw_gcode::{job, parse_bytes_probed, parse_program, Job, MachineConfig};
-use paw_host::{stream, stream_replanned, SessionError, Silent, SIM_MAX_STEP_RATE};
+use paw_host::{stream, stream_replanned, SessionError, Silent, SIM_TICK_HZ};
 use paw_proto::msg::{Command, ErrorCode, HomeOutcome, LinearMove, MachineState, Status};
 use paw_sim::SimBoard;
 
@@ -23,11 +23,11 @@ fn run(cfg_text: &str, gcode: &str) -> (Result<(Status, bool), SessionError>, Si
     let cfg = MachineConfig::from_toml("paw.toml", cfg_text).unwrap();
     let prog = parse_program("t.gcode", gcode, &cfg);
     assert!(prog.errors.is_empty(), "{:?}", prog.errors);
-    let job = job::build(&prog, &cfg, SIM_MAX_STEP_RATE);
+    let job = job::build(&prog, &cfg, SIM_TICK_HZ);
     let (mut client, stop, h) = common::sim_machine(false, true, None, cfg.sim);
     let replan = |probes: &[[f64; 4]]| -> Result<Job, String> {
         let p = parse_bytes_probed("t.gcode", gcode.as_bytes(), &cfg, [0.0; 4], probes);
-        Ok(job::build(&p, &cfg, SIM_MAX_STEP_RATE))
+        Ok(job::build(&p, &cfg, SIM_TICK_HZ))
     };
     let r = stream_replanned(
         &mut client,
@@ -42,11 +42,7 @@ fn run(cfg_text: &str, gcode: &str) -> (Result<(Status, bool), SessionError>, Si
 
 /// The job of `gcode` on the machine `cfg`.
 fn job_of(cfg: &MachineConfig, gcode: &str) -> Job {
-    job::build(
-        &parse_program("t.gcode", gcode, cfg),
-        cfg,
-        SIM_MAX_STEP_RATE,
-    )
+    job::build(&parse_program("t.gcode", gcode, cfg), cfg, SIM_TICK_HZ)
 }
 
 /// Lengths of the runs of same-direction steps of `axis` in the trace, signed.

@@ -10,7 +10,7 @@ use common::{largest_third_difference, position_per_tick};
 use std::sync::atomic::Ordering;
 
 use paw_gcode::{job, parse_program, MachineConfig};
-use paw_host::SIM_MAX_STEP_RATE;
+use paw_host::SIM_TICK_HZ;
 
 /// T = 25 ms (1000 ticks at 40 kHz).
 const WINDOW: usize = 1000;
@@ -91,7 +91,7 @@ fn m871_sets_the_jerk_and_refuses_what_the_board_cannot_take() {
     let cfg = MachineConfig::default();
     let prog = parse_program("m.gcode", "M871 S5000\nM871 E800\nG1 X1 F600\n", &cfg);
     assert!(prog.errors.is_empty(), "{:?}", prog.errors);
-    let job = job::build(&prog, &cfg, SIM_MAX_STEP_RATE);
+    let job = job::build(&prog, &cfg, SIM_TICK_HZ);
     let sent: Vec<u32> = job
         .steps
         .iter()
@@ -126,7 +126,7 @@ fn held_run(text: &str) -> (paw_proto::msg::Status, paw_sim::SimBoard) {
     let cfg = MachineConfig::default();
     let prog = parse_program("hold.gcode", text, &cfg);
     assert!(prog.errors.is_empty(), "{:?}", prog.errors);
-    let job = job::build(&prog, &cfg, SIM_MAX_STEP_RATE);
+    let job = job::build(&prog, &cfg, SIM_TICK_HZ);
     let (mut client, stop, h) = common::sim_board(true, true);
     for step in &job.steps {
         if let Step::Send(cmd, _) = step {

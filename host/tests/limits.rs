@@ -7,13 +7,13 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use common::paw;
 use paw_gcode::{job, parse_program, MachineConfig, Step};
-use paw_host::{stream, Silent, SIM_MAX_STEP_RATE};
+use paw_host::{stream, Silent, SIM_TICK_HZ};
 use paw_proto::msg::Command;
 
 fn planned(text: &str, cfg: &MachineConfig) -> job::Job {
     let prog = parse_program("t.gcode", text, cfg);
     assert!(prog.errors.is_empty(), "{:?}", prog.errors);
-    job::build(&prog, cfg, SIM_MAX_STEP_RATE)
+    job::build(&prog, cfg, SIM_TICK_HZ)
 }
 
 /// Streams `text` to the simulated board and returns the board tick of the last step, s.

@@ -24,6 +24,9 @@ fn axis(k: u8, microstep: u16, driver: Option<Driver>) -> Command {
         max_jerk: 0,
         soft_limits: None,
         driver,
+        pulse_ns: 0,
+        dir_setup_ns: 0,
+        dual_edge: false,
     })
 }
 
@@ -128,7 +131,7 @@ fn m350_z2_switches_only_z_pins_and_only_after_the_move_before_it() {
     .unwrap();
     let prog = parse_program("t.gcode", "G1 X5 Z1 F3000\nM350 Z2\nG1 Z2 F300\n", &cfg);
     assert!(prog.errors.is_empty(), "{:?}", prog.errors);
-    let job = job::build(&prog, &cfg, paw_host::SIM_MAX_STEP_RATE);
+    let job = job::build(&prog, &cfg, paw_host::SIM_TICK_HZ);
     let (mut client, stop, h) = common::sim_board(false, true);
     stream(&mut client, &job, &Silent, &AtomicBool::new(false)).unwrap();
     stop.store(true, Ordering::Relaxed);

@@ -10,7 +10,7 @@ use std::time::{Duration, Instant};
 
 use paw_gcode::{job, parse_program, MachineConfig};
 use paw_host::operator::{Controls, Operator};
-use paw_host::{stream, Silent, SIM_MAX_STEP_RATE};
+use paw_host::{stream, Silent, SIM_TICK_HZ};
 use paw_proto::msg::MachineState;
 
 /// Operator actions at set times from the first poll, and a record of the board's state seen.
@@ -55,7 +55,7 @@ fn run(gcode: &str, script: &Script) -> (paw_proto::msg::Status, bool, paw_sim::
     let cfg = MachineConfig::default();
     let prog = parse_program("t.gcode", gcode, &cfg);
     assert!(prog.errors.is_empty(), "{:?}", prog.errors);
-    let job = job::build(&prog, &cfg, SIM_MAX_STEP_RATE);
+    let job = job::build(&prog, &cfg, SIM_TICK_HZ);
     let (mut client, stop, h) = common::paced_sim_board(true, true, None);
     let (s, interrupted) = stream(&mut client, &job, &Silent, script).unwrap();
     stop.store(true, Ordering::Relaxed);
@@ -279,7 +279,7 @@ fn from_line_replays_the_tools_and_goes_up_across_and_down_to_where_the_line_sta
     );
     // On the board: the spindle is on before the first step, and the job ends on line 6's
     // target with the spindle off (line 7).
-    let job = job::build(&p, &cfg, SIM_MAX_STEP_RATE);
+    let job = job::build(&p, &cfg, SIM_TICK_HZ);
     let (mut client, stop, h) = common::paced_sim_board(false, true, None);
     let (s, _) = stream(
         &mut client,

@@ -40,7 +40,7 @@ fn gcode_holds(bytes: &[u8]) {
     }
     assert!(prog.ops.len() <= lines * MAX_OPS_PER_LINE);
     assert_eq!(prog.ops.len(), prog.lines.len());
-    let job = job::build(&prog, &cfg, paw_host::SIM_MAX_STEP_RATE);
+    let job = job::build(&prog, &cfg, paw_host::SIM_TICK_HZ);
     assert_eq!(job.steps.len(), job.lines.len());
     let _ = paw_host::validate(&job, paw_sim::SIM_TICK_HZ, paw_sim::SIM_DRIVERS);
 }
@@ -84,7 +84,7 @@ proptest! {
         );
         if let Ok(cfg) = MachineConfig::from_toml("m.toml", &text) {
             // Whatever the config accepts, the board accepts.
-            let job = job::build(&paw_gcode::Program::default(), &cfg, paw_host::SIM_MAX_STEP_RATE);
+            let job = job::build(&paw_gcode::Program::default(), &cfg, paw_host::SIM_TICK_HZ);
             let drivers = [paw_proto::msg::Driver::Fixed; 4];
             prop_assert!(paw_host::validate(&job, paw_sim::SIM_TICK_HZ, drivers).is_ok());
         }

@@ -16,7 +16,7 @@ use paw_gcode::MachineConfig;
 use paw_host::qemu::{build_firmware, Qemu};
 use paw_host::Client;
 use paw_host::SerialTransport;
-use paw_host::{simulate, SIM_MAX_STEP_RATE};
+use paw_host::{simulate, SIM_TICK_HZ};
 use paw_proto::msg::{Command, ErrorCode, LinearMove, MachineState};
 use paw_proto::transport::Transport;
 use rand::rngs::StdRng;
@@ -75,7 +75,7 @@ fn send_to_qemu(file: &str) -> ([i64; 4], u64) {
 fn simulated(file: &str) -> ([i64; 4], u64) {
     let cfg = MachineConfig::default();
     let prog = load_program(Path::new(file), &cfg, false).unwrap();
-    let s = simulate(&job::build(&prog, &cfg, SIM_MAX_STEP_RATE)).unwrap();
+    let s = simulate(&job::build(&prog, &cfg, SIM_TICK_HZ)).unwrap();
     (s.steps.map(i64::from), u64::from(s.trace_checksum))
 }
 

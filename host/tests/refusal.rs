@@ -7,14 +7,14 @@ use std::thread;
 use std::time::Duration;
 
 use paw_gcode::{job, parse_program, MachineConfig, Step};
-use paw_host::{stream, SessionError, Silent, SIM_MAX_STEP_RATE};
+use paw_host::{stream, SessionError, Silent, SIM_TICK_HZ};
 use paw_proto::msg::{Command, ErrorCode, LinearMove};
 
 #[test]
 fn a_refused_command_stops_the_stream_and_names_its_line() {
     let cfg = MachineConfig::default();
     let prog = parse_program("t.gcode", "G1 X10 F3000\nG1 X11\nG1 X20\n", &cfg);
-    let mut job = job::build(&prog, &cfg, SIM_MAX_STEP_RATE);
+    let mut job = job::build(&prog, &cfg, SIM_TICK_HZ);
     // Line 2's move made unacceptable (zero feed), as a board with other rules might see it.
     let i = job.lines.iter().position(|&l| l == 2).unwrap();
     job.steps[i] = Step::Send(
@@ -47,7 +47,7 @@ fn a_refused_command_stops_the_stream_and_names_its_line() {
 fn a_board_that_stops_answering_in_the_final_wait_is_an_error_within_seconds_not_a_day() {
     let cfg = MachineConfig::default();
     let prog = parse_program("t.gcode", "G1 X40 F1200\n", &cfg); // two seconds of motion
-    let job = job::build(&prog, &cfg, SIM_MAX_STEP_RATE);
+    let job = job::build(&prog, &cfg, SIM_TICK_HZ);
     let (mut client, stop, h) = common::sim_board(true, false);
     // The board dies half a second into the move: the host is in its final wait by then.
     let killer = thread::spawn(move || {

@@ -16,12 +16,11 @@ use critical_section::Mutex;
 use paw_device::runtime::{tick, EngineCell, PinCell, SegmentQueue, SharedOutputs, SplitMotion};
 use paw_device::{Device, DeviceConfig};
 use paw_gcode::{job, MachineConfig};
-use paw_hal::StepTiming;
-use paw_host::{simulate, stream, Client, Silent, SIM_MAX_STEP_RATE};
+use paw_host::{simulate, stream, Client, Silent, SIM_TICK_HZ};
 use paw_motion::Engine;
 use paw_proto::frame::MAX_FRAME;
 use paw_proto::transport::{memory_pair, Transport};
-use paw_sim::{RecordingPins, SIM_DRIVERS, SIM_TICK_HZ};
+use paw_sim::{RecordingPins, SIM_DRIVERS};
 
 /// A board as the firmware builds it, on the host: statics leaked instead of declared.
 fn serve_split<T: Transport + Send + 'static>(
@@ -35,11 +34,10 @@ fn serve_split<T: Transport + Send + 'static>(
         let queue: &'static mut SegmentQueue = Box::leak(Box::new(SegmentQueue::new()));
         let cfg = DeviceConfig {
             tick_hz: SIM_TICK_HZ,
-            timing: StepTiming::default(),
             firmware: (0, 1, 0),
             drivers: SIM_DRIVERS,
         };
-        let motion = SplitMotion::new(Engine::new(cfg.timing), queue, engine);
+        let motion = SplitMotion::new(Engine::with_timing(cfg.timing()), queue, engine);
         let mut device = Device::with_motion(cfg, motion);
         let mut out = SharedOutputs::new(RecordingPins::default(), pins);
         device.init_outputs(&mut out);
@@ -82,7 +80,7 @@ fn the_split_runtime_steps_the_weld_example_exactly_as_the_host_simulation() {
     let cfg = MachineConfig::default();
     let file = format!("{}/../examples/weld.gcode", env!("CARGO_MANIFEST_DIR"));
     let prog = load_program(Path::new(&file), &cfg, false).unwrap();
-    let job = job::build(&prog, &cfg, SIM_MAX_STEP_RATE);
+    let job = job::build(&prog, &cfg, SIM_TICK_HZ);
     let want = simulate(&job).unwrap();
 
     let (host, dev) = memory_pair();

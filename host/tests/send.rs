@@ -9,7 +9,7 @@ use common::{load_program, paw, Sim};
 
 use paw_gcode::job;
 use paw_gcode::MachineConfig;
-use paw_host::{simulate, SIM_MAX_STEP_RATE};
+use paw_host::{simulate, SIM_TICK_HZ};
 
 fn example(name: &str) -> String {
     format!("{}/../examples/{name}.gcode", env!("CARGO_MANIFEST_DIR"))
@@ -26,7 +26,7 @@ fn tmp(name: &str) -> String {
 fn expected(file: &str) -> ([i64; 4], u64) {
     let cfg = MachineConfig::default();
     let prog = load_program(Path::new(file), &cfg, false).unwrap();
-    let s = simulate(&job::build(&prog, &cfg, SIM_MAX_STEP_RATE)).unwrap();
+    let s = simulate(&job::build(&prog, &cfg, SIM_TICK_HZ)).unwrap();
     (s.steps.map(i64::from), u64::from(s.trace_checksum))
 }
 
@@ -157,7 +157,7 @@ fn check_accepts_every_example_including_the_slicer_style_print() {
 fn a_polyline_with_gentle_corners_never_stops_at_its_interior_corners() {
     let cfg = MachineConfig::default();
     let prog = load_program(Path::new(&example("polyline")), &cfg, false).unwrap();
-    let job = job::build(&prog, &cfg, SIM_MAX_STEP_RATE);
+    let job = job::build(&prog, &cfg, SIM_TICK_HZ);
     let moves: Vec<_> = job.moves().collect();
     let interior = &moves[1..moves.len()];
     // The first move is the rapid to the start; the feed moves follow as one blended run.

@@ -7,13 +7,13 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use paw_gcode::{job, parse_program, MachineConfig};
 use paw_hal::Tool;
-use paw_host::{stream, Silent, SIM_MAX_STEP_RATE};
+use paw_host::{stream, Silent, SIM_TICK_HZ};
 use paw_sim::SimBoard;
 
 fn run(text: &str, cfg: &MachineConfig) -> SimBoard {
     let prog = parse_program("t.gcode", text, cfg);
     assert!(prog.errors.is_empty(), "{:?}", prog.errors);
-    let job = job::build(&prog, cfg, SIM_MAX_STEP_RATE);
+    let job = job::build(&prog, cfg, SIM_TICK_HZ);
     let (mut client, stop, h) = common::sim_board(false, true);
     stream(&mut client, &job, &Silent, &AtomicBool::new(false)).unwrap();
     stop.store(true, Ordering::Relaxed);
@@ -172,7 +172,7 @@ fn an_emergency_stop_turns_the_spindle_coolant_and_fan_off() {
     let prog_text = "M3 S1000\nM8\nM106\nG1 X10 F600\nM112\n";
     let cfg = MachineConfig::default();
     let prog = parse_program("t.gcode", prog_text, &cfg);
-    let job = job::build(&prog, &cfg, SIM_MAX_STEP_RATE);
+    let job = job::build(&prog, &cfg, SIM_TICK_HZ);
     let (mut client, stop, h) = common::sim_board(true, true);
     let (_, interrupted) = stream(&mut client, &job, &Silent, &AtomicBool::new(false)).unwrap();
     stop.store(true, Ordering::Relaxed);

@@ -1,6 +1,9 @@
 //! Axis settings and exact unit ↔ step conversion.
 
-use paw_hal::Driver;
+use paw_hal::{Driver, DriverTiming};
+
+/// The longest step pulse or direction set-up a configuration may ask for, ns (0.1 ms).
+pub const MAX_TIMING_NS: u32 = 100_000;
 use paw_plan::Microstep;
 use paw_proto::msg::{AxisConfig, Micrometres};
 
@@ -23,6 +26,8 @@ pub struct AxisSettings {
     pub soft_limits: Option<(Micrometres, Micrometres)>,
     /// The driver, which decides the microstep-select levels.
     pub driver: Driver,
+    /// Its step timing (the datasheet's unless configured).
+    pub timing: DriverTiming,
 }
 
 impl Default for AxisSettings {
@@ -38,6 +43,7 @@ impl Default for AxisSettings {
             max_jerk: 0,
             soft_limits: None,
             driver: Driver::Fixed,
+            timing: Driver::Fixed.timing(),
         }
     }
 }
@@ -55,6 +61,17 @@ impl AxisSettings {
                 return None;
             }
         }
+        let driver = c.driver.unwrap_or(driver);
+        let or = |ns: u32, datasheet: u32| if ns == 0 { datasheet } else { ns };
+        let sheet = driver.timing();
+        let timing = DriverTiming {
+            pulse_ns: or(c.pulse_ns, sheet.pulse_ns),
+            dir_setup_ns: or(c.dir_setup_ns, sheet.dir_setup_ns),
+            dual_edge: c.dual_edge,
+        };
+        if timing.pulse_ns > MAX_TIMING_NS || timing.dir_setup_ns > MAX_TIMING_NS {
+            return None;
+        }
         Some(Self {
             steps_per_mm_milli: c.steps_per_mm_milli,
             microstep,
@@ -63,7 +80,8 @@ impl AxisSettings {
             max_accel: c.max_accel,
             max_jerk: c.max_jerk,
             soft_limits: c.soft_limits,
-            driver: c.driver.unwrap_or(driver),
+            driver,
+            timing,
         })
     }
 

@@ -28,15 +28,20 @@ const OUTBOX: usize = 24;
 /// What a board tells the device about itself.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct DeviceConfig {
-    /// Real-time interrupt rate, Hz.
+    /// Real-time (step) interrupt rate, Hz.
     pub tick_hz: u32,
-    /// Driver timing.
-    pub timing: StepTiming,
     /// Firmware version.
     pub firmware: (u8, u8, u8),
     /// The drivers the board has fitted, per axis: what microstep pins mean until the host
     /// names another driver.
     pub drivers: [paw_hal::Driver; AXES],
+}
+
+impl DeviceConfig {
+    /// The fitted drivers' datasheet timing in ticks: what the engine starts with.
+    pub fn timing(&self) -> [StepTiming; AXES] {
+        core::array::from_fn(|k| self.drivers[k].timing().ticks(self.tick_hz))
+    }
 }
 
 /// The board application: owns the link, the axis settings, the planner state, the move queue
@@ -132,7 +137,7 @@ impl<M: MotionPort> core::fmt::Debug for Device<M> {
 impl Device<LocalMotion> {
     /// A device with default axis settings, idle at step 0, engine and queue in this thread.
     pub fn new(cfg: DeviceConfig) -> Self {
-        Self::with_motion(cfg, LocalMotion::new(Engine::new(cfg.timing)))
+        Self::with_motion(cfg, LocalMotion::new(Engine::with_timing(cfg.timing())))
     }
 
     /// The interrupt's work: one engine tick (single-threaded hosts; the firmware ticks its
@@ -140,13 +145,19 @@ impl Device<LocalMotion> {
     pub fn tick<O: StepOutputs>(&mut self, out: &mut O) {
         self.motion.tick(out);
     }
+
+    /// `n` engine ticks, those where nothing happens skipped at once ([`LocalMotion::run`]);
+    /// `clock` is told how many ticks pass before each skip or tick.
+    pub fn run<O: StepOutputs>(&mut self, out: &mut O, n: u64, clock: impl FnMut(&mut O, u64)) {
+        self.motion.run(out, n, clock);
+    }
 }
 
 impl Device<DiscardMotion> {
     /// A device that validates and plans every command as a board with `cfg` would, and moves
     /// nothing: the one set of rules the host's `paw check` runs before anything is sent.
     pub fn checker(cfg: DeviceConfig) -> Self {
-        Self::with_motion(cfg, DiscardMotion::new(Engine::new(cfg.timing)))
+        Self::with_motion(cfg, DiscardMotion::new(Engine::with_timing(cfg.timing())))
     }
 
     /// What the board would answer to `cmd` after the commands checked before it: `Err` with
@@ -182,6 +193,7 @@ impl<M: MotionPort> Device<M> {
             link: Link::new(LinkConfig::default()),
             axes: core::array::from_fn(|k| AxisSettings {
                 driver: cfg.drivers[k],
+                timing: cfg.drivers[k].timing(),
                 ..AxisSettings::default()
             }),
             motion,
@@ -233,6 +245,11 @@ impl<M: MotionPort> Device<M> {
         }
     }
 
+    /// Each axis' driver timing as configured (the datasheet's unless the host set it).
+    pub fn driver_timing(&self) -> [paw_hal::DriverTiming; AXES] {
+        core::array::from_fn(|k| self.axes[k].timing)
+    }
+
     /// The settings of axis `k` (X, Y, Z, E), as the last configuration left them.
     pub fn axis(&self, k: usize) -> Option<&AxisSettings> {
         self.axes.get(k)
@@ -241,7 +258,7 @@ impl<M: MotionPort> Device<M> {
     fn engine_cfg(&self) -> EngineConfig {
         EngineConfig {
             tick_hz: self.cfg.tick_hz,
-            timing: self.cfg.timing,
+            timing: core::array::from_fn(|k| self.axes[k].timing.ticks(self.cfg.tick_hz)),
         }
     }
 
@@ -632,9 +649,9 @@ impl<M: MotionPort> Device<M> {
             Command::Tool(t) => self.tool(index, &t).map(|()| None),
             Command::Segment(s) => self.joint(index, &s).map(|()| None),
             Command::Dwell { ms } => {
-                let ticks = u64::from(ms) * u64::from(self.cfg.tick_hz) / 1000;
+                let ticks = u64::from(ms) * u64::from(self.engine_cfg().profile_hz()) / 1000;
                 let ticks = u32::try_from(ticks).map_err(|_| ErrorCode::OutOfRange)?;
-                self.wait(index, ticks, None).map(|()| None)
+                self.wait(index, ticks, None, None).map(|()| None)
             }
             Command::SetPosition { position } => {
                 // In queue order: the offset applies to the moves received after it.

@@ -14,7 +14,7 @@ use heapless::Deque;
 #[allow(unused_imports)] // float methods come from here on targets whose core lacks them
 use num_traits::Float;
 use paw_hal::AXES;
-use paw_motion::{LinearMove, MicrostepChange, ToolSet};
+use paw_motion::{LinearMove, MicrostepChange, TimingChange, ToolSet};
 
 /// Moves (and other queued commands) the device holds before they become engine segments.
 pub const PENDING: usize = 48;
@@ -69,6 +69,8 @@ pub(crate) enum Item {
         at: [i32; AXES],
         ticks: u32,
         microstep: Option<MicrostepChange>,
+        /// A driver's new timing, applied in queue order.
+        timing: Option<TimingChange>,
     },
 }
 

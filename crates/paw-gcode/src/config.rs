@@ -25,6 +25,12 @@ pub struct AxisConfig {
     /// The stepper driver (`a4988`, `drv8825`, `tmc2209-standalone`, `fixed`), which decides
     /// the microstep-select pin levels and the divisors there are; unset keeps the board's own.
     pub driver: Option<paw_hal::Driver>,
+    /// Shortest step pulse (high, and as long low), ns; unset: the driver's datasheet figure.
+    pub step_pulse_ns: Option<u32>,
+    /// Shortest direction set-up before a step edge, ns; unset: the driver's datasheet figure.
+    pub dir_setup_ns: Option<u32>,
+    /// The driver steps on both edges of the step pin (TMC `dedge`): one toggle per step.
+    pub dual_edge: bool,
     /// The axis' limit switch, at its minimum or its maximum end; none unless set.
     pub endstop: Option<Endstop>,
     /// Homing: the seek feed towards the switch, mm/min (GRBL's `$25`).
@@ -60,6 +66,9 @@ impl AxisConfig {
             soft_limits: None,
             invert: false,
             driver: None,
+            step_pulse_ns: None,
+            dir_setup_ns: None,
+            dual_edge: false,
             endstop: None,
             homing_seek: max_feed.min(500.0),
             homing_feed: max_feed.min(50.0),
@@ -88,6 +97,9 @@ struct AxisFile {
     soft_limits: Option<(f64, f64)>,
     invert: Option<bool>,
     driver: Option<paw_hal::Driver>,
+    step_pulse_ns: Option<u32>,
+    dir_setup_ns: Option<u32>,
+    dual_edge: Option<bool>,
     endstop: Option<Endstop>,
     homing_seek: Option<f64>,
     homing_feed: Option<f64>,
@@ -108,6 +120,9 @@ impl AxisFile {
             soft_limits: self.soft_limits.or(d.soft_limits),
             invert: self.invert.unwrap_or(d.invert),
             driver: self.driver.or(d.driver),
+            step_pulse_ns: self.step_pulse_ns.or(d.step_pulse_ns),
+            dir_setup_ns: self.dir_setup_ns.or(d.dir_setup_ns),
+            dual_edge: self.dual_edge.unwrap_or(d.dual_edge),
             endstop: self.endstop.or(d.endstop),
             // The default homing speeds never exceed the axis' own feed.
             homing_seek: self.homing_seek.unwrap_or(d.homing_seek.min(max_feed)),
@@ -357,6 +372,17 @@ impl MachineConfig {
             }
             check_microstep(a.driver, a.microstep)
                 .map_err(|e| format!("axis.{name}.microstep: {e}"))?;
+            for (key, ns) in [
+                ("step_pulse_ns", a.step_pulse_ns),
+                ("dir_setup_ns", a.dir_setup_ns),
+            ] {
+                if ns.is_some_and(|ns| !(1..=100_000).contains(&ns)) {
+                    return Err(format!(
+                        "axis.{name}.{key}: {} is outside 1…100000 ns",
+                        ns.unwrap_or(0)
+                    ));
+                }
+            }
             if let Some((lo, hi)) = a.soft_limits {
                 if !(lo < hi) {
                     return Err(format!(
@@ -438,22 +464,22 @@ impl MachineConfig {
         self.axes[k].steps_per_mm
     }
 
-    /// Checks the configuration against a board that steps at most `max_step_rate` steps/s per
-    /// axis: an axis whose `max_feed` needs more is refused, naming the key and the figures.
-    pub fn check_step_rate(&self, max_step_rate: f64) -> Result<(), String> {
-        for (k, name) in ["x", "y", "z", "e"].iter().enumerate() {
-            let a = &self.axes[k];
-            let rate = a.max_feed / 60.0 * a.steps_per_mm;
-            if rate > max_step_rate * (1.0 + 1e-9) {
-                return Err(format!(
-                    "axis.{name}.max_feed: {} mm/min at {} steps/mm is {rate:.0} steps/s; the board steps at most {max_step_rate:.0} steps/s per axis (at most {:.0} mm/min here)",
-                    a.max_feed,
-                    a.steps_per_mm,
-                    max_step_rate / a.steps_per_mm * 60.0
-                ));
-            }
+    /// Axis `k`'s driver timing: the configured figures, else its driver's datasheet ones
+    /// (a driver not named gets the slowest paw knows, the DRV8825's).
+    pub fn timing(&self, k: usize) -> paw_hal::DriverTiming {
+        let a = &self.axes[k];
+        let sheet = a.driver.unwrap_or(paw_hal::Driver::Fixed).timing();
+        paw_hal::DriverTiming {
+            pulse_ns: a.step_pulse_ns.unwrap_or(sheet.pulse_ns),
+            dir_setup_ns: a.dir_setup_ns.unwrap_or(sheet.dir_setup_ns),
+            dual_edge: a.dual_edge,
         }
-        Ok(())
+    }
+
+    /// The most steps per second axis `k` takes on a board ticking at `tick_hz`: one step per
+    /// pulse period, its pulse and gap rounded up to whole ticks (the board's own rule).
+    pub fn max_step_rate(&self, k: usize, tick_hz: u32) -> f64 {
+        self.timing(k).ticks(tick_hz).max_rate_hz(tick_hz)
     }
 }
 

@@ -45,6 +45,8 @@ pub struct Job {
     /// The G-code line each step came from (parallel to `steps`; 0 for the configuration
     /// sent before the program).
     pub lines: Vec<usize>,
+    /// The first move whose feed the board's step rate capped, if any (said once per file).
+    pub step_rate_cap: Option<crate::lookahead::StepRateCap>,
 }
 
 impl Job {
@@ -114,6 +116,9 @@ pub fn configure(cfg: &MachineConfig) -> Vec<Command> {
                 max_jerk: a.max_jerk.round().clamp(0.0, 4.0e9) as u32,
                 soft_limits: a.soft_limits.map(|(lo, hi)| (um(lo), um(hi))),
                 driver: a.driver,
+                pulse_ns: a.step_pulse_ns.unwrap_or(0),
+                dir_setup_ns: a.dir_setup_ns.unwrap_or(0),
+                dual_edge: a.dual_edge,
             })
         })
         .chain(std::iter::once(Command::HardLimits {
@@ -122,14 +127,15 @@ pub fn configure(cfg: &MachineConfig) -> Vec<Command> {
         .collect()
 }
 
-/// Plans a program for a board stepping at most `max_step_rate` steps/s per axis.
-pub fn build(prog: &Program, cfg: &MachineConfig, max_step_rate: f64) -> Job {
+/// Plans a program for a board ticking at `tick_hz` (each axis' step rate from its driver's
+/// timing).
+pub fn build(prog: &Program, cfg: &MachineConfig, tick_hz: u32) -> Job {
     let mut job = Job::default();
     for c in configure(cfg) {
         job.push(Step::Send(c, None), 0);
     }
     // The whole program is known: every run of moves is planned whole.
-    let mut s = Streamer::new(cfg, max_step_rate, usize::MAX);
+    let mut s = Streamer::new(cfg, tick_hz, usize::MAX);
     for (i, op) in prog.ops.iter().enumerate() {
         s.push(op, prog.lines.get(i).copied().unwrap_or(0));
     }
@@ -137,6 +143,7 @@ pub fn build(prog: &Program, cfg: &MachineConfig, max_step_rate: f64) -> Job {
     while let Some((step, line)) = s.pop() {
         job.push(step, line);
     }
+    job.step_rate_cap = s.step_rate_cap();
     job
 }
 

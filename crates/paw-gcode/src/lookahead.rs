@@ -28,6 +28,55 @@ pub struct Planned {
     pub exit: f64,
     /// Unit direction in XYZ (zero for E-only moves).
     pub dir: [f64; 3],
+    /// The axis whose step rate capped the feed below what was asked, if one did.
+    pub capped: Option<usize>,
+}
+
+/// A feed the board's step rate capped: what a sender tells once per file.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepRateCap {
+    /// The G-code line of the first such move.
+    pub line: usize,
+    /// The axis whose step rate capped it.
+    pub axis: usize,
+    /// The feed asked for (within the axes' `max_feed`), mm/min.
+    pub feed: f64,
+    /// The feed the move runs at, mm/min.
+    pub capped: f64,
+    /// The axis' step rate, steps/s, and its steps per mm.
+    pub rate: f64,
+    /// Steps per mm of the axis.
+    pub steps_per_mm: f64,
+}
+
+impl core::fmt::Display for StepRateCap {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        write!(
+            f,
+            "line {}: feed {:.0} mm/min capped at {:.0} mm/min by {}'s step rate ({:.0} steps/s at {} steps/mm); later moves may be capped too",
+            self.line,
+            self.feed,
+            self.capped,
+            ["X", "Y", "Z", "E"][self.axis % 4],
+            self.rate,
+            self.steps_per_mm
+        )
+    }
+}
+
+impl Planned {
+    /// The step-rate cap this move ran into, if any, in the words a sender prints.
+    pub fn step_rate_cap(&self, cfg: &MachineConfig, tick_hz: u32) -> Option<StepRateCap> {
+        let axis = self.capped?;
+        Some(StepRateCap {
+            line: self.mv.line,
+            axis,
+            feed: self.mv.feed,
+            capped: self.v_max * 60.0,
+            rate: cfg.max_step_rate(axis, tick_hz),
+            steps_per_mm: cfg.steps_per_mm(axis),
+        })
+    }
 }
 
 /// A move's speed profile along its path.
@@ -99,19 +148,23 @@ pub fn path_speed_cap(d: &[f64; 4], cfg: &MachineConfig) -> (f64, f64) {
 /// board plans with too): the path is the XYZ distance (|E| for E-only moves); speed and
 /// acceleration are the largest that keep every moving axis within its own limits for its share
 /// of the path; a blend fraction p turns into a = V²(1 − p)/(pD); no axis may exceed
-/// `max_step_rate` steps/s.
-pub fn limits(mv: &Move, cfg: &MachineConfig, max_step_rate: f64) -> Planned {
+/// the step rate its driver's timing allows on a board ticking at `tick_hz` (the board's rule).
+pub fn limits(mv: &Move, cfg: &MachineConfig, tick_hz: u32) -> Planned {
     let d: [f64; 4] = core::array::from_fn(|k| mv.to[k] - mv.from[k]);
     let l = axis_limits(cfg, &d);
     let length = l.length;
     let xyz = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
-    let rate_cap = (0..4)
+    let (rate_cap, axis) = (0..4)
         .filter(|&k| l.share[k] > 0.0)
-        .map(|k| max_step_rate / (cfg.steps_per_mm(k) * l.share[k]))
-        .fold(f64::INFINITY, f64::min);
+        .map(|k| {
+            let cap = cfg.max_step_rate(k, tick_hz) / (cfg.steps_per_mm(k) * l.share[k]);
+            (cap * (1.0 - 1e-6), k)
+        })
+        .fold((f64::INFINITY, 0), |a, b| if b.0 < a.0 { b } else { a });
     // The wire carries thousandths of mm/min; plan with the value the device will use.
     let feed = (mv.feed.min(l.speed) * 1000.0).floor().max(1.0) / 1000.0;
-    let v_max = (feed / 60.0).min(rate_cap * (1.0 - 1e-6));
+    let v_max = (feed / 60.0).min(rate_cap);
+    let capped = (rate_cap < feed / 60.0).then_some(axis);
     let accel = l.accel.min(1.0e6);
     // The ramp travels as a byte (1/255); plan with the value the device will use.
     let p = (ramp_byte(mv.ramp) as f64 / 255.0).min(0.5);
@@ -136,6 +189,7 @@ pub fn limits(mv: &Move, cfg: &MachineConfig, max_step_rate: f64) -> Planned {
         entry: 0.0,
         exit: 0.0,
         dir,
+        capped,
     }
 }
 

@@ -8,15 +8,17 @@ use paw_proto::msg::{Command, ProbeMove, ToolChange};
 
 use crate::config::MachineConfig;
 use crate::job::{configure, home_command, um, wire_move, Step};
-use crate::lookahead::{self, Planned};
+use crate::lookahead::{self, Planned, StepRateCap};
 use crate::Op;
 
 /// Turns operations into steps. Moves wait in a window of `window` until later moves (or a
 /// [`Streamer::flush`]) fix their exit speeds; everything else passes through in order.
 pub struct Streamer {
     cfg: MachineConfig,
-    max_step_rate: f64,
+    tick_hz: u32,
     window: usize,
+    /// The first move whose feed the step rate capped.
+    capped: Option<StepRateCap>,
     moves: Vec<Planned>,
     /// Tool changes between the waiting moves: (before move index, command, line).
     tools: Vec<(usize, Command, usize)>,
@@ -28,13 +30,15 @@ pub struct Streamer {
 }
 
 impl Streamer {
-    /// A streamer for a board stepping at most `max_step_rate` steps/s per axis, holding back
-    /// `window` moves for the lookahead (`usize::MAX`: until [`Streamer::flush`]).
-    pub fn new(cfg: &MachineConfig, max_step_rate: f64, window: usize) -> Self {
+    /// A streamer for a board ticking at `tick_hz` (each axis' step rate follows from its
+    /// driver's timing), holding back `window` moves for the lookahead (`usize::MAX`: until
+    /// [`Streamer::flush`]).
+    pub fn new(cfg: &MachineConfig, tick_hz: u32, window: usize) -> Self {
         Self {
             cfg: cfg.clone(),
-            max_step_rate,
+            tick_hz,
             window: window.max(1),
+            capped: None,
             moves: Vec::new(),
             tools: Vec::new(),
             rapid: false,
@@ -47,7 +51,10 @@ impl Streamer {
     pub fn push(&mut self, op: &Op, line: usize) {
         match op {
             Op::Move(m) => {
-                let p = lookahead::limits(m, &self.cfg, self.max_step_rate);
+                let p = lookahead::limits(m, &self.cfg, self.tick_hz);
+                if self.capped.is_none() {
+                    self.capped = p.step_rate_cap(&self.cfg, self.tick_hz);
+                }
                 self.moves.push(p);
                 if self.moves.len() > self.window {
                     self.emit(self.moves.len() - self.window);
@@ -67,6 +74,12 @@ impl Streamer {
                 self.other(other, line);
             }
         }
+    }
+
+    /// The first move whose feed the board's step rate capped, if one was (a sender says it
+    /// once).
+    pub fn step_rate_cap(&self) -> Option<StepRateCap> {
+        self.capped
     }
 
     /// Plans and hands out every waiting move (the run ends at rest).

@@ -21,13 +21,17 @@ pub const AXES: usize = 4;
 /// fractional bits in an `i64`, with headroom).
 pub const MAX_STEPS: i64 = 1 << 30;
 
-/// Timing of a step/dir driver, in real-time-interrupt ticks.
+/// Timing of one axis' step/dir driver, in real-time-interrupt ticks (what the engine counts).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct StepTiming {
-    /// Ticks the step pin stays high (≥ 1); the pin then stays low at least as long.
+    /// Ticks the step pin stays at a level after an edge (≥ 1): high, then at least as long
+    /// low, for a driver stepping on rising edges; either level, for a dual-edge one.
     pub pulse_ticks: u8,
     /// Ticks between a direction change and the next step edge (≥ 1).
     pub dir_setup_ticks: u8,
+    /// The driver steps on both edges (TMC `dedge`): a step is one toggle of the pin, not a
+    /// pulse, so it takes half the pin writes and half the time.
+    pub dual_edge: bool,
 }
 
 impl Default for StepTiming {
@@ -35,6 +39,53 @@ impl Default for StepTiming {
         Self {
             pulse_ticks: 1,
             dir_setup_ticks: 1,
+            dual_edge: false,
+        }
+    }
+}
+
+impl StepTiming {
+    /// Ticks from one step to the earliest next one: a pulse high and as long low, or one
+    /// level for a dual-edge driver.
+    pub fn period_ticks(&self) -> u32 {
+        let p = u32::from(self.pulse_ticks.max(1));
+        if self.dual_edge {
+            p
+        } else {
+            2 * p
+        }
+    }
+
+    /// The fastest this axis steps at a tick of `tick_hz`, steps per second.
+    pub fn max_rate_hz(&self, tick_hz: u32) -> f64 {
+        f64::from(tick_hz) / f64::from(self.period_ticks())
+    }
+}
+
+/// A driver's timing as its datasheet gives it, in nanoseconds: the shortest step pulse (high
+/// and low alike) and the direction set-up before a step edge.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct DriverTiming {
+    /// Shortest step pulse, high or low, ns.
+    pub pulse_ns: u32,
+    /// Shortest time from a direction change to the next step edge, ns.
+    pub dir_setup_ns: u32,
+    /// The driver steps on both edges (TMC `dedge`).
+    pub dual_edge: bool,
+}
+
+impl DriverTiming {
+    /// The same timing in whole ticks of `tick_hz`, each figure rounded up (at least one tick,
+    /// at most 255).
+    pub fn ticks(&self, tick_hz: u32) -> StepTiming {
+        let of = |ns: u32| {
+            let t = (u64::from(ns) * u64::from(tick_hz)).div_ceil(1_000_000_000);
+            t.clamp(1, 255) as u8
+        };
+        StepTiming {
+            pulse_ticks: of(self.pulse_ns),
+            dir_setup_ticks: of(self.dir_setup_ns),
+            dual_edge: self.dual_edge,
         }
     }
 }
@@ -222,6 +273,22 @@ impl Driver {
     /// is not the driver's.
     pub fn levels(self, log2: u32) -> Option<u8> {
         self.table().and_then(|t| t.levels_for(log2))
+    }
+
+    /// The datasheet's step timing: A4988 1 µs pulses and 200 ns direction set-up, DRV8825
+    /// 1.9 µs and 650 ns, TMC2209 100 ns and 20 ns; a driver paw does not know gets the
+    /// DRV8825's, the slowest of them.
+    pub fn timing(self) -> DriverTiming {
+        let (pulse_ns, dir_setup_ns) = match self {
+            Self::A4988 => (1000, 200),
+            Self::Drv8825 | Self::Fixed => (1900, 650),
+            Self::Tmc2209Standalone => (100, 20),
+        };
+        DriverTiming {
+            pulse_ns,
+            dir_setup_ns,
+            dual_edge: false,
+        }
     }
 
     /// The name used in the machine configuration.

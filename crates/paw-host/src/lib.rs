@@ -25,8 +25,9 @@ pub mod serial;
 pub mod session;
 
 pub use client::{path_speed, to_mm, Client, ClientError};
+pub use paw_sim::SIM_TICK_HZ;
 pub use serial::SerialTransport;
 pub use session::{
     simulate, stream, stream_replanned, validate, Board, Done, Progress, Replan, SessionError,
-    Silent, SimHandle, SimOptions, SIM_MAX_STEP_RATE,
+    Silent, SimHandle, SimOptions,
 };

@@ -10,7 +10,7 @@ use std::collections::{BTreeMap, HashMap};
 
 use paw_device::{Device, DeviceConfig};
 use paw_gcode::{Job, Step};
-use paw_hal::{Driver, StepTiming, AXES};
+use paw_hal::{Driver, AXES};
 use paw_proto::msg::{Command, ErrorCode, MachineState, Status};
 use paw_proto::transport::{memory_pair, Transport};
 use paw_sim::{Paced, SimBoard};
@@ -19,9 +19,6 @@ use crate::client::{Client, ClientError};
 use crate::operator::{self, Controls, Handled};
 use crate::pack::Packer;
 use crate::serial::SerialTransport;
-
-/// The step rate of a 40 kHz board with one-tick pulses (the simulated board, the QEMU board).
-pub const SIM_MAX_STEP_RATE: f64 = paw_sim::SIM_TICK_HZ as f64 / 2.0;
 
 /// Why a session failed.
 #[derive(Debug, thiserror::Error)]
@@ -104,7 +101,6 @@ pub type Replan<'a> = &'a dyn Fn(&[[f64; 4]]) -> Result<Job, String>;
 pub fn validate(job: &Job, tick_hz: u32, drivers: [Driver; AXES]) -> Result<(), SessionError> {
     let mut dev = Device::checker(DeviceConfig {
         tick_hz,
-        timing: StepTiming::default(),
         firmware: (0, 0, 0),
         drivers,
     });

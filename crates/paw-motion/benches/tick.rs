@@ -15,10 +15,7 @@ impl StepOutputs for Null {
 }
 
 fn four_axis_move() -> (EngineConfig, Segment) {
-    let cfg = EngineConfig {
-        tick_hz: 40_000,
-        timing: StepTiming::default(),
-    };
+    let cfg = EngineConfig::uniform(200_000, StepTiming::default());
     let seg = reference_move(&cfg).unwrap();
     (cfg, seg)
 }

@@ -1,12 +1,20 @@
 //! The step engine: what the real-time interrupt runs, one `tick()` at a time.
 //!
-//! `tick` uses only integer adds, compares and a table CRC: no float, no division, no
+//! The interrupt runs at the step rate (200 kHz on the boards). Every [`SUBTICKS`]-th tick is a
+//! profile tick: it takes the next segment, reads the switches and advances every axis' exact
+//! cubic by one of the planner's ticks; each tick, the profile tick's included, moves a fine
+//! position by an eighth of that increment (linear interpolation, a shift) and emits the steps
+//! it crossed, with the pulse and direction timing of each axis' driver.
+//!
+//! `tick` uses only integer adds, shifts, compares and a table CRC: no float, no division, no
 //! allocation, no panic path (all arithmetic wraps), and a bounded number of operations.
 
 use crc::{Crc, Digest, CRC_32_ISO_HDLC};
 use paw_hal::{StepOutputs, StepTiming, Tool, AXES, FULL_DUTY};
 
-use crate::segment::{Coef, LaserScale, MicrostepChange, Segment, SegmentSource, HALF, PHASES};
+use crate::segment::{
+    Coef, LaserScale, MicrostepChange, Segment, SegmentSource, HALF, PHASES, SUBTICKS, SUB_SHIFT,
+};
 
 /// The step-trace checksum's CRC (CRC-32/ISO-HDLC).
 pub const TRACE_CRC: Crc<u32> = Crc::<u32>::new(&CRC_32_ISO_HDLC);
@@ -41,9 +49,16 @@ impl core::fmt::Debug for Trace {
 /// The real-time step engine for four axes.
 #[derive(Debug, Clone)]
 pub struct Engine {
-    timing: StepTiming,
-    /// Exact position, 2⁻³² steps.
+    timing: [StepTiming; AXES],
+    /// Exact position at the end of the current profile tick, 2⁻³² steps.
     x: [i64; AXES],
+    /// The interpolated position the steps follow, and its change per step tick.
+    xf: [i64; AXES],
+    rate: [i64; AXES],
+    /// Step ticks since the last profile tick (0 .. SUBTICKS).
+    sub: u32,
+    /// The step pin's level (a dual-edge driver toggles it per step).
+    level: [bool; AXES],
     /// Emitted step count (the position the motors are at).
     steps: [i32; AXES],
     coef: [Coef; AXES],
@@ -84,11 +99,20 @@ pub struct Engine {
 const MARKERS_PER_TICK: usize = 4;
 
 impl Engine {
-    /// An idle engine at step 0 on every axis.
+    /// An idle engine at step 0 on every axis, every driver with `timing`.
     pub fn new(timing: StepTiming) -> Self {
+        Self::with_timing([timing; AXES])
+    }
+
+    /// An idle engine at step 0 on every axis, each axis' driver with its own timing.
+    pub fn with_timing(timing: [StepTiming; AXES]) -> Self {
         Self {
             timing,
             x: [0; AXES],
+            xf: [0; AXES],
+            rate: [0; AXES],
+            sub: 0,
+            level: [false; AXES],
             steps: [0; AXES],
             coef: [Coef::default(); AXES],
             err: [0; AXES],
@@ -117,14 +141,17 @@ impl Engine {
         }
     }
 
-    /// One real-time tick: finish pulses, advance the profile, emit due steps.
+    /// One real-time (step) tick: end pulses, on a profile tick advance the profile, move the
+    /// interpolated position, emit due steps.
     pub fn tick<O: StepOutputs, S: SegmentSource>(&mut self, out: &mut O, src: &mut S) {
         self.ticks = self.ticks.wrapping_add(1);
         for k in 0..AXES {
             if self.pulse[k] > 0 {
                 self.pulse[k] -= 1;
-                if self.pulse[k] == 0 {
+                // A rising-edge driver's pulse ends after its width; it then stays low as long.
+                if self.pulse[k] == self.timing[k].pulse_ticks && !self.timing[k].dual_edge {
                     out.set_step(k, false);
+                    self.level[k] = false;
                 }
             }
             self.dir_wait[k] = self.dir_wait[k].saturating_sub(1);
@@ -136,6 +163,21 @@ impl Engine {
             }
             return;
         }
+        if self.sub == 0 {
+            self.profile_tick(out, src);
+        }
+        self.sub = (self.sub + 1) & (SUBTICKS - 1);
+        self.tick_in_move = self.tick_in_move.wrapping_add(1);
+        for k in 0..AXES {
+            self.xf[k] = self.xf[k].wrapping_add(self.rate[k]);
+        }
+        self.emit(out);
+    }
+
+    /// The profile tick: switches, the next segment, the profile advanced one planner tick, and
+    /// the interpolation's increment to it.
+    fn profile_tick<O: StepOutputs, S: SegmentSource>(&mut self, out: &mut O, src: &mut S) {
+        let moving = self.current.is_some();
         let watch = self.current.as_ref().and_then(|s| s.watch);
         if self.limit_mask != 0 || watch.is_some() {
             // A hard limit that closes while the machine moves stops every pulse this tick
@@ -179,7 +221,16 @@ impl Engine {
                 self.set_laser(None, out); // a hold's deceleration ended: the laser stands off
             }
         }
-        self.emit(out);
+        if !moving && self.current.is_none() {
+            // Standing: the interpolation is within eight 2⁻³² of the position, so it joins it.
+            self.xf = self.x;
+            self.rate = [0; AXES];
+            return;
+        }
+        // The steps follow the exact profile from where they are: no error accumulates.
+        for k in 0..AXES {
+            self.rate[k] = self.x[k].wrapping_sub(self.xf[k]) >> SUB_SHIFT;
+        }
     }
 
     /// Starts or ends speed-following laser power; ending it turns the spindle output off.
@@ -215,6 +266,11 @@ impl Engine {
         if let Some(ms) = seg.microstep {
             self.apply_microstep(ms, out);
         }
+        if let Some(t) = seg.timing {
+            if let Some(slot) = self.timing.get_mut(usize::from(t.axis)) {
+                *slot = t.timing;
+            }
+        }
         if let Some(t) = seg.tool {
             if t.tool == Tool::Spindle {
                 self.laser_duty = t.value;
@@ -232,14 +288,12 @@ impl Engine {
                 self.set_dir(k, positive, out);
             }
         }
-        self.tick_in_move = 0;
         self.state = if self.state == EngineState::Holding {
             EngineState::Holding
         } else {
             EngineState::Running
         };
-        self.current = Some(seg);
-        self.phase = 0;
+        self.start(seg);
         if let Some(w) = seg.watch {
             self.contact = None;
             self.switches = out.switches();
@@ -253,6 +307,16 @@ impl Engine {
             }
         }
         self.enter_phase();
+    }
+
+    /// Makes `seg` the current segment from its first phase; the trace notes its index.
+    fn start(&mut self, seg: Segment) {
+        self.tick_in_move = 0;
+        if seg.duration_ticks() > 0 {
+            self.trace.0.update(&seg.index.to_le_bytes());
+        }
+        self.current = Some(seg);
+        self.phase = 0;
     }
 
     /// Enters the first phase at or after `self.phase` with ticks; ends the segment if none.
@@ -306,7 +370,6 @@ impl Engine {
                 self.err[k] = self.err[k].wrapping_sub(self.phase_ticks);
             }
         }
-        self.tick_in_move = self.tick_in_move.wrapping_add(1);
         self.left = self.left.saturating_sub(1);
         if self.left == 0 {
             self.phase += 1;
@@ -329,6 +392,8 @@ impl Engine {
             self.steps[k] = (self.steps[k].wrapping_add((1 << sh) >> 1)) >> sh;
         }
         self.x[k] = i64::from(self.steps[k]) << 32;
+        self.xf[k] = self.x[k];
+        self.rate[k] = 0;
         if let Some(levels) = ms.levels {
             out.set_microstep(k, levels);
         }
@@ -338,15 +403,17 @@ impl Engine {
         self.dir[k] = positive;
         self.dir_known[k] = true;
         out.set_dir(k, positive);
-        self.dir_wait[k] = self.timing.dir_setup_ticks.max(1);
+        self.dir_wait[k] = self.timing[k].dir_setup_ticks.max(1);
     }
 
     fn emit<O: StepOutputs>(&mut self, out: &mut O) {
+        // This tick's steps for the trace: bit k stepped axis k, bit 4 + k its direction.
+        let mut stepped = 0u32;
         for k in 0..AXES {
             let here = i64::from(self.steps[k]) << 32;
-            let want = if self.x[k] >= here.wrapping_add(HALF) {
+            let want = if self.xf[k] >= here.wrapping_add(HALF) {
                 true
-            } else if self.x[k] < here.wrapping_sub(HALF) {
+            } else if self.xf[k] < here.wrapping_sub(HALF) {
                 false
             } else {
                 continue;
@@ -358,19 +425,16 @@ impl Engine {
             if self.dir_wait[k] > 0 || self.pulse[k] > 0 {
                 continue;
             }
-            out.set_step(k, true);
-            self.pulse[k] = self.timing.pulse_ticks.max(1);
+            let t = self.timing[k];
+            self.level[k] = !self.level[k] || !t.dual_edge;
+            out.set_step(k, self.level[k]);
+            self.pulse[k] = t.pulse_ticks.max(1) << u8::from(!t.dual_edge);
             self.steps[k] = self.steps[k].wrapping_add(if want { 1 } else { -1 });
-            let index = self
-                .current
-                .as_ref()
-                .map_or(self.finished.unwrap_or(0), |s| s.index);
-            let mut rec = [0u8; 10];
-            rec[..4].copy_from_slice(&index.to_le_bytes());
-            rec[4..8].copy_from_slice(&self.tick_in_move.to_le_bytes());
-            rec[8] = k as u8;
-            rec[9] = u8::from(want);
-            self.trace.0.update(&rec);
+            stepped |= (1 | u32::from(want) << 4) << k;
+        }
+        if stepped != 0 {
+            let rec = self.tick_in_move << 8 | stepped;
+            self.trace.0.update(&rec.to_le_bytes());
         }
     }
 }
@@ -441,9 +505,95 @@ impl Engine {
             None => 0,
         }
     }
-    /// Ticks since start.
+    /// Step ticks since start.
     pub fn ticks(&self) -> u64 {
         self.ticks
+    }
+
+    /// Each axis' driver timing now.
+    pub fn timing(&self) -> [StepTiming; AXES] {
+        self.timing
+    }
+
+    /// How many step ticks from now [`Engine::tick`] would change no output, read no switch
+    /// and take no segment (`queue_empty`: the source has none to give): a simulation skips
+    /// them with [`Engine::skip`]. Divides: for hosts, never for the interrupt.
+    pub fn quiet_ticks(&self, queue_empty: bool) -> u64 {
+        if self.halt_due {
+            return 0;
+        }
+        if matches!(self.state, EngineState::EStop | EngineState::Alarm) {
+            return u64::MAX; // halted: no pulse pending, nothing runs
+        }
+        let standing = self.current.is_none()
+            && self.laser.is_none()
+            && self.limit_mask == 0
+            && self.rate == [0; AXES]
+            && self.xf == self.x
+            && self.pulse == [0; AXES]
+            && match self.state {
+                EngineState::Idle => queue_empty,
+                EngineState::Held => true,
+                _ => false,
+            };
+        if standing {
+            return u64::MAX;
+        }
+        let mut quiet = u64::from((SUBTICKS - self.sub) & (SUBTICKS - 1));
+        for k in 0..AXES {
+            quiet = quiet.min(self.quiet_axis(k));
+        }
+        quiet
+    }
+
+    /// Step ticks before axis `k` changes a pin.
+    fn quiet_axis(&self, k: usize) -> u64 {
+        let t = self.timing[k];
+        let (pulse, width) = (u64::from(self.pulse[k]), u64::from(t.pulse_ticks));
+        let mut quiet = u64::MAX;
+        if !t.dual_edge && pulse > width {
+            quiet = pulse - width - 1; // the pulse's falling edge
+        }
+        let here = i64::from(self.steps[k]) << 32;
+        let (up, down) = (here.wrapping_add(HALF), here.wrapping_sub(HALF));
+        let (xf, r) = (i128::from(self.xf[k]), i128::from(self.rate[k]));
+        let want = if self.xf[k] >= up {
+            Some(true)
+        } else if self.xf[k] < down {
+            Some(false)
+        } else {
+            None
+        };
+        let crossing = match want {
+            // Waiting to step: until its pulse and direction set-up allow it.
+            Some(w) if w == self.dir[k] && self.dir_known[k] => {
+                pulse.max(u64::from(self.dir_wait[k])).saturating_sub(1)
+            }
+            Some(_) => 0,
+            None if r > 0 => ((i128::from(up) - xf + r - 1) / r - 1) as u64,
+            None if r < 0 => ((xf - i128::from(down)) / -r) as u64,
+            None => u64::MAX,
+        };
+        quiet.min(crossing)
+    }
+
+    /// Runs `n` quiet step ticks at once (at most [`Engine::quiet_ticks`]): the same state as
+    /// `n` calls of [`Engine::tick`].
+    pub fn skip(&mut self, n: u64) {
+        self.ticks = self.ticks.wrapping_add(n);
+        let m = n.min(255) as u8;
+        for k in 0..AXES {
+            self.pulse[k] = self.pulse[k].saturating_sub(m);
+            self.dir_wait[k] = self.dir_wait[k].saturating_sub(m);
+        }
+        if matches!(self.state, EngineState::EStop | EngineState::Alarm) {
+            return;
+        }
+        self.sub = ((u64::from(self.sub) + n) & u64::from(SUBTICKS - 1)) as u32;
+        self.tick_in_move = self.tick_in_move.wrapping_add(n as u32);
+        for k in 0..AXES {
+            self.xf[k] = self.xf[k].wrapping_add(self.rate[k].wrapping_mul(n as i64));
+        }
     }
 
     /// Feed hold: replaces the current segment by `decel` (planned from [`Engine::velocity`] to
@@ -453,9 +603,7 @@ impl Engine {
         self.state = EngineState::Holding;
         match decel {
             Some(seg) => {
-                self.current = Some(seg);
-                self.phase = 0;
-                self.tick_in_move = 0;
+                self.start(seg);
                 self.enter_phase();
             }
             None => self.state = EngineState::Held,
@@ -472,9 +620,7 @@ impl Engine {
         self.state = EngineState::Running;
         self.current = None;
         if let Some(seg) = rest {
-            self.current = Some(seg);
-            self.phase = 0;
-            self.tick_in_move = 0;
+            self.start(seg);
             self.enter_phase();
         }
     }
@@ -498,9 +644,15 @@ impl Engine {
         self.coef = [Coef::default(); AXES];
         for k in 0..AXES {
             self.pulse[k] = 0;
-            out.set_step(k, false);
+            // A dual-edge driver would step on the falling edge: its pin stays as it is.
+            if !self.timing[k].dual_edge {
+                out.set_step(k, false);
+                self.level[k] = false;
+            }
             self.x[k] = i64::from(self.steps[k]) << 32;
         }
+        self.xf = self.x;
+        self.rate = [0; AXES];
         self.laser = None;
         self.laser_duty = 0;
         for tool in [
@@ -537,9 +689,8 @@ impl Engine {
         if !self.needs_stop() {
             return;
         }
-        self.current = Some(decel);
+        self.start(decel);
         self.stopping = true;
-        self.phase = 0;
         self.enter_phase();
     }
 

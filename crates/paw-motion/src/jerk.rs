@@ -81,8 +81,8 @@ pub(crate) fn fill_scurve(
 ) -> Result<(), MotionError> {
     // The path profile (time-optimal between two speeds, no case enumeration: cheap).
     let p = SCurve::along(dist, ve, vx, limits)?;
-    let hz = cfg.tick_hz as f32;
-    let (mut phases, mut n) = on_ticks(&p, cfg.tick_hz)?;
+    let hz = cfg.profile_hz() as f32;
+    let (mut phases, mut n) = on_ticks(&p, cfg.profile_hz())?;
     for (i, &(a, b, _, _)) in phases[..n].iter().enumerate() {
         seg.ticks[i] = b - a;
     }
@@ -137,7 +137,7 @@ pub(crate) fn scurve_stop(
     if !(r.jerk > 0.0 && r.accel > 0.0) {
         return None;
     }
-    let hz = cfg.tick_hz as f32;
+    let hz = cfg.profile_hz() as f32;
     // Path speed (mm/s) and acceleration along the motion (mm/s²), from the axes' increments.
     let speed = path_speed(&velocity, &r.path_per_step, hz);
     if !(speed > 0.0) {
@@ -157,7 +157,7 @@ pub(crate) fn scurve_stop(
     let p = SCurve::stop(from, limits).ok()?;
     let mut seg = Segment::marker(current.index, current.target);
     seg.resume = r;
-    let (phases, n) = on_ticks(&p, cfg.tick_hz).ok()?;
+    let (phases, n) = on_ticks(&p, cfg.profile_hz()).ok()?;
     let mut i = 0;
     for &(a, b, j, ph) in phases[..n].iter().filter(|ph| ph.1 > ph.0) {
         seg.ticks[i] = b - a;

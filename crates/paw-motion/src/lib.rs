@@ -15,10 +15,11 @@ pub mod segment;
 
 pub use engine::{Engine, EngineState, TRACE_CRC};
 pub use planner::{
-    plan_cubic, plan_linear, plan_stop, reference_move, EngineConfig, LinearMove, MotionError,
+    plan_cubic, plan_linear, plan_stop, reference_full_rate_move, reference_move, EngineConfig,
+    LinearMove, MotionError,
 };
 pub use port::{DiscardMotion, LocalMotion, MotionPort, QueueFull, QUEUE};
 pub use segment::{
-    Coef, LaserScale, MicrostepChange, Resume, Segment, SegmentSource, ToolSet, Watch, FRAC, HALF,
-    ONE, PHASES,
+    Coef, LaserScale, MicrostepChange, Resume, Segment, SegmentSource, TimingChange, ToolSet,
+    Watch, FRAC, HALF, ONE, PHASES, SUBTICKS, SUB_SHIFT,
 };

@@ -10,7 +10,7 @@ use num_traits::Float;
 use paw_hal::{StepTiming, AXES};
 use paw_plan::{PlanError, Trajectory, Trapezoid};
 
-use crate::segment::{Coef, Resume, Segment, FRAC, ONE, PHASES};
+use crate::segment::{Coef, Resume, Segment, FRAC, ONE, PHASES, SUB_SHIFT};
 
 /// Why a move could not be planned.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -51,22 +51,41 @@ impl core::fmt::Display for MotionError {
 /// Tick rate and driver timing the planner plans for.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct EngineConfig {
-    /// Real-time interrupt rate, Hz.
+    /// Real-time (step) interrupt rate, Hz; the profile advances at
+    /// [`EngineConfig::profile_hz`], and a segment's ticks are profile ticks.
     pub tick_hz: u32,
-    /// Driver pulse and direction-setup times.
-    pub timing: StepTiming,
+    /// Each axis' driver pulse and direction-setup times, in step ticks.
+    pub timing: [StepTiming; AXES],
 }
 
 impl EngineConfig {
-    /// The engine's maximum step rate per axis, steps per tick, in fixed point:
-    /// one step per `2 · pulse_ticks` ticks (pulse high, then as long low).
-    pub fn max_increment(&self) -> i64 {
-        ONE / (2 * i64::from(self.timing.pulse_ticks.max(1)))
+    /// The same timing on every axis.
+    pub fn uniform(tick_hz: u32, timing: StepTiming) -> Self {
+        Self {
+            tick_hz,
+            timing: [timing; AXES],
+        }
     }
 
-    /// The same maximum in steps per second.
-    pub fn max_step_rate(&self) -> f64 {
-        f64::from(self.tick_hz) / (2.0 * f64::from(self.timing.pulse_ticks.max(1)))
+    /// The profile's rate: the planner's ticks per second ([`crate::SUBTICKS`] step ticks each).
+    pub fn profile_hz(&self) -> u32 {
+        self.tick_hz >> SUB_SHIFT
+    }
+
+    /// Axis `k`'s maximum step rate in fixed point, steps per profile tick: one step per
+    /// pulse period (pulse high and as long low, or one level of a dual-edge driver).
+    pub fn max_increment(&self, k: usize) -> i64 {
+        (ONE << SUB_SHIFT) / i64::from(self.timing[k % AXES].period_ticks())
+    }
+
+    /// Axis `k`'s maximum in steps per second.
+    pub fn max_step_rate(&self, k: usize) -> f64 {
+        self.timing[k % AXES].max_rate_hz(self.tick_hz)
+    }
+
+    /// Each axis' maximum, steps per second.
+    pub fn max_step_rates(&self) -> [f64; AXES] {
+        core::array::from_fn(|k| self.max_step_rate(k))
     }
 }
 
@@ -170,7 +189,7 @@ pub fn plan_linear(
 ) -> Result<Segment, MotionError> {
     // The profile in f32 (the Cortex-M4's FPU; f64 is a software routine there); positions stay
     // exact integers, and only the split of the distance between phases rounds.
-    let hz = cfg.tick_hz as f32;
+    let hz = cfg.profile_hz() as f32;
     let mut delta = [0i128; AXES];
     let mut steps = [0.0f32; AXES];
     let mut dist2 = 0.0f32;
@@ -192,6 +211,7 @@ pub fn plan_linear(
         resume: mv.limits,
         microstep: None,
         tool: None,
+        timing: None,
         laser: None,
         watch: None,
     };
@@ -209,8 +229,12 @@ pub fn plan_linear(
     });
     let dist = if dist > 0.0 { dist } else { 1.0 };
     let fastest = rho.iter().fold(0.0f32, |m, r| m.max(r.abs()));
-    // Cap the path speed so no axis exceeds the engine's rate (a hundred-thousandth of margin).
-    let v_cap = cfg.max_step_rate() as f32 / fastest * (1.0 - 1e-5);
+    // Cap the path speed so no axis exceeds its driver's rate (a hundred-thousandth of margin).
+    let v_cap = (0..AXES)
+        .filter(|&k| rho[k] != 0.0)
+        .map(|k| cfg.max_step_rate(k) as f32 / rho[k].abs())
+        .fold(f32::INFINITY, f32::min)
+        * (1.0 - 1e-5);
     // The entry is the speed the move before leaves at: never cut (a speed jump). A move whose
     // limit fell below it since (a lower feed override) cruises at the entry speed and slows
     // within its own length for the exit the lookahead gave it.
@@ -276,7 +300,7 @@ pub fn plan_linear(
         bound[i] = f64::from(trap.at(t_acc).q / dist);
     }
     for (i, t) in times.iter().enumerate() {
-        seg.ticks[i] = ticks_of(f64::from(*t), cfg.tick_hz)?;
+        seg.ticks[i] = ticks_of(f64::from(*t), cfg.profile_hz())?;
     }
     if seg.ticks.iter().all(|&t| t == 0) {
         seg.ticks[1] = 1;
@@ -312,9 +336,9 @@ pub fn plan_linear(
 /// Verifies no axis exceeds the engine's step rate; lengthening cannot be done after the fact,
 /// so a violation (possible only through rounding at extreme inputs) is an error.
 fn check_speed(cfg: &EngineConfig, seg: &mut Segment) -> Result<(), MotionError> {
-    let max = cfg.max_increment();
     for i in 0..PHASES {
         for k in 0..AXES {
+            let max = cfg.max_increment(k);
             if seg.ticks[i] > 0 && peak_increment(&seg.coef[i][k], seg.ticks[i]) > max {
                 return Err(MotionError::TooFast { axis: k });
             }
@@ -334,7 +358,7 @@ pub fn plan_cubic(
     end_velocity: [f32; AXES],
     duration_s: f32,
 ) -> Result<Segment, MotionError> {
-    let n = ticks_of(f64::from(duration_s), cfg.tick_hz)?;
+    let n = ticks_of(f64::from(duration_s), cfg.profile_hz())?;
     if n == 0 || duration_s.is_nan() || duration_s <= 0.0 {
         return Err(PlanError::NotPositive {
             what: "duration",
@@ -350,6 +374,7 @@ pub fn plan_cubic(
         resume: Resume::default(),
         microstep: None,
         tool: None,
+        timing: None,
         laser: None,
         watch: None,
     };
@@ -361,7 +386,7 @@ pub fn plan_cubic(
         let d = (i128::from(target[k]) << FRAC) - i128::from(start[k]);
         let df = d as f64;
         let v0 = start_velocity[k] as f64;
-        let v1 = f64::from(end_velocity[k]) / f64::from(cfg.tick_hz) * ONE as f64;
+        let v1 = f64::from(end_velocity[k]) / f64::from(cfg.profile_hz()) * ONE as f64;
         // X(τ) = v0 τ + c2 τ² + c3 τ³ on τ ∈ [0, h] ticks (a paw-plan cubic in tick units).
         let c2 = (3.0 * df / h - 2.0 * v0 - v1) / h;
         let c3 = (v0 + v1 - 2.0 * df / h) / (h * h);
@@ -391,7 +416,7 @@ pub fn plan_stop(
     if let Some(seg) = crate::jerk::scurve_stop(cfg, velocity, acceleration, current) {
         return seg;
     }
-    let hz = cfg.tick_hz as f32;
+    let hz = cfg.profile_hz() as f32;
     let speed = path_speed(&velocity, &current.resume.path_per_step, hz);
     let accel = if current.resume.accel > 0.0 {
         current.resume.accel
@@ -427,6 +452,27 @@ pub fn reference_move(cfg: &EngineConfig) -> Result<Segment, MotionError> {
     let mv = LinearMove {
         index: 0,
         target: [800_000, 600_000, 200_000, 100_000],
+        limits,
+        v_entry: 0.0,
+    };
+    plan_linear(cfg, [0; AXES], &mv)
+}
+
+/// The full-rate reference move: all four axes at the engine's step rate at once — 400 000
+/// steps each at 400 steps/mm (X, Y, Z in the path, E alongside), planned above the cap so
+/// every axis cruises at its driver's maximum (100 000 steps/s with one-tick pulses at
+/// 200 kHz). The firmware's instruction count measures the step interrupt on it.
+pub fn reference_full_rate_move(cfg: &EngineConfig) -> Result<Segment, MotionError> {
+    let limits = Resume {
+        v_max: 10_000.0,
+        accel: 50_000.0,
+        jerk: 0.0,
+        v_exit: 0.0,
+        path_per_step: [0.0025, 0.0025, 0.0025, 0.0],
+    };
+    let mv = LinearMove {
+        index: 0,
+        target: [400_000; AXES],
         limits,
         v_entry: 0.0,
     };

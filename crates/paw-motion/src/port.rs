@@ -49,6 +49,29 @@ impl LocalMotion {
     pub fn tick<O: StepOutputs>(&mut self, out: &mut O) {
         self.engine.tick(out, &mut self.queue);
     }
+
+    /// Ticks from now in which nothing would happen ([`Engine::quiet_ticks`]).
+    pub fn quiet_ticks(&self) -> u64 {
+        self.engine.quiet_ticks(self.queue.is_empty())
+    }
+
+    /// Runs `n` ticks: the quiet ones skipped at once, the others one by one; `clock` is told
+    /// how many ticks pass before each skip or tick (a simulated board's pins keep the time).
+    pub fn run<O: StepOutputs>(&mut self, out: &mut O, n: u64, mut clock: impl FnMut(&mut O, u64)) {
+        let mut done = 0;
+        while done < n {
+            let quiet = self.quiet_ticks().min(n - done);
+            if quiet > 0 {
+                clock(out, quiet);
+                self.engine.skip(quiet);
+                done += quiet;
+            } else {
+                clock(out, 1);
+                self.tick(out);
+                done += 1;
+            }
+        }
+    }
 }
 
 impl MotionPort for LocalMotion {

@@ -1,6 +1,6 @@
 //! What the planner hands the interrupt: pre-computed fixed-point forward differences.
 
-use paw_hal::{Tool, AXES};
+use paw_hal::{StepTiming, Tool, AXES};
 
 /// Fractional bits of positions and velocities: positions are in 2⁻³² steps.
 pub const FRAC: u32 = 32;
@@ -8,6 +8,12 @@ pub const FRAC: u32 = 32;
 pub const ONE: i64 = 1 << FRAC;
 /// Half a step in fixed point: the threshold at which a step is emitted.
 pub const HALF: i64 = 1 << (FRAC - 1);
+/// Step ticks per profile tick, as a shift: the interrupt runs at the step rate, and every
+/// `SUBTICKS`-th tick advances the profile by one of the planner's ticks; the ticks between
+/// interpolate it linearly (a shift, no division).
+pub const SUB_SHIFT: u32 = 3;
+/// Step ticks per profile tick (8).
+pub const SUBTICKS: u32 = 1 << SUB_SHIFT;
 /// Phases per segment: a trapezoid uses three (accelerate, cruise, decelerate), a
 /// jerk-limited S-curve up to seven (each of constant jerk).
 pub const PHASES: usize = 7;
@@ -35,7 +41,8 @@ pub struct Coef {
 pub struct Segment {
     /// Index of the command this segment executes (for the step trace and events).
     pub index: u32,
-    /// Ticks of each phase, shared by all axes (a zero-length phase is skipped).
+    /// Profile ticks of each phase, shared by all axes (a zero-length phase is skipped); each is
+    /// [`SUBTICKS`] step ticks of the interrupt.
     pub ticks: [u32; PHASES],
     /// Coefficients per phase per axis.
     pub coef: [[Coef; AXES]; PHASES],
@@ -47,6 +54,8 @@ pub struct Segment {
     pub microstep: Option<MicrostepChange>,
     /// A tool output set when the segment starts (in queue order).
     pub tool: Option<ToolSet>,
+    /// A new driver timing for one axis, applied when the segment starts (in queue order).
+    pub timing: Option<TimingChange>,
     /// Laser power that follows the speed while the segment runs (M4).
     pub laser: Option<LaserScale>,
     /// Switches the segment watches (homing, probing): where they reach the level, the engine
@@ -94,6 +103,15 @@ pub struct LaserScale {
     pub k: u64,
 }
 
+/// One axis' driver timing, changed in queue order (a driver named or retimed by the host).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct TimingChange {
+    /// The axis.
+    pub axis: u8,
+    /// Its new timing.
+    pub timing: StepTiming,
+}
+
 /// A change of one axis' microstep divisor, executed in queue order.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct MicrostepChange {
@@ -117,6 +135,7 @@ impl Segment {
             resume: Resume::default(),
             microstep: None,
             tool: None,
+            timing: None,
             laser: None,
             watch: None,
         }

@@ -9,7 +9,9 @@ use paw_motion::*;
 use paw_plan::{JerkLimits, SCurve, State, Trajectory};
 use proptest::prelude::*;
 
-const HZ: u32 = 40_000;
+/// The boards' step rate, and the profile's (the segments' ticks).
+const STEP_HZ: u32 = 200_000;
+const HZ: u32 = STEP_HZ / SUBTICKS;
 
 struct Null;
 
@@ -20,13 +22,7 @@ impl StepOutputs for Null {
 }
 
 fn cfg() -> EngineConfig {
-    EngineConfig {
-        tick_hz: HZ,
-        timing: StepTiming {
-            pulse_ticks: 1,
-            dir_setup_ticks: 1,
-        },
-    }
+    EngineConfig::uniform(STEP_HZ, StepTiming::default())
 }
 
 fn limits(v_max: f32, accel: f32, jerk: f32) -> Resume {
@@ -118,7 +114,7 @@ proptest! {
 #[test]
 fn jerk_limited_moves_end_exactly_and_keep_the_pulse_timing() {
     let c = cfg();
-    let mut eng = Engine::new(c.timing);
+    let mut eng = Engine::with_timing(c.timing);
     let mut src: Deque<Segment, 4> = Deque::new();
     for (i, target) in [[4000, 1000, 0, 0], [-300, 5000, 800, 0], [0, 0, 0, 0]]
         .into_iter()
@@ -132,7 +128,7 @@ fn jerk_limited_moves_end_exactly_and_keep_the_pulse_timing() {
         };
         let seg = plan_linear(&c, eng.position(), &mv).unwrap();
         src.push_back(seg).unwrap();
-        for _ in 0..seg.duration_ticks() {
+        for _ in 0..seg.duration_ticks() * u64::from(SUBTICKS) {
             eng.tick(&mut Null, &mut src);
         }
         assert_eq!(eng.steps(), target, "move {i} ends on its target");
@@ -142,7 +138,7 @@ fn jerk_limited_moves_end_exactly_and_keep_the_pulse_timing() {
 #[test]
 fn a_hold_during_an_s_curve_starts_from_the_acceleration_the_axis_has() {
     let c = cfg();
-    let mut eng = Engine::new(c.timing);
+    let mut eng = Engine::with_timing(c.timing);
     let mut src: Deque<Segment, 4> = Deque::new();
     let jerk = 40_000.0;
     let mv = LinearMove {
@@ -154,7 +150,7 @@ fn a_hold_during_an_s_curve_starts_from_the_acceleration_the_axis_has() {
     let seg = plan_linear(&c, [0; AXES], &mv).unwrap();
     src.push_back(seg).unwrap();
     // Into the first phase: the acceleration is rising.
-    for _ in 0..seg.ticks[0] / 2 {
+    for _ in 0..seg.ticks[0] / 2 * SUBTICKS {
         eng.tick(&mut Null, &mut src);
     }
     let (v, a) = (eng.velocity(), eng.acceleration());

@@ -237,6 +237,12 @@ pub struct AxisConfig {
     /// The stepper driver on this axis, which decides the microstep-select pin levels; `None`
     /// keeps the board's own (what it has fitted).
     pub driver: Option<Driver>,
+    /// Shortest step pulse (high, and as long low), ns; 0 = the driver's datasheet figure.
+    pub pulse_ns: u32,
+    /// Shortest direction set-up before a step edge, ns; 0 = the driver's datasheet figure.
+    pub dir_setup_ns: u32,
+    /// The driver steps on both edges of the step pin (TMC `dedge`).
+    pub dual_edge: bool,
 }
 
 /// A coordinated linear move: every axis follows one path profile.

@@ -43,6 +43,9 @@ fn every_command() -> Vec<Command> {
             max_jerk: u32::MAX,
             soft_limits: Some((i32::MIN, i32::MAX)),
             driver: None,
+            pulse_ns: 0,
+            dir_setup_ns: 0,
+            dual_edge: false,
         }),
         typical_move(),
         Command::Move(LinearMove {

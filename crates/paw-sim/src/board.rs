@@ -16,12 +16,13 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use paw_device::{Device, DeviceConfig};
-use paw_hal::{switch, Driver, StepOutputs, StepTiming, Tool, AXES, FULL_DUTY};
+use paw_hal::{switch, Driver, DriverTiming, StepOutputs, Tool, AXES, FULL_DUTY};
 use paw_proto::frame::MAX_FRAME;
 use paw_proto::transport::Transport;
 
-/// The simulated board's tick rate, Hz (what the firmware runs under QEMU).
-pub const SIM_TICK_HZ: u32 = 40_000;
+/// The simulated board's tick rate, Hz (what the firmware runs under QEMU): the step
+/// interrupt's, the profile advancing every eighth tick.
+pub const SIM_TICK_HZ: u32 = 200_000;
 
 /// The drivers the simulated board has fitted (as the STM32F405 board's firmware assumes):
 /// Pololu-style A4988 carriers with MS1..MS3 wired per axis.
@@ -38,6 +39,16 @@ pub struct RecordingPins {
     pub dir: [bool; AXES],
     /// (tick, axis, positive) of every step, when recording.
     pub trace: Option<Vec<(u64, u8, bool)>>,
+    /// Each axis' driver timing (the pins check the edges against it) and whether it steps
+    /// on both edges; the board keeps it equal to the engine's.
+    pub timing: [DriverTiming; AXES],
+    /// The step pin's level, when it last changed, and when the direction pin last did (ticks).
+    step_level: [bool; AXES],
+    last_edge: [Option<u64>; AXES],
+    last_dir: [Option<u64>; AXES],
+    /// Edges that came sooner than the driver's datasheet allows (a pulse or gap shorter than
+    /// `pulse_ns`, a step edge within `dir_setup_ns` of a direction change), as (tick, axis).
+    pub timing_violations: Vec<(u64, u8)>,
     /// Driver enable state.
     pub enabled: bool,
     /// MS1..MS3 levels per axis (bit 0 = MS1); `None` until first driven.
@@ -78,9 +89,32 @@ pub fn tool_row(tool: Tool, value: u16) -> (String, String) {
     }
 }
 
+impl RecordingPins {
+    /// Checks an edge of axis `k`'s step pin at `now` against its driver's timing.
+    fn check_edge(&mut self, k: usize) {
+        let ns = |ticks: u64| ticks * 1_000_000_000 / u64::from(SIM_TICK_HZ);
+        let t = self.timing[k];
+        let short_level =
+            self.last_edge[k].is_some_and(|e| ns(self.now - e) < u64::from(t.pulse_ns));
+        let step_edge = t.dual_edge || self.step_level[k];
+        let short_setup = step_edge
+            && self.last_dir[k].is_some_and(|d| ns(self.now - d) < u64::from(t.dir_setup_ns));
+        if short_level || short_setup {
+            self.timing_violations.push((self.now, k as u8));
+        }
+        self.last_edge[k] = Some(self.now);
+    }
+}
+
 impl StepOutputs for RecordingPins {
     fn set_step(&mut self, axis: usize, high: bool) {
-        if high && axis < AXES {
+        if axis >= AXES || high == self.step_level[axis] {
+            return;
+        }
+        self.step_level[axis] = high;
+        self.check_edge(axis);
+        // A rising edge steps; a dual-edge driver steps on the falling one too.
+        if high || self.timing[axis].dual_edge {
             self.pulses[axis] += 1;
             let dir = self.dir[axis];
             self.position[axis] += if dir { 1 } else { -1 };
@@ -90,8 +124,9 @@ impl StepOutputs for RecordingPins {
         }
     }
     fn set_dir(&mut self, axis: usize, positive: bool) {
-        if axis < AXES {
+        if axis < AXES && positive != self.dir[axis] {
             self.dir[axis] = positive;
+            self.last_dir[axis] = Some(self.now);
         }
     }
     fn set_enabled(&mut self, enabled: bool) {
@@ -145,7 +180,7 @@ pub struct SimBoard {
     pub probe_z_mm: Option<f64>,
 }
 
-/// Board ticks between two rounds of the device's main-loop work (1 ms at 40 kHz).
+/// Board ticks between two rounds of the device's main-loop work (1 ms).
 const SERVICE_TICKS: u64 = SIM_TICK_HZ as u64 / 1000;
 
 impl SimBoard {
@@ -153,12 +188,14 @@ impl SimBoard {
     pub fn new() -> Self {
         let cfg = DeviceConfig {
             tick_hz: SIM_TICK_HZ,
-            timing: StepTiming::default(),
             firmware: (0, 1, 0),
             drivers: SIM_DRIVERS,
         };
         let device = Device::new(cfg);
-        let mut pins = RecordingPins::default();
+        let mut pins = RecordingPins {
+            timing: SIM_DRIVERS.map(Driver::timing),
+            ..RecordingPins::default()
+        };
         // As the firmware does at boot: microstep pins at the default divisor before any step.
         device.init_outputs(&mut pins);
         Self {
@@ -213,12 +250,14 @@ impl SimBoard {
         if budget > 0 && !self.device.is_idle() {
             busy = true;
         }
+        self.pins.timing = self.device.driver_timing();
         let mut done = 0;
         while done < budget {
-            self.pins.now += 1;
-            self.device.tick(&mut self.pins);
-            done += 1;
-            if done % SERVICE_TICKS == 0 {
+            // Up to the next round of main-loop work; ticks where nothing happens are skipped.
+            let n = (SERVICE_TICKS - self.pins.now % SERVICE_TICKS).min(budget - done);
+            self.device.run(&mut self.pins, n, |p, k| p.now += k);
+            done += n;
+            if self.pins.now % SERVICE_TICKS == 0 {
                 self.device.service();
                 if !self.realtime && (self.device.is_idle() || self.waits_for_host()) {
                     break;

@@ -235,7 +235,7 @@ pub fn run<O, R, T, S>(
     let Some(queue) = cortex_m::singleton!(: SegmentQueue = SegmentQueue::new()) else {
         return;
     };
-    let motion = SplitMotion::new(Engine::new(cfg.timing), queue, &shared.engine);
+    let motion = SplitMotion::new(Engine::with_timing(cfg.timing()), queue, &shared.engine);
     let mut device: Device<SplitMotion> = Device::with_motion(cfg, motion);
     let mut out = SharedOutputs::new(pins, &shared.pins);
     device.init_outputs(&mut out);

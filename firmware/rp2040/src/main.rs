@@ -11,7 +11,7 @@ mod board;
 use cortex_m_rt::exception;
 use paw_cortex_m::Shared;
 use paw_device::DeviceConfig;
-use paw_hal::{Driver, StepTiming, AXES};
+use paw_hal::{Driver, AXES};
 use rp2040_hal::pac::{interrupt, Interrupt};
 
 use board::{Pins, Rx};
@@ -22,7 +22,7 @@ use board::{Pins, Rx};
 pub static BOOT2: [u8; 256] = rp2040_boot2::BOOT_LOADER_W25Q080;
 
 /// The real-time interrupt rate.
-pub const TICK_HZ: u32 = 40_000;
+pub const TICK_HZ: u32 = 100_000;
 
 /// The TMC2209s are set over their UART (MS1/MS2 are address straps): no pins to drive, the
 /// divisor is whatever the machine configuration says (docs/firmware.md).
@@ -37,7 +37,6 @@ fn main() -> ! {
     };
     let cfg = DeviceConfig {
         tick_hz: TICK_HZ,
-        timing: StepTiming::default(),
         firmware: (0, 1, 0),
         drivers: DRIVERS,
     };

@@ -2,7 +2,7 @@
 //!
 //! Plain cortex-m-rt (docs/firmware.md argues the choice) over stm32f4xx-hal: the board module
 //! brings the chip up and hands back paw-hal types; everything after that is paw-device's shared
-//! runtime. One interrupt for the real-time tick (SysTick, 40 kHz), one for USART1 receive,
+//! runtime. One interrupt for the real-time tick (SysTick, 200 kHz), one for USART1 receive,
 //! everything else in the main loop.
 #![no_std]
 #![no_main]
@@ -14,14 +14,14 @@ mod tickcount;
 use cortex_m_rt::{entry, exception};
 use paw_cortex_m::Shared;
 use paw_device::DeviceConfig;
-use paw_hal::{Driver, StepTiming, AXES};
+use paw_hal::{Driver, AXES};
 use stm32f4xx_hal::pac::{interrupt, Interrupt, USART1};
 use stm32f4xx_hal::serial::Rx;
 
 use board::Pins;
 
 /// The real-time interrupt rate.
-pub const TICK_HZ: u32 = 40_000;
+pub const TICK_HZ: u32 = 200_000;
 
 /// The drivers this board's firmware assumes until the host names others: Pololu-style A4988
 /// carriers with MS1..MS3 wired (docs/firmware.md).
@@ -43,7 +43,6 @@ fn main() -> ! {
     tickcount::run(b.tick.syst(), &mut b.pins);
     let cfg = DeviceConfig {
         tick_hz: TICK_HZ,
-        timing: StepTiming::default(),
         firmware: (0, 1, 0),
         drivers: DRIVERS,
     };

@@ -13,7 +13,7 @@ use cortex_m_semihosting::{debug, hprintln};
 use heapless::Deque;
 use paw_device::{Device, DeviceConfig};
 use paw_hal::StepTiming;
-use paw_motion::{reference_move, Engine, EngineConfig, Segment};
+use paw_motion::{reference_full_rate_move, reference_move, Engine, EngineConfig, Segment};
 use paw_proto::frame::{encode, Decoder, Header, Kind, MAX_FRAME};
 use paw_proto::msg::{Command, DeltaMove, LinearMove, MoveBatch, BATCH};
 use paw_proto::{PROTOCOL_VERSION, SCHEMA_FINGERPRINT};
@@ -35,37 +35,37 @@ fn elapsed(syst: &mut SYST, f: impl FnOnce()) -> u32 {
 }
 
 pub fn run(syst: &mut SYST, pins: &mut Pins) -> ! {
-    let cfg = EngineConfig {
-        tick_hz: crate::TICK_HZ,
-        timing: StepTiming::default(),
-    };
+    let cfg = EngineConfig::uniform(crate::TICK_HZ, StepTiming::default());
     let seg = match reference_move(&cfg) {
         Ok(s) => s,
         Err(_) => crate::halt(),
     };
-    let mut q: Deque<Segment, 2> = Deque::new();
-    let _ = q.push_back(seg);
-    let mut e = Engine::new(cfg.timing);
-    // Get to cruise: all four axes stepping.
-    for _ in 0..100_000 {
-        e.tick(pins, &mut q);
+    let (per_tick, _) = cruise(syst, pins, &cfg, seg, 100_000);
+    hprintln!("instructions per tick (reference move, 4 axes): {}", per_tick);
+    // Every axis at its maximum rate at once, as rising-edge pulses and as dual-edge toggles.
+    for (dual_edge, what) in [(false, "pulses"), (true, "dual-edge")] {
+        let timing = StepTiming {
+            dual_edge,
+            ..StepTiming::default()
+        };
+        let full = EngineConfig::uniform(crate::TICK_HZ, timing);
+        let seg = match reference_full_rate_move(&full) {
+            Ok(s) => s,
+            Err(_) => crate::halt(),
+        };
+        // Past the ramp (0.01 s at 50 000 mm/s² to ~433 mm/s): cruising at the rate.
+        let (per_tick, steps) = cruise(syst, pins, &full, seg, 400_000);
+        let rate = u64::from(steps) * u64::from(crate::TICK_HZ) / u64::from(N);
+        hprintln!(
+            "full rate, {}: {} instructions per tick, {} steps in {} ticks ({} steps/s per axis), {} instructions per step",
+            what,
+            per_tick,
+            steps,
+            N,
+            rate / 4,
+            per_tick * u64::from(N) / u64::from(steps.max(1))
+        );
     }
-    let ticks = elapsed(syst, || {
-        for _ in 0..N {
-            e.tick(pins, &mut q);
-        }
-    });
-    let empty = elapsed(syst, || {
-        for _ in 0..N {
-            cortex_m::asm::nop();
-        }
-    });
-    let per_tick = (u64::from(ticks.saturating_sub(empty)) * 1000 / 168) / u64::from(N);
-    hprintln!(
-        "instructions per tick (4 axes): {} (steps {:?})",
-        per_tick,
-        e.steps()
-    );
     // The same 240 short moves as trapezoids, then as S-curves (jerk 50 000 mm/s³).
     for (jerk, what) in [(0.0, "short move"), (50_000.0, "short move, S-curve")] {
         let mut start = [0i64; 4];
@@ -106,6 +106,31 @@ pub fn run(syst: &mut SYST, pins: &mut Pins) -> ! {
     );
     debug::exit(debug::EXIT_SUCCESS);
     crate::halt()
+}
+
+/// Instructions per tick of `seg` after `warm` ticks, over the next `N`, and the steps they
+/// emitted on all axes together.
+fn cruise(syst: &mut SYST, pins: &mut Pins, cfg: &EngineConfig, seg: Segment, warm: u32) -> (u64, u32) {
+    let mut q: Deque<Segment, 2> = Deque::new();
+    let _ = q.push_back(seg);
+    let mut e = Engine::with_timing(cfg.timing);
+    for _ in 0..warm {
+        e.tick(pins, &mut q);
+    }
+    let before: i32 = e.steps().iter().sum();
+    let ticks = elapsed(syst, || {
+        for _ in 0..N {
+            e.tick(pins, &mut q);
+        }
+    });
+    let after: i32 = e.steps().iter().sum();
+    let empty = elapsed(syst, || {
+        for _ in 0..N {
+            cortex_m::asm::nop();
+        }
+    });
+    let per_tick = (u64::from(ticks.saturating_sub(empty)) * 1000 / 168) / u64::from(N);
+    (per_tick, after.abs_diff(before))
 }
 
 /// The device end of a link fed by hand: frames in, its frames out and acknowledged.
@@ -164,7 +189,6 @@ fn batch() -> Command {
 fn planning(syst: &mut SYST, pins: &mut Pins) -> (u32, u32) {
     let mut dev = Device::new(DeviceConfig {
         tick_hz: crate::TICK_HZ,
-        timing: StepTiming::default(),
         firmware: (0, 1, 0),
         drivers: crate::DRIVERS,
     });

@@ -258,7 +258,7 @@ pub fn run_paced(
     use std::sync::atomic::{AtomicBool, Ordering};
     let prog = paw_gcode::parse_program("paced.gcode", text, cfg);
     assert!(prog.errors.is_empty(), "{:?}", prog.errors);
-    let job = paw_gcode::job::build(&prog, cfg, paw_host::SIM_MAX_STEP_RATE);
+    let job = paw_gcode::job::build(&prog, cfg, paw_host::SIM_TICK_HZ);
     let (mut client, stop, h) = paced_sim_board(true, true, Some(115_200));
     let (status, interrupted) = paw_host::stream(
         &mut client,

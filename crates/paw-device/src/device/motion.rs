@@ -7,7 +7,7 @@ use paw_hal::Tool;
 use paw_hal::AXES;
 use paw_motion::{
     plan_cubic, plan_linear, plan_stop, EngineState, LaserScale, LinearMove, MicrostepChange,
-    MotionPort, Resume, Segment, ToolSet, ONE,
+    MotionPort, Resume, Segment, TimingChange, ToolSet, ONE,
 };
 use paw_proto::msg::{
     AxisConfig, ErrorCode, JointSegment, LinearMove as WireMove, Micrometres, MoveBatch, ToolChange,
@@ -54,6 +54,7 @@ impl<M: MotionPort> Device<M> {
         command: u32,
         ticks: u32,
         microstep: Option<(MicrostepChange, [i32; AXES])>,
+        timing: Option<TimingChange>,
     ) -> Result<(), ErrorCode> {
         let at = microstep.map_or(self.tail, |m| m.1);
         let item = Item::Wait {
@@ -61,6 +62,7 @@ impl<M: MotionPort> Device<M> {
             at,
             ticks,
             microstep: microstep.map(|m| m.0),
+            timing,
         };
         self.last_exit_cap = 0.0;
         self.push(command, item, at)
@@ -143,7 +145,7 @@ impl<M: MotionPort> Device<M> {
                     duration_s,
                 )
                 .unwrap_or_else(|_| Segment::marker(index, target));
-                self.planned_velocity = per_tick(&v_end, cfg.tick_hz);
+                self.planned_velocity = per_tick(&v_end, cfg.profile_hz());
                 self.planned_exit = 0.0;
                 seg
             }
@@ -158,8 +160,10 @@ impl<M: MotionPort> Device<M> {
                 at,
                 ticks,
                 microstep,
+                timing,
             } => {
                 let mut seg = Segment::marker(index, at);
+                seg.timing = timing;
                 seg.ticks[1] = ticks;
                 seg.microstep = microstep;
                 self.planned_velocity = [0; AXES];
@@ -197,7 +201,7 @@ impl<M: MotionPort> Device<M> {
         if !matches!(state, EngineState::Idle | EngineState::Running) {
             return;
         }
-        let lead = u64::from(self.cfg.tick_hz) * u64::from(LEAD_MS) / 1000;
+        let lead = u64::from(self.engine_cfg().profile_hz()) * u64::from(LEAD_MS) / 1000;
         while !self.pending.is_empty() && self.buffered_ticks() < lead {
             if self.waits_to_start() {
                 break;
@@ -241,7 +245,13 @@ impl<M: MotionPort> Device<M> {
         if !new.driver.supports(new.microstep.log2()) {
             return Err(ErrorCode::UnsupportedMicrostep);
         }
-        if new.microstep != old.microstep || new.driver != old.driver {
+        let ticks = |a: &AxisSettings| a.timing.ticks(self.cfg.tick_hz);
+        let timing = (ticks(&new) != ticks(&old)).then(|| TimingChange {
+            axis: k as u8,
+            timing: ticks(&new),
+        });
+        let microstep = new.microstep != old.microstep || new.driver != old.driver;
+        if microstep || timing.is_some() {
             if self.pending.is_full() {
                 return Err(ErrorCode::QueueFull);
             }
@@ -258,7 +268,7 @@ impl<M: MotionPort> Device<M> {
                 shift,
                 levels: new.pin_levels(),
             };
-            self.wait(index, 0, Some((change, at)))?;
+            self.wait(index, 0, microstep.then_some((change, at)), timing)?;
         }
         self.axes[k] = new;
         Ok(())
@@ -406,14 +416,12 @@ impl<M: MotionPort> Device<M> {
             accel
         };
         // The longest this move can take (from rest to rest at the engine's step rate).
-        let fastest = steps.iter().fold(0.0f32, |m, s| m.max(s.abs()));
-        let rate = self.engine_cfg().max_step_rate() as f32;
-        let v = if length > 0.0 {
-            v_max.min(rate * length / fastest.max(1.0))
-        } else {
-            v_max
-        };
-        let worst = (length / v + v / accel) * self.cfg.tick_hz as f32 + 4.0;
+        let cfg = self.engine_cfg();
+        let v = (0..AXES)
+            .filter(|&k| steps[k] != 0.0 && length > 0.0)
+            .map(|k| cfg.max_step_rate(k) as f32 * length / steps[k].abs())
+            .fold(v_max, f32::min);
+        let worst = (length / v + v / accel) * cfg.profile_hz() as f32 + 4.0;
         if !(worst < MAX_TICKS) || !(accel > 0.0) {
             return Err(ErrorCode::OutOfRange);
         }
@@ -526,7 +534,7 @@ impl<M: MotionPort> Device<M> {
     /// Axis velocities (2⁻³² steps per tick) at the end of the last received command.
     fn tail_velocity(&self) -> [i64; AXES] {
         match self.pending.back().map(|e| e.item) {
-            Some(Item::Joint { v_end, .. }) => per_tick(&v_end, self.cfg.tick_hz),
+            Some(Item::Joint { v_end, .. }) => per_tick(&v_end, self.engine_cfg().profile_hz()),
             Some(_) => [0; AXES],
             None => self.planned_velocity,
         }
@@ -618,7 +626,7 @@ fn laser_scale(
     let per_mm = if length > 0.0 { most / length } else { most };
     // The cruise speed as `plan_linear` plans it: never below the entry.
     let v = mv.limits.v_max.max(mv.v_entry);
-    let cruise = v * per_mm / cfg.tick_hz as f32 * ONE as f32;
+    let cruise = v * per_mm / cfg.profile_hz() as f32 * ONE as f32;
     let k = if cruise > 0.0 {
         (f32::from(duty) / cruise * 4_294_967_296.0).min(4_294_967_296.0)
     } else {

@@ -112,7 +112,7 @@ pub struct Machine<T: Transport> {
     packer: Packer,
     wait: Option<Wait>,
     polled: Instant,
-    max_step_rate: f64,
+    tick_hz: u32,
     capacity: u16,
     /// Lines with commands on the board not finished yet: (last command index, line).
     running: VecDeque<(u32, usize)>,
@@ -145,16 +145,15 @@ impl<T: Transport> Machine<T> {
         journal: Option<Box<dyn Write + Send>>,
     ) -> Result<Self, ClientError> {
         let info = client.connect(Duration::from_secs(5))?;
-        let max_step_rate = f64::from(info.tick_hz) / 2.0;
         let mut m = Self {
             client,
             interp: Interpreter::new("line", cfg, [0.0; 4]),
             grbl: false,
-            streamer: Streamer::new(cfg, max_step_rate, WINDOW),
+            streamer: Streamer::new(cfg, info.tick_hz, WINDOW),
             packer: Packer::new(),
             wait: None,
             polled: Instant::now(),
-            max_step_rate,
+            tick_hz: info.tick_hz,
             capacity: info.queue_capacity,
             running: VecDeque::new(),
             texts: VecDeque::new(),
@@ -181,7 +180,7 @@ impl<T: Transport> Machine<T> {
         }
         let s = self.client.status(t)?;
         self.interp = self.fresh(cfg, mm(s.position));
-        self.streamer = Streamer::new(cfg, self.max_step_rate, WINDOW);
+        self.streamer = Streamer::new(cfg, self.tick_hz, WINDOW);
         self.refused = self.client.errors.len();
         Ok(())
     }
@@ -377,7 +376,7 @@ impl<T: Transport> Machine<T> {
             self.client.send(c, t)?;
         }
         self.interp.set_config(cfg.clone());
-        self.streamer = Streamer::new(&cfg, self.max_step_rate, WINDOW);
+        self.streamer = Streamer::new(&cfg, self.tick_hz, WINDOW);
         Ok(())
     }
 
