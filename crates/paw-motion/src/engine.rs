@@ -12,9 +12,9 @@
 use crc::{Crc, Digest, CRC_32_ISO_HDLC};
 use paw_hal::{StepOutputs, StepTiming, Tool, AXES, FULL_DUTY};
 
-use crate::segment::{
-    Coef, LaserScale, MicrostepChange, Segment, SegmentSource, HALF, PHASES, SUBTICKS, SUB_SHIFT,
-};
+use crate::fine::{plan_all, Fine};
+use crate::replay::Replay;
+use crate::segment::{Coef, LaserScale, MicrostepChange, Segment, SegmentSource, PHASES, SUBTICKS};
 
 /// The step-trace checksum's CRC (CRC-32/ISO-HDLC).
 pub const TRACE_CRC: Crc<u32> = Crc::<u32>::new(&CRC_32_ISO_HDLC);
@@ -52,22 +52,16 @@ pub struct Engine {
     timing: [StepTiming; AXES],
     /// Exact position at the end of the current profile tick, 2⁻³² steps.
     x: [i64; AXES],
-    /// The interpolated position the steps follow, and its change per step tick.
-    xf: [i64; AXES],
-    rate: [i64; AXES],
+    /// Each axis' step generator between profile ticks.
+    fine: [Fine; AXES],
     /// Step ticks since the last profile tick (0 .. SUBTICKS).
     sub: u32,
-    /// The step pin's level (a dual-edge driver toggles it per step).
-    level: [bool; AXES],
+    /// The step pins between profile ticks: the schedule and the pulses.
+    replay: Replay,
     /// Emitted step count (the position the motors are at).
     steps: [i32; AXES],
     coef: [Coef; AXES],
     err: [u32; AXES],
-    dir: [bool; AXES],
-    /// Whether the direction pin was ever driven (it is unknown after reset).
-    dir_known: [bool; AXES],
-    dir_wait: [u8; AXES],
-    pulse: [u8; AXES],
     current: Option<Segment>,
     phase: usize,
     phase_ticks: u32,
@@ -109,17 +103,12 @@ impl Engine {
         Self {
             timing,
             x: [0; AXES],
-            xf: [0; AXES],
-            rate: [0; AXES],
+            fine: timing.map(Fine::new),
             sub: 0,
-            level: [false; AXES],
+            replay: Replay::new(&timing),
             steps: [0; AXES],
             coef: [Coef::default(); AXES],
             err: [0; AXES],
-            dir: [true; AXES],
-            dir_known: [false; AXES],
-            dir_wait: [0; AXES],
-            pulse: [0; AXES],
             current: None,
             phase: 0,
             phase_ticks: 0,
@@ -141,21 +130,14 @@ impl Engine {
         }
     }
 
-    /// One real-time (step) tick: end pulses, on a profile tick advance the profile, move the
-    /// interpolated position, emit due steps.
+    /// One real-time (step) tick: end pulses, on a profile tick advance the profile and plan
+    /// its step ticks, then play this tick's slot.
+    #[inline(never)] // compiled with the engine's own optimisation, not its caller's
     pub fn tick<O: StepOutputs, S: SegmentSource>(&mut self, out: &mut O, src: &mut S) {
         self.ticks = self.ticks.wrapping_add(1);
-        for k in 0..AXES {
-            if self.pulse[k] > 0 {
-                self.pulse[k] -= 1;
-                // A rising-edge driver's pulse ends after its width; it then stays low as long.
-                if self.pulse[k] == self.timing[k].pulse_ticks && !self.timing[k].dual_edge {
-                    out.set_step(k, false);
-                    self.level[k] = false;
-                }
-            }
-            self.dir_wait[k] = self.dir_wait[k].saturating_sub(1);
-        }
+        let now = self.ticks as u32;
+        // A rising-edge driver's pulse ends after its width; it then stays low as long.
+        self.replay.fall(now, out);
         if matches!(self.state, EngineState::EStop | EngineState::Alarm) {
             if self.halt_due {
                 self.halt_due = false;
@@ -166,16 +148,22 @@ impl Engine {
         if self.sub == 0 {
             self.profile_tick(out, src);
         }
+        let slot = self.replay.plan[(self.sub & (SUBTICKS - 1)) as usize];
         self.sub = (self.sub + 1) & (SUBTICKS - 1);
         self.tick_in_move = self.tick_in_move.wrapping_add(1);
-        for k in 0..AXES {
-            self.xf[k] = self.xf[k].wrapping_add(self.rate[k]);
+        if slot != 0 {
+            let stepped = self.replay.play(slot, now, &mut self.steps, out);
+            if stepped != 0 {
+                // The trace: this tick in the move, the axes that stepped and their ways.
+                let rec = self.tick_in_move << 8 | stepped;
+                self.trace.0.update(&rec.to_le_bytes());
+            }
         }
-        self.emit(out);
     }
 
     /// The profile tick: switches, the next segment, the profile advanced one planner tick, and
-    /// the interpolation's increment to it.
+    /// the interpolation's increment to it (out of line: the step ticks stay short).
+    #[inline(never)]
     fn profile_tick<O: StepOutputs, S: SegmentSource>(&mut self, out: &mut O, src: &mut S) {
         let moving = self.current.is_some();
         let watch = self.current.as_ref().and_then(|s| s.watch);
@@ -221,16 +209,16 @@ impl Engine {
                 self.set_laser(None, out); // a hold's deceleration ended: the laser stands off
             }
         }
-        if !moving && self.current.is_none() {
-            // Standing: the interpolation is within eight 2⁻³² of the position, so it joins it.
-            self.xf = self.x;
-            self.rate = [0; AXES];
-            return;
-        }
-        // The steps follow the exact profile from where they are: no error accumulates.
         for k in 0..AXES {
-            self.rate[k] = self.x[k].wrapping_sub(self.xf[k]) >> SUB_SHIFT;
+            if !moving && self.current.is_none() {
+                // Standing: the interpolation is within a few 2⁻²⁴ of the position: it joins.
+                self.fine[k].stand(self.steps[k], self.x[k]);
+            } else {
+                // The steps follow the exact profile from where they are: no error adds up.
+                self.fine[k].aim(self.steps[k], self.x[k]);
+            }
         }
+        self.replay.plan = plan_all(&mut self.fine, self.ticks as u32);
     }
 
     /// Starts or ends speed-following laser power; ending it turns the spindle output off.
@@ -267,8 +255,11 @@ impl Engine {
             self.apply_microstep(ms, out);
         }
         if let Some(t) = seg.timing {
-            if let Some(slot) = self.timing.get_mut(usize::from(t.axis)) {
-                *slot = t.timing;
+            let k = usize::from(t.axis);
+            if k < AXES {
+                self.timing[k] = t.timing;
+                self.fine[k].retime(t.timing);
+                self.replay.retime(k, t.timing);
             }
         }
         if let Some(t) = seg.tool {
@@ -284,7 +275,7 @@ impl Engine {
         for k in 0..AXES {
             let positive = i64::from(seg.target[k]) << 32 > self.x[k];
             let moving = i64::from(seg.target[k]) << 32 != self.x[k];
-            if moving && (positive != self.dir[k] || !self.dir_known[k]) {
+            if moving && self.fine[k].way() != Some(positive) {
                 self.set_dir(k, positive, out);
             }
         }
@@ -359,16 +350,20 @@ impl Engine {
     }
 
     fn advance(&mut self) {
+        let n = self.phase_ticks;
         for k in 0..AXES {
-            let c = &mut self.coef[k];
-            self.x[k] = self.x[k].wrapping_add(c.v);
-            c.v = c.v.wrapping_add(c.a);
-            c.a = c.a.wrapping_add(c.j);
-            self.err[k] = self.err[k].wrapping_add(c.rem);
-            if self.err[k] >= self.phase_ticks {
-                self.x[k] = self.x[k].wrapping_add(1);
-                self.err[k] = self.err[k].wrapping_sub(self.phase_ticks);
+            // In locals: the compiler need not reload what a store might have changed.
+            let Coef { v, a, j, rem } = self.coef[k];
+            let mut x = self.x[k].wrapping_add(v);
+            let mut err = self.err[k].wrapping_add(rem);
+            if err >= n {
+                x = x.wrapping_add(1);
+                err = err.wrapping_sub(n);
             }
+            self.x[k] = x;
+            self.err[k] = err;
+            self.coef[k].v = v.wrapping_add(a);
+            self.coef[k].a = a.wrapping_add(j);
         }
         self.left = self.left.saturating_sub(1);
         if self.left == 0 {
@@ -392,50 +387,15 @@ impl Engine {
             self.steps[k] = (self.steps[k].wrapping_add((1 << sh) >> 1)) >> sh;
         }
         self.x[k] = i64::from(self.steps[k]) << 32;
-        self.xf[k] = self.x[k];
-        self.rate[k] = 0;
+        self.fine[k].stand(self.steps[k], self.x[k]);
         if let Some(levels) = ms.levels {
             out.set_microstep(k, levels);
         }
     }
 
     fn set_dir<O: StepOutputs>(&mut self, k: usize, positive: bool, out: &mut O) {
-        self.dir[k] = positive;
-        self.dir_known[k] = true;
         out.set_dir(k, positive);
-        self.dir_wait[k] = self.timing[k].dir_setup_ticks.max(1);
-    }
-
-    fn emit<O: StepOutputs>(&mut self, out: &mut O) {
-        // This tick's steps for the trace: bit k stepped axis k, bit 4 + k its direction.
-        let mut stepped = 0u32;
-        for k in 0..AXES {
-            let here = i64::from(self.steps[k]) << 32;
-            let want = if self.xf[k] >= here.wrapping_add(HALF) {
-                true
-            } else if self.xf[k] < here.wrapping_sub(HALF) {
-                false
-            } else {
-                continue;
-            };
-            if want != self.dir[k] || !self.dir_known[k] {
-                self.set_dir(k, want, out);
-                continue;
-            }
-            if self.dir_wait[k] > 0 || self.pulse[k] > 0 {
-                continue;
-            }
-            let t = self.timing[k];
-            self.level[k] = !self.level[k] || !t.dual_edge;
-            out.set_step(k, self.level[k]);
-            self.pulse[k] = t.pulse_ticks.max(1) << u8::from(!t.dual_edge);
-            self.steps[k] = self.steps[k].wrapping_add(if want { 1 } else { -1 });
-            stepped |= (1 | u32::from(want) << 4) << k;
-        }
-        if stepped != 0 {
-            let rec = self.tick_in_move << 8 | stepped;
-            self.trace.0.update(&rec.to_le_bytes());
-        }
+        self.fine[k].turned(positive, self.ticks as u32);
     }
 }
 
@@ -528,9 +488,8 @@ impl Engine {
         let standing = self.current.is_none()
             && self.laser.is_none()
             && self.limit_mask == 0
-            && self.rate == [0; AXES]
-            && self.xf == self.x
-            && self.pulse == [0; AXES]
+            && self.replay.at_rest()
+            && (0..AXES).all(|k| self.fine[k].stands_at(self.steps[k], self.x[k]))
             && match self.state {
                 EngineState::Idle => queue_empty,
                 EngineState::Held => true,
@@ -539,61 +498,25 @@ impl Engine {
         if standing {
             return u64::MAX;
         }
-        let mut quiet = u64::from((SUBTICKS - self.sub) & (SUBTICKS - 1));
-        for k in 0..AXES {
-            quiet = quiet.min(self.quiet_axis(k));
+        if self.sub == 0 {
+            return 0; // the next tick is a profile tick
         }
-        quiet
-    }
-
-    /// Step ticks before axis `k` changes a pin.
-    fn quiet_axis(&self, k: usize) -> u64 {
-        let t = self.timing[k];
-        let (pulse, width) = (u64::from(self.pulse[k]), u64::from(t.pulse_ticks));
-        let mut quiet = u64::MAX;
-        if !t.dual_edge && pulse > width {
-            quiet = pulse - width - 1; // the pulse's falling edge
-        }
-        let here = i64::from(self.steps[k]) << 32;
-        let (up, down) = (here.wrapping_add(HALF), here.wrapping_sub(HALF));
-        let (xf, r) = (i128::from(self.xf[k]), i128::from(self.rate[k]));
-        let want = if self.xf[k] >= up {
-            Some(true)
-        } else if self.xf[k] < down {
-            Some(false)
-        } else {
-            None
-        };
-        let crossing = match want {
-            // Waiting to step: until its pulse and direction set-up allow it.
-            Some(w) if w == self.dir[k] && self.dir_known[k] => {
-                pulse.max(u64::from(self.dir_wait[k])).saturating_sub(1)
-            }
-            Some(_) => 0,
-            None if r > 0 => ((i128::from(up) - xf + r - 1) / r - 1) as u64,
-            None if r < 0 => ((xf - i128::from(down)) / -r) as u64,
-            None => u64::MAX,
-        };
-        quiet.min(crossing)
+        self.replay.quiet(self.sub as usize, self.ticks as u32)
     }
 
     /// Runs `n` quiet step ticks at once (at most [`Engine::quiet_ticks`]): the same state as
     /// `n` calls of [`Engine::tick`].
     pub fn skip(&mut self, n: u64) {
+        let now = self.ticks as u32;
         self.ticks = self.ticks.wrapping_add(n);
-        let m = n.min(255) as u8;
-        for k in 0..AXES {
-            self.pulse[k] = self.pulse[k].saturating_sub(m);
-            self.dir_wait[k] = self.dir_wait[k].saturating_sub(m);
+        for f in &mut self.fine {
+            f.skip(n, now);
         }
         if matches!(self.state, EngineState::EStop | EngineState::Alarm) {
-            return;
+            return; // halted: at rest, nothing moves
         }
         self.sub = ((u64::from(self.sub) + n) & u64::from(SUBTICKS - 1)) as u32;
         self.tick_in_move = self.tick_in_move.wrapping_add(n as u32);
-        for k in 0..AXES {
-            self.xf[k] = self.xf[k].wrapping_add(self.rate[k].wrapping_mul(n as i64));
-        }
     }
 
     /// Feed hold: replaces the current segment by `decel` (planned from [`Engine::velocity`] to
@@ -642,17 +565,11 @@ impl Engine {
         self.current = None;
         self.stopping = false;
         self.coef = [Coef::default(); AXES];
+        self.replay.halt(out);
         for k in 0..AXES {
-            self.pulse[k] = 0;
-            // A dual-edge driver would step on the falling edge: its pin stays as it is.
-            if !self.timing[k].dual_edge {
-                out.set_step(k, false);
-                self.level[k] = false;
-            }
             self.x[k] = i64::from(self.steps[k]) << 32;
+            self.fine[k].stand(self.steps[k], self.x[k]);
         }
-        self.xf = self.x;
-        self.rate = [0; AXES];
         self.laser = None;
         self.laser_duty = 0;
         for tool in [

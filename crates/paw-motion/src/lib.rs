@@ -8,9 +8,11 @@
 #![deny(missing_docs)]
 
 pub mod engine;
+mod fine;
 mod jerk;
 pub mod planner;
 pub mod port;
+mod replay;
 pub mod segment;
 
 pub use engine::{Engine, EngineState, TRACE_CRC};

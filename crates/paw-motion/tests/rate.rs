@@ -5,7 +5,6 @@
 mod common;
 
 use common::*;
-use heapless::Deque;
 use paw_hal::{Driver, DriverTiming, StepTiming, AXES};
 use paw_motion::*;
 
@@ -183,4 +182,31 @@ fn skipping_quiet_ticks_gives_the_same_pins_at_the_same_ticks_as_ticking_each() 
     assert_eq!(steps_a, steps_b);
     assert_eq!(sum_a, sum_b);
     assert_eq!(a.events, b.events, "every pin write at the same tick");
+}
+
+/// The pin writes of one move after `idle` ticks at rest, timed from the move's first tick.
+fn after_idle(idle: u64) -> Vec<(u64, Pin)> {
+    let cfg = EngineConfig::uniform(HZ, StepTiming::default());
+    let mut port = LocalMotion::new(Engine::with_timing(cfg.timing));
+    let mut rec = Recorder::default();
+    port.run(&mut rec, idle, |r, n| r.now += n);
+    let mv = LinearMove {
+        index: 0,
+        target: [3000, -2000, 0, 0],
+        limits: limits(100.0, 2000.0),
+        v_entry: 0.0,
+    };
+    port.enqueue(plan_linear(&cfg, [0; AXES], &mv).unwrap())
+        .unwrap();
+    port.run(&mut rec, 1_000_000, |r, n| r.now += n);
+    rec.events.iter().map(|&(t, e)| (t - idle, e)).collect()
+}
+
+#[test]
+fn a_move_after_hours_at_rest_steps_as_one_after_a_moment() {
+    // 2³² ticks and more: the step times' wrapping compare must not age out (6 h at 200 kHz).
+    let soon = after_idle(8);
+    assert!(soon.len() > 5000);
+    assert_eq!(after_idle(5_000_000_000), soon);
+    assert_eq!(after_idle((1 << 31) + 8), soon);
 }

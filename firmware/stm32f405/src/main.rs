@@ -40,7 +40,7 @@ fn main() -> ! {
         halt()
     };
     #[cfg(feature = "tickcount")]
-    tickcount::run(b.tick.syst(), &mut b.pins);
+    tickcount::run(b.tick.syst(), b.pins);
     let cfg = DeviceConfig {
         tick_hz: TICK_HZ,
         firmware: (0, 1, 0),

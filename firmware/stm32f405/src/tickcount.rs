@@ -9,6 +9,9 @@
 
 use cortex_m::peripheral::syst::SystClkSource;
 use cortex_m::peripheral::SYST;
+use core::cell::RefCell;
+use paw_device::runtime::{self, EngineCell, PinCell, SegmentQueue, SharedOutputs, SplitMotion};
+use paw_motion::MotionPort;
 use cortex_m_semihosting::{debug, hprintln};
 use heapless::Deque;
 use paw_device::{Device, DeviceConfig};
@@ -34,12 +37,25 @@ fn elapsed(syst: &mut SYST, f: impl FnOnce()) -> u32 {
     start.wrapping_sub(end) & 0x00FF_FFFF
 }
 
-pub fn run(syst: &mut SYST, pins: &mut Pins) -> ! {
+/// The interrupt's cells, for the measurement of its whole body.
+static ENGINE: EngineCell = EngineCell::new(RefCell::new(None));
+static PINS: PinCell<Pins> = PinCell::new(RefCell::new(None));
+
+pub fn run(syst: &mut SYST, mut board_pins: Pins) -> ! {
+    let pins = &mut board_pins;
     let cfg = EngineConfig::uniform(crate::TICK_HZ, StepTiming::default());
     let seg = match reference_move(&cfg) {
         Ok(s) => s,
         Err(_) => crate::halt(),
     };
+    // Calibration: a loop of 20 000 nops is four instructions an iteration (nop, add, compare,
+    // branch); SysTick's count over it says how many instructions a count is.
+    let nops = elapsed(syst, || {
+        for _ in 0..N {
+            cortex_m::asm::nop();
+        }
+    });
+    hprintln!("calibration: {} instructions per nop-loop iteration", u64::from(nops) * 1000 / 168 / u64::from(N));
     let (per_tick, _) = cruise(syst, pins, &cfg, seg, 100_000);
     hprintln!("instructions per tick (reference move, 4 axes): {}", per_tick);
     // Every axis at its maximum rate at once, as rising-edge pulses and as dual-edge toggles.
@@ -53,8 +69,10 @@ pub fn run(syst: &mut SYST, pins: &mut Pins) -> ! {
             Ok(s) => s,
             Err(_) => crate::halt(),
         };
-        // Past the ramp (0.01 s at 50 000 mm/s² to ~433 mm/s): cruising at the rate.
-        let (per_tick, steps) = cruise(syst, pins, &full, seg, 400_000);
+        // Past the ramp (under 0.02 s at 50 000 mm/s²): cruising at the rate.
+        let (per_tick, steps) = cruise(syst, pins, &full, seg, 100_000);
+        let split = by_slot(syst, pins, &full, seg);
+        hprintln!("  by step tick within the profile tick (0 = the profile tick): {:?}", split);
         let rate = u64::from(steps) * u64::from(crate::TICK_HZ) / u64::from(N);
         hprintln!(
             "full rate, {}: {} instructions per tick, {} steps in {} ticks ({} steps/s per axis), {} instructions per step",
@@ -104,8 +122,43 @@ pub fn run(syst: &mut SYST, pins: &mut Pins) -> ! {
         u64::from(counts) * 1000 / 168 / u64::from(moves.max(1)),
         moves
     );
+    isr_body(syst, board_pins);
     debug::exit(debug::EXIT_SUCCESS);
     crate::halt()
+}
+
+/// The step interrupt's whole body as the firmware runs it (`runtime::tick`: the critical
+/// section, the engine's and the pins' cells, the engine tick) at the full rate.
+fn isr_body(syst: &mut SYST, pins: Pins) {
+    let cfg = EngineConfig::uniform(crate::TICK_HZ, StepTiming::default());
+    let (Ok(seg), Some(queue)) = (
+        reference_full_rate_move(&cfg),
+        cortex_m::singleton!(: SegmentQueue = SegmentQueue::new()),
+    ) else {
+        return;
+    };
+    let mut motion = SplitMotion::new(Engine::with_timing(cfg.timing), queue, &ENGINE);
+    let _ = motion.enqueue(seg);
+    let _out = SharedOutputs::new(pins, &PINS);
+    for _ in 0..100_000 {
+        runtime::tick(&ENGINE, &PINS);
+    }
+    let ticks = elapsed(syst, || {
+        for _ in 0..N {
+            runtime::tick(&ENGINE, &PINS);
+        }
+    });
+    let empty = elapsed(syst, || {
+        for _ in 0..N {
+            cortex_m::asm::nop();
+        }
+    });
+    let per_tick = (u64::from(ticks.saturating_sub(empty)) * 1000 / 168) / u64::from(N);
+    hprintln!(
+        "the interrupt's body at full rate (runtime::tick: critical section, cells, engine): {} instructions per tick, {}% of 168 MHz at 1.25 cycles each",
+        per_tick,
+        per_tick * 125 * u64::from(crate::TICK_HZ) / 168_000_000
+    );
 }
 
 /// Instructions per tick of `seg` after `warm` ticks, over the next `N`, and the steps they
@@ -131,6 +184,24 @@ fn cruise(syst: &mut SYST, pins: &mut Pins, cfg: &EngineConfig, seg: Segment, wa
     });
     let per_tick = (u64::from(ticks.saturating_sub(empty)) * 1000 / 168) / u64::from(N);
     (per_tick, after.abs_diff(before))
+}
+
+/// Instructions of each of the eight step ticks of a profile tick (slot 0 runs the profile
+/// tick), averaged over 2 000 profile ticks at cruise.
+fn by_slot(syst: &mut SYST, pins: &mut Pins, cfg: &EngineConfig, seg: Segment) -> [u32; 8] {
+    let mut q: Deque<Segment, 2> = Deque::new();
+    let _ = q.push_back(seg);
+    let mut e = Engine::with_timing(cfg.timing);
+    for _ in 0..100_000 {
+        e.tick(pins, &mut q);
+    }
+    let mut sums = [0u32; 8];
+    let base = elapsed(syst, || {});
+    for i in 0..16_000u32 {
+        let c = elapsed(syst, || e.tick(pins, &mut q));
+        sums[(i % 8) as usize] += c.saturating_sub(base);
+    }
+    sums.map(|s| s * 1000 / 168 / 2000)
 }
 
 /// The device end of a link fed by hand: frames in, its frames out and acknowledged.

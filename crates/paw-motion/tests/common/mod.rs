@@ -79,11 +79,11 @@ fn phase_distance(c: &Coef, n: u32) -> i128 {
 }
 
 /// How far the step ticks' linear interpolation may be from the profile within a phase, in
-/// 2⁻³² steps: a chord's sag over one profile tick (|q̈|/8) and the shift's and remainder's
-/// rounding.
+/// 2⁻³² steps: a chord's sag over one profile tick (|q̈|/8) and the step ticks' rounding to
+/// 2⁻²⁴ steps over a profile tick's eight (2¹¹ of 2⁻³²), a millionth of a step.
 fn interpolation_slack(c: &Coef, n: u32) -> f64 {
     let last = c.a as f64 + c.j as f64 * f64::from(n);
-    (c.a as f64).abs().max(last.abs()) / 8.0 + 64.0
+    (c.a as f64).abs().max(last.abs()) / 8.0 + 4096.0
 }
 
 /// Runs `moves` one after another from rest on `cfg` (jerk 0: trapezoids), checking that every
