@@ -12,8 +12,8 @@ use std::sync::atomic::Ordering;
 use paw_gcode::{job, parse_program, MachineConfig};
 use paw_host::SIM_TICK_HZ;
 
-/// T = 25 ms (1000 ticks at 40 kHz).
-const WINDOW: usize = 1000;
+/// T = 25 ms of board ticks.
+const WINDOW: usize = SIM_TICK_HZ as usize / 40;
 const T: f64 = 0.025;
 
 /// Straight moves only, and reversals: corners would jump each axis' speed by the junction

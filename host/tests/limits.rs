@@ -33,7 +33,7 @@ fn run_seconds(text: &str, cfg: &MachineConfig) -> f64 {
         .map(|s| s.0)
         .max()
         .unwrap();
-    last as f64 / 40_000.0
+    last as f64 / f64::from(paw_host::SIM_TICK_HZ)
 }
 
 #[test]
@@ -139,17 +139,38 @@ fn a_move_longer_than_the_board_can_time_is_refused_at_its_feed() {
 }
 
 #[test]
-fn absurd_steps_per_mm_and_unreachable_step_rates_are_refused_naming_the_key() {
+fn absurd_steps_per_mm_are_refused_naming_the_key() {
     let (code, err) = check("G1 X1 F600\n", Some("[axis.x]\nsteps_per_mm = 1e12\n"));
     assert_ne!(code, Some(0));
     assert!(err.contains("axis.x.steps_per_mm"), "{err}");
-    // 12 000 mm/min at 1600 steps/mm is 320 000 steps/s; the simulated board steps 20 000.
-    let (code, err) = check("G1 X1 F600\n", Some("[axis.x]\nsteps_per_mm = 1600\n"));
-    assert_ne!(code, Some(0));
+}
+
+#[test]
+fn a_feed_above_the_step_rate_is_capped_and_paw_check_says_so_once_with_the_axis_and_figures() {
+    // 12 000 mm/min at 1600 steps/mm would be 320 000 steps/s; the board's A4988 steps at most
+    // 100 000 (one 5 µs tick high, one low): 3750 mm/min.
+    let text = "G1 X10 F12000\nG1 X20\nG1 X30 F600\n";
+    let (code, err) = check(
+        text,
+        Some("[axis.x]\nsteps_per_mm = 1600\ndriver = \"a4988\"\n"),
+    );
+    assert_eq!(code, Some(0), "{err}");
+    assert_eq!(err.matches("step rate").count(), 1, "said once: {err}");
     assert!(
-        err.contains("axis.x.max_feed") && err.contains("20000 steps/s"),
+        err.contains("line 1")
+            && err.contains("12000 mm/min capped at 3750 mm/min")
+            && err.contains("X's step rate (100000 steps/s at 1600 steps/mm)"),
         "{err}"
     );
+    // Within the rate nothing is said.
+    let (code, err) = check("G1 X10 F3000\n", Some("[axis.x]\nsteps_per_mm = 1600\n"));
+    assert_eq!(code, Some(0));
+    assert!(!err.contains("capped"), "{err}");
+    // The planned move takes what the capped feed takes: 10 mm at 62.5 mm/s and its ramps.
+    let cfg = MachineConfig::from_toml("paw.toml", "[axis.x]\nsteps_per_mm = 1600\n").unwrap();
+    let t = run_seconds("G1 X10 F12000\n", &cfg);
+    let (v, a) = (3750.0 / 60.0, cfg.axes[0].max_accel);
+    assert!((t - (10.0 / v + v / a)).abs() < 0.01, "{t} s");
 }
 
 #[test]

@@ -18,8 +18,8 @@ fn line(n: usize, step: f64, feed: f64) -> String {
     g
 }
 
-/// T = 2.5 ms (100 ticks at 40 kHz).
-const WINDOW: usize = 100;
+/// T = 2.5 ms of board ticks.
+const WINDOW: usize = paw_host::SIM_TICK_HZ as usize / 400;
 
 /// The largest second difference over [`WINDOW`] an X axis at 80 steps/mm may show at
 /// acceleration `a` (mm/s²): a·T² in steps, plus 4 for the quantisation (a sample is within a
@@ -54,10 +54,11 @@ fn short_fast_moves_through_a_paced_line_never_change_speed_faster_than_the_axis
 fn the_acceleration_check_sees_a_dead_stop() {
     // The check above must be able to fail: a profile that runs at 200 mm/s and stops within a
     // tick, as a board that ran dry did before it could plan to stop.
-    let mut p = vec![0i64; 4000];
+    let hz = f64::from(paw_host::SIM_TICK_HZ);
+    let mut p = vec![0i64; (0.1 * hz) as usize];
     for (t, v) in p.iter_mut().enumerate() {
-        let t = t.min(2000) as f64;
-        *v = (t / 40_000.0 * 200.0 * 80.0) as i64; // 200 mm/s for 50 ms, then standing
+        let t = (t as f64).min(0.05 * hz);
+        *v = (t / hz * 200.0 * 80.0) as i64; // 200 mm/s for 50 ms, then standing
     }
     // 16 000 steps/s · 2.5 ms = 40 steps in one window, against 10 + 4 allowed.
     assert!(largest_second_difference(&p, WINDOW) as f64 > bound(20_000.0));

@@ -235,9 +235,11 @@ fn feed_50_halves_the_path_speed_in_the_step_trace_without_an_acceleration_jump(
     // Speed (steps per 10 ms window) before the override, and in the middle of the rest.
     let first = trace[0].0 as usize;
     let last = trace.last().unwrap().0 as usize;
-    let rate = |at: usize| (p[at + 400] - p[at]) as f64 / 400.0 * 40_000.0 / 80.0;
-    let before = rate(first + 40 * 250);
-    let after = rate((last - 40 * 300).max(first));
+    let ms = SIM_TICK_HZ as usize / 1000;
+    let rate =
+        |at: usize| (p[at + 10 * ms] - p[at]) as f64 / (10 * ms) as f64 * 1000.0 * ms as f64 / 80.0;
+    let before = rate(first + ms * 250);
+    let after = rate((last - ms * 300).max(first));
     assert!((before - 100.0).abs() < 2.0, "before: {before} mm/s");
     assert!((after - 50.0).abs() < 2.0, "after: {after} mm/s");
     let bound = 2000.0 * 80.0 * 0.0025f64.powi(2) + 4.0;
@@ -331,7 +333,10 @@ fn the_rapid_override_scales_rapids_and_leaves_feed_moves_alone() {
     let p = common::position_per_tick(trace, 0, b.pins.now);
     let turn = trace.iter().position(|t| !t.2).unwrap();
     let (t_turn, first) = (trace[turn].0 as usize, trace[0].0 as usize);
-    let rate = |at: usize| (p[at + 400] - p[at]).abs() as f64 / 400.0 * 40_000.0 / 80.0;
+    let ms = SIM_TICK_HZ as usize / 1000;
+    let rate = |at: usize| {
+        (p[at + 10 * ms] - p[at]).abs() as f64 / (10 * ms) as f64 * 1000.0 * ms as f64 / 80.0
+    };
     let rapid = rate((first + t_turn) / 2);
     let feed = rate(t_turn + (trace.last().unwrap().0 as usize - t_turn) / 2);
     assert!((rapid - 100.0).abs() < 2.0, "rapid at {rapid} mm/s");

@@ -200,7 +200,7 @@ fn the_emulated_board_answers_the_handshake_soon_after_boot() {
     let info = client.connect(Duration::from_secs(10)).unwrap();
     let took = started.elapsed();
     println!("boot-to-handshake: {took:?}");
-    assert_eq!((info.tick_hz, info.axes), (40_000, 4));
+    assert_eq!((info.tick_hz, info.axes), (200_000, 4));
 }
 
 /// Runs `paw send FILE --port PTY --report` against a board already running; returns the

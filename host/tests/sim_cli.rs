@@ -16,7 +16,7 @@ fn paw_status_reads_the_board_that_paw_sim_serves_on_a_pseudo_terminal() {
         String::from_utf8_lossy(&out.stderr)
     );
     assert!(
-        text.contains("tick 40000 Hz") && text.contains("state Idle"),
+        text.contains("tick 200000 Hz") && text.contains("state Idle"),
         "{text}"
     );
 }
@@ -130,9 +130,9 @@ fn a_realtime_board_keeps_its_clock_running_while_idle_so_the_trace_shows_the_wa
         .map(|r| r.split(',').next().unwrap().parse().unwrap())
         .collect();
     assert_eq!(ticks.len(), 2 * 1280);
-    // Half a second standing still is 20 000 ticks of a 40 kHz board, on its own clock.
+    // Half a second standing still is 100 000 ticks of a 200 kHz board, on its own clock.
     let gap = ticks[1280] - ticks[1279];
-    assert!(gap >= 18_000, "gap between the moves: {gap} ticks");
+    assert!(gap >= 90_000, "gap between the moves: {gap} ticks");
 }
 
 #[test]

@@ -109,11 +109,11 @@ fn a_tool_change_between_two_moves_does_not_stop_them() {
     let fan = changes(&b, Tool::Fan);
     assert_eq!(fan.len(), 1);
     let x = steps(&b, 0, true);
-    // At 50 mm/s and 80 steps/mm a step every 10 ticks: around the fan change, no gap longer.
+    // At 50 mm/s and 80 steps/mm a step every 50 ticks: around the fan change, no gap longer.
     let i = x.iter().position(|&t| t >= fan[0].0).unwrap();
     let gaps: Vec<u64> = x[i - 5..i + 5].windows(2).map(|w| w[1] - w[0]).collect();
     assert!(
-        gaps.iter().all(|&g| g <= 11),
+        gaps.iter().all(|&g| g <= 51),
         "gaps around the change: {gaps:?}"
     );
 }

@@ -52,7 +52,10 @@ impl Qemu {
     /// side is ready (`cont` on the monitor). Fails after `timeout`.
     pub fn start(elf: &Path, timeout: Duration) -> Result<Self> {
         let mut child = Command::new("qemu-system-arm")
-            .args(["-M", "netduinoplus2", "-nographic", "-S", "-monitor", "stdio", "-serial", "pty", "-kernel"])
+            // Instruction counting: a virtual nanosecond per instruction, so the 200 kHz step
+            // interrupt gets its real share of the CPU (in real time QEMU cannot keep up with
+            // it, and the main loop would starve).
+            .args(["-M", "netduinoplus2", "-nographic", "-icount", "shift=0", "-S", "-monitor", "stdio", "-serial", "pty", "-kernel"])
             .arg(elf)
             .stdin(Stdio::piped())
             .stdout(Stdio::piped())

@@ -36,7 +36,7 @@ pub const PROTOCOL_VERSION: u16 = 2;
 /// The message layouts this crate encodes, in words. Any change to a message type must change
 /// this text (the golden-bytes tests fail until it does), which changes the fingerprint.
 pub const SCHEMA: &str = "paw-proto 2: frame [kind<<4|seq][ack] kinds data,ack,nak,reset postcard crc16-ibm-sdlc cobs 0x00; \
-Command{Hello{u16,u32},ConfigureAxis{u8,u32 driver-steps/mm/1000,u16,bool,u32,u32,u32 jerk,Option<(i32,i32)>,Option<Driver{A4988,Drv8825,Tmc2209Standalone,Fixed}>},\
+Command{Hello{u16,u32},ConfigureAxis{u8,u32 driver-steps/mm/1000,u16,bool,u32,u32,u32 jerk,Option<(i32,i32)>,Option<Driver{A4988,Drv8825,Tmc2209Standalone,Fixed}>,u32 pulse-ns,u32 dir-setup-ns,bool dual-edge},\
 Move{[i32;4],u32 feed/1000,u8,u8,u8},Segment{u32,[i32;4],[i32;4]},Moves{Option<u32>,u8,Vec<{[i32;4],u8};8>},Dwell{u32},SetPosition{[i32;4]},\
 FeedHold,Resume,EmergencyStop,QueryStatus,Motors{bool},Tool{Tool{Spindle,CoolantMist,CoolantFlood,Fan,Servo(u8)},u16,bool},HardLimits{u16},\
 Home{u8,bool,u32,u32,i32,i32,i32},Probe{[i32;4],u32,bool},QueryProbe,Unlock,Abort,FeedOverride{u8},RapidOverride{u8},MotionMode{bool}}; \

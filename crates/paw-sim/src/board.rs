@@ -90,6 +90,14 @@ pub fn tool_row(tool: Tool, value: u16) -> (String, String) {
 }
 
 impl RecordingPins {
+    /// Pins for drivers of `timing`, their edges checked against it.
+    pub fn with_timing(timing: [DriverTiming; AXES]) -> Self {
+        Self {
+            timing,
+            ..Self::default()
+        }
+    }
+
     /// Checks an edge of axis `k`'s step pin at `now` against its driver's timing.
     fn check_edge(&mut self, k: usize) {
         let ns = |ticks: u64| ticks * 1_000_000_000 / u64::from(SIM_TICK_HZ);
@@ -192,10 +200,7 @@ impl SimBoard {
             drivers: SIM_DRIVERS,
         };
         let device = Device::new(cfg);
-        let mut pins = RecordingPins {
-            timing: SIM_DRIVERS.map(Driver::timing),
-            ..RecordingPins::default()
-        };
+        let mut pins = RecordingPins::with_timing(SIM_DRIVERS.map(Driver::timing));
         // As the firmware does at boot: microstep pins at the default divisor before any step.
         device.init_outputs(&mut pins);
         Self {
