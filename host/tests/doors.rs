@@ -116,10 +116,16 @@ fn settings_written_with_dollar_go_into_the_config_file_and_change_the_steps() {
     assert_eq!(back.axes[0].max_accel, 500.0);
     assert!(l.ask("$$").contains(&"$100=100".to_string()));
     // Fixed on a paw board, or no setting at all: refused, the file unchanged.
-    assert_eq!(l.ask("$0=5").last().unwrap(), "error:3");
+    assert_eq!(l.ask("$1=5").last().unwrap(), "error:3");
     assert_eq!(l.ask("$999=1").last().unwrap(), "error:3");
     assert_eq!(l.ask("$100=-1").last().unwrap(), "error:3");
+    assert_eq!(l.ask("$0=0").last().unwrap(), "error:3");
     assert_eq!(std::fs::read_to_string(&cfg).unwrap(), text);
+    // $0 is every axis' shortest step pulse, µs.
+    assert!(
+        l.ask("$$").contains(&"$0=1.900".to_string()),
+        "the DRV8825's 1.9 µs unless set"
+    );
     assert_eq!(l.ask("G1 X1 F600").last().unwrap(), "ok");
     let (report, _) = door.finish();
     assert_eq!(steps(&report)[0], 100, "1 mm at the new 100 steps/mm");

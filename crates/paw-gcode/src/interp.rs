@@ -183,8 +183,8 @@ pub const MIN_FEED: f64 = 0.001;
 pub const MAX_FEED: f64 = 1.0e6;
 /// The longest dwell, s.
 pub const MAX_DWELL_S: f64 = 86_400.0;
-/// The longest one move may take, s: 12 h, inside what a 40 kHz board's tick counter times
-/// (2³¹ ticks = 14.9 h).
+/// The longest one move may take, s: 12 h, inside what a board times a segment in (2³¹ profile
+/// ticks: 23.8 h at the STM32's 25 kHz profile rate).
 pub const MAX_MOVE_S: f64 = 43_200.0;
 /// The farthest step a board's step counter holds, ±2³⁰.
 pub const MAX_STEPS: f64 = paw_hal::MAX_STEPS as f64;

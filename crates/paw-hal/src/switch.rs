@@ -38,7 +38,7 @@ pub fn names(mask: u16) -> impl Iterator<Item = &'static str> {
 }
 
 /// A switch on an input pin: active high or low as wired, and closed only after `debounce`
-/// consecutive reads agree (one read per engine tick: 25 µs each at 40 kHz).
+/// consecutive reads agree (one read per profile tick: 40 µs each on a 200 kHz board).
 #[derive(Debug)]
 pub struct SwitchInput<P> {
     pin: P,

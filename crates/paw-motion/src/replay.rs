@@ -85,7 +85,7 @@ impl Replay {
                 }
             }
         }
-        for k in 0..AXES {
+        for (k, count) in steps.iter_mut().enumerate() {
             if slot & bit(k, 0) == 0 {
                 continue;
             }
@@ -100,7 +100,7 @@ impl Replay {
                 true
             };
             out.set_step(k, high);
-            steps[k] = steps[k].wrapping_add(if slot & bit(k, 1) != 0 { 1 } else { -1 });
+            *count = count.wrapping_add(if slot & bit(k, 1) != 0 { 1 } else { -1 });
         }
         u32::from(slot & 0xFF)
     }

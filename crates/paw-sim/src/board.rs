@@ -262,7 +262,7 @@ impl SimBoard {
             let n = (SERVICE_TICKS - self.pins.now % SERVICE_TICKS).min(budget - done);
             self.device.run(&mut self.pins, n, |p, k| p.now += k);
             done += n;
-            if self.pins.now % SERVICE_TICKS == 0 {
+            if self.pins.now.is_multiple_of(SERVICE_TICKS) {
                 self.device.service();
                 if !self.realtime && (self.device.is_idle() || self.waits_for_host()) {
                     break;

@@ -24,7 +24,7 @@ pub type Pins = MachinePins<Pin, Channel, Pin, AnyPin<Input>, 4>;
 /// Normally-closed switches (wire breaks read as closed) want `true` here.
 const SWITCH_ACTIVE_HIGH: bool = false;
 
-/// Agreeing reads (one per engine tick, 25 µs) before a switch change is believed.
+/// Agreeing reads (one per profile tick, 40 µs) before a switch change is believed.
 const SWITCH_DEBOUNCE: u8 = 2;
 
 /// Spindle/laser and fan PWM frequency (Grbl's laser default is 1 kHz).

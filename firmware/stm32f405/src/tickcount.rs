@@ -7,15 +7,15 @@
 //! counts everything the main loop spends on them: frame decoding, per-axis limits, the
 //! lookahead's backward pass over the whole queue and the step-engine planning.
 
+use core::cell::RefCell;
 use cortex_m::peripheral::syst::SystClkSource;
 use cortex_m::peripheral::SYST;
-use core::cell::RefCell;
-use paw_device::runtime::{self, EngineCell, PinCell, SegmentQueue, SharedOutputs, SplitMotion};
-use paw_motion::MotionPort;
 use cortex_m_semihosting::{debug, hprintln};
 use heapless::Deque;
+use paw_device::runtime::{self, EngineCell, PinCell, SegmentQueue, SharedOutputs, SplitMotion};
 use paw_device::{Device, DeviceConfig};
 use paw_hal::StepTiming;
+use paw_motion::MotionPort;
 use paw_motion::{reference_full_rate_move, reference_move, Engine, EngineConfig, Segment};
 use paw_proto::frame::{encode, Decoder, Header, Kind, MAX_FRAME};
 use paw_proto::msg::{Command, DeltaMove, LinearMove, MoveBatch, BATCH};
@@ -55,9 +55,15 @@ pub fn run(syst: &mut SYST, mut board_pins: Pins) -> ! {
             cortex_m::asm::nop();
         }
     });
-    hprintln!("calibration: {} instructions per nop-loop iteration", u64::from(nops) * 1000 / 168 / u64::from(N));
+    hprintln!(
+        "calibration: {} instructions per nop-loop iteration",
+        u64::from(nops) * 1000 / 168 / u64::from(N)
+    );
     let (per_tick, _) = cruise(syst, pins, &cfg, seg, 100_000);
-    hprintln!("instructions per tick (reference move, 4 axes): {}", per_tick);
+    hprintln!(
+        "instructions per tick (reference move, 4 axes): {}",
+        per_tick
+    );
     // Every axis at its maximum rate at once, as rising-edge pulses and as dual-edge toggles.
     for (dual_edge, what) in [(false, "pulses"), (true, "dual-edge")] {
         let timing = StepTiming {
@@ -72,7 +78,10 @@ pub fn run(syst: &mut SYST, mut board_pins: Pins) -> ! {
         // Past the ramp (under 0.02 s at 50 000 mm/s²): cruising at the rate.
         let (per_tick, steps) = cruise(syst, pins, &full, seg, 100_000);
         let split = by_slot(syst, pins, &full, seg);
-        hprintln!("  by step tick within the profile tick (0 = the profile tick): {:?}", split);
+        hprintln!(
+            "  by step tick within the profile tick (0 = the profile tick): {:?}",
+            split
+        );
         let rate = u64::from(steps) * u64::from(crate::TICK_HZ) / u64::from(N);
         hprintln!(
             "full rate, {}: {} instructions per tick, {} steps in {} ticks ({} steps/s per axis), {} instructions per step",
@@ -163,7 +172,13 @@ fn isr_body(syst: &mut SYST, pins: Pins) {
 
 /// Instructions per tick of `seg` after `warm` ticks, over the next `N`, and the steps they
 /// emitted on all axes together.
-fn cruise(syst: &mut SYST, pins: &mut Pins, cfg: &EngineConfig, seg: Segment, warm: u32) -> (u64, u32) {
+fn cruise(
+    syst: &mut SYST,
+    pins: &mut Pins,
+    cfg: &EngineConfig,
+    seg: Segment,
+    warm: u32,
+) -> (u64, u32) {
     let mut q: Deque<Segment, 2> = Deque::new();
     let _ = q.push_back(seg);
     let mut e = Engine::with_timing(cfg.timing);

@@ -54,8 +54,9 @@ fn mask(cfg: &MachineConfig, f: impl Fn(&paw_gcode::config::AxisConfig) -> bool)
 pub fn read(cfg: &MachineConfig, n: u32) -> Option<f64> {
     let x = &cfg.axes[0];
     Some(match n {
-        // Fixed by the board: a one-tick (25 µs at 40 kHz) pulse, drivers always on.
-        0 => 25.0,
+        // X's shortest step pulse, µs (its driver's datasheet figure unless configured); the
+        // board rounds it up to whole 5 µs ticks. Drivers always on.
+        0 => f64::from(cfg.timing(0).pulse_ns) / 1000.0,
         1 => 255.0,
         2 | 4..=6 | 13 | 31 | 32 => 0.0,
         3 => mask(cfg, |a| a.invert),
@@ -92,6 +93,21 @@ pub fn write(cfg: &mut MachineConfig, n: u32, v: f64) -> Result<Vec<Edit>, Strin
     let bits = v as u32;
     let mut edits = Vec::new();
     match n {
+        0 => {
+            // Every axis' shortest step pulse, as Grbl's one setting is.
+            let ns = (v * 1000.0).round();
+            if !(1.0..=100_000.0).contains(&ns) {
+                return Err(format!("$0: {v} µs is outside 0.001…100 µs"));
+            }
+            for (k, &name) in AXES.iter().enumerate() {
+                cfg.axes[k].step_pulse_ns = Some(ns as u32);
+                edits.push(edit(
+                    &["axis", name],
+                    "step_pulse_ns",
+                    Some(value(ns as i64)),
+                ));
+            }
+        }
         3 => {
             for (k, &name) in AXES[..3].iter().enumerate() {
                 cfg.axes[k].invert = bits & (1 << k) != 0;
