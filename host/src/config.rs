@@ -32,12 +32,13 @@ pub fn config_path(explicit: Option<&Path>) -> Option<PathBuf> {
     }
 }
 
-/// The effective per-axis figures of `cfg`, as `paw check --show-config` prints them.
-pub fn describe(cfg: &MachineConfig) -> String {
+/// The effective per-axis figures of `cfg`, as `paw check --show-config` prints them; the step
+/// rates are those of a board ticking at `tick_hz`.
+pub fn describe(cfg: &MachineConfig, tick_hz: u32) -> String {
     let mut out = String::from(
-        "axis  steps/mm  microstep  max_feed mm/min  max_accel mm/s²  max_jerk mm/s³  soft limits mm  endstop  driver\n",
+        "axis  steps/mm  microstep  max_feed mm/min  max_accel mm/s²  max_jerk mm/s³  soft limits mm  endstop  driver  pulse/set-up ns  steps/s\n",
     );
-    for (a, name) in cfg.axes.iter().zip(["x", "y", "z", "e"]) {
+    for (k, (a, name)) in cfg.axes.iter().zip(["x", "y", "z", "e"]).enumerate() {
         let limits = a
             .soft_limits
             .map_or("-".into(), |(lo, hi)| format!("[{lo}, {hi}]"));
@@ -50,9 +51,20 @@ pub fn describe(cfg: &MachineConfig) -> String {
         } else {
             "-".into()
         };
+        let t = cfg.timing(k);
+        let timing = format!(
+            "{}/{}{}",
+            t.pulse_ns,
+            t.dir_setup_ns,
+            if t.dual_edge { ",dual-edge" } else { "" }
+        );
         out += &format!(
-            "{name:<5} {:<9} {:<10} {:<16} {:<16} {jerk:<15} {limits:<15} {endstop:<8} {driver}\n",
-            a.steps_per_mm, a.microstep, a.max_feed, a.max_accel
+            "{name:<5} {:<9} {:<10} {:<16} {:<16} {jerk:<15} {limits:<15} {endstop:<8} {driver:<7} {timing:<16} {:.0}\n",
+            a.steps_per_mm,
+            a.microstep,
+            a.max_feed,
+            a.max_accel,
+            cfg.max_step_rate(k, tick_hz)
         );
     }
     out += &format!(

@@ -127,7 +127,7 @@ pub fn check(file: &Path, config: Option<&Path>, show_config: bool) -> Result<()
         }
     }
     if show_config {
-        print!("{}", crate::config::describe(&cfg));
+        print!("{}", crate::config::describe(&cfg, SIM_TICK_HZ));
     }
     let prog = load(file, &cfg, false)?;
     let job = job::build(&prog, &cfg, SIM_TICK_HZ);

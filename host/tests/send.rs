@@ -213,6 +213,8 @@ fn paw_check_says_which_config_it_used_and_shows_its_effective_figures() {
         "{z}"
     );
     assert_eq!(cols[7], "max");
+    // No driver named: the board's own, timed as the slowest paw knows (the DRV8825's).
+    assert_eq!(cols[8..], ["board's", "1900/650", "100000"], "{z}");
 }
 
 #[test]
