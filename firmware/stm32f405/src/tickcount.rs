@@ -93,6 +93,28 @@ pub fn run(syst: &mut SYST, mut board_pins: Pins) -> ! {
             per_tick * u64::from(N) / u64::from(steps.max(1))
         );
     }
+    // X alone at its maximum rate.
+    let full = EngineConfig::uniform(crate::TICK_HZ, StepTiming::default());
+    let alone = paw_motion::LinearMove {
+        index: 0,
+        target: [400_000, 0, 0, 0],
+        limits: paw_motion::Resume {
+            v_max: 10_000.0,
+            accel: 50_000.0,
+            jerk: 0.0,
+            v_exit: 0.0,
+            path_per_step: [0.0025, 0.0025, 0.0025, 0.0],
+        },
+        v_entry: 0.0,
+    };
+    if let Ok(seg) = paw_motion::plan_linear(&full, [0; 4], &alone) {
+        let (per_tick, steps) = cruise(syst, pins, &full, seg, 100_000);
+        hprintln!(
+            "full rate, X alone: {} instructions per tick, {} steps/s",
+            per_tick,
+            u64::from(steps) * u64::from(crate::TICK_HZ) / u64::from(N)
+        );
+    }
     // The same 240 short moves as trapezoids, then as S-curves (jerk 50 000 mm/s³).
     for (jerk, what) in [(0.0, "short move"), (50_000.0, "short move, S-curve")] {
         let mut start = [0i64; 4];
