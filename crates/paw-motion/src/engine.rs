@@ -132,7 +132,6 @@ impl Engine {
 
     /// One real-time (step) tick: end pulses, on a profile tick advance the profile and plan
     /// its step ticks, then play this tick's slot.
-    #[inline(never)] // compiled with the engine's own optimisation, not its caller's
     pub fn tick<O: StepOutputs, S: SegmentSource>(&mut self, out: &mut O, src: &mut S) {
         self.ticks = self.ticks.wrapping_add(1);
         let now = self.ticks as u32;

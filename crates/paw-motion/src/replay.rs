@@ -118,7 +118,7 @@ impl Replay {
         self.level &= self.dual;
     }
 
-    /// Whether nothing is planned from slot `sub` on and no pulse is high.
+    /// Whether nothing is planned and no pulse is high.
     pub(crate) fn at_rest(&self) -> bool {
         self.high == 0 && self.plan == [0; SUBTICKS as usize]
     }
