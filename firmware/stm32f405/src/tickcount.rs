@@ -146,6 +146,46 @@ pub fn run(syst: &mut SYST, mut board_pins: Pins) -> ! {
             u64::from(plan_counts) * 1000 / 168 / 240
         );
     }
+    // A feed hold's stop, which the device plans inside the critical section: 0.2 s into a move
+    // (a trapezoid's, an S-curve's still accelerating).
+    for (jerk, what) in [(0.0, "trapezoid"), (50_000.0, "S-curve")] {
+        let mv = paw_motion::LinearMove {
+            index: 0,
+            target: [80_000, 40_000, 0, 0],
+            limits: paw_motion::Resume {
+                v_max: 200.0,
+                accel: 2000.0,
+                jerk,
+                v_exit: 0.0,
+                path_per_step: [0.0125, 0.0125, 0.0025, 0.0],
+            },
+            v_entry: 0.0,
+        };
+        let Ok(seg) = paw_motion::plan_linear(&cfg, [0; 4], &mv) else {
+            continue;
+        };
+        let mut q: Deque<Segment, 2> = Deque::new();
+        let _ = q.push_back(seg);
+        let mut e = Engine::with_timing(cfg.timing);
+        for _ in 0..crate::TICK_HZ / 5 {
+            e.tick(pins, &mut q);
+        }
+        let (v, a) = (e.velocity(), e.acceleration());
+        let mut stop = None;
+        let counts = elapsed(syst, || {
+            stop = e
+                .current()
+                .map(|cur| paw_motion::plan_stop(&cfg, v, a, cur))
+        });
+        let instructions = u64::from(counts) * 1000 / 168;
+        hprintln!(
+            "instructions per feed-hold stop ({}): {} ({} step ticks at 1.25 cycles; planned: {})",
+            what,
+            instructions,
+            instructions * 125 * u64::from(crate::TICK_HZ) / 100 / 168_000_000,
+            stop.is_some()
+        );
+    }
     let (moves, counts) = planning(syst, pins);
     hprintln!(
         "instructions per planned move (batches of 8, queue of {} full): {} ({} moves)",
