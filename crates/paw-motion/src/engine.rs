@@ -12,6 +12,9 @@
 use crc::{Crc, Digest, CRC_32_ISO_HDLC};
 use paw_hal::{StepOutputs, StepTiming, Tool, AXES, FULL_DUTY};
 
+mod ahead;
+pub use ahead::HOLD_AHEAD;
+
 use crate::fine::{plan_all, Fine};
 use crate::replay::Replay;
 use crate::segment::{Coef, LaserScale, MicrostepChange, Segment, SegmentSource, PHASES, SUBTICKS};
@@ -54,8 +57,11 @@ pub struct Engine {
     x: [i64; AXES],
     /// Each axis' step generator between profile ticks.
     fine: [Fine; AXES],
-    /// Step ticks since the last profile tick (0 .. SUBTICKS).
+    /// Step ticks since the last profile tick (0 .. SUBTICKS), and profile ticks so far.
     sub: u32,
+    profile_count: u32,
+    /// A feed hold planned ahead, and the profile tick it starts at (`ahead.rs`).
+    pending_hold: Option<(Segment, u32)>,
     /// The step pins between profile ticks: the schedule and the pulses.
     replay: Replay,
     /// Emitted step count (the position the motors are at).
@@ -105,6 +111,8 @@ impl Engine {
             x: [0; AXES],
             fine: timing.map(Fine::new),
             sub: 0,
+            profile_count: 0,
+            pending_hold: None,
             replay: Replay::new(&timing),
             steps: [0; AXES],
             coef: [Coef::default(); AXES],
@@ -164,6 +172,8 @@ impl Engine {
     /// the interpolation's increment to it (out of line: the step ticks stay short).
     #[inline(never)]
     fn profile_tick<O: StepOutputs, S: SegmentSource>(&mut self, out: &mut O, src: &mut S) {
+        self.profile_count = self.profile_count.wrapping_add(1);
+        self.start_pending_hold();
         let moving = self.current.is_some();
         let watch = self.current.as_ref().and_then(|s| s.watch);
         if self.limit_mask != 0 || watch.is_some() {
@@ -562,6 +572,7 @@ impl Engine {
     /// and the spindle or laser, the coolant and the fan go off (servos hold where they are).
     fn halt<O: StepOutputs>(&mut self, out: &mut O) {
         self.current = None;
+        self.pending_hold = None;
         self.stopping = false;
         self.coef = [Coef::default(); AXES];
         self.replay.halt(out);

@@ -185,6 +185,28 @@ pub fn run(syst: &mut SYST, mut board_pins: Pins) -> ! {
             instructions * 125 * u64::from(crate::TICK_HZ) / 100 / 168_000_000,
             stop.is_some()
         );
+        // Planned ahead, as the device does: the two critical sections are the copy and the
+        // hand-over.
+        let mut copy = None;
+        let take = elapsed(syst, || copy = Some(e.clone()));
+        let Some(mut copy) = copy else { continue };
+        let ok = copy.profile_ahead(paw_motion::HOLD_AHEAD);
+        let at = copy.profile_count().wrapping_add(1);
+        let Some(decel) = copy
+            .current()
+            .map(|c| paw_motion::plan_stop(&cfg, copy.velocity(), copy.acceleration(), c))
+        else {
+            continue;
+        };
+        let mut handed = false;
+        let give = elapsed(syst, || handed = e.hold_at(decel, at));
+        hprintln!(
+            "  planned ahead: critical sections of {} (the copy) and {} (the hand-over) instructions; ahead {}, taken {}",
+            u64::from(take) * 1000 / 168,
+            u64::from(give) * 1000 / 168,
+            ok,
+            handed
+        );
     }
     let (moves, counts) = planning(syst, pins);
     hprintln!(

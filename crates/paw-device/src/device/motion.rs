@@ -6,8 +6,8 @@ use num_traits::Float;
 use paw_hal::Tool;
 use paw_hal::AXES;
 use paw_motion::{
-    plan_cubic, plan_linear, plan_stop, EngineState, LaserScale, LinearMove, MicrostepChange,
-    MotionPort, Resume, Segment, TimingChange, ToolSet, ONE,
+    plan_cubic, plan_linear, plan_stop, Engine, EngineState, LaserScale, LinearMove,
+    MicrostepChange, MotionPort, Resume, Segment, TimingChange, ToolSet, HOLD_AHEAD, ONE,
 };
 use paw_proto::msg::{
     AxisConfig, ErrorCode, JointSegment, LinearMove as WireMove, Micrometres, MoveBatch, ToolChange,
@@ -542,13 +542,59 @@ impl<M: MotionPort> Device<M> {
 
     pub(super) fn hold(&mut self) {
         let cfg = self.engine_cfg();
-        // One short critical section: read the motion and swap in its deceleration together.
-        let held = self.motion.engine(|e, _| {
-            if matches!(
-                e.state(),
-                EngineState::Holding | EngineState::Held | EngineState::EStop | EngineState::Alarm
-            ) {
+        let holds = |e: &Engine| {
+            !e.hold_pending()
+                && !matches!(
+                    e.state(),
+                    EngineState::Holding
+                        | EngineState::Held
+                        | EngineState::EStop
+                        | EngineState::Alarm
+                )
+        };
+        // A trapezoid's stop is quick to plan (about 1 000 instructions): planned and swapped in
+        // one short critical section. A jerk-limited one (about 10 000) from a copy taken in
+        // one, its profile run on and the stop planned from there outside any (paw-motion's
+        // `engine/ahead.rs`).
+        let copy = self.motion.engine(|e, _| {
+            if !holds(e) {
                 return None;
+            }
+            if e.current().is_some_and(|c| c.resume.jerk > 0.0) {
+                return Some(Ok(e.clone()));
+            }
+            let (v, a) = (e.velocity(), e.acceleration());
+            let decel = e.current().map(|cur| plan_stop(&cfg, v, a, cur));
+            Some(Err(e.begin_hold(decel)))
+        });
+        let mut ahead = match copy {
+            None => return,
+            Some(Err(interrupted)) => {
+                self.held = interrupted;
+                return;
+            }
+            Some(Ok(copy)) => copy,
+        };
+        let planned = ahead
+            .profile_ahead(HOLD_AHEAD)
+            .then(|| {
+                ahead
+                    .current()
+                    .map(|c| plan_stop(&cfg, ahead.velocity(), ahead.acceleration(), c))
+            })
+            .flatten();
+        let at = ahead.profile_count().wrapping_add(1);
+        // Handed over in a second one; when the engine no longer fits the copy (the segment
+        // ended, a homing move), the stop is planned there from what it has now.
+        let held = self.motion.engine(|e, _| {
+            if !holds(e) {
+                return None;
+            }
+            if let Some(decel) = planned {
+                let interrupted = e.current().copied();
+                if e.hold_at(decel, at) {
+                    return Some(interrupted);
+                }
             }
             let (v, a) = (e.velocity(), e.acceleration());
             let decel = e.current().map(|cur| plan_stop(&cfg, v, a, cur));
