@@ -243,7 +243,7 @@ pub fn field(file: &Path, plot: Option<&Path>, arm: Option<&Path>) -> Result<()>
     let f: FieldFile =
         toml::from_str(&read(file)?).map_err(|e| UsageError(format!("{name}: {e}")))?;
     if let Some(arm) = arm {
-        return field_arm(&name, &f, arm);
+        return field_arm(&name, &f, arm, plot);
     }
     let (lines, outcome_text, code) = match f.start.len() {
         2 => {
@@ -320,8 +320,9 @@ fn describe(path: Vec<Vec<f64>>, outcome: Ended) -> (String, String, u8) {
     }
 }
 
-/// The field in an arm's joint space; the path becomes keypoints of a C² joint spline.
-fn field_arm(name: &str, f: &FieldFile, arm_file: &Path) -> Result<()> {
+/// The field in an arm's joint space; the path becomes keypoints of a C² joint spline that ends
+/// on the goal; `plot` draws the joint trajectory.
+fn field_arm(name: &str, f: &FieldFile, arm_file: &Path, plot: Option<&Path>) -> Result<()> {
     let arm_name = arm_file.display().to_string();
     let (plan, _) = plan_arm(&arm_name, &read(arm_file)?)?;
     let run = field::run::<2>(name, f)?; // validates gains and obstacles (its task path is unused)
@@ -340,6 +341,13 @@ fn field_arm(name: &str, f: &FieldFile, arm_file: &Path) -> Result<()> {
     let (_, text, code) = describe(path.iter().map(|p| p.to_vec()).collect(), outcome.map());
     if code != 0 {
         return Err(ExitWith(code, format!("joint-space field: {text}")).into());
+    }
+    // The descent stops within its tolerance of the goal: the trajectory ends on the goal.
+    if path.len() > 1 {
+        let n = path.len();
+        path[n - 1] = q1;
+    } else {
+        path.push(q1);
     }
     // Keypoints: up to 12 points spread along the path, over the arm file's duration.
     let m = path.len().clamp(2, 12);
@@ -371,6 +379,9 @@ fn field_arm(name: &str, f: &FieldFile, arm_file: &Path) -> Result<()> {
         }
     }
     crate::output::emit(&table.to_csv())?;
+    if let Some(p) = plot {
+        crate::plot::plot_profile(&table, &format!("joint-space field {name} (degrees)"), p)?;
+    }
     eprintln!("joint-space field: {text}; {m} keypoints handed to the C² joint spline");
     Ok(())
 }

@@ -71,7 +71,34 @@ fn the_seeds_line_is_sampled_at_300_hz_and_passes_through_every_keypoint() {
 
 #[test]
 fn keypoints_lists_joint_states_and_the_a_kp_coefficients_that_reproduce_them() {
-    let o = paw(&["plan", "arm", &example("arm-line.toml"), "--keypoints"]);
+    keypoints_match_their_coefficients(&example("arm-line.toml"));
+}
+
+#[test]
+fn keypoints_of_a_c2_spline_list_the_velocities_the_spline_runs_not_the_inverse_jacobians() {
+    // The C² spline keeps only the end velocities: at keypoint 2 the elbow runs −7.980°/s,
+    // where J⁻¹v of the keypoint's 100 mm/s says −6.167°/s (what was printed before).
+    let text = std::fs::read_to_string(example("arm-line.toml"))
+        .unwrap()
+        .replace("spline = \"hermite\"", "spline = \"c2\"");
+    let file = std::env::temp_dir().join(format!("paw-arm-c2-{}.toml", std::process::id()));
+    std::fs::write(&file, text).unwrap();
+    let kp = keypoints_match_their_coefficients(file.to_str().unwrap());
+    let second = &kp[1][5..8];
+    assert!(
+        second.iter().any(|v| (v + 7.980).abs() < 5e-4),
+        "keypoint 2 velocities {second:?}"
+    );
+    assert!(
+        !second.iter().any(|v| (v + 6.167).abs() < 5e-4),
+        "{second:?}"
+    );
+}
+
+/// `paw plan arm FILE --keypoints`: every segment's coefficients reproduce the listed keypoint
+/// positions and velocities at both ends; the keypoint rows.
+fn keypoints_match_their_coefficients(file: &str) -> Vec<Vec<f64>> {
+    let o = paw(&["plan", "arm", file, "--keypoints"]);
     assert!(o.status.success(), "{}", stderr(&o));
     let text = String::from_utf8_lossy(&o.stdout);
     let (kp, coef) = text.split_once("segment,joint,a0,a1,a2,a3\n").unwrap();
@@ -97,6 +124,7 @@ fn keypoints_lists_joint_states_and_the_a_kp_coefficients_that_reproduce_them() 
             );
         }
     }
+    kp
 }
 
 #[test]
@@ -198,11 +226,33 @@ fn a_joint_space_field_hands_its_path_to_the_arm_pipeline() {
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let r = rows(&String::from_utf8_lossy(&o.stdout));
     assert_eq!(r.last().unwrap()[0], 4.1);
-    // Ends within the field's tolerance (0.01 rad) of the last keypoint's joint angles.
-    let goal = [1.4605, 74.0380, -165.4985];
-    for (j, g) in goal.iter().enumerate() {
-        let end = r.last().unwrap()[1 + j];
-        assert!((end - g).abs() < 0.01f64.to_degrees(), "joint {}", j + 1);
-    }
+    // Ends on the goal: the last keypoint's pose (600, 300, −90°), not where the descent
+    // stopped within its tolerance (600.33, 298.47, −90.79° before).
+    let end = &r.last().unwrap()[1..4];
+    let (x, y) = tool(end);
+    let phi: f64 = end.iter().sum();
+    assert!(
+        (x - 600.0).abs() < 1e-6 && (y - 300.0).abs() < 1e-6,
+        "tool at ({x}, {y})"
+    );
+    assert!((phi + 90.0).abs() < 1e-6, "φ = {phi}");
     assert!(stderr(&o).contains("keypoints handed"));
+}
+
+#[test]
+fn a_joint_space_field_draws_its_plot_when_asked() {
+    let png = std::env::temp_dir().join(format!("paw-field-arm-{}.png", std::process::id()));
+    let _ = std::fs::remove_file(&png);
+    let o = paw(&[
+        "plan",
+        "field",
+        &example("field-arm.toml"),
+        "--arm",
+        &example("arm-line.toml"),
+        "--plot",
+        png.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let bytes = std::fs::read(&png).expect("the plot was written");
+    assert!(bytes.starts_with(b"\x89PNG") && bytes.len() > 1000);
 }

@@ -225,3 +225,25 @@ fn paw_send_dash_reads_the_program_from_standard_input() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(out.contains("final X10.000 Y0.000"), "{out}");
 }
+
+#[test]
+fn m870_blends_take_their_fraction_of_a_lone_move_and_lookahead_runs_collinear_moves_through() {
+    // P 0.5, 50 mm at 50 mm/s: a move alone spends half its time in blends, 2 s in all; two in
+    // a row keep that acceleration but not the stop between them: 2D/V + PD/(V(1 − P)) = 3 s.
+    for (text, want) in [
+        ("G21 G90\nM870 P0.5\nG1 X50 F3000\n", 2.0),
+        ("G21 G90\nM870 P0.5\nG1 X50 F3000\nG1 X100\n", 3.0),
+    ] {
+        let file = tmp(&format!("m870-{}.gcode", text.len()));
+        std::fs::write(&file, text).unwrap();
+        let report = tmp(&format!("m870-{}.json", text.len()));
+        let o = paw(&["send", &file, "--quiet", "--report", &report]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let (_, _, v) = reported(&report);
+        let planned = v["planned_duration_s"].as_f64().unwrap();
+        assert!(
+            (planned - want).abs() < 0.01,
+            "{text:?}: planned {planned} s, want {want}"
+        );
+    }
+}

@@ -133,7 +133,9 @@ pub struct ArmPlan {
     pub times: Vec<f64>,
     /// Joint angles at the keypoints (rad), unwrapped.
     pub q: Vec<[f64; 3]>,
-    /// Joint velocities at the keypoints (rad/s).
+    /// Joint velocities at the keypoints as the splines run them (rad/s): J⁻¹v of the
+    /// keypoint's tool velocity for `hermite`, the spline's own at the inner keypoints for `c2`
+    /// (which keeps only the end velocities).
     pub qd: Vec<[f64; 3]>,
     /// One spline per joint (rad).
     pub splines: Vec<KeypointSpline<f64, MAX_KEYPOINTS>>,
@@ -228,6 +230,12 @@ pub fn plan_arm(name: &str, text: &str) -> Result<(ArmPlan, ArmFile), InputError
         let s = KeypointSpline::new(kind, &f.trajectory.times, &qj, &vj)
             .map_err(|e| InputError(format!("{name}: trajectory: joint {}: {e}", j + 1)))?;
         splines.push(s);
+    }
+    // What the joints run, not what was asked of them (c2 sets its own inner velocities).
+    for (i, &t) in f.trajectory.times.iter().enumerate() {
+        for (j, s) in splines.iter().enumerate() {
+            qd[i][j] = s.at(t).qd;
+        }
     }
     let plan = ArmPlan {
         arm,
