@@ -157,6 +157,7 @@ fn keys(client: &mut Client<SerialTransport>, cfg: &MachineConfig, s: &Status) -
         "paw jog: arrows X/Y, PgUp/PgDn Z, +/- speed; 1-4 steps of 0.01/0.1/1/10 mm, 0 continuous; q quits"
     );
     let mut step: Option<f64> = None;
+    let mut pacer = paw_host::jog::Pacer::new();
     enable_raw_mode()?;
     let result = (|| -> Result<()> {
         loop {
@@ -204,7 +205,7 @@ fn keys(client: &mut Client<SerialTransport>, cfg: &MachineConfig, s: &Status) -
                 }
             }
             if let Some(cmd) = jog.step(held)? {
-                client.send(cmd, t)?;
+                pacer.send(client, cmd, t)?;
                 let p = jog.target();
                 print!(
                     "\rX{:.3} Y{:.3} Z{:.3}  {:.1} mm/s   ",

@@ -111,3 +111,42 @@ fn on_a_terminal_a_chosen_step_size_jogs_exactly_one_step_per_arrow_press() {
     let status = String::from_utf8_lossy(&o.stdout);
     assert!(status.contains("steps [2560, 128, 0, 0]"), "{status}");
 }
+
+/// Sends 30 jog segments (a key held right) as fast as the host makes them to a board on the
+/// wall clock, paced or not; the most segments ever sent and not finished, and where it ended.
+fn jog_ahead(paced: bool) -> (u32, i32) {
+    let (mut client, stop, h) = common::sim_board(true, false);
+    client.connect(Duration::from_secs(5)).unwrap();
+    let t = Duration::from_secs(10);
+    let mut jog = Jogger::new([0.0; 3], 0.05, 10.0).unwrap();
+    let mut pacer = paw_host::jog::Pacer::new();
+    let mut worst = 0;
+    for i in 0..31 {
+        let held = if i < 30 { [1, 0, 0] } else { [0, 0, 0] };
+        let cmd = jog.step(held).unwrap().unwrap();
+        let index = if paced {
+            pacer.send(&mut client, cmd, t).unwrap()
+        } else {
+            client.send(cmd, t).unwrap()
+        };
+        let done = client.last_finished.map_or(0, |f| f + 1);
+        worst = worst.max(index + 1 - done.min(index + 1));
+    }
+    let s = client.wait_idle(Duration::from_secs(30)).unwrap();
+    stop.store(true, Ordering::Relaxed);
+    h.join().unwrap();
+    (worst, s.position[0])
+}
+
+#[test]
+fn a_paced_jog_never_has_more_than_one_segment_waiting_so_its_lag_stays_within_t_nav_and_a_segment()
+{
+    let (worst, x) = jog_ahead(true);
+    // The running segment, one waiting, and the one just sent.
+    assert!(worst <= 3, "{worst} segments sent and not finished");
+    assert_eq!(x, 15_000, "30 periods of 0.05 s at 10 mm/s: 15 mm");
+    // Unpaced, a host that runs ahead queues them all: a lag of many T_nav.
+    let (worst, x) = jog_ahead(false);
+    assert!(worst > 10, "{worst}");
+    assert_eq!(x, 15_000);
+}

@@ -4,8 +4,9 @@
 //! Every `T_nav` the jogger takes the keys held now as a via point: the target moves by the jog
 //! speed × `T_nav` in the held directions, and paw-plan's [`ViaStreamer`] starts a cubic from
 //! the current desired position and velocity to it. Each cubic goes to the board as a
-//! joint-space segment; the board runs them back to back, so the tool lags the keys by at most
-//! `T_nav`, with position and velocity continuous.
+//! joint-space segment; the board runs them back to back, with position and velocity continuous,
+//! and [`Pacer`] sends each only when at most one waits on the board, so the tool lags the keys
+//! by at most `T_nav` and one segment.
 
 use paw_plan::{PlanError, ViaStreamer};
 use paw_proto::msg::{Command, JointSegment};
@@ -79,5 +80,50 @@ impl Jogger {
     /// Where the jog has gone (mm).
     pub fn target(&self) -> [f64; 3] {
         self.target
+    }
+}
+
+/// Sends jog segments so that at most one waits behind the one the board runs: each new
+/// segment goes out only once the board has finished all but the last one sent, so the tool
+/// lags the keys by at most `T_nav` and one segment, however late the board started or how
+/// slowly the link carried them (a queue of segments would be a lag of that many `T_nav`).
+#[derive(Debug, Default)]
+pub struct Pacer {
+    sent: std::collections::VecDeque<u32>,
+}
+
+impl Pacer {
+    /// A pacer with nothing sent.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Sends `cmd` (a jog segment), first waiting up to `timeout` for the board to finish the
+    /// segment before the last one sent; the command's index.
+    pub fn send<T: paw_proto::transport::Transport>(
+        &mut self,
+        client: &mut crate::Client<T>,
+        cmd: Command,
+        timeout: std::time::Duration,
+    ) -> Result<u32, crate::ClientError> {
+        if self.sent.len() >= 2 {
+            let oldest = self.sent.pop_front().unwrap_or(0);
+            let deadline = std::time::Instant::now() + timeout;
+            let done = |c: &crate::Client<T>| {
+                c.last_finished
+                    .is_some_and(|f| f.wrapping_sub(oldest) as i32 >= 0)
+            };
+            while !done(client) {
+                if std::time::Instant::now() > deadline {
+                    return Err(crate::ClientError::StillBusy(timeout));
+                }
+                if !client.pump()? {
+                    std::thread::sleep(std::time::Duration::from_millis(1));
+                }
+            }
+        }
+        let index = client.send(cmd, timeout)?;
+        self.sent.push_back(index);
+        Ok(index)
     }
 }
