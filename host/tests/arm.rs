@@ -20,6 +20,20 @@ fn stderr(o: &std::process::Output) -> String {
 }
 
 /// Tool position of the example's arm (500/400/100 mm) for joint angles in degrees.
+/// A copy of example `name` with `from` replaced by `to`, in a temporary file of its own.
+fn example_with(name: &str, from: &str, to: &str) -> std::path::PathBuf {
+    let text = std::fs::read_to_string(example(name)).unwrap();
+    assert!(text.contains(from), "{name} has no {from:?}");
+    let tag = format!(
+        "{:x}",
+        to.bytes()
+            .fold(0u64, |h, b| h.wrapping_mul(31) ^ u64::from(b))
+    );
+    let file = std::env::temp_dir().join(format!("paw-{}-{tag}-{name}", std::process::id()));
+    std::fs::write(&file, text.replace(from, to)).unwrap();
+    file
+}
+
 fn tool(q: &[f64]) -> (f64, f64) {
     let l = [500.0, 400.0, 100.0];
     let (mut x, mut y, mut th) = (0.0, 0.0, 0.0f64);
@@ -78,11 +92,7 @@ fn keypoints_lists_joint_states_and_the_a_kp_coefficients_that_reproduce_them() 
 fn keypoints_of_a_c2_spline_list_the_velocities_the_spline_runs_not_the_inverse_jacobians() {
     // The C² spline keeps only the end velocities: at keypoint 2 the elbow runs −7.980°/s,
     // where J⁻¹v of the keypoint's 100 mm/s says −6.167°/s (what was printed before).
-    let text = std::fs::read_to_string(example("arm-line.toml"))
-        .unwrap()
-        .replace("spline = \"hermite\"", "spline = \"c2\"");
-    let file = std::env::temp_dir().join(format!("paw-arm-c2-{}.toml", std::process::id()));
-    std::fs::write(&file, text).unwrap();
+    let file = example_with("arm-line.toml", "spline = \"hermite\"", "spline = \"c2\"");
     let kp = keypoints_match_their_coefficients(file.to_str().unwrap());
     let second = &kp[1][5..8];
     assert!(
@@ -139,11 +149,11 @@ fn cartesian_mode_keeps_the_tool_on_the_line() {
 
 #[test]
 fn the_seeds_own_links_cannot_reach_and_the_error_names_the_keypoint() {
-    let text = std::fs::read_to_string(example("arm-line.toml"))
-        .unwrap()
-        .replace("[500.0, 400.0, 100.0]", "[400.0, 300.0, 100.0]");
-    let file = std::env::temp_dir().join(format!("paw-arm-seed-{}.toml", std::process::id()));
-    std::fs::write(&file, text).unwrap();
+    let file = example_with(
+        "arm-line.toml",
+        "[500.0, 400.0, 100.0]",
+        "[400.0, 300.0, 100.0]",
+    );
     let o = paw(&["plan", "arm", file.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2));
     assert!(
@@ -205,11 +215,11 @@ fn a_symmetric_field_reports_a_local_minimum_with_exit_status_3() {
 
 #[test]
 fn a_field_out_of_iterations_exits_with_status_4() {
-    let text = std::fs::read_to_string(example("field-two-obstacles.toml"))
-        .unwrap()
-        .replace("max_iterations = 2000", "max_iterations = 20");
-    let file = std::env::temp_dir().join(format!("paw-field-short-{}.toml", std::process::id()));
-    std::fs::write(&file, text).unwrap();
+    let file = example_with(
+        "field-two-obstacles.toml",
+        "max_iterations = 2000",
+        "max_iterations = 20",
+    );
     let o = paw(&["plan", "field", file.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(4), "{}", stderr(&o));
 }

@@ -23,7 +23,7 @@ fn benches(c: &mut Criterion) {
         ("tick_4_axes_x1000", reference_move(&cfg).unwrap()),
         (
             "tick_4_axes_full_rate_x1000",
-            reference_full_rate_move(&cfg).unwrap(),
+            reference_full_rate_move(&cfg, [400_000; 4]).unwrap(),
         ),
     ] {
         g.bench_function(name, |b| {

@@ -52,7 +52,6 @@ impl core::fmt::Debug for Trace {
 /// The real-time step engine for four axes.
 #[derive(Debug, Clone)]
 pub struct Engine {
-    timing: [StepTiming; AXES],
     /// Exact position at the end of the current profile tick, 2⁻³² steps.
     x: [i64; AXES],
     /// Each axis' step generator between profile ticks.
@@ -107,7 +106,6 @@ impl Engine {
     /// An idle engine at step 0 on every axis, each axis' driver with its own timing.
     pub fn with_timing(timing: [StepTiming; AXES]) -> Self {
         Self {
-            timing,
             x: [0; AXES],
             fine: timing.map(Fine::new),
             sub: 0,
@@ -266,7 +264,6 @@ impl Engine {
         if let Some(t) = seg.timing {
             let k = usize::from(t.axis);
             if k < AXES {
-                self.timing[k] = t.timing;
                 self.fine[k].retime(t.timing);
                 self.replay.retime(k, t.timing);
             }
@@ -477,11 +474,6 @@ impl Engine {
     /// Step ticks since start.
     pub fn ticks(&self) -> u64 {
         self.ticks
-    }
-
-    /// Each axis' driver timing now.
-    pub fn timing(&self) -> [StepTiming; AXES] {
-        self.timing
     }
 
     /// How many step ticks from now [`Engine::tick`] would change no output, read no switch

@@ -442,37 +442,51 @@ pub fn plan_stop(
 /// firmware's instruction count): all four axes moving — 800 000 / 600 000 / 200 000 / 100 000
 /// steps at up to 150 mm/s and 3000 mm/s², 80 steps/mm on X and Y, 400 on Z, E not in the path.
 pub fn reference_move(cfg: &EngineConfig) -> Result<Segment, MotionError> {
-    let limits = Resume {
-        v_max: 150.0,
-        accel: 3000.0,
-        jerk: 0.0,
-        v_exit: 0.0,
-        path_per_step: [0.0125, 0.0125, 0.0025, 0.0],
-    };
-    let mv = LinearMove {
-        index: 0,
-        target: [800_000, 600_000, 200_000, 100_000],
-        limits,
-        v_entry: 0.0,
-    };
-    plan_linear(cfg, [0; AXES], &mv)
+    let pps = [0.0125, 0.0125, 0.0025, 0.0];
+    from_rest(
+        cfg,
+        [800_000, 600_000, 200_000, 100_000],
+        150.0,
+        3000.0,
+        pps,
+    )
 }
 
-/// The full-rate reference move: all four axes at the engine's step rate at once — 400 000
-/// steps each at 400 steps/mm (X, Y, Z in the path, E alongside), planned above the cap so
-/// every axis cruises at its driver's maximum (100 000 steps/s with one-tick pulses at
-/// 200 kHz). The firmware's instruction count measures the step interrupt on it.
-pub fn reference_full_rate_move(cfg: &EngineConfig) -> Result<Segment, MotionError> {
+/// The full-rate reference move: `target` (steps; `[400_000; AXES]`: all four axes at once) at
+/// 400 steps/mm (X, Y, Z in the path, E alongside), planned above the cap so every moving axis
+/// cruises at its driver's maximum (100 000 steps/s with one-tick pulses at 200 kHz). The
+/// firmware's instruction count measures the step interrupt on it.
+pub fn reference_full_rate_move(
+    cfg: &EngineConfig,
+    target: [i32; AXES],
+) -> Result<Segment, MotionError> {
+    from_rest(
+        cfg,
+        target,
+        10_000.0,
+        50_000.0,
+        [0.0025, 0.0025, 0.0025, 0.0],
+    )
+}
+
+/// A linear trapezoid move from step 0 to `target`, at rest at both ends.
+fn from_rest(
+    cfg: &EngineConfig,
+    target: [i32; AXES],
+    v_max: f32,
+    accel: f32,
+    path_per_step: [f32; AXES],
+) -> Result<Segment, MotionError> {
     let limits = Resume {
-        v_max: 10_000.0,
-        accel: 50_000.0,
+        v_max,
+        accel,
         jerk: 0.0,
         v_exit: 0.0,
-        path_per_step: [0.0025, 0.0025, 0.0025, 0.0],
+        path_per_step,
     };
     let mv = LinearMove {
         index: 0,
-        target: [400_000; AXES],
+        target,
         limits,
         v_entry: 0.0,
     };

@@ -53,26 +53,18 @@ fn a_hold_planned_ahead_gives_the_steps_of_one_planned_at_its_tick() {
     ] {
         // Ahead: a copy now, the stop from where the copy is HOLD_AHEAD profile ticks on.
         let (mut e, mut rec, mut q) = into_move(jerk, at_tick);
-        let mut copy = e.clone();
-        assert!(copy.profile_ahead(HOLD_AHEAD));
-        let decel = plan_stop(
-            &cfg(),
-            copy.velocity(),
-            copy.acceleration(),
-            copy.current().unwrap(),
-        );
-        assert!(e.hold_at(decel, copy.profile_count() + 1));
+        let (decel, at) = e.clone().plan_hold_ahead(&cfg()).unwrap();
+        assert_eq!(at, e.profile_count() + HOLD_AHEAD + 1);
+        assert!(e.hold_at(decel, at));
         run(&mut e, &mut rec, &mut q, 200_000);
         assert_eq!(e.state(), EngineState::Held, "jerk {jerk}");
         // At its tick: run the engine to that profile tick, then hold it the old way.
         let (mut f, mut frec, mut fq) = into_move(jerk, at_tick);
-        while f.profile_count() != copy.profile_count() || f.ticks() % u64::from(SUBTICKS) != 0 {
+        while f.profile_count() != at - 1 || f.ticks() % u64::from(SUBTICKS) != 0 {
             frec.now += 1;
             f.tick(&mut frec, &mut fq);
         }
-        let (v, a) = (f.velocity(), f.acceleration());
-        let stop = plan_stop(&cfg(), v, a, f.current().unwrap());
-        f.begin_hold(Some(stop));
+        f.begin_hold(f.stop_now(&cfg()));
         let rest = 200_000 - (frec.now - u64::from(at_tick)) as u32;
         run(&mut f, &mut frec, &mut fq, rest);
         assert_eq!(e.steps(), f.steps(), "jerk {jerk}: the same stopping point");
@@ -89,7 +81,6 @@ fn a_hold_planned_ahead_gives_the_steps_of_one_planned_at_its_tick() {
 fn a_hold_is_refused_ahead_when_the_move_ends_before_it_or_the_engine_moved_on() {
     // Near its end the move finishes before the copy's HOLD_AHEAD ticks: no prediction.
     let (e, _, _) = into_move(0.0, 40_000);
-    let mut copy = e.clone();
     let left = e.ticks_left();
     assert!(left > 0);
     let mut near = into_move(0.0, 40_000 + (left as u32 - 2) * SUBTICKS).0;
@@ -98,16 +89,10 @@ fn a_hold_is_refused_ahead_when_the_move_ends_before_it_or_the_engine_moved_on()
         "the segment ends within the look"
     );
     // A stop handed over after its tick passed is refused, the engine untouched.
-    assert!(copy.profile_ahead(HOLD_AHEAD));
-    let decel = plan_stop(
-        &cfg(),
-        copy.velocity(),
-        copy.acceleration(),
-        copy.current().unwrap(),
-    );
+    let (decel, at) = e.clone().plan_hold_ahead(&cfg()).unwrap();
     let (mut late, mut rec, mut q) = into_move(0.0, 40_000);
     run(&mut late, &mut rec, &mut q, (HOLD_AHEAD + 2) * SUBTICKS);
-    assert!(!late.hold_at(decel, copy.profile_count() + 1));
+    assert!(!late.hold_at(decel, at));
     assert!(!late.hold_pending());
     assert_eq!(late.state(), EngineState::Running);
 }

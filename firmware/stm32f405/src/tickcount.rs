@@ -71,7 +71,7 @@ pub fn run(syst: &mut SYST, mut board_pins: Pins) -> ! {
             ..StepTiming::default()
         };
         let full = EngineConfig::uniform(crate::TICK_HZ, timing);
-        let seg = match reference_full_rate_move(&full) {
+        let seg = match reference_full_rate_move(&full, [400_000; 4]) {
             Ok(s) => s,
             Err(_) => crate::halt(),
         };
@@ -95,19 +95,7 @@ pub fn run(syst: &mut SYST, mut board_pins: Pins) -> ! {
     }
     // X alone at its maximum rate.
     let full = EngineConfig::uniform(crate::TICK_HZ, StepTiming::default());
-    let alone = paw_motion::LinearMove {
-        index: 0,
-        target: [400_000, 0, 0, 0],
-        limits: paw_motion::Resume {
-            v_max: 10_000.0,
-            accel: 50_000.0,
-            jerk: 0.0,
-            v_exit: 0.0,
-            path_per_step: [0.0025, 0.0025, 0.0025, 0.0],
-        },
-        v_entry: 0.0,
-    };
-    if let Ok(seg) = paw_motion::plan_linear(&full, [0; 4], &alone) {
+    if let Ok(seg) = reference_full_rate_move(&full, [400_000, 0, 0, 0]) {
         let (per_tick, steps) = cruise(syst, pins, &full, seg, 100_000);
         hprintln!(
             "full rate, X alone: {} instructions per tick, {} steps/s",
@@ -170,13 +158,8 @@ pub fn run(syst: &mut SYST, mut board_pins: Pins) -> ! {
         for _ in 0..crate::TICK_HZ / 5 {
             e.tick(pins, &mut q);
         }
-        let (v, a) = (e.velocity(), e.acceleration());
         let mut stop = None;
-        let counts = elapsed(syst, || {
-            stop = e
-                .current()
-                .map(|cur| paw_motion::plan_stop(&cfg, v, a, cur))
-        });
+        let counts = elapsed(syst, || stop = e.stop_now(&cfg));
         let instructions = u64::from(counts) * 1000 / 168;
         hprintln!(
             "instructions per feed-hold stop ({}): {} ({} step ticks at 1.25 cycles; planned: {})",
@@ -189,22 +172,15 @@ pub fn run(syst: &mut SYST, mut board_pins: Pins) -> ! {
         // hand-over.
         let mut copy = None;
         let take = elapsed(syst, || copy = Some(e.clone()));
-        let Some(mut copy) = copy else { continue };
-        let ok = copy.profile_ahead(paw_motion::HOLD_AHEAD);
-        let at = copy.profile_count().wrapping_add(1);
-        let Some(decel) = copy
-            .current()
-            .map(|c| paw_motion::plan_stop(&cfg, copy.velocity(), copy.acceleration(), c))
-        else {
+        let Some((decel, at)) = copy.and_then(|c| c.plan_hold_ahead(&cfg)) else {
             continue;
         };
         let mut handed = false;
         let give = elapsed(syst, || handed = e.hold_at(decel, at));
         hprintln!(
-            "  planned ahead: critical sections of {} (the copy) and {} (the hand-over) instructions; ahead {}, taken {}",
+            "  planned ahead: critical sections of {} (the copy) and {} (the hand-over) instructions; taken {}",
             u64::from(take) * 1000 / 168,
             u64::from(give) * 1000 / 168,
-            ok,
             handed
         );
     }
@@ -225,7 +201,7 @@ pub fn run(syst: &mut SYST, mut board_pins: Pins) -> ! {
 fn isr_body(syst: &mut SYST, pins: Pins) {
     let cfg = EngineConfig::uniform(crate::TICK_HZ, StepTiming::default());
     let (Ok(seg), Some(queue)) = (
-        reference_full_rate_move(&cfg),
+        reference_full_rate_move(&cfg, [400_000; 4]),
         cortex_m::singleton!(: SegmentQueue = SegmentQueue::new()),
     ) else {
         return;

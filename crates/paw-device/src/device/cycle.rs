@@ -5,7 +5,7 @@
 //! for the cycle's event), so the positions it ends at never invalidate a move already planned.
 
 use paw_hal::{switch, AXES};
-use paw_motion::{plan_linear, plan_stop, EngineState, LinearMove, MotionPort, Segment, Watch};
+use paw_motion::{plan_linear, EngineState, LinearMove, MotionPort, Segment, Watch};
 use paw_proto::msg::{
     ErrorCode, Event, HomeAxis, HomeOutcome, Micrometres, ProbeMove, ProbeResult,
 };
@@ -210,8 +210,7 @@ impl<M: MotionPort> Device<M> {
         let queued = self.motion.queued();
         let (busy, contact, position, completed) = self.motion.engine(|e, _| {
             if e.needs_stop() {
-                if let Some(cur) = e.current() {
-                    let decel = plan_stop(&cfg, e.velocity(), e.acceleration(), cur);
+                if let Some(decel) = e.stop_now(&cfg) {
                     e.stop_at_contact(decel);
                 }
             }

@@ -6,8 +6,8 @@ use num_traits::Float;
 use paw_hal::Tool;
 use paw_hal::AXES;
 use paw_motion::{
-    plan_cubic, plan_linear, plan_stop, Engine, EngineState, LaserScale, LinearMove,
-    MicrostepChange, MotionPort, Resume, Segment, TimingChange, ToolSet, HOLD_AHEAD, ONE,
+    plan_cubic, plan_linear, Engine, EngineState, LaserScale, LinearMove, MicrostepChange,
+    MotionPort, Resume, Segment, TimingChange, ToolSet, ONE,
 };
 use paw_proto::msg::{
     AxisConfig, ErrorCode, JointSegment, LinearMove as WireMove, Micrometres, MoveBatch, ToolChange,
@@ -563,11 +563,9 @@ impl<M: MotionPort> Device<M> {
             if e.current().is_some_and(|c| c.resume.jerk > 0.0) {
                 return Some(Ok(e.clone()));
             }
-            let (v, a) = (e.velocity(), e.acceleration());
-            let decel = e.current().map(|cur| plan_stop(&cfg, v, a, cur));
-            Some(Err(e.begin_hold(decel)))
+            Some(Err(e.begin_hold(e.stop_now(&cfg))))
         });
-        let mut ahead = match copy {
+        let ahead = match copy {
             None => return,
             Some(Err(interrupted)) => {
                 self.held = interrupted;
@@ -575,29 +573,20 @@ impl<M: MotionPort> Device<M> {
             }
             Some(Ok(copy)) => copy,
         };
-        let planned = ahead
-            .profile_ahead(HOLD_AHEAD)
-            .then(|| {
-                ahead
-                    .current()
-                    .map(|c| plan_stop(&cfg, ahead.velocity(), ahead.acceleration(), c))
-            })
-            .flatten();
-        let at = ahead.profile_count().wrapping_add(1);
+        let planned = ahead.plan_hold_ahead(&cfg);
         // Handed over in a second one; when the engine no longer fits the copy (the segment
         // ended, a homing move), the stop is planned there from what it has now.
         let held = self.motion.engine(|e, _| {
             if !holds(e) {
                 return None;
             }
-            if let Some(decel) = planned {
+            if let Some((decel, at)) = planned {
                 let interrupted = e.current().copied();
                 if e.hold_at(decel, at) {
                     return Some(interrupted);
                 }
             }
-            let (v, a) = (e.velocity(), e.acceleration());
-            let decel = e.current().map(|cur| plan_stop(&cfg, v, a, cur));
+            let decel = e.stop_now(&cfg);
             Some(e.begin_hold(decel))
         });
         if let Some(interrupted) = held {

@@ -9,12 +9,30 @@
 //! that tick — if it is still running the same segment; otherwise the caller plans the old way.
 
 use super::{Engine, EngineState};
+use crate::planner::{plan_stop, EngineConfig};
 use crate::segment::Segment;
 
 /// Profile ticks between the copy and the stop (320 µs at 25 kHz): room for the planning.
 pub const HOLD_AHEAD: u32 = 8;
 
 impl Engine {
+    /// The stop a feed hold swaps in now: [`plan_stop`] from this engine's velocity and
+    /// acceleration on its current segment (`None` without one).
+    pub fn stop_now(&self, cfg: &EngineConfig) -> Option<Segment> {
+        let cur = self.current.as_ref()?;
+        Some(plan_stop(cfg, self.velocity(), self.acceleration(), cur))
+    }
+
+    /// On a copy of the engine: the stop for [`Engine::hold_at`] and the profile tick it starts
+    /// at — the copy's profile run [`HOLD_AHEAD`] profile ticks on, the stop planned from there.
+    /// `None` where the copy cannot see that far ([`Engine::profile_ahead`]).
+    pub fn plan_hold_ahead(mut self, cfg: &EngineConfig) -> Option<(Segment, u32)> {
+        if !self.profile_ahead(HOLD_AHEAD) {
+            return None;
+        }
+        Some((self.stop_now(cfg)?, self.profile_count.wrapping_add(1)))
+    }
+
     /// Profile ticks run so far (wrapping).
     pub fn profile_count(&self) -> u32 {
         self.profile_count
@@ -55,13 +73,17 @@ impl Engine {
     /// At a profile tick: the pending hold starts if this is its tick (and the engine still
     /// runs its segment; else it is dropped and the engine runs on, as without a hold).
     pub(super) fn start_pending_hold(&mut self) {
-        let Some((decel, at)) = self.pending_hold else {
-            return;
-        };
-        if at != self.profile_count {
+        // The tick compared in place: the segment is copied only when it starts.
+        if self
+            .pending_hold
+            .as_ref()
+            .is_none_or(|h| h.1 != self.profile_count)
+        {
             return;
         }
-        self.pending_hold = None;
+        let Some((decel, _)) = self.pending_hold.take() else {
+            return;
+        };
         if self.runs_plainly(&decel) {
             self.begin_hold(Some(decel));
         }
