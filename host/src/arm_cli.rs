@@ -1,16 +1,13 @@
 //! The `paw plan arm` and `paw plan field` commands.
 
 use std::path::{Path, PathBuf};
-use std::time::Duration;
 
 use anyhow::Result;
 use clap::Args;
 use paw_plan::kin::field::Outcome;
 use paw_plan::kin::planar::Elbow;
-use paw_plan::Trajectory;
-use paw_proto::msg::{Axis, AxisConfig, Command, JointSegment};
 
-use paw_arm::arm::{plan_arm, simulate_pid, StepsSection};
+use paw_arm::arm::{plan_arm, simulate_pid};
 use paw_arm::field::{self, FieldFile};
 
 use crate::output::{read, Format};
@@ -38,6 +35,14 @@ pub struct ArmArgs {
     /// Serial port for --send.
     #[arg(long)]
     pub port: Option<String>,
+    /// The machine configuration for --send: `[servo.N]` and `[joint.N]` of the joints
+    /// `[joints]` names, soft limits of the stepper axes (default: ./paw.toml, then
+    /// ~/.config/paw/config.toml).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// With --send: write where every joint ended and the DC joints' tracking errors as JSON.
+    #[arg(long)]
+    pub report: Option<PathBuf>,
     /// Evaluate at these times instead (comma-separated; negative times allowed: `--at -1,2`).
     #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
     pub at: Option<Vec<f64>>,
@@ -110,16 +115,13 @@ pub fn run(a: &ArmArgs) -> Result<()> {
         }
     }
     if a.send {
-        send(
+        return crate::arm_send::send(
             &plan,
-            file.steps.unwrap_or(StepsSection {
-                degrees_per_step: 1.8,
-                microstep: 16,
-                gear_ratio: 1.0,
-            }),
+            &file,
             a.port.as_deref(),
-        )?;
-        return Ok(());
+            a.config.as_deref(),
+            a.report.as_deref(),
+        );
     }
     match a.format {
         Format::Csv => crate::output::emit(&table.to_csv())?,
@@ -129,109 +131,6 @@ pub fn run(a: &ArmArgs) -> Result<()> {
         crate::plot::plot_profile(&table, &format!("arm {name} (degrees)"), p)?;
     }
     Ok(())
-}
-
-/// Streams the joint splines as joint-space segments: joints 1–3 on axes X, Y, Z, in
-/// millidegrees (the board's "µm" for a rotary axis), steps from the `[steps]` section.
-fn send(plan: &paw_arm::arm::ArmPlan, steps: StepsSection, port: Option<&str>) -> Result<()> {
-    if paw_plan::Microstep::new(steps.microstep).is_err()
-        || !(steps.degrees_per_step > 0.0)
-        || !(steps.gear_ratio > 0.0)
-    {
-        return Err(UsageError("steps: degrees_per_step and gear_ratio must be > 0, microstep a power of two up to 256".into()).into());
-    }
-    let full_per_degree = steps.gear_ratio / steps.degrees_per_step;
-    let t = Duration::from_secs(30);
-    let mut conn = paw_host::Board::open(port, 115_200, paw_host::SimOptions::default())?;
-    let client = &mut conn.client;
-    let info = client.connect(t)?;
-    for k in 0..3u8 {
-        client.send(
-            Command::ConfigureAxis(AxisConfig {
-                axis: Axis(k),
-                // Steps as the driver counts them: full steps × microstep.
-                steps_per_mm_milli: (full_per_degree * f64::from(steps.microstep) * 1000.0).round()
-                    as u32,
-                microstep: steps.microstep as u16,
-                invert: false,
-                max_feed: 60_000,
-                max_accel: 100_000,
-                max_jerk: 0,
-                soft_limits: None,
-                driver: None,
-                pulse_ns: 0,
-                dir_setup_ns: 0,
-                dual_edge: false,
-            }),
-            t,
-        )?;
-    }
-    let mdeg = |r: f64| (r.to_degrees() * 1000.0).round() as i32;
-    // Move to the first keypoint — slowly enough for the board's step rate (a rest-to-rest cubic
-    // peaks at 1.5× its mean speed) — then one segment per spline segment.
-    let start = plan.q[0];
-    let steps_per_degree = full_per_degree * f64::from(steps.microstep);
-    // The joints' drivers are the board's own: the slowest timing paw knows bounds their rate.
-    let rate = paw_hal::Driver::Fixed
-        .timing()
-        .ticks(info.tick_hz)
-        .max_rate_hz(info.tick_hz);
-    let max_deg_per_s = 0.8 * rate / steps_per_degree;
-    let travel = start
-        .iter()
-        .map(|q| q.to_degrees().abs())
-        .fold(0.0, f64::max);
-    let approach = (1.5 * travel / max_deg_per_s).max(0.5);
-    client.send(
-        Command::Segment(JointSegment {
-            duration_us: (approach * 1e6).round() as u32,
-            end: [mdeg(start[0]), mdeg(start[1]), mdeg(start[2]), 0],
-            end_velocity: [0; 4],
-        }),
-        t,
-    )?;
-    for i in 0..plan.times.len() - 1 {
-        let t1 = plan.times[i + 1];
-        let end: [f64; 3] = core::array::from_fn(|j| plan.splines[j].at(t1).q);
-        let vel: [f64; 3] = core::array::from_fn(|j| {
-            if i + 2 == plan.times.len() {
-                0.0
-            } else {
-                plan.splines[j].at(t1).qd
-            }
-        });
-        client.send(
-            Command::Segment(JointSegment {
-                duration_us: ((t1 - plan.times[i]) * 1e6).round() as u32,
-                end: [mdeg(end[0]), mdeg(end[1]), mdeg(end[2]), 0],
-                end_velocity: [mdeg(vel[0]), mdeg(vel[1]), mdeg(vel[2]), 0],
-            }),
-            t,
-        )?;
-    }
-    let s = client.wait_idle(Duration::from_secs(600))?;
-    let errors = client.errors.clone();
-    conn.close();
-    for (i, c) in &errors {
-        eprintln!("board refused command {i}: {c:?}");
-    }
-    println!(
-        "sent {} joint segments; joints at {:.3}° {:.3}° {:.3}° (steps {:?}), trace {:#010x}",
-        plan.times.len(),
-        f64::from(s.position[0]) / 1000.0,
-        f64::from(s.position[1]) / 1000.0,
-        f64::from(s.position[2]) / 1000.0,
-        &s.steps[..3],
-        s.trace_checksum
-    );
-    if errors.is_empty() {
-        Ok(())
-    } else {
-        Err(anyhow::anyhow!(
-            "the board refused {} command(s)",
-            errors.len()
-        ))
-    }
 }
 
 /// `paw plan field FILE [--arm ARM]`.

@@ -70,8 +70,7 @@ pub fn run(args: &ServeArgs) -> Result<()> {
     let pacing = SimOptions {
         realtime: args.realtime,
         baud: None,
-        endstops_mm: cfg.sim.endstops.mm(),
-        probe_z_mm: cfg.sim.probe_z,
+        ..SimOptions::machine(&cfg)
     };
     let board = Board::open(args.port.as_deref(), args.baud, pacing)?;
     let journal: Option<Box<dyn std::io::Write + Send>> = match &args.journal {

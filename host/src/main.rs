@@ -8,6 +8,7 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 mod arm_cli;
+mod arm_send;
 mod config;
 mod console;
 mod door;

@@ -96,7 +96,7 @@ fn board_rules(file: &Path, job: &Job, tick_hz: u32, cfg: &MachineConfig) -> Res
 
 /// Fails unless `path` can be written when the job is done: an existing file must open for
 /// writing, a new one needs an existing, writable folder. Nothing is created now.
-fn writable(path: &Path, flag: &str) -> Result<(), UsageError> {
+pub(crate) fn writable(path: &Path, flag: &str) -> Result<(), UsageError> {
     let bad = |why: String| UsageError::arg(flag, format!("{}: {why}", path.display()));
     if path.exists() {
         return std::fs::OpenOptions::new()
@@ -292,8 +292,7 @@ pub fn send(args: &SendArgs) -> Result<()> {
     let pacing = SimOptions {
         realtime: args.realtime,
         baud: args.pace,
-        endstops_mm: cfg.sim.endstops.mm(),
-        probe_z_mm: cfg.sim.probe_z,
+        ..SimOptions::machine(&cfg)
     };
     let mut board = Board::open(port.as_deref(), baud, pacing)?;
     if board.is_simulated() {

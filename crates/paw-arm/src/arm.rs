@@ -33,6 +33,9 @@ pub struct ArmFile {
     /// Step conversion, for `--send`.
     #[serde(default)]
     pub steps: Option<StepsSection>,
+    /// What drives each joint, for `--send` (steppers on X, Y, Z without it).
+    #[serde(default)]
+    pub joints: Option<crate::joints::JointsSection>,
 }
 
 /// `[arm]`.

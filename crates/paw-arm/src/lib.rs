@@ -3,6 +3,7 @@
 //! - [`arm`]: the robot-arm pipeline — task-space keypoints → IK → joint states → joint
 //!   splines → samples at the controller rate → a joint PID on a simulated joint;
 //! - [`field`]: potential-field path planning from a field file;
+//! - [`joints`]: what drives each joint of an arm file (stepper, RC servo, DC joint);
 //! - [`spline_file`]: the keypoint spline file of `paw plan spline`;
 //! - [`table`]: sampled trajectories as named columns, printed as CSV or JSON.
 //!
@@ -10,6 +11,7 @@
 
 pub mod arm;
 pub mod field;
+pub mod joints;
 pub mod spline_file;
 pub mod table;
 

@@ -107,8 +107,13 @@ pub struct Device<M: MotionPort = LocalMotion> {
     outbox: Deque<Reply, OUTBOX>,
     held: Option<Segment>,
     handshake_ok: bool,
-    /// (command index, ticks) of the converted segments not yet seen finished, in order.
-    in_queue: Deque<(u32, u32), { paw_motion::QUEUE + 2 }>,
+    /// (command index, ticks, engine segment index) of the converted segments not yet seen
+    /// finished, in order.
+    in_queue: Deque<(u32, u32, u32), { paw_motion::QUEUE + 2 }>,
+    /// The DC joints' loops.
+    joints: crate::joints::Joints,
+    /// A `SegmentJoints` and its command index: the DC part of the segment that comes next.
+    segment_joints: Option<(u32, paw_proto::msg::JointEnds)>,
     /// Engine completions already accounted for.
     reported: u32,
     /// The last command seen finished and how many have finished this session, when the host
@@ -226,6 +231,8 @@ impl<M: MotionPort> Device<M> {
             held: None,
             handshake_ok: false,
             in_queue: Deque::new(),
+            segment_joints: None,
+            joints: crate::joints::Joints::new(cfg.tick_hz, cfg.tick_hz >> paw_motion::SUB_SHIFT),
             reported: 0,
             finished: None,
             advertised: 0,
@@ -287,7 +294,10 @@ impl<M: MotionPort> Device<M> {
             self.next_command = self.next_command.wrapping_add(cmd.indices());
             let gated = !matches!(
                 cmd,
-                Command::Hello { .. } | Command::QueryStatus | Command::QueryProbe
+                Command::Hello { .. }
+                    | Command::QueryStatus
+                    | Command::QueryProbe
+                    | Command::QueryJoint { .. }
             ) && !cmd.is_urgent();
             self.refused_index = index;
             let result = if self.refused && gated {
@@ -404,6 +414,7 @@ impl<M: MotionPort> Device<M> {
         self.reported = completed;
         self.held = None;
         self.cycle = None;
+        self.joints.drop_queue();
         self.resync(position);
     }
 
@@ -451,7 +462,8 @@ impl<M: MotionPort> Device<M> {
         }
         while self.reported != completed {
             self.reported = self.reported.wrapping_add(1);
-            if let Some((command, _)) = self.in_queue.pop_front() {
+            if let Some((command, _, seg)) = self.in_queue.pop_front() {
+                self.joints.finished(seg);
                 self.finished_count = self.finished_count.wrapping_add(1);
                 self.finished = Some((command, self.finished_count));
             }
@@ -568,6 +580,36 @@ impl<M: MotionPort> Device<M> {
         self.link.stats()
     }
 
+    /// The DC joints' closed loops (main loop, every round): each joint whose update is due
+    /// reads its encoder, samples its reference at the engine's time and drives its bridge.
+    pub fn control<O: StepOutputs>(&mut self, out: &mut O) {
+        let view = || {
+            |e: &mut Engine, _: &mut dyn paw_motion::SegmentSource| {
+                let running = e.current().map(|c| (c.index, e.ticks_left()));
+                let view = crate::joints::EngineView {
+                    ticks: e.ticks(),
+                    running,
+                    state: e.state(),
+                };
+                (view, e.completed())
+            }
+        };
+        let (mut v, completed) = self.motion.engine(view());
+        if completed != self.reported {
+            // A segment finished since the last look: account for it first, so its joints'
+            // reference ends where it ended.
+            self.account_finished();
+            v = self.motion.engine(view()).0;
+        }
+        self.joints.control(&v, out);
+    }
+
+    /// The step tick at which [`Device::control`] next has work, if any joint is configured
+    /// (a simulated board runs its clock to it).
+    pub fn next_control_tick(&self) -> Option<u64> {
+        self.joints.next_due()
+    }
+
     fn execute<O: StepOutputs>(
         &mut self,
         index: u32,
@@ -579,6 +621,7 @@ impl<M: MotionPort> Device<M> {
                 check_handshake(protocol, schema).map_err(|_| ErrorCode::VersionMismatch)?;
                 self.handshake_ok = true;
                 self.refused = false;
+                self.joints.new_session();
                 self.feed = 0;
                 self.rapid_mode = false;
                 self.reference = self.logical_um(self.tail);
@@ -588,6 +631,10 @@ impl<M: MotionPort> Device<M> {
             }
             Command::QueryStatus => Ok(Some(Reply::Status(self.status()))),
             Command::QueryProbe => Ok(Some(Reply::Probe(self.last_probe))),
+            Command::QueryJoint { joint } => match self.joints.status(joint) {
+                Some(s) => Ok(Some(Reply::Joint(s))),
+                None => Err(ErrorCode::NoSuchAxis),
+            },
             Command::Motors { enabled } => {
                 out.set_enabled(enabled);
                 Ok(None)
@@ -644,6 +691,15 @@ impl<M: MotionPort> Device<M> {
             }
             Command::Probe(p) => self.probe(index, &p).map(|()| None),
             Command::ConfigureAxis(c) => self.configure(index, &c).map(|()| None),
+            Command::SegmentJoints(ends) => {
+                self.joints.check(Some(&ends))?;
+                self.segment_joints = Some((index, ends));
+                Ok(None)
+            }
+            Command::ConfigureJoint(c) => {
+                let now = self.motion.engine(|e, _| e.ticks());
+                self.joints.configure(&c, now, out).map(|()| None)
+            }
             Command::Move(m) => self.absolute(index, &m).map(|()| None),
             Command::Moves(b) => self.batch(index, &b).map(|()| None),
             Command::Tool(t) => self.tool(index, &t).map(|()| None),

@@ -9,6 +9,7 @@
 
 mod axes;
 mod device;
+mod joints;
 mod queue;
 pub mod runtime;
 

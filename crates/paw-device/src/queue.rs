@@ -51,12 +51,14 @@ pub(crate) enum Item {
         at: [i32; AXES],
         set: ToolSet,
     },
-    /// A joint-space cubic to `target` steps, ending at `v_end` steps/s.
+    /// A joint-space cubic to `target` steps, ending at `v_end` steps/s; `dc` the DC
+    /// joints' part.
     Joint {
         index: u32,
         target: [i32; AXES],
         v_end: [f32; AXES],
         duration_s: f32,
+        dc: Option<paw_proto::msg::JointEnds>,
     },
     /// A homing or probing cycle: it runs alone, when the engine has run everything before it.
     Cycle {

@@ -139,6 +139,14 @@ impl<O: StepOutputs> StepOutputs for SharedOutputs<O> {
     fn set_tool(&mut self, tool: paw_hal::Tool, value: u16) {
         self.with(|p| p.set_tool(tool, value));
     }
+    fn set_drive(&mut self, joint: usize, duty: i32) {
+        self.with(|p| p.set_drive(joint, duty));
+    }
+    fn encoder(&mut self, joint: usize) -> u16 {
+        let mut count = 0;
+        self.with(|p| count = p.encoder(joint));
+        count
+    }
 }
 
 /// The real-time interrupt's whole body: one engine tick on the pins. No float, no division,
@@ -172,6 +180,7 @@ pub fn serve<L: ByteLink, C: Clock, O: StepOutputs>(
         let now_ms = clock.now_ms();
         let n = link.read(&mut rx);
         device.receive(&rx[..n], now_ms, out);
+        device.control(out);
         while let Some(len) = device.poll_transmit(now_ms, &mut frame) {
             let mut sent = 0;
             while sent < len {

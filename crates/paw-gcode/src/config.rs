@@ -3,6 +3,8 @@
 
 use serde::Deserialize;
 
+pub use crate::dc::{DcJointConfig, MAX_JOINTS};
+
 /// One axis.
 #[derive(Debug, Clone, PartialEq)]
 pub struct AxisConfig {
@@ -171,6 +173,7 @@ struct File {
     axis: Option<AxesFile>,
     spindle: Option<SpindleFile>,
     servo: Option<std::collections::BTreeMap<String, ServoConfig>>,
+    joint: Option<std::collections::BTreeMap<String, DcJointConfig>>,
     hard_limits: Option<bool>,
     homing_order: Option<Vec<String>>,
     sim: Option<SimConfig>,
@@ -273,6 +276,8 @@ pub struct MachineConfig {
     pub spindle_max_s: f64,
     /// RC servos by number (`[servo.N]`); `None` where not configured.
     pub servos: [Option<ServoConfig>; MAX_SERVOS],
+    /// DC joints by number (`[joint.N]`); `None` where not configured.
+    pub joints: [Option<DcJointConfig>; MAX_JOINTS],
     /// Whether the axes' switches are hard limits: one closing during motion stops the machine
     /// and raises the board's alarm (GRBL's `$21`).
     pub hard_limits: bool,
@@ -294,6 +299,7 @@ impl Default for MachineConfig {
             baud: 115_200,
             spindle_max_s: 1000.0,
             servos: [None; MAX_SERVOS],
+            joints: [None; MAX_JOINTS],
             hard_limits: false,
             homing_order: vec![2, 0, 1],
             sim: SimConfig::default(),
@@ -317,7 +323,10 @@ impl MachineConfig {
             port: f.port,
             baud: f.baud.unwrap_or(d.baud),
             spindle_max_s: f.spindle.and_then(|s| s.max_s).unwrap_or(d.spindle_max_s),
-            servos: servos(f.servo.unwrap_or_default()).map_err(|e| format!("{name}: {e}"))?,
+            servos: numbered(f.servo.unwrap_or_default(), "servo", "servo outputs")
+                .map_err(|e| format!("{name}: {e}"))?,
+            joints: numbered(f.joint.unwrap_or_default(), "joint", "DC joints")
+                .map_err(|e| format!("{name}: {e}"))?,
             hard_limits: f.hard_limits.unwrap_or(d.hard_limits),
             homing_order: match f.homing_order {
                 Some(v) => homing_order(&v).map_err(|e| format!("{name}: homing_order: {e}"))?,
@@ -426,6 +435,11 @@ impl MachineConfig {
         }
         if !(self.spindle_max_s > 0.0 && self.spindle_max_s.is_finite()) {
             return Err("spindle.max_s must be greater than zero".into());
+        }
+        for (n, j) in self.joints.iter().enumerate() {
+            if let Some(j) = j {
+                j.validate(n)?;
+            }
         }
         for (n, sv) in self.servos.iter().enumerate() {
             let Some(sv) = sv else { continue };
@@ -539,18 +553,21 @@ fn homing_order(names: &[String]) -> Result<Vec<usize>, String> {
     Ok(out)
 }
 
-/// `[servo.N]` tables by number.
-fn servos(
-    map: std::collections::BTreeMap<String, ServoConfig>,
-) -> Result<[Option<ServoConfig>; MAX_SERVOS], String> {
-    let mut out = [None; MAX_SERVOS];
+/// `[servo.N]` or `[joint.N]` tables by number (`what`: the table's name; `outputs`: what the
+/// board calls them, for the message).
+fn numbered<T: Copy, const N: usize>(
+    map: std::collections::BTreeMap<String, T>,
+    what: &str,
+    outputs: &str,
+) -> Result<[Option<T>; N], String> {
+    let mut out = [None; N];
     for (key, sv) in map {
         match key.parse::<usize>() {
-            Ok(n) if n < MAX_SERVOS => out[n] = Some(sv),
+            Ok(n) if n < N => out[n] = Some(sv),
             _ => {
                 return Err(format!(
-                    "servo.{key}: servos are numbered 0…{} (the board's servo outputs)",
-                    MAX_SERVOS - 1
+                    "{what}.{key}: {what}s are numbered 0…{} (the board's {outputs})",
+                    N - 1
                 ))
             }
         }

@@ -12,6 +12,7 @@
 pub mod arc;
 pub mod config;
 mod cycles;
+mod dc;
 pub mod interp;
 pub mod job;
 pub mod lex;

@@ -8,9 +8,11 @@
 
 use embedded_hal::digital::{OutputPin, PinState};
 
+pub mod joint;
 pub mod machine;
 pub mod switch;
 pub mod tool;
+pub use joint::{HBridge, QuadratureCounter, JOINTS};
 pub use machine::MachinePins;
 pub use tool::{PwmTool, ServoTool, Tool, ToolPins, FULL_DUTY};
 
@@ -114,6 +116,18 @@ pub trait StepOutputs {
     /// The switches closed now (a [`switch`] mask; the engine reads it once per tick); boards
     /// without switch inputs report none.
     fn switches(&mut self) -> u16 {
+        0
+    }
+    /// Drives DC joint `joint`'s H-bridge at `duty` / 65 535 of full voltage, forward when
+    /// positive (see [`joint`]); boards without that joint ignore it. Called from the main
+    /// loop, never from the interrupt.
+    fn set_drive(&mut self, joint: usize, duty: i32) {
+        let _ = (joint, duty);
+    }
+    /// DC joint `joint`'s encoder counter, its low 16 bits (see [`QuadratureCounter`]); 0 on
+    /// boards without it. Called from the main loop.
+    fn encoder(&mut self, joint: usize) -> u16 {
+        let _ = joint;
         0
     }
 }

@@ -6,7 +6,8 @@ use std::time::{Duration, Instant};
 
 use paw_proto::frame::MAX_FRAME;
 use paw_proto::msg::{
-    Command, DeviceInfo, ErrorCode, Event, HomeOutcome, MachineState, ProbeResult, Reply, Status,
+    Command, DeviceInfo, ErrorCode, Event, HomeOutcome, JointStatus, MachineState, ProbeResult,
+    Reply, Status,
 };
 use paw_proto::transport::Transport;
 use paw_proto::{
@@ -80,6 +81,8 @@ pub struct Client<T: Transport> {
     pub homed: Option<(u32, HomeOutcome)>,
     /// The answer to the last [`Command::QueryProbe`].
     probe_answer: Option<(u32, Option<ProbeResult>)>,
+    /// The last `Reply::Joint` and the command index it answered.
+    joint_answer: Option<(u32, JointStatus)>,
     status_pending: bool,
     start: Instant,
 }
@@ -113,6 +116,7 @@ impl<T: Transport> Client<T> {
             probed: None,
             homed: None,
             probe_answer: None,
+            joint_answer: None,
             status_pending: false,
             start: Instant::now(),
         }
@@ -193,6 +197,7 @@ impl<T: Transport> Client<T> {
                 self.status_pending = false;
             }
             Reply::Probe(p) => self.probe_answer = Some((index, p)),
+            Reply::Joint(j) => self.joint_answer = Some((index, j)),
             Reply::Error { command, code } => {
                 self.errors.push((command, code));
                 self.flow.on_accepted(command, self.free);
@@ -236,6 +241,7 @@ impl<T: Transport> Client<T> {
         self.finished = 0;
         self.last_finished = None;
         self.probe_answer = None;
+        self.joint_answer = None;
         let index = self.send(
             Command::Hello {
                 protocol: PROTOCOL_VERSION,
@@ -347,6 +353,21 @@ impl<T: Transport> Client<T> {
         let index = self.send(Command::QueryProbe, timeout)?;
         self.wait_until(timeout, |c| c.probe_answer.is_some_and(|(i, _)| i >= index))?;
         Ok(self.probe_answer.and_then(|p| p.1))
+    }
+
+    /// DC joint `joint`'s loop: angle, tracking error, the peak since the hello.
+    pub fn joint(&mut self, joint: u8, timeout: Duration) -> Result<JointStatus, ClientError> {
+        let index = self.send(Command::QueryJoint { joint }, timeout)?;
+        self.wait_until(timeout, |c| {
+            c.joint_answer.is_some_and(|(i, _)| i >= index) || c.errors.iter().any(|e| e.0 == index)
+        })?;
+        match self.joint_answer {
+            Some((i, j)) if i >= index => Ok(j),
+            _ => match self.errors.iter().find(|e| e.0 == index) {
+                Some(&(_, code)) => Err(ClientError::Refused(code)),
+                None => Err(ClientError::Timeout(timeout)),
+            },
+        }
     }
 
     /// Waits until every command was answered and the board is idle; returns its status.

@@ -1,5 +1,7 @@
 //! # paw-host — the host end of paw
 //!
+//! - [`arm`]: an arm's joints on the board — steppers, RC servos and DC joints from one joint
+//!   trajectory, checked against every joint's range before anything moves;
 //! - [`client`]: the link session with a board (handshake, flow control, replies, status);
 //! - [`serial`]: serial ports and pseudo-terminals as a link transport, and the port list;
 //! - [`session`]: streaming a job, the host's own simulation, and the simulated board behind a
@@ -13,6 +15,7 @@
 //!
 //! No argument parsing and no printing: the `paw` CLI does that.
 
+pub mod arm;
 pub mod client;
 pub mod cycles;
 pub mod door;

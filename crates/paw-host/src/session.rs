@@ -478,6 +478,34 @@ pub struct SimOptions {
     pub endstops_mm: [Option<f64>; 3],
     /// The work surface under the probe, Z mm from where the board powered on.
     pub probe_z_mm: Option<f64>,
+    /// The rotors on its DC joints' bridges and encoders (at rest at 0°).
+    pub motors: [Option<paw_sim::DcMotor>; paw_hal::JOINTS],
+}
+
+impl SimOptions {
+    /// The machine around the simulated board as `cfg` describes it (`[sim]`, each
+    /// `[joint.N]`'s rotor), in virtual time.
+    pub fn machine(cfg: &paw_gcode::MachineConfig) -> Self {
+        Self {
+            realtime: false,
+            baud: None,
+            endstops_mm: cfg.sim.endstops.mm(),
+            probe_z_mm: cfg.sim.probe_z,
+            motors: cfg.joints.map(|j| {
+                j.map(|j| {
+                    let mut m = paw_sim::DcMotor::new(
+                        j.inertia,
+                        j.friction,
+                        j.torque,
+                        j.counts_per_rev,
+                        0.0,
+                    );
+                    m.invert = j.invert;
+                    m
+                })
+            }),
+        }
+    }
 }
 
 /// Serves a simulated board on `io` in a thread until the flag is set.
@@ -489,6 +517,7 @@ pub fn serve_in_thread<T: Transport + Send + 'static>(io: T, pacing: SimOptions)
         board.realtime = pacing.realtime || pacing.baud.is_some();
         board.endstops_mm = pacing.endstops_mm;
         board.probe_z_mm = pacing.probe_z_mm;
+        board.pins.motors = pacing.motors;
         match pacing.baud {
             Some(baud) => board.run(&mut Paced::new(io, baud), &flag),
             None => board.run(&mut { io }, &flag),

@@ -4,7 +4,7 @@
 //! varints on the wire), feeds are thousandths of mm/min (varints), fractions are one byte, and
 //! streams of short moves travel as [`MoveBatch`]es of deltas.
 
-pub use paw_hal::{Driver, Tool};
+pub use paw_hal::{Driver, Tool, JOINTS};
 use serde::{Deserialize, Serialize};
 
 /// Number of axes every position carries: X, Y, Z, E.
@@ -35,7 +35,8 @@ pub enum Command {
     ConfigureAxis(AxisConfig),
     /// A coordinated linear move of all axes to an absolute target.
     Move(LinearMove),
-    /// A joint-space cubic segment per axis (keypoint splines, streamed via points).
+    /// A joint-space cubic segment per axis (keypoint splines, streamed via points); with a
+    /// [`Command::SegmentJoints`] right before it, per DC joint too.
     Segment(JointSegment),
     /// Up to [`BATCH`] linear moves, each a delta from the previous move's target.
     Moves(MoveBatch),
@@ -106,6 +107,18 @@ pub enum Command {
     MotionMode {
         /// G0.
         rapid: bool,
+    },
+    /// Configures one DC joint's closed loop (encoder, gains, limits, rate); it takes effect
+    /// at once (send it before the joint's first segment).
+    ConfigureJoint(JointConfig),
+    /// The DC joints' part of the [`Command::Segment`] that comes next (it must be the very
+    /// next command; anything else in between drops it): a cubic per DC joint over the
+    /// segment's duration. A segment without one holds the DC joints where they are.
+    SegmentJoints(JointEnds),
+    /// Asks for one DC joint's [`Reply::Joint`].
+    QueryJoint {
+        /// Which joint.
+        joint: u8,
     },
 }
 
@@ -308,6 +321,41 @@ pub struct JointSegment {
     pub end_velocity: [i32; AXES],
 }
 
+/// A DC joint's closed loop: a quadrature encoder, a PID at `rate_hz` and an H-bridge whose
+/// full duty gives `torque` (docs/firmware.md).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct JointConfig {
+    /// Which DC joint (0 … [`JOINTS`] − 1).
+    pub joint: u8,
+    /// Encoder counts per revolution of the joint (edges of both channels, after the gearbox).
+    pub counts_per_rev: u32,
+    /// Proportional gain, N·m per rad.
+    pub kp: f32,
+    /// Integral gain, N·m per rad·s.
+    pub ki: f32,
+    /// Derivative gain, N·m per rad/s.
+    pub kd: f32,
+    /// Torque at full duty, N·m: the controller's output is clamped to ±this and sent to the
+    /// bridge as a duty of output / torque.
+    pub torque: f32,
+    /// Control rate, Hz (300 by default in the host's config; 1 … 10 000).
+    pub rate_hz: u16,
+    /// Joint limits (min, max) in millidegrees: segments ending outside are refused.
+    pub limits: Option<(i32, i32)>,
+    /// The encoder counts down when the joint turns forward (positive duty).
+    pub invert: bool,
+}
+
+/// Where a [`JointSegment`] takes the DC joints: a cubic per joint from where the previous
+/// segment left it, in millidegrees and millidegrees per second.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct JointEnds {
+    /// End angle per DC joint, mdeg.
+    pub end: [i32; JOINTS],
+    /// End angular velocity per DC joint, mdeg/s.
+    pub end_velocity: [i32; JOINTS],
+}
+
 /// Device → host.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[non_exhaustive]
@@ -334,6 +382,9 @@ pub enum Reply {
     Event(Event),
     /// Answer to [`Command::QueryProbe`]: the last probing move's result since power-on.
     Probe(Option<ProbeResult>),
+    /// Answer to [`Command::QueryJoint`]: a DC joint's part of the status (a frame has no room
+    /// for every joint's in [`Status`]).
+    Joint(JointStatus),
 }
 
 /// What a device tells about itself in its hello.
@@ -393,6 +444,23 @@ pub struct Status {
     /// engine last read them — every tick while hard limits are armed or a homing or probing
     /// move watches one; otherwise as of the last such read.
     pub switches: u16,
+}
+
+/// One DC joint's closed loop, as of its last control update.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct JointStatus {
+    /// Which joint.
+    pub joint: u8,
+    /// Configured (the other fields are 0 otherwise).
+    pub configured: bool,
+    /// Its angle from the encoder, mdeg.
+    pub angle: i32,
+    /// Tracking error, reference − measured, mdeg.
+    pub tracking: i32,
+    /// The largest |tracking error| since the session's hello, mdeg.
+    pub peak: u32,
+    /// Control updates since the session's hello.
+    pub updates: u32,
 }
 
 /// Why a command was refused.

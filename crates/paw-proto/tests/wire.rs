@@ -60,6 +60,22 @@ fn every_command() -> Vec<Command> {
             end: [i32::MAX; 4],
             end_velocity: [i32::MIN; 4],
         }),
+        Command::SegmentJoints(JointEnds {
+            end: [i32::MIN; 4],
+            end_velocity: [i32::MAX; 4],
+        }),
+        Command::QueryJoint { joint: u8::MAX },
+        Command::ConfigureJoint(JointConfig {
+            joint: u8::MAX,
+            counts_per_rev: u32::MAX,
+            kp: f32::MAX,
+            ki: f32::MIN,
+            kd: f32::MIN_POSITIVE,
+            torque: f32::INFINITY,
+            rate_hz: u16::MAX,
+            limits: Some((i32::MIN, i32::MAX)),
+            invert: true,
+        }),
         Command::Moves(MoveBatch {
             feed: Some(u32::MAX),
             ramp: 255,
@@ -112,6 +128,14 @@ fn every_reply() -> Vec<Reply> {
             trace_checksum: u32::MAX,
             starved: u32::MAX,
             switches: u16::MAX,
+        }),
+        Reply::Joint(JointStatus {
+            joint: u8::MAX,
+            configured: true,
+            angle: i32::MIN,
+            tracking: i32::MIN,
+            peak: u32::MAX,
+            updates: u32::MAX,
         }),
         Reply::Error {
             command: 7,

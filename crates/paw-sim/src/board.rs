@@ -16,7 +16,9 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use paw_device::{Device, DeviceConfig};
-use paw_hal::{switch, Driver, DriverTiming, StepOutputs, Tool, AXES, FULL_DUTY};
+use paw_hal::{switch, Driver, DriverTiming, StepOutputs, Tool, AXES, FULL_DUTY, JOINTS};
+
+use crate::motor::DcMotor;
 use paw_proto::frame::MAX_FRAME;
 use paw_proto::transport::Transport;
 
@@ -75,6 +77,8 @@ pub struct RecordingPins {
     pub switch_changes: Vec<(u64, u16)>,
     unwritten_switches: usize,
     switches_written: u16,
+    /// The DC joints on the board's bridges and encoders, where fitted.
+    pub motors: [Option<DcMotor>; JOINTS],
 }
 
 /// A tool output's name and value as the trace writes them: duties 0–1, coolant 0/1, servo µs.
@@ -95,6 +99,15 @@ impl RecordingPins {
         Self {
             timing,
             ..Self::default()
+        }
+    }
+
+    /// Lets `ticks` step ticks pass: the clock and the DC joints' rotors move on.
+    pub fn advance(&mut self, ticks: u64) {
+        self.now += ticks;
+        let s = ticks as f64 / f64::from(SIM_TICK_HZ);
+        for m in self.motors.iter_mut().flatten() {
+            m.advance(s);
         }
     }
 
@@ -148,6 +161,17 @@ impl StepOutputs for RecordingPins {
     }
     fn set_tool(&mut self, tool: Tool, value: u16) {
         self.tool_changes.push((self.now, tool, value));
+    }
+    fn set_drive(&mut self, joint: usize, duty: i32) {
+        if let Some(Some(m)) = self.motors.get_mut(joint) {
+            m.duty = duty;
+        }
+    }
+    fn encoder(&mut self, joint: usize) -> u16 {
+        match self.motors.get(joint) {
+            Some(Some(m)) => m.count() as u16,
+            _ => 0,
+        }
     }
     fn switches(&mut self) -> u16 {
         let mut mask = self.stuck_closed;
@@ -258,10 +282,18 @@ impl SimBoard {
         self.pins.timing = self.device.driver_timing();
         let mut done = 0;
         while done < budget {
-            // Up to the next round of main-loop work; ticks where nothing happens are skipped.
-            let n = (SERVICE_TICKS - self.pins.now % SERVICE_TICKS).min(budget - done);
-            self.device.run(&mut self.pins, n, |p, k| p.now += k);
+            // Up to the next round of main-loop work or the joints' next update, whichever is
+            // first; ticks where nothing happens are skipped.
+            let control = self
+                .device
+                .next_control_tick()
+                .map_or(u64::MAX, |t| t.saturating_sub(self.pins.now).max(1));
+            let n = (SERVICE_TICKS - self.pins.now % SERVICE_TICKS)
+                .min(budget - done)
+                .min(control);
+            self.device.run(&mut self.pins, n, |p, k| p.advance(k));
             done += n;
+            self.device.control(&mut self.pins);
             if self.pins.now.is_multiple_of(SERVICE_TICKS) {
                 self.device.service();
                 if !self.realtime && (self.device.is_idle() || self.waits_for_host()) {

@@ -134,6 +134,7 @@ impl<M: MotionPort> Device<M> {
                 target,
                 v_end,
                 duration_s,
+                ..
             } => {
                 let seg = plan_cubic(
                     &cfg,
@@ -175,7 +176,12 @@ impl<M: MotionPort> Device<M> {
             return false; // cannot happen: room was checked above
         }
         let ticks = seg.ticks.iter().fold(0u32, |a, &t| a.saturating_add(t));
-        let _ = self.in_queue.push_back((entry.command, ticks));
+        let _ = self.in_queue.push_back((entry.command, ticks, seg.index));
+        let dc = match entry.item {
+            Item::Joint { dc, .. } => dc,
+            _ => None,
+        };
+        self.joints.converted(seg.index, ticks, dc.as_ref());
         self.planned = core::array::from_fn(|k| i64::from(seg.target[k]) << 32);
         true
     }
@@ -189,7 +195,7 @@ impl<M: MotionPort> Device<M> {
             .in_queue
             .iter()
             .skip(usize::from(running))
-            .map(|&(_, t)| u64::from(t))
+            .map(|&(_, t, _)| u64::from(t))
             .sum();
         left + queued
     }
@@ -520,15 +526,25 @@ impl<M: MotionPort> Device<M> {
         let v0 = self.tail_velocity();
         plan_cubic(&cfg, self.queued, start, v0, target, v_end, duration_s)
             .map_err(|_| ErrorCode::OutOfRange)?;
+        // Its DC part, when the command right before it carried one.
+        let dc = self
+            .segment_joints
+            .take()
+            .filter(|(i, _)| *i == index.wrapping_sub(1))
+            .map(|(_, ends)| ends);
+        self.joints.check(dc.as_ref())?;
         let item = Item::Joint {
             index: self.queued,
             target,
             v_end,
             duration_s,
+            dc,
         };
+        self.push(index, item, target)?;
+        self.joints.received(dc.as_ref());
         self.last_exit_cap = 0.0;
         self.reference = s.end;
-        self.push(index, item, target)
+        Ok(())
     }
 
     /// Axis velocities (2⁻³² steps per tick) at the end of the last received command.

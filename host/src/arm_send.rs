@@ -1,0 +1,179 @@
+//! `paw plan arm --send`: the arm's joint trajectory to a board (the simulated one unless
+//! `--port`), every joint on what `[joints]` says drives it, and the report of where they ended.
+
+use std::path::Path;
+use std::time::Duration;
+
+use anyhow::{anyhow, Result};
+use paw_arm::arm::{ArmFile, ArmPlan, StepsSection};
+use paw_arm::joints::{Drive, STEPPERS_XYZ};
+use paw_host::arm::{plan_commands, ArmOutputs};
+use paw_host::{Client, SimOptions};
+use paw_proto::transport::Transport;
+use serde::Serialize;
+
+use crate::UsageError;
+
+/// A DC joint's loop at the end of a run, as `--report` writes it.
+#[derive(Debug, Clone, Serialize)]
+pub struct JointReport {
+    /// Which DC joint.
+    pub joint: u8,
+    /// Its angle from the encoder, degrees.
+    pub angle_deg: f64,
+    /// Tracking error at the last control update, degrees.
+    pub tracking_deg: f64,
+    /// The largest |tracking error| of the session, degrees.
+    pub peak_tracking_deg: f64,
+    /// Control updates of the session.
+    pub updates: u32,
+}
+
+/// Each of `joints`' loops on the board.
+pub fn query_joints<T: Transport>(
+    client: &mut Client<T>,
+    joints: impl IntoIterator<Item = u8>,
+) -> Result<Vec<JointReport>> {
+    let t = Duration::from_secs(10);
+    let mut out = Vec::new();
+    for j in joints {
+        let s = client.joint(j, t)?;
+        out.push(JointReport {
+            joint: j,
+            angle_deg: f64::from(s.angle) / 1000.0,
+            tracking_deg: f64::from(s.tracking) / 1000.0,
+            peak_tracking_deg: f64::from(s.peak) / 1000.0,
+            updates: s.updates,
+        });
+    }
+    Ok(out)
+}
+
+/// What `--report` writes for an arm run.
+#[derive(Debug, Clone, Serialize)]
+struct ArmReport {
+    /// Per joint: its drive and where it ended (degrees; a servo's last pulse in µs).
+    joints: Vec<serde_json::Value>,
+    /// The DC joints' loops.
+    dc_joints: Vec<JointReport>,
+    /// Final steps per axis.
+    steps: [i32; 4],
+    /// The board's step-trace checksum.
+    trace_checksum: u32,
+    /// Commands the board refused.
+    errors: Vec<String>,
+}
+
+/// Streams `plan` to the board on `port` (simulated without), its machine from `config`.
+pub fn send(
+    plan: &ArmPlan,
+    file: &ArmFile,
+    port: Option<&str>,
+    config: Option<&Path>,
+    report: Option<&Path>,
+) -> Result<()> {
+    if let Some(p) = report {
+        crate::send::writable(p, "--report")?;
+    }
+    let cfg = crate::config::load_config(config)?;
+    let drives = match &file.joints {
+        Some(j) => j.drives().map_err(|e| UsageError(e.to_string()))?,
+        None => STEPPERS_XYZ,
+    };
+    let steps = file.steps.unwrap_or(StepsSection {
+        degrees_per_step: 1.8,
+        microstep: 16,
+        gear_ratio: 1.0,
+    });
+    let outputs = ArmOutputs::new(drives, steps, &cfg).map_err(UsageError)?;
+    // Checked whole before the board is even opened: a joint out of range moves nothing.
+    let cmds = plan_commands(plan, &outputs, paw_host::SIM_TICK_HZ).map_err(UsageError)?;
+    let t = Duration::from_secs(30);
+    let mut conn = paw_host::Board::open(port, cfg.baud, SimOptions::machine(&cfg))?;
+    let client = &mut conn.client;
+    let info = client.connect(t)?;
+    let cmds = if info.tick_hz == paw_host::SIM_TICK_HZ {
+        cmds
+    } else {
+        plan_commands(plan, &outputs, info.tick_hz).map_err(UsageError)?
+    };
+    let segments = cmds
+        .iter()
+        .filter(|c| matches!(c, paw_proto::msg::Command::Segment(_)))
+        .count();
+    for c in cmds {
+        client.send(c, t)?;
+    }
+    let s = client.wait_idle(Duration::from_secs(600))?;
+    let dc: Vec<u8> = drives
+        .iter()
+        .filter_map(|d| match d {
+            Drive::Dc(n) => Some(*n),
+            _ => None,
+        })
+        .collect();
+    let dc_joints = query_joints(client, dc)?;
+    let errors: Vec<String> = client
+        .errors
+        .iter()
+        .map(|(i, c)| format!("command {i}: {c:?}"))
+        .collect();
+    conn.close();
+    let last = plan.q[plan.q.len() - 1].map(f64::to_degrees);
+    let mut joints = Vec::new();
+    let mut words = Vec::new();
+    for (j, d) in drives.iter().enumerate() {
+        let (row, text) = match *d {
+            Drive::Stepper(k) => {
+                let deg = f64::from(s.position[k]) / 1000.0;
+                (
+                    serde_json::json!({"joint": j + 1, "drive": d.to_string(), "angle_deg": deg, "steps": s.steps[k]}),
+                    format!("q{} {d} {deg:.3}° ({} steps)", j + 1, s.steps[k]),
+                )
+            }
+            Drive::Servo(_) => {
+                let us = outputs.servo_pulse(j, last[j]).unwrap_or_default();
+                (
+                    serde_json::json!({"joint": j + 1, "drive": d.to_string(), "angle_deg": last[j], "pulse_us": us}),
+                    format!("q{} {d} {:.3}° ({us} µs)", j + 1, last[j]),
+                )
+            }
+            Drive::Dc(n) => {
+                let r = dc_joints.iter().find(|r| r.joint == n);
+                let (deg, peak) = r.map_or((0.0, 0.0), |r| (r.angle_deg, r.peak_tracking_deg));
+                (
+                    serde_json::json!({"joint": j + 1, "drive": d.to_string(), "angle_deg": deg, "peak_tracking_deg": peak}),
+                    format!(
+                        "q{} {d} {deg:.3}° (tracking error at most {peak:.3}°)",
+                        j + 1
+                    ),
+                )
+            }
+        };
+        joints.push(row);
+        words.push(text);
+    }
+    for e in &errors {
+        eprintln!("board refused {e}");
+    }
+    println!(
+        "sent {segments} joint segments; {}; trace {:#010x}",
+        words.join(", "),
+        s.trace_checksum
+    );
+    if let Some(p) = report {
+        let r = ArmReport {
+            joints,
+            dc_joints,
+            steps: s.steps,
+            trace_checksum: s.trace_checksum,
+            errors: errors.clone(),
+        };
+        std::fs::write(p, serde_json::to_string_pretty(&r)? + "\n")?;
+    }
+    if errors.is_empty() {
+        Ok(())
+    } else {
+        Err(anyhow!("the board refused {} command(s)", errors.len()))
+    }
+}
