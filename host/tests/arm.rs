@@ -2,11 +2,7 @@
 
 mod common;
 
-use common::paw;
-
-fn example(name: &str) -> String {
-    format!("{}/../examples/{name}", env!("CARGO_MANIFEST_DIR"))
-}
+use common::{example, example_with, paw};
 
 fn rows(text: &str) -> Vec<Vec<f64>> {
     text.lines()
@@ -20,20 +16,6 @@ fn stderr(o: &std::process::Output) -> String {
 }
 
 /// Tool position of the example's arm (500/400/100 mm) for joint angles in degrees.
-/// A copy of example `name` with `from` replaced by `to`, in a temporary file of its own.
-fn example_with(name: &str, from: &str, to: &str) -> std::path::PathBuf {
-    let text = std::fs::read_to_string(example(name)).unwrap();
-    assert!(text.contains(from), "{name} has no {from:?}");
-    let tag = format!(
-        "{:x}",
-        to.bytes()
-            .fold(0u64, |h, b| h.wrapping_mul(31) ^ u64::from(b))
-    );
-    let file = std::env::temp_dir().join(format!("paw-{}-{tag}-{name}", std::process::id()));
-    std::fs::write(&file, text.replace(from, to)).unwrap();
-    file
-}
-
 fn tool(q: &[f64]) -> (f64, f64) {
     let l = [500.0, 400.0, 100.0];
     let (mut x, mut y, mut th) = (0.0, 0.0, 0.0f64);
@@ -193,7 +175,13 @@ fn send_streams_the_joint_segments_and_the_board_ends_at_the_last_keypoint() {
     let out = String::from_utf8_lossy(&o.stdout);
     // Last keypoint: q = (1.4605°, 74.0380°, −165.4985°); 10:1 gear, 1.8°, 1/16 → 88.889
     // steps/° (sent as 88 889 thousandths): the nearest steps are 130, 6581, −14711.
-    assert!(out.contains("(steps [130, 6581, -14711])"), "{out}");
+    for (j, steps) in [
+        (1, "x 1.462° (130 steps)"),
+        (2, "y 74.036° (6581 steps)"),
+        (3, "z -165.499° (-14711 steps)"),
+    ] {
+        assert!(out.contains(&format!("q{j} stepper {steps}")), "{out}");
+    }
 }
 
 #[test]

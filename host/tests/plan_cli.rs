@@ -4,7 +4,7 @@ mod common;
 
 use std::process::Output;
 
-use common::paw;
+use common::{example, paw};
 
 /// The seed's worked LSPB example as `paw` arguments.
 const SEED_LSPB: &str = "plan lspb --from 20 --to 80 --duration 2 --blend 0.25";
@@ -27,10 +27,6 @@ fn rows(csv: &str) -> Vec<Vec<f64>> {
         .skip(1)
         .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
         .collect()
-}
-
-fn example(name: &str) -> String {
-    format!("{}/../examples/{name}", env!("CARGO_MANIFEST_DIR"))
 }
 
 #[test]

@@ -77,9 +77,17 @@ pub(crate) enum Item {
 }
 
 impl Item {
-    /// A linear move the host promised a successor (an exit above standstill).
+    /// A command the host promised a successor: a linear move with an exit above standstill,
+    /// or a joint segment that ends moving (its steppers or its DC joints).
     pub(crate) fn promises_successor(&self) -> bool {
-        matches!(self, Self::Linear { mv, .. } if mv.limits.v_exit > 0.0)
+        match self {
+            Self::Linear { mv, .. } => mv.limits.v_exit > 0.0,
+            Self::Joint { v_end, dc, .. } => {
+                v_end.iter().any(|v| *v != 0.0)
+                    || dc.is_some_and(|d| d.end_velocity.iter().any(|v| *v != 0))
+            }
+            _ => false,
+        }
     }
 }
 

@@ -276,3 +276,22 @@ pub fn run_paced(
     );
     (status, board)
 }
+
+/// The path of example file `name`.
+pub fn example(name: &str) -> String {
+    format!("{}/../examples/{name}", env!("CARGO_MANIFEST_DIR"))
+}
+
+/// A copy of example `name` with `from` replaced by `to`, in a temporary file of its own.
+pub fn example_with(name: &str, from: &str, to: &str) -> std::path::PathBuf {
+    let text = std::fs::read_to_string(example(name)).unwrap();
+    assert!(text.contains(from), "{name} has no {from:?}");
+    let tag = format!(
+        "{:x}",
+        to.bytes()
+            .fold(0u64, |h, b| h.wrapping_mul(31) ^ u64::from(b))
+    );
+    let file = std::env::temp_dir().join(format!("paw-{}-{tag}-{name}", std::process::id()));
+    std::fs::write(&file, text.replace(from, to)).unwrap();
+    file
+}

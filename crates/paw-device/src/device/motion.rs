@@ -177,11 +177,12 @@ impl<M: MotionPort> Device<M> {
         }
         let ticks = seg.ticks.iter().fold(0u32, |a, &t| a.saturating_add(t));
         let _ = self.in_queue.push_back((entry.command, ticks, seg.index));
-        let dc = match entry.item {
-            Item::Joint { dc, .. } => dc,
-            _ => None,
-        };
-        self.joints.converted(seg.index, ticks, dc.as_ref());
+        match entry.item {
+            // A tool marker takes no time: the DC joints run on through it.
+            Item::Tool { .. } => {}
+            Item::Joint { dc, .. } => self.joints.converted(seg.index, ticks, dc.as_ref()),
+            _ => self.joints.converted(seg.index, ticks, None),
+        }
         self.planned = core::array::from_fn(|k| i64::from(seg.target[k]) << 32);
         true
     }
@@ -549,7 +550,13 @@ impl<M: MotionPort> Device<M> {
 
     /// Axis velocities (2⁻³² steps per tick) at the end of the last received command.
     fn tail_velocity(&self) -> [i64; AXES] {
-        match self.pending.back().map(|e| e.item) {
+        // A tool output between two segments does not stop them.
+        let last = self
+            .pending
+            .iter()
+            .rev()
+            .find(|e| !matches!(e.item, Item::Tool { .. }));
+        match last.map(|e| e.item) {
             Some(Item::Joint { v_end, .. }) => per_tick(&v_end, self.engine_cfg().profile_hz()),
             Some(_) => [0; AXES],
             None => self.planned_velocity,
