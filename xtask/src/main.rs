@@ -140,6 +140,20 @@ fn test() -> Result<(), String> {
         firmware(fw.dir, &["clippy", "--release", "--", "-D", "warnings"])?;
         firmware(fw.dir, &["build", "--release"])?;
     }
+    // The STM32 build with three DC joints (encoder timers, bridges) keeps building and lint
+    // clean; checked, not linked, so the ELF the QEMU tests run stays the default build's.
+    firmware(
+        "stm32f405",
+        &[
+            "clippy",
+            "--release",
+            "--features",
+            "dc-joints",
+            "--",
+            "-D",
+            "warnings",
+        ],
+    )?;
     size()?;
     // The host CLI and its libraries keep building off Linux (no pseudo-terminals there).
     cargo(&["check", "-p", "paw", "--target", WINDOWS_TARGET])?;

@@ -49,3 +49,54 @@ impl<P: SetDutyCycle, D: OutputPin> HBridge<P, D> {
         let _ = self.pwm.set_duty_cycle(d.min(max) as u16);
     }
 }
+
+/// A counter for boards that fit no encoder (it reads 0).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct NoCounter;
+
+impl QuadratureCounter for NoCounter {
+    fn count(&mut self) -> u16 {
+        0
+    }
+}
+
+/// One DC joint's hardware: its bridge and its encoder.
+#[derive(Debug)]
+pub struct DcJointPins<P, D, E> {
+    /// The H-bridge.
+    pub bridge: HBridge<P, D>,
+    /// The encoder's counter.
+    pub encoder: E,
+}
+
+/// A board's DC joints (PWM channels `P`, direction pins `D`, counters `E`), `None` where it
+/// fits none.
+#[derive(Debug)]
+pub struct JointPins<P, D, E, const J: usize> {
+    /// Joint 0 … J − 1.
+    pub joints: [Option<DcJointPins<P, D, E>>; J],
+}
+
+impl<P: SetDutyCycle, D: OutputPin, E: QuadratureCounter, const J: usize> JointPins<P, D, E, J> {
+    /// No joint fitted.
+    pub fn none() -> Self {
+        Self {
+            joints: core::array::from_fn(|_| None),
+        }
+    }
+
+    /// Drives joint `j`'s bridge (nothing without one).
+    pub fn set(&mut self, j: usize, duty: i32) {
+        if let Some(Some(p)) = self.joints.get_mut(j) {
+            p.bridge.set(duty);
+        }
+    }
+
+    /// Joint `j`'s counter (0 without one).
+    pub fn count(&mut self, j: usize) -> u16 {
+        match self.joints.get_mut(j) {
+            Some(Some(p)) => p.encoder.count(),
+            _ => 0,
+        }
+    }
+}

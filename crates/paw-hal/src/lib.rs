@@ -12,7 +12,7 @@ pub mod joint;
 pub mod machine;
 pub mod switch;
 pub mod tool;
-pub use joint::{HBridge, QuadratureCounter, JOINTS};
+pub use joint::{DcJointPins, HBridge, JointPins, NoCounter, QuadratureCounter, JOINTS};
 pub use machine::MachinePins;
 pub use tool::{PwmTool, ServoTool, Tool, ToolPins, FULL_DUTY};
 

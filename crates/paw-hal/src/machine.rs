@@ -5,13 +5,14 @@
 use embedded_hal::digital::{InputPin, OutputPin};
 use embedded_hal::pwm::SetDutyCycle;
 
+use crate::joint::{JointPins, QuadratureCounter};
 use crate::switch::{SwitchInput, ALL};
 use crate::{PinAxes, StepOutputs, Tool, ToolPins};
 
-/// Stepper outputs `O`, tool outputs (PWM channels `P`, digital outputs `D`, `N` servos) and
-/// switch inputs `I`.
+/// Stepper outputs `O`, tool outputs (PWM channels `P`, digital outputs `D`, `N` servos),
+/// switch inputs `I`, and `J` DC joints (bridges on `P` and `D`, encoder counters `E`).
 #[derive(Debug)]
-pub struct MachinePins<O, P, D, I, const N: usize> {
+pub struct MachinePins<O, P, D, I, E, const N: usize, const J: usize> {
     /// Step, direction, enable and microstep-select pins.
     pub axes: PinAxes<O>,
     /// Spindle or laser, fan, coolant, servos.
@@ -19,14 +20,17 @@ pub struct MachinePins<O, P, D, I, const N: usize> {
     /// Switch inputs in the order of [`crate::switch::ALL`] (limit X, Y, Z, probe); `None`
     /// where the board wires none (or cannot read them: under emulation).
     pub switches: [Option<SwitchInput<I>>; 4],
+    /// DC joints (driven and read from the main loop).
+    pub joints: JointPins<P, D, E, J>,
 }
 
-impl<O, P, D, I, const N: usize> StepOutputs for MachinePins<O, P, D, I, N>
+impl<O, P, D, I, E, const N: usize, const J: usize> StepOutputs for MachinePins<O, P, D, I, E, N, J>
 where
     O: OutputPin,
     P: SetDutyCycle,
     D: OutputPin,
     I: InputPin,
+    E: QuadratureCounter,
 {
     fn set_step(&mut self, axis: usize, high: bool) {
         self.axes.set_step(axis, high);
@@ -42,6 +46,12 @@ where
     }
     fn set_tool(&mut self, tool: Tool, value: u16) {
         self.tools.set(tool, value);
+    }
+    fn set_drive(&mut self, joint: usize, duty: i32) {
+        self.joints.set(joint, duty);
+    }
+    fn encoder(&mut self, joint: usize) -> u16 {
+        self.joints.count(joint)
     }
     fn switches(&mut self) -> u16 {
         let mut mask = 0;

@@ -8,7 +8,8 @@ use embedded_hal::digital::{ErrorType, InputPin, OutputPin};
 use embedded_hal::pwm::SetDutyCycle;
 use paw_hal::switch::{SwitchInput, LIMIT_Y, PROBE};
 use paw_hal::{
-    AxisPins, Driver, MachinePins, MicrostepTable, PinAxes, PwmTool, StepOutputs, Tool, ToolPins,
+    AxisPins, DcJointPins, Driver, HBridge, JointPins, MachinePins, MicrostepTable, PinAxes,
+    PwmTool, QuadratureCounter, StepOutputs, Tool, ToolPins, FULL_DUTY,
 };
 
 #[derive(Clone, Default)]
@@ -167,7 +168,7 @@ fn one_board_drives_steps_tools_and_reads_active_low_switches_into_the_mask() {
         Pin::default(),
         Pin::default(),
     );
-    let mut m: MachinePins<Pin, Pwm, Pin, Pin, 0> = MachinePins {
+    let mut m: MachinePins<Pin, Pwm, Pin, Pin, Counter, 0, 0> = MachinePins {
         axes,
         tools: ToolPins {
             spindle: Some(PwmTool::new(duty.clone())),
@@ -183,6 +184,7 @@ fn one_board_drives_steps_tools_and_reads_active_low_switches_into_the_mask() {
             None,
             Some(SwitchInput::new(probe_in.clone(), false, 1)),
         ],
+        joints: JointPins::none(),
     };
     y_in.0.set(true);
     probe_in.0.set(true);
@@ -196,4 +198,44 @@ fn one_board_drives_steps_tools_and_reads_active_low_switches_into_the_mask() {
     m.set_tool(Tool::CoolantMist, 1);
     assert!(steps[0].0.get() && mist.0.get());
     assert_eq!(duty.0.get(), 500);
+}
+
+/// A counter a test sets.
+#[derive(Clone, Default)]
+struct Counter(Rc<Cell<u16>>);
+
+impl QuadratureCounter for Counter {
+    fn count(&mut self) -> u16 {
+        self.0.get()
+    }
+}
+
+#[test]
+fn a_dc_joints_bridge_takes_sign_as_direction_and_magnitude_as_duty_and_its_counter_reads_through()
+{
+    let (pwm, dir, counter) = (Pwm::default(), Pin::default(), Counter::default());
+    let mut j: JointPins<Pwm, Pin, Counter, 2> = JointPins::none();
+    j.joints[1] = Some(DcJointPins {
+        bridge: HBridge::new(pwm.clone(), dir.clone(), false),
+        encoder: counter.clone(),
+    });
+    j.set(1, i32::from(FULL_DUTY) / 2);
+    assert!(dir.0.get());
+    assert_eq!(pwm.0.get(), 500);
+    j.set(1, -i32::from(FULL_DUTY));
+    assert!(!dir.0.get());
+    assert_eq!(pwm.0.get(), 1000);
+    // Beyond full: clamped, never wrapped.
+    j.set(1, i32::MIN);
+    assert_eq!(pwm.0.get(), 1000);
+    counter.0.set(65_530);
+    assert_eq!(j.count(1), 65_530);
+    // Joints the board does not fit ignore the drive and read 0.
+    j.set(0, 1000);
+    j.set(7, 1000);
+    assert_eq!((j.count(0), j.count(7)), (0, 0));
+    // An inverted bridge swaps the direction pin's meaning.
+    let mut inv = HBridge::new(pwm.clone(), dir.clone(), true);
+    inv.set(100);
+    assert!(!dir.0.get());
 }

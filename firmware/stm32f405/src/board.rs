@@ -7,7 +7,9 @@ use paw_cortex_m::SysTickSource;
 use paw_hal::switch::SwitchInput;
 use paw_hal::{AxisPins, MachinePins, PinAxes, PwmTool, ServoTool, ToolPins};
 use stm32f4xx_hal::gpio::{AnyPin, Input, Output};
-use stm32f4xx_hal::pac::{self, TIM2, TIM3, USART1};
+#[cfg(not(feature = "dc-joints"))]
+use stm32f4xx_hal::pac::TIM2;
+use stm32f4xx_hal::pac::{self, TIM3, USART1};
 use stm32f4xx_hal::prelude::*;
 use stm32f4xx_hal::rcc::Config;
 use stm32f4xx_hal::serial::{Rx, Serial, Tx};
@@ -17,8 +19,22 @@ use stm32f4xx_hal::timer::ErasedChannel;
 pub type Pin = AnyPin<Output>;
 
 /// Every machine output and input as paw-hal drives them: step/dir/enable/MSx, spindle and fan
-/// PWM, coolant, four RC servos, the limit switches and the probe.
-pub type Pins = MachinePins<Pin, Channel, Pin, AnyPin<Input>, 4>;
+/// PWM, coolant, four RC servos, the limit switches and the probe — and, built with the
+/// `dc-joints` feature, three DC joints (docs/firmware.md has both pin tables).
+pub type Pins = MachinePins<Pin, Channel, Pin, AnyPin<Input>, Encoder, 4, DC_JOINTS>;
+
+/// DC joints this build drives.
+#[cfg(feature = "dc-joints")]
+pub const DC_JOINTS: usize = 3;
+/// DC joints this build drives.
+#[cfg(not(feature = "dc-joints"))]
+pub const DC_JOINTS: usize = 0;
+
+/// The encoders' counters (none in the default build).
+#[cfg(not(feature = "dc-joints"))]
+pub type Encoder = paw_hal::NoCounter;
+#[cfg(feature = "dc-joints")]
+pub use crate::dc::Encoder;
 
 /// Switches are wired to ground with the input's pull-up (normally open): closed reads low.
 /// Normally-closed switches (wire breaks read as closed) want `true` here.
@@ -33,12 +49,23 @@ const SPINDLE_PWM_HZ: u32 = 1_000;
 /// RC servo frame: 50 Hz, 20 000 µs.
 const SERVO_PERIOD_US: u32 = 20_000;
 
-/// A hardware-timer PWM channel: TIM3 (spindle, fan) or TIM2 (servos), one type for paw-hal.
+/// The timer that runs the servos' 50 Hz frames: TIM2, or TIM5 on the same pins when TIM2
+/// counts an encoder.
+#[cfg(not(feature = "dc-joints"))]
+type ServoTimer = TIM2;
+#[cfg(feature = "dc-joints")]
+type ServoTimer = pac::TIM5;
+
+/// A hardware-timer PWM channel: TIM3 (spindle, fan), the servos' timer, or (with
+/// `dc-joints`) a bridge's, one type for paw-hal.
 pub enum Channel {
     /// TIM3 at [`SPINDLE_PWM_HZ`].
     Tool(ErasedChannel<TIM3>),
-    /// TIM2 at 50 Hz.
-    Servo(ErasedChannel<TIM2>),
+    /// The servos' timer at 50 Hz.
+    Servo(ErasedChannel<ServoTimer>),
+    /// A DC joint's bridge.
+    #[cfg(feature = "dc-joints")]
+    Bridge(crate::dc::BridgePwm),
 }
 
 impl embedded_hal::pwm::ErrorType for Channel {
@@ -50,12 +77,16 @@ impl embedded_hal::pwm::SetDutyCycle for Channel {
         match self {
             Self::Tool(c) => c.get_max_duty(),
             Self::Servo(c) => c.get_max_duty(),
+            #[cfg(feature = "dc-joints")]
+            Self::Bridge(b) => b.max_duty(),
         }
     }
     fn set_duty_cycle(&mut self, duty: u16) -> Result<(), Infallible> {
         match self {
             Self::Tool(c) => c.set_duty(duty),
             Self::Servo(c) => c.set_duty(duty),
+            #[cfg(feature = "dc-joints")]
+            Self::Bridge(b) => b.set_duty(duty),
         }
         Ok(())
     }
@@ -99,61 +130,65 @@ pub fn init(tick_hz: u32, baud: u32) -> Option<Board> {
     // Drivers disabled (active-low enable high) until the host turns them on.
     let mut enable = gpioc.pc8.into_push_pull_output().erase();
     enable.set_high();
+    #[cfg(not(feature = "dc-joints"))]
+    let (e_step, e_dir) = (
+        gpioc.pc6.into_push_pull_output().erase(),
+        gpioc.pc7.into_push_pull_output().erase(),
+    );
+    // With DC joints, TIM8 counts joint 1's encoder on PC6/PC7: E steps on PC12/PC13.
+    #[cfg(feature = "dc-joints")]
+    let (e_step, e_dir) = (
+        gpioc.pc12.into_push_pull_output().erase(),
+        gpioc.pc13.into_push_pull_output().erase(),
+    );
     let [s0, s1, s2, s3] = [
         gpioc.pc0.into_push_pull_output().erase(),
         gpioc.pc2.into_push_pull_output().erase(),
         gpioc.pc4.into_push_pull_output().erase(),
-        gpioc.pc6.into_push_pull_output().erase(),
+        e_step,
     ];
     let [d0, d1, d2, d3] = [
         gpioc.pc1.into_push_pull_output().erase(),
         gpioc.pc3.into_push_pull_output().erase(),
         gpioc.pc5.into_push_pull_output().erase(),
-        gpioc.pc7.into_push_pull_output().erase(),
+        e_dir,
     ];
-    let ms = |a: Pin, b: Pin, c: Pin| [Some(a), Some(b), Some(c)];
+    #[cfg(not(feature = "dc-joints"))]
+    let ms = {
+        let ms = |a: Pin, b: Pin, c: Pin| [Some(a), Some(b), Some(c)];
+        [
+            ms(
+                gpiob.pb0.into_push_pull_output().erase(),
+                gpiob.pb1.into_push_pull_output().erase(),
+                gpiob.pb5.into_push_pull_output().erase(),
+            ),
+            ms(
+                gpiob.pb6.into_push_pull_output().erase(),
+                gpiob.pb7.into_push_pull_output().erase(),
+                gpiob.pb8.into_push_pull_output().erase(),
+            ),
+            ms(
+                gpiob.pb9.into_push_pull_output().erase(),
+                gpiob.pb10.into_push_pull_output().erase(),
+                gpiob.pb11.into_push_pull_output().erase(),
+            ),
+            ms(
+                gpiob.pb12.into_push_pull_output().erase(),
+                gpiob.pb13.into_push_pull_output().erase(),
+                gpiob.pb14.into_push_pull_output().erase(),
+            ),
+        ]
+    };
+    // With DC joints, port B carries the encoders and bridges: microstepping by jumpers.
+    #[cfg(feature = "dc-joints")]
+    let ms: [[Option<Pin>; 3]; 4] = Default::default();
+    let [m0, m1, m2, m3] = ms;
     let axes = PinAxes {
         axes: [
-            axis(
-                s0,
-                d0,
-                Some(enable),
-                ms(
-                    gpiob.pb0.into_push_pull_output().erase(),
-                    gpiob.pb1.into_push_pull_output().erase(),
-                    gpiob.pb5.into_push_pull_output().erase(),
-                ),
-            ),
-            axis(
-                s1,
-                d1,
-                None,
-                ms(
-                    gpiob.pb6.into_push_pull_output().erase(),
-                    gpiob.pb7.into_push_pull_output().erase(),
-                    gpiob.pb8.into_push_pull_output().erase(),
-                ),
-            ),
-            axis(
-                s2,
-                d2,
-                None,
-                ms(
-                    gpiob.pb9.into_push_pull_output().erase(),
-                    gpiob.pb10.into_push_pull_output().erase(),
-                    gpiob.pb11.into_push_pull_output().erase(),
-                ),
-            ),
-            axis(
-                s3,
-                d3,
-                None,
-                ms(
-                    gpiob.pb12.into_push_pull_output().erase(),
-                    gpiob.pb13.into_push_pull_output().erase(),
-                    gpiob.pb14.into_push_pull_output().erase(),
-                ),
-            ),
+            axis(s0, d0, Some(enable), m0),
+            axis(s1, d1, None, m1),
+            axis(s2, d2, None, m2),
+            axis(s3, d3, None, m3),
         ],
     };
     // Spindle PA6 (TIM3_CH1) and fan PA7 (TIM3_CH2); servos PA0–PA3 (TIM2_CH1–4). Started at
@@ -169,8 +204,12 @@ pub fn init(tick_hz: u32, baud: u32) -> Option<Board> {
     };
     let spindle = tool(t1.with(gpioa.pa6).erase());
     let fan = tool(t2.with(gpioa.pa7).erase());
-    let (_, (c1, c2, c3, c4)) = dp.TIM2.pwm_hz((1_000_000 / SERVO_PERIOD_US).Hz(), &mut rcc);
-    let servo = |mut c: ErasedChannel<TIM2>| {
+    #[cfg(not(feature = "dc-joints"))]
+    let servo_timer = dp.TIM2;
+    #[cfg(feature = "dc-joints")]
+    let servo_timer = dp.TIM5;
+    let (_, (c1, c2, c3, c4)) = servo_timer.pwm_hz((1_000_000 / SERVO_PERIOD_US).Hz(), &mut rcc);
+    let servo = |mut c: ErasedChannel<ServoTimer>| {
         c.set_duty(0);
         c.enable();
         Some(ServoTool::new(Channel::Servo(c), SERVO_PERIOD_US))
@@ -193,16 +232,50 @@ pub fn init(tick_hz: u32, baud: u32) -> Option<Board> {
     let input = |p: AnyPin<Input>| {
         (!emulated).then(|| SwitchInput::new(p, SWITCH_ACTIVE_HIGH, SWITCH_DEBOUNCE))
     };
+    #[cfg(not(feature = "dc-joints"))]
+    let (probe, joints) = (
+        gpioa.pa15.into_pull_up_input().erase(),
+        paw_hal::JointPins::none(),
+    );
+    // With DC joints, TIM2 counts joint 2's encoder on PA15/PB3: the probe moves to PD2.
+    #[cfg(feature = "dc-joints")]
+    let (probe, joints) = {
+        let gpiod = dp.GPIOD.split(&mut rcc);
+        let joints = crate::dc::joints(
+            crate::dc::JointPeripherals {
+                tim2: dp.TIM2,
+                tim4: dp.TIM4,
+                tim8: dp.TIM8,
+                tim10: dp.TIM10,
+                tim11: dp.TIM11,
+                tim12: dp.TIM12,
+            },
+            crate::dc::JointGpio {
+                enc0: (gpiob.pb6, gpiob.pb7),
+                enc1: (gpioc.pc6, gpioc.pc7),
+                enc2: (gpioa.pa15.into_input(), gpiob.pb3.into_input()),
+                pwm: (gpiob.pb8, gpiob.pb9, gpiob.pb14),
+                dir: [
+                    gpiob.pb10.into_push_pull_output().erase(),
+                    gpiob.pb11.into_push_pull_output().erase(),
+                    gpiob.pb12.into_push_pull_output().erase(),
+                ],
+            },
+            &mut rcc,
+        );
+        (gpiod.pd2.into_pull_up_input().erase(), joints)
+    };
     let switches = [
         input(gpioa.pa4.into_pull_up_input().erase()),
         input(gpioa.pa5.into_pull_up_input().erase()),
         input(gpioa.pa8.into_pull_up_input().erase()),
-        input(gpioa.pa15.into_pull_up_input().erase()),
+        input(probe),
     ];
     let pins = MachinePins {
         axes,
         tools,
         switches,
+        joints,
     };
     let serial: Serial<USART1> = dp
         .USART1
@@ -241,4 +314,6 @@ pub fn disable_drivers() {
     let tim3 = unsafe { &*pac::TIM3::ptr() };
     tim3.ccr1().write(|w| w.ccr().set(0));
     tim3.ccr2().write(|w| w.ccr().set(0));
+    #[cfg(feature = "dc-joints")]
+    crate::dc::stop_bridges();
 }

@@ -8,6 +8,8 @@
 #![no_main]
 
 mod board;
+#[cfg(feature = "dc-joints")]
+mod dc;
 #[cfg(feature = "tickcount")]
 mod tickcount;
 
