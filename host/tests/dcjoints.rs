@@ -219,8 +219,8 @@ fn a_mixed_arm_ends_exactly_on_the_last_keypoints_steps_and_servo_pulse() {
     // Steps exactly as the axis' steps per degree make the last keypoint's angle (to the
     // board's millidegree).
     let per_mdeg = (out.steps_per_degree() * 1000.0).round() / 1e6;
-    for k in 0..2 {
-        let want = ((last[k] * 1000.0).round() * per_mdeg).round() as i64;
+    for (k, deg) in last.iter().enumerate().take(2) {
+        let want = ((deg * 1000.0).round() * per_mdeg).round() as i64;
         assert_eq!(b.pins.position[k], want, "axis {k}");
         assert_eq!(i64::from(s.steps[k]), want);
     }
@@ -329,9 +329,8 @@ fn the_board_refuses_bad_joint_settings_and_segments_and_runs_none_of_them() {
         Some(ErrorCode::SoftLimit)
     );
     assert_eq!(
-        refused(&mut client, Command::QueryJoint { joint: 9 }).is_some(),
-        true,
-        "no such joint"
+        refused(&mut client, Command::QueryJoint { joint: 9 }),
+        Some(ErrorCode::NoSuchAxis)
     );
     let j = client.joint(0, T).unwrap();
     assert!(j.configured && j.angle == 0 && j.peak == 0);

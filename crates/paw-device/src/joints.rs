@@ -45,6 +45,14 @@ struct Reference {
     end: [f32; JOINTS],
 }
 
+/// Where the joints' references stand (see [`Joints::when`]).
+#[derive(Debug, Clone, Copy)]
+enum When {
+    Held,
+    Into(f32),
+    Rest,
+}
+
 /// What the controller reads of the engine, in one critical section.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct EngineView {
@@ -258,26 +266,35 @@ impl Joints {
             .min()
     }
 
-    /// The reference (degrees, degrees/s) per joint at the engine's time.
-    fn reference(&mut self, e: &EngineView) -> [(f32, f32); JOINTS] {
+    /// Where the references stand at the engine's time: held (a feed hold), `t` seconds into
+    /// the front reference, or at rest.
+    fn when(&mut self, e: &EngineView) -> When {
         if matches!(e.state, EngineState::Holding | EngineState::Held) {
-            return self.last_ref.map(|q| (q, 0.0));
+            return When::Held;
         }
         if let Some((seg, left)) = e.running {
             self.finished(seg.wrapping_sub(1));
             if let Some(r) = self.refs.front().filter(|r| r.seg == seg) {
                 let done = u64::from(r.ticks).saturating_sub(left) as f32;
-                let t = done / self.profile_hz as f32;
-                return core::array::from_fn(|j| match &r.cubic[j] {
-                    Some(c) => {
-                        let s = c.at(t);
-                        (s.q, s.qd)
-                    }
-                    None => (r.end[j], 0.0),
-                });
+                return When::Into(done / self.profile_hz as f32);
             }
         }
-        self.rest.map(|q| (q, 0.0))
+        When::Rest
+    }
+
+    /// Joint `j`'s reference (degrees, degrees/s) at `when`.
+    fn reference(&self, j: usize, when: When) -> (f32, f32) {
+        match (when, self.refs.front()) {
+            (When::Held, _) => (self.last_ref[j], 0.0),
+            (When::Into(t), Some(r)) => match &r.cubic[j] {
+                Some(c) => {
+                    let s = c.at(t);
+                    (s.q, s.qd)
+                }
+                None => (r.end[j], 0.0),
+            },
+            _ => (self.rest[j], 0.0),
+        }
     }
 
     /// Runs every joint's update that is due at the engine's time: encoder, reference, PID,
@@ -287,44 +304,50 @@ impl Joints {
         if !(0..JOINTS).any(|j| self.settings[j].is_some() && due(j, &self.next)) {
             return;
         }
-        let reference = self.reference(e);
-        let stopped = matches!(e.state, EngineState::EStop | EngineState::Alarm);
-        for (j, &(qd, vd)) in reference.iter().enumerate() {
-            let Some(s) = self.settings[j] else { continue };
-            if !due(j, &self.next) {
-                continue;
+        let when = self.when(e);
+        for j in 0..JOINTS {
+            if self.settings[j].is_some() && due(j, &self.next) {
+                self.update(j, when, e, out);
             }
-            // The next update one period on; a main loop that fell behind by more starts over.
-            self.next[j] = (self.next[j] + s.period).max((e.ticks << 16) + 1);
-            let raw = out.encoder(j);
-            self.counts[j] =
-                self.counts[j].wrapping_add(i32::from(raw.wrapping_sub(self.raw[j]) as i16));
-            self.raw[j] = raw;
-            let q = self.angle(j);
-            let (q_prev, t_prev) = self.last[j];
-            let dt = e.ticks.wrapping_sub(t_prev) as f32 / self.tick_hz as f32;
-            self.last[j] = (q, e.ticks);
-            self.last_ref[j] = qd;
-            self.updates[j] = self.updates[j].wrapping_add(1);
-            let err = qd - q;
-            self.tracking[j] = err;
-            let Some(pid) = self.pid[j].as_mut() else {
-                continue;
-            };
-            if stopped || !(dt > 0.0) {
-                pid.reset();
-                out.set_drive(j, 0);
-                continue;
-            }
-            self.peak[j] = self.peak[j].max(err.abs());
-            let v = (q - q_prev) / dt;
-            let rad = core::f32::consts::PI / 180.0;
-            let torque = pid
-                .update((qd * rad, vd * rad), (q * rad, v * rad), dt)
-                .unwrap_or(0.0);
-            let duty = (torque / s.torque * f32::from(FULL_DUTY)).round() as i32;
-            out.set_drive(j, duty);
         }
+    }
+
+    /// Joint `j`'s update (one copy of the code for every joint: it is the board's largest
+    /// float work, and small flash matters on a Cortex-M0+).
+    #[inline(never)]
+    fn update<O: StepOutputs>(&mut self, j: usize, when: When, e: &EngineView, out: &mut O) {
+        let Some(s) = self.settings[j] else { return };
+        let (qd, vd) = self.reference(j, when);
+        // The next update one period on; a main loop that fell behind by more starts over.
+        self.next[j] = (self.next[j] + s.period).max((e.ticks << 16) + 1);
+        let raw = out.encoder(j);
+        self.counts[j] =
+            self.counts[j].wrapping_add(i32::from(raw.wrapping_sub(self.raw[j]) as i16));
+        self.raw[j] = raw;
+        let q = self.angle(j);
+        let (q_prev, t_prev) = self.last[j];
+        let dt = e.ticks.wrapping_sub(t_prev) as f32 / self.tick_hz as f32;
+        self.last[j] = (q, e.ticks);
+        self.last_ref[j] = qd;
+        self.updates[j] = self.updates[j].wrapping_add(1);
+        let err = qd - q;
+        self.tracking[j] = err;
+        let Some(pid) = self.pid[j].as_mut() else {
+            return;
+        };
+        if matches!(e.state, EngineState::EStop | EngineState::Alarm) || !(dt > 0.0) {
+            pid.reset();
+            out.set_drive(j, 0);
+            return;
+        }
+        self.peak[j] = self.peak[j].max(err.abs());
+        let v = (q - q_prev) / dt;
+        let rad = core::f32::consts::PI / 180.0;
+        let torque = pid
+            .update((qd * rad, vd * rad), (q * rad, v * rad), dt)
+            .unwrap_or(0.0);
+        let duty = (torque / s.torque * f32::from(FULL_DUTY)).round() as i32;
+        out.set_drive(j, duty);
     }
 
     /// Joint `joint`'s status (millidegrees); `None` beyond the board's joints.
