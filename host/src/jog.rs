@@ -1,7 +1,6 @@
 //! `paw jog`: the keyboard loop around [`paw_host::jog::Jogger`], or jog lines from stdin.
 
 use std::io::{BufRead, IsTerminal};
-use std::path::Path;
 use std::time::Duration;
 
 use anyhow::{anyhow, Result};
@@ -12,10 +11,53 @@ use paw_proto::msg::{Command, LinearMove, Status};
 
 use crate::config::load_config;
 
-/// `paw jog --port PATH [--config FILE]`. The board keeps the axis settings it has (the last
-/// `paw send` configured them); positions travel in µm, so a jog moves exactly what it prints.
-pub fn run(board: &crate::serve::PortArgs, config: Option<&Path>) -> Result<()> {
-    let cfg = load_config(config)?;
+/// Options of `paw jog`.
+#[derive(Debug, clap::Args)]
+pub struct JogArgs {
+    /// Serial port (or pseudo-terminal) of the board; with --arm, the simulated board when
+    /// absent.
+    #[arg(long)]
+    pub port: Option<String>,
+    /// Baud rate.
+    #[arg(long, default_value_t = 115_200)]
+    pub baud: u32,
+    /// Machine configuration (as `paw send`'s): the jog feed is kept within each axis'
+    /// `max_feed`, and a jog outside the soft limits is refused; with --arm, its `[servo.N]`
+    /// and `[joint.N]`.
+    #[arg(long)]
+    pub config: Option<std::path::PathBuf>,
+    /// Jog an arm's tool (its file: links, elbow, `[joints]`, `[steps]`); it starts by moving to
+    /// the file's first keypoint.
+    #[arg(long)]
+    pub arm: Option<std::path::PathBuf>,
+    /// With --arm: the navigation period T_nav, s (each via point is reached T_nav after it is
+    /// taken).
+    #[arg(long, default_value_t = 0.1)]
+    pub t_nav: f64,
+    /// With --arm: the tool's speed along x and y, mm/s (φ turns at 30°/s).
+    #[arg(long, default_value_t = 50.0)]
+    pub speed: f64,
+    /// With --arm: write every target, whether it was taken, its lag and where the tool got to,
+    /// as JSON.
+    #[arg(long)]
+    pub report: Option<std::path::PathBuf>,
+}
+
+/// `paw jog --port PATH [--config FILE]` (or `--arm`, [`crate::jog_arm`]). The board keeps the
+/// axis settings it has (the last `paw send` configured them); positions travel in µm, so a jog
+/// moves exactly what it prints.
+pub fn run(args: &JogArgs) -> Result<()> {
+    if args.arm.is_some() {
+        return crate::jog_arm::run(args);
+    }
+    let port = args.port.clone().ok_or_else(|| {
+        crate::UsageError("paw jog needs --port (or --arm, which can jog the simulated arm)".into())
+    })?;
+    let board = crate::serve::PortArgs {
+        port,
+        baud: args.baud,
+    };
+    let cfg = load_config(args.config.as_deref())?;
     let (mut client, _) = board.connect()?;
     let t = Duration::from_secs(3);
     let s = client.status(t)?;

@@ -16,6 +16,7 @@ mod field;
 mod flash;
 mod jobplot;
 mod jog;
+mod jog_arm;
 mod keys;
 mod output;
 mod plan;
@@ -74,14 +75,10 @@ enum Command {
     /// Jog the board on PORT from the keyboard (through the via-point streamer), or by lines
     /// on stdin (`X 1`, `Y -0.1`, `stop`) when it is not a terminal. The board's axis settings
     /// are left as they are.
-    Jog {
-        #[command(flatten)]
-        board: serve::PortArgs,
-        /// Machine configuration (as `paw send`'s): the jog feed is kept within each axis'
-        /// `max_feed`, and a jog outside the soft limits is refused.
-        #[arg(long)]
-        config: Option<std::path::PathBuf>,
-    },
+    ///
+    /// With --arm ARM.toml it moves an arm's tool in x, y and φ instead (the simulated board
+    /// unless --port): keys, or lines `x+ 10`, `phi- 5`, `goto 450 300 -90`, `quit` on stdin.
+    Jog(jog::JogArgs),
     /// Type G-code and paw's own commands (status, unlock) at the board on PORT, one line of
     /// stdin at a time, and see the replies.
     Console {
@@ -137,7 +134,7 @@ fn main() -> ExitCode {
             }
         }
         Command::Unlock { board } => serve::unlock(board),
-        Command::Jog { board, config } => jog::run(board, config.as_deref()),
+        Command::Jog(args) => jog::run(args),
         Command::Ports => serve::ports(),
         Command::Console { board, config } => console::run(board, config.as_deref()),
     };

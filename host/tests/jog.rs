@@ -150,3 +150,103 @@ fn a_paced_jog_never_has_more_than_one_segment_waiting_so_its_lag_stays_within_t
     assert!(worst > 10, "{worst}");
     assert_eq!(x, 15_000);
 }
+
+/// `paw jog --arm` fed `lines` (each after its delay, ms), with `--report`: the report.
+fn jog_arm(lines: &[(u64, &str)], extra: &[&str]) -> serde_json::Value {
+    let report = std::env::temp_dir().join(format!("paw-jogarm-{}.json", std::process::id()));
+    let r = report.display().to_string();
+    let mut args = vec![
+        "jog",
+        "--arm",
+        "../examples/arm-line.toml",
+        "--t-nav",
+        "0.1",
+        "--speed",
+        "200",
+        "--report",
+        &r,
+    ];
+    args.extend_from_slice(extra);
+    let owned: Vec<(u64, Vec<u8>)> = lines
+        .iter()
+        .map(|(ms, l)| (*ms, format!("{l}\n").into_bytes()))
+        .collect();
+    let input: Vec<(u64, &[u8])> = owned.iter().map(|(ms, b)| (*ms, b.as_slice())).collect();
+    let o = common::paw_fed(&args, &input);
+    assert!(
+        o.status.success(),
+        "{}\n{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
+    serde_json::from_str(&std::fs::read_to_string(&report).unwrap()).unwrap()
+}
+
+#[test]
+fn scripted_arm_jog_reaches_each_target_refuses_the_unreachable_and_lags_at_most_t_nav_and_a_segment(
+) {
+    // The example's arm (500/400/100 mm) starts at its first keypoint, (200, 300, -90°).
+    let r = jog_arm(
+        &[
+            (1500, "x+ 20"),
+            (1000, "goto 450 300 -90"),
+            (2000, "goto 2000 0 0"),
+            (300, "y- 10"),
+            (1000, "phi+ 10"),
+            (1000, "quit"),
+        ],
+        &[],
+    );
+    let t = r["targets"].as_array().unwrap();
+    assert_eq!(t.len(), 5, "{r}");
+    let goal = |i: usize| -> Vec<f64> {
+        t[i]["goal"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect()
+    };
+    assert_eq!(goal(0), [220.0, 300.0, -90.0]);
+    assert_eq!(goal(1), [450.0, 300.0, -90.0]);
+    // Out of reach (1 000 mm is the most these links reach): refused, the goal unchanged.
+    assert!(
+        t[2]["refused"].as_str().unwrap().contains("unreachable"),
+        "{r}"
+    );
+    assert_eq!(goal(2), goal(1));
+    assert_eq!(goal(3), [450.0, 290.0, -90.0]);
+    assert_eq!(goal(4), [450.0, 290.0, -80.0]);
+    // Reached within what the steps resolve: half a step (1/88.9°) per joint moves the tool at
+    // most (l1 + l2 + l3 + l2 + l3 + l3)·δ/2 and φ 3·δ/2.
+    let half_step = (1.8 / 16.0 / 10.0 / 2.0f64).to_radians();
+    let (tol_mm, tol_deg) = (
+        (1000.0 + 500.0 + 100.0) * half_step,
+        3.0 * half_step.to_degrees(),
+    );
+    for i in [0, 1, 3, 4] {
+        let at: Vec<f64> = t[i]["reached"]
+            .as_array()
+            .unwrap_or_else(|| panic!("target {i} not reached: {r}"))
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect();
+        let g = goal(i);
+        assert!(
+            (at[0] - g[0]).hypot(at[1] - g[1]) <= tol_mm,
+            "target {i}: {at:?} vs {g:?}"
+        );
+        assert!(
+            (at[2] - g[2]).abs() <= tol_deg,
+            "target {i}: {at:?} vs {g:?}"
+        );
+    }
+    // The lag from a line to the board moving towards it: at most T_nav (the next via point)
+    // and one segment (the one the board runs), plus the board's 1 ms service round and the
+    // link's few ms.
+    for i in [0, 1, 3, 4] {
+        let lag = t[i]["lag_s"].as_f64().unwrap();
+        assert!(lag <= 0.1 + 0.1 + 0.02, "target {i}: lag {lag} s");
+    }
+    assert!(r["errors"].as_array().unwrap().is_empty(), "{r}");
+}

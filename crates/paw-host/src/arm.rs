@@ -234,19 +234,10 @@ pub fn check_plan(plan: &ArmPlan, out: &ArmOutputs) -> Result<(), String> {
     Ok(())
 }
 
-/// Everything a board needs to run `plan`: the joints' setup, a move from power-on (every
-/// joint at 0) to the first keypoint slow enough for the steppers' rate at `tick_hz`, then the
-/// splines — one segment per keypoint interval, or pieces of at most [`SERVO_FRAME_S`] with a
-/// servo joint. Checked whole first ([`check_plan`]): an error means nothing is to be sent.
-pub fn plan_commands(
-    plan: &ArmPlan,
-    out: &ArmOutputs,
-    tick_hz: u32,
-) -> Result<Vec<Command>, String> {
-    check_plan(plan, out)?;
-    let mut cmds = out.setup();
-    let deg = |q: [f64; 3]| q.map(f64::to_degrees);
-    let start = deg(plan.q[0]);
+/// The move from power-on (every joint at 0) to `start` (degrees), at rest at both ends: slow
+/// enough for the steppers' rate at `tick_hz` and for a DC joint's loop (at most
+/// [`APPROACH_DEG_PER_S`] on average), at least half a second.
+pub fn approach(out: &ArmOutputs, start: [f64; 3], tick_hz: u32) -> Result<Vec<Command>, String> {
     // A rest-to-rest cubic peaks at 1.5× its mean speed; the joints' drivers are the board's
     // own, so the slowest timing paw knows bounds their step rate.
     let rate = paw_hal::Driver::Fixed
@@ -262,12 +253,27 @@ pub fn plan_commands(
     };
     let steppers = travel(&|d| matches!(d, Drive::Stepper(_)));
     // A DC joint follows a cubic only as well as its loop's stiffness allows the acceleration
-    // (no feed-forward): at most APPROACH_DEG_PER_S on average.
+    // (no feed-forward).
     let dc = travel(&|d| matches!(d, Drive::Dc(_)));
-    let approach = (1.5 * steppers / max_deg_per_s)
+    let seconds = (1.5 * steppers / max_deg_per_s)
         .max(dc / APPROACH_DEG_PER_S)
         .max(0.5);
-    cmds.extend(out.segment(approach, start, [0.0; 3])?);
+    out.segment(seconds, start, [0.0; 3])
+}
+
+/// Everything a board needs to run `plan`: the joints' setup, a move from power-on (every
+/// joint at 0) to the first keypoint slow enough for the steppers' rate at `tick_hz`, then the
+/// splines — one segment per keypoint interval, or pieces of at most [`SERVO_FRAME_S`] with a
+/// servo joint. Checked whole first ([`check_plan`]): an error means nothing is to be sent.
+pub fn plan_commands(
+    plan: &ArmPlan,
+    out: &ArmOutputs,
+    tick_hz: u32,
+) -> Result<Vec<Command>, String> {
+    check_plan(plan, out)?;
+    let deg = |q: [f64; 3]| q.map(f64::to_degrees);
+    let mut cmds = out.setup();
+    cmds.extend(approach(out, deg(plan.q[0]), tick_hz)?);
     let last = plan.times.len() - 1;
     for i in 0..last {
         let (t0, t1) = (plan.times[i], plan.times[i + 1]);

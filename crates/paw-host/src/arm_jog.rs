@@ -1,0 +1,254 @@
+//! Live task-space targets for an arm (the seed's step 9): every new target for the tool goes
+//! through the inverse kinematics and the seed's via-point scheme.
+//!
+//! The jogger keeps a *goal* (the last target accepted) and a *set-point* that moves towards it
+//! in a straight line in task space at the jog speed. Every `T_nav` the set-point's joint angles
+//! (IK, each joint turned the short way from where it was) become the next via point: paw-plan's
+//! [`ViaStreamer`] starts a cubic from the current desired joint state to it, which goes to the
+//! board as one joint-space segment (steppers, servos and DC joints alike, [`ArmOutputs`]). A
+//! target that cannot be reached — out of the arm's reach anywhere on the way, or a joint out
+//! of its range — is refused whole, and the arm keeps its last good goal. With
+//! [`crate::jog::Pacer`] sending the segments, the tool lags a new target by at most `T_nav`
+//! and one segment.
+
+use nalgebra::Vector3;
+use paw_plan::kin::planar::{Elbow, PlanarArm};
+use paw_plan::kin::unwrap_angles;
+use paw_plan::ViaStreamer;
+use paw_proto::msg::Command;
+
+use crate::arm::ArmOutputs;
+
+/// Task-space steps at which a new target's way is checked: mm, degrees.
+const CHECK_MM: f64 = 1.0;
+const CHECK_DEG: f64 = 1.0;
+
+/// A planar 3R arm's tool, jogged in x, y and φ.
+#[derive(Debug, Clone)]
+pub struct ArmJog {
+    arm: PlanarArm<3>,
+    elbow: Elbow,
+    out: ArmOutputs,
+    via: ViaStreamer<f64, 3>,
+    t: f64,
+    /// Navigation period, s.
+    pub t_nav: f64,
+    /// Jog speed along x and y, mm/s.
+    pub speed: f64,
+    /// Jog speed of φ, degrees/s.
+    pub turn: f64,
+    goal: [f64; 3],
+    setpoint: [f64; 3],
+    q: [f64; 3],
+    moving: bool,
+}
+
+impl ArmJog {
+    /// A jogger with the tool at `pose` (x mm, y mm, φ degrees), the joints there at rest.
+    pub fn new(
+        arm: PlanarArm<3>,
+        elbow: Elbow,
+        out: ArmOutputs,
+        pose: [f64; 3],
+        t_nav: f64,
+    ) -> Result<Self, String> {
+        if !(t_nav > 0.0 && t_nav <= 10.0) {
+            return Err(format!("T_nav {t_nav} s: must be > 0 and at most 10 s"));
+        }
+        let mut me = Self {
+            arm,
+            elbow,
+            out,
+            via: ViaStreamer::new(0.0, [0.0; 3]).map_err(|e| e.to_string())?,
+            t: 0.0,
+            t_nav,
+            speed: 50.0,
+            turn: 30.0,
+            goal: pose,
+            setpoint: pose,
+            q: [0.0; 3],
+            moving: false,
+        };
+        me.q = me.joints_at(pose, None)?;
+        me.via = ViaStreamer::new(0.0, me.q).map_err(|e| e.to_string())?;
+        Ok(me)
+    }
+
+    /// The joints (degrees) that put the tool at `pose`, each within half a turn of `near`
+    /// (when given), every one within its range.
+    fn joints_at(&self, pose: [f64; 3], near: Option<[f64; 3]>) -> Result<[f64; 3], String> {
+        let p = Vector3::new(pose[0], pose[1], pose[2].to_radians());
+        let q = self
+            .arm
+            .inverse(&p, self.elbow)
+            .map_err(|e| format!("({:.3}, {:.3}, {:.3}°) is {e}", pose[0], pose[1], pose[2]))?;
+        let mut q = q.map(f64::to_degrees);
+        if let Some(near) = near {
+            for j in 0..3 {
+                let mut pair = [near[j].to_radians(), q[j].to_radians()];
+                unwrap_angles(&mut pair);
+                q[j] = pair[1].to_degrees();
+            }
+        }
+        for (j, deg) in q.iter().enumerate() {
+            if let Some(why) = self.out.out_of_range(j, *deg) {
+                return Err(format!(
+                    "({:.3}, {:.3}, {:.3}°) needs joint q{} ({}) at {deg:.3}°, outside {why}",
+                    pose[0],
+                    pose[1],
+                    pose[2],
+                    j + 1,
+                    self.out.drives()[j]
+                ));
+            }
+        }
+        Ok(q)
+    }
+
+    /// Accepts `goal` (x mm, y mm, φ degrees) if the tool can get there along the straight
+    /// line from its set-point; otherwise changes nothing and says why.
+    pub fn set_goal(&mut self, goal: [f64; 3]) -> Result<(), String> {
+        if !goal.iter().all(|v| v.is_finite()) {
+            return Err("the target must be finite numbers".into());
+        }
+        let d = [0, 1, 2].map(|k| goal[k] - self.setpoint[k]);
+        let n = (d[0].hypot(d[1]) / CHECK_MM)
+            .max(d[2].abs() / CHECK_DEG)
+            .ceil()
+            .clamp(1.0, 1e6) as usize;
+        let mut near = self.q;
+        for i in 1..=n {
+            let f = i as f64 / n as f64;
+            let p = [0, 1, 2].map(|k| self.setpoint[k] + f * d[k]);
+            near = self.joints_at(p, Some(near)).map_err(|e| {
+                if i == n {
+                    e
+                } else {
+                    let [x, y, phi] = goal;
+                    format!("on the way to ({x:.3}, {y:.3}, {phi:.3}°), {e}")
+                }
+            })?;
+        }
+        self.goal = goal;
+        Ok(())
+    }
+
+    /// Moves the goal by `delta` along task axis `k` (0 = x, 1 = y, 2 = φ).
+    pub fn nudge(&mut self, k: usize, delta: f64) -> Result<(), String> {
+        let mut g = self.goal;
+        *g.get_mut(k).ok_or("the axis is x, y or φ")? += delta;
+        self.set_goal(g)
+    }
+
+    /// The commands for the next navigation period (servo pulses, the DC joints' part, the
+    /// segment); `None` when the tool is at its goal and at rest.
+    pub fn step(&mut self) -> Result<Option<Vec<Command>>, String> {
+        let d = [0, 1, 2].map(|k| self.goal[k] - self.setpoint[k]);
+        let dist = d[0].hypot(d[1]);
+        if dist == 0.0 && d[2] == 0.0 && !self.moving {
+            return Ok(None);
+        }
+        let mut f = 1.0f64;
+        if dist > 0.0 {
+            f = f.min(self.speed * self.t_nav / dist);
+        }
+        if d[2] != 0.0 {
+            f = f.min(self.turn * self.t_nav / d[2].abs());
+        }
+        let arrived = f >= 1.0;
+        let next = if arrived {
+            self.goal
+        } else {
+            [0, 1, 2].map(|k| self.setpoint[k] + f * d[k])
+        };
+        let q = self.joints_at(next, Some(self.q))?;
+        // Still on the way at the end of the period: arrive moving as the set-point does.
+        let v_end = if arrived {
+            [0.0; 3]
+        } else {
+            [0, 1, 2].map(|j| (q[j] - self.q[j]) / self.t_nav)
+        };
+        self.via
+            .push(self.t, q, v_end, self.t_nav)
+            .map_err(|e| e.to_string())?;
+        self.t += self.t_nav;
+        self.setpoint = next;
+        self.q = q;
+        self.moving = !arrived;
+        self.out.segment(self.t_nav, q, v_end).map(Some)
+    }
+
+    /// The goal: the last target accepted (x mm, y mm, φ degrees).
+    pub fn goal(&self) -> [f64; 3] {
+        self.goal
+    }
+
+    /// The joint angles of the last via point, degrees.
+    pub fn joints(&self) -> [f64; 3] {
+        self.q
+    }
+
+    /// The tool pose (x mm, y mm, φ degrees) for joint angles in degrees.
+    pub fn pose_of(&self, q: [f64; 3]) -> [f64; 3] {
+        let p = self.arm.forward(&q.map(f64::to_radians));
+        [p.x, p.y, p.z.to_degrees()]
+    }
+
+    /// Whether the set-point has reached the goal (the last segment for it may still run).
+    pub fn arrived(&self) -> bool {
+        !self.moving && self.setpoint == self.goal
+    }
+}
+
+/// One line of `paw jog --arm`'s input: `x+ 10`, `y- 2.5`, `phi+ 15` (mm, degrees), `goto X Y
+/// PHI`, or `quit`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ArmLine {
+    /// Move the goal along a task axis (0 = x, 1 = y, 2 = φ).
+    Nudge(usize, f64),
+    /// A new goal.
+    Goto([f64; 3]),
+    /// End the jog (at the goal).
+    Quit,
+}
+
+/// Parses one input line; `Ok(None)` for a blank one.
+pub fn parse_line(line: &str) -> Result<Option<ArmLine>, String> {
+    let words: Vec<&str> = line.split_whitespace().collect();
+    let num = |w: &str| {
+        w.parse::<f64>()
+            .ok()
+            .filter(|v| v.is_finite() && v.abs() <= 1e6)
+            .ok_or_else(|| format!("`{line}`: `{w}` is not a number"))
+    };
+    match words.as_slice() {
+        [] => Ok(None),
+        ["quit"] | ["q"] => Ok(Some(ArmLine::Quit)),
+        ["goto", x, y, phi] => Ok(Some(ArmLine::Goto([num(x)?, num(y)?, num(phi)?]))),
+        [axis, d] => {
+            let (name, sign) = match axis.strip_suffix('+') {
+                Some(a) => (a, 1.0),
+                None => match axis.strip_suffix('-') {
+                    Some(a) => (a, -1.0),
+                    None => (*axis, 0.0),
+                },
+            };
+            let k = match name.to_ascii_lowercase().as_str() {
+                "x" => 0,
+                "y" => 1,
+                "phi" | "φ" | "a" => 2,
+                "z" => return Err(format!("`{line}`: this arm is planar (x, y, φ): no z")),
+                _ => return Err(format!("`{line}`: the axis is x, y or phi")),
+            };
+            if sign == 0.0 {
+                return Err(format!(
+                    "`{line}`: say the direction: `{name}+ D` or `{name}- D`"
+                ));
+            }
+            Ok(Some(ArmLine::Nudge(k, sign * num(d)?)))
+        }
+        _ => Err(format!(
+            "`{line}`: a jog is `x+ 10`, `y- 2.5`, `phi+ 15`, `goto X Y PHI` or `quit`"
+        )),
+    }
+}
