@@ -172,7 +172,8 @@ fn a_joint_out_of_range_is_refused_before_anything_moves_naming_the_keypoint_and
     );
 }
 
-/// A simulated board with `opts`' rotors, serving in a thread.
+/// A simulated board with `opts`' rotors (on the wall clock with `opts.realtime`), serving in
+/// a thread.
 fn board(
     opts: SimOptions,
 ) -> (
@@ -185,6 +186,7 @@ fn board(
     let flag = stop.clone();
     let h = thread::spawn(move || {
         let mut b = SimBoard::new();
+        b.realtime = opts.realtime;
         b.pins.motors = opts.motors;
         b.pins.trace = Some(Vec::new());
         b.run(&mut dev, &flag).unwrap();
@@ -378,4 +380,82 @@ fn a_joint_part_not_right_before_its_segment_is_dropped_and_the_joint_holds() {
     stop.store(true, Ordering::Relaxed);
     let b = h.join().unwrap();
     assert!((b.pins.motors[0].unwrap().degrees() - 20.0).abs() < 0.1);
+}
+
+#[test]
+fn a_feed_hold_stops_a_dc_joint_with_the_steppers_and_the_resume_finishes_both_together() {
+    let cfg = MachineConfig::from_toml("m.toml", "[joint.0]\n").unwrap();
+    let opts = SimOptions {
+        realtime: true,
+        ..SimOptions::machine(&cfg)
+    };
+    let (mut client, stop, h) = board(opts);
+    client.connect(T).unwrap();
+    for c in paw_gcode::job::configure(&cfg) {
+        client.send(c, T).unwrap();
+    }
+    client
+        .send(
+            Command::ConfigureJoint(cfg.joints[0].unwrap().to_wire(0)),
+            T,
+        )
+        .unwrap();
+    client
+        .send(
+            Command::SegmentJoints(JointEnds {
+                end: [40_000, 0, 0, 0],
+                end_velocity: [0; 4],
+            }),
+            T,
+        )
+        .unwrap();
+    client
+        .send(
+            Command::Segment(JointSegment {
+                duration_us: 2_000_000,
+                end: [2_000, 0, 0, 0],
+                end_velocity: [0; 4],
+            }),
+            T,
+        )
+        .unwrap();
+    // X never runs backwards on the way (a slow cubic's jerk is below its fixed point's unit).
+    let mut last = 0;
+    for _ in 0..8 {
+        thread::sleep(Duration::from_millis(100));
+        let x = client.status(T).unwrap().steps[0];
+        assert!(x >= last, "X went back from {last} to {x}");
+        last = x;
+    }
+    client.send(Command::FeedHold, T).unwrap();
+    thread::sleep(Duration::from_millis(300));
+    let (a, x) = (
+        client.joint(0, T).unwrap().angle,
+        client.status(T).unwrap().steps[0],
+    );
+    thread::sleep(Duration::from_millis(300));
+    let (b, y) = (
+        client.joint(0, T).unwrap().angle,
+        client.status(T).unwrap().steps[0],
+    );
+    assert!(a > 5_000 && a < 35_000, "held part way: {a} mdeg");
+    assert!(
+        (b - a).abs() < 50,
+        "the joint stands while held: {a} → {b} mdeg"
+    );
+    assert_eq!(x, y, "the steppers stand too");
+    client.send(Command::Resume, T).unwrap();
+    let s = client.wait_idle(T).unwrap();
+    let j = client.joint(0, T).unwrap();
+    stop.store(true, Ordering::Relaxed);
+    h.join().unwrap();
+    assert!(client.errors.is_empty(), "{:?}", client.errors);
+    assert_eq!(s.steps[0], 160, "X ends on its 2 mm");
+    assert!(
+        (j.angle - 40_000).abs() < 100,
+        "the joint ends on 40°: {} mdeg",
+        j.angle
+    );
+    // No jump anywhere: the reference froze at the hold and went on from there.
+    assert!(j.peak < 500, "peak tracking error {} mdeg", j.peak);
 }

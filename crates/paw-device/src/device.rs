@@ -585,7 +585,9 @@ impl<M: MotionPort> Device<M> {
     pub fn control<O: StepOutputs>(&mut self, out: &mut O) {
         let view = || {
             |e: &mut Engine, _: &mut dyn paw_motion::SegmentSource| {
-                let running = e.current().map(|c| (c.index, e.ticks_left()));
+                let running = e
+                    .current()
+                    .map(|c| (c.index, c.duration_ticks(), e.ticks_left()));
                 let view = crate::joints::EngineView {
                     ticks: e.ticks(),
                     running,

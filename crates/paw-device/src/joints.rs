@@ -16,6 +16,11 @@ use paw_motion::EngineState;
 use paw_plan::{Cubic, Pid, PidGains, Trajectory};
 use paw_proto::msg::{ErrorCode, JointConfig, JointEnds, JointStatus};
 
+/// A held joint segment's rest runs at this mean speed on the DC joints, degrees/s.
+const RESUME_DEG_PER_S: f32 = 30.0;
+/// And takes at least this long, s.
+const RESUME_MIN_S: f32 = 0.25;
+
 /// References held: one per converted segment not yet finished (the engine's queue and the one
 /// running).
 const REFS: usize = paw_motion::QUEUE + 2;
@@ -50,6 +55,8 @@ struct Reference {
 enum When {
     Held,
     Into(f32),
+    /// The remainder of a held segment, resumed: this fraction of it done, of so many seconds.
+    Resumed(f32, f32),
     Rest,
 }
 
@@ -58,8 +65,8 @@ enum When {
 pub(crate) struct EngineView {
     /// Step ticks since start.
     pub ticks: u64,
-    /// The running segment's index and profile ticks left, if one runs.
-    pub running: Option<(u32, u64)>,
+    /// The running segment's index, its profile ticks and those left, if one runs.
+    pub running: Option<(u32, u64, u64)>,
     /// The engine's state.
     pub state: EngineState,
 }
@@ -90,6 +97,8 @@ pub(crate) struct Joints {
     tracking: [f32; JOINTS],
     peak: [f32; JOINTS],
     updates: [u32; JOINTS],
+    /// Where the joints stood when a held segment's remainder began, degrees.
+    resumed_from: Option<[f32; JOINTS]>,
 }
 
 impl Joints {
@@ -112,6 +121,7 @@ impl Joints {
             tracking: [0.0; JOINTS],
             peak: [0.0; JOINTS],
             updates: [0; JOINTS],
+            resumed_from: None,
         }
     }
 
@@ -237,6 +247,18 @@ impl Joints {
         }
     }
 
+    /// How long the DC joints need to finish engine segment `seg` from where a feed hold left
+    /// them (a rest-to-rest cubic at [`RESUME_DEG_PER_S`] on average, at least
+    /// [`RESUME_MIN_S`]); `None` when it carries no DC joint's part.
+    pub(crate) fn resume_seconds(&self, seg: u32) -> Option<f32> {
+        let r = self.refs.front().filter(|r| r.seg == seg)?;
+        let far = (0..JOINTS)
+            .filter(|&j| self.settings[j].is_some())
+            .map(|j| (r.end[j] - self.last_ref[j]).abs())
+            .fold(0.0f32, f32::max);
+        Some((far / RESUME_DEG_PER_S).max(RESUME_MIN_S))
+    }
+
     /// Engine segment `seg` finished: its references (and any before it) are done.
     pub(crate) fn finished(&mut self, seg: u32) {
         while let Some(r) = self.refs.front() {
@@ -245,12 +267,14 @@ impl Joints {
             }
             self.rest = r.end;
             self.refs.pop_front();
+            self.resumed_from = None;
         }
     }
 
     /// The queue was dropped (e-stop, alarm, abort): every joint stays where its reference is.
     pub(crate) fn drop_queue(&mut self) {
         self.refs.clear();
+        self.resumed_from = None;
         self.rest = self.last_ref;
         for j in 0..JOINTS {
             self.converted[j] = (self.rest[j], 0.0);
@@ -272,11 +296,20 @@ impl Joints {
         if matches!(e.state, EngineState::Holding | EngineState::Held) {
             return When::Held;
         }
-        if let Some((seg, left)) = e.running {
+        if let Some((seg, total, left)) = e.running {
             self.finished(seg.wrapping_sub(1));
             if let Some(r) = self.refs.front().filter(|r| r.seg == seg) {
-                let done = u64::from(r.ticks).saturating_sub(left) as f32;
-                return When::Into(done / self.profile_hz as f32);
+                if total == u64::from(r.ticks) {
+                    let done = u64::from(r.ticks).saturating_sub(left) as f32;
+                    return When::Into(done / self.profile_hz as f32);
+                }
+                // A feed hold stopped the segment and the resume runs its remainder as a
+                // move of its own: the joints go from where they were held to the end in it.
+                if self.resumed_from.is_none() {
+                    self.resumed_from = Some(self.last_ref);
+                }
+                let seconds = total.max(1) as f32 / self.profile_hz as f32;
+                return When::Resumed(1.0 - left as f32 / total.max(1) as f32, seconds);
             }
         }
         When::Rest
@@ -286,6 +319,15 @@ impl Joints {
     fn reference(&self, j: usize, when: When) -> (f32, f32) {
         match (when, self.refs.front()) {
             (When::Held, _) => (self.last_ref[j], 0.0),
+            (When::Resumed(f, seconds), Some(r)) => {
+                // Rest to rest: 3f² − 2f³ of the way, its rate 6f(1 − f) / duration.
+                let from = self.resumed_from.map_or(r.end[j], |q| q[j]);
+                let d = r.end[j] - from;
+                (
+                    from + d * f * f * (3.0 - 2.0 * f),
+                    d * 6.0 * f * (1.0 - f) / seconds,
+                )
+            }
             (When::Into(t), Some(r)) => match &r.cubic[j] {
                 Some(c) => {
                     let s = c.at(t);

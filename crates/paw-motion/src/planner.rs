@@ -366,9 +366,22 @@ pub fn plan_cubic(
         }
         .into());
     }
+    // Seven phases, each its own cubic through the exact curve's points: the jerk's fixed
+    // point (2⁻³² steps per tick³) cannot hold a slow cubic's (a 2 s, 160-step move's is 0.07
+    // of a unit), and what it drops the phase makes up linearly — a deviation that grows with
+    // the phase's length cubed, 343 times smaller in a seventh.
+    let parts = (PHASES as u32).min(n);
+    let ticks: [u32; PHASES] = core::array::from_fn(|p| {
+        let p = p as u32;
+        if p < parts {
+            n / parts + u32::from(p < n % parts)
+        } else {
+            0
+        }
+    });
     let mut seg = Segment {
         index,
-        ticks: [0, n, 0, 0, 0, 0, 0],
+        ticks,
         coef: [[Coef::default(); AXES]; PHASES],
         target,
         resume: Resume::default(),
@@ -390,11 +403,27 @@ pub fn plan_cubic(
         // X(τ) = v0 τ + c2 τ² + c3 τ³ on τ ∈ [0, h] ticks (a paw-plan cubic in tick units).
         let c2 = (3.0 * df / h - 2.0 * v0 - v1) / h;
         let c3 = (v0 + v1 - 2.0 * df / h) / (h * h);
-        let c = &mut seg.coef[1][k];
-        c.v = (v0 + c2 + c3) as i64;
-        c.a = (2.0 * c2 + 6.0 * c3) as i64;
-        c.j = (6.0 * c3) as i64;
-        make_exact(c, n, d)?;
+        let at = |t: f64| v0 * t + c2 * t * t + c3 * t * t * t;
+        let (mut t0, mut from) = (0u32, 0i128);
+        for p in 0..parts as usize {
+            let m = seg.ticks[p];
+            let t1 = t0 + m;
+            // The phase's own cubic in its ticks u: X(t0 + u) − X(t0) = V u + C2 u² + c3 u³.
+            let t = f64::from(t0);
+            let vv = v0 + 2.0 * c2 * t + 3.0 * c3 * t * t;
+            let cc2 = c2 + 3.0 * c3 * t;
+            let to = if t1 == n {
+                d
+            } else {
+                at(f64::from(t1)).round() as i128
+            };
+            let c = &mut seg.coef[p][k];
+            c.v = (vv + cc2 + c3).round() as i64;
+            c.a = (2.0 * cc2 + 6.0 * c3).round() as i64;
+            c.j = (6.0 * c3).round() as i64;
+            make_exact(c, m, to - from)?;
+            (t0, from) = (t1, to);
+        }
     }
     check_speed(cfg, &mut seg)?;
     Ok(seg)

@@ -188,6 +188,46 @@ fn a_cubic_joint_segment_ends_exactly_on_its_target() {
 }
 
 #[test]
+fn a_slow_cubic_follows_its_curve_within_a_step_and_never_runs_backwards() {
+    // 160 steps over 2 s: the cubic's jerk is 0.07 of the fixed point's unit per tick³. Kept
+    // whole in one phase it rounded to 0 and the remainder, made up linearly, sent the axis 53
+    // steps the wrong way first.
+    let cfg = uniform(StepTiming::default());
+    let mut eng = Engine::with_timing(cfg.timing);
+    let mut rec = Recorder::default();
+    let mut src: Deque<Segment, 4> = Deque::new();
+    let (d, seconds) = (160.0, 2.0f32);
+    let seg = plan_cubic(
+        &cfg,
+        0,
+        [0; AXES],
+        [0; AXES],
+        [160, 0, 0, 0],
+        [0.0; AXES],
+        seconds,
+    )
+    .unwrap();
+    src.push_back(seg).unwrap();
+    let ticks = (f64::from(seconds) * f64::from(cfg.tick_hz)) as u64;
+    let mut last = 0;
+    for i in 1..=ticks + 16 {
+        rec.now += 1;
+        eng.tick(&mut rec, &mut src);
+        let s = (i as f64 / ticks as f64).min(1.0);
+        let want = d * s * s * (3.0 - 2.0 * s);
+        let x = eng.steps()[0];
+        assert!(x >= last, "tick {i}: back from {last} to {x}");
+        assert!(
+            (f64::from(x) - want).abs() <= 1.0,
+            "tick {i}: {x} steps, the curve {want:.2}"
+        );
+        last = x;
+    }
+    assert_eq!(eng.steps()[0], 160);
+    check_pins(&rec, &cfg.timing);
+}
+
+#[test]
 fn a_joint_segment_too_fast_for_the_engine_is_refused() {
     let cfg = uniform(StepTiming::default());
     let r = plan_cubic(

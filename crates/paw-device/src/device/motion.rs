@@ -625,6 +625,23 @@ impl<M: MotionPort> Device<M> {
             return;
         }
         let rest = self.held.take().and_then(|seg| {
+            // A DC joint still on its way: the rest of the segment becomes a rest-to-rest cubic
+            // long enough for the DC joints (the steppers' part with it, so they stay together).
+            if let Some(seconds) = self.joints.resume_seconds(seg.index) {
+                let cfg = self.engine_cfg();
+                let cubic = plan_cubic(
+                    &cfg,
+                    seg.index,
+                    position,
+                    [0; AXES],
+                    seg.target,
+                    [0.0; AXES],
+                    seconds,
+                );
+                if let Ok(s) = cubic {
+                    return Some(s);
+                }
+            }
             let mut limits = seg.resume;
             if limits.accel <= 0.0 || limits.v_max <= 0.0 {
                 // A joint segment or dwell: finish its position as a plain linear move.
