@@ -41,6 +41,16 @@ pub struct JogArgs {
     /// as JSON.
     #[arg(long)]
     pub report: Option<std::path::PathBuf>,
+    /// With --arm: steer with a game controller (Linux's event interface): the left stick moves
+    /// the tool in x / y, the right stick's x turns φ, Start or B ends. PATH is its
+    /// /dev/input/eventN; without one, the first controller found.
+    #[arg(long, value_name = "PATH", num_args = 0..=1, default_missing_value = "auto")]
+    pub gamepad: Option<String>,
+    /// With --arm: a controller's events from a file instead of a device, each line `MS CODE
+    /// VALUE` (after MS milliseconds: ABS_X, ABS_Y, ABS_RX with xpad's −32768…32767, or
+    /// BTN_START, BTN_EAST with 1 / 0).
+    #[arg(long, value_name = "FILE")]
+    pub gamepad_script: Option<std::path::PathBuf>,
 }
 
 /// `paw jog --port PATH [--config FILE]` (or `--arm`, [`crate::jog_arm`]). The board keeps the

@@ -10,7 +10,7 @@ use anyhow::Result;
 use paw_arm::arm::{plan_arm, StepsSection};
 use paw_arm::joints::{Drive, STEPPERS_XYZ};
 use paw_host::arm::{approach, ArmOutputs};
-use paw_host::arm_jog::{parse_line, ArmJog, ArmLine};
+use paw_host::arm_jog::{parse_line, ArmJog, ArmLine, Pad, PadEvent, PadRange};
 use paw_host::jog::Pacer;
 use paw_host::{Client, SimOptions};
 use paw_plan::kin::planar::{Elbow, PlanarArm};
@@ -43,12 +43,23 @@ struct Report {
     targets: Vec<Target>,
     /// The largest lag of all targets, s.
     max_lag_s: f64,
+    /// Where the tool stood at the end (x, y, φ).
+    final_pose: [f64; 3],
+    /// Steering by a game controller refused for leaving the reach or a joint's range.
+    pad_refusals: usize,
     /// Commands the board refused.
     errors: Vec<String>,
 }
 
-/// An input line and when it arrived (`None`: the input ended).
-type Input = Option<(String, Instant)>;
+/// What the jog loop hears from its input thread.
+pub enum Input {
+    /// A line and when it arrived.
+    Line(String, Instant),
+    /// A game controller's event.
+    Pad(PadEvent),
+    /// The input ended.
+    End,
+}
 
 /// `paw jog --arm ARM.toml [--port P] [--config F] [--t-nav S] [--speed V] [--report R]`.
 pub fn run(args: &JogArgs) -> Result<()> {
@@ -104,20 +115,29 @@ pub fn run(args: &JogArgs) -> Result<()> {
         start[0], start[1], start[2]
     );
     let (tx, rx) = mpsc::channel::<Input>();
-    if std::io::stdin().is_terminal() {
+    let mut pad = None;
+    if let Some(script) = &args.gamepad_script {
+        let events = crate::gamepad::read_script(script)?;
+        pad = Some(Pad::new([PadRange::XPAD_STICK; 3]));
+        std::thread::spawn(move || crate::gamepad::replay(events, tx));
+    } else if let Some(path) = &args.gamepad {
+        let (ranges, source) = crate::gamepad::open(path)?;
+        pad = Some(Pad::new(ranges));
+        std::thread::spawn(move || source.run(tx));
+    } else if std::io::stdin().is_terminal() {
         std::thread::spawn(move || keys(tx));
     } else {
         std::thread::spawn(move || {
             for line in std::io::stdin().lock().lines() {
                 let Ok(line) = line else { break };
-                if tx.send(Some((line, Instant::now()))).is_err() {
+                if tx.send(Input::Line(line, Instant::now())).is_err() {
                     return;
                 }
             }
-            let _ = tx.send(None);
+            let _ = tx.send(Input::End);
         });
     }
-    let targets = drive(client, &mut jog, &rx, &drives)?;
+    let (targets, final_pose, pad_refusals) = drive(client, &mut jog, &rx, &drives, pad)?;
     let errors: Vec<String> = client
         .errors
         .iter()
@@ -137,6 +157,8 @@ pub fn run(args: &JogArgs) -> Result<()> {
             t_nav_s: args.t_nav,
             targets,
             max_lag_s,
+            final_pose,
+            pad_refusals,
             errors: errors.clone(),
         };
         std::fs::write(p, serde_json::to_string_pretty(&r)? + "\n")?;
@@ -162,7 +184,8 @@ fn drive<T: Transport>(
     jog: &mut ArmJog,
     rx: &mpsc::Receiver<Input>,
     drives: &[Drive; 3],
-) -> Result<Vec<Target>> {
+    mut pad: Option<Pad>,
+) -> Result<(Vec<Target>, [f64; 3], usize)> {
     let t = Duration::from_secs(10);
     let mut pacer = Pacer::new();
     let mut targets: Vec<Target> = Vec::new();
@@ -172,13 +195,24 @@ fn drive<T: Transport>(
     let mut last_sent: Option<u32> = None;
     let mut unreached: Option<usize> = None;
     let mut ended = false;
+    let (mut steering, mut refusing, mut refused) = (false, false, 0);
     let mut period = Instant::now();
     loop {
         // Lines that arrived: each a new goal, or refused with the goal unchanged.
         while let Ok(input) = rx.try_recv() {
-            let Some((line, at)) = input else {
-                ended = true;
-                break;
+            let (line, at) = match input {
+                Input::Line(line, at) => (line, at),
+                Input::Pad(e) => {
+                    if let Some(p) = pad.as_mut() {
+                        p.feed(e);
+                        ended |= p.quit();
+                    }
+                    continue;
+                }
+                Input::End => {
+                    ended = true;
+                    break;
+                }
             };
             let parsed = parse_line(&line);
             let result = match parsed {
@@ -204,6 +238,23 @@ fn drive<T: Transport>(
                 lag_s: None,
                 reached: None,
             });
+        }
+        // A game controller steers: the goal one period ahead at the sticks' deflections.
+        if let Some(p) = &pad {
+            let held = if ended { [0.0; 3] } else { p.held() };
+            if held != [0.0; 3] || steering {
+                if let Err(e) = jog.steer(held) {
+                    if !refusing {
+                        eprintln!("refused: {e}; the tool keeps its target {:?}", jog.goal());
+                    }
+                    refused += usize::from(!refusing);
+                    refusing = true;
+                } else {
+                    refusing = false;
+                }
+                unreached = unreached.or(Some(usize::MAX));
+            }
+            steering = held != [0.0; 3];
         }
         if let Some(cmds) = jog.step().map_err(UsageError)? {
             for c in cmds {
@@ -240,15 +291,19 @@ fn drive<T: Transport>(
                 .last_finished
                 .is_some_and(|f| f.wrapping_sub(i) as i32 >= 0)
         });
-        if jog.arrived() && all_done && pending.is_empty() {
+        if jog.arrived() && all_done && pending.is_empty() && !steering {
             if let Some(k) = unreached.take() {
                 let s = client.status(t)?;
                 let pose = jog.pose_of(angles(client, &s, drives, jog)?);
                 println!("at ({:.3}, {:.3}, {:.3}°)", pose[0], pose[1], pose[2]);
-                targets[k].reached = Some(pose);
+                if let Some(target) = targets.get_mut(k) {
+                    target.reached = Some(pose);
+                }
             }
             if ended {
-                return Ok(targets);
+                let s = client.status(t)?;
+                let pose = jog.pose_of(angles(client, &s, drives, jog)?);
+                return Ok((targets, pose, refused));
             }
         }
     }
@@ -299,7 +354,7 @@ fn angles<T: Transport>(
 fn keys(tx: mpsc::Sender<Input>) {
     use crossterm::event::{read, Event, KeyCode, KeyEventKind};
     if crossterm::terminal::enable_raw_mode().is_err() {
-        let _ = tx.send(None);
+        let _ = tx.send(Input::End);
         return;
     }
     loop {
@@ -317,7 +372,7 @@ fn keys(tx: mpsc::Sender<Input>) {
             KeyCode::Char('q') | KeyCode::Esc => "quit",
             _ => continue,
         };
-        if tx.send(Some((line.into(), Instant::now()))).is_err() || line == "quit" {
+        if tx.send(Input::Line(line.into(), Instant::now())).is_err() || line == "quit" {
             break;
         }
     }

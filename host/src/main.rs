@@ -14,6 +14,7 @@ mod console;
 mod door;
 mod field;
 mod flash;
+mod gamepad;
 mod jobplot;
 mod jog;
 mod jog_arm;

@@ -161,8 +161,6 @@ fn jog_arm(lines: &[(u64, &str)], extra: &[&str]) -> serde_json::Value {
         "../examples/arm-line.toml",
         "--t-nav",
         "0.1",
-        "--speed",
-        "200",
         "--report",
         &r,
     ];
@@ -195,7 +193,7 @@ fn scripted_arm_jog_reaches_each_target_refuses_the_unreachable_and_lags_at_most
             (1000, "phi+ 10"),
             (1000, "quit"),
         ],
-        &[],
+        &["--speed", "200"],
     );
     let t = r["targets"].as_array().unwrap();
     assert_eq!(t.len(), 5, "{r}");
@@ -248,5 +246,74 @@ fn scripted_arm_jog_reaches_each_target_refuses_the_unreachable_and_lags_at_most
         let lag = t[i]["lag_s"].as_f64().unwrap();
         assert!(lag <= 0.1 + 0.1 + 0.02, "target {i}: lag {lag} s");
     }
+    assert!(r["errors"].as_array().unwrap().is_empty(), "{r}");
+}
+
+#[test]
+fn a_pads_sticks_read_as_deflections_past_a_dead_zone_with_y_up_positive() {
+    use paw_host::arm_jog::{Pad, PadEvent, PadRange};
+    let mut pad = Pad::new([PadRange::XPAD_STICK; 3]);
+    let axis = |code, value| PadEvent::Axis { code, value };
+    pad.feed(axis(0x00, 32767));
+    pad.feed(axis(0x01, -32768)); // pushed up
+    pad.feed(axis(0x03, 2000)); // inside the dead zone
+    assert_eq!(pad.held(), [1.0, 1.0, 0.0]);
+    pad.feed(axis(0x00, 16384)); // half way: (0.5 - 0.1) / 0.9 of full
+    assert!((pad.held()[0] - 0.4 / 0.9).abs() < 1e-3, "{:?}", pad.held());
+    pad.feed(axis(0x10, 1)); // a hat axis paw does not use
+    assert!(!pad.quit());
+    pad.feed(PadEvent::Button {
+        code: 0x13b,
+        pressed: true,
+    });
+    assert!(pad.quit());
+}
+
+#[test]
+fn a_scripted_pad_steers_the_tool_at_the_jog_speed_and_stops_it_at_the_edge_of_its_reach() {
+    let dir = common::scratch("pad");
+    let script = dir.join("pad.txt");
+    // Full right for 1 s, centred for half a second, then Start.
+    std::fs::write(&script, "0 ABS_X 32767\n1000 ABS_X 0\n500 BTN_START 1\n").unwrap();
+    let r = jog_arm(
+        &[],
+        &[
+            "--speed",
+            "50",
+            "--gamepad-script",
+            &script.display().to_string(),
+        ],
+    );
+    let p: Vec<f64> = r["final_pose"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    // From (200, 300, -90°): 50 mm/s for 1 s, to a period (5 mm) either way.
+    assert!((p[0] - 250.0).abs() <= 5.5, "{p:?}");
+    assert!(
+        (p[1] - 300.0).abs() < 0.2 && (p[2] + 90.0).abs() < 0.02,
+        "{p:?}"
+    );
+    assert_eq!(r["pad_refusals"], 0);
+    // Held right for 4 s at 200 mm/s: the wrist's 900 mm reach ends it near x = 840.
+    std::fs::write(&script, "0 ABS_X 32767\n4000 ABS_X 0\n500 BTN_START 1\n").unwrap();
+    let r = jog_arm(
+        &[],
+        &[
+            "--speed",
+            "200",
+            "--gamepad-script",
+            &script.display().to_string(),
+        ],
+    );
+    let x = r["final_pose"][0].as_f64().unwrap();
+    let reach = (900.0f64.powi(2) - 400.0f64.powi(2)).sqrt();
+    assert!(
+        x <= reach + 0.2 && x > reach - 25.0,
+        "stopped at x = {x}, reach {reach}"
+    );
+    assert!(r["pad_refusals"].as_u64().unwrap() >= 1, "{r}");
     assert!(r["errors"].as_array().unwrap().is_empty(), "{r}");
 }

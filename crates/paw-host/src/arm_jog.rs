@@ -252,3 +252,126 @@ pub fn parse_line(line: &str) -> Result<Option<ArmLine>, String> {
         )),
     }
 }
+
+/// One event of a game controller, as the kernel's event interface reports it (`EV_ABS` and
+/// `EV_KEY` codes of `linux/input-event-codes.h`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PadEvent {
+    /// An absolute axis moved to `value`.
+    Axis {
+        /// `ABS_*` code.
+        code: u16,
+        /// Its new value.
+        value: i32,
+    },
+    /// A button went down (or up).
+    Button {
+        /// `BTN_*` code.
+        code: u16,
+        /// Pressed.
+        pressed: bool,
+    },
+}
+
+/// `ABS_X`, `ABS_Y`, `ABS_RX`: the left stick moves the tool in x and y, the right stick's
+/// x turns φ.
+pub const PAD_AXES: [u16; 3] = [0x00, 0x01, 0x03];
+/// `BTN_START` and `BTN_EAST` (B): end the jog.
+pub const PAD_QUIT: [u16; 2] = [0x13b, 0x131];
+
+/// An axis' range as the controller reports it (`EVIOCGABS`): minimum, maximum, and the flat
+/// (dead) zone around the centre.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct PadRange {
+    /// Lowest value.
+    pub min: i32,
+    /// Highest value.
+    pub max: i32,
+    /// Values this close to the centre read as centred.
+    pub flat: i32,
+}
+
+impl PadRange {
+    /// What xpad (Xbox and most other pads) reports for a stick.
+    pub const XPAD_STICK: Self = Self {
+        min: -32768,
+        max: 32767,
+        flat: 128,
+    };
+}
+
+/// A controller's sticks as the jogger's deflections, −1 … 1 per task axis (x, y, φ).
+#[derive(Debug, Clone)]
+pub struct Pad {
+    ranges: [PadRange; 3],
+    held: [f64; 3],
+    quit: bool,
+}
+
+impl Pad {
+    /// A controller whose three sticks' axes have these ranges, centred.
+    pub fn new(ranges: [PadRange; 3]) -> Self {
+        Self {
+            ranges,
+            held: [0.0; 3],
+            quit: false,
+        }
+    }
+
+    /// Takes one event: a stick's deflection (a tenth of its travel around the centre is the
+    /// dead zone, or the controller's flat if larger; the y stick reads up as +y), or a quit
+    /// button.
+    pub fn feed(&mut self, e: PadEvent) {
+        match e {
+            PadEvent::Axis { code, value } => {
+                let Some(k) = PAD_AXES.iter().position(|&c| c == code) else {
+                    return;
+                };
+                let r = self.ranges[k];
+                let centre = (f64::from(r.min) + f64::from(r.max)) / 2.0;
+                let half = (f64::from(r.max) - f64::from(r.min)) / 2.0;
+                if !(half > 0.0) {
+                    return;
+                }
+                let dead = (f64::from(r.flat) / half).clamp(0.1, 0.9);
+                let raw = ((f64::from(value) - centre) / half).clamp(-1.0, 1.0);
+                let d = if raw.abs() <= dead {
+                    0.0
+                } else {
+                    raw.signum() * (raw.abs() - dead) / (1.0 - dead)
+                };
+                self.held[k] = if k == 1 { -d } else { d };
+            }
+            PadEvent::Button { code, pressed } => {
+                if pressed && PAD_QUIT.contains(&code) {
+                    self.quit = true;
+                }
+            }
+        }
+    }
+
+    /// The sticks' deflections now (x, y, φ).
+    pub fn held(&self) -> [f64; 3] {
+        self.held
+    }
+
+    /// A quit button was pressed.
+    pub fn quit(&self) -> bool {
+        self.quit
+    }
+}
+
+impl ArmJog {
+    /// Steers with held deflections (x, y, φ in −1 … 1): the goal goes where the set-point
+    /// gets in one period at that fraction of the jog speeds; centred sticks stop the tool
+    /// where it is. A way out of reach is refused (the goal stays).
+    pub fn steer(&mut self, held: [f64; 3]) -> Result<(), String> {
+        let rate = [self.speed, self.speed, self.turn];
+        let goal =
+            [0, 1, 2].map(|k| self.setpoint[k] + held[k].clamp(-1.0, 1.0) * rate[k] * self.t_nav);
+        if goal == self.goal {
+            return Ok(());
+        }
+        self.set_goal(goal)
+    }
+}
