@@ -19,6 +19,8 @@ use crate::UsageError;
 pub struct JointReport {
     /// Which DC joint.
     pub joint: u8,
+    /// The board has it configured.
+    pub configured: bool,
     /// Its angle from the encoder, degrees.
     pub angle_deg: f64,
     /// Tracking error at the last control update, degrees.
@@ -40,6 +42,7 @@ pub fn query_joints<T: Transport>(
         let s = client.joint(j, t)?;
         out.push(JointReport {
             joint: j,
+            configured: s.configured,
             angle_deg: f64::from(s.angle) / 1000.0,
             tracking_deg: f64::from(s.tracking) / 1000.0,
             peak_tracking_deg: f64::from(s.peak) / 1000.0,

@@ -24,7 +24,8 @@ pub struct SimArgs {
     /// Pace motion like a real board instead of as fast as possible.
     #[arg(long)]
     pub realtime: bool,
-    /// Machine configuration whose `[sim]` table places the switches the board sees.
+    /// Machine configuration whose `[sim]` table places the switches the board sees, and whose
+    /// `[joint.N]` tables fit its DC joints' rotors.
     #[arg(long)]
     pub config: Option<PathBuf>,
     /// Stop after this many seconds (default: run until interrupted).
@@ -95,9 +96,7 @@ pub fn sim(args: &SimArgs) -> Result<()> {
     let mut board = SimBoard::new();
     board.realtime = args.realtime || args.pace.is_some();
     if let Some(p) = &args.config {
-        let sim = crate::config::load_config(Some(p))?.sim;
-        board.endstops_mm = sim.endstops.mm();
-        board.probe_z_mm = sim.probe_z;
+        paw_host::SimOptions::machine(&crate::config::load_config(Some(p))?).place(&mut board);
     }
     if args.trace.is_some() {
         board.pins.trace = Some(Vec::new());
@@ -254,6 +253,15 @@ pub fn status(board: &PortArgs) -> Result<()> {
     }
     if let Some(p) = client.last_probe(t)? {
         println!("{}", paw_host::cycles::probe_line(&p));
+    }
+    // The DC joints' loops (a board that has none answers each as not configured).
+    for j in crate::arm_send::query_joints(&mut client, 0..paw_hal::JOINTS as u8)? {
+        if j.configured {
+            println!(
+                "dc joint {}: {:.3}°  tracking error {:.3}° (peak {:.3}°)  {} updates",
+                j.joint, j.angle_deg, j.tracking_deg, j.peak_tracking_deg, j.updates
+            );
+        }
     }
     Ok(())
 }

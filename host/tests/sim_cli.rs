@@ -199,3 +199,41 @@ fn paw_console_runs_lines_with_modal_state_answers_each_and_runs_nothing_of_a_ba
         String::from_utf8_lossy(&o.stderr)
     );
 }
+
+#[test]
+fn an_arm_on_dc_joints_sent_to_paw_sim_shows_each_joints_loop_in_paw_status() {
+    let cfg = common::example("arm-dc.machine.toml");
+    let sim = Sim::start(&["--seconds", "30", "--config", &cfg]);
+    let o = paw(&[
+        "plan",
+        "arm",
+        &common::example("arm-dc.toml"),
+        "--send",
+        "--port",
+        &sim.path,
+        "--config",
+        &cfg,
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let out = paw(&["status", "--port", &sim.path]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    // The rotors came from the config: each joint followed its spline to the last keypoint.
+    for (j, deg) in [(0, 1.46), (1, 74.04), (2, -165.50)] {
+        let line = text
+            .lines()
+            .find(|l| l.starts_with(&format!("dc joint {j}: ")))
+            .unwrap_or_else(|| panic!("no dc joint {j} in {text}"));
+        let angle: f64 = line[format!("dc joint {j}: ").len()..]
+            .split('°')
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap();
+        assert!((angle - deg).abs() < 0.1, "{line}");
+        assert!(line.contains("updates"), "{line}");
+    }
+    assert!(
+        !text.contains("dc joint 3"),
+        "joint 3 is not configured: {text}"
+    );
+}

@@ -483,6 +483,14 @@ pub struct SimOptions {
 }
 
 impl SimOptions {
+    /// Puts the machine around `board`: its switches, its probe's work surface, its DC joints'
+    /// rotors.
+    pub fn place(&self, board: &mut SimBoard) {
+        board.endstops_mm = self.endstops_mm;
+        board.probe_z_mm = self.probe_z_mm;
+        board.pins.motors = self.motors;
+    }
+
     /// The machine around the simulated board as `cfg` describes it (`[sim]`, each
     /// `[joint.N]`'s rotor), in virtual time.
     pub fn machine(cfg: &paw_gcode::MachineConfig) -> Self {
@@ -515,9 +523,7 @@ pub fn serve_in_thread<T: Transport + Send + 'static>(io: T, pacing: SimOptions)
     let handle = thread::spawn(move || {
         let mut board = SimBoard::new();
         board.realtime = pacing.realtime || pacing.baud.is_some();
-        board.endstops_mm = pacing.endstops_mm;
-        board.probe_z_mm = pacing.probe_z_mm;
-        board.pins.motors = pacing.motors;
+        pacing.place(&mut board);
         match pacing.baud {
             Some(baud) => board.run(&mut Paced::new(io, baud), &flag),
             None => board.run(&mut { io }, &flag),
