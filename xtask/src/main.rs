@@ -40,9 +40,7 @@ const FIRMWARES: &[Firmware] = &[
     Firmware {
         dir: "rp2040",
         elf: "target/thumbv6m-none-eabi/release/paw-firmware-rp2040",
-        // 2 MiB of QSPI flash and no sector layout to keep to (the STM32's budget is its
-        // first five sectors); the soft-float joint loops took it past 128 KiB.
-        flash_budget: 256 * 1024,
+        flash_budget: 128 * 1024,
         ram_budget: 16 * 1024,
     },
 ];

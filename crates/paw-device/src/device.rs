@@ -2,6 +2,7 @@
 //! queue, conversion to engine segments, hold and resume) is in `motion`.
 
 mod cycle;
+mod dc;
 mod motion;
 
 pub(crate) use cycle::Cycle;
@@ -578,38 +579,6 @@ impl<M: MotionPort> Device<M> {
     /// The link's counters.
     pub fn link_stats(&self) -> paw_proto::LinkStats {
         self.link.stats()
-    }
-
-    /// The DC joints' closed loops (main loop, every round): each joint whose update is due
-    /// reads its encoder, samples its reference at the engine's time and drives its bridge.
-    pub fn control<O: StepOutputs>(&mut self, out: &mut O) {
-        let view = || {
-            |e: &mut Engine, _: &mut dyn paw_motion::SegmentSource| {
-                let running = e
-                    .current()
-                    .map(|c| (c.index, c.duration_ticks(), e.ticks_left()));
-                let view = crate::joints::EngineView {
-                    ticks: e.ticks(),
-                    running,
-                    state: e.state(),
-                };
-                (view, e.completed())
-            }
-        };
-        let (mut v, completed) = self.motion.engine(view());
-        if completed != self.reported {
-            // A segment finished since the last look: account for it first, so its joints'
-            // reference ends where it ended.
-            self.account_finished();
-            v = self.motion.engine(view()).0;
-        }
-        self.joints.control(&v, out);
-    }
-
-    /// The step tick at which [`Device::control`] next has work, if any joint is configured
-    /// (a simulated board runs its clock to it).
-    pub fn next_control_tick(&self) -> Option<u64> {
-        self.joints.next_due()
     }
 
     fn execute<O: StepOutputs>(
