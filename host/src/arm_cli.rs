@@ -5,7 +5,6 @@ use std::path::{Path, PathBuf};
 use anyhow::Result;
 use clap::Args;
 use paw_plan::kin::field::Outcome;
-use paw_plan::kin::planar::Elbow;
 
 use paw_arm::arm::{plan_arm, simulate_pid};
 use paw_arm::field::{self, FieldFile};
@@ -87,13 +86,8 @@ pub fn run(a: &ArmArgs) -> Result<()> {
         crate::output::emit(&out)?;
         return Ok(());
     }
-    let elbow = if file.arm.elbow == "up" {
-        Elbow::Up
-    } else {
-        Elbow::Down
-    };
     let mut table = if a.cartesian {
-        plan.cartesian_table(elbow)?
+        plan.cartesian_table()?
     } else {
         plan.table(a.at.as_deref())?
     };

@@ -5,14 +5,19 @@ use std::path::Path;
 use std::time::Duration;
 
 use anyhow::{anyhow, Result};
-use paw_arm::arm::{ArmFile, ArmPlan, StepsSection};
-use paw_arm::joints::{Drive, STEPPERS_XYZ};
+use paw_arm::arm::{ArmFile, ArmPlan};
+use paw_arm::joints::Drive;
 use paw_host::arm::{plan_commands, ArmOutputs};
 use paw_host::{Client, SimOptions};
 use paw_proto::transport::Transport;
 use serde::Serialize;
 
 use crate::UsageError;
+
+/// What drives each of `file`'s joints, with `cfg`'s settings for them.
+pub fn outputs(file: &ArmFile, cfg: &paw_gcode::MachineConfig) -> Result<ArmOutputs, UsageError> {
+    ArmOutputs::new(file.drives()?, file.steps(), cfg).map_err(UsageError)
+}
 
 /// A DC joint's loop at the end of a run, as `--report` writes it.
 #[derive(Debug, Clone, Serialize)]
@@ -79,16 +84,8 @@ pub fn send(
         crate::send::writable(p, "--report")?;
     }
     let cfg = crate::config::load_config(config)?;
-    let drives = match &file.joints {
-        Some(j) => j.drives().map_err(|e| UsageError(e.to_string()))?,
-        None => STEPPERS_XYZ,
-    };
-    let steps = file.steps.unwrap_or(StepsSection {
-        degrees_per_step: 1.8,
-        microstep: 16,
-        gear_ratio: 1.0,
-    });
-    let outputs = ArmOutputs::new(drives, steps, &cfg).map_err(UsageError)?;
+    let outputs = outputs(file, &cfg)?;
+    let drives = outputs.drives();
     // Checked whole before the board is even opened: a joint out of range moves nothing.
     let cmds = plan_commands(plan, &outputs, paw_host::SIM_TICK_HZ).map_err(UsageError)?;
     let t = Duration::from_secs(30);

@@ -7,13 +7,12 @@ use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
 use anyhow::Result;
-use paw_arm::arm::{plan_arm, StepsSection};
-use paw_arm::joints::{Drive, STEPPERS_XYZ};
-use paw_host::arm::{approach, ArmOutputs};
+use paw_arm::arm::plan_arm;
+use paw_arm::joints::Drive;
+use paw_host::arm::approach;
 use paw_host::arm_jog::{parse_line, ArmJog, ArmLine, Pad, PadEvent, PadRange};
 use paw_host::jog::Pacer;
 use paw_host::{Client, SimOptions};
-use paw_plan::kin::planar::{Elbow, PlanarArm};
 use paw_proto::msg::{Command, Status};
 use paw_proto::transport::Transport;
 use serde::Serialize;
@@ -72,25 +71,12 @@ pub fn run(args: &JogArgs) -> Result<()> {
     let cfg = crate::config::load_config(args.config.as_deref())?;
     let name = path.display().to_string();
     let (plan, file) = plan_arm(&name, &crate::output::read(path)?)?;
-    let drives = match &file.joints {
-        Some(j) => j.drives().map_err(|e| UsageError(e.to_string()))?,
-        None => STEPPERS_XYZ,
-    };
-    let steps = file.steps.unwrap_or(StepsSection {
-        degrees_per_step: 1.8,
-        microstep: 16,
-        gear_ratio: 1.0,
-    });
-    let out = ArmOutputs::new(drives, steps, &cfg).map_err(UsageError)?;
-    let elbow = if file.arm.elbow == "up" {
-        Elbow::Up
-    } else {
-        Elbow::Down
-    };
-    let arm = PlanarArm::new(file.arm.links).map_err(|e| UsageError(e.to_string()))?;
+    let out = crate::arm_send::outputs(&file, &cfg)?;
+    let drives = out.drives();
     let p0 = plan.poses[0];
     let start = [p0.x, p0.y, p0.z.to_degrees()];
-    let mut jog = ArmJog::new(arm, elbow, out.clone(), start, args.t_nav).map_err(UsageError)?;
+    let mut jog =
+        ArmJog::new(plan.arm, plan.elbow, out.clone(), start, args.t_nav).map_err(UsageError)?;
     if !(args.speed > 0.0 && args.speed <= 1000.0) {
         return Err(UsageError("--speed: must be > 0 and at most 1000 mm/s".into()).into());
     }

@@ -212,16 +212,19 @@ fn a_field_out_of_iterations_exits_with_status_4() {
     assert_eq!(o.status.code(), Some(4), "{}", stderr(&o));
 }
 
+/// `paw plan field examples/field-arm.toml --arm examples/arm-line.toml EXTRA`, which must exit 0.
+fn field_arm(extra: &[&str]) -> std::process::Output {
+    let (field, arm) = (example("field-arm.toml"), example("arm-line.toml"));
+    let mut args = vec!["plan", "field", &field, "--arm", &arm];
+    args.extend_from_slice(extra);
+    let o = paw(&args);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    o
+}
+
 #[test]
 fn a_joint_space_field_hands_its_path_to_the_arm_pipeline() {
-    let o = paw(&[
-        "plan",
-        "field",
-        &example("field-arm.toml"),
-        "--arm",
-        &example("arm-line.toml"),
-    ]);
-    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let o = field_arm(&[]);
     let r = rows(&String::from_utf8_lossy(&o.stdout));
     assert_eq!(r.last().unwrap()[0], 4.1);
     // Ends on the goal: the last keypoint's pose (600, 300, −90°), not where the descent
@@ -241,16 +244,7 @@ fn a_joint_space_field_hands_its_path_to_the_arm_pipeline() {
 fn a_joint_space_field_draws_its_plot_when_asked() {
     let png = std::env::temp_dir().join(format!("paw-field-arm-{}.png", std::process::id()));
     let _ = std::fs::remove_file(&png);
-    let o = paw(&[
-        "plan",
-        "field",
-        &example("field-arm.toml"),
-        "--arm",
-        &example("arm-line.toml"),
-        "--plot",
-        png.to_str().unwrap(),
-    ]);
-    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    field_arm(&["--plot", png.to_str().unwrap()]);
     let bytes = std::fs::read(&png).expect("the plot was written");
     assert!(bytes.starts_with(b"\x89PNG") && bytes.len() > 1000);
 }

@@ -16,6 +16,7 @@ use paw_gcode::MachineConfig;
 use paw_hal::Tool;
 use paw_host::arm::{plan_commands, ArmOutputs, SERVO_FRAME_S};
 use paw_host::{Client, SimOptions, SIM_TICK_HZ};
+use paw_plan::Trajectory;
 use paw_proto::msg::{Command, ErrorCode, JointConfig, JointEnds, JointSegment};
 use paw_proto::transport::memory_pair;
 use paw_sim::SimBoard;
@@ -251,6 +252,31 @@ fn a_mixed_arm_ends_exactly_on_the_last_keypoints_steps_and_servo_pulse() {
             "servo pulses {gap} ticks apart"
         );
     }
+    // The steppers flow through the 20 ms pieces: at every step the count is the spline's, to
+    // half a step of placement and half a step of the piece's end (a segment ends on a whole
+    // step), and a little for the millidegree ends; pieces that stopped at their ends would be
+    // two steps off mid-piece.
+    let t0 = servo[1].0; // the first piece starts with its servo pulse
+    let per_degree = per_mdeg * 1000.0;
+    let mut count = [0i64; 2];
+    let mut worst = 0.0f64;
+    for &(tick, axis, up) in b.pins.trace.as_ref().unwrap() {
+        let k = usize::from(axis);
+        if k >= 2 {
+            continue;
+        }
+        count[k] += if up { 1 } else { -1 };
+        if tick < t0 {
+            continue;
+        }
+        let t = plan.times[0] + (tick - t0) as f64 / f64::from(SIM_TICK_HZ);
+        let want = plan.splines[k].at(t).q.to_degrees() * per_degree;
+        worst = worst.max((count[k] as f64 - want).abs());
+    }
+    assert!(
+        worst <= 1.1,
+        "a stepper strayed {worst} steps from its spline"
+    );
 }
 
 #[test]

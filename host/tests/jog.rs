@@ -197,14 +197,7 @@ fn scripted_arm_jog_reaches_each_target_refuses_the_unreachable_and_lags_at_most
     );
     let t = r["targets"].as_array().unwrap();
     assert_eq!(t.len(), 5, "{r}");
-    let goal = |i: usize| -> Vec<f64> {
-        t[i]["goal"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|v| v.as_f64().unwrap())
-            .collect()
-    };
+    let goal = |i: usize| floats(&t[i]["goal"]);
     assert_eq!(goal(0), [220.0, 300.0, -90.0]);
     assert_eq!(goal(1), [450.0, 300.0, -90.0]);
     // Out of reach (1 000 mm is the most these links reach): refused, the goal unchanged.
@@ -223,12 +216,7 @@ fn scripted_arm_jog_reaches_each_target_refuses_the_unreachable_and_lags_at_most
         3.0 * half_step.to_degrees(),
     );
     for i in [0, 1, 3, 4] {
-        let at: Vec<f64> = t[i]["reached"]
-            .as_array()
-            .unwrap_or_else(|| panic!("target {i} not reached: {r}"))
-            .iter()
-            .map(|v| v.as_f64().unwrap())
-            .collect();
+        let at = floats(&t[i]["reached"]);
         let g = goal(i);
         assert!(
             (at[0] - g[0]).hypot(at[1] - g[1]) <= tol_mm,
@@ -269,27 +257,28 @@ fn a_pads_sticks_read_as_deflections_past_a_dead_zone_with_y_up_positive() {
     assert!(pad.quit());
 }
 
+/// `paw jog --arm` at `speed` mm/s steered by a pad `script` (`MS CODE VALUE` lines): the report.
+fn pad_jog(script: &str, speed: &str) -> serde_json::Value {
+    let file = common::scratch("pad").join(format!("pad-{speed}.txt"));
+    std::fs::write(&file, script).unwrap();
+    let path = file.display().to_string();
+    jog_arm(&[], &["--speed", speed, "--gamepad-script", &path])
+}
+
+/// The numbers of a JSON array.
+fn floats(v: &serde_json::Value) -> Vec<f64> {
+    v.as_array()
+        .unwrap_or_else(|| panic!("not an array: {v}"))
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect()
+}
+
 #[test]
 fn a_scripted_pad_steers_the_tool_at_the_jog_speed_and_stops_it_at_the_edge_of_its_reach() {
-    let dir = common::scratch("pad");
-    let script = dir.join("pad.txt");
     // Full right for 1 s, centred for half a second, then Start.
-    std::fs::write(&script, "0 ABS_X 32767\n1000 ABS_X 0\n500 BTN_START 1\n").unwrap();
-    let r = jog_arm(
-        &[],
-        &[
-            "--speed",
-            "50",
-            "--gamepad-script",
-            &script.display().to_string(),
-        ],
-    );
-    let p: Vec<f64> = r["final_pose"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|v| v.as_f64().unwrap())
-        .collect();
+    let r = pad_jog("0 ABS_X 32767\n1000 ABS_X 0\n500 BTN_START 1\n", "50");
+    let p = floats(&r["final_pose"]);
     // From (200, 300, -90°): 50 mm/s for 1 s, to a period (5 mm) either way.
     assert!((p[0] - 250.0).abs() <= 5.5, "{p:?}");
     assert!(
@@ -297,17 +286,9 @@ fn a_scripted_pad_steers_the_tool_at_the_jog_speed_and_stops_it_at_the_edge_of_i
         "{p:?}"
     );
     assert_eq!(r["pad_refusals"], 0);
-    // Held right for 4 s at 200 mm/s: the wrist's 900 mm reach ends it near x = 840.
-    std::fs::write(&script, "0 ABS_X 32767\n4000 ABS_X 0\n500 BTN_START 1\n").unwrap();
-    let r = jog_arm(
-        &[],
-        &[
-            "--speed",
-            "200",
-            "--gamepad-script",
-            &script.display().to_string(),
-        ],
-    );
+    // Held right for 4 s at 200 mm/s: the wrist (100 mm above the tool) reaches 900 mm, so at
+    // y = 300 the tool stops before x = √(900² − 400²) ≈ 806.
+    let r = pad_jog("0 ABS_X 32767\n4000 ABS_X 0\n500 BTN_START 1\n", "200");
     let x = r["final_pose"][0].as_f64().unwrap();
     let reach = (900.0f64.powi(2) - 400.0f64.powi(2)).sqrt();
     assert!(

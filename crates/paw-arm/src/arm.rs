@@ -7,6 +7,7 @@ use std::f64::consts::PI;
 use nalgebra::Vector3;
 use paw_plan::kin::planar::{Elbow, PlanarArm};
 use paw_plan::kin::unwrap_angles;
+use paw_plan::Rotor;
 use paw_plan::{KeypointSpline, Pid, PidGains, Sampler, SplineKind, Trajectory};
 use serde::Deserialize;
 
@@ -36,6 +37,25 @@ pub struct ArmFile {
     /// What drives each joint, for `--send` (steppers on X, Y, Z without it).
     #[serde(default)]
     pub joints: Option<crate::joints::JointsSection>,
+}
+
+impl ArmFile {
+    /// What drives each joint: `[joints]`, or steppers on X, Y, Z without it.
+    pub fn drives(&self) -> Result<[crate::joints::Drive; 3], InputError> {
+        match &self.joints {
+            Some(j) => j.drives(),
+            None => Ok(crate::joints::STEPPERS_XYZ),
+        }
+    }
+
+    /// The stepper joints' motors: `[steps]`, or 1.8° motors at 1/16 on no gearbox.
+    pub fn steps(&self) -> StepsSection {
+        self.steps.unwrap_or(StepsSection {
+            degrees_per_step: 1.8,
+            microstep: 16,
+            gear_ratio: 1.0,
+        })
+    }
 }
 
 /// `[arm]`.
@@ -132,6 +152,8 @@ fn one() -> f64 {
 pub struct ArmPlan {
     /// The arm.
     pub arm: PlanarArm<3>,
+    /// Its elbow solution (`[arm] elbow`).
+    pub elbow: Elbow,
     /// Keypoint times.
     pub times: Vec<f64>,
     /// Joint angles at the keypoints (rad), unwrapped.
@@ -242,6 +264,7 @@ pub fn plan_arm(name: &str, text: &str) -> Result<(ArmPlan, ArmFile), InputError
     }
     let plan = ArmPlan {
         arm,
+        elbow,
         times: f.trajectory.times.clone(),
         q,
         qd,
@@ -276,7 +299,8 @@ impl ArmPlan {
 
     /// The same samples, but following the task-space path exactly: a cubic Hermite per task
     /// coordinate through the keypoint poses and velocities, IK at every sample.
-    pub fn cartesian_table(&self, elbow: Elbow) -> Result<Table, InputError> {
+    pub fn cartesian_table(&self) -> Result<Table, InputError> {
+        let elbow = self.elbow;
         let kind = SplineKind::Hermite;
         let mut task = Vec::new();
         for c in 0..3 {
@@ -387,10 +411,16 @@ pub fn simulate_pid(table: &mut Table, p: &PidSection) -> Result<Vec<(f64, f64)>
         let mut pid = Pid::new(gains).map_err(|e| InputError(format!("pid: {e}")))?;
         let (qc, vc) = (1 + j, 4 + j);
         let rad = PI / 180.0;
-        let (mut q, mut v) = (table.rows[0][qc] * rad, table.rows[0][vc] * rad);
+        let mut rotor = Rotor {
+            inertia: p.inertia,
+            friction: p.friction,
+            angle: table.rows[0][qc] * rad,
+            velocity: table.rows[0][vc] * rad,
+        };
         let (mut sum, mut max) = (0.0f64, 0.0f64);
         for r in 0..rows {
             let (qd, vd) = (table.rows[r][qc] * rad, table.rows[r][vc] * rad);
+            let (q, v) = (rotor.angle, rotor.velocity);
             let e = (qd - q).to_degrees();
             sum += e * e;
             max = max.max(e.abs());
@@ -405,12 +435,8 @@ pub fn simulate_pid(table: &mut Table, p: &PidSection) -> Result<Vec<(f64, f64)>
             let tau = pid
                 .update((qd, vd), (q, v), dt)
                 .map_err(|e| InputError(format!("pid: {e}")))?;
-            // The plant, integrated in 10 semi-implicit Euler substeps with τ held.
-            let h = dt / 10.0;
-            for _ in 0..10 {
-                v += h * (tau - p.friction * v) / p.inertia;
-                q += h * v;
-            }
+            // The plant, in 10 semi-implicit Euler substeps with τ held.
+            rotor.advance(tau, dt, 10);
         }
         stats.push(((sum / rows as f64).sqrt(), max));
     }

@@ -48,7 +48,7 @@ mod via;
 pub use error::PlanError;
 pub use lspb::{Lspb, LspbSpec};
 pub use path::{path_limits, ramp_accel, PathLimits};
-pub use pid::{Pid, PidGains};
+pub use pid::{Pid, PidGains, Rotor};
 pub use poly::{Cubic, Polynomial, Quintic};
 pub use real::Real;
 pub use sample::{Sampler, State, Trajectory, DEFAULT_RATE_HZ};

@@ -83,3 +83,35 @@ impl<T: Real> Pid<T> {
         self.integral = T::zero();
     }
 }
+
+/// The joint a [`Pid`] is tuned against: a rotor `I q̈ = τ − b q̇` (inertia `I`, viscous friction
+/// `b`), integrated by semi-implicit Euler with the torque held over each call. `paw plan arm
+/// --pid` and the simulated board's DC joints both run it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Rotor<T> {
+    /// Inertia at the joint (> 0; a rotor without it does not move).
+    pub inertia: T,
+    /// Viscous friction, torque per unit of velocity (≥ 0).
+    pub friction: T,
+    /// Angle (rad).
+    pub angle: T,
+    /// Angular velocity (rad/s).
+    pub velocity: T,
+}
+
+impl<T: Real> Rotor<T> {
+    /// Runs `seconds` on under `torque` in `steps` equal steps (at least one); nothing for a
+    /// non-positive inertia or duration.
+    pub fn advance(&mut self, torque: T, seconds: T, steps: u32) {
+        if !(self.inertia > T::zero()) || !(seconds > T::zero()) {
+            return;
+        }
+        let n = steps.max(1);
+        let h = seconds / T::lit(f64::from(n));
+        for _ in 0..n {
+            self.velocity =
+                self.velocity + h * (torque - self.friction * self.velocity) / self.inertia;
+            self.angle = self.angle + h * self.velocity;
+        }
+    }
+}

@@ -10,6 +10,7 @@
 use core::f64::consts::TAU;
 
 use paw_hal::FULL_DUTY;
+use paw_plan::Rotor;
 
 /// Longest integration step, s.
 const STEP_S: f64 = 50e-6;
@@ -17,20 +18,15 @@ const STEP_S: f64 = 50e-6;
 /// One simulated DC joint.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DcMotor {
-    /// Rotor inertia at the joint, kg·m² (> 0).
-    pub inertia: f64,
-    /// Viscous friction at the joint, N·m per rad/s (≥ 0).
-    pub friction: f64,
+    /// The rotor at the joint: inertia kg·m², viscous friction N·m per rad/s, angle rad,
+    /// velocity rad/s (paw-plan's, as `paw plan arm --pid` runs it).
+    pub rotor: Rotor<f64>,
     /// Torque at full duty, N·m (the torque limit).
     pub torque: f64,
     /// Encoder counts per joint revolution.
     pub counts_per_rev: u32,
     /// The encoder counts down when the joint turns forward.
     pub invert: bool,
-    /// Joint angle, rad.
-    pub angle: f64,
-    /// Joint velocity, rad/s.
-    pub velocity: f64,
     /// The bridge's duty as last driven, −65 535 … 65 535.
     pub duty: i32,
 }
@@ -45,35 +41,30 @@ impl DcMotor {
         angle_deg: f64,
     ) -> Self {
         Self {
-            inertia,
-            friction,
+            rotor: Rotor {
+                inertia,
+                friction,
+                angle: angle_deg.to_radians(),
+                velocity: 0.0,
+            },
             torque,
             counts_per_rev,
             invert: false,
-            angle: angle_deg.to_radians(),
-            velocity: 0.0,
             duty: 0,
         }
     }
 
     /// Runs the rotor `seconds` on at the current duty.
     pub fn advance(&mut self, seconds: f64) {
-        if !(self.inertia > 0.0) || !(seconds > 0.0) {
-            return;
-        }
         let duty = f64::from(self.duty.clamp(-i32::from(FULL_DUTY), i32::from(FULL_DUTY)));
         let tau = duty / f64::from(FULL_DUTY) * self.torque;
-        let n = (seconds / STEP_S).ceil().max(1.0);
-        let h = seconds / n;
-        for _ in 0..n as u64 {
-            self.velocity += h * (tau - self.friction * self.velocity) / self.inertia;
-            self.angle += h * self.velocity;
-        }
+        let steps = (seconds / STEP_S).ceil().clamp(1.0, f64::from(u32::MAX)) as u32;
+        self.rotor.advance(tau, seconds, steps);
     }
 
     /// The encoder's count (unwrapped).
     pub fn count(&self) -> i64 {
-        let c = (self.angle / TAU * f64::from(self.counts_per_rev)).floor() as i64;
+        let c = (self.rotor.angle / TAU * f64::from(self.counts_per_rev)).floor() as i64;
         if self.invert {
             -c
         } else {
@@ -83,6 +74,6 @@ impl DcMotor {
 
     /// The joint angle, degrees.
     pub fn degrees(&self) -> f64 {
-        self.angle.to_degrees()
+        self.rotor.angle.to_degrees()
     }
 }
