@@ -104,7 +104,7 @@ pub fn send(
     for c in cmds {
         client.send(c, t)?;
     }
-    let s = client.wait_idle(Duration::from_secs(600))?;
+    let s = client.wait_idle()?;
     let dc: Vec<u8> = drives
         .iter()
         .filter_map(|d| match d {

@@ -165,7 +165,7 @@ fn finish(
         m.pump()?;
         std::thread::sleep(Duration::from_millis(2));
     }
-    let s = m.client.wait_idle(Duration::from_secs(60))?;
+    let s = m.client.wait_idle()?;
     let s = {
         m.query()?;
         s

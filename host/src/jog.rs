@@ -102,7 +102,8 @@ fn lines(
         match words.as_slice() {
             [] => continue,
             ["stop"] => {
-                let s = paw_host::operator::abort(client)?;
+                let s =
+                    paw_host::operator::abort(client, &std::sync::atomic::AtomicBool::new(false))?;
                 print_position(&s);
             }
             [axis, dist] => {
@@ -166,7 +167,7 @@ fn jog_by(
         }),
         t,
     )?;
-    let s = client.wait_idle(Duration::from_secs(3600))?;
+    let s = client.wait_idle()?;
     if let Some((i, code)) = client.errors.last() {
         return Err(anyhow!("the board refused the jog (command {i}: {code:?})"));
     }
@@ -269,7 +270,7 @@ fn keys(client: &mut Client<SerialTransport>, cfg: &MachineConfig, s: &Status) -
     })();
     disable_raw_mode()?;
     result?;
-    let s = client.wait_idle(Duration::from_secs(30))?;
+    let s = client.wait_idle()?;
     println!();
     print_position(&s);
     Ok(())

@@ -95,7 +95,7 @@ pub fn run(args: &JogArgs) -> Result<()> {
     for c in approach(&out, jog.joints(), info.tick_hz).map_err(UsageError)? {
         client.send(c, t)?;
     }
-    client.wait_idle(Duration::from_secs(120))?;
+    client.wait_idle()?;
     println!(
         "paw jog --arm: tool at ({:.3}, {:.3}, {:.3}°); x+/x-/y+/y- D mm, phi+/phi- D deg, goto X Y PHI, quit",
         start[0], start[1], start[2]

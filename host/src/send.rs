@@ -221,11 +221,11 @@ fn latched(
         MachineState::Alarm => "stands in alarm (a hard limit tripped, or homing failed)",
         MachineState::Hold if args.resume => {
             client.send(Command::Resume, t)?;
-            client.wait_idle(Duration::from_secs(3600))?;
+            client.wait_idle()?;
             return Ok(());
         }
         MachineState::Hold if args.flush => {
-            paw_host::operator::abort(client)?;
+            paw_host::operator::abort(client, &std::sync::atomic::AtomicBool::new(false))?;
             return Ok(());
         }
         MachineState::Hold => {

@@ -112,7 +112,7 @@ fn a_refused_move_inside_a_batch_is_named_by_its_own_index_and_the_ones_before_i
         .unwrap();
     // Moves to 1, 2, 3 mm: the third is outside the 2.5 mm soft limit.
     let b = client.send(batch(None, &[[1000, 0, 0, 0]; 3]), T).unwrap();
-    let s = client.wait_idle(T).unwrap();
+    let s = client.wait_idle().unwrap();
     stop.store(true, Ordering::Relaxed);
     h.join().unwrap();
     assert_eq!(b, first + 1);

@@ -65,7 +65,7 @@ fn stream<T: Transport>(client: &mut Client<T>, cmds: &[Command]) -> Status {
     for c in cmds {
         client.send(c.clone(), T).unwrap();
     }
-    client.wait_idle(T).unwrap()
+    client.wait_idle().unwrap()
 }
 
 /// The reference: the same commands through an in-memory link (no serial port, no faults).
@@ -191,9 +191,9 @@ fn bad_commands_are_refused_with_a_code_and_move_nothing() {
     for c in bad {
         client.connect(T).unwrap();
         client.send(c, T).unwrap();
-        client.wait_idle(T).unwrap();
+        client.wait_idle().unwrap();
     }
-    let s = client.wait_idle(T).unwrap();
+    let s = client.wait_idle().unwrap();
     let codes: Vec<ErrorCode> = client.errors.iter().map(|e| e.1).collect();
     assert_eq!(
         codes,
@@ -206,7 +206,7 @@ fn bad_commands_are_refused_with_a_code_and_move_nothing() {
     );
     // A good move after the refusal, same session: refused too, and nothing moves.
     client.send(mv(1_000, 1000), T).unwrap();
-    let after = client.wait_idle(T).unwrap();
+    let after = client.wait_idle().unwrap();
     assert_eq!(
         client.errors.last().map(|e| e.1),
         Some(ErrorCode::AfterRefusal)
@@ -215,7 +215,7 @@ fn bad_commands_are_refused_with_a_code_and_move_nothing() {
     // A new session starts over.
     client.connect(T).unwrap();
     client.send(mv(1_000, 1000), T).unwrap();
-    let moved = client.wait_idle(T).unwrap();
+    let moved = client.wait_idle().unwrap();
     stop.store(true, Ordering::Relaxed);
     h.join().unwrap();
     assert_eq!(client.errors.len(), 5);
@@ -261,11 +261,11 @@ fn a_microstep_change_takes_effect_in_queue_order_and_keeps_the_position() {
     for c in [x_axis(16), mv(10_000, 3000), x_axis(32)] {
         client.send(c, T).unwrap();
     }
-    let s = client.wait_idle(T).unwrap();
+    let s = client.wait_idle().unwrap();
     // 10 mm at 80 full steps/mm: 12 800 steps at 1/16, the same place as 25 600 at 1/32.
     assert_eq!((s.steps[0], s.position[0]), (25_600, 10_000));
     client.send(mv(20_000, 3000), T).unwrap();
-    let s = client.wait_idle(T).unwrap();
+    let s = client.wait_idle().unwrap();
     stop.store(true, Ordering::Relaxed);
     h.join().unwrap();
     assert_eq!((s.steps[0], s.position[0]), (51_200, 20_000));
@@ -279,7 +279,7 @@ fn a_move_beyond_the_soft_limits_is_refused_and_moves_nothing() {
     client.connect(T).unwrap();
     client.send(x_axis(16), T).unwrap();
     client.send(mv(400_000, 3000), T).unwrap();
-    let s = client.wait_idle(T).unwrap();
+    let s = client.wait_idle().unwrap();
     stop.store(true, Ordering::Relaxed);
     h.join().unwrap();
     assert_eq!(
@@ -323,7 +323,7 @@ fn a_feed_hold_mid_move_reports_the_steps_emitted_and_resume_finishes_the_move()
         "held means still"
     );
     client.send(Command::Resume, T).unwrap();
-    let done = client.wait_idle(T).unwrap();
+    let done = client.wait_idle().unwrap();
     stop.store(true, Ordering::Relaxed);
     let board = h.join().unwrap();
     assert_eq!(done.steps[0], 51_200);

@@ -214,7 +214,7 @@ fn a_mixed_arm_ends_exactly_on_the_last_keypoints_steps_and_servo_pulse() {
     for c in &cmds {
         client.send(c.clone(), T).unwrap();
     }
-    let s = client.wait_idle(T).unwrap();
+    let s = client.wait_idle().unwrap();
     stop.store(true, Ordering::Relaxed);
     let b = h.join().unwrap();
     assert!(client.errors.is_empty(), "{:?}", client.errors);
@@ -296,7 +296,7 @@ fn the_board_refuses_bad_joint_settings_and_segments_and_runs_none_of_them() {
     };
     let refused = |c: &mut Client<_>, cmd: Command| {
         let i = c.send(cmd, T).unwrap();
-        c.wait_idle(T).unwrap();
+        c.wait_idle().unwrap();
         let code = c.errors.iter().find(|e| e.0 == i).map(|e| e.1);
         // A new session after each refusal (its commands are numbered from 0 again).
         c.errors.clear();
@@ -389,13 +389,13 @@ fn a_joint_part_not_right_before_its_segment_is_dropped_and_the_joint_holds() {
     client.send(Command::SegmentJoints(ends), T).unwrap();
     client.send(Command::Dwell { ms: 10 }, T).unwrap();
     client.send(seg.clone(), T).unwrap();
-    client.wait_idle(T).unwrap();
+    client.wait_idle().unwrap();
     let held = client.joint(0, T).unwrap();
     assert!(held.angle.abs() < 20, "held at {} mdeg", held.angle);
     // Right before it, the joint goes to 20°.
     client.send(Command::SegmentJoints(ends), T).unwrap();
     client.send(seg, T).unwrap();
-    client.wait_idle(T).unwrap();
+    client.wait_idle().unwrap();
     let moved = client.joint(0, T).unwrap();
     assert!(
         (moved.angle - 20_000).abs() < 100,
@@ -471,7 +471,7 @@ fn a_feed_hold_stops_a_dc_joint_with_the_steppers_and_the_resume_finishes_both_t
     );
     assert_eq!(x, y, "the steppers stand too");
     client.send(Command::Resume, T).unwrap();
-    let s = client.wait_idle(T).unwrap();
+    let s = client.wait_idle().unwrap();
     let j = client.joint(0, T).unwrap();
     stop.store(true, Ordering::Relaxed);
     h.join().unwrap();

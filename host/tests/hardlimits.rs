@@ -44,7 +44,7 @@ fn a_move_into_a_limit_switch_stops_within_a_tick_and_the_board_stays_in_alarm()
             Duration::from_secs(10),
         )
         .unwrap();
-    client.wait_idle(Duration::from_secs(10)).unwrap();
+    client.wait_idle().unwrap();
     stop.store(true, Ordering::Relaxed);
     let b = h.join().unwrap();
     assert_eq!(client.errors.last().map(|e| e.1), Some(ErrorCode::Alarm));

@@ -278,7 +278,7 @@ fn a_queued_command_sent_during_a_cycle_is_refused_as_busy() {
         exit: 0,
     });
     let index = client.send(mv, t).unwrap();
-    client.wait_idle(Duration::from_secs(60)).unwrap();
+    client.wait_idle().unwrap();
     assert_eq!(client.errors, vec![(index, ErrorCode::Busy)]);
     assert!(client.probed.is_some_and(|p| p.1.contact));
     stop.store(true, Ordering::Relaxed);

@@ -151,7 +151,7 @@ fn held_run(text: &str) -> (paw_proto::msg::Status, paw_sim::SimBoard) {
         held.steps
     );
     client.send(Command::Resume, T).unwrap();
-    let done = client.wait_idle(T).unwrap();
+    let done = client.wait_idle().unwrap();
     stop.store(true, Ordering::Relaxed);
     (done, h.join().unwrap())
 }

@@ -42,7 +42,7 @@ fn holding_right_for_a_second_at_10_mm_s_jogs_10_mm_and_stops_on_release() {
     for c in cmds {
         client.send(c, t).unwrap();
     }
-    let s = client.wait_idle(t).unwrap();
+    let s = client.wait_idle().unwrap();
     stop.store(true, Ordering::Relaxed);
     h.join().unwrap().unwrap();
     assert!(client.errors.is_empty(), "{:?}", client.errors);
@@ -132,7 +132,7 @@ fn jog_ahead(paced: bool) -> (u32, i32) {
         let done = client.last_finished.map_or(0, |f| f + 1);
         worst = worst.max(index + 1 - done.min(index + 1));
     }
-    let s = client.wait_idle(Duration::from_secs(30)).unwrap();
+    let s = client.wait_idle().unwrap();
     stop.store(true, Ordering::Relaxed);
     h.join().unwrap();
     (worst, s.position[0])

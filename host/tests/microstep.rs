@@ -84,7 +84,7 @@ fn each_driver_and_divisor_reaches_the_pins_as_its_datasheet_table_says() {
         for &(divisor, row) in table {
             let (mut client, stop, h) = common::sim_board(false, true);
             client.send(axis(1, divisor, Some(driver)), T).unwrap();
-            client.wait_idle(T).unwrap();
+            client.wait_idle().unwrap();
             stop.store(true, Ordering::Relaxed);
             let b = h.join().unwrap();
             assert!(
@@ -108,12 +108,12 @@ fn each_driver_and_divisor_reaches_the_pins_as_its_datasheet_table_says() {
 fn a_divisor_the_driver_cannot_select_is_refused_and_changes_no_pin() {
     let (mut client, stop, h) = common::sim_board(false, true);
     client.send(axis(0, 32, Some(Driver::A4988)), T).unwrap();
-    client.wait_idle(T).unwrap();
+    client.wait_idle().unwrap();
     client.connect(T).unwrap(); // a refusal ends what a session may do: start another
     client
         .send(axis(0, 2, Some(Driver::Tmc2209Standalone)), T)
         .unwrap();
-    client.wait_idle(T).unwrap();
+    client.wait_idle().unwrap();
     stop.store(true, Ordering::Relaxed);
     let b = h.join().unwrap();
     let codes: Vec<ErrorCode> = client.errors.iter().map(|e| e.1).collect();

@@ -46,6 +46,10 @@ impl Controls for Script {
             _ => None,
         }
     }
+
+    fn can_resume(&self) -> bool {
+        !self.events.borrow().is_empty()
+    }
 }
 
 /// A 100 mm line on X at F3000 (2 s of motion).

@@ -162,7 +162,7 @@ fn garbage_corrupt_frames_and_bad_moves_get_errors_and_the_board_keeps_running_r
     // Each in its own session: after a refusal the board refuses the rest of a session.
     for c in bad {
         client.send(c, t).unwrap();
-        client.wait_idle(t).unwrap();
+        client.wait_idle().unwrap();
         client.connect(t).unwrap();
     }
     client
@@ -177,7 +177,7 @@ fn garbage_corrupt_frames_and_bad_moves_get_errors_and_the_board_keeps_running_r
             t,
         )
         .unwrap();
-    let s = client.wait_idle(Duration::from_secs(30)).unwrap();
+    let s = client.wait_idle().unwrap();
     let codes: Vec<ErrorCode> = client.errors.iter().map(|e| e.1).collect();
     assert_eq!(
         codes,

@@ -48,7 +48,7 @@ fn paw_sim_trace_records_every_step_of_a_move() {
         exit: 0,
     };
     client.send(Command::Move(mv), t).unwrap();
-    let s = client.wait_idle(t).unwrap();
+    let s = client.wait_idle().unwrap();
     assert_eq!(s.steps, [1280, -640, 0, 0]);
     sim.wait();
     let text = std::fs::read_to_string(&file).unwrap();
@@ -118,10 +118,10 @@ fn a_realtime_board_keeps_its_clock_running_while_idle_so_the_trace_shows_the_wa
         })
     };
     client.send(mv(1_000), t).unwrap();
-    client.wait_idle(t).unwrap();
+    client.wait_idle().unwrap();
     std::thread::sleep(Duration::from_millis(500));
     client.send(mv(2_000), t).unwrap();
-    client.wait_idle(t).unwrap();
+    client.wait_idle().unwrap();
     sim.wait();
     let text = std::fs::read_to_string(&file).unwrap();
     let ticks: Vec<u64> = text

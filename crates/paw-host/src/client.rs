@@ -4,6 +4,7 @@ use std::collections::VecDeque;
 use std::io;
 use std::time::{Duration, Instant};
 
+use crate::watch::{Dead, Watch, SILENCE};
 use paw_proto::frame::MAX_FRAME;
 use paw_proto::msg::{
     Command, DeviceInfo, ErrorCode, Event, HomeOutcome, JointStatus, MachineState, ProbeResult,
@@ -38,9 +39,22 @@ pub enum ClientError {
     /// No answer in time.
     #[error("the board did not answer within {0:?} (is it running, and on this port?)")]
     Timeout(Duration),
-    /// The board answered, but was still moving when the wait ran out.
-    #[error("the board was still busy after {0:?} of waiting for it to finish its moves")]
-    StillBusy(Duration),
+    /// The board fell silent while the host waited for it.
+    #[error("the board stopped answering while paw waited for {waiting} (nothing heard for {quiet:.1?}): is it still powered and on this port?")]
+    Silent {
+        /// What the host was waiting for.
+        waiting: &'static str,
+        /// How long nothing was heard.
+        quiet: Duration,
+    },
+    /// The board reports running a move but its position has not changed.
+    #[error("the board reports running but has not moved for {still:.1?} while paw waited for {waiting}: its step output looks stuck")]
+    StandsStill {
+        /// What the host was waiting for.
+        waiting: &'static str,
+        /// How long it stood.
+        still: Duration,
+    },
     /// The board speaks another protocol.
     #[error("{0}")]
     Handshake(#[from] HandshakeError),
@@ -84,6 +98,9 @@ pub struct Client<T: Transport> {
     /// The last `Reply::Joint` and the command index it answered.
     joint_answer: Option<(u32, JointStatus)>,
     status_pending: bool,
+    /// When a status query last went out for room (they are paced, not sent back to back).
+    asked: Instant,
+    watch: Watch,
     start: Instant,
 }
 
@@ -118,6 +135,8 @@ impl<T: Transport> Client<T> {
             probe_answer: None,
             joint_answer: None,
             status_pending: false,
+            asked: Instant::now(),
+            watch: Watch::new(Instant::now()),
             start: Instant::now(),
         }
     }
@@ -141,6 +160,7 @@ impl<T: Transport> Client<T> {
                 break;
             }
             busy = true;
+            self.watch.heard(Instant::now());
             self.link.handle_bytes(&buf[..n], self.now());
         }
         while let Some(r) = self.link.recv() {
@@ -161,6 +181,7 @@ impl<T: Transport> Client<T> {
                 Event::MoveFinished { finished, command } => {
                     self.finished = finished;
                     self.last_finished = Some(command);
+                    self.watch.finished(command, finished, Instant::now());
                 }
                 Event::Alarm { switches, command } => self.alarm = Some((switches, command)),
                 Event::Probed { command, result } => self.probed = Some((command, result)),
@@ -190,6 +211,7 @@ impl<T: Transport> Client<T> {
             } => self.room(command, free_slots),
             Reply::Status(s) => {
                 self.status = Some((index, s));
+                self.watch.status(&s, Instant::now());
                 self.starved = s.starved;
                 let capacity = self.info.map_or(0, |i| i.queue_capacity);
                 self.free = capacity.saturating_sub(s.queue_depth);
@@ -207,14 +229,16 @@ impl<T: Transport> Client<T> {
         self.answered = last.wrapping_add(1);
     }
 
+    /// Waits for `done`, failing only once the board has said nothing for `timeout` (counted
+    /// from the start of this wait at the earliest).
     fn wait_until(
         &mut self,
         timeout: Duration,
         mut done: impl FnMut(&Self) -> bool,
     ) -> Result<(), ClientError> {
-        let end = Instant::now() + timeout;
+        let begun = Instant::now();
         while !done(self) {
-            if Instant::now() > end {
+            if self.silent_for(begun, timeout) {
                 return Err(ClientError::Timeout(timeout));
             }
             if !self.pump()? {
@@ -237,6 +261,7 @@ impl<T: Transport> Client<T> {
         self.info = None;
         self.status = None;
         self.status_pending = false;
+        self.watch.reset(Instant::now());
         // `errors`, `alarm`, `probed` and `homed` stay: what earlier sessions were told.
         self.finished = 0;
         self.last_finished = None;
@@ -260,8 +285,46 @@ impl<T: Transport> Client<T> {
         Ok(info)
     }
 
-    /// Sends one command, waiting (up to `timeout`) for window space and, for queue commands,
-    /// for a free slot on the board. Returns the command's index.
+    /// Whether nothing has been heard for `timeout`, counting from `begun`'s start at the
+    /// earliest.
+    fn silent_for(&self, begun: Instant, timeout: Duration) -> bool {
+        let now = Instant::now();
+        now.saturating_duration_since(begun) > timeout && self.watch.quiet(now) > timeout
+    }
+
+    /// Whether a wait for `waiting` must give up now: the board has said nothing for
+    /// [`SILENCE`], or has stood still on one of this session's moves for
+    /// [`crate::watch::STANDSTILL`]. Every wait on the board's motion asks this: none has a
+    /// fixed length.
+    pub fn alive(&self, waiting: &'static str) -> Result<(), ClientError> {
+        match self.watch.verdict(Instant::now(), SILENCE) {
+            None => Ok(()),
+            Some(Dead::Silent(quiet)) => Err(ClientError::Silent { waiting, quiet }),
+            Some(Dead::StandsStill(still)) => Err(ClientError::StandsStill { waiting, still }),
+        }
+    }
+
+    /// One round of a wait on the board: the link pumped, a status asked for every 20 ms (so a
+    /// silent board and a board that stands still are told apart from a busy one), and
+    /// [`Client::alive`] asked. `Ok(true)` when bytes moved.
+    pub fn watch_board(&mut self, waiting: &'static str) -> Result<bool, ClientError> {
+        let busy = self.pump()?;
+        if !self.status_pending
+            && self.link.can_send()
+            && self.asked.elapsed() >= Duration::from_millis(20)
+        {
+            self.status_pending = true;
+            self.asked = Instant::now();
+            self.push(Command::QueryStatus)?;
+        }
+        self.alive(waiting)?;
+        Ok(busy)
+    }
+
+    /// Sends one command, waiting for window space and, for queue commands, for a free slot
+    /// on the board — as long as the board answers and moves, however long that takes; it
+    /// fails once the board has said nothing for `timeout` or stands still on a move.
+    /// Returns the command's index.
     pub fn send(&mut self, cmd: Command, timeout: Duration) -> Result<u32, ClientError> {
         match cmd {
             Command::FeedOverride { percent } => self.overrides.0 = percent,
@@ -273,7 +336,12 @@ impl<T: Transport> Client<T> {
         let queued = slots > 0;
         // Urgent commands pass the queue, not the link's window: many in a row (an operator
         // holding an override key) wait for acks like the rest.
-        let end = Instant::now() + timeout;
+        let begun = Instant::now();
+        let waiting = if queued {
+            "queue room on the board"
+        } else {
+            "the link to take a command"
+        };
         loop {
             let ready = if urgent {
                 self.link.can_send_urgent()
@@ -283,8 +351,14 @@ impl<T: Transport> Client<T> {
             if ready {
                 break;
             }
-            if Instant::now() > end {
-                return Err(ClientError::Timeout(timeout));
+            if self.silent_for(begun, timeout) {
+                return Err(ClientError::Silent {
+                    waiting,
+                    quiet: timeout,
+                });
+            }
+            if let Err(e @ ClientError::StandsStill { .. }) = self.alive(waiting) {
+                return Err(e);
             }
             // Out of queue slots: ask how many the board has freed since.
             if !urgent && queued && !self.flow.can_send_n(slots) {
@@ -305,8 +379,13 @@ impl<T: Transport> Client<T> {
     /// is already out: for a caller that found no room with [`Client::can_send_now`] and will
     /// not wait in [`Client::send`].
     pub fn ask_for_room(&mut self) -> Result<(), ClientError> {
-        if !self.status_pending && self.link.can_send() {
+        // A question every millisecond at most: the board's `Room` events say the rest.
+        if !self.status_pending
+            && self.link.can_send()
+            && self.asked.elapsed() >= Duration::from_millis(1)
+        {
             self.status_pending = true;
+            self.asked = Instant::now();
             self.push(Command::QueryStatus)?;
         }
         Ok(())
@@ -326,6 +405,7 @@ impl<T: Transport> Client<T> {
     /// Hands one command to the link (which has room) and numbers it.
     fn push(&mut self, cmd: Command) -> Result<u32, ClientError> {
         let n = cmd.indices();
+        self.watch.sent(self.sent, &cmd);
         let r = if cmd.is_urgent() {
             self.link.send_urgent(cmd)
         } else {
@@ -371,28 +451,24 @@ impl<T: Transport> Client<T> {
     }
 
     /// Waits until every command was answered and the board is idle; returns its status.
-    pub fn wait_idle(&mut self, timeout: Duration) -> Result<Status, ClientError> {
-        self.wait_idle_polling(timeout, Duration::from_millis(2))
+    /// It waits as long as the board answers and moves ([`Client::alive`]).
+    pub fn wait_idle(&mut self) -> Result<Status, ClientError> {
+        self.wait_idle_polling(Duration::from_millis(2))
     }
 
     /// [`Client::wait_idle`], asking for a status every `every` (a long wait, such as a homing
     /// cycle, need not fill the line with status replies).
-    pub fn wait_idle_polling(
-        &mut self,
-        timeout: Duration,
-        every: Duration,
-    ) -> Result<Status, ClientError> {
-        let end = Instant::now() + timeout;
-        // Each status query gets an answer in well under a second from a live board.
-        let ask = timeout.min(Duration::from_secs(10));
+    pub fn wait_idle_polling(&mut self, every: Duration) -> Result<Status, ClientError> {
+        let waiting = "the board to finish its moves";
         loop {
-            let s = self.status(ask)?;
+            let s = self.status(SILENCE).map_err(|_| ClientError::Silent {
+                waiting,
+                quiet: SILENCE,
+            })?;
             if self.settled(&s) {
                 return Ok(s);
             }
-            if Instant::now() > end {
-                return Err(ClientError::StillBusy(timeout));
-            }
+            self.alive(waiting)?;
             std::thread::sleep(every);
         }
     }

@@ -11,9 +11,6 @@ use crate::client::Client;
 use crate::operator::{self, Controls};
 use crate::session::SessionError;
 
-/// The longest a cycle may take (a homing seek over 1.5 × a long travel at a slow feed).
-const CYCLE_TIMEOUT: Duration = Duration::from_secs(3600);
-
 /// How often the host asks how a running cycle is doing: 50 status replies a second are about
 /// a fifth of a 115 200-baud line.
 const CYCLE_POLL: Duration = Duration::from_millis(20);
@@ -42,18 +39,20 @@ pub fn run_cycle<T: Transport>(
 ) -> Result<Result<Option<CycleDone>, Status>, SessionError> {
     let refused = client.errors.len();
     let every = Duration::from_millis(2);
-    if let Err(s) = operator::wait_idle(client, controls, CYCLE_TIMEOUT, every, &mut |_| {})? {
+    if let Err(s) = operator::wait_idle(client, controls, every, &mut |_| {})? {
         return Ok(Err(s));
     }
     if client.errors.len() > refused {
         return Ok(Ok(None));
     }
-    let index = client.send(command.clone(), Duration::from_secs(30))?;
-    let status =
-        match operator::wait_idle(client, controls, CYCLE_TIMEOUT, CYCLE_POLL, &mut |_| {})? {
-            Ok(s) => s,
-            Err(s) => return Ok(Err(s)),
-        };
+    let index = match operator::send_queued(client, controls, command.clone())? {
+        Ok(index) => index,
+        Err(s) => return Ok(Err(s)),
+    };
+    let status = match operator::wait_idle(client, controls, CYCLE_POLL, &mut |_| {})? {
+        Ok(s) => s,
+        Err(s) => return Ok(Err(s)),
+    };
     if client.errors.iter().skip(refused).any(|e| e.0 == index) {
         return Ok(Ok(None));
     }

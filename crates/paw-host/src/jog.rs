@@ -98,8 +98,9 @@ impl Pacer {
         Self::default()
     }
 
-    /// Sends `cmd` (a jog segment), first waiting up to `timeout` for the board to finish the
-    /// segment before the last one sent; the command's index.
+    /// Sends `cmd` (a jog segment), first waiting for the board to finish the segment before
+    /// the last one sent (as long as it answers and moves: [`crate::Client::alive`]); the
+    /// command's index.
     pub fn send<T: paw_proto::transport::Transport>(
         &mut self,
         client: &mut crate::Client<T>,
@@ -108,16 +109,12 @@ impl Pacer {
     ) -> Result<u32, crate::ClientError> {
         if self.sent.len() >= 2 {
             let oldest = self.sent.pop_front().unwrap_or(0);
-            let deadline = std::time::Instant::now() + timeout;
             let done = |c: &crate::Client<T>| {
                 c.last_finished
                     .is_some_and(|f| f.wrapping_sub(oldest) as i32 >= 0)
             };
             while !done(client) {
-                if std::time::Instant::now() > deadline {
-                    return Err(crate::ClientError::StillBusy(timeout));
-                }
-                if !client.pump()? {
+                if !client.watch_board("the board to finish a jog segment")? {
                     std::thread::sleep(std::time::Duration::from_millis(1));
                 }
             }

@@ -7,6 +7,7 @@
 //! - [`serial`]: serial ports and pseudo-terminals as a link transport, and the port list;
 //! - [`session`]: streaming a job, the host's own simulation, and the simulated board behind a
 //!   pseudo-terminal when no port is named;
+//! - [`watch`]: telling a live board from a dead one (how long every wait may last);
 //! - [`pack`]: runs of moves packed into batches of deltas, one frame each;
 //! - [`door`]: the GRBL 1.1 and Marlin front doors (text protocols over a paw board);
 //! - [`jog`]: jogging by via points (keys or a joystick → joint segments);
@@ -28,6 +29,7 @@ pub mod pack;
 pub mod qemu;
 pub mod serial;
 pub mod session;
+pub mod watch;
 
 pub use client::{path_speed, to_mm, Client, ClientError};
 pub use paw_sim::SIM_TICK_HZ;

@@ -56,6 +56,12 @@ impl Operator {
 pub trait Controls {
     /// The next action, if one is waiting.
     fn poll(&self) -> Option<Operator>;
+
+    /// Whether a `resume` can still come from here (a terminal's keys, lines still to read):
+    /// a hold or an `M0` with none ends the job instead of waiting for ever.
+    fn can_resume(&self) -> bool {
+        false
+    }
 }
 
 /// A stop flag (Ctrl-C's handler sets it): `Stop` once it is set.
@@ -69,12 +75,18 @@ impl Controls for AtomicBool {
 pub struct OperatorInput {
     stop: std::sync::Arc<AtomicBool>,
     lines: Option<Mutex<Receiver<Operator>>>,
+    /// Set once the lines' source has ended (nothing more will come from it).
+    ended: std::sync::Arc<AtomicBool>,
 }
 
 impl OperatorInput {
     /// Controls from `stop` only.
     pub fn new(stop: std::sync::Arc<AtomicBool>) -> Self {
-        Self { stop, lines: None }
+        Self {
+            stop,
+            lines: None,
+            ended: std::sync::Arc::new(AtomicBool::new(true)),
+        }
     }
 
     /// Controls from `stop` and from whatever sends on `rx` (the terminal's keys).
@@ -82,6 +94,7 @@ impl OperatorInput {
         Self {
             stop,
             lines: Some(Mutex::new(rx)),
+            ended: std::sync::Arc::new(AtomicBool::new(false)),
         }
     }
 
@@ -92,6 +105,8 @@ impl OperatorInput {
         input: impl BufRead + Send + 'static,
     ) -> Self {
         let (tx, rx) = channel();
+        let ended = std::sync::Arc::new(AtomicBool::new(false));
+        let end = ended.clone();
         std::thread::spawn(move || {
             for line in input.lines() {
                 let Ok(line) = line else { break };
@@ -105,15 +120,17 @@ impl OperatorInput {
                         }
                     }
                     None => eprintln!(
-                        "paw: `{}` is not a control (hold, resume, stop)",
+                        "paw: `{}` is not a control (hold, resume, stop, estop, feed N, rapid N)",
                         line.trim()
                     ),
                 }
             }
+            end.store(true, Ordering::Relaxed);
         });
         Self {
             stop,
             lines: Some(Mutex::new(rx)),
+            ended,
         }
     }
 }
@@ -126,6 +143,12 @@ impl Controls for OperatorInput {
         let rx = self.lines.as_ref()?.lock().ok()?;
         rx.try_recv().ok()
     }
+
+    /// False once the lines' source has ended: what it sent before is already waiting, so a
+    /// caller that reads this first and then polls sees every last line.
+    fn can_resume(&self) -> bool {
+        !self.ended.load(Ordering::Relaxed)
+    }
 }
 
 /// How an operator action that was handled ended.
@@ -133,9 +156,12 @@ impl Controls for OperatorInput {
 pub enum Handled {
     /// Nothing asked, or a hold that was resumed: carry on.
     Continue,
-    /// Stopped: the board stands idle with nothing queued.
+    /// Stopped: the board stands idle with nothing queued (or in e-stop).
     Stopped(Status),
 }
+
+/// How long one exchange with a board that answers may take before the wait calls it silent.
+const EXCHANGE: Duration = crate::watch::SILENCE;
 
 /// Acts on what the operator asked for, if anything: a hold waits (the link kept alive) until
 /// resume or stop; a stop aborts the job and waits until the board stands.
@@ -144,109 +170,149 @@ pub fn handle<T: Transport>(
     controls: &dyn Controls,
     first: Option<Operator>,
 ) -> Result<Handled, SessionError> {
-    let t = Duration::from_secs(30);
     let mut next = first.or_else(|| controls.poll());
     loop {
         match next {
             None | Some(Operator::Resume) => return Ok(Handled::Continue),
             Some(Operator::Feed(percent)) => {
-                client.send(Command::FeedOverride { percent }, t)?;
+                client.send(Command::FeedOverride { percent }, EXCHANGE)?;
                 eprintln!("paw: feed override {percent} %");
                 next = controls.poll();
             }
             Some(Operator::Rapid(percent)) => {
-                client.send(Command::RapidOverride { percent }, t)?;
+                client.send(Command::RapidOverride { percent }, EXCHANGE)?;
                 eprintln!("paw: rapid override {percent} %");
                 next = controls.poll();
             }
-            Some(Operator::Stop) => return abort(client).map(Handled::Stopped),
-            Some(Operator::EStop) => {
-                client.send(Command::EmergencyStop, t)?;
-                return Ok(Handled::Stopped(client.status(t)?));
-            }
+            Some(Operator::Stop) => return abort(client, controls).map(Handled::Stopped),
+            Some(Operator::EStop) => return estop(client).map(Handled::Stopped),
             Some(Operator::Hold) => {
-                client.send(Command::FeedHold, t)?;
+                client.send(Command::FeedHold, EXCHANGE)?;
                 eprintln!("paw: feed hold — `resume` to continue, `stop` to end the job");
                 next = wait_for_operator(client, controls)?;
                 if next == Some(Operator::Resume) {
-                    client.send(Command::Resume, t)?;
+                    client.send(Command::Resume, EXCHANGE)?;
                 }
             }
         }
     }
 }
 
-/// Waits for resume or stop, pumping the link (a further hold is ignored).
+/// Emergency stop: sent at once (ahead of anything queued); the board's status after it.
+fn estop<T: Transport>(client: &mut Client<T>) -> Result<Status, SessionError> {
+    client.send(Command::EmergencyStop, EXCHANGE)?;
+    Ok(client.status(EXCHANGE)?)
+}
+
+/// Waits for resume or stop, pumping the link (a further hold is ignored). When no resume
+/// can come any more (standard input ended), the job stops: `Some(Stop)`.
 pub fn wait_for_operator<T: Transport>(
     client: &mut Client<T>,
     controls: &dyn Controls,
 ) -> Result<Option<Operator>, SessionError> {
     let mut last = Instant::now();
     loop {
+        // Read before polling: once the source has ended, all it sent is already waiting.
+        let ended = !controls.can_resume();
         match controls.poll() {
             Some(op @ (Operator::Resume | Operator::Stop | Operator::EStop)) => {
                 return Ok(Some(op))
             }
             Some(Operator::Feed(percent)) => {
-                client.send(Command::FeedOverride { percent }, Duration::from_secs(30))?;
+                client.send(Command::FeedOverride { percent }, EXCHANGE)?;
             }
             Some(Operator::Rapid(percent)) => {
-                client.send(Command::RapidOverride { percent }, Duration::from_secs(30))?;
+                client.send(Command::RapidOverride { percent }, EXCHANGE)?;
             }
-            _ => {}
+            Some(Operator::Hold) => {}
+            None if ended => {
+                eprintln!(
+                    "paw: held with no way to resume (standard input ended, no terminal): stopping the job"
+                );
+                return Ok(Some(Operator::Stop));
+            }
+            None => {}
         }
         client.pump().map_err(SessionError::Io)?;
-        if last.elapsed() > Duration::from_secs(1) {
-            // Keep the session alive: a status now and then.
-            client.status(Duration::from_secs(30))?;
+        if last.elapsed() > Duration::from_millis(500) {
+            // Keep the session alive, and notice a board that went away.
+            client.status(EXCHANGE)?;
             last = Instant::now();
-        }
-        std::thread::sleep(Duration::from_millis(10));
-    }
-}
-
-/// Stops the job: `Abort` (a feed hold, then everything queued dropped at standstill), and
-/// waits until the board stands idle; its status then.
-pub fn abort<T: Transport>(client: &mut Client<T>) -> Result<Status, SessionError> {
-    let t = Duration::from_secs(30);
-    client.send(Command::Abort, t)?;
-    let end = Instant::now() + Duration::from_secs(60);
-    loop {
-        let s = client.status(t)?;
-        if s.state != MachineState::Running && s.state != MachineState::Hold && s.queue_depth == 0 {
-            return Ok(s);
-        }
-        if Instant::now() > end {
-            return Err(SessionError::Stalled(Duration::from_secs(60)));
         }
         std::thread::sleep(Duration::from_millis(5));
     }
 }
 
+/// Stops the job: `Abort` (a feed hold, then everything queued dropped at standstill), and
+/// waits until the board stands idle; its status then. An e-stop asked meanwhile (Esc twice)
+/// goes out at once.
+pub fn abort<T: Transport>(
+    client: &mut Client<T>,
+    controls: &dyn Controls,
+) -> Result<Status, SessionError> {
+    client.send(Command::Abort, EXCHANGE)?;
+    loop {
+        if controls.poll() == Some(Operator::EStop) {
+            return estop(client);
+        }
+        let s = client.status(EXCHANGE)?;
+        if s.state != MachineState::Running && s.state != MachineState::Hold && s.queue_depth == 0 {
+            return Ok(s);
+        }
+        client.alive("the board to stop")?;
+        std::thread::sleep(Duration::from_millis(2));
+    }
+}
+
+/// Sends the queued command `cmd` once the board has room for it, acting on the operator
+/// while it waits (every couple of milliseconds, whatever the queue holds): `Ok(Ok(index))`
+/// once sent, `Ok(Err(status))` when the operator stopped the job meanwhile.
+pub fn send_queued<T: Transport>(
+    client: &mut Client<T>,
+    controls: &dyn Controls,
+    cmd: Command,
+) -> Result<Result<u32, Status>, SessionError> {
+    let slots = cmd.queue_slots();
+    while !client.can_send_now(slots) {
+        if let Handled::Stopped(s) = handle(client, controls, None)? {
+            return Ok(Err(s));
+        }
+        client.ask_for_room()?;
+        client.alive("queue room on the board")?;
+        if !client.pump().map_err(SessionError::Io)? {
+            std::thread::sleep(Duration::from_micros(500));
+        }
+    }
+    Ok(Ok(client.send(cmd, EXCHANGE)?))
+}
+
 /// Waits until the board is idle with every command answered, polling every `every` (and
 /// calling `tick` each time, for progress), and acts on the operator meanwhile: `Ok(status)`
 /// once idle, `Err(status)` when the operator stopped the job (the board then stands idle with
-/// nothing queued).
+/// nothing queued). It waits as long as the board answers and moves ([`Client::alive`]).
 pub fn wait_idle<T: Transport>(
     client: &mut Client<T>,
     controls: &dyn Controls,
-    timeout: Duration,
     every: Duration,
     tick: &mut dyn FnMut(&Client<T>),
 ) -> Result<Result<Status, Status>, SessionError> {
-    let end = Instant::now() + timeout;
     loop {
         tick(client);
         if let Handled::Stopped(s) = handle(client, controls, None)? {
             return Ok(Err(s));
         }
-        let s = client.status(Duration::from_secs(10))?;
+        let s = client.status(EXCHANGE)?;
         if client.settled(&s) {
             return Ok(Ok(s));
         }
-        if Instant::now() > end {
-            return Err(SessionError::Stalled(timeout));
+        client.alive("the board to finish its moves")?;
+        // Short sleeps: the operator is heard within a few milliseconds.
+        let end = Instant::now() + every;
+        while Instant::now() < end {
+            if let Handled::Stopped(s) = handle(client, controls, None)? {
+                return Ok(Err(s));
+            }
+            std::thread::sleep(Duration::from_millis(2).min(every));
         }
-        std::thread::sleep(every);
     }
 }

@@ -74,9 +74,6 @@ pub enum SessionError {
     /// Re-planning the program after a probe failed.
     #[error("re-planning after the probe: {0}")]
     Replan(String),
-    /// The board kept moving far longer than planned.
-    #[error("the board was still busy {0:?} after the last command (planned: less)")]
-    Stalled(Duration),
 }
 
 fn homing_why(o: paw_proto::msg::HomeOutcome) -> &'static str {
@@ -213,7 +210,10 @@ pub fn stream_replanned<T: Transport>(
                 let Some((cmd, n)) = packer.pack(&job.steps[i - 1..]) else {
                     continue;
                 };
-                let index = client.send(cmd, t)?;
+                let index = match operator::send_queued(client, controls, cmd)? {
+                    Ok(index) => index,
+                    Err(s) => return Ok(stopped(client, &lines, &done_at, progress, s)),
+                };
                 for (k, s) in job.steps[i - 1..i - 1 + n].iter().enumerate() {
                     lines.insert(index + k as u32, job.lines[i - 1 + k]);
                     if let Step::Send(_, Some(p)) = s {
@@ -228,7 +228,10 @@ pub fn stream_replanned<T: Transport>(
             }
             Step::Send(cmd, planned) => {
                 packer.sent(&cmd);
-                let index = client.send(cmd.clone(), t)?;
+                let index = match operator::send_queued(client, controls, cmd.clone())? {
+                    Ok(index) => index,
+                    Err(s) => return Ok(stopped(client, &lines, &done_at, progress, s)),
+                };
                 lines.insert(index, line);
                 if let Some(p) = planned {
                     done_time += p.duration();
@@ -242,7 +245,7 @@ pub fn stream_replanned<T: Transport>(
                 tracked(client, &done_at, &lines, progress);
             }
             Step::Wait => {
-                let waited = settle(client, controls, HOUR, (&done_at, &lines), progress)?;
+                let waited = settle(client, controls, (&done_at, &lines), progress)?;
                 if let Err(s) = waited {
                     return Ok(stopped(client, &lines, &done_at, progress, s));
                 }
@@ -268,7 +271,7 @@ pub fn stream_replanned<T: Transport>(
                 ));
             }
             Step::Pause { .. } => {
-                let waited = settle(client, controls, HOUR, (&done_at, &lines), progress)?;
+                let waited = settle(client, controls, (&done_at, &lines), progress)?;
                 if let Err(s) = waited {
                     return Ok(stopped(client, &lines, &done_at, progress, s));
                 }
@@ -323,10 +326,9 @@ pub fn stream_replanned<T: Transport>(
             }
         }
     }
-    // The board needs at most the planned time plus its queue's worth of slack; past twice
-    // that and a minute it is stuck, not busy.
-    let limit = Duration::from_secs_f64((2.0 * total).min(1.0e7) + 60.0);
-    let s = match settle(client, controls, limit, (&done_at, &lines), progress)? {
+    // However long the rest takes: the wait ends when the board is done, stops answering or
+    // stands still on a move (`crate::watch`).
+    let s = match settle(client, controls, (&done_at, &lines), progress)? {
         Ok(s) => s,
         Err(s) => return Ok(stopped(client, &lines, &done_at, progress, s)),
     };
@@ -366,7 +368,7 @@ fn alarm<T: Transport>(
 /// Stops a board that refused a command: an abort (a feed hold — decelerating, never a dead
 /// stop — then everything still queued dropped once it stands).
 fn halt<T: Transport>(client: &mut Client<T>, _t: Duration) -> Result<(), SessionError> {
-    operator::abort(client).map(|_| ())
+    operator::abort(client, &AtomicBool::new(false)).map(|_| ())
 }
 
 /// For each command sent: the moves and planned time done once it has finished.
@@ -374,17 +376,16 @@ type DoneAt = HashMap<u32, (usize, f64)>;
 /// The G-code line of each command sent.
 type Lines = BTreeMap<u32, usize>;
 
-/// Waits (at most `timeout`) for the board to settle, acting on the operator and telling
-/// `progress` how far the board has got: `Err(status)` when the operator stopped the job.
+/// Waits for the board to settle, acting on the operator and telling `progress` how far the
+/// board has got: `Err(status)` when the operator stopped the job.
 fn settle<T: Transport>(
     client: &mut Client<T>,
     controls: &dyn Controls,
-    timeout: Duration,
     (done_at, lines): (&DoneAt, &Lines),
     progress: &dyn Progress,
 ) -> Result<Result<Status, Status>, SessionError> {
     let every = Duration::from_millis(2);
-    operator::wait_idle(client, controls, timeout, every, &mut |c| {
+    operator::wait_idle(client, controls, every, &mut |c| {
         tracked(c, done_at, lines, progress)
     })
 }
@@ -419,9 +420,6 @@ fn executing(lines: &Lines, last_finished: Option<u32>) -> Option<usize> {
     let from = last_finished.map_or(0, |c| c.saturating_add(1));
     lines.range(from..).map(|(_, &l)| l).find(|&l| l > 0)
 }
-
-/// The longest a wait for the board (M400) may take.
-const HOUR: Duration = Duration::from_secs(3600);
 
 /// The stream's end after the operator stopped it: says which line the board was executing.
 fn stopped<T: Transport>(

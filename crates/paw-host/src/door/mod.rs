@@ -344,10 +344,11 @@ impl<T: Transport> Machine<T> {
     /// The operator's stop (`Abort`: hold, then drop the queue at standstill); the board's
     /// status once it stands.
     fn abort(&mut self) -> Result<Status, ClientError> {
-        crate::operator::abort(&mut self.client).map_err(|e| match e {
-            crate::session::SessionError::Client(c) => c,
-            other => ClientError::Io(std::io::Error::other(other.to_string())),
-        })
+        crate::operator::abort(&mut self.client, &std::sync::atomic::AtomicBool::new(false))
+            .map_err(|e| match e {
+                crate::session::SessionError::Client(c) => c,
+                other => ClientError::Io(std::io::Error::other(other.to_string())),
+            })
     }
 
     /// A fresh status report (and the path speed from the one before).
