@@ -121,6 +121,7 @@ fn jog_ahead(paced: bool) -> (u32, i32) {
     let mut jog = Jogger::new([0.0; 3], 0.05, 10.0).unwrap();
     let mut pacer = paw_host::jog::Pacer::new();
     let mut worst = 0;
+    let mut sent = Vec::new();
     for i in 0..31 {
         let held = if i < 30 { [1, 0, 0] } else { [0, 0, 0] };
         let cmd = jog.step(held).unwrap().unwrap();
@@ -129,8 +130,13 @@ fn jog_ahead(paced: bool) -> (u32, i32) {
         } else {
             client.send(cmd, t).unwrap()
         };
-        let done = client.last_finished.map_or(0, |f| f + 1);
-        worst = worst.max(index + 1 - done.min(index + 1));
+        sent.push(index);
+        // Segments only: the status queries a wait sends between them have indices too.
+        let waiting = sent
+            .iter()
+            .filter(|&&i| client.last_finished.is_none_or(|f| i > f))
+            .count() as u32;
+        worst = worst.max(waiting);
     }
     let s = client.wait_idle().unwrap();
     stop.store(true, Ordering::Relaxed);

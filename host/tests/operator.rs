@@ -3,54 +3,15 @@
 
 mod common;
 
-use std::cell::RefCell;
 use std::process::{Command, Stdio};
 use std::sync::atomic::Ordering;
 use std::time::{Duration, Instant};
 
 use paw_gcode::{job, parse_program, MachineConfig};
-use paw_host::operator::{Controls, Operator};
+use common::script::Script;
+use paw_host::operator::Operator;
 use paw_host::{stream, Silent, SIM_TICK_HZ};
 use paw_proto::msg::MachineState;
-
-/// Operator actions at set times from the first poll, and a record of the board's state seen.
-struct Script {
-    start: RefCell<Option<Instant>>,
-    events: RefCell<Vec<(Duration, Operator)>>,
-}
-
-impl Script {
-    fn new(events: &[(u64, Operator)]) -> Self {
-        Self {
-            start: RefCell::new(None),
-            events: RefCell::new(
-                events
-                    .iter()
-                    .rev()
-                    .map(|&(ms, op)| (Duration::from_millis(ms), op))
-                    .collect(),
-            ),
-        }
-    }
-}
-
-impl Controls for Script {
-    fn poll(&self) -> Option<Operator> {
-        let start = *self.start.borrow_mut().get_or_insert_with(Instant::now);
-        let mut ev = self.events.borrow_mut();
-        match ev.last() {
-            Some(&(at, op)) if start.elapsed() >= at => {
-                ev.pop();
-                Some(op)
-            }
-            _ => None,
-        }
-    }
-
-    fn can_resume(&self) -> bool {
-        !self.events.borrow().is_empty()
-    }
-}
 
 /// A 100 mm line on X at F3000 (2 s of motion).
 const LINE: &str = "G1 X100 F3000\n";

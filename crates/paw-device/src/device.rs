@@ -4,6 +4,7 @@
 mod cycle;
 mod dc;
 mod motion;
+mod speed;
 
 pub(crate) use cycle::Cycle;
 
@@ -111,6 +112,10 @@ pub struct Device<M: MotionPort = LocalMotion> {
     /// (command index, ticks, engine segment index) of the converted segments not yet seen
     /// finished, in order.
     in_queue: Deque<(u32, u32, u32), { paw_motion::QUEUE + 2 }>,
+    /// The speeds of the converted linear moves, in order (`device/speed.rs`).
+    speeds: Deque<speed::Speed, { paw_motion::QUEUE + 2 }>,
+    /// An override changed since the converted moves were planned.
+    override_due: bool,
     /// The DC joints' loops.
     joints: crate::joints::Joints,
     /// A `SegmentJoints` and its command index: the DC part of the segment that comes next.
@@ -178,6 +183,7 @@ impl Device<DiscardMotion> {
             self.assume_cycle_done();
         }
         self.in_queue.clear();
+        self.speeds.clear();
         r
     }
 }
@@ -232,6 +238,8 @@ impl<M: MotionPort> Device<M> {
             held: None,
             handshake_ok: false,
             in_queue: Deque::new(),
+            speeds: Deque::new(),
+            override_due: false,
             segment_joints: None,
             joints: crate::joints::Joints::new(cfg.tick_hz, cfg.tick_hz >> paw_motion::SUB_SHIFT),
             reported: 0,
@@ -335,6 +343,7 @@ impl<M: MotionPort> Device<M> {
         self.finish_abort();
         self.run_cycle();
         self.feed();
+        self.follow_override();
         while self.link.can_send() {
             let r = match self.outbox.pop_front() {
                 Some(r) => r,
@@ -411,6 +420,7 @@ impl<M: MotionPort> Device<M> {
     /// starts again from `position`, the engine's exact one, at rest.
     fn drop_queue(&mut self, completed: u32, position: [i64; AXES]) {
         self.in_queue.clear();
+        self.speeds.clear();
         self.pending.clear();
         self.reported = completed;
         self.held = None;
@@ -465,6 +475,7 @@ impl<M: MotionPort> Device<M> {
             self.reported = self.reported.wrapping_add(1);
             if let Some((command, _, seg)) = self.in_queue.pop_front() {
                 self.joints.finished(seg);
+                self.speed_finished(seg);
                 self.finished_count = self.finished_count.wrapping_add(1);
                 self.finished = Some((command, self.finished_count));
             }

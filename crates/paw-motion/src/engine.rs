@@ -59,8 +59,9 @@ pub struct Engine {
     /// Step ticks since the last profile tick (0 .. SUBTICKS), and profile ticks so far.
     sub: u32,
     profile_count: u32,
-    /// A feed hold planned ahead, and the profile tick it starts at (`ahead.rs`).
-    pending_hold: Option<(Segment, u32)>,
+    /// A feed hold's stop or an override's new speed planned ahead, the profile tick it
+    /// starts at, and whether it is a hold (`ahead.rs`).
+    pending_hold: Option<(Segment, u32, bool)>,
     /// The step pins between profile ticks: the schedule and the pulses.
     replay: Replay,
     /// Emitted step count (the position the motors are at).
@@ -524,6 +525,7 @@ impl Engine {
     /// a stop) and takes no new segment until [`Engine::resume`]. Returns the interrupted one.
     pub fn begin_hold(&mut self, decel: Option<Segment>) -> Option<Segment> {
         let interrupted = self.current.take();
+        self.pending_hold = None;
         self.state = EngineState::Holding;
         match decel {
             Some(seg) => {

@@ -235,13 +235,20 @@ pub fn plan_linear(
         .map(|k| cfg.max_step_rate(k) as f32 / rho[k].abs())
         .fold(f32::INFINITY, f32::min)
         * (1.0 - 1e-5);
-    // The entry is the speed the move before leaves at: never cut (a speed jump). A move whose
-    // limit fell below it since (a lower feed override) cruises at the entry speed and slows
-    // within its own length for the exit the lookahead gave it.
+    // The entry is the speed the move before leaves at: never cut (a speed jump). A jerk-limited
+    // move whose limit fell below it since (a lower feed override) cruises at the entry speed
+    // and slows within its own length for the exit the lookahead gave it; a trapezoid slows to
+    // its new limit at the acceleration limit first (`slowing`).
     let vmax = mv.limits.v_max.max(mv.v_entry).min(v_cap);
     let ve = mv.v_entry.min(vmax);
     let vx = mv.limits.v_exit.min(vmax);
     let accel = mv.limits.accel;
+    if mv.limits.jerk == 0.0 && ve > mv.limits.v_max.min(v_cap) {
+        let profile = slowing(dist, ve, mv.limits.v_max.min(v_cap), mv.limits.v_exit, accel)?;
+        fill_three(cfg, &mut seg, &delta, &rho, profile)?;
+        check_speed(cfg, &mut seg)?;
+        return Ok(seg);
+    }
     if mv.limits.jerk > 0.0 {
         // Jerk-limited: the S-curve's own reach, with the same margin for f32 rounding.
         let room = dist * (1.0 - 1e-5);
@@ -290,16 +297,68 @@ pub fn plan_linear(
         vx
     };
     let trap = Trapezoid::new(dist, ve, vx.min(vmax), vmax, accel)?;
-    let times = trap.phase_times();
     let vp = trap.peak_velocity();
-    let speeds = [(ve, vp), (vp, vp), (vp, trap.exit_velocity())];
-    let mut bound = [0.0f64; PHASES];
+    let mut bound = [0.0f64; 3];
     let mut t_acc = 0.0;
-    for (i, t) in times.iter().enumerate() {
+    for (i, t) in trap.phase_times().iter().enumerate() {
         t_acc += t;
         bound[i] = f64::from(trap.at(t_acc).q / dist);
     }
-    for (i, t) in times.iter().enumerate() {
+    let profile = Three {
+        times: trap.phase_times(),
+        speeds: [(ve, vp), (vp, vp), (vp, trap.exit_velocity())],
+        bound,
+    };
+    fill_three(cfg, &mut seg, &delta, &rho, profile)?;
+    check_speed(cfg, &mut seg)?;
+    Ok(seg)
+}
+
+/// A three-phase profile of constant accelerations: each phase's duration (s), its speeds at
+/// both ends (mm/s) and the fraction of the distance done at its end.
+#[derive(Debug, Clone, Copy)]
+struct Three {
+    times: [f32; 3],
+    speeds: [(f32, f32); 3],
+    bound: [f64; 3],
+}
+
+/// The profile of a trapezoid entered above its limit (a lower feed override met it moving):
+/// down from `ve` to `vc` at `accel`, a cruise at `vc`, down to `vx` (at most `vc`) at the end.
+/// Slowing from `ve` to `vx` takes `(ve² − vx²)/2a` whatever `vc` is, so the cruise always
+/// fits once `vx` is one the distance can slow to (the nearest is taken, as for any exit).
+fn slowing(dist: f32, ve: f32, vc: f32, vx: f32, accel: f32) -> Result<Three, MotionError> {
+    if !(accel > 0.0) || !(vc > 0.0) || !(dist > 0.0) {
+        return Err(MotionError::OutOfRange);
+    }
+    let reach = 2.0 * accel * dist * (1.0 - 1e-5);
+    let mut vx = vx.min(vc).max(0.0);
+    if ve * ve - vx * vx > reach {
+        vx = (ve * ve - reach).sqrt();
+    }
+    let vc = vc.max(vx);
+    let d1 = (ve * ve - vc * vc) / (2.0 * accel);
+    let d3 = (vc * vc - vx * vx) / (2.0 * accel);
+    let d2 = (dist - d1 - d3).max(0.0);
+    let b1 = f64::from(d1 / dist).clamp(0.0, 1.0);
+    let b2 = f64::from((d1 + d2) / dist).clamp(b1, 1.0);
+    Ok(Three {
+        times: [(ve - vc) / accel, d2 / vc, (vc - vx) / accel],
+        speeds: [(ve, vc), (vc, vc), (vc, vx)],
+        bound: [b1, b2, 1.0],
+    })
+}
+
+/// Fills `seg`'s first three phases with `p`, each axis' sum exact; its exit speed is `p`'s.
+fn fill_three(
+    cfg: &EngineConfig,
+    seg: &mut Segment,
+    delta: &[i128; AXES],
+    rho: &[f32; AXES],
+    p: Three,
+) -> Result<(), MotionError> {
+    let hz = cfg.profile_hz() as f32;
+    for (i, t) in p.times.iter().enumerate() {
         seg.ticks[i] = ticks_of(f64::from(*t), cfg.profile_hz())?;
     }
     if seg.ticks.iter().all(|&t| t == 0) {
@@ -308,7 +367,7 @@ pub fn plan_linear(
     let last = (0..PHASES).rev().find(|&i| seg.ticks[i] > 0).unwrap_or(1);
     for k in 0..AXES {
         let mut done: i128 = 0;
-        for i in 0..PHASES {
+        for i in 0..3 {
             let n = seg.ticks[i];
             if n == 0 {
                 continue;
@@ -316,10 +375,10 @@ pub fn plan_linear(
             let end = if i == last {
                 delta[k]
             } else {
-                i128::from((coarse(delta[k]) as f64 * bound[i]) as i64) << COARSE
+                i128::from((coarse(delta[k]) as f64 * p.bound[i]) as i64) << COARSE
             };
             let to_fixed = |v: f32| v * rho[k] / hz * ONE as f32;
-            let (u0, u1) = (to_fixed(speeds[i].0), to_fixed(speeds[i].1));
+            let (u0, u1) = (to_fixed(p.speeds[i].0), to_fixed(p.speeds[i].1));
             let acc = (u1 - u0) / n as f32;
             let c = &mut seg.coef[i][k];
             c.a = acc as i64;
@@ -328,9 +387,8 @@ pub fn plan_linear(
             done = end;
         }
     }
-    seg.resume.v_exit = trap.exit_velocity();
-    check_speed(cfg, &mut seg)?;
-    Ok(seg)
+    seg.resume.v_exit = p.speeds[2].1;
+    Ok(())
 }
 
 /// Verifies no axis exceeds the engine's step rate; lengthening cannot be done after the fact,

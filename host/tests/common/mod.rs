@@ -3,6 +3,7 @@
 #![allow(dead_code)] // each test file uses part of it
 
 pub mod door;
+pub mod script;
 
 use std::io::{BufRead, BufReader};
 use std::process::{Child, Command, Output, Stdio};

@@ -101,8 +101,11 @@ impl<M: MotionPort> Device<M> {
                 mut mv,
                 length,
                 laser,
-                ..
+                feed,
+                cap,
+                rapid,
             } => {
+                self.converted_speed(mv.index, feed, cap, rapid);
                 if !successor_arrived_after_head && mv.limits.v_exit > 0.0 {
                     // The host said more follows, and it has not arrived: stop in time.
                     self.starved = self.starved.wrapping_add(1);
@@ -444,7 +447,7 @@ impl<M: MotionPort> Device<M> {
 
     /// The override in force for a move: the rapid override for rapids, the feed override for
     /// the rest, percent.
-    fn override_pct(&self, rapid: bool) -> u8 {
+    pub(super) fn override_pct(&self, rapid: bool) -> u8 {
         if rapid {
             self.rapid_override
         } else {
@@ -453,8 +456,8 @@ impl<M: MotionPort> Device<M> {
     }
 
     /// Sets the feed override (`feed`: `Command::FeedOverride`, 10…200 %) or the rapid
-    /// override (`Command::RapidOverride`, 1…100 %): the moves not yet planned take it at once;
-    /// those the engine has run at the speed they were planned with.
+    /// override (`Command::RapidOverride`, 1…100 %): the moves not yet planned take it at once,
+    /// the running move within a few profile ticks (`device/speed.rs`).
     pub(super) fn set_override(&mut self, feed: bool, percent: u8) -> Result<(), ErrorCode> {
         let range = if feed { 10..=200 } else { 1..=100 };
         if !range.contains(&percent) {
@@ -465,6 +468,7 @@ impl<M: MotionPort> Device<M> {
         } else {
             self.rapid_override = percent;
         }
+        self.override_due = true;
         let pct = [self.override_pct(false), self.override_pct(true)];
         for e in self.pending.iter_mut() {
             if let Item::Linear {
@@ -673,7 +677,7 @@ impl<M: MotionPort> Device<M> {
 
 /// A move's speed limit under an override: its feed (mm/s) at `pct` percent, within the axes'
 /// cap on its path speed.
-fn overridden(feed: f32, cap: f32, pct: u8) -> f32 {
+pub(super) fn overridden(feed: f32, cap: f32, pct: u8) -> f32 {
     (feed * f32::from(pct) / 100.0).min(cap)
 }
 

@@ -9,8 +9,12 @@
 //! that tick — if it is still running the same segment; otherwise the caller plans the old way.
 
 use super::{Engine, EngineState};
-use crate::planner::{plan_stop, EngineConfig};
-use crate::segment::Segment;
+use crate::planner::{plan_linear, plan_stop, EngineConfig, LinearMove};
+use crate::segment::{Resume, Segment};
+use crate::ONE;
+#[allow(unused_imports)] // float methods come from here on targets whose core lacks them
+use num_traits::Float;
+use paw_hal::AXES;
 
 /// Profile ticks between the copy and the stop (320 µs at 25 kHz): room for the planning.
 pub const HOLD_AHEAD: u32 = 8;
@@ -54,7 +58,12 @@ impl Engine {
 
     /// Whether a hold handed over with [`Engine::hold_at`] waits for its tick.
     pub fn hold_pending(&self) -> bool {
-        self.pending_hold.is_some()
+        self.pending_hold.is_some_and(|p| p.2)
+    }
+
+    /// Whether a new speed handed over with [`Engine::replace_at`] waits for its tick.
+    pub fn speed_pending(&self) -> bool {
+        self.pending_hold.is_some_and(|p| !p.2)
     }
 
     /// Hands over `decel`, planned from the state a copy reached with
@@ -62,16 +71,93 @@ impl Engine {
     /// count is `at`. Refused (`false`, nothing changed) unless the engine runs the segment
     /// `decel` stops and `at` is still ahead.
     pub fn hold_at(&mut self, decel: Segment, at: u32) -> bool {
+        self.swap_at(decel, at, true)
+    }
+
+    /// Hands over `rest`, the remainder of the running segment planned again from the state a
+    /// copy reached with [`Engine::profile_ahead`] (a new speed limit: an override that meets
+    /// the move running), to replace it at the profile tick whose count is `at`; the move goes
+    /// on as `rest` to the same target, the engine still running. Refused as
+    /// [`Engine::hold_at`] is.
+    pub fn replace_at(&mut self, rest: Segment, at: u32) -> bool {
+        self.swap_at(rest, at, false)
+    }
+
+    fn swap_at(&mut self, seg: Segment, at: u32, hold: bool) -> bool {
         let ahead = at.wrapping_sub(self.profile_count) as i32 > 0;
-        if !self.runs_plainly(&decel) || !ahead {
+        // A hold takes the place of a new speed waiting for its tick, never the other way.
+        let room = match self.pending_hold {
+            None => true,
+            Some((_, _, pending_hold)) => hold && !pending_hold,
+        };
+        if !self.runs_plainly(&seg) || !ahead || !room {
             return false;
         }
-        self.pending_hold = Some((decel, at));
+        self.pending_hold = Some((seg, at, hold));
         true
     }
 
-    /// At a profile tick: the pending hold starts if this is its tick (and the engine still
-    /// runs its segment; else it is dropped and the engine runs on, as without a hold).
+    /// On a copy of the engine: the running trapezoid's remainder planned again for a new
+    /// path speed limit `v_max` (mm/s) from where the copy's profile is [`HOLD_AHEAD`] profile
+    /// ticks on, with the tick it starts at, for [`Engine::replace_at`]. It leaves at the exit
+    /// speed the running segment promised — or, with `free_exit` (nothing converted after it
+    /// yet), at most that and `v_max`. `None` where it cannot be done so: a jerk-limited or a
+    /// watching segment, a segment that ends first, or an exit the rest cannot keep.
+    pub fn plan_speed_ahead(
+        mut self,
+        cfg: &EngineConfig,
+        v_max: f32,
+        free_exit: bool,
+    ) -> Option<(Segment, u32)> {
+        let cur = *self.current.as_ref()?;
+        if cur.resume.jerk > 0.0 || cur.watch.is_some() || !(v_max > 0.0) {
+            return None;
+        }
+        if !self.profile_ahead(HOLD_AHEAD) {
+            return None;
+        }
+        let hz = cfg.profile_hz() as f32;
+        let v = self.velocity();
+        let v2: f32 = (0..AXES)
+            .map(|k| {
+                let mm = v[k] as f32 / ONE as f32 * hz * cur.resume.path_per_step[k];
+                mm * mm
+            })
+            .sum();
+        let promised = cur.resume.v_exit;
+        let v_exit = if free_exit {
+            promised.min(v_max)
+        } else {
+            promised
+        };
+        let mv = LinearMove {
+            index: cur.index,
+            target: cur.target,
+            limits: Resume {
+                v_max,
+                v_exit,
+                ..cur.resume
+            },
+            v_entry: v2.sqrt(),
+        };
+        let mut rest = plan_linear(cfg, self.x, &mv).ok()?;
+        // The next segment starts at the promised speed: the rest must end there, or (free)
+        // no faster.
+        let off = rest.resume.v_exit - v_exit;
+        let keeps = if free_exit {
+            off <= 1e-3 * promised + 1e-3
+        } else {
+            off.abs() <= 1e-3 * promised + 1e-3
+        };
+        if !keeps {
+            return None;
+        }
+        rest.laser = cur.laser;
+        Some((rest, self.profile_count.wrapping_add(1)))
+    }
+
+    /// At a profile tick: the pending hold or new speed starts if this is its tick (and the
+    /// engine still runs its segment; else it is dropped and the engine runs on, as without).
     pub(super) fn start_pending_hold(&mut self) {
         // The tick compared in place: the segment is copied only when it starts.
         if self
@@ -81,11 +167,19 @@ impl Engine {
         {
             return;
         }
-        let Some((decel, _)) = self.pending_hold.take() else {
+        let Some((seg, _, hold)) = self.pending_hold.take() else {
             return;
         };
-        if self.runs_plainly(&decel) {
-            self.begin_hold(Some(decel));
+        if !self.runs_plainly(&seg) {
+            return;
+        }
+        if hold {
+            self.begin_hold(Some(seg));
+        } else {
+            // The same move goes on: no new index in the trace, its tick count runs on.
+            self.current = Some(seg);
+            self.phase = 0;
+            self.enter_phase();
         }
     }
 

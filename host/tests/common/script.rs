@@ -1,0 +1,102 @@
+//! A scripted operator: actions at set times from the first poll, each one's firing instant
+//! recorded, and a clocked realtime board whose tick of any instant is known.
+
+use std::cell::RefCell;
+use std::sync::atomic::Ordering;
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+use paw_host::operator::{Controls, Operator};
+
+/// Operator actions at set times (ms from the first poll); when each fired.
+pub struct Script {
+    start: RefCell<Option<Instant>>,
+    events: RefCell<Vec<(Duration, Operator)>>,
+    /// Each action and the instant it was handed to the host.
+    pub fired: RefCell<Vec<(Operator, Instant)>>,
+}
+
+impl Script {
+    /// The actions `events` (ms from the first poll, action).
+    pub fn new(events: &[(u64, Operator)]) -> Self {
+        Self {
+            start: RefCell::new(None),
+            events: RefCell::new(
+                events
+                    .iter()
+                    .rev()
+                    .map(|&(ms, op)| (Duration::from_millis(ms), op))
+                    .collect(),
+            ),
+            fired: RefCell::new(Vec::new()),
+        }
+    }
+
+    /// When the first action fired.
+    pub fn first_fired(&self) -> Instant {
+        self.fired.borrow().first().expect("the script fired").1
+    }
+}
+
+impl Controls for Script {
+    fn poll(&self) -> Option<Operator> {
+        let start = *self.start.borrow_mut().get_or_insert_with(Instant::now);
+        let mut ev = self.events.borrow_mut();
+        match ev.last() {
+            Some(&(at, op)) if start.elapsed() >= at => {
+                ev.pop();
+                self.fired.borrow_mut().push((op, Instant::now()));
+                Some(op)
+            }
+            _ => None,
+        }
+    }
+
+    fn can_resume(&self) -> bool {
+        !self.events.borrow().is_empty()
+    }
+}
+
+/// A realtime simulated board recording its trace, and the instant its tick 0 stands for: its
+/// tick clock is the wall clock from then (`paw_sim::SimBoard::realtime`).
+pub struct Clocked {
+    /// The connected client.
+    pub client: paw_host::Client<paw_proto::transport::MemoryEnd>,
+    stop: Arc<std::sync::atomic::AtomicBool>,
+    handle: std::thread::JoinHandle<paw_sim::SimBoard>,
+    zero: Instant,
+}
+
+impl Clocked {
+    /// A realtime board in the default machine, recording its step trace.
+    pub fn start() -> Self {
+        let zero = Arc::new(Mutex::new(None));
+        let z = zero.clone();
+        let (client, stop, handle) = super::sim_machine_with(
+            true,
+            true,
+            None,
+            paw_gcode::config::SimConfig::default(),
+            move |_| *z.lock().unwrap() = Some(Instant::now()),
+        );
+        let zero = zero.lock().unwrap().expect("the board started");
+        Self {
+            client,
+            stop,
+            handle,
+            zero,
+        }
+    }
+
+    /// The board tick of instant `t` (the board's clock started at or just before `zero`).
+    pub fn tick_of(&self, t: Instant) -> u64 {
+        let s = t.saturating_duration_since(self.zero).as_secs_f64();
+        (s * f64::from(paw_host::SIM_TICK_HZ)) as u64
+    }
+
+    /// Stops the board and hands it back.
+    pub fn finish(self) -> paw_sim::SimBoard {
+        self.stop.store(true, Ordering::Relaxed);
+        self.handle.join().unwrap()
+    }
+}

@@ -1,0 +1,211 @@
+//! Control that acts now, whatever the board's queue holds: stop, hold, e-stop and the feed
+//! override against the realtime simulated board, read back from its step trace. The board's
+//! tick clock is the wall clock, so the tick of each request is known and the pulses must
+//! change within 50 ms of it (plus the deceleration the acceleration limit needs).
+
+mod common;
+
+use common::script::{Clocked, Script};
+use paw_gcode::{job, parse_program, MachineConfig};
+use paw_host::operator::Operator;
+use paw_host::{stream, Silent, SIM_TICK_HZ};
+use paw_proto::msg::{MachineState, Status};
+
+/// X's resolution and acceleration limit in the default machine.
+const STEPS_PER_MM: f64 = 80.0;
+const ACCEL: f64 = 2000.0;
+
+/// Board ticks in `ms` milliseconds.
+fn ticks(ms: f64) -> u64 {
+    (ms * f64::from(SIM_TICK_HZ) / 1000.0) as u64
+}
+
+/// What a scripted run left: the final status, the board, and the tick of the first request.
+struct Run {
+    status: Status,
+    interrupted: bool,
+    board: paw_sim::SimBoard,
+    request: u64,
+}
+
+impl Run {
+    fn new(gcode: &str, events: &[(u64, Operator)]) -> Self {
+        let cfg = MachineConfig::default();
+        let prog = parse_program("control.gcode", gcode, &cfg);
+        assert!(prog.errors.is_empty(), "{:?}", prog.errors);
+        let job = job::build(&prog, &cfg, SIM_TICK_HZ);
+        let script = Script::new(events);
+        let mut b = Clocked::start();
+        let (status, interrupted) = stream(&mut b.client, &job, &Silent, &script).unwrap();
+        let request = b.tick_of(script.first_fired());
+        Self {
+            status,
+            interrupted,
+            board: b.finish(),
+            request,
+        }
+    }
+
+    fn trace(&self) -> &[(u64, u8, bool)] {
+        self.board.pins.trace.as_deref().unwrap()
+    }
+
+    /// X's position at every board tick.
+    fn x(&self) -> Vec<i64> {
+        common::position_per_tick(self.trace(), 0, self.board.pins.now)
+    }
+
+    /// The tick of X's last step.
+    fn last_step(&self) -> u64 {
+        self.trace().iter().filter(|t| t.1 == 0).map(|t| t.0).max().unwrap()
+    }
+
+    /// X's speed (mm/s) over the `ms` milliseconds from tick `at`.
+    fn speed(&self, x: &[i64], at: u64, ms: f64) -> f64 {
+        let (a, b) = (at as usize, (at + ticks(ms)) as usize);
+        (x[b] - x[a]) as f64 / STEPS_PER_MM / (ms / 1000.0)
+    }
+
+    /// No step faster than the acceleration limit allows, anywhere in the trace.
+    fn assert_within_the_acceleration_limit(&self) {
+        let x = self.x();
+        let window = ticks(2.5) as usize;
+        let dt = window as f64 / f64::from(SIM_TICK_HZ);
+        let bound = ACCEL * STEPS_PER_MM * dt * dt + 4.0;
+        let worst = common::largest_second_difference(&x, window) as f64;
+        assert!(worst <= bound, "acceleration: {worst} > {bound}");
+    }
+
+    /// The board stands where it says and where its pins are: every step accounted for.
+    fn assert_position_is_the_report(&self) {
+        assert_eq!(i64::from(self.status.steps[0]), self.board.pins.position[0]);
+        assert_eq!(self.board.pins.pulses[0] as i64, self.board.pins.position[0]);
+    }
+}
+
+/// A 10 s move on X at 10 mm/s and 60 short ones behind it: the board's queue stays full.
+fn full_queue() -> String {
+    let mut g = String::from("G1 X100 F600\n");
+    for i in 1..=60 {
+        g.push_str(&format!("G1 X{:.1}\n", 100.0 - f64::from(i) * 0.1));
+    }
+    g
+}
+
+/// The deceleration from `v` mm/s at the limit, ms, and 1 ms of slack for the ticks' rounding.
+fn braking_ms(v: f64) -> f64 {
+    v / ACCEL * 1000.0 + 1.0
+}
+
+#[test]
+fn an_estop_behind_a_full_queue_stops_the_pulses_within_50_ms() {
+    let r = Run::new(&full_queue(), &[(1000, Operator::EStop)]);
+    assert!(r.interrupted);
+    assert_eq!(r.status.state, MachineState::EStop);
+    let late = r.last_step() as f64 - r.request as f64;
+    assert!(
+        late <= ticks(50.0) as f64,
+        "last step {:.1} ms after the request",
+        late / f64::from(SIM_TICK_HZ) * 1000.0
+    );
+    r.assert_position_is_the_report();
+}
+
+#[test]
+fn a_stop_behind_a_full_queue_brakes_at_the_limit_within_50_ms_and_leaves_the_board_idle() {
+    let r = Run::new(&full_queue(), &[(1000, Operator::Stop)]);
+    assert!(r.interrupted);
+    assert_eq!((r.status.state, r.status.queue_depth), (MachineState::Idle, 0));
+    assert!(r.last_step() <= r.request + ticks(50.0 + braking_ms(10.0)));
+    r.assert_within_the_acceleration_limit();
+    r.assert_position_is_the_report();
+}
+
+#[test]
+fn a_hold_behind_a_full_queue_stands_within_50_ms_and_a_stop_then_ends_the_job() {
+    let r = Run::new(
+        &full_queue(),
+        &[(1000, Operator::Hold), (1500, Operator::Stop)],
+    );
+    assert!(r.interrupted);
+    assert_eq!((r.status.state, r.status.queue_depth), (MachineState::Idle, 0));
+    // Nothing moved after the hold's deceleration: the stop added no step.
+    assert!(r.last_step() <= r.request + ticks(50.0 + braking_ms(10.0)));
+    r.assert_within_the_acceleration_limit();
+    r.assert_position_is_the_report();
+}
+
+#[test]
+fn feed_50_behind_a_full_queue_halves_the_running_move_within_50_ms() {
+    let r = Run::new(
+        &full_queue(),
+        &[(1000, Operator::Feed(50)), (1400, Operator::Stop)],
+    );
+    let x = r.x();
+    let before = r.speed(&x, r.request - ticks(30.0), 20.0);
+    let after = r.speed(&x, r.request + ticks(50.0 + braking_ms(5.0)), 20.0);
+    assert!((before - 10.0).abs() < 0.3, "before: {before} mm/s");
+    assert!((after - 5.0).abs() < 0.3, "after: {after} mm/s");
+    r.assert_within_the_acceleration_limit();
+    r.assert_position_is_the_report();
+}
+
+#[test]
+fn feed_50_and_150_on_one_long_move_change_its_step_rate_within_50_ms_at_the_limit() {
+    for (pct, expected) in [(50u8, 10.0), (150, 30.0)] {
+        // 40 mm at 20 mm/s; the override 1 s in.
+        let r = Run::new("G1 X40 F1200\n", &[(1000, Operator::Feed(pct))]);
+        assert!(!r.interrupted);
+        assert_eq!(r.status.steps[0], 40 * 80, "the move ends on its target");
+        let x = r.x();
+        let before = r.speed(&x, r.request - ticks(30.0), 20.0);
+        let after = r.speed(&x, r.request + ticks(50.0 + braking_ms(10.0)), 20.0);
+        assert!((before - 20.0).abs() < 0.3, "{pct} %: before {before} mm/s");
+        assert!(
+            (after - expected).abs() < 0.3,
+            "{pct} %: after {after} mm/s (expected {expected})"
+        );
+        r.assert_within_the_acceleration_limit();
+        r.assert_position_is_the_report();
+    }
+}
+
+#[test]
+fn a_stop_during_m400_brakes_within_50_ms() {
+    let r = Run::new("G1 X20 F600\nM400\nG1 X0\n", &[(1000, Operator::Stop)]);
+    assert!(r.interrupted);
+    assert!(r.last_step() <= r.request + ticks(50.0 + braking_ms(10.0)));
+    assert!(r.status.steps[0] < 20 * 80);
+    r.assert_within_the_acceleration_limit();
+    r.assert_position_is_the_report();
+}
+
+#[test]
+fn an_estop_during_the_final_wait_stops_the_pulses_within_50_ms() {
+    let r = Run::new("G1 X20 F600\n", &[(1000, Operator::EStop)]);
+    assert!(r.interrupted);
+    assert_eq!(r.status.state, MachineState::EStop);
+    assert!(r.last_step() <= r.request + ticks(50.0));
+    r.assert_position_is_the_report();
+}
+
+#[test]
+fn an_estop_during_an_m0_pause_latches_and_nothing_after_it_runs() {
+    let r = Run::new("G1 X5 F600\nM0\nG1 X20\n", &[(1000, Operator::EStop)]);
+    assert!(r.interrupted);
+    assert_eq!(r.status.state, MachineState::EStop);
+    assert_eq!(r.status.steps[0], 5 * 80, "the move after M0 never ran");
+    r.assert_position_is_the_report();
+}
+
+#[test]
+fn a_stop_while_a_stop_is_braking_can_still_become_an_estop() {
+    // Esc, then Esc again: the second is an e-stop even while the first stop waits.
+    let r = Run::new(
+        "G1 X100 F3000\n",
+        &[(500, Operator::Stop), (505, Operator::EStop)],
+    );
+    assert!(r.interrupted);
+    assert_eq!(r.status.state, MachineState::EStop);
+    r.assert_position_is_the_report();
+}
