@@ -33,11 +33,15 @@ paw's own: status, unlock, help, quit";
 /// `paw console --port PATH [--config FILE]`: one line of stdin at a time. Each G-code line is
 /// interpreted after the ones before it (so modes carry over), planned, checked and run to its
 /// end, then answered `ok` or with its error; nothing of a bad line runs.
-pub fn run(board: &crate::serve::PortArgs, config: Option<&Path>) -> Result<()> {
+pub fn run(
+    board: &crate::serve::PortArgs,
+    takeover: &crate::serve::TakeoverArgs,
+    config: Option<&Path>,
+) -> Result<()> {
     let cfg = load_config(config)?;
     let (mut client, info) = board.connect()?;
     let t = Duration::from_secs(3);
-    let start = paw_host::to_mm(client.status(t)?.position);
+    let start = paw_host::to_mm(takeover.claim(&mut client)?.position);
     for c in job::configure(&cfg) {
         client.send(c, t)?;
     }

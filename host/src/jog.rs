@@ -51,6 +51,9 @@ pub struct JogArgs {
     /// BTN_START, BTN_EAST with 1 / 0).
     #[arg(long, value_name = "FILE")]
     pub gamepad_script: Option<std::path::PathBuf>,
+    /// What to do with a job another sender left on the board (`--resume`, `--flush`).
+    #[command(flatten)]
+    pub takeover: crate::serve::TakeoverArgs,
 }
 
 /// `paw jog --port PATH [--config FILE]` (or `--arm`, [`crate::jog_arm`]). The board keeps the
@@ -69,8 +72,7 @@ pub fn run(args: &JogArgs) -> Result<()> {
     };
     let cfg = load_config(args.config.as_deref())?;
     let (mut client, _) = board.connect()?;
-    let t = Duration::from_secs(3);
-    let s = client.status(t)?;
+    let s = args.takeover.claim(&mut client)?;
     if std::io::stdin().is_terminal() {
         keys(&mut client, &cfg, &s)
     } else {

@@ -85,6 +85,8 @@ enum Command {
     Console {
         #[command(flatten)]
         board: serve::PortArgs,
+        #[command(flatten)]
+        takeover: serve::TakeoverArgs,
         /// Machine configuration (as `paw send`'s).
         #[arg(long)]
         config: Option<std::path::PathBuf>,
@@ -137,7 +139,11 @@ fn main() -> ExitCode {
         Command::Unlock { board } => serve::unlock(board),
         Command::Jog(args) => jog::run(args),
         Command::Ports => serve::ports(),
-        Command::Console { board, config } => console::run(board, config.as_deref()),
+        Command::Console {
+            board,
+            takeover,
+            config,
+        } => console::run(board, takeover, config.as_deref()),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -11,7 +11,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use paw_gcode::{job, Job, MachineConfig, Program};
 use paw_host::operator::OperatorInput;
 use paw_host::{stream_replanned, validate, Board, Done, SessionError, SimOptions};
-use paw_proto::msg::{Command, MachineState};
+use paw_proto::msg::MachineState;
 use paw_sim::{SIM_DRIVERS, SIM_TICK_HZ};
 use serde::Serialize;
 use std::cell::Cell;
@@ -63,12 +63,9 @@ pub struct SendArgs {
     /// Pause at `M1` too (optional stops), as at `M0`.
     #[arg(long)]
     pub optional_stop: bool,
-    /// The board holds a job from an earlier send (feed hold): finish it first, then send.
-    #[arg(long, conflicts_with = "flush")]
-    pub resume: bool,
-    /// The board holds a job from an earlier send (feed hold): drop it, then send.
-    #[arg(long)]
-    pub flush: bool,
+    /// What to do with a job another sender left on the board (`--resume`, `--flush`).
+    #[command(flatten)]
+    pub takeover: crate::serve::TakeoverArgs,
 }
 
 /// The board's own rules over every command of the job (paw-device, moving nothing): the
@@ -208,37 +205,42 @@ impl<T: Copy> Axes<T> {
 }
 
 /// Refuses to start on a board in e-stop or alarm (they stay until `paw unlock`), and on a
-/// held job unless `--resume` (finish it) or `--flush` (drop it) says what to do with it.
+/// running or held job of another sender's unless `--resume` (finish it) or `--flush` (drop it)
+/// says what to do with it.
 fn latched(
     client: &mut paw_host::Client<paw_host::SerialTransport>,
     path: &str,
     args: &SendArgs,
 ) -> Result<()> {
-    let t = Duration::from_secs(5);
-    let s = client.status(t)?;
+    let s = args.takeover.claim(client)?;
     let why = match s.state {
         MachineState::EStop => "is in emergency stop",
         MachineState::Alarm => "stands in alarm (a hard limit tripped, or homing failed)",
-        MachineState::Hold if args.resume => {
-            client.send(Command::Resume, t)?;
-            client.wait_idle()?;
-            return Ok(());
-        }
-        MachineState::Hold if args.flush => {
-            paw_host::operator::abort(client, &std::sync::atomic::AtomicBool::new(false))?;
-            return Ok(());
-        }
-        MachineState::Hold => {
-            return Err(anyhow!(
-                "the board holds a job from an earlier send ({} commands queued): `paw send --resume …` finishes it first, `paw send --flush …` drops it",
-                s.queue_depth
-            ))
-        }
         _ => return Ok(()),
     };
     Err(anyhow!(
         "the board {why}: nothing sent. Check the machine, then run `paw unlock --port {path}`"
     ))
+}
+
+/// Refuses a program that pauses (`M0`, or `M1` with `--optional-stop`) where nothing could
+/// resume it: the program itself is standard input, so no control line can follow.
+fn resumable(args: &SendArgs, job: &Job) -> Result<()> {
+    if !is_stdin(&args.file) {
+        return Ok(());
+    }
+    let pause = job.steps.iter().zip(&job.lines).find(|(s, _)| match s {
+        paw_gcode::Step::Pause { optional } => !optional || args.optional_stop,
+        _ => false,
+    });
+    match pause {
+        Some((_, line)) => Err(UsageError(format!(
+            "{}:{line}: M0 pauses until `resume`, which needs a terminal or control lines on stdin; the program is stdin here: nothing sent",
+            name(&args.file)
+        ))
+        .into()),
+        None => Ok(()),
+    }
 }
 
 /// The program from line `n` (`--from-line`) for a board at `at`; the whole program without.
@@ -284,8 +286,10 @@ pub fn send(args: &SendArgs) -> Result<()> {
         SIM_TICK_HZ,
         &cfg,
     )?;
+    resumable(args, &job::build(&prog, &cfg, SIM_TICK_HZ))?;
     let stop = Arc::new(AtomicBool::new(false));
     let flag = stop.clone();
+    // Ctrl-C, SIGTERM and SIGHUP alike (ctrlc's `termination`).
     let _ = ctrlc::set_handler(move || flag.store(true, Ordering::Relaxed));
     let port = args.port.clone().or(cfg.port.clone());
     let baud = args.baud.unwrap_or(cfg.baud);
@@ -315,6 +319,9 @@ pub fn send(args: &SendArgs) -> Result<()> {
     let prog = from_line(prog, &cfg, args.from_line, origin)?;
     let mut job = job::build(&prog, &cfg, info.tick_hz);
     board_rules(&args.file, &job, info.tick_hz, &cfg)?;
+    if !args.optional_stop {
+        job.drop_optional_stops();
+    }
     say_step_rate_cap(&job);
     let moves = job.moves().count();
     let bar = if args.quiet {
@@ -361,9 +368,6 @@ pub fn send(args: &SendArgs) -> Result<()> {
         let lines = std::io::BufReader::new(std::io::stdin());
         (OperatorInput::with_lines(stop.clone(), lines), None)
     };
-    if !args.optional_stop {
-        job.drop_optional_stops();
-    }
     let streamed = stream_replanned(client, &job, &bar, &controls, Some(&replan));
     drop(raw);
     let (status, interrupted) = streamed.map_err(|e| match e {

@@ -211,6 +211,41 @@ pub struct PortArgs {
     pub baud: u32,
 }
 
+/// What to do with a job another sender left running or held on the board.
+#[derive(Debug, Args, Clone, Copy, Default)]
+pub struct TakeoverArgs {
+    /// The board runs or holds a job from another sender: wait for it to finish (resuming a
+    /// held one) first.
+    #[arg(long, conflicts_with = "flush")]
+    pub resume: bool,
+    /// The board runs or holds a job from another sender: stop it at the acceleration limit
+    /// and drop its queue first, then start from where it stands.
+    #[arg(long)]
+    pub flush: bool,
+}
+
+impl TakeoverArgs {
+    /// The board idle for this command (or the refusal, naming these flags); its status.
+    pub fn claim<T: paw_proto::transport::Transport>(
+        &self,
+        client: &mut Client<T>,
+    ) -> Result<paw_proto::msg::Status> {
+        let leftover = if self.resume {
+            paw_host::claim::Leftover::Resume
+        } else if self.flush {
+            paw_host::claim::Leftover::Flush
+        } else {
+            paw_host::claim::Leftover::Refuse
+        };
+        paw_host::claim::claim(client, leftover).map_err(|e| match e {
+            e @ paw_host::SessionError::Busy { .. } => anyhow::anyhow!(
+                "{e}. `--resume` waits for it to finish first, `--flush` stops it at the acceleration limit and drops its queue"
+            ),
+            e => e.into(),
+        })
+    }
+}
+
 impl PortArgs {
     /// Opens the port and shakes hands: the client and the board's hello.
     pub fn connect(&self) -> Result<(Client<SerialTransport>, paw_proto::msg::DeviceInfo)> {

@@ -57,7 +57,12 @@ impl Run {
 
     /// The tick of X's last step.
     fn last_step(&self) -> u64 {
-        self.trace().iter().filter(|t| t.1 == 0).map(|t| t.0).max().unwrap()
+        self.trace()
+            .iter()
+            .filter(|t| t.1 == 0)
+            .map(|t| t.0)
+            .max()
+            .unwrap()
     }
 
     /// X's speed (mm/s) over the `ms` milliseconds from tick `at`.
@@ -79,7 +84,10 @@ impl Run {
     /// The board stands where it says and where its pins are: every step accounted for.
     fn assert_position_is_the_report(&self) {
         assert_eq!(i64::from(self.status.steps[0]), self.board.pins.position[0]);
-        assert_eq!(self.board.pins.pulses[0] as i64, self.board.pins.position[0]);
+        assert_eq!(
+            self.board.pins.pulses[0] as i64,
+            self.board.pins.position[0]
+        );
     }
 }
 
@@ -115,7 +123,10 @@ fn an_estop_behind_a_full_queue_stops_the_pulses_within_50_ms() {
 fn a_stop_behind_a_full_queue_brakes_at_the_limit_within_50_ms_and_leaves_the_board_idle() {
     let r = Run::new(&full_queue(), &[(1000, Operator::Stop)]);
     assert!(r.interrupted);
-    assert_eq!((r.status.state, r.status.queue_depth), (MachineState::Idle, 0));
+    assert_eq!(
+        (r.status.state, r.status.queue_depth),
+        (MachineState::Idle, 0)
+    );
     assert!(r.last_step() <= r.request + ticks(50.0 + braking_ms(10.0)));
     r.assert_within_the_acceleration_limit();
     r.assert_position_is_the_report();
@@ -128,7 +139,10 @@ fn a_hold_behind_a_full_queue_stands_within_50_ms_and_a_stop_then_ends_the_job()
         &[(1000, Operator::Hold), (1500, Operator::Stop)],
     );
     assert!(r.interrupted);
-    assert_eq!((r.status.state, r.status.queue_depth), (MachineState::Idle, 0));
+    assert_eq!(
+        (r.status.state, r.status.queue_depth),
+        (MachineState::Idle, 0)
+    );
     // Nothing moved after the hold's deceleration: the stop added no step.
     assert!(r.last_step() <= r.request + ticks(50.0 + braking_ms(10.0)));
     r.assert_within_the_acceleration_limit();

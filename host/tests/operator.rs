@@ -7,8 +7,8 @@ use std::process::{Command, Stdio};
 use std::sync::atomic::Ordering;
 use std::time::{Duration, Instant};
 
-use paw_gcode::{job, parse_program, MachineConfig};
 use common::script::Script;
+use paw_gcode::{job, parse_program, MachineConfig};
 use paw_host::operator::Operator;
 use paw_host::{stream, Silent, SIM_TICK_HZ};
 use paw_proto::msg::MachineState;

@@ -5,6 +5,7 @@ mod cycle;
 mod dc;
 mod motion;
 mod speed;
+mod watchdog;
 
 pub(crate) use cycle::Cycle;
 
@@ -116,6 +117,10 @@ pub struct Device<M: MotionPort = LocalMotion> {
     speeds: Deque<speed::Speed, { paw_motion::QUEUE + 2 }>,
     /// An override changed since the converted moves were planned.
     override_due: bool,
+    /// The link watchdog's time (`Command::HostTimeout`), ms; 0: off.
+    host_timeout_ms: u16,
+    /// When the last command arrived (the device's ms clock).
+    last_command_ms: u64,
     /// The DC joints' loops.
     joints: crate::joints::Joints,
     /// A `SegmentJoints` and its command index: the DC part of the segment that comes next.
@@ -240,6 +245,8 @@ impl<M: MotionPort> Device<M> {
             in_queue: Deque::new(),
             speeds: Deque::new(),
             override_due: false,
+            host_timeout_ms: 0,
+            last_command_ms: 0,
             segment_joints: None,
             joints: crate::joints::Joints::new(cfg.tick_hz, cfg.tick_hz >> paw_motion::SUB_SHIFT),
             reported: 0,
@@ -291,6 +298,7 @@ impl<M: MotionPort> Device<M> {
             self.handshake_ok = false;
             self.finished = None;
             self.finished_count = 0;
+            self.host_timeout_ms = 0;
         }
         // A command is taken from the link only when its reply (and the alarm and finished
         // events a status reply may need ahead of it) has room: the rest wait in
@@ -298,6 +306,7 @@ impl<M: MotionPort> Device<M> {
         // no reply is ever dropped.
         while self.outbox.len() + 4 <= OUTBOX {
             let Some(cmd) = self.link.recv() else { break };
+            self.heard_host();
             let index = self.next_command;
             let last = index.wrapping_add(cmd.indices() - 1);
             self.next_command = self.next_command.wrapping_add(cmd.indices());
@@ -344,6 +353,7 @@ impl<M: MotionPort> Device<M> {
         self.run_cycle();
         self.feed();
         self.follow_override();
+        self.watchdog();
         while self.link.can_send() {
             let r = match self.outbox.pop_front() {
                 Some(r) => r,
@@ -669,6 +679,11 @@ impl<M: MotionPort> Device<M> {
             Command::Home(h) => self.home(index, &h).map(|()| None),
             Command::MotionMode { rapid } => {
                 self.rapid_mode = rapid;
+                Ok(None)
+            }
+            Command::HostTimeout { ms } => {
+                self.host_timeout_ms = ms;
+                self.last_command_ms = self.now_ms;
                 Ok(None)
             }
             Command::Probe(p) => self.probe(index, &p).map(|()| None),

@@ -176,6 +176,7 @@ struct File {
     joint: Option<std::collections::BTreeMap<String, DcJointConfig>>,
     hard_limits: Option<bool>,
     homing_order: Option<Vec<String>>,
+    host_timeout_ms: Option<u16>,
     sim: Option<SimConfig>,
 }
 
@@ -284,6 +285,9 @@ pub struct MachineConfig {
     /// The order G28 homes the axes that have a switch (`homing_order`, Z first by default:
     /// the tool rises clear before X and Y move).
     pub homing_order: Vec<usize>,
+    /// The board's link watchdog, ms (`host_timeout_ms`; 0, the default, is off): a board
+    /// moving a job that hears nothing from its host for this long holds and drops the job.
+    pub host_timeout_ms: u16,
     /// The simulated board's machine (`[sim]`).
     pub sim: SimConfig,
 }
@@ -302,6 +306,7 @@ impl Default for MachineConfig {
             joints: [None; MAX_JOINTS],
             hard_limits: false,
             homing_order: vec![2, 0, 1],
+            host_timeout_ms: 0,
             sim: SimConfig::default(),
         }
     }
@@ -332,6 +337,7 @@ impl MachineConfig {
                 Some(v) => homing_order(&v).map_err(|e| format!("{name}: homing_order: {e}"))?,
                 None => d.homing_order,
             },
+            host_timeout_ms: f.host_timeout_ms.unwrap_or(d.host_timeout_ms),
             sim: f.sim.unwrap_or_default(),
         };
         cfg.validate().map_err(|e| format!("{name}: {e}"))?;

@@ -100,7 +100,8 @@ impl Job {
     }
 }
 
-/// The four `ConfigureAxis` commands for a configuration, and which switches are hard limits.
+/// The four `ConfigureAxis` commands for a configuration, which switches are hard limits, and
+/// the link watchdog when `host_timeout_ms` sets one.
 pub fn configure(cfg: &MachineConfig) -> Vec<Command> {
     cfg.axes
         .iter()
@@ -123,6 +124,9 @@ pub fn configure(cfg: &MachineConfig) -> Vec<Command> {
         })
         .chain(std::iter::once(Command::HardLimits {
             mask: cfg.limit_mask(),
+        }))
+        .chain((cfg.host_timeout_ms > 0).then_some(Command::HostTimeout {
+            ms: cfg.host_timeout_ms,
         }))
         .collect()
 }

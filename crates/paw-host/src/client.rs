@@ -63,6 +63,18 @@ pub enum ClientError {
     Refused(ErrorCode),
 }
 
+impl ClientError {
+    /// The same failure, named as part of a longer wait for `waiting` (a silent board while
+    /// the host waited for a status report during it is silent during the whole wait).
+    pub fn waiting_for(self, waiting: &'static str) -> Self {
+        match self {
+            Self::Silent { quiet, .. } => Self::Silent { waiting, quiet },
+            Self::StandsStill { still, .. } => Self::StandsStill { waiting, still },
+            other => other,
+        }
+    }
+}
+
 /// A connection to a board (real, emulated or simulated) over any transport.
 pub struct Client<T: Transport> {
     io: T,
@@ -230,16 +242,24 @@ impl<T: Transport> Client<T> {
     }
 
     /// Waits for `done`, failing only once the board has said nothing for `timeout` (counted
-    /// from the start of this wait at the earliest).
+    /// from the start of this wait at the earliest): [`ClientError::Silent`] naming `waiting`,
+    /// or, when `None` (the first contact), [`ClientError::Timeout`].
     fn wait_until(
         &mut self,
         timeout: Duration,
+        waiting: Option<&'static str>,
         mut done: impl FnMut(&Self) -> bool,
     ) -> Result<(), ClientError> {
         let begun = Instant::now();
         while !done(self) {
             if self.silent_for(begun, timeout) {
-                return Err(ClientError::Timeout(timeout));
+                return Err(match waiting {
+                    Some(waiting) => ClientError::Silent {
+                        waiting,
+                        quiet: timeout,
+                    },
+                    None => ClientError::Timeout(timeout),
+                });
             }
             if !self.pump()? {
                 std::thread::sleep(Duration::from_micros(100));
@@ -252,7 +272,7 @@ impl<T: Transport> Client<T> {
     pub fn connect(&mut self, timeout: Duration) -> Result<DeviceInfo, ClientError> {
         // A new session first, so a board that served another host is not confused.
         self.link.begin_reset(self.now());
-        self.wait_until(timeout, |c| !c.link.is_resetting())?;
+        self.wait_until(timeout, None, |c| !c.link.is_resetting())?;
         // The board numbers the new session's commands from 0, and so does the client.
         self.sent = 0;
         self.answered = 0;
@@ -274,7 +294,7 @@ impl<T: Transport> Client<T> {
             },
             timeout,
         )?;
-        self.wait_until(timeout, |c| {
+        self.wait_until(timeout, None, |c| {
             c.info.is_some() || c.errors.iter().any(|e| e.0 == index)
         })?;
         if let Some(&(_, code)) = self.errors.iter().find(|e| e.0 == index) {
@@ -422,7 +442,9 @@ impl<T: Transport> Client<T> {
     /// One status report.
     pub fn status(&mut self, timeout: Duration) -> Result<Status, ClientError> {
         let index = self.send(Command::QueryStatus, timeout)?;
-        self.wait_until(timeout, |c| c.status.is_some_and(|(i, _)| i >= index))?;
+        self.wait_until(timeout, Some("a status report"), |c| {
+            c.status.is_some_and(|(i, _)| i >= index)
+        })?;
         self.status
             .map(|s| s.1)
             .ok_or(ClientError::Timeout(timeout))
@@ -431,14 +453,16 @@ impl<T: Transport> Client<T> {
     /// The board's last probing result since it powered on (`None`: it has not probed).
     pub fn last_probe(&mut self, timeout: Duration) -> Result<Option<ProbeResult>, ClientError> {
         let index = self.send(Command::QueryProbe, timeout)?;
-        self.wait_until(timeout, |c| c.probe_answer.is_some_and(|(i, _)| i >= index))?;
+        self.wait_until(timeout, Some("the last probe's result"), |c| {
+            c.probe_answer.is_some_and(|(i, _)| i >= index)
+        })?;
         Ok(self.probe_answer.and_then(|p| p.1))
     }
 
     /// DC joint `joint`'s loop: angle, tracking error, the peak since the hello.
     pub fn joint(&mut self, joint: u8, timeout: Duration) -> Result<JointStatus, ClientError> {
         let index = self.send(Command::QueryJoint { joint }, timeout)?;
-        self.wait_until(timeout, |c| {
+        self.wait_until(timeout, Some("a DC joint's status"), |c| {
             c.joint_answer.is_some_and(|(i, _)| i >= index) || c.errors.iter().any(|e| e.0 == index)
         })?;
         match self.joint_answer {
@@ -461,10 +485,7 @@ impl<T: Transport> Client<T> {
     pub fn wait_idle_polling(&mut self, every: Duration) -> Result<Status, ClientError> {
         let waiting = "the board to finish its moves";
         loop {
-            let s = self.status(SILENCE).map_err(|_| ClientError::Silent {
-                waiting,
-                quiet: SILENCE,
-            })?;
+            let s = self.status(SILENCE).map_err(|e| e.waiting_for(waiting))?;
             if self.settled(&s) {
                 return Ok(s);
             }

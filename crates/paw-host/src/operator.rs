@@ -236,7 +236,9 @@ pub fn wait_for_operator<T: Transport>(
         client.pump().map_err(SessionError::Io)?;
         if last.elapsed() > Duration::from_millis(500) {
             // Keep the session alive, and notice a board that went away.
-            client.status(EXCHANGE)?;
+            client
+                .status(EXCHANGE)
+                .map_err(|e| e.waiting_for("the operator to resume"))?;
             last = Instant::now();
         }
         std::thread::sleep(Duration::from_millis(5));
@@ -255,11 +257,14 @@ pub fn abort<T: Transport>(
         if controls.poll() == Some(Operator::EStop) {
             return estop(client);
         }
-        let s = client.status(EXCHANGE)?;
+        let waiting = "the board to stop";
+        let s = client
+            .status(EXCHANGE)
+            .map_err(|e| e.waiting_for(waiting))?;
         if s.state != MachineState::Running && s.state != MachineState::Hold && s.queue_depth == 0 {
             return Ok(s);
         }
-        client.alive("the board to stop")?;
+        client.alive(waiting)?;
         std::thread::sleep(Duration::from_millis(2));
     }
 }
@@ -301,11 +306,14 @@ pub fn wait_idle<T: Transport>(
         if let Handled::Stopped(s) = handle(client, controls, None)? {
             return Ok(Err(s));
         }
-        let s = client.status(EXCHANGE)?;
+        let waiting = "the board to finish its moves";
+        let s = client
+            .status(EXCHANGE)
+            .map_err(|e| e.waiting_for(waiting))?;
         if client.settled(&s) {
             return Ok(Ok(s));
         }
-        client.alive("the board to finish its moves")?;
+        client.alive(waiting)?;
         // Short sleeps: the operator is heard within a few milliseconds.
         let end = Instant::now() + every;
         while Instant::now() < end {

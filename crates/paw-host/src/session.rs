@@ -71,9 +71,27 @@ pub enum SessionError {
         /// The G-code line.
         line: usize,
     },
+    /// The board runs or holds a job of another sender's: nothing was planned from it.
+    #[error("the board is {} a job from another sender ({queued} commands queued, at X{:.3} Y{:.3} Z{:.3} E{:.3}): nothing is planned from a moving position", busy_word(*.state), at[0], at[1], at[2], at[3])]
+    Busy {
+        /// Running or Hold.
+        state: MachineState,
+        /// Commands waiting in its queue.
+        queued: u16,
+        /// Where it was, mm.
+        at: [f64; 4],
+    },
     /// Re-planning the program after a probe failed.
     #[error("re-planning after the probe: {0}")]
     Replan(String),
+}
+
+fn busy_word(state: MachineState) -> &'static str {
+    if state == MachineState::Hold {
+        "holding"
+    } else {
+        "running"
+    }
 }
 
 fn homing_why(o: paw_proto::msg::HomeOutcome) -> &'static str {
@@ -166,8 +184,28 @@ pub fn stream<T: Transport>(
 
 /// [`stream`], re-planning the rest of the job with `replan` after each probing move (where
 /// the machine stopped is known only then). Without it the job continues as planned, from the
-/// probe's target.
+/// probe's target. A board that stops answering or stands still on a move ends the stream
+/// with that error, after a hold and an abort sent in case it still hears.
 pub fn stream_replanned<T: Transport>(
+    client: &mut Client<T>,
+    job: &Job,
+    progress: &dyn Progress,
+    controls: &dyn Controls,
+    replan: Option<Replan<'_>>,
+) -> Result<(Status, bool), SessionError> {
+    let r = stream_job(client, job, progress, controls, replan);
+    if let Err(SessionError::Client(ClientError::Silent { .. } | ClientError::StandsStill { .. })) =
+        &r
+    {
+        for c in [Command::FeedHold, Command::Abort] {
+            let _ = client.send(c, Duration::from_millis(200));
+        }
+        progress.abandoned("the board stopped answering or moving: hold and abort sent");
+    }
+    r
+}
+
+fn stream_job<T: Transport>(
     client: &mut Client<T>,
     job: &Job,
     progress: &dyn Progress,

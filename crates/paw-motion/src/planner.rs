@@ -244,7 +244,13 @@ pub fn plan_linear(
     let vx = mv.limits.v_exit.min(vmax);
     let accel = mv.limits.accel;
     if mv.limits.jerk == 0.0 && ve > mv.limits.v_max.min(v_cap) {
-        let profile = slowing(dist, ve, mv.limits.v_max.min(v_cap), mv.limits.v_exit, accel)?;
+        let profile = slowing(
+            dist,
+            ve,
+            mv.limits.v_max.min(v_cap),
+            mv.limits.v_exit,
+            accel,
+        )?;
         fill_three(cfg, &mut seg, &delta, &rho, profile)?;
         check_speed(cfg, &mut seg)?;
         return Ok(seg);

@@ -39,7 +39,7 @@ pub const SCHEMA: &str = "paw-proto 2: frame [kind<<4|seq][ack] kinds data,ack,n
 Command{Hello{u16,u32},ConfigureAxis{u8,u32 driver-steps/mm/1000,u16,bool,u32,u32,u32 jerk,Option<(i32,i32)>,Option<Driver{A4988,Drv8825,Tmc2209Standalone,Fixed}>,u32 pulse-ns,u32 dir-setup-ns,bool dual-edge},\
 Move{[i32;4],u32 feed/1000,u8,u8,u8},Segment{u32,[i32;4],[i32;4]},Moves{Option<u32>,u8,Vec<{[i32;4],u8};8>},Dwell{u32},SetPosition{[i32;4]},\
 FeedHold,Resume,EmergencyStop,QueryStatus,Motors{bool},Tool{Tool{Spindle,CoolantMist,CoolantFlood,Fan,Servo(u8)},u16,bool},HardLimits{u16},\
-Home{u8,bool,u32,u32,i32,i32,i32},Probe{[i32;4],u32,bool},QueryProbe,Unlock,Abort,FeedOverride{u8},RapidOverride{u8},MotionMode{bool},ConfigureJoint{u8,u32 counts/rev,f32 kp,f32 ki,f32 kd,f32 torque,u16 hz,Option<(i32,i32)>,bool},SegmentJoints{[i32;4] mdeg,[i32;4] mdeg/s},QueryJoint{u8}}; \
+Home{u8,bool,u32,u32,i32,i32,i32},Probe{[i32;4],u32,bool},QueryProbe,Unlock,Abort,FeedOverride{u8},RapidOverride{u8},MotionMode{bool},ConfigureJoint{u8,u32 counts/rev,f32 kp,f32 ki,f32 kd,f32 torque,u16 hz,Option<(i32,i32)>,bool},SegmentJoints{[i32;4] mdeg,[i32;4] mdeg/s},QueryJoint{u8},HostTimeout{u16 ms}}; \
 Reply{Hello{(u8,u8,u8),u16,u32,u32,u8,u16},Accepted{u32,u16},\
 Status{[i32;4],[i32;4],MachineState{Idle,Running,Hold,EStop,Error,Alarm},u16,u32,u32,u16 switches},\
 Error{u32,ErrorCode{VersionMismatch,OutOfRange,SoftLimit,InvalidMicrostep,QueueFull,EStopActive,NoSuchAxis,UnsupportedMicrostep,AfterRefusal,Alarm,Busy}},\

@@ -120,6 +120,14 @@ pub enum Command {
         /// Which joint.
         joint: u8,
     },
+    /// The link watchdog (machine config `host_timeout_ms`; 0, the default, turns it off):
+    /// a board that receives no command for `ms` while it moves holds, then drops its queue
+    /// once it stands (as [`Command::Abort`]), keeping its exact position. A new session turns
+    /// it off until its host sends this again.
+    HostTimeout {
+        /// Milliseconds without a command, 0 = off.
+        ms: u16,
+    },
 }
 
 /// One axis' homing cycle, in the axis' machine coordinates.

@@ -71,7 +71,8 @@ pub fn paw_on_terminal(args: &[&str], keys: &[(u64, &[u8])]) -> Output {
 
 /// A `paw sim` child process, killed when dropped (also when the test fails).
 pub struct Sim {
-    child: Child,
+    /// The `paw sim` process.
+    pub child: Child,
     /// The pseudo-terminal it serves.
     pub path: String,
 }

@@ -52,12 +52,17 @@ impl<M: MotionPort> Device<M> {
             return;
         }
         let pct = [self.override_pct(false), self.override_pct(true)];
-        if self.speeds.iter().all(|s| s.pct == pct[usize::from(s.rapid)]) {
+        if self
+            .speeds
+            .iter()
+            .all(|s| s.pct == pct[usize::from(s.rapid)])
+        {
             self.override_due = false;
             return;
         }
         let running = self.motion.engine(|e, _| {
-            let plain = e.state() == EngineState::Running && !e.hold_pending() && !e.speed_pending();
+            let plain =
+                e.state() == EngineState::Running && !e.hold_pending() && !e.speed_pending();
             e.current().filter(|_| plain).map(|c| c.index)
         });
         let Some(index) = running else { return };
@@ -74,7 +79,8 @@ impl<M: MotionPort> Device<M> {
         let cfg = self.engine_cfg();
         let copy = self.motion.engine(|e, _| e.clone());
         let planned = copy.plan_speed_ahead(&cfg, v_max, free_exit);
-        let handed = planned.filter(|&(rest, at)| self.motion.engine(|e, _| e.replace_at(rest, at)));
+        let handed =
+            planned.filter(|&(rest, at)| self.motion.engine(|e, _| e.replace_at(rest, at)));
         // Done with this segment once handed over, or when it cannot be (it keeps its speed).
         let handed_over = handed.is_some() || planned.is_none();
         if let Some((rest, _)) = handed {
