@@ -89,6 +89,8 @@ pub fn run(
                     ..Program::default()
                 };
                 let job = job::build(&new, before.config(), info.tick_hz);
+                // Only this line's refusals count: an earlier line's were answered already.
+                client.errors.clear();
                 match stream(&mut client, &job, &Replies, &nothing) {
                     Ok(_) if client.errors.is_empty() => println!("ok"),
                     Ok(_) => {

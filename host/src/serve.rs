@@ -345,7 +345,13 @@ fn serve_loop<T: Transport>(
     trace: &mut Option<impl Write>,
 ) -> Result<()> {
     let start = std::time::Instant::now();
+    let buttons = button_lines();
     while seconds.is_none_or(|s| start.elapsed().as_secs_f64() < s) {
+        // A button named on stdin is pressed now.
+        while let Ok(bit) = buttons.try_recv() {
+            let now = board.pins.now;
+            board.pins.press(bit, now);
+        }
         let busy = board.step(io)?;
         if let Some(w) = trace.as_mut() {
             board.drain_trace(w)?;
@@ -355,6 +361,31 @@ fn serve_loop<T: Transport>(
         }
     }
     Ok(())
+}
+
+/// The board's buttons as lines on stdin (`estop`, `hold`, `start`), read in a thread.
+fn button_lines() -> std::sync::mpsc::Receiver<u16> {
+    use std::io::BufRead;
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        for line in std::io::stdin().lock().lines() {
+            let Ok(line) = line else { break };
+            let bit = match line.trim() {
+                "" => continue,
+                "estop" => paw_hal::switch::ESTOP,
+                "hold" => paw_hal::switch::FEED_HOLD,
+                "start" => paw_hal::switch::CYCLE_START,
+                other => {
+                    eprintln!("paw sim: `{other}` is not a button (estop, hold, start)");
+                    continue;
+                }
+            };
+            if tx.send(bit).is_err() {
+                break;
+            }
+        }
+    });
+    rx
 }
 
 /// A pseudo-terminal for `paw sim`: the transport the board serves, the slave end to keep open,

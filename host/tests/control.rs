@@ -30,14 +30,36 @@ struct Run {
 
 impl Run {
     fn new(gcode: &str, events: &[(u64, Operator)]) -> Self {
+        Self::on(Clocked::start(), gcode, events)
+    }
+
+    /// `gcode` on a board whose buttons are pressed at `presses` (button, s of board time);
+    /// the request tick is the first press's.
+    fn pressed(gcode: &str, presses: &[(u16, f64)]) -> Self {
+        let at: Vec<(u16, u64)> = presses
+            .iter()
+            .map(|&(b, s)| (b, (s * f64::from(SIM_TICK_HZ)) as u64))
+            .collect();
+        let first = at[0].1;
+        let b = Clocked::with(move |board| {
+            for (button, tick) in at {
+                board.pins.press(button, tick);
+            }
+        });
+        let mut r = Self::on(b, gcode, &[]);
+        r.request = first;
+        r
+    }
+
+    fn on(mut b: Clocked, gcode: &str, events: &[(u64, Operator)]) -> Self {
         let cfg = MachineConfig::default();
         let prog = parse_program("control.gcode", gcode, &cfg);
         assert!(prog.errors.is_empty(), "{:?}", prog.errors);
         let job = job::build(&prog, &cfg, SIM_TICK_HZ);
         let script = Script::new(events);
-        let mut b = Clocked::start();
         let (status, interrupted) = stream(&mut b.client, &job, &Silent, &script).unwrap();
-        let request = b.tick_of(script.first_fired());
+        let fired = script.fired.borrow().first().map(|f| f.1);
+        let request = fired.map_or(0, |t| b.tick_of(t));
         Self {
             status,
             interrupted,
@@ -221,5 +243,49 @@ fn a_stop_while_a_stop_is_braking_can_still_become_an_estop() {
     );
     assert!(r.interrupted);
     assert_eq!(r.status.state, MachineState::EStop);
+    r.assert_position_is_the_report();
+}
+
+#[test]
+fn the_estop_button_stops_the_pulses_and_the_spindle_in_the_profile_tick_it_closes_and_latches() {
+    let r = Run::pressed(
+        "M3 S500\nG1 X100 F600\nG1 X0\n",
+        &[(paw_hal::switch::ESTOP, 1.0)],
+    );
+    assert_eq!(r.status.state, MachineState::EStop);
+    // The engine reads the buttons every profile tick (8 step ticks).
+    let late = r.last_step().saturating_sub(r.request);
+    assert!(late <= 8, "last step {late} ticks after the button");
+    let off = r
+        .board
+        .pins
+        .tool_changes
+        .iter()
+        .find(|c| c.0 >= r.request && c.1 == paw_hal::Tool::Spindle && c.2 == 0)
+        .expect("the spindle went off");
+    assert!(
+        off.0 <= r.request + 8,
+        "spindle off {} ticks late",
+        off.0 - r.request
+    );
+    assert!(r.status.steps[0] > 0 && r.status.steps[0] < 100 * 80);
+    r.assert_position_is_the_report();
+}
+
+#[test]
+fn the_hold_and_start_buttons_hold_at_the_limit_and_resume_to_the_exact_end() {
+    use paw_hal::switch::{CYCLE_START, FEED_HOLD};
+    let r = Run::pressed("G1 X20 F600\n", &[(FEED_HOLD, 0.5), (CYCLE_START, 1.5)]);
+    assert!(!r.interrupted);
+    assert_eq!(r.status.steps[0], 20 * 80, "the move ends on its target");
+    let x = r.x();
+    // Standing between the hold's stop and the start.
+    let stood = ticks(50.0 + braking_ms(10.0));
+    assert_eq!(
+        x[(r.request + stood) as usize],
+        x[(r.request + ticks(990.0)) as usize]
+    );
+    assert!(x[(r.request + ticks(1050.0)) as usize] > x[(r.request + ticks(990.0)) as usize]);
+    r.assert_within_the_acceleration_limit();
     r.assert_position_is_the_report();
 }

@@ -201,6 +201,28 @@ fn paw_console_runs_lines_with_modal_state_answers_each_and_runs_nothing_of_a_ba
 }
 
 #[test]
+fn paw_console_says_refused_only_for_a_line_the_board_refused_and_that_line_never_moves() {
+    // An e-stop, a move it refuses, the unlock, and a move that runs: only the second is
+    // refused, and the machine stands where the last one took it.
+    let sim = Sim::start(&[]);
+    let lines: &[u8] = b"M112\nG1 X1 F600\nunlock\nG1 X2 F100\nstatus\n";
+    let o = common::paw_fed(&["console", "--port", &sim.path], &[(0, lines)]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    let replies: Vec<&str> = out
+        .lines()
+        .skip(1)
+        .filter(|l| !l.starts_with("M112"))
+        .collect();
+    assert_eq!(replies.len(), 5, "{out}");
+    assert!(replies[1].contains("EStopActive"), "{out}");
+    assert_eq!(replies[2..4], ["ok", "ok"], "{out}");
+    assert_eq!(
+        replies[4], "Idle X2.000 Y0.000 Z0.000 E0.000 queue 0",
+        "{out}"
+    );
+}
+
+#[test]
 fn an_arm_on_dc_joints_sent_to_paw_sim_shows_each_joints_loop_in_paw_status() {
     let cfg = common::example("arm-dc.machine.toml");
     let sim = Sim::start(&["--seconds", "30", "--config", &cfg]);

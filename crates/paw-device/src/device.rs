@@ -1,6 +1,7 @@
 //! The device core: the link, the commands, the status. The motion half (limits, the pending
 //! queue, conversion to engine segments, hold and resume) is in `motion`.
 
+mod buttons;
 mod cycle;
 mod dc;
 mod motion;
@@ -121,6 +122,9 @@ pub struct Device<M: MotionPort = LocalMotion> {
     host_timeout_ms: u16,
     /// When the last command arrived (the device's ms clock).
     last_command_ms: u64,
+    /// The control buttons the board wires, and those closed at the last look.
+    buttons_wired: u16,
+    buttons_closed: u16,
     /// The DC joints' loops.
     joints: crate::joints::Joints,
     /// A `SegmentJoints` and its command index: the DC part of the segment that comes next.
@@ -247,6 +251,8 @@ impl<M: MotionPort> Device<M> {
             override_due: false,
             host_timeout_ms: 0,
             last_command_ms: 0,
+            buttons_wired: 0,
+            buttons_closed: 0,
             segment_joints: None,
             joints: crate::joints::Joints::new(cfg.tick_hz, cfg.tick_hz >> paw_motion::SUB_SHIFT),
             reported: 0,

@@ -191,6 +191,29 @@ pub struct SimConfig {
     /// The work surface under the probe, Z mm from where the board powered on: the probe
     /// reads closed at or below it; none unless set.
     pub probe_z: Option<f64>,
+    /// When the board's control buttons are pressed, s of board time from power-on (each
+    /// stays closed 100 ms); none wired unless set.
+    #[serde(default)]
+    pub buttons: SimButtons,
+}
+
+/// `[sim] buttons = { hold = 1.5, start = 3.0, estop = 9.0 }`.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimButtons {
+    /// The e-stop button, s.
+    pub estop: Option<f64>,
+    /// The feed-hold button, s.
+    pub hold: Option<f64>,
+    /// The cycle-start button, s.
+    pub start: Option<f64>,
+}
+
+impl SimButtons {
+    /// E-stop, feed hold, cycle start in order.
+    pub fn seconds(&self) -> [Option<f64>; 3] {
+        [self.estop, self.hold, self.start]
+    }
 }
 
 /// `[sim] endstops = { x = -12.5, y = -3.0, z = 7.5 }`.
@@ -435,6 +458,14 @@ impl MachineConfig {
             .any(|v| !v.is_finite())
         {
             return Err("sim.endstops: positions must be finite numbers of mm".into());
+        }
+        let names = ["estop", "hold", "start"];
+        for (s, name) in self.sim.buttons.seconds().iter().zip(names) {
+            if s.is_some_and(|s| !(s.is_finite() && (0.0..=1.0e6).contains(&s))) {
+                return Err(format!(
+                    "sim.buttons.{name}: must be a time in seconds from 0 to 1000000"
+                ));
+            }
         }
         if self.sim.probe_z.is_some_and(|v| !v.is_finite()) {
             return Err("sim.probe_z: must be a finite number of mm".into());

@@ -118,6 +118,11 @@ pub trait StepOutputs {
     fn switches(&mut self) -> u16 {
         0
     }
+    /// The switches this board wires (a [`switch`] mask): the control buttons among them are
+    /// read every profile tick. Called from the main loop.
+    fn wired(&self) -> u16 {
+        0
+    }
     /// Drives DC joint `joint`'s H-bridge at `duty` / 65 535 of full voltage, forward when
     /// positive (see [`joint`]); boards without that joint ignore it. Called from the main
     /// loop, never from the interrupt.

@@ -6,7 +6,7 @@ use embedded_hal::digital::{InputPin, OutputPin};
 use embedded_hal::pwm::SetDutyCycle;
 
 use crate::joint::{JointPins, QuadratureCounter};
-use crate::switch::{SwitchInput, ALL};
+use crate::switch::{SwitchInput, ALL, INPUTS};
 use crate::{PinAxes, StepOutputs, Tool, ToolPins};
 
 /// Stepper outputs `O`, tool outputs (PWM channels `P`, digital outputs `D`, `N` servos),
@@ -17,9 +17,10 @@ pub struct MachinePins<O, P, D, I, E, const N: usize, const J: usize> {
     pub axes: PinAxes<O>,
     /// Spindle or laser, fan, coolant, servos.
     pub tools: ToolPins<P, D, N>,
-    /// Switch inputs in the order of [`crate::switch::ALL`] (limit X, Y, Z, probe); `None`
-    /// where the board wires none (or cannot read them: under emulation).
-    pub switches: [Option<SwitchInput<I>>; 4],
+    /// Switch inputs in the order of [`crate::switch::ALL`] (limit X, Y, Z, probe, e-stop,
+    /// feed hold, cycle start); `None` where the board wires none (or cannot read them: under
+    /// emulation).
+    pub switches: [Option<SwitchInput<I>>; INPUTS],
     /// DC joints (driven and read from the main loop).
     pub joints: JointPins<P, D, E, J>,
 }
@@ -61,5 +62,12 @@ where
             }
         }
         mask
+    }
+    fn wired(&self) -> u16 {
+        self.switches
+            .iter()
+            .zip(ALL)
+            .filter(|(input, _)| input.is_some())
+            .fold(0, |m, (_, (bit, _))| m | bit)
     }
 }

@@ -1,5 +1,6 @@
-//! Switch inputs — limit switches and the probe — as the step engine reads them: one bit each
-//! in a mask, active when closed, debounced over embedded-hal `InputPin`s.
+//! Switch inputs — limit switches, the probe and the control buttons (e-stop, feed hold,
+//! cycle start, as Grbl's control pins) — as the step engine reads them: one bit each in a
+//! mask, active when closed, debounced over embedded-hal `InputPin`s.
 
 use embedded_hal::digital::InputPin;
 
@@ -11,6 +12,17 @@ pub const LIMIT_Y: u16 = 1 << 1;
 pub const LIMIT_Z: u16 = 1 << 2;
 /// The probe input.
 pub const PROBE: u16 = 1 << 8;
+/// The emergency-stop button: the step engine stops every pulse in the profile tick it reads
+/// it closed, turns the outputs off and latches in e-stop until unlocked.
+pub const ESTOP: u16 = 1 << 9;
+/// The feed-hold button: the board holds as on `!`.
+pub const FEED_HOLD: u16 = 1 << 10;
+/// The cycle-start button: the board resumes a hold as on `~`.
+pub const CYCLE_START: u16 = 1 << 11;
+/// The control buttons.
+pub const CONTROLS: u16 = ESTOP | FEED_HOLD | CYCLE_START;
+/// How many switch inputs a board may wire (the entries of [`ALL`]).
+pub const INPUTS: usize = 7;
 
 /// The limit switch of axis `k` (0 = X … 2 = Z); none for E.
 pub fn limit(k: usize) -> u16 {
@@ -23,14 +35,18 @@ pub fn limit(k: usize) -> u16 {
 }
 
 /// Every switch with its name, as the trace and the host's messages write it.
-pub const ALL: [(u16, &str); 4] = [
+pub const ALL: [(u16, &str); INPUTS] = [
     (LIMIT_X, "limit_x"),
     (LIMIT_Y, "limit_y"),
     (LIMIT_Z, "limit_z"),
     (PROBE, "probe"),
+    (ESTOP, "estop"),
+    (FEED_HOLD, "hold"),
+    (CYCLE_START, "start"),
 ];
 
-/// The names of the switches in `mask` (`limit_x`, `limit_y`, `limit_z`, `probe`).
+/// The names of the switches in `mask` (`limit_x`, `limit_y`, `limit_z`, `probe`, `estop`,
+/// `hold`, `start`).
 pub fn names(mask: u16) -> impl Iterator<Item = &'static str> {
     ALL.into_iter()
         .filter(move |(bit, _)| mask & bit != 0)

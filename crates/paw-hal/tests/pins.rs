@@ -183,9 +183,13 @@ fn one_board_drives_steps_tools_and_reads_active_low_switches_into_the_mask() {
             Some(SwitchInput::new(y_in.clone(), false, 1)),
             None,
             Some(SwitchInput::new(probe_in.clone(), false, 1)),
+            None,
+            None,
+            None,
         ],
         joints: JointPins::none(),
     };
+    assert_eq!(m.wired(), PROBE | LIMIT_Y, "the inputs it has");
     y_in.0.set(true);
     probe_in.0.set(true);
     assert_eq!(m.switches(), 0);

@@ -499,10 +499,13 @@ impl<T: Transport> Client<T> {
         self.answered == self.sent
     }
 
-    /// Whether the board, reporting `s`, has nothing more to do for this client: not running,
+    /// Whether the board, reporting `s`, has nothing more to do for this client: neither
+    /// running nor held (a hold from the board's own button is resumed by its start button),
     /// nothing queued, every command answered (what [`Client::wait_idle`] waits for).
     pub fn settled(&self, s: &Status) -> bool {
-        s.state != MachineState::Running && s.queue_depth == 0 && self.all_answered()
+        !matches!(s.state, MachineState::Running | MachineState::Hold)
+            && s.queue_depth == 0
+            && self.all_answered()
     }
 
     /// The link's counters.

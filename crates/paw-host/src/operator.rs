@@ -235,10 +235,19 @@ pub fn wait_for_operator<T: Transport>(
         }
         client.pump().map_err(SessionError::Io)?;
         if last.elapsed() > Duration::from_millis(500) {
-            // Keep the session alive, and notice a board that went away.
-            client
+            // Keep the session alive, notice a board that went away — and one resumed or
+            // e-stopped by its own buttons.
+            let s = client
                 .status(EXCHANGE)
                 .map_err(|e| e.waiting_for("the operator to resume"))?;
+            match s.state {
+                MachineState::Hold => {}
+                MachineState::EStop | MachineState::Alarm => return Ok(Some(Operator::EStop)),
+                _ => {
+                    eprintln!("paw: the board resumed (its cycle-start button)");
+                    return Ok(Some(Operator::Resume));
+                }
+            }
             last = Instant::now();
         }
         std::thread::sleep(Duration::from_millis(5));

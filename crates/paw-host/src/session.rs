@@ -514,6 +514,8 @@ pub struct SimOptions {
     pub endstops_mm: [Option<f64>; 3],
     /// The work surface under the probe, Z mm from where the board powered on.
     pub probe_z_mm: Option<f64>,
+    /// When its e-stop, feed-hold and cycle-start buttons are pressed, s of board time.
+    pub buttons_s: [Option<f64>; 3],
     /// The rotors on its DC joints' bridges and encoders (at rest at 0°).
     pub motors: [Option<paw_sim::DcMotor>; paw_hal::JOINTS],
 }
@@ -524,6 +526,12 @@ impl SimOptions {
     pub fn place(&self, board: &mut SimBoard) {
         board.endstops_mm = self.endstops_mm;
         board.probe_z_mm = self.probe_z_mm;
+        for (s, bit) in self.buttons_s.iter().zip(paw_sim::board::BUTTONS) {
+            if let Some(s) = s {
+                let tick = (s * f64::from(paw_sim::SIM_TICK_HZ)).round() as u64;
+                board.pins.press(bit, tick);
+            }
+        }
         board.pins.motors = self.motors;
     }
 
@@ -535,6 +543,7 @@ impl SimOptions {
             baud: None,
             endstops_mm: cfg.sim.endstops.mm(),
             probe_z_mm: cfg.sim.probe_z,
+            buttons_s: cfg.sim.buttons.seconds(),
             motors: cfg.joints.map(|j| {
                 j.map(|j| {
                     let mut m = paw_sim::DcMotor::new(

@@ -84,6 +84,9 @@ pub struct Engine {
     /// The switches that stop all motion when they close (hard limits), the switches last
     /// read, and those that tripped the alarm.
     limit_mask: u16,
+    /// The control buttons the board wires (`paw_hal::switch::CONTROLS`): read every profile
+    /// tick; a closed e-stop halts the engine in that tick.
+    controls: u16,
     switches: u16,
     tripped: u16,
     /// Where a watching segment's switches met their condition (steps), until the next one.
@@ -129,6 +132,7 @@ impl Engine {
             laser: None,
             laser_duty: 0,
             limit_mask: 0,
+            controls: 0,
             switches: 0,
             tripped: 0,
             contact: None,
@@ -175,10 +179,16 @@ impl Engine {
         self.start_pending_hold();
         let moving = self.current.is_some();
         let watch = self.current.as_ref().and_then(|s| s.watch);
-        if self.limit_mask != 0 || watch.is_some() {
+        if self.limit_mask != 0 || watch.is_some() || self.controls != 0 {
             // A hard limit that closes while the machine moves stops every pulse this tick
             // (except the switches a homing or probing segment is looking for).
             let now = out.switches();
+            if now & self.controls & paw_hal::switch::ESTOP != 0 {
+                // The e-stop button: no pulse after this tick, outputs off, latched.
+                self.switches = now;
+                self.estop(out);
+                return;
+            }
             let ignored = watch.map_or(0, |w| w.mask);
             let closed = now & !self.switches & self.limit_mask & !ignored;
             self.switches = now;
@@ -490,6 +500,7 @@ impl Engine {
         let standing = self.current.is_none()
             && self.laser.is_none()
             && self.limit_mask == 0
+            && self.controls == 0
             && self.replay.at_rest()
             && (0..AXES).all(|k| self.fine[k].stands_at(self.steps[k], self.x[k]))
             && match self.state {
@@ -584,6 +595,12 @@ impl Engine {
         ] {
             out.set_tool(tool, 0);
         }
+    }
+
+    /// The control buttons the board wires (a `paw_hal::switch` mask; only
+    /// [`paw_hal::switch::CONTROLS`] count): read every profile tick from now on.
+    pub fn set_controls(&mut self, mask: u16) {
+        self.controls = mask & paw_hal::switch::CONTROLS;
     }
 
     /// The switches that are hard limits (a `paw_hal::switch` mask; 0: none).

@@ -71,6 +71,11 @@ pub struct RecordingPins {
     pub probe_steps: Option<i64>,
     /// Switches that read closed wherever the axes are (a jammed or shorted switch).
     pub stuck_closed: u16,
+    /// The control buttons wired (`switch::CONTROLS` bits), and when each of e-stop, feed
+    /// hold and cycle start is next pressed (tick; it stays closed [`PRESS_TICKS`]).
+    pub buttons_wired: u16,
+    /// See [`RecordingPins::buttons_wired`].
+    pub presses: [Option<u64>; 3],
     /// The switches last read, and (tick, mask) of every change the engine saw, in order.
     pub switches_now: u16,
     /// See [`RecordingPins::switches_now`].
@@ -80,6 +85,12 @@ pub struct RecordingPins {
     /// The DC joints on the board's bridges and encoders, where fitted.
     pub motors: [Option<DcMotor>; JOINTS],
 }
+
+/// How long a simulated button stays pressed: 100 ms of board time.
+pub const PRESS_TICKS: u64 = SIM_TICK_HZ as u64 / 10;
+
+/// The simulated buttons, in the order of [`RecordingPins::presses`].
+pub const BUTTONS: [u16; 3] = [switch::ESTOP, switch::FEED_HOLD, switch::CYCLE_START];
 
 /// A tool output's name and value as the trace writes them: duties 0–1, coolant 0/1, servo µs.
 pub fn tool_row(tool: Tool, value: u16) -> (String, String) {
@@ -94,6 +105,14 @@ pub fn tool_row(tool: Tool, value: u16) -> (String, String) {
 }
 
 impl RecordingPins {
+    /// Presses `button` (one of [`BUTTONS`]) at `tick`, wiring it.
+    pub fn press(&mut self, button: u16, tick: u64) {
+        if let Some(k) = BUTTONS.iter().position(|&b| b == button) {
+            self.buttons_wired |= button;
+            self.presses[k] = Some(tick);
+        }
+    }
+
     /// Pins for drivers of `timing`, their edges checked against it.
     pub fn with_timing(timing: [DriverTiming; AXES]) -> Self {
         Self {
@@ -185,11 +204,19 @@ impl StepOutputs for RecordingPins {
         if self.probe_steps.is_some_and(|at| self.position[2] <= at) {
             mask |= switch::PROBE;
         }
+        for (at, bit) in self.presses.iter().zip(BUTTONS) {
+            if at.is_some_and(|t| self.now >= t && self.now < t + PRESS_TICKS) {
+                mask |= bit;
+            }
+        }
         if mask != self.switches_now {
             self.switches_now = mask;
             self.switch_changes.push((self.now, mask));
         }
         mask
+    }
+    fn wired(&self) -> u16 {
+        self.buttons_wired
     }
 }
 

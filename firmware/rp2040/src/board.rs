@@ -180,6 +180,12 @@ pub fn init(tick_hz: u32, baud: u32) -> Option<Board> {
         input(gp.gpio3.into_pull_up_input().into_dyn_pin()),
         input(gp.gpio25.into_pull_up_input().into_dyn_pin()),
         input(gp.gpio22.into_pull_up_input().into_dyn_pin()),
+        // The control buttons: e-stop on the E0-STOP header (GPIO16), feed hold and cycle
+        // start on the THB and TH0 thermistor headers (GPIO26, GPIO27: a button to ground
+        // there reads low through the header's pull-up).
+        input(gp.gpio16.into_pull_up_input().into_dyn_pin()),
+        input(gp.gpio26.into_pull_up_input().into_dyn_pin()),
+        input(gp.gpio27.into_pull_up_input().into_dyn_pin()),
     ];
     // No DC joints on this board (the SKR Pico has no encoder inputs); the device's loops
     // build and run, and have nothing to drive.

@@ -227,7 +227,7 @@ pub fn init(tick_hz: u32, baud: u32) -> Option<Board> {
         flood: Some(gpioc.pc11.into_push_pull_output().erase()),
         servos,
     };
-    // Limit X PA4, Y PA5, Z PA8, probe PA15. QEMU reads every GPIO input as 0, which would be
+    // Limit X PA4, Y PA5, Z PA8, probe PA15, the buttons below. QEMU reads every GPIO input as 0, which would be
     // a closed switch: under emulation the board has none.
     let input = |p: AnyPin<Input>| {
         (!emulated).then(|| SwitchInput::new(p, SWITCH_ACTIVE_HIGH, SWITCH_DEBOUNCE))
@@ -265,11 +265,16 @@ pub fn init(tick_hz: u32, baud: u32) -> Option<Board> {
         );
         (gpiod.pd2.into_pull_up_input().erase(), joints)
     };
+    // The control buttons, as Grbl's control pins: e-stop PC9, feed hold PA11, cycle start
+    // PA12 (both builds; PA11/PA12 are the USB pins, unused by paw).
     let switches = [
         input(gpioa.pa4.into_pull_up_input().erase()),
         input(gpioa.pa5.into_pull_up_input().erase()),
         input(gpioa.pa8.into_pull_up_input().erase()),
         input(probe),
+        input(gpioc.pc9.into_pull_up_input().erase()),
+        input(gpioa.pa11.into_pull_up_input().erase()),
+        input(gpioa.pa12.into_pull_up_input().erase()),
     ];
     let pins = MachinePins {
         axes,

@@ -162,6 +162,7 @@ pub fn machine_sim_board(
             z: endstops_mm[2],
         },
         probe_z: None,
+        buttons: Default::default(),
     };
     sim_machine(realtime, record, baud, sim)
 }

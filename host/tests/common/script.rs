@@ -70,6 +70,12 @@ pub struct Clocked {
 impl Clocked {
     /// A realtime board in the default machine, recording its step trace.
     pub fn start() -> Self {
+        Self::with(|_| {})
+    }
+
+    /// [`Clocked::start`], with `setup` applied to the board before it serves (its buttons'
+    /// presses, say).
+    pub fn with(setup: impl FnOnce(&mut paw_sim::SimBoard) + Send + 'static) -> Self {
         let zero = Arc::new(Mutex::new(None));
         let z = zero.clone();
         let (client, stop, handle) = super::sim_machine_with(
@@ -77,7 +83,10 @@ impl Clocked {
             true,
             None,
             paw_gcode::config::SimConfig::default(),
-            move |_| *z.lock().unwrap() = Some(Instant::now()),
+            move |b| {
+                setup(b);
+                *z.lock().unwrap() = Some(Instant::now());
+            },
         );
         let zero = zero.lock().unwrap().expect("the board started");
         Self {

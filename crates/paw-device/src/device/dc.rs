@@ -7,9 +7,11 @@ use paw_motion::{Engine, MotionPort};
 use super::Device;
 
 impl<M: MotionPort> Device<M> {
-    /// The DC joints' closed loops (main loop, every round): each joint whose update is due
-    /// reads its encoder, samples its reference at the engine's time and drives its bridge.
+    /// The main loop's machine I/O, every round: the control buttons (`device/buttons.rs`),
+    /// then the DC joints' closed loops — each joint whose update is due reads its encoder,
+    /// samples its reference at the engine's time and drives its bridge.
     pub fn control<O: StepOutputs>(&mut self, out: &mut O) {
+        self.buttons(out);
         // Without a joint, no critical section at all (the main loop calls this every round).
         if self.joints.next_due().is_none() {
             return;

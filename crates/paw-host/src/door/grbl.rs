@@ -237,6 +237,9 @@ impl Grbl {
             (paw_hal::switch::LIMIT_Y, 'Y'),
             (paw_hal::switch::LIMIT_Z, 'Z'),
             (paw_hal::switch::PROBE, 'P'),
+            (paw_hal::switch::ESTOP, 'R'),
+            (paw_hal::switch::FEED_HOLD, 'H'),
+            (paw_hal::switch::CYCLE_START, 'S'),
         ]
         .iter()
         .filter(|(bit, _)| s.switches & bit != 0)
