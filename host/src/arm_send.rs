@@ -92,6 +92,9 @@ pub fn send(
     let mut conn = paw_host::Board::open(port, cfg.baud, SimOptions::machine(&cfg))?;
     let client = &mut conn.client;
     let info = client.connect(t)?;
+    // Never on top of another sender's job.
+    let idle = std::sync::atomic::AtomicBool::new(false);
+    paw_host::claim::claim(client, paw_host::claim::Leftover::Refuse, &idle)?;
     let cmds = if info.tick_hz == paw_host::SIM_TICK_HZ {
         cmds
     } else {
@@ -101,10 +104,23 @@ pub fn send(
         .iter()
         .filter(|c| matches!(c, paw_proto::msg::Command::Segment(_)))
         .count();
+    // Ctrl-C (or SIGTERM, SIGHUP) stops the arm at its acceleration limits, whatever the
+    // board's queue holds.
+    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let flag = stop.clone();
+    let _ = ctrlc::set_handler(move || flag.store(true, std::sync::atomic::Ordering::Relaxed));
+    let controls = paw_host::operator::OperatorInput::new(stop);
+    let stopped = || anyhow::anyhow!("stopped: the arm stands where it was stopped");
     for c in cmds {
-        client.send(c, t)?;
+        if c.queue_slots() == 0 {
+            client.send(c, t)?;
+        } else if paw_host::operator::send_queued(client, &controls, c)?.is_err() {
+            return Err(stopped());
+        }
     }
-    let s = client.wait_idle()?;
+    let every = Duration::from_millis(2);
+    let s = paw_host::operator::wait_idle(client, &controls, every, &mut |_| {})?
+        .map_err(|_| stopped())?;
     let dc: Vec<u8> = drives
         .iter()
         .filter_map(|d| match d {

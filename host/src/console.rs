@@ -41,7 +41,11 @@ pub fn run(
     let cfg = load_config(config)?;
     let (mut client, info) = board.connect()?;
     let t = Duration::from_secs(3);
-    let start = paw_host::to_mm(takeover.claim(&mut client)?.position);
+    let start = paw_host::to_mm(
+        takeover
+            .claim(&mut client, &AtomicBool::new(false))?
+            .position,
+    );
     for c in job::configure(&cfg) {
         client.send(c, t)?;
     }

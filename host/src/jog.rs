@@ -72,7 +72,9 @@ pub fn run(args: &JogArgs) -> Result<()> {
     };
     let cfg = load_config(args.config.as_deref())?;
     let (mut client, _) = board.connect()?;
-    let s = args.takeover.claim(&mut client)?;
+    let s = args
+        .takeover
+        .claim(&mut client, &std::sync::atomic::AtomicBool::new(false))?;
     if std::io::stdin().is_terminal() {
         keys(&mut client, &cfg, &s)
     } else {

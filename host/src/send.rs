@@ -211,8 +211,9 @@ fn latched(
     client: &mut paw_host::Client<paw_host::SerialTransport>,
     path: &str,
     args: &SendArgs,
+    stop: &AtomicBool,
 ) -> Result<()> {
-    let s = args.takeover.claim(client)?;
+    let s = args.takeover.claim(client, stop)?;
     let why = match s.state {
         MachineState::EStop => "is in emergency stop",
         MachineState::Alarm => "stands in alarm (a hard limit tripped, or homing failed)",
@@ -307,7 +308,7 @@ pub fn send(args: &SendArgs) -> Result<()> {
     }
     let client = &mut board.client;
     let info = client.connect(Duration::from_secs(5))?;
-    latched(client, &board.path, args)?;
+    latched(client, &board.path, args, &stop)?;
     // Plan from where the board stands (a job that left it at X10 continues from X10).
     let before = client.status(Duration::from_secs(5))?;
     let origin = paw_host::to_mm(before.position);

@@ -225,10 +225,12 @@ pub struct TakeoverArgs {
 }
 
 impl TakeoverArgs {
-    /// The board idle for this command (or the refusal, naming these flags); its status.
+    /// The board idle for this command (or the refusal, naming these flags), acting on
+    /// `controls` (Ctrl-C) while it waits; its status.
     pub fn claim<T: paw_proto::transport::Transport>(
         &self,
         client: &mut Client<T>,
+        controls: &dyn paw_host::operator::Controls,
     ) -> Result<paw_proto::msg::Status> {
         let leftover = if self.resume {
             paw_host::claim::Leftover::Resume
@@ -237,7 +239,7 @@ impl TakeoverArgs {
         } else {
             paw_host::claim::Leftover::Refuse
         };
-        paw_host::claim::claim(client, leftover).map_err(|e| match e {
+        paw_host::claim::claim(client, leftover, controls).map_err(|e| match e {
             e @ paw_host::SessionError::Busy { .. } => anyhow::anyhow!(
                 "{e}. `--resume` waits for it to finish first, `--flush` stops it at the acceleration limit and drops its queue"
             ),

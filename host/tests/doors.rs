@@ -483,3 +483,25 @@ fn m400_waits_for_the_moves_with_busy_keepalives_and_m112_halts_until_m999() {
     let (report, _) = door.finish();
     assert_eq!(steps(&report)[0], 11_920);
 }
+
+#[test]
+fn m112_behind_an_m400_and_buffered_lines_stops_the_machine_as_it_arrives() {
+    // Marlin's emergency parser: M112 acts on arrival, not when the lines before it (an M400
+    // waiting for a 3 s move, and more moves) have run.
+    let dir = scratch("door-m112");
+    let door = Door::start("--marlin", &["--realtime"], &dir);
+    let mut l = Line::open(&door.pty);
+    l.until(|x| x == "start");
+    l.until(|x| x.starts_with("echo:paw"));
+    l.write(b"G1 X150 F3000\n");
+    l.until(|x| x.starts_with("ok"));
+    l.write(b"M400\nG1 X0\nG1 X100\n");
+    std::thread::sleep(std::time::Duration::from_millis(500));
+    l.write(b"M112\n");
+    // The M400 is answered once the board stands (in e-stop), the lines after it refused.
+    let answers = l.until(|x| x.starts_with("Error:Printer halted"));
+    assert!(answers.iter().any(|a| a == "ok"), "{answers:?}");
+    let (report, _) = door.finish();
+    let x = steps(&report)[0];
+    assert!(x > 0 && x < 6_000, "the 150 mm move ran on to {x} steps");
+}

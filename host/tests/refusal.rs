@@ -59,9 +59,12 @@ fn a_board_that_stops_answering_in_the_final_wait_is_an_error_within_seconds_not
     killer.join().unwrap();
     h.join().unwrap();
     let err = r.unwrap_err().to_string();
-    assert!(err.contains("did not answer"), "{err}");
     assert!(
-        start.elapsed() < Duration::from_secs(30),
+        err.contains("stopped answering while paw waited for the board to finish its moves"),
+        "{err}"
+    );
+    assert!(
+        start.elapsed() < Duration::from_secs(10),
         "{:?}",
         start.elapsed()
     );

@@ -1,13 +1,11 @@
 //! Taking over a board: a job another sender left running or held is never planned from (its
 //! position is still changing); the new sender says whether to wait for it or to drop it.
 
-use std::sync::atomic::AtomicBool;
-
 use paw_proto::msg::{Command, MachineState, Status};
 use paw_proto::transport::Transport;
 
 use crate::client::Client;
-use crate::operator;
+use crate::operator::{self, Controls};
 use crate::session::SessionError;
 use crate::watch::SILENCE;
 
@@ -24,11 +22,13 @@ pub enum Leftover {
 }
 
 /// Makes sure the board stands idle for a new job: a running or held job from another sender
-/// is refused ([`SessionError::Busy`]), waited for or flushed, as `leftover` says. The board's
+/// is refused ([`SessionError::Busy`]), waited for or flushed, as `leftover` says — acting on
+/// `controls` while it waits (a stop then ends it: [`SessionError::Stopped`]). The board's
 /// status once it stands.
 pub fn claim<T: Transport>(
     client: &mut Client<T>,
     leftover: Leftover,
+    controls: &dyn Controls,
 ) -> Result<Status, SessionError> {
     let s = client.status(SILENCE)?;
     if !matches!(s.state, MachineState::Running | MachineState::Hold) {
@@ -44,8 +44,10 @@ pub fn claim<T: Transport>(
             if s.state == MachineState::Hold {
                 client.send(Command::Resume, SILENCE)?;
             }
-            Ok(client.wait_idle()?)
+            let every = std::time::Duration::from_millis(2);
+            operator::wait_idle(client, controls, every, &mut |_| {})?
+                .map_err(|_| SessionError::Stopped)
         }
-        Leftover::Flush => operator::abort(client, &AtomicBool::new(false)),
+        Leftover::Flush => operator::abort(client, controls),
     }
 }

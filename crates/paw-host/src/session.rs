@@ -81,6 +81,9 @@ pub enum SessionError {
         /// Where it was, mm.
         at: [f64; 4],
     },
+    /// The operator stopped the wait before the job began.
+    #[error("stopped by the operator before the job began")]
+    Stopped,
     /// Re-planning the program after a probe failed.
     #[error("re-planning after the probe: {0}")]
     Replan(String),

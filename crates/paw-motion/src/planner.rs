@@ -8,7 +8,7 @@
 #[allow(unused_imports)] // float methods come from here on targets whose core lacks them
 use num_traits::Float;
 use paw_hal::{StepTiming, AXES};
-use paw_plan::{PlanError, Trajectory, Trapezoid};
+use paw_plan::{PlanError, Trapezoid};
 
 use crate::segment::{Coef, Resume, Segment, FRAC, ONE, PHASES, SUB_SHIFT};
 
@@ -244,13 +244,8 @@ pub fn plan_linear(
     let vx = mv.limits.v_exit.min(vmax);
     let accel = mv.limits.accel;
     if mv.limits.jerk == 0.0 && ve > mv.limits.v_max.min(v_cap) {
-        let profile = slowing(
-            dist,
-            ve,
-            mv.limits.v_max.min(v_cap),
-            mv.limits.v_exit,
-            accel,
-        )?;
+        let vc = mv.limits.v_max.min(v_cap);
+        let profile = slowing(dist, (ve, vc, mv.limits.v_exit), accel, hz)?;
         fill_three(cfg, &mut seg, &delta, &rho, profile)?;
         check_speed(cfg, &mut seg)?;
         return Ok(seg);
@@ -303,19 +298,15 @@ pub fn plan_linear(
         vx
     };
     let trap = Trapezoid::new(dist, ve, vx.min(vmax), vmax, accel)?;
-    let vp = trap.peak_velocity();
-    let mut bound = [0.0f64; 3];
-    let mut t_acc = 0.0;
-    for (i, t) in trap.phase_times().iter().enumerate() {
-        t_acc += t;
-        bound[i] = f64::from(trap.at(t_acc).q / dist);
-    }
-    let profile = Three {
-        times: trap.phase_times(),
-        speeds: [(ve, vp), (vp, vp), (vp, trap.exit_velocity())],
-        bound,
-    };
-    fill_three(cfg, &mut seg, &delta, &rho, profile)?;
+    let [t1, _, t3] = trap.phase_times();
+    let speeds = (ve, trap.peak_velocity(), trap.exit_velocity());
+    fill_three(
+        cfg,
+        &mut seg,
+        &delta,
+        &rho,
+        three(dist, speeds, (t1, t3), hz),
+    )?;
     check_speed(cfg, &mut seg)?;
     Ok(seg)
 }
@@ -333,7 +324,12 @@ struct Three {
 /// down from `ve` to `vc` at `accel`, a cruise at `vc`, down to `vx` (at most `vc`) at the end.
 /// Slowing from `ve` to `vx` takes `(ve² − vx²)/2a` whatever `vc` is, so the cruise always
 /// fits once `vx` is one the distance can slow to (the nearest is taken, as for any exit).
-fn slowing(dist: f32, ve: f32, vc: f32, vx: f32, accel: f32) -> Result<Three, MotionError> {
+fn slowing(
+    dist: f32,
+    (ve, vc, vx): (f32, f32, f32),
+    accel: f32,
+    hz: f32,
+) -> Result<Three, MotionError> {
     if !(accel > 0.0) || !(vc > 0.0) || !(dist > 0.0) {
         return Err(MotionError::OutOfRange);
     }
@@ -343,16 +339,32 @@ fn slowing(dist: f32, ve: f32, vc: f32, vx: f32, accel: f32) -> Result<Three, Mo
         vx = (ve * ve - reach).sqrt();
     }
     let vc = vc.max(vx);
-    let d1 = (ve * ve - vc * vc) / (2.0 * accel);
-    let d3 = (vc * vc - vx * vx) / (2.0 * accel);
+    let ramps = ((ve - vc) / accel, (vc - vx) / accel);
+    Ok(three(dist, (ve, vc, vx), ramps, hz))
+}
+
+/// Three phases over `dist`: `ve` to `vp` in `t1`, a cruise at `vp`, `vp` to `vx` in `t3`. The
+/// ramps are whole profile ticks (rounded up: never steeper than planned) and the distance
+/// fractions are what they run at those lengths; the cruise takes the rest. So the increments
+/// sum to each phase's distance as planned, and no ramp starts with a jump in speed (the
+/// rounding of a ramp to whole ticks, spread as a constant over it, would be one).
+fn three(dist: f32, (ve, vp, vx): (f32, f32, f32), (t1, t3): (f32, f32), hz: f32) -> Three {
+    let whole = |t: f32| (t.max(0.0) * hz).ceil();
+    let (n1, n3) = (whole(t1), whole(t3));
+    let d1 = (ve + vp) / 2.0 * n1 / hz;
+    let d3 = (vp + vx) / 2.0 * n3 / hz;
     let d2 = (dist - d1 - d3).max(0.0);
     let b1 = f64::from(d1 / dist).clamp(0.0, 1.0);
     let b2 = f64::from((d1 + d2) / dist).clamp(b1, 1.0);
-    Ok(Three {
-        times: [(ve - vc) / accel, d2 / vc, (vc - vx) / accel],
-        speeds: [(ve, vc), (vc, vc), (vc, vx)],
+    // A time a quarter tick short of the whole ticks: `ticks_of` rounds it up to exactly them
+    // (n / hz itself may round to n + 1 in f32).
+    let short = |n: f32| ((n - 0.25) / hz).max(0.0);
+    let cruise = if vp > 0.0 { d2 / vp } else { 0.0 };
+    Three {
+        times: [short(n1), cruise, short(n3)],
+        speeds: [(ve, vp), (vp, vp), (vp, vx)],
         bound: [b1, b2, 1.0],
-    })
+    }
 }
 
 /// Fills `seg`'s first three phases with `p`, each axis' sum exact; its exit speed is `p`'s.

@@ -33,12 +33,29 @@ pub struct Marlin {
     out: Vec<u8>,
     /// `Resend:` requests sent.
     pub resends: usize,
+    /// M112, M410 and M108 lines read and not yet acted on: Marlin's emergency parser acts on
+    /// them as they arrive, ahead of every line buffered before them.
+    emergency: Vec<&'static str>,
 }
 
 impl Default for Marlin {
     fn default() -> Self {
         Self::new()
     }
+}
+
+/// The emergency command a line is (`M112`, `M410`, `M108`), whatever its line number and
+/// checksum, as Marlin's emergency parser reads it.
+fn emergency_code(line: &str) -> Option<&'static str> {
+    let mut body = line.trim();
+    if let Some(rest) = body.strip_prefix(['N', 'n']) {
+        body = rest.trim_start_matches(|c: char| c.is_ascii_digit() || c == '-');
+    }
+    let body = body.split('*').next().unwrap_or("").trim();
+    let word = body.split_whitespace().next().unwrap_or("");
+    ["M112", "M410", "M108"]
+        .into_iter()
+        .find(|c| word.eq_ignore_ascii_case(c))
 }
 
 /// What a numbered line is once its number and checksum are checked.
@@ -65,6 +82,7 @@ impl Marlin {
             halted: false,
             out: Vec::new(),
             resends: 0,
+            emergency: Vec::new(),
         };
         m.say("start");
         m.say(&format!(
@@ -92,6 +110,9 @@ impl Marlin {
                 if self.overlong {
                     self.lines.push_back(Err(self.partial.len()));
                 } else if !line.is_empty() {
+                    if let Some(code) = emergency_code(&line) {
+                        self.emergency.push(code);
+                    }
                     self.lines.push_back(Ok(line));
                 }
                 self.partial.clear();
@@ -106,6 +127,20 @@ impl Marlin {
 
     /// Runs the machine and answers the lines it has room for.
     pub fn run<T: Transport>(&mut self, m: &mut Machine<T>) -> Result<(), ClientError> {
+        let t = Duration::from_secs(5);
+        for code in std::mem::take(&mut self.emergency) {
+            match code {
+                "M112" => {
+                    m.emergency_stop()?;
+                    self.halted = true;
+                    self.finish_awaited();
+                }
+                "M410" => m.cancel()?,
+                _ => {
+                    m.client.send(Command::Resume, t)?;
+                }
+            }
+        }
         for h in m.pump()? {
             self.happened(h);
         }
@@ -292,15 +327,13 @@ impl Marlin {
                 ));
                 self.say("ok");
             }
+            // The emergency parser acted on these when they arrived (`run`); in their turn
+            // they are only answered.
             "M112" => {
-                m.client.send(Command::EmergencyStop, t)?;
                 self.halted = true;
                 self.say("Error:Printer halted. kill() called! (M999 clears it)");
             }
-            "M410" => {
-                m.cancel()?;
-                self.say("ok");
-            }
+            "M410" | "M108" => self.say("ok"),
             "M999" => {
                 m.client.send(Command::Unlock, t)?;
                 m.reset()?;

@@ -330,6 +330,18 @@ impl<T: Transport> Machine<T> {
         Ok(s)
     }
 
+    /// Emergency stop (`M112`): the pulses stop at once and the board latches in e-stop;
+    /// everything streamed or waiting here is forgotten (none of it will finish).
+    pub fn emergency_stop(&mut self) -> Result<(), ClientError> {
+        self.client
+            .send(Command::EmergencyStop, Duration::from_secs(5))?;
+        self.streamer.clear();
+        self.wait = None;
+        self.running.clear();
+        self.packer = Packer::new();
+        Ok(())
+    }
+
     /// Stops a jog (or anything else) without a new session: hold, drop, continue from where
     /// the machine stands.
     pub fn cancel(&mut self) -> Result<(), ClientError> {

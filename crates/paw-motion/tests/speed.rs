@@ -1,0 +1,180 @@
+//! A new speed for the running move (an override that meets it): its remainder planned again
+//! ahead of the engine and swapped in at a profile tick, the speed continuous and every change
+//! of it within the acceleration limit, the move still ending exactly on its target.
+
+mod common;
+
+use common::*;
+use heapless::Deque;
+use paw_hal::{StepTiming, AXES};
+use paw_motion::*;
+
+fn cfg() -> EngineConfig {
+    EngineConfig::uniform(HZ, StepTiming::default())
+}
+
+/// A move of 500 mm on X and 150 on Y at 200 mm/s, 3000 mm/s² (or S-curve with `jerk`).
+fn a_move(jerk: f32) -> Segment {
+    let mv = LinearMove {
+        index: 0,
+        target: [40_000, -12_000, 0, 0],
+        limits: Resume {
+            jerk,
+            ..limits(200.0, 3000.0)
+        },
+        v_entry: 0.0,
+    };
+    plan_linear(&cfg(), [0; AXES], &mv).unwrap()
+}
+
+/// Runs the engine to its end (at most `ticks`): the increment X's exact position made at
+/// every profile tick (2⁻³² steps), from the tick before the first.
+fn run(e: &mut Engine, rec: &mut Recorder, q: &mut Deque<Segment, 2>, ticks: u32) -> Vec<i64> {
+    let mut v = Vec::new();
+    let mut last = e.position()[0];
+    for _ in 0..ticks {
+        rec.now += 1;
+        e.tick(rec, q);
+        if e.ticks() % u64::from(SUBTICKS) == 1 {
+            let x = e.position()[0];
+            if e.state() == EngineState::Running {
+                v.push(x - last);
+            }
+            last = x;
+        }
+        if e.state() == EngineState::Idle {
+            break;
+        }
+    }
+    v
+}
+
+/// The largest change of X's increment between profile ticks.
+fn largest_change(v: &[i64]) -> i64 {
+    v.windows(2).map(|w| (w[1] - w[0]).abs()).max().unwrap_or(0)
+}
+
+/// X's path speed, mm/s, of an increment (2⁻³² steps per profile tick).
+fn mm_s(inc: i64) -> f64 {
+    inc as f64 / ONE as f64 * f64::from(cfg().profile_hz()) / 80.0
+}
+
+#[test]
+fn a_new_speed_swapped_in_ahead_is_reached_at_the_limit_and_the_move_ends_on_its_target() {
+    for new in [100.0f32, 300.0] {
+        let mut e = Engine::with_timing(cfg().timing);
+        let mut rec = Recorder::default();
+        let mut q: Deque<Segment, 2> = Deque::new();
+        q.push_back(a_move(0.0)).unwrap();
+        // Accelerating, then cruising: the change meets the move in either.
+        let before = run(&mut e, &mut rec, &mut q, 200_000);
+        let (rest, at) = e
+            .clone()
+            .plan_speed_ahead(&cfg(), new, true)
+            .expect("a trapezoid with room for it");
+        assert!(e.replace_at(rest, at));
+        assert!(e.speed_pending() && !e.hold_pending());
+        let after = run(&mut e, &mut rec, &mut q, 2_000_000);
+        assert_eq!(e.state(), EngineState::Idle);
+        assert_eq!(&e.steps()[..2], &[40_000, -12_000], "{new}: ends on target");
+        // The acceleration limit: the change per profile tick the original plan used.
+        let mut plain = Engine::with_timing(cfg().timing);
+        let mut q2: Deque<Segment, 2> = Deque::new();
+        q2.push_back(a_move(0.0)).unwrap();
+        let limit = largest_change(&run(
+            &mut plain,
+            &mut Recorder::default(),
+            &mut q2,
+            2_000_000,
+        ));
+        let joined: Vec<i64> = before.iter().chain(&after).copied().collect();
+        assert!(
+            largest_change(&joined) <= limit + limit / 100 + 2,
+            "{new}: a speed jump ({} > {limit})",
+            largest_change(&joined)
+        );
+        // It cruises at the new speed (X's share of it: 500 of 522 mm).
+        let share = 500.0 / (500.0f64.powi(2) + 150.0f64.powi(2)).sqrt();
+        let peak = after.iter().copied().map(|v| v.abs()).max().unwrap();
+        let top = if new > 200.0 {
+            peak
+        } else {
+            after[after.len() / 2]
+        };
+        assert!(
+            (mm_s(top) - f64::from(new) * share).abs() < 0.5,
+            "{new}: cruises at {} mm/s on X",
+            mm_s(top)
+        );
+        check_pins(&rec, &cfg().timing);
+    }
+}
+
+#[test]
+fn a_new_speed_is_not_planned_for_an_s_curve_or_a_move_that_ends_first() {
+    let mut e = Engine::with_timing(cfg().timing);
+    let mut rec = Recorder::default();
+    let mut q: Deque<Segment, 2> = Deque::new();
+    q.push_back(a_move(40_000.0)).unwrap();
+    run(&mut e, &mut rec, &mut q, 200_000);
+    assert!(e.clone().plan_speed_ahead(&cfg(), 100.0, true).is_none());
+    // A trapezoid in its last profile ticks: the copy cannot look far enough.
+    let mut e = Engine::with_timing(cfg().timing);
+    let mut q: Deque<Segment, 2> = Deque::new();
+    q.push_back(a_move(0.0)).unwrap();
+    run(&mut e, &mut rec, &mut q, 200_000);
+    let left = e.ticks_left() as u32;
+    run(&mut e, &mut rec, &mut q, (left - 2) * SUBTICKS);
+    assert!(e.clone().plan_speed_ahead(&cfg(), 100.0, true).is_none());
+}
+
+#[test]
+fn a_hold_takes_the_place_of_a_new_speed_waiting_for_its_tick_and_not_the_other_way() {
+    let mut e = Engine::with_timing(cfg().timing);
+    let mut rec = Recorder::default();
+    let mut q: Deque<Segment, 2> = Deque::new();
+    q.push_back(a_move(0.0)).unwrap();
+    run(&mut e, &mut rec, &mut q, 200_000);
+    let (rest, at) = e.clone().plan_speed_ahead(&cfg(), 100.0, true).unwrap();
+    let (decel, hold_at) = e.clone().plan_hold_ahead(&cfg()).unwrap();
+    assert!(e.replace_at(rest, at));
+    assert!(
+        e.hold_at(decel, hold_at),
+        "a hold is never refused for a new speed"
+    );
+    assert!(e.hold_pending() && !e.speed_pending());
+    assert!(!e.replace_at(rest, at), "a new speed never replaces a hold");
+    run(&mut e, &mut rec, &mut q, 400_000);
+    assert_eq!(e.state(), EngineState::Held);
+}
+
+#[test]
+fn a_trapezoid_entered_above_its_limit_slows_to_it_at_the_limit_and_ends_exactly() {
+    let mv = LinearMove {
+        index: 0,
+        target: [8_000, 0, 0, 0],
+        limits: Resume {
+            v_exit: 20.0,
+            ..limits(50.0, 2000.0)
+        },
+        v_entry: 100.0,
+    };
+    let seg = plan_linear(&cfg(), [0; AXES], &mv).unwrap();
+    assert!(
+        (seg.resume.v_exit - 20.0).abs() < 1e-3,
+        "{}",
+        seg.resume.v_exit
+    );
+    // 100 → 50 mm/s at 2000 mm/s²: 25 ms; the cruise; 50 → 20: 15 ms.
+    let hz = f64::from(cfg().profile_hz());
+    assert!((f64::from(seg.ticks[0]) / hz - 0.025).abs() < 1e-4);
+    assert!((f64::from(seg.ticks[2]) / hz - 0.015).abs() < 1e-4);
+    let mut e = Engine::with_timing(cfg().timing);
+    let mut rec = Recorder::default();
+    let mut q: Deque<Segment, 2> = Deque::new();
+    q.push_back(seg).unwrap();
+    let v = run(&mut e, &mut rec, &mut q, 2_000_000);
+    assert_eq!(e.steps()[0], 8_000);
+    assert!((mm_s(v[1]) - 100.0).abs() < 0.2, "enters at {}", mm_s(v[1]));
+    assert!((mm_s(v[v.len() / 2]) - 50.0).abs() < 0.05);
+}
