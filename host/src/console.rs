@@ -3,7 +3,8 @@
 
 use std::io::BufRead;
 use std::path::Path;
-use std::sync::atomic::AtomicBool;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 use std::time::Duration;
 
 use anyhow::Result;
@@ -54,7 +55,18 @@ pub fn run(
     // position and offsets carry over; a line the board refuses leaves them as they were.
     let mut interp = Interpreter::new("console", &cfg, start);
     let mut n = 0usize;
-    let nothing = AtomicBool::new(false);
+    // Ctrl-C (SIGTERM, SIGHUP) while a line runs stops it at the acceleration limit and the
+    // console goes on; at the prompt it ends the console.
+    let stop = Arc::new(AtomicBool::new(false));
+    let running = Arc::new(AtomicBool::new(false));
+    let (flag, busy) = (stop.clone(), running.clone());
+    let _ = ctrlc::set_handler(move || {
+        if busy.load(Ordering::Relaxed) {
+            flag.store(true, Ordering::Relaxed);
+        } else {
+            std::process::exit(130);
+        }
+    });
     for line in std::io::stdin().lock().lines() {
         let line = line?;
         n += 1;
@@ -95,7 +107,21 @@ pub fn run(
                 let job = job::build(&new, before.config(), info.tick_hz);
                 // Only this line's refusals count: an earlier line's were answered already.
                 client.errors.clear();
-                match stream(&mut client, &job, &Replies, &nothing) {
+                stop.store(false, Ordering::Relaxed);
+                running.store(true, Ordering::Relaxed);
+                let streamed = stream(&mut client, &job, &Replies, &*stop);
+                running.store(false, Ordering::Relaxed);
+                match streamed {
+                    Ok((s, true)) if stop.load(Ordering::Relaxed) => {
+                        // Stopped part-way: the next line starts where the machine stands.
+                        let mm = paw_host::to_mm(s.position);
+                        println!(
+                            "stopped at X{:.3} Y{:.3} Z{:.3} E{:.3}",
+                            mm[0], mm[1], mm[2], mm[3]
+                        );
+                        interp = before;
+                        interp.resync(mm);
+                    }
                     Ok(_) if client.errors.is_empty() => println!("ok"),
                     Ok(_) => {
                         let (i, code) = client.errors[0];

@@ -51,11 +51,19 @@ impl Run {
         r
     }
 
-    fn on(mut b: Clocked, gcode: &str, events: &[(u64, Operator)]) -> Self {
-        let cfg = MachineConfig::default();
-        let prog = parse_program("control.gcode", gcode, &cfg);
+    fn on(b: Clocked, gcode: &str, events: &[(u64, Operator)]) -> Self {
+        Self::configured(b, &MachineConfig::default(), gcode, events)
+    }
+
+    fn configured(
+        mut b: Clocked,
+        cfg: &MachineConfig,
+        gcode: &str,
+        events: &[(u64, Operator)],
+    ) -> Self {
+        let prog = parse_program("control.gcode", gcode, cfg);
         assert!(prog.errors.is_empty(), "{:?}", prog.errors);
-        let job = job::build(&prog, &cfg, SIM_TICK_HZ);
+        let job = job::build(&prog, cfg, SIM_TICK_HZ);
         let script = Script::new(events);
         let (status, interrupted) = stream(&mut b.client, &job, &Silent, &script).unwrap();
         let fired = script.fired.borrow().first().map(|f| f.1);
@@ -103,12 +111,26 @@ impl Run {
         assert!(worst <= bound, "acceleration: {worst} > {bound}");
     }
 
+    /// A stop or hold at the request: idle with nothing queued in the end, no step after the
+    /// braking from `v` mm/s that began within 50 ms, none faster than the limit allows.
+    fn assert_stood_after_braking(&self, v: f64) {
+        assert!(self.interrupted);
+        assert_eq!(
+            (self.status.state, self.status.queue_depth),
+            (MachineState::Idle, 0)
+        );
+        assert!(self.last_step() <= self.request + ticks(50.0 + braking_ms(v)));
+        self.assert_within_the_acceleration_limit();
+        self.assert_position_is_the_report();
+    }
+
     /// The board stands where it says and where its pins are: every step accounted for.
     fn assert_position_is_the_report(&self) {
         assert_eq!(i64::from(self.status.steps[0]), self.board.pins.position[0]);
+        // Every pulse once, on a move one way.
         assert_eq!(
             self.board.pins.pulses[0] as i64,
-            self.board.pins.position[0]
+            self.board.pins.position[0].abs()
         );
     }
 }
@@ -144,14 +166,7 @@ fn an_estop_behind_a_full_queue_stops_the_pulses_within_50_ms() {
 #[test]
 fn a_stop_behind_a_full_queue_brakes_at_the_limit_within_50_ms_and_leaves_the_board_idle() {
     let r = Run::new(&full_queue(), &[(1000, Operator::Stop)]);
-    assert!(r.interrupted);
-    assert_eq!(
-        (r.status.state, r.status.queue_depth),
-        (MachineState::Idle, 0)
-    );
-    assert!(r.last_step() <= r.request + ticks(50.0 + braking_ms(10.0)));
-    r.assert_within_the_acceleration_limit();
-    r.assert_position_is_the_report();
+    r.assert_stood_after_braking(10.0);
 }
 
 #[test]
@@ -160,15 +175,8 @@ fn a_hold_behind_a_full_queue_stands_within_50_ms_and_a_stop_then_ends_the_job()
         &full_queue(),
         &[(1000, Operator::Hold), (1500, Operator::Stop)],
     );
-    assert!(r.interrupted);
-    assert_eq!(
-        (r.status.state, r.status.queue_depth),
-        (MachineState::Idle, 0)
-    );
     // Nothing moved after the hold's deceleration: the stop added no step.
-    assert!(r.last_step() <= r.request + ticks(50.0 + braking_ms(10.0)));
-    r.assert_within_the_acceleration_limit();
-    r.assert_position_is_the_report();
+    r.assert_stood_after_braking(10.0);
 }
 
 #[test]
@@ -209,11 +217,8 @@ fn feed_50_and_150_on_one_long_move_change_its_step_rate_within_50_ms_at_the_lim
 #[test]
 fn a_stop_during_m400_brakes_within_50_ms() {
     let r = Run::new("G1 X20 F600\nM400\nG1 X0\n", &[(1000, Operator::Stop)]);
-    assert!(r.interrupted);
-    assert!(r.last_step() <= r.request + ticks(50.0 + braking_ms(10.0)));
+    r.assert_stood_after_braking(10.0);
     assert!(r.status.steps[0] < 20 * 80);
-    r.assert_within_the_acceleration_limit();
-    r.assert_position_is_the_report();
 }
 
 #[test]
@@ -288,4 +293,35 @@ fn the_hold_and_start_buttons_hold_at_the_limit_and_resume_to_the_exact_end() {
     assert!(x[(r.request + ticks(1050.0)) as usize] > x[(r.request + ticks(990.0)) as usize]);
     r.assert_within_the_acceleration_limit();
     r.assert_position_is_the_report();
+}
+
+#[test]
+fn feed_50_on_one_second_moves_halves_the_running_one_within_50_ms() {
+    // Ten 10 mm moves at 10 mm/s in a line: the override meets one in its middle.
+    let g: String = (1..=10).map(|i| format!("G1 X{} F600\n", i * 10)).collect();
+    let r = Run::new(&g, &[(1500, Operator::Feed(50)), (2500, Operator::Stop)]);
+    let x = r.x();
+    let before = r.speed(&x, r.request - ticks(30.0), 20.0);
+    let after = r.speed(&x, r.request + ticks(50.0 + braking_ms(5.0)), 20.0);
+    assert!((before - 10.0).abs() < 0.3, "before: {before} mm/s");
+    assert!((after - 5.0).abs() < 0.3, "after: {after} mm/s");
+    r.assert_within_the_acceleration_limit();
+    r.assert_position_is_the_report();
+}
+
+#[test]
+fn a_stop_during_a_homing_cycle_brakes_within_50_ms_and_leaves_the_board_idle() {
+    // X's switch 100 mm away at the 500 mm/min seek: 12 s of seeking.
+    let cfg = MachineConfig::from_toml("m.toml", "[axis.x]\nendstop = \"min\"\n").unwrap();
+    let sim = paw_gcode::config::SimConfig {
+        endstops: paw_gcode::config::SimEndstops {
+            x: Some(-100.0),
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    let b = Clocked::in_machine(sim, |_| {});
+    let r = Run::configured(b, &cfg, "G28 X\n", &[(1000, Operator::Stop)]);
+    r.assert_stood_after_braking(500.0 / 60.0);
+    assert!(r.status.steps[0] < 0 && r.status.steps[0] > -20 * 80);
 }

@@ -329,16 +329,19 @@ impl<T: Transport> Client<T> {
     /// [`Client::alive`] asked. `Ok(true)` when bytes moved.
     pub fn watch_board(&mut self, waiting: &'static str) -> Result<bool, ClientError> {
         let busy = self.pump()?;
-        if !self.status_pending
-            && self.link.can_send()
-            && self.asked.elapsed() >= Duration::from_millis(20)
-        {
+        self.ask_status_every(Duration::from_millis(20))?;
+        self.alive(waiting)?;
+        Ok(busy)
+    }
+
+    /// A status query, unless one is out or the last went out less than `every` ago.
+    fn ask_status_every(&mut self, every: Duration) -> Result<(), ClientError> {
+        if !self.status_pending && self.link.can_send() && self.asked.elapsed() >= every {
             self.status_pending = true;
             self.asked = Instant::now();
             self.push(Command::QueryStatus)?;
         }
-        self.alive(waiting)?;
-        Ok(busy)
+        Ok(())
     }
 
     /// Sends one command, waiting for window space and, for queue commands, for a free slot
@@ -400,15 +403,7 @@ impl<T: Transport> Client<T> {
     /// not wait in [`Client::send`].
     pub fn ask_for_room(&mut self) -> Result<(), ClientError> {
         // A question every millisecond at most: the board's `Room` events say the rest.
-        if !self.status_pending
-            && self.link.can_send()
-            && self.asked.elapsed() >= Duration::from_millis(1)
-        {
-            self.status_pending = true;
-            self.asked = Instant::now();
-            self.push(Command::QueryStatus)?;
-        }
-        Ok(())
+        self.ask_status_every(Duration::from_millis(1))
     }
 
     /// Whether a command taking `slots` queue slots could be sent now without waiting.

@@ -18,17 +18,7 @@ fn into_move(jerk: f32, ticks: u32) -> (Engine, Recorder, Deque<Segment, 2>) {
     let mut e = Engine::with_timing(cfg().timing);
     let mut rec = Recorder::default();
     let mut q: Deque<Segment, 2> = Deque::new();
-    let mv = LinearMove {
-        index: 0,
-        target: [40_000, -12_000, 0, 0],
-        limits: Resume {
-            jerk,
-            ..limits(200.0, 3000.0)
-        },
-        v_entry: 0.0,
-    };
-    q.push_back(plan_linear(&cfg(), [0; AXES], &mv).unwrap())
-        .unwrap();
+    q.push_back(long_move(&cfg(), jerk)).unwrap();
     for _ in 0..ticks {
         rec.now += 1;
         e.tick(&mut rec, &mut q);

@@ -13,18 +13,8 @@ fn cfg() -> EngineConfig {
     EngineConfig::uniform(HZ, StepTiming::default())
 }
 
-/// A move of 500 mm on X and 150 on Y at 200 mm/s, 3000 mm/s² (or S-curve with `jerk`).
 fn a_move(jerk: f32) -> Segment {
-    let mv = LinearMove {
-        index: 0,
-        target: [40_000, -12_000, 0, 0],
-        limits: Resume {
-            jerk,
-            ..limits(200.0, 3000.0)
-        },
-        v_entry: 0.0,
-    };
-    plan_linear(&cfg(), [0; AXES], &mv).unwrap()
+    long_move(&cfg(), jerk)
 }
 
 /// Runs the engine to its end (at most `ticks`): the increment X's exact position made at

@@ -76,18 +76,20 @@ impl Clocked {
     /// [`Clocked::start`], with `setup` applied to the board before it serves (its buttons'
     /// presses, say).
     pub fn with(setup: impl FnOnce(&mut paw_sim::SimBoard) + Send + 'static) -> Self {
+        Self::in_machine(paw_gcode::config::SimConfig::default(), setup)
+    }
+
+    /// [`Clocked::with`] in the machine of a config's `[sim]` table (its switches).
+    pub fn in_machine(
+        sim: paw_gcode::config::SimConfig,
+        setup: impl FnOnce(&mut paw_sim::SimBoard) + Send + 'static,
+    ) -> Self {
         let zero = Arc::new(Mutex::new(None));
         let z = zero.clone();
-        let (client, stop, handle) = super::sim_machine_with(
-            true,
-            true,
-            None,
-            paw_gcode::config::SimConfig::default(),
-            move |b| {
-                setup(b);
-                *z.lock().unwrap() = Some(Instant::now());
-            },
-        );
+        let (client, stop, handle) = super::sim_machine_with(true, true, None, sim, move |b| {
+            setup(b);
+            *z.lock().unwrap() = Some(Instant::now());
+        });
         let zero = zero.lock().unwrap().expect("the board started");
         Self {
             client,

@@ -57,6 +57,21 @@ pub fn limits(v_max: f32, accel: f32) -> Resume {
     }
 }
 
+/// A move of 500 mm on X and 150 on Y at 200 mm/s, 3000 mm/s² (an S-curve with `jerk` > 0),
+/// planned from rest at 0 for `cfg`.
+pub fn long_move(cfg: &EngineConfig, jerk: f32) -> Segment {
+    let mv = LinearMove {
+        index: 0,
+        target: [40_000, -12_000, 0, 0],
+        limits: Resume {
+            jerk,
+            ..limits(200.0, 3000.0)
+        },
+        v_entry: 0.0,
+    };
+    plan_linear(cfg, [0; AXES], &mv).unwrap()
+}
+
 /// The engine's continuous profile of one phase at profile time `tau` (profile ticks into the
 /// phase, real), relative to the phase's start, in 2⁻³² steps:
 /// v τ + a τ(τ−1)/2 + j τ(τ−1)(τ−2)/6 + rem·τ/N — the polynomial whose values at whole ticks
