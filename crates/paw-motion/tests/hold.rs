@@ -6,7 +6,7 @@ mod common;
 
 use common::*;
 use heapless::Deque;
-use paw_hal::{StepTiming, AXES};
+use paw_hal::StepTiming;
 use paw_motion::*;
 
 fn cfg() -> EngineConfig {
