@@ -243,3 +243,55 @@ fn a_pause_with_nothing_to_resume_it_ends_instead_of_waiting_for_ever() {
         "{err}"
     );
 }
+
+#[test]
+fn resume_waits_for_the_other_job_and_sigterm_stops_the_machine_and_sends_nothing() {
+    let sim = Sim::start(&["--realtime"]);
+    let long = long_job();
+    let mut first = spawn_paw(&[
+        "send",
+        long.to_str().unwrap(),
+        "--port",
+        &sim.path,
+        "--quiet",
+    ]);
+    std::thread::sleep(Duration::from_millis(1000));
+    first.kill().unwrap();
+    first.wait().unwrap();
+    let rel = file("rel-resume", "G91\nG1 X10 F600\n");
+    let waiting = spawn_paw(&[
+        "send",
+        rel.to_str().unwrap(),
+        "--port",
+        &sim.path,
+        "--resume",
+        "--quiet",
+    ]);
+    std::thread::sleep(Duration::from_millis(1500));
+    signal(waiting.id(), "-TERM");
+    let (o, took) = finish_within(waiting, Duration::from_secs(30));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success());
+    assert!(took < Duration::from_secs(2), "took {took:?}");
+    assert!(
+        err.contains("stopped by the operator before the job began"),
+        "{err}"
+    );
+    // A stop stops the machine: the other job braked and was dropped where it stood (2.5 s
+    // into its 10 mm/s move), and nothing of this one was sent.
+    let out = String::from_utf8_lossy(&paw(&["status", "--port", &sim.path]).stdout).to_string();
+    assert!(
+        out.contains("state Idle") && out.contains("queue 0"),
+        "{out}"
+    );
+    let x: f64 = out
+        .split("X ")
+        .nth(1)
+        .unwrap()
+        .split(' ')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!(x > 15.0 && x < 40.0, "X{x}");
+}
