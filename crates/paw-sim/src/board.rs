@@ -269,8 +269,21 @@ impl SimBoard {
         self.start.elapsed().as_millis() as u64
     }
 
-    /// One round: read, execute, answer, run motion. Returns whether anything happened.
+    /// One round: read, execute, answer, run motion — on the wall clock, motion first, up to
+    /// now, so a command that arrived meanwhile acts at a tick no earlier than it arrived, as
+    /// on a board whose main loop takes it as it comes. Returns whether anything happened.
     pub fn step<T: Transport>(&mut self, io: &mut T) -> io::Result<bool> {
+        if self.realtime {
+            let moved = self.advance();
+            Ok(self.exchange(io)? | moved)
+        } else {
+            let talked = self.exchange(io)?;
+            Ok(self.advance() | talked)
+        }
+    }
+
+    /// Reads and executes what arrived, and writes what the device has to send.
+    fn exchange<T: Transport>(&mut self, io: &mut T) -> io::Result<bool> {
         let mut busy = false;
         let mut buf = [0u8; 512];
         loop {
@@ -286,12 +299,18 @@ impl SimBoard {
         // Commands left waiting for room in the outbox.
         let now = self.now_ms();
         self.device.receive(&[], now, &mut self.pins);
-        self.place_switches();
         let mut frame = [0u8; MAX_FRAME];
         while let Some(len) = self.device.poll_transmit(self.now_ms(), &mut frame) {
             io.write_all(&frame[..len])?;
             busy = true;
         }
+        Ok(busy)
+    }
+
+    /// Runs motion: on the wall clock every tick up to now, in virtual time a slice (none
+    /// while idle or waiting for the host). Whether the board had motion to run.
+    fn advance(&mut self) -> bool {
+        self.place_switches();
         let budget = if self.realtime {
             // The wall clock: every tick up to now, idle or not (at most a second per round).
             let due = self.start.elapsed().as_secs_f64() * f64::from(SIM_TICK_HZ);
@@ -303,9 +322,7 @@ impl SimBoard {
         } else {
             20_000
         };
-        if budget > 0 && !self.device.is_idle() {
-            busy = true;
-        }
+        let busy = budget > 0 && !self.device.is_idle();
         self.pins.timing = self.device.driver_timing();
         let mut done = 0;
         while done < budget {
@@ -328,7 +345,7 @@ impl SimBoard {
                 }
             }
         }
-        Ok(busy)
+        busy
     }
 
     /// The switches' and the probe's places in steps, at the axes' current resolution.
