@@ -208,11 +208,9 @@ fn paw_console_says_refused_only_for_a_line_the_board_refused_and_that_line_neve
     let lines: &[u8] = b"M112\nG1 X1 F600\nunlock\nG1 X2 F100\nstatus\n";
     let o = common::paw_fed(&["console", "--port", &sim.path], &[(0, lines)]);
     let out = String::from_utf8_lossy(&o.stdout);
-    let replies: Vec<&str> = out
-        .lines()
-        .skip(1)
-        .filter(|l| !l.starts_with("M112"))
-        .collect();
+    // Notes (the e-stop's, the stop after a refusal when it is seen mid-line) aside.
+    let note = |l: &&str| l.starts_with("M112") || l.starts_with("the board refused a command");
+    let replies: Vec<&str> = out.lines().skip(1).filter(|l| !note(l)).collect();
     assert_eq!(replies.len(), 5, "{out}");
     assert!(replies[1].contains("EStopActive"), "{out}");
     assert_eq!(replies[2..4], ["ok", "ok"], "{out}");
