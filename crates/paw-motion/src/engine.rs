@@ -61,7 +61,9 @@ pub struct Engine {
     profile_count: u32,
     /// A feed hold's stop or an override's new speed planned ahead, the profile tick it
     /// starts at, and whether it is a hold (`ahead.rs`).
-    pending_hold: Option<(Segment, u32, bool)>,
+    pending_hold: Option<(Segment, u32)>,
+    /// Whether the pending swap is a hold's stop (else an override's new speed).
+    pending_is_hold: bool,
     /// The step pins between profile ticks: the schedule and the pulses.
     replay: Replay,
     /// Emitted step count (the position the motors are at).
@@ -115,6 +117,7 @@ impl Engine {
             sub: 0,
             profile_count: 0,
             pending_hold: None,
+            pending_is_hold: false,
             replay: Replay::new(&timing),
             steps: [0; AXES],
             coef: [Coef::default(); AXES],

@@ -58,12 +58,12 @@ impl Engine {
 
     /// Whether a hold handed over with [`Engine::hold_at`] waits for its tick.
     pub fn hold_pending(&self) -> bool {
-        self.pending_hold.is_some_and(|p| p.2)
+        self.pending_hold.is_some() && self.pending_is_hold
     }
 
     /// Whether a new speed handed over with [`Engine::replace_at`] waits for its tick.
     pub fn speed_pending(&self) -> bool {
-        self.pending_hold.is_some_and(|p| !p.2)
+        self.pending_hold.is_some() && !self.pending_is_hold
     }
 
     /// Hands over `decel`, planned from the state a copy reached with
@@ -86,14 +86,12 @@ impl Engine {
     fn swap_at(&mut self, seg: Segment, at: u32, hold: bool) -> bool {
         let ahead = at.wrapping_sub(self.profile_count) as i32 > 0;
         // A hold takes the place of a new speed waiting for its tick, never the other way.
-        let room = match self.pending_hold {
-            None => true,
-            Some((_, _, pending_hold)) => hold && !pending_hold,
-        };
+        let room = self.pending_hold.is_none() || (hold && !self.pending_is_hold);
         if !self.runs_plainly(&seg) || !ahead || !room {
             return false;
         }
-        self.pending_hold = Some((seg, at, hold));
+        self.pending_hold = Some((seg, at));
+        self.pending_is_hold = hold;
         true
     }
 
@@ -167,7 +165,8 @@ impl Engine {
         {
             return;
         }
-        let Some((seg, _, hold)) = self.pending_hold.take() else {
+        let hold = self.pending_is_hold;
+        let Some((seg, _)) = self.pending_hold.take() else {
             return;
         };
         if !self.runs_plainly(&seg) {
