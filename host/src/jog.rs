@@ -1,11 +1,13 @@
 //! `paw jog`: the keyboard loop around [`paw_host::jog::Jogger`], or jog lines from stdin.
 
 use std::io::{BufRead, IsTerminal};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
 use anyhow::{anyhow, Result};
 use paw_gcode::MachineConfig;
 use paw_host::jog::{Held, Jogger};
+use paw_host::operator::{Controls, Operator};
 use paw_host::{Client, SerialTransport};
 use paw_proto::msg::{Command, LinearMove, Status};
 
@@ -78,7 +80,7 @@ pub fn run(args: &JogArgs) -> Result<()> {
     if std::io::stdin().is_terminal() {
         keys(&mut client, &cfg, &s)
     } else {
-        lines(&mut client, &cfg, std::io::stdin().lock())
+        lines(&mut client, &cfg, std::io::BufReader::new(std::io::stdin()))
     }
 }
 
@@ -92,22 +94,100 @@ fn print_position(s: &Status) {
     println!("at X{:.3} Y{:.3} Z{:.3} E{:.3}", p[0], p[1], p[2], p[3]);
 }
 
+/// While a step jog runs on a terminal: Esc, space, `q` or Ctrl-C stops it (other keys are
+/// dropped meanwhile).
+struct StopKeys;
+
+impl Controls for StopKeys {
+    fn poll(&self) -> Option<Operator> {
+        use crossterm::event::{poll, read, Event, KeyCode, KeyModifiers};
+        while poll(Duration::ZERO).unwrap_or(false) {
+            let Ok(Event::Key(k)) = read() else { continue };
+            let ctrl_c =
+                k.code == KeyCode::Char('c') && k.modifiers.contains(KeyModifiers::CONTROL);
+            if ctrl_c
+                || matches!(
+                    k.code,
+                    KeyCode::Esc | KeyCode::Char(' ') | KeyCode::Char('q')
+                )
+            {
+                return Some(Operator::Stop);
+            }
+        }
+        None
+    }
+}
+
+/// Jog lines read in a thread: a `stop` (or Ctrl-C, SIGTERM) acts while a jog runs, the other
+/// lines wait their turn.
+struct JogInput {
+    rx: std::sync::mpsc::Receiver<String>,
+    waiting: std::cell::RefCell<std::collections::VecDeque<String>>,
+    interrupted: std::sync::Arc<AtomicBool>,
+}
+
+impl JogInput {
+    fn new(input: impl BufRead + Send + 'static) -> Self {
+        let (tx, rx) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            for line in input.lines().map_while(Result::ok) {
+                if tx.send(line).is_err() {
+                    break;
+                }
+            }
+        });
+        let interrupted = std::sync::Arc::new(AtomicBool::new(false));
+        let flag = interrupted.clone();
+        let _ = ctrlc::set_handler(move || flag.store(true, Ordering::Relaxed));
+        Self {
+            rx,
+            waiting: Default::default(),
+            interrupted,
+        }
+    }
+
+    /// The next line to run (`None`: input ended, or Ctrl-C).
+    fn next(&self) -> Option<String> {
+        if self.interrupted.load(Ordering::Relaxed) {
+            return None;
+        }
+        let waiting = self.waiting.borrow_mut().pop_front();
+        waiting.or_else(|| self.rx.recv().ok())
+    }
+}
+
+impl Controls for JogInput {
+    fn poll(&self) -> Option<Operator> {
+        if self.interrupted.load(Ordering::Relaxed) {
+            return Some(Operator::Stop);
+        }
+        while let Ok(line) = self.rx.try_recv() {
+            if line.trim().eq_ignore_ascii_case("stop") {
+                // A stop drops the jogs typed before it, too.
+                self.waiting.borrow_mut().clear();
+                return Some(Operator::Stop);
+            }
+            self.waiting.borrow_mut().push_back(line);
+        }
+        None
+    }
+}
+
 /// Jog lines: `X 1` / `y -0.1` / `Z 10` move that axis by so many mm (at the axis' own feed,
-/// capped at 1000 mm/min), `stop` stops the motion; each jog waits for the board and prints
-/// where it stands.
+/// capped at 1000 mm/min), `stop` stops the motion — also while a jog runs; each jog waits for
+/// the board and prints where it stands.
 fn lines(
     client: &mut Client<SerialTransport>,
     cfg: &MachineConfig,
-    input: impl BufRead,
+    input: impl BufRead + Send + 'static,
 ) -> Result<()> {
-    for line in input.lines() {
-        let line = line?;
+    let input = JogInput::new(input);
+    while let Some(line) = input.next() {
         let words: Vec<&str> = line.split_whitespace().collect();
         match words.as_slice() {
             [] => continue,
             ["stop"] => {
-                let s =
-                    paw_host::operator::abort(client, &std::sync::atomic::AtomicBool::new(false))?;
+                let s = paw_host::operator::abort(client, &AtomicBool::new(false))?;
                 print_position(&s);
             }
             [axis, dist] => {
@@ -125,7 +205,7 @@ fn lines(
                     .ok_or_else(|| {
                         anyhow!("`{line}`: the distance is a number of mm, at most 10000")
                     })?;
-                if let Some(s) = jog_by(client, cfg, k, d)? {
+                if let Some(s) = jog_by(client, cfg, (k, d), &input)? {
                     print_position(&s);
                 }
             }
@@ -140,12 +220,13 @@ fn lines(
 }
 
 /// One relative jog of axis `k` by `d` mm (at the axis' feed, at most 1000 mm/min), run to
-/// its end; `None` (and a message) when it would leave the soft limits.
+/// its end or until `controls` stop it; `None` (and a message) when it would leave the soft
+/// limits.
 fn jog_by(
     client: &mut Client<SerialTransport>,
     cfg: &MachineConfig,
-    k: usize,
-    d: f64,
+    (k, d): (usize, f64),
+    controls: &dyn Controls,
 ) -> Result<Option<Status>> {
     let t = Duration::from_secs(30);
     let s = client.status(t)?;
@@ -171,7 +252,14 @@ fn jog_by(
         }),
         t,
     )?;
-    let s = client.wait_idle()?;
+    let every = Duration::from_millis(2);
+    let s = match paw_host::operator::wait_idle(client, controls, every, &mut |_| {})? {
+        Ok(s) => s,
+        Err(s) => {
+            eprintln!("stopped");
+            s
+        }
+    };
     if let Some((i, code)) = client.errors.last() {
         return Err(anyhow!("the board refused the jog (command {i}: {code:?})"));
     }
@@ -230,7 +318,7 @@ fn keys(client: &mut Client<SerialTransport>, cfg: &MachineConfig, s: &Status) -
                     }
                     if let (Some(size), Some((axis, sign))) = (step, arrow(k.code)) {
                         // A step jog: exactly `size` mm from where the board stands.
-                        let s = jog_by(client, cfg, axis, sign * size)?;
+                        let s = jog_by(client, cfg, (axis, sign * size), &StopKeys)?;
                         if let Some(s) = s {
                             let p = mm(&s);
                             jog = Jogger::new([p[0], p[1], p[2]], 0.1, jog.speed)?;

@@ -304,3 +304,34 @@ fn a_scripted_pad_steers_the_tool_at_the_jog_speed_and_stops_it_at_the_edge_of_i
     assert!(r["pad_refusals"].as_u64().unwrap() >= 1, "{r}");
     assert!(r["errors"].as_array().unwrap().is_empty(), "{r}");
 }
+
+#[test]
+fn a_stop_line_stops_a_jog_while_it_runs_and_the_jogs_typed_before_it_are_dropped() {
+    // 50 mm at 1000 mm/min is 3 s on the wall-clock board; `stop` comes 0.8 s in, behind
+    // another jog typed meanwhile.
+    let sim = common::Sim::start(&["--realtime"]);
+    let o = common::paw_fed(
+        &["jog", "--port", &sim.path],
+        &[(0, b"X 50\n"), (400, b"Y 5\n"), (400, b"stop\n")],
+    );
+    let (out, err) = (
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr),
+    );
+    assert!(o.status.success(), "{out} {err}");
+    assert!(err.contains("stopped"), "{err}");
+    let status =
+        String::from_utf8_lossy(&common::paw(&["status", "--port", &sim.path]).stdout).to_string();
+    let x: f64 = status
+        .split("X ")
+        .nth(1)
+        .unwrap()
+        .split(' ')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    // 0.8 s at 16.7 mm/s, less the start; the Y jog never ran.
+    assert!(x > 8.0 && x < 20.0, "X{x}: {status}");
+    assert!(status.contains("Y 0.000"), "{status}");
+}
