@@ -144,8 +144,10 @@ pub fn serve<D: Door, T: Transport, U: Sender>(
             io.write_all(&out)?;
         }
         if n == 0 && out.is_empty() {
-            // The board's replies wait at most this long; the sender's bytes not at all.
-            io.wait(Duration::from_micros(20))?;
+            // The board's replies wait at most this long; the sender's bytes not at all. A
+            // millisecond, not a spin: a door that polls in a loop takes a core from the
+            // board it serves and the senders beside it.
+            io.wait(Duration::from_millis(1))?;
         }
     }
     Ok(true)
