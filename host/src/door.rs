@@ -31,6 +31,9 @@ pub struct ServeArgs {
     /// The board's baud rate.
     #[arg(long, default_value_t = 115_200)]
     pub baud: u32,
+    /// What to do with a job another sender left on the board (`--resume`, `--flush`).
+    #[command(flatten)]
+    pub takeover: crate::serve::TakeoverArgs,
     /// Machine configuration; GRBL's `$N=value` writes settings back into it.
     #[arg(long)]
     pub config: Option<PathBuf>,
@@ -85,7 +88,10 @@ pub fn run(args: &ServeArgs) -> Result<()> {
     let until = args
         .seconds
         .map(|s| Instant::now() + Duration::from_secs_f64(s));
-    let (client, rest) = board.split();
+    let (mut client, rest) = board.split();
+    // Never serve on top of another sender's job (the door then starts a session of its own).
+    client.connect(Duration::from_secs(5))?;
+    args.takeover.claim(&mut client, &*stop)?;
     let mut m = Machine::start(client, &cfg, journal)?;
     let saved = config_path(args.config.as_deref());
     let summary = if args.grbl {

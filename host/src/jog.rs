@@ -94,23 +94,36 @@ fn print_position(s: &Status) {
     println!("at X{:.3} Y{:.3} Z{:.3} E{:.3}", p[0], p[1], p[2], p[3]);
 }
 
-/// While a step jog runs on a terminal: Esc, space, `q` or Ctrl-C stops it (other keys are
-/// dropped meanwhile).
-struct StopKeys;
+/// The terminal's keys while a step jog runs: space, `q` or Ctrl-C stops it (`q` and Ctrl-C
+/// then also quit); every other key waits its turn, as typed. (Not Esc: an arrow key's escape
+/// sequence read in two pieces would look like one.)
+#[derive(Default)]
+struct StopKeys {
+    later: std::cell::RefCell<std::collections::VecDeque<crossterm::event::KeyEvent>>,
+}
+
+impl StopKeys {
+    /// A key typed during a jog, not yet handled.
+    fn take(&self) -> Option<crossterm::event::KeyEvent> {
+        self.later.borrow_mut().pop_front()
+    }
+}
 
 impl Controls for StopKeys {
     fn poll(&self) -> Option<Operator> {
-        use crossterm::event::{poll, read, Event, KeyCode, KeyModifiers};
+        use crossterm::event::{poll, read, Event, KeyCode, KeyEventKind, KeyModifiers};
         while poll(Duration::ZERO).unwrap_or(false) {
             let Ok(Event::Key(k)) = read() else { continue };
+            if k.kind == KeyEventKind::Release {
+                continue;
+            }
             let ctrl_c =
                 k.code == KeyCode::Char('c') && k.modifiers.contains(KeyModifiers::CONTROL);
-            if ctrl_c
-                || matches!(
-                    k.code,
-                    KeyCode::Esc | KeyCode::Char(' ') | KeyCode::Char('q')
-                )
-            {
+            let quits = ctrl_c || k.code == KeyCode::Char('q');
+            if quits || k.code != KeyCode::Char(' ') {
+                self.later.borrow_mut().push_back(k);
+            }
+            if quits || k.code == KeyCode::Char(' ') {
                 return Some(Operator::Stop);
             }
         }
@@ -303,22 +316,26 @@ fn keys(client: &mut Client<SerialTransport>, cfg: &MachineConfig, s: &Status) -
     );
     let mut step: Option<f64> = None;
     let mut pacer = paw_host::jog::Pacer::new();
+    let typed = StopKeys::default();
     enable_raw_mode()?;
     let result = (|| -> Result<()> {
         loop {
             let mut held: Held = [0; 3];
             let deadline = std::time::Instant::now() + Duration::from_secs_f64(jog.t_nav);
             while let Some(left) = deadline.checked_duration_since(std::time::Instant::now()) {
-                if !poll(left)? {
-                    break;
-                }
-                if let Event::Key(k) = read()? {
+                // Keys typed during a step jog first, in order.
+                let event = match typed.take() {
+                    Some(k) => Event::Key(k),
+                    None if !poll(left)? => break,
+                    None => read()?,
+                };
+                if let Event::Key(k) = event {
                     if k.kind == KeyEventKind::Release {
                         continue;
                     }
                     if let (Some(size), Some((axis, sign))) = (step, arrow(k.code)) {
                         // A step jog: exactly `size` mm from where the board stands.
-                        let s = jog_by(client, cfg, (axis, sign * size), &StopKeys)?;
+                        let s = jog_by(client, cfg, (axis, sign * size), &typed)?;
                         if let Some(s) = s {
                             let p = mm(&s);
                             jog = Jogger::new([p[0], p[1], p[2]], 0.1, jog.speed)?;

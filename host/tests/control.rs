@@ -64,10 +64,10 @@ impl Run {
         let prog = parse_program("control.gcode", gcode, cfg);
         assert!(prog.errors.is_empty(), "{:?}", prog.errors);
         let job = job::build(&prog, cfg, SIM_TICK_HZ);
-        let script = Script::new(events);
+        let script = Script::on_board(events, &b);
         let (status, interrupted) = stream(&mut b.client, &job, &Silent, &script).unwrap();
-        let fired = script.fired.borrow().first().map(|f| f.1);
-        let request = fired.map_or(0, |t| b.tick_of(t));
+        // The board's own time of the request: on a loaded machine its clock lags the wall's.
+        let request = script.fired_ticks.borrow().first().copied().unwrap_or(0);
         Self {
             status,
             interrupted,

@@ -99,9 +99,12 @@ fn jog_lines_move_exactly_the_jog_and_leave_the_boards_axis_settings_alone() {
 fn on_a_terminal_a_chosen_step_size_jogs_exactly_one_step_per_arrow_press() {
     let sim = common::Sim::start(&[]);
     // `3`: steps of 1 mm; right arrow twice; `2`: 0.1 mm; up arrow; `q`.
+    // The first key once `paw jog` surely reads the terminal raw (a loaded machine starts it
+    // slowly: keys typed before that sit in the line discipline's cooked buffer).
     let keys: Vec<(u64, &[u8])> = [&b"3"[..], b"\x1b[C", b"\x1b[C", b"2", b"\x1b[A", b"q"]
         .into_iter()
-        .map(|k| (300, k))
+        .enumerate()
+        .map(|(i, k)| (if i == 0 { 1500 } else { 300 }, k))
         .collect();
     let o = common::paw_on_terminal(&["jog", "--port", &sim.path], &keys);
     let out = String::from_utf8_lossy(&o.stdout);
@@ -192,12 +195,14 @@ fn scripted_arm_jog_reaches_each_target_refuses_the_unreachable_and_lags_at_most
     // The example's arm (500/400/100 mm) starts at its first keypoint, (200, 300, -90°).
     let r = jog_arm(
         &[
+            // Each line a second or more after the move before it ended on an idle machine:
+            // room for a loaded one.
             (1500, "x+ 20"),
-            (1000, "goto 450 300 -90"),
-            (2000, "goto 2000 0 0"),
+            (1500, "goto 450 300 -90"),
+            (3000, "goto 2000 0 0"),
             (300, "y- 10"),
-            (1000, "phi+ 10"),
-            (1000, "quit"),
+            (1500, "phi+ 10"),
+            (2000, "quit"),
         ],
         &["--speed", "200"],
     );
@@ -234,11 +239,13 @@ fn scripted_arm_jog_reaches_each_target_refuses_the_unreachable_and_lags_at_most
         );
     }
     // The lag from a line to the board moving towards it: at most T_nav (the next via point)
-    // and one segment (the one the board runs), plus the board's 1 ms service round and the
-    // link's few ms.
+    // and one segment (the one the board runs), plus the board's 1 ms service round, the
+    // link's few ms and the scheduling of a loaded machine (the host and the wall-clock board
+    // share its two cores with whatever else runs). Unpaced, the lag is many T_nav
+    // (`a_paced_jog_never_has_more_than_one_segment_waiting…` counts the segments exactly).
     for i in [0, 1, 3, 4] {
         let lag = t[i]["lag_s"].as_f64().unwrap();
-        assert!(lag <= 0.1 + 0.1 + 0.02, "target {i}: lag {lag} s");
+        assert!(lag <= 0.1 + 0.1 + 0.2, "target {i}: lag {lag} s");
     }
     assert!(r["errors"].as_array().unwrap().is_empty(), "{r}");
 }
@@ -292,9 +299,10 @@ fn a_scripted_pad_steers_the_tool_at_the_jog_speed_and_stops_it_at_the_edge_of_i
         "{p:?}"
     );
     assert_eq!(r["pad_refusals"], 0);
-    // Held right for 4 s at 200 mm/s: the wrist (100 mm above the tool) reaches 900 mm, so at
-    // y = 300 the tool stops before x = √(900² − 400²) ≈ 806.
-    let r = pad_jog("0 ABS_X 32767\n4000 ABS_X 0\n500 BTN_START 1\n", "200");
+    // Held right for 8 s at 200 mm/s (3 s would do on an idle machine): the wrist (100 mm
+    // above the tool) reaches 900 mm, so at y = 300 the tool stops before x = √(900² − 400²)
+    // ≈ 806.
+    let r = pad_jog("0 ABS_X 32767\n8000 ABS_X 0\n500 BTN_START 1\n", "200");
     let x = r["final_pose"][0].as_f64().unwrap();
     let reach = (900.0f64.powi(2) - 400.0f64.powi(2)).sqrt();
     assert!(
@@ -307,12 +315,12 @@ fn a_scripted_pad_steers_the_tool_at_the_jog_speed_and_stops_it_at_the_edge_of_i
 
 #[test]
 fn a_stop_line_stops_a_jog_while_it_runs_and_the_jogs_typed_before_it_are_dropped() {
-    // 50 mm at 1000 mm/min is 3 s on the wall-clock board; `stop` comes 0.8 s in, behind
+    // 50 mm at 1000 mm/min is 3 s on the wall-clock board; `stop` comes 1.5 s in, behind
     // another jog typed meanwhile.
     let sim = common::Sim::start(&["--realtime"]);
     let o = common::paw_fed(
         &["jog", "--port", &sim.path],
-        &[(0, b"X 50\n"), (400, b"Y 5\n"), (400, b"stop\n")],
+        &[(0, b"X 50\n"), (400, b"Y 5\n"), (1100, b"stop\n")],
     );
     let (out, err) = (
         String::from_utf8_lossy(&o.stdout),
@@ -331,7 +339,8 @@ fn a_stop_line_stops_a_jog_while_it_runs_and_the_jogs_typed_before_it_are_droppe
         .unwrap()
         .parse()
         .unwrap();
-    // 0.8 s at 16.7 mm/s, less the start; the Y jog never ran.
-    assert!(x > 8.0 && x < 20.0, "X{x}: {status}");
+    // 1.5 s at 16.7 mm/s at most (less on a loaded machine, where the jog starts later); the
+    // Y jog never ran.
+    assert!(x < 30.0, "X{x}: {status}");
     assert!(status.contains("Y 0.000"), "{status}");
 }

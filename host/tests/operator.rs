@@ -276,7 +276,7 @@ fn on_a_terminal_space_holds_and_resumes_and_esc_stops() {
     std::fs::write(&file, "G1 X100 F3000\nG1 X0\n").unwrap();
     let (f, r) = (file.to_str().unwrap(), report.to_str().unwrap());
     let args = ["send", f, "--realtime", "--report", r];
-    let o = common::paw_on_terminal(&args, &[(800, b" "), (600, b" "), (400, b"\x1b")]);
+    let o = common::paw_on_terminal(&args, &[(1500, b" "), (600, b" "), (400, b"\x1b")]);
     let out = String::from_utf8_lossy(&o.stdout);
     assert!(out.contains("feed hold"), "{out}");
     assert!(out.contains("stopped at line 1"), "{out}");

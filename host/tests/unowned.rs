@@ -76,13 +76,19 @@ fn a_job_left_running_by_a_killed_sender_is_refused_and_flush_runs_from_where_it
     first.kill().unwrap();
     first.wait().unwrap();
     let rel = file("rel", "G91\nG1 X10 F600\n");
-    let o = paw(&["send", rel.to_str().unwrap(), "--port", &sim.path]);
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert!(!o.status.success());
-    assert!(
-        err.contains("running a job from another sender") && err.contains("--flush"),
-        "{err}"
-    );
+    // Every door onto the board refuses it: paw send, and paw serve for a G-code sender.
+    for args in [
+        vec!["send", rel.to_str().unwrap(), "--port", &sim.path],
+        vec!["serve", "--grbl", "--port", &sim.path],
+    ] {
+        let o = paw(&args);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success(), "{args:?}");
+        assert!(
+            err.contains("running a job from another sender") && err.contains("--flush"),
+            "{args:?}: {err}"
+        );
+    }
     let r = scratch("flush").join("r.json");
     let o = paw(&[
         "send",

@@ -237,6 +237,9 @@ pub struct SimBoard {
     /// The work surface the probe touches, Z mm from where the board powered on (`[sim]
     /// probe_z`).
     pub probe_z_mm: Option<f64>,
+    /// Where the board publishes its tick after every round (for a test that must know the
+    /// board's own time of an instant: on a loaded machine it lags the wall clock).
+    pub clock: Option<std::sync::Arc<std::sync::atomic::AtomicU64>>,
 }
 
 /// Board ticks between two rounds of the device's main-loop work (1 ms).
@@ -262,6 +265,7 @@ impl SimBoard {
             last_rx: Instant::now(),
             endstops_mm: [None; 3],
             probe_z_mm: None,
+            clock: None,
         }
     }
 
@@ -312,11 +316,13 @@ impl SimBoard {
     fn advance(&mut self) -> bool {
         self.place_switches();
         let budget = if self.realtime {
-            // The wall clock: every tick up to now, idle or not (at most a second per round).
+            // The wall clock: every tick up to now, idle or not — at most 10 ms of them a
+            // round, so a board that fell behind (a loaded machine) still reads its link every
+            // 10 ms of its time, as a board's main loop does, instead of catching up blind.
             let due = self.start.elapsed().as_secs_f64() * f64::from(SIM_TICK_HZ);
             (due as u64)
                 .saturating_sub(self.pins.now)
-                .min(u64::from(SIM_TICK_HZ))
+                .min(10 * SERVICE_TICKS)
         } else if self.device.is_idle() || self.waits_for_host() {
             0
         } else {
@@ -344,6 +350,9 @@ impl SimBoard {
                     break;
                 }
             }
+        }
+        if let Some(c) = &self.clock {
+            c.store(self.pins.now, Ordering::Relaxed);
         }
         busy
     }

@@ -2,7 +2,7 @@
 //! recorded, and a clocked realtime board whose tick of any instant is known.
 
 use std::cell::RefCell;
-use std::sync::atomic::Ordering;
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
@@ -14,6 +14,10 @@ pub struct Script {
     events: RefCell<Vec<(Duration, Operator)>>,
     /// Each action and the instant it was handed to the host.
     pub fired: RefCell<Vec<(Operator, Instant)>>,
+    /// A board's published tick, and its value when each action fired.
+    clock: Option<Arc<AtomicU64>>,
+    /// See [`Script::clock`].
+    pub fired_ticks: RefCell<Vec<u64>>,
 }
 
 impl Script {
@@ -29,6 +33,16 @@ impl Script {
                     .collect(),
             ),
             fired: RefCell::new(Vec::new()),
+            clock: None,
+            fired_ticks: RefCell::new(Vec::new()),
+        }
+    }
+
+    /// [`Script::new`], noting `board`'s own tick when each action fires.
+    pub fn on_board(events: &[(u64, Operator)], board: &Clocked) -> Self {
+        Self {
+            clock: Some(board.clock.clone()),
+            ..Self::new(events)
         }
     }
 
@@ -46,6 +60,11 @@ impl Controls for Script {
             Some(&(at, op)) if start.elapsed() >= at => {
                 ev.pop();
                 self.fired.borrow_mut().push((op, Instant::now()));
+                if let Some(c) = &self.clock {
+                    self.fired_ticks
+                        .borrow_mut()
+                        .push(c.load(Ordering::Relaxed));
+                }
                 Some(op)
             }
             _ => None,
@@ -65,6 +84,8 @@ pub struct Clocked {
     stop: Arc<std::sync::atomic::AtomicBool>,
     handle: std::thread::JoinHandle<paw_sim::SimBoard>,
     zero: Instant,
+    /// The board's tick, as it publishes it every round.
+    clock: Arc<AtomicU64>,
 }
 
 impl Clocked {
@@ -86,8 +107,11 @@ impl Clocked {
     ) -> Self {
         let zero = Arc::new(Mutex::new(None));
         let z = zero.clone();
+        let clock = Arc::new(AtomicU64::new(0));
+        let c = clock.clone();
         let (client, stop, handle) = super::sim_machine_with(true, true, None, sim, move |b| {
             setup(b);
+            b.clock = Some(c);
             *z.lock().unwrap() = Some(Instant::now());
         });
         let zero = zero.lock().unwrap().expect("the board started");
@@ -96,6 +120,7 @@ impl Clocked {
             stop,
             handle,
             zero,
+            clock,
         }
     }
 
