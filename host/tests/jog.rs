@@ -328,17 +328,7 @@ fn a_stop_line_stops_a_jog_while_it_runs_and_the_jogs_typed_before_it_are_droppe
     );
     assert!(o.status.success(), "{out} {err}");
     assert!(err.contains("stopped"), "{err}");
-    let status =
-        String::from_utf8_lossy(&common::paw(&["status", "--port", &sim.path]).stdout).to_string();
-    let x: f64 = status
-        .split("X ")
-        .nth(1)
-        .unwrap()
-        .split(' ')
-        .next()
-        .unwrap()
-        .parse()
-        .unwrap();
+    let (status, x) = common::status_x(&sim.path);
     // 1.5 s at 16.7 mm/s at most (less on a loaded machine, where the jog starts later); the
     // Y jog never ran.
     assert!(x < 30.0, "X{x}: {status}");

@@ -57,6 +57,26 @@ fn signal(pid: u32, sig: &str) {
     assert!(ok, "kill {sig} {pid}");
 }
 
+/// Leaves [`long_job`] running on `sim` without its sender: `paw send` (with `args`) killed
+/// (SIGKILL) `ms` into it. The instant of the kill.
+fn orphan(sim: &Sim, args: &[&str], ms: u64) -> Instant {
+    let long = long_job();
+    let mut send = vec![
+        "send",
+        long.to_str().unwrap(),
+        "--port",
+        &sim.path,
+        "--quiet",
+    ];
+    send.extend_from_slice(args);
+    let mut first = spawn_paw(&send);
+    std::thread::sleep(Duration::from_millis(ms));
+    first.kill().unwrap();
+    let killed = Instant::now();
+    first.wait().unwrap();
+    killed
+}
+
 fn report(path: &std::path::Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
 }
@@ -64,17 +84,7 @@ fn report(path: &std::path::Path) -> serde_json::Value {
 #[test]
 fn a_job_left_running_by_a_killed_sender_is_refused_and_flush_runs_from_where_it_stands() {
     let sim = Sim::start(&["--realtime"]);
-    let long = long_job();
-    let mut first = spawn_paw(&[
-        "send",
-        long.to_str().unwrap(),
-        "--port",
-        &sim.path,
-        "--quiet",
-    ]);
-    std::thread::sleep(Duration::from_millis(1500));
-    first.kill().unwrap();
-    first.wait().unwrap();
+    orphan(&sim, &[], 1500);
     let rel = file("rel", "G91\nG1 X10 F600\n");
     // Every door onto the board refuses it: paw send, and paw serve for a G-code sender.
     for args in [
@@ -118,20 +128,7 @@ fn with_host_timeout_ms_the_board_holds_within_half_a_second_of_its_sender_dying
     let zero = Instant::now();
     let cfg = dir.join("machine.toml");
     std::fs::write(&cfg, "host_timeout_ms = 500\n").unwrap();
-    let long = long_job();
-    let mut first = spawn_paw(&[
-        "send",
-        long.to_str().unwrap(),
-        "--config",
-        cfg.to_str().unwrap(),
-        "--port",
-        &sim.path,
-        "--quiet",
-    ]);
-    std::thread::sleep(Duration::from_millis(1500));
-    first.kill().unwrap();
-    let killed = Instant::now();
-    first.wait().unwrap();
+    let killed = orphan(&sim, &["--config", cfg.to_str().unwrap()], 1500);
     std::thread::sleep(Duration::from_millis(1500));
     let o = paw(&["status", "--port", &sim.path]);
     let out = String::from_utf8_lossy(&o.stdout);
@@ -253,17 +250,7 @@ fn a_pause_with_nothing_to_resume_it_ends_instead_of_waiting_for_ever() {
 #[test]
 fn resume_waits_for_the_other_job_and_sigterm_stops_the_machine_and_sends_nothing() {
     let sim = Sim::start(&["--realtime"]);
-    let long = long_job();
-    let mut first = spawn_paw(&[
-        "send",
-        long.to_str().unwrap(),
-        "--port",
-        &sim.path,
-        "--quiet",
-    ]);
-    std::thread::sleep(Duration::from_millis(1000));
-    first.kill().unwrap();
-    first.wait().unwrap();
+    orphan(&sim, &[], 1000);
     let rel = file("rel-resume", "G91\nG1 X10 F600\n");
     let waiting = spawn_paw(&[
         "send",
@@ -285,19 +272,10 @@ fn resume_waits_for_the_other_job_and_sigterm_stops_the_machine_and_sends_nothin
     );
     // A stop stops the machine: the other job braked and was dropped where it stood (2.5 s
     // into its 10 mm/s move), and nothing of this one was sent.
-    let out = String::from_utf8_lossy(&paw(&["status", "--port", &sim.path]).stdout).to_string();
+    let (out, x) = common::status_x(&sim.path);
     assert!(
         out.contains("state Idle") && out.contains("queue 0"),
         "{out}"
     );
-    let x: f64 = out
-        .split("X ")
-        .nth(1)
-        .unwrap()
-        .split(' ')
-        .next()
-        .unwrap()
-        .parse()
-        .unwrap();
     assert!(x > 15.0 && x < 40.0, "X{x}");
 }

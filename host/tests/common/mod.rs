@@ -106,6 +106,18 @@ impl Drop for Sim {
     }
 }
 
+/// `paw status --port PTY`: its text and the X position it reports, mm.
+pub fn status_x(pty: &str) -> (String, f64) {
+    let out = String::from_utf8_lossy(&paw(&["status", "--port", pty]).stdout).to_string();
+    let x = out
+        .split("X ")
+        .nth(1)
+        .and_then(|r| r.split(' ').next())
+        .and_then(|v| v.parse().ok())
+        .unwrap_or_else(|| panic!("no X in {out}"));
+    (out, x)
+}
+
 /// Reads and parses a G-code file, failing the test on any error in it.
 pub fn load_program(
     path: &std::path::Path,
