@@ -101,6 +101,22 @@ impl Run {
         (x[b] - x[a]) as f64 / STEPS_PER_MM / (ms / 1000.0)
     }
 
+    /// X ran at `from` mm/s just before the request and at `to` once 50 ms and the change of
+    /// speed at the limit had passed; within the limit throughout, every step accounted for.
+    fn assert_speed_changed(&self, from: f64, to: f64) {
+        let x = self.x();
+        let before = self.speed(&x, self.request - ticks(30.0), 20.0);
+        let brake = braking_ms((from - to).abs());
+        let after = self.speed(&x, self.request + ticks(50.0 + brake), 20.0);
+        assert!(
+            (before - from).abs() < 0.3,
+            "before: {before} mm/s, not {from}"
+        );
+        assert!((after - to).abs() < 0.3, "after: {after} mm/s, not {to}");
+        self.assert_within_the_acceleration_limit();
+        self.assert_position_is_the_report();
+    }
+
     /// No step faster than the acceleration limit allows, anywhere in the trace.
     fn assert_within_the_acceleration_limit(&self) {
         let x = self.x();
@@ -185,13 +201,7 @@ fn feed_50_behind_a_full_queue_halves_the_running_move_within_50_ms() {
         &full_queue(),
         &[(1000, Operator::Feed(50)), (1400, Operator::Stop)],
     );
-    let x = r.x();
-    let before = r.speed(&x, r.request - ticks(30.0), 20.0);
-    let after = r.speed(&x, r.request + ticks(50.0 + braking_ms(5.0)), 20.0);
-    assert!((before - 10.0).abs() < 0.3, "before: {before} mm/s");
-    assert!((after - 5.0).abs() < 0.3, "after: {after} mm/s");
-    r.assert_within_the_acceleration_limit();
-    r.assert_position_is_the_report();
+    r.assert_speed_changed(10.0, 5.0);
 }
 
 #[test]
@@ -201,16 +211,7 @@ fn feed_50_and_150_on_one_long_move_change_its_step_rate_within_50_ms_at_the_lim
         let r = Run::new("G1 X40 F1200\n", &[(1000, Operator::Feed(pct))]);
         assert!(!r.interrupted);
         assert_eq!(r.status.steps[0], 40 * 80, "the move ends on its target");
-        let x = r.x();
-        let before = r.speed(&x, r.request - ticks(30.0), 20.0);
-        let after = r.speed(&x, r.request + ticks(50.0 + braking_ms(10.0)), 20.0);
-        assert!((before - 20.0).abs() < 0.3, "{pct} %: before {before} mm/s");
-        assert!(
-            (after - expected).abs() < 0.3,
-            "{pct} %: after {after} mm/s (expected {expected})"
-        );
-        r.assert_within_the_acceleration_limit();
-        r.assert_position_is_the_report();
+        r.assert_speed_changed(20.0, expected);
     }
 }
 
@@ -300,13 +301,7 @@ fn feed_50_on_one_second_moves_halves_the_running_one_within_50_ms() {
     // Ten 10 mm moves at 10 mm/s in a line: the override meets one in its middle.
     let g: String = (1..=10).map(|i| format!("G1 X{} F600\n", i * 10)).collect();
     let r = Run::new(&g, &[(1500, Operator::Feed(50)), (2500, Operator::Stop)]);
-    let x = r.x();
-    let before = r.speed(&x, r.request - ticks(30.0), 20.0);
-    let after = r.speed(&x, r.request + ticks(50.0 + braking_ms(5.0)), 20.0);
-    assert!((before - 10.0).abs() < 0.3, "before: {before} mm/s");
-    assert!((after - 5.0).abs() < 0.3, "after: {after} mm/s");
-    r.assert_within_the_acceleration_limit();
-    r.assert_position_is_the_report();
+    r.assert_speed_changed(10.0, 5.0);
 }
 
 #[test]
