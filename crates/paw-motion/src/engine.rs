@@ -59,8 +59,8 @@ pub struct Engine {
     /// Step ticks since the last profile tick (0 .. SUBTICKS), and profile ticks so far.
     sub: u32,
     profile_count: u32,
-    /// A feed hold's stop or an override's new speed planned ahead, the profile tick it
-    /// starts at, and whether it is a hold (`ahead.rs`).
+    /// A feed hold's stop or an override's new speed planned ahead, and the profile tick it
+    /// starts at (`ahead.rs`); which of the two, in `pending_is_hold`.
     pending_hold: Option<(Segment, u32)>,
     /// Whether the pending swap is a hold's stop (else an override's new speed).
     pending_is_hold: bool,
