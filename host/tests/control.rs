@@ -104,9 +104,13 @@ impl Run {
     /// X ran at `from` mm/s just before the request and at `to` once 50 ms and the change of
     /// speed at the limit had passed; within the limit throughout, every step accounted for.
     fn assert_speed_changed(&self, from: f64, to: f64) {
+        self.assert_speed_changed_in(from, to, braking_ms((from - to).abs()));
+    }
+
+    /// [`Run::assert_speed_changed`] for a change that takes `brake` ms.
+    fn assert_speed_changed_in(&self, from: f64, to: f64, brake: f64) {
         let x = self.x();
         let before = self.speed(&x, self.request - ticks(30.0), 20.0);
-        let brake = braking_ms((from - to).abs());
         let after = self.speed(&x, self.request + ticks(50.0 + brake), 20.0);
         assert!(
             (before - from).abs() < 0.3,
@@ -212,6 +216,27 @@ fn feed_50_and_150_on_one_long_move_change_its_step_rate_within_50_ms_at_the_lim
         assert!(!r.interrupted);
         assert_eq!(r.status.steps[0], 40 * 80, "the move ends on its target");
         r.assert_speed_changed(20.0, expected);
+    }
+}
+
+#[test]
+fn feed_50_and_150_on_one_jerk_limited_move_change_its_step_rate_within_50_ms_at_the_limits() {
+    let cfg = MachineConfig::from_toml("m.toml", "[axis.x]\nmax_jerk = 20000\n").unwrap();
+    for (pct, expected) in [(50u8, 10.0), (150, 30.0)] {
+        let r = Run::configured(
+            Clocked::start(),
+            &cfg,
+            "G1 X40 F1200\n",
+            &[(1000, Operator::Feed(pct))],
+        );
+        assert!(!r.interrupted);
+        assert_eq!(r.status.steps[0], 40 * 80, "the move ends on its target");
+        // A change of 10 mm/s at 20 000 mm/s³ (the acceleration limit not reached): 2√(Δv/J).
+        r.assert_speed_changed_in(
+            20.0,
+            expected,
+            2.0 * (10.0f64 / 20_000.0).sqrt() * 1000.0 + 1.0,
+        );
     }
 }
 

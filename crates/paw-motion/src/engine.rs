@@ -13,7 +13,7 @@ use crc::{Crc, Digest, CRC_32_ISO_HDLC};
 use paw_hal::{StepOutputs, StepTiming, Tool, AXES, FULL_DUTY};
 
 mod ahead;
-pub use ahead::HOLD_AHEAD;
+pub use ahead::{NoSpeed, HOLD_AHEAD};
 
 use crate::fine::{plan_all, Fine};
 use crate::replay::Replay;

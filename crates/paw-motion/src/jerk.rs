@@ -67,10 +67,103 @@ fn state_at(p: &SCurve<f32>, ph: usize, tick: u32, hz: f32) -> State<f32> {
     p.in_phase(ph, tick as f32 / hz - p.boundaries()[ph])
 }
 
+/// A jerk-limited linear move's path, for [`plan_jerk`].
+pub(crate) struct Along {
+    /// Its length (mm).
+    pub dist: f32,
+    /// The speed it is entered at (mm/s).
+    pub v_entry: f32,
+    /// The path speed no axis' driver rate allows beyond (mm/s).
+    pub v_cap: f32,
+    /// The most steps per mm of any axis.
+    pub fastest: f32,
+}
+
+/// Plans `seg` (its `resume` the move's limits, its target set) as the S-curve along `path`.
+/// Entered above its limit — a lower feed override that met the move running — it slows to
+/// the limit at the acceleration and jerk limits where the move has room for that and the
+/// slowing to its exit; else it cruises at the entry speed and slows within its own length for
+/// the exit the lookahead gave it (never a speed jump).
+pub(crate) fn plan_jerk(
+    cfg: &EngineConfig,
+    seg: &mut Segment,
+    (delta, rho): (&[i128; AXES], &[f32; AXES]),
+    path: Along,
+) -> Result<(), MotionError> {
+    let limit = seg.resume.v_max.min(path.v_cap);
+    // (An entry an f32 rounding above the limit is the lookahead's own speed, not an override.)
+    if path.v_entry > limit * (1.0 + 1e-4) {
+        let fresh = *seg;
+        if fill_along(cfg, seg, (delta, rho), &path, limit, (path.v_entry, true)).is_ok() {
+            return Ok(());
+        }
+        *seg = fresh;
+    }
+    let vmax = limit.max(path.v_entry.min(path.v_cap));
+    fill_along(
+        cfg,
+        seg,
+        (delta, rho),
+        &path,
+        vmax,
+        (path.v_entry.min(vmax), false),
+    )
+}
+
+/// [`plan_jerk`] at the path speed limit `vmax` from the entry speed `ve`, which slows to the
+/// limit where `slow` (else it is held to it): the exit moved to one the move reaches, the
+/// limit kept below the drivers' cap by the integer jerk's error.
+fn fill_along(
+    cfg: &EngineConfig,
+    seg: &mut Segment,
+    (delta, rho): (&[i128; AXES], &[f32; AXES]),
+    path: &Along,
+    vmax: f32,
+    (ve, slow): (f32, bool),
+) -> Result<(), MotionError> {
+    let hz = cfg.profile_hz() as f32;
+    let (accel, jerk) = (seg.resume.accel, seg.resume.jerk);
+    let vx = seg.resume.v_exit.min(vmax);
+    // The S-curve's own reach, with a margin for f32 rounding.
+    let room = path.dist * (1.0 - 1e-5);
+    let up = paw_plan::reach(ve, room, accel, jerk);
+    let vx = if vx > up {
+        up
+    } else if paw_plan::reach(vx, room, accel, jerk) < ve {
+        // The lowest exit `ve` can slow to within the move: reach(v) = ve, by bisection.
+        let (mut lo, mut hi) = (vx, ve);
+        for _ in 0..40 {
+            let mid = (lo + hi) / 2.0;
+            if paw_plan::reach(mid, room, accel, jerk) < ve {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        hi
+    } else {
+        vx
+    };
+    // Room below the engine's rate for the integer jerk's speed error (δj·n²/12, n the
+    // longest jerk phase in ticks; see the module's doc), in mm/s, and a thousandth for the
+    // f32 phase boundaries' rounding spread over a short phase.
+    let n = (accel / jerk).min((vmax / jerk).sqrt()) * hz;
+    let room_units = n * n / 24.0 + 8.0;
+    let vmax = vmax.min(
+        (path.v_cap * (1.0 - 1e-3) - room_units / ONE as f32 * hz / path.fastest.max(1e-9))
+            .max(path.v_cap / 2.0),
+    );
+    let limits = JerkLimits::new(vmax, accel, jerk)?;
+    let ve = if slow { ve } else { ve.min(vmax) };
+    fill_scurve(cfg, seg, delta, rho, path.dist, (ve, vx), limits)?;
+    seg.resume.v_exit = vx;
+    Ok(())
+}
+
 /// Fills `seg`'s phases with the S-curve from `ve` to `vx` (mm/s, acceleration zero at both
-/// ends) over `dist` mm within `limits`; axis `k` moves `rho[k]` steps per mm and ends
+/// ends; `ve` may be above the limit, see [`SCurve::along`]) over `dist` mm within `limits`; axis `k` moves `rho[k]` steps per mm and ends
 /// `delta[k]` (2⁻³² steps) from where it starts.
-pub(crate) fn fill_scurve(
+fn fill_scurve(
     cfg: &EngineConfig,
     seg: &mut Segment,
     delta: &[i128; AXES],
@@ -123,6 +216,27 @@ pub(crate) fn fill_scurve(
     Ok(())
 }
 
+/// The path speed (mm/s) and the acceleration along the motion (mm/s², zero at rest) of the
+/// engine's increments `velocity` and their change `acceleration` (2⁻³² steps per tick, per
+/// tick²), `path_per_step` mm per step of each axis, `hz` profile ticks per second.
+pub(crate) fn path_motion(
+    velocity: [i64; AXES],
+    acceleration: [i64; AXES],
+    path_per_step: &[f32; AXES],
+    hz: f32,
+) -> (f32, f32) {
+    let speed = path_speed(&velocity, path_per_step, hz);
+    if !(speed > 0.0) {
+        return (0.0, 0.0);
+    }
+    let mm = |x: i64, k: usize, per: f32| x as f32 / ONE as f32 * per * path_per_step[k];
+    let along: f32 = (0..AXES)
+        .map(|k| mm(velocity[k], k, hz) * mm(acceleration[k], k, hz * hz))
+        .sum::<f32>()
+        / speed;
+    (speed, along)
+}
+
 /// The fastest jerk-limited stop from the engine's increments `velocity` and their change
 /// `acceleration` (2⁻³² steps per tick, per tick²) along the path of `current`: the path
 /// speed and acceleration fall to zero under the segment's acceleration and jerk, each axis
@@ -138,16 +252,10 @@ pub(crate) fn scurve_stop(
         return None;
     }
     let hz = cfg.profile_hz() as f32;
-    // Path speed (mm/s) and acceleration along the motion (mm/s²), from the axes' increments.
-    let speed = path_speed(&velocity, &r.path_per_step, hz);
+    let (speed, along) = path_motion(velocity, acceleration, &r.path_per_step, hz);
     if !(speed > 0.0) {
         return None;
     }
-    let mm = |x: i64, k: usize, per: f32| x as f32 / ONE as f32 * per * r.path_per_step[k];
-    let along: f32 = (0..AXES)
-        .map(|k| mm(velocity[k], k, hz) * mm(acceleration[k], k, hz * hz))
-        .sum::<f32>()
-        / speed;
     let limits = JerkLimits::new(r.v_max.max(speed), r.accel, r.jerk).ok()?;
     let from = State {
         qd: speed,

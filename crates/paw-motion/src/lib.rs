@@ -15,7 +15,7 @@ pub mod port;
 mod replay;
 pub mod segment;
 
-pub use engine::{Engine, EngineState, HOLD_AHEAD, TRACE_CRC};
+pub use engine::{Engine, EngineState, NoSpeed, HOLD_AHEAD, TRACE_CRC};
 pub use planner::{
     plan_cubic, plan_linear, plan_stop, reference_full_rate_move, reference_move, EngineConfig,
     LinearMove, MotionError,

@@ -251,39 +251,13 @@ pub fn plan_linear(
         return Ok(seg);
     }
     if mv.limits.jerk > 0.0 {
-        // Jerk-limited: the S-curve's own reach, with the same margin for f32 rounding.
-        let room = dist * (1.0 - 1e-5);
-        let jerk = mv.limits.jerk;
-        let up = paw_plan::reach(ve, room, accel, jerk);
-        let vx = if vx > up {
-            up
-        } else if paw_plan::reach(vx, room, accel, jerk) < ve {
-            // The lowest exit `ve` can slow to within the move: reach(v) = ve, by bisection.
-            let (mut lo, mut hi) = (vx, ve);
-            for _ in 0..40 {
-                let mid = (lo + hi) / 2.0;
-                if paw_plan::reach(mid, room, accel, jerk) < ve {
-                    lo = mid;
-                } else {
-                    hi = mid;
-                }
-            }
-            hi
-        } else {
-            vx
+        let along = crate::jerk::Along {
+            dist,
+            v_entry: mv.v_entry,
+            v_cap,
+            fastest,
         };
-        // Room below the engine's rate for the integer jerk's speed error (δj·n²/12, n the
-        // longest jerk phase in ticks; see `jerk`), in mm/s, and a thousandth for the f32
-        // phase boundaries' rounding spread over a short phase.
-        let n = (accel / jerk).min((vmax / jerk).sqrt()) * hz;
-        let room_units = n * n / 24.0 + 8.0;
-        let vmax = vmax.min(
-            (v_cap * (1.0 - 1e-3) - room_units / ONE as f32 * hz / fastest.max(1e-9))
-                .max(v_cap / 2.0),
-        );
-        let limits = paw_plan::JerkLimits::new(vmax, accel, jerk)?;
-        crate::jerk::fill_scurve(cfg, &mut seg, &delta, &rho, dist, (ve, vx), limits)?;
-        seg.resume.v_exit = vx;
+        crate::jerk::plan_jerk(cfg, &mut seg, (&delta, &rho), along)?;
         check_speed(cfg, &mut seg)?;
         return Ok(seg);
     }

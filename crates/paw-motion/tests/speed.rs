@@ -100,14 +100,80 @@ fn a_new_speed_swapped_in_ahead_is_reached_at_the_limit_and_the_move_ends_on_its
     }
 }
 
+/// The largest change of the change of X's increment between profile ticks (its jerk).
+fn largest_jerk(v: &[i64]) -> i64 {
+    let a: Vec<i64> = v.windows(2).map(|w| w[1] - w[0]).collect();
+    largest_change(&a)
+}
+
 #[test]
-fn a_new_speed_is_not_planned_for_an_s_curve_or_a_move_that_ends_first() {
-    let mut e = Engine::with_timing(cfg().timing);
+fn an_s_curve_takes_a_new_speed_once_it_cruises_within_its_acceleration_and_jerk_limits() {
+    for new in [100.0f32, 300.0] {
+        let mut e = Engine::with_timing(cfg().timing);
+        let mut rec = Recorder::default();
+        let mut q: Deque<Segment, 2> = Deque::new();
+        q.push_back(a_move(40_000.0)).unwrap();
+        // 50 ms in it is still speeding up: asked again later.
+        let mut before = run(&mut e, &mut rec, &mut q, 10_000);
+        let early = e.clone().plan_speed_ahead(&cfg(), new, true);
+        assert_eq!(early.err(), Some(NoSpeed::Ramping));
+        before.extend(run(&mut e, &mut rec, &mut q, 190_000));
+        let (rest, at) = e
+            .clone()
+            .plan_speed_ahead(&cfg(), new, true)
+            .expect("a cruising S-curve with room for it");
+        assert!(e.replace_at(rest, at));
+        let after = run(&mut e, &mut rec, &mut q, 2_000_000);
+        assert_eq!(e.state(), EngineState::Idle);
+        assert_eq!(&e.steps()[..2], &[40_000, -12_000], "{new}: ends on target");
+        // The limits, X's share of 3000 mm/s² and 40 000 mm/s³ (80 steps/mm) per profile tick
+        // (2⁻³² steps), with a percent for the integer jerk's rounding.
+        let share = 500.0 / (500.0f64.powi(2) + 150.0f64.powi(2)).sqrt();
+        let hz = f64::from(cfg().profile_hz());
+        let fixed = |x: f64, n: i32| (x * share * 80.0 / hz.powi(n) * ONE as f64) as i64;
+        let accel = fixed(3000.0, 2);
+        // The jerk: what the plain run itself has, where its phases meet included (the integer
+        // jerk's speed error at a phase's ends, δj·n²/12: docs/math.md, "On the board").
+        let mut plain = Engine::with_timing(cfg().timing);
+        let mut q2: Deque<Segment, 2> = Deque::new();
+        q2.push_back(a_move(40_000.0)).unwrap();
+        let jerk = largest_jerk(&run(
+            &mut plain,
+            &mut Recorder::default(),
+            &mut q2,
+            2_000_000,
+        ));
+        assert!(jerk >= fixed(40_000.0, 3));
+        let joined: Vec<i64> = before.iter().chain(&after).copied().collect();
+        assert!(
+            largest_change(&joined) <= accel + accel / 100 + 2,
+            "{new}: above the acceleration limit ({} > {accel})",
+            largest_change(&joined)
+        );
+        assert!(
+            largest_jerk(&joined) <= jerk + jerk / 100 + 2,
+            "{new}: above the jerk limit ({} > {jerk})",
+            largest_jerk(&joined)
+        );
+        // It cruises at the new speed (X's share of it).
+        let peak = after.iter().copied().map(|v| v.abs()).max().unwrap();
+        let top = if new > 200.0 {
+            peak
+        } else {
+            after[after.len() / 2]
+        };
+        assert!(
+            (mm_s(top) - f64::from(new) * share).abs() < 0.5,
+            "{new}: cruises at {} mm/s on X",
+            mm_s(top)
+        );
+        check_pins(&rec, &cfg().timing);
+    }
+}
+
+#[test]
+fn a_new_speed_is_not_planned_for_a_move_that_ends_first() {
     let mut rec = Recorder::default();
-    let mut q: Deque<Segment, 2> = Deque::new();
-    q.push_back(a_move(40_000.0)).unwrap();
-    run(&mut e, &mut rec, &mut q, 200_000);
-    assert!(e.clone().plan_speed_ahead(&cfg(), 100.0, true).is_none());
     // A trapezoid in its last profile ticks: the copy cannot look far enough.
     let mut e = Engine::with_timing(cfg().timing);
     let mut q: Deque<Segment, 2> = Deque::new();
@@ -115,7 +181,10 @@ fn a_new_speed_is_not_planned_for_an_s_curve_or_a_move_that_ends_first() {
     run(&mut e, &mut rec, &mut q, 200_000);
     let left = e.ticks_left() as u32;
     run(&mut e, &mut rec, &mut q, (left - 2) * SUBTICKS);
-    assert!(e.clone().plan_speed_ahead(&cfg(), 100.0, true).is_none());
+    assert_eq!(
+        e.clone().plan_speed_ahead(&cfg(), 100.0, true).err(),
+        Some(NoSpeed::Never)
+    );
 }
 
 #[test]

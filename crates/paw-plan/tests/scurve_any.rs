@@ -319,6 +319,49 @@ proptest! {
     }
 
     #[test]
+    fn a_path_profile_entered_above_its_limit_slows_to_it_at_the_limits_as_the_braked_solver_does(
+        d in 0.01f64..500.0, over in 1.0001f64..3.0, fx in 0.0f64..=1.0,
+        v in 0.5f64..400.0, a in 0.5f64..5000.0, j in 1.0f64..2e5,
+    ) {
+        let l = JerkLimits::new(v, a, j).unwrap();
+        let (ve, vx) = (v * over, fx * v);
+        // The distance of the fastest change between two speeds at rest acceleration: the
+        // acceleration pulse is symmetric, so it runs at their mean speed.
+        let change = |v0: f64, v1: f64| {
+            let dv = (v1 - v0).abs();
+            let t = if dv * j >= a * a { dv / a + a / j } else { 2.0 * (dv / j).sqrt() };
+            (v0 + v1) / 2.0 * t
+        };
+        let needs = change(ve, v) + change(v, vx);
+        let Ok(p) = SCurve::along(d, ve, vx, l) else {
+            prop_assert!(needs > d * (1.0 - 1e-9), "refused with room: {needs} of {d}");
+            return Ok(());
+        };
+        prop_assert!(needs <= d * (1.0 + 1e-9), "{needs} in {d}");
+        // The braked general solver slows to (V, 0) first, as fast as the limits allow: the
+        // same time (the slowing is the fastest change, the rest the optimal profile from V).
+        let best = SCurve::between(st(0.0, ve, 0.0), st(d, vx, 0.0), l).unwrap();
+        prop_assert!((p.end_time() - best.end_time()).abs() <= 1e-7 * best.end_time(),
+            "{} against {}", p.end_time(), best.end_time());
+        let end = p.end_time();
+        let slowed = p.boundaries()[7];
+        let mut last = ve;
+        for k in 0..=3000 {
+            let t = end * f64::from(k) / 3000.0;
+            let s = p.at(t);
+            prop_assert!(s.jerk.abs() <= j * (1.0 + 1e-12) && s.qdd.abs() <= a * (1.0 + 1e-9));
+            if t <= slowed {
+                prop_assert!(s.qd <= last * (1.0 + 1e-12), "speeds up at {t} while slowing");
+                last = s.qd;
+            } else {
+                prop_assert!(s.qd <= v * (1.0 + 1e-9) && s.qd >= -1e-9 * v, "v {} at {t}", s.qd);
+            }
+        }
+        let e = p.at(end);
+        prop_assert!((e.q - d).abs() <= 1e-9 * d.max(1.0) && (e.qd - vx).abs() <= 1e-9 * v);
+    }
+
+    #[test]
     fn reach_is_the_speed_whose_fastest_change_takes_exactly_the_distance(
         v0 in 0.0f64..300.0, d in 0.001f64..500.0, a in 0.5f64..5000.0, j in 1.0f64..2e5,
     ) {

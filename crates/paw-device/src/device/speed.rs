@@ -1,9 +1,10 @@
-//! Overrides that meet the move running: the running trapezoid's remainder planned again for
-//! the new speed and swapped in a few profile ticks ahead, the way feed holds are
-//! (`paw_motion`'s `engine/ahead.rs`). The moves still pending take the override when they are
-//! converted; the converted ones each when they start running.
+//! Overrides that meet the move running: the running move's remainder planned again for the
+//! new speed and swapped in a few profile ticks ahead, the way feed holds are (`paw_motion`'s
+//! `engine/ahead.rs`) — a trapezoid at once, a jerk-limited move once it cruises (in the middle
+//! of a speed change it is asked again on every pass). The moves still pending take the
+//! override when they are converted; the converted ones each when they start running.
 
-use paw_motion::{EngineState, MotionPort};
+use paw_motion::{EngineState, MotionPort, NoSpeed};
 
 use super::Device;
 
@@ -45,8 +46,9 @@ impl<M: MotionPort> Device<M> {
     }
 
     /// Main loop: brings the running move to the override in force, when it was planned with
-    /// another. A jerk-limited move, a homing or probing move, or one that ends within the
-    /// planning's lead keeps its speed (the moves after it take the new one).
+    /// another. A homing or probing move, one that ends within the planning's lead, or a
+    /// jerk-limited one that ends before it cruises keeps its speed (the moves after it take
+    /// the new one).
     pub(super) fn follow_override(&mut self) {
         if !self.override_due {
             return;
@@ -79,6 +81,10 @@ impl<M: MotionPort> Device<M> {
         let cfg = self.engine_cfg();
         let copy = self.motion.engine(|e, _| e.clone());
         let planned = copy.plan_speed_ahead(&cfg, v_max, free_exit);
+        if planned == Err(NoSpeed::Ramping) {
+            return; // asked again on the next pass, until the S-curve cruises or ends
+        }
+        let planned = planned.ok();
         let handed =
             planned.filter(|&(rest, at)| self.motion.engine(|e, _| e.replace_at(rest, at)));
         // Done with this segment once handed over, or when it cannot be (it keeps its speed).

@@ -9,12 +9,21 @@
 //! that tick — if it is still running the same segment; otherwise the caller plans the old way.
 
 use super::{Engine, EngineState};
+use crate::jerk::path_motion;
 use crate::planner::{plan_linear, plan_stop, EngineConfig, LinearMove};
 use crate::segment::{Resume, Segment};
-use crate::ONE;
 #[allow(unused_imports)] // float methods come from here on targets whose core lacks them
 use num_traits::Float;
-use paw_hal::AXES;
+
+/// Why [`Engine::plan_speed_ahead`] hands over no new speed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum NoSpeed {
+    /// A jerk-limited move in the middle of a speed change: ask again when it cruises.
+    Ramping,
+    /// Not for this move: no move, a homing or probing one, one that ends within the lead, or
+    /// an exit the remainder cannot keep. It keeps its speed; the moves after it take the new.
+    Never,
+}
 
 /// Profile ticks between the copy and the stop (320 µs at 25 kHz): room for the planning.
 pub const HOLD_AHEAD: u32 = 8;
@@ -95,34 +104,33 @@ impl Engine {
         true
     }
 
-    /// On a copy of the engine: the running trapezoid's remainder planned again for a new
-    /// path speed limit `v_max` (mm/s) from where the copy's profile is [`HOLD_AHEAD`] profile
+    /// On a copy of the engine: the running move's remainder planned again for a new path
+    /// speed limit `v_max` (mm/s) from where the copy's profile is [`HOLD_AHEAD`] profile
     /// ticks on, with the tick it starts at, for [`Engine::replace_at`]. It leaves at the exit
     /// speed the running segment promised — or, with `free_exit` (nothing converted after it
-    /// yet), at most that and `v_max`. `None` where it cannot be done so: a jerk-limited or a
-    /// watching segment, a segment that ends first, or an exit the rest cannot keep.
+    /// yet), at most that and `v_max`. A trapezoid takes it at once; a jerk-limited move where
+    /// its acceleration is zero (cruising), so the remainder starts as an S-curve does.
     pub fn plan_speed_ahead(
         mut self,
         cfg: &EngineConfig,
         v_max: f32,
         free_exit: bool,
-    ) -> Option<(Segment, u32)> {
-        let cur = *self.current.as_ref()?;
-        if cur.resume.jerk > 0.0 || cur.watch.is_some() || !(v_max > 0.0) {
-            return None;
+    ) -> Result<(Segment, u32), NoSpeed> {
+        let cur = *self.current.as_ref().ok_or(NoSpeed::Never)?;
+        if cur.watch.is_some() || !(v_max > 0.0) {
+            return Err(NoSpeed::Never);
         }
         if !self.profile_ahead(HOLD_AHEAD) {
-            return None;
+            return Err(NoSpeed::Never);
         }
         let hz = cfg.profile_hz() as f32;
-        let v = self.velocity();
-        let v2: f32 = (0..AXES)
-            .map(|k| {
-                let mm = v[k] as f32 / ONE as f32 * hz * cur.resume.path_per_step[k];
-                mm * mm
-            })
-            .sum();
-        let promised = cur.resume.v_exit;
+        let r = cur.resume;
+        let (speed, along) =
+            path_motion(self.velocity(), self.acceleration(), &r.path_per_step, hz);
+        if r.jerk > 0.0 && along.abs() > r.accel * 1e-3 {
+            return Err(NoSpeed::Ramping);
+        }
+        let promised = r.v_exit;
         let v_exit = if free_exit {
             promised.min(v_max)
         } else {
@@ -131,14 +139,10 @@ impl Engine {
         let mv = LinearMove {
             index: cur.index,
             target: cur.target,
-            limits: Resume {
-                v_max,
-                v_exit,
-                ..cur.resume
-            },
-            v_entry: v2.sqrt(),
+            limits: Resume { v_max, v_exit, ..r },
+            v_entry: speed,
         };
-        let mut rest = plan_linear(cfg, self.x, &mv).ok()?;
+        let mut rest = plan_linear(cfg, self.x, &mv).map_err(|_| NoSpeed::Never)?;
         // The next segment starts at the promised speed: the rest must end there, or (free)
         // no faster.
         let off = rest.resume.v_exit - v_exit;
@@ -148,10 +152,10 @@ impl Engine {
             off.abs() <= 1e-3 * promised + 1e-3
         };
         if !keeps {
-            return None;
+            return Err(NoSpeed::Never);
         }
         rest.laser = cur.laser;
-        Some((rest, self.profile_count.wrapping_add(1)))
+        Ok((rest, self.profile_count.wrapping_add(1)))
     }
 
     /// At a profile tick: the pending hold or new speed starts if this is its tick (and the

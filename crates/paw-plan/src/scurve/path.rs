@@ -86,23 +86,30 @@ fn change<T: Real>(v0: T, v1: T, a: T, j: T) -> (T, T) {
 }
 
 impl<T: Real> SCurve<T> {
-    /// The time-optimal S-curve along a path of length `d` from speed `ve` to speed `vx` (both
+    /// The time-optimal S-curve along a path of length `d` from speed `ve` to speed `vx` (`vx`
     /// within `[0, V]`), acceleration zero at both ends: what a linear move on a jerk-limited
     /// machine runs. Up to a peak speed `vp`, a cruise, down to `vx`; `vp` is `V` when the
     /// distance allows a cruise there, else the root of `d(ve→vp) + d(vp→vx) = d`, which is
     /// increasing in `vp` (bisection; no case enumeration, so cheap enough for the board's
     /// planner). A `d` shorter than the direct change `ve → vx` takes is refused (`NoProfile`;
     /// a lookahead within [`reach`] never asks for one).
+    ///
+    /// An entry above `V` (a lower feed override that meets the move running) first slows to
+    /// `V` at the acceleration and jerk limits, then cruises there: the same three phases as a
+    /// speed-up, mirrored. Where `d` leaves no room for that and the slowing to `vx` after it,
+    /// it is refused (`NoProfile`): the caller keeps the entry speed.
     pub fn along(d: T, ve: T, vx: T, limits: JerkLimits<T>) -> Result<Self, PlanError> {
         let l = JerkLimits::new(limits.velocity, limits.accel, limits.jerk)?;
         let d = crate::real::finite("distance", d)?.max(T::zero());
         let (a, j, vm) = (l.accel, l.jerk, l.velocity);
-        let ve = crate::real::finite("entry speed", ve)?.clamp(T::zero(), vm);
+        let ve = crate::real::finite("entry speed", ve)?.max(T::zero());
         let vx = crate::real::finite("exit speed", vx)?.clamp(T::zero(), vm);
         let span = |vp: T| change(ve, vp, a, j).1 + change(vp, vx, a, j).1;
         let low = ve.max(vx);
         let vp = if span(vm) <= d {
             vm
+        } else if ve > vm {
+            return Err(PlanError::NoProfile);
         } else if span(low) >= d {
             // Rounding of a speed change near an ulp of the speeds is not a short distance:
             // the change's time, hence its distance, is as uncertain as Δv is.
@@ -127,7 +134,8 @@ impl<T: Real> SCurve<T> {
             }
             lo
         };
-        let up = vc::shaped((ve, T::zero()), (vp, T::zero()), a, j, T::one());
+        let rise = if vp < ve { -T::one() } else { T::one() };
+        let up = vc::shaped((ve, T::zero()), (vp, T::zero()), a, j, rise);
         let down = vc::shaped((vp, T::zero()), (vx, T::zero()), a, j, -T::one());
         let (Some(up), Some(down)) = (up, down) else {
             return Err(PlanError::NoProfile);
