@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::thread;
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use common::paw;
 use paw_host::flash::Image;
@@ -26,11 +26,21 @@ struct Sim {
 
 impl Sim {
     fn start(bl: Bootloader) -> Self {
+        Self::start_after(bl, Duration::ZERO)
+    }
+
+    /// A bootloader that begins to read its line only `delay` after the first byte reached it
+    /// (what arrives meanwhile waits in the line's buffer).
+    fn start_after(bl: Bootloader, delay: Duration) -> Self {
         let (master, slave) = TTYPort::pair().unwrap();
         let path = slave.name().unwrap();
         let stop = Arc::new(AtomicBool::new(false));
         let flag = stop.clone();
         let handle = thread::spawn(move || {
+            while !delay.is_zero() && master.bytes_to_read().unwrap() == 0 {
+                thread::sleep(Duration::from_millis(1));
+            }
+            thread::sleep(delay);
             let mut bl = bl;
             let mut io = SerialTransport::from_port(Box::new(master)).unwrap();
             bl.serve(&mut io, &flag).unwrap();
@@ -370,4 +380,17 @@ fn a_second_flash_in_the_same_bootloader_session_syncs_and_succeeds() {
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     }
     assert!(sim.finish().flash.mem[..256].iter().all(|&b| b == 0x11));
+}
+
+#[test]
+fn a_bootloader_that_answers_the_sync_late_is_brought_in_step_and_the_flash_succeeds() {
+    // paw waits 300 ms for the sync's ACK, then sends 0x80 (the complement that ends a
+    // command a synchronised bootloader began with the 0x7F); this one reads both late, as a
+    // fresh bootloader: it ACKs the 0x7F and takes the 0x80 for a command's first byte.
+    let bin = tmp("late.bin");
+    std::fs::write(&bin, [0x22; 256]).unwrap();
+    let sim = Sim::start_after(Bootloader::default(), Duration::from_millis(600));
+    let o = paw_flash(&bin, &sim.path, &["--address", "0x08000000", "--verify"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(sim.finish().flash.mem[..256].iter().all(|&b| b == 0x22));
 }

@@ -291,8 +291,11 @@ impl<T: Transport> Stm32Boot<T> {
     /// Synchronises (0x7F autobaud); a NACK means it already was.
     ///
     /// A bootloader that an earlier session already synchronised reads the 0x7F as the first
-    /// byte of a command and waits for its complement: when no answer comes, paw sends 0x80,
-    /// the bootloader refuses that "command" with a NACK, and both sides are in step again.
+    /// byte of a command and waits for its complement: when no answer comes within 300 ms,
+    /// paw sends 0x80, the bootloader refuses that "command" (0x7F, 0x80) with a NACK, and
+    /// both sides are in step again. An ACK instead is a fresh bootloader's late answer to the
+    /// 0x7F (a slow adapter, a loaded machine): it has taken the 0x80 as a command's first
+    /// byte, so paw sends its complement 0x7F and reads the NACK of that unknown command.
     pub fn sync(&mut self) -> Result<(), FlashError> {
         self.io.write_all(&[0x7F])?;
         let saved = self.timeout;
@@ -303,7 +306,13 @@ impl<T: Transport> Stm32Boot<T> {
             Ok(b) => b[0],
             Err(FlashError::Timeout { .. }) => {
                 self.io.write_all(&[0x80])?;
-                self.read(1, "the 0x7F sync (sent again as a command)")?[0]
+                let what = "the 0x7F sync (sent again as a command)";
+                let late = self.read(1, what)?[0];
+                if late == ACK {
+                    self.io.write_all(&[0x7F])?;
+                    self.read(1, what)?;
+                }
+                late
             }
             Err(e) => return Err(e),
         };

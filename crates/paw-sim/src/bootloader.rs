@@ -150,11 +150,15 @@ struct Line<'a, T: Transport> {
 }
 
 impl<T: Transport> Line<'_, T> {
+    /// Waits until `n` more bytes have crossed the line. The line's time runs on from where
+    /// the last byte left it, not from when this thread woke: a sleep that overshot (a loaded
+    /// machine) is caught up by the bytes already received, as a UART's FIFO would hold them,
+    /// so the bootloader never answers later than the line rate and the scheduler make it.
     fn pace(&mut self, n: usize) {
         if self.per_byte.is_zero() {
             return;
         }
-        self.budget = self.budget.max(Instant::now()) + self.per_byte * n as u32;
+        self.budget += self.per_byte * n as u32;
         let wait = self.budget.saturating_duration_since(Instant::now());
         if wait > Duration::from_millis(1) {
             std::thread::sleep(wait);
@@ -179,6 +183,9 @@ impl<T: Transport> Line<'_, T> {
             } else {
                 self.buf = tmp[..n].to_vec();
                 self.pos = 0;
+                // These bytes started to arrive no earlier than now, nor before the line was
+                // free of the ones before them.
+                self.budget = self.budget.max(Instant::now());
             }
         }
     }
