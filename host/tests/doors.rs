@@ -322,6 +322,42 @@ fn a_feed_hold_stops_within_the_deceleration_distance_and_resumes_to_the_target(
 }
 
 #[test]
+fn ctrl_x_behind_buffered_lines_stops_the_move_at_the_limit_and_drops_the_lines() {
+    let dir = scratch("door-reset");
+    let door = Door::start("--grbl", &["--realtime"], &dir);
+    let mut l = Line::open(&door.pty);
+    l.reset();
+    // A 4 s move at 50 mm/s and two more lines behind it in the door's buffer.
+    assert_eq!(l.ask("G1 X200 F3000").last().unwrap(), "ok");
+    l.write(b"G1 X0\nG1 X150\n");
+    std::thread::sleep(std::time::Duration::from_millis(600));
+    let before = mpos(&l.status())[0];
+    l.write(&[0x18]);
+    l.until(|x| x.starts_with("Grbl 1.1h"));
+    let stood = loop {
+        let s = l.status();
+        if s.starts_with("<Idle") || s.starts_with("<Alarm") {
+            break mpos(&s)[0];
+        }
+    };
+    // v²/2a = 0.625 mm after the reset arrived, the time it took to ask for the position
+    // before it (a status round trip at 50 mm/s) and the board's 1 ms service round.
+    assert!(
+        stood > before && stood < before + 0.625 + 0.5 + 0.05,
+        "ran from X{before} to X{stood}"
+    );
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    assert_eq!(
+        mpos(&l.status())[0],
+        stood,
+        "the buffered lines were dropped"
+    );
+    let (report, _) = door.finish();
+    let x = report["position_mm"][0].as_f64().unwrap();
+    assert!((x - stood).abs() < 0.0015, "{x} vs {stood}");
+}
+
+#[test]
 fn a_character_counting_stream_of_ten_thousand_lines_never_overflows_the_buffer() {
     let dir = scratch("door-stream");
     let mut lines = vec!["G21 G90".to_string(), "G1 F3000".to_string()];
@@ -504,4 +540,31 @@ fn m112_behind_an_m400_and_buffered_lines_stops_the_machine_as_it_arrives() {
     let (report, _) = door.finish();
     let x = steps(&report)[0];
     assert!(x > 0 && x < 6_000, "the 150 mm move ran on to {x} steps");
+}
+
+#[test]
+fn m410_behind_an_m400_and_buffered_lines_stops_the_machine_at_the_limit_as_it_arrives() {
+    // Marlin's quickstop through its emergency parser: the planned moves stop and go, the M400
+    // before it is answered once the machine stands; the lines read after it run from there,
+    // as Marlin's command queue does.
+    let dir = scratch("door-m410");
+    let door = Door::start("--marlin", &["--realtime"], &dir);
+    let mut l = Line::open(&door.pty);
+    l.until(|x| x == "start");
+    l.until(|x| x.starts_with("echo:paw"));
+    l.write(b"G1 X150 F3000\n");
+    l.until(|x| x.starts_with("ok"));
+    l.write(b"M400\nM114\nG1 X0\nG1 X100\n");
+    std::thread::sleep(std::time::Duration::from_millis(500));
+    l.write(b"M410\n");
+    let answers = l.until(|x| x.starts_with("X:"));
+    assert!(!answers.iter().any(|a| a.contains("halted")), "{answers:?}");
+    let at = answers.last().unwrap();
+    let x: f64 = at["X:".len()..].split(' ').next().unwrap().parse().unwrap();
+    // 0.5 s at up to 50 mm/s and the braking, not the 150 mm.
+    assert!(x > 0.0 && x < 40.0, "the 150 mm move ran on to X{x}: {at}");
+    l.write(b"M400\n");
+    l.until(|x| x.starts_with("ok"));
+    let (report, _) = door.finish();
+    assert_eq!(steps(&report)[0], 8_000, "the lines after it ran, to X100");
 }

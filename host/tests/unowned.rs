@@ -204,26 +204,43 @@ fn a_50_s_move_and_40_more_stream_to_the_end_through_a_board_that_answers() {
 }
 
 #[test]
-fn sigterm_stops_the_job_like_ctrl_c_and_reports_where_it_stood() {
-    let r = scratch("sigterm").join("r.json");
+fn ctrl_c_and_sigterm_stop_the_job_behind_a_full_queue_in_m400_and_in_an_m0_pause() {
+    let m400 = file("m400", "G1 X30 F600\nM400\nG1 X0\n");
+    let m0 = file("m0-held", "G1 X3 F600\nM0\nG1 X50\n");
     let long = long_job();
-    let child = spawn_paw(&[
-        "send",
-        long.to_str().unwrap(),
-        "--realtime",
-        "--quiet",
-        "--report",
-        r.to_str().unwrap(),
-    ]);
-    std::thread::sleep(Duration::from_millis(1500));
-    signal(child.id(), "-TERM");
-    let (o, took) = finish_within(child, Duration::from_secs(30));
-    assert!(!o.status.success());
-    assert!(took < Duration::from_secs(2), "took {took:?} to stop");
-    let v = report(&r);
-    assert_eq!(v["interrupted"].as_bool(), Some(true));
-    let x = v["final_position_mm"]["x"].as_f64().unwrap();
-    assert!(x > 5.0 && x < 30.0, "stopped at X{x}");
+    // (the file, where X may stand once stopped 1.5 s in)
+    let cases = [(&long, 5.0..30.0), (&m400, 5.0..30.0), (&m0, 3.0..3.0001)];
+    for sig in ["-INT", "-TERM"] {
+        for (gcode, stands) in cases.iter().cloned() {
+            let r = scratch("signals").join("r.json");
+            let _ = std::fs::remove_file(&r);
+            let mut child = Command::new(env!("CARGO_BIN_EXE_paw"))
+                .args(["send", gcode.to_str().unwrap(), "--realtime", "--quiet"])
+                .args(["--report", r.to_str().unwrap()])
+                // Open and silent: the M0 pause waits for a control line that never comes.
+                .stdin(Stdio::piped())
+                .stdout(Stdio::piped())
+                .stderr(Stdio::piped())
+                .spawn()
+                .unwrap();
+            let stdin = child.stdin.take();
+            std::thread::sleep(Duration::from_millis(1500));
+            signal(child.id(), sig);
+            let (o, took) = finish_within(child, Duration::from_secs(30));
+            drop(stdin);
+            let what = format!("{sig} in {}", gcode.display());
+            assert!(!o.status.success(), "{what}");
+            // (The 50 ms are measured against the board's clock in tests/control.rs.)
+            assert!(
+                took < Duration::from_secs(5),
+                "{what}: took {took:?} to stop"
+            );
+            let v = report(&r);
+            assert_eq!(v["interrupted"].as_bool(), Some(true), "{what}");
+            let x = v["final_position_mm"]["x"].as_f64().unwrap();
+            assert!(stands.contains(&x), "{what}: stopped at X{x}");
+        }
+    }
 }
 
 #[test]
