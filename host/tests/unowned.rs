@@ -211,7 +211,7 @@ fn ctrl_c_and_sigterm_stop_the_job_behind_a_full_queue_in_m400_and_in_an_m0_paus
     // (the file, where X may stand once stopped 1.5 s in)
     let cases = [(&long, 5.0..30.0), (&m400, 5.0..30.0), (&m0, 3.0..3.0001)];
     for sig in ["-INT", "-TERM"] {
-        for (gcode, stands) in cases.iter().cloned() {
+        for (gcode, stands) in cases.clone() {
             let r = scratch("signals").join("r.json");
             let _ = std::fs::remove_file(&r);
             let mut child = Command::new(env!("CARGO_BIN_EXE_paw"))
