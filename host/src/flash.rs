@@ -1,13 +1,13 @@
-//! `paw flash`: the arguments and the progress bar around [`paw_host::flash`].
+//! `paw flash`: the arguments and the progress bar around [`paw_flash`].
 
 use std::path::PathBuf;
 
 use anyhow::{Context, Result};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
-use paw_host::flash::{flash, FlashError, FlashOptions, Image};
+use paw_flash::chip::FLASH_BASE;
+use paw_flash::{flash, FlashError, FlashOptions, Image};
 use paw_host::SerialTransport;
-use paw_sim::bootloader::FLASH_BASE;
 
 use crate::UsageError;
 

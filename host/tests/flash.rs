@@ -10,11 +10,11 @@ use std::thread;
 use std::time::{Duration, Instant};
 
 use common::paw;
-use paw_host::flash::Image;
-use paw_host::qemu::build_firmware;
+use paw_flash::Image;
 use paw_host::SerialTransport;
 use paw_sim::bootloader::{Bootloader, Faults, FLASH_BASE};
 use serialport::{SerialPort, TTYPort};
+use xtask::qemu::build_firmware;
 
 /// A simulated bootloader on a pseudo-terminal, in a thread; returns it when stopped.
 struct Sim {

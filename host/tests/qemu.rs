@@ -13,7 +13,6 @@ use std::time::{Duration, Instant};
 use common::{load_program, paw};
 use paw_gcode::job;
 use paw_gcode::MachineConfig;
-use paw_host::qemu::{build_firmware, Qemu};
 use paw_host::Client;
 use paw_host::SerialTransport;
 use paw_host::{simulate, SIM_TICK_HZ};
@@ -21,6 +20,7 @@ use paw_proto::msg::{Command, ErrorCode, LinearMove, MachineState};
 use paw_proto::transport::Transport;
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
+use xtask::qemu::{build_firmware, Qemu};
 
 fn repo() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("..")

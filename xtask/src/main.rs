@@ -303,8 +303,8 @@ fn size() -> Result<(), String> {
 /// Builds the firmware, starts it in QEMU with USART1 on a pseudo-terminal, prints the path.
 fn qemu() -> Result<(), String> {
     ensure_qemu()?;
-    let elf = paw_host::qemu::build_firmware(&repo()).map_err(|e| e.to_string())?;
-    let mut q = paw_host::qemu::Qemu::start(&elf, std::time::Duration::from_secs(20))
+    let elf = xtask::qemu::build_firmware(&repo()).map_err(|e| e.to_string())?;
+    let mut q = xtask::qemu::Qemu::start(&elf, std::time::Duration::from_secs(20))
         .map_err(|e| e.to_string())?;
     println!("{}", q.pty);
     eprintln!("xtask: the emulated board is on {} — e.g. cargo run -p paw -- send examples/weld.gcode --port {}; Ctrl-C stops it", q.pty, q.pty);
@@ -322,7 +322,7 @@ fn ticks() -> Result<(), String> {
         "stm32f405",
         &["build", "--release", "--features", "tickcount"],
     )?;
-    let elf = paw_host::qemu::firmware_elf(&repo());
+    let elf = xtask::qemu::firmware_elf(&repo());
     let status = Command::new("qemu-system-arm")
         .args([
             "-M",

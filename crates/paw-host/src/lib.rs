@@ -12,9 +12,6 @@
 //! - [`pack`]: runs of moves packed into batches of deltas, one frame each;
 //! - [`door`]: the GRBL 1.1 and Marlin front doors (text protocols over a paw board);
 //! - [`jog`]: jogging by via points (keys or a joystick → joint segments);
-//! - [`flash`]: the STM32 UART-bootloader (AN3155) flashing client;
-//! - [`qemu`]: the real firmware under QEMU on a pseudo-terminal (for `cargo xtask qemu` and
-//!   the end-to-end tests).
 //!
 //! No argument parsing and no printing: the `paw` CLI does that.
 
@@ -24,11 +21,9 @@ pub mod claim;
 pub mod client;
 pub mod cycles;
 pub mod door;
-pub mod flash;
 pub mod jog;
 pub mod operator;
 pub mod pack;
-pub mod qemu;
 pub mod serial;
 pub mod session;
 pub mod watch;

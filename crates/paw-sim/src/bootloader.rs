@@ -9,37 +9,12 @@ use std::time::{Duration, Instant};
 
 use paw_proto::transport::Transport;
 
-/// AN3155 acknowledge.
-pub const ACK: u8 = 0x79;
-/// AN3155 negative acknowledge.
-pub const NACK: u8 = 0x1F;
-/// Start of the main flash.
-pub const FLASH_BASE: u32 = 0x0800_0000;
-/// Size of the STM32F405's flash.
-pub const FLASH_SIZE: u32 = 1024 * 1024;
-/// The STM32F405/407's product ID, as Get ID reports it.
-pub const STM32F40X_PID: u16 = 0x0413;
+pub use paw_flash::chip::{sectors, ACK, FLASH_BASE, FLASH_SIZE, NACK, STM32F40X_PID};
+
 /// Bootloader version reported by Get (3.1).
 const VERSION: u8 = 0x31;
 /// The commands this bootloader implements, as Get lists them.
 const COMMANDS: [u8; 7] = [0x00, 0x01, 0x02, 0x11, 0x21, 0x31, 0x44];
-
-/// Start and size of each flash sector.
-pub fn sectors() -> [(u32, u32); 12] {
-    let k = 1024;
-    let mut s = [(0, 0); 12];
-    let mut addr = FLASH_BASE;
-    for (i, slot) in s.iter_mut().enumerate() {
-        let size = match i {
-            0..=3 => 16 * k,
-            4 => 64 * k,
-            _ => 128 * k,
-        };
-        *slot = (addr, size);
-        addr += size;
-    }
-    s
-}
 
 /// The flash memory: erase sets a sector to 0xFF, programming can only clear bits.
 #[derive(Debug, Clone)]

@@ -1,12 +1,16 @@
-//! The flashing client: firmware onto an STM32 through its system-memory bootloader over USART
-//! (ST AN3155), with read-back verification. The chip's facts (flash map, product ID) come
-//! from the model in [`paw_sim::bootloader`], which the tests flash against.
+//! # paw-flash — the flashing client
+//!
+//! Firmware onto an STM32 through its system-memory bootloader over USART (ST AN3155), with
+//! read-back verification. The chip's facts (flash map, product ID) are in [`chip`], which the
+//! simulated bootloader the tests flash against (`paw_sim::bootloader`) reads too.
 
 use std::path::Path;
 use std::time::{Duration, Instant};
 
 use paw_proto::transport::Transport;
-use paw_sim::bootloader::{sectors, ACK, FLASH_BASE, FLASH_SIZE, NACK, STM32F40X_PID};
+pub mod chip;
+
+use chip::{sectors, ACK, FLASH_BASE, FLASH_SIZE, NACK, STM32F40X_PID};
 
 /// Why flashing failed.
 #[derive(Debug, thiserror::Error)]
