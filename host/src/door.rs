@@ -7,10 +7,10 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result};
 use clap::Args;
-use paw_host::door::grbl::Grbl;
-use paw_host::door::listen::{self, Door};
-use paw_host::door::marlin::Marlin;
-use paw_host::door::Machine;
+use paw_door::grbl::Grbl;
+use paw_door::listen::{self, Door};
+use paw_door::marlin::Marlin;
+use paw_door::Machine;
 use paw_host::{Board, SimOptions};
 
 use crate::config::{config_path, load_config};

@@ -10,7 +10,6 @@
 //!   pseudo-terminal when no port is named;
 //! - [`watch`]: telling a live board from a dead one (how long every wait may last);
 //! - [`pack`]: runs of moves packed into batches of deltas, one frame each;
-//! - [`door`]: the GRBL 1.1 and Marlin front doors (text protocols over a paw board);
 //! - [`jog`]: jogging by via points (keys or a joystick → joint segments);
 //!
 //! No argument parsing and no printing: the `paw` CLI does that.
@@ -20,7 +19,6 @@ pub mod arm_jog;
 pub mod claim;
 pub mod client;
 pub mod cycles;
-pub mod door;
 pub mod jog;
 pub mod operator;
 pub mod pack;

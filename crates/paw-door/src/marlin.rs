@@ -9,7 +9,7 @@ use paw_proto::msg::Command;
 use paw_proto::transport::Transport;
 
 use super::{Happened, Machine};
-use crate::client::ClientError;
+use paw_host::client::ClientError;
 
 /// How often a line that waits for the machine says so (Marlin's host keepalive).
 const KEEPALIVE: Duration = Duration::from_secs(2);
@@ -193,7 +193,7 @@ impl Marlin {
                 self.finish_awaited();
             }
             Happened::Probed(p) => {
-                let mm = crate::to_mm(p.position);
+                let mm = paw_host::to_mm(p.position);
                 self.say(&format!(
                     "echo:probe X:{:.3} Y:{:.3} Z:{:.3} ({})",
                     mm[0],

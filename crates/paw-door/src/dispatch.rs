@@ -9,7 +9,7 @@ use paw_proto::msg::{Command, HomeOutcome, Status};
 use paw_proto::transport::Transport;
 
 use super::{mm, Happened, Machine, Then, Wait, POLL, QUIET};
-use crate::client::ClientError;
+use paw_host::client::ClientError;
 
 impl<T: Transport> Machine<T> {
     /// Sends the next ready step if the board has room; false if it must wait.

@@ -11,7 +11,7 @@ use super::super::grbl_codes as code;
 use super::super::grbl_settings as settings;
 use super::super::Machine;
 use super::{mm3, Grbl, Lock, RX_BUFFER};
-use crate::client::ClientError;
+use paw_host::client::ClientError;
 
 impl Grbl {
     /// `$` commands.
@@ -40,7 +40,7 @@ impl Grbl {
                 self.say(&format!("[G92:{}]", mm3(m.interp.offset())));
                 self.say("[TLO:0.000]");
                 let (p, c) = m.probe.map_or(([0.0; 4], 0), |p| {
-                    (crate::to_mm(p.position), u8::from(p.contact))
+                    (paw_host::to_mm(p.position), u8::from(p.contact))
                 });
                 self.say(&format!("[PRB:{}:{c}]", mm3(p)));
                 self.ok();

@@ -11,7 +11,7 @@ use paw_proto::transport::Transport;
 use super::grbl::Grbl;
 use super::marlin::Marlin;
 use super::Machine;
-use crate::client::ClientError;
+use paw_host::client::ClientError;
 
 /// Where a door's sender is: a byte transport that can also wait for the sender.
 pub trait Sender: Transport {
@@ -19,7 +19,7 @@ pub trait Sender: Transport {
     fn wait(&mut self, timeout: Duration) -> io::Result<()>;
 }
 
-impl Sender for crate::SerialTransport {
+impl Sender for paw_host::SerialTransport {
     fn wait(&mut self, timeout: Duration) -> io::Result<()> {
         self.wait_readable(timeout)
     }

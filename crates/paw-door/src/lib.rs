@@ -1,4 +1,6 @@
-//! Front doors: the text protocols senders already speak — [`grbl`] (GRBL 1.1: cncjs,
+//! # paw-door — the front doors
+//!
+//! The text protocols senders already speak — [`grbl`] (GRBL 1.1: cncjs,
 //! Universal G-code Sender, bCNC, gSender) and [`marlin`] (Marlin's host protocol: OctoPrint,
 //! Printrun, Pronterface) — served over a paw board. Each door reads lines, answers them as that
 //! firmware would, and drives a [`Machine`]: paw's interpreter, its lookahead over a window of
@@ -19,8 +21,8 @@ use paw_gcode::{job, Interpreter, MachineConfig, Op, Streamer};
 use paw_proto::msg::{Command, ErrorCode, HomeOutcome, MachineState, ProbeResult, Status};
 use paw_proto::transport::Transport;
 
-use crate::client::{Client, ClientError};
-use crate::pack::Packer;
+use paw_host::client::{Client, ClientError};
+use paw_host::pack::Packer;
 
 /// Moves the door holds back for the lookahead before it sends the first of them.
 pub const WINDOW: usize = 8;
@@ -133,7 +135,7 @@ pub struct Machine<T: Transport> {
     events: Vec<Happened>,
 }
 
-use crate::client::to_mm as mm;
+use paw_host::client::to_mm as mm;
 
 impl<T: Transport> Machine<T> {
     /// Connects to the board on `client`, sends `cfg`'s axis settings, and starts the
@@ -356,9 +358,9 @@ impl<T: Transport> Machine<T> {
     /// The operator's stop (`Abort`: hold, then drop the queue at standstill); the board's
     /// status once it stands.
     fn abort(&mut self) -> Result<Status, ClientError> {
-        crate::operator::abort(&mut self.client, &std::sync::atomic::AtomicBool::new(false))
+        paw_host::operator::abort(&mut self.client, &std::sync::atomic::AtomicBool::new(false))
             .map_err(|e| match e {
-                crate::session::SessionError::Client(c) => c,
+                paw_host::session::SessionError::Client(c) => c,
                 other => ClientError::Io(std::io::Error::other(other.to_string())),
             })
     }
@@ -370,7 +372,7 @@ impl<T: Transport> Machine<T> {
         if let Some((at, p)) = self.status {
             let dt = now.duration_since(at).as_secs_f64();
             if dt >= 0.004 {
-                self.speed = crate::client::path_speed(p.position, s.position, dt);
+                self.speed = paw_host::client::path_speed(p.position, s.position, dt);
                 self.status = Some((now, s));
             }
         } else {

@@ -14,7 +14,7 @@ mod system;
 
 use super::grbl_codes as code;
 use super::{Happened, Machine};
-use crate::client::ClientError;
+use paw_host::client::ClientError;
 
 /// Grbl's serial receive buffer, bytes.
 pub const RX_BUFFER: usize = 128;
@@ -224,7 +224,7 @@ impl Grbl {
         if m.is_idle() && s.state == MachineState::Idle {
             self.jogging = false;
         }
-        let pos = crate::to_mm(s.position);
+        let pos = paw_host::to_mm(s.position);
         let modes = m.interp.modes();
         let spindle = if modes.spindle == 5 {
             0.0
