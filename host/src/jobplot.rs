@@ -5,110 +5,27 @@
 use std::path::Path;
 
 use anyhow::{anyhow, Result};
-use paw_gcode::{Job, Step};
-use paw_plan::Trajectory;
-use paw_proto::msg::Command;
+use paw_gcode::timeline::{timeline, Kind, Timeline};
+use paw_gcode::Job;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use crate::plot::{bounds, register_font_pub};
 
-/// What a stretch of path does.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Kind {
-    /// G0: travel.
-    Rapid,
-    /// A feed move without extrusion: a cut.
-    Cut,
-    /// E advancing: extrusion.
-    Extrude,
-}
-
-impl Kind {
-    fn color(self) -> RGBColor {
-        match self {
-            Self::Rapid => RGBColor(170, 170, 170),
-            Self::Cut => BLUE,
-            Self::Extrude => RGBColor(230, 120, 0),
-        }
+/// A path kind's colour.
+fn color(kind: Kind) -> RGBColor {
+    match kind {
+        Kind::Rapid => RGBColor(170, 170, 170),
+        Kind::Cut => BLUE,
+        Kind::Extrude => RGBColor(230, 120, 0),
     }
-    fn label(self) -> &'static str {
-        match self {
-            Self::Rapid => "rapid / travel",
-            Self::Cut => "feed move (cut, or travel without E)",
-            Self::Extrude => "extrusion",
-        }
-    }
-}
-
-/// The job as drawn: path pieces, speed and Z over time, marks on the time axis.
-#[derive(Default)]
-struct Picture {
-    paths: Vec<(Kind, Vec<(f64, f64)>)>,
-    speed: Vec<(f64, f64)>,
-    z: Vec<(f64, f64)>,
-    marks: Vec<(f64, String)>,
-}
-
-fn picture(job: &Job, stopped_at: Option<f64>) -> Picture {
-    let mut pic = Picture::default();
-    let mut t = 0.0;
-    for step in &job.steps {
-        match step {
-            Step::Send(_, Some(p)) => {
-                let m = &p.mv;
-                let kind = if m.rapid {
-                    Kind::Rapid
-                } else if m.to[3] > m.from[3] {
-                    Kind::Extrude
-                } else {
-                    Kind::Cut
-                };
-                match pic.paths.last_mut() {
-                    Some((k, pts)) if *k == kind => pts.push((m.to[0], m.to[1])),
-                    _ => pic
-                        .paths
-                        .push((kind, vec![(m.from[0], m.from[1]), (m.to[0], m.to[1])])),
-                }
-                if let Some(prof) = p.profile() {
-                    let d = prof.end_time();
-                    for i in 0..=20 {
-                        let s = d * f64::from(i) / 20.0;
-                        let f = if d > 0.0 { s / d } else { 1.0 };
-                        pic.speed.push((t + s, prof.at(s).qd));
-                        pic.z.push((t + s, m.from[2] + (m.to[2] - m.from[2]) * f));
-                    }
-                    t += d;
-                }
-            }
-            Step::Send(Command::Dwell { ms }, None) => {
-                let d = f64::from(*ms) / 1000.0;
-                pic.speed.extend([(t, 0.0), (t + d, 0.0)]);
-                pic.marks.push((t, format!("dwell {d:.1} s")));
-                t += d;
-            }
-            Step::Pause { .. } => pic.marks.push((t, "M0 pause".into())),
-            Step::Cycle { command, .. } => {
-                let what = match command {
-                    Command::Home(_) => "homing",
-                    _ => "probe",
-                };
-                pic.marks.push((t, what.into()));
-            }
-            _ => {}
-        }
-    }
-    if let Some(at) = stopped_at {
-        pic.marks.push((at, "stopped here".into()));
-    }
-    pic
 }
 
 /// Draws `job` to `path` (.png or .svg); `stopped_at`: the planned time the job had reached
 /// when it was stopped.
 pub fn plot_job(job: &Job, title: &str, path: &Path, stopped_at: Option<f64>) -> Result<()> {
     register_font_pub();
-    let pic = picture(job, stopped_at);
+    let pic = timeline(job, stopped_at);
     let size = (1500, 700);
     if path.extension().and_then(|e| e.to_str()) == Some("svg") {
         let root = SVGBackend::new(path, size).into_drawing_area();
@@ -122,7 +39,11 @@ pub fn plot_job(job: &Job, title: &str, path: &Path, stopped_at: Option<f64>) ->
     Ok(())
 }
 
-fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, title: &str, pic: &Picture) -> Result<()>
+fn draw<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    title: &str,
+    pic: &Timeline,
+) -> Result<()>
 where
     DB::ErrorType: 'static,
 {
@@ -152,7 +73,7 @@ where
         .map_err(e)?;
     let mut labelled = Vec::new();
     for (kind, pts) in &pic.paths {
-        let c = kind.color();
+        let c = color(*kind);
         let width = if *kind == Kind::Rapid { 1 } else { 2 };
         let series = xy
             .draw_series(LineSeries::new(pts.iter().copied(), c.stroke_width(width)))

@@ -1,11 +1,13 @@
-//! Reading a G-code program for `paw send` and `paw check`: from a file or standard input,
+//! Loading a G-code program for `paw send` and `paw check` (read by [`paw_host::program`]):
 //! parsed from where the board stands (and after the probes already run), errors and grouped
 //! warnings printed.
 
 use std::path::Path;
 
 use anyhow::{anyhow, Result};
-use paw_gcode::{parse_bytes_probed, MachineConfig, Program, MAX_FILE_BYTES};
+use paw_gcode::{parse_bytes_probed, MachineConfig, Program};
+use paw_host::program::{grouped_warnings, read};
+pub use paw_host::program::{is_stdin, name};
 
 use crate::UsageError;
 
@@ -38,7 +40,7 @@ pub fn load_probed(
     (start, probes): Start<'_>,
     warn: bool,
 ) -> Result<Program> {
-    let bytes = read_program(file)?;
+    let bytes = read(file).map_err(|e| UsageError(e.to_string()))?;
     let prog = parse_bytes_probed(&name(file), &bytes, cfg, start, probes);
     if warn {
         warnings(file, &prog);
@@ -60,71 +62,15 @@ pub fn load_probed(
     Ok(prog)
 }
 
-/// Whether `file` is `-`: the program comes on standard input.
-pub fn is_stdin(file: &Path) -> bool {
-    file.as_os_str() == "-"
-}
-
-/// The file's name in messages (`<stdin>` for `-`).
-pub fn name(file: &Path) -> String {
-    if is_stdin(file) {
-        "<stdin>".into()
-    } else {
-        file.display().to_string()
-    }
-}
-
-/// The program's bytes: the file's (at most [`MAX_FILE_BYTES`]), or standard input's when the
-/// file is `-` (read to its end once; a re-plan after a probe reads the same text again).
-fn read_program(file: &Path) -> Result<Vec<u8>> {
-    static STDIN: std::sync::OnceLock<Vec<u8>> = std::sync::OnceLock::new();
-    if is_stdin(file) {
-        if let Some(b) = STDIN.get() {
-            return Ok(b.clone());
-        }
-        let mut bytes = Vec::new();
-        std::io::Read::read_to_end(
-            &mut std::io::Read::take(std::io::stdin(), MAX_FILE_BYTES as u64 + 1),
-            &mut bytes,
-        )
-        .map_err(|e| UsageError(format!("<stdin>: {e}")))?;
-        if bytes.len() > MAX_FILE_BYTES {
-            return Err(UsageError(format!(
-                "<stdin>: paw reads G-code programs of at most {MAX_FILE_BYTES} bytes (256 MiB)"
-            ))
-            .into());
-        }
-        return Ok(STDIN.get_or_init(|| bytes).clone());
-    }
-    let size = std::fs::metadata(file)
-        .map_err(|e| UsageError(format!("{}: {e}", file.display())))?
-        .len();
-    if size > MAX_FILE_BYTES as u64 {
-        return Err(UsageError(format!(
-            "{}: {size} bytes; paw reads G-code files of at most {MAX_FILE_BYTES} bytes (256 MiB)",
-            file.display()
-        ))
-        .into());
-    }
-    Ok(std::fs::read(file).map_err(|e| UsageError(format!("{}: {e}", file.display())))?)
-}
-
-/// Prints the program's warnings, each kind once: where it first occurs, and how often (a
-/// slicer file's 700 skipped temperatures are one line, `×700`).
+/// Prints the program's warnings, each kind once: where it first occurs, and how often.
 fn warnings(file: &Path, prog: &Program) {
-    let mut seen: Vec<(&str, usize, usize, usize)> = Vec::new();
-    for w in &prog.warnings {
-        match seen.iter_mut().find(|s| s.0 == w.msg) {
-            Some(s) => s.3 += 1,
-            None => seen.push((&w.msg, w.line, w.col, 1)),
-        }
-    }
-    for (msg, line, col, n) in seen {
-        let times = if n > 1 {
-            format!(" ×{n} (first here)")
+    for g in grouped_warnings(prog) {
+        let times = if g.count > 1 {
+            format!(" ×{} (first here)", g.count)
         } else {
             String::new()
         };
-        eprintln!("{}:{line}:{col}: warning: {msg}{times}", name(file));
+        let (line, col) = g.at;
+        eprintln!("{}:{line}:{col}: warning: {}{times}", name(file), g.msg);
     }
 }

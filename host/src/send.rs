@@ -10,10 +10,10 @@ use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use paw_gcode::{job, Job, MachineConfig, Program};
 use paw_host::operator::OperatorInput;
-use paw_host::{stream_replanned, validate, Board, Done, SessionError, SimOptions};
-use paw_proto::msg::MachineState;
-use paw_sim::{SIM_DRIVERS, SIM_TICK_HZ};
-use serde::Serialize;
+use paw_host::prepare;
+use paw_host::report::{Report, Streamed};
+use paw_host::{stream_replanned, Board, Done, SessionError, SimOptions};
+use paw_sim::SIM_TICK_HZ;
 use std::cell::Cell;
 use std::io::IsTerminal;
 
@@ -80,8 +80,7 @@ fn say_step_rate_cap(job: &Job) {
 }
 
 fn board_rules(file: &Path, job: &Job, tick_hz: u32, cfg: &MachineConfig) -> Result<()> {
-    let drivers = core::array::from_fn(|k| cfg.axes[k].driver.unwrap_or(SIM_DRIVERS[k]));
-    match validate(job, tick_hz, drivers) {
+    match prepare::board_rules(job, tick_hz, cfg) {
         Ok(()) => Ok(()),
         Err(SessionError::Refused { line, code }) => Err(anyhow!(
             "{}:{line}: the board would refuse this line ({code:?}): nothing sent",
@@ -140,70 +139,6 @@ pub fn check(file: &Path, config: Option<&Path>, show_config: bool) -> Result<()
     Ok(())
 }
 
-/// The summary `paw send` prints and `--report` writes.
-#[derive(Debug, Clone, Serialize)]
-pub struct Report {
-    /// Moves in the job.
-    pub moves: usize,
-    /// Moves the board finished (fewer than `moves` when the job stopped early).
-    pub moves_finished: usize,
-    /// Final machine position, mm.
-    pub final_position_mm: Axes<f64>,
-    /// Final position in steps.
-    pub final_position_steps: Axes<i32>,
-    /// The board's step-trace checksum.
-    pub trace_checksum: u32,
-    /// Planned duration of motion and dwells, s.
-    pub planned_duration_s: f64,
-    /// Wall time of the stream, s.
-    pub elapsed_s: f64,
-    /// Moves handed to the link per second, from the first to the last (what the line and
-    /// the board's queue let through); absent for fewer than two moves.
-    pub send_rate_moves_per_s: Option<f64>,
-    /// Frames retransmitted by the host.
-    pub retransmits: u64,
-    /// Frames the host received with a bad CRC.
-    pub crc_errors: u64,
-    /// Other framing errors the host saw.
-    pub frame_errors: u64,
-    /// Commands the board refused: "command N: Code".
-    pub errors: Vec<String>,
-    /// Where the board stood when the job started, mm (the job was planned from there).
-    pub start_position_mm: Axes<f64>,
-    /// Starved stops during the job: moves the board had to end at standstill because the
-    /// next one had not arrived in time (decelerated at the axis limits, never a dead stop).
-    pub starved: u32,
-    /// Whether the stream was stopped early (Ctrl-C or M112).
-    pub interrupted: bool,
-    /// The last probing move's contact (where the probe changed), mm; absent when the job
-    /// probed nothing or the probe never changed.
-    pub probe_mm: Option<Axes<f64>>,
-}
-
-/// One value per axis, named.
-#[derive(Debug, Clone, Copy, Serialize, PartialEq)]
-pub struct Axes<T> {
-    /// X.
-    pub x: T,
-    /// Y.
-    pub y: T,
-    /// Z.
-    pub z: T,
-    /// E.
-    pub e: T,
-}
-
-impl<T: Copy> Axes<T> {
-    fn of(v: [T; 4]) -> Self {
-        Self {
-            x: v[0],
-            y: v[1],
-            z: v[2],
-            e: v[3],
-        }
-    }
-}
-
 /// Refuses to start on a board in e-stop or alarm (they stay until `paw unlock`), and on a
 /// running or held job of another sender's unless `--resume` (finish it) or `--flush` (drop it)
 /// says what to do with it.
@@ -214,14 +149,12 @@ fn latched(
     stop: &AtomicBool,
 ) -> Result<()> {
     let s = args.takeover.claim(client, stop)?;
-    let why = match s.state {
-        MachineState::EStop => "is in emergency stop",
-        MachineState::Alarm => "stands in alarm (a hard limit tripped, or homing failed)",
-        _ => return Ok(()),
-    };
-    Err(anyhow!(
-        "the board {why}: nothing sent. Check the machine, then run `paw unlock --port {path}`"
-    ))
+    match prepare::latched(s.state) {
+        None => Ok(()),
+        Some(why) => Err(anyhow!(
+            "the board {why}: nothing sent. Check the machine, then run `paw unlock --port {path}`"
+        )),
+    }
 }
 
 /// Refuses a program that pauses (`M0`, or `M1` with `--optional-stop`) where nothing could
@@ -230,12 +163,8 @@ fn resumable(args: &SendArgs, job: &Job) -> Result<()> {
     if !is_stdin(&args.file) {
         return Ok(());
     }
-    let pause = job.steps.iter().zip(&job.lines).find(|(s, _)| match s {
-        paw_gcode::Step::Pause { optional } => !optional || args.optional_stop,
-        _ => false,
-    });
-    match pause {
-        Some((_, line)) => Err(UsageError(format!(
+    match prepare::first_pause(job, args.optional_stop) {
+        Some(line) => Err(UsageError(format!(
             "{}:{line}: M0 pauses until `resume`, which needs a terminal or control lines on stdin; the program is stdin here: nothing sent",
             name(&args.file)
         ))
@@ -381,32 +310,14 @@ pub fn send(args: &SendArgs) -> Result<()> {
         }
         other => other.into(),
     })?;
-    let stats = client.link_stats();
-    let report = Report {
-        moves,
-        moves_finished: bar.done.get().moves,
-        final_position_mm: Axes::of(paw_host::to_mm(status.position)),
-        final_position_steps: Axes::of(status.steps),
-        trace_checksum: status.trace_checksum,
-        planned_duration_s: job.planned_duration(),
+    let streamed = Streamed {
+        done: bar.done.get(),
         elapsed_s: start.elapsed().as_secs_f64(),
         send_rate_moves_per_s: bar.send_rate(moves),
-        retransmits: stats.retransmits,
-        crc_errors: stats.crc_errors,
-        frame_errors: stats.frame_errors,
-        errors: client
-            .errors
-            .iter()
-            .map(|(i, c)| format!("command {i}: {c:?}"))
-            .collect(),
         interrupted,
-        start_position_mm: Axes::of(origin),
-        starved: status.starved.wrapping_sub(before.starved),
-        probe_mm: client
-            .probed
-            .filter(|p| p.1.contact)
-            .map(|p| Axes::of(paw_host::to_mm(p.1.position))),
     };
+    let report = Report::new(&job, client, (&before, &status), streamed);
+    let stats = client.link_stats();
     board.close();
     println!(
         "{} of {} moves finished, planned {:.2} s, streamed in {:.2} s; final X{:.3} Y{:.3} Z{:.3} E{:.3} mm; trace {:#010x}; starved stops {}; frames {} retransmits {} crc errors {}",

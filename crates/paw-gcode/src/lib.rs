@@ -7,7 +7,8 @@
 //! - [`config`] is the machine configuration (TOML text → [`MachineConfig`]);
 //! - [`lookahead`] plans junction speeds over a run of moves;
 //! - [`job`] turns a program into the link's commands, in order; [`stream`] does it as
-//!   operations arrive, with the lookahead over a window of moves.
+//!   operations arrive, with the lookahead over a window of moves; [`timeline`] lays a job out
+//!   over its planned time (what a plot of it draws).
 
 pub mod arc;
 pub mod config;
@@ -20,6 +21,7 @@ mod live;
 pub mod lookahead;
 pub mod resume;
 pub mod stream;
+pub mod timeline;
 mod tools;
 
 pub use config::MachineConfig;

@@ -10,6 +10,9 @@
 //!   pseudo-terminal when no port is named;
 //! - [`watch`]: telling a live board from a dead one (how long every wait may last);
 //! - [`pack`]: runs of moves packed into batches of deltas, one frame each;
+//! - [`prepare`]: the checks a job passes before the machine moves;
+//! - [`program`]: reading a program within the size limit, its warnings grouped;
+//! - [`report`]: the summary of a streamed job (`paw send`'s line and `--report`);
 //! - [`jog`]: jogging by via points (keys or a joystick → joint segments);
 //!
 //! No argument parsing and no printing: the `paw` CLI does that.
@@ -22,6 +25,9 @@ pub mod cycles;
 pub mod jog;
 pub mod operator;
 pub mod pack;
+pub mod prepare;
+pub mod program;
+pub mod report;
 pub mod serial;
 pub mod session;
 pub mod watch;

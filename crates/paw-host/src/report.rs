@@ -1,0 +1,125 @@
+//! The summary of one streamed job — what `paw send` prints and `--report` writes as JSON —
+//! built from the board's final status, the link's counters and the session's own records.
+
+use paw_gcode::Job;
+use paw_proto::msg::Status;
+use paw_proto::transport::Transport;
+use serde::Serialize;
+
+use crate::{to_mm, Client, Done};
+
+/// The summary `paw send` prints and `--report` writes.
+#[derive(Debug, Clone, Serialize)]
+pub struct Report {
+    /// Moves in the job.
+    pub moves: usize,
+    /// Moves the board finished (fewer than `moves` when the job stopped early).
+    pub moves_finished: usize,
+    /// Final machine position, mm.
+    pub final_position_mm: Axes<f64>,
+    /// Final position in steps.
+    pub final_position_steps: Axes<i32>,
+    /// The board's step-trace checksum.
+    pub trace_checksum: u32,
+    /// Planned duration of motion and dwells, s.
+    pub planned_duration_s: f64,
+    /// Wall time of the stream, s.
+    pub elapsed_s: f64,
+    /// Moves handed to the link per second, from the first to the last (what the line and
+    /// the board's queue let through); absent for fewer than two moves.
+    pub send_rate_moves_per_s: Option<f64>,
+    /// Frames retransmitted by the host.
+    pub retransmits: u64,
+    /// Frames the host received with a bad CRC.
+    pub crc_errors: u64,
+    /// Other framing errors the host saw.
+    pub frame_errors: u64,
+    /// Commands the board refused: "command N: Code".
+    pub errors: Vec<String>,
+    /// Where the board stood when the job started, mm (the job was planned from there).
+    pub start_position_mm: Axes<f64>,
+    /// Starved stops during the job: moves the board had to end at standstill because the
+    /// next one had not arrived in time (decelerated at the axis limits, never a dead stop).
+    pub starved: u32,
+    /// Whether the stream was stopped early (Ctrl-C or M112).
+    pub interrupted: bool,
+    /// The last probing move's contact (where the probe changed), mm; absent when the job
+    /// probed nothing or the probe never changed.
+    pub probe_mm: Option<Axes<f64>>,
+}
+
+/// One value per axis, named.
+#[derive(Debug, Clone, Copy, Serialize, PartialEq)]
+pub struct Axes<T> {
+    /// X.
+    pub x: T,
+    /// Y.
+    pub y: T,
+    /// Z.
+    pub z: T,
+    /// E.
+    pub e: T,
+}
+
+impl<T: Copy> Axes<T> {
+    /// The four values, X, Y, Z, E.
+    pub fn of(v: [T; 4]) -> Self {
+        Self {
+            x: v[0],
+            y: v[1],
+            z: v[2],
+            e: v[3],
+        }
+    }
+}
+
+/// What the stream itself measured, beside the board's status.
+#[derive(Debug, Clone, Copy)]
+pub struct Streamed {
+    /// What the board finished (moves, planned time).
+    pub done: Done,
+    /// Wall time of the stream, s.
+    pub elapsed_s: f64,
+    /// Moves handed to the link per second, when measured.
+    pub send_rate_moves_per_s: Option<f64>,
+    /// Whether it was stopped early.
+    pub interrupted: bool,
+}
+
+impl Report {
+    /// The report of `job` streamed through `client`: the board stood at `before` when it
+    /// started (the job planned from there) and reports `after` at the end.
+    pub fn new<T: Transport>(
+        job: &Job,
+        client: &Client<T>,
+        (before, after): (&Status, &Status),
+        streamed: Streamed,
+    ) -> Self {
+        let stats = client.link_stats();
+        Self {
+            moves: job.moves().count(),
+            moves_finished: streamed.done.moves,
+            final_position_mm: Axes::of(to_mm(after.position)),
+            final_position_steps: Axes::of(after.steps),
+            trace_checksum: after.trace_checksum,
+            planned_duration_s: job.planned_duration(),
+            elapsed_s: streamed.elapsed_s,
+            send_rate_moves_per_s: streamed.send_rate_moves_per_s,
+            retransmits: stats.retransmits,
+            crc_errors: stats.crc_errors,
+            frame_errors: stats.frame_errors,
+            errors: client
+                .errors
+                .iter()
+                .map(|(i, c)| format!("command {i}: {c:?}"))
+                .collect(),
+            interrupted: streamed.interrupted,
+            start_position_mm: Axes::of(to_mm(before.position)),
+            starved: after.starved.wrapping_sub(before.starved),
+            probe_mm: client
+                .probed
+                .filter(|p| p.1.contact)
+                .map(|p| Axes::of(to_mm(p.1.position))),
+        }
+    }
+}
