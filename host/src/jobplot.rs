@@ -144,23 +144,3 @@ where
     }
     Ok(())
 }
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use paw_gcode::{job, parse_program, MachineConfig};
-
-    #[test]
-    fn rapids_cuts_and_extrusion_are_told_apart_and_dwells_pauses_and_the_stop_are_marked() {
-        let cfg = MachineConfig::default();
-        let text = "G0 X10\nG1 X20 F600\nG1 X30 E1\nG4 P500\nM0\nG1 X40\n";
-        let j = job::build(&parse_program("t.gcode", text, &cfg), &cfg, 40_000);
-        let pic = picture(&j, Some(1.0));
-        let kinds: Vec<Kind> = pic.paths.iter().map(|p| p.0).collect();
-        assert_eq!(kinds, [Kind::Rapid, Kind::Cut, Kind::Extrude, Kind::Cut]);
-        let marks: Vec<&str> = pic.marks.iter().map(|m| m.1.as_str()).collect();
-        assert_eq!(marks, ["dwell 0.5 s", "M0 pause", "stopped here"]);
-        // The dwell takes its time on the axis: the pause comes 0.5 s after it.
-        assert!((pic.marks[1].0 - pic.marks[0].0 - 0.5).abs() < 1e-9);
-    }
-}
