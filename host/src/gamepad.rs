@@ -8,7 +8,7 @@ use std::time::Duration;
 use anyhow::{anyhow, Result};
 use paw_host::arm_jog::{PadEvent, PadRange, PAD_AXES, PAD_QUIT};
 
-use crate::jog_arm::Input;
+use paw_host::arm_drive::Input;
 
 /// The names a script may use, and their codes.
 const NAMES: [(&str, u16, bool); 5] = [

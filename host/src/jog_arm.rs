@@ -8,32 +8,14 @@ use std::time::{Duration, Instant};
 
 use anyhow::Result;
 use paw_arm::arm::plan_arm;
-use paw_arm::joints::Drive;
 use paw_host::arm::approach;
-use paw_host::arm_jog::{parse_line, ArmJog, ArmLine, Pad, PadEvent, PadRange};
-use paw_host::jog::Pacer;
-use paw_host::{Client, SimOptions};
-use paw_proto::msg::{Command, Status};
-use paw_proto::transport::Transport;
+use paw_host::arm_drive::{drive, Input, Target};
+use paw_host::arm_jog::{ArmJog, Pad, PadRange};
+use paw_host::SimOptions;
 use serde::Serialize;
 
 use crate::jog::JogArgs;
 use crate::UsageError;
-
-/// One target as `--report` writes it.
-#[derive(Debug, Clone, Serialize)]
-struct Target {
-    /// The input line.
-    line: String,
-    /// The goal after it (x mm, y mm, φ degrees).
-    goal: [f64; 3],
-    /// Refused (the reason), the goal unchanged.
-    refused: Option<String>,
-    /// From reading the line to the board starting the first segment towards it, s.
-    lag_s: Option<f64>,
-    /// Where the tool stood when it next came to rest at this goal (x, y, φ).
-    reached: Option<[f64; 3]>,
-}
 
 /// What `--report` writes.
 #[derive(Debug, Clone, Serialize)]
@@ -48,16 +30,6 @@ struct Report {
     pad_refusals: usize,
     /// Commands the board refused.
     errors: Vec<String>,
-}
-
-/// What the jog loop hears from its input thread.
-pub enum Input {
-    /// A line and when it arrived.
-    Line(String, Instant),
-    /// A game controller's event.
-    Pad(PadEvent),
-    /// The input ended.
-    End,
 }
 
 /// `paw jog --arm ARM.toml [--port P] [--config F] [--t-nav S] [--speed V] [--report R]`.
@@ -123,7 +95,10 @@ pub fn run(args: &JogArgs) -> Result<()> {
             let _ = tx.send(Input::End);
         });
     }
-    let (targets, final_pose, pad_refusals) = drive(client, &mut jog, &rx, &drives, pad)?;
+    let (targets, final_pose, pad_refusals) =
+        drive(client, &mut jog, (&rx, pad), &drives, &mut |l| {
+            println!("{l}")
+        })?;
     let errors: Vec<String> = client
         .errors
         .iter()
@@ -154,185 +129,6 @@ pub fn run(args: &JogArgs) -> Result<()> {
     } else {
         Err(anyhow::anyhow!("the board refused {}", errors.join(", ")))
     }
-}
-
-/// A target's first segment: its command index and the line's arrival.
-struct Pending {
-    target: usize,
-    index: u32,
-    read: Instant,
-}
-
-/// The jog loop: every `T_nav` the lines that arrived become goals, and the next via point goes
-/// out paced; until the input ends and the tool stands at its goal.
-fn drive<T: Transport>(
-    client: &mut Client<T>,
-    jog: &mut ArmJog,
-    rx: &mpsc::Receiver<Input>,
-    drives: &[Drive; 3],
-    mut pad: Option<Pad>,
-) -> Result<(Vec<Target>, [f64; 3], usize)> {
-    let t = Duration::from_secs(10);
-    let mut pacer = Pacer::new();
-    let mut targets: Vec<Target> = Vec::new();
-    // Targets taken since the last segment went out (their lag starts at their line).
-    let mut fresh: Vec<(usize, Instant)> = Vec::new();
-    let mut pending: Vec<Pending> = Vec::new();
-    let mut last_sent: Option<u32> = None;
-    let mut unreached: Option<usize> = None;
-    let mut ended = false;
-    let (mut steering, mut refusing, mut refused) = (false, false, 0);
-    let mut period = Instant::now();
-    loop {
-        // Lines that arrived: each a new goal, or refused with the goal unchanged.
-        while let Ok(input) = rx.try_recv() {
-            let (line, at) = match input {
-                Input::Line(line, at) => (line, at),
-                Input::Pad(e) => {
-                    if let Some(p) = pad.as_mut() {
-                        p.feed(e);
-                        ended |= p.quit();
-                    }
-                    continue;
-                }
-                Input::End => {
-                    ended = true;
-                    break;
-                }
-            };
-            let parsed = parse_line(&line);
-            let result = match parsed {
-                Ok(None) => continue,
-                Ok(Some(ArmLine::Quit)) => {
-                    ended = true;
-                    break;
-                }
-                Ok(Some(ArmLine::Goto(g))) => jog.set_goal(g),
-                Ok(Some(ArmLine::Nudge(k, d))) => jog.nudge(k, d),
-                Err(e) => Err(e),
-            };
-            if let Err(e) = &result {
-                eprintln!("refused: {e}; the tool keeps its target {:?}", jog.goal());
-            } else {
-                fresh.push((targets.len(), at));
-                unreached = Some(targets.len());
-            }
-            targets.push(Target {
-                line,
-                goal: jog.goal(),
-                refused: result.err(),
-                lag_s: None,
-                reached: None,
-            });
-        }
-        // A game controller steers: the goal one period ahead at the sticks' deflections.
-        if let Some(p) = &pad {
-            let held = if ended { [0.0; 3] } else { p.held() };
-            if held != [0.0; 3] || steering {
-                if let Err(e) = jog.steer(held) {
-                    if !refusing {
-                        eprintln!("refused: {e}; the tool keeps its target {:?}", jog.goal());
-                    }
-                    refused += usize::from(!refusing);
-                    refusing = true;
-                } else {
-                    refusing = false;
-                }
-                unreached = unreached.or(Some(usize::MAX));
-            }
-            steering = held != [0.0; 3];
-        }
-        if let Some(cmds) = jog.step().map_err(UsageError)? {
-            for c in cmds {
-                if matches!(c, Command::Segment(_)) {
-                    let index = pacer.send(client, c, t)?;
-                    stamp(client, &mut pending, &mut targets, jog.t_nav);
-                    for (target, read) in fresh.drain(..) {
-                        pending.push(Pending {
-                            target,
-                            index,
-                            read,
-                        });
-                    }
-                    last_sent = Some(index);
-                } else {
-                    client.send(c, t)?;
-                }
-            }
-        }
-        // Until the next period: watch the segments finish (a target's lag is when its first
-        // segment started: finished minus T_nav).
-        let next = period + Duration::from_secs_f64(jog.t_nav);
-        loop {
-            let _ = client.pump()?;
-            stamp(client, &mut pending, &mut targets, jog.t_nav);
-            if Instant::now() >= next {
-                break;
-            }
-            std::thread::sleep(Duration::from_millis(1));
-        }
-        period = next;
-        let all_done = last_sent.is_none_or(|i| {
-            client
-                .last_finished
-                .is_some_and(|f| f.wrapping_sub(i) as i32 >= 0)
-        });
-        if jog.arrived() && all_done && pending.is_empty() && !steering {
-            if let Some(k) = unreached.take() {
-                let s = client.status(t)?;
-                let pose = jog.pose_of(angles(client, &s, drives, jog)?);
-                println!("at ({:.3}, {:.3}, {:.3}°)", pose[0], pose[1], pose[2]);
-                if let Some(target) = targets.get_mut(k) {
-                    target.reached = Some(pose);
-                }
-            }
-            if ended {
-                let s = client.status(t)?;
-                let pose = jog.pose_of(angles(client, &s, drives, jog)?);
-                return Ok((targets, pose, refused));
-            }
-        }
-    }
-}
-
-/// Each pending target whose first segment the board has finished gets its lag: from its
-/// line to that segment's start (its end less `t_nav`).
-fn stamp<T: Transport>(
-    client: &Client<T>,
-    pending: &mut Vec<Pending>,
-    targets: &mut [Target],
-    t_nav: f64,
-) {
-    let done = client.last_finished;
-    pending.retain(|p| {
-        let finished = done.is_some_and(|f| f.wrapping_sub(p.index) as i32 >= 0);
-        if finished {
-            let started = p.read.elapsed().as_secs_f64() - t_nav;
-            targets[p.target].lag_s = Some(started.max(0.0));
-        }
-        !finished
-    });
-}
-
-/// The joint angles (degrees) the board reports: steppers from their position, DC joints from
-/// their encoders, servos as commanded (a servo reports nothing back).
-fn angles<T: Transport>(
-    client: &mut Client<T>,
-    s: &Status,
-    drives: &[Drive; 3],
-    jog: &ArmJog,
-) -> Result<[f64; 3]> {
-    let mut q = jog.joints();
-    for (j, d) in drives.iter().enumerate() {
-        match *d {
-            Drive::Stepper(k) => q[j] = f64::from(s.position[k]) / 1000.0,
-            Drive::Dc(n) => {
-                q[j] = f64::from(client.joint(n, Duration::from_secs(5))?.angle) / 1000.0
-            }
-            Drive::Servo(_) => {}
-        }
-    }
-    Ok(q)
 }
 
 /// The keyboard: arrows move the goal 1 mm in x / y per press (held: repeated), PageUp /

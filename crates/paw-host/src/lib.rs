@@ -3,6 +3,7 @@
 //! - [`arm`]: an arm's joints on the board — steppers, RC servos and DC joints from one joint
 //!   trajectory, checked against every joint's range before anything moves;
 //! - [`arm_jog`]: live task-space targets for an arm through IK and via points;
+//! - [`arm_drive`]: the arm's jog loop — lines and sticks to paced via points, lags measured;
 //! - [`claim`]: taking over a board that runs or holds another sender's job;
 //! - [`client`]: the link session with a board (handshake, flow control, replies, status);
 //! - [`serial`]: serial ports and pseudo-terminals as a link transport, and the port list;
@@ -18,6 +19,7 @@
 //! No argument parsing and no printing: the `paw` CLI does that.
 
 pub mod arm;
+pub mod arm_drive;
 pub mod arm_jog;
 pub mod claim;
 pub mod client;
