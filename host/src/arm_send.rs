@@ -7,9 +7,8 @@ use std::time::Duration;
 use anyhow::{anyhow, Result};
 use paw_arm::arm::{ArmFile, ArmPlan};
 use paw_arm::joints::Drive;
-use paw_host::arm::{plan_commands, ArmOutputs};
-use paw_host::{Client, SimOptions};
-use paw_proto::transport::Transport;
+use paw_host::arm::{plan_commands, query_joints, ArmOutputs, JointReport};
+use paw_host::SimOptions;
 use serde::Serialize;
 
 use crate::UsageError;
@@ -17,44 +16,6 @@ use crate::UsageError;
 /// What drives each of `file`'s joints, with `cfg`'s settings for them.
 pub fn outputs(file: &ArmFile, cfg: &paw_gcode::MachineConfig) -> Result<ArmOutputs, UsageError> {
     ArmOutputs::new(file.drives()?, file.steps(), cfg).map_err(UsageError)
-}
-
-/// A DC joint's loop at the end of a run, as `--report` writes it.
-#[derive(Debug, Clone, Serialize)]
-pub struct JointReport {
-    /// Which DC joint.
-    pub joint: u8,
-    /// The board has it configured.
-    pub configured: bool,
-    /// Its angle from the encoder, degrees.
-    pub angle_deg: f64,
-    /// Tracking error at the last control update, degrees.
-    pub tracking_deg: f64,
-    /// The largest |tracking error| of the session, degrees.
-    pub peak_tracking_deg: f64,
-    /// Control updates of the session.
-    pub updates: u32,
-}
-
-/// Each of `joints`' loops on the board.
-pub fn query_joints<T: Transport>(
-    client: &mut Client<T>,
-    joints: impl IntoIterator<Item = u8>,
-) -> Result<Vec<JointReport>> {
-    let t = Duration::from_secs(10);
-    let mut out = Vec::new();
-    for j in joints {
-        let s = client.joint(j, t)?;
-        out.push(JointReport {
-            joint: j,
-            configured: s.configured,
-            angle_deg: f64::from(s.angle) / 1000.0,
-            tracking_deg: f64::from(s.tracking) / 1000.0,
-            peak_tracking_deg: f64::from(s.peak) / 1000.0,
-            updates: s.updates,
-        });
-    }
-    Ok(out)
 }
 
 /// What `--report` writes for an arm run.
@@ -129,11 +90,7 @@ pub fn send(
         })
         .collect();
     let dc_joints = query_joints(client, dc)?;
-    let errors: Vec<String> = client
-        .errors
-        .iter()
-        .map(|(i, c)| format!("command {i}: {c:?}"))
-        .collect();
+    let errors: Vec<String> = client.refusals();
     conn.close();
     let last = plan.q[plan.q.len() - 1].map(f64::to_degrees);
     let mut joints = Vec::new();

@@ -7,9 +7,10 @@ use std::time::Duration;
 use anyhow::{anyhow, Result};
 use paw_gcode::MachineConfig;
 use paw_host::jog::{Held, Jogger};
+use paw_host::jog_lines::{parse_jog_line, JogLine, Jogged};
 use paw_host::operator::{Controls, Operator};
 use paw_host::{Client, SerialTransport};
-use paw_proto::msg::{Command, LinearMove, Status};
+use paw_proto::msg::Status;
 
 use crate::config::load_config;
 
@@ -186,9 +187,9 @@ impl Controls for JogInput {
     }
 }
 
-/// Jog lines: `X 1` / `y -0.1` / `Z 10` move that axis by so many mm (at the axis' own feed,
-/// capped at 1000 mm/min), `stop` stops the motion — also while a jog runs; each jog waits for
-/// the board and prints where it stands.
+/// Jog lines ([`parse_jog_line`]): `X 1` / `y -0.1` / `Z 10` move that axis by so many mm,
+/// `stop` stops the motion — also while a jog runs; each jog waits for the board and prints
+/// where it stands.
 fn lines(
     client: &mut Client<SerialTransport>,
     cfg: &MachineConfig,
@@ -196,81 +197,42 @@ fn lines(
 ) -> Result<()> {
     let input = JogInput::new(input);
     while let Some(line) = input.next() {
-        let words: Vec<&str> = line.split_whitespace().collect();
-        match words.as_slice() {
-            [] => continue,
-            ["stop"] => {
+        match parse_jog_line(&line).map_err(|e| anyhow!(e))? {
+            None => continue,
+            Some(JogLine::Stop) => {
                 let s = paw_host::operator::abort(client, &AtomicBool::new(false))?;
                 print_position(&s);
             }
-            [axis, dist] => {
-                let k = match axis.to_ascii_uppercase().as_str() {
-                    "X" => 0,
-                    "Y" => 1,
-                    "Z" => 2,
-                    "E" => 3,
-                    _ => return Err(anyhow!("`{line}`: the axis is one of X, Y, Z, E")),
-                };
-                let d: f64 = dist
-                    .parse()
-                    .ok()
-                    .filter(|d: &f64| d.is_finite() && d.abs() <= 10_000.0)
-                    .ok_or_else(|| {
-                        anyhow!("`{line}`: the distance is a number of mm, at most 10000")
-                    })?;
+            Some(JogLine::By(k, d)) => {
                 if let Some(s) = jog_by(client, cfg, (k, d), &input)? {
                     print_position(&s);
                 }
-            }
-            _ => {
-                return Err(anyhow!(
-                    "`{line}`: a jog is an axis and a distance (`X 1`), or `stop`"
-                ))
             }
         }
     }
     Ok(())
 }
 
-/// One relative jog of axis `k` by `d` mm (at the axis' feed, at most 1000 mm/min), run to
-/// its end or until `controls` stop it; `None` (and a message) when it would leave the soft
-/// limits.
+/// [`paw_host::jog_lines::jog_by`], saying why a jog did not run or stopped short; the
+/// board's status after it (`None`: outside the soft limits, not moved).
 fn jog_by(
     client: &mut Client<SerialTransport>,
     cfg: &MachineConfig,
     (k, d): (usize, f64),
     controls: &dyn Controls,
 ) -> Result<Option<Status>> {
-    let t = Duration::from_secs(30);
-    let s = client.status(t)?;
-    let mut target = mm(&s);
-    target[k] += d;
-    if let Some((lo, hi)) = cfg.axes[k].soft_limits {
-        if target[k] < lo || target[k] > hi {
-            eprintln!(
-                "{:.3} is outside the soft limits [{lo}, {hi}]: not moved",
-                target[k]
-            );
-            return Ok(None);
-        }
-    }
-    let feed = cfg.axes[k].max_feed.min(1000.0);
-    client.send(
-        Command::Move(LinearMove {
-            target: target.map(|v| (v * 1000.0).round() as i32),
-            feed: (feed * 1000.0).round() as u32,
-            ramp: 0,
-            entry: 0,
-            exit: 0,
-        }),
-        t,
-    )?;
-    let every = Duration::from_millis(2);
-    let s = match paw_host::operator::wait_idle(client, controls, every, &mut |_| {})? {
-        Ok(s) => s,
-        Err(s) => {
+    let s = match paw_host::jog_lines::jog_by(client, cfg, (k, d), controls)? {
+        Jogged::Done(s) => s,
+        Jogged::Stopped(s) => {
             eprintln!("stopped");
             s
+        }
+        Jogged::OutsideLimits {
+            target,
+            limits: (lo, hi),
+        } => {
+            eprintln!("{target:.3} is outside the soft limits [{lo}, {hi}]: not moved");
+            return Ok(None);
         }
     };
     if let Some((i, code)) = client.errors.last() {

@@ -99,11 +99,7 @@ pub fn run(args: &JogArgs) -> Result<()> {
         drive(client, &mut jog, (&rx, pad), &drives, &mut |l| {
             println!("{l}")
         })?;
-    let errors: Vec<String> = client
-        .errors
-        .iter()
-        .map(|(i, c)| format!("command {i}: {c:?}"))
-        .collect();
+    let errors: Vec<String> = client.refusals();
     conn.close();
     let max_lag_s = targets.iter().filter_map(|t| t.lag_s).fold(0.0, f64::max);
     println!(

@@ -292,7 +292,7 @@ pub fn status(board: &PortArgs) -> Result<()> {
         println!("{}", paw_host::cycles::probe_line(&p));
     }
     // The DC joints' loops (a board that has none answers each as not configured).
-    for j in crate::arm_send::query_joints(&mut client, 0..paw_hal::JOINTS as u8)? {
+    for j in paw_host::arm::query_joints(&mut client, 0..paw_hal::JOINTS as u8)? {
         if j.configured {
             println!(
                 "dc joint {}: {:.3}°  tracking error {:.3}° (peak {:.3}°)  {} updates",

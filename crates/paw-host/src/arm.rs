@@ -4,6 +4,8 @@
 //! its control rate). Every joint's range is checked at every keypoint and every sample before
 //! a command is built.
 
+use std::time::Duration;
+
 use paw_arm::arm::{ArmPlan, StepsSection};
 use paw_arm::joints::Drive;
 use paw_gcode::config::{DcJointConfig, ServoConfig, MAX_JOINTS, MAX_SERVOS};
@@ -11,6 +13,10 @@ use paw_gcode::MachineConfig;
 use paw_hal::Tool;
 use paw_plan::Trajectory;
 use paw_proto::msg::{Axis, AxisConfig, Command, JointEnds, JointSegment, ToolChange, AXES};
+use paw_proto::transport::Transport;
+use serde::Serialize;
+
+use crate::{Client, ClientError};
 
 /// An RC servo takes a new pulse width once per 50 Hz frame: with a servo joint, the trajectory
 /// goes out in pieces no longer than this, each carrying the pulse for where the piece ends.
@@ -301,4 +307,42 @@ pub fn plan_commands(
         }
     }
     Ok(cmds)
+}
+
+/// A DC joint's loop at the end of a run, as `--report` writes it.
+#[derive(Debug, Clone, Serialize)]
+pub struct JointReport {
+    /// Which DC joint.
+    pub joint: u8,
+    /// The board has it configured.
+    pub configured: bool,
+    /// Its angle from the encoder, degrees.
+    pub angle_deg: f64,
+    /// Tracking error at the last control update, degrees.
+    pub tracking_deg: f64,
+    /// The largest |tracking error| of the session, degrees.
+    pub peak_tracking_deg: f64,
+    /// Control updates of the session.
+    pub updates: u32,
+}
+
+/// Each of `joints`' loops on the board.
+pub fn query_joints<T: Transport>(
+    client: &mut Client<T>,
+    joints: impl IntoIterator<Item = u8>,
+) -> Result<Vec<JointReport>, ClientError> {
+    let t = Duration::from_secs(10);
+    let mut out = Vec::new();
+    for j in joints {
+        let s = client.joint(j, t)?;
+        out.push(JointReport {
+            joint: j,
+            configured: s.configured,
+            angle_deg: f64::from(s.angle) / 1000.0,
+            tracking_deg: f64::from(s.tracking) / 1000.0,
+            peak_tracking_deg: f64::from(s.peak) / 1000.0,
+            updates: s.updates,
+        });
+    }
+    Ok(out)
 }

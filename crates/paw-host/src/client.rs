@@ -503,6 +503,14 @@ impl<T: Transport> Client<T> {
             && self.all_answered()
     }
 
+    /// The commands the board refused so far, each as "command N: Code" for a person.
+    pub fn refusals(&self) -> Vec<String> {
+        self.errors
+            .iter()
+            .map(|(i, c)| format!("command {i}: {c:?}"))
+            .collect()
+    }
+
     /// The link's counters.
     pub fn link_stats(&self) -> LinkStats {
         self.link.stats()

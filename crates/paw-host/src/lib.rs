@@ -15,6 +15,7 @@
 //! - [`program`]: reading a program within the size limit, its warnings grouped;
 //! - [`report`]: the summary of a streamed job (`paw send`'s line and `--report`);
 //! - [`jog`]: jogging by via points (keys or a joystick → joint segments);
+//! - [`jog_lines`]: jogging by distance (`X 1`, `stop`), within the soft limits;
 //!
 //! No argument parsing and no printing: the `paw` CLI does that.
 
@@ -25,6 +26,7 @@ pub mod claim;
 pub mod client;
 pub mod cycles;
 pub mod jog;
+pub mod jog_lines;
 pub mod operator;
 pub mod pack;
 pub mod prepare;

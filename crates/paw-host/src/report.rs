@@ -108,11 +108,7 @@ impl Report {
             retransmits: stats.retransmits,
             crc_errors: stats.crc_errors,
             frame_errors: stats.frame_errors,
-            errors: client
-                .errors
-                .iter()
-                .map(|(i, c)| format!("command {i}: {c:?}"))
-                .collect(),
+            errors: client.refusals(),
             interrupted: streamed.interrupted,
             start_position_mm: Axes::of(to_mm(before.position)),
             starved: after.starved.wrapping_sub(before.starved),

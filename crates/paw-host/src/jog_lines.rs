@@ -1,0 +1,127 @@
+//! Jogging by distance, as `paw jog` takes it from lines (`X 1`, `y -0.1`, `stop`) and a
+//! GUI's jog buttons would: one relative move of one axis at that axis' feed (at most
+//! 1000 mm/min), within the soft limits, run to its end or until the operator stops it.
+
+use std::time::Duration;
+
+use paw_gcode::MachineConfig;
+use paw_proto::msg::{Command, LinearMove, Status};
+use paw_proto::transport::Transport;
+
+use crate::operator::{wait_idle, Controls};
+use crate::session::SessionError;
+use crate::{to_mm, Client};
+
+/// The fastest jog, mm/min.
+pub const MAX_JOG_FEED: f64 = 1000.0;
+/// The longest jog, mm.
+pub const MAX_JOG_MM: f64 = 10_000.0;
+
+/// A jog line.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum JogLine {
+    /// Stop the motion.
+    Stop,
+    /// Move axis `.0` (0 = X … 3 = E) by `.1` mm.
+    By(usize, f64),
+}
+
+/// Reads a jog line: `stop`, or an axis letter and a distance (`X 1`, `z -0.5`); `Ok(None)`
+/// for a blank line; what is wrong with any other.
+pub fn parse_jog_line(line: &str) -> Result<Option<JogLine>, String> {
+    let words: Vec<&str> = line.split_whitespace().collect();
+    match words.as_slice() {
+        [] => Ok(None),
+        ["stop"] => Ok(Some(JogLine::Stop)),
+        [axis, dist] => {
+            let k = match axis.to_ascii_uppercase().as_str() {
+                "X" => 0,
+                "Y" => 1,
+                "Z" => 2,
+                "E" => 3,
+                _ => return Err(format!("`{line}`: the axis is one of X, Y, Z, E")),
+            };
+            let d = dist
+                .parse()
+                .ok()
+                .filter(|d: &f64| d.is_finite() && d.abs() <= MAX_JOG_MM)
+                .ok_or_else(|| {
+                    format!("`{line}`: the distance is a number of mm, at most 10000")
+                })?;
+            Ok(Some(JogLine::By(k, d)))
+        }
+        _ => Err(format!(
+            "`{line}`: a jog is an axis and a distance (`X 1`), or `stop`"
+        )),
+    }
+}
+
+/// How a jog ended.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Jogged {
+    /// It ran to its end: the board's status then.
+    Done(Status),
+    /// The operator stopped it: where the board stands.
+    Stopped(Status),
+    /// It would leave the soft limits `(lo, hi)` at `target` mm: not moved.
+    OutsideLimits {
+        /// Where the axis would have gone, mm.
+        target: f64,
+        /// The axis' soft limits, mm.
+        limits: (f64, f64),
+    },
+}
+
+/// One relative jog of axis `k` by `d` mm on the board behind `client`.
+pub fn jog_by<T: Transport>(
+    client: &mut Client<T>,
+    cfg: &MachineConfig,
+    (k, d): (usize, f64),
+    controls: &dyn Controls,
+) -> Result<Jogged, SessionError> {
+    let t = Duration::from_secs(30);
+    let s = client.status(t)?;
+    let mut target = to_mm(s.position);
+    target[k] += d;
+    if let Some((lo, hi)) = cfg.axes[k].soft_limits {
+        if target[k] < lo || target[k] > hi {
+            return Ok(Jogged::OutsideLimits {
+                target: target[k],
+                limits: (lo, hi),
+            });
+        }
+    }
+    let feed = cfg.axes[k].max_feed.min(MAX_JOG_FEED);
+    client.send(
+        Command::Move(LinearMove {
+            target: target.map(|v| (v * 1000.0).round() as i32),
+            feed: (feed * 1000.0).round() as u32,
+            ramp: 0,
+            entry: 0,
+            exit: 0,
+        }),
+        t,
+    )?;
+    let every = Duration::from_millis(2);
+    Ok(match wait_idle(client, controls, every, &mut |_| {})? {
+        Ok(s) => Jogged::Done(s),
+        Err(s) => Jogged::Stopped(s),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn jog_lines_are_an_axis_and_a_distance_or_stop_and_anything_else_is_named() {
+        assert_eq!(parse_jog_line("  "), Ok(None));
+        assert_eq!(parse_jog_line("stop"), Ok(Some(JogLine::Stop)));
+        assert_eq!(parse_jog_line("y -0.1"), Ok(Some(JogLine::By(1, -0.1))));
+        assert_eq!(parse_jog_line("E 2"), Ok(Some(JogLine::By(3, 2.0))));
+        for bad in ["A 1", "X far", "X 1e9", "X NaN", "X 1 2"] {
+            let e = parse_jog_line(bad).unwrap_err();
+            assert!(e.starts_with(&format!("`{bad}`")), "{e}");
+        }
+    }
+}
