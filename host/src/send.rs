@@ -184,7 +184,7 @@ fn from_line(
         None => Ok(prog),
         Some(n) => paw_gcode::resume::from_line(&prog, cfg, n, at)
             .map(|(p, _)| p)
-            .map_err(|e| UsageError(e).into()),
+            .map_err(|e| UsageError::arg("--from-line", e).into()),
     }
 }
 

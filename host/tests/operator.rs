@@ -264,7 +264,14 @@ fn from_line_replays_the_tools_and_goes_up_across_and_down_to_where_the_line_sta
     assert_eq!(b.pins.tool_changes.last().unwrap().2, 0);
     // Past the end is an error that names the range.
     let e = paw_gcode::resume::from_line(&prog, &cfg, 99, [0.0; 4]).unwrap_err();
-    assert!(e.contains("lines 1…7"), "{e}");
+    assert_eq!(
+        e,
+        paw_gcode::resume::ResumeError::NoSuchLine { line: 99, last: 7 }
+    );
+    assert_eq!(
+        e.to_string(),
+        "line 99: the program's operations are on lines 1…7"
+    );
 }
 
 #[test]

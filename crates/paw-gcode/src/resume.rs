@@ -1,9 +1,23 @@
-//! Starting a program part-way: `paw send FILE --from-line N`.
+//! Starting a program part-way (what `paw send FILE --from-line N` runs).
 
 use paw_hal::Tool;
 
 use crate::config::MachineConfig;
 use crate::interp::{Move, Op, Program};
+
+/// Why a program cannot start at a line.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[non_exhaustive]
+pub enum ResumeError {
+    /// The line holds no operation of the program, nor does any after it.
+    #[error("line {line}: the program's operations are on lines 1…{last}")]
+    NoSuchLine {
+        /// The line asked for.
+        line: usize,
+        /// The program's last line with an operation.
+        last: usize,
+    },
+}
 
 /// The program from line `line` on, for a machine standing at `at` (mm): the configuration
 /// and the tool outputs in force at that line replayed first, then a safe approach to where
@@ -16,12 +30,10 @@ pub fn from_line(
     cfg: &MachineConfig,
     line: usize,
     at: [f64; 4],
-) -> Result<(Program, MachineConfig), String> {
+) -> Result<(Program, MachineConfig), ResumeError> {
     let last = prog.lines.last().copied().unwrap_or(0);
     if line == 0 || line > last {
-        return Err(format!(
-            "--from-line {line}: the program's operations are on lines 1…{last}"
-        ));
+        return Err(ResumeError::NoSuchLine { line, last });
     }
     let k = prog
         .lines
