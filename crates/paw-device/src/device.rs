@@ -721,7 +721,6 @@ impl<M: MotionPort> Device<M> {
                 self.reference = position;
                 Ok(None)
             }
-            _ => Err(ErrorCode::OutOfRange),
         }
     }
 }

@@ -20,9 +20,10 @@ pub struct Axis(pub u8);
 /// Moves a [`MoveBatch`] carries at most (one frame's worth of short moves).
 pub const BATCH: usize = 8;
 
-/// Host → device.
+/// Host → device. Exhaustive on purpose: a new command is a new schema (the handshake's
+/// fingerprint changes), and every device must say what it does with it — a `match` without a
+/// catch-all arm does not compile until it does.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[non_exhaustive]
 pub enum Command {
     /// Opens a session: the host's protocol version and schema fingerprint.
     Hello {
@@ -220,7 +221,25 @@ impl Command {
             | Self::Tool(_)
             | Self::Home(_)
             | Self::Probe(_) => 1,
-            _ => 0,
+            // Acted on as they arrive (or configuring what the queued moves run with).
+            Self::Hello { .. }
+            | Self::QueryStatus
+            | Self::QueryProbe
+            | Self::QueryJoint { .. }
+            | Self::Motors { .. }
+            | Self::EmergencyStop
+            | Self::FeedHold
+            | Self::Abort
+            | Self::Resume
+            | Self::Unlock
+            | Self::FeedOverride { .. }
+            | Self::RapidOverride { .. }
+            | Self::HardLimits { .. }
+            | Self::HostTimeout { .. }
+            | Self::MotionMode { .. }
+            | Self::ConfigureAxis(_)
+            | Self::ConfigureJoint(_)
+            | Self::SegmentJoints(_) => 0,
         }
     }
 
