@@ -78,7 +78,7 @@ fn serve_split<T: Transport + Send + 'static>(
 #[test]
 fn the_split_runtime_steps_the_weld_example_exactly_as_the_host_simulation() {
     let cfg = MachineConfig::default();
-    let file = format!("{}/../examples/weld.gcode", env!("CARGO_MANIFEST_DIR"));
+    let file = format!("{}/../../examples/weld.gcode", env!("CARGO_MANIFEST_DIR"));
     let prog = load_program(Path::new(&file), &cfg, false).unwrap();
     let job = job::build(&prog, &cfg, SIM_TICK_HZ);
     let want = simulate(&job).unwrap();

@@ -43,7 +43,7 @@ fn steps(b: &SimBoard, axis: u8, positive: bool) -> Vec<u64> {
 fn the_weld_torch_goes_on_after_the_approach_and_off_after_the_circles_last_step() {
     let text = std::fs::read_to_string(concat!(
         env!("CARGO_MANIFEST_DIR"),
-        "/../examples/weld.gcode"
+        "/../../examples/weld.gcode"
     ))
     .unwrap();
     let b = run(&text, &MachineConfig::default());

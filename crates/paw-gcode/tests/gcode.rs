@@ -295,7 +295,7 @@ fn a_bad_line_changes_no_state() {
 #[test]
 fn every_shipped_example_parses_without_errors() {
     for name in ["weld", "square", "polyline", "print"] {
-        let path = format!("{}/../examples/{name}.gcode", env!("CARGO_MANIFEST_DIR"));
+        let path = format!("{}/../../examples/{name}.gcode", env!("CARGO_MANIFEST_DIR"));
         let text = std::fs::read_to_string(&path).unwrap();
         let p = parse_program(&path, &text, &MachineConfig::default());
         assert!(p.errors.is_empty(), "{name}: {:?}", p.errors);
