@@ -61,7 +61,7 @@ impl AxisSettings {
                 return None;
             }
         }
-        let driver = c.driver.unwrap_or(driver);
+        let driver = c.driver.map_or(driver, crate::wire::driver);
         let or = |ns: u32, datasheet: u32| if ns == 0 { datasheet } else { ns };
         let sheet = driver.timing();
         let timing = DriverTiming {

@@ -12,6 +12,7 @@ mod device;
 mod joints;
 mod queue;
 pub mod runtime;
+pub mod wire;
 
 pub use axes::AxisSettings;
 pub use device::{Device, DeviceConfig};

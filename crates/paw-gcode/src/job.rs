@@ -116,7 +116,7 @@ pub fn configure(cfg: &MachineConfig) -> Vec<Command> {
                 max_accel: a.max_accel.round().max(1.0) as u32,
                 max_jerk: a.max_jerk.round().clamp(0.0, 4.0e9) as u32,
                 soft_limits: a.soft_limits.map(|(lo, hi)| (um(lo), um(hi))),
-                driver: a.driver,
+                driver: a.driver.map(crate::wire::driver),
                 pulse_ns: a.step_pulse_ns.unwrap_or(0),
                 dir_setup_ns: a.dir_setup_ns.unwrap_or(0),
                 dual_edge: a.dual_edge,

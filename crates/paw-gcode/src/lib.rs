@@ -23,6 +23,7 @@ pub mod resume;
 pub mod stream;
 pub mod timeline;
 mod tools;
+pub mod wire;
 
 pub use config::MachineConfig;
 pub use interp::{

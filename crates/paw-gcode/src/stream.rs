@@ -63,7 +63,7 @@ impl Streamer {
             // A tool change rides between the moves of a run: it does not stop them.
             Op::Tool { tool, value, laser } => {
                 let cmd = Command::Tool(ToolChange {
-                    tool: *tool,
+                    tool: crate::wire::tool(*tool),
                     value: *value,
                     laser: *laser,
                 });

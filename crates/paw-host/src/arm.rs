@@ -10,9 +10,8 @@ use paw_arm::arm::{ArmPlan, StepsSection};
 use paw_arm::joints::Drive;
 use paw_gcode::config::{DcJointConfig, ServoConfig, MAX_JOINTS, MAX_SERVOS};
 use paw_gcode::MachineConfig;
-use paw_hal::Tool;
 use paw_plan::Trajectory;
-use paw_proto::msg::{Axis, AxisConfig, Command, JointEnds, JointSegment, ToolChange, AXES};
+use paw_proto::msg::{Axis, AxisConfig, Command, JointEnds, JointSegment, Tool, ToolChange, AXES};
 use paw_proto::transport::Transport;
 use serde::Serialize;
 

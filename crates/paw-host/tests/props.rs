@@ -85,7 +85,7 @@ proptest! {
         if let Ok(cfg) = MachineConfig::from_toml("m.toml", &text) {
             // Whatever the config accepts, the board accepts.
             let job = job::build(&paw_gcode::Program::default(), &cfg, paw_host::SIM_TICK_HZ);
-            let drivers = [paw_proto::msg::Driver::Fixed; 4];
+            let drivers = [paw_hal::Driver::Fixed; 4];
             prop_assert!(paw_host::validate(&job, paw_sim::SIM_TICK_HZ, drivers).is_ok());
         }
     }

@@ -4,7 +4,6 @@
 //! varints on the wire), feeds are thousandths of mm/min (varints), fractions are one byte, and
 //! streams of short moves travel as [`MoveBatch`]es of deltas.
 
-pub use paw_hal::{Driver, Tool, JOINTS};
 use serde::{Deserialize, Serialize};
 
 /// Number of axes every position carries: X, Y, Z, E.
@@ -16,6 +15,38 @@ pub type Micrometres = i32;
 /// An axis index: 0 = X, 1 = Y, 2 = Z, 3 = E.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Axis(pub u8);
+
+/// DC joints the wire addresses (a board's `paw_hal::JOINTS`).
+pub const JOINTS: usize = 4;
+
+/// The stepper driver fitted to an axis, as the wire names it; the board reads it as its own
+/// `paw_hal::Driver` (the same four, in this order).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Driver {
+    /// Allegro A4988.
+    A4988,
+    /// TI DRV8825.
+    Drv8825,
+    /// Trinamic TMC2209 set by its MS1/MS2 pins.
+    Tmc2209Standalone,
+    /// Microstepping set off the board's pins: no pin driven.
+    Fixed,
+}
+
+/// A machine output besides the steppers, as the wire names it; the board's `paw_hal::Tool`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Tool {
+    /// Spindle speed or laser power (PWM): value = duty in 1/65 535 of full.
+    Spindle,
+    /// Mist coolant (M7): value 0 = off, anything else on.
+    CoolantMist,
+    /// Flood coolant (M8): value 0 = off, anything else on.
+    CoolantFlood,
+    /// Part-cooling fan (PWM): value = duty in 1/65 535 of full.
+    Fan,
+    /// RC servo `n`: value = pulse width in µs.
+    Servo(u8),
+}
 
 /// Moves a [`MoveBatch`] carries at most (one frame's worth of short moves).
 pub const BATCH: usize = 8;

@@ -488,25 +488,23 @@ impl<M: MotionPort> Device<M> {
     /// A tool output change in queue order (`Command::Tool`). In laser mode the spindle stays
     /// off at standstill and each move after it carries the power, scaled by its speed.
     pub(super) fn tool(&mut self, index: u32, t: &ToolChange) -> Result<(), ErrorCode> {
-        if let Tool::Servo(n) = t.tool {
+        let tool = crate::wire::tool(t.tool);
+        if let Tool::Servo(n) = tool {
             if usize::from(n) >= crate::SERVOS {
                 return Err(ErrorCode::OutOfRange);
             }
         }
-        if t.laser && t.tool != Tool::Spindle {
+        if t.laser && tool != Tool::Spindle {
             return Err(ErrorCode::OutOfRange);
         }
         let value = if t.laser { 0 } else { t.value };
         let item = Item::Tool {
             index: self.queued,
             at: self.tail,
-            set: ToolSet {
-                tool: t.tool,
-                value,
-            },
+            set: ToolSet { tool, value },
         };
         self.push(index, item, self.tail)?;
-        if t.tool == Tool::Spindle {
+        if tool == Tool::Spindle {
             self.laser = (t.laser && t.value > 0).then_some(t.value);
         }
         Ok(())
