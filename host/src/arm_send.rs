@@ -98,7 +98,7 @@ pub fn send(
     for (j, d) in drives.iter().enumerate() {
         let (row, text) = match *d {
             Drive::Stepper(k) => {
-                let deg = f64::from(s.position[k]) / 1000.0;
+                let deg = paw_proto::units::Millidegrees(s.position[k]).to_deg();
                 (
                     serde_json::json!({"joint": j + 1, "drive": d.to_string(), "angle_deg": deg, "steps": s.steps[k]}),
                     format!("q{} {d} {deg:.3}° ({} steps)", j + 1, s.steps[k]),

@@ -266,7 +266,7 @@ fn keys(client: &mut Client<SerialTransport>, cfg: &MachineConfig, s: &Status) -
     use crossterm::terminal::{disable_raw_mode, enable_raw_mode};
 
     let t = Duration::from_secs(3);
-    let start = [0, 1, 2].map(|k| f64::from(s.position[k]) / 1000.0);
+    let start = [0, 1, 2].map(|k| paw_proto::units::Micrometres(s.position[k]).to_mm());
     // The slowest of X, Y, Z bounds the jog speed (mm/s).
     let top = cfg.axes[..3]
         .iter()

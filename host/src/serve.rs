@@ -271,7 +271,7 @@ pub fn status(board: &PortArgs) -> Result<()> {
         info.tick_hz,
         info.queue_capacity
     );
-    let mm = |um: i32| f64::from(um) / 1000.0;
+    let mm = |um: i32| paw_proto::units::Micrometres(um).to_mm();
     println!(
         "state {:?}  X {:.3} Y {:.3} Z {:.3} E {:.3} mm  steps {:?}  queue {}  trace {:#010x}  starved stops {}",
         s.state,

@@ -90,7 +90,7 @@ impl DcJointConfig {
 
     /// The board's message for joint `n`.
     pub fn to_wire(&self, n: u8) -> JointConfig {
-        let mdeg = |d: f64| (d * 1000.0).round() as i32;
+        let mdeg = |d: f64| paw_proto::units::Millidegrees::from_deg(d).0;
         JointConfig {
             joint: n,
             counts_per_rev: self.counts_per_rev,

@@ -1,6 +1,7 @@
 //! A parsed program turned into what is streamed: protocol commands with planned timing.
 
 use paw_proto::msg::{Axis, AxisConfig as WireAxis, Command, HomeAxis, LinearMove};
+use paw_proto::units::{Micrometres, Milli};
 
 use crate::config::MachineConfig;
 use crate::lookahead::{self, Planned};
@@ -82,7 +83,7 @@ impl Job {
             .iter()
             .map(|s| match s {
                 Step::Send(_, Some(p)) => p.duration(),
-                Step::Send(Command::Dwell { ms }, None) => f64::from(*ms) / 1000.0,
+                Step::Send(Command::Dwell { ms }, None) => Milli(*ms).to_f64(),
                 _ => 0.0,
             })
             .sum()
@@ -109,7 +110,7 @@ pub fn configure(cfg: &MachineConfig) -> Vec<Command> {
         .map(|(k, a)| {
             Command::ConfigureAxis(WireAxis {
                 axis: Axis(k as u8),
-                steps_per_mm_milli: (a.steps_per_mm * 1000.0).round() as u32,
+                steps_per_mm_milli: Milli::from_f64(a.steps_per_mm).0,
                 microstep: a.microstep as u16,
                 invert: a.invert,
                 max_feed: a.max_feed.round().max(1.0) as u32,
@@ -153,9 +154,7 @@ pub fn build(prog: &Program, cfg: &MachineConfig, tick_hz: u32) -> Job {
 
 /// mm → µm, as the wire carries positions.
 pub(crate) fn um(mm: f64) -> i32 {
-    (mm * 1000.0)
-        .round()
-        .clamp(f64::from(i32::MIN), f64::from(i32::MAX)) as i32
+    Micrometres::from_mm(mm).0
 }
 
 /// The homing cycle of axis `k` from its configuration: the switch is looked for over 1.5 ×
@@ -165,8 +164,8 @@ pub(crate) fn home_command(cfg: &MachineConfig, k: usize) -> Command {
     Command::Home(HomeAxis {
         axis: Axis(k as u8),
         positive: a.endstop == Some(crate::config::Endstop::Max),
-        seek: (a.homing_seek * 1000.0).round() as u32,
-        feed: (a.homing_feed * 1000.0).round() as u32,
+        seek: Milli::from_f64(a.homing_seek).0,
+        feed: Milli::from_f64(a.homing_feed).0,
         search: um(1.5 * a.travel),
         pull_off: um(a.pull_off),
         home: um(a.home_position),
@@ -176,7 +175,7 @@ pub(crate) fn home_command(cfg: &MachineConfig, k: usize) -> Command {
 pub(crate) fn wire_move(p: &Planned) -> LinearMove {
     LinearMove {
         target: p.mv.to.map(um),
-        feed: (p.mv.feed * 1000.0).round() as u32,
+        feed: Milli::from_f64(p.mv.feed).0,
         ramp: lookahead::ramp_byte(p.mv.ramp),
         entry: lookahead::fraction(p.entry, p.mv.feed),
         exit: lookahead::fraction(p.exit, p.mv.feed),

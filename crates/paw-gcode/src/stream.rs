@@ -171,7 +171,7 @@ impl Streamer {
         let step = |s| (s, line);
         match op {
             Op::Dwell(s) => {
-                let ms = (s * 1000.0).round() as u32;
+                let ms = paw_proto::units::Milli::from_f64(*s).0;
                 self.out
                     .push_back(step(Step::Send(Command::Dwell { ms }, None)));
             }
@@ -209,7 +209,7 @@ impl Streamer {
             Op::Probe { mv, away, require } => {
                 let command = Command::Probe(ProbeMove {
                     target: mv.to.map(um),
-                    feed: (mv.feed * 1000.0).round() as u32,
+                    feed: paw_proto::units::Milli::from_f64(mv.feed).0,
                     away: *away,
                 });
                 let require = *require;

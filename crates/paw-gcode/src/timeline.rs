@@ -76,7 +76,7 @@ pub fn timeline(job: &Job, stopped_at: Option<f64>) -> Timeline {
                 }
             }
             Step::Send(Command::Dwell { ms }, None) => {
-                let d = f64::from(*ms) / 1000.0;
+                let d = paw_proto::units::Milli(*ms).to_f64();
                 pic.speed.extend([(t, 0.0), (t + d, 0.0)]);
                 pic.marks.push((t, format!("dwell {d:.1} s")));
                 t += d;

@@ -13,6 +13,7 @@ use paw_gcode::MachineConfig;
 use paw_plan::Trajectory;
 use paw_proto::msg::{Axis, AxisConfig, Command, JointEnds, JointSegment, Tool, ToolChange, AXES};
 use paw_proto::transport::Transport;
+use paw_proto::units::{Milli, Millidegrees};
 use serde::Serialize;
 
 use crate::{Client, ClientError};
@@ -26,7 +27,7 @@ pub const APPROACH_DEG_PER_S: f64 = 30.0;
 
 /// Millidegrees (the board's "µm" of a rotary axis, and the DC joints' unit).
 fn mdeg(deg: f64) -> i32 {
-    (deg * 1000.0).round() as i32
+    Millidegrees::from_deg(deg).0
 }
 
 /// What each joint of a 3-joint arm drives, with the machine's settings for it.
@@ -122,7 +123,7 @@ impl ArmOutputs {
             match d {
                 Drive::Stepper(k) => cmds.push(Command::ConfigureAxis(AxisConfig {
                     axis: Axis(k as u8),
-                    steps_per_mm_milli: (self.steps_per_degree() * 1000.0).round() as u32,
+                    steps_per_mm_milli: Milli::from_f64(self.steps_per_degree()).0,
                     microstep: self.steps.microstep as u16,
                     invert: false,
                     max_feed: 60_000,
@@ -337,9 +338,9 @@ pub fn query_joints<T: Transport>(
         out.push(JointReport {
             joint: j,
             configured: s.configured,
-            angle_deg: f64::from(s.angle) / 1000.0,
-            tracking_deg: f64::from(s.tracking) / 1000.0,
-            peak_tracking_deg: f64::from(s.peak) / 1000.0,
+            angle_deg: Millidegrees(s.angle).to_deg(),
+            tracking_deg: Millidegrees(s.tracking).to_deg(),
+            peak_tracking_deg: Milli(s.peak).to_f64(),
             updates: s.updates,
         });
     }

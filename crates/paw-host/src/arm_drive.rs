@@ -8,6 +8,7 @@ use std::time::{Duration, Instant};
 use paw_arm::joints::Drive;
 use paw_proto::msg::{Command, Status};
 use paw_proto::transport::Transport;
+use paw_proto::units::Millidegrees;
 use serde::Serialize;
 
 use crate::arm_jog::{parse_line, ArmJog, ArmLine, Pad, PadEvent};
@@ -237,9 +238,9 @@ fn angles<T: Transport>(
     let mut q = jog.joints();
     for (j, d) in drives.iter().enumerate() {
         match *d {
-            Drive::Stepper(k) => q[j] = f64::from(s.position[k]) / 1000.0,
+            Drive::Stepper(k) => q[j] = Millidegrees(s.position[k]).to_deg(),
             Drive::Dc(n) => {
-                q[j] = f64::from(client.joint(n, Duration::from_secs(5))?.angle) / 1000.0
+                q[j] = Millidegrees(client.joint(n, Duration::from_secs(5))?.angle).to_deg()
             }
             Drive::Servo(_) => {}
         }

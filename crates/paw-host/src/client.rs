@@ -1,5 +1,6 @@
 //! The host end of the link: handshake, flow-controlled sending, replies, status.
 
+use paw_proto::units::Micrometres;
 use std::collections::VecDeque;
 use std::io;
 use std::time::{Duration, Instant};
@@ -18,7 +19,7 @@ use paw_proto::{
 
 /// A position as the board reports it (µm per axis) in millimetres.
 pub fn to_mm(position: [i32; 4]) -> [f64; 4] {
-    position.map(|um| f64::from(um) / 1000.0)
+    position.map(|um| Micrometres(um).to_mm())
 }
 
 /// The path speed (mm/min, over X Y Z) of a machine that went from `from` to `to` (µm per

@@ -10,6 +10,7 @@
 
 use paw_plan::{PlanError, ViaStreamer};
 use paw_proto::msg::{Command, JointSegment};
+use paw_proto::units::Micrometres;
 
 /// Jog directions held during one navigation period: −1, 0 or +1 per axis (X, Y, Z).
 pub type Held = [i8; 3];
@@ -64,7 +65,7 @@ impl Jogger {
         }
         self.via.push(self.t, self.target, v_end, self.t_nav)?;
         self.t += self.t_nav;
-        let um = |mm: f64| (mm * 1000.0).round() as i32;
+        let um = |mm: f64| Micrometres::from_mm(mm).0;
         Ok(Some(Command::Segment(JointSegment {
             duration_us: (self.t_nav * 1e6).round() as u32,
             end: [

@@ -7,6 +7,7 @@ use std::time::Duration;
 use paw_gcode::MachineConfig;
 use paw_proto::msg::{Command, LinearMove, Status};
 use paw_proto::transport::Transport;
+use paw_proto::units::{Micrometres, Milli};
 
 use crate::operator::{wait_idle, Controls};
 use crate::session::SessionError;
@@ -94,8 +95,8 @@ pub fn jog_by<T: Transport>(
     let feed = cfg.axes[k].max_feed.min(MAX_JOG_FEED);
     client.send(
         Command::Move(LinearMove {
-            target: target.map(|v| (v * 1000.0).round() as i32),
-            feed: (feed * 1000.0).round() as u32,
+            target: Micrometres::axes(target),
+            feed: Milli::from_f64(feed).0,
             ramp: 0,
             entry: 0,
             exit: 0,

@@ -280,7 +280,7 @@ fn stream_job<T: Transport>(
                     progress.moved(done_time, total);
                 }
                 if let Command::Dwell { ms } = cmd {
-                    done_time += f64::from(ms) / 1000.0;
+                    done_time += paw_proto::units::Milli(ms).to_f64();
                 }
                 done_at.insert(index, (sent_moves, done_time));
                 tracked(client, &done_at, &lines, progress);

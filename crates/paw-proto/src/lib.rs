@@ -19,6 +19,8 @@ pub mod link;
 pub mod msg;
 #[cfg(feature = "std")]
 pub mod transport;
+#[cfg(feature = "std")]
+pub mod units;
 
 /// The byte-exact examples of docs/protocol.md, run as doc tests.
 #[cfg(doctest)]

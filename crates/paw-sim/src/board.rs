@@ -360,7 +360,7 @@ impl SimBoard {
     /// The switches' and the probe's places in steps, at the axes' current resolution.
     fn place_switches(&mut self) {
         let steps = |k: usize, mm: f64| {
-            let um = (mm * 1000.0).round() as i32;
+            let um = paw_proto::units::Micrometres::from_mm(mm).0;
             self.device
                 .axis(k)
                 .and_then(|a| a.to_steps(um))
