@@ -520,20 +520,26 @@ fn m400_waits_for_the_moves_with_busy_keepalives_and_m112_halts_until_m999() {
     assert_eq!(steps(&report)[0], 11_920);
 }
 
-#[test]
-fn m112_behind_an_m400_and_buffered_lines_stops_the_machine_as_it_arrives() {
-    // Marlin's emergency parser: M112 acts on arrival, not when the lines before it (an M400
-    // waiting for a 3 s move, and more moves) have run.
-    let dir = scratch("door-m112");
-    let door = Door::start("--marlin", &["--realtime"], &dir);
+/// A Marlin door running a 3 s move (`G1 X150 F3000`) with `behind` buffered after it, and the
+/// emergency command `urgent` written 0.5 s in.
+fn marlin_behind_m400(tag: &str, behind: &str, urgent: &str) -> (Door, Line) {
+    let door = Door::start("--marlin", &["--realtime"], &scratch(tag));
     let mut l = Line::open(&door.pty);
     l.until(|x| x == "start");
     l.until(|x| x.starts_with("echo:paw"));
     l.write(b"G1 X150 F3000\n");
     l.until(|x| x.starts_with("ok"));
-    l.write(b"M400\nG1 X0\nG1 X100\n");
+    l.write(behind.as_bytes());
     std::thread::sleep(std::time::Duration::from_millis(500));
-    l.write(b"M112\n");
+    l.write(format!("{urgent}\n").as_bytes());
+    (door, l)
+}
+
+#[test]
+fn m112_behind_an_m400_and_buffered_lines_stops_the_machine_as_it_arrives() {
+    // Marlin's emergency parser: M112 acts on arrival, not when the lines before it (an M400
+    // waiting for a 3 s move, and more moves) have run.
+    let (door, mut l) = marlin_behind_m400("door-m112", "M400\nG1 X0\nG1 X100\n", "M112");
     // The M400 is answered once the board stands (in e-stop), the lines after it refused.
     let answers = l.until(|x| x.starts_with("Error:Printer halted"));
     assert!(answers.iter().any(|a| a == "ok"), "{answers:?}");
@@ -547,16 +553,7 @@ fn m410_behind_an_m400_and_buffered_lines_stops_the_machine_at_the_limit_as_it_a
     // Marlin's quickstop through its emergency parser: the planned moves stop and go, the M400
     // before it is answered once the machine stands; the lines read after it run from there,
     // as Marlin's command queue does.
-    let dir = scratch("door-m410");
-    let door = Door::start("--marlin", &["--realtime"], &dir);
-    let mut l = Line::open(&door.pty);
-    l.until(|x| x == "start");
-    l.until(|x| x.starts_with("echo:paw"));
-    l.write(b"G1 X150 F3000\n");
-    l.until(|x| x.starts_with("ok"));
-    l.write(b"M400\nM114\nG1 X0\nG1 X100\n");
-    std::thread::sleep(std::time::Duration::from_millis(500));
-    l.write(b"M410\n");
+    let (door, mut l) = marlin_behind_m400("door-m410", "M400\nM114\nG1 X0\nG1 X100\n", "M410");
     let answers = l.until(|x| x.starts_with("X:"));
     assert!(!answers.iter().any(|a| a.contains("halted")), "{answers:?}");
     let at = answers.last().unwrap();

@@ -49,6 +49,27 @@ fn mm_s(inc: i64) -> f64 {
     inc as f64 / ONE as f64 * f64::from(cfg().profile_hz()) / 80.0
 }
 
+/// X's share of the path: 500 of the move's 522 mm.
+fn share() -> f64 {
+    500.0 / (500.0f64.powi(2) + 150.0f64.powi(2)).sqrt()
+}
+
+/// X's increments `after` a new path speed `new` (mm/s) show the move cruising at it: its
+/// peak for a higher speed than the 200 mm/s planned, the middle of the rest for a lower one.
+fn assert_cruises_at(after: &[i64], new: f32) {
+    let peak = after.iter().copied().map(|v| v.abs()).max().unwrap();
+    let top = if new > 200.0 {
+        peak
+    } else {
+        after[after.len() / 2]
+    };
+    assert!(
+        (mm_s(top) - f64::from(new) * share()).abs() < 0.5,
+        "{new}: cruises at {} mm/s on X",
+        mm_s(top)
+    );
+}
+
 #[test]
 fn a_new_speed_swapped_in_ahead_is_reached_at_the_limit_and_the_move_ends_on_its_target() {
     for new in [100.0f32, 300.0] {
@@ -83,19 +104,7 @@ fn a_new_speed_swapped_in_ahead_is_reached_at_the_limit_and_the_move_ends_on_its
             "{new}: a speed jump ({} > {limit})",
             largest_change(&joined)
         );
-        // It cruises at the new speed (X's share of it: 500 of 522 mm).
-        let share = 500.0 / (500.0f64.powi(2) + 150.0f64.powi(2)).sqrt();
-        let peak = after.iter().copied().map(|v| v.abs()).max().unwrap();
-        let top = if new > 200.0 {
-            peak
-        } else {
-            after[after.len() / 2]
-        };
-        assert!(
-            (mm_s(top) - f64::from(new) * share).abs() < 0.5,
-            "{new}: cruises at {} mm/s on X",
-            mm_s(top)
-        );
+        assert_cruises_at(&after, new);
         check_pins(&rec, &cfg().timing);
     }
 }
@@ -128,9 +137,8 @@ fn an_s_curve_takes_a_new_speed_once_it_cruises_within_its_acceleration_and_jerk
         assert_eq!(&e.steps()[..2], &[40_000, -12_000], "{new}: ends on target");
         // The limits, X's share of 3000 mm/s² and 40 000 mm/s³ (80 steps/mm) per profile tick
         // (2⁻³² steps), with a percent for the integer jerk's rounding.
-        let share = 500.0 / (500.0f64.powi(2) + 150.0f64.powi(2)).sqrt();
         let hz = f64::from(cfg().profile_hz());
-        let fixed = |x: f64, n: i32| (x * share * 80.0 / hz.powi(n) * ONE as f64) as i64;
+        let fixed = |x: f64, n: i32| (x * share() * 80.0 / hz.powi(n) * ONE as f64) as i64;
         let accel = fixed(3000.0, 2);
         // The jerk: what the plain run itself has, where its phases meet included (the integer
         // jerk's speed error at a phase's ends, δj·n²/12: docs/math.md, "On the board").
@@ -155,18 +163,7 @@ fn an_s_curve_takes_a_new_speed_once_it_cruises_within_its_acceleration_and_jerk
             "{new}: above the jerk limit ({} > {jerk})",
             largest_jerk(&joined)
         );
-        // It cruises at the new speed (X's share of it).
-        let peak = after.iter().copied().map(|v| v.abs()).max().unwrap();
-        let top = if new > 200.0 {
-            peak
-        } else {
-            after[after.len() / 2]
-        };
-        assert!(
-            (mm_s(top) - f64::from(new) * share).abs() < 0.5,
-            "{new}: cruises at {} mm/s on X",
-            mm_s(top)
-        );
+        assert_cruises_at(&after, new);
         check_pins(&rec, &cfg().timing);
     }
 }
