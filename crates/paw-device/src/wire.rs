@@ -7,14 +7,15 @@ use paw_proto::msg;
 // The wire addresses as many DC joints as the board has.
 const _: () = assert!(msg::JOINTS == paw_hal::JOINTS);
 
-/// The board's driver for the wire's.
+/// The board's driver for the wire's (the same four in the same order: a table lookup).
 pub fn driver(d: msg::Driver) -> Driver {
-    match d {
-        msg::Driver::A4988 => Driver::A4988,
-        msg::Driver::Drv8825 => Driver::Drv8825,
-        msg::Driver::Tmc2209Standalone => Driver::Tmc2209Standalone,
-        msg::Driver::Fixed => Driver::Fixed,
-    }
+    const BOARD: [Driver; 4] = [
+        Driver::A4988,
+        Driver::Drv8825,
+        Driver::Tmc2209Standalone,
+        Driver::Fixed,
+    ];
+    BOARD[d as usize]
 }
 
 /// The board's output for the wire's.
