@@ -13,7 +13,7 @@ pub(crate) use cycle::Cycle;
 use heapless::Deque;
 #[allow(unused_imports)] // float methods come from here on targets whose core lacks them
 use num_traits::Float;
-use paw_hal::{StepOutputs, StepTiming, AXES};
+use paw_hal::{DcJoints, IsrIo, NoPins, StepTiming, AXES};
 use paw_motion::{
     DiscardMotion, Engine, EngineConfig, EngineState, LocalMotion, MotionPort, Segment,
 };
@@ -162,13 +162,13 @@ impl Device<LocalMotion> {
 
     /// The interrupt's work: one engine tick (single-threaded hosts; the firmware ticks its
     /// engine in the interrupt itself).
-    pub fn tick<O: StepOutputs>(&mut self, out: &mut O) {
+    pub fn tick<O: IsrIo>(&mut self, out: &mut O) {
         self.motion.tick(out);
     }
 
     /// `n` engine ticks, those where nothing happens skipped at once ([`LocalMotion::run`]);
     /// `clock` is told how many ticks pass before each skip or tick.
-    pub fn run<O: StepOutputs>(&mut self, out: &mut O, n: u64, clock: impl FnMut(&mut O, u64)) {
+    pub fn run<O: IsrIo>(&mut self, out: &mut O, n: u64, clock: impl FnMut(&mut O, u64)) {
         self.motion.run(out, n, clock);
     }
 }
@@ -185,7 +185,7 @@ impl Device<DiscardMotion> {
     pub fn check(&mut self, cmd: Command) -> Result<(), ErrorCode> {
         let index = self.next_command;
         self.next_command = self.next_command.wrapping_add(cmd.indices());
-        let r = self.execute(index, cmd, &mut NoOutputs).map(|_| ());
+        let r = self.execute(index, cmd, &mut NoPins).map(|_| ());
         // Plan every pending move now, as the board will (with the exit speeds of a board that
         // received nothing more: the slowest it may run them); a cycle ends where it aims.
         while self.convert_head() {
@@ -195,15 +195,6 @@ impl Device<DiscardMotion> {
         self.speeds.clear();
         r
     }
-}
-
-/// Outputs that go nowhere (for [`Device::check`]).
-struct NoOutputs;
-
-impl StepOutputs for NoOutputs {
-    fn set_step(&mut self, _: usize, _: bool) {}
-    fn set_dir(&mut self, _: usize, _: bool) {}
-    fn set_enabled(&mut self, _: bool) {}
 }
 
 impl<M: MotionPort> Device<M> {
@@ -266,7 +257,7 @@ impl<M: MotionPort> Device<M> {
 
     /// Drives every axis' microstep-select pins to its divisor: the board calls this once at
     /// boot, before the first step (later changes travel in queue order with the moves).
-    pub fn init_outputs<O: StepOutputs>(&self, out: &mut O) {
+    pub fn init_outputs<O: IsrIo>(&self, out: &mut O) {
         for (k, a) in self.axes.iter().enumerate() {
             if let Some(levels) = a.pin_levels() {
                 out.set_microstep(k, levels);
@@ -293,7 +284,7 @@ impl<M: MotionPort> Device<M> {
 
     /// Feeds received bytes (none is fine: the main loop calls it every round) and executes
     /// the commands they complete, as far as their replies have room.
-    pub fn receive<O: StepOutputs>(&mut self, bytes: &[u8], now_ms: u64, out: &mut O) {
+    pub fn receive<O: IsrIo + DcJoints>(&mut self, bytes: &[u8], now_ms: u64, out: &mut O) {
         self.now_ms = now_ms;
         self.link.handle_bytes(bytes, now_ms);
         if self.link.take_reset() {
@@ -608,7 +599,7 @@ impl<M: MotionPort> Device<M> {
         self.link.stats()
     }
 
-    fn execute<O: StepOutputs>(
+    fn execute<O: IsrIo + DcJoints>(
         &mut self,
         index: u32,
         cmd: Command,

@@ -11,7 +11,7 @@
 use heapless::Deque;
 #[allow(unused_imports)] // float methods come from here on targets whose core lacks them
 use num_traits::Float;
-use paw_hal::{StepOutputs, FULL_DUTY, JOINTS};
+use paw_hal::{DcJoints, FULL_DUTY, JOINTS};
 use paw_motion::EngineState;
 use paw_plan::{Cubic, Pid, PidGains, Trajectory};
 use paw_proto::msg::{ErrorCode, JointConfig, JointEnds, JointStatus};
@@ -127,7 +127,7 @@ impl Joints {
 
     /// Configures a joint (refused while any joint segment is queued): it holds where its
     /// encoder says it is.
-    pub(crate) fn configure<O: StepOutputs>(
+    pub(crate) fn configure<O: DcJoints>(
         &mut self,
         c: &JointConfig,
         now: u64,
@@ -341,7 +341,7 @@ impl Joints {
 
     /// Runs every joint's update that is due at the engine's time: encoder, reference, PID,
     /// bridge. Stopped engines (e-stop, alarm) drive nothing.
-    pub(crate) fn control<O: StepOutputs>(&mut self, e: &EngineView, out: &mut O) {
+    pub(crate) fn control<O: DcJoints>(&mut self, e: &EngineView, out: &mut O) {
         let due = |j: usize, next: &[u64; JOINTS]| e.ticks << 16 >= next[j];
         if !(0..JOINTS).any(|j| self.settings[j].is_some() && due(j, &self.next)) {
             return;
@@ -357,7 +357,7 @@ impl Joints {
     /// Joint `j`'s update (one copy of the code for every joint: it is the board's largest
     /// float work, and small flash matters on a Cortex-M0+).
     #[inline(never)]
-    fn update<O: StepOutputs>(&mut self, j: usize, when: When, e: &EngineView, out: &mut O) {
+    fn update<O: DcJoints>(&mut self, j: usize, when: When, e: &EngineView, out: &mut O) {
         let Some(s) = self.settings[j] else { return };
         let (qd, vd) = self.reference(j, when);
         // The next update one period on; a main loop that fell behind by more starts over.

@@ -1,19 +1,30 @@
 //! The board runtime every firmware shares: the step engine in the real-time interrupt, the
 //! device in the main loop, and the seams between them, all over paw-hal traits.
 //!
-//! A board declares three statics (it owns the types, so nothing here is chip-specific):
-//! an [`EngineCell`] for the interrupt's engine and the consumer end of the segment queue, a
-//! [`PinCell`] for its step/dir/enable/microstep outputs, and the segment [`SegmentQueue`]. The
-//! main loop reaches the engine through [`SplitMotion`] (short critical sections, the lock-free
-//! spsc producer for segments) and the pins through [`SharedOutputs`]; the tick interrupt calls
-//! [`tick`]. Two cells, not one, so a device call that touches both (an e-stop disables the
-//! drivers from inside the engine's critical section) never borrows one twice.
+//! Each piece of state has one owner. A board declares three statics (it owns the types, so
+//! nothing here is chip-specific): an [`EngineCell`] for the interrupt's engine and the
+//! consumer end of the segment queue, a [`PinCell`] for the pins the interrupt drives and
+//! reads ([`paw_hal::IsrIo`]: steps, directions, enables, microstep selects, tools, switches),
+//! and the segment [`SegmentQueue`]. The main loop reaches the engine through [`SplitMotion`]
+//! (short critical sections, the lock-free spsc producer for segments) and the pins through
+//! [`SharedOutputs`]; the DC joints ([`paw_hal::DcJoints`]) it owns outright beside them, in
+//! [`MainIo`],
+//! since the interrupt never touches them. The tick interrupt calls [`tick`].
+//!
+//! A cell's borrow cannot fail: the main loop borrows only inside a critical section, which
+//! the interrupt cannot preempt, each handle's borrow ends with its call, and the two cells
+//! are separate so a device call that touches both (an e-stop disables the drivers from inside
+//! the engine's critical section) never borrows one twice. Should it fail anyway (a board
+//! calling [`tick`] before [`SplitMotion::new`], or a bug), nothing runs on a stand-in:
+//! [`halt`] stops the board where it stands, and the host reports it silent.
 
 use core::cell::RefCell;
 
 use critical_section::Mutex;
 use heapless::spsc::{Consumer, Producer, Queue};
-use paw_hal::{ByteLink, Clock, StepOutputs};
+use paw_hal::{
+    BoardIo, ByteLink, Clock, DcJoints, IsrIo, StepDir, SwitchInputs, Tool, ToolOutputs,
+};
 use paw_motion::{Engine, MotionPort, QueueFull, Segment, SegmentSource, QUEUE};
 use paw_proto::frame::MAX_FRAME;
 
@@ -33,24 +44,22 @@ pub struct IsrMotion {
 /// Where a board keeps [`IsrMotion`]: `static ENGINE: EngineCell = EngineCell::new(RefCell::new(None));`
 pub type EngineCell = Mutex<RefCell<Option<IsrMotion>>>;
 
-/// Where a board keeps its step outputs.
+/// Where a board keeps the pins its interrupt drives and reads.
 pub type PinCell<O> = Mutex<RefCell<Option<O>>>;
 
 /// The main loop's handle on the engine: the producer end, and critical sections for the rest.
 pub struct SplitMotion {
     segments: Producer<'static, Segment, { QUEUE + 1 }>,
     cell: &'static EngineCell,
-    /// Stands in for the engine when the cell is empty or busy (never, once set up): the
-    /// device then sees an idle engine instead of a panic.
-    idle: Engine,
 }
 
-struct NoSegments;
-
-impl SegmentSource for NoSegments {
-    fn next_segment(&mut self) -> Option<Segment> {
-        None
-    }
+/// Stops the board where it stands, for good: every interrupt masked, the main loop spinning.
+/// Reached only if a cell's borrow failed or a cell was empty, which the module's design rules
+/// out; the host, hearing nothing more, reports the board silent within seconds.
+pub fn halt() -> ! {
+    critical_section::with(|_| loop {
+        core::hint::spin_loop();
+    })
 }
 
 impl SplitMotion {
@@ -71,20 +80,18 @@ impl SplitMotion {
         Self {
             segments: producer,
             cell,
-            idle: Engine::new(paw_hal::StepTiming::default()),
         }
     }
 }
 
 impl MotionPort for SplitMotion {
     fn engine<R>(&mut self, f: impl FnOnce(&mut Engine, &mut dyn SegmentSource) -> R) -> R {
-        critical_section::with(|cs| {
-            if let Ok(mut side) = self.cell.borrow(cs).try_borrow_mut() {
-                if let Some(side) = side.as_mut() {
-                    return f(&mut side.engine, &mut side.segments);
-                }
-            }
-            f(&mut self.idle, &mut NoSegments)
+        critical_section::with(|cs| match self.cell.borrow(cs).try_borrow_mut() {
+            Ok(mut side) => match side.as_mut() {
+                Some(side) => f(&mut side.engine, &mut side.segments),
+                None => halt(),
+            },
+            Err(_) => halt(),
         })
     }
     fn enqueue(&mut self, seg: Segment) -> Result<(), QueueFull> {
@@ -103,7 +110,7 @@ pub struct SharedOutputs<O: 'static> {
     cell: &'static PinCell<O>,
 }
 
-impl<O: StepOutputs> SharedOutputs<O> {
+impl<O: IsrIo> SharedOutputs<O> {
     /// Puts `pins` into `cell` and returns the main loop's handle on them.
     pub fn new(pins: O, cell: &'static PinCell<O>) -> Self {
         critical_section::with(|cs| {
@@ -112,23 +119,23 @@ impl<O: StepOutputs> SharedOutputs<O> {
         Self { cell }
     }
 
-    fn with(&mut self, f: impl FnOnce(&mut O)) {
-        critical_section::with(|cs| {
-            if let Ok(mut p) = self.cell.borrow(cs).try_borrow_mut() {
-                if let Some(p) = p.as_mut() {
-                    f(p);
-                }
-            }
-        });
+    fn with<R>(&mut self, f: impl FnOnce(&mut O) -> R) -> R {
+        critical_section::with(|cs| match self.cell.borrow(cs).try_borrow_mut() {
+            Ok(mut p) => match p.as_mut() {
+                Some(p) => f(p),
+                None => halt(),
+            },
+            Err(_) => halt(),
+        })
     }
 }
 
-impl<O: StepOutputs> StepOutputs for SharedOutputs<O> {
-    fn set_step(&mut self, axis: usize, high: bool) {
-        self.with(|p| p.set_step(axis, high));
+impl<O: IsrIo> StepDir for SharedOutputs<O> {
+    fn set_steps(&mut self, mask: u8, levels: u8) {
+        self.with(|p| p.set_steps(mask, levels));
     }
-    fn set_dir(&mut self, axis: usize, positive: bool) {
-        self.with(|p| p.set_dir(axis, positive));
+    fn set_dirs(&mut self, mask: u8, positive: u8) {
+        self.with(|p| p.set_dirs(mask, positive));
     }
     fn set_enabled(&mut self, enabled: bool) {
         self.with(|p| p.set_enabled(enabled));
@@ -136,39 +143,51 @@ impl<O: StepOutputs> StepOutputs for SharedOutputs<O> {
     fn set_microstep(&mut self, axis: usize, levels: u8) {
         self.with(|p| p.set_microstep(axis, levels));
     }
-    fn set_tool(&mut self, tool: paw_hal::Tool, value: u16) {
+}
+
+impl<O: IsrIo> ToolOutputs for SharedOutputs<O> {
+    fn set_tool(&mut self, tool: Tool, value: u16) {
         self.with(|p| p.set_tool(tool, value));
-    }
-    fn set_drive(&mut self, joint: usize, duty: i32) {
-        self.with(|p| p.set_drive(joint, duty));
-    }
-    fn encoder(&mut self, joint: usize) -> u16 {
-        let mut count = 0;
-        self.with(|p| count = p.encoder(joint));
-        count
     }
 }
 
+impl<O: IsrIo> SwitchInputs for SharedOutputs<O> {
+    fn switches(&mut self) -> u16 {
+        self.with(|p| p.switches())
+    }
+    fn wired(&self) -> u16 {
+        critical_section::with(|cs| match self.cell.borrow(cs).try_borrow() {
+            Ok(p) => p.as_ref().map_or_else(|| halt(), |p| p.wired()),
+            Err(_) => halt(),
+        })
+    }
+}
+
+/// Everything the main loop drives: the interrupt's pins through their cell, and the DC
+/// joints `J`, which it alone owns.
+pub type MainIo<O, J> = BoardIo<SharedOutputs<O>, J>;
+
 /// The real-time interrupt's whole body: one engine tick on the pins. No float, no division,
-/// no allocation, no panic (a busy cell skips the tick, which cannot happen: the main loop only
-/// borrows inside critical sections, which this interrupt cannot preempt).
-pub fn tick<O: StepOutputs>(engine: &EngineCell, pins: &PinCell<O>) {
+/// no allocation, no panic. A failed borrow [`halt`]s: it cannot happen, as the main loop only
+/// borrows inside critical sections, which this interrupt cannot preempt.
+pub fn tick<O: IsrIo>(engine: &EngineCell, pins: &PinCell<O>) {
     critical_section::with(|cs| {
         let (Ok(mut side), Ok(mut out)) = (
             engine.borrow(cs).try_borrow_mut(),
             pins.borrow(cs).try_borrow_mut(),
         ) else {
-            return;
+            halt()
         };
-        if let (Some(side), Some(out)) = (side.as_mut(), out.as_mut()) {
-            side.engine.tick(out, &mut side.segments);
-        }
+        let (Some(side), Some(out)) = (side.as_mut(), out.as_mut()) else {
+            halt()
+        };
+        side.engine.tick(out, &mut side.segments);
     });
 }
 
 /// The main loop: bytes from `link` into the device, its frames back out, forever. The board
 /// has set up the tick interrupt and the link's interrupt before calling this.
-pub fn serve<L: ByteLink, C: Clock, O: StepOutputs>(
+pub fn serve<L: ByteLink, C: Clock, O: IsrIo + DcJoints>(
     device: &mut Device<SplitMotion>,
     link: &mut L,
     clock: &C,

@@ -84,16 +84,17 @@ impl<P: SetDutyCycle, D: OutputPin, E: QuadratureCounter, const J: usize> JointP
             joints: core::array::from_fn(|_| None),
         }
     }
+}
 
-    /// Drives joint `j`'s bridge (nothing without one).
-    pub fn set(&mut self, j: usize, duty: i32) {
+impl<P: SetDutyCycle, D: OutputPin, E: QuadratureCounter, const J: usize> crate::DcJoints
+    for JointPins<P, D, E, J>
+{
+    fn set_drive(&mut self, j: usize, duty: i32) {
         if let Some(Some(p)) = self.joints.get_mut(j) {
             p.bridge.set(duty);
         }
     }
-
-    /// Joint `j`'s counter (0 without one).
-    pub fn count(&mut self, j: usize) -> u16 {
+    fn encoder(&mut self, j: usize) -> u16 {
         match self.joints.get_mut(j) {
             Some(Some(p)) => p.encoder.count(),
             _ => 0,

@@ -92,52 +92,173 @@ impl DriverTiming {
     }
 }
 
-/// The step/dir outputs of all axes, as the real-time interrupt drives them.
+/// The step, direction, enable and microstep-select outputs of all axes: what the real-time
+/// interrupt drives (the main loop reaches them only through the interrupt's owner, as
+/// paw-device's runtime does). Axes are given as bitmasks, bit k for axis k, so one call sets
+/// every pin that changes in a tick.
 ///
 /// Implementations must be cheap and infallible: the interrupt path ignores pin errors (a GPIO
 /// write cannot fail on the chips paw supports) and never panics.
-pub trait StepOutputs {
-    /// Sets the step pin of `axis` high or low.
-    fn set_step(&mut self, axis: usize, high: bool);
-    /// Sets the direction pin of `axis`: `true` is the positive direction (before inversion).
-    fn set_dir(&mut self, axis: usize, positive: bool);
+pub trait StepDir {
+    /// Sets the step pins of the axes in `mask`, in axis order, each to its bit in `levels`
+    /// (set: high).
+    fn set_steps(&mut self, mask: u8, levels: u8);
+    /// Sets the direction pins of the axes in `mask`, each to its bit in `positive` (set: the
+    /// positive direction, before inversion).
+    fn set_dirs(&mut self, mask: u8, positive: u8);
     /// Enables (`true`) or disables all drivers.
     fn set_enabled(&mut self, enabled: bool);
     /// Applies microstep-select levels (MS1..MS3, bit 0 = MS1) to `axis`; boards without
-    /// MSx pins ignore it.
+    /// MSx pins do nothing.
+    fn set_microstep(&mut self, axis: usize, levels: u8);
+}
+
+/// The tool outputs (spindle or laser, fan, coolant, servos), set by the interrupt at a
+/// segment's start and by the laser's power tracking.
+pub trait ToolOutputs {
+    /// Sets a tool output (see [`Tool`] for what `value` means); boards without that output
+    /// do nothing.
+    fn set_tool(&mut self, tool: Tool, value: u16);
+}
+
+/// The switch inputs (limits, probe, control buttons), read by the interrupt once a tick.
+pub trait SwitchInputs {
+    /// The switches closed now (a [`switch`] mask).
+    fn switches(&mut self) -> u16;
+    /// The switches this board wires (a [`switch`] mask): fixed for a board, so the main loop
+    /// may ask it once.
+    fn wired(&self) -> u16;
+}
+
+/// Everything the real-time interrupt drives and reads: what the step engine is generic over.
+pub trait IsrIo: StepDir + ToolOutputs + SwitchInputs {}
+
+impl<T: StepDir + ToolOutputs + SwitchInputs> IsrIo for T {}
+
+/// The DC joints' H-bridges and encoders (see [`joint`]): driven and read from the main loop
+/// only, never from the interrupt, so they need no sharing with it.
+pub trait DcJoints {
+    /// Drives joint `joint`'s H-bridge at `duty` / 65 535 of full voltage, forward when
+    /// positive; boards without that joint do nothing.
+    fn set_drive(&mut self, joint: usize, duty: i32);
+    /// Joint `joint`'s encoder counter, its low 16 bits (see [`QuadratureCounter`]); 0 on
+    /// boards without it.
+    fn encoder(&mut self, joint: usize) -> u16;
+}
+
+impl<T: StepDir + ?Sized> StepDir for &mut T {
+    fn set_steps(&mut self, mask: u8, levels: u8) {
+        (**self).set_steps(mask, levels);
+    }
+    fn set_dirs(&mut self, mask: u8, positive: u8) {
+        (**self).set_dirs(mask, positive);
+    }
+    fn set_enabled(&mut self, enabled: bool) {
+        (**self).set_enabled(enabled);
+    }
     fn set_microstep(&mut self, axis: usize, levels: u8) {
-        let _ = (axis, levels);
+        (**self).set_microstep(axis, levels);
     }
-    /// Sets a tool output (spindle, coolant, fan, servo; see [`Tool`] for what `value`
-    /// means); boards without that output ignore it.
+}
+
+impl<T: ToolOutputs + ?Sized> ToolOutputs for &mut T {
     fn set_tool(&mut self, tool: Tool, value: u16) {
-        let _ = (tool, value);
+        (**self).set_tool(tool, value);
     }
-    /// The switches closed now (a [`switch`] mask; the engine reads it once per tick); boards
-    /// without switch inputs report none.
+}
+
+impl<T: SwitchInputs + ?Sized> SwitchInputs for &mut T {
+    fn switches(&mut self) -> u16 {
+        (**self).switches()
+    }
+    fn wired(&self) -> u16 {
+        (**self).wired()
+    }
+}
+
+/// A board's interrupt I/O `O` and its DC joints `J` as one value: what the main loop hands
+/// the device (the firmware's `O` reaches the interrupt's pins through their cell; the joints
+/// are the main loop's alone).
+#[derive(Debug)]
+pub struct BoardIo<O, J> {
+    /// What the interrupt drives and reads.
+    pub pins: O,
+    /// The DC joints' bridges and encoders.
+    pub joints: J,
+}
+
+impl<O: StepDir, J> StepDir for BoardIo<O, J> {
+    fn set_steps(&mut self, mask: u8, levels: u8) {
+        self.pins.set_steps(mask, levels);
+    }
+    fn set_dirs(&mut self, mask: u8, positive: u8) {
+        self.pins.set_dirs(mask, positive);
+    }
+    fn set_enabled(&mut self, enabled: bool) {
+        self.pins.set_enabled(enabled);
+    }
+    fn set_microstep(&mut self, axis: usize, levels: u8) {
+        self.pins.set_microstep(axis, levels);
+    }
+}
+
+impl<O: ToolOutputs, J> ToolOutputs for BoardIo<O, J> {
+    fn set_tool(&mut self, tool: Tool, value: u16) {
+        self.pins.set_tool(tool, value);
+    }
+}
+
+impl<O: SwitchInputs, J> SwitchInputs for BoardIo<O, J> {
+    fn switches(&mut self) -> u16 {
+        self.pins.switches()
+    }
+    fn wired(&self) -> u16 {
+        self.pins.wired()
+    }
+}
+
+impl<O, J: DcJoints> DcJoints for BoardIo<O, J> {
+    fn set_drive(&mut self, joint: usize, duty: i32) {
+        self.joints.set_drive(joint, duty);
+    }
+    fn encoder(&mut self, joint: usize) -> u16 {
+        self.joints.encoder(joint)
+    }
+}
+
+/// Pins that go nowhere: a board without DC joints, and the outputs of a test or a benchmark
+/// that only counts (no switch closed, no switch wired).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct NoPins;
+
+impl StepDir for NoPins {
+    fn set_steps(&mut self, _mask: u8, _levels: u8) {}
+    fn set_dirs(&mut self, _mask: u8, _positive: u8) {}
+    fn set_enabled(&mut self, _enabled: bool) {}
+    fn set_microstep(&mut self, _axis: usize, _levels: u8) {}
+}
+
+impl ToolOutputs for NoPins {
+    fn set_tool(&mut self, _tool: Tool, _value: u16) {}
+}
+
+impl SwitchInputs for NoPins {
     fn switches(&mut self) -> u16 {
         0
     }
-    /// The switches this board wires (a [`switch`] mask): the control buttons among them are
-    /// read every profile tick. Called from the main loop.
     fn wired(&self) -> u16 {
-        0
-    }
-    /// Drives DC joint `joint`'s H-bridge at `duty` / 65 535 of full voltage, forward when
-    /// positive (see [`joint`]); boards without that joint ignore it. Called from the main
-    /// loop, never from the interrupt.
-    fn set_drive(&mut self, joint: usize, duty: i32) {
-        let _ = (joint, duty);
-    }
-    /// DC joint `joint`'s encoder counter, its low 16 bits (see [`QuadratureCounter`]); 0 on
-    /// boards without it. Called from the main loop.
-    fn encoder(&mut self, joint: usize) -> u16 {
-        let _ = joint;
         0
     }
 }
 
-/// One axis' pins, any embedded-hal output pins; [`PinAxes`] combines four into [`StepOutputs`].
+impl DcJoints for NoPins {
+    fn set_drive(&mut self, _joint: usize, _duty: i32) {}
+    fn encoder(&mut self, _joint: usize) -> u16 {
+        0
+    }
+}
+
+/// One axis' pins, any embedded-hal output pins; [`PinAxes`] combines four into [`StepDir`].
 #[derive(Debug)]
 pub struct AxisPins<P> {
     /// Step pin.
@@ -153,7 +274,7 @@ pub struct AxisPins<P> {
     pub invert_dir: bool,
 }
 
-/// Four axes of embedded-hal pins as [`StepOutputs`]. Boards whose pins differ in type erase
+/// Four axes of embedded-hal pins as [`StepDir`]. Boards whose pins differ in type erase
 /// them first (every HAL paw uses has an erased pin type).
 #[derive(Debug)]
 pub struct PinAxes<P> {
@@ -161,15 +282,36 @@ pub struct PinAxes<P> {
     pub axes: [AxisPins<P>; AXES],
 }
 
-impl<P: OutputPin> StepOutputs for PinAxes<P> {
-    fn set_step(&mut self, axis: usize, high: bool) {
-        if let Some(a) = self.axes.get_mut(axis) {
-            let _ = a.step.set_state(PinState::from(high));
+/// The axes of `mask` (bit k: axis k), lowest first: one step per set bit, none per clear one.
+#[inline(always)]
+pub fn axes_in(mask: u8) -> impl Iterator<Item = usize> {
+    let mut m = mask & ((1 << AXES) - 1);
+    core::iter::from_fn(move || {
+        (m != 0).then(|| {
+            let k = m.trailing_zeros() as usize;
+            m &= m - 1;
+            k
+        })
+    })
+}
+
+impl<P: OutputPin> StepDir for PinAxes<P> {
+    #[inline]
+    fn set_steps(&mut self, mask: u8, levels: u8) {
+        for k in axes_in(mask) {
+            if let Some(a) = self.axes.get_mut(k) {
+                let _ = a.step.set_state(PinState::from(levels & (1 << k) != 0));
+            }
         }
     }
-    fn set_dir(&mut self, axis: usize, positive: bool) {
-        if let Some(a) = self.axes.get_mut(axis) {
-            let _ = a.dir.set_state(PinState::from(positive != a.invert_dir));
+    #[inline]
+    fn set_dirs(&mut self, mask: u8, positive: u8) {
+        for k in axes_in(mask) {
+            if let Some(a) = self.axes.get_mut(k) {
+                let _ = a
+                    .dir
+                    .set_state(PinState::from((positive & (1 << k) != 0) != a.invert_dir));
+            }
         }
     }
     fn set_enabled(&mut self, enabled: bool) {

@@ -1,43 +1,37 @@
-//! A whole board's machine I/O as one [`StepOutputs`]: the stepper pins, the tool outputs and
-//! the switch inputs, each over embedded-hal, so a board's firmware builds it from its HAL's
-//! pins and hands it to the engine.
+//! A whole board's interrupt I/O as one [`IsrIo`](crate::IsrIo): the stepper pins, the tool
+//! outputs and the switch inputs, each over embedded-hal, so a board's firmware builds it from
+//! its HAL's pins and hands it to the engine. The DC joints, which only the main loop drives,
+//! are a separate [`JointPins`](crate::JointPins).
 
 use embedded_hal::digital::{InputPin, OutputPin};
 use embedded_hal::pwm::SetDutyCycle;
 
-use crate::joint::{JointPins, QuadratureCounter};
 use crate::switch::{SwitchInput, ALL, INPUTS};
-use crate::{PinAxes, StepOutputs, Tool, ToolPins};
+use crate::{StepDir, SwitchInputs, Tool, ToolOutputs, ToolPins};
 
-/// Stepper outputs `O`, tool outputs (PWM channels `P`, digital outputs `D`, `N` servos),
-/// switch inputs `I`, and `J` DC joints (bridges on `P` and `D`, encoder counters `E`).
+/// Stepper outputs `S` (a [`PinAxes`](crate::PinAxes) of embedded-hal pins, or a board's own
+/// port writes), tool outputs (PWM channels `P`, digital outputs `D`, `N` servos) and switch
+/// inputs `I`.
 #[derive(Debug)]
-pub struct MachinePins<O, P, D, I, E, const N: usize, const J: usize> {
+pub struct MachinePins<S, P, D, I, const N: usize> {
     /// Step, direction, enable and microstep-select pins.
-    pub axes: PinAxes<O>,
+    pub axes: S,
     /// Spindle or laser, fan, coolant, servos.
     pub tools: ToolPins<P, D, N>,
     /// Switch inputs in the order of [`crate::switch::ALL`] (limit X, Y, Z, probe, e-stop,
     /// feed hold, cycle start); `None` where the board wires none (or cannot read them: under
     /// emulation).
     pub switches: [Option<SwitchInput<I>>; INPUTS],
-    /// DC joints (driven and read from the main loop).
-    pub joints: JointPins<P, D, E, J>,
 }
 
-impl<O, P, D, I, E, const N: usize, const J: usize> StepOutputs for MachinePins<O, P, D, I, E, N, J>
-where
-    O: OutputPin,
-    P: SetDutyCycle,
-    D: OutputPin,
-    I: InputPin,
-    E: QuadratureCounter,
-{
-    fn set_step(&mut self, axis: usize, high: bool) {
-        self.axes.set_step(axis, high);
+impl<S: StepDir, P, D, I, const N: usize> StepDir for MachinePins<S, P, D, I, N> {
+    #[inline(always)]
+    fn set_steps(&mut self, mask: u8, levels: u8) {
+        self.axes.set_steps(mask, levels);
     }
-    fn set_dir(&mut self, axis: usize, positive: bool) {
-        self.axes.set_dir(axis, positive);
+    #[inline(always)]
+    fn set_dirs(&mut self, mask: u8, positive: u8) {
+        self.axes.set_dirs(mask, positive);
     }
     fn set_enabled(&mut self, enabled: bool) {
         self.axes.set_enabled(enabled);
@@ -45,15 +39,17 @@ where
     fn set_microstep(&mut self, axis: usize, levels: u8) {
         self.axes.set_microstep(axis, levels);
     }
+}
+
+impl<O, P: SetDutyCycle, D: OutputPin, I, const N: usize> ToolOutputs
+    for MachinePins<O, P, D, I, N>
+{
     fn set_tool(&mut self, tool: Tool, value: u16) {
         self.tools.set(tool, value);
     }
-    fn set_drive(&mut self, joint: usize, duty: i32) {
-        self.joints.set(joint, duty);
-    }
-    fn encoder(&mut self, joint: usize) -> u16 {
-        self.joints.count(joint)
-    }
+}
+
+impl<O, P, D, I: InputPin, const N: usize> SwitchInputs for MachinePins<O, P, D, I, N> {
     fn switches(&mut self) -> u16 {
         let mut mask = 0;
         for (input, (bit, _)) in self.switches.iter_mut().zip(ALL) {

@@ -1,6 +1,6 @@
 //! Machine outputs besides the steppers — spindle or laser, coolant, fan, RC servos — and their
 //! embedded-hal adapters. The step engine sets them in queue order, between two moves, through
-//! [`crate::StepOutputs::set_tool`]; so no division happens where they are set.
+//! [`crate::ToolOutputs::set_tool`]; so no division happens where they are set.
 
 use embedded_hal::digital::OutputPin;
 use embedded_hal::pwm::SetDutyCycle;

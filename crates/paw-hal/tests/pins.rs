@@ -8,8 +8,9 @@ use embedded_hal::digital::{ErrorType, InputPin, OutputPin};
 use embedded_hal::pwm::SetDutyCycle;
 use paw_hal::switch::{SwitchInput, LIMIT_Y, PROBE};
 use paw_hal::{
-    AxisPins, DcJointPins, Driver, HBridge, JointPins, MachinePins, MicrostepTable, PinAxes,
-    PwmTool, QuadratureCounter, StepOutputs, Tool, ToolPins, FULL_DUTY,
+    AxisPins, DcJointPins, DcJoints, Driver, HBridge, JointPins, MachinePins, MicrostepTable,
+    PinAxes, PwmTool, QuadratureCounter, StepDir, SwitchInputs, Tool, ToolOutputs, ToolPins,
+    FULL_DUTY,
 };
 
 #[derive(Clone, Default)]
@@ -139,16 +140,18 @@ fn every_driver_and_divisor_puts_the_datasheet_levels_on_that_axis_pins_only() {
 #[test]
 fn direction_inversion_and_active_low_enable_reach_the_pins() {
     let (mut p, s, d, e, _) = axes();
-    p.set_dir(0, true);
-    p.set_dir(1, true);
+    p.set_dirs(0b0011, 0b0011);
     assert!(d[0].0.get() && !d[1].0.get(), "axis 1 is inverted");
     p.set_enabled(true);
     assert!(e.iter().all(|x| !x.0.get()), "enable is active low");
     p.set_enabled(false);
     assert!(e.iter().all(|x| x.0.get()));
-    p.set_step(2, true);
-    assert!(s[2].0.get() && !s[0].0.get());
-    p.set_step(9, true); // out of range: ignored, no panic
+    p.set_steps(0b0100, 0b1111); // only the masked pin moves, whatever the levels say
+    assert!(s[2].0.get() && !s[0].0.get() && !s[3].0.get());
+    p.set_steps(0b0101, 0b0001); // one call, one pin up and one down
+    assert!(s[0].0.get() && !s[2].0.get());
+    p.set_steps(0xF0, 0xF0); // bits past the fourth axis: ignored, no panic
+    assert!(!s[1].0.get() && !s[3].0.get());
 }
 
 #[test]
@@ -168,7 +171,7 @@ fn one_board_drives_steps_tools_and_reads_active_low_switches_into_the_mask() {
         Pin::default(),
         Pin::default(),
     );
-    let mut m: MachinePins<Pin, Pwm, Pin, Pin, Counter, 0, 0> = MachinePins {
+    let mut m: MachinePins<PinAxes<Pin>, Pwm, Pin, Pin, 0> = MachinePins {
         axes,
         tools: ToolPins {
             spindle: Some(PwmTool::new(duty.clone())),
@@ -187,7 +190,6 @@ fn one_board_drives_steps_tools_and_reads_active_low_switches_into_the_mask() {
             None,
             None,
         ],
-        joints: JointPins::none(),
     };
     assert_eq!(m.wired(), PROBE | LIMIT_Y, "the inputs it has");
     y_in.0.set(true);
@@ -197,7 +199,7 @@ fn one_board_drives_steps_tools_and_reads_active_low_switches_into_the_mask() {
     assert_eq!(m.switches(), PROBE);
     y_in.0.set(false);
     assert_eq!(m.switches(), PROBE | LIMIT_Y);
-    m.set_step(0, true);
+    m.set_steps(1, 1);
     m.set_tool(Tool::Spindle, paw_hal::FULL_DUTY / 2);
     m.set_tool(Tool::CoolantMist, 1);
     assert!(steps[0].0.get() && mist.0.get());
@@ -223,21 +225,21 @@ fn a_dc_joints_bridge_takes_sign_as_direction_and_magnitude_as_duty_and_its_coun
         bridge: HBridge::new(pwm.clone(), dir.clone(), false),
         encoder: counter.clone(),
     });
-    j.set(1, i32::from(FULL_DUTY) / 2);
+    j.set_drive(1, i32::from(FULL_DUTY) / 2);
     assert!(dir.0.get());
     assert_eq!(pwm.0.get(), 500);
-    j.set(1, -i32::from(FULL_DUTY));
+    j.set_drive(1, -i32::from(FULL_DUTY));
     assert!(!dir.0.get());
     assert_eq!(pwm.0.get(), 1000);
     // Beyond full: clamped, never wrapped.
-    j.set(1, i32::MIN);
+    j.set_drive(1, i32::MIN);
     assert_eq!(pwm.0.get(), 1000);
     counter.0.set(65_530);
-    assert_eq!(j.count(1), 65_530);
+    assert_eq!(j.encoder(1), 65_530);
     // Joints the board does not fit ignore the drive and read 0.
-    j.set(0, 1000);
-    j.set(7, 1000);
-    assert_eq!((j.count(0), j.count(7)), (0, 0));
+    j.set_drive(0, 1000);
+    j.set_drive(7, 1000);
+    assert_eq!((j.encoder(0), j.encoder(7)), (0, 0));
     // An inverted bridge swaps the direction pin's meaning.
     let mut inv = HBridge::new(pwm.clone(), dir.clone(), true);
     inv.set(100);

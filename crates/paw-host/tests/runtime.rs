@@ -13,7 +13,9 @@ use std::time::{Duration, Instant};
 
 use common::load_program;
 use critical_section::Mutex;
-use paw_device::runtime::{tick, EngineCell, PinCell, SegmentQueue, SharedOutputs, SplitMotion};
+use paw_device::runtime::{
+    tick, EngineCell, MainIo, PinCell, SegmentQueue, SharedOutputs, SplitMotion,
+};
 use paw_device::{Device, DeviceConfig};
 use paw_gcode::{job, MachineConfig};
 use paw_host::{simulate, stream, Client, Silent, SIM_TICK_HZ};
@@ -39,7 +41,11 @@ fn serve_split<T: Transport + Send + 'static>(
         };
         let motion = SplitMotion::new(Engine::with_timing(cfg.timing()), queue, engine);
         let mut device = Device::with_motion(cfg, motion);
-        let mut out = SharedOutputs::new(RecordingPins::default(), pins);
+        // The interrupt's pins in their cell, the DC joints (none here) the main loop's own.
+        let mut out = MainIo {
+            pins: SharedOutputs::new(RecordingPins::default(), pins),
+            joints: paw_hal::NoPins,
+        };
         device.init_outputs(&mut out);
         let start = Instant::now();
         let mut buf = [0u8; 512];

@@ -8,7 +8,7 @@ mod common;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use paw_gcode::{job, parse_program, MachineConfig, Step};
-use paw_hal::{Driver, StepOutputs};
+use paw_hal::{Driver, StepDir};
 use paw_host::{stream, Silent, SIM_TICK_HZ};
 use paw_sim::RecordingPins;
 
@@ -78,11 +78,11 @@ fn four_axes_at_400_steps_per_mm_run_at_250_mm_s_each_uncapped_with_the_datashee
 #[test]
 fn the_recorded_pins_catch_a_pulse_or_a_set_up_shorter_than_the_driver_allows() {
     let mut pins = RecordingPins::with_timing([Driver::Drv8825.timing(); 4]);
-    pins.set_dir(0, true);
+    pins.set_dirs(1, 1);
     pins.now = 1; // 5 µs later: past the DRV8825's 650 ns set-up
-    pins.set_step(0, true);
+    pins.set_steps(1, 1);
     pins.now = 2;
-    pins.set_step(0, false);
+    pins.set_steps(1, 0);
     assert!(
         pins.timing_violations.is_empty(),
         "{:?}",
@@ -90,13 +90,13 @@ fn the_recorded_pins_catch_a_pulse_or_a_set_up_shorter_than_the_driver_allows() 
     );
     // A pulse that falls in the tick it rose: 0 ns of the 1.9 µs the driver needs.
     pins.now = 3;
-    pins.set_step(0, true);
-    pins.set_step(0, false);
+    pins.set_steps(1, 1);
+    pins.set_steps(1, 0);
     assert_eq!(pins.timing_violations, vec![(3, 0)]);
     // A step edge in the tick the direction turned.
     pins.now = 5;
-    pins.set_dir(0, false);
-    pins.set_step(0, true);
+    pins.set_dirs(1, 0);
+    pins.set_steps(1, 1);
     assert_eq!(pins.timing_violations.len(), 2);
     assert_eq!(pins.pulses[0], 3);
 }

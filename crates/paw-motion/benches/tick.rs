@@ -4,16 +4,8 @@
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use heapless::Deque;
-use paw_hal::{StepOutputs, StepTiming};
+use paw_hal::{NoPins, StepTiming};
 use paw_motion::{reference_full_rate_move, reference_move, Engine, EngineConfig, Segment};
-
-/// Pins that go nowhere, as cheap as a GPIO write.
-struct Null;
-impl StepOutputs for Null {
-    fn set_step(&mut self, _: usize, _: bool) {}
-    fn set_dir(&mut self, _: usize, _: bool) {}
-    fn set_enabled(&mut self, _: bool) {}
-}
 
 fn benches(c: &mut Criterion) {
     let cfg = EngineConfig::uniform(200_000, StepTiming::default());
@@ -34,13 +26,13 @@ fn benches(c: &mut Criterion) {
                     let _ = q.push_back(seg);
                     // Start mid-move so all four axes are stepping at cruise.
                     for _ in 0..100_000 {
-                        e.tick(&mut Null, &mut q);
+                        e.tick(&mut NoPins, &mut q);
                     }
                     (e, q)
                 },
                 |(mut e, mut q)| {
                     for _ in 0..1000 {
-                        e.tick(&mut Null, &mut q);
+                        e.tick(&mut NoPins, &mut q);
                     }
                     e
                 },

@@ -10,7 +10,7 @@
 //! allocation, no panic path (all arithmetic wraps), and a bounded number of operations.
 
 use crc::{Crc, Digest, CRC_32_ISO_HDLC};
-use paw_hal::{StepOutputs, StepTiming, Tool, AXES, FULL_DUTY};
+use paw_hal::{IsrIo, StepTiming, Tool, AXES, FULL_DUTY};
 
 mod ahead;
 pub use ahead::{NoSpeed, HOLD_AHEAD};
@@ -146,7 +146,7 @@ impl Engine {
 
     /// One real-time (step) tick: end pulses, on a profile tick advance the profile and plan
     /// its step ticks, then play this tick's slot.
-    pub fn tick<O: StepOutputs, S: SegmentSource>(&mut self, out: &mut O, src: &mut S) {
+    pub fn tick<O: IsrIo, S: SegmentSource>(&mut self, out: &mut O, src: &mut S) {
         self.ticks = self.ticks.wrapping_add(1);
         let now = self.ticks as u32;
         // A rising-edge driver's pulse ends after its width; it then stays low as long.
@@ -177,7 +177,7 @@ impl Engine {
     /// The profile tick: switches, the next segment, the profile advanced one planner tick, and
     /// the interpolation's increment to it (out of line: the step ticks stay short).
     #[inline(never)]
-    fn profile_tick<O: StepOutputs, S: SegmentSource>(&mut self, out: &mut O, src: &mut S) {
+    fn profile_tick<O: IsrIo, S: SegmentSource>(&mut self, out: &mut O, src: &mut S) {
         self.profile_count = self.profile_count.wrapping_add(1);
         self.start_pending_hold();
         let moving = self.current.is_some();
@@ -243,7 +243,7 @@ impl Engine {
     }
 
     /// Starts or ends speed-following laser power; ending it turns the spindle output off.
-    fn set_laser<O: StepOutputs>(&mut self, laser: Option<LaserScale>, out: &mut O) {
+    fn set_laser<O: IsrIo>(&mut self, laser: Option<LaserScale>, out: &mut O) {
         if self.laser.is_some() && laser.is_none() && self.laser_duty != 0 {
             self.laser_duty = 0;
             out.set_tool(Tool::Spindle, 0);
@@ -252,7 +252,7 @@ impl Engine {
     }
 
     /// Laser power for this tick's speed: set when it moved by 1/256 of full (or to 0 or full).
-    fn laser_tick<O: StepOutputs>(&mut self, out: &mut O) {
+    fn laser_tick<O: IsrIo>(&mut self, out: &mut O) {
         // A segment that just ended leaves the power as it was until the next one starts.
         let (Some(l), Some(_)) = (self.laser, &self.current) else {
             return;
@@ -271,7 +271,7 @@ impl Engine {
         }
     }
 
-    fn load<O: StepOutputs>(&mut self, seg: Segment, out: &mut O) {
+    fn load<O: IsrIo>(&mut self, seg: Segment, out: &mut O) {
         if let Some(ms) = seg.microstep {
             self.apply_microstep(ms, out);
         }
@@ -394,7 +394,7 @@ impl Engine {
 
     /// Rescales one axis' step counter to a new microstep divisor (a power-of-two shift), so
     /// the physical position is kept, and switches the driver's MSx pins.
-    fn apply_microstep<O: StepOutputs>(&mut self, ms: MicrostepChange, out: &mut O) {
+    fn apply_microstep<O: IsrIo>(&mut self, ms: MicrostepChange, out: &mut O) {
         let k = usize::from(ms.axis);
         if k >= AXES {
             return;
@@ -413,8 +413,8 @@ impl Engine {
         }
     }
 
-    fn set_dir<O: StepOutputs>(&mut self, k: usize, positive: bool, out: &mut O) {
-        out.set_dir(k, positive);
+    fn set_dir<O: IsrIo>(&mut self, k: usize, positive: bool, out: &mut O) {
+        out.set_dirs(1 << k, if positive { 1 << k } else { 0 });
         self.fine[k].turned(positive, self.ticks as u32);
     }
 }
@@ -567,7 +567,7 @@ impl Engine {
 
     /// Emergency stop: no pulse after this call, the current segment is dropped, the position
     /// becomes the steps emitted. The caller flushes the queue.
-    pub fn estop<O: StepOutputs>(&mut self, out: &mut O) {
+    pub fn estop<O: IsrIo>(&mut self, out: &mut O) {
         self.halt(out);
         if self.state != EngineState::Alarm {
             self.state = EngineState::EStop; // an alarm stays: only clearing it ends it
@@ -578,7 +578,7 @@ impl Engine {
     /// Stops dead, for an e-stop or a hard limit: the current segment is dropped (the caller
     /// flushes the queue), no pulse after this call, the position becomes the steps emitted,
     /// and the spindle or laser, the coolant and the fan go off (servos hold where they are).
-    fn halt<O: StepOutputs>(&mut self, out: &mut O) {
+    fn halt<O: IsrIo>(&mut self, out: &mut O) {
         self.current = None;
         self.pending_hold = None;
         self.stopping = false;
@@ -651,7 +651,7 @@ impl Engine {
     }
 
     /// A hard limit closed: [`Engine::halt`] in this tick, and the alarm.
-    fn trip<O: StepOutputs>(&mut self, closed: u16, out: &mut O) {
+    fn trip<O: IsrIo>(&mut self, closed: u16, out: &mut O) {
         self.halt(out);
         self.state = EngineState::Alarm;
         self.tripped = closed;
@@ -659,7 +659,7 @@ impl Engine {
 
     /// Leaves a latched emergency stop (drivers on again) or alarm: idle, at the known
     /// position.
-    pub fn unlock<O: StepOutputs>(&mut self, out: &mut O) {
+    pub fn unlock<O: IsrIo>(&mut self, out: &mut O) {
         match self.state {
             EngineState::EStop => out.set_enabled(true),
             EngineState::Alarm => self.tripped = 0,

@@ -2,7 +2,7 @@
 //!
 //! `#![no_std]`, no alloc. [`planner`] (main loop) turns moves into [`Segment`]s of exact
 //! fixed-point forward differences; [`Engine::tick`] (the real-time interrupt) executes them
-//! with integer adds and compares only, emitting step/dir pulses through [`paw_hal::StepOutputs`].
+//! with integer adds and compares only, emitting step/dir pulses through [`paw_hal::StepDir`].
 //! The design and its error bound are in docs/architecture.md.
 #![no_std]
 #![deny(missing_docs)]

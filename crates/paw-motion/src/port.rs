@@ -3,7 +3,7 @@
 //! producer in the main loop, the engine and the consumer in the interrupt).
 
 use heapless::Deque;
-use paw_hal::StepOutputs;
+use paw_hal::IsrIo;
 
 use crate::engine::Engine;
 use crate::segment::{Segment, SegmentSource};
@@ -46,7 +46,7 @@ impl LocalMotion {
     }
 
     /// One real-time tick.
-    pub fn tick<O: StepOutputs>(&mut self, out: &mut O) {
+    pub fn tick<O: IsrIo>(&mut self, out: &mut O) {
         self.engine.tick(out, &mut self.queue);
     }
 
@@ -57,7 +57,7 @@ impl LocalMotion {
 
     /// Runs `n` ticks: the quiet ones skipped at once, the others one by one; `clock` is told
     /// how many ticks pass before each skip or tick (a simulated board's pins keep the time).
-    pub fn run<O: StepOutputs>(&mut self, out: &mut O, n: u64, mut clock: impl FnMut(&mut O, u64)) {
+    pub fn run<O: IsrIo>(&mut self, out: &mut O, n: u64, mut clock: impl FnMut(&mut O, u64)) {
         let mut done = 0;
         while done < n {
             let quiet = self.quiet_ticks().min(n - done);

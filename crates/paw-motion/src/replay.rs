@@ -2,9 +2,9 @@
 //! each step pulse after the driver's width. What the interrupt runs between profile ticks: a
 //! table read, the pin writes, and a compare per high pulse.
 
-use paw_hal::{StepOutputs, StepTiming, AXES};
+use paw_hal::{IsrIo, StepTiming, AXES};
 
-use crate::fine::{bit, Slot};
+use crate::fine::Slot;
 use crate::segment::SUBTICKS;
 
 /// The step pins between profile ticks.
@@ -54,67 +54,67 @@ impl Replay {
 
     /// Ends the pulses due to fall at tick `now`.
     #[inline(always)]
-    pub(crate) fn fall<O: StepOutputs>(&mut self, now: u32, out: &mut O) {
+    pub(crate) fn fall<O: IsrIo>(&mut self, now: u32, out: &mut O) {
         if self.high == 0 {
             return;
         }
-        for k in 0..AXES {
-            let b = 1 << k;
-            if self.high & b != 0 && self.fall_at[k] == now {
-                out.set_step(k, false);
-                self.high &= !b;
-                self.level &= !b;
-            }
+        let mut falls = 0;
+        for (k, at) in self.fall_at.iter().enumerate() {
+            falls |= u8::from(*at == now) << k;
+        }
+        falls &= self.high;
+        if falls != 0 {
+            self.high &= !falls;
+            self.level &= !falls;
+            out.set_steps(falls, 0);
         }
     }
 
     /// Plays one slot at tick `now`: direction pins, then step edges; `steps` counts them.
     /// Returns the slot's step bits for the trace (steps, and their directions above).
     #[inline(always)]
-    pub(crate) fn play<O: StepOutputs>(
+    pub(crate) fn play<O: IsrIo>(
         &mut self,
         slot: Slot,
         now: u32,
         steps: &mut [i32; AXES],
         out: &mut O,
     ) -> u32 {
+        // A slot's nibbles are masks already: steps, their ways, direction changes, new ways.
+        let nibble = |n: u32| ((slot >> (4 * n)) & 0xF) as u8;
         if slot >> 8 != 0 {
-            for k in 0..AXES {
-                if slot & bit(k, 2) != 0 {
-                    out.set_dir(k, slot & bit(k, 3) != 0);
-                }
-            }
+            out.set_dirs(nibble(2), nibble(3));
         }
+        let stepped = nibble(0);
+        if stepped == 0 {
+            return 0;
+        }
+        // A dual-edge driver steps on every edge; a rising-edge one's pulse falls after its width.
+        let rising = stepped & !self.dual;
+        self.level ^= stepped & self.dual;
+        self.level |= rising;
+        self.high |= rising;
+        let forward = nibble(1);
         for (k, count) in steps.iter_mut().enumerate() {
-            if slot & bit(k, 0) == 0 {
+            let b = 1 << k;
+            if stepped & b == 0 {
                 continue;
             }
-            let b = 1 << k;
-            let high = if self.dual & b != 0 {
-                self.level ^= b; // a dual-edge driver steps on every edge
-                self.level & b != 0
-            } else {
-                self.level |= b;
-                self.high |= b;
+            if rising & b != 0 {
                 self.fall_at[k] = now.wrapping_add(u32::from(self.width[k]));
-                true
-            };
-            out.set_step(k, high);
-            *count = count.wrapping_add(if slot & bit(k, 1) != 0 { 1 } else { -1 });
+            }
+            *count = count.wrapping_add(2 * i32::from((forward >> k) & 1) - 1);
         }
+        out.set_steps(stepped, self.level);
         u32::from(slot & 0xFF)
     }
 
     /// Stops dead: nothing more planned, rising-edge pins low now (a dual-edge driver's pin
     /// stays where it is: a falling edge would step it).
-    pub(crate) fn halt<O: StepOutputs>(&mut self, out: &mut O) {
+    pub(crate) fn halt<O: IsrIo>(&mut self, out: &mut O) {
         self.plan = [0; SUBTICKS as usize];
         self.high = 0;
-        for k in 0..AXES {
-            if self.dual & (1 << k) == 0 {
-                out.set_step(k, false);
-            }
-        }
+        out.set_steps(!self.dual & ((1 << AXES) - 1), 0);
         self.level &= self.dual;
     }
 

@@ -4,7 +4,7 @@
 //! from an S-curve starts from the acceleration the axis has.
 
 use heapless::Deque;
-use paw_hal::{StepOutputs, StepTiming, AXES};
+use paw_hal::{NoPins, StepTiming, AXES};
 use paw_motion::*;
 use paw_plan::{JerkLimits, SCurve, State, Trajectory};
 use proptest::prelude::*;
@@ -12,14 +12,6 @@ use proptest::prelude::*;
 /// The boards' step rate, and the profile's (the segments' ticks).
 const STEP_HZ: u32 = 200_000;
 const HZ: u32 = STEP_HZ / SUBTICKS;
-
-struct Null;
-
-impl StepOutputs for Null {
-    fn set_step(&mut self, _: usize, _: bool) {}
-    fn set_dir(&mut self, _: usize, _: bool) {}
-    fn set_enabled(&mut self, _: bool) {}
-}
 
 fn cfg() -> EngineConfig {
     EngineConfig::uniform(STEP_HZ, StepTiming::default())
@@ -129,7 +121,7 @@ fn jerk_limited_moves_end_exactly_and_keep_the_pulse_timing() {
         let seg = plan_linear(&c, eng.position(), &mv).unwrap();
         src.push_back(seg).unwrap();
         for _ in 0..seg.duration_ticks() * u64::from(SUBTICKS) {
-            eng.tick(&mut Null, &mut src);
+            eng.tick(&mut NoPins, &mut src);
         }
         assert_eq!(eng.steps(), target, "move {i} ends on its target");
     }
@@ -151,7 +143,7 @@ fn a_hold_during_an_s_curve_starts_from_the_acceleration_the_axis_has() {
     src.push_back(seg).unwrap();
     // Into the first phase: the acceleration is rising.
     for _ in 0..seg.ticks[0] / 2 * SUBTICKS {
-        eng.tick(&mut Null, &mut src);
+        eng.tick(&mut NoPins, &mut src);
     }
     let (v, a) = (eng.velocity(), eng.acceleration());
     assert!(a[0] > 0, "accelerating when the hold comes");

@@ -16,7 +16,10 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use paw_device::{Device, DeviceConfig};
-use paw_hal::{switch, Driver, DriverTiming, StepOutputs, Tool, AXES, FULL_DUTY, JOINTS};
+use paw_hal::{
+    switch, DcJoints, Driver, DriverTiming, StepDir, SwitchInputs, Tool, ToolOutputs, AXES,
+    FULL_DUTY, JOINTS,
+};
 
 use crate::motor::DcMotor;
 use paw_proto::frame::MAX_FRAME;
@@ -144,10 +147,9 @@ impl RecordingPins {
         }
         self.last_edge[k] = Some(self.now);
     }
-}
 
-impl StepOutputs for RecordingPins {
-    fn set_step(&mut self, axis: usize, high: bool) {
+    /// One step pin to a level.
+    fn step_pin(&mut self, axis: usize, high: bool) {
         if axis >= AXES || high == self.step_level[axis] {
             return;
         }
@@ -163,10 +165,24 @@ impl StepOutputs for RecordingPins {
             }
         }
     }
-    fn set_dir(&mut self, axis: usize, positive: bool) {
+    /// One direction pin.
+    fn dir_pin(&mut self, axis: usize, positive: bool) {
         if axis < AXES && positive != self.dir[axis] {
             self.dir[axis] = positive;
             self.last_dir[axis] = Some(self.now);
+        }
+    }
+}
+
+impl StepDir for RecordingPins {
+    fn set_steps(&mut self, mask: u8, levels: u8) {
+        for k in (0..AXES).filter(|k| mask & (1 << k) != 0) {
+            self.step_pin(k, levels & (1 << k) != 0);
+        }
+    }
+    fn set_dirs(&mut self, mask: u8, positive: u8) {
+        for k in (0..AXES).filter(|k| mask & (1 << k) != 0) {
+            self.dir_pin(k, positive & (1 << k) != 0);
         }
     }
     fn set_enabled(&mut self, enabled: bool) {
@@ -178,9 +194,15 @@ impl StepOutputs for RecordingPins {
             self.ms_changes.push((self.now, axis as u8, levels));
         }
     }
+}
+
+impl ToolOutputs for RecordingPins {
     fn set_tool(&mut self, tool: Tool, value: u16) {
         self.tool_changes.push((self.now, tool, value));
     }
+}
+
+impl DcJoints for RecordingPins {
     fn set_drive(&mut self, joint: usize, duty: i32) {
         if let Some(Some(m)) = self.motors.get_mut(joint) {
             m.duty = duty;
@@ -192,6 +214,9 @@ impl StepOutputs for RecordingPins {
             _ => 0,
         }
     }
+}
+
+impl SwitchInputs for RecordingPins {
     fn switches(&mut self) -> u16 {
         let mut mask = self.stuck_closed;
         for (k, at) in self.endstop_steps.iter().enumerate() {

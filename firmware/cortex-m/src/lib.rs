@@ -20,9 +20,11 @@ use cortex_m::peripheral::syst::SystClkSource;
 use cortex_m::peripheral::SYST;
 use critical_section::Mutex;
 use heapless::Deque;
-use paw_device::runtime::{self, EngineCell, PinCell, SegmentQueue, SharedOutputs, SplitMotion};
+use paw_device::runtime::{
+    self, EngineCell, MainIo, PinCell, SegmentQueue, SharedOutputs, SplitMotion,
+};
 use paw_device::{Device, DeviceConfig};
-use paw_hal::{ByteLink, Clock, StepOutputs, TickSource};
+use paw_hal::{ByteLink, Clock, DcJoints, IsrIo, TickSource};
 use paw_motion::Engine;
 
 /// SysTick counting the core clock, as paw-hal's tick source.
@@ -184,7 +186,7 @@ pub struct Shared<O: 'static, R: 'static> {
     clock: TickClock,
 }
 
-impl<O: StepOutputs, R: embedded_hal_nb::serial::Read<u8>> Shared<O, R> {
+impl<O: IsrIo, R: embedded_hal_nb::serial::Read<u8>> Shared<O, R> {
     /// Empty cells, for a tick of `tick_hz`.
     pub const fn new(tick_hz: u32) -> Self {
         Self {
@@ -219,15 +221,16 @@ impl<O: StepOutputs, R: embedded_hal_nb::serial::Read<u8>> Shared<O, R> {
 /// to the boot divisor, then `enable_interrupts` (the board unmasks its UART interrupt), the
 /// tick started, and the main loop forever. Returns only if called twice (the queue is a
 /// singleton).
-pub fn run<O, R, T, S>(
+pub fn run<O, J, R, T, S>(
     shared: &'static Shared<O, R>,
     cfg: DeviceConfig,
-    pins: O,
+    (pins, joints): (O, J),
     (rx, tx): (R, T),
     tick: &mut S,
     enable_interrupts: impl FnOnce(),
 ) where
-    O: StepOutputs + 'static,
+    O: IsrIo + 'static,
+    J: DcJoints,
     R: embedded_hal_nb::serial::Read<u8> + 'static,
     T: embedded_hal_nb::serial::Write<u8>,
     S: TickSource,
@@ -237,7 +240,10 @@ pub fn run<O, R, T, S>(
     };
     let motion = SplitMotion::new(Engine::with_timing(cfg.timing()), queue, &shared.engine);
     let mut device: Device<SplitMotion> = Device::with_motion(cfg, motion);
-    let mut out = SharedOutputs::new(pins, &shared.pins);
+    let mut out = MainIo {
+        pins: SharedOutputs::new(pins, &shared.pins),
+        joints,
+    };
     device.init_outputs(&mut out);
     critical_section::with(|cs| {
         shared.port.borrow_ref_mut(cs).replace(rx);

@@ -6,7 +6,7 @@ use core::convert::Infallible;
 use embedded_hal::pwm::SetDutyCycle;
 use paw_cortex_m::SysTickSource;
 use paw_hal::switch::SwitchInput;
-use paw_hal::{AxisPins, JointPins, MachinePins, NoCounter, PinAxes, PwmTool, ServoTool, ToolPins};
+use paw_hal::{AxisPins, MachinePins, PinAxes, PwmTool, ServoTool, ToolPins};
 use rp2040_hal::clocks::{init_clocks_and_plls, Clock};
 use rp2040_hal::fugit::RateExtU32;
 use rp2040_hal::gpio::bank0::{Gpio0, Gpio1};
@@ -30,7 +30,7 @@ pub type Input = rp2040_hal::gpio::Pin<DynPinId, FunctionSioInput, PullUp>;
 /// Every machine output and input as paw-hal drives them: step/dir/enable (the TMC2209s'
 /// MS1/MS2 are their UART address straps on this board: no microstep pins), spindle and fan
 /// PWM, coolant, one RC servo, the endstops and the probe.
-pub type Pins = MachinePins<Pin, Channel, Pin, Input, NoCounter, 1, 0>;
+pub type Pins = MachinePins<Pin, Channel, Pin, Input, 1>;
 
 /// One PWM slice channel: spindle (HE0, GPIO23, slice 3 B), fan (FAN1, GPIO17, slice 0 B),
 /// servo (the BLTouch header's control pin, GPIO29, slice 6 B), one type for paw-hal.
@@ -187,13 +187,12 @@ pub fn init(tick_hz: u32, baud: u32) -> Option<Board> {
         input(gp.gpio26.into_pull_up_input().into_dyn_pin()),
         input(gp.gpio27.into_pull_up_input().into_dyn_pin()),
     ];
-    // No DC joints on this board (the SKR Pico has no encoder inputs); the device's loops
-    // build and run, and have nothing to drive.
+    // No DC joints on this board (the SKR Pico has no encoder inputs): main.rs hands the
+    // device `paw_hal::NoPins` for them, so its loops build and run and have nothing to drive.
     let pins = MachinePins {
         axes,
         tools,
         switches,
-        joints: JointPins::none(),
     };
     let uart_pins: UartPins = (gp.gpio0.reconfigure(), gp.gpio1.reconfigure());
     let mut uart = UartPeripheral::new(pac.UART0, uart_pins, &mut pac.RESETS)

@@ -40,7 +40,8 @@ fn main() -> ! {
         firmware: (0, 1, 0),
         drivers: DRIVERS,
     };
-    paw_cortex_m::run(&SHARED, cfg, b.pins, (b.rx, b.tx), &mut b.tick, || {
+    let io = (b.pins, paw_hal::NoPins);
+    paw_cortex_m::run(&SHARED, cfg, io, (b.rx, b.tx), &mut b.tick, || {
         // SAFETY: the handlers only touch state behind critical-section mutexes.
         unsafe { cortex_m::peripheral::NVIC::unmask(Interrupt::UART0_IRQ) };
     });

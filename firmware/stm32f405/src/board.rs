@@ -18,10 +18,14 @@ use stm32f4xx_hal::timer::ErasedChannel;
 /// A push-pull output with its port and number erased, so one type serves every axis.
 pub type Pin = AnyPin<Output>;
 
-/// Every machine output and input as paw-hal drives them: step/dir/enable/MSx, spindle and fan
-/// PWM, coolant, four RC servos, the limit switches and the probe — and, built with the
-/// `dc-joints` feature, three DC joints (docs/firmware.md has both pin tables).
-pub type Pins = MachinePins<Pin, Channel, Pin, AnyPin<Input>, Encoder, 4, DC_JOINTS>;
+/// Every machine output and input the step interrupt drives and reads: step/dir/enable/MSx,
+/// spindle and fan PWM, coolant, four RC servos, the limit switches, the probe and the control
+/// buttons (docs/firmware.md has the pin table).
+pub type Pins = MachinePins<crate::steps::PortCSteps, Channel, Pin, AnyPin<Input>, 4>;
+
+/// The DC joints, which only the main loop drives: three built with the `dc-joints` feature,
+/// none otherwise.
+pub type Joints = paw_hal::JointPins<Channel, Pin, Encoder, DC_JOINTS>;
 
 /// DC joints this build drives.
 #[cfg(feature = "dc-joints")]
@@ -98,8 +102,10 @@ pub const CORE_HZ: u32 = 168_000_000;
 
 /// What [`init`] hands the application.
 pub struct Board {
-    /// Step, direction, enable and microstep-select pins of X, Y, Z, E.
+    /// What the step interrupt drives and reads.
     pub pins: Pins,
+    /// The DC joints' bridges and encoders (the main loop's).
+    pub joints: Joints,
     /// USART1 transmit half (PA9).
     pub tx: Tx<USART1>,
     /// USART1 receive half (PA10), receive interrupt enabled.
@@ -183,14 +189,14 @@ pub fn init(tick_hz: u32, baud: u32) -> Option<Board> {
     #[cfg(feature = "dc-joints")]
     let ms: [[Option<Pin>; 3]; 4] = Default::default();
     let [m0, m1, m2, m3] = ms;
-    let axes = PinAxes {
+    let axes = crate::steps::PortCSteps::new(PinAxes {
         axes: [
             axis(s0, d0, Some(enable), m0),
             axis(s1, d1, None, m1),
             axis(s2, d2, None, m2),
             axis(s3, d3, None, m3),
         ],
-    };
+    })?;
     // Spindle PA6 (TIM3_CH1) and fan PA7 (TIM3_CH2); servos PA0–PA3 (TIM2_CH1–4). Started at
     // duty 0: the tools are off, the servos get no pulse until the first M280.
     let (_, (t1, t2, ..)) = dp.TIM3.pwm_hz(SPINDLE_PWM_HZ.Hz(), &mut rcc);
@@ -280,7 +286,6 @@ pub fn init(tick_hz: u32, baud: u32) -> Option<Board> {
         axes,
         tools,
         switches,
-        joints,
     };
     let serial: Serial<USART1> = dp
         .USART1
@@ -290,6 +295,7 @@ pub fn init(tick_hz: u32, baud: u32) -> Option<Board> {
     rx.listen();
     Some(Board {
         pins,
+        joints,
         tx,
         rx,
         tick: SysTickSource::new(cp.SYST, CORE_HZ, tick_hz),

@@ -10,6 +10,7 @@
 mod board;
 #[cfg(feature = "dc-joints")]
 mod dc;
+mod steps;
 #[cfg(feature = "tickcount")]
 mod tickcount;
 
@@ -48,7 +49,7 @@ fn main() -> ! {
         firmware: (0, 1, 0),
         drivers: DRIVERS,
     };
-    paw_cortex_m::run(&SHARED, cfg, b.pins, (b.rx, b.tx), &mut b.tick, || {
+    paw_cortex_m::run(&SHARED, cfg, (b.pins, b.joints), (b.rx, b.tx), &mut b.tick, || {
         // SAFETY: the handlers only touch state behind critical-section mutexes.
         unsafe { cortex_m::peripheral::NVIC::unmask(Interrupt::USART1) };
     });

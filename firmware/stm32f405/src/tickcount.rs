@@ -294,7 +294,12 @@ impl Host {
             ack: self.ack,
         };
         if let Ok(n) = encode(h, Some(cmd), &mut buf) {
-            dev.receive(&buf[..n], 0, pins);
+            // Planning touches no DC joint: this build's cost without them.
+            let mut io = paw_hal::BoardIo {
+                pins: &mut *pins,
+                joints: paw_hal::NoPins,
+            };
+            dev.receive(&buf[..n], 0, &mut io);
         }
         self.seq = (self.seq + 1) % 16;
         self.drain(dev);

@@ -3,14 +3,14 @@
 //! resume, as the host's `FeedHold` and `Resume`, on the button's closing edge).
 
 use paw_hal::switch::{CONTROLS, CYCLE_START, FEED_HOLD};
-use paw_hal::StepOutputs;
+use paw_hal::SwitchInputs;
 use paw_motion::{EngineState, MotionPort};
 
 use super::Device;
 
 impl<M: MotionPort> Device<M> {
     /// Main loop: arms the engine's reading of the buttons `out` wires, and acts on them.
-    pub(super) fn buttons<O: StepOutputs>(&mut self, out: &mut O) {
+    pub(super) fn buttons<O: SwitchInputs>(&mut self, out: &mut O) {
         let wired = out.wired() & CONTROLS;
         if wired != self.buttons_wired {
             self.buttons_wired = wired;

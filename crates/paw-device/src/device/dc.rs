@@ -1,7 +1,7 @@
 //! The device's side of its DC joints: the main loop's call into their loops, and when the
 //! next is due (the loops themselves are `crate::joints`).
 
-use paw_hal::StepOutputs;
+use paw_hal::{DcJoints, IsrIo};
 use paw_motion::{Engine, MotionPort};
 
 use super::Device;
@@ -10,7 +10,7 @@ impl<M: MotionPort> Device<M> {
     /// The main loop's machine I/O, every round: the control buttons (`device/buttons.rs`),
     /// then the DC joints' closed loops — each joint whose update is due reads its encoder,
     /// samples its reference at the engine's time and drives its bridge.
-    pub fn control<O: StepOutputs>(&mut self, out: &mut O) {
+    pub fn control<O: IsrIo + DcJoints>(&mut self, out: &mut O) {
         self.buttons(out);
         // Without a joint, no critical section at all (the main loop calls this every round).
         if self.joints.next_due().is_none() {

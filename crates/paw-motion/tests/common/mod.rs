@@ -3,7 +3,7 @@
 #![allow(dead_code)] // each test file uses its own part
 
 use heapless::Deque;
-use paw_hal::{StepOutputs, StepTiming, AXES};
+use paw_hal::{StepDir, StepTiming, SwitchInputs, Tool, ToolOutputs, AXES};
 use paw_motion::*;
 
 /// One pin write.
@@ -26,20 +26,44 @@ pub struct Recorder {
     pub events: Vec<(u64, Pin)>,
 }
 
-impl StepOutputs for Recorder {
-    fn set_step(&mut self, axis: usize, high: bool) {
-        let pin = if high {
-            Pin::StepHigh(axis)
-        } else {
-            Pin::StepLow(axis)
-        };
-        self.events.push((self.now, pin));
+/// The axes of a mask, in order.
+fn axes_of(mask: u8) -> impl Iterator<Item = usize> {
+    (0..AXES).filter(move |k| mask & (1 << k) != 0)
+}
+
+impl StepDir for Recorder {
+    fn set_steps(&mut self, mask: u8, levels: u8) {
+        for axis in axes_of(mask) {
+            let pin = if levels & (1 << axis) != 0 {
+                Pin::StepHigh(axis)
+            } else {
+                Pin::StepLow(axis)
+            };
+            self.events.push((self.now, pin));
+        }
     }
-    fn set_dir(&mut self, axis: usize, positive: bool) {
-        self.events.push((self.now, Pin::Dir(axis, positive)));
+    fn set_dirs(&mut self, mask: u8, positive: u8) {
+        for axis in axes_of(mask) {
+            let pin = Pin::Dir(axis, positive & (1 << axis) != 0);
+            self.events.push((self.now, pin));
+        }
     }
     fn set_enabled(&mut self, enabled: bool) {
         self.events.push((self.now, Pin::Enabled(enabled)));
+    }
+    fn set_microstep(&mut self, _axis: usize, _levels: u8) {}
+}
+
+impl ToolOutputs for Recorder {
+    fn set_tool(&mut self, _tool: Tool, _value: u16) {}
+}
+
+impl SwitchInputs for Recorder {
+    fn switches(&mut self) -> u16 {
+        0
+    }
+    fn wired(&self) -> u16 {
+        0
     }
 }
 
