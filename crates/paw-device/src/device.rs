@@ -5,12 +5,12 @@ mod buttons;
 mod cycle;
 mod dc;
 mod motion;
+mod parts;
 mod speed;
 mod watchdog;
 
 pub(crate) use cycle::Cycle;
 
-use heapless::Deque;
 #[allow(unused_imports)] // float methods come from here on targets whose core lacks them
 use num_traits::Float;
 use paw_hal::{DcJoints, IsrIo, NoPins, StepTiming, AXES};
@@ -18,16 +18,13 @@ use paw_motion::{
     DiscardMotion, Engine, EngineConfig, EngineState, LocalMotion, MotionPort, Segment,
 };
 use paw_proto::frame::MAX_FRAME;
-use paw_proto::msg::{
-    Command, DeviceInfo, ErrorCode, Event, MachineState, ProbeResult, Reply, Status,
-};
-use paw_proto::{check_handshake, Link, LinkConfig, PROTOCOL_VERSION, SCHEMA_FINGERPRINT};
+use paw_proto::msg::{Command, DeviceInfo, ErrorCode, Event, MachineState, Reply, Status};
+use paw_proto::{check_handshake, PROTOCOL_VERSION, SCHEMA_FINGERPRINT};
 
 use crate::axes::AxisSettings;
-use crate::queue::{Pending, PENDING};
+use crate::queue::PENDING;
 
-/// Replies and events waiting for room in the link window.
-const OUTBOX: usize = 24;
+use parts::{Accounting, Cycles, Lookahead, Session};
 
 /// What a board tells the device about itself.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -55,29 +52,16 @@ impl DeviceConfig {
 /// the real-time interrupt calls [`Device::tick`].
 pub struct Device<M: MotionPort = LocalMotion> {
     cfg: DeviceConfig,
-    link: Link<Reply, Command, 8, 8>,
     axes: [AxisSettings; AXES],
     motion: M,
-    /// Received commands not yet converted to engine segments (the device's lookahead).
-    pending: Pending,
-    /// Exact position after the last converted segment (2⁻³² steps): where the next starts.
-    planned: [i64; AXES],
-    /// Axis velocity at the end of the last converted segment (2⁻³² steps per tick).
-    planned_velocity: [i64; AXES],
-    /// Path speed the last converted segment leaves at, mm/s: the next one's entry cap.
-    planned_exit: f32,
-    /// Steps after the last received command: where the next received move starts.
-    tail: [i32; AXES],
-    /// Logical µm target of the last received move: what batch deltas add to.
-    reference: [i32; AXES],
-    /// Feed of the last received move (0.001 mm/min), for batches that keep it; 0 = none yet.
-    feed: u32,
-    /// Junction cap of the last received move into the next (mm/s).
-    last_exit_cap: f32,
-    /// Starved stops since boot.
-    starved: u32,
-    /// Laser mode's power at cruise (M4), for the moves received from now on.
-    laser: Option<u16>,
+    /// The host session: link, outbox, numbering, refusals (`device/parts.rs`).
+    session: Session,
+    /// The lookahead queue: pending moves, planned pose and speed, overrides, offsets.
+    lookahead: Lookahead,
+    /// The homing and probing cycles.
+    cycles: Cycles,
+    /// What was queued and what finished; the starved stops.
+    accounting: Accounting,
     /// A hard limit's alarm: the switches that tripped it and the command then executing.
     alarm: Option<(u16, u32)>,
     /// The alarm event is still to be sent.
@@ -86,70 +70,20 @@ pub struct Device<M: MotionPort = LocalMotion> {
     now_ms: u64,
     /// Since when a move at rest waits for its promised successor.
     start_wait: Option<u64>,
-    /// The command index a refusal names: the command's own, or the move of a batch refused.
-    refused_index: u32,
-    /// G92 offset: machine µm = logical µm + offset.
-    offset: [i64; AXES],
-    /// Where machine 0 is, µm of the step counter: machine µm = counted µm − origin (0 until
-    /// the axis is homed).
-    origin: [i64; AXES],
-    /// The homing or probing cycle running, if any.
-    cycle: Option<cycle::Active>,
-    /// A cycle's end, still to be reported.
-    cycle_event: Option<Event>,
-    /// The last probing move's result since power-on.
-    last_probe: Option<ProbeResult>,
     /// An abort waits for the machine to stand before it drops the queue.
     aborting: bool,
-    /// Feed override, percent of the programmed feed (100 until the host sets it).
-    feed_override: u8,
-    /// Rapid override, percent of the rapid speed.
-    rapid_override: u8,
-    /// The moves received now are rapids (`Command::MotionMode`).
-    rapid_mode: bool,
-    next_command: u32,
-    outbox: Deque<Reply, OUTBOX>,
     held: Option<Segment>,
-    handshake_ok: bool,
-    /// (command index, ticks, engine segment index) of the converted segments not yet seen
-    /// finished, in order.
-    in_queue: Deque<(u32, u32, u32), { paw_motion::QUEUE + 2 }>,
-    /// The speeds of the converted linear moves, in order (`device/speed.rs`).
-    speeds: Deque<speed::Speed, { paw_motion::QUEUE + 2 }>,
-    /// An override changed since the converted moves were planned.
-    override_due: bool,
-    /// The link watchdog's time (`Command::HostTimeout`), ms; 0: off.
-    host_timeout_ms: u16,
-    /// When the last command arrived (the device's ms clock).
-    last_command_ms: u64,
     /// The control buttons the board wires, and those closed at the last look.
     buttons_wired: u16,
     buttons_closed: u16,
     /// The DC joints' loops.
     joints: crate::joints::Joints,
-    /// A `SegmentJoints` and its command index: the DC part of the segment that comes next.
-    segment_joints: Option<(u32, paw_proto::msg::JointEnds)>,
-    /// Engine completions already accounted for.
-    reported: u32,
-    /// The last command seen finished and how many have finished this session, when the host
-    /// has not been told yet.
-    finished: Option<(u32, u32)>,
-    /// Free slots the host was last told of (in an `Accepted` or a `Room` event).
-    advertised: u16,
-    /// Queued commands finished this session.
-    finished_count: u32,
-    /// Segments queued so far: the move index of the step trace, which must not depend on how
-    /// many status queries the host interleaved.
-    queued: u32,
-    /// A command of this session was refused: every later one that would change the motion or
-    /// the settings is refused too, until a new hello.
-    refused: bool,
 }
 
 impl<M: MotionPort> core::fmt::Debug for Device<M> {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         f.debug_struct("Device")
-            .field("next_command", &self.next_command)
+            .field("next_command", &self.session.next_command)
             .finish()
     }
 }
@@ -183,16 +117,16 @@ impl Device<DiscardMotion> {
     /// What the board would answer to `cmd` after the commands checked before it: `Err` with
     /// the code it would refuse it with.
     pub fn check(&mut self, cmd: Command) -> Result<(), ErrorCode> {
-        let index = self.next_command;
-        self.next_command = self.next_command.wrapping_add(cmd.indices());
+        let index = self.session.next_command;
+        self.session.next_command = self.session.next_command.wrapping_add(cmd.indices());
         let r = self.execute(index, cmd, &mut NoPins).map(|_| ());
         // Plan every pending move now, as the board will (with the exit speeds of a board that
         // received nothing more: the slowest it may run them); a cycle ends where it aims.
         while self.convert_head() {
             self.assume_cycle_done();
         }
-        self.in_queue.clear();
-        self.speeds.clear();
+        self.accounting.in_queue.clear();
+        self.lookahead.speeds.clear();
         r
     }
 }
@@ -202,56 +136,25 @@ impl<M: MotionPort> Device<M> {
     pub fn with_motion(cfg: DeviceConfig, motion: M) -> Self {
         Self {
             cfg,
-            link: Link::new(LinkConfig::default()),
             axes: core::array::from_fn(|k| AxisSettings {
                 driver: cfg.drivers[k],
                 timing: cfg.drivers[k].timing(),
                 ..AxisSettings::default()
             }),
             motion,
-            pending: Deque::new(),
-            planned: [0; AXES],
-            planned_velocity: [0; AXES],
-            planned_exit: 0.0,
-            tail: [0; AXES],
-            reference: [0; AXES],
-            feed: 0,
-            last_exit_cap: 0.0,
-            starved: 0,
-            laser: None,
+            session: Session::new(),
+            lookahead: Lookahead::new(),
+            cycles: Cycles::new(),
+            accounting: Accounting::new(),
             alarm: None,
             alarm_due: false,
             now_ms: 0,
             start_wait: None,
-            refused_index: 0,
-            offset: [0; AXES],
-            origin: [0; AXES],
-            cycle: None,
-            cycle_event: None,
-            last_probe: None,
             aborting: false,
-            feed_override: 100,
-            rapid_override: 100,
-            rapid_mode: false,
-            next_command: 0,
-            outbox: Deque::new(),
             held: None,
-            handshake_ok: false,
-            in_queue: Deque::new(),
-            speeds: Deque::new(),
-            override_due: false,
-            host_timeout_ms: 0,
-            last_command_ms: 0,
             buttons_wired: 0,
             buttons_closed: 0,
-            segment_joints: None,
             joints: crate::joints::Joints::new(cfg.tick_hz, cfg.tick_hz >> paw_motion::SUB_SHIFT),
-            reported: 0,
-            finished: None,
-            advertised: 0,
-            finished_count: 0,
-            queued: 0,
-            refused: false,
         }
     }
 
@@ -286,27 +189,23 @@ impl<M: MotionPort> Device<M> {
     /// the commands they complete, as far as their replies have room.
     pub fn receive<O: IsrIo + DcJoints>(&mut self, bytes: &[u8], now_ms: u64, out: &mut O) {
         self.now_ms = now_ms;
-        self.link.handle_bytes(bytes, now_ms);
-        if self.link.take_reset() {
+        self.session.link.handle_bytes(bytes, now_ms);
+        if self.session.link.take_reset() {
             // A new host session: its commands are numbered from 0 again; replies meant for the
             // previous host are dropped. Motion, position and the step trace carry on.
-            self.next_command = 0;
-            self.outbox.clear();
-            self.handshake_ok = false;
-            self.finished = None;
-            self.finished_count = 0;
-            self.host_timeout_ms = 0;
+            self.session.restart();
+            self.accounting.restart();
         }
         // A command is taken from the link only when its reply (and the alarm and finished
         // events a status reply may need ahead of it) has room: the rest wait in
         // the link's inbox, which stops acknowledging when full, so the host slows down and
         // no reply is ever dropped.
-        while self.outbox.len() + 4 <= OUTBOX {
-            let Some(cmd) = self.link.recv() else { break };
+        while self.session.has_room() {
+            let Some(cmd) = self.session.link.recv() else {
+                break;
+            };
             self.heard_host();
-            let index = self.next_command;
-            let last = index.wrapping_add(cmd.indices() - 1);
-            self.next_command = self.next_command.wrapping_add(cmd.indices());
+            let (index, last) = self.session.number(cmd.indices());
             let gated = !matches!(
                 cmd,
                 Command::Hello { .. }
@@ -314,26 +213,26 @@ impl<M: MotionPort> Device<M> {
                     | Command::QueryProbe
                     | Command::QueryJoint { .. }
             ) && !cmd.is_urgent();
-            self.refused_index = index;
-            let result = if self.refused && gated {
+            self.session.refused_index = index;
+            let result = if self.session.refused && gated {
                 Err(ErrorCode::AfterRefusal)
             } else {
                 self.execute(index, cmd, out)
             };
             if result.is_err() && gated {
-                self.refused = true;
+                self.session.refused = true;
             }
             let reply = match result {
                 Ok(Some(r)) => r,
                 Ok(None) => {
-                    self.advertised = self.free_slots();
+                    self.session.advertised = self.free_slots();
                     Reply::Accepted {
                         command: last,
-                        free_slots: self.advertised,
+                        free_slots: self.session.advertised,
                     }
                 }
                 Err(code) => Reply::Error {
-                    command: self.refused_index,
+                    command: self.session.refused_index,
                     code,
                 },
             };
@@ -351,25 +250,25 @@ impl<M: MotionPort> Device<M> {
         self.feed();
         self.follow_override();
         self.watchdog();
-        while self.link.can_send() {
-            let r = match self.outbox.pop_front() {
+        while self.session.link.can_send() {
+            let r = match self.session.outbox.pop_front() {
                 Some(r) => r,
                 None if self.alarm_due => {
                     self.alarm_due = false;
                     self.alarm_event()
                 }
-                None if self.cycle_event.is_some() => match self.cycle_event.take() {
+                None if self.cycles.event.is_some() => match self.cycles.event.take() {
                     Some(e) => Reply::Event(e),
                     None => break,
                 },
                 // One event stands for every command finished since the last: the link never
                 // carries more of them than it has room for.
-                None => match self.finished_event().or_else(|| self.room()) {
+                None => match self.accounting.finished_event().or_else(|| self.room()) {
                     Some(r) => r,
                     None => break,
                 },
             };
-            let _ = self.link.send(r);
+            let _ = self.session.link.send(r);
         }
     }
 
@@ -377,22 +276,20 @@ impl<M: MotionPort> Device<M> {
     /// the host was last told: a streaming host need not ask.
     fn room(&mut self) -> Option<Reply> {
         let free = self.free_slots();
-        let grown = free >= self.advertised.saturating_add(paw_proto::msg::BATCH as u16)
-            || (self.pending.is_empty() && free > self.advertised);
-        if !self.handshake_ok || !grown || !self.outbox.is_empty() {
+        let grown = free
+            >= self
+                .session
+                .advertised
+                .saturating_add(paw_proto::msg::BATCH as u16)
+            || (self.lookahead.pending.is_empty() && free > self.session.advertised);
+        if !self.session.handshake_ok || !grown || !self.session.outbox.is_empty() {
             return None;
         }
-        self.advertised = free;
+        self.session.advertised = free;
         Some(Reply::Event(Event::Room {
-            command: self.next_command.wrapping_sub(1),
+            command: self.session.last_numbered(),
             free_slots: free,
         }))
-    }
-
-    /// The one event that stands for every command finished since the host was last told.
-    fn finished_event(&mut self) -> Option<Reply> {
-        let (command, finished) = self.finished.take()?;
-        Some(Reply::Event(Event::MoveFinished { command, finished }))
     }
 
     fn alarm_event(&self) -> Reply {
@@ -416,7 +313,7 @@ impl<M: MotionPort> Device<M> {
         if tripped == 0 {
             return;
         }
-        let command = self.in_queue.front().map_or(0, |c| c.0);
+        let command = self.accounting.in_queue.front().map_or(0, |c| c.0);
         self.alarm = Some((tripped, command));
         self.alarm_due = true;
         let completed = self.motion.engine(|e, _| e.completed());
@@ -426,12 +323,12 @@ impl<M: MotionPort> Device<M> {
     /// Forgets every queued command after the engine dropped its own (e-stop, alarm): planning
     /// starts again from `position`, the engine's exact one, at rest.
     fn drop_queue(&mut self, completed: u32, position: [i64; AXES]) {
-        self.in_queue.clear();
-        self.speeds.clear();
-        self.pending.clear();
-        self.reported = completed;
+        self.accounting.in_queue.clear();
+        self.lookahead.speeds.clear();
+        self.lookahead.pending.clear();
+        self.accounting.reported = completed;
         self.held = None;
-        self.cycle = None;
+        self.cycles.active = None;
         self.joints.drop_queue();
         self.resync(position);
     }
@@ -462,29 +359,27 @@ impl<M: MotionPort> Device<M> {
 
     /// Planning continues from `position` (the engine's exact one), at rest.
     fn resync(&mut self, position: [i64; AXES]) {
-        self.planned = position;
-        self.planned_velocity = [0; AXES];
-        self.planned_exit = 0.0;
-        self.tail = self.planned_steps();
-        self.reference = self.logical_um(self.tail);
-        self.last_exit_cap = 0.0;
+        self.lookahead.planned = position;
+        self.lookahead.planned_velocity = [0; AXES];
+        self.lookahead.planned_exit = 0.0;
+        self.lookahead.tail = self.planned_steps();
+        self.lookahead.reference = self.logical_um(self.lookahead.tail);
+        self.lookahead.last_exit_cap = 0.0;
     }
 
     /// Moves the engine's completions from `in_queue` to the finished report.
     fn account_finished(&mut self) {
         let completed = self.motion.engine(|e, _| e.completed());
-        if self.cycle.is_some() {
+        if self.cycles.active.is_some() {
             // A cycle's moves finish as one command, when it reports.
-            self.reported = completed;
+            self.accounting.reported = completed;
             return;
         }
-        while self.reported != completed {
-            self.reported = self.reported.wrapping_add(1);
-            if let Some((command, _, seg)) = self.in_queue.pop_front() {
+        while self.accounting.reported != completed {
+            self.accounting.reported = self.accounting.reported.wrapping_add(1);
+            if let Some(seg) = self.accounting.finish_head() {
                 self.joints.finished(seg);
                 self.speed_finished(seg);
-                self.finished_count = self.finished_count.wrapping_add(1);
-                self.finished = Some((command, self.finished_count));
             }
         }
     }
@@ -492,7 +387,7 @@ impl<M: MotionPort> Device<M> {
     /// The next frame to write to the host.
     pub fn poll_transmit(&mut self, now_ms: u64, buf: &mut [u8; MAX_FRAME]) -> Option<usize> {
         self.service();
-        self.link.poll_transmit(now_ms, buf)
+        self.session.link.poll_transmit(now_ms, buf)
     }
 
     fn reply(&mut self, r: Reply) {
@@ -503,37 +398,37 @@ impl<M: MotionPort> Device<M> {
             self.check_alarm();
             if self.alarm_due {
                 self.alarm_due = false;
-                let _ = self.outbox.push_back(self.alarm_event());
+                let _ = self.session.outbox.push_back(self.alarm_event());
             }
-            if let Some(e) = self.cycle_event.take() {
-                let _ = self.outbox.push_back(Reply::Event(e));
+            if let Some(e) = self.cycles.event.take() {
+                let _ = self.session.outbox.push_back(Reply::Event(e));
             }
             self.account_finished();
-            if let Some(e) = self.finished_event() {
-                let _ = self.outbox.push_back(e);
+            if let Some(e) = self.accounting.finished_event() {
+                let _ = self.session.outbox.push_back(e);
             }
         }
-        let _ = self.outbox.push_back(r);
+        let _ = self.session.outbox.push_back(r);
         self.service();
     }
 
     /// Free move-queue slots (the pending queue's: the engine's own is filled from it).
     pub fn free_slots(&self) -> u16 {
-        (PENDING - self.pending.len()) as u16
+        (PENDING - self.lookahead.pending.len()) as u16
     }
 
     /// The status report.
     pub fn status(&mut self) -> Status {
         // The queue before the engine: a segment the interrupt takes in between then shows as
         // running, never as gone.
-        let queued = self.motion.queued() + self.pending.len();
+        let queued = self.motion.queued() + self.lookahead.pending.len();
         let (steps, engine_state, trace_checksum, switches) = self
             .motion
             .engine(|e, _| (e.steps(), e.state(), e.trace_checksum(), e.switches()));
-        let depth = self.pending.len();
+        let depth = self.lookahead.pending.len();
         let position = self.logical_um(steps);
         let state = match engine_state {
-            EngineState::Idle if queued == 0 && self.cycle.is_none() => MachineState::Idle,
+            EngineState::Idle if queued == 0 && self.cycles.active.is_none() => MachineState::Idle,
             EngineState::Idle | EngineState::Running => MachineState::Running,
             EngineState::Holding | EngineState::Held => MachineState::Hold,
             EngineState::EStop => MachineState::EStop,
@@ -545,7 +440,7 @@ impl<M: MotionPort> Device<M> {
             state,
             queue_depth: depth as u16,
             trace_checksum,
-            starved: self.starved,
+            starved: self.accounting.starved,
             switches,
         }
     }
@@ -567,8 +462,8 @@ impl<M: MotionPort> Device<M> {
         let queued = self.motion.queued();
         let state = self.motion.engine(|e, _| e.state());
         queued == 0
-            && self.pending.is_empty()
-            && self.cycle.is_none()
+            && self.lookahead.pending.is_empty()
+            && self.cycles.active.is_none()
             && matches!(
                 state,
                 EngineState::Idle | EngineState::EStop | EngineState::Held | EngineState::Alarm
@@ -581,22 +476,23 @@ impl<M: MotionPort> Device<M> {
     pub fn promised(&self) -> bool {
         use crate::queue::Item;
         let newest = self
+            .lookahead
             .pending
             .iter()
             .rev()
             .find(|e| !matches!(e.item, Item::Tool { .. }));
-        self.pending.len() + paw_proto::msg::BATCH <= PENDING
+        self.lookahead.pending.len() + paw_proto::msg::BATCH <= PENDING
             && newest.is_some_and(|e| e.item.promises_successor())
     }
 
     /// Starved stops since boot (see [`paw_proto::msg::Status::starved`]).
     pub fn starved(&self) -> u32 {
-        self.starved
+        self.accounting.starved
     }
 
     /// The link's counters.
     pub fn link_stats(&self) -> paw_proto::LinkStats {
-        self.link.stats()
+        self.session.link.stats()
     }
 
     fn execute<O: IsrIo + DcJoints>(
@@ -608,18 +504,18 @@ impl<M: MotionPort> Device<M> {
         match cmd {
             Command::Hello { protocol, schema } => {
                 check_handshake(protocol, schema).map_err(|_| ErrorCode::VersionMismatch)?;
-                self.handshake_ok = true;
-                self.refused = false;
+                self.session.handshake_ok = true;
+                self.session.refused = false;
                 self.joints.new_session();
-                self.feed = 0;
-                self.rapid_mode = false;
-                self.reference = self.logical_um(self.tail);
-                self.advertised = self.free_slots();
+                self.lookahead.feed = 0;
+                self.lookahead.rapid_mode = false;
+                self.lookahead.reference = self.logical_um(self.lookahead.tail);
+                self.session.advertised = self.free_slots();
                 // An e-stop or an alarm stays latched across sessions: only `Unlock` ends it.
                 Ok(Some(Reply::Hello(self.info())))
             }
             Command::QueryStatus => Ok(Some(Reply::Status(self.status()))),
-            Command::QueryProbe => Ok(Some(Reply::Probe(self.last_probe))),
+            Command::QueryProbe => Ok(Some(Reply::Probe(self.cycles.last_probe))),
             Command::QueryJoint { joint } => match self.joints.status(joint) {
                 Some(s) => Ok(Some(Reply::Joint(s))),
                 None => Err(ErrorCode::NoSuchAxis),
@@ -653,7 +549,7 @@ impl<M: MotionPort> Device<M> {
                 self.motion.engine(|e, _| e.unlock(out));
                 self.alarm = None;
                 self.alarm_due = false;
-                self.refused = false;
+                self.session.refused = false;
                 Ok(None)
             }
             Command::Resume => {
@@ -675,19 +571,19 @@ impl<M: MotionPort> Device<M> {
             _ if self.cycle_busy() => Err(ErrorCode::Busy),
             Command::Home(h) => self.home(index, &h).map(|()| None),
             Command::MotionMode { rapid } => {
-                self.rapid_mode = rapid;
+                self.lookahead.rapid_mode = rapid;
                 Ok(None)
             }
             Command::HostTimeout { ms } => {
-                self.host_timeout_ms = ms;
-                self.last_command_ms = self.now_ms;
+                self.session.host_timeout_ms = ms;
+                self.session.last_command_ms = self.now_ms;
                 Ok(None)
             }
             Command::Probe(p) => self.probe(index, &p).map(|()| None),
             Command::ConfigureAxis(c) => self.configure(index, &c).map(|()| None),
             Command::SegmentJoints(ends) => {
                 self.joints.check(Some(&ends))?;
-                self.segment_joints = Some((index, ends));
+                self.lookahead.segment_joints = Some((index, ends));
                 Ok(None)
             }
             Command::ConfigureJoint(c) => {
@@ -706,10 +602,11 @@ impl<M: MotionPort> Device<M> {
             Command::SetPosition { position } => {
                 // In queue order: the offset applies to the moves received after it.
                 for (k, p) in position.iter().enumerate() {
-                    let machine = i64::from(self.axes[k].to_um(self.tail[k])) - self.origin[k];
-                    self.offset[k] = machine - i64::from(*p);
+                    let machine = i64::from(self.axes[k].to_um(self.lookahead.tail[k]))
+                        - self.lookahead.origin[k];
+                    self.lookahead.offset[k] = machine - i64::from(*p);
                 }
-                self.reference = position;
+                self.lookahead.reference = position;
                 Ok(None)
             }
         }

@@ -22,7 +22,7 @@ impl<M: MotionPort> Device<M> {
         let (closed, state) = self.motion.engine(|e, _| (e.switches() & wired, e.state()));
         let pressed = closed & !self.buttons_closed;
         self.buttons_closed = closed;
-        let queued = !self.pending.is_empty() || !self.in_queue.is_empty();
+        let queued = !self.lookahead.pending.is_empty() || !self.accounting.in_queue.is_empty();
         if state == EngineState::EStop && queued {
             // The e-stop button stopped the engine: drop what was queued, as an e-stop command.
             let (completed, position) = self.motion.engine(|e, queue| {

@@ -62,8 +62,9 @@ pub(crate) struct Active {
 impl<M: MotionPort> Device<M> {
     /// Whether a cycle is queued or running (queued commands are refused until it reports).
     pub(super) fn cycle_busy(&self) -> bool {
-        self.cycle.is_some()
+        self.cycles.active.is_some()
             || self
+                .lookahead
                 .pending
                 .iter()
                 .any(|e| matches!(e.item, Item::Cycle { .. }))
@@ -104,7 +105,7 @@ impl<M: MotionPort> Device<M> {
             return Err(ErrorCode::OutOfRange);
         }
         let target = self.targets(&p.target)?;
-        self.limits(self.tail, target, p.feed, 0)?;
+        self.limits(self.lookahead.tail, target, p.feed, 0)?;
         let cycle = Cycle::Probe {
             target,
             feed: p.feed,
@@ -115,11 +116,11 @@ impl<M: MotionPort> Device<M> {
 
     fn queue_cycle(&mut self, command: u32, cycle: Cycle) -> Result<(), ErrorCode> {
         let item = Item::Cycle {
-            index: self.queued,
+            index: self.accounting.queued,
             cycle,
         };
-        self.last_exit_cap = 0.0;
-        self.push(command, item, self.tail)
+        self.lookahead.last_exit_cap = 0.0;
+        self.push(command, item, self.lookahead.tail)
     }
 
     /// Starts a queued cycle (the engine has run everything before it).
@@ -134,7 +135,7 @@ impl<M: MotionPort> Device<M> {
             cycle,
             phase,
         };
-        self.cycle = Some(act);
+        self.cycles.active = Some(act);
         self.begin(act);
     }
 
@@ -183,12 +184,12 @@ impl<M: MotionPort> Device<M> {
                     limits,
                     v_entry: 0.0,
                 };
-                plan_linear(&self.engine_cfg(), self.planned, &mv).ok()
+                plan_linear(&self.engine_cfg(), self.lookahead.planned, &mv).ok()
             });
         let mut seg = seg.unwrap_or_else(|| Segment::marker(act.index, here));
         seg.watch = watch.map(|(mask, closed)| Watch { mask, closed });
         let _ = self.motion.enqueue(seg);
-        self.planned = core::array::from_fn(|k| i64::from(seg.target[k]) << 32);
+        self.lookahead.planned = core::array::from_fn(|k| i64::from(seg.target[k]) << 32);
     }
 
     /// The step of `Cycle::Home`'s home position, with the origin as it now stands.
@@ -196,14 +197,16 @@ impl<M: MotionPort> Device<M> {
         let Cycle::Home { axis, home_um, .. } = c else {
             return None;
         };
-        let machine = i64::from(home_um) + self.origin[axis];
+        let machine = i64::from(home_um) + self.lookahead.origin[axis];
         self.axes[axis].to_steps(i32::try_from(machine).ok()?)
     }
 
     /// Main-loop work of a running cycle: stops a watched move at its contact, and starts the
     /// next phase (or reports) when the engine has finished the last.
     pub(super) fn run_cycle(&mut self) {
-        let Some(mut act) = self.cycle else { return };
+        let Some(mut act) = self.cycles.active else {
+            return;
+        };
         let cfg = self.engine_cfg();
         // The queue first, then the engine: the interrupt may take a segment in between, and
         // only this order never sees both empty while one runs.
@@ -223,7 +226,7 @@ impl<M: MotionPort> Device<M> {
         }
         // Every move of the cycle is accounted for (the last may have ended after this
         // round's accounting): they finish as the one cycle command.
-        self.reported = completed;
+        self.accounting.reported = completed;
         self.resync(position);
         let here = self.planned_steps();
         let next = match (act.cycle, act.phase) {
@@ -232,7 +235,7 @@ impl<M: MotionPort> Device<M> {
                     contact: contact.is_some(),
                     position: self.logical_um(contact.unwrap_or(here)),
                 };
-                self.last_probe = Some(result);
+                self.cycles.last_probe = Some(result);
                 return self.end_cycle(
                     act,
                     Event::Probed {
@@ -258,7 +261,7 @@ impl<M: MotionPort> Device<M> {
         match next {
             Ok(phase) => {
                 act.phase = phase;
-                self.cycle = Some(act);
+                self.cycles.active = Some(act);
                 self.begin(act);
             }
             Err(outcome) => {
@@ -297,28 +300,31 @@ impl<M: MotionPort> Device<M> {
             return;
         };
         let switch_um = i64::from(home_um) + i64::from(toward) * i64::from(pull_off_um);
-        self.origin[axis] = i64::from(self.axes[axis].to_um(at)) - switch_um;
+        self.lookahead.origin[axis] = i64::from(self.axes[axis].to_um(at)) - switch_um;
     }
 
     /// Reports a cycle's end: its event, and the command as finished.
     fn end_cycle(&mut self, act: Active, event: Event) {
-        self.cycle = None;
-        self.cycle_event = Some(event);
-        self.finished_count = self.finished_count.wrapping_add(1);
-        self.finished = Some((act.command, self.finished_count));
-        let position = self.planned;
+        self.cycles.active = None;
+        self.cycles.event = Some(event);
+        self.accounting.finished_count = self.accounting.finished_count.wrapping_add(1);
+        self.accounting.finished = Some((act.command, self.accounting.finished_count));
+        let position = self.lookahead.planned;
         self.resync(position);
     }
 
     /// For [`Device::check`]: the cycle started is taken as done where the host assumes it
     /// ends (a probe at its target, an axis homed at its home position), moving nothing.
     pub(super) fn assume_cycle_done(&mut self) {
-        let Some(act) = self.cycle.take() else { return };
+        let Some(act) = self.cycles.active.take() else {
+            return;
+        };
         let mut at = self.planned_steps();
         match act.cycle {
             Cycle::Probe { target, .. } => at = target,
             c @ Cycle::Home { axis, home_um, .. } => {
-                self.origin[axis] = i64::from(self.axes[axis].to_um(at[axis])) - i64::from(home_um);
+                self.lookahead.origin[axis] =
+                    i64::from(self.axes[axis].to_um(at[axis])) - i64::from(home_um);
                 at[axis] = self.home_steps(c).unwrap_or(at[axis]);
             }
         }

@@ -30,7 +30,7 @@ impl<M: MotionPort> Device<M> {
             }
         };
         let (mut v, completed) = self.motion.engine(view());
-        if completed != self.reported {
+        if completed != self.accounting.reported {
             // A segment finished since the last look: account for it first, so its joints'
             // reference ends where it ended.
             self.account_finished();

@@ -22,13 +22,15 @@ const MAX_TICKS: f32 = 2_147_483_648.0;
 
 impl<M: MotionPort> Device<M> {
     pub(super) fn planned_steps(&self) -> [i32; AXES] {
-        core::array::from_fn(|k| ((self.planned[k] + ONE / 2) >> 32) as i32)
+        core::array::from_fn(|k| ((self.lookahead.planned[k] + ONE / 2) >> 32) as i32)
     }
 
     /// Logical µm (after the G92 offset) of step position `steps`.
     pub(super) fn logical_um(&self, steps: [i32; AXES]) -> [Micrometres; AXES] {
         core::array::from_fn(|k| {
-            let um = i64::from(self.axes[k].to_um(steps[k])) - self.origin[k] - self.offset[k];
+            let um = i64::from(self.axes[k].to_um(steps[k]))
+                - self.lookahead.origin[k]
+                - self.lookahead.offset[k];
             um.clamp(i64::from(i32::MIN), i64::from(i32::MAX)) as i32
         })
     }
@@ -40,11 +42,12 @@ impl<M: MotionPort> Device<M> {
         item: Item,
         at: [i32; AXES],
     ) -> Result<(), ErrorCode> {
-        self.pending
+        self.lookahead
+            .pending
             .push_back(Entry { command, item })
             .map_err(|_| ErrorCode::QueueFull)?;
-        self.queued = self.queued.wrapping_add(1);
-        self.tail = at;
+        self.accounting.queued = self.accounting.queued.wrapping_add(1);
+        self.lookahead.tail = at;
         Ok(())
     }
 
@@ -56,43 +59,43 @@ impl<M: MotionPort> Device<M> {
         microstep: Option<(MicrostepChange, [i32; AXES])>,
         timing: Option<TimingChange>,
     ) -> Result<(), ErrorCode> {
-        let at = microstep.map_or(self.tail, |m| m.1);
+        let at = microstep.map_or(self.lookahead.tail, |m| m.1);
         let item = Item::Wait {
-            index: self.queued,
+            index: self.accounting.queued,
             at,
             ticks,
             microstep: microstep.map(|m| m.0),
             timing,
         };
-        self.last_exit_cap = 0.0;
+        self.lookahead.last_exit_cap = 0.0;
         self.push(command, item, at)
     }
 
     /// Converts the oldest pending command into an engine segment; false when there was none
     /// or the engine's queue is full.
     pub(super) fn convert_head(&mut self) -> bool {
-        if self.pending.is_empty()
-            || self.cycle.is_some()
+        if self.lookahead.pending.is_empty()
+            || self.cycles.active.is_some()
             || self.motion.queued() >= self.motion.capacity()
         {
             return false;
         }
-        if let Some(Item::Cycle { index, cycle }) = self.pending.front().map(|e| e.item) {
+        if let Some(Item::Cycle { index, cycle }) = self.lookahead.pending.front().map(|e| e.item) {
             // A cycle runs alone: once everything before it has run and been accounted for
             // (the queue read before the engine: see `run_cycle`).
             let queued = self.motion.queued();
             let running = self.motion.engine(|e, _| e.current().is_some());
-            if running || queued > 0 || !self.in_queue.is_empty() {
+            if running || queued > 0 || !self.accounting.in_queue.is_empty() {
                 return false;
             }
-            if let Some(entry) = self.pending.pop_front() {
+            if let Some(entry) = self.lookahead.pending.pop_front() {
                 self.start_cycle(entry.command, index, cycle);
             }
             return true;
         }
-        let exit = head_exit(&self.pending);
-        let successor_arrived_after_head = successor_arrived(&self.pending);
-        let Some(entry) = self.pending.pop_front() else {
+        let exit = head_exit(&self.lookahead.pending);
+        let successor_arrived_after_head = successor_arrived(&self.lookahead.pending);
+        let Some(entry) = self.lookahead.pending.pop_front() else {
             return false;
         };
         let cfg = self.engine_cfg();
@@ -108,26 +111,27 @@ impl<M: MotionPort> Device<M> {
                 self.converted_speed(mv.index, feed, cap, rapid);
                 if !successor_arrived_after_head && mv.limits.v_exit > 0.0 {
                     // The host said more follows, and it has not arrived: stop in time.
-                    self.starved = self.starved.wrapping_add(1);
+                    self.accounting.starved = self.accounting.starved.wrapping_add(1);
                 }
                 mv.limits.v_exit = exit;
-                mv.v_entry = mv.v_entry.min(self.planned_exit);
-                let seg = plan_linear(&cfg, self.planned, &mv).or_else(|_| {
+                mv.v_entry = mv.v_entry.min(self.lookahead.planned_exit);
+                let seg = plan_linear(&cfg, self.lookahead.planned, &mv).or_else(|_| {
                     // Checked when received, so this does not happen; still, never run on
                     // from a speed it cannot stop from.
                     mv.limits.v_exit = 0.0;
-                    plan_linear(&cfg, self.planned, &mv)
+                    plan_linear(&cfg, self.lookahead.planned, &mv)
                 });
-                self.planned_velocity = [0; AXES];
+                self.lookahead.planned_velocity = [0; AXES];
                 match seg {
                     Ok(mut s) => {
-                        self.planned_exit = s.resume.v_exit;
-                        s.laser =
-                            laser.map(|duty| laser_scale(duty, &mv, length, self.planned, &cfg));
+                        self.lookahead.planned_exit = s.resume.v_exit;
+                        s.laser = laser.map(|duty| {
+                            laser_scale(duty, &mv, length, self.lookahead.planned, &cfg)
+                        });
                         s
                     }
                     Err(_) => {
-                        self.planned_exit = 0.0;
+                        self.lookahead.planned_exit = 0.0;
                         Segment::marker(mv.index, mv.target)
                     }
                 }
@@ -142,15 +146,15 @@ impl<M: MotionPort> Device<M> {
                 let seg = plan_cubic(
                     &cfg,
                     index,
-                    self.planned,
-                    self.planned_velocity,
+                    self.lookahead.planned,
+                    self.lookahead.planned_velocity,
                     target,
                     v_end,
                     duration_s,
                 )
                 .unwrap_or_else(|_| Segment::marker(index, target));
-                self.planned_velocity = per_tick(&v_end, cfg.profile_hz());
-                self.planned_exit = 0.0;
+                self.lookahead.planned_velocity = per_tick(&v_end, cfg.profile_hz());
+                self.lookahead.planned_exit = 0.0;
                 seg
             }
             Item::Tool { index, at, set } => {
@@ -158,7 +162,7 @@ impl<M: MotionPort> Device<M> {
                 seg.tool = Some(set);
                 seg
             }
-            Item::Cycle { index, .. } => Segment::marker(index, self.tail),
+            Item::Cycle { index, .. } => Segment::marker(index, self.lookahead.tail),
             Item::Wait {
                 index,
                 at,
@@ -170,8 +174,8 @@ impl<M: MotionPort> Device<M> {
                 seg.timing = timing;
                 seg.ticks[1] = ticks;
                 seg.microstep = microstep;
-                self.planned_velocity = [0; AXES];
-                self.planned_exit = 0.0;
+                self.lookahead.planned_velocity = [0; AXES];
+                self.lookahead.planned_exit = 0.0;
                 seg
             }
         };
@@ -179,14 +183,17 @@ impl<M: MotionPort> Device<M> {
             return false; // cannot happen: room was checked above
         }
         let ticks = seg.ticks.iter().fold(0u32, |a, &t| a.saturating_add(t));
-        let _ = self.in_queue.push_back((entry.command, ticks, seg.index));
+        let _ = self
+            .accounting
+            .in_queue
+            .push_back((entry.command, ticks, seg.index));
         match entry.item {
             // A tool marker takes no time: the DC joints run on through it.
             Item::Tool { .. } => {}
             Item::Joint { dc, .. } => self.joints.converted(seg.index, ticks, dc.as_ref()),
             _ => self.joints.converted(seg.index, ticks, None),
         }
-        self.planned = core::array::from_fn(|k| i64::from(seg.target[k]) << 32);
+        self.lookahead.planned = core::array::from_fn(|k| i64::from(seg.target[k]) << 32);
         true
     }
 
@@ -196,6 +203,7 @@ impl<M: MotionPort> Device<M> {
             .motion
             .engine(|e, _| (e.ticks_left(), e.current().is_some()));
         let queued: u64 = self
+            .accounting
             .in_queue
             .iter()
             .skip(usize::from(running))
@@ -212,7 +220,7 @@ impl<M: MotionPort> Device<M> {
             return;
         }
         let lead = u64::from(self.engine_cfg().profile_hz()) * u64::from(LEAD_MS) / 1000;
-        while !self.pending.is_empty() && self.buffered_ticks() < lead {
+        while !self.lookahead.pending.is_empty() && self.buffered_ticks() < lead {
             if self.waits_to_start() {
                 break;
             }
@@ -227,10 +235,14 @@ impl<M: MotionPort> Device<M> {
     /// at its end. (Once moving, the queue's own lead covers the link's gaps.)
     fn waits_to_start(&mut self) -> bool {
         let promised = self
+            .lookahead
             .pending
             .front()
             .is_some_and(|e| e.item.promises_successor());
-        if !promised || successor_arrived(&self.pending) || self.planned_exit > 0.0 {
+        if !promised
+            || successor_arrived(&self.lookahead.pending)
+            || self.lookahead.planned_exit > 0.0
+        {
             self.start_wait = None;
             return false;
         }
@@ -262,11 +274,11 @@ impl<M: MotionPort> Device<M> {
         });
         let microstep = new.microstep != old.microstep || new.driver != old.driver;
         if microstep || timing.is_some() {
-            if self.pending.is_full() {
+            if self.lookahead.pending.is_full() {
                 return Err(ErrorCode::QueueFull);
             }
             let shift = new.microstep.log2() as i8 - old.microstep.log2() as i8;
-            let mut at = self.tail;
+            let mut at = self.lookahead.tail;
             // The marker ends on the rescaled position, so planning continues from it.
             at[k] = if shift >= 0 {
                 at[k] << shift
@@ -287,7 +299,7 @@ impl<M: MotionPort> Device<M> {
     pub(super) fn targets(&self, um: &[i32; AXES]) -> Result<[i32; AXES], ErrorCode> {
         let mut steps = [0; AXES];
         for k in 0..AXES {
-            let machine = i64::from(um[k]) + self.offset[k];
+            let machine = i64::from(um[k]) + self.lookahead.offset[k];
             let machine = i32::try_from(machine).map_err(|_| ErrorCode::OutOfRange)?;
             if let Some((lo, hi)) = self.axes[k].soft_limits {
                 if machine < lo || machine > hi {
@@ -295,7 +307,7 @@ impl<M: MotionPort> Device<M> {
                 }
             }
             // Machine coordinates count from the homed origin (power-on until homed).
-            let counted = i64::from(machine) + self.origin[k];
+            let counted = i64::from(machine) + self.lookahead.origin[k];
             let counted = i32::try_from(counted).map_err(|_| ErrorCode::OutOfRange)?;
             steps[k] = self.axes[k]
                 .to_steps(counted)
@@ -316,17 +328,17 @@ impl<M: MotionPort> Device<M> {
         if b.moves.is_empty() {
             return Err(ErrorCode::OutOfRange);
         }
-        if self.pending.capacity() - self.pending.len() < b.moves.len() {
+        if self.lookahead.pending.capacity() - self.lookahead.pending.len() < b.moves.len() {
             return Err(ErrorCode::QueueFull);
         }
-        let feed = b.feed.unwrap_or(self.feed);
+        let feed = b.feed.unwrap_or(self.lookahead.feed);
         for (i, m) in b.moves.iter().enumerate() {
-            let mut target = self.reference;
-            self.refused_index = index.wrapping_add(i as u32);
+            let mut target = self.lookahead.reference;
+            self.session.refused_index = index.wrapping_add(i as u32);
             for (t, d) in target.iter_mut().zip(m.delta) {
                 *t = t.checked_add(d).ok_or(ErrorCode::OutOfRange)?;
             }
-            let entry = self.last_exit_cap;
+            let entry = self.lookahead.last_exit_cap;
             self.linear(
                 index.wrapping_add(i as u32),
                 target,
@@ -354,13 +366,14 @@ impl<M: MotionPort> Device<M> {
             return Err(ErrorCode::OutOfRange);
         }
         let target = self.targets(&target_um)?;
-        let (mut limits, length, cap) = self.limits(self.tail, target, feed_milli, ramp)?;
+        let (mut limits, length, cap) =
+            self.limits(self.lookahead.tail, target, feed_milli, ramp)?;
         let feed = feed_milli as f32 / 60_000.0;
-        let rapid = self.rapid_mode;
-        limits.v_max = overridden(feed, cap, self.override_pct(rapid));
+        let rapid = self.lookahead.rapid_mode;
+        limits.v_max = overridden(feed, cap, self.lookahead.override_pct(rapid));
         let exit_cap = (feed * f32::from(exit) / 255.0).min(limits.v_max);
         let mv = LinearMove {
-            index: self.queued,
+            index: self.accounting.queued,
             target,
             limits: Resume {
                 v_exit: exit_cap,
@@ -368,7 +381,7 @@ impl<M: MotionPort> Device<M> {
             },
             v_entry: entry.min(limits.v_max),
         };
-        let laser = self.laser;
+        let laser = self.lookahead.laser;
         let item = Item::Linear {
             mv,
             length,
@@ -378,9 +391,9 @@ impl<M: MotionPort> Device<M> {
             rapid,
         };
         self.push(index, item, target)?;
-        self.reference = target_um;
-        self.feed = feed_milli;
-        self.last_exit_cap = exit_cap;
+        self.lookahead.reference = target_um;
+        self.lookahead.feed = feed_milli;
+        self.lookahead.last_exit_cap = exit_cap;
         Ok(())
     }
 
@@ -445,44 +458,11 @@ impl<M: MotionPort> Device<M> {
         Ok((limits, length, path.speed))
     }
 
-    /// The override in force for a move: the rapid override for rapids, the feed override for
-    /// the rest, percent.
-    pub(super) fn override_pct(&self, rapid: bool) -> u8 {
-        if rapid {
-            self.rapid_override
-        } else {
-            self.feed_override
-        }
-    }
-
-    /// Sets the feed override (`feed`: `Command::FeedOverride`, 10…200 %) or the rapid
-    /// override (`Command::RapidOverride`, 1…100 %): the moves not yet planned take it at once,
-    /// the running move within a few profile ticks (`device/speed.rs`).
+    /// Sets the feed or the rapid override ([`Lookahead::set_override`](super::parts::Lookahead::set_override)):
+    /// the moves not yet planned take it at once, the running move within a few profile ticks
+    /// (`device/speed.rs`).
     pub(super) fn set_override(&mut self, feed: bool, percent: u8) -> Result<(), ErrorCode> {
-        let range = if feed { 10..=200 } else { 1..=100 };
-        if !range.contains(&percent) {
-            return Err(ErrorCode::OutOfRange);
-        }
-        if feed {
-            self.feed_override = percent;
-        } else {
-            self.rapid_override = percent;
-        }
-        self.override_due = true;
-        let pct = [self.override_pct(false), self.override_pct(true)];
-        for e in self.pending.iter_mut() {
-            if let Item::Linear {
-                mv,
-                feed,
-                cap,
-                rapid,
-                ..
-            } = &mut e.item
-            {
-                mv.limits.v_max = overridden(*feed, *cap, pct[usize::from(*rapid)]);
-            }
-        }
-        Ok(())
+        self.lookahead.set_override(feed, percent)
     }
 
     /// A tool output change in queue order (`Command::Tool`). In laser mode the spindle stays
@@ -499,13 +479,13 @@ impl<M: MotionPort> Device<M> {
         }
         let value = if t.laser { 0 } else { t.value };
         let item = Item::Tool {
-            index: self.queued,
-            at: self.tail,
+            index: self.accounting.queued,
+            at: self.lookahead.tail,
             set: ToolSet { tool, value },
         };
-        self.push(index, item, self.tail)?;
+        self.push(index, item, self.lookahead.tail)?;
         if tool == Tool::Spindle {
-            self.laser = (t.laser && t.value > 0).then_some(t.value);
+            self.lookahead.laser = (t.laser && t.value > 0).then_some(t.value);
         }
         Ok(())
     }
@@ -518,26 +498,35 @@ impl<M: MotionPort> Device<M> {
         let v_end: [f32; AXES] = core::array::from_fn(|k| {
             s.end_velocity[k] as f32 / 1000.0 / self.axes[k].mm_per_step()
         });
-        if self.pending.is_full() {
+        if self.lookahead.pending.is_full() {
             return Err(ErrorCode::QueueFull);
         }
         // Plan it now from where the queue will be, to refuse what cannot run; the segment is
         // planned again, identically, when the engine needs it.
         let cfg = self.engine_cfg();
         let duration_s = s.duration_us as f32 / 1e6;
-        let start = core::array::from_fn(|k| i64::from(self.tail[k]) << 32);
+        let start = core::array::from_fn(|k| i64::from(self.lookahead.tail[k]) << 32);
         let v0 = self.tail_velocity();
-        plan_cubic(&cfg, self.queued, start, v0, target, v_end, duration_s)
-            .map_err(|_| ErrorCode::OutOfRange)?;
+        plan_cubic(
+            &cfg,
+            self.accounting.queued,
+            start,
+            v0,
+            target,
+            v_end,
+            duration_s,
+        )
+        .map_err(|_| ErrorCode::OutOfRange)?;
         // Its DC part, when the command right before it carried one.
         let dc = self
+            .lookahead
             .segment_joints
             .take()
             .filter(|(i, _)| *i == index.wrapping_sub(1))
             .map(|(_, ends)| ends);
         self.joints.check(dc.as_ref())?;
         let item = Item::Joint {
-            index: self.queued,
+            index: self.accounting.queued,
             target,
             v_end,
             duration_s,
@@ -545,8 +534,8 @@ impl<M: MotionPort> Device<M> {
         };
         self.push(index, item, target)?;
         self.joints.received(dc.as_ref());
-        self.last_exit_cap = 0.0;
-        self.reference = s.end;
+        self.lookahead.last_exit_cap = 0.0;
+        self.lookahead.reference = s.end;
         Ok(())
     }
 
@@ -554,6 +543,7 @@ impl<M: MotionPort> Device<M> {
     fn tail_velocity(&self) -> [i64; AXES] {
         // A tool output between two segments does not stop them.
         let last = self
+            .lookahead
             .pending
             .iter()
             .rev()
@@ -561,7 +551,7 @@ impl<M: MotionPort> Device<M> {
         match last.map(|e| e.item) {
             Some(Item::Joint { v_end, .. }) => per_tick(&v_end, self.engine_cfg().profile_hz()),
             Some(_) => [0; AXES],
-            None => self.planned_velocity,
+            None => self.lookahead.planned_velocity,
         }
     }
 
@@ -675,7 +665,7 @@ impl<M: MotionPort> Device<M> {
 
 /// A move's speed limit under an override: its feed (mm/s) at `pct` percent, within the axes'
 /// cap on its path speed.
-pub(super) fn overridden(feed: f32, cap: f32, pct: u8) -> f32 {
+pub(crate) fn overridden(feed: f32, cap: f32, pct: u8) -> f32 {
     (feed * f32::from(pct) / 100.0).min(cap)
 }
 

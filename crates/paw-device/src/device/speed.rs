@@ -23,9 +23,9 @@ pub(crate) struct Speed {
 impl<M: MotionPort> Device<M> {
     /// Notes the speed of a linear move just converted to segment `seg`.
     pub(super) fn converted_speed(&mut self, seg: u32, feed: f32, cap: f32, rapid: bool) {
-        let pct = self.override_pct(rapid);
+        let pct = self.lookahead.override_pct(rapid);
         // As long as `in_queue` (one entry per converted segment): room by construction.
-        let _ = self.speeds.push_back(Speed {
+        let _ = self.lookahead.speeds.push_back(Speed {
             seg,
             feed,
             cap,
@@ -37,11 +37,12 @@ impl<M: MotionPort> Device<M> {
     /// Forgets the speeds of segments up to and including `seg`, which finished.
     pub(super) fn speed_finished(&mut self, seg: u32) {
         while self
+            .lookahead
             .speeds
             .front()
             .is_some_and(|s| seg.wrapping_sub(s.seg) as i32 >= 0)
         {
-            self.speeds.pop_front();
+            self.lookahead.speeds.pop_front();
         }
     }
 
@@ -50,16 +51,20 @@ impl<M: MotionPort> Device<M> {
     /// jerk-limited one that ends before it cruises keeps its speed (the moves after it take
     /// the new one).
     pub(super) fn follow_override(&mut self) {
-        if !self.override_due {
+        if !self.lookahead.override_due {
             return;
         }
-        let pct = [self.override_pct(false), self.override_pct(true)];
+        let pct = [
+            self.lookahead.override_pct(false),
+            self.lookahead.override_pct(true),
+        ];
         if self
+            .lookahead
             .speeds
             .iter()
             .all(|s| s.pct == pct[usize::from(s.rapid)])
         {
-            self.override_due = false;
+            self.lookahead.override_due = false;
             return;
         }
         let running = self.motion.engine(|e, _| {
@@ -68,7 +73,13 @@ impl<M: MotionPort> Device<M> {
             e.current().filter(|_| plain).map(|c| c.index)
         });
         let Some(index) = running else { return };
-        let Some(speed) = self.speeds.iter().find(|s| s.seg == index).copied() else {
+        let Some(speed) = self
+            .lookahead
+            .speeds
+            .iter()
+            .find(|s| s.seg == index)
+            .copied()
+        else {
             return;
         };
         let want = pct[usize::from(speed.rapid)];
@@ -91,11 +102,11 @@ impl<M: MotionPort> Device<M> {
         let handed_over = handed.is_some() || planned.is_none();
         if let Some((rest, _)) = handed {
             if free_exit {
-                self.planned_exit = rest.resume.v_exit;
+                self.lookahead.planned_exit = rest.resume.v_exit;
             }
         }
         if handed_over {
-            if let Some(s) = self.speeds.iter_mut().find(|s| s.seg == index) {
+            if let Some(s) = self.lookahead.speeds.iter_mut().find(|s| s.seg == index) {
                 s.pct = want;
             }
         }

@@ -10,22 +10,22 @@ use super::Device;
 impl<M: MotionPort> Device<M> {
     /// A command arrived at the device's `now_ms`.
     pub(super) fn heard_host(&mut self) {
-        self.last_command_ms = self.now_ms;
+        self.session.last_command_ms = self.now_ms;
     }
 
     /// Main loop: stops the machine when its host has been silent too long while it moves.
     pub(super) fn watchdog(&mut self) {
-        if self.host_timeout_ms == 0 || self.aborting {
+        if self.session.host_timeout_ms == 0 || self.aborting {
             return;
         }
-        let quiet = self.now_ms.saturating_sub(self.last_command_ms);
-        if quiet <= u64::from(self.host_timeout_ms) {
+        let quiet = self.now_ms.saturating_sub(self.session.last_command_ms);
+        if quiet <= u64::from(self.session.host_timeout_ms) {
             return;
         }
         let running = self
             .motion
             .engine(|e, _| matches!(e.state(), EngineState::Running | EngineState::Holding));
-        if running || !self.pending.is_empty() {
+        if running || !self.lookahead.pending.is_empty() {
             self.aborting = true;
             self.hold();
             self.finish_abort();
