@@ -49,10 +49,17 @@ fn main() -> ! {
         firmware: (0, 1, 0),
         drivers: DRIVERS,
     };
-    paw_cortex_m::run(&SHARED, cfg, (b.pins, b.joints), (b.rx, b.tx), &mut b.tick, || {
-        // SAFETY: the handlers only touch state behind critical-section mutexes.
-        unsafe { cortex_m::peripheral::NVIC::unmask(Interrupt::USART1) };
-    });
+    paw_cortex_m::run(
+        &SHARED,
+        cfg,
+        (b.pins, b.joints),
+        (b.rx, b.tx),
+        &mut b.tick,
+        || {
+            // SAFETY: the handlers only touch state behind critical-section mutexes.
+            unsafe { cortex_m::peripheral::NVIC::unmask(Interrupt::USART1) };
+        },
+    );
     halt()
 }
 
