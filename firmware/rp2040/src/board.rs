@@ -30,7 +30,7 @@ pub type Input = rp2040_hal::gpio::Pin<DynPinId, FunctionSioInput, PullUp>;
 /// Every machine output and input as paw-hal drives them: step/dir/enable (the TMC2209s'
 /// MS1/MS2 are their UART address straps on this board: no microstep pins), spindle and fan
 /// PWM, coolant, one RC servo, the endstops and the probe.
-pub type Pins = MachinePins<Pin, Channel, Pin, Input, 1>;
+pub type Pins = MachinePins<PinAxes<Pin>, Channel, Pin, Input, 1>;
 
 /// One PWM slice channel: spindle (HE0, GPIO23, slice 3 B), fan (FAN1, GPIO17, slice 0 B),
 /// servo (the BLTouch header's control pin, GPIO29, slice 6 B), one type for paw-hal.
