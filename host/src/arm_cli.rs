@@ -100,7 +100,7 @@ pub fn run(a: &ArmArgs) -> Result<()> {
     if a.pid {
         let p = file
             .pid
-            .ok_or_else(|| UsageError("--pid needs a [pid] section in the file".into()))?;
+            .ok_or_else(|| UsageError::new("--pid needs a [pid] section in the file"))?;
         for (j, (rms, max)) in simulate_pid(&mut table, &p)?.iter().enumerate() {
             eprintln!(
                 "joint {}: tracking error RMS {rms:.4}°, max {max:.4}°",
@@ -134,7 +134,7 @@ pub fn field(file: &Path, plot: Option<&Path>, arm: Option<&Path>) -> Result<()>
     }
     let name = file.display().to_string();
     let f: FieldFile =
-        toml::from_str(&read(file)?).map_err(|e| UsageError(format!("{name}: {e}")))?;
+        toml::from_str(&read(file)?).map_err(|e| UsageError::new(format!("{name}: {e}")))?;
     if let Some(arm) = arm {
         return field_arm(&name, &f, arm, plot);
     }
@@ -148,13 +148,13 @@ pub fn field(file: &Path, plot: Option<&Path>, arm: Option<&Path>) -> Result<()>
         }
         3 => {
             if plot.is_some() {
-                return Err(UsageError("--plot draws 2-D fields only".into()).into());
+                return Err(UsageError::new("--plot draws 2-D fields only").into());
             }
             let r = field::run::<3>(&name, &f)?;
             describe(r.path.iter().map(|p| p.to_vec()).collect(), r.outcome.map())
         }
         n => {
-            return Err(UsageError(format!(
+            return Err(UsageError::new(format!(
                 "{name}: start has {n} coordinates; fields are 2-D or 3-D"
             ))
             .into())
@@ -258,7 +258,7 @@ fn field_arm(name: &str, f: &FieldFile, arm_file: &Path, plot: Option<&Path>) ->
                 &q,
                 &vec![0.0; m],
             )
-            .map_err(|e| UsageError(format!("joint {}: {e}", j + 1)))
+            .map_err(|e| UsageError::new(format!("joint {}: {e}", j + 1)))
         })
         .collect::<Result<Vec<_>, _>>()?;
     let joints: Vec<paw_arm::table::Joint<'_>> = splines

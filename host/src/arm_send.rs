@@ -15,7 +15,7 @@ use crate::UsageError;
 
 /// What drives each of `file`'s joints, with `cfg`'s settings for them.
 pub fn outputs(file: &ArmFile, cfg: &paw_gcode::MachineConfig) -> Result<ArmOutputs, UsageError> {
-    ArmOutputs::new(file.drives()?, file.steps(), cfg).map_err(UsageError)
+    ArmOutputs::new(file.drives()?, file.steps(), cfg).map_err(UsageError::new)
 }
 
 /// What `--report` writes for an arm run.
@@ -48,7 +48,7 @@ pub fn send(
     let outputs = outputs(file, &cfg)?;
     let drives = outputs.drives();
     // Checked whole before the board is even opened: a joint out of range moves nothing.
-    let cmds = plan_commands(plan, &outputs, paw_host::SIM_TICK_HZ).map_err(UsageError)?;
+    let cmds = plan_commands(plan, &outputs, paw_host::SIM_TICK_HZ).map_err(UsageError::new)?;
     let t = Duration::from_secs(30);
     let mut conn = paw_host::Board::open(port, cfg.baud, SimOptions::machine(&cfg))?;
     let client = &mut conn.client;
@@ -59,7 +59,7 @@ pub fn send(
     let cmds = if info.tick_hz == paw_host::SIM_TICK_HZ {
         cmds
     } else {
-        plan_commands(plan, &outputs, info.tick_hz).map_err(UsageError)?
+        plan_commands(plan, &outputs, info.tick_hz).map_err(UsageError::new)?
     };
     let segments = cmds
         .iter()

@@ -78,8 +78,8 @@ fn load_config_from(path: Option<&Path>) -> Result<MachineConfig, UsageError> {
     match path {
         Some(p) => {
             let text = std::fs::read_to_string(p)
-                .map_err(|e| UsageError(format!("{}: {e}", p.display())))?;
-            MachineConfig::from_toml(&p.display().to_string(), &text).map_err(UsageError)
+                .map_err(|e| UsageError::new(format!("{}: {e}", p.display())))?;
+            MachineConfig::from_toml(&p.display().to_string(), &text).map_err(UsageError::new)
         }
         None => Ok(MachineConfig::default()),
     }

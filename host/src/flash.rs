@@ -48,7 +48,10 @@ fn parse_address(s: &str) -> Result<u32, String> {
 /// `paw flash`.
 pub fn run(args: &FlashArgs) -> Result<()> {
     let image = Image::load(&args.firmware, args.address).map_err(|e| match e {
-        FlashError::Image(m) => anyhow::Error::new(UsageError(m)),
+        FlashError::Image(m) => anyhow::Error::new(UsageError::new(m)),
+        FlashError::NoAddress => {
+            anyhow::Error::new(UsageError::arg("--address", FlashError::NoAddress))
+        }
         other => other.into(),
     })?;
     let io = SerialTransport::open_even(&args.port, args.baud)

@@ -67,7 +67,7 @@ pub fn run(args: &JogArgs) -> Result<()> {
         return crate::jog_arm::run(args);
     }
     let port = args.port.clone().ok_or_else(|| {
-        crate::UsageError("paw jog needs --port (or --arm, which can jog the simulated arm)".into())
+        crate::UsageError::new("paw jog needs --port (or --arm, which can jog the simulated arm)")
     })?;
     let board = crate::serve::PortArgs {
         port,

@@ -47,10 +47,10 @@ pub fn run(args: &JogArgs) -> Result<()> {
     let drives = out.drives();
     let p0 = plan.poses[0];
     let start = [p0.x, p0.y, p0.z.to_degrees()];
-    let mut jog =
-        ArmJog::new(plan.arm, plan.elbow, out.clone(), start, args.t_nav).map_err(UsageError)?;
+    let mut jog = ArmJog::new(plan.arm, plan.elbow, out.clone(), start, args.t_nav)
+        .map_err(UsageError::new)?;
     if !(args.speed > 0.0 && args.speed <= 1000.0) {
-        return Err(UsageError("--speed: must be > 0 and at most 1000 mm/s".into()).into());
+        return Err(UsageError::new("--speed: must be > 0 and at most 1000 mm/s").into());
     }
     jog.speed = args.speed;
     let t = Duration::from_secs(10);
@@ -64,7 +64,7 @@ pub fn run(args: &JogArgs) -> Result<()> {
     for c in out.setup() {
         client.send(c, t)?;
     }
-    for c in approach(&out, jog.joints(), info.tick_hz).map_err(UsageError)? {
+    for c in approach(&out, jog.joints(), info.tick_hz).map_err(UsageError::new)? {
         client.send(c, t)?;
     }
     client.wait_idle()?;

@@ -18,7 +18,7 @@ pub enum Format {
 
 /// Reads a file, naming it in the error.
 pub fn read(path: &Path) -> Result<String, UsageError> {
-    std::fs::read_to_string(path).map_err(|e| UsageError(format!("{}: {e}", path.display())))
+    std::fs::read_to_string(path).map_err(|e| UsageError::new(format!("{}: {e}", path.display())))
 }
 
 /// Writes `text` to standard output. A reader that went away (`paw plan … | head`) ends the

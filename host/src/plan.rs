@@ -13,6 +13,15 @@ use crate::UsageError;
 use paw_arm::spline_file::splines_from_toml;
 use paw_arm::table::{tabulate, Joint, Table, Times};
 
+/// [`tabulate`] at the times the flags chose: its errors about the rate or the times are named
+/// by the flag that gave them (`--rate`, `--at`; the library says `rate`, `at`).
+pub fn sample(joints: &[Joint<'_>], times: &Times) -> Result<Table, UsageError> {
+    tabulate(joints, times).map_err(|e| match e.key() {
+        Some(k @ ("rate" | "at")) => UsageError::arg(&format!("--{k}"), e.why()),
+        _ => e,
+    })
+}
+
 /// Output options common to every `paw plan` profile.
 #[derive(Debug, Args, Clone)]
 pub struct Output {
@@ -182,10 +191,9 @@ pub fn lspb_spec(
         (None, Some(velocity), Some(accel), None) => LspbSpec::VelocityAccel { velocity, accel },
         (Some(duration), None, Some(accel), None) => LspbSpec::DurationAccel { duration, accel },
         _ => {
-            return Err(UsageError(
+            return Err(UsageError::new(
                 "lspb: give --duration --blend, --velocity --blend, --accel --blend, \
-                 --duration --velocity, --velocity --accel, or --duration --accel"
-                    .into(),
+                 --duration --velocity, --velocity --accel, or --duration --accel",
             ))
         }
     })
@@ -220,7 +228,7 @@ pub fn build(cmd: &PlanCommand) -> Result<(Table, String, &Output)> {
         | PlanCommand::Quintic { out, .. }
         | PlanCommand::Spline { out, .. } => out,
         PlanCommand::Arm(_) | PlanCommand::Field { .. } | PlanCommand::Scurve(_) => {
-            return Err(UsageError("arm, field and scurve are not tabulated here".into()).into())
+            return Err(UsageError::new("arm, field and scurve are not tabulated here").into())
         }
     };
     if let Some(p) = &out.plot {
@@ -249,12 +257,12 @@ pub fn build(cmd: &PlanCommand) -> Result<(Table, String, &Output)> {
                 p.velocity(),
                 p.acceleration()
             );
-            (tabulate(&[&p], &times)?, title)
+            (sample(&[&p], &times)?, title)
         }
         PlanCommand::Cubic { ends: e, .. } => {
             let c = Cubic::new(e.t0, e.t1, e.from, e.to, e.v0, e.v1).map_err(usage)?;
             (
-                tabulate(&[&c], &times)?,
+                sample(&[&c], &times)?,
                 format!("cubic {} → {}", e.from, e.to),
             )
         }
@@ -264,7 +272,7 @@ pub fn build(cmd: &PlanCommand) -> Result<(Table, String, &Output)> {
             let q =
                 Quintic::new(e.t0, e.t1, (e.from, e.v0, *a0), (e.to, e.v1, *a1)).map_err(usage)?;
             (
-                tabulate(&[&q], &times)?,
+                sample(&[&q], &times)?,
                 format!("quintic {} → {}", e.from, e.to),
             )
         }
@@ -276,7 +284,7 @@ pub fn build(cmd: &PlanCommand) -> Result<(Table, String, &Output)> {
             let splines = splines_from_toml(&file.display().to_string(), &text)?;
             let joints: Vec<Joint<'_>> = splines.iter().map(|s| s as Joint<'_>).collect();
             (
-                tabulate(&joints, &times)?,
+                sample(&joints, &times)?,
                 format!("spline {}", file.display()),
             )
         }
@@ -285,5 +293,5 @@ pub fn build(cmd: &PlanCommand) -> Result<(Table, String, &Output)> {
 }
 
 fn unreachable_usage() -> Result<(Table, String), UsageError> {
-    Err(UsageError("arm and field are not tabulated here".into()))
+    Err(UsageError::new("arm and field are not tabulated here"))
 }

@@ -3,11 +3,11 @@
 
 use anyhow::Result;
 use clap::Args;
-use paw_arm::table::{tabulate, Joint, Table, Times};
+use paw_arm::table::{Joint, Table, Times};
 use paw_plan::{JerkLimits, PlanError, SCurve, SCurves, State, Trajectory};
 
 use crate::output::Format;
-use crate::plan::Output;
+use crate::plan::{sample, Output};
 use crate::plot::{check_plot_path, plot_panels};
 use crate::UsageError;
 
@@ -121,7 +121,7 @@ fn spread(a: &ScurveArgs) -> Result<Dofs, UsageError> {
     ];
     let n = lists.iter().map(|(_, l)| l.len()).max().unwrap_or(1);
     if n > MAX_DOF {
-        return Err(UsageError(format!(
+        return Err(UsageError::new(format!(
             "at most {MAX_DOF} degrees of freedom (got {n})"
         )));
     }
@@ -212,7 +212,7 @@ pub fn run(a: &ScurveArgs) -> Result<()> {
         Some(list) => Times::At(list.clone()),
         None => Times::Rate(a.out.rate),
     };
-    let table = tabulate(&joints, &times)?;
+    let table = sample(&joints, &times)?;
     let duration = profiles.iter().map(|p| p.end_time()).fold(0.0, f64::max);
     match a.out.format {
         Format::Csv => crate::output::emit(&table.to_csv())?,

@@ -40,7 +40,7 @@ pub fn load_probed(
     (start, probes): Start<'_>,
     warn: bool,
 ) -> Result<Program> {
-    let bytes = read(file).map_err(|e| UsageError(e.to_string()))?;
+    let bytes = read(file).map_err(|e| UsageError::new(e.to_string()))?;
     let prog = parse_bytes_probed(&name(file), &bytes, cfg, start, probes);
     if warn {
         warnings(file, &prog);

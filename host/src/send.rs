@@ -164,7 +164,7 @@ fn resumable(args: &SendArgs, job: &Job) -> Result<()> {
         return Ok(());
     }
     match prepare::first_pause(job, args.optional_stop) {
-        Some(line) => Err(UsageError(format!(
+        Some(line) => Err(UsageError::new(format!(
             "{}:{line}: M0 pauses until `resume`, which needs a terminal or control lines on stdin; the program is stdin here: nothing sent",
             name(&args.file)
         ))
@@ -276,13 +276,12 @@ pub fn send(args: &SendArgs) -> Result<()> {
         plain,
     };
     // After a probe, the rest of the file is planned again from where the machine stopped.
-    let replan = |probes: &[[f64; 4]]| -> Result<Job, String> {
+    let replan = |probes: &[[f64; 4]]| -> Result<Job, paw_host::ReplanError> {
         let start = (origin, probes);
-        let prog =
-            load_probed(&args.file, &cfg, args.lenient, start, false).map_err(|e| e.to_string())?;
-        let prog = from_line(prog, &cfg, args.from_line, origin).map_err(|e| e.to_string())?;
+        let prog = load_probed(&args.file, &cfg, args.lenient, start, false)?;
+        let prog = from_line(prog, &cfg, args.from_line, origin)?;
         let job = job::build(&prog, &cfg, info.tick_hz);
-        board_rules(&args.file, &job, info.tick_hz, &cfg).map_err(|e| e.to_string())?;
+        board_rules(&args.file, &job, info.tick_hz, &cfg)?;
         Ok(job)
     };
     // The operator (or a script) drives the job with lines on stdin: hold, resume, stop —

@@ -74,16 +74,15 @@ pub fn sim(args: &SimArgs) -> Result<()> {
         }
     }
     if !args.bootloader && (args.nack_write.is_some() || args.drop_after_writes.is_some()) {
-        return Err(UsageError(
-            "--nack-write and --drop-after-writes are bootloader faults: add --bootloader".into(),
+        return Err(UsageError::new(
+            "--nack-write and --drop-after-writes are bootloader faults: add --bootloader",
         )
         .into());
     }
     if args.bootloader && (args.trace.is_some() || args.realtime) {
-        return Err(UsageError(
-            "--trace and --realtime are for the board, not --bootloader".into(),
-        )
-        .into());
+        return Err(
+            UsageError::new("--trace and --realtime are for the board, not --bootloader").into(),
+        );
     }
     let (io, slave, path) = open_pty()?;
     println!("{path}");

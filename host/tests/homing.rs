@@ -25,7 +25,7 @@ fn run(cfg_text: &str, gcode: &str) -> (Result<(Status, bool), SessionError>, Si
     assert!(prog.errors.is_empty(), "{:?}", prog.errors);
     let job = job::build(&prog, &cfg, SIM_TICK_HZ);
     let (mut client, stop, h) = common::sim_machine(false, true, None, cfg.sim);
-    let replan = |probes: &[[f64; 4]]| -> Result<Job, String> {
+    let replan = |probes: &[[f64; 4]]| -> Result<Job, paw_host::ReplanError> {
         let p = parse_bytes_probed("t.gcode", gcode.as_bytes(), &cfg, [0.0; 4], probes);
         Ok(job::build(&p, &cfg, SIM_TICK_HZ))
     };
@@ -327,10 +327,8 @@ fn paw_send_homes_probes_and_reports_the_contact_as_probe_mm() {
 fn a_pull_off_the_seek_cannot_stop_within_or_an_unordered_switch_is_refused_by_the_config() {
     let e = MachineConfig::from_toml("m.toml", "[axis.z]\nendstop = \"max\"\npull_off = 0.1\n")
         .unwrap_err();
-    assert!(
-        e.contains("axis.z.pull_off") && e.contains("0.364 mm the seek"),
-        "{e}"
-    );
+    assert_eq!(e.key(), Some("axis.z.pull_off"), "{e}");
+    assert!(e.to_string().contains("0.364 mm the seek"), "{e}");
     // Without a switch the homing keys are not checked (a slow Z without homing is fine).
     MachineConfig::from_toml("m.toml", "[axis.z]\nmax_accel = 10\n").unwrap();
     let e = MachineConfig::from_toml(
@@ -338,7 +336,12 @@ fn a_pull_off_the_seek_cannot_stop_within_or_an_unordered_switch_is_refused_by_t
         "homing_order = [\"x\"]\n[axis.y]\nendstop = \"min\"\n",
     )
     .unwrap_err();
-    assert!(e.contains("homing_order: axis y has an endstop"), "{e}");
+    assert_eq!(e.key(), Some("homing_order"), "{e}");
+    assert!(
+        e.to_string()
+            .contains("homing_order: axis y has an endstop"),
+        "{e}"
+    );
 }
 
 #[test]

@@ -174,14 +174,14 @@ pub struct ArmPlan {
 
 /// Parses and plans an arm file; every error names the key or keypoint.
 pub fn plan_arm(name: &str, text: &str) -> Result<(ArmPlan, ArmFile), InputError> {
-    let f: ArmFile = toml::from_str(text).map_err(|e| InputError(format!("{name}: {e}")))?;
-    let arm =
-        PlanarArm::new(f.arm.links).map_err(|e| InputError(format!("{name}: arm.links: {e}")))?;
+    let f: ArmFile = toml::from_str(text).map_err(|e| InputError::new(format!("{name}: {e}")))?;
+    let arm = PlanarArm::new(f.arm.links)
+        .map_err(|e| InputError::new(format!("{name}: arm.links: {e}")))?;
     let elbow = match f.arm.elbow.as_str() {
         "down" => Elbow::Down,
         "up" => Elbow::Up,
         other => {
-            return Err(InputError(format!(
+            return Err(InputError::new(format!(
                 "{name}: arm.elbow: `{other}` is neither \"down\" nor \"up\""
             )))
         }
@@ -190,13 +190,13 @@ pub fn plan_arm(name: &str, text: &str) -> Result<(ArmPlan, ArmFile), InputError
         "hermite" => SplineKind::Hermite,
         "c2" => SplineKind::C2,
         other => {
-            return Err(InputError(format!(
+            return Err(InputError::new(format!(
                 "{name}: trajectory.spline: `{other}` is neither \"hermite\" nor \"c2\""
             )))
         }
     };
     if f.keypoint.len() != f.trajectory.times.len() {
-        return Err(InputError(format!(
+        return Err(InputError::new(format!(
             "{name}: {} keypoints but {} times",
             f.keypoint.len(),
             f.trajectory.times.len()
@@ -220,7 +220,7 @@ pub fn plan_arm(name: &str, text: &str) -> Result<(ArmPlan, ArmFile), InputError
                 .all(|x| x.is_finite() && x.abs() <= MAX_KEYPOINT_VALUE)
         };
         if !bounded(&k.pose) || !bounded(&k.velocity) {
-            return Err(InputError(format!(
+            return Err(InputError::new(format!(
                 "{name}: keypoint {}: pose and velocity must be finite and within ±{MAX_KEYPOINT_VALUE}",
                 i + 1
             )));
@@ -229,7 +229,7 @@ pub fn plan_arm(name: &str, text: &str) -> Result<(ArmPlan, ArmFile), InputError
         let v = Vector3::new(k.velocity[0], k.velocity[1], k.velocity[2] * rad);
         let qi = arm
             .inverse(&pose, elbow)
-            .map_err(|e| InputError(format!("{name}: keypoint {}: {e}", i + 1)))?;
+            .map_err(|e| InputError::new(format!("{name}: keypoint {}: {e}", i + 1)))?;
         poses.push(pose);
         vels.push(v);
         q.push(qi);
@@ -245,7 +245,7 @@ pub fn plan_arm(name: &str, text: &str) -> Result<(ArmPlan, ArmFile), InputError
     for (i, (qi, v)) in q.iter().zip(&vels).enumerate() {
         let d = arm
             .joint_velocity(qi, v)
-            .map_err(|e| InputError(format!("{name}: keypoint {}: {e}", i + 1)))?;
+            .map_err(|e| InputError::new(format!("{name}: keypoint {}: {e}", i + 1)))?;
         qd.push(d);
     }
     let mut splines = Vec::new();
@@ -253,7 +253,7 @@ pub fn plan_arm(name: &str, text: &str) -> Result<(ArmPlan, ArmFile), InputError
         let qj: Vec<f64> = q.iter().map(|x| x[j]).collect();
         let vj: Vec<f64> = qd.iter().map(|x| x[j]).collect();
         let s = KeypointSpline::new(kind, &f.trajectory.times, &qj, &vj)
-            .map_err(|e| InputError(format!("{name}: trajectory: joint {}: {e}", j + 1)))?;
+            .map_err(|e| InputError::new(format!("{name}: trajectory: joint {}: {e}", j + 1)))?;
         splines.push(s);
     }
     // What the joints run, not what was asked of them (c2 sets its own inner velocities).
@@ -308,7 +308,7 @@ impl ArmPlan {
             let v: Vec<f64> = self.pose_velocities.iter().map(|x| x[c]).collect();
             task.push(
                 KeypointSpline::<f64, MAX_KEYPOINTS>::new(kind, &self.times, &p, &v)
-                    .map_err(|e| InputError(e.to_string()))?,
+                    .map_err(|e| InputError::new(e.to_string()))?,
             );
         }
         let sampler = Sampler::new(&task[0], self.rate).map_err(|e| InputError::arg("rate", e))?;
@@ -322,7 +322,7 @@ impl ArmPlan {
             let mut q = self
                 .arm
                 .inverse(&pose, elbow)
-                .map_err(|e| InputError(format!("t = {t:.4}: {e}")))?;
+                .map_err(|e| InputError::new(format!("t = {t:.4}: {e}")))?;
             for j in 0..3 {
                 let mut pair = [qprev[j], q[j]];
                 unwrap_angles(&mut pair);
@@ -332,7 +332,7 @@ impl ArmPlan {
             let qd = self
                 .arm
                 .joint_velocity(&q, &vel)
-                .map_err(|e| InputError(format!("t = {t:.4}: {e}")))?;
+                .map_err(|e| InputError::new(format!("t = {t:.4}: {e}")))?;
             let qdd = match prev {
                 Some((tp, qdp)) if t > tp => core::array::from_fn(|j| (qd[j] - qdp[j]) / (t - tp)),
                 _ => [0.0; 3],
@@ -400,15 +400,13 @@ pub fn simulate_pid(table: &mut Table, p: &PidSection) -> Result<Vec<(f64, f64)>
         out_max: p.torque_limit,
     };
     if !(p.inertia > 0.0) || !(p.friction >= 0.0) {
-        return Err(InputError(
-            "pid: inertia must be > 0 and friction ≥ 0".into(),
-        ));
+        return Err(InputError::new("pid: inertia must be > 0 and friction ≥ 0"));
     }
     let mut stats = Vec::new();
     let rows = table.rows.len();
     let mut actual = vec![[0.0f64; 3]; rows];
     for j in 0..3 {
-        let mut pid = Pid::new(gains).map_err(|e| InputError(format!("pid: {e}")))?;
+        let mut pid = Pid::new(gains).map_err(|e| InputError::new(format!("pid: {e}")))?;
         let (qc, vc) = (1 + j, 4 + j);
         let rad = PI / 180.0;
         let mut rotor = Rotor {
@@ -434,7 +432,7 @@ pub fn simulate_pid(table: &mut Table, p: &PidSection) -> Result<Vec<(f64, f64)>
             }
             let tau = pid
                 .update((qd, vd), (q, v), dt)
-                .map_err(|e| InputError(format!("pid: {e}")))?;
+                .map_err(|e| InputError::new(format!("pid: {e}")))?;
             // The plant, in 10 semi-implicit Euler substeps with τ held.
             rotor.advance(tau, dt, 10);
         }

@@ -58,12 +58,12 @@ pub const MAX_ITERATIONS: usize = 1_000_000;
 
 fn arr<const D: usize>(name: &str, what: &str, v: &[f64]) -> Result<[f64; D], InputError> {
     if let Some(bad) = v.iter().find(|x| !x.is_finite()) {
-        return Err(InputError(format!(
+        return Err(InputError::new(format!(
             "{name}: {what}: {bad} is not a finite number"
         )));
     }
     <[f64; D]>::try_from(v).map_err(|_| {
-        InputError(format!(
+        InputError::new(format!(
             "{name}: {what} has {} coordinates, expected {D}",
             v.len()
         ))
@@ -81,7 +81,9 @@ pub fn run<const D: usize>(name: &str, f: &FieldFile) -> Result<FieldRun<D>, Inp
         ("tolerance", f.tolerance),
     ] {
         if !(v.is_finite() && v > 0.0) {
-            return Err(InputError(format!("{name}: {k} must be greater than zero")));
+            return Err(InputError::new(format!(
+                "{name}: {k} must be greater than zero"
+            )));
         }
     }
     let mut field = Field {
@@ -94,7 +96,7 @@ pub fn run<const D: usize>(name: &str, f: &FieldFile) -> Result<FieldRun<D>, Inp
     };
     for (i, o) in f.obstacle.iter().enumerate() {
         if !(o.radius > 0.0) {
-            return Err(InputError(format!(
+            return Err(InputError::new(format!(
                 "{name}: obstacle {}: radius must be greater than zero",
                 i + 1
             )));
@@ -106,11 +108,11 @@ pub fn run<const D: usize>(name: &str, f: &FieldFile) -> Result<FieldRun<D>, Inp
                 center,
                 radius: o.radius,
             })
-            .map_err(|_| InputError(format!("{name}: too many obstacles")))?;
+            .map_err(|_| InputError::new(format!("{name}: too many obstacles")))?;
     }
     let start = arr(name, "start", &f.start)?;
     if f.max_iterations > MAX_ITERATIONS {
-        return Err(InputError(format!(
+        return Err(InputError::new(format!(
             "{name}: max_iterations {} is above the {MAX_ITERATIONS} paw runs",
             f.max_iterations
         )));
@@ -123,7 +125,7 @@ pub fn run<const D: usize>(name: &str, f: &FieldFile) -> Result<FieldRun<D>, Inp
             .sum::<f64>()
             .sqrt();
         if d <= o.radius {
-            return Err(InputError(format!(
+            return Err(InputError::new(format!(
                 "{name}: start is inside obstacle {} (distance {d:.4} from its centre, radius {})",
                 i + 1,
                 o.radius

@@ -26,9 +26,14 @@ pub enum Drive {
     Dc(u8),
 }
 
+/// A drive name that is not one (the name as given).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("`{0}`: use an axis (\"x\" … \"e\" or \"stepper x\"), \"servo N\" or \"dc N\" (N = 0…3)")]
+pub struct DriveNameError(pub String);
+
 impl FromStr for Drive {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
+    type Err = DriveNameError;
+    fn from_str(s: &str) -> Result<Self, DriveNameError> {
         let words: Vec<&str> = s.split_whitespace().collect();
         let axis = |w: &str| {
             ["x", "y", "z", "e"]
@@ -36,9 +41,7 @@ impl FromStr for Drive {
                 .position(|a| w.eq_ignore_ascii_case(a))
         };
         let number = |w: &str| w.parse::<u8>().ok().filter(|&n| usize::from(n) < 4);
-        let bad = || {
-            format!("`{s}`: use an axis (\"x\" … \"e\" or \"stepper x\"), \"servo N\" or \"dc N\" (N = 0…3)")
-        };
+        let bad = || DriveNameError(s.into());
         match words.as_slice() {
             [a] | ["stepper", a] => axis(a).map(Drive::Stepper).ok_or_else(bad),
             ["servo", n] => number(n).map(Drive::Servo).ok_or_else(bad),
@@ -80,9 +83,9 @@ impl JointsSection {
         for (j, text) in [&self.q1, &self.q2, &self.q3].into_iter().enumerate() {
             out[j] = text
                 .parse()
-                .map_err(|e| InputError(format!("joints.q{}: {e}", j + 1)))?;
+                .map_err(|e| InputError::new(format!("joints.q{}: {e}", j + 1)))?;
             if let Some(i) = out[..j].iter().position(|d| *d == out[j]) {
-                return Err(InputError(format!(
+                return Err(InputError::new(format!(
                     "joints.q{}: {} already drives q{}",
                     j + 1,
                     out[j],

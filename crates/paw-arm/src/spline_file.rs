@@ -30,14 +30,17 @@ pub fn splines_from_toml(
     name: &str,
     text: &str,
 ) -> Result<Vec<KeypointSpline<f64, MAX_KEYPOINTS>>, InputError> {
-    let file: SplineFile = toml::from_str(text).map_err(|e| InputError(format!("{name}: {e}")))?;
+    let file: SplineFile =
+        toml::from_str(text).map_err(|e| InputError::new(format!("{name}: {e}")))?;
     let kind = if file.c2 {
         SplineKind::C2
     } else {
         SplineKind::Hermite
     };
     if file.positions.is_empty() {
-        return Err(InputError(format!("{name}: positions: no joints given")));
+        return Err(InputError::new(format!(
+            "{name}: positions: no joints given"
+        )));
     }
     let m = file.times.len();
     let rest = vec![0.0; m];
@@ -45,17 +48,17 @@ pub fn splines_from_toml(
     for (j, q) in file.positions.iter().enumerate() {
         let v = match (&file.velocities, kind) {
             (Some(v), _) => v.get(j).ok_or_else(|| {
-                InputError(format!("{name}: velocities: no entry for joint {}", j + 1))
+                InputError::new(format!("{name}: velocities: no entry for joint {}", j + 1))
             })?,
             (None, SplineKind::C2) => &rest,
             (None, SplineKind::Hermite) => {
-                return Err(InputError(format!(
+                return Err(InputError::new(format!(
                     "{name}: velocities are required unless c2 = true"
                 )))
             }
         };
         let s = KeypointSpline::new(kind, &file.times, q, v)
-            .map_err(|e| InputError(format!("{name}: joint {}: {e}", j + 1)))?;
+            .map_err(|e| InputError::new(format!("{name}: joint {}: {e}", j + 1)))?;
         joints.push(s);
     }
     Ok(joints)

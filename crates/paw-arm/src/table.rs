@@ -73,25 +73,22 @@ pub fn short(x: f64) -> String {
 pub fn tabulate(joints: &[Joint<'_>], times: &Times) -> Result<Table, InputError> {
     let first = joints
         .first()
-        .ok_or_else(|| InputError("nothing to tabulate: no joints".into()))?;
+        .ok_or_else(|| InputError::new("nothing to tabulate: no joints"))?;
     let ts: Vec<f64> = match times {
         Times::Rate(rate) => {
-            let sampler = Sampler::new(*first, *rate).map_err(|e| InputError::arg("--rate", e))?;
-            check_samples(first.end_time() - first.start_time(), *rate, "--rate")?;
+            let sampler = Sampler::new(*first, *rate).map_err(|e| InputError::arg("rate", e))?;
+            check_samples(first.end_time() - first.start_time(), *rate, "rate")?;
             sampler.map(|(t, _)| t).collect()
         }
         Times::At(list) => {
             if list.len() > MAX_SAMPLES {
                 return Err(InputError::arg(
-                    "--at",
+                    "at",
                     format!("at most {MAX_SAMPLES} times"),
                 ));
             }
             if let Some(bad) = list.iter().find(|t| !t.is_finite()) {
-                return Err(InputError::arg(
-                    "--at",
-                    format!("{bad} is not a finite time"),
-                ));
+                return Err(InputError::arg("at", format!("{bad} is not a finite time")));
             }
             list.clone()
         }

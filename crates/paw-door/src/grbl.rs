@@ -349,7 +349,7 @@ impl Grbl {
             self.error(code::SYSTEM_GC_LOCK, "");
             return Ok(());
         }
-        match m.line(self.line_no, text, self.check) {
+        match m.line(self.line_no, text, self.check).map_err(|e| e.msg) {
             Ok(taken) => {
                 for w in &taken.warnings {
                     self.say(&format!("[MSG:paw: {w}]"));

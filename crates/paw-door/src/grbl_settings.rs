@@ -3,28 +3,28 @@
 //! comments and layout). Settings paw has no figure for are reported at the value paw behaves
 //! as, and refuse writes.
 
-use std::path::Path;
-
-use paw_gcode::config::Endstop;
+use paw_gcode::config::{ConfigError, Endstop};
+use paw_gcode::config_edit::{Edit, Setting};
 use paw_gcode::MachineConfig;
-use toml_edit::{value, Array, DocumentMut, Item};
 
-/// Axis tables of the configuration file, X Y Z E.
-const AXES: [&str; 4] = ["x", "y", "z", "e"];
-
-/// One key to write into the file: its table path, the key, the new value (`None`: remove).
-pub struct Edit {
-    path: Vec<&'static str>,
-    key: &'static str,
-    item: Option<Item>,
-}
-
-fn edit(path: &[&'static str], key: &'static str, item: Option<Item>) -> Edit {
-    Edit {
-        path: path.to_vec(),
-        key,
-        item,
-    }
+/// Why a `$N=value` is refused.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SettingError {
+    /// The value is not a finite number.
+    #[error("${0}: {1} is not a number")]
+    NotANumber(u32, f64),
+    /// `$0` outside what a driver's pulse can be.
+    #[error("$0: {0} µs is outside 0.001…100 µs")]
+    PulseRange(f64),
+    /// A setting Grbl has and paw keeps fixed.
+    #[error("${0} is fixed on a paw board (docs/frontends.md)")]
+    Fixed(u32),
+    /// A setting Grbl does not have.
+    #[error("${0} is not a setting")]
+    Unknown(u32),
+    /// The configuration with the new value does not validate.
+    #[error(transparent)]
+    Config(#[from] ConfigError),
 }
 
 /// Every setting `$$` lists, in order, with its value.
@@ -84,64 +84,48 @@ pub fn read(cfg: &MachineConfig, n: u32) -> Option<f64> {
 }
 
 /// Changes setting `n` to `v` in `cfg` (which then must still validate): the file edits that
-/// keep it, or why it cannot be written.
-pub fn write(cfg: &mut MachineConfig, n: u32, v: f64) -> Result<Vec<Edit>, String> {
+/// keep it ([`MachineConfig::edits`]), or why it cannot be written.
+pub fn write(cfg: &mut MachineConfig, n: u32, v: f64) -> Result<Vec<Edit>, SettingError> {
     if !v.is_finite() {
-        return Err(format!("${n}: {v} is not a number"));
+        return Err(SettingError::NotANumber(n, v));
     }
     let flag = v != 0.0;
     let bits = v as u32;
-    let mut edits = Vec::new();
-    match n {
+    let setting = match n {
         0 => {
             // Every axis' shortest step pulse, as Grbl's one setting is.
             let ns = (v * 1000.0).round();
             if !(1.0..=100_000.0).contains(&ns) {
-                return Err(format!("$0: {v} µs is outside 0.001…100 µs"));
+                return Err(SettingError::PulseRange(v));
             }
-            for (k, &name) in AXES.iter().enumerate() {
-                cfg.axes[k].step_pulse_ns = Some(ns as u32);
-                edits.push(edit(
-                    &["axis", name],
-                    "step_pulse_ns",
-                    Some(value(ns as i64)),
-                ));
+            for a in &mut cfg.axes {
+                a.step_pulse_ns = Some(ns as u32);
             }
+            Setting::StepPulse
         }
         3 => {
-            for (k, &name) in AXES[..3].iter().enumerate() {
-                cfg.axes[k].invert = bits & (1 << k) != 0;
-                edits.push(edit(
-                    &["axis", name],
-                    "invert",
-                    Some(value(cfg.axes[k].invert)),
-                ));
+            for (k, a) in cfg.axes[..3].iter_mut().enumerate() {
+                a.invert = bits & (1 << k) != 0;
             }
+            Setting::Invert
         }
         11 => {
             cfg.junction_deviation = v;
-            edits.push(edit(&[], "junction_deviation", Some(value(v))));
+            Setting::JunctionDeviation
         }
         12 => {
             cfg.arc_tolerance = v;
-            edits.push(edit(&[], "arc_tolerance", Some(value(v))));
+            Setting::ArcTolerance
         }
         20 => {
-            for (k, &name) in AXES[..3].iter().enumerate() {
-                let a = &mut cfg.axes[k];
+            for a in &mut cfg.axes[..3] {
                 a.soft_limits = flag.then_some((0.0, a.travel));
-                let item = a.soft_limits.map(|(lo, hi)| {
-                    let mut arr = Array::new();
-                    arr.push(lo);
-                    arr.push(hi);
-                    value(arr)
-                });
-                edits.push(edit(&["axis", name], "soft_limits", item));
             }
+            Setting::SoftLimits
         }
         21 => {
             cfg.hard_limits = flag;
-            edits.push(edit(&[], "hard_limits", Some(value(flag))));
+            Setting::HardLimits
         }
         22 | 23 => {
             let homing = if n == 22 {
@@ -154,89 +138,49 @@ pub fn write(cfg: &mut MachineConfig, n: u32, v: f64) -> Result<Vec<Edit>, Strin
             } else {
                 read(cfg, 23).unwrap_or(7.0) as u32
             };
-            for (k, &name) in AXES[..3].iter().enumerate() {
-                let end =
-                    if toward_min & (1 << k) != 0 || (n == 22 && cfg.axes[k].endstop.is_none()) {
-                        Endstop::Min
-                    } else {
-                        Endstop::Max
-                    };
-                cfg.axes[k].endstop = homing.then_some(end);
-                let item = homing.then(|| value(if end == Endstop::Min { "min" } else { "max" }));
-                edits.push(edit(&["axis", name], "endstop", item));
+            for (k, a) in cfg.axes[..3].iter_mut().enumerate() {
+                let end = if toward_min & (1 << k) != 0 || (n == 22 && a.endstop.is_none()) {
+                    Endstop::Min
+                } else {
+                    Endstop::Max
+                };
+                a.endstop = homing.then_some(end);
             }
+            Setting::Endstops
         }
         24 | 25 | 27 => {
-            let key = match n {
-                24 => "homing_feed",
-                25 => "homing_seek",
-                _ => "pull_off",
-            };
-            for (k, &name) in AXES[..3].iter().enumerate() {
-                let a = &mut cfg.axes[k];
+            for a in &mut cfg.axes[..3] {
                 *match n {
                     24 => &mut a.homing_feed,
                     25 => &mut a.homing_seek,
                     _ => &mut a.pull_off,
                 } = v;
-                edits.push(edit(&["axis", name], key, Some(value(v))));
+            }
+            match n {
+                24 => Setting::HomingFeed,
+                25 => Setting::HomingSeek,
+                _ => Setting::PullOff,
             }
         }
         30 => {
             cfg.spindle_max_s = v;
-            edits.push(edit(&["spindle"], "max_s", Some(value(v))));
+            Setting::SpindleMaxS
         }
         100..=133 if (n % 10) < 4 => {
             let k = (n % 10) as usize;
             let a = &mut cfg.axes[k];
-            let (field, key) = match n / 10 {
-                10 => (&mut a.steps_per_mm, "steps_per_mm"),
-                11 => (&mut a.max_feed, "max_feed"),
-                12 => (&mut a.max_accel, "max_accel"),
-                _ => (&mut a.travel, "travel"),
+            let (field, setting) = match n / 10 {
+                10 => (&mut a.steps_per_mm, Setting::StepsPerMm(k)),
+                11 => (&mut a.max_feed, Setting::MaxFeed(k)),
+                12 => (&mut a.max_accel, Setting::MaxAccel(k)),
+                _ => (&mut a.travel, Setting::Travel(k)),
             };
             *field = v;
-            edits.push(edit(&["axis", AXES[k]], key, Some(value(v))));
+            setting
         }
-        _ if read(cfg, n).is_some() => {
-            return Err(format!("${n} is fixed on a paw board (docs/frontends.md)"))
-        }
-        _ => return Err(format!("${n} is not a setting")),
-    }
-    cfg.validate()?;
-    Ok(edits)
-}
-
-/// Applies `edits` to the configuration file at `path` (created when missing), keeping the
-/// rest of it as it was.
-pub fn save(path: &Path, edits: Vec<Edit>) -> Result<(), String> {
-    let text = match std::fs::read_to_string(path) {
-        Ok(t) => t,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => String::new(),
-        Err(e) => return Err(format!("{}: {e}", path.display())),
+        _ if read(cfg, n).is_some() => return Err(SettingError::Fixed(n)),
+        _ => return Err(SettingError::Unknown(n)),
     };
-    let mut doc: DocumentMut = text
-        .parse()
-        .map_err(|e| format!("{}: {e}", path.display()))?;
-    for e in edits {
-        let mut table = doc.as_table_mut();
-        for part in &e.path {
-            let entry = table.entry(part).or_insert(toml_edit::table());
-            if let Some(t) = entry.as_table_mut() {
-                t.set_implicit(true);
-            }
-            table = entry
-                .as_table_mut()
-                .ok_or_else(|| format!("{}: `{part}` is not a table", path.display()))?;
-        }
-        match e.item {
-            Some(item) => {
-                table.insert(e.key, item);
-            }
-            None => {
-                table.remove(e.key);
-            }
-        }
-    }
-    std::fs::write(path, doc.to_string()).map_err(|e| format!("{}: {e}", path.display()))
+    cfg.validate()?;
+    Ok(cfg.edits(setting))
 }

@@ -227,11 +227,16 @@ impl<T: Transport> Machine<T> {
             && self.running.is_empty()
     }
 
-    /// Interprets line `n` and queues what it does; `Err` with the message when it is bad
-    /// (nothing of it runs). With `check`, the line is only interpreted (Grbl's `$C`).
-    pub fn line(&mut self, n: usize, text: &str, check: bool) -> Result<Taken, String> {
+    /// Interprets line `n` and queues what it does; `Err` with what is wrong and where when it
+    /// is bad (nothing of it runs). With `check`, the line is only interpreted (Grbl's `$C`).
+    pub fn line(
+        &mut self,
+        n: usize,
+        text: &str,
+        check: bool,
+    ) -> Result<Taken, paw_gcode::GcodeError> {
         self.last_input = Instant::now();
-        let (ops, warns) = self.interp.line(n, Ok(text)).map_err(|e| e.msg)?;
+        let (ops, warns) = self.interp.line(n, Ok(text))?;
         if self.journal.is_some() {
             if self.texts.len() >= usize::from(self.capacity) + 2 * BLOCKS + 8 {
                 self.texts.pop_front();

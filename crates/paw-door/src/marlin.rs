@@ -345,7 +345,7 @@ impl Marlin {
                 self.say("Error:Printer halted. kill() called! (M999 clears it)");
                 self.say("ok");
             }
-            _ => match m.line(self.count, &text, false) {
+            _ => match m.line(self.count, &text, false).map_err(|e| e.msg) {
                 Ok(taken) => {
                     for w in &taken.warnings {
                         self.say(&format!("echo:paw: {w}"));

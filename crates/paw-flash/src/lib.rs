@@ -19,6 +19,9 @@ pub enum FlashError {
     /// The image file is unusable (unreadable, not an image, does not fit the flash).
     #[error("{0}")]
     Image(String),
+    /// A raw binary was given without the address it loads at (an ELF carries its own).
+    #[error("a raw binary needs its load address")]
+    NoAddress,
     /// The bootloader did not answer in time.
     #[error("timeout: no answer to {what} within {timeout:?} (is BOOT0 high, the board reset, the wiring right?)")]
     Timeout {
@@ -135,9 +138,7 @@ impl Image {
                 entry: Some(elf.entry() as u32),
             }
         } else {
-            let addr = address.ok_or_else(|| {
-                FlashError::Image("--address: a raw binary needs its load address".into())
-            })?;
+            let addr = address.ok_or(FlashError::NoAddress)?;
             Self {
                 chunks: vec![Chunk { addr, data }],
                 entry: None,

@@ -25,18 +25,18 @@ impl Arc {
         end: [f64; 2],
         r: f64,
         clockwise: bool,
-    ) -> Result<[f64; 2], String> {
+    ) -> Result<[f64; 2], ArcError> {
         let (dx, dy) = (end[0] - start[0], end[1] - start[1]);
         let d = dx.hypot(dy);
         if d < 1e-9 {
-            return Err("an R arc needs an end point different from its start (use I/J/K for a full circle)".into());
+            return Err(ArcError::RInPlace);
         }
         let h2 = r * r - d * d / 4.0;
         if h2 < -1e-9 * r * r {
-            return Err(format!(
-                "radius {} is too small for a chord of {d:.4}",
-                r.abs()
-            ));
+            return Err(ArcError::RadiusTooSmall {
+                radius: r.abs(),
+                chord: d,
+            });
         }
         let h = h2.max(0.0).sqrt();
         // Offset from the chord midpoint, to the right of the travel direction for CW short arcs.
@@ -67,18 +67,14 @@ impl Arc {
     }
 
     /// Checks that the end lies on the circle through the start (within 0.002 mm or 0.1 %).
-    pub fn check(&self) -> Result<(), String> {
+    pub fn check(&self) -> Result<(), ArcError> {
         let r0 = self.radius();
         let r1 = (self.end[0] - self.center[0]).hypot(self.end[1] - self.center[1]);
         if !(r0 >= MIN_RADIUS) {
-            return Err(format!(
-                "arc radius {r0:.6} mm is below the {MIN_RADIUS} mm a board can resolve"
-            ));
+            return Err(ArcError::TooSmall { radius: r0 });
         }
         if (r0 - r1).abs() > 0.002_f64.max(r0 * 1e-3) {
-            return Err(format!(
-                "arc end is not on the circle: radius {r0:.4} at the start, {r1:.4} at the end"
-            ));
+            return Err(ArcError::OffCircle { start: r0, end: r1 });
         }
         Ok(())
     }
@@ -86,10 +82,10 @@ impl Arc {
     /// The chord end points (excluding the start, including the end) such that no chord strays
     /// more than `tolerance` from the arc. Each point is (a, b, fraction of the sweep). More
     /// than [`MAX_CHORDS`] chords is an error that says so (checked before any is made).
-    pub fn chords(&self, tolerance: f64) -> Result<Vec<([f64; 2], f64)>, String> {
+    pub fn chords(&self, tolerance: f64) -> Result<Vec<([f64; 2], f64)>, ArcError> {
         let r = self.radius();
         if !(r >= MIN_RADIUS) || !r.is_finite() {
-            return Err(format!("arc radius {r} mm is not usable"));
+            return Err(ArcError::Unusable { radius: r });
         }
         let sweep = self.sweep();
         let tol = tolerance.max(1e-6).min(r);
@@ -97,10 +93,11 @@ impl Arc {
         let theta = 2.0 * (1.0 - tol / r).acos();
         let needed = (sweep.abs() / theta).ceil();
         if !(needed <= MAX_CHORDS as f64) {
-            return Err(format!(
-                "this arc (radius {r:.3} mm) needs {needed:.0} chords at arc_tolerance {tolerance} \
-                 mm; paw makes at most {MAX_CHORDS} per arc"
-            ));
+            return Err(ArcError::TooManyChords {
+                radius: r,
+                needed,
+                tolerance,
+            });
         }
         let n = (needed as usize).max(1);
         let a0 = (self.start[1] - self.center[1]).atan2(self.start[0] - self.center[0]);
@@ -118,4 +115,53 @@ impl Arc {
             })
             .collect())
     }
+}
+
+/// Why an arc cannot be made into chords.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+pub enum ArcError {
+    /// An `R` arc that ends where it starts: no one circle through the two.
+    #[error("an R arc needs an end point different from its start (use I/J/K for a full circle)")]
+    RInPlace,
+    /// An `R` arc whose radius cannot span its chord.
+    #[error("radius {radius} is too small for a chord of {chord:.4}")]
+    RadiusTooSmall {
+        /// The radius, mm.
+        radius: f64,
+        /// The chord from start to end, mm.
+        chord: f64,
+    },
+    /// Its radius is below what a board resolves.
+    #[error("arc radius {radius:.6} mm is below the {MIN_RADIUS} mm a board can resolve")]
+    TooSmall {
+        /// The radius at the start, mm.
+        radius: f64,
+    },
+    /// Its end is not on the circle through its start.
+    #[error("arc end is not on the circle: radius {start:.4} at the start, {end:.4} at the end")]
+    OffCircle {
+        /// The radius at the start, mm.
+        start: f64,
+        /// The end's distance from the centre, mm.
+        end: f64,
+    },
+    /// Its radius is not a usable number.
+    #[error("arc radius {radius} mm is not usable")]
+    Unusable {
+        /// The radius, mm.
+        radius: f64,
+    },
+    /// It would take more chords than paw makes of one arc.
+    #[error(
+        "this arc (radius {radius:.3} mm) needs {needed:.0} chords at arc_tolerance {tolerance} mm; \
+         paw makes at most {MAX_CHORDS} per arc"
+    )]
+    TooManyChords {
+        /// The radius, mm.
+        radius: f64,
+        /// The chords it needs.
+        needed: f64,
+        /// The arc tolerance asked for, mm.
+        tolerance: f64,
+    },
 }

@@ -335,10 +335,78 @@ impl Default for MachineConfig {
     }
 }
 
+/// What is wrong with a machine configuration.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum ConfigError {
+    /// The text is not TOML of the configuration's shape.
+    #[error("{file}: {message}")]
+    Syntax {
+        /// The file's name, as the caller gave it.
+        file: String,
+        /// The TOML reader's message.
+        message: String,
+    },
+    /// A value out of its range or at odds with another: the key it sits at (`axis.x.microstep`,
+    /// `ramp`) and why.
+    #[error("{key}: {why}")]
+    Value {
+        /// The value's key, dotted from the file's root.
+        key: String,
+        /// What is wrong with it.
+        why: String,
+    },
+    /// A problem found in a named file.
+    #[error("{file}: {error}")]
+    In {
+        /// The file's name.
+        file: String,
+        /// The problem.
+        error: Box<ConfigError>,
+    },
+}
+
+impl ConfigError {
+    /// A value at `key` that is wrong for reason `why`.
+    pub fn value(key: impl Into<String>, why: impl Into<String>) -> Self {
+        Self::Value {
+            key: key.into(),
+            why: why.into(),
+        }
+    }
+
+    /// The key of the value at fault, when the error is about one (`axis.z.pull_off`).
+    pub fn key(&self) -> Option<&str> {
+        match self {
+            Self::Value { key, .. } => Some(key),
+            Self::In { error, .. } => error.key(),
+            Self::Syntax { .. } => None,
+        }
+    }
+
+    /// The same error with its key under `table` (`microstep` under `axis.x`).
+    fn under(self, table: &str) -> Self {
+        match self {
+            Self::Value { key, why } => Self::value(format!("{table}.{key}"), why),
+            other => other,
+        }
+    }
+
+    /// The same error, said to be in `file`.
+    pub(crate) fn in_file(self, file: &str) -> Self {
+        Self::In {
+            file: file.into(),
+            error: Box::new(self),
+        }
+    }
+}
+
 impl MachineConfig {
     /// Parses a configuration file's text; `name` is used in messages.
-    pub fn from_toml(name: &str, text: &str) -> Result<Self, String> {
-        let f: File = toml::from_str(text).map_err(|e| format!("{name}: {e}"))?;
+    pub fn from_toml(name: &str, text: &str) -> Result<Self, ConfigError> {
+        let f: File = toml::from_str(text).map_err(|e| ConfigError::Syntax {
+            file: name.into(),
+            message: e.to_string(),
+        })?;
         let d = Self::default();
         let [dx, dy, dz, de] = d.axes.clone();
         let a = f.axis.unwrap_or_default();
@@ -352,102 +420,113 @@ impl MachineConfig {
             baud: f.baud.unwrap_or(d.baud),
             spindle_max_s: f.spindle.and_then(|s| s.max_s).unwrap_or(d.spindle_max_s),
             servos: numbered(f.servo.unwrap_or_default(), "servo", "servo outputs")
-                .map_err(|e| format!("{name}: {e}"))?,
+                .map_err(|e| e.in_file(name))?,
             joints: numbered(f.joint.unwrap_or_default(), "joint", "DC joints")
-                .map_err(|e| format!("{name}: {e}"))?,
+                .map_err(|e| e.in_file(name))?,
             hard_limits: f.hard_limits.unwrap_or(d.hard_limits),
             homing_order: match f.homing_order {
-                Some(v) => homing_order(&v).map_err(|e| format!("{name}: homing_order: {e}"))?,
+                Some(v) => homing_order(&v).map_err(|e| e.in_file(name))?,
                 None => d.homing_order,
             },
             host_timeout_ms: f.host_timeout_ms.unwrap_or(d.host_timeout_ms),
             sim: f.sim.unwrap_or_default(),
         };
-        cfg.validate().map_err(|e| format!("{name}: {e}"))?;
+        cfg.validate().map_err(|e| e.in_file(name))?;
         Ok(cfg)
     }
 
     /// Checks every value is in range.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), ConfigError> {
         for (a, name) in self.axes.iter().zip(["x", "y", "z", "e"]) {
             let pos = |v: f64| v.is_finite() && v > 0.0;
             if !pos(a.steps_per_mm) || !pos(a.max_feed) || !pos(a.max_accel) {
-                return Err(format!(
-                    "axis.{name}: steps_per_mm, max_feed and max_accel must be greater than zero"
+                return Err(ConfigError::value(
+                    format!("axis.{name}"),
+                    "steps_per_mm, max_feed and max_accel must be greater than zero",
                 ));
             }
             // What the board can be told: whole thousandths of a step per mm, whole mm/min and
             // mm/s² (docs/protocol.md), and a step rate that stays finite.
             if !(a.steps_per_mm >= MIN_STEPS_PER_MM && a.steps_per_mm <= MAX_STEPS_PER_MM) {
-                return Err(format!(
-                    "axis.{name}.steps_per_mm: {} is outside {MIN_STEPS_PER_MM}…{MAX_STEPS_PER_MM} steps per mm",
-                    a.steps_per_mm
+                return Err(ConfigError::value(
+                    format!("axis.{name}.steps_per_mm"),
+                    format!(
+                        "{} is outside {MIN_STEPS_PER_MM}…{MAX_STEPS_PER_MM} steps per mm",
+                        a.steps_per_mm
+                    ),
                 ));
             }
             if !(a.max_feed >= 1.0 && a.max_feed <= 1.0e6) {
-                return Err(format!(
-                    "axis.{name}.max_feed: {} is outside 1…1000000 mm/min",
-                    a.max_feed
+                return Err(ConfigError::value(
+                    format!("axis.{name}.max_feed"),
+                    format!("{} is outside 1…1000000 mm/min", a.max_feed),
                 ));
             }
             if !(a.max_accel >= 1.0 && a.max_accel <= 1.0e6) {
-                return Err(format!(
-                    "axis.{name}.max_accel: {} is outside 1…1000000 mm/s²",
-                    a.max_accel
+                return Err(ConfigError::value(
+                    format!("axis.{name}.max_accel"),
+                    format!("{} is outside 1…1000000 mm/s²", a.max_accel),
                 ));
             }
             if !(a.max_jerk == 0.0 || (a.max_jerk >= 10.0 && a.max_jerk <= 1.0e9)) {
-                return Err(format!(
-                    "axis.{name}.max_jerk: {} is outside 10…1000000000 mm/s³ (0: none)",
-                    a.max_jerk
+                return Err(ConfigError::value(
+                    format!("axis.{name}.max_jerk"),
+                    format!("{} is outside 10…1000000000 mm/s³ (0: none)", a.max_jerk),
                 ));
             }
             if paw_plan::Microstep::new(a.microstep).is_err() {
-                return Err(format!(
-                    "axis.{name}.microstep: {} is not one of 1, 2, 4, … 256",
-                    a.microstep
+                return Err(ConfigError::value(
+                    format!("axis.{name}.microstep"),
+                    format!("{} is not one of 1, 2, 4, … 256", a.microstep),
                 ));
             }
             check_microstep(a.driver, a.microstep)
-                .map_err(|e| format!("axis.{name}.microstep: {e}"))?;
+                .map_err(|e| ConfigError::value(format!("axis.{name}.microstep"), e.to_string()))?;
             for (key, ns) in [
                 ("step_pulse_ns", a.step_pulse_ns),
                 ("dir_setup_ns", a.dir_setup_ns),
             ] {
                 if ns.is_some_and(|ns| !(1..=100_000).contains(&ns)) {
-                    return Err(format!(
-                        "axis.{name}.{key}: {} is outside 1…100000 ns",
-                        ns.unwrap_or(0)
+                    return Err(ConfigError::value(
+                        format!("axis.{name}.{key}"),
+                        format!("{} is outside 1…100000 ns", ns.unwrap_or(0)),
                     ));
                 }
             }
             if let Some((lo, hi)) = a.soft_limits {
                 if !(lo < hi) {
-                    return Err(format!(
-                        "axis.{name}.soft_limits: the minimum must be below the maximum"
+                    return Err(ConfigError::value(
+                        format!("axis.{name}.soft_limits"),
+                        "the minimum must be below the maximum",
                     ));
                 }
             }
             if a.endstop.is_some() {
-                check_homing(a).map_err(|e| format!("axis.{name}.{e}"))?;
+                check_homing(a).map_err(|e| e.under(&format!("axis.{name}")))?;
             }
         }
         for k in (0..3).filter(|&k| self.axes[k].endstop.is_some()) {
             if !self.homing_order.contains(&k) {
-                return Err(format!(
-                    "homing_order: axis {} has an endstop but is not in the order",
-                    ["x", "y", "z"][k]
+                return Err(ConfigError::value(
+                    "homing_order",
+                    format!(
+                        "axis {} has an endstop but is not in the order",
+                        ["x", "y", "z"][k]
+                    ),
                 ));
             }
         }
         if self.axes[3].endstop.is_some() {
-            return Err("axis.e.endstop: the extruder has no limit switch (X, Y and Z do)".into());
+            return Err(ConfigError::value(
+                "axis.e.endstop",
+                "the extruder has no limit switch (X, Y and Z do)",
+            ));
         }
         if self.hard_limits && self.limit_mask() == 0 {
-            return Err(
-                "hard_limits: no axis has an endstop (set [axis.N] endstop = \"min\" or \"max\")"
-                    .into(),
-            );
+            return Err(ConfigError::value(
+                "hard_limits",
+                "no axis has an endstop (set [axis.N] endstop = \"min\" or \"max\")",
+            ));
         }
         if self
             .sim
@@ -457,21 +536,31 @@ impl MachineConfig {
             .flatten()
             .any(|v| !v.is_finite())
         {
-            return Err("sim.endstops: positions must be finite numbers of mm".into());
+            return Err(ConfigError::value(
+                "sim.endstops",
+                "positions must be finite numbers of mm",
+            ));
         }
         let names = ["estop", "hold", "start"];
         for (s, name) in self.sim.buttons.seconds().iter().zip(names) {
             if s.is_some_and(|s| !(s.is_finite() && (0.0..=1.0e6).contains(&s))) {
-                return Err(format!(
-                    "sim.buttons.{name}: must be a time in seconds from 0 to 1000000"
+                return Err(ConfigError::value(
+                    format!("sim.buttons.{name}"),
+                    "must be a time in seconds from 0 to 1000000",
                 ));
             }
         }
         if self.sim.probe_z.is_some_and(|v| !v.is_finite()) {
-            return Err("sim.probe_z: must be a finite number of mm".into());
+            return Err(ConfigError::value(
+                "sim.probe_z",
+                "must be a finite number of mm",
+            ));
         }
         if !(self.spindle_max_s > 0.0 && self.spindle_max_s.is_finite()) {
-            return Err("spindle.max_s must be greater than zero".into());
+            return Err(ConfigError::value(
+                "spindle.max_s",
+                "must be greater than zero",
+            ));
         }
         for (n, j) in self.joints.iter().enumerate() {
             if let Some(j) = j {
@@ -482,19 +571,32 @@ impl MachineConfig {
             let Some(sv) = sv else { continue };
             let us = |v: f64| (1.0..=20_000.0).contains(&v);
             if !us(sv.min_us) || !us(sv.max_us) {
-                return Err(format!(
-                    "servo.{n}: min_us and max_us must be pulse widths of 1…20000 µs (a 50 Hz frame)"
+                return Err(ConfigError::value(
+                    format!("servo.{n}"),
+                    "min_us and max_us must be pulse widths of 1…20000 µs (a 50 Hz frame)",
                 ));
             }
             if !(sv.min_deg < sv.max_deg) || !sv.min_deg.is_finite() || !sv.max_deg.is_finite() {
-                return Err(format!("servo.{n}: min_deg must be below max_deg"));
+                return Err(ConfigError::value(
+                    format!("servo.{n}"),
+                    "min_deg must be below max_deg",
+                ));
             }
         }
         if !(0.0..=0.5).contains(&self.ramp) {
-            return Err("ramp must be in [0, 0.5]".into());
+            return Err(ConfigError::value("ramp", "must be in [0, 0.5]"));
         }
-        if !(self.junction_deviation > 0.0) || !(self.arc_tolerance > 0.0) {
-            return Err("junction_deviation and arc_tolerance must be greater than zero".into());
+        if !(self.junction_deviation > 0.0) {
+            return Err(ConfigError::value(
+                "junction_deviation",
+                "must be greater than zero",
+            ));
+        }
+        if !(self.arc_tolerance > 0.0) {
+            return Err(ConfigError::value(
+                "arc_tolerance",
+                "must be greater than zero",
+            ));
         }
         Ok(())
     }
@@ -540,50 +642,64 @@ const CONTACT_LATENCY_S: f64 = 0.002;
 
 /// An axis' homing keys: speeds within the axis' feed, and a pull-off longer than the distance
 /// the seek needs to stop in (else the pull-off could not release the switch).
-fn check_homing(a: &AxisConfig) -> Result<(), String> {
+fn check_homing(a: &AxisConfig) -> Result<(), ConfigError> {
     for (key, v) in [
         ("homing_seek", a.homing_seek),
         ("homing_feed", a.homing_feed),
     ] {
         if !(v > 0.0 && v <= a.max_feed) {
-            return Err(format!(
-                "{key}: {v} mm/min must be greater than zero and at most max_feed ({} mm/min)",
-                a.max_feed
+            return Err(ConfigError::value(
+                key,
+                format!(
+                    "{v} mm/min must be greater than zero and at most max_feed ({} mm/min)",
+                    a.max_feed
+                ),
             ));
         }
     }
     if !(a.travel > 0.0 && a.travel <= 1.0e6) {
-        return Err(format!("travel: {} mm must be in (0, 1000000]", a.travel));
+        return Err(ConfigError::value(
+            "travel",
+            format!("{} mm must be in (0, 1000000]", a.travel),
+        ));
     }
     if !a.home_position.is_finite() || a.home_position.abs() > 1.0e6 {
-        return Err(format!(
-            "home_position: {} mm is out of range",
-            a.home_position
+        return Err(ConfigError::value(
+            "home_position",
+            format!("{} mm is out of range", a.home_position),
         ));
     }
     let v = a.homing_seek / 60.0;
     let stop = v * v / (2.0 * a.max_accel) + v * CONTACT_LATENCY_S;
     if !(a.pull_off > stop && a.pull_off <= a.travel) {
-        return Err(format!(
-            "pull_off: {} mm must be longer than the {stop:.3} mm the seek at {} mm/min needs to stop (at max_accel {} mm/s²), and at most the travel",
-            a.pull_off, a.homing_seek, a.max_accel
+        return Err(ConfigError::value(
+            "pull_off",
+            format!(
+                "{} mm must be longer than the {stop:.3} mm the seek at {} mm/min needs to stop (at max_accel {} mm/s²), and at most the travel",
+                a.pull_off, a.homing_seek, a.max_accel
+            ),
         ));
     }
     Ok(())
 }
 
 /// `homing_order = ["z", "x", "y"]`: axis names to indices, each once.
-fn homing_order(names: &[String]) -> Result<Vec<usize>, String> {
+fn homing_order(names: &[String]) -> Result<Vec<usize>, ConfigError> {
+    let bad = |why: String| ConfigError::value("homing_order", why);
     let mut out = Vec::new();
     for n in names {
         let k = match n.to_ascii_lowercase().as_str() {
             "x" => 0,
             "y" => 1,
             "z" => 2,
-            _ => return Err(format!("`{n}` is not an axis with a switch (x, y or z)")),
+            _ => {
+                return Err(bad(format!(
+                    "`{n}` is not an axis with a switch (x, y or z)"
+                )))
+            }
         };
         if out.contains(&k) {
-            return Err(format!("`{n}` is named twice"));
+            return Err(bad(format!("`{n}` is named twice")));
         }
         out.push(k);
     }
@@ -596,15 +712,15 @@ fn numbered<T: Copy, const N: usize>(
     map: std::collections::BTreeMap<String, T>,
     what: &str,
     outputs: &str,
-) -> Result<[Option<T>; N], String> {
+) -> Result<[Option<T>; N], ConfigError> {
     let mut out = [None; N];
     for (key, sv) in map {
         match key.parse::<usize>() {
             Ok(n) if n < N => out[n] = Some(sv),
             _ => {
-                return Err(format!(
-                    "{what}.{key}: {what}s are numbered 0…{} (the board's {outputs})",
-                    N - 1
+                return Err(ConfigError::value(
+                    format!("{what}.{key}"),
+                    format!("{what}s are numbered 0…{} (the board's {outputs})", N - 1),
                 ))
             }
         }
@@ -620,7 +736,10 @@ pub const MAX_STEPS_PER_MM: f64 = 1_000_000.0;
 
 /// Whether `driver` (when named) can select a divisor of `microstep`: the message says which
 /// divisors it has.
-pub fn check_microstep(driver: Option<paw_hal::Driver>, microstep: u32) -> Result<(), String> {
+pub fn check_microstep(
+    driver: Option<paw_hal::Driver>,
+    microstep: u32,
+) -> Result<(), MicrostepError> {
     let Some(d) = driver else {
         return Ok(());
     };
@@ -629,9 +748,21 @@ pub fn check_microstep(driver: Option<paw_hal::Driver>, microstep: u32) -> Resul
         return Ok(());
     }
     let list: Vec<String> = d.divisors().map(|v| v.to_string()).collect();
-    Err(format!(
-        "{microstep} is not a divisor the {} driver can select ({})",
-        d.name(),
-        list.join(", ")
-    ))
+    Err(MicrostepError {
+        microstep,
+        driver: d.name(),
+        divisors: list.join(", "),
+    })
+}
+
+/// A microstep divisor the named driver cannot select.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{microstep} is not a divisor the {driver} driver can select ({divisors})")]
+pub struct MicrostepError {
+    /// The divisor asked for.
+    pub microstep: u32,
+    /// The driver's name.
+    pub driver: &'static str,
+    /// The divisors it has, listed.
+    pub divisors: String,
 }

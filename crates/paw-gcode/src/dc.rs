@@ -56,29 +56,28 @@ impl Default for DcJointConfig {
 
 impl DcJointConfig {
     /// Checks every value is in range; `n` names the joint in the message.
-    pub fn validate(&self, n: usize) -> Result<(), String> {
+    pub fn validate(&self, n: usize) -> Result<(), crate::config::ConfigError> {
+        let bad = |why: &str| crate::config::ConfigError::value(format!("joint.{n}"), why);
         let fin = |v: f64| v.is_finite();
         if self.counts_per_rev == 0 || !(1..=10_000).contains(&self.rate_hz) {
-            return Err(format!(
-                "joint.{n}: counts_per_rev must be > 0 and rate_hz 1…10000"
-            ));
+            return Err(bad("counts_per_rev must be > 0 and rate_hz 1…10000"));
         }
         if ![self.kp, self.ki, self.kd]
             .iter()
             .all(|&g| fin(g) && g >= 0.0)
         {
-            return Err(format!("joint.{n}: kp, ki and kd must be ≥ 0"));
+            return Err(bad("kp, ki and kd must be ≥ 0"));
         }
         if !(fin(self.torque) && self.torque > 0.0) {
-            return Err(format!("joint.{n}: torque must be > 0"));
+            return Err(bad("torque must be > 0"));
         }
         let range = |v: f64| fin(v) && v.abs() <= 2_000_000.0;
         if !(range(self.min_deg) && range(self.max_deg) && self.min_deg < self.max_deg) {
-            return Err(format!("joint.{n}: min_deg must be below max_deg"));
+            return Err(bad("min_deg must be below max_deg"));
         }
         if !(fin(self.inertia) && self.inertia > 0.0 && fin(self.friction) && self.friction >= 0.0)
         {
-            return Err(format!("joint.{n}: inertia must be > 0 and friction ≥ 0"));
+            return Err(bad("inertia must be > 0 and friction ≥ 0"));
         }
         Ok(())
     }

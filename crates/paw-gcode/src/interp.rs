@@ -777,7 +777,7 @@ fn arc(
     let end = [target[a], target[b]];
     let center = match r {
         Some((rv, rcol)) => {
-            Arc::center_from_radius(start, end, rv * unit, cw).map_err(|m| (rcol, m))?
+            Arc::center_from_radius(start, end, rv * unit, cw).map_err(|m| (rcol, m.to_string()))?
         }
         None => {
             if ijk[ia].is_none() && ijk[ib].is_none() {
@@ -795,9 +795,11 @@ fn arc(
         center,
         clockwise: cw,
     };
-    geom.check().map_err(|m| (col, m))?;
+    geom.check().map_err(|m| (col, m.to_string()))?;
     let from = st.pos;
-    let chords = geom.chords(st.cfg.arc_tolerance).map_err(|m| (col, m))?;
+    let chords = geom
+        .chords(st.cfg.arc_tolerance)
+        .map_err(|m| (col, m.to_string()))?;
     for (pt, frac) in chords {
         let mut p = from;
         p[a] = pt[0];
@@ -870,7 +872,7 @@ fn mcode(
                 }
                 // Marlin's meaning (and paw's): steps per mm at the current microstepping.
                 st.cfg.axes[k].steps_per_mm = v;
-                st.cfg.validate().map_err(|e| (c, e))?;
+                st.cfg.validate().map_err(|e| (c, e.to_string()))?;
             }
             ops.push(Op::Configure(Box::new(st.cfg.clone())));
         }
@@ -886,12 +888,13 @@ fn mcode(
                 if v.fract() != 0.0 || paw_plan::Microstep::new(d).is_err() {
                     return Err((c, format!("microstep {v} is not one of 1, 2, 4, … 256")));
                 }
-                crate::config::check_microstep(st.cfg.axes[k].driver, d).map_err(|e| (c, e))?;
+                crate::config::check_microstep(st.cfg.axes[k].driver, d)
+                    .map_err(|e| (c, e.to_string()))?;
                 // The motor's steps per mm stay; the driver counts d/old as many.
                 let ax = &mut st.cfg.axes[k];
                 ax.steps_per_mm *= f64::from(d) / f64::from(ax.microstep);
                 ax.microstep = d;
-                st.cfg.validate().map_err(|e| (c, e))?;
+                st.cfg.validate().map_err(|e| (c, e.to_string()))?;
             }
             ops.push(Op::Configure(Box::new(st.cfg.clone())));
         }
@@ -901,7 +904,7 @@ fn mcode(
                     return Err((c, "maximum feed must be greater than zero".into()));
                 }
                 st.cfg.axes[k].max_feed = v * 60.0; // Marlin: mm/s
-                st.cfg.validate().map_err(|e| (c, e))?;
+                st.cfg.validate().map_err(|e| (c, e.to_string()))?;
             }
             ops.push(Op::Configure(Box::new(st.cfg.clone())));
         }
@@ -915,7 +918,7 @@ fn mcode(
             for ax in st.cfg.axes.iter_mut().take(3) {
                 ax.max_accel = v.0;
             }
-            st.cfg.validate().map_err(|e| (v.1, e))?;
+            st.cfg.validate().map_err(|e| (v.1, e.to_string()))?;
             ops.push(Op::Configure(Box::new(st.cfg.clone())));
         }
         871 => {
@@ -933,7 +936,7 @@ fn mcode(
             }
             for (k, v, c) in set {
                 st.cfg.axes[k].max_jerk = v;
-                st.cfg.validate().map_err(|e| (c, e))?;
+                st.cfg.validate().map_err(|e| (c, e.to_string()))?;
             }
             ops.push(Op::Configure(Box::new(st.cfg.clone())));
         }

@@ -12,6 +12,7 @@
 
 pub mod arc;
 pub mod config;
+pub mod config_edit;
 mod cycles;
 mod dc;
 pub mod interp;

@@ -30,6 +30,58 @@ fn mdeg(deg: f64) -> i32 {
     Millidegrees::from_deg(deg).0
 }
 
+/// Why an arm's joints cannot be driven as asked.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ArmError {
+    /// The `[steps]` section is unusable.
+    #[error(
+        "steps: degrees_per_step and gear_ratio must be > 0, microstep a power of two up to 256"
+    )]
+    Steps,
+    /// A joint drives an output the machine configuration has no table for.
+    #[error("joint q{joint}: {drive} is not configured (add a [{table}.{n}] table to the machine config)")]
+    NotConfigured {
+        /// The joint, 1-based.
+        joint: usize,
+        /// What it drives.
+        drive: Drive,
+        /// The table it needs (`servo`, `joint`).
+        table: &'static str,
+        /// The table's number.
+        n: u8,
+    },
+    /// A joint outside its range.
+    #[error("joint q{joint} ({drive}) at {deg:.3}° is outside {range}")]
+    OutOfRange {
+        /// The joint, 1-based.
+        joint: usize,
+        /// What it drives.
+        drive: Drive,
+        /// Where it would stand, degrees.
+        deg: f64,
+        /// Whose range, in words.
+        range: String,
+    },
+    /// A joint out of range at a keypoint.
+    #[error("keypoint {keypoint}: {error}")]
+    AtKeypoint {
+        /// The keypoint, 1-based.
+        keypoint: usize,
+        /// The joint's problem.
+        error: Box<ArmError>,
+    },
+    /// A joint out of range between two keypoints.
+    #[error("between keypoints {} and {} (t = {t:.3} s): {error}", .from, .from + 1)]
+    Between {
+        /// The first of the two keypoints, 1-based.
+        from: usize,
+        /// When, s.
+        t: f64,
+        /// The joint's problem.
+        error: Box<ArmError>,
+    },
+}
+
 /// What each joint of a 3-joint arm drives, with the machine's settings for it.
 #[derive(Debug, Clone)]
 pub struct ArmOutputs {
@@ -47,12 +99,12 @@ impl ArmOutputs {
         drives: [Drive; 3],
         steps: StepsSection,
         cfg: &MachineConfig,
-    ) -> Result<Self, String> {
+    ) -> Result<Self, ArmError> {
         if paw_plan::Microstep::new(steps.microstep).is_err()
             || !(steps.degrees_per_step > 0.0 && steps.degrees_per_step.is_finite())
             || !(steps.gear_ratio > 0.0 && steps.gear_ratio.is_finite())
         {
-            return Err("steps: degrees_per_step and gear_ratio must be > 0, microstep a power of two up to 256".into());
+            return Err(ArmError::Steps);
         }
         for (j, d) in drives.iter().enumerate() {
             let missing = match *d {
@@ -61,10 +113,12 @@ impl ArmOutputs {
                 _ => None,
             };
             if let Some((table, n)) = missing {
-                return Err(format!(
-                    "joint q{}: {d} is not configured (add a [{table}.{n}] table to the machine config)",
-                    j + 1
-                ));
+                return Err(ArmError::NotConfigured {
+                    joint: j + 1,
+                    drive: *d,
+                    table,
+                    n,
+                });
             }
         }
         Ok(Self {
@@ -84,6 +138,19 @@ impl ArmOutputs {
     /// Steps per degree of a stepper joint, as its driver counts them.
     pub fn steps_per_degree(&self) -> f64 {
         self.steps.gear_ratio / self.steps.degrees_per_step * f64::from(self.steps.microstep)
+    }
+
+    /// Joint `j` at `deg`, or why it cannot stand there.
+    pub fn check(&self, j: usize, deg: f64) -> Result<(), ArmError> {
+        match self.out_of_range(j, deg) {
+            Some(range) => Err(ArmError::OutOfRange {
+                joint: j + 1,
+                drive: self.drives[j],
+                deg,
+                range,
+            }),
+            None => Ok(()),
+        }
     }
 
     /// Why joint `j` cannot stand at `deg` (its range, in words), if it cannot.
@@ -153,7 +220,7 @@ impl ArmOutputs {
         duration_s: f64,
         q: [f64; 3],
         qd: [f64; 3],
-    ) -> Result<Vec<Command>, String> {
+    ) -> Result<Vec<Command>, ArmError> {
         let mut cmds = Vec::new();
         let mut seg = JointSegment {
             duration_us: (duration_s * 1e6).round() as u32,
@@ -162,13 +229,7 @@ impl ArmOutputs {
         };
         let mut dc: Option<JointEnds> = None;
         for (j, d) in self.drives.iter().enumerate() {
-            if let Some(why) = self.out_of_range(j, q[j]) {
-                return Err(format!(
-                    "joint q{} ({d}) at {:.3}° is outside {why}",
-                    j + 1,
-                    q[j]
-                ));
-            }
+            self.check(j, q[j])?;
             match *d {
                 Drive::Stepper(k) => {
                     seg.end[k] = mdeg(q[j]);
@@ -201,21 +262,14 @@ impl ArmOutputs {
 /// Every joint within its range at every keypoint, then at every sample of the controller
 /// rate between them; the error names the keypoint (or the two around the sample) and the
 /// joint.
-pub fn check_plan(plan: &ArmPlan, out: &ArmOutputs) -> Result<(), String> {
-    let drives = out.drives();
-    let joint = |j: usize, deg: f64, why: String| {
-        format!(
-            "joint q{} ({}) at {deg:.3}° is outside {why}",
-            j + 1,
-            drives[j]
-        )
-    };
+pub fn check_plan(plan: &ArmPlan, out: &ArmOutputs) -> Result<(), ArmError> {
     for (i, q) in plan.q.iter().enumerate() {
         for (j, r) in q.iter().enumerate() {
-            let deg = r.to_degrees();
-            if let Some(why) = out.out_of_range(j, deg) {
-                return Err(format!("keypoint {}: {}", i + 1, joint(j, deg, why)));
-            }
+            out.check(j, r.to_degrees())
+                .map_err(|e| ArmError::AtKeypoint {
+                    keypoint: i + 1,
+                    error: Box::new(e),
+                })?;
         }
     }
     let dt = 1.0 / plan.rate;
@@ -225,15 +279,12 @@ pub fn check_plan(plan: &ArmPlan, out: &ArmOutputs) -> Result<(), String> {
         for s in 0..=n {
             let t = t0 + (t1 - t0) * s as f64 / n as f64;
             for (j, spline) in plan.splines.iter().enumerate() {
-                let deg = spline.at(t).q.to_degrees();
-                if let Some(why) = out.out_of_range(j, deg) {
-                    return Err(format!(
-                        "between keypoints {} and {} (t = {t:.3} s): {}",
-                        i + 1,
-                        i + 2,
-                        joint(j, deg, why)
-                    ));
-                }
+                out.check(j, spline.at(t).q.to_degrees())
+                    .map_err(|e| ArmError::Between {
+                        from: i + 1,
+                        t,
+                        error: Box::new(e),
+                    })?;
             }
         }
     }
@@ -243,7 +294,7 @@ pub fn check_plan(plan: &ArmPlan, out: &ArmOutputs) -> Result<(), String> {
 /// The move from power-on (every joint at 0) to `start` (degrees), at rest at both ends: slow
 /// enough for the steppers' rate at `tick_hz` and for a DC joint's loop (at most
 /// [`APPROACH_DEG_PER_S`] on average), at least half a second.
-pub fn approach(out: &ArmOutputs, start: [f64; 3], tick_hz: u32) -> Result<Vec<Command>, String> {
+pub fn approach(out: &ArmOutputs, start: [f64; 3], tick_hz: u32) -> Result<Vec<Command>, ArmError> {
     // A rest-to-rest cubic peaks at 1.5× its mean speed; the joints' drivers are the board's
     // own, so the slowest timing paw knows bounds their step rate.
     let rate = paw_hal::Driver::Fixed
@@ -275,7 +326,7 @@ pub fn plan_commands(
     plan: &ArmPlan,
     out: &ArmOutputs,
     tick_hz: u32,
-) -> Result<Vec<Command>, String> {
+) -> Result<Vec<Command>, ArmError> {
     check_plan(plan, out)?;
     let deg = |q: [f64; 3]| q.map(f64::to_degrees);
     let mut cmds = out.setup();

@@ -23,8 +23,8 @@ pub enum DriveError {
     #[error(transparent)]
     Client(#[from] ClientError),
     /// A via point could not be planned.
-    #[error("{0}")]
-    Plan(String),
+    #[error(transparent)]
+    Plan(#[from] crate::arm_jog::JogError),
     /// The link's transport failed.
     #[error(transparent)]
     Io(#[from] std::io::Error),
@@ -127,7 +127,7 @@ pub fn drive<T: Transport>(
             targets.push(Target {
                 line,
                 goal: jog.goal(),
-                refused: result.err(),
+                refused: result.err().map(|e| e.to_string()),
                 lag_s: None,
                 reached: None,
             });

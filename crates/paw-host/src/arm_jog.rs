@@ -14,10 +14,62 @@
 use nalgebra::Vector3;
 use paw_plan::kin::planar::{Elbow, PlanarArm};
 use paw_plan::kin::unwrap_angles;
-use paw_plan::ViaStreamer;
+use paw_plan::{PlanError, ViaStreamer};
 use paw_proto::msg::Command;
 
-use crate::arm::ArmOutputs;
+use crate::arm::{ArmError, ArmOutputs};
+
+/// Why a jog target or a jog line is refused (the arm keeps its last good goal).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum JogError {
+    /// The navigation period is out of range.
+    #[error("T_nav {0} s: must be > 0 and at most 10 s")]
+    Period(f64),
+    /// A target with a coordinate that is not a finite number.
+    #[error("the target must be finite numbers")]
+    NotFinite,
+    /// No task axis of that number.
+    #[error("the axis is x, y or φ")]
+    NoSuchAxis,
+    /// A pose the arm cannot take.
+    #[error("({:.3}, {:.3}, {:.3}°) is {why}", .pose[0], .pose[1], .pose[2])]
+    Unreachable {
+        /// The pose: x mm, y mm, φ degrees.
+        pose: [f64; 3],
+        /// The inverse kinematics' reason.
+        why: PlanError,
+    },
+    /// A pose that needs a joint out of its range.
+    #[error("({:.3}, {:.3}, {:.3}°) needs {error}", .pose[0], .pose[1], .pose[2])]
+    Joint {
+        /// The pose.
+        pose: [f64; 3],
+        /// The joint's problem.
+        error: ArmError,
+    },
+    /// A problem on the straight way to a target.
+    #[error("on the way to ({:.3}, {:.3}, {:.3}°), {error}", .goal[0], .goal[1], .goal[2])]
+    OnTheWay {
+        /// The target.
+        goal: [f64; 3],
+        /// The problem where it was met.
+        error: Box<JogError>,
+    },
+    /// The via point could not be planned.
+    #[error(transparent)]
+    Plan(#[from] PlanError),
+    /// The segment could not be built.
+    #[error(transparent)]
+    Arm(#[from] ArmError),
+    /// A line of input that is not a jog.
+    #[error("`{line}`: {why}")]
+    Line {
+        /// The line.
+        line: String,
+        /// What a jog line is.
+        why: String,
+    },
+}
 
 /// Task-space steps at which a new target's way is checked: mm, degrees.
 const CHECK_MM: f64 = 1.0;
@@ -51,15 +103,15 @@ impl ArmJog {
         out: ArmOutputs,
         pose: [f64; 3],
         t_nav: f64,
-    ) -> Result<Self, String> {
+    ) -> Result<Self, JogError> {
         if !(t_nav > 0.0 && t_nav <= 10.0) {
-            return Err(format!("T_nav {t_nav} s: must be > 0 and at most 10 s"));
+            return Err(JogError::Period(t_nav));
         }
         let mut me = Self {
             arm,
             elbow,
             out,
-            via: ViaStreamer::new(0.0, [0.0; 3]).map_err(|e| e.to_string())?,
+            via: ViaStreamer::new(0.0, [0.0; 3])?,
             t: 0.0,
             t_nav,
             speed: 50.0,
@@ -70,18 +122,18 @@ impl ArmJog {
             moving: false,
         };
         me.q = me.joints_at(pose, None)?;
-        me.via = ViaStreamer::new(0.0, me.q).map_err(|e| e.to_string())?;
+        me.via = ViaStreamer::new(0.0, me.q)?;
         Ok(me)
     }
 
     /// The joints (degrees) that put the tool at `pose`, each within half a turn of `near`
     /// (when given), every one within its range.
-    fn joints_at(&self, pose: [f64; 3], near: Option<[f64; 3]>) -> Result<[f64; 3], String> {
+    fn joints_at(&self, pose: [f64; 3], near: Option<[f64; 3]>) -> Result<[f64; 3], JogError> {
         let p = Vector3::new(pose[0], pose[1], pose[2].to_radians());
         let q = self
             .arm
             .inverse(&p, self.elbow)
-            .map_err(|e| format!("({:.3}, {:.3}, {:.3}°) is {e}", pose[0], pose[1], pose[2]))?;
+            .map_err(|why| JogError::Unreachable { pose, why })?;
         let mut q = q.map(f64::to_degrees);
         if let Some(near) = near {
             for j in 0..3 {
@@ -91,25 +143,18 @@ impl ArmJog {
             }
         }
         for (j, deg) in q.iter().enumerate() {
-            if let Some(why) = self.out.out_of_range(j, *deg) {
-                return Err(format!(
-                    "({:.3}, {:.3}, {:.3}°) needs joint q{} ({}) at {deg:.3}°, outside {why}",
-                    pose[0],
-                    pose[1],
-                    pose[2],
-                    j + 1,
-                    self.out.drives()[j]
-                ));
-            }
+            self.out
+                .check(j, *deg)
+                .map_err(|error| JogError::Joint { pose, error })?;
         }
         Ok(q)
     }
 
     /// Accepts `goal` (x mm, y mm, φ degrees) if the tool can get there along the straight
     /// line from its set-point; otherwise changes nothing and says why.
-    pub fn set_goal(&mut self, goal: [f64; 3]) -> Result<(), String> {
+    pub fn set_goal(&mut self, goal: [f64; 3]) -> Result<(), JogError> {
         if !goal.iter().all(|v| v.is_finite()) {
-            return Err("the target must be finite numbers".into());
+            return Err(JogError::NotFinite);
         }
         let d = [0, 1, 2].map(|k| goal[k] - self.setpoint[k]);
         let n = (d[0].hypot(d[1]) / CHECK_MM)
@@ -124,8 +169,10 @@ impl ArmJog {
                 if i == n {
                     e
                 } else {
-                    let [x, y, phi] = goal;
-                    format!("on the way to ({x:.3}, {y:.3}, {phi:.3}°), {e}")
+                    JogError::OnTheWay {
+                        goal,
+                        error: Box::new(e),
+                    }
                 }
             })?;
         }
@@ -134,15 +181,15 @@ impl ArmJog {
     }
 
     /// Moves the goal by `delta` along task axis `k` (0 = x, 1 = y, 2 = φ).
-    pub fn nudge(&mut self, k: usize, delta: f64) -> Result<(), String> {
+    pub fn nudge(&mut self, k: usize, delta: f64) -> Result<(), JogError> {
         let mut g = self.goal;
-        *g.get_mut(k).ok_or("the axis is x, y or φ")? += delta;
+        *g.get_mut(k).ok_or(JogError::NoSuchAxis)? += delta;
         self.set_goal(g)
     }
 
     /// The commands for the next navigation period (servo pulses, the DC joints' part, the
     /// segment); `None` when the tool is at its goal and at rest.
-    pub fn step(&mut self) -> Result<Option<Vec<Command>>, String> {
+    pub fn step(&mut self) -> Result<Option<Vec<Command>>, JogError> {
         let d = [0, 1, 2].map(|k| self.goal[k] - self.setpoint[k]);
         let dist = d[0].hypot(d[1]);
         if dist == 0.0 && d[2] == 0.0 && !self.moving {
@@ -168,14 +215,12 @@ impl ArmJog {
         } else {
             [0, 1, 2].map(|j| (q[j] - self.q[j]) / self.t_nav)
         };
-        self.via
-            .push(self.t, q, v_end, self.t_nav)
-            .map_err(|e| e.to_string())?;
+        self.via.push(self.t, q, v_end, self.t_nav)?;
         self.t += self.t_nav;
         self.setpoint = next;
         self.q = q;
         self.moving = !arrived;
-        self.out.segment(self.t_nav, q, v_end).map(Some)
+        Ok(Some(self.out.segment(self.t_nav, q, v_end)?))
     }
 
     /// The goal: the last target accepted (x mm, y mm, φ degrees).
@@ -213,13 +258,17 @@ pub enum ArmLine {
 }
 
 /// Parses one input line; `Ok(None)` for a blank one.
-pub fn parse_line(line: &str) -> Result<Option<ArmLine>, String> {
+pub fn parse_line(line: &str) -> Result<Option<ArmLine>, JogError> {
     let words: Vec<&str> = line.split_whitespace().collect();
+    let bad = |why: String| JogError::Line {
+        line: line.into(),
+        why,
+    };
     let num = |w: &str| {
         w.parse::<f64>()
             .ok()
             .filter(|v| v.is_finite() && v.abs() <= 1e6)
-            .ok_or_else(|| format!("`{line}`: `{w}` is not a number"))
+            .ok_or_else(|| bad(format!("`{w}` is not a number")))
     };
     match words.as_slice() {
         [] => Ok(None),
@@ -237,18 +286,18 @@ pub fn parse_line(line: &str) -> Result<Option<ArmLine>, String> {
                 "x" => 0,
                 "y" => 1,
                 "phi" | "φ" | "a" => 2,
-                "z" => return Err(format!("`{line}`: this arm is planar (x, y, φ): no z")),
-                _ => return Err(format!("`{line}`: the axis is x, y or phi")),
+                "z" => return Err(bad("this arm is planar (x, y, φ): no z".into())),
+                _ => return Err(bad("the axis is x, y or phi".into())),
             };
             if sign == 0.0 {
-                return Err(format!(
-                    "`{line}`: say the direction: `{name}+ D` or `{name}- D`"
-                ));
+                return Err(bad(format!(
+                    "say the direction: `{name}+ D` or `{name}- D`"
+                )));
             }
             Ok(Some(ArmLine::Nudge(k, sign * num(d)?)))
         }
-        _ => Err(format!(
-            "`{line}`: a jog is `x+ 10`, `y- 2.5`, `phi+ 15`, `goto X Y PHI` or `quit`"
+        _ => Err(bad(
+            "a jog is `x+ 10`, `y- 2.5`, `phi+ 15`, `goto X Y PHI` or `quit`".into(),
         )),
     }
 }
@@ -365,7 +414,7 @@ impl ArmJog {
     /// Steers with held deflections (x, y, φ in −1 … 1): the goal goes where the set-point
     /// gets in one period at that fraction of the jog speeds; centred sticks stop the tool
     /// where it is. A way out of reach is refused (the goal stays).
-    pub fn steer(&mut self, held: [f64; 3]) -> Result<(), String> {
+    pub fn steer(&mut self, held: [f64; 3]) -> Result<(), JogError> {
         let rate = [self.speed, self.speed, self.turn];
         let goal =
             [0, 1, 2].map(|k| self.setpoint[k] + held[k].clamp(-1.0, 1.0) * rate[k] * self.t_nav);

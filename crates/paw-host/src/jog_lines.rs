@@ -27,9 +27,23 @@ pub enum JogLine {
     By(usize, f64),
 }
 
+/// A line of jog input that is not a jog: the line, and what a jog line is.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("`{line}`: {why}")]
+pub struct JogLineError {
+    /// The line.
+    pub line: String,
+    /// What is wrong with it.
+    pub why: &'static str,
+}
+
 /// Reads a jog line: `stop`, or an axis letter and a distance (`X 1`, `z -0.5`); `Ok(None)`
 /// for a blank line; what is wrong with any other.
-pub fn parse_jog_line(line: &str) -> Result<Option<JogLine>, String> {
+pub fn parse_jog_line(line: &str) -> Result<Option<JogLine>, JogLineError> {
+    let bad = |why| JogLineError {
+        line: line.into(),
+        why,
+    };
     let words: Vec<&str> = line.split_whitespace().collect();
     match words.as_slice() {
         [] => Ok(None),
@@ -40,20 +54,16 @@ pub fn parse_jog_line(line: &str) -> Result<Option<JogLine>, String> {
                 "Y" => 1,
                 "Z" => 2,
                 "E" => 3,
-                _ => return Err(format!("`{line}`: the axis is one of X, Y, Z, E")),
+                _ => return Err(bad("the axis is one of X, Y, Z, E")),
             };
             let d = dist
                 .parse()
                 .ok()
                 .filter(|d: &f64| d.is_finite() && d.abs() <= MAX_JOG_MM)
-                .ok_or_else(|| {
-                    format!("`{line}`: the distance is a number of mm, at most 10000")
-                })?;
+                .ok_or_else(|| bad("the distance is a number of mm, at most 10000"))?;
             Ok(Some(JogLine::By(k, d)))
         }
-        _ => Err(format!(
-            "`{line}`: a jog is an axis and a distance (`X 1`), or `stop`"
-        )),
+        _ => Err(bad("a jog is an axis and a distance (`X 1`), or `stop`")),
     }
 }
 
@@ -122,7 +132,8 @@ mod tests {
         assert_eq!(parse_jog_line("E 2"), Ok(Some(JogLine::By(3, 2.0))));
         for bad in ["A 1", "X far", "X 1e9", "X NaN", "X 1 2"] {
             let e = parse_jog_line(bad).unwrap_err();
-            assert!(e.starts_with(&format!("`{bad}`")), "{e}");
+            assert_eq!(e.line, bad, "{e}");
+            assert!(e.to_string().starts_with(&format!("`{bad}`: ")), "{e}");
         }
     }
 }

@@ -40,6 +40,6 @@ pub use client::{path_speed, to_mm, Client, ClientError};
 pub use paw_sim::SIM_TICK_HZ;
 pub use serial::SerialTransport;
 pub use session::{
-    simulate, stream, stream_replanned, validate, Board, Done, Progress, Replan, SessionError,
-    Silent, SimHandle, SimOptions,
+    simulate, stream, stream_replanned, validate, Board, Done, Progress, Replan, ReplanError,
+    SessionError, Silent, SimHandle, SimOptions,
 };

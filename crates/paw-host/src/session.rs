@@ -86,7 +86,7 @@ pub enum SessionError {
     Stopped,
     /// Re-planning the program after a probe failed.
     #[error("re-planning after the probe: {0}")]
-    Replan(String),
+    Replan(#[source] ReplanError),
 }
 
 fn busy_word(state: MachineState) -> &'static str {
@@ -111,7 +111,11 @@ fn homing_why(o: paw_proto::msg::HomeOutcome) -> &'static str {
 
 /// Plans the program again after its first probes ran: given where the machine stood after
 /// each (machine mm, in order), the job from the start, continuing from the last of them.
-pub type Replan<'a> = &'a dyn Fn(&[[f64; 4]]) -> Result<Job, String>;
+pub type Replan<'a> = &'a dyn Fn(&[[f64; 4]]) -> Result<Job, ReplanError>;
+
+/// Why a re-plan failed: the caller's own error (reading the file again, the interpreter, the
+/// board's rules), kept as it is.
+pub type ReplanError = Box<dyn std::error::Error + Send + Sync>;
 
 /// Runs every command of `job` through the board's own validation and planning (paw-device on
 /// a board of `tick_hz` with `drivers`, moving nothing), in order: the first command the board
@@ -360,7 +364,9 @@ fn stream_job<T: Transport>(
                         })
                         .nth(probes.len() - 1)
                         .map(|(k, _)| k + 1)
-                        .ok_or_else(|| SessionError::Replan("the probe is gone".into()))?;
+                        .ok_or_else(|| {
+                            SessionError::Replan("the probe is gone from the re-planned job".into())
+                        })?;
                     job = std::borrow::Cow::Owned(next);
                     i = at;
                 }
@@ -662,6 +668,6 @@ fn simulated_on_pty(
     _pacing: SimOptions,
 ) -> Result<(ServedBoard, Box<dyn std::any::Any>, String), SessionError> {
     Err(SessionError::Io(std::io::Error::other(
-        "the simulated board needs a pseudo-terminal (Unix); name a board with --port",
+        "the simulated board needs a pseudo-terminal (Unix); name a board's serial port instead",
     )))
 }

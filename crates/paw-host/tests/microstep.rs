@@ -173,10 +173,9 @@ fn m350_z2_switches_only_z_pins_and_only_after_the_move_before_it() {
 fn a_config_naming_a_driver_refuses_a_divisor_it_cannot_select() {
     let e = MachineConfig::from_toml("paw.toml", "[axis.z]\ndriver = \"a4988\"\nmicrostep = 32\n")
         .unwrap_err();
-    assert!(
-        e.contains("axis.z.microstep") && e.contains("a4988") && e.contains("1, 2, 4, 8, 16"),
-        "{e}"
-    );
+    assert_eq!(e.key(), Some("axis.z.microstep"), "{e}");
+    let e = e.to_string();
+    assert!(e.contains("a4988") && e.contains("1, 2, 4, 8, 16"), "{e}");
     let cfg = MachineConfig::from_toml("paw.toml", "[axis.z]\ndriver = \"tmc2209-standalone\"\n")
         .unwrap();
     let prog = parse_program("t.gcode", "M350 Z4\n", &cfg);

@@ -35,22 +35,30 @@ pub use msg::{Command, Reply};
 /// The protocol version; a host and a device must have the same one.
 pub const PROTOCOL_VERSION: u16 = 2;
 
-/// The message layouts this crate encodes, in words. Any change to a message type must change
-/// this text (the golden-bytes tests fail until it does), which changes the fingerprint.
-pub const SCHEMA: &str = "paw-proto 2: frame [kind<<4|seq][ack] kinds data,ack,nak,reset postcard crc16-ibm-sdlc cobs 0x00; \
-Command{Hello{u16,u32},ConfigureAxis{u8,u32 driver-steps/mm/1000,u16,bool,u32,u32,u32 jerk,Option<(i32,i32)>,Option<Driver{A4988,Drv8825,Tmc2209Standalone,Fixed}>,u32 pulse-ns,u32 dir-setup-ns,bool dual-edge},\
-Move{[i32;4],u32 feed/1000,u8,u8,u8},Segment{u32,[i32;4],[i32;4]},Moves{Option<u32>,u8,Vec<{[i32;4],u8};8>},Dwell{u32},SetPosition{[i32;4]},\
-FeedHold,Resume,EmergencyStop,QueryStatus,Motors{bool},Tool{Tool{Spindle,CoolantMist,CoolantFlood,Fan,Servo(u8)},u16,bool},HardLimits{u16},\
-Home{u8,bool,u32,u32,i32,i32,i32},Probe{[i32;4],u32,bool},QueryProbe,Unlock,Abort,FeedOverride{u8},RapidOverride{u8},MotionMode{bool},ConfigureJoint{u8,u32 counts/rev,f32 kp,f32 ki,f32 kd,f32 torque,u16 hz,Option<(i32,i32)>,bool},SegmentJoints{[i32;4] mdeg,[i32;4] mdeg/s},QueryJoint{u8},HostTimeout{u16 ms}}; \
-Reply{Hello{(u8,u8,u8),u16,u32,u32,u8,u16},Accepted{u32,u16},\
-Status{[i32;4],[i32;4],MachineState{Idle,Running,Hold,EStop,Error,Alarm},u16,u32,u32,u16 switches},\
-Error{u32,ErrorCode{VersionMismatch,OutOfRange,SoftLimit,InvalidMicrostep,QueueFull,EStopActive,NoSuchAxis,UnsupportedMicrostep,AfterRefusal,Alarm,Busy}},\
-Event{MoveFinished{u32,u32},Room{u32,u16},Alarm{u16,u32},Probed{u32,{bool,[i32;4]}},Homed{u32,HomeOutcome{Homed,NotFound,Stuck}},LimitReached{u8}},\
-Probe(Option<{bool,[i32;4]}>),Joint{u8,bool,i32 mdeg,i32 tracking,u32 peak,u32 updates}}";
+/// What the message types do not say: the protocol's name and version, and the frame around
+/// each message. Hashed with the types' schemas into [`SCHEMA_FINGERPRINT`].
+pub const FRAMING: &str = "paw-proto 2: frame [kind<<4|seq][ack], kinds data ack nak reset; \
+postcard message; crc16-ibm-sdlc; cobs, 0x00 delimited";
 
-/// CRC-32 of [`SCHEMA`]: exchanged in the hello so a host never misreads a device.
-pub const SCHEMA_FINGERPRINT: u32 =
-    crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC).checksum(SCHEMA.as_bytes());
+/// The schemas' fingerprint, exchanged in the hello so a host never misreads a device: derived
+/// from the message types themselves (postcard-schema's hash of [`msg::Command`]'s and
+/// [`msg::Reply`]'s schemas — every type, field and variant in order — under [`FRAMING`]),
+/// so no change to a message can leave it stale. Computed at compile time, on the board too.
+pub const SCHEMA_FINGERPRINT: u32 = fold(
+    postcard_schema::key::Key::for_path::<msg::Command>(FRAMING).to_bytes(),
+    postcard_schema::key::Key::for_path::<msg::Reply>(FRAMING).to_bytes(),
+);
+
+/// Two 64-bit keys folded into 32 bits (exclusive or of their four 32-bit halves).
+const fn fold(a: [u8; 8], b: [u8; 8]) -> u32 {
+    let mut x = [0u8; 4];
+    let mut i = 0;
+    while i < 8 {
+        x[i % 4] ^= a[i] ^ b[i];
+        i += 1;
+    }
+    u32::from_le_bytes(x)
+}
 
 /// Why a hello was refused.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -4,6 +4,7 @@
 //! varints on the wire), feeds are thousandths of mm/min (varints), fractions are one byte, and
 //! streams of short moves travel as [`MoveBatch`]es of deltas.
 
+use postcard_schema::Schema;
 use serde::{Deserialize, Serialize};
 
 /// Number of axes every position carries: X, Y, Z, E.
@@ -13,7 +14,7 @@ pub const AXES: usize = 4;
 pub type Micrometres = i32;
 
 /// An axis index: 0 = X, 1 = Y, 2 = Z, 3 = E.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Schema)]
 pub struct Axis(pub u8);
 
 /// DC joints the wire addresses (a board's `paw_hal::JOINTS`).
@@ -21,7 +22,7 @@ pub const JOINTS: usize = 4;
 
 /// The stepper driver fitted to an axis, as the wire names it; the board reads it as its own
 /// `paw_hal::Driver` (the same four, in this order).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Schema)]
 pub enum Driver {
     /// Allegro A4988.
     A4988,
@@ -34,7 +35,7 @@ pub enum Driver {
 }
 
 /// A machine output besides the steppers, as the wire names it; the board's `paw_hal::Tool`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Schema)]
 pub enum Tool {
     /// Spindle speed or laser power (PWM): value = duty in 1/65 535 of full.
     Spindle,
@@ -54,7 +55,7 @@ pub const BATCH: usize = 8;
 /// Host → device. Exhaustive on purpose: a new command is a new schema (the handshake's
 /// fingerprint changes), and every device must say what it does with it — a `match` without a
 /// catch-all arm does not compile until it does.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Schema)]
 pub enum Command {
     /// Opens a session: the host's protocol version and schema fingerprint.
     Hello {
@@ -163,7 +164,7 @@ pub enum Command {
 }
 
 /// One axis' homing cycle, in the axis' machine coordinates.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Schema)]
 pub struct HomeAxis {
     /// Which axis (X, Y or Z: the ones with a switch).
     pub axis: Axis,
@@ -183,7 +184,7 @@ pub struct HomeAxis {
 }
 
 /// A probing move.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Schema)]
 pub struct ProbeMove {
     /// Absolute target per axis: where the move ends if the probe never changes.
     pub target: [Micrometres; AXES],
@@ -194,7 +195,7 @@ pub struct ProbeMove {
 }
 
 /// What a probing move found.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Schema)]
 pub struct ProbeResult {
     /// The probe changed during the move.
     pub contact: bool,
@@ -204,7 +205,7 @@ pub struct ProbeResult {
 }
 
 /// How a homing cycle ended.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Schema)]
 pub enum HomeOutcome {
     /// The axis stands at its home position.
     Homed,
@@ -215,7 +216,7 @@ pub enum HomeOutcome {
 }
 
 /// A tool output's new value, in queue order.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Schema)]
 pub struct ToolChange {
     /// Which output.
     pub tool: Tool,
@@ -285,7 +286,7 @@ impl Command {
 }
 
 /// Per-axis configuration.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Schema)]
 pub struct AxisConfig {
     /// Which axis.
     pub axis: Axis,
@@ -317,7 +318,7 @@ pub struct AxisConfig {
 }
 
 /// A coordinated linear move: every axis follows one path profile.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Schema)]
 pub struct LinearMove {
     /// Absolute target per axis.
     pub target: [Micrometres; AXES],
@@ -336,7 +337,7 @@ pub struct LinearMove {
 
 /// Linear moves in a row, each a delta from the previous one's target, sharing feed and ramp:
 /// a stream of short moves at a few bytes each.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Schema)]
 pub struct MoveBatch {
     /// Feed of every move, thousandths of mm/min; `None` keeps the feed of the move before.
     pub feed: Option<u32>,
@@ -347,7 +348,7 @@ pub struct MoveBatch {
 }
 
 /// One move of a [`MoveBatch`].
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Schema)]
 pub struct DeltaMove {
     /// Target minus the previous move's target, µm per axis.
     pub delta: [Micrometres; AXES],
@@ -369,7 +370,7 @@ impl LinearMove {
 }
 
 /// A joint-space cubic per axis from the current state to `end` over `duration_us`.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Schema)]
 pub struct JointSegment {
     /// Duration in microseconds (> 0).
     pub duration_us: u32,
@@ -381,7 +382,7 @@ pub struct JointSegment {
 
 /// A DC joint's closed loop: a quadrature encoder, a PID at `rate_hz` and an H-bridge whose
 /// full duty gives `torque` (docs/firmware.md).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Schema)]
 pub struct JointConfig {
     /// Which DC joint (0 … [`JOINTS`] − 1).
     pub joint: u8,
@@ -406,7 +407,7 @@ pub struct JointConfig {
 
 /// Where a [`JointSegment`] takes the DC joints: a cubic per joint from where the previous
 /// segment left it, in millidegrees and millidegrees per second.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Schema)]
 pub struct JointEnds {
     /// End angle per DC joint, mdeg.
     pub end: [i32; JOINTS],
@@ -415,7 +416,7 @@ pub struct JointEnds {
 }
 
 /// Device → host.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Schema)]
 #[non_exhaustive]
 pub enum Reply {
     /// Answer to [`Command::Hello`]: what the host configures its simulation from.
@@ -446,7 +447,7 @@ pub enum Reply {
 }
 
 /// What a device tells about itself in its hello.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Schema)]
 pub struct DeviceInfo {
     /// Firmware version (major, minor, patch).
     pub firmware: (u8, u8, u8),
@@ -463,7 +464,7 @@ pub struct DeviceInfo {
 }
 
 /// The machine's state.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Schema)]
 pub enum MachineState {
     /// Nothing queued, not moving.
     Idle,
@@ -482,7 +483,7 @@ pub enum MachineState {
 }
 
 /// A status report.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Schema)]
 pub struct Status {
     /// Position per axis in steps.
     pub steps: [i32; AXES],
@@ -505,7 +506,7 @@ pub struct Status {
 }
 
 /// One DC joint's closed loop, as of its last control update.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Schema)]
 pub struct JointStatus {
     /// Which joint.
     pub joint: u8,
@@ -522,7 +523,7 @@ pub struct JointStatus {
 }
 
 /// Why a command was refused.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Schema)]
 #[non_exhaustive]
 pub enum ErrorCode {
     /// Protocol version or schema fingerprint differ.
@@ -552,7 +553,7 @@ pub enum ErrorCode {
 }
 
 /// Something the device reports without being asked.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Schema)]
 pub enum Event {
     /// Queued commands finished executing, up to and including this one (one event may
     /// stand for several).

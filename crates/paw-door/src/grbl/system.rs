@@ -182,7 +182,7 @@ impl Grbl {
         match settings::write(&mut cfg, n, v) {
             Ok(edits) => {
                 if let Some(p) = &self.config_path {
-                    if let Err(e) = settings::save(p, edits) {
+                    if let Err(e) = paw_gcode::config_edit::save(p, edits) {
                         self.error(code::INVALID_STATEMENT, &format!("paw: {e}"));
                         return Ok(());
                     }
