@@ -8,8 +8,9 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use anyhow::Result;
-use paw_gcode::{job, Interpreter, Program};
-use paw_host::{stream, Progress};
+use paw_gcode::job;
+use paw_host::mdi::{Mdi, Ran};
+use paw_host::Progress;
 use paw_proto::msg::Command;
 
 use crate::config::load_config;
@@ -53,8 +54,7 @@ pub fn run(
     println!("paw console on {}: {HELP}", board.port);
     // The dialect a line at a time (the interpreter `paw send` runs over a file): modes,
     // position and offsets carry over; a line the board refuses leaves them as they were.
-    let mut interp = Interpreter::new("console", &cfg, start);
-    let mut n = 0usize;
+    let mut mdi = Mdi::new(&cfg, start, info.tick_hz);
     // Ctrl-C (SIGTERM, SIGHUP) while a line runs stops it at the acceleration limit and the
     // console goes on; at the prompt it ends the console.
     let stop = Arc::new(AtomicBool::new(false));
@@ -69,7 +69,6 @@ pub fn run(
     });
     for line in std::io::stdin().lock().lines() {
         let line = line?;
-        n += 1;
         match line.trim().to_ascii_lowercase().as_str() {
             "" => continue,
             "quit" | "exit" => break,
@@ -87,52 +86,30 @@ pub fn run(
                 println!("ok");
             }
             _ => {
-                let before = interp.clone();
-                let (ops, warnings) = match interp.line(n, Ok(&line)) {
+                let (job, warnings) = match mdi.interpret(&line) {
                     Ok(r) => r,
                     Err(e) => {
                         println!("error: {}", e.msg);
                         continue;
                     }
                 };
-                interp.restart();
                 for w in &warnings {
-                    println!("warning: {}", w.msg);
+                    println!("warning: {w}");
                 }
-                let new = Program {
-                    lines: vec![n; ops.len()],
-                    ops,
-                    ..Program::default()
-                };
-                let job = job::build(&new, before.config(), info.tick_hz);
-                // Only this line's refusals count: an earlier line's were answered already.
-                client.errors.clear();
                 stop.store(false, Ordering::Relaxed);
                 running.store(true, Ordering::Relaxed);
-                let streamed = stream(&mut client, &job, &Replies, &*stop);
+                let ran = mdi.run(&mut client, &job, &Replies, &*stop);
                 running.store(false, Ordering::Relaxed);
-                match streamed {
-                    Ok((s, true)) if stop.load(Ordering::Relaxed) => {
-                        // Stopped part-way: the next line starts where the machine stands.
-                        let mm = paw_host::to_mm(s.position);
-                        println!(
-                            "stopped at X{:.3} Y{:.3} Z{:.3} E{:.3}",
-                            mm[0], mm[1], mm[2], mm[3]
-                        );
-                        interp = before;
-                        interp.resync(mm);
+                match ran {
+                    Ok(Ran::Stopped(mm)) => println!(
+                        "stopped at X{:.3} Y{:.3} Z{:.3} E{:.3}",
+                        mm[0], mm[1], mm[2], mm[3]
+                    ),
+                    Ok(Ran::Done) => println!("ok"),
+                    Ok(Ran::Refused(i, code)) => {
+                        println!("error: the board refused command {i} ({code:?})")
                     }
-                    Ok(_) if client.errors.is_empty() => println!("ok"),
-                    Ok(_) => {
-                        let (i, code) = client.errors[0];
-                        println!("error: the board refused command {i} ({code:?})");
-                        client.errors.clear();
-                        interp = before;
-                    }
-                    Err(e) => {
-                        println!("error: {e}");
-                        interp = before;
-                    }
+                    Err(e) => println!("error: {e}"),
                 }
             }
         }

@@ -13,8 +13,9 @@ use paw_door::marlin::Marlin;
 use paw_door::Machine;
 use paw_host::{Board, SimOptions};
 
-use crate::config::{config_path, load_config};
+use crate::config::load_config;
 use crate::UsageError;
+use paw_gcode::config_file::config_path;
 
 /// Options of `paw serve`.
 #[derive(Debug, Args)]
@@ -163,38 +164,18 @@ fn serve_pty<D: Door>(
 fn finish(
     args: &ServeArgs,
     m: &mut Machine<paw_host::SerialTransport>,
-    (answered, overflows, resends): (usize, usize, usize),
+    counts: (usize, usize, usize),
 ) -> Result<()> {
     // What the sender queued runs to its end first (at most a minute).
-    let end = Instant::now() + Duration::from_secs(60);
-    while !m.is_idle() && Instant::now() < end {
-        m.pump()?;
-        std::thread::sleep(Duration::from_millis(2));
-    }
-    let s = m.client.wait_idle()?;
-    let s = {
-        m.query()?;
-        s
-    };
-    let pos = paw_host::to_mm(s.position);
+    let s = m.settle(Duration::from_secs(60), counts)?;
+    let p = s.position_mm;
     eprintln!(
-        "served: {answered} lines answered, {} lines finished, {overflows} buffer overflows, {resends} resends; board {:?} at X{:.3} Y{:.3} Z{:.3} E{:.3}, steps {:?}, trace {:#010x}",
-        m.finished_lines, s.state, pos[0], pos[1], pos[2], pos[3], s.steps, s.trace_checksum
+        "served: {} lines answered, {} lines finished, {} buffer overflows, {} resends; board {} at X{:.3} Y{:.3} Z{:.3} E{:.3}, steps {:?}, trace {:#010x}",
+        s.lines_answered, s.lines_finished, s.overflows, s.resends, s.state, p[0], p[1], p[2], p[3], s.steps, s.trace_checksum
     );
-    if let Some(p) = &args.report {
-        let json = serde_json::json!({
-            "state": format!("{:?}", s.state),
-            "steps": s.steps,
-            "position_mm": pos,
-            "trace_checksum": s.trace_checksum,
-            "lines_answered": answered,
-            "lines_finished": m.finished_lines,
-            "overflows": overflows,
-            "resends": resends,
-            "starved": s.starved,
-        });
-        std::fs::write(p, serde_json::to_string_pretty(&json)?)
-            .with_context(|| p.display().to_string())?;
+    if let Some(path) = &args.report {
+        std::fs::write(path, serde_json::to_string_pretty(&s)?)
+            .with_context(|| path.display().to_string())?;
     }
     Ok(())
 }

@@ -7,7 +7,7 @@ use std::time::Duration;
 use anyhow::{anyhow, Result};
 use paw_gcode::MachineConfig;
 use paw_host::jog::{Held, Jogger};
-use paw_host::jog_lines::{parse_jog_line, JogLine, Jogged};
+use paw_host::jog_lines::{parse_jog_line, JogInput, JogLine, Jogged};
 use paw_host::operator::{Controls, Operator};
 use paw_host::{Client, SerialTransport};
 use paw_proto::msg::Status;
@@ -132,61 +132,6 @@ impl Controls for StopKeys {
     }
 }
 
-/// Jog lines read in a thread: a `stop` (or Ctrl-C, SIGTERM) acts while a jog runs, the other
-/// lines wait their turn.
-struct JogInput {
-    rx: std::sync::mpsc::Receiver<String>,
-    waiting: std::cell::RefCell<std::collections::VecDeque<String>>,
-    interrupted: std::sync::Arc<AtomicBool>,
-}
-
-impl JogInput {
-    fn new(input: impl BufRead + Send + 'static) -> Self {
-        let (tx, rx) = std::sync::mpsc::channel();
-        std::thread::spawn(move || {
-            for line in input.lines().map_while(Result::ok) {
-                if tx.send(line).is_err() {
-                    break;
-                }
-            }
-        });
-        let interrupted = std::sync::Arc::new(AtomicBool::new(false));
-        let flag = interrupted.clone();
-        let _ = ctrlc::set_handler(move || flag.store(true, Ordering::Relaxed));
-        Self {
-            rx,
-            waiting: Default::default(),
-            interrupted,
-        }
-    }
-
-    /// The next line to run (`None`: input ended, or Ctrl-C).
-    fn next(&self) -> Option<String> {
-        if self.interrupted.load(Ordering::Relaxed) {
-            return None;
-        }
-        let waiting = self.waiting.borrow_mut().pop_front();
-        waiting.or_else(|| self.rx.recv().ok())
-    }
-}
-
-impl Controls for JogInput {
-    fn poll(&self) -> Option<Operator> {
-        if self.interrupted.load(Ordering::Relaxed) {
-            return Some(Operator::Stop);
-        }
-        while let Ok(line) = self.rx.try_recv() {
-            if line.trim().eq_ignore_ascii_case("stop") {
-                // A stop drops the jogs typed before it, too.
-                self.waiting.borrow_mut().clear();
-                return Some(Operator::Stop);
-            }
-            self.waiting.borrow_mut().push_back(line);
-        }
-        None
-    }
-}
-
 /// Jog lines ([`parse_jog_line`]): `X 1` / `y -0.1` / `Z 10` move that axis by so many mm,
 /// `stop` stops the motion — also while a jog runs; each jog waits for the board and prints
 /// where it stands.
@@ -195,7 +140,10 @@ fn lines(
     cfg: &MachineConfig,
     input: impl BufRead + Send + 'static,
 ) -> Result<()> {
-    let input = JogInput::new(input);
+    let interrupted = std::sync::Arc::new(AtomicBool::new(false));
+    let flag = interrupted.clone();
+    let _ = ctrlc::set_handler(move || flag.store(true, Ordering::Relaxed));
+    let input = JogInput::new(input, interrupted);
     while let Some(line) = input.next() {
         match parse_jog_line(&line).map_err(|e| anyhow!(e))? {
             None => continue,

@@ -75,11 +75,14 @@ pub fn run(args: &JogArgs) -> Result<()> {
     let (tx, rx) = mpsc::channel::<Input>();
     let mut pad = None;
     if let Some(script) = &args.gamepad_script {
-        let events = crate::gamepad::read_script(script)?;
+        let text = crate::output::read(script)?;
+        let events = paw_host::gamepad::parse_script(&script.display().to_string(), &text)?;
         pad = Some(Pad::new([PadRange::XPAD_STICK; 3]));
-        std::thread::spawn(move || crate::gamepad::replay(events, tx));
+        std::thread::spawn(move || paw_host::gamepad::replay(events, tx));
     } else if let Some(path) = &args.gamepad {
-        let (ranges, source) = crate::gamepad::open(path)?;
+        let (ranges, source, name) =
+            paw_host::gamepad::open(path).map_err(|e| UsageError::arg("--gamepad", e))?;
+        eprintln!("gamepad: {name}");
         pad = Some(Pad::new(ranges));
         std::thread::spawn(move || source.run(tx));
     } else if std::io::stdin().is_terminal() {

@@ -14,7 +14,6 @@ mod console;
 mod door;
 mod field;
 mod flash;
-mod gamepad;
 mod jobplot;
 mod jog;
 mod jog_arm;

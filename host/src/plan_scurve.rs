@@ -3,16 +3,14 @@
 
 use anyhow::Result;
 use clap::Args;
+use paw_arm::scurves::{synchronised, MAX_DOF};
 use paw_arm::table::{Joint, Table, Times};
-use paw_plan::{JerkLimits, PlanError, SCurve, SCurves, State, Trajectory};
+use paw_plan::{JerkLimits, PlanError, SCurve, State, Trajectory};
 
 use crate::output::Format;
 use crate::plan::{sample, Output};
 use crate::plot::{check_plot_path, plot_panels};
 use crate::UsageError;
-
-/// The most degrees of freedom one command plans.
-const MAX_DOF: usize = 8;
 
 /// `paw plan scurve` arguments: each a comma-separated list, one value per degree of freedom
 /// (a single value serves every one).
@@ -176,14 +174,6 @@ fn arg_of(e: &PlanError) -> &'static str {
     }
 }
 
-/// The synchronised profiles for `N` degrees of freedom.
-fn solve<const N: usize>(d: &Dofs) -> Result<Vec<SCurve<f64>>, PlanError> {
-    let arr = |v: &[State<f64>]| -> [State<f64>; N] { core::array::from_fn(|k| v[k]) };
-    let limits: [JerkLimits<f64>; N] = core::array::from_fn(|k| d.limits[k]);
-    let s = SCurves::between(arr(&d.start), arr(&d.target), limits)?;
-    Ok((0..N).filter_map(|k| s.dof(k).copied()).collect())
-}
-
 /// Plans, prints and plots `paw plan scurve`.
 pub fn run(a: &ScurveArgs) -> Result<()> {
     if let Some(p) = &a.out.plot {
@@ -196,17 +186,8 @@ pub fn run(a: &ScurveArgs) -> Result<()> {
         }
         trapezoid(&d, d.start.len())?;
     }
-    let profiles = match d.start.len() {
-        1 => solve::<1>(&d),
-        2 => solve::<2>(&d),
-        3 => solve::<3>(&d),
-        4 => solve::<4>(&d),
-        5 => solve::<5>(&d),
-        6 => solve::<6>(&d),
-        7 => solve::<7>(&d),
-        _ => solve::<8>(&d),
-    }
-    .map_err(|e| UsageError::arg(arg_of(&e), e))?;
+    let profiles =
+        synchronised(&d.start, &d.target, &d.limits).map_err(|e| UsageError::arg(arg_of(&e), e))?;
     let joints: Vec<Joint<'_>> = profiles.iter().map(|p| p as Joint<'_>).collect();
     let times = match &a.out.at {
         Some(list) => Times::At(list.clone()),

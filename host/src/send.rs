@@ -116,14 +116,14 @@ pub(crate) fn writable(path: &Path, flag: &str) -> Result<(), UsageError> {
 /// `show_config` its effective figures).
 pub fn check(file: &Path, config: Option<&Path>, show_config: bool) -> Result<()> {
     let cfg = load_config(config)?;
-    match crate::config::config_path(config) {
+    match paw_gcode::config_file::config_path(config) {
         Some(p) => eprintln!("config: {}", p.display()),
         None => {
             eprintln!("config: none found (./paw.toml, ~/.config/paw/config.toml): the defaults")
         }
     }
     if show_config {
-        print!("{}", crate::config::describe(&cfg, SIM_TICK_HZ));
+        print!("{}", paw_gcode::config_file::describe(&cfg, SIM_TICK_HZ));
     }
     let prog = load(file, &cfg, false)?;
     let job = job::build(&prog, &cfg, SIM_TICK_HZ);

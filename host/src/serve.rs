@@ -6,6 +6,7 @@ use std::time::Duration;
 
 use anyhow::{Context, Result};
 use clap::Args;
+use paw_hal::switch::CONTROLS;
 use paw_host::{Client, SerialTransport};
 use paw_proto::transport::{Faulty, Transport};
 use paw_sim::{Paced, SimBoard};
@@ -165,19 +166,8 @@ fn bootloader(args: &SimArgs, mut io: SerialTransport, slave: impl Sized) -> Res
     drop(timer);
     drop(slave);
     if let Some(go) = bl.go {
-        let word = |a: usize| {
-            u32::from_le_bytes([
-                bl.flash.mem[a],
-                bl.flash.mem[a + 1],
-                bl.flash.mem[a + 2],
-                bl.flash.mem[a + 3],
-            ])
-        };
-        println!(
-            "go {go:#010x}: initial SP {:#010x}, reset vector {:#010x}",
-            word(0),
-            word(4)
-        );
+        let (sp, reset) = bl.vectors();
+        println!("go {go:#010x}: initial SP {sp:#010x}, reset vector {reset:#010x}");
     }
     if let Some(p) = &args.dump {
         std::fs::write(p, &bl.flash.mem).with_context(|| p.display().to_string())?;
@@ -338,30 +328,15 @@ pub fn unlock(board: &PortArgs) -> Result<()> {
     Ok(())
 }
 
-/// Serves `board` on `io` for `seconds` (forever when `None`), streaming the step trace.
+/// Serves `board` on `io` for `seconds` (forever when `None`), streaming the step trace; the
+/// buttons named on stdin are pressed as they come.
 fn serve_loop<T: Transport>(
     board: &mut SimBoard,
     io: &mut T,
     seconds: Option<f64>,
     trace: &mut Option<impl Write>,
 ) -> Result<()> {
-    let start = std::time::Instant::now();
-    let buttons = button_lines();
-    while seconds.is_none_or(|s| start.elapsed().as_secs_f64() < s) {
-        // A button named on stdin is pressed now.
-        while let Ok(bit) = buttons.try_recv() {
-            let now = board.pins.now;
-            board.pins.press(bit, now);
-        }
-        let busy = board.step(io)?;
-        if let Some(w) = trace.as_mut() {
-            board.drain_trace(w)?;
-        }
-        if !busy {
-            std::thread::sleep(Duration::from_micros(200));
-        }
-    }
-    Ok(())
+    Ok(board.serve_for(io, seconds, &button_lines(), trace)?)
 }
 
 /// The board's buttons as lines on stdin (`estop`, `hold`, `start`), read in a thread.
@@ -371,15 +346,13 @@ fn button_lines() -> std::sync::mpsc::Receiver<u16> {
     std::thread::spawn(move || {
         for line in std::io::stdin().lock().lines() {
             let Ok(line) = line else { break };
-            let bit = match line.trim() {
-                "" => continue,
-                "estop" => paw_hal::switch::ESTOP,
-                "hold" => paw_hal::switch::FEED_HOLD,
-                "start" => paw_hal::switch::CYCLE_START,
-                other => {
-                    eprintln!("paw sim: `{other}` is not a button (estop, hold, start)");
-                    continue;
-                }
+            let name = line.trim();
+            if name.is_empty() {
+                continue;
+            }
+            let Some(bit) = paw_hal::switch::named(name).filter(|b| b & CONTROLS != 0) else {
+                eprintln!("paw sim: `{name}` is not a button (estop, hold, start)");
+                continue;
             };
             if tx.send(bit).is_err() {
                 break;

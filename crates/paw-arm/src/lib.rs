@@ -12,6 +12,7 @@
 pub mod arm;
 pub mod field;
 pub mod joints;
+pub mod scurves;
 pub mod spline_file;
 pub mod table;
 

@@ -12,6 +12,7 @@ mod grbl_codes;
 mod grbl_settings;
 pub mod listen;
 pub mod marlin;
+pub mod summary;
 
 use std::collections::VecDeque;
 use std::io::Write;

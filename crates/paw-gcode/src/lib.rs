@@ -13,6 +13,7 @@
 pub mod arc;
 pub mod config;
 pub mod config_edit;
+pub mod config_file;
 mod cycles;
 mod dc;
 pub mod interp;

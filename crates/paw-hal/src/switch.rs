@@ -53,6 +53,13 @@ pub fn names(mask: u16) -> impl Iterator<Item = &'static str> {
         .map(|(_, n)| n)
 }
 
+/// The switch of a name of [`ALL`] (`estop`, `limit_x`, …), if there is one.
+pub fn named(name: &str) -> Option<u16> {
+    ALL.into_iter()
+        .find(|(_, n)| *n == name)
+        .map(|(bit, _)| bit)
+}
+
 /// A switch on an input pin: active high or low as wired, and closed only after `debounce`
 /// consecutive reads agree (one read per profile tick: 40 µs each on a 200 kHz board).
 #[derive(Debug)]

@@ -245,3 +245,13 @@ fn a_dc_joints_bridge_takes_sign_as_direction_and_magnitude_as_duty_and_its_coun
     inv.set(100);
     assert!(!dir.0.get());
 }
+
+#[test]
+fn every_switch_is_found_by_the_name_the_trace_writes_and_no_other_name_is() {
+    for (bit, name) in paw_hal::switch::ALL {
+        assert_eq!(paw_hal::switch::named(name), Some(bit));
+        assert_eq!(paw_hal::switch::names(bit).collect::<Vec<_>>(), [name]);
+    }
+    assert_eq!(paw_hal::switch::named("Estop"), None);
+    assert_eq!(paw_hal::switch::named(""), None);
+}

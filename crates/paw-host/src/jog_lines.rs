@@ -2,6 +2,12 @@
 //! GUI's jog buttons would: one relative move of one axis at that axis' feed (at most
 //! 1000 mm/min), within the soft limits, run to its end or until the operator stops it.
 
+use std::cell::RefCell;
+use std::collections::VecDeque;
+use std::io::BufRead;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::Receiver;
+use std::sync::Arc;
 use std::time::Duration;
 
 use paw_gcode::MachineConfig;
@@ -9,7 +15,7 @@ use paw_proto::msg::{Command, LinearMove, Status};
 use paw_proto::transport::Transport;
 use paw_proto::units::{Micrometres, Milli};
 
-use crate::operator::{wait_idle, Controls};
+use crate::operator::{wait_idle, Controls, Operator};
 use crate::session::SessionError;
 use crate::{to_mm, Client};
 
@@ -64,6 +70,59 @@ pub fn parse_jog_line(line: &str) -> Result<Option<JogLine>, JogLineError> {
             Ok(Some(JogLine::By(k, d)))
         }
         _ => Err(bad("a jog is an axis and a distance (`X 1`), or `stop`")),
+    }
+}
+
+/// Jog lines read in a thread: a `stop` line (or `interrupted`: Ctrl-C, SIGTERM) stops a jog
+/// while it runs ([`Controls`]); the other lines wait their turn ([`JogInput::next`]).
+pub struct JogInput {
+    rx: Receiver<String>,
+    waiting: RefCell<VecDeque<String>>,
+    interrupted: Arc<AtomicBool>,
+}
+
+impl JogInput {
+    /// Reads `input`'s lines in a thread of their own.
+    pub fn new(input: impl BufRead + Send + 'static, interrupted: Arc<AtomicBool>) -> Self {
+        let (tx, rx) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            for line in input.lines().map_while(Result::ok) {
+                if tx.send(line).is_err() {
+                    break;
+                }
+            }
+        });
+        Self {
+            rx,
+            waiting: RefCell::default(),
+            interrupted,
+        }
+    }
+
+    /// The next line to run (`None`: the input ended, or the operator interrupted).
+    pub fn next(&self) -> Option<String> {
+        if self.interrupted.load(Ordering::Relaxed) {
+            return None;
+        }
+        let waiting = self.waiting.borrow_mut().pop_front();
+        waiting.or_else(|| self.rx.recv().ok())
+    }
+}
+
+impl Controls for JogInput {
+    fn poll(&self) -> Option<Operator> {
+        if self.interrupted.load(Ordering::Relaxed) {
+            return Some(Operator::Stop);
+        }
+        while let Ok(line) = self.rx.try_recv() {
+            if line.trim().eq_ignore_ascii_case("stop") {
+                // A stop drops the jogs typed before it, too.
+                self.waiting.borrow_mut().clear();
+                return Some(Operator::Stop);
+            }
+            self.waiting.borrow_mut().push_back(line);
+        }
+        None
     }
 }
 
@@ -123,6 +182,37 @@ pub fn jog_by<T: Transport>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_stop_line_stops_the_running_jog_and_drops_the_lines_typed_before_it() {
+        let input = std::io::Cursor::new(b"X 1\nY 2\nstop\nZ 3\n".to_vec());
+        let jogs = JogInput::new(input, Arc::new(AtomicBool::new(false)));
+        assert_eq!(jogs.next().as_deref(), Some("X 1"));
+        // While X 1 runs, the reader's thread delivers the rest (however slowly it is scheduled:
+        // up to a minute).
+        let mut polled = None;
+        for _ in 0..60_000 {
+            polled = polled.or(jogs.poll());
+            if jogs.waiting.borrow().len() == 1 {
+                break;
+            }
+            std::thread::sleep(Duration::from_millis(1));
+        }
+        assert_eq!(polled, Some(Operator::Stop), "the stop acts during the jog");
+        assert_eq!(
+            jogs.next().as_deref(),
+            Some("Z 3"),
+            "Y 2 was dropped with the stop"
+        );
+    }
+
+    #[test]
+    fn an_interrupt_stops_the_jog_and_ends_the_input() {
+        let flag = Arc::new(AtomicBool::new(true));
+        let jogs = JogInput::new(std::io::Cursor::new(b"X 1\n".to_vec()), flag);
+        assert_eq!(jogs.poll(), Some(Operator::Stop));
+        assert_eq!(jogs.next(), None);
+    }
 
     #[test]
     fn jog_lines_are_an_axis_and_a_distance_or_stop_and_anything_else_is_named() {

@@ -413,6 +413,33 @@ impl SimBoard {
         Ok(())
     }
 
+    /// Serves the link on `io` for `seconds` of the wall clock (forever when `None`): each
+    /// button bit from `presses` is pressed as it arrives, and the trace (when recorded) goes
+    /// to `trace` as it grows ([`SimBoard::drain_trace`]).
+    pub fn serve_for<T: Transport>(
+        &mut self,
+        io: &mut T,
+        seconds: Option<f64>,
+        presses: &std::sync::mpsc::Receiver<u16>,
+        trace: &mut Option<impl Write>,
+    ) -> io::Result<()> {
+        let start = Instant::now();
+        while seconds.is_none_or(|s| start.elapsed().as_secs_f64() < s) {
+            while let Ok(bit) = presses.try_recv() {
+                let now = self.pins.now;
+                self.pins.press(bit, now);
+            }
+            let busy = self.step(io)?;
+            if let Some(w) = trace.as_mut() {
+                self.drain_trace(w)?;
+            }
+            if !busy {
+                std::thread::sleep(Duration::from_micros(200));
+            }
+        }
+        Ok(())
+    }
+
     /// Writes what the pins saw since the last call as CSV rows in board-time order —
     /// `tick,axis,dir` for a step, `tick,output,value` for an output change, `tick,switch,level`
     /// for a switch the engine saw change — and forgets the steps.

@@ -176,6 +176,16 @@ fn xor(bytes: &[u8]) -> u8 {
 }
 
 impl Bootloader {
+    /// The image's initial stack pointer and reset vector: the first two words of the flash,
+    /// what a Cortex-M loads at reset.
+    pub fn vectors(&self) -> (u32, u32) {
+        let word = |a: usize| {
+            let b = |i: usize| self.flash.mem.get(a + i).copied().unwrap_or(0xFF);
+            u32::from_le_bytes([b(0), b(1), b(2), b(3)])
+        };
+        (word(0), word(4))
+    }
+
     /// Serves the bootloader protocol on `io` until `stop` is set.
     pub fn serve<T: Transport>(&mut self, io: &mut T, stop: &AtomicBool) -> io::Result<()> {
         // 8E1: a start bit, eight data bits, parity and a stop bit.

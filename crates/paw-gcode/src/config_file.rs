@@ -1,0 +1,135 @@
+//! Finding and reading the machine configuration file (its contents: [`crate::config`]), and
+//! the table of its effective figures that `paw check --show-config` prints.
+
+use std::path::{Path, PathBuf};
+
+use crate::config::ConfigError;
+use crate::MachineConfig;
+
+/// Why a configuration file could not be loaded.
+#[derive(Debug, thiserror::Error)]
+pub enum LoadError {
+    /// The file could not be read.
+    #[error("{file}: {error}")]
+    Io {
+        /// The file.
+        file: String,
+        /// What failed.
+        error: std::io::Error,
+    },
+    /// Its contents are wrong.
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+}
+
+/// The default search path: `./paw.toml`, then `$XDG_CONFIG_HOME/paw/config.toml`
+/// (or `~/.config/paw/config.toml`).
+pub fn search_path() -> Vec<PathBuf> {
+    let mut v = vec![PathBuf::from("paw.toml")];
+    if let Some(x) = std::env::var_os("XDG_CONFIG_HOME") {
+        v.push(Path::new(&x).join("paw/config.toml"));
+    } else if let Some(h) = std::env::var_os("HOME") {
+        v.push(Path::new(&h).join(".config/paw/config.toml"));
+    }
+    v
+}
+
+/// The configuration file [`load`] reads: `explicit`, or the first on the search path; `None`
+/// means the defaults.
+pub fn config_path(explicit: Option<&Path>) -> Option<PathBuf> {
+    match explicit {
+        Some(p) => Some(p.to_path_buf()),
+        None => search_path().into_iter().find(|p| p.is_file()),
+    }
+}
+
+/// Loads `explicit`, or the first file on the search path, or the defaults.
+pub fn load(explicit: Option<&Path>) -> Result<MachineConfig, LoadError> {
+    match config_path(explicit) {
+        Some(p) => {
+            let file = p.display().to_string();
+            let text = std::fs::read_to_string(&p).map_err(|error| LoadError::Io {
+                file: file.clone(),
+                error,
+            })?;
+            Ok(MachineConfig::from_toml(&file, &text)?)
+        }
+        None => Ok(MachineConfig::default()),
+    }
+}
+
+/// The effective per-axis figures of `cfg`, a line per axis; the step rates are those of a
+/// board ticking at `tick_hz`.
+pub fn describe(cfg: &MachineConfig, tick_hz: u32) -> String {
+    let mut out = String::from(
+        "axis  steps/mm  microstep  max_feed mm/min  max_accel mm/s²  max_jerk mm/s³  soft limits mm  endstop  driver  pulse/set-up ns  steps/s\n",
+    );
+    for (k, (a, name)) in cfg.axes.iter().zip(["x", "y", "z", "e"]).enumerate() {
+        let limits = a
+            .soft_limits
+            .map_or("-".into(), |(lo, hi)| format!("[{lo}, {hi}]"));
+        let endstop = a
+            .endstop
+            .map_or("-".into(), |e| format!("{e:?}").to_lowercase());
+        let driver = a.driver.map_or("board's".into(), |d| d.name().to_string());
+        let jerk = if a.max_jerk > 0.0 {
+            a.max_jerk.to_string()
+        } else {
+            "-".into()
+        };
+        let t = cfg.timing(k);
+        let timing = format!(
+            "{}/{}{}",
+            t.pulse_ns,
+            t.dir_setup_ns,
+            if t.dual_edge { ",dual-edge" } else { "" }
+        );
+        out += &format!(
+            "{name:<5} {:<9} {:<10} {:<16} {:<16} {jerk:<15} {limits:<15} {endstop:<8} {driver:<7} {timing:<16} {:.0}\n",
+            a.steps_per_mm,
+            a.microstep,
+            a.max_feed,
+            a.max_accel,
+            cfg.max_step_rate(k, tick_hz)
+        );
+    }
+    out += &format!(
+        "junction_deviation {} mm, arc_tolerance {} mm, ramp {}, hard_limits {}, spindle max_s {}\n",
+        cfg.junction_deviation, cfg.arc_tolerance, cfg.ramp, cfg.hard_limits, cfg.spindle_max_s
+    );
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_named_file_is_read_and_a_missing_one_is_an_error_naming_it() {
+        let dir = std::env::temp_dir().join(format!("paw-config-file-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("m.toml");
+        std::fs::write(&path, "[axis.x]\nsteps_per_mm = 123\n").unwrap();
+        assert_eq!(load(Some(&path)).unwrap().axes[0].steps_per_mm, 123.0);
+        let missing = dir.join("none.toml");
+        let e = load(Some(&missing)).unwrap_err();
+        assert!(
+            matches!(e, LoadError::Io { .. }) && e.to_string().contains("none.toml"),
+            "{e}"
+        );
+        std::fs::write(&path, "ramp = 2\n").unwrap();
+        let e = load(Some(&path)).unwrap_err();
+        assert!(
+            matches!(&e, LoadError::Config(c) if c.key() == Some("ramp")),
+            "{e}"
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn the_description_has_a_line_per_axis_with_its_step_rate() {
+        let text = describe(&MachineConfig::default(), 200_000);
+        assert_eq!(text.lines().count(), 6, "{text}");
+        assert!(text.lines().nth(1).unwrap().starts_with("x "), "{text}");
+    }
+}
