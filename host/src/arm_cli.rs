@@ -4,10 +4,10 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Result;
 use clap::Args;
-use paw_plan::kin::field::Outcome;
 
 use paw_arm::arm::{plan_arm, simulate_pid};
 use paw_arm::field::{self, FieldFile};
+use paw_arm::field_arm::{joint_space, path_csv, Ended};
 
 use crate::output::{read, Format};
 use crate::{ExitWith, UsageError};
@@ -56,7 +56,7 @@ pub struct ArmArgs {
 /// `paw plan arm FILE`.
 pub fn run(a: &ArmArgs) -> Result<()> {
     if let Some(p) = &a.plot {
-        crate::plot::check_plot_path(p)?;
+        crate::output::check_plot_path(p)?;
     }
     let name = a.file.display().to_string();
     let (plan, file) = plan_arm(&name, &read(&a.file)?)?;
@@ -122,7 +122,7 @@ pub fn run(a: &ArmArgs) -> Result<()> {
         Format::Json => crate::output::emit(&format!("{}\n", table.to_json()))?,
     }
     if let Some(p) = &a.plot {
-        crate::plot::plot_profile(&table, &format!("arm {name} (degrees)"), p)?;
+        paw_plot::profile::plot(&table, &format!("arm {name} (degrees)"), p)?;
     }
     Ok(())
 }
@@ -130,7 +130,7 @@ pub fn run(a: &ArmArgs) -> Result<()> {
 /// `paw plan field FILE [--arm ARM]`.
 pub fn field(file: &Path, plot: Option<&Path>, arm: Option<&Path>) -> Result<()> {
     if let Some(p) = plot {
-        crate::plot::check_plot_path(p)?;
+        crate::output::check_plot_path(p)?;
     }
     let name = file.display().to_string();
     let f: FieldFile =
@@ -142,16 +142,22 @@ pub fn field(file: &Path, plot: Option<&Path>, arm: Option<&Path>) -> Result<()>
         2 => {
             let r = field::run::<2>(&name, &f)?;
             if let Some(p) = plot {
-                crate::field::plot(&r, &name, p)?;
+                paw_plot::field::plot(&r, &name, p)?;
             }
-            describe(r.path.iter().map(|p| p.to_vec()).collect(), r.outcome.map())
+            describe(
+                r.path.iter().map(|p| p.to_vec()).collect(),
+                r.outcome.into(),
+            )
         }
         3 => {
             if plot.is_some() {
                 return Err(UsageError::new("--plot draws 2-D fields only").into());
             }
             let r = field::run::<3>(&name, &f)?;
-            describe(r.path.iter().map(|p| p.to_vec()).collect(), r.outcome.map())
+            describe(
+                r.path.iter().map(|p| p.to_vec()).collect(),
+                r.outcome.into(),
+            )
         }
         n => {
             return Err(UsageError::new(format!(
@@ -169,112 +175,31 @@ pub fn field(file: &Path, plot: Option<&Path>, arm: Option<&Path>) -> Result<()>
     }
 }
 
-/// How a field run ended, without its dimension.
-pub enum Ended {
-    /// Reached after n steps.
-    Reached(usize),
-    /// Stuck at a point.
-    Stuck(Vec<f64>),
-    /// Out of iterations.
-    OutOfIterations,
-}
-
-trait MapOutcome {
-    fn map(self) -> Ended;
-}
-
-impl<const D: usize> MapOutcome for Outcome<D> {
-    fn map(self) -> Ended {
-        match self {
-            Outcome::Reached(n) => Ended::Reached(n),
-            Outcome::Stuck(p) => Ended::Stuck(p.to_vec()),
-            Outcome::OutOfIterations => Ended::OutOfIterations,
-        }
-    }
-}
-
-fn describe(path: Vec<Vec<f64>>, outcome: Ended) -> (String, String, u8) {
-    let dims = path.first().map_or(2, Vec::len);
-    let mut out = String::from(if dims == 3 { "i,x,y,z\n" } else { "i,x,y\n" });
-    for (i, p) in path.iter().enumerate() {
-        let cells: Vec<String> = p.iter().map(|v| v.to_string()).collect();
-        out.push_str(&format!("{i},{}\n", cells.join(",")));
-    }
-    let fmt = |p: &[f64]| {
-        p.iter()
-            .map(|v| format!("{v:.4}"))
-            .collect::<Vec<_>>()
-            .join(", ")
+/// A descent's path as CSV, the words for how it ended, and the exit status they mean (3:
+/// stuck in a local minimum, 4: out of iterations).
+fn describe(path: Vec<Vec<f64>>, ended: Ended) -> (String, String, u8) {
+    let code = match ended {
+        Ended::Reached(_) => 0,
+        Ended::Stuck(_) => 3,
+        Ended::OutOfIterations => 4,
     };
-    match outcome {
-        Ended::Reached(n) => (out, format!("reached the goal in {n} steps"), 0),
-        Ended::Stuck(p) => (out, format!("stuck in a local minimum at ({})", fmt(&p)), 3),
-        Ended::OutOfIterations => (out, "out of iterations before reaching the goal".into(), 4),
-    }
+    (path_csv(&path), ended.to_string(), code)
 }
 
-/// The field in an arm's joint space; the path becomes keypoints of a C² joint spline that ends
-/// on the goal; `plot` draws the joint trajectory.
+/// The field in an arm's joint space ([`paw_arm::field_arm::joint_space`]); `plot` draws the
+/// joint trajectory.
 fn field_arm(name: &str, f: &FieldFile, arm_file: &Path, plot: Option<&Path>) -> Result<()> {
     let arm_name = arm_file.display().to_string();
     let (plan, _) = plan_arm(&arm_name, &read(arm_file)?)?;
-    let run = field::run::<2>(name, f)?; // validates gains and obstacles (its task path is unused)
-    let (q0, q1) = (plan.q[0], plan.q[plan.q.len() - 1]);
-    let mut path = Vec::new();
-    let outcome = run.field.descend_arm(
-        &plan.arm,
-        (q0, q1),
-        paw_plan::kin::field::Descent {
-            step: f.step,
-            tolerance: f.tolerance,
-            max_iterations: f.max_iterations,
-        },
-        |_, q| path.push(*q),
-    );
-    let (_, text, code) = describe(path.iter().map(|p| p.to_vec()).collect(), outcome.map());
-    if code != 0 {
-        return Err(ExitWith(code, format!("joint-space field: {text}")).into());
-    }
-    // The descent stops within its tolerance of the goal: the trajectory ends on the goal.
-    if path.len() > 1 {
-        let n = path.len();
-        path[n - 1] = q1;
-    } else {
-        path.push(q1);
-    }
-    // Keypoints: up to 12 points spread along the path, over the arm file's duration.
-    let m = path.len().clamp(2, 12);
-    let total = plan.times[plan.times.len() - 1] - plan.times[0];
-    let idx: Vec<usize> = (0..m).map(|k| k * (path.len() - 1) / (m - 1)).collect();
-    let times: Vec<f64> = (0..m)
-        .map(|k| plan.times[0] + total * k as f64 / (m - 1) as f64)
-        .collect();
-    let splines = (0..3)
-        .map(|j| {
-            let q: Vec<f64> = idx.iter().map(|&i| path[i][j]).collect();
-            paw_plan::KeypointSpline::<f64, { paw_arm::spline_file::MAX_KEYPOINTS }>::new(
-                paw_plan::SplineKind::C2,
-                &times,
-                &q,
-                &vec![0.0; m],
-            )
-            .map_err(|e| UsageError::new(format!("joint {}: {e}", j + 1)))
-        })
-        .collect::<Result<Vec<_>, _>>()?;
-    let joints: Vec<paw_arm::table::Joint<'_>> = splines
-        .iter()
-        .map(|s| s as paw_arm::table::Joint<'_>)
-        .collect();
-    let mut table = paw_arm::table::tabulate(&joints, &paw_arm::table::Times::Rate(plan.rate))?;
-    for row in &mut table.rows {
-        for v in row.iter_mut().skip(1) {
-            *v = v.to_degrees();
-        }
-    }
+    let (ended, run) = joint_space(&plan, name, f)?;
+    let Some((table, m)) = run else {
+        let code = describe(Vec::new(), ended.clone()).2;
+        return Err(ExitWith(code, format!("joint-space field: {ended}")).into());
+    };
     crate::output::emit(&table.to_csv())?;
     if let Some(p) = plot {
-        crate::plot::plot_profile(&table, &format!("joint-space field {name} (degrees)"), p)?;
+        paw_plot::profile::plot(&table, &format!("joint-space field {name} (degrees)"), p)?;
     }
-    eprintln!("joint-space field: {text}; {m} keypoints handed to the C² joint spline");
+    eprintln!("joint-space field: {ended}; {m} keypoints handed to the C² joint spline");
     Ok(())
 }

@@ -22,7 +22,7 @@ pub fn outputs(file: &ArmFile, cfg: &paw_gcode::MachineConfig) -> Result<ArmOutp
 #[derive(Debug, Clone, Serialize)]
 struct ArmReport {
     /// Per joint: its drive and where it ended (degrees; a servo's last pulse in µs).
-    joints: Vec<serde_json::Value>,
+    joints: Vec<paw_host::arm_run::JointEnd>,
     /// The DC joints' loops.
     dc_joints: Vec<JointReport>,
     /// Final steps per axis.
@@ -71,17 +71,8 @@ pub fn send(
     let flag = stop.clone();
     let _ = ctrlc::set_handler(move || flag.store(true, std::sync::atomic::Ordering::Relaxed));
     let controls = paw_host::operator::OperatorInput::new(stop);
-    let stopped = || anyhow::anyhow!("stopped: the arm stands where it was stopped");
-    for c in cmds {
-        if c.queue_slots() == 0 {
-            client.send(c, t)?;
-        } else if paw_host::operator::send_queued(client, &controls, c)?.is_err() {
-            return Err(stopped());
-        }
-    }
-    let every = Duration::from_millis(2);
-    let s = paw_host::operator::wait_idle(client, &controls, every, &mut |_| {})?
-        .map_err(|_| stopped())?;
+    let s = paw_host::arm_run::run(client, cmds, &controls)?
+        .map_err(|_| anyhow!("stopped: the arm stands where it was stopped"))?;
     let dc: Vec<u8> = drives
         .iter()
         .filter_map(|d| match d {
@@ -93,39 +84,8 @@ pub fn send(
     let errors: Vec<String> = client.refusals();
     conn.close();
     let last = plan.q[plan.q.len() - 1].map(f64::to_degrees);
-    let mut joints = Vec::new();
-    let mut words = Vec::new();
-    for (j, d) in drives.iter().enumerate() {
-        let (row, text) = match *d {
-            Drive::Stepper(k) => {
-                let deg = paw_proto::units::Millidegrees(s.position[k]).to_deg();
-                (
-                    serde_json::json!({"joint": j + 1, "drive": d.to_string(), "angle_deg": deg, "steps": s.steps[k]}),
-                    format!("q{} {d} {deg:.3}° ({} steps)", j + 1, s.steps[k]),
-                )
-            }
-            Drive::Servo(_) => {
-                let us = outputs.servo_pulse(j, last[j]).unwrap_or_default();
-                (
-                    serde_json::json!({"joint": j + 1, "drive": d.to_string(), "angle_deg": last[j], "pulse_us": us}),
-                    format!("q{} {d} {:.3}° ({us} µs)", j + 1, last[j]),
-                )
-            }
-            Drive::Dc(n) => {
-                let r = dc_joints.iter().find(|r| r.joint == n);
-                let (deg, peak) = r.map_or((0.0, 0.0), |r| (r.angle_deg, r.peak_tracking_deg));
-                (
-                    serde_json::json!({"joint": j + 1, "drive": d.to_string(), "angle_deg": deg, "peak_tracking_deg": peak}),
-                    format!(
-                        "q{} {d} {deg:.3}° (tracking error at most {peak:.3}°)",
-                        j + 1
-                    ),
-                )
-            }
-        };
-        joints.push(row);
-        words.push(text);
-    }
+    let joints = paw_host::arm_run::joint_ends(&outputs, &s, last, &dc_joints);
+    let words: Vec<String> = joints.iter().map(|j| j.to_string()).collect();
     for e in &errors {
         eprintln!("board refused {e}");
     }

@@ -1,6 +1,6 @@
 //! The terminal's keys while `paw send` runs: space holds and resumes, `+`/`-` change the feed
 //! override by 10 % (10–200 %), `r` the rapid override (100, 50, 25 %), Esc or Ctrl-C stops the
-//! job, Esc twice within a second is an emergency stop. Raw mode lasts as long as the returned
+//! job, Esc twice within a second is an emergency stop ([`paw_host::pendant`]). Raw mode lasts as long as the returned
 //! guard.
 
 use std::sync::atomic::AtomicBool;
@@ -10,74 +10,21 @@ use std::time::{Duration, Instant};
 
 use crossterm::event::{poll, read, Event, KeyCode, KeyEvent, KeyEventKind, KeyModifiers};
 use crossterm::terminal::{disable_raw_mode, enable_raw_mode};
-use paw_host::operator::{Operator, OperatorInput};
+use paw_host::operator::OperatorInput;
+use paw_host::pendant::{Button, Pendant};
 
-/// What the keys have set so far.
-#[derive(Debug, Clone, Copy)]
-pub struct Keys {
-    held: bool,
-    feed: u8,
-    rapid: u8,
-    last_esc: Option<Instant>,
-}
-
-impl Default for Keys {
-    fn default() -> Self {
-        Self {
-            held: false,
-            feed: 100,
-            rapid: 100,
-            last_esc: None,
-        }
-    }
-}
-
-impl Keys {
-    /// The action of one key pressed at `now`.
-    pub fn action(&mut self, key: KeyEvent, now: Instant) -> Option<Operator> {
-        let ctrl_c =
-            key.code == KeyCode::Char('c') && key.modifiers.contains(KeyModifiers::CONTROL);
-        match key.code {
-            KeyCode::Esc => {
-                let twice = self
-                    .last_esc
-                    .is_some_and(|t| now.duration_since(t) < Duration::from_secs(1));
-                self.last_esc = Some(now);
-                Some(if twice {
-                    Operator::EStop
-                } else {
-                    Operator::Stop
-                })
-            }
-            _ if ctrl_c => Some(Operator::Stop),
-            KeyCode::Char(' ') => {
-                self.held = !self.held;
-                Some(if self.held {
-                    Operator::Hold
-                } else {
-                    Operator::Resume
-                })
-            }
-            KeyCode::Char('+') | KeyCode::Char('=') => {
-                self.feed = (self.feed + 10).min(200);
-                Some(Operator::Feed(self.feed))
-            }
-            KeyCode::Char('r') => {
-                // Grbl's steps: 100 → 50 → 25 → 100.
-                self.rapid = match self.rapid {
-                    100 => 50,
-                    50 => 25,
-                    _ => 100,
-                };
-                Some(Operator::Rapid(self.rapid))
-            }
-            KeyCode::Char('-') => {
-                self.feed = self.feed.saturating_sub(10).max(10);
-                Some(Operator::Feed(self.feed))
-            }
-            _ => None,
-        }
-    }
+/// The panel button a key is: space, `+` (or `=`), `-`, `r`, Esc or Ctrl-C.
+fn button(key: KeyEvent) -> Option<Button> {
+    let ctrl_c = key.code == KeyCode::Char('c') && key.modifiers.contains(KeyModifiers::CONTROL);
+    Some(match key.code {
+        KeyCode::Esc => Button::Stop,
+        _ if ctrl_c => Button::Stop,
+        KeyCode::Char(' ') => Button::HoldResume,
+        KeyCode::Char('+' | '=') => Button::FeedUp,
+        KeyCode::Char('-') => Button::FeedDown,
+        KeyCode::Char('r') => Button::Rapid,
+        _ => return None,
+    })
 }
 
 /// Leaves raw mode when dropped.
@@ -95,7 +42,7 @@ pub fn controls(stop: Arc<AtomicBool>) -> std::io::Result<(OperatorInput, RawMod
     let guard = RawMode;
     let (tx, rx) = channel();
     std::thread::spawn(move || {
-        let mut keys = Keys::default();
+        let mut panel = Pendant::default();
         loop {
             match poll(Duration::from_millis(100)) {
                 Ok(true) => {}
@@ -106,7 +53,7 @@ pub fn controls(stop: Arc<AtomicBool>) -> std::io::Result<(OperatorInput, RawMod
             if k.kind == KeyEventKind::Release {
                 continue;
             }
-            if let Some(op) = keys.action(k, Instant::now()) {
+            if let Some(op) = button(k).map(|b| panel.press(b, Instant::now())) {
                 if tx.send(op).is_err() {
                     break;
                 }
@@ -125,40 +72,20 @@ mod tests {
     }
 
     #[test]
-    fn space_toggles_hold_plus_and_minus_step_the_override_and_esc_twice_is_an_estop() {
-        let mut k = Keys::default();
-        let t = Instant::now();
-        assert_eq!(k.action(key(KeyCode::Char(' ')), t), Some(Operator::Hold));
-        assert_eq!(k.action(key(KeyCode::Char(' ')), t), Some(Operator::Resume));
-        for _ in 0..15 {
-            k.action(key(KeyCode::Char('+')), t);
-        }
-        assert_eq!(k.feed, 200);
-        for _ in 0..25 {
-            k.action(key(KeyCode::Char('-')), t);
-        }
-        assert_eq!(
-            k.action(key(KeyCode::Char('-')), t),
-            Some(Operator::Feed(10))
-        );
-        assert_eq!(k.action(key(KeyCode::Esc), t), Some(Operator::Stop));
-        let later = t + Duration::from_millis(300);
-        assert_eq!(k.action(key(KeyCode::Esc), later), Some(Operator::EStop));
-        let much_later = later + Duration::from_secs(5);
-        assert_eq!(
-            k.action(key(KeyCode::Esc), much_later),
-            Some(Operator::Stop)
-        );
+    fn each_key_is_its_panel_button_and_other_keys_are_none() {
         let c = KeyEvent::new(KeyCode::Char('c'), KeyModifiers::CONTROL);
-        assert_eq!(k.action(c, t), Some(Operator::Stop));
-        let r: Vec<_> = (0..4)
-            .map(|_| k.action(key(KeyCode::Char('r')), t))
-            .collect();
-        let r: Vec<_> = r.into_iter().flatten().collect();
-        assert_eq!(
-            r,
-            [50, 25, 100, 50].map(Operator::Rapid),
-            "Grbl's rapid steps"
-        );
+        for (k, b) in [
+            (key(KeyCode::Char(' ')), Button::HoldResume),
+            (key(KeyCode::Char('+')), Button::FeedUp),
+            (key(KeyCode::Char('=')), Button::FeedUp),
+            (key(KeyCode::Char('-')), Button::FeedDown),
+            (key(KeyCode::Char('r')), Button::Rapid),
+            (key(KeyCode::Esc), Button::Stop),
+            (c, Button::Stop),
+        ] {
+            assert_eq!(button(k), Some(b), "{k:?}");
+        }
+        assert_eq!(button(key(KeyCode::Char('c'))), None, "c without Ctrl");
+        assert_eq!(button(key(KeyCode::Enter)), None);
     }
 }

@@ -30,3 +30,8 @@ pub fn emit(text: &str) -> std::io::Result<()> {
         other => other,
     }
 }
+
+/// Checks a `--plot` file's name before anything runs (paw draws .png and .svg).
+pub fn check_plot_path(path: &std::path::Path) -> Result<(), crate::UsageError> {
+    paw_plot::check_path(path).map_err(|e| crate::UsageError::arg("--plot", e))
+}

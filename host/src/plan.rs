@@ -7,11 +7,12 @@ use clap::{Args, Subcommand};
 use paw_plan::{Cubic, Lspb, LspbSpec, PlanError, Quintic, Trajectory};
 
 use crate::arm_cli::ArmArgs;
+use crate::output::check_plot_path;
 use crate::output::{read, Format};
-use crate::plot::{check_plot_path, plot_profile};
 use crate::UsageError;
 use paw_arm::spline_file::splines_from_toml;
 use paw_arm::table::{tabulate, Joint, Table, Times};
+use paw_plot::profile::plot as plot_profile;
 
 /// [`tabulate`] at the times the flags chose: its errors about the rate or the times are named
 /// by the flag that gave them (`--rate`, `--at`; the library says `rate`, `at`).

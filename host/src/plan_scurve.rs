@@ -7,10 +7,11 @@ use paw_arm::scurves::{synchronised, MAX_DOF};
 use paw_arm::table::{Joint, Table, Times};
 use paw_plan::{JerkLimits, PlanError, SCurve, State, Trajectory};
 
+use crate::output::check_plot_path;
 use crate::output::Format;
 use crate::plan::{sample, Output};
-use crate::plot::{check_plot_path, plot_panels};
 use crate::UsageError;
+use paw_plot::profile::panels as plot_panels;
 
 /// `paw plan scurve` arguments: each a comma-separated list, one value per degree of freedom
 /// (a single value serves every one).
@@ -284,7 +285,7 @@ fn plot(
             (label, cols)
         })
         .collect();
-    plot_panels(&table, &title, path, &panels)
+    Ok(plot_panels(&table, &title, path, &panels)?)
 }
 
 /// The trapezoid of the same limits for `--compare`, as a distance from the start.

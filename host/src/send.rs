@@ -68,9 +68,6 @@ pub struct SendArgs {
     pub takeover: crate::serve::TakeoverArgs,
 }
 
-/// The board's own rules over every command of the job (paw-device, moving nothing): the
-/// first it would refuse is an error naming the file and line. The drivers are the config's,
-/// or the simulated board's where it names none.
 /// Says, once per file, that a feed was capped by the board's step rate (with the first line,
 /// the axis and the figures).
 fn say_step_rate_cap(job: &Job) {
@@ -79,6 +76,9 @@ fn say_step_rate_cap(job: &Job) {
     }
 }
 
+/// The board's own rules over every command of the job (paw-device, moving nothing): the
+/// first it would refuse is an error naming the file and line. The drivers are the config's,
+/// or the simulated board's where it names none.
 fn board_rules(file: &Path, job: &Job, tick_hz: u32, cfg: &MachineConfig) -> Result<()> {
     match prepare::board_rules(job, tick_hz, cfg) {
         Ok(()) => Ok(()),
@@ -90,26 +90,9 @@ fn board_rules(file: &Path, job: &Job, tick_hz: u32, cfg: &MachineConfig) -> Res
     }
 }
 
-/// Fails unless `path` can be written when the job is done: an existing file must open for
-/// writing, a new one needs an existing, writable folder. Nothing is created now.
+/// Fails unless `path` can be written when the job is done (the error names `flag`).
 pub(crate) fn writable(path: &Path, flag: &str) -> Result<(), UsageError> {
-    let bad = |why: String| UsageError::arg(flag, format!("{}: {why}", path.display()));
-    if path.exists() {
-        return std::fs::OpenOptions::new()
-            .append(true)
-            .open(path)
-            .map(|_| ())
-            .map_err(|e| bad(e.to_string()));
-    }
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d,
-        _ => Path::new("."),
-    };
-    match std::fs::metadata(dir) {
-        Ok(m) if m.is_dir() && !m.permissions().readonly() => Ok(()),
-        Ok(_) => Err(bad(format!("{} is not a writable folder", dir.display()))),
-        Err(e) => Err(bad(format!("{}: {e}", dir.display()))),
-    }
+    paw_host::report::check_writable(path).map_err(|e| UsageError::arg(flag, e))
 }
 
 /// `paw check FILE`: parse and plan only; says which configuration it used (and with
@@ -193,7 +176,7 @@ pub fn send(args: &SendArgs) -> Result<()> {
     let cfg = load_config(args.config.as_deref())?;
     // Everything that can fail is checked before the machine moves.
     if let Some(p) = &args.plot {
-        crate::plot::check_plot_path(p)?;
+        crate::output::check_plot_path(p)?;
         writable(p, "--plot")?;
     }
     if let Some(p) = &args.report {
@@ -343,7 +326,7 @@ pub fn send(args: &SendArgs) -> Result<()> {
     }
     if let Some(p) = &args.plot {
         let stopped_at = interrupted.then(|| bar.done.get().planned_s);
-        crate::jobplot::plot_job(&job, &name(&args.file), p, stopped_at)?;
+        paw_plot::job::plot(&job, &name(&args.file), p, stopped_at)?;
     }
     if interrupted {
         return Err(anyhow!("stream stopped before the end"));

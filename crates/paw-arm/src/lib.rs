@@ -11,6 +11,7 @@
 
 pub mod arm;
 pub mod field;
+pub mod field_arm;
 pub mod joints;
 pub mod scurves;
 pub mod spline_file;

@@ -22,6 +22,7 @@
 pub mod arm;
 pub mod arm_drive;
 pub mod arm_jog;
+pub mod arm_run;
 pub mod claim;
 pub mod client;
 pub mod cycles;
@@ -31,6 +32,7 @@ pub mod jog_lines;
 pub mod mdi;
 pub mod operator;
 pub mod pack;
+pub mod pendant;
 pub mod prepare;
 pub mod program;
 pub mod report;

@@ -119,3 +119,54 @@ impl Report {
         }
     }
 }
+
+/// A file that could not be written when the run is done, and why.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{}: {why}", .path.display())]
+pub struct NotWritable {
+    /// The file.
+    pub path: std::path::PathBuf,
+    /// What stands in the way.
+    pub why: String,
+}
+
+/// Whether a file can be written later (a report or a plot at the end of a run), checked
+/// before anything runs: an existing file opens for appending, a new one's folder is writable.
+/// Nothing is created now.
+pub fn check_writable(path: &std::path::Path) -> Result<(), NotWritable> {
+    let bad = |why: String| NotWritable {
+        path: path.to_path_buf(),
+        why,
+    };
+    if path.exists() {
+        return std::fs::OpenOptions::new()
+            .append(true)
+            .open(path)
+            .map(|_| ())
+            .map_err(|e| bad(e.to_string()));
+    }
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => std::path::Path::new("."),
+    };
+    match std::fs::metadata(dir) {
+        Ok(m) if m.is_dir() && !m.permissions().readonly() => Ok(()),
+        Ok(_) => Err(bad(format!("{} is not a writable folder", dir.display()))),
+        Err(e) => Err(bad(format!("{}: {e}", dir.display()))),
+    }
+}
+
+#[cfg(test)]
+mod writable_tests {
+    use super::*;
+
+    #[test]
+    fn a_file_in_a_missing_folder_is_not_writable_and_the_reason_names_the_folder() {
+        let dir = std::env::temp_dir().join(format!("paw-writable-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        assert_eq!(check_writable(&dir.join("r.json")), Ok(()));
+        let e = check_writable(&dir.join("no/such/r.json")).unwrap_err();
+        assert!(e.why.contains("no/such"), "{e}");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}

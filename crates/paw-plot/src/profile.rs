@@ -1,47 +1,16 @@
-//! Plots of q, q̇ and q̈ against time, as PNG or SVG, with plotters.
+//! Plots of q, q̇ and q̈ (or any columns) of a sampled table against time.
 
 use std::path::Path;
-use std::sync::Once;
 
-use anyhow::{anyhow, Context, Result};
+use paw_arm::table::Table;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use crate::UsageError;
-use paw_arm::table::Table;
-
-/// Registers the embedded DejaVu Sans as plotters' "sans-serif" (no system fonts needed).
-fn register_font() {
-    static ONCE: Once = Once::new();
-    ONCE.call_once(|| {
-        // The embedded font is valid TrueType; a failure would only lose the labels.
-        let _ = plotters::style::register_font(
-            "sans-serif",
-            FontStyle::Normal,
-            dejavu::sans::regular(),
-        );
-    });
-}
-
-/// Makes the embedded font available to plots drawn elsewhere in the crate.
-pub fn register_font_pub() {
-    register_font();
-}
-
-/// Checks that `path` ends in `.png` or `.svg`, the formats `--plot` writes.
-pub fn check_plot_path(path: &Path) -> Result<(), UsageError> {
-    match path.extension().and_then(|e| e.to_str()) {
-        Some("png" | "svg") => Ok(()),
-        _ => Err(UsageError::arg(
-            "--plot",
-            format!("{} must end in .png or .svg", path.display()),
-        )),
-    }
-}
+use crate::{failed, PlotError, Result};
 
 /// Draws the table's q, q̇ and q̈ columns in three stacked panels.
-pub fn plot_profile(table: &Table, title: &str, path: &Path) -> Result<()> {
-    let panels: Vec<(&str, Vec<String>)> = [
+pub fn plot(table: &Table, title: &str, path: &Path) -> Result<()> {
+    let columns: Vec<(&str, Vec<String>)> = [
         ("q", "position q"),
         ("qd", "velocity dq/dt"),
         ("qdd", "acceleration d²q/dt²"),
@@ -63,26 +32,26 @@ pub fn plot_profile(table: &Table, title: &str, path: &Path) -> Result<()> {
         (label, cols)
     })
     .collect();
-    plot_panels(table, title, path, &panels)
+    panels(table, title, path, &columns)
 }
 
 /// Draws stacked panels, each `(y label, the columns it shows)`, against the `t` column.
-pub fn plot_panels(
+pub fn panels(
     table: &Table,
     title: &str,
     path: &Path,
     panels: &[(&str, Vec<String>)],
 ) -> Result<()> {
-    register_font();
+    crate::register_font();
     let size = (900, 300 * panels.len() as u32);
     if path.extension().and_then(|e| e.to_str()) == Some("svg") {
         let root = SVGBackend::new(path, size).into_drawing_area();
         draw(table, title, &root, panels)?;
-        root.present().map_err(|e| anyhow!("{e}"))?;
+        root.present().map_err(failed)?;
     } else {
         let root = BitMapBackend::new(path, size).into_drawing_area();
         draw(table, title, &root, panels)?;
-        root.present().map_err(|e| anyhow!("{e}"))?;
+        root.present().map_err(failed)?;
     }
     Ok(())
 }
@@ -96,11 +65,9 @@ fn draw<DB: DrawingBackend>(
 where
     DB::ErrorType: 'static,
 {
-    root.fill(&WHITE).map_err(|e| anyhow!("{e}"))?;
-    let root = root
-        .titled(title, ("sans-serif", 24))
-        .map_err(|e| anyhow!("{e}"))?;
-    let t = table.column("t").context("table has no t column")?;
+    root.fill(&WHITE).map_err(failed)?;
+    let root = root.titled(title, ("sans-serif", 24)).map_err(failed)?;
+    let t = table.column("t").ok_or(PlotError::NoColumn("t"))?;
     let areas = root.split_evenly((panels.len(), 1));
     for (panel, (label, cols)) in areas.iter().zip(panels) {
         let series: Vec<(String, Vec<f64>)> = cols
@@ -114,13 +81,13 @@ where
             .x_label_area_size(35)
             .y_label_area_size(60)
             .build_cartesian_2d(t0..t1, lo..hi)
-            .map_err(|e| anyhow!("{e}"))?;
+            .map_err(failed)?;
         chart
             .configure_mesh()
             .x_desc("t (s)")
             .y_desc(*label)
             .draw()
-            .map_err(|e| anyhow!("{e}"))?;
+            .map_err(failed)?;
         for (k, (name, values)) in series.iter().enumerate() {
             let color = Palette99::pick(k).to_rgba();
             chart
@@ -128,7 +95,7 @@ where
                     t.iter().copied().zip(values.iter().copied()),
                     color.stroke_width(2),
                 ))
-                .map_err(|e| anyhow!("{e}"))?
+                .map_err(failed)?
                 .label(name.clone())
                 .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
         }
@@ -137,7 +104,7 @@ where
             .background_style(WHITE.mix(0.8))
             .border_style(BLACK)
             .draw()
-            .map_err(|e| anyhow!("{e}"))?;
+            .map_err(failed)?;
     }
     Ok(())
 }

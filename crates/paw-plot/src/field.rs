@@ -2,13 +2,14 @@
 
 use std::path::Path;
 
-use anyhow::{anyhow, Result};
 use paw_arm::field::FieldRun;
 use plotters::prelude::*;
 
+use crate::{failed, Result};
+
 /// Draws a 2-D run: potential contours (as shaded cells), obstacles, path.
 pub fn plot(run: &FieldRun<2>, title: &str, path: &Path) -> Result<()> {
-    crate::plot::register_font_pub();
+    crate::register_font();
     let pts = run.path.iter().chain(std::iter::once(&run.field.goal));
     let (mut x0, mut x1, mut y0, mut y1) = (
         f64::INFINITY,
@@ -33,20 +34,20 @@ pub fn plot(run: &FieldRun<2>, title: &str, path: &Path) -> Result<()> {
     macro_rules! body {
         ($root:expr) => {{
             let root = $root;
-            root.fill(&WHITE).map_err(|e| anyhow!("{e}"))?;
+            root.fill(&WHITE).map_err(failed)?;
             let mut chart = ChartBuilder::on(&root)
                 .caption(title, ("sans-serif", 22))
                 .margin(15)
                 .x_label_area_size(35)
                 .y_label_area_size(45)
                 .build_cartesian_2d(x0..x1, y0..y1)
-                .map_err(|e| anyhow!("{e}"))?;
+                .map_err(failed)?;
             chart
                 .configure_mesh()
                 .x_desc("x")
                 .y_desc("y")
                 .draw()
-                .map_err(|e| anyhow!("{e}"))?;
+                .map_err(failed)?;
             // The potential as shaded cells (log scale), a contour map in colour bands.
             let n = 120;
             let (dx, dy) = ((x1 - x0) / n as f64, (y1 - y0) / n as f64);
@@ -71,7 +72,7 @@ pub fn plot(run: &FieldRun<2>, title: &str, path: &Path) -> Result<()> {
                         RGBColor(c, c, 255).filled(),
                     )
                 }))
-                .map_err(|e| anyhow!("{e}"))?;
+                .map_err(failed)?;
             chart
                 .draw_series(run.field.obstacles.iter().map(|o| {
                     let pts: Vec<(f64, f64)> = (0..=64)
@@ -85,21 +86,21 @@ pub fn plot(run: &FieldRun<2>, title: &str, path: &Path) -> Result<()> {
                         .collect();
                     Polygon::new(pts, RGBColor(90, 90, 90).filled())
                 }))
-                .map_err(|e| anyhow!("{e}"))?;
+                .map_err(failed)?;
             chart
                 .draw_series(LineSeries::new(
                     run.path.iter().map(|p| (p[0], p[1])),
                     RED.stroke_width(2),
                 ))
-                .map_err(|e| anyhow!("{e}"))?;
+                .map_err(failed)?;
             chart
                 .draw_series(std::iter::once(Circle::new(
                     (run.field.goal[0], run.field.goal[1]),
                     6,
                     GREEN.filled(),
                 )))
-                .map_err(|e| anyhow!("{e}"))?;
-            root.present().map_err(|e| anyhow!("{e}"))?;
+                .map_err(failed)?;
+            root.present().map_err(failed)?;
         }};
     }
     if path.extension().and_then(|e| e.to_str()) == Some("svg") {

@@ -1,16 +1,16 @@
-//! `paw send --plot`: a job at a glance — the XY path with rapids, cuts and extrusion in their
+//! A job at a glance (`paw send --plot`) — the XY path with rapids, cuts and extrusion in their
 //! own colours, and against time the path speed and Z, with dwells, pauses, cycles and where the
 //! job was stopped marked.
 
 use std::path::Path;
 
-use anyhow::{anyhow, Result};
 use paw_gcode::timeline::{timeline, Kind, Timeline};
 use paw_gcode::Job;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use crate::plot::{bounds, register_font_pub};
+use crate::profile::bounds;
+use crate::{failed, register_font, Result};
 
 /// A path kind's colour.
 fn color(kind: Kind) -> RGBColor {
@@ -23,18 +23,18 @@ fn color(kind: Kind) -> RGBColor {
 
 /// Draws `job` to `path` (.png or .svg); `stopped_at`: the planned time the job had reached
 /// when it was stopped.
-pub fn plot_job(job: &Job, title: &str, path: &Path, stopped_at: Option<f64>) -> Result<()> {
-    register_font_pub();
+pub fn plot(job: &Job, title: &str, path: &Path, stopped_at: Option<f64>) -> Result<()> {
+    register_font();
     let pic = timeline(job, stopped_at);
     let size = (1500, 700);
     if path.extension().and_then(|e| e.to_str()) == Some("svg") {
         let root = SVGBackend::new(path, size).into_drawing_area();
         draw(&root, title, &pic)?;
-        root.present().map_err(|e| anyhow!("{e}"))?;
+        root.present().map_err(failed)?;
     } else {
         let root = BitMapBackend::new(path, size).into_drawing_area();
         draw(&root, title, &pic)?;
-        root.present().map_err(|e| anyhow!("{e}"))?;
+        root.present().map_err(failed)?;
     }
     Ok(())
 }
@@ -47,7 +47,7 @@ fn draw<DB: DrawingBackend>(
 where
     DB::ErrorType: 'static,
 {
-    let e = |e: DrawingAreaErrorKind<DB::ErrorType>| anyhow!("{e}");
+    let e = |e: DrawingAreaErrorKind<DB::ErrorType>| failed(e);
     root.fill(&WHITE).map_err(e)?;
     let root = root.titled(title, ("sans-serif", 22)).map_err(e)?;
     let (left, right) = root.split_horizontally(680);
