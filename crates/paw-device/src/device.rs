@@ -187,6 +187,7 @@ impl<M: MotionPort> Device<M> {
 
     /// Feeds received bytes (none is fine: the main loop calls it every round) and executes
     /// the commands they complete, as far as their replies have room.
+    #[inline(never)]
     pub fn receive<O: IsrIo + DcJoints>(&mut self, bytes: &[u8], now_ms: u64, out: &mut O) {
         self.now_ms = now_ms;
         self.session.link.handle_bytes(bytes, now_ms);
