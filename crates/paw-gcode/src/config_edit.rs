@@ -8,6 +8,7 @@ use std::path::Path;
 use toml_edit::{value, Array, DocumentMut, Item};
 
 use crate::config::{ConfigError, Endstop, MachineConfig};
+use crate::config_file::FileError;
 
 /// Axis tables of the configuration file, X Y Z E.
 const AXES: [&str; 4] = ["x", "y", "z", "e"];
@@ -151,27 +152,11 @@ impl MachineConfig {
     }
 }
 
-/// Why a configuration file could not be written.
-#[derive(Debug, thiserror::Error)]
-pub enum SaveError {
-    /// Reading or writing the file failed.
-    #[error("{file}: {error}")]
-    Io {
-        /// The file.
-        file: String,
-        /// What failed.
-        error: std::io::Error,
-    },
-    /// The file is not TOML, or a key's table is a value in it.
-    #[error(transparent)]
-    Config(#[from] ConfigError),
-}
-
 /// Applies `edits` to the configuration file at `path` (created when missing), keeping the
 /// rest of it as it was.
-pub fn save(path: &Path, edits: Vec<Edit>) -> Result<(), SaveError> {
+pub fn save(path: &Path, edits: Vec<Edit>) -> Result<(), FileError> {
     let file = path.display().to_string();
-    let io = |error| SaveError::Io {
+    let io = |error| FileError::Io {
         file: file.clone(),
         error,
     };

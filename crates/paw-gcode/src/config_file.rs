@@ -6,10 +6,10 @@ use std::path::{Path, PathBuf};
 use crate::config::ConfigError;
 use crate::MachineConfig;
 
-/// Why a configuration file could not be loaded.
+/// Why a configuration file could not be read or written.
 #[derive(Debug, thiserror::Error)]
-pub enum LoadError {
-    /// The file could not be read.
+pub enum FileError {
+    /// The file could not be read or written.
     #[error("{file}: {error}")]
     Io {
         /// The file.
@@ -17,7 +17,7 @@ pub enum LoadError {
         /// What failed.
         error: std::io::Error,
     },
-    /// Its contents are wrong.
+    /// Its contents are wrong (or, when writing, a key's table is a value in it).
     #[error(transparent)]
     Config(#[from] ConfigError),
 }
@@ -44,11 +44,11 @@ pub fn config_path(explicit: Option<&Path>) -> Option<PathBuf> {
 }
 
 /// Loads `explicit`, or the first file on the search path, or the defaults.
-pub fn load(explicit: Option<&Path>) -> Result<MachineConfig, LoadError> {
+pub fn load(explicit: Option<&Path>) -> Result<MachineConfig, FileError> {
     match config_path(explicit) {
         Some(p) => {
             let file = p.display().to_string();
-            let text = std::fs::read_to_string(&p).map_err(|error| LoadError::Io {
+            let text = std::fs::read_to_string(&p).map_err(|error| FileError::Io {
                 file: file.clone(),
                 error,
             })?;
@@ -114,13 +114,13 @@ mod tests {
         let missing = dir.join("none.toml");
         let e = load(Some(&missing)).unwrap_err();
         assert!(
-            matches!(e, LoadError::Io { .. }) && e.to_string().contains("none.toml"),
+            matches!(e, FileError::Io { .. }) && e.to_string().contains("none.toml"),
             "{e}"
         );
         std::fs::write(&path, "ramp = 2\n").unwrap();
         let e = load(Some(&path)).unwrap_err();
         assert!(
-            matches!(&e, LoadError::Config(c) if c.key() == Some("ramp")),
+            matches!(&e, FileError::Config(c) if c.key() == Some("ramp")),
             "{e}"
         );
         std::fs::remove_dir_all(&dir).unwrap();
