@@ -15,8 +15,9 @@
 //! the interrupt cannot preempt, each handle's borrow ends with its call, and the two cells
 //! are separate so a device call that touches both (an e-stop disables the drivers from inside
 //! the engine's critical section) never borrows one twice. Should it fail anyway (a board
-//! calling [`tick`] before [`SplitMotion::new`], or a bug), nothing runs on a stand-in:
-//! [`halt`] stops the board where it stands, and the host reports it silent.
+//! calling [`tick`] before [`SplitMotion::new`], or a bug), nothing runs on a stand-in: the
+//! board's own [`Halt`] runs — the firmware's disables the drivers and the tools and stops the
+//! tick — and the host, hearing nothing more, reports the board silent.
 
 use core::cell::RefCell;
 
@@ -51,24 +52,21 @@ pub type PinCell<O> = Mutex<RefCell<Option<O>>>;
 pub struct SplitMotion {
     segments: Producer<'static, Segment, { QUEUE + 1 }>,
     cell: &'static EngineCell,
+    halt: Halt,
 }
 
-/// Stops the board where it stands, for good: every interrupt masked, the main loop spinning.
-/// Reached only if a cell's borrow failed or a cell was empty, which the module's design rules
-/// out; the host, hearing nothing more, reports the board silent within seconds.
-pub fn halt() -> ! {
-    critical_section::with(|_| loop {
-        core::hint::spin_loop();
-    })
-}
+/// The board's safe stop, for good: drivers and tools off, no more ticks. The runtime calls it
+/// only if a cell's borrow failed or a cell was empty, which the module's design rules out.
+pub type Halt = fn() -> !;
 
 impl SplitMotion {
     /// Splits `queue` and puts the engine with the consumer end into `cell`; call once, before
-    /// the tick interrupt starts.
+    /// the tick interrupt starts. `halt` is the board's safe stop.
     pub fn new(
         engine: Engine,
         queue: &'static mut SegmentQueue,
         cell: &'static EngineCell,
+        halt: Halt,
     ) -> Self {
         let (producer, consumer) = queue.split();
         critical_section::with(|cs| {
@@ -80,12 +78,14 @@ impl SplitMotion {
         Self {
             segments: producer,
             cell,
+            halt,
         }
     }
 }
 
 impl MotionPort for SplitMotion {
     fn engine<R>(&mut self, f: impl FnOnce(&mut Engine, &mut dyn SegmentSource) -> R) -> R {
+        let halt = self.halt;
         critical_section::with(|cs| match self.cell.borrow(cs).try_borrow_mut() {
             Ok(mut side) => match side.as_mut() {
                 Some(side) => f(&mut side.engine, &mut side.segments),
@@ -108,18 +108,21 @@ impl MotionPort for SplitMotion {
 /// The main loop's view of the pins the interrupt drives: each call a short critical section.
 pub struct SharedOutputs<O: 'static> {
     cell: &'static PinCell<O>,
+    halt: Halt,
 }
 
 impl<O: IsrIo> SharedOutputs<O> {
-    /// Puts `pins` into `cell` and returns the main loop's handle on them.
-    pub fn new(pins: O, cell: &'static PinCell<O>) -> Self {
+    /// Puts `pins` into `cell` and returns the main loop's handle on them; `halt` is the
+    /// board's safe stop.
+    pub fn new(pins: O, cell: &'static PinCell<O>, halt: Halt) -> Self {
         critical_section::with(|cs| {
             cell.borrow_ref_mut(cs).replace(pins);
         });
-        Self { cell }
+        Self { cell, halt }
     }
 
     fn with<R>(&mut self, f: impl FnOnce(&mut O) -> R) -> R {
+        let halt = self.halt;
         critical_section::with(|cs| match self.cell.borrow(cs).try_borrow_mut() {
             Ok(mut p) => match p.as_mut() {
                 Some(p) => f(p),
@@ -156,6 +159,7 @@ impl<O: IsrIo> SwitchInputs for SharedOutputs<O> {
         self.with(|p| p.switches())
     }
     fn wired(&self) -> u16 {
+        let halt = self.halt;
         critical_section::with(|cs| match self.cell.borrow(cs).try_borrow() {
             Ok(p) => p.as_ref().map_or_else(|| halt(), |p| p.wired()),
             Err(_) => halt(),
@@ -168,9 +172,9 @@ impl<O: IsrIo> SwitchInputs for SharedOutputs<O> {
 pub type MainIo<O, J> = BoardIo<SharedOutputs<O>, J>;
 
 /// The real-time interrupt's whole body: one engine tick on the pins. No float, no division,
-/// no allocation, no panic. A failed borrow [`halt`]s: it cannot happen, as the main loop only
-/// borrows inside critical sections, which this interrupt cannot preempt.
-pub fn tick<O: IsrIo>(engine: &EngineCell, pins: &PinCell<O>) {
+/// no allocation, no panic. A failed borrow calls the board's [`Halt`]: it cannot happen, as
+/// the main loop only borrows inside critical sections, which this interrupt cannot preempt.
+pub fn tick<O: IsrIo>(engine: &EngineCell, pins: &PinCell<O>, halt: Halt) {
     critical_section::with(|cs| {
         let (Ok(mut side), Ok(mut out)) = (
             engine.borrow(cs).try_borrow_mut(),

@@ -24,6 +24,12 @@ use paw_proto::frame::MAX_FRAME;
 use paw_proto::transport::{memory_pair, Transport};
 use paw_sim::{RecordingPins, SIM_DRIVERS};
 
+/// The host's stand-in for a board's safe stop: the runtime never calls it (the test fails if it
+/// does).
+fn halted() -> ! {
+    panic!("the runtime halted the board: a cell was borrowed twice or used before set-up")
+}
+
 /// A board as the firmware builds it, on the host: statics leaked instead of declared.
 fn serve_split<T: Transport + Send + 'static>(
     mut io: T,
@@ -39,11 +45,11 @@ fn serve_split<T: Transport + Send + 'static>(
             firmware: (0, 1, 0),
             drivers: SIM_DRIVERS,
         };
-        let motion = SplitMotion::new(Engine::with_timing(cfg.timing()), queue, engine);
+        let motion = SplitMotion::new(Engine::with_timing(cfg.timing()), queue, engine, halted);
         let mut device = Device::with_motion(cfg, motion);
         // The interrupt's pins in their cell, the DC joints (none here) the main loop's own.
         let mut out = MainIo {
-            pins: SharedOutputs::new(RecordingPins::default(), pins),
+            pins: SharedOutputs::new(RecordingPins::default(), pins, halted),
             joints: paw_hal::NoPins,
         };
         device.init_outputs(&mut out);
@@ -71,7 +77,7 @@ fn serve_split<T: Transport + Send + 'static>(
                         p.now += 1;
                     }
                 });
-                tick(engine, pins);
+                tick(engine, pins, halted);
             }
             if n == 0 {
                 thread::sleep(Duration::from_micros(200));
@@ -111,4 +117,14 @@ fn the_split_runtime_steps_the_weld_example_exactly_as_the_host_simulation() {
         );
     }
     assert!(pins.pulses[0] > 0 && pins.pulses[1] > 0);
+}
+
+#[test]
+fn a_tick_before_the_runtime_is_set_up_calls_the_boards_halt_instead_of_skipping() {
+    let engine: &'static EngineCell = Box::leak(Box::new(Mutex::new(RefCell::new(None))));
+    let pins: &'static PinCell<RecordingPins> = Box::leak(Box::new(Mutex::new(RefCell::new(None))));
+    let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| tick(engine, pins, halted)));
+    let why = r.expect_err("an empty cell must halt the board");
+    let msg = why.downcast_ref::<&str>().copied().unwrap_or_default();
+    assert!(msg.contains("halted the board"), "{msg}");
 }

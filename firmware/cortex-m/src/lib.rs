@@ -177,31 +177,34 @@ impl Clock for TickClock {
 }
 
 /// Everything a board shares between its interrupts and its main loop, for step outputs `O`
-/// and a UART receive half `R`: `static SHARED: Shared<Pins, Rx> = Shared::new(TICK_HZ);`
+/// and a UART receive half `R`: `static SHARED: Shared<Pins, Rx> = Shared::new(TICK_HZ, halt);`
 pub struct Shared<O: 'static, R: 'static> {
     engine: EngineCell,
     pins: PinCell<O>,
     port: Mutex<RefCell<Option<R>>>,
     rx: RxBuffer,
     clock: TickClock,
+    halt: runtime::Halt,
 }
 
 impl<O: IsrIo, R: embedded_hal_nb::serial::Read<u8>> Shared<O, R> {
-    /// Empty cells, for a tick of `tick_hz`.
-    pub const fn new(tick_hz: u32) -> Self {
+    /// Empty cells, for a tick of `tick_hz`; `halt` is the board's safe stop (drivers and tools
+    /// off, the tick stopped), what the runtime calls should a cell ever be borrowed twice.
+    pub const fn new(tick_hz: u32, halt: runtime::Halt) -> Self {
         Self {
             engine: Mutex::new(RefCell::new(None)),
             pins: Mutex::new(RefCell::new(None)),
             port: Mutex::new(RefCell::new(None)),
             rx: RxBuffer::new(),
             clock: TickClock::new(tick_hz),
+            halt,
         }
     }
 
     /// The tick interrupt's body: count the tick, run one engine tick on the pins.
     pub fn tick(&self) {
         self.clock.count();
-        runtime::tick(&self.engine, &self.pins);
+        runtime::tick(&self.engine, &self.pins, self.halt);
     }
 
     /// The UART receive interrupt's body: move every received byte into the buffer.
@@ -238,10 +241,15 @@ pub fn run<O, J, R, T, S>(
     let Some(queue) = cortex_m::singleton!(: SegmentQueue = SegmentQueue::new()) else {
         return;
     };
-    let motion = SplitMotion::new(Engine::with_timing(cfg.timing()), queue, &shared.engine);
+    let motion = SplitMotion::new(
+        Engine::with_timing(cfg.timing()),
+        queue,
+        &shared.engine,
+        shared.halt,
+    );
     let mut device: Device<SplitMotion> = Device::with_motion(cfg, motion);
     let mut out = MainIo {
-        pins: SharedOutputs::new(pins, &shared.pins),
+        pins: SharedOutputs::new(pins, &shared.pins, shared.halt),
         joints,
     };
     device.init_outputs(&mut out);

@@ -28,7 +28,7 @@ pub const TICK_HZ: u32 = 100_000;
 /// divisor is whatever the machine configuration says (docs/firmware.md).
 const DRIVERS: [Driver; AXES] = [Driver::Fixed; AXES];
 
-static SHARED: Shared<Pins, Rx> = Shared::new(TICK_HZ);
+static SHARED: Shared<Pins, Rx> = Shared::new(TICK_HZ, halt);
 
 #[rp2040_hal::entry]
 fn main() -> ! {

@@ -30,7 +30,7 @@ pub const TICK_HZ: u32 = 200_000;
 /// carriers with MS1..MS3 wired (docs/firmware.md).
 const DRIVERS: [Driver; AXES] = [Driver::A4988; AXES];
 
-static SHARED: Shared<Pins, Rx<USART1>> = Shared::new(TICK_HZ);
+static SHARED: Shared<Pins, Rx<USART1>> = Shared::new(TICK_HZ, halt);
 
 #[entry]
 // With the `tickcount` feature the measurement runs instead of the board and never returns.

@@ -206,15 +206,15 @@ fn isr_body(syst: &mut SYST, pins: Pins) {
     ) else {
         return;
     };
-    let mut motion = SplitMotion::new(Engine::with_timing(cfg.timing), queue, &ENGINE);
+    let mut motion = SplitMotion::new(Engine::with_timing(cfg.timing), queue, &ENGINE, crate::halt);
     let _ = motion.enqueue(seg);
-    let _out = SharedOutputs::new(pins, &PINS);
+    let _out = SharedOutputs::new(pins, &PINS, crate::halt);
     for _ in 0..100_000 {
-        runtime::tick(&ENGINE, &PINS);
+        runtime::tick(&ENGINE, &PINS, crate::halt);
     }
     let ticks = elapsed(syst, || {
         for _ in 0..N {
-            runtime::tick(&ENGINE, &PINS);
+            runtime::tick(&ENGINE, &PINS, crate::halt);
         }
     });
     let empty = elapsed(syst, || {
