@@ -50,8 +50,8 @@ pub struct JogArgs {
     #[arg(long, value_name = "PATH", num_args = 0..=1, default_missing_value = "auto")]
     pub gamepad: Option<String>,
     /// With --arm: a controller's events from a file instead of a device, each line `MS CODE
-    /// VALUE` (after MS milliseconds: ABS_X, ABS_Y, ABS_RX with xpad's −32768…32767, or
-    /// BTN_START, BTN_EAST with 1 / 0).
+    /// VALUE` (MS milliseconds of the jog's own time after the event before: ABS_X, ABS_Y,
+    /// ABS_RX with xpad's −32768…32767, or BTN_START, BTN_EAST with 1 / 0).
     #[arg(long, value_name = "FILE")]
     pub gamepad_script: Option<std::path::PathBuf>,
     /// What to do with a job another sender left on the board (`--resume`, `--flush`).

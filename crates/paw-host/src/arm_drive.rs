@@ -51,6 +51,10 @@ pub enum Input {
     Line(String, Instant),
     /// A game controller's event.
     Pad(PadEvent),
+    /// A scripted controller event, due this long after the jog started on the jog's own
+    /// clock (one `T_nav` per via point), so a script steers alike however fast the machine
+    /// running it is.
+    PadAt(Duration, PadEvent),
     /// The input ended.
     End,
 }
@@ -87,6 +91,9 @@ pub fn drive<T: Transport>(
     let mut ended = false;
     let (mut steering, mut refusing, mut refused) = (false, false, 0);
     let mut period = Instant::now();
+    // Scripted pad events by when they fall due, and the jog's clock they fall due on.
+    let mut script: std::collections::VecDeque<(Duration, PadEvent)> = Default::default();
+    let mut nav = Duration::ZERO;
     loop {
         // Lines that arrived: each a new goal, or refused with the goal unchanged.
         while let Ok(input) = rx.try_recv() {
@@ -97,6 +104,10 @@ pub fn drive<T: Transport>(
                         p.feed(e);
                         ended |= p.quit();
                     }
+                    continue;
+                }
+                Input::PadAt(due, e) => {
+                    script.push_back((due, e));
                     continue;
                 }
                 Input::End => {
@@ -131,6 +142,13 @@ pub fn drive<T: Transport>(
                 lag_s: None,
                 reached: None,
             });
+        }
+        // Scripted events whose time on the jog's clock has come.
+        while script.front().is_some_and(|(due, _)| *due <= nav) {
+            if let (Some((_, e)), Some(p)) = (script.pop_front(), pad.as_mut()) {
+                p.feed(e);
+                ended |= p.quit();
+            }
         }
         // A game controller steers: the goal one period ahead at the sticks' deflections.
         if let Some(p) = &pad {
@@ -182,6 +200,7 @@ pub fn drive<T: Transport>(
             std::thread::sleep(Duration::from_millis(1));
         }
         period = next;
+        nav += Duration::from_secs_f64(jog.t_nav);
         let all_done = last_sent.is_none_or(|i| {
             client
                 .last_finished

@@ -1,6 +1,7 @@
 //! Game controllers for an arm jog ([`crate::arm_drive`]): Linux's event interface through the
 //! evdev crate, or a script of the same events for where no controller is plugged in (the
-//! tests). Each event goes to the jog loop as an [`Input::Pad`].
+//! tests). Each event goes to the jog loop as an [`Input::Pad`]; a script's as an
+//! [`Input::PadAt`], timed on the jog's own clock.
 
 use std::sync::mpsc::Sender;
 use std::time::Duration;
@@ -79,11 +80,14 @@ pub fn parse_script(file: &str, text: &str) -> Result<Vec<(Duration, PadEvent)>,
     Ok(out)
 }
 
-/// Sends a script's events as they fall due.
+/// Hands a script's events to the jog loop at once, each with when it falls due (its delay
+/// added to those before it) on the jog's own clock ([`Input::PadAt`]): the loop applies it
+/// when that much navigation time has passed, so a script steers alike on a busy machine.
 pub fn replay(events: Vec<(Duration, PadEvent)>, tx: Sender<Input>) {
+    let mut due = Duration::ZERO;
     for (wait, e) in events {
-        std::thread::sleep(wait);
-        if tx.send(Input::Pad(e)).is_err() {
+        due += wait;
+        if tx.send(Input::PadAt(due, e)).is_err() {
             return;
         }
     }
