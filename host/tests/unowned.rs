@@ -129,9 +129,17 @@ fn with_host_timeout_ms_the_board_holds_within_half_a_second_of_its_sender_dying
     let cfg = dir.join("machine.toml");
     std::fs::write(&cfg, "host_timeout_ms = 500\n").unwrap();
     let killed = orphan(&sim, &["--config", cfg.to_str().unwrap()], 1500);
-    std::thread::sleep(Duration::from_millis(1500));
-    let o = paw(&["status", "--port", &sim.path]);
-    let out = String::from_utf8_lossy(&o.stdout);
+    // The board stands idle with its queue dropped: asked until it says so (a busy machine
+    // runs the realtime board late; when it stopped is the trace's to say, in board time).
+    let mut out = String::new();
+    for _ in 0..120 {
+        std::thread::sleep(Duration::from_millis(500));
+        let o = paw(&["status", "--port", &sim.path]);
+        out = String::from_utf8_lossy(&o.stdout).into_owned();
+        if out.contains("state Idle") {
+            break;
+        }
+    }
     assert!(
         out.contains("state Idle") && out.contains("queue 0"),
         "{out}"
