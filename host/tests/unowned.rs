@@ -290,7 +290,10 @@ fn resume_waits_for_the_other_job_and_sigterm_stops_the_machine_and_sends_nothin
     let (o, took) = finish_within(waiting, Duration::from_secs(30));
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(!o.status.success());
-    assert!(took < Duration::from_secs(2), "took {took:?}");
+    // Well short of the 7.5 s the other job had left (a wait behind it would take those), with
+    // room for a machine busy enough to run the realtime board late; where the machine stood
+    // when it stopped is the physical check below.
+    assert!(took < Duration::from_secs(5), "took {took:?}");
     assert!(
         err.contains("stopped by the operator before the job began"),
         "{err}"
