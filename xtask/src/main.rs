@@ -8,6 +8,8 @@
 use std::io::{BufRead, BufReader};
 use std::process::{exit, Command, Stdio};
 
+mod bigfile;
+
 /// The no_std crates proven to build for both microcontroller targets.
 const NO_STD_CRATES: &[&str] = &[
     "paw-plan",
@@ -54,6 +56,7 @@ fn main() {
         Some("qemu") => qemu(),
         Some("ticks") => ticks(),
         Some("fuzz") => fuzz(&args[1..]),
+        Some("bigfile") => bigfile(&args[1..]),
         _ => {
             eprintln!(
                 "usage: cargo xtask <test | qemu | size | ticks | fuzz [--minutes N] | bench [criterion args]>"
@@ -470,5 +473,19 @@ fn fuzz(args: &[String]) -> Result<(), String> {
         Ok(())
     } else {
         Err(format!("fuzz targets crashed: {}", crashed.join(", ")))
+    }
+}
+
+/// `cargo xtask bigfile --write FILE --mb N`: writes a generated CAM program of N MB.
+fn bigfile(args: &[String]) -> Result<(), String> {
+    match args {
+        [w, file, m, mb] if w == "--write" && m == "--mb" => {
+            let mb: u64 = mb.parse().map_err(|_| format!("--mb {mb}: a whole number"))?;
+            let n = bigfile::write(std::path::Path::new(file), mb * 1_000_000)
+                .map_err(|e| format!("{file}: {e}"))?;
+            println!("{file}: {n} bytes");
+            Ok(())
+        }
+        _ => Err("usage: cargo xtask bigfile --write FILE --mb N".into()),
     }
 }

@@ -139,8 +139,8 @@ pub fn build(prog: &Program, cfg: &MachineConfig, tick_hz: u32) -> Job {
     for c in configure(cfg) {
         job.push(Step::Send(c, None), 0);
     }
-    // The whole program is known: every run of moves is planned whole.
-    let mut s = Streamer::new(cfg, tick_hz, usize::MAX);
+    // Every run of moves is planned as it would be whole.
+    let mut s = Streamer::exact(cfg, tick_hz);
     for (i, op) in prog.ops.iter().enumerate() {
         s.push(op, prog.lines.get(i).copied().unwrap_or(0));
     }

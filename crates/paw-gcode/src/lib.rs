@@ -22,6 +22,7 @@ pub mod lex;
 mod live;
 pub mod lookahead;
 pub mod resume;
+pub mod source;
 pub mod stream;
 pub mod timeline;
 mod tools;
@@ -36,4 +37,5 @@ pub use interp::{
 pub use job::{Job, Step};
 pub use lex::{GcodeError, Word};
 pub use live::{Interpreter, Modes};
+pub use source::{Event, LineReader, Planner, ReadError};
 pub use stream::Streamer;

@@ -246,6 +246,25 @@ pub fn plan_from(run: &mut [Planned], delta: f64, entry: f64) {
     }
 }
 
+/// How many leading moves of a waiting run are planned for good: the plan of every move before
+/// the last junction whose speed the moves after it no longer limit (the backward pass reaches
+/// it at its junction or speed limit) is the one [`plan_from`] gives the whole run, however
+/// the run goes on, whatever it was entered at (the first junction is never a place to cut).
+pub fn settled(run: &[Planned], delta: f64) -> usize {
+    let mut next_entry = 0.0f64;
+    for i in (1..run.len()).rev() {
+        let m = &run[i];
+        let exit = next_entry.min(m.v_max);
+        let cap = junction_speed(&run[i - 1], m, delta).min(m.v_max);
+        let entry = cap.min(reach(exit, m.length, m.accel, m.jerk));
+        if entry >= cap {
+            return i;
+        }
+        next_entry = entry;
+    }
+    0
+}
+
 /// A speed as the wire's 1/255 fraction of the feed, rounded down (never above the plan).
 pub fn fraction(speed: f64, feed_mm_min: f64) -> u8 {
     let f = speed / (feed_mm_min / 60.0) * 255.0;

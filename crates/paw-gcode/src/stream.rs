@@ -27,7 +27,17 @@ pub struct Streamer {
     /// The exit speed of the last move handed out, mm/s (the next one enters at most at it).
     entry: f64,
     out: VecDeque<(Step, usize)>,
+    /// [`Streamer::exact`]: when to look next for moves planned for good.
+    exact: Option<usize>,
 }
+
+/// The most moves [`Streamer::exact`] waits for before it plans a run that is still open (its
+/// speeds still depend on moves further on): then the run is planned to rest after the last,
+/// and the oldest half handed out. A file's runs settle within a few moves unless thousands of
+/// tiny moves at a high feed all lie within one braking distance.
+pub const EXACT_WINDOW: usize = 1 << 15;
+/// How many moves [`Streamer::exact`] lets come before it looks for settled ones.
+const CHECK_EVERY: usize = 64;
 
 impl Streamer {
     /// A streamer for a board ticking at `tick_hz` (each axis' step rate follows from its
@@ -44,6 +54,17 @@ impl Streamer {
             rapid: false,
             entry: 0.0,
             out: VecDeque::new(),
+            exact: None,
+        }
+    }
+
+    /// A streamer that hands out moves exactly as planning each run whole would (what
+    /// `paw send` and `paw check` plan a file with), holding only the moves whose plan later
+    /// moves can still change (see [`lookahead::settled`]), at most [`EXACT_WINDOW`].
+    pub fn exact(cfg: &MachineConfig, tick_hz: u32) -> Self {
+        Self {
+            exact: Some(CHECK_EVERY),
+            ..Self::new(cfg, tick_hz, usize::MAX)
         }
     }
 
@@ -59,6 +80,7 @@ impl Streamer {
                 if self.moves.len() > self.window {
                     self.emit(self.moves.len() - self.window);
                 }
+                self.settle();
             }
             // A tool change rides between the moves of a run: it does not stop them.
             Op::Tool { tool, value, laser } => {
@@ -85,6 +107,9 @@ impl Streamer {
     /// Plans and hands out every waiting move (the run ends at rest).
     pub fn flush(&mut self) {
         self.emit(self.moves.len());
+        if self.exact.is_some() {
+            self.exact = Some(CHECK_EVERY);
+        }
         for (_, cmd, line) in std::mem::take(&mut self.tools) {
             self.out.push_back((Step::Send(cmd, None), line));
         }
@@ -134,10 +159,30 @@ impl Streamer {
 
     /// Drops everything not yet handed out (after a stop): the next move starts at rest.
     pub fn clear(&mut self) {
+        if self.exact.is_some() {
+            self.exact = Some(CHECK_EVERY);
+        }
         self.moves.clear();
         self.tools.clear();
         self.out.clear();
         self.entry = 0.0;
+    }
+
+    /// In [`Streamer::exact`]: hands out the moves planned for good, now and then.
+    fn settle(&mut self) {
+        let Some(next) = self.exact else { return };
+        let n = self.moves.len();
+        if n < next {
+            return;
+        }
+        let settled = lookahead::settled(&self.moves, self.cfg.junction_deviation);
+        if settled > 0 {
+            self.emit(settled);
+        } else if n >= EXACT_WINDOW {
+            self.emit(n / 2);
+        }
+        // Look again once as many moves again have come (at least CHECK_EVERY): linear work.
+        self.exact = Some(self.moves.len() + CHECK_EVERY.max(self.moves.len()));
     }
 
     /// Plans the waiting moves (entered at the last exit, at rest after the last) and hands out
