@@ -8,17 +8,18 @@ use std::time::{Duration, Instant};
 use anyhow::{anyhow, Context, Result};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
-use paw_gcode::{job, Job, MachineConfig, Program};
+use paw_gcode::MachineConfig;
+use paw_host::pass::{read_once, FileSteps, Outline, Plan, SendMode};
 use paw_host::operator::OperatorInput;
 use paw_host::prepare;
 use paw_host::report::{Report, Streamed};
-use paw_host::{stream_replanned, Board, Done, SessionError, SimOptions};
+use paw_host::{stream_steps, Board, Done, SessionError, SimOptions};
 use paw_sim::SIM_TICK_HZ;
 use std::cell::Cell;
 use std::io::IsTerminal;
 
 use crate::config::load_config;
-use crate::program::{is_stdin, load, load_from, load_probed, name};
+use crate::program::{is_stdin, name, CheckMode};
 use crate::progress::Bar;
 use crate::UsageError;
 
@@ -70,23 +71,9 @@ pub struct SendArgs {
 
 /// Says, once per file, that a feed was capped by the board's step rate (with the first line,
 /// the axis and the figures).
-fn say_step_rate_cap(job: &Job) {
-    if let Some(cap) = job.step_rate_cap {
+fn say_step_rate_cap(o: &Outline) {
+    if let Some(cap) = o.step_rate_cap {
         eprintln!("note: {cap}");
-    }
-}
-
-/// The board's own rules over every command of the job (paw-device, moving nothing): the
-/// first it would refuse is an error naming the file and line. The drivers are the config's,
-/// or the simulated board's where it names none.
-fn board_rules(file: &Path, job: &Job, tick_hz: u32, cfg: &MachineConfig) -> Result<()> {
-    match prepare::board_rules(job, tick_hz, cfg) {
-        Ok(()) => Ok(()),
-        Err(SessionError::Refused { line, code }) => Err(anyhow!(
-            "{}:{line}: the board would refuse this line ({code:?}): nothing sent",
-            name(file)
-        )),
-        Err(e) => Err(e.into()),
     }
 }
 
@@ -95,8 +82,22 @@ pub(crate) fn writable(path: &Path, flag: &str) -> Result<(), UsageError> {
     paw_host::report::check_writable(path).map_err(|e| UsageError::arg(flag, e))
 }
 
-/// `paw check FILE`: parse and plan only; says which configuration it used (and with
-/// `show_config` its effective figures).
+/// How `file` is planned for a board of `tick_hz` standing at `start`, from the machine's
+/// configuration.
+fn plan(file: &Path, cfg: &MachineConfig, tick_hz: u32, start: [f64; 4]) -> Plan {
+    Plan {
+        file: file.to_path_buf(),
+        cfg: cfg.clone(),
+        tick_hz,
+        drivers: prepare::drivers(cfg),
+        start,
+        from_line: None,
+    }
+}
+
+/// `paw check FILE`: the whole file through the interpreter, the lookahead and the board's
+/// rules, read a line at a time; says which configuration it used (and with `show_config` its
+/// effective figures).
 pub fn check(file: &Path, config: Option<&Path>, show_config: bool) -> Result<()> {
     let cfg = load_config(config)?;
     match paw_gcode::config_file::config_path(config) {
@@ -108,16 +109,18 @@ pub fn check(file: &Path, config: Option<&Path>, show_config: bool) -> Result<()
     if show_config {
         print!("{}", paw_gcode::config_file::describe(&cfg, SIM_TICK_HZ));
     }
-    let prog = load(file, &cfg, false)?;
-    let job = job::build(&prog, &cfg, SIM_TICK_HZ);
-    board_rules(file, &job, SIM_TICK_HZ, &cfg)?;
-    say_step_rate_cap(&job);
+    let mode = CheckMode {
+        warn: true,
+        ..CheckMode::default()
+    };
+    let o = crate::program::check(&plan(file, &cfg, SIM_TICK_HZ, [0.0; 4]), mode)?;
+    say_step_rate_cap(&o);
     println!(
         "{}: ok — {} moves, {} warnings, planned {:.1} s",
         name(file),
-        job.moves().count(),
-        prog.warnings.len(),
-        job.planned_duration()
+        o.moves,
+        o.warnings.total,
+        o.planned_s
     );
     Ok(())
 }
@@ -137,37 +140,6 @@ fn latched(
         Some(why) => Err(anyhow!(
             "the board {why}: nothing sent. Check the machine, then run `paw unlock --port {path}`"
         )),
-    }
-}
-
-/// Refuses a program that pauses (`M0`, or `M1` with `--optional-stop`) where nothing could
-/// resume it: the program itself is standard input, so no control line can follow.
-fn resumable(args: &SendArgs, job: &Job) -> Result<()> {
-    if !is_stdin(&args.file) {
-        return Ok(());
-    }
-    match prepare::first_pause(job, args.optional_stop) {
-        Some(line) => Err(UsageError::new(format!(
-            "{}:{line}: M0 pauses until `resume`, which needs a terminal or control lines on stdin; the program is stdin here: nothing sent",
-            name(&args.file)
-        ))
-        .into()),
-        None => Ok(()),
-    }
-}
-
-/// The program from line `n` (`--from-line`) for a board at `at`; the whole program without.
-fn from_line(
-    prog: Program,
-    cfg: &MachineConfig,
-    n: Option<usize>,
-    at: [f64; 4],
-) -> Result<Program> {
-    match n {
-        None => Ok(prog),
-        Some(n) => paw_gcode::resume::from_line(&prog, cfg, n, at)
-            .map(|(p, _)| p)
-            .map_err(|e| UsageError::arg("--from-line", e).into()),
     }
 }
 
@@ -192,14 +164,26 @@ pub fn send(args: &SendArgs) -> Result<()> {
     if args.pace == Some(0) {
         return Err(UsageError::arg("--pace", "a baud rate must be greater than zero").into());
     }
-    let prog = load(&args.file, &cfg, args.lenient)?;
-    board_rules(
-        &args.file,
-        &job::build(&prog, &cfg, SIM_TICK_HZ),
-        SIM_TICK_HZ,
-        &cfg,
-    )?;
-    resumable(args, &job::build(&prog, &cfg, SIM_TICK_HZ))?;
+    let once = read_once(&args.file);
+    if once && args.from_line.is_some() {
+        return Err(UsageError::arg(
+            "--from-line",
+            "needs a file paw can read twice (standard input, a pipe or a FIFO is read once)",
+        )
+        .into());
+    }
+    // Everything the file holds is checked before the machine moves (a file read once: as it
+    // streams, a window ahead of the board).
+    let mut mode = CheckMode {
+        lenient: args.lenient,
+        warn: true,
+        timeline: args.plot.is_some(),
+        quiet: args.quiet,
+    };
+    let mut outline = match once {
+        true => None,
+        false => Some(crate::program::check(&plan(&args.file, &cfg, SIM_TICK_HZ, [0.0; 4]), mode)?),
+    };
     let stop = Arc::new(AtomicBool::new(false));
     let flag = stop.clone();
     // Ctrl-C, SIGTERM and SIGHUP alike (ctrlc's `termination`).
@@ -224,23 +208,23 @@ pub fn send(args: &SendArgs) -> Result<()> {
     // Plan from where the board stands (a job that left it at X10 continues from X10).
     let before = client.status(Duration::from_secs(5))?;
     let origin = paw_host::to_mm(before.position);
-    let prog = if origin == [0.0; 4] {
-        prog
-    } else {
-        load_from(&args.file, &cfg, args.lenient, origin, false)?
+    let plan = Plan {
+        from_line: args.from_line,
+        ..plan(&args.file, &cfg, info.tick_hz, origin)
     };
-    let prog = from_line(prog, &cfg, args.from_line, origin)?;
-    let mut job = job::build(&prog, &cfg, info.tick_hz);
-    board_rules(&args.file, &job, info.tick_hz, &cfg)?;
-    if !args.optional_stop {
-        job.drop_optional_stops();
+    if outline.is_some() && (origin != [0.0; 4] || args.from_line.is_some() || info.tick_hz != SIM_TICK_HZ) {
+        mode.warn = false;
+        outline = Some(crate::program::check(&plan, mode)?);
     }
-    say_step_rate_cap(&job);
-    let moves = job.moves().count();
-    let bar = if args.quiet {
-        ProgressBar::hidden()
-    } else {
-        ProgressBar::new(moves as u64)
+    if let Some(o) = &outline {
+        say_step_rate_cap(o);
+    }
+    let checked = Instant::now();
+    let moves = outline.as_ref().map(|o| o.moves);
+    let bar = match (args.quiet, moves) {
+        (true, _) => ProgressBar::hidden(),
+        (false, Some(n)) => ProgressBar::new(n as u64),
+        (false, None) => ProgressBar::no_length(),
     };
     bar.set_style(
         ProgressStyle::with_template(
@@ -250,23 +234,22 @@ pub fn send(args: &SendArgs) -> Result<()> {
     );
     let start = Instant::now();
     let plain = (!args.quiet && !std::io::stderr().is_terminal()).then(|| Cell::new(start));
+    let planned_s = outline.as_ref().map_or(0.0, |o| o.planned_s);
     let bar = Bar {
         bar,
         sent: Cell::new(None),
         done: Cell::new(Done::default()),
-        total: job.planned_duration(),
-        moves,
+        total: planned_s,
+        moves: moves.unwrap_or(0),
         plain,
     };
-    // After a probe, the rest of the file is planned again from where the machine stopped.
-    let replan = |probes: &[[f64; 4]]| -> Result<Job, paw_host::ReplanError> {
-        let start = (origin, probes);
-        let prog = load_probed(&args.file, &cfg, args.lenient, start, false)?;
-        let prog = from_line(prog, &cfg, args.from_line, origin)?;
-        let job = job::build(&prog, &cfg, info.tick_hz);
-        board_rules(&args.file, &job, info.tick_hz, &cfg)?;
-        Ok(job)
+    let send_mode = SendMode {
+        lenient: args.lenient,
+        optional_stop: args.optional_stop,
     };
+    let say = |line: &str| bar.say(line);
+    let mut steps = FileSteps::open(&plan, send_mode, planned_s, &say)
+        .map_err(|e| UsageError::new(e.to_string()))?;
     // The operator (or a script) drives the job with lines on stdin: hold, resume, stop —
     // unless stdin was the program (`paw send -`): then Ctrl-C alone.
     // On a terminal, keys (space, +/-, Esc); raw mode ends when `raw` goes, after the stream.
@@ -280,7 +263,7 @@ pub fn send(args: &SendArgs) -> Result<()> {
         let lines = std::io::BufReader::new(std::io::stdin());
         (OperatorInput::with_lines(stop.clone(), lines), None)
     };
-    let streamed = stream_replanned(client, &job, &bar, &controls, Some(&replan));
+    let streamed = stream_steps(client, &mut steps, &bar, &controls);
     drop(raw);
     let (status, interrupted) = streamed.map_err(|e| match e {
         SessionError::Alarm { line, switches } => anyhow!(
@@ -290,15 +273,23 @@ pub fn send(args: &SendArgs) -> Result<()> {
         e @ (SessionError::Homing { .. } | SessionError::NoContact { .. }) => {
             anyhow!("{}: {e}", name(&args.file))
         }
+        SessionError::Program(e) => anyhow!("{e}"),
         other => other.into(),
     })?;
+    let (moves, planned_s) = match &outline {
+        Some(o) => (o.moves, o.planned_s),
+        None => steps.seen(),
+    };
     let streamed = Streamed {
         done: bar.done.get(),
         elapsed_s: start.elapsed().as_secs_f64(),
         send_rate_moves_per_s: bar.send_rate(moves),
         interrupted,
+        planned: (moves, planned_s),
+        check: outline.as_ref().map(|o| (o.seconds, o.lines_per_s())),
+        first_move_s: bar.sent.get().map(|(a, _)| (a - checked).as_secs_f64()),
     };
-    let report = Report::new(&job, client, (&before, &status), streamed);
+    let report = Report::new(client, (&before, &status), streamed);
     let stats = client.link_stats();
     board.close();
     println!(
@@ -326,7 +317,16 @@ pub fn send(args: &SendArgs) -> Result<()> {
     }
     if let Some(p) = &args.plot {
         let stopped_at = interrupted.then(|| bar.done.get().planned_s);
-        paw_plot::job::plot(&job, &name(&args.file), p, stopped_at)?;
+        let pic = match outline.and_then(|o| o.timeline) {
+            Some(mut pic) => {
+                if let Some(at) = stopped_at {
+                    pic.marks.push((at, "stopped here".into()));
+                }
+                pic
+            }
+            None => steps.timeline(stopped_at),
+        };
+        paw_plot::job::plot(&pic, &name(&args.file), p)?;
     }
     if interrupted {
         return Err(anyhow!("stream stopped before the end"));

@@ -9,8 +9,10 @@
 //! - [`serial`]: serial ports and pseudo-terminals as a link transport, and the port list;
 //! - [`session`]: streaming a job, the host's own simulation, and the simulated board behind a
 //!   pseudo-terminal when no port is named;
+//! - [`steps`]: where a stream's steps come from (a job in memory, a file as it is read);
 //! - [`watch`]: telling a live board from a dead one (how long every wait may last);
 //! - [`pack`]: runs of moves packed into batches of deltas, one frame each;
+//! - [`pass`]: a program checked whole, then sent, as it is read (bounded memory);
 //! - [`prepare`]: the checks a job passes before the machine moves;
 //! - [`program`]: reading a program within the size limit, its warnings grouped;
 //! - [`report`]: the summary of a streamed job (`paw send`'s line and `--report`);
@@ -32,18 +34,21 @@ pub mod jog_lines;
 pub mod mdi;
 pub mod operator;
 pub mod pack;
+pub mod pass;
 pub mod pendant;
 pub mod prepare;
 pub mod program;
 pub mod report;
 pub mod serial;
 pub mod session;
+pub mod steps;
 pub mod watch;
 
 pub use client::{path_speed, to_mm, Client, ClientError};
 pub use paw_sim::SIM_TICK_HZ;
 pub use serial::SerialTransport;
+pub use steps::{JobSteps, StepSource};
 pub use session::{
-    simulate, stream, stream_replanned, validate, Board, Done, Progress, Replan, ReplanError,
+    simulate, stream, stream_replanned, stream_steps, validate, Board, Done, Progress, Replan, ReplanError,
     SessionError, Silent, SimHandle, SimOptions,
 };

@@ -37,8 +37,9 @@ impl Packer {
     /// The command for the moves at the start of `steps` (which must start with a move) and
     /// how many steps it covers: a batch of up to [`BATCH`] moves that fits one frame, or the
     /// first move alone, absolute, when the board's reference is not known.
-    pub fn pack(&mut self, steps: &[Step]) -> Option<(Command, usize)> {
-        let first = move_of(steps.first()?)?;
+    pub fn pack<'a>(&mut self, steps: impl IntoIterator<Item = &'a Step>) -> Option<(Command, usize)> {
+        let mut steps = steps.into_iter().peekable();
+        let first = move_of(steps.peek()?)?;
         let Some(mut reference) = self.reference else {
             let cmd = Command::Move(first);
             self.sent(&cmd);
@@ -49,7 +50,7 @@ impl Packer {
             ramp: first.ramp,
             moves: heapless::Vec::new(),
         };
-        for step in steps.iter().take(BATCH) {
+        for step in steps.take(BATCH) {
             let Some(m) = move_of(step) else { break };
             if m.feed != first.feed || m.ramp != first.ramp {
                 break;

@@ -12,8 +12,12 @@ use crate::{validate, SessionError};
 /// drivers (the simulated board's where the config names none): `Err(Refused { line, code })`
 /// names the first line the board would refuse.
 pub fn board_rules(job: &Job, tick_hz: u32, cfg: &MachineConfig) -> Result<(), SessionError> {
-    let drivers = core::array::from_fn(|k| cfg.axes[k].driver.unwrap_or(SIM_DRIVERS[k]));
-    validate(job, tick_hz, drivers)
+    validate(job, tick_hz, drivers(cfg))
+}
+
+/// The machine's drivers: the config's, or the simulated board's where it names none.
+pub fn drivers(cfg: &MachineConfig) -> [paw_hal::Driver; paw_hal::AXES] {
+    core::array::from_fn(|k| cfg.axes[k].driver.unwrap_or(SIM_DRIVERS[k]))
 }
 
 /// Why a board in `state` takes no job until it is unlocked; `None` when it may.

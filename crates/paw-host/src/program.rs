@@ -1,29 +1,24 @@
-//! Reading a G-code program from a file or standard input within paw's size limit, and its
-//! warnings grouped by kind for a person to read.
+//! Opening a G-code program to be read a line at a time (a file, or standard input within
+//! paw's size limit), and its warnings grouped by kind for a person to read.
 
 use std::path::Path;
 
-use paw_gcode::{Program, MAX_FILE_BYTES};
+use std::io::BufRead;
 
-/// Why a program could not be read.
+use paw_gcode::{LineReader, Program};
+
+
+/// Why a program could not be opened.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum ProgramError {
-    /// The file (or standard input) could not be read.
+    /// The file could not be opened.
     #[error("{name}: {source}")]
     Read {
         /// The file's name in messages.
         name: String,
         /// What the system said.
         source: std::io::Error,
-    },
-    /// Larger than paw reads.
-    #[error("{name}: {}paw reads G-code programs of at most {MAX_FILE_BYTES} bytes (256 MiB)", size.map(|s| format!("{s} bytes; ")).unwrap_or_default())]
-    TooLarge {
-        /// The file's name in messages.
-        name: String,
-        /// Its size, where known before reading (a regular file).
-        size: Option<u64>,
     },
 }
 
@@ -41,66 +36,82 @@ pub fn name(file: &Path) -> String {
     }
 }
 
-/// The program's bytes: the file's (at most [`MAX_FILE_BYTES`]), or standard input's when the
-/// file is `-` (read to its end once; a re-plan after a probe reads the same text again).
-pub fn read(file: &Path) -> Result<Vec<u8>, ProgramError> {
-    static STDIN: std::sync::OnceLock<Vec<u8>> = std::sync::OnceLock::new();
+/// A program's lines, as paw reads them.
+pub type Lines = LineReader<Box<dyn BufRead + Send>>;
+
+/// Opens `file` (`-`: standard input) to be read a line at a time: a regular file with no
+/// limit on its size, anything else within [`paw_gcode::MAX_FILE_BYTES`]. Returns its lines and its size
+/// when known.
+pub fn open(file: &Path) -> Result<(Lines, Option<u64>), ProgramError> {
+    let n = name(file);
+    if is_stdin(file) {
+        let r: Box<dyn BufRead + Send> = Box::new(std::io::BufReader::new(std::io::stdin()));
+        return Ok((LineReader::stream(&n, r), None));
+    }
     let failed = |source| ProgramError::Read {
-        name: name(file),
+        name: n.clone(),
         source,
     };
-    let too_large = |size| ProgramError::TooLarge {
-        name: name(file),
-        size,
-    };
-    if is_stdin(file) {
-        if let Some(b) = STDIN.get() {
-            return Ok(b.clone());
-        }
-        let mut bytes = Vec::new();
-        std::io::Read::read_to_end(
-            &mut std::io::Read::take(std::io::stdin(), MAX_FILE_BYTES as u64 + 1),
-            &mut bytes,
-        )
-        .map_err(failed)?;
-        if bytes.len() > MAX_FILE_BYTES {
-            return Err(too_large(None));
-        }
-        return Ok(STDIN.get_or_init(|| bytes).clone());
+    let f = std::fs::File::open(file).map_err(failed)?;
+    let meta = f.metadata().map_err(failed)?;
+    let r: Box<dyn BufRead + Send> = Box::new(std::io::BufReader::with_capacity(1 << 16, f));
+    if meta.is_file() {
+        Ok((LineReader::file(&n, r), Some(meta.len())))
+    } else {
+        Ok((LineReader::stream(&n, r), None))
     }
-    let size = std::fs::metadata(file).map_err(failed)?.len();
-    if size > MAX_FILE_BYTES as u64 {
-        return Err(too_large(Some(size)));
-    }
-    std::fs::read(file).map_err(failed)
 }
 
 /// One kind of warning: its message, where it first occurs, and how often.
 #[derive(Debug, Clone, PartialEq, Eq)]
-pub struct Grouped<'a> {
+pub struct Grouped {
     /// The message.
-    pub msg: &'a str,
+    pub msg: String,
     /// Line and column of its first occurrence.
     pub at: (usize, usize),
     /// How many times it occurs.
     pub count: usize,
 }
 
-/// The program's warnings, each kind once, in the order they first occur (a slicer file's 700
-/// skipped temperatures are one entry, counted 700).
-pub fn grouped_warnings(prog: &Program) -> Vec<Grouped<'_>> {
-    let mut seen: Vec<Grouped<'_>> = Vec::new();
-    for w in &prog.warnings {
-        match seen.iter_mut().find(|s| s.msg == w.msg) {
+/// The kinds of warning told apart; more are counted together.
+pub const WARNING_KINDS: usize = 64;
+
+/// A program's warnings as they come, each kind once in the order they first occur (a slicer
+/// file's 700 skipped temperatures are one entry, counted 700), at most [`WARNING_KINDS`].
+#[derive(Debug, Clone, Default)]
+pub struct Warnings {
+    /// The kinds, in order.
+    pub kinds: Vec<Grouped>,
+    /// Warnings of kinds beyond the first [`WARNING_KINDS`].
+    pub others: usize,
+    /// Every warning.
+    pub total: usize,
+}
+
+impl Warnings {
+    /// Counts one.
+    pub fn add(&mut self, w: &paw_gcode::Warning) {
+        self.total += 1;
+        let full = self.kinds.len() >= WARNING_KINDS;
+        match self.kinds.iter_mut().find(|s| s.msg == w.msg) {
             Some(s) => s.count += 1,
-            None => seen.push(Grouped {
-                msg: &w.msg,
+            None if !full => self.kinds.push(Grouped {
+                msg: w.msg.clone(),
                 at: (w.line, w.col),
                 count: 1,
             }),
+            None => self.others += 1,
         }
     }
-    seen
+}
+
+/// The program's warnings, grouped (see [`Warnings`]).
+pub fn grouped_warnings(prog: &Program) -> Vec<Grouped> {
+    let mut w = Warnings::default();
+    for x in &prog.warnings {
+        w.add(x);
+    }
+    w.kinds
 }
 
 #[cfg(test)]
@@ -118,7 +129,7 @@ mod tests {
 
     #[test]
     fn a_missing_file_is_a_read_error_naming_it() {
-        let e = read(Path::new("/nonexistent/x.gcode")).unwrap_err();
+        let e = open(Path::new("/nonexistent/x.gcode")).err().expect("an error");
         assert!(e.to_string().starts_with("/nonexistent/x.gcode: "), "{e}");
     }
 }

@@ -1,7 +1,6 @@
 //! The summary of one streamed job — what `paw send` prints and `--report` writes as JSON —
 //! built from the board's final status, the link's counters and the session's own records.
 
-use paw_gcode::Job;
 use paw_proto::msg::Status;
 use paw_proto::transport::Transport;
 use serde::Serialize;
@@ -46,6 +45,22 @@ pub struct Report {
     /// The last probing move's contact (where the probe changed), mm; absent when the job
     /// probed nothing or the probe never changed.
     pub probe_mm: Option<Axes<f64>>,
+    /// The check of the whole file before anything was sent: how long it took, s (absent for
+    /// a program read once, checked as it streams).
+    pub check_s: Option<f64>,
+    /// Lines the check went through per second.
+    pub check_lines_per_s: Option<f64>,
+    /// From the end of the check to the first move handed to the link, s.
+    pub first_move_s: Option<f64>,
+    /// The most memory the process held (its peak resident set, bytes), where the system says.
+    pub peak_rss_bytes: Option<u64>,
+}
+
+/// The process' peak resident set so far, bytes (Linux: `VmHWM` of /proc/self/status).
+pub fn peak_rss_bytes() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let kb = status.lines().find_map(|l| l.strip_prefix("VmHWM:"))?;
+    kb.trim().strip_suffix("kB")?.trim().parse::<u64>().ok().map(|k| k * 1024)
 }
 
 /// One value per axis, named.
@@ -84,25 +99,30 @@ pub struct Streamed {
     pub send_rate_moves_per_s: Option<f64>,
     /// Whether it was stopped early.
     pub interrupted: bool,
+    /// Moves in the job, and its planned time, s.
+    pub planned: (usize, f64),
+    /// The check before the send: its time, s, and lines per second.
+    pub check: Option<(f64, f64)>,
+    /// From the end of the check to the first move sent, s.
+    pub first_move_s: Option<f64>,
 }
 
 impl Report {
-    /// The report of `job` streamed through `client`: the board stood at `before` when it
+    /// The report of a job streamed through `client`: the board stood at `before` when it
     /// started (the job planned from there) and reports `after` at the end.
     pub fn new<T: Transport>(
-        job: &Job,
         client: &Client<T>,
         (before, after): (&Status, &Status),
         streamed: Streamed,
     ) -> Self {
         let stats = client.link_stats();
         Self {
-            moves: job.moves().count(),
+            moves: streamed.planned.0,
             moves_finished: streamed.done.moves,
             final_position_mm: Axes::of(to_mm(after.position)),
             final_position_steps: Axes::of(after.steps),
             trace_checksum: after.trace_checksum,
-            planned_duration_s: job.planned_duration(),
+            planned_duration_s: streamed.planned.1,
             elapsed_s: streamed.elapsed_s,
             send_rate_moves_per_s: streamed.send_rate_moves_per_s,
             retransmits: stats.retransmits,
@@ -116,6 +136,10 @@ impl Report {
                 .probed
                 .filter(|p| p.1.contact)
                 .map(|p| Axes::of(to_mm(p.1.position))),
+            check_s: streamed.check.map(|c| c.0),
+            check_lines_per_s: streamed.check.map(|c| c.1),
+            first_move_s: streamed.first_move_s,
+            peak_rss_bytes: peak_rss_bytes(),
         }
     }
 }

@@ -6,7 +6,7 @@ use std::sync::Arc;
 use std::thread;
 use std::time::Duration;
 
-use std::collections::{BTreeMap, HashMap};
+use std::collections::{BTreeMap, VecDeque};
 
 use paw_device::{Device, DeviceConfig};
 use paw_gcode::{Job, Step};
@@ -19,6 +19,8 @@ use crate::client::{Client, ClientError};
 use crate::operator::{self, Controls, Handled};
 use crate::pack::Packer;
 use crate::serial::SerialTransport;
+use crate::steps::StepSource;
+use paw_proto::msg::BATCH;
 
 /// Why a session failed.
 #[derive(Debug, thiserror::Error)]
@@ -84,6 +86,10 @@ pub enum SessionError {
     /// The operator stopped the wait before the job began.
     #[error("stopped by the operator before the job began")]
     Stopped,
+    /// The program could not go on (a line read as the job ran was bad): what came before it
+    /// ran, nothing after.
+    #[error("{0}")]
+    Program(#[source] ReplanError),
     /// Re-planning the program after a probe failed.
     #[error("re-planning after the probe: {0}")]
     Replan(#[source] ReplanError),
@@ -121,11 +127,7 @@ pub type ReplanError = Box<dyn std::error::Error + Send + Sync>;
 /// a board of `tick_hz` with `drivers`, moving nothing), in order: the first command the board
 /// would refuse, with its line. `paw check` runs this, and `paw send` before it sends anything.
 pub fn validate(job: &Job, tick_hz: u32, drivers: [Driver; AXES]) -> Result<(), SessionError> {
-    let mut dev = Device::checker(DeviceConfig {
-        tick_hz,
-        firmware: (0, 0, 0),
-        drivers,
-    });
+    let mut dev = checker(tick_hz, drivers);
     for (step, &line) in job.steps.iter().zip(&job.lines) {
         if let Step::Send(cmd, _) = step {
             dev.check(cmd.clone())
@@ -133,6 +135,15 @@ pub fn validate(job: &Job, tick_hz: u32, drivers: [Driver; AXES]) -> Result<(), 
         }
     }
     Ok(())
+}
+
+/// The board's own rules (paw-device on a board of `tick_hz` with `drivers`, moving nothing).
+pub(crate) fn checker(tick_hz: u32, drivers: [Driver; AXES]) -> Device<paw_motion::port::DiscardMotion> {
+    Device::checker(DeviceConfig {
+        tick_hz,
+        firmware: (0, 0, 0),
+        drivers,
+    })
 }
 
 /// How far the board has got: what it has reported finished.
@@ -200,7 +211,24 @@ pub fn stream_replanned<T: Transport>(
     controls: &dyn Controls,
     replan: Option<Replan<'_>>,
 ) -> Result<(Status, bool), SessionError> {
-    let r = stream_job(client, job, progress, controls, replan);
+    stream_steps(
+        client,
+        &mut crate::steps::JobSteps::new(job, replan),
+        progress,
+        controls,
+    )
+}
+
+/// [`stream`] from any [`StepSource`]: a program planned as it is read holds a window of it,
+/// never the whole. An error of the source ends the stream once the board has finished what
+/// it was sent (a stop on the operator's word still acts at once).
+pub fn stream_steps<T: Transport>(
+    client: &mut Client<T>,
+    source: &mut dyn StepSource,
+    progress: &dyn Progress,
+    controls: &dyn Controls,
+) -> Result<(Status, bool), SessionError> {
+    let r = stream_job(client, source, progress, controls);
     if let Err(SessionError::Client(ClientError::Silent { .. } | ClientError::StandsStill { .. })) =
         &r
     {
@@ -212,30 +240,70 @@ pub fn stream_replanned<T: Transport>(
     r
 }
 
+/// What a stream keeps of the commands sent: for each, the moves and planned time done once it
+/// has finished and its G-code line — only from the last one the board reported finished on,
+/// so it stays small however long the job.
+#[derive(Default)]
+struct Sent {
+    done_at: DoneAt,
+    lines: Lines,
+}
+
+impl Sent {
+    fn insert(&mut self, index: u32, line: usize, done: (usize, f64)) {
+        self.lines.insert(index, line);
+        self.done_at.insert(index, done);
+    }
+
+    /// Forgets what was sent before the board's last finished command.
+    fn prune(&mut self, last_finished: Option<u32>) {
+        let Some(last) = last_finished else { return };
+        if self.lines.len() < 4096 {
+            return;
+        }
+        self.lines = self.lines.split_off(&last);
+        self.done_at = self.done_at.split_off(&last);
+    }
+}
+
 fn stream_job<T: Transport>(
     client: &mut Client<T>,
-    job: &Job,
+    source: &mut dyn StepSource,
     progress: &dyn Progress,
     controls: &dyn Controls,
-    replan: Option<Replan<'_>>,
 ) -> Result<(Status, bool), SessionError> {
     let t = Duration::from_secs(30);
-    let mut job = std::borrow::Cow::Borrowed(job);
     let mut probes: Vec<[f64; 4]> = Vec::new();
-    let total = job.planned_duration();
+    let total = source.planned_s();
     let mut done_time = 0.0;
     let mut sent_moves = 0usize;
-    // For each command sent: the moves and planned time done once it has finished.
-    let mut done_at: HashMap<u32, (usize, f64)> = HashMap::new();
-    let mut lines: BTreeMap<u32, usize> = BTreeMap::new();
+    let mut sent = Sent::default();
     let refused_before = client.errors.len();
     let mut packer = Packer::new();
-    let mut i = 0;
-    while i < job.steps.len() {
-        let (step, line) = (job.steps[i].clone(), job.lines[i]);
+    // The steps read ahead of the one being sent: the moves a batch may take.
+    let mut ahead: VecDeque<(Step, usize)> = VecDeque::new();
+    let mut failed = None;
+    loop {
+        if ahead.is_empty() {
+            if failed.is_some() {
+                break;
+            }
+            match source.next_step() {
+                Ok(Some(s)) => ahead.push_back(s),
+                Ok(None) => break,
+                Err(e) => {
+                    failed = Some(e);
+                    break;
+                }
+            }
+        }
+        let Some((step, line)) = ahead.pop_front() else {
+            break;
+        };
+        let (done_at, lines) = (&sent.done_at, &sent.lines);
         if let Some(&(index, code)) = client.errors.get(refused_before) {
             if code == ErrorCode::Alarm {
-                return Err(alarm(client, &lines, t)?);
+                return Err(alarm(client, lines, t)?);
             }
             // Never run past a refused command (the board refuses everything after it, too):
             // stop the motion, drop the queue, say where.
@@ -247,37 +315,49 @@ fn stream_job<T: Transport>(
             });
         }
         if let Handled::Stopped(s) = operator::handle(client, controls, None)? {
-            return Ok(stopped(client, &lines, &done_at, progress, s));
+            return Ok(stopped(client, lines, done_at, progress, s));
         }
-        i += 1;
         match step {
             Step::Send(Command::Move(_), _) => {
-                let Some((cmd, n)) = packer.pack(&job.steps[i - 1..]) else {
+                ahead.push_front((step, line));
+                while ahead.len() < BATCH && failed.is_none() {
+                    match source.next_step() {
+                        Ok(Some(s)) => {
+                            let more = matches!(s.0, Step::Send(Command::Move(_), _));
+                            ahead.push_back(s);
+                            if !more {
+                                break;
+                            }
+                        }
+                        Ok(None) => break,
+                        Err(e) => failed = Some(e),
+                    }
+                }
+                let Some((cmd, n)) = packer.pack(ahead.iter().map(|s| &s.0)) else {
+                    ahead.pop_front();
                     continue;
                 };
                 let index = match operator::send_queued(client, controls, cmd)? {
                     Ok(index) => index,
-                    Err(s) => return Ok(stopped(client, &lines, &done_at, progress, s)),
+                    Err(s) => return Ok(stopped(client, lines, done_at, progress, s)),
                 };
-                for (k, s) in job.steps[i - 1..i - 1 + n].iter().enumerate() {
-                    lines.insert(index + k as u32, job.lines[i - 1 + k]);
+                for (k, (s, l)) in ahead.drain(..n).enumerate() {
                     if let Step::Send(_, Some(p)) = s {
                         done_time += p.duration();
                         sent_moves += 1;
                         progress.moved(done_time, total);
                     }
-                    done_at.insert(index + k as u32, (sent_moves, done_time));
+                    sent.insert(index + k as u32, l, (sent_moves, done_time));
                 }
-                i += n - 1;
-                tracked(client, &done_at, &lines, progress);
+                tracked(client, &sent.done_at, &sent.lines, progress);
+                sent.prune(client.last_finished);
             }
             Step::Send(cmd, planned) => {
                 packer.sent(&cmd);
                 let index = match operator::send_queued(client, controls, cmd.clone())? {
                     Ok(index) => index,
-                    Err(s) => return Ok(stopped(client, &lines, &done_at, progress, s)),
+                    Err(s) => return Ok(stopped(client, lines, done_at, progress, s)),
                 };
-                lines.insert(index, line);
                 if let Some(p) = planned {
                     done_time += p.duration();
                     sent_moves += 1;
@@ -286,39 +366,20 @@ fn stream_job<T: Transport>(
                 if let Command::Dwell { ms } = cmd {
                     done_time += paw_proto::units::Milli(ms).to_f64();
                 }
-                done_at.insert(index, (sent_moves, done_time));
-                tracked(client, &done_at, &lines, progress);
+                sent.insert(index, line, (sent_moves, done_time));
+                tracked(client, &sent.done_at, &sent.lines, progress);
             }
             Step::Wait => {
-                let waited = settle(client, controls, (&done_at, &lines), progress)?;
+                let waited = settle(client, controls, (done_at, lines), progress)?;
                 if let Err(s) = waited {
-                    return Ok(stopped(client, &lines, &done_at, progress, s));
+                    return Ok(stopped(client, lines, done_at, progress, s));
                 }
             }
-            Step::Report(p) => {
-                let probe = client.probed.map(|(_, r)| {
-                    let mm = crate::to_mm(r.position);
-                    format!(
-                        " PRB X{:.3} Y{:.3} Z{:.3}:{}",
-                        mm[0],
-                        mm[1],
-                        mm[2],
-                        u8::from(r.contact)
-                    )
-                });
-                progress.note(&format!(
-                    "M114: X{:.3} Y{:.3} Z{:.3} E{:.3}{}",
-                    p[0],
-                    p[1],
-                    p[2],
-                    p[3],
-                    probe.unwrap_or_default()
-                ));
-            }
+            Step::Report(p) => progress.note(&m114(client, p)),
             Step::Pause { .. } => {
-                let waited = settle(client, controls, (&done_at, &lines), progress)?;
+                let waited = settle(client, controls, (done_at, lines), progress)?;
                 if let Err(s) = waited {
-                    return Ok(stopped(client, &lines, &done_at, progress, s));
+                    return Ok(stopped(client, lines, done_at, progress, s));
                 }
                 progress.note(&format!(
                     "M0 at line {line}: paused — type `resume` to continue, `stop` to end the job"
@@ -326,7 +387,7 @@ fn stream_job<T: Transport>(
                 if let Handled::Stopped(s) =
                     operator::handle(client, controls, Some(operator::Operator::Hold))?
                 {
-                    return Ok(stopped(client, &lines, &done_at, progress, s));
+                    return Ok(stopped(client, lines, done_at, progress, s));
                 }
             }
             Step::EmergencyStop => {
@@ -340,47 +401,25 @@ fn stream_job<T: Transport>(
                     match crate::cycles::run_cycle(client, controls, &command, require, line)? {
                         Ok(Some(done)) => done,
                         Ok(None) => continue, // refused: the top of the loop reports it
-                        Err(s) => return Ok(stopped(client, &lines, &done_at, progress, s)),
+                        Err(s) => return Ok(stopped(client, lines, done_at, progress, s)),
                     };
-                lines.insert(done.index, line);
+                sent.lines.insert(done.index, line);
                 let Some(result) = done.probe else { continue };
                 progress.note(&crate::cycles::probe_line(&result));
                 probes.push(crate::to_mm(done.status.position));
-                if let Some(replan) = replan {
-                    let next = replan(&probes).map_err(SessionError::Replan)?;
-                    // The program up to this probe is the same: continue after it.
-                    let at = next
-                        .steps
-                        .iter()
-                        .enumerate()
-                        .filter(|(_, s)| {
-                            matches!(
-                                s,
-                                Step::Cycle {
-                                    command: Command::Probe(_),
-                                    ..
-                                }
-                            )
-                        })
-                        .nth(probes.len() - 1)
-                        .map(|(k, _)| k + 1)
-                        .ok_or_else(|| {
-                            SessionError::Replan("the probe is gone from the re-planned job".into())
-                        })?;
-                    job = std::borrow::Cow::Owned(next);
-                    i = at;
-                }
+                source.probed(&probes)?;
             }
         }
     }
+    let (done_at, lines) = (&sent.done_at, &sent.lines);
     // However long the rest takes: the wait ends when the board is done, stops answering or
     // stands still on a move (`crate::watch`).
-    let s = match settle(client, controls, (&done_at, &lines), progress)? {
+    let s = match settle(client, controls, (done_at, lines), progress)? {
         Ok(s) => s,
-        Err(s) => return Ok(stopped(client, &lines, &done_at, progress, s)),
+        Err(s) => return Ok(stopped(client, lines, done_at, progress, s)),
     };
     if s.state == MachineState::Alarm {
-        return Err(alarm(client, &lines, t)?);
+        return Err(alarm(client, lines, t)?);
     }
     if let Some(&(index, code)) = client.errors.get(refused_before) {
         return Err(SessionError::Refused {
@@ -388,8 +427,34 @@ fn stream_job<T: Transport>(
             code,
         });
     }
+    if let Some(e) = failed {
+        progress.abandoned("the program stopped: the board finished what it had been sent");
+        return Err(e);
+    }
     progress.finished(total);
     Ok((s, false))
+}
+
+/// The M114 line: the planned position, and the last probe's result when there was one.
+fn m114<T: Transport>(client: &Client<T>, p: [f64; 4]) -> String {
+    let probe = client.probed.map(|(_, r)| {
+        let mm = crate::to_mm(r.position);
+        format!(
+            " PRB X{:.3} Y{:.3} Z{:.3}:{}",
+            mm[0],
+            mm[1],
+            mm[2],
+            u8::from(r.contact)
+        )
+    });
+    format!(
+        "M114: X{:.3} Y{:.3} Z{:.3} E{:.3}{}",
+        p[0],
+        p[1],
+        p[2],
+        p[3],
+        probe.unwrap_or_default()
+    )
 }
 
 /// The alarm a board stands in, with the line it was executing and the switches' names.
@@ -419,7 +484,7 @@ fn halt<T: Transport>(client: &mut Client<T>, _t: Duration) -> Result<(), Sessio
 }
 
 /// For each command sent: the moves and planned time done once it has finished.
-type DoneAt = HashMap<u32, (usize, f64)>;
+type DoneAt = BTreeMap<u32, (usize, f64)>;
 /// The G-code line of each command sent.
 type Lines = BTreeMap<u32, usize>;
 

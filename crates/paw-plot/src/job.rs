@@ -4,8 +4,7 @@
 
 use std::path::Path;
 
-use paw_gcode::timeline::{timeline, Kind, Timeline};
-use paw_gcode::Job;
+use paw_gcode::timeline::{Kind, Timeline};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
@@ -21,19 +20,18 @@ fn color(kind: Kind) -> RGBColor {
     }
 }
 
-/// Draws `job` to `path` (.png or .svg); `stopped_at`: the planned time the job had reached
-/// when it was stopped.
-pub fn plot(job: &Job, title: &str, path: &Path, stopped_at: Option<f64>) -> Result<()> {
+/// Draws a job laid out over its planned time (`paw_gcode::timeline`, "stopped here" marked
+/// where it was stopped) to `path` (.png or .svg).
+pub fn plot(pic: &Timeline, title: &str, path: &Path) -> Result<()> {
     register_font();
-    let pic = timeline(job, stopped_at);
     let size = (1500, 700);
     if path.extension().and_then(|e| e.to_str()) == Some("svg") {
         let root = SVGBackend::new(path, size).into_drawing_area();
-        draw(&root, title, &pic)?;
+        draw(&root, title, pic)?;
         root.present().map_err(failed)?;
     } else {
         let root = BitMapBackend::new(path, size).into_drawing_area();
-        draw(&root, title, &pic)?;
+        draw(&root, title, pic)?;
         root.present().map_err(failed)?;
     }
     Ok(())

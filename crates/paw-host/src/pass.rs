@@ -1,0 +1,321 @@
+//! A program checked and sent as it is read, in bounded memory: [`check`] runs the whole file
+//! through the interpreter, the lookahead and the board's own rules and keeps only counts (a
+//! file with an error sends nothing); [`FileSteps`] reads it again as the job runs, a window
+//! ahead of the board. A program read once (standard input, a pipe) is checked a window ahead
+//! only: an error far down it stops the job there, after what came before it ran.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use paw_device::Device;
+use paw_gcode::lookahead::StepRateCap;
+use paw_gcode::timeline::{Timeline, TimelineBuilder};
+use paw_gcode::{Event, MachineConfig, Planner, Step};
+use paw_hal::{Driver, AXES};
+use paw_motion::port::DiscardMotion;
+use paw_proto::msg::{Command, ErrorCode};
+
+use crate::program::{self, Lines, ProgramError, Warnings};
+use crate::session::{checker, SessionError};
+use crate::steps::StepSource;
+
+/// How a program is planned: the file, the machine and the board.
+#[derive(Debug, Clone)]
+pub struct Plan {
+    /// The file (`-`: standard input).
+    pub file: PathBuf,
+    /// The machine configuration.
+    pub cfg: MachineConfig,
+    /// The board's tick rate.
+    pub tick_hz: u32,
+    /// The board's drivers (the board's rules depend on their timing).
+    pub drivers: [Driver; AXES],
+    /// Where the machine stands, mm.
+    pub start: [f64; 4],
+    /// `--from-line`.
+    pub from_line: Option<usize>,
+}
+
+impl Plan {
+    fn planner(&self, lines: Lines, probes: &[[f64; 4]]) -> Planner<Box<dyn std::io::BufRead + Send>> {
+        let p = Planner::new(lines, &self.cfg, self.tick_hz, (self.start, probes));
+        match self.from_line {
+            Some(n) => p.from_line(n, self.start),
+            None => p,
+        }
+    }
+}
+
+/// The errors a check keeps to show; more are counted.
+pub const SHOWN_ERRORS: usize = 100;
+
+/// What a check of the whole program found: counts, never the program.
+#[derive(Debug, Clone, Default)]
+pub struct Outline {
+    /// Moves.
+    pub moves: usize,
+    /// Planned time of the motion and dwells, s.
+    pub planned_s: f64,
+    /// Lines read, and bytes.
+    pub lines: usize,
+    /// Bytes read.
+    pub bytes: u64,
+    /// The last line with an operation.
+    pub last_op_line: usize,
+    /// Errors (lines that cannot run, and a read that stopped).
+    pub errors: usize,
+    /// The first [`SHOWN_ERRORS`] errors, as messages.
+    pub shown_errors: Vec<String>,
+    /// The first command the board would refuse: its line and the code.
+    pub refused: Option<(usize, ErrorCode)>,
+    /// The warnings, grouped.
+    pub warnings: Warnings,
+    /// The first move whose feed the board's step rate capped.
+    pub step_rate_cap: Option<StepRateCap>,
+    /// The first `M0`'s line, and the first `M1`'s.
+    pub first_pause: (Option<usize>, Option<usize>),
+    /// The job laid out over time, reduced to what a picture shows (when asked for).
+    pub timeline: Option<Timeline>,
+    /// How long the check took, s.
+    pub seconds: f64,
+}
+
+impl Outline {
+    /// Lines checked per second.
+    pub fn lines_per_s(&self) -> f64 {
+        self.lines as f64 / self.seconds.max(1e-9)
+    }
+
+    /// The first pause that needs the operator (`M1` only with `optional_stop`).
+    pub fn first_pause(&self, optional_stop: bool) -> Option<usize> {
+        match self.first_pause {
+            (a, Some(b)) if optional_stop => Some(a.map_or(b, |a| a.min(b))),
+            (a, _) => a,
+        }
+    }
+}
+
+/// Checks the whole of `plan`'s file (after probes that ended at `probes`): every line through
+/// the interpreter, the lookahead and the board's rules, in constant memory. `timeline`: lay
+/// the job out for a picture too. `progress` hears (bytes, lines) now and then.
+pub fn check(
+    plan: &Plan,
+    probes: &[[f64; 4]],
+    timeline: bool,
+    progress: &mut dyn FnMut(u64, usize),
+) -> Result<Outline, ProgramError> {
+    let began = Instant::now();
+    let (lines, _) = program::open(&plan.file)?;
+    let mut p = plan.planner(lines, probes);
+    let mut dev = checker(plan.tick_hz, plan.drivers);
+    let mut o = Outline::default();
+    let mut pic = timeline.then(TimelineBuilder::default);
+    let error = |o: &mut Outline, msg: String| {
+        o.errors += 1;
+        if o.shown_errors.len() < SHOWN_ERRORS {
+            o.shown_errors.push(msg);
+        }
+    };
+    let mut n = 0u32;
+    while let Some(e) = p.next_event() {
+        n = n.wrapping_add(1);
+        if n % 8192 == 0 {
+            progress(p.bytes(), p.lines());
+        }
+        match e {
+            Event::Step(step, line) => {
+                if let Some(pic) = &mut pic {
+                    pic.push(&step);
+                }
+                o.count(&step, line);
+                if let (Step::Send(cmd, _), None) = (step, o.refused) {
+                    if let Err(code) = dev.check(cmd) {
+                        o.refused = Some((line, code));
+                    }
+                }
+            }
+            Event::Error(e) => error(&mut o, e.to_string()),
+            Event::Warning(w) => o.warnings.add(&w),
+            Event::Stopped(e) => error(&mut o, e.to_string()),
+        }
+    }
+    progress(p.bytes(), p.lines());
+    o.lines = p.lines();
+    o.bytes = p.bytes();
+    o.last_op_line = p.last_op_line();
+    o.step_rate_cap = p.step_rate_cap();
+    o.timeline = pic.map(|b| b.finish(None));
+    o.seconds = began.elapsed().as_secs_f64();
+    Ok(o)
+}
+
+impl Outline {
+    fn count(&mut self, step: &Step, line: usize) {
+        match step {
+            Step::Send(_, Some(p)) => {
+                self.moves += 1;
+                self.planned_s += p.duration();
+            }
+            Step::Send(Command::Dwell { ms }, None) => {
+                self.planned_s += paw_proto::units::Milli(*ms).to_f64()
+            }
+            Step::Pause { optional: false } if self.first_pause.0.is_none() => {
+                self.first_pause.0 = Some(line)
+            }
+            Step::Pause { optional: true } if self.first_pause.1.is_none() => {
+                self.first_pause.1 = Some(line)
+            }
+            _ => {}
+        }
+    }
+}
+
+/// How the job is sent.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct SendMode {
+    /// Bad lines are skipped (they were said when checked).
+    pub lenient: bool,
+    /// `M1` pauses too.
+    pub optional_stop: bool,
+}
+
+/// The program read again as the job runs: each step planned and checked against the board's
+/// rules just before it is sent. After a probe, a file is checked again whole from where the
+/// probe stopped before the job goes on; a program read once is checked as it comes.
+pub struct FileSteps<'a> {
+    plan: Plan,
+    mode: SendMode,
+    planner: Planner<Box<dyn std::io::BufRead + Send>>,
+    dev: Device<DiscardMotion>,
+    planned_s: f64,
+    once: bool,
+    warnings: Warnings,
+    /// What was handed out: moves, planned time.
+    seen: Outline,
+    /// A program read once is laid out for `--plot` as it goes.
+    pic: Option<TimelineBuilder>,
+    /// Says what a program read once skips or warns of, as it comes.
+    say: &'a dyn Fn(&str),
+}
+
+impl<'a> FileSteps<'a> {
+    /// Opens `plan`'s file to send it; `planned_s` is its planned time (from the check, or 0
+    /// when read once). `say` hears the warnings and skipped lines of a program read once.
+    pub fn open(
+        plan: &Plan,
+        mode: SendMode,
+        planned_s: f64,
+        say: &'a dyn Fn(&str),
+    ) -> Result<Self, ProgramError> {
+        let (lines, _) = program::open(&plan.file)?;
+        Ok(Self {
+            planner: plan.planner(lines, &[]),
+            dev: checker(plan.tick_hz, plan.drivers),
+            plan: plan.clone(),
+            mode,
+            planned_s,
+            once: read_once(&plan.file),
+            warnings: Warnings::default(),
+            seen: Outline::default(),
+            pic: read_once(&plan.file).then(TimelineBuilder::default),
+            say,
+        })
+    }
+
+    /// Moves handed out so far, and their planned time (with the dwells), s.
+    pub fn seen(&self) -> (usize, f64) {
+        (self.seen.moves, self.seen.planned_s)
+    }
+
+    /// What was handed out, laid out over time (a program read once; empty otherwise: the
+    /// check lays out a file).
+    pub fn timeline(&mut self, stopped_at: Option<f64>) -> Timeline {
+        self.pic.take().unwrap_or_default().finish(stopped_at)
+    }
+
+    /// Bytes of the file read so far.
+    pub fn bytes(&self) -> u64 {
+        self.planner.bytes()
+    }
+}
+
+impl StepSource for FileSteps<'_> {
+    fn next_step(&mut self) -> Result<Option<(Step, usize)>, SessionError> {
+        let stop = |e: String| Err(SessionError::Program(e.into()));
+        while let Some(e) = self.planner.next_event() {
+            match e {
+                Event::Step(Step::Pause { optional: true }, _) if !self.mode.optional_stop => {}
+                Event::Step(Step::Pause { .. }, line)
+                    if self.once && program::is_stdin(&self.plan.file) =>
+                {
+                    return stop(format!(
+                        "{}:{line}: M0 pauses until `resume`, which needs a terminal or control lines on stdin; the program is stdin here: the job stopped before this line",
+                        program::name(&self.plan.file)
+                    ));
+                }
+                Event::Step(step, line) => {
+                    if let Step::Send(cmd, _) = &step {
+                        self.dev
+                            .check(cmd.clone())
+                            .map_err(|code| SessionError::Refused { line, code })?;
+                    }
+                    self.seen.count(&step, line);
+                    if let Some(pic) = &mut self.pic {
+                        pic.push(&step);
+                    }
+                    return Ok(Some((step, line)));
+                }
+                Event::Error(e) if self.mode.lenient => {
+                    if self.once {
+                        (self.say)(&format!("{e} (line skipped: --lenient)"));
+                    }
+                }
+                Event::Error(e) => return stop(format!("{e}: the job stopped before this line")),
+                Event::Warning(w) => {
+                    self.warnings.add(&w);
+                    let first = self.warnings.kinds.iter().any(|k| k.msg == w.msg && k.count == 1);
+                    if self.once && first {
+                        (self.say)(&format!(
+                            "{}:{}:{}: warning: {} (said once)",
+                            program::name(&self.plan.file),
+                            w.line,
+                            w.col,
+                            w.msg
+                        ));
+                    }
+                }
+                Event::Stopped(e) => return stop(e.to_string()),
+            }
+        }
+        Ok(None)
+    }
+
+    fn probed(&mut self, probes: &[[f64; 4]]) -> Result<(), SessionError> {
+        if !self.once {
+            let o = check(&self.plan, probes, false, &mut |_, _| {})
+                .map_err(|e| SessionError::Replan(e.into()))?;
+            if let Some(first) = o.shown_errors.first().filter(|_| !self.mode.lenient) {
+                return Err(SessionError::Replan(first.clone().into()));
+            }
+            if let Some((line, code)) = o.refused {
+                return Err(SessionError::Replan(
+                    format!("line {line}: the board would refuse this line ({code:?})").into(),
+                ));
+            }
+        }
+        if let Some(&at) = probes.last() {
+            self.planner.probed(at);
+        }
+        Ok(())
+    }
+
+    fn planned_s(&self) -> f64 {
+        self.planned_s
+    }
+}
+
+/// Whether `file` is read once (standard input, a pipe, a FIFO, a device): checked only a
+/// window ahead. A file that does not exist is not: opening it for the check says so.
+pub fn read_once(file: &Path) -> bool {
+    program::is_stdin(file) || std::fs::metadata(file).is_ok_and(|m| !m.is_file())
+}
