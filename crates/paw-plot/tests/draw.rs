@@ -46,7 +46,8 @@ fn a_profile_and_a_job_are_drawn_as_svg_with_their_titles() {
     let prog = parse_program("t.gcode", "G0 X10\nG1 X20 Y5 F600\nG4 P0.5\n", &cfg);
     let job = job::build(&prog, &cfg, 200_000);
     let p = d.join("job.svg");
-    paw_plot::job::plot(&job, "a small job", &p, None).unwrap();
+    let pic = paw_gcode::timeline::timeline(&job, None);
+    paw_plot::job::plot(&pic, "a small job", &p).unwrap();
     let svg = std::fs::read_to_string(&p).unwrap();
     assert!(
         svg.contains("a small job") && svg.contains("<polyline"),
