@@ -31,11 +31,7 @@ pub fn check(plan: &Plan, mode: CheckMode) -> Result<Outline> {
     let bar = if mode.quiet || !std::io::stderr().is_terminal() {
         ProgressBar::hidden()
     } else {
-        let b = ProgressBar::new(
-            std::fs::metadata(&plan.file)
-                .map(|m| m.len())
-                .unwrap_or(0),
-        );
+        let b = ProgressBar::new(std::fs::metadata(&plan.file).map(|m| m.len()).unwrap_or(0));
         b.set_style(
             ProgressStyle::with_template("checking {bar:30} {bytes}/{total_bytes}  {msg}")
                 .unwrap_or_else(|_| ProgressStyle::default_bar()),

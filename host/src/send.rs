@@ -9,8 +9,8 @@ use anyhow::{anyhow, Context, Result};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use paw_gcode::MachineConfig;
-use paw_host::pass::{read_once, FileSteps, Outline, Plan, SendMode};
 use paw_host::operator::OperatorInput;
+use paw_host::pass::{read_once, FileSteps, Outline, Plan, SendMode};
 use paw_host::prepare;
 use paw_host::report::{Report, Streamed};
 use paw_host::{stream_steps, Board, Done, SessionError, SimOptions};
@@ -182,7 +182,10 @@ pub fn send(args: &SendArgs) -> Result<()> {
     };
     let mut outline = match once {
         true => None,
-        false => Some(crate::program::check(&plan(&args.file, &cfg, SIM_TICK_HZ, [0.0; 4]), mode)?),
+        false => Some(crate::program::check(
+            &plan(&args.file, &cfg, SIM_TICK_HZ, [0.0; 4]),
+            mode,
+        )?),
     };
     let stop = Arc::new(AtomicBool::new(false));
     let flag = stop.clone();
@@ -212,7 +215,9 @@ pub fn send(args: &SendArgs) -> Result<()> {
         from_line: args.from_line,
         ..plan(&args.file, &cfg, info.tick_hz, origin)
     };
-    if outline.is_some() && (origin != [0.0; 4] || args.from_line.is_some() || info.tick_hz != SIM_TICK_HZ) {
+    if outline.is_some()
+        && (origin != [0.0; 4] || args.from_line.is_some() || info.tick_hz != SIM_TICK_HZ)
+    {
         mode.warn = false;
         outline = Some(crate::program::check(&plan, mode)?);
     }
@@ -265,6 +270,20 @@ pub fn send(args: &SendArgs) -> Result<()> {
     };
     let streamed = stream_steps(client, &mut steps, &bar, &controls);
     drop(raw);
+    if let Err(SessionError::Program(e)) = &streamed {
+        // The board has finished what it was sent: say where it stands.
+        let at = match client.status(Duration::from_secs(5)) {
+            Ok(s) => {
+                let mm = paw_host::to_mm(s.position);
+                format!(
+                    "; the board stands at X{:.3} Y{:.3} Z{:.3} E{:.3}",
+                    mm[0], mm[1], mm[2], mm[3]
+                )
+            }
+            Err(_) => String::new(),
+        };
+        return Err(anyhow!("{e}{at}"));
+    }
     let (status, interrupted) = streamed.map_err(|e| match e {
         SessionError::Alarm { line, switches } => anyhow!(
             "{}:{line}: the board stopped at a hard limit ({switches}) while running this line; it is in alarm and refuses motion until the alarm is cleared",
@@ -273,7 +292,6 @@ pub fn send(args: &SendArgs) -> Result<()> {
         e @ (SessionError::Homing { .. } | SessionError::NoContact { .. }) => {
             anyhow!("{}: {e}", name(&args.file))
         }
-        SessionError::Program(e) => anyhow!("{e}"),
         other => other.into(),
     })?;
     let (moves, planned_s) = match &outline {

@@ -8,8 +8,6 @@
 use std::io::{BufRead, BufReader};
 use std::process::{exit, Command, Stdio};
 
-mod bigfile;
-
 /// The no_std crates proven to build for both microcontroller targets.
 const NO_STD_CRATES: &[&str] = &[
     "paw-plan",
@@ -119,6 +117,8 @@ fn test() -> Result<(), String> {
     ensure_tool("stm32flash", "-h", "stm32flash")?;
     // `script` gives the terminal-key test a pseudo-terminal of its own.
     ensure_tool("script", "--version", "bsdutils")?;
+    // The memory-capped tests of big programs.
+    ensure_tool("prlimit", "--version", "util-linux")?;
     // The front-door tests drive real senders: cncjs (npm) and printcore (pip).
     ensure_tool("npm", "--version", "npm")?;
     ensure_tool("python3", "--version", "python3-pip")?;
@@ -480,8 +480,10 @@ fn fuzz(args: &[String]) -> Result<(), String> {
 fn bigfile(args: &[String]) -> Result<(), String> {
     match args {
         [w, file, m, mb] if w == "--write" && m == "--mb" => {
-            let mb: u64 = mb.parse().map_err(|_| format!("--mb {mb}: a whole number"))?;
-            let n = bigfile::write(std::path::Path::new(file), mb * 1_000_000)
+            let mb: u64 = mb
+                .parse()
+                .map_err(|_| format!("--mb {mb}: a whole number"))?;
+            let n = xtask::cam::write(std::path::Path::new(file), mb * 1_000_000, "")
                 .map_err(|e| format!("{file}: {e}"))?;
             println!("{file}: {n} bytes");
             Ok(())

@@ -179,6 +179,8 @@ fn text(line: &[u8]) -> Result<&str, (usize, String)> {
 
 /// What planning a program as it is read yields, in order.
 #[derive(Debug)]
+// Nearly every event is a step: boxing it would add an allocation per move and save nothing.
+#[allow(clippy::large_enum_variant)]
 pub enum Event {
     /// A step to run, from G-code line `.1`.
     Step(Step, usize),
@@ -248,6 +250,14 @@ impl<R: BufRead> Planner<R> {
     /// Bytes read so far.
     pub fn bytes(&self) -> u64 {
         self.lines.bytes()
+    }
+
+    /// Reads no more: the moves waiting in the lookahead are planned to rest and handed out,
+    /// then the program ends (what a sender does at a line it cannot run).
+    pub fn end(&mut self) {
+        if !self.done {
+            self.finish();
+        }
     }
 
     /// Lines read so far.
@@ -390,7 +400,10 @@ mod tests {
     #[test]
     fn a_line_that_is_not_utf8_is_an_error_at_its_column_and_reading_goes_on() {
         let got = lines(b"G1 X1\nG1 \xff\nG1 X2\n");
-        assert_eq!(got[1], Err("2:4: not UTF-8 text (a binary file, or another encoding?)".into()));
+        assert_eq!(
+            got[1],
+            Err("2:4: not UTF-8 text (a binary file, or another encoding?)".into())
+        );
         assert_eq!(got[2], Ok((3, "G1 X2".into())));
     }
 
@@ -401,7 +414,10 @@ mod tests {
         let got = lines(&data);
         assert_eq!(got.len(), 2);
         let e = got[1].clone().unwrap_err();
-        assert!(e.contains("t.gcode:2:1") && e.contains("4194304 bytes"), "{e}");
+        assert!(
+            e.contains("t.gcode:2:1") && e.contains("4194304 bytes"),
+            "{e}"
+        );
     }
 
     #[test]
@@ -415,6 +431,9 @@ mod tests {
             }
         }
         let e = last.expect("an error");
-        assert!(e.contains("more than 1000 bytes") && e.contains("line 1001"), "{e}");
+        assert!(
+            e.contains("more than 1000 bytes") && e.contains("line 1001"),
+            "{e}"
+        );
     }
 }

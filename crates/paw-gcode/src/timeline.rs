@@ -6,7 +6,6 @@ use paw_proto::msg::Command;
 
 use crate::{Job, Step};
 
-
 /// What a stretch of path does.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Kind {
@@ -157,10 +156,14 @@ impl TimelineBuilder {
     /// Keeps the path and the series within [`MAX_POINTS`].
     fn reduce(&mut self) {
         if self.path_points > MAX_POINTS {
-            let (x0, x1, y0, y1) = self.pic.paths.iter().flat_map(|p| &p.1).fold(
-                (f64::MAX, f64::MIN, f64::MAX, f64::MIN),
-                |b, p| (b.0.min(p.0), b.1.max(p.0), b.2.min(p.1), b.3.max(p.1)),
-            );
+            let (x0, x1, y0, y1) = self
+                .pic
+                .paths
+                .iter()
+                .flat_map(|p| &p.1)
+                .fold((f64::MAX, f64::MIN, f64::MAX, f64::MIN), |b, p| {
+                    (b.0.min(p.0), b.1.max(p.0), b.2.min(p.1), b.3.max(p.1))
+                });
             let size = (x1 - x0).max(y1 - y0).max(1e-9);
             self.tolerance = (self.tolerance * 2.0).max(size / MAX_POINTS as f64);
             let tol = self.tolerance;
@@ -283,12 +286,22 @@ mod tests {
         let whole_top = j.moves().map(|p| p.v_max).fold(0.0, f64::max);
         let pic = timeline(&j, None);
         let pts: usize = pic.paths.iter().map(|p| p.1.len()).sum();
-        assert!(pts <= MAX_POINTS && pic.speed.len() <= MAX_POINTS, "{pts} {}", pic.speed.len());
+        assert!(
+            pts <= MAX_POINTS && pic.speed.len() <= MAX_POINTS,
+            "{pts} {}",
+            pic.speed.len()
+        );
         let xs = pic.paths.iter().flat_map(|p| &p.1).map(|p| p.0);
         assert_eq!(xs.fold(0.0, f64::max), 99.8, "the far edge stays");
         let top = pic.speed.iter().map(|p| p.1).fold(0.0, f64::max);
-        assert!((top - whole_top).abs() < 1e-6 * whole_top, "{top} {whole_top}");
+        assert!(
+            (top - whole_top).abs() < 1e-6 * whole_top,
+            "{top} {whole_top}"
+        );
         let end = pic.speed.last().unwrap().0;
-        assert!((end - j.planned_duration()).abs() < 1e-6, "the last sample stays");
+        assert!(
+            (end - j.planned_duration()).abs() < 1e-6,
+            "the last sample stays"
+        );
     }
 }

@@ -5,7 +5,9 @@ use paw_gcode::{parse_program, MachineConfig, Step, Streamer};
 
 /// Every step of `text` planned whole (the old way: a window of `usize::MAX`) and as it
 /// streams, and the most moves the streaming one held at once.
-fn both(text: &str, cfg: &MachineConfig) -> (Vec<(Step, usize)>, Vec<(Step, usize)>, usize) {
+type Steps = Vec<(Step, usize)>;
+
+fn both(text: &str, cfg: &MachineConfig) -> (Steps, Steps, usize) {
     let prog = parse_program("t.gcode", text, cfg);
     let run = |mut s: Streamer| {
         let mut out = Vec::new();
@@ -38,8 +40,15 @@ fn raster(rows: usize, per_row: usize, step: f64) -> String {
             let z = 0.2 * (x * 0.3).sin();
             s.push_str(&format!("G1 X{x:.3} Y{:.3} Z{z:.4} F3000\n", r as f64));
         }
-        let x = if r % 2 == 0 { (per_row - 1) as f64 * step } else { 0.0 };
-        s.push_str(&format!("G2 X{x:.3} Y{:.3} I0 J0.5 F1500\n", r as f64 + 1.0));
+        let x = if r % 2 == 0 {
+            (per_row - 1) as f64 * step
+        } else {
+            0.0
+        };
+        s.push_str(&format!(
+            "G2 X{x:.3} Y{:.3} I0 J0.5 F1500\n",
+            r as f64 + 1.0
+        ));
         if r == rows / 2 {
             s.push_str("M5\nG4 P10\nM3 S800\n");
         }

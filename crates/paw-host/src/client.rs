@@ -263,7 +263,7 @@ impl<T: Transport> Client<T> {
                 });
             }
             if !self.pump()? {
-                std::thread::sleep(Duration::from_micros(100));
+                self.io.wait_readable(Duration::from_micros(100))?;
             }
         }
         Ok(())
@@ -389,7 +389,7 @@ impl<T: Transport> Client<T> {
                 self.ask_for_room()?;
             }
             if !self.pump()? {
-                std::thread::sleep(Duration::from_micros(200));
+                self.io.wait_readable(Duration::from_micros(200))?;
             }
         }
         let index = self.push(cmd)?;

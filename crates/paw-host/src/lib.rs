@@ -47,8 +47,8 @@ pub mod watch;
 pub use client::{path_speed, to_mm, Client, ClientError};
 pub use paw_sim::SIM_TICK_HZ;
 pub use serial::SerialTransport;
-pub use steps::{JobSteps, StepSource};
 pub use session::{
-    simulate, stream, stream_replanned, stream_steps, validate, Board, Done, Progress, Replan, ReplanError,
-    SessionError, Silent, SimHandle, SimOptions,
+    simulate, stream, stream_replanned, stream_steps, validate, Board, Done, Progress, Replan,
+    ReplanError, SessionError, Silent, SimHandle, SimOptions,
 };
+pub use steps::{JobSteps, StepSource};

@@ -37,7 +37,10 @@ impl Packer {
     /// The command for the moves at the start of `steps` (which must start with a move) and
     /// how many steps it covers: a batch of up to [`BATCH`] moves that fits one frame, or the
     /// first move alone, absolute, when the board's reference is not known.
-    pub fn pack<'a>(&mut self, steps: impl IntoIterator<Item = &'a Step>) -> Option<(Command, usize)> {
+    pub fn pack<'a>(
+        &mut self,
+        steps: impl IntoIterator<Item = &'a Step>,
+    ) -> Option<(Command, usize)> {
         let mut steps = steps.into_iter().peekable();
         let first = move_of(steps.peek()?)?;
         let Some(mut reference) = self.reference else {

@@ -37,7 +37,11 @@ pub struct Plan {
 }
 
 impl Plan {
-    fn planner(&self, lines: Lines, probes: &[[f64; 4]]) -> Planner<Box<dyn std::io::BufRead + Send>> {
+    fn planner(
+        &self,
+        lines: Lines,
+        probes: &[[f64; 4]],
+    ) -> Planner<Box<dyn std::io::BufRead + Send>> {
         let p = Planner::new(lines, &self.cfg, self.tick_hz, (self.start, probes));
         match self.from_line {
             Some(n) => p.from_line(n, self.start),
@@ -119,7 +123,7 @@ pub fn check(
     let mut n = 0u32;
     while let Some(e) = p.next_event() {
         n = n.wrapping_add(1);
-        if n % 8192 == 0 {
+        if n.is_multiple_of(8192) {
             progress(p.bytes(), p.lines());
         }
         match e {
@@ -192,6 +196,14 @@ pub struct FileSteps<'a> {
     warnings: Warnings,
     /// What was handed out: moves, planned time.
     seen: Outline,
+    /// A program read once: the steps checked ahead, where it could not go on, whether it
+    /// ended, and whether a step has been handed out.
+    ahead: std::collections::VecDeque<(Step, usize)>,
+    halted: Option<Halt>,
+    /// A line that cannot run, said once the steps before it are out.
+    deferred: Option<Halt>,
+    ended: bool,
+    handed: bool,
     /// A program read once is laid out for `--plot` as it goes.
     pic: Option<TimelineBuilder>,
     /// Says what a program read once skips or warns of, as it comes.
@@ -217,6 +229,11 @@ impl<'a> FileSteps<'a> {
             once: read_once(&plan.file),
             warnings: Warnings::default(),
             seen: Outline::default(),
+            ahead: Default::default(),
+            halted: None,
+            deferred: None,
+            ended: false,
+            handed: false,
             pic: read_once(&plan.file).then(TimelineBuilder::default),
             say,
         })
@@ -239,25 +256,27 @@ impl<'a> FileSteps<'a> {
     }
 }
 
-impl StepSource for FileSteps<'_> {
-    fn next_step(&mut self) -> Result<Option<(Step, usize)>, SessionError> {
-        let stop = |e: String| Err(SessionError::Program(e.into()));
+impl FileSteps<'_> {
+    /// The next step, planned and checked.
+    fn pull(&mut self) -> Result<Option<(Step, usize)>, Halt> {
+        let name = program::name(&self.plan.file);
         while let Some(e) = self.planner.next_event() {
             match e {
                 Event::Step(Step::Pause { optional: true }, _) if !self.mode.optional_stop => {}
                 Event::Step(Step::Pause { .. }, line)
                     if self.once && program::is_stdin(&self.plan.file) =>
                 {
-                    return stop(format!(
-                        "{}:{line}: M0 pauses until `resume`, which needs a terminal or control lines on stdin; the program is stdin here: the job stopped before this line",
-                        program::name(&self.plan.file)
-                    ));
+                    return Err(Halt(format!(
+                        "{name}:{line}: M0 pauses until `resume`, which needs a terminal or control lines on stdin; the program is stdin here"
+                    )));
                 }
                 Event::Step(step, line) => {
                     if let Step::Send(cmd, _) = &step {
-                        self.dev
-                            .check(cmd.clone())
-                            .map_err(|code| SessionError::Refused { line, code })?;
+                        if let Err(code) = self.dev.check(cmd.clone()) {
+                            return Err(Halt(format!(
+                                "{name}:{line}: the board would refuse this line ({code:?})"
+                            )));
+                        }
                     }
                     self.seen.count(&step, line);
                     if let Some(pic) = &mut self.pic {
@@ -270,24 +289,102 @@ impl StepSource for FileSteps<'_> {
                         (self.say)(&format!("{e} (line skipped: --lenient)"));
                     }
                 }
-                Event::Error(e) => return stop(format!("{e}: the job stopped before this line")),
+                // What came before the line still runs: the moves waiting in the lookahead
+                // are planned to rest and handed out first.
+                Event::Error(e) => self.stop_at(Halt(e.to_string())),
                 Event::Warning(w) => {
                     self.warnings.add(&w);
-                    let first = self.warnings.kinds.iter().any(|k| k.msg == w.msg && k.count == 1);
+                    let first = self
+                        .warnings
+                        .kinds
+                        .iter()
+                        .any(|k| k.msg == w.msg && k.count == 1);
                     if self.once && first {
                         (self.say)(&format!(
-                            "{}:{}:{}: warning: {} (said once)",
-                            program::name(&self.plan.file),
-                            w.line,
-                            w.col,
-                            w.msg
+                            "{name}:{}:{}: warning: {} (said once)",
+                            w.line, w.col, w.msg
                         ));
                     }
                 }
-                Event::Stopped(e) => return stop(e.to_string()),
+                Event::Stopped(e) => self.stop_at(Halt(e.to_string())),
             }
         }
-        Ok(None)
+        match self.deferred.take() {
+            Some(h) => Err(h),
+            None => Ok(None),
+        }
+    }
+
+    /// Ends the program at a line that cannot run, once what came before it is handed out.
+    fn stop_at(&mut self, h: Halt) {
+        self.planner.end();
+        self.deferred.get_or_insert(h);
+    }
+}
+
+/// Steps a program read once is checked ahead of what has been sent: a program this short is
+/// checked whole before anything moves.
+pub const ONCE_WINDOW: usize = 4096;
+
+/// Why a program cannot go on, said as it is (file:line:column: what).
+struct Halt(String);
+
+impl Halt {
+    /// The stream's error: whether anything of the program had been handed out decides how
+    /// it ends.
+    fn error(self, handed: bool) -> SessionError {
+        let end = if handed {
+            "the job stopped before this line"
+        } else {
+            "nothing sent"
+        };
+        SessionError::Program(format!("{}: {end}", self.0).into())
+    }
+}
+
+impl StepSource for FileSteps<'_> {
+    fn next_step(&mut self) -> Result<Option<(Step, usize)>, SessionError> {
+        if !self.once {
+            return self.pull().map_err(|h| h.error(true));
+        }
+        // Read once: keep a window checked ahead of what is handed out, so that a short
+        // program is checked whole before anything moves.
+        while self.ahead.len() < ONCE_WINDOW && self.halted.is_none() && !self.ended {
+            match self.pull() {
+                Ok(Some(s)) => {
+                    let probe = matches!(
+                        s.0,
+                        Step::Cycle {
+                            command: Command::Probe(_),
+                            ..
+                        }
+                    );
+                    self.ahead.push_back(s);
+                    if probe {
+                        break; // what follows is planned from where it stops
+                    }
+                }
+                Ok(None) => self.ended = true,
+                Err(h) => self.halted = Some(h),
+            }
+        }
+        if !self.handed {
+            if let Some(h) = self.halted.take() {
+                // Found before anything went out: nothing is sent at all.
+                self.ahead.clear();
+                return Err(h.error(false));
+            }
+        }
+        match self.ahead.pop_front() {
+            Some(s) => {
+                self.handed = true;
+                Ok(Some(s))
+            }
+            None => match self.halted.take() {
+                Some(h) => Err(h.error(self.handed)),
+                None => Ok(None),
+            },
+        }
     }
 
     fn probed(&mut self, probes: &[[f64; 4]]) -> Result<(), SessionError> {

@@ -7,7 +7,6 @@ use std::io::BufRead;
 
 use paw_gcode::{LineReader, Program};
 
-
 /// Why a program could not be opened.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
@@ -129,7 +128,9 @@ mod tests {
 
     #[test]
     fn a_missing_file_is_a_read_error_naming_it() {
-        let e = open(Path::new("/nonexistent/x.gcode")).err().expect("an error");
+        let e = open(Path::new("/nonexistent/x.gcode"))
+            .err()
+            .expect("an error");
         assert!(e.to_string().starts_with("/nonexistent/x.gcode: "), "{e}");
     }
 }

@@ -60,7 +60,12 @@ pub struct Report {
 pub fn peak_rss_bytes() -> Option<u64> {
     let status = std::fs::read_to_string("/proc/self/status").ok()?;
     let kb = status.lines().find_map(|l| l.strip_prefix("VmHWM:"))?;
-    kb.trim().strip_suffix("kB")?.trim().parse::<u64>().ok().map(|k| k * 1024)
+    kb.trim()
+        .strip_suffix("kB")?
+        .trim()
+        .parse::<u64>()
+        .ok()
+        .map(|k| k * 1024)
 }
 
 /// One value per axis, named.

@@ -51,10 +51,10 @@ impl SerialTransport {
     }
 }
 
-impl SerialTransport {
+impl Transport for SerialTransport {
     /// Waits until a byte arrives or `timeout` passes (for a loop with nothing else to do:
     /// it wakes at once when the other end writes, where a sleep would add its whole length).
-    pub fn wait_readable(&mut self, timeout: Duration) -> io::Result<()> {
+    fn wait_readable(&mut self, timeout: Duration) -> io::Result<()> {
         if self.held.is_some() || !matches!(self.port.bytes_to_read(), Ok(0)) {
             return Ok(());
         }
@@ -71,9 +71,6 @@ impl SerialTransport {
         }
         Ok(())
     }
-}
-
-impl Transport for SerialTransport {
     fn write_all(&mut self, bytes: &[u8]) -> io::Result<()> {
         let mut rest = bytes;
         while !rest.is_empty() {

@@ -138,7 +138,10 @@ pub fn validate(job: &Job, tick_hz: u32, drivers: [Driver; AXES]) -> Result<(), 
 }
 
 /// The board's own rules (paw-device on a board of `tick_hz` with `drivers`, moving nothing).
-pub(crate) fn checker(tick_hz: u32, drivers: [Driver; AXES]) -> Device<paw_motion::port::DiscardMotion> {
+pub(crate) fn checker(
+    tick_hz: u32,
+    drivers: [Driver; AXES],
+) -> Device<paw_motion::port::DiscardMotion> {
     Device::checker(DeviceConfig {
         tick_hz,
         firmware: (0, 0, 0),

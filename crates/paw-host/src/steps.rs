@@ -73,7 +73,9 @@ impl StepSource for JobSteps<'_> {
             })
             .nth(probes.len() - 1)
             .map(|(k, _)| k + 1)
-            .ok_or_else(|| SessionError::Replan("the probe is gone from the re-planned job".into()))?;
+            .ok_or_else(|| {
+                SessionError::Replan("the probe is gone from the re-planned job".into())
+            })?;
         self.job = Cow::Owned(next);
         self.next = at;
         Ok(())

@@ -13,6 +13,13 @@ pub trait Transport {
     fn write_all(&mut self, bytes: &[u8]) -> io::Result<()>;
     /// Reads what is available now into `buf`; 0 when nothing is.
     fn read_available(&mut self, buf: &mut [u8]) -> io::Result<usize>;
+    /// Waits until bytes may have arrived or `timeout` passes: what a loop with nothing to do
+    /// calls instead of a sleep. A transport that can wake on input (a serial port, a
+    /// pseudo-terminal) returns as soon as the other end writes; the default sleeps.
+    fn wait_readable(&mut self, timeout: std::time::Duration) -> io::Result<()> {
+        std::thread::sleep(timeout);
+        Ok(())
+    }
 }
 
 type Queue = Arc<Mutex<VecDeque<u8>>>;

@@ -407,7 +407,7 @@ impl SimBoard {
     pub fn run<T: Transport>(&mut self, io: &mut T, stop: &AtomicBool) -> io::Result<()> {
         while !stop.load(Ordering::Relaxed) {
             if !self.step(io)? {
-                std::thread::sleep(Duration::from_micros(200));
+                io.wait_readable(Duration::from_micros(200))?;
             }
         }
         Ok(())
@@ -434,7 +434,7 @@ impl SimBoard {
                 self.drain_trace(w)?;
             }
             if !busy {
-                std::thread::sleep(Duration::from_micros(200));
+                io.wait_readable(Duration::from_micros(200))?;
             }
         }
         Ok(())

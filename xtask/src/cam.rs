@@ -1,5 +1,5 @@
-//! `cargo xtask bigfile`: big generated CAM programs, and what `paw check` and `paw send` cost
-//! on them (peak RSS, the validation pass' lines/s, time to the first move, moves/s).
+//! Big generated CAM programs, for `cargo xtask bigfile` (what `paw check` and `paw send` cost
+//! on them) and the tests of programs of any size.
 //!
 //! The pattern is what a 3-D surfacing post writes: a raster of short `G1` moves over a wavy
 //! surface (Z follows it), a pair of `G2`/`G3` arcs turning round at the end of each row, the
@@ -28,7 +28,11 @@ pub fn pass(depth: f64) -> String {
             let _ = writeln!(s, "G1 X{x:.3} Y{y:.3} Z{z:.4} F2400");
         }
         // Turn round to the next row on two half-circles of radius 0.5.
-        let x = if forward { (PER_ROW - 1) as f64 * 0.1 } else { 0.0 };
+        let x = if forward {
+            (PER_ROW - 1) as f64 * 0.1
+        } else {
+            0.0
+        };
         let g = if forward { 2 } else { 3 };
         let _ = writeln!(s, "G{g} X{x:.3} Y{:.3} I0 J0.5 F1800", y + 1.0);
         let _ = writeln!(s, "G{g} X{x:.3} Y{:.3} I0 J0.5", y + 2.0);
@@ -38,8 +42,8 @@ pub fn pass(depth: f64) -> String {
 }
 
 /// Writes `bytes` (at least) of the pattern to `path`: passes one after another, each a layer
-/// lower, ending with `M30`.
-pub fn write(path: &Path, bytes: u64) -> std::io::Result<u64> {
+/// lower, then `last` (lines of the caller's, e.g. one with an error), then `M30`.
+pub fn write(path: &Path, bytes: u64, last: &str) -> std::io::Result<u64> {
     let mut out = std::io::BufWriter::new(std::fs::File::create(path)?);
     let mut written = 0u64;
     let mut layer = 0usize;
@@ -49,7 +53,8 @@ pub fn write(path: &Path, bytes: u64) -> std::io::Result<u64> {
         written += p.len() as u64;
         layer += 1;
     }
+    out.write_all(last.as_bytes())?;
     out.write_all(b"M30\n")?;
     out.flush()?;
-    Ok(written + 4)
+    Ok(written + last.len() as u64 + 4)
 }
