@@ -1,5 +1,6 @@
-//! G-code lines parsed + planned + encoded per second, and moves per second streamed to the
-//! simulated board, and the lexer on megabyte lines (`cargo bench -p paw`).
+//! G-code lines parsed + planned + encoded per second, lines checked per second as they stream
+//! (`paw check`'s pass), moves per second streamed to the simulated board, and the lexer on
+//! megabyte lines (`cargo bench -p paw`).
 #![allow(missing_docs)] // criterion_group! generates undocumented functions
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
@@ -57,6 +58,15 @@ fn benches(c: &mut Criterion) {
     g.throughput(Throughput::Elements(moves));
     g.bench_function("stream_moves_to_simulated_board", |b| {
         b.iter(|| simulate(&job).unwrap())
+    });
+    // What `paw check` runs over a file (on one thread): lines read, interpreted, planned as
+    // they stream and checked against the board's rules.
+    g.throughput(Throughput::Elements(10_000));
+    g.bench_function("check_10k_lines_as_they_stream", |b| {
+        b.iter(|| {
+            let lines = paw_gcode::LineReader::file("bench.gcode", text.as_bytes());
+            paw_host::pass::check_lines(lines, &cfg, SIM_TICK_HZ, paw_sim::SIM_DRIVERS).moves
+        })
     });
     g.finish();
     // Lexing is linear in line length: a line of 1, 2 and 4 MB of comments around one move.

@@ -26,7 +26,11 @@ use crate::UsageError;
 /// Options of `paw send`.
 #[derive(Debug, Args)]
 pub struct SendArgs {
-    /// The G-code file.
+    /// The G-code file, checked whole before anything moves (a file with any error sends
+    /// nothing), then read again as the job runs. `-` reads standard input (a pipe, FIFO or
+    /// device likewise): read once, it is checked a window ahead — the first 4096 steps before
+    /// anything moves, then each line as it is read — so an error far down the stream stops the
+    /// job before that line, after everything before it has run.
     pub file: PathBuf,
     /// Serial port of the board; without it paw starts the simulated board on a pseudo-terminal.
     #[arg(long)]

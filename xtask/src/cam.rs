@@ -58,3 +58,12 @@ pub fn write(path: &Path, bytes: u64, last: &str) -> std::io::Result<u64> {
     out.flush()?;
     Ok(written + last.len() as u64 + 4)
 }
+
+/// What one run of `paw` measured.
+#[derive(Debug, Clone, Default)]
+pub struct Run {
+    /// Wall time, s.
+    pub seconds: f64,
+    /// Peak resident set of the process, bytes.
+    pub peak_rss: u64,
+}

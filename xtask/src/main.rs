@@ -57,7 +57,7 @@ fn main() {
         Some("bigfile") => bigfile(&args[1..]),
         _ => {
             eprintln!(
-                "usage: cargo xtask <test | qemu | size | ticks | fuzz [--minutes N] | bench [criterion args]>"
+                "usage: cargo xtask <test | qemu | size | ticks | fuzz [--minutes N] | bigfile [--mb 10,100,1000] [--send-seconds S] | bench [criterion args]>"
             );
             exit(2);
         }
@@ -476,18 +476,122 @@ fn fuzz(args: &[String]) -> Result<(), String> {
     }
 }
 
-/// `cargo xtask bigfile --write FILE --mb N`: writes a generated CAM program of N MB.
+/// `cargo xtask bigfile`: writes generated CAM programs of 10, 100 and 1000 MB (or `--mb
+/// N,M…`) and reports what `paw check` and `paw send` to the simulated board cost on each:
+/// peak RSS, the check's lines/s, the time from the end of the check to the first move, and
+/// moves/s (a send is stopped by SIGTERM after `--send-seconds`, default 60). `--write FILE
+/// --mb N` only writes one.
 fn bigfile(args: &[String]) -> Result<(), String> {
-    match args {
-        [w, file, m, mb] if w == "--write" && m == "--mb" => {
-            let mb: u64 = mb
-                .parse()
-                .map_err(|_| format!("--mb {mb}: a whole number"))?;
-            let n = xtask::cam::write(std::path::Path::new(file), mb * 1_000_000, "")
-                .map_err(|e| format!("{file}: {e}"))?;
-            println!("{file}: {n} bytes");
-            Ok(())
+    let mut sizes = vec![10u64, 100, 1000];
+    let mut send_seconds = 60u64;
+    let mut write = None;
+    let mut it = args.iter();
+    while let Some(flag) = it.next() {
+        let value = it.next().ok_or_else(|| format!("{flag} needs a value"))?;
+        match flag.as_str() {
+            "--mb" => {
+                sizes = value
+                    .split(',')
+                    .map(|v| v.parse().map_err(|_| format!("--mb {v}: whole MB")))
+                    .collect::<Result<_, _>>()?
+            }
+            "--send-seconds" => {
+                send_seconds = value
+                    .parse()
+                    .map_err(|_| format!("--send-seconds {value}"))?
+            }
+            "--write" => write = Some(value.clone()),
+            _ => return Err(format!("bigfile: unknown flag {flag}")),
         }
-        _ => Err("usage: cargo xtask bigfile --write FILE --mb N".into()),
     }
+    if let Some(file) = write {
+        let mb = sizes[0];
+        let n = xtask::cam::write(std::path::Path::new(&file), mb * 1_000_000, "")
+            .map_err(|e| format!("{file}: {e}"))?;
+        println!("{file}: {n} bytes");
+        return Ok(());
+    }
+    cargo(&["build", "--release", "-p", "paw"])?;
+    let paw = repo().join("target/release/paw");
+    let dir = std::env::temp_dir().join("paw-bigfile");
+    std::fs::create_dir_all(&dir).map_err(|e| e.to_string())?;
+    for mb in sizes {
+        let file = dir.join(format!("cam-{mb}mb.nc"));
+        let bytes = xtask::cam::write(&file, mb * 1_000_000, "").map_err(|e| e.to_string())?;
+        let lines = std::fs::read(&file).map_err(|e| e.to_string())?;
+        let lines = lines.iter().filter(|&&b| b == b'\n').count();
+        let check = measured(Command::new(&paw).arg("check").arg(&file), None)?;
+        println!(
+            "{mb} MB ({bytes} bytes, {lines} lines): paw check {:.2} s, {:.2} M lines/s, peak RSS {:.1} MB",
+            check.seconds,
+            lines as f64 / check.seconds / 1e6,
+            check.peak_rss as f64 / 1e6
+        );
+        let report = dir.join(format!("send-{mb}mb.json"));
+        let send = measured(
+            Command::new(&paw)
+                .args(["send", "--quiet", "--report"])
+                .arg(&report)
+                .arg(&file),
+            Some(send_seconds),
+        )?;
+        let r = std::fs::read_to_string(&report).unwrap_or_default();
+        let field = |k: &str| {
+            r.lines()
+                .find_map(|l| l.trim().strip_prefix(&format!("\"{k}\": ")))
+                .map(|v| v.trim_end_matches(',').to_string())
+                .unwrap_or_else(|| "?".into())
+        };
+        println!(
+            "{mb} MB: paw send: check {} s at {} lines/s, first move {} s after it, {} of {} moves finished in {} s, {} moves/s sent, peak RSS {:.1} MB (report: {:.1} MB)",
+            field("check_s"),
+            field("check_lines_per_s"),
+            field("first_move_s"),
+            field("moves_finished"),
+            field("moves"),
+            field("elapsed_s"),
+            field("send_rate_moves_per_s"),
+            send.peak_rss as f64 / 1e6,
+            field("peak_rss_bytes").parse::<f64>().unwrap_or(0.0) / 1e6,
+        );
+        let _ = std::fs::remove_file(&file);
+    }
+    Ok(())
+}
+
+/// Runs `cmd` to its end (or SIGTERM after `limit` s): its wall time and peak RSS, read from
+/// its /proc status (`VmHWM`) as it runs — the kernel's high-water mark, never lowered.
+fn measured(cmd: &mut Command, limit: Option<u64>) -> Result<xtask::cam::Run, String> {
+    let start = std::time::Instant::now();
+    let mut child = cmd
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .map_err(|e| e.to_string())?;
+    let status = format!("/proc/{}/status", child.id());
+    let mut run = xtask::cam::Run::default();
+    let mut termed = false;
+    loop {
+        if let Ok(s) = std::fs::read_to_string(&status) {
+            if let Some(kb) = s
+                .lines()
+                .find_map(|l| l.strip_prefix("VmHWM:"))
+                .and_then(|v| v.trim().trim_end_matches("kB").trim().parse::<u64>().ok())
+            {
+                run.peak_rss = run.peak_rss.max(kb * 1024);
+            }
+        }
+        if child.try_wait().map_err(|e| e.to_string())?.is_some() {
+            break;
+        }
+        if limit.is_some_and(|l| !termed && start.elapsed().as_secs() >= l) {
+            termed = true;
+            let _ = Command::new("kill")
+                .args(["-TERM", &child.id().to_string()])
+                .status();
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    run.seconds = start.elapsed().as_secs_f64();
+    Ok(run)
 }

@@ -107,7 +107,9 @@ enum Motion {
 /// The modal machine's state between lines.
 #[derive(Clone)]
 pub(crate) struct State {
-    pub(crate) cfg: MachineConfig,
+    /// Shared until a line changes it (M92, M203 …): the snapshot taken before every line
+    /// costs a reference count, not a copy.
+    pub(crate) cfg: std::sync::Arc<MachineConfig>,
     /// Logical position (what the program's coordinates mean), mm.
     pub(crate) pos: [f64; 4],
     /// G92 offset: machine = logical + offset.
@@ -311,7 +313,7 @@ impl State {
     /// A machine standing at `start` (mm) in the default modes.
     pub(crate) fn new(cfg: &MachineConfig, start: [f64; 4]) -> Self {
         Self {
-            cfg: cfg.clone(),
+            cfg: std::sync::Arc::new(cfg.clone()),
             pos: start,
             offset: [0.0; 4],
             inch: false,
@@ -362,7 +364,7 @@ impl State {
 
 /// The modal state before a line, restored when the line turns out to be bad.
 struct StateSnapshot(
-    MachineConfig,
+    std::sync::Arc<MachineConfig>,
     [f64; 4],
     [f64; 4],
     bool,
@@ -871,10 +873,10 @@ fn mcode(
                     return Err((c, "steps per unit must be greater than zero".into()));
                 }
                 // Marlin's meaning (and paw's): steps per mm at the current microstepping.
-                st.cfg.axes[k].steps_per_mm = v;
+                std::sync::Arc::make_mut(&mut st.cfg).axes[k].steps_per_mm = v;
                 st.cfg.validate().map_err(|e| (c, e.to_string()))?;
             }
-            ops.push(Op::Configure(Box::new(st.cfg.clone())));
+            ops.push(Op::Configure(Box::new((*st.cfg).clone())));
         }
         350 => {
             let given: Vec<(usize, f64, usize)> = match s {
@@ -891,22 +893,22 @@ fn mcode(
                 crate::config::check_microstep(st.cfg.axes[k].driver, d)
                     .map_err(|e| (c, e.to_string()))?;
                 // The motor's steps per mm stay; the driver counts d/old as many.
-                let ax = &mut st.cfg.axes[k];
+                let ax = &mut std::sync::Arc::make_mut(&mut st.cfg).axes[k];
                 ax.steps_per_mm *= f64::from(d) / f64::from(ax.microstep);
                 ax.microstep = d;
                 st.cfg.validate().map_err(|e| (c, e.to_string()))?;
             }
-            ops.push(Op::Configure(Box::new(st.cfg.clone())));
+            ops.push(Op::Configure(Box::new((*st.cfg).clone())));
         }
         203 => {
             for (k, v, c) in named(st) {
                 if !(v > 0.0) {
                     return Err((c, "maximum feed must be greater than zero".into()));
                 }
-                st.cfg.axes[k].max_feed = v * 60.0; // Marlin: mm/s
+                std::sync::Arc::make_mut(&mut st.cfg).axes[k].max_feed = v * 60.0; // Marlin: mm/s
                 st.cfg.validate().map_err(|e| (c, e.to_string()))?;
             }
-            ops.push(Op::Configure(Box::new(st.cfg.clone())));
+            ops.push(Op::Configure(Box::new((*st.cfg).clone())));
         }
         204 => {
             let v = s
@@ -915,11 +917,15 @@ fn mcode(
             if !(v.0 > 0.0) {
                 return Err((v.1, "acceleration must be greater than zero".into()));
             }
-            for ax in st.cfg.axes.iter_mut().take(3) {
+            for ax in std::sync::Arc::make_mut(&mut st.cfg)
+                .axes
+                .iter_mut()
+                .take(3)
+            {
                 ax.max_accel = v.0;
             }
             st.cfg.validate().map_err(|e| (v.1, e.to_string()))?;
-            ops.push(Op::Configure(Box::new(st.cfg.clone())));
+            ops.push(Op::Configure(Box::new((*st.cfg).clone())));
         }
         871 => {
             // Maximum jerk, mm/s³: S for X, Y and Z, or per axis; 0 turns S-curves off.
@@ -935,10 +941,10 @@ fn mcode(
                 ));
             }
             for (k, v, c) in set {
-                st.cfg.axes[k].max_jerk = v;
+                std::sync::Arc::make_mut(&mut st.cfg).axes[k].max_jerk = v;
                 st.cfg.validate().map_err(|e| (c, e.to_string()))?;
             }
-            ops.push(Op::Configure(Box::new(st.cfg.clone())));
+            ops.push(Op::Configure(Box::new((*st.cfg).clone())));
         }
         870 => {
             let v = p.ok_or((
@@ -948,7 +954,7 @@ fn mcode(
             if !(0.0..=0.5).contains(&v.0) {
                 return Err((v.1, format!("blend fraction {} is outside [0, 0.5]", v.0)));
             }
-            st.cfg.ramp = v.0;
+            std::sync::Arc::make_mut(&mut st.cfg).ramp = v.0;
         }
         other => match skipped_m(other) {
             Some(why) => warns.push(Warning {

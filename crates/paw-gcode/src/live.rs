@@ -105,7 +105,7 @@ impl Interpreter {
 
     /// Replaces the configuration (a setting written by the sender, `$100=…`).
     pub fn set_config(&mut self, cfg: MachineConfig) {
-        self.st.cfg = cfg;
+        self.st.cfg = std::sync::Arc::new(cfg);
     }
 
     /// The modes in force.

@@ -111,47 +111,115 @@ pub fn check(
     let began = Instant::now();
     let (lines, _) = program::open(&plan.file)?;
     let mut p = plan.planner(lines, probes);
-    let mut dev = checker(plan.tick_hz, plan.drivers);
-    let mut o = Outline::default();
-    let mut pic = timeline.then(TimelineBuilder::default);
-    let error = |o: &mut Outline, msg: String| {
-        o.errors += 1;
-        if o.shown_errors.len() < SHOWN_ERRORS {
-            o.shown_errors.push(msg);
-        }
-    };
-    let mut n = 0u32;
-    while let Some(e) = p.next_event() {
-        n = n.wrapping_add(1);
-        if n.is_multiple_of(8192) {
-            progress(p.bytes(), p.lines());
-        }
-        match e {
-            Event::Step(step, line) => {
-                if let Some(pic) = &mut pic {
-                    pic.push(&step);
-                }
-                o.count(&step, line);
-                if let (Step::Send(cmd, _), None) = (step, o.refused) {
-                    if let Err(code) = dev.check(cmd) {
-                        o.refused = Some((line, code));
+    let mut c = Checker::new(plan.tick_hz, plan.drivers, timeline);
+    // Two stages on two threads: reading, the interpreter and the lookahead on one; the
+    // board's rules, the counts and the picture on this one. Batches keep the hand-over cheap;
+    // the channel's bound keeps memory bounded.
+    let (tx, rx) = std::sync::mpsc::sync_channel::<(Vec<Event>, u64, usize)>(4);
+    let planned = std::thread::scope(|s| {
+        let producer = s.spawn(move || {
+            let mut batch = Vec::with_capacity(BATCH_EVENTS);
+            while let Some(e) = p.next_event() {
+                batch.push(e);
+                if batch.len() == BATCH_EVENTS {
+                    let full = std::mem::replace(&mut batch, Vec::with_capacity(BATCH_EVENTS));
+                    if tx.send((full, p.bytes(), p.lines())).is_err() {
+                        break;
                     }
                 }
             }
-            Event::Error(e) => error(&mut o, e.to_string()),
-            Event::Warning(w) => o.warnings.add(&w),
-            Event::Stopped(e) => error(&mut o, e.to_string()),
+            let _ = tx.send((batch, p.bytes(), p.lines()));
+            p
+        });
+        for (events, bytes, lines) in rx {
+            for e in events {
+                c.take(e);
+            }
+            progress(bytes, lines);
         }
-    }
-    progress(p.bytes(), p.lines());
-    o.lines = p.lines();
-    o.bytes = p.bytes();
-    o.last_op_line = p.last_op_line();
-    o.step_rate_cap = p.step_rate_cap();
-    o.timeline = pic.map(|b| b.finish(None));
+        producer.join()
+    });
+    let p = planned.map_err(|_| ProgramError::Read {
+        name: program::name(&plan.file),
+        source: std::io::Error::other("the planning thread failed"),
+    })?;
+    let mut o = c.finish(&p);
     o.seconds = began.elapsed().as_secs_f64();
     Ok(o)
 }
+
+/// [`check`] on this thread, of lines from anywhere (what the G-code fuzz target runs): the
+/// machine stands at 0.
+pub fn check_lines<R: std::io::BufRead>(
+    lines: paw_gcode::LineReader<R>,
+    cfg: &MachineConfig,
+    tick_hz: u32,
+    drivers: [Driver; AXES],
+) -> Outline {
+    let mut p = Planner::new(lines, cfg, tick_hz, ([0.0; 4], &[]));
+    let mut c = Checker::new(tick_hz, drivers, false);
+    while let Some(e) = p.next_event() {
+        c.take(e);
+    }
+    c.finish(&p)
+}
+
+/// The board's rules and the counts over a program's events, one at a time.
+struct Checker {
+    dev: Device<DiscardMotion>,
+    o: Outline,
+    pic: Option<TimelineBuilder>,
+}
+
+impl Checker {
+    fn new(tick_hz: u32, drivers: [Driver; AXES], timeline: bool) -> Self {
+        Self {
+            dev: checker(tick_hz, drivers),
+            o: Outline::default(),
+            pic: timeline.then(TimelineBuilder::default),
+        }
+    }
+
+    fn take(&mut self, e: Event) {
+        let o = &mut self.o;
+        let mut error = |msg: String| {
+            o.errors += 1;
+            if o.shown_errors.len() < SHOWN_ERRORS {
+                o.shown_errors.push(msg);
+            }
+        };
+        match e {
+            Event::Step(step, line) => {
+                if let Some(pic) = &mut self.pic {
+                    pic.push(&step);
+                }
+                self.o.count(&step, line);
+                if let (Step::Send(cmd, _), None) = (step, self.o.refused) {
+                    if let Err(code) = self.dev.check(cmd) {
+                        self.o.refused = Some((line, code));
+                    }
+                }
+            }
+            Event::Error(e) => error(e.to_string()),
+            Event::Warning(w) => self.o.warnings.add(&w),
+            Event::Stopped(e) => error(e.to_string()),
+        }
+    }
+
+    fn finish<R: std::io::BufRead>(self, p: &Planner<R>) -> Outline {
+        Outline {
+            lines: p.lines(),
+            bytes: p.bytes(),
+            last_op_line: p.last_op_line(),
+            step_rate_cap: p.step_rate_cap(),
+            timeline: self.pic.map(|b| b.finish(None)),
+            ..self.o
+        }
+    }
+}
+
+/// Events handed from the planning thread to the checking one at a time.
+const BATCH_EVENTS: usize = 1024;
 
 impl Outline {
     fn count(&mut self, step: &Step, line: usize) {
