@@ -407,6 +407,12 @@ impl<T: Transport> Client<T> {
         self.ask_status_every(Duration::from_millis(1))
     }
 
+    /// Waits until the board may have written or `timeout` passes (what a loop with nothing
+    /// to do calls: on a serial port or pseudo-terminal it wakes as the bytes arrive).
+    pub fn wait(&mut self, timeout: Duration) -> io::Result<()> {
+        self.io.wait_readable(timeout)
+    }
+
     /// Whether a command taking `slots` queue slots could be sent now without waiting.
     pub fn can_send_now(&self, slots: u16) -> bool {
         self.link.can_send() && self.flow.can_send_n(slots)

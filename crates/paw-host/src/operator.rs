@@ -294,7 +294,9 @@ pub fn send_queued<T: Transport>(
         client.ask_for_room()?;
         client.alive("queue room on the board")?;
         if !client.pump().map_err(SessionError::Io)? {
-            std::thread::sleep(Duration::from_micros(500));
+            client
+                .wait(Duration::from_micros(500))
+                .map_err(SessionError::Io)?;
         }
     }
     Ok(Ok(client.send(cmd, EXCHANGE)?))
