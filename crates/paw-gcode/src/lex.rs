@@ -57,22 +57,34 @@ pub fn quote(text: &str) -> String {
 /// Splits one line into words, in time linear in its length. Errors carry only the column
 /// (1-based, in characters); the caller adds file and line.
 pub fn lex_line(text: &str) -> Result<Vec<Word>, (usize, String)> {
-    let chars: Vec<char> = text.chars().collect();
-    let body = checksummed_body(text, &chars)?;
+    // Nearly every line is ASCII: its bytes are its characters, so nothing is copied.
+    if text.is_ascii() {
+        lex_chars(text, text.as_bytes())
+    } else {
+        lex_chars(text, &text.chars().collect::<Vec<char>>())
+    }
+}
+
+/// [`lex_line`] over the line's characters (`chars`: its bytes when it is ASCII).
+fn lex_chars<C: Copy + Into<char>>(text: &str, chars: &[C]) -> Result<Vec<Word>, (usize, String)> {
+    let ascii = chars.len() == text.len();
+    let at = |i: usize| -> char { chars[i].into() };
+    let body = checksummed_body(text, chars)?;
     // Compact lines (`G1X5Y3E2`) glue every word to the next; in a line with spaces between its
     // words, a number glued to an E (`X1e3`) is an exponent someone meant, and ambiguous.
-    let spaced = chars[..body]
-        .windows(2)
-        .any(|w| w[0].is_whitespace() && w[1].is_ascii_alphabetic());
-    let mut words = Vec::new();
+    let spaced = chars[..body].windows(2).any(|w| {
+        let (a, b): (char, char) = (w[0].into(), w[1].into());
+        a.is_whitespace() && b.is_ascii_alphabetic()
+    });
+    let mut words = Vec::with_capacity(8);
     let mut i = 0;
     while i < body {
-        let c = chars[i];
+        let c = at(i);
         let col = i + 1;
         match c {
             ';' => break,
             '(' => {
-                match chars[i..body].iter().position(|&ch| ch == ')') {
+                match chars[i..body].iter().position(|&ch| ch.into() == ')') {
                     Some(k) => i += k + 1,
                     None => return Err((col, "comment `(` is never closed".into())),
                 }
@@ -85,20 +97,23 @@ pub fn lex_line(text: &str) -> Result<Vec<Word>, (usize, String)> {
             c if c.is_ascii_alphabetic() => {
                 let letter = c.to_ascii_uppercase();
                 i += 1;
-                while i < body && chars[i] == ' ' {
+                while i < body && at(i) == ' ' {
                     i += 1;
                 }
                 let start = i;
-                while i < body && (chars[i].is_ascii_digit() || matches!(chars[i], '.' | '+' | '-'))
-                {
+                while i < body && (at(i).is_ascii_digit() || matches!(at(i), '.' | '+' | '-')) {
                     i += 1;
                 }
-                let num: String = chars[start..i].iter().collect();
+                let num: std::borrow::Cow<str> = if ascii {
+                    text[start..i].into()
+                } else {
+                    chars[start..i].iter().map(|&c| c.into()).collect::<String>().into()
+                };
                 if spaced
                     && !num.is_empty()
                     && i + 1 < body
-                    && matches!(chars[i], 'e' | 'E')
-                    && (chars[i + 1].is_ascii_digit() || matches!(chars[i + 1], '+' | '-' | '.'))
+                    && matches!(at(i), 'e' | 'E')
+                    && (at(i + 1).is_ascii_digit() || matches!(at(i + 1), '+' | '-' | '.'))
                 {
                     return Err((
                         col,
@@ -107,7 +122,7 @@ pub fn lex_line(text: &str) -> Result<Vec<Word>, (usize, String)> {
                              {letter}{} and an E word); write the number out, or put a space \
                              before E",
                             quote(&num),
-                            chars[i],
+                            at(i),
                             quote(&num)
                         ),
                     ));
@@ -142,16 +157,20 @@ pub fn lex_line(text: &str) -> Result<Vec<Word>, (usize, String)> {
 
 /// Where the line's words end: at a checksum `*NN` outside comments (RepRap convention: the XOR
 /// of every byte before the `*`), which is checked, or at the end.
-fn checksummed_body(text: &str, chars: &[char]) -> Result<usize, (usize, String)> {
+fn checksummed_body<C: Copy + Into<char>>(
+    text: &str,
+    chars: &[C],
+) -> Result<usize, (usize, String)> {
     let mut in_paren = false;
     let mut byte = 0;
     for (i, &c) in chars.iter().enumerate() {
+        let c: char = c.into();
         match c {
             '(' if !in_paren => in_paren = true,
             ')' if in_paren => in_paren = false,
             ';' if !in_paren => return Ok(chars.len()),
             '*' if !in_paren => {
-                let rest: String = chars[i + 1..].iter().collect();
+                let rest: String = chars[i + 1..].iter().map(|&c| c.into()).collect();
                 let digits = rest.split(';').next().unwrap_or("").trim();
                 let want: u8 = digits
                     .parse()
@@ -175,9 +194,10 @@ fn checksummed_body(text: &str, chars: &[char]) -> Result<usize, (usize, String)
 /// Numbers as G-code writes them: `5`, `5.`, `.5`, `-.25`, `+1`; nothing else.
 fn parse_number(s: &str) -> Option<f64> {
     let digits = s.strip_prefix(['+', '-']).unwrap_or(s);
-    let ok = !digits.is_empty()
-        && digits.chars().all(|c| c.is_ascii_digit() || c == '.')
-        && digits.matches('.').count() <= 1
+    let b = digits.as_bytes();
+    let ok = !b.is_empty()
+        && b.iter().all(|c| c.is_ascii_digit() || *c == b'.')
+        && b.iter().filter(|&&c| c == b'.').count() <= 1
         && digits != ".";
     if !ok {
         return None;
