@@ -339,13 +339,27 @@ impl State {
         words: &[Word],
         line: usize,
     ) -> Result<(Vec<Op>, Vec<Warning>), (usize, String)> {
-        let mut ops = Vec::new();
-        let mut warns = Vec::new();
+        let (mut ops, mut warns) = (Vec::new(), Vec::new());
+        self.run_line_into(words, line, (&mut ops, &mut warns))?;
+        Ok((ops, warns))
+    }
+
+    /// [`State::run_line`] appending to `ops` and `warns` (buffers a streaming reader keeps);
+    /// on an error they are as before the line.
+    pub(crate) fn run_line_into(
+        &mut self,
+        words: &[Word],
+        line: usize,
+        (ops, warns): (&mut Vec<Op>, &mut Vec<Warning>),
+    ) -> Result<(), (usize, String)> {
+        let (n_ops, n_warns) = (ops.len(), warns.len());
         let before = StateSnapshot::of(self);
-        match line_ops(self, words, line, &mut ops, &mut warns) {
-            Ok(()) => Ok((ops, warns)),
+        match line_ops(self, words, line, ops, warns) {
+            Ok(()) => Ok(()),
             Err(e) => {
                 before.restore(self);
+                ops.truncate(n_ops);
+                warns.truncate(n_warns);
                 Err(e)
             }
         }

@@ -107,7 +107,11 @@ fn lex_chars<C: Copy + Into<char>>(text: &str, chars: &[C]) -> Result<Vec<Word>,
                 let num: std::borrow::Cow<str> = if ascii {
                     text[start..i].into()
                 } else {
-                    chars[start..i].iter().map(|&c| c.into()).collect::<String>().into()
+                    chars[start..i]
+                        .iter()
+                        .map(|&c| c.into())
+                        .collect::<String>()
+                        .into()
                 };
                 if spaced
                     && !num.is_empty()

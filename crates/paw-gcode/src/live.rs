@@ -67,6 +67,24 @@ impl Interpreter {
         self.st.run_line(&words, n).map_err(err)
     }
 
+    /// [`Interpreter::line`] appending the line's operations to `ops` and its warnings to
+    /// `warns` (buffers the caller keeps between lines); on an error nothing is appended.
+    pub fn line_into(
+        &mut self,
+        n: usize,
+        line: Result<&str, (usize, String)>,
+        out: (&mut Vec<Op>, &mut Vec<Warning>),
+    ) -> Result<(), GcodeError> {
+        let err = |(col, msg): (usize, String)| GcodeError {
+            file: self.name.clone(),
+            line: n,
+            col,
+            msg,
+        };
+        let words = line.and_then(lex_line).map_err(err)?;
+        self.st.run_line_into(&words, n, out).map_err(err)
+    }
+
     /// Reads G4's P as seconds, as Grbl does (paw and Marlin read milliseconds).
     pub fn set_dwell_p_seconds(&mut self, on: bool) {
         self.st.p_seconds = on;

@@ -218,11 +218,18 @@ pub fn plan(run: &mut [Planned], delta: f64) {
 /// [`plan`] for a run entered at `entry` mm/s (the exit of the move before it, already sent)
 /// and at rest after its last move.
 pub fn plan_from(run: &mut [Planned], delta: f64, entry: f64) {
+    plan_with(run, delta, entry, &mut Vec::new());
+}
+
+/// [`plan_from`] with the junction speeds in `junction` (a buffer kept between calls, so a
+/// streaming planner does not allocate one per run).
+pub fn plan_with(run: &mut [Planned], delta: f64, entry: f64, junction: &mut Vec<f64>) {
     let n = run.len();
     if n == 0 {
         return;
     }
-    let mut junction = vec![0.0; n + 1];
+    junction.clear();
+    junction.resize(n + 1, 0.0);
     junction[0] = entry;
     for i in 1..n {
         junction[i] = junction_speed(&run[i - 1], &run[i], delta);

@@ -206,6 +206,9 @@ pub struct Planner<R> {
     after_probe: bool,
     done: bool,
     last_op_line: usize,
+    /// A line's operations and warnings (buffers kept between lines).
+    ops: Vec<Op>,
+    warns: Vec<Warning>,
 }
 
 impl<R: BufRead> Planner<R> {
@@ -232,6 +235,8 @@ impl<R: BufRead> Planner<R> {
             after_probe: false,
             done: false,
             last_op_line: 0,
+            ops: Vec::new(),
+            warns: Vec::new(),
         }
     }
 
@@ -319,18 +324,23 @@ impl<R: BufRead> Planner<R> {
             }
             Some(Ok(l)) => l,
         };
-        match self.interp.line(n, line) {
-            Ok((ops, warns)) => {
-                self.pending.extend(warns.into_iter().map(Event::Warning));
+        let (mut ops, mut warns) = (
+            std::mem::take(&mut self.ops),
+            std::mem::take(&mut self.warns),
+        );
+        match self.interp.line_into(n, line, (&mut ops, &mut warns)) {
+            Ok(()) => {
+                self.pending.extend(warns.drain(..).map(Event::Warning));
                 if !ops.is_empty() {
                     self.last_op_line = n;
                 }
-                for op in ops {
+                for op in ops.drain(..) {
                     self.push(op, n);
                 }
             }
             Err(e) => self.pending.push_back(Event::Error(e)),
         }
+        (self.ops, self.warns) = (ops, warns);
     }
 
     fn push(&mut self, op: Op, line: usize) {

@@ -29,6 +29,8 @@ pub struct Streamer {
     out: VecDeque<(Step, usize)>,
     /// [`Streamer::exact`]: when to look next for moves planned for good.
     exact: Option<usize>,
+    /// The lookahead's junction speeds, kept between runs.
+    junction: Vec<f64>,
 }
 
 /// The most moves [`Streamer::exact`] waits for before it plans a run that is still open (its
@@ -55,6 +57,7 @@ impl Streamer {
             entry: 0.0,
             out: VecDeque::new(),
             exact: None,
+            junction: Vec::new(),
         }
     }
 
@@ -191,11 +194,11 @@ impl Streamer {
         if n == 0 {
             return;
         }
-        lookahead::plan_from(&mut self.moves, self.cfg.junction_deviation, self.entry);
-        let rest = self.moves.split_off(n);
-        let sent = std::mem::replace(&mut self.moves, rest);
+        let delta = self.cfg.junction_deviation;
+        lookahead::plan_with(&mut self.moves, delta, self.entry, &mut self.junction);
+        self.entry = self.moves[n - 1].exit;
         let mut tools = std::mem::take(&mut self.tools).into_iter().peekable();
-        for (i, p) in sent.iter().enumerate() {
+        for (i, p) in self.moves.drain(..n).enumerate() {
             while let Some((_, cmd, line)) = tools.next_if(|t| t.0 == i) {
                 self.out.push_back((Step::Send(cmd, None), line));
             }
@@ -206,10 +209,9 @@ impl Streamer {
                 self.out.push_back((Step::Send(mode, None), line));
             }
             self.out
-                .push_back((Step::Send(Command::Move(wire_move(p)), Some(*p)), line));
+                .push_back((Step::Send(Command::Move(wire_move(&p)), Some(p)), line));
         }
         self.tools = tools.map(|(i, c, l)| (i - n, c, l)).collect();
-        self.entry = sent.last().map_or(0.0, |p| p.exit);
     }
 
     fn other(&mut self, op: &Op, line: usize) {
