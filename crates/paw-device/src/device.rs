@@ -53,6 +53,9 @@ impl DeviceConfig {
 pub struct Device<M: MotionPort = LocalMotion> {
     cfg: DeviceConfig,
     axes: [AxisSettings; AXES],
+    /// The engine's configuration from the axes' driver timing, kept as the axes change (it is
+    /// asked for several times a move).
+    engine: EngineConfig,
     motion: M,
     /// The host session: link, outbox, numbering, refusals (`device/parts.rs`).
     session: Session,
@@ -131,16 +134,26 @@ impl Device<DiscardMotion> {
     }
 }
 
+/// The engine's configuration on a board ticking at `tick_hz` with these axes.
+pub(crate) fn engine_of(tick_hz: u32, axes: &[AxisSettings; AXES]) -> EngineConfig {
+    EngineConfig {
+        tick_hz,
+        timing: core::array::from_fn(|k| axes[k].timing.ticks(tick_hz)),
+    }
+}
+
 impl<M: MotionPort> Device<M> {
     /// A device driving `motion` (an idle engine and an empty queue).
     pub fn with_motion(cfg: DeviceConfig, motion: M) -> Self {
+        let axes = core::array::from_fn(|k| AxisSettings {
+            driver: cfg.drivers[k],
+            timing: cfg.drivers[k].timing(),
+            ..AxisSettings::default()
+        });
         Self {
             cfg,
-            axes: core::array::from_fn(|k| AxisSettings {
-                driver: cfg.drivers[k],
-                timing: cfg.drivers[k].timing(),
-                ..AxisSettings::default()
-            }),
+            engine: engine_of(cfg.tick_hz, &axes),
+            axes,
             motion,
             session: Session::new(),
             lookahead: Lookahead::new(),
@@ -179,10 +192,7 @@ impl<M: MotionPort> Device<M> {
     }
 
     fn engine_cfg(&self) -> EngineConfig {
-        EngineConfig {
-            tick_hz: self.cfg.tick_hz,
-            timing: core::array::from_fn(|k| self.axes[k].timing.ticks(self.cfg.tick_hz)),
-        }
+        self.engine
     }
 
     /// Feeds received bytes (none is fine: the main loop calls it every round) and executes

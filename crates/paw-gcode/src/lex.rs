@@ -74,7 +74,7 @@ fn lex_chars<C: Copy + Into<char>>(text: &str, chars: &[C]) -> Result<Vec<Word>,
     // words, a number glued to an E (`X1e3`) is an exponent someone meant, and ambiguous.
     let spaced = chars[..body].windows(2).any(|w| {
         let (a, b): (char, char) = (w[0].into(), w[1].into());
-        a.is_whitespace() && b.is_ascii_alphabetic()
+        white(a) && b.is_ascii_alphabetic()
     });
     let mut words = Vec::with_capacity(8);
     let mut i = 0;
@@ -90,7 +90,7 @@ fn lex_chars<C: Copy + Into<char>>(text: &str, chars: &[C]) -> Result<Vec<Word>,
                 }
                 continue;
             }
-            c if c.is_whitespace() => {
+            c if white(c) => {
                 i += 1;
                 continue;
             }
@@ -165,6 +165,9 @@ fn checksummed_body<C: Copy + Into<char>>(
     text: &str,
     chars: &[C],
 ) -> Result<usize, (usize, String)> {
+    if memchr::memchr(b'*', text.as_bytes()).is_none() {
+        return Ok(chars.len()); // no checksum anywhere
+    }
     let mut in_paren = false;
     let mut byte = 0;
     for (i, &c) in chars.iter().enumerate() {
@@ -195,17 +198,104 @@ fn checksummed_body<C: Copy + Into<char>>(
     Ok(chars.len())
 }
 
+/// `char::is_whitespace`, with ASCII (nearly every character) decided at once.
+fn white(c: char) -> bool {
+    if c.is_ascii() {
+        matches!(c, '\t'..='\r' | ' ')
+    } else {
+        c.is_whitespace()
+    }
+}
+
 /// Numbers as G-code writes them: `5`, `5.`, `.5`, `-.25`, `+1`; nothing else.
 fn parse_number(s: &str) -> Option<f64> {
-    let digits = s.strip_prefix(['+', '-']).unwrap_or(s);
-    let b = digits.as_bytes();
-    let ok = !b.is_empty()
-        && b.iter().all(|c| c.is_ascii_digit() || *c == b'.')
-        && b.iter().filter(|&&c| c == b'.').count() <= 1
-        && digits != ".";
-    if !ok {
-        return None;
+    let b = s.as_bytes();
+    let (negative, digits) = match b.first() {
+        Some(b'-') => (true, &b[1..]),
+        Some(b'+') => (false, &b[1..]),
+        _ => (false, b),
+    };
+    // One pass: the digits as an integer, and how many follow the point.
+    let (mut m, mut n, mut after, mut point) = (0u64, 0u32, 0i32, false);
+    for &c in digits {
+        match c {
+            b'0'..=b'9' => {
+                n += 1;
+                m = m.wrapping_mul(10).wrapping_add(u64::from(c - b'0'));
+                after += i32::from(point);
+            }
+            b'.' if !point => point = true,
+            _ => return None,
+        }
     }
-    let v: f64 = s.parse().ok().or_else(|| format!("{s}0").parse().ok())?;
+    if n == 0 {
+        return None; // empty, or a lone point
+    }
+    // Up to 15 digits and 22 decimals, m and 10^k are exact doubles and one division rounds
+    // correctly: the value `str::parse` gives (its own fast path). Longer ones go to it.
+    let v = if n <= 15 && after <= 22 {
+        m as f64 / POW10[after as usize]
+    } else {
+        let v: f64 = s.parse().ok().or_else(|| format!("{s}0").parse().ok())?;
+        v.abs()
+    };
+    let v = if negative { -v } else { v };
     v.is_finite().then_some(v)
+}
+
+/// 10⁰ … 10²², each exact as an f64.
+const POW10: [f64; 23] = [
+    1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16,
+    1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
+];
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ascii_whitespace_is_decided_as_the_standard_library_decides_it() {
+        for c in (0u8..=127)
+            .map(char::from)
+            .chain(['\u{a0}', '\u{2003}', 'é'])
+        {
+            assert_eq!(white(c), c.is_whitespace(), "{c:?}");
+        }
+    }
+
+    #[test]
+    fn numbers_read_exactly_as_the_standard_parser_reads_them() {
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut next = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            seed
+        };
+        for _ in 0..200_000 {
+            let int = next() % 10u64.pow((next() % 8) as u32 + 1);
+            let places = (next() % 9) as usize;
+            let frac = next() % 10u64.pow(places as u32);
+            let sign = ["", "-", "+"][(next() % 3) as usize];
+            let s = match places {
+                0 => format!("{sign}{int}"),
+                p => format!("{sign}{int}.{frac:0p$}"),
+            };
+            let want: f64 = s.parse().unwrap();
+            let got = parse_number(&s).unwrap();
+            assert_eq!(got.to_bits(), want.to_bits(), "{s}");
+        }
+        for (s, want) in [("5.", 5.0), (".5", 0.5), ("-.25", -0.25), ("-0", -0.0)] {
+            assert_eq!(
+                parse_number(s).map(f64::to_bits),
+                Some(f64::to_bits(want)),
+                "{s}"
+            );
+        }
+        for s in ["", ".", "-", "1.2.3", "1e3", "--1", "+-1"] {
+            assert_eq!(parse_number(s), None, "{s}");
+        }
+        let long = "123456789012345678901234567890.123456789";
+        assert_eq!(parse_number(long), long.parse().ok());
+    }
 }

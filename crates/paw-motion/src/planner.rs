@@ -136,10 +136,14 @@ pub(crate) fn path_speed(v: &[i64; AXES], path_per_step: &[f32; AXES], hz: f32) 
 
 /// Exact distance the forward differences travel in `n` ticks (without the remainder).
 fn travelled(c: &Coef, n: u32) -> i128 {
-    let n = i128::from(n);
-    i128::from(c.v) * n
-        + i128::from(c.a) * (n * (n - 1) / 2)
-        + i128::from(c.j) * (n * (n - 1) * (n - 2) / 6)
+    // n(n−1)/2 and n(n−1)(n−2)/6 without a 128-bit division (a long software routine on a
+    // Cortex-M): n < 2³², so n(n−1)/2 fits 64 bits, and t₂(n−2) is a multiple of 3, so with
+    // t₂ = 3q + r it is 3q(n−2) + r(n−2), r(n−2) itself a multiple of 3.
+    let n64 = u64::from(n);
+    let t2 = n64 * n64.saturating_sub(1) / 2;
+    let m = n64.saturating_sub(2);
+    let t3 = i128::from(t2 / 3) * i128::from(m) + i128::from((t2 % 3) * m / 3);
+    i128::from(c.v) * i128::from(n64) + i128::from(c.a) * i128::from(t2) + i128::from(c.j) * t3
 }
 
 /// Sets `c.v` and `c.rem` so that `n` ticks travel exactly `distance`.
@@ -386,10 +390,10 @@ fn fill_three(
 /// Verifies no axis exceeds the engine's step rate; lengthening cannot be done after the fact,
 /// so a violation (possible only through rounding at extreme inputs) is an error.
 fn check_speed(cfg: &EngineConfig, seg: &mut Segment) -> Result<(), MotionError> {
-    for i in 0..PHASES {
-        for k in 0..AXES {
-            let max = cfg.max_increment(k);
-            if seg.ticks[i] > 0 && peak_increment(&seg.coef[i][k], seg.ticks[i]) > max {
+    let max: [i64; AXES] = core::array::from_fn(|k| cfg.max_increment(k));
+    for i in (0..PHASES).filter(|&i| seg.ticks[i] > 0) {
+        for (k, &max) in max.iter().enumerate() {
+            if peak_increment(&seg.coef[i][k], seg.ticks[i]) > max {
                 return Err(MotionError::TooFast { axis: k });
             }
         }
@@ -570,4 +574,37 @@ fn from_rest(
         v_entry: 0.0,
     };
     plan_linear(cfg, [0; AXES], &mv)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_distance_travelled_equals_the_sums_of_the_forward_differences_for_every_length() {
+        let naive = |c: &Coef, n: u32| {
+            let n = i128::from(n);
+            i128::from(c.v) * n
+                + i128::from(c.a) * (n * (n - 1) / 2)
+                + i128::from(c.j) * (n * (n - 1) * (n - 2) / 6)
+        };
+        let c = Coef {
+            v: -123_456_789_012,
+            a: 987_654_321,
+            j: -3_210_987,
+            rem: 0,
+        };
+        let mut x = 0x9e37_79b9_7f4a_7c15u64;
+        let lengths = (0..=10)
+            .chain([u32::MAX, u32::MAX - 1, 1 << 31])
+            .chain((0..10_000).map(|_| {
+                x ^= x << 13;
+                x ^= x >> 7;
+                x ^= x << 17;
+                (x >> 32) as u32 >> (x % 32)
+            }));
+        for n in lengths {
+            assert_eq!(travelled(&c, n), naive(&c, n), "n = {n}");
+        }
+    }
 }

@@ -293,6 +293,7 @@ impl<M: MotionPort> Device<M> {
             self.wait(index, 0, microstep.then_some((change, at)), timing)?;
         }
         self.axes[k] = new;
+        self.engine = super::engine_of(self.cfg.tick_hz, &self.axes);
         Ok(())
     }
 
