@@ -83,6 +83,11 @@ impl Arc {
     /// more than `tolerance` from the arc. Each point is (a, b, fraction of the sweep). More
     /// than [`MAX_CHORDS`] chords is an error that says so (checked before any is made).
     pub fn chords(&self, tolerance: f64) -> Result<Vec<([f64; 2], f64)>, ArcError> {
+        Ok(self.chord_points(tolerance)?.collect())
+    }
+
+    /// [`Arc::chords`] one at a time, made as they are asked for.
+    pub fn chord_points(&self, tolerance: f64) -> Result<Chords, ArcError> {
         let r = self.radius();
         if !(r >= MIN_RADIUS) || !r.is_finite() {
             return Err(ArcError::Unusable { radius: r });
@@ -99,21 +104,44 @@ impl Arc {
                 tolerance,
             });
         }
-        let n = (needed as usize).max(1);
-        let a0 = (self.start[1] - self.center[1]).atan2(self.start[0] - self.center[0]);
-        Ok((1..=n)
-            .map(|i| {
-                let f = i as f64 / n as f64;
-                if i == n {
-                    return (self.end, 1.0);
-                }
-                let a = a0 + sweep * f;
-                (
-                    [self.center[0] + r * a.cos(), self.center[1] + r * a.sin()],
-                    f,
-                )
-            })
-            .collect())
+        Ok(Chords {
+            arc: *self,
+            r,
+            a0: (self.start[1] - self.center[1]).atan2(self.start[0] - self.center[0]),
+            sweep,
+            n: (needed as usize).max(1),
+            i: 0,
+        })
+    }
+}
+
+/// An arc's chord end points, one at a time ([`Arc::chord_points`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Chords {
+    arc: Arc,
+    r: f64,
+    a0: f64,
+    sweep: f64,
+    n: usize,
+    i: usize,
+}
+
+impl Iterator for Chords {
+    type Item = ([f64; 2], f64);
+
+    fn next(&mut self) -> Option<Self::Item> {
+        if self.i >= self.n {
+            return None;
+        }
+        self.i += 1;
+        let (i, n) = (self.i, self.n);
+        if i == n {
+            return Some((self.arc.end, 1.0));
+        }
+        let f = i as f64 / n as f64;
+        let a = self.a0 + self.sweep * f;
+        let c = self.arc.center;
+        Some(([c[0] + self.r * a.cos(), c[1] + self.r * a.sin()], f))
     }
 }
 

@@ -133,6 +133,9 @@ pub(crate) struct State {
     pub(crate) probe_count: usize,
     /// G4's P is seconds (Grbl) rather than milliseconds (Marlin, paw).
     pub(crate) p_seconds: bool,
+    /// Arcs made into chords only as they are planned ([`crate::Planner`]): each checked
+    /// whole here, then kept as its [`ArcMoves`] and where it goes among the line's operations.
+    pub(crate) lazy_arcs: Option<Vec<(usize, ArcMoves)>>,
 }
 
 /// Codes for hardware paw does not drive: accepted with a warning and skipped.
@@ -329,6 +332,7 @@ impl State {
             probes: Vec::new(),
             probe_count: 0,
             p_seconds: false,
+            lazy_arcs: None,
         }
     }
 
@@ -353,6 +357,7 @@ impl State {
         (ops, warns): (&mut Vec<Op>, &mut Vec<Warning>),
     ) -> Result<(), (usize, String)> {
         let (n_ops, n_warns) = (ops.len(), warns.len());
+        let n_arcs = self.lazy_arcs.as_ref().map_or(0, Vec::len);
         let before = StateSnapshot::of(self);
         match line_ops(self, words, line, ops, warns) {
             Ok(()) => Ok(()),
@@ -360,6 +365,9 @@ impl State {
                 before.restore(self);
                 ops.truncate(n_ops);
                 warns.truncate(n_warns);
+                if let Some(a) = &mut self.lazy_arcs {
+                    a.truncate(n_arcs);
+                }
                 Err(e)
             }
         }
@@ -753,10 +761,7 @@ pub(crate) fn linear(
             ));
         }
         if ops.len() >= MAX_OPS_PER_LINE {
-            return Err((
-                cols[0],
-                format!("the line expands to more than {MAX_OPS_PER_LINE} moves"),
-            ));
+            return Err(too_many(cols));
         }
         ops.push(Op::Move(Move {
             from,
@@ -769,6 +774,74 @@ pub(crate) fn linear(
     }
     st.pos = target;
     Ok(())
+}
+
+fn too_many(cols: [usize; 4]) -> (usize, String) {
+    (
+        cols[0],
+        format!("the line expands to more than {MAX_OPS_PER_LINE} moves"),
+    )
+}
+
+/// An arc's moves, made one chord at a time as it is planned: what [`linear`] makes of each
+/// chord, the arc having been checked whole first.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ArcMoves {
+    chords: crate::arc::Chords,
+    /// Where the arc starts and ends (logical mm), and where the last chord ended.
+    from: [f64; 4],
+    target: [f64; 4],
+    at: [f64; 4],
+    /// The plane's axes and the normal one.
+    axes: (usize, usize, usize),
+    offset: [f64; 4],
+    feed: f64,
+    ramp: f64,
+    line: usize,
+}
+
+impl Iterator for ArcMoves {
+    type Item = Move;
+
+    fn next(&mut self) -> Option<Move> {
+        loop {
+            let (pt, frac) = self.chords.next()?;
+            let p = chord_point(self.from, self.target, self.axes, pt, frac);
+            let from: [f64; 4] = core::array::from_fn(|k| self.at[k] + self.offset[k]);
+            let to: [f64; 4] = core::array::from_fn(|k| p[k] + self.offset[k]);
+            self.at = p;
+            if from != to {
+                return Some(Move {
+                    from,
+                    to,
+                    feed: self.feed,
+                    rapid: false,
+                    ramp: self.ramp,
+                    line: self.line,
+                });
+            }
+        }
+    }
+}
+
+/// A chord's end (logical mm): on the circle in the plane (a, b), the normal axis c and E
+/// moving in proportion, the last exactly at the target.
+fn chord_point(
+    from: [f64; 4],
+    target: [f64; 4],
+    (a, b, c): (usize, usize, usize),
+    pt: [f64; 2],
+    frac: f64,
+) -> [f64; 4] {
+    if frac >= 1.0 {
+        return target;
+    }
+    let mut p = from;
+    p[a] = pt[0];
+    p[b] = pt[1];
+    p[c] = from[c] + (target[c] - from[c]) * frac;
+    p[3] = from[3] + (target[3] - from[3]) * frac;
+    p
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -814,18 +887,39 @@ fn arc(
     geom.check().map_err(|m| (col, m.to_string()))?;
     let from = st.pos;
     let chords = geom
-        .chords(st.cfg.arc_tolerance)
+        .chord_points(st.cfg.arc_tolerance)
         .map_err(|m| (col, m.to_string()))?;
-    for (pt, frac) in chords {
-        let mut p = from;
-        p[a] = pt[0];
-        p[b] = pt[1];
-        p[c] = from[c] + (target[c] - from[c]) * frac;
-        p[3] = from[3] + (target[3] - from[3]) * frac;
-        if frac >= 1.0 {
-            p = target;
+    let point = |(pt, frac)| chord_point(from, target, (a, b, c), pt, frac);
+    if st.lazy_arcs.is_none() {
+        for chord in chords {
+            linear(st, point(chord), false, line, cols, ops)?;
         }
-        linear(st, p, false, line, cols, ops)?;
+        return Ok(());
+    }
+    // Every chord checked as it will run, none kept: they are made again as they are planned.
+    let (offset, feed, ramp) = (st.offset, st.feed.unwrap_or(0.0), st.cfg.ramp);
+    let (mut made, mut one) = (ops.len(), Vec::with_capacity(1));
+    for chord in chords.clone() {
+        linear(st, point(chord), false, line, cols, &mut one)?;
+        made += one.len();
+        one.clear();
+        if made > MAX_OPS_PER_LINE {
+            return Err(too_many(cols));
+        }
+    }
+    let moves = ArcMoves {
+        chords,
+        from,
+        target,
+        at: from,
+        axes: (a, b, c),
+        offset,
+        feed,
+        ramp,
+        line,
+    };
+    if let Some(arcs) = &mut st.lazy_arcs {
+        arcs.push((ops.len(), moves));
     }
     Ok(())
 }

@@ -85,6 +85,22 @@ impl Interpreter {
         self.st.run_line_into(&words, n, out).map_err(err)
     }
 
+    /// Makes arcs into chords only as they are taken ([`Interpreter::take_arcs`]) instead of
+    /// among a line's operations: a reader that plans as it goes never holds a whole arc.
+    pub fn set_lazy_arcs(&mut self, on: bool) {
+        self.st.lazy_arcs = on.then(Vec::new);
+    }
+
+    /// The arcs of the last line (with [`Interpreter::set_lazy_arcs`]): each with the index
+    /// among the line's operations it comes before (the count of them: after the last).
+    pub fn take_arcs(&mut self) -> Vec<(usize, crate::interp::ArcMoves)> {
+        self.st
+            .lazy_arcs
+            .as_mut()
+            .map(std::mem::take)
+            .unwrap_or_default()
+    }
+
     /// Reads G4's P as seconds, as Grbl does (paw and Marlin read milliseconds).
     pub fn set_dwell_p_seconds(&mut self, on: bool) {
         self.st.p_seconds = on;

@@ -222,6 +222,7 @@ impl<R: BufRead> Planner<R> {
     ) -> Self {
         let mut interp = Interpreter::new(&lines.name, cfg, start);
         interp.set_probes(probes);
+        interp.set_lazy_arcs(true);
         let pending = configure(cfg)
             .into_iter()
             .map(|c| Event::Step(Step::Send(c, None), 0))
@@ -331,11 +332,20 @@ impl<R: BufRead> Planner<R> {
         match self.interp.line_into(n, line, (&mut ops, &mut warns)) {
             Ok(()) => {
                 self.pending.extend(warns.drain(..).map(Event::Warning));
-                if !ops.is_empty() {
+                let arcs = self.interp.take_arcs();
+                if !ops.is_empty() || !arcs.is_empty() {
                     self.last_op_line = n;
                 }
-                for op in ops.drain(..) {
+                // An arc's chords are made one at a time as they are planned.
+                let mut arcs = arcs.into_iter().peekable();
+                for (i, op) in ops.drain(..).enumerate() {
+                    while let Some((_, moves)) = arcs.next_if(|a| a.0 <= i) {
+                        moves.for_each(|m| self.push(Op::Move(m), n));
+                    }
                     self.push(op, n);
+                }
+                for (_, moves) in arcs {
+                    moves.for_each(|m| self.push(Op::Move(m), n));
                 }
             }
             Err(e) => self.pending.push_back(Event::Error(e)),
@@ -427,6 +437,49 @@ mod tests {
         assert!(
             e.contains("t.gcode:2:1") && e.contains("4194304 bytes"),
             "{e}"
+        );
+    }
+
+    /// Every step and error of `text` as a [`Planner`] gives them.
+    fn planned(text: &str, cfg: &MachineConfig) -> (Vec<(Step, usize)>, Vec<String>) {
+        let mut p = Planner::new(
+            LineReader::file("t.gcode", text.as_bytes()),
+            cfg,
+            200_000,
+            ([0.0; 4], &[]),
+        );
+        let (mut steps, mut errors) = (Vec::new(), Vec::new());
+        while let Some(e) = p.next_event() {
+            match e {
+                Event::Step(s, l) => steps.push((s, l)),
+                Event::Error(e) => errors.push(e.to_string()),
+                _ => {}
+            }
+        }
+        (steps, errors)
+    }
+
+    #[test]
+    fn arcs_made_into_chords_as_they_are_planned_give_the_steps_of_the_whole_program() {
+        let mut cfg = MachineConfig::default();
+        cfg.axes[0].soft_limits = Some((-50.0, 50.0));
+        let text = "G21 G90 G1 X10 F600\nG2 X10 Y0 I-10 J0 Z2 E1\nG18 G3 X0 Z0 I-5 K-1\n\
+                    G17 G92 X5\nG2 X-5 Y0 I-5 J0 M3\nG2 X-5 Y0 I40 J0\nG1 X0 Y0\n";
+        let (steps, errors) = planned(text, &cfg);
+        let prog = crate::parse_program("t.gcode", text, &cfg);
+        let job = crate::job::build(&prog, &cfg, 200_000);
+        let whole: Vec<(Step, usize)> = job.steps.into_iter().zip(job.lines).collect();
+        assert!(steps == whole, "a step differs");
+        // The arc that leaves the soft limits on its way is refused whole, at its line.
+        assert_eq!(errors.len(), 1, "{errors:?}");
+        assert!(
+            errors[0].starts_with("t.gcode:6:") && errors[0].contains("soft limits"),
+            "{errors:?}"
+        );
+        assert_eq!(prog.errors.len(), 1);
+        assert!(
+            steps.iter().filter(|s| s.1 == 2).count() > 50,
+            "the helix has its chords"
         );
     }
 
