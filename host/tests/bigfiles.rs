@@ -166,3 +166,50 @@ fn a_short_program_on_stdin_with_an_error_is_checked_whole_and_sends_nothing() {
     );
     assert!(!out.contains("moves finished"), "{out}");
 }
+
+#[test]
+fn sigterm_stops_an_unpaced_send_to_the_simulated_board_where_it_stands() {
+    use std::io::BufRead;
+    // The board keeps virtual time and waits for the host's next move: it must not wait for
+    // one while it holds for the stop (it did, and the stop never ended).
+    let f = cam("sigterm", 10, "");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_paw"))
+        .args(["send", "--quiet", f.to_str().unwrap()])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut err = std::io::BufReader::new(child.stderr.take().unwrap());
+    let mut line = String::new();
+    while err.read_line(&mut line).unwrap() > 0 && !line.contains("streaming to the simulated") {
+        line.clear();
+    }
+    let pid = child.id().to_string();
+    assert!(Command::new("kill")
+        .args(["-TERM", &pid])
+        .status()
+        .unwrap()
+        .success());
+    let reader = std::thread::spawn(move || {
+        let mut rest = String::new();
+        std::io::Read::read_to_string(&mut err, &mut rest).unwrap();
+        rest
+    });
+    // A liveness bound, not a speed: the stop takes well under a second; a hang fails here
+    // instead of holding the suite for ever.
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(120);
+    while child.try_wait().unwrap().is_none() {
+        if std::time::Instant::now() > deadline {
+            let _ = child.kill();
+            panic!("paw send did not stop within 120 s of SIGTERM");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    let o = child.wait_with_output().unwrap();
+    let rest = reader.join().unwrap();
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(!o.status.success(), "{out}");
+    assert!(rest.contains("the board stands idle at X"), "{rest}");
+    assert!(rest.contains("stream stopped before the end"), "{rest}");
+    assert!(out.contains("moves finished"), "{out}");
+}

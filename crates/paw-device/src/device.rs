@@ -483,9 +483,14 @@ impl<M: MotionPort> Device<M> {
 
     /// Whether the newest received move was promised a successor (its exit may be above
     /// standstill) and the pending queue has room for a whole batch more: a board in virtual
-    /// time waits for the host then.
-    pub fn promised(&self) -> bool {
+    /// time waits for the host then — unless it is holding or aborting, which needs no more
+    /// moves and which the host waits for (a stop on Ctrl-C).
+    pub fn promised(&mut self) -> bool {
         use crate::queue::Item;
+        let state = self.motion.engine(|e, _| e.state());
+        if self.aborting || matches!(state, EngineState::Holding | EngineState::Held) {
+            return false;
+        }
         let newest = self
             .lookahead
             .pending

@@ -399,7 +399,7 @@ impl SimBoard {
     /// Virtual time only: the host promised a next move and has room to send it, and spoke
     /// within the last 2 s (longer than the link's longest retransmit backoff, 1 s) — so wait
     /// for it rather than starve on the host's latency or a lost frame.
-    fn waits_for_host(&self) -> bool {
+    fn waits_for_host(&mut self) -> bool {
         self.device.promised() && self.last_rx.elapsed() < Duration::from_secs(2)
     }
 
