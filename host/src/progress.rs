@@ -16,6 +16,8 @@ pub struct Bar {
     pub bar: ProgressBar,
     /// When the first and the last move were sent.
     pub sent: Cell<Option<(Instant, Instant)>>,
+    /// Moves sent so far.
+    pub sent_moves: Cell<usize>,
     /// How far the board has got.
     pub done: Cell<Done>,
     /// The job's planned duration, s.
@@ -27,10 +29,12 @@ pub struct Bar {
 }
 
 impl Bar {
-    /// Moves per second between the first move sent and the last.
-    pub fn send_rate(&self, moves: usize) -> Option<f64> {
+    /// Moves per second between the first move sent and the last (of those sent: a job
+    /// stopped early counts what went out).
+    pub fn send_rate(&self) -> Option<f64> {
         let (a, b) = self.sent.get()?;
         let t = (b - a).as_secs_f64();
+        let moves = self.sent_moves.get();
         (moves > 1 && t > 0.0).then(|| (moves - 1) as f64 / t)
     }
 
@@ -46,6 +50,7 @@ impl Bar {
 
 impl Progress for Bar {
     fn moved(&self, _: f64, _: f64) {
+        self.sent_moves.set(self.sent_moves.get() + 1);
         let now = Instant::now();
         self.sent
             .set(Some(self.sent.get().map_or((now, now), |(a, _)| (a, now))));

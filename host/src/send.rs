@@ -247,6 +247,7 @@ pub fn send(args: &SendArgs) -> Result<()> {
     let bar = Bar {
         bar,
         sent: Cell::new(None),
+        sent_moves: Cell::new(0),
         done: Cell::new(Done::default()),
         total: planned_s,
         moves: moves.unwrap_or(0),
@@ -305,7 +306,7 @@ pub fn send(args: &SendArgs) -> Result<()> {
     let streamed = Streamed {
         done: bar.done.get(),
         elapsed_s: start.elapsed().as_secs_f64(),
-        send_rate_moves_per_s: bar.send_rate(moves),
+        send_rate_moves_per_s: bar.send_rate(),
         interrupted,
         planned: (moves, planned_s),
         check: outline.as_ref().map(|o| (o.seconds, o.lines_per_s())),

@@ -56,6 +56,8 @@ pub fn write(path: &Path, bytes: u64, last: &str) -> std::io::Result<u64> {
     out.write_all(last.as_bytes())?;
     out.write_all(b"M30\n")?;
     out.flush()?;
+    // On disk before anything reads it: a measurement is not to share the disk with writeback.
+    out.get_ref().sync_all()?;
     Ok(written + last.len() as u64 + 4)
 }
 

@@ -479,7 +479,7 @@ fn fuzz(args: &[String]) -> Result<(), String> {
 /// `cargo xtask bigfile`: writes generated CAM programs of 10, 100 and 1000 MB (or `--mb
 /// N,M…`) and reports what `paw check` and `paw send` to the simulated board cost on each:
 /// peak RSS, the check's lines/s, the time from the end of the check to the first move, and
-/// moves/s (a send is stopped by SIGTERM after `--send-seconds`, default 60). `--write FILE
+/// moves/s (a send is stopped by SIGTERM `--send-seconds` after its check, default 60). `--write FILE
 /// --mb N` only writes one.
 fn bigfile(args: &[String]) -> Result<(), String> {
     let mut sizes = vec![10u64, 100, 1000];
@@ -528,12 +528,14 @@ fn bigfile(args: &[String]) -> Result<(), String> {
             check.peak_rss as f64 / 1e6
         );
         let report = dir.join(format!("send-{mb}mb.json"));
+        // The send checks the file first as `paw check` did: its budget starts after that.
+        let budget = check.seconds.ceil() as u64 + send_seconds;
         let send = measured(
             Command::new(&paw)
                 .args(["send", "--quiet", "--report"])
                 .arg(&report)
                 .arg(&file),
-            Some(send_seconds),
+            Some(budget),
         )?;
         let r = std::fs::read_to_string(&report).unwrap_or_default();
         let field = |k: &str| {
