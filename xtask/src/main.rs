@@ -57,7 +57,7 @@ fn main() {
         Some("bigfile") => bigfile(&args[1..]),
         _ => {
             eprintln!(
-                "usage: cargo xtask <test | qemu | size | ticks | fuzz [--minutes N] | bigfile [--mb 10,100,1000] [--send-seconds S] | bench [criterion args]>"
+                "usage: cargo xtask <test | qemu | size | ticks | fuzz [--minutes N] | bigfile [--mb 10,100,1000] [--send-seconds S] [--against PAW] | bench [criterion args]>"
             );
             exit(2);
         }
@@ -479,12 +479,15 @@ fn fuzz(args: &[String]) -> Result<(), String> {
 /// `cargo xtask bigfile`: writes generated CAM programs of 10, 100 and 1000 MB (or `--mb
 /// N,M…`) and reports what `paw check` and `paw send` to the simulated board cost on each:
 /// peak RSS, the check's lines/s, the time from the end of the check to the first move, and
-/// moves/s (a send is stopped by SIGTERM `--send-seconds` after its check, default 60). `--write FILE
+/// moves/s (a send is stopped by SIGTERM `--send-seconds` after its check, default 60).
+/// `--against OTHER_PAW` measures another build the same way, file by file, in the same run
+/// (the figures before and after a change, on the same machine at the same time). `--write FILE
 /// --mb N` only writes one.
 fn bigfile(args: &[String]) -> Result<(), String> {
     let mut sizes = vec![10u64, 100, 1000];
     let mut send_seconds = 60u64;
     let mut write = None;
+    let mut against = None;
     let mut it = args.iter();
     while let Some(flag) = it.next() {
         let value = it.next().ok_or_else(|| format!("{flag} needs a value"))?;
@@ -501,6 +504,7 @@ fn bigfile(args: &[String]) -> Result<(), String> {
                     .map_err(|_| format!("--send-seconds {value}"))?
             }
             "--write" => write = Some(value.clone()),
+            "--against" => against = Some(value.clone()),
             _ => return Err(format!("bigfile: unknown flag {flag}")),
         }
     }
@@ -512,7 +516,10 @@ fn bigfile(args: &[String]) -> Result<(), String> {
         return Ok(());
     }
     cargo(&["build", "--release", "-p", "paw"])?;
-    let paw = repo().join("target/release/paw");
+    let mut binaries = vec![("paw", repo().join("target/release/paw"))];
+    if let Some(other) = against {
+        binaries.push(("against", std::path::PathBuf::from(other)));
+    }
     let dir = std::env::temp_dir().join("paw-bigfile");
     std::fs::create_dir_all(&dir).map_err(|e| e.to_string())?;
     for mb in sizes {
@@ -520,44 +527,58 @@ fn bigfile(args: &[String]) -> Result<(), String> {
         let bytes = xtask::cam::write(&file, mb * 1_000_000, "").map_err(|e| e.to_string())?;
         let lines = std::fs::read(&file).map_err(|e| e.to_string())?;
         let lines = lines.iter().filter(|&&b| b == b'\n').count();
-        let check = measured(Command::new(&paw).arg("check").arg(&file), None)?;
-        println!(
-            "{mb} MB ({bytes} bytes, {lines} lines): paw check {:.2} s, {:.2} M lines/s, peak RSS {:.1} MB",
-            check.seconds,
-            lines as f64 / check.seconds / 1e6,
-            check.peak_rss as f64 / 1e6
-        );
-        let report = dir.join(format!("send-{mb}mb.json"));
-        // The send checks the file first as `paw check` did: its budget starts after that.
-        let budget = check.seconds.ceil() as u64 + send_seconds;
-        let send = measured(
-            Command::new(&paw)
-                .args(["send", "--quiet", "--report"])
-                .arg(&report)
-                .arg(&file),
-            Some(budget),
-        )?;
-        let r = std::fs::read_to_string(&report).unwrap_or_default();
-        let field = |k: &str| {
-            r.lines()
-                .find_map(|l| l.trim().strip_prefix(&format!("\"{k}\": ")))
-                .map(|v| v.trim_end_matches(',').to_string())
-                .unwrap_or_else(|| "?".into())
-        };
-        println!(
-            "{mb} MB: paw send: check {} s at {} lines/s, first move {} s after it, {} of {} moves finished in {} s, {} moves/s sent, peak RSS {:.1} MB (report: {:.1} MB)",
-            field("check_s"),
-            field("check_lines_per_s"),
-            field("first_move_s"),
-            field("moves_finished"),
-            field("moves"),
-            field("elapsed_s"),
-            field("send_rate_moves_per_s"),
-            send.peak_rss as f64 / 1e6,
-            field("peak_rss_bytes").parse::<f64>().unwrap_or(0.0) / 1e6,
-        );
+        for (who, paw) in &binaries {
+            measure(who, paw, (&file, mb, bytes, lines), send_seconds)?;
+        }
         let _ = std::fs::remove_file(&file);
     }
+    Ok(())
+}
+
+/// `paw check` and `paw send` of one file by one binary, printed.
+fn measure(
+    who: &str,
+    paw: &std::path::Path,
+    (file, mb, bytes, lines): (&std::path::Path, u64, u64, usize),
+    send_seconds: u64,
+) -> Result<(), String> {
+    let dir = file.parent().unwrap_or(std::path::Path::new("."));
+    let check = measured(Command::new(paw).arg("check").arg(file), None)?;
+    println!(
+        "{who}: {mb} MB ({bytes} bytes, {lines} lines): paw check {:.2} s, {:.2} M lines/s, peak RSS {:.1} MB",
+        check.seconds,
+        lines as f64 / check.seconds / 1e6,
+        check.peak_rss as f64 / 1e6
+    );
+    let report = dir.join(format!("send-{who}-{mb}mb.json"));
+    let _ = std::fs::remove_file(&report);
+    // The send checks the file first as `paw check` did: its budget starts after that.
+    let budget = check.seconds.ceil() as u64 + send_seconds;
+    let send = measured(
+        Command::new(paw)
+            .args(["send", "--quiet", "--report"])
+            .arg(&report)
+            .arg(file),
+        Some(budget),
+    )?;
+    let r = std::fs::read_to_string(&report).unwrap_or_default();
+    let field = |k: &str| {
+        r.lines()
+            .find_map(|l| l.trim().strip_prefix(&format!("\"{k}\": ")))
+            .map(|v| v.trim_end_matches(',').to_string())
+            .unwrap_or_else(|| "?".into())
+    };
+    println!(
+        "{who}: {mb} MB: paw send: check {} s at {} lines/s, first move {} s after it, {} of {} moves finished in {} s, {} moves/s sent, peak RSS {:.1} MB",
+        field("check_s"),
+        field("check_lines_per_s"),
+        field("first_move_s"),
+        field("moves_finished"),
+        field("moves"),
+        field("elapsed_s"),
+        field("send_rate_moves_per_s"),
+        send.peak_rss as f64 / 1e6,
+    );
     Ok(())
 }
 
