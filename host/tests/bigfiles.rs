@@ -132,7 +132,7 @@ fn a_streamed_file_ends_on_the_steps_and_checksum_of_the_whole_plan_within_64_mb
 fn a_program_on_stdin_runs_up_to_an_error_beyond_the_checked_window_and_stops_there() {
     // More lines than the window checked ahead: the error is found after moves were sent.
     let mut t = String::from("G21 G90 G1 F6000\n");
-    let good = paw_host::pass::ONCE_WINDOW + 500;
+    let good = paw_host::feed::ONCE_WINDOW + 500;
     for i in 0..good {
         t.push_str(&format!("G1 X{}\n", (i % 2) as f64 * 0.5 + 1.0));
     }
@@ -212,4 +212,55 @@ fn sigterm_stops_an_unpaced_send_to_the_simulated_board_where_it_stands() {
     assert!(rest.contains("the board stands idle at X"), "{rest}");
     assert!(rest.contains("stream stopped before the end"), "{rest}");
     assert!(out.contains("moves finished"), "{out}");
+}
+
+#[test]
+fn a_stop_acts_while_a_program_on_stdin_has_stalled() {
+    use std::io::{BufRead, Write};
+    // More steps than the window, then the pipe stays open with nothing more: the board runs
+    // what it has, and SIGTERM must stop the job now, not when the next line comes.
+    let mut t = String::from("G21 G90 G1 F600\n");
+    for i in 0..paw_host::feed::ONCE_WINDOW + 200 {
+        t.push_str(&format!("G1 X{}\n", (i % 2) as f64 * 0.5 + 1.0));
+    }
+    let mut child = Command::new(env!("CARGO_BIN_EXE_paw"))
+        .args(["send", "--quiet", "-"])
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut stdin = child.stdin.take().unwrap();
+    stdin.write_all(t.as_bytes()).unwrap();
+    stdin.flush().unwrap();
+    let mut err = std::io::BufReader::new(child.stderr.take().unwrap());
+    let mut line = String::new();
+    while err.read_line(&mut line).unwrap() > 0 && !line.contains("streaming to the simulated") {
+        line.clear();
+    }
+    let pid = child.id().to_string();
+    assert!(Command::new("kill")
+        .args(["-TERM", &pid])
+        .status()
+        .unwrap()
+        .success());
+    let reader = std::thread::spawn(move || {
+        let mut rest = String::new();
+        std::io::Read::read_to_string(&mut err, &mut rest).unwrap();
+        rest
+    });
+    // A liveness bound, not a speed (stdin stays open all the while).
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(120);
+    while child.try_wait().unwrap().is_none() {
+        if std::time::Instant::now() > deadline {
+            let _ = child.kill();
+            panic!("paw send did not stop within 120 s of SIGTERM while stdin stalled");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    drop(stdin);
+    let o = child.wait_with_output().unwrap();
+    let rest = reader.join().unwrap();
+    assert!(!o.status.success());
+    assert!(rest.contains("the board stands idle at X"), "{rest}");
 }

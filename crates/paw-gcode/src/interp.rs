@@ -336,20 +336,9 @@ impl State {
         }
     }
 
-    /// Runs one line's words: its operations and warnings, or the error (the state then is as
-    /// before the line).
-    pub(crate) fn run_line(
-        &mut self,
-        words: &[Word],
-        line: usize,
-    ) -> Result<(Vec<Op>, Vec<Warning>), (usize, String)> {
-        let (mut ops, mut warns) = (Vec::new(), Vec::new());
-        self.run_line_into(words, line, (&mut ops, &mut warns))?;
-        Ok((ops, warns))
-    }
-
-    /// [`State::run_line`] appending to `ops` and `warns` (buffers a streaming reader keeps);
-    /// on an error they are as before the line.
+    /// Runs one line's words, appending its operations to `ops` and its warnings to `warns`
+    /// (buffers a streaming reader keeps); on an error they, and the state, are as before the
+    /// line.
     pub(crate) fn run_line_into(
         &mut self,
         words: &[Word],

@@ -57,14 +57,9 @@ impl Interpreter {
         n: usize,
         line: Result<&str, (usize, String)>,
     ) -> Result<(Vec<Op>, Vec<Warning>), GcodeError> {
-        let err = |(col, msg): (usize, String)| GcodeError {
-            file: self.name.clone(),
-            line: n,
-            col,
-            msg,
-        };
-        let words = line.and_then(lex_line).map_err(err)?;
-        self.st.run_line(&words, n).map_err(err)
+        let (mut ops, mut warns) = (Vec::new(), Vec::new());
+        self.line_into(n, line, (&mut ops, &mut warns))?;
+        Ok((ops, warns))
     }
 
     /// [`Interpreter::line`] appending the line's operations to `ops` and its warnings to

@@ -12,7 +12,8 @@
 //! - [`steps`]: where a stream's steps come from (a job in memory, a file as it is read);
 //! - [`watch`]: telling a live board from a dead one (how long every wait may last);
 //! - [`pack`]: runs of moves packed into batches of deltas, one frame each;
-//! - [`pass`]: a program checked whole, then sent, as it is read (bounded memory);
+//! - [`pass`]: a program checked whole as it is read (bounded memory);
+//! - [`feed`]: a program sent as it is read, a file again after its check, a pipe a window ahead;
 //! - [`prepare`]: the checks a job passes before the machine moves;
 //! - [`program`]: reading a program within the size limit, its warnings grouped;
 //! - [`report`]: the summary of a streamed job (`paw send`'s line and `--report`);
@@ -28,6 +29,7 @@ pub mod arm_run;
 pub mod claim;
 pub mod client;
 pub mod cycles;
+pub mod feed;
 pub mod gamepad;
 pub mod jog;
 pub mod jog_lines;

@@ -1,8 +1,6 @@
-//! A program checked and sent as it is read, in bounded memory: [`check`] runs the whole file
-//! through the interpreter, the lookahead and the board's own rules and keeps only counts (a
-//! file with an error sends nothing); [`FileSteps`] reads it again as the job runs, a window
-//! ahead of the board. A program read once (standard input, a pipe) is checked a window ahead
-//! only: an error far down it stops the job there, after what came before it ran.
+//! A program checked as it is read, in bounded memory: [`check`] runs the whole file through
+//! the interpreter, the lookahead and the board's own rules and keeps only counts (a file with
+//! an error sends nothing); [`crate::feed::FileSteps`] reads it again as the job runs.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -16,8 +14,7 @@ use paw_motion::port::DiscardMotion;
 use paw_proto::msg::{Command, ErrorCode};
 
 use crate::program::{self, Lines, ProgramError, Warnings};
-use crate::session::{checker, SessionError};
-use crate::steps::StepSource;
+use crate::session::checker;
 
 /// How a program is planned: the file, the machine and the board.
 #[derive(Debug, Clone)]
@@ -37,7 +34,7 @@ pub struct Plan {
 }
 
 impl Plan {
-    fn planner(
+    pub(crate) fn planner(
         &self,
         lines: Lines,
         probes: &[[f64; 4]],
@@ -222,7 +219,7 @@ impl Checker {
 const BATCH_EVENTS: usize = 1024;
 
 impl Outline {
-    fn count(&mut self, step: &Step, line: usize) {
+    pub(crate) fn count(&mut self, step: &Step, line: usize) {
         match step {
             Step::Send(_, Some(p)) => {
                 self.moves += 1;
@@ -239,243 +236,6 @@ impl Outline {
             }
             _ => {}
         }
-    }
-}
-
-/// How the job is sent.
-#[derive(Debug, Clone, Copy, Default)]
-pub struct SendMode {
-    /// Bad lines are skipped (they were said when checked).
-    pub lenient: bool,
-    /// `M1` pauses too.
-    pub optional_stop: bool,
-}
-
-/// The program read again as the job runs: each step planned and checked against the board's
-/// rules just before it is sent. After a probe, a file is checked again whole from where the
-/// probe stopped before the job goes on; a program read once is checked as it comes.
-pub struct FileSteps<'a> {
-    plan: Plan,
-    mode: SendMode,
-    planner: Planner<Box<dyn std::io::BufRead + Send>>,
-    dev: Device<DiscardMotion>,
-    planned_s: f64,
-    once: bool,
-    warnings: Warnings,
-    /// What was handed out: moves, planned time.
-    seen: Outline,
-    /// A program read once: the steps checked ahead, where it could not go on, whether it
-    /// ended, and whether a step has been handed out.
-    ahead: std::collections::VecDeque<(Step, usize)>,
-    halted: Option<Halt>,
-    /// A line that cannot run, said once the steps before it are out.
-    deferred: Option<Halt>,
-    ended: bool,
-    handed: bool,
-    /// A program read once is laid out for `--plot` as it goes.
-    pic: Option<TimelineBuilder>,
-    /// Says what a program read once skips or warns of, as it comes.
-    say: &'a dyn Fn(&str),
-}
-
-impl<'a> FileSteps<'a> {
-    /// Opens `plan`'s file to send it; `planned_s` is its planned time (from the check, or 0
-    /// when read once). `say` hears the warnings and skipped lines of a program read once.
-    pub fn open(
-        plan: &Plan,
-        mode: SendMode,
-        planned_s: f64,
-        say: &'a dyn Fn(&str),
-    ) -> Result<Self, ProgramError> {
-        let (lines, _) = program::open(&plan.file)?;
-        Ok(Self {
-            planner: plan.planner(lines, &[]),
-            dev: checker(plan.tick_hz, plan.drivers),
-            plan: plan.clone(),
-            mode,
-            planned_s,
-            once: read_once(&plan.file),
-            warnings: Warnings::default(),
-            seen: Outline::default(),
-            ahead: Default::default(),
-            halted: None,
-            deferred: None,
-            ended: false,
-            handed: false,
-            pic: read_once(&plan.file).then(TimelineBuilder::default),
-            say,
-        })
-    }
-
-    /// Moves handed out so far, and their planned time (with the dwells), s.
-    pub fn seen(&self) -> (usize, f64) {
-        (self.seen.moves, self.seen.planned_s)
-    }
-
-    /// What was handed out, laid out over time (a program read once; empty otherwise: the
-    /// check lays out a file).
-    pub fn timeline(&mut self, stopped_at: Option<f64>) -> Timeline {
-        self.pic.take().unwrap_or_default().finish(stopped_at)
-    }
-
-    /// Bytes of the file read so far.
-    pub fn bytes(&self) -> u64 {
-        self.planner.bytes()
-    }
-}
-
-impl FileSteps<'_> {
-    /// The next step, planned and checked.
-    fn pull(&mut self) -> Result<Option<(Step, usize)>, Halt> {
-        let name = program::name(&self.plan.file);
-        while let Some(e) = self.planner.next_event() {
-            match e {
-                Event::Step(Step::Pause { optional: true }, _) if !self.mode.optional_stop => {}
-                Event::Step(Step::Pause { .. }, line)
-                    if self.once && program::is_stdin(&self.plan.file) =>
-                {
-                    return Err(Halt(format!(
-                        "{name}:{line}: M0 pauses until `resume`, which needs a terminal or control lines on stdin; the program is stdin here"
-                    )));
-                }
-                Event::Step(step, line) => {
-                    if let Step::Send(cmd, _) = &step {
-                        if let Err(code) = self.dev.check(cmd.clone()) {
-                            return Err(Halt(format!(
-                                "{name}:{line}: the board would refuse this line ({code:?})"
-                            )));
-                        }
-                    }
-                    self.seen.count(&step, line);
-                    if let Some(pic) = &mut self.pic {
-                        pic.push(&step);
-                    }
-                    return Ok(Some((step, line)));
-                }
-                Event::Error(e) if self.mode.lenient => {
-                    if self.once {
-                        (self.say)(&format!("{e} (line skipped: --lenient)"));
-                    }
-                }
-                // What came before the line still runs: the moves waiting in the lookahead
-                // are planned to rest and handed out first.
-                Event::Error(e) => self.stop_at(Halt(e.to_string())),
-                Event::Warning(w) => {
-                    self.warnings.add(&w);
-                    let first = self
-                        .warnings
-                        .kinds
-                        .iter()
-                        .any(|k| k.msg == w.msg && k.count == 1);
-                    if self.once && first {
-                        (self.say)(&format!(
-                            "{name}:{}:{}: warning: {} (said once)",
-                            w.line, w.col, w.msg
-                        ));
-                    }
-                }
-                Event::Stopped(e) => self.stop_at(Halt(e.to_string())),
-            }
-        }
-        match self.deferred.take() {
-            Some(h) => Err(h),
-            None => Ok(None),
-        }
-    }
-
-    /// Ends the program at a line that cannot run, once what came before it is handed out.
-    fn stop_at(&mut self, h: Halt) {
-        self.planner.end();
-        self.deferred.get_or_insert(h);
-    }
-}
-
-/// Steps a program read once is checked ahead of what has been sent: a program this short is
-/// checked whole before anything moves.
-pub const ONCE_WINDOW: usize = 4096;
-
-/// Why a program cannot go on, said as it is (file:line:column: what).
-struct Halt(String);
-
-impl Halt {
-    /// The stream's error: whether anything of the program had been handed out decides how
-    /// it ends.
-    fn error(self, handed: bool) -> SessionError {
-        let end = if handed {
-            "the job stopped before this line"
-        } else {
-            "nothing sent"
-        };
-        SessionError::Program(format!("{}: {end}", self.0).into())
-    }
-}
-
-impl StepSource for FileSteps<'_> {
-    fn next_step(&mut self) -> Result<Option<(Step, usize)>, SessionError> {
-        if !self.once {
-            return self.pull().map_err(|h| h.error(true));
-        }
-        // Read once: keep a window checked ahead of what is handed out, so that a short
-        // program is checked whole before anything moves.
-        while self.ahead.len() < ONCE_WINDOW && self.halted.is_none() && !self.ended {
-            match self.pull() {
-                Ok(Some(s)) => {
-                    let probe = matches!(
-                        s.0,
-                        Step::Cycle {
-                            command: Command::Probe(_),
-                            ..
-                        }
-                    );
-                    self.ahead.push_back(s);
-                    if probe {
-                        break; // what follows is planned from where it stops
-                    }
-                }
-                Ok(None) => self.ended = true,
-                Err(h) => self.halted = Some(h),
-            }
-        }
-        if !self.handed {
-            if let Some(h) = self.halted.take() {
-                // Found before anything went out: nothing is sent at all.
-                self.ahead.clear();
-                return Err(h.error(false));
-            }
-        }
-        match self.ahead.pop_front() {
-            Some(s) => {
-                self.handed = true;
-                Ok(Some(s))
-            }
-            None => match self.halted.take() {
-                Some(h) => Err(h.error(self.handed)),
-                None => Ok(None),
-            },
-        }
-    }
-
-    fn probed(&mut self, probes: &[[f64; 4]]) -> Result<(), SessionError> {
-        if !self.once {
-            let o = check(&self.plan, probes, false, &mut |_, _| {})
-                .map_err(|e| SessionError::Replan(e.into()))?;
-            if let Some(first) = o.shown_errors.first().filter(|_| !self.mode.lenient) {
-                return Err(SessionError::Replan(first.clone().into()));
-            }
-            if let Some((line, code)) = o.refused {
-                return Err(SessionError::Replan(
-                    format!("line {line}: the board would refuse this line ({code:?})").into(),
-                ));
-            }
-        }
-        if let Some(&at) = probes.last() {
-            self.planner.probed(at);
-        }
-        Ok(())
-    }
-
-    fn planned_s(&self) -> f64 {
-        self.planned_s
     }
 }
 

@@ -291,6 +291,17 @@ fn stream_job<T: Transport>(
             if failed.is_some() {
                 break;
             }
+            // A program that comes slowly (a stalled pipe) never keeps a stop waiting.
+            while !source.ready() {
+                let (done_at, lines) = (&sent.done_at, &sent.lines);
+                if let Handled::Stopped(s) = operator::handle(client, controls, None)? {
+                    return Ok(stopped(client, lines, done_at, progress, s));
+                }
+                if !client.pump()? {
+                    client.wait(Duration::from_millis(1))?;
+                }
+                tracked(client, done_at, lines, progress);
+            }
             match source.next_step() {
                 Ok(Some(s)) => ahead.push_back(s),
                 Ok(None) => break,
@@ -323,7 +334,7 @@ fn stream_job<T: Transport>(
         match step {
             Step::Send(Command::Move(_), _) => {
                 ahead.push_front((step, line));
-                while ahead.len() < BATCH && failed.is_none() {
+                while ahead.len() < BATCH && failed.is_none() && source.ready() {
                     match source.next_step() {
                         Ok(Some(s)) => {
                             let more = matches!(s.0, Step::Send(Command::Move(_), _));

@@ -19,6 +19,12 @@ pub trait StepSource {
     fn probed(&mut self, probes: &[[f64; 4]]) -> Result<(), SessionError>;
     /// The planned time of the whole program, s (for progress).
     fn planned_s(&self) -> f64;
+    /// Whether [`StepSource::next_step`] would answer now rather than wait (for a program
+    /// read once from a pipe that has stalled): the stream keeps the operator's controls
+    /// alive meanwhile.
+    fn ready(&mut self) -> bool {
+        true
+    }
 }
 
 /// A job's steps, re-planned after each probe by `replan` when there is one.
