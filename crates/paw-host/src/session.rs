@@ -334,7 +334,13 @@ fn stream_job<T: Transport>(
         match step {
             Step::Send(Command::Move(_), _) => {
                 ahead.push_front((step, line));
-                while ahead.len() < BATCH && failed.is_none() && source.ready() {
+                // Only up to the next step that is not a move (a probe's successor is not
+                // planned until the probe has run).
+                let moving = |a: &VecDeque<(Step, usize)>| {
+                    a.back()
+                        .is_some_and(|s| matches!(s.0, Step::Send(Command::Move(_), _)))
+                };
+                while ahead.len() < BATCH && failed.is_none() && moving(&ahead) && source.ready() {
                     match source.next_step() {
                         Ok(Some(s)) => {
                             let more = matches!(s.0, Step::Send(Command::Move(_), _));
