@@ -169,44 +169,16 @@ fn a_short_program_on_stdin_with_an_error_is_checked_whole_and_sends_nothing() {
 
 #[test]
 fn sigterm_stops_an_unpaced_send_to_the_simulated_board_where_it_stands() {
-    use std::io::BufRead;
     // The board keeps virtual time and waits for the host's next move: it must not wait for
     // one while it holds for the stop (it did, and the stop never ended).
     let f = cam("sigterm", 10, "");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_paw"))
+    let child = Command::new(env!("CARGO_BIN_EXE_paw"))
         .args(["send", "--quiet", f.to_str().unwrap()])
         .stdout(std::process::Stdio::piped())
         .stderr(std::process::Stdio::piped())
         .spawn()
         .unwrap();
-    let mut err = std::io::BufReader::new(child.stderr.take().unwrap());
-    let mut line = String::new();
-    while err.read_line(&mut line).unwrap() > 0 && !line.contains("streaming to the simulated") {
-        line.clear();
-    }
-    let pid = child.id().to_string();
-    assert!(Command::new("kill")
-        .args(["-TERM", &pid])
-        .status()
-        .unwrap()
-        .success());
-    let reader = std::thread::spawn(move || {
-        let mut rest = String::new();
-        std::io::Read::read_to_string(&mut err, &mut rest).unwrap();
-        rest
-    });
-    // A liveness bound, not a speed: the stop takes well under a second; a hang fails here
-    // instead of holding the suite for ever.
-    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(120);
-    while child.try_wait().unwrap().is_none() {
-        if std::time::Instant::now() > deadline {
-            let _ = child.kill();
-            panic!("paw send did not stop within 120 s of SIGTERM");
-        }
-        std::thread::sleep(std::time::Duration::from_millis(50));
-    }
-    let o = child.wait_with_output().unwrap();
-    let rest = reader.join().unwrap();
+    let (o, rest) = sigterm_once_streaming(child);
     let out = String::from_utf8_lossy(&o.stdout);
     assert!(!o.status.success(), "{out}");
     assert!(rest.contains("the board stands idle at X"), "{rest}");
@@ -216,7 +188,7 @@ fn sigterm_stops_an_unpaced_send_to_the_simulated_board_where_it_stands() {
 
 #[test]
 fn a_stop_acts_while_a_program_on_stdin_has_stalled() {
-    use std::io::{BufRead, Write};
+    use std::io::Write;
     // More steps than the window, then the pipe stays open with nothing more: the board runs
     // what it has, and SIGTERM must stop the job now, not when the next line comes.
     let mut t = String::from("G21 G90 G1 F600\n");
@@ -233,6 +205,18 @@ fn a_stop_acts_while_a_program_on_stdin_has_stalled() {
     let mut stdin = child.stdin.take().unwrap();
     stdin.write_all(t.as_bytes()).unwrap();
     stdin.flush().unwrap();
+    // stdin stays open all the while.
+    let (o, rest) = sigterm_once_streaming(child);
+    drop(stdin);
+    assert!(!o.status.success());
+    assert!(rest.contains("the board stands idle at X"), "{rest}");
+}
+
+/// Waits for `child` (a `paw send`) to say it streams, sends it SIGTERM and waits for it to
+/// end — within 120 s, a liveness bound, not a speed (the stop takes well under a second; a
+/// hang fails here instead of holding the suite for ever). Its output, and the rest of stderr.
+fn sigterm_once_streaming(mut child: std::process::Child) -> (Output, String) {
+    use std::io::BufRead;
     let mut err = std::io::BufReader::new(child.stderr.take().unwrap());
     let mut line = String::new();
     while err.read_line(&mut line).unwrap() > 0 && !line.contains("streaming to the simulated") {
@@ -249,18 +233,13 @@ fn a_stop_acts_while_a_program_on_stdin_has_stalled() {
         std::io::Read::read_to_string(&mut err, &mut rest).unwrap();
         rest
     });
-    // A liveness bound, not a speed (stdin stays open all the while).
     let deadline = std::time::Instant::now() + std::time::Duration::from_secs(120);
     while child.try_wait().unwrap().is_none() {
         if std::time::Instant::now() > deadline {
             let _ = child.kill();
-            panic!("paw send did not stop within 120 s of SIGTERM while stdin stalled");
+            panic!("paw send did not stop within 120 s of SIGTERM");
         }
         std::thread::sleep(std::time::Duration::from_millis(50));
     }
-    drop(stdin);
-    let o = child.wait_with_output().unwrap();
-    let rest = reader.join().unwrap();
-    assert!(!o.status.success());
-    assert!(rest.contains("the board stands idle at X"), "{rest}");
+    (child.wait_with_output().unwrap(), reader.join().unwrap())
 }
