@@ -112,6 +112,7 @@ fn a_target_beyond_what_the_board_can_address_is_refused_with_its_line_and_colum
     let file = std::env::temp_dir().join(format!("paw-far-{}.gcode", std::process::id()));
     std::fs::write(&file, "G1 X1 F600\nG0 X3000000\n").unwrap();
     let o = paw(&["send", file.to_str().unwrap(), "--quiet"]);
+    std::fs::remove_file(&file).unwrap();
     assert_ne!(o.status.code(), Some(0));
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(
