@@ -95,12 +95,19 @@ pub fn run(args: &ServeArgs) -> Result<()> {
     args.takeover.claim(&mut client, &*stop)?;
     let mut m = Machine::start(client, &cfg, journal)?;
     let saved = config_path(args.config.as_deref());
+    m.keep_offsets(saved.as_deref().map(paw_gcode::config_file::offsets_path));
+    if saved.is_none() {
+        eprintln!(
+            "paw serve: no machine config file: work offsets set by G10, G28.1 or G30.1 last until paw serve ends (paw keeps them beside the config)"
+        );
+    }
     let summary = if args.grbl {
         m.grbl_dialect();
         let mut door = Grbl::new(saved);
         serve(&mut door, &mut m, tcp, &stop, until)?;
         (door.answered, door.overflows, 0)
     } else {
+        m.set_dialect(paw_gcode::Dialect::Marlin);
         let mut door = Marlin::new();
         serve(&mut door, &mut m, tcp, &stop, until)?;
         (0, 0, door.resends)

@@ -100,6 +100,10 @@ enum Command {
         /// With --watch: stop after this many lines.
         #[arg(long, requires = "watch")]
         count: Option<u64>,
+        /// Machine configuration (TOML) whose work offsets to show beside the position
+        /// (default: ./paw.toml, then ~/.config/paw/config.toml).
+        #[arg(long)]
+        config: Option<std::path::PathBuf>,
     },
     /// Clear the board's latched emergency stop or alarm (GRBL's `$X`): check the machine first.
     Unlock {
@@ -125,11 +129,12 @@ fn main() -> ExitCode {
             board,
             watch,
             count,
+            config,
         } => {
             if *watch {
                 serve::watch(board, *count)
             } else {
-                serve::status(board)
+                serve::status(board, config.as_deref())
             }
         }
         Command::Unlock { board } => serve::unlock(board),

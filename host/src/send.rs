@@ -313,7 +313,11 @@ pub fn send(args: &SendArgs) -> Result<()> {
         check: outline.as_ref().map(|o| (o.seconds, o.lines_per_s())),
         first_move_s: bar.sent.get().map(|(a, _)| (a - checked).as_secs_f64()),
     };
-    let report = Report::new(client, (&before, &status), streamed);
+    let kept = outline.as_ref().map(|o| o.offsets.stored);
+    let mut report = Report::new(client, (&before, &status), streamed);
+    report.work_offsets = outline
+        .as_ref()
+        .map(|o| paw_host::report::WorkOffsets::of(&o.offsets));
     let stats = client.link_stats();
     board.close();
     println!(
@@ -360,6 +364,33 @@ pub fn send(args: &SendArgs) -> Result<()> {
             "the board refused {} command(s)",
             report.errors.len()
         ));
+    }
+    if let Some(now) = kept {
+        keep_offsets(args.config.as_deref(), &cfg, &now)?;
+    }
+    Ok(())
+}
+
+/// A job that ran to its end keeps the offsets its G10, G28.1 and G30.1 lines set, beside the
+/// machine config, as Grbl keeps them (a stopped job keeps none of them: which of its lines
+/// ran is the board's, not the program's, to say).
+fn keep_offsets(
+    config: Option<&std::path::Path>,
+    cfg: &paw_gcode::MachineConfig,
+    now: &paw_gcode::wcs::Stored,
+) -> Result<()> {
+    if *now == cfg.offsets {
+        return Ok(());
+    }
+    match paw_gcode::config_file::config_path(config) {
+        Some(c) => {
+            let file = paw_gcode::config_file::offsets_path(&c);
+            paw_gcode::config_file::save_offsets(&file, now)?;
+            eprintln!("work offsets kept in {}", file.display());
+        }
+        None => eprintln!(
+            "the work offsets the program set are not kept: no machine config file to keep them beside"
+        ),
     }
     Ok(())
 }

@@ -246,8 +246,10 @@ impl PortArgs {
     }
 }
 
-/// Runs `paw status --port PATH`: one status report, as text.
-pub fn status(board: &PortArgs) -> Result<()> {
+/// Runs `paw status --port PATH`: one status report, as text, with the work offsets kept
+/// beside the machine config (`config`, or the search path's).
+pub fn status(board: &PortArgs, config: Option<&std::path::Path>) -> Result<()> {
+    let cfg = crate::config::load_config(config)?;
     let (mut client, info) = board.connect()?;
     let t = Duration::from_secs(3);
     let s = client.status(t)?;
@@ -273,6 +275,7 @@ pub fn status(board: &PortArgs) -> Result<()> {
         s.trace_checksum,
         s.starved
     );
+    println!("{}", work_line(&cfg.offsets, paw_host::to_mm(s.position)));
     if s.switches != 0 {
         let closed: Vec<&str> = paw_hal::switch::names(s.switches).collect();
         println!("switches closed: {}", closed.join(", "));
@@ -290,6 +293,33 @@ pub fn status(board: &PortArgs) -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// The work position in G54 and every system whose origin is set, as `paw status` prints it.
+fn work_line(kept: &paw_gcode::wcs::Stored, machine: [f64; 4]) -> String {
+    let w = kept.systems[0];
+    let mut out = format!(
+        "work G54  X {:.3} Y {:.3} Z {:.3} mm",
+        machine[0] - w[0],
+        machine[1] - w[1],
+        machine[2] - w[2]
+    );
+    let set: Vec<String> = paw_gcode::wcs::SYSTEMS
+        .iter()
+        .zip(kept.systems)
+        .filter(|(_, v)| *v != [0.0; 3])
+        .map(|(n, v)| format!("{n} {:.3},{:.3},{:.3}", v[0], v[1], v[2]))
+        .collect();
+    out += &match set.is_empty() {
+        true => "  offsets: none set".to_string(),
+        false => format!("  offsets (machine mm): {}", set.join("  ")),
+    };
+    for (n, v) in [("G28", kept.g28), ("G30", kept.g30)] {
+        if v != [0.0; 3] {
+            out += &format!("  {n} {:.3},{:.3},{:.3}", v[0], v[1], v[2]);
+        }
+    }
+    out
 }
 
 /// Runs `paw status --port PATH --watch`: a line every 250 ms — state, position, path speed

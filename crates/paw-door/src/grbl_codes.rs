@@ -27,6 +27,20 @@ pub const INVALID_JOG: u8 = 16;
 pub const UNSUPPORTED: u8 = 20;
 /// `error:21`: two commands of one modal group on a line.
 pub const MODAL_GROUP: u8 = 21;
+/// `error:24`: two commands that both use the line's axis words.
+pub const AXIS_COMMAND_CONFLICT: u8 = 24;
+/// `error:26`: a command that needs axis words has none.
+pub const NO_AXIS_WORDS: u8 = 26;
+/// `error:28`: a command's P or L is missing.
+pub const VALUE_WORD_MISSING: u8 = 28;
+/// `error:29`: a coordinate system that does not exist.
+pub const UNSUPPORTED_COORD_SYS: u8 = 29;
+/// `error:30`: G53 with a motion other than G0 and G1.
+pub const G53_INVALID_MOTION: u8 = 30;
+/// `error:36`: a value word nothing on the line uses.
+pub const UNUSED_WORDS: u8 = 36;
+/// `error:37`: a tool length offset on an axis other than Z.
+pub const G43_DYNAMIC_AXIS: u8 = 37;
 /// `error:22`: a feed move without a feed rate.
 pub const UNDEFINED_FEED: u8 = 22;
 /// `error:25`: a word given twice.
@@ -66,8 +80,24 @@ pub fn for_message(msg: &str) -> u8 {
         BAD_NUMBER
     } else if has("unexpected character") || has("never closed") || has("checksum") {
         EXPECTED_COMMAND_LETTER
-    } else if has("more than one M code") || has("two motion or setting codes") {
+    } else if has("one modal group") {
         MODAL_GROUP
+    } else if has("both use the line's axis words") {
+        AXIS_COMMAND_CONFLICT
+    } else if has("G53 needs G0 or G1") {
+        G53_INVALID_MOTION
+    } else if has("nothing on this line uses it") || has("not both: give its centre") {
+        UNUSED_WORDS
+    } else if has("not a coordinate system") {
+        UNSUPPORTED_COORD_SYS
+    } else if has("G43.1 takes Z only") {
+        G43_DYNAMIC_AXIS
+    } else if has("G43.1 needs Z") {
+        NO_AXIS_WORDS
+    } else if has("G10 needs") || has("G4 needs") {
+        VALUE_WORD_MISSING
+    } else if has("takes no axis words") || has("with G80") {
+        AXIS_WORDS_UNUSED
     } else if has("given twice") {
         WORD_REPEATED
     } else if has("without a feed rate") || has("needs a feed rate") {

@@ -134,6 +134,11 @@ pub struct Machine<T: Transport> {
     /// Commands sent to the board.
     pub sent_commands: usize,
     events: Vec<Happened>,
+    /// Whose reading of the dialect's differing codes (G28, G30, G4 P).
+    dialect: paw_gcode::Dialect,
+    /// The state file the work offsets are kept in (none: for this session only), and the
+    /// offsets kept: those of the last line run (not of lines only checked, Grbl's `$C`).
+    offsets: (Option<std::path::PathBuf>, paw_gcode::wcs::Stored),
 }
 
 use paw_host::client::to_mm as mm;
@@ -169,6 +174,8 @@ impl<T: Transport> Machine<T> {
             finished_lines: 0,
             sent_commands: 0,
             events: Vec::new(),
+            dialect: paw_gcode::Dialect::Paw,
+            offsets: (None, cfg.offsets),
         };
         m.configure(cfg)?;
         Ok(m)
@@ -192,17 +199,48 @@ impl<T: Transport> Machine<T> {
     /// dwell has run (senders use `G4 P0` to wait for the machine).
     pub fn grbl_dialect(&mut self) {
         self.grbl = true;
-        self.interp.set_dwell_p_seconds(true);
+        self.set_dialect(paw_gcode::Dialect::Grbl);
     }
 
+    /// Reads G28, G30 and G4's P as `dialect` does (docs/gcode.md's table).
+    pub fn set_dialect(&mut self, dialect: paw_gcode::Dialect) {
+        self.dialect = dialect;
+        self.interp.set_dialect(dialect);
+    }
+
+    /// Keeps the work offsets (G10, G28.1, G30.1) in `file` as they change, as Grbl keeps
+    /// them in EEPROM; `None`: for this session only.
+    pub fn keep_offsets(&mut self, file: Option<std::path::PathBuf>) {
+        self.offsets.0 = file;
+    }
+
+    /// Keeps the offsets when a line changed them: `Err` with why they could not be written.
+    fn save_offsets(&mut self) -> Result<(), String> {
+        let now = self.interp.offsets().stored;
+        if now == self.offsets.1 {
+            return Ok(());
+        }
+        self.offsets.1 = now;
+        match &self.offsets.0 {
+            Some(file) => {
+                paw_gcode::config_file::save_offsets(file, &now).map_err(|e| e.to_string())
+            }
+            None => Ok(()),
+        }
+    }
+
+    /// A new interpreter where the board stands, in the default modes: the coordinate systems
+    /// and stored positions stay (they are kept), the G92 offset and tool length do not.
     fn fresh(&self, cfg: &MachineConfig, at: [f64; 4]) -> Interpreter {
-        let mut i = Interpreter::new("line", cfg, at);
-        i.set_dwell_p_seconds(self.grbl);
+        let mut cfg = cfg.clone();
+        cfg.offsets = self.offsets.1;
+        let mut i = Interpreter::new("line", &cfg, at);
+        i.set_dialect(self.dialect);
         i
     }
 
-    /// Starts the modes over (as a Grbl reset does): defaults, no G92 offset, where the board
-    /// stands.
+    /// Starts the modes over (as a Grbl reset does): defaults, G54, no G92 offset or tool
+    /// length, where the board stands; the coordinate systems stay.
     pub fn restart_modes(&mut self) -> Result<(), ClientError> {
         let s = self.client.status(Duration::from_secs(3))?;
         let cfg = self.interp.config().clone();
@@ -238,6 +276,12 @@ impl<T: Transport> Machine<T> {
     ) -> Result<Taken, paw_gcode::GcodeError> {
         self.last_input = Instant::now();
         let (ops, warns) = self.interp.line(n, Ok(text))?;
+        let mut warns: Vec<String> = warns.into_iter().map(|w| w.msg).collect();
+        if check {
+            // Grbl's check mode writes no offsets: the next reset forgets what it set.
+        } else if let Err(e) = self.save_offsets() {
+            warns.push(format!("the work offsets could not be kept: {e}"));
+        }
         if self.journal.is_some() {
             if self.texts.len() >= usize::from(self.capacity) + 2 * BLOCKS + 8 {
                 self.texts.pop_front();
@@ -260,7 +304,7 @@ impl<T: Transport> Machine<T> {
             }
         }
         Ok(Taken {
-            warnings: warns.into_iter().map(|w| w.msg).collect(),
+            warnings: warns,
             blocking: blocking && !check,
         })
     }

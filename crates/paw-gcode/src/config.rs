@@ -313,6 +313,9 @@ pub struct MachineConfig {
     pub host_timeout_ms: u16,
     /// The simulated board's machine (`[sim]`).
     pub sim: SimConfig,
+    /// The work offsets kept across restarts (G54–G59.3, G28.1, G30.1): not in the config's
+    /// text but in the state file beside it ([`crate::config_file::offsets_path`]).
+    pub offsets: crate::wcs::Stored,
 }
 
 impl Default for MachineConfig {
@@ -331,6 +334,7 @@ impl Default for MachineConfig {
             homing_order: vec![2, 0, 1],
             host_timeout_ms: 0,
             sim: SimConfig::default(),
+            offsets: crate::wcs::Stored::default(),
         }
     }
 }
@@ -430,6 +434,7 @@ impl MachineConfig {
             },
             host_timeout_ms: f.host_timeout_ms.unwrap_or(d.host_timeout_ms),
             sim: f.sim.unwrap_or_default(),
+            offsets: d.offsets,
         };
         cfg.validate().map_err(|e| e.in_file(name))?;
         Ok(cfg)

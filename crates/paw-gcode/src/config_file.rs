@@ -43,7 +43,8 @@ pub fn config_path(explicit: Option<&Path>) -> Option<PathBuf> {
     }
 }
 
-/// Loads `explicit`, or the first file on the search path, or the defaults.
+/// Loads `explicit`, or the first file on the search path, or the defaults; with the work
+/// offsets of the state file beside it ([`offsets_path`]) when there is one.
 pub fn load(explicit: Option<&Path>) -> Result<MachineConfig, FileError> {
     match config_path(explicit) {
         Some(p) => {
@@ -52,10 +53,50 @@ pub fn load(explicit: Option<&Path>) -> Result<MachineConfig, FileError> {
                 file: file.clone(),
                 error,
             })?;
-            Ok(MachineConfig::from_toml(&file, &text)?)
+            let mut cfg = MachineConfig::from_toml(&file, &text)?;
+            cfg.offsets = load_offsets(&offsets_path(&p))?;
+            Ok(cfg)
         }
         None => Ok(MachineConfig::default()),
     }
+}
+
+/// The state file that keeps a machine config's work offsets: `paw.toml` → `paw.offsets.toml`
+/// beside it. A file of its own, not the config: the config is the user's text (comments,
+/// version control, perhaps read-only), while the offsets change whenever a sender's "zero"
+/// button is pressed — as Grbl keeps its coordinate data apart from its `$` settings.
+pub fn offsets_path(config: &Path) -> PathBuf {
+    let stem = config
+        .file_stem()
+        .map_or("paw".into(), |s| s.to_string_lossy().into_owned());
+    config.with_file_name(format!("{stem}.offsets.toml"))
+}
+
+/// The offsets kept in `path`; none (all zero) when it does not exist.
+pub fn load_offsets(path: &Path) -> Result<crate::wcs::Stored, FileError> {
+    let file = path.display().to_string();
+    match std::fs::read_to_string(path) {
+        Ok(text) => toml::from_str(&text).map_err(|e| {
+            FileError::Config(ConfigError::Syntax {
+                file,
+                message: e.to_string(),
+            })
+        }),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(Default::default()),
+        Err(error) => Err(FileError::Io { file, error }),
+    }
+}
+
+/// Writes `stored` to `path` whole or not at all (a new file renamed over the old one): a
+/// power cut mid-write leaves the old offsets, never half of the new.
+pub fn save_offsets(path: &Path, stored: &crate::wcs::Stored) -> Result<(), FileError> {
+    let io = |error| FileError::Io {
+        file: path.display().to_string(),
+        error,
+    };
+    let tmp = path.with_extension("toml.new");
+    std::fs::write(&tmp, stored.to_toml()).map_err(io)?;
+    std::fs::rename(&tmp, path).map_err(io)
 }
 
 /// The effective per-axis figures of `cfg`, a line per axis; the step rates are those of a
@@ -123,6 +164,26 @@ mod tests {
             matches!(&e, FileError::Config(c) if c.key() == Some("ramp")),
             "{e}"
         );
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn offsets_saved_beside_a_config_are_loaded_with_it() {
+        let dir = std::env::temp_dir().join(format!("paw-offsets-file-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("mill.toml");
+        std::fs::write(&path, "").unwrap();
+        let state = offsets_path(&path);
+        assert_eq!(state, dir.join("mill.offsets.toml"));
+        assert_eq!(load(Some(&path)).unwrap().offsets, Default::default());
+        let mut s = crate::wcs::Stored::default();
+        s.systems[1] = [1.0, 2.0, -3.5];
+        s.g30 = [4.0, 5.0, 6.0];
+        save_offsets(&state, &s).unwrap();
+        assert_eq!(load(Some(&path)).unwrap().offsets, s);
+        std::fs::write(&state, "G54 = 1\n").unwrap();
+        let e = load(Some(&path)).unwrap_err();
+        assert!(e.to_string().contains("mill.offsets.toml"), "{e}");
         std::fs::remove_dir_all(&dir).unwrap();
     }
 

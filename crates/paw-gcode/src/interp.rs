@@ -97,11 +97,25 @@ pub struct Program {
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
-enum Motion {
+pub(crate) enum Motion {
     Rapid,
     Linear,
     Cw,
     Ccw,
+    /// A canned cycle: G81, G82 or G83 (its number ×10).
+    Drill(i64),
+}
+
+/// Whose reading of the codes that differ between the dialects paw speaks.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Dialect {
+    /// `paw send`'s: G28 homes, G30 goes to the G30.1 position, G4 P is milliseconds.
+    #[default]
+    Paw,
+    /// Grbl 1.1's (the GRBL door): G28 and G30 go to their stored positions, G4 P is seconds.
+    Grbl,
+    /// Marlin's (the Marlin door): G28 homes, G30 is bed probing (skipped).
+    Marlin,
 }
 
 /// The modal machine's state between lines.
@@ -112,13 +126,21 @@ pub(crate) struct State {
     pub(crate) cfg: std::sync::Arc<MachineConfig>,
     /// Logical position (what the program's coordinates mean), mm.
     pub(crate) pos: [f64; 4],
-    /// G92 offset: machine = logical + offset.
+    /// The offsets in force (work coordinate systems, G92, tool length).
+    pub(crate) off: crate::wcs::Offsets,
+    /// Their total, per axis: machine = logical + offset.
     pub(crate) offset: [f64; 4],
+    /// G99: canned cycles retract to R (G98, the default: to the Z before the cycles began).
+    pub(crate) retract_to_r: bool,
+    /// The canned cycle in force: its sticky words and the Z before the cycles began.
+    pub(crate) drill: Option<crate::drill::Sticky>,
+    /// Whose reading of the codes that differ between dialects (G28, G30, G4 P).
+    pub(crate) dialect: Dialect,
     pub(crate) inch: bool,
     pub(crate) relative: bool,
     pub(crate) e_relative: bool,
     pub(crate) plane: usize,
-    motion: Option<Motion>,
+    pub(crate) motion: Option<Motion>,
     pub(crate) feed: Option<f64>,
     /// Column of the F word that set `feed` (for errors about the feed).
     pub(crate) feed_col: usize,
@@ -126,6 +148,8 @@ pub(crate) struct State {
     /// The modal spindle speed (S).
     pub(crate) spindle_speed: f64,
     pub(crate) ended: bool,
+    /// A `%` line was read: the next one ends the program.
+    pub(crate) percent: bool,
     /// Where the machine stood after each probing move already run (machine mm), in order:
     /// a probe with a result continues from there; one without, from its target.
     pub(crate) probes: Vec<[f64; 4]>,
@@ -136,47 +160,6 @@ pub(crate) struct State {
     /// Arcs made into chords only as they are planned ([`crate::Planner`]): each checked
     /// whole here, then kept as its [`ArcMoves`] and where it goes among the line's operations.
     pub(crate) lazy_arcs: Option<Vec<(usize, ArcMoves)>>,
-}
-
-/// Codes for hardware paw does not drive: accepted with a warning and skipped.
-fn skipped_m(code: u32) -> Option<&'static str> {
-    Some(match code {
-        104 | 109 | 140 | 190 | 141 | 191 | 105 | 155 => "temperature",
-        6 => "tool change",
-        117 | 73 | 118 => "display message",
-        201 | 205 | 566 | 900 => "firmware tuning",
-        221 => "flow override",
-        80 | 81 => "power supply",
-        420 | 851 | 500..=503 => "bed levelling / settings storage",
-        115 | 119 | 120 | 121 | 302 | 907 => "firmware query or state",
-        _ => return None,
-    })
-}
-
-fn skipped_g(code: f64) -> Option<&'static str> {
-    let c = (code * 10.0).round() as i64;
-    Some(match c {
-        290..=299 | 300 | 310 => "bed levelling",
-        _ => return None,
-    })
-}
-
-/// Codes that would change the geometry in ways paw does not implement.
-fn unsupported_g(code: f64) -> Option<&'static str> {
-    let c = (code * 10.0).round() as i64;
-    Some(match c {
-        410 | 420 | 411 | 421 => "cutter radius compensation",
-        430 | 431 => "tool length offset",
-        510 | 500 => "scaling",
-        680 | 690 => "coordinate rotation",
-        100 => "work offsets (G10)",
-        530 => "machine coordinates (G53)",
-        550..=599 => "work coordinate systems other than G54",
-        930 | 950 => "feed modes other than G94",
-        810..=890 => "canned cycles",
-        50..=59 => "splines",
-        _ => return None,
-    })
 }
 
 /// The farthest machine position a board can address: ±(2³¹ − 1) µm.
@@ -315,10 +298,19 @@ fn parse_lines<'a>(
 impl State {
     /// A machine standing at `start` (mm) in the default modes.
     pub(crate) fn new(cfg: &MachineConfig, start: [f64; 4]) -> Self {
+        let off = crate::wcs::Offsets {
+            stored: cfg.offsets,
+            ..Default::default()
+        };
+        let offset = off.total();
         Self {
             cfg: std::sync::Arc::new(cfg.clone()),
-            pos: start,
-            offset: [0.0; 4],
+            pos: core::array::from_fn(|k| start[k] - offset[k]),
+            off,
+            offset,
+            retract_to_r: false,
+            drill: None,
+            dialect: Dialect::Paw,
             inch: false,
             relative: false,
             e_relative: false,
@@ -329,6 +321,7 @@ impl State {
             spindle: crate::tools::Spindle::Off,
             spindle_speed: 0.0,
             ended: false,
+            percent: false,
             probes: Vec::new(),
             probe_count: 0,
             p_seconds: false,
@@ -348,7 +341,7 @@ impl State {
         let (n_ops, n_warns) = (ops.len(), warns.len());
         let n_arcs = self.lazy_arcs.as_ref().map_or(0, Vec::len);
         let before = StateSnapshot::of(self);
-        match line_ops(self, words, line, ops, warns) {
+        match crate::line::line_ops(self, words, line, ops, warns) {
             Ok(()) => Ok(()),
             Err(e) => {
                 before.restore(self);
@@ -369,322 +362,74 @@ impl State {
             Motion::Linear => 10,
             Motion::Cw => 20,
             Motion::Ccw => 30,
+            Motion::Drill(c) => c as u32,
         })
+    }
+
+    /// The machine position (mm) the program stands at.
+    pub(crate) fn machine(&self) -> [f64; 4] {
+        core::array::from_fn(|k| self.pos[k] + self.offset[k])
+    }
+
+    /// Millimetres per program unit (25.4 under G20).
+    pub(crate) fn unit(&self) -> f64 {
+        if self.inch {
+            25.4
+        } else {
+            1.0
+        }
+    }
+
+    /// Changes the offsets; the machine stays where it is, so the work position moves.
+    pub(crate) fn change_offsets(&mut self, f: impl FnOnce(&mut crate::wcs::Offsets)) {
+        let machine: [f64; 4] = core::array::from_fn(|k| self.pos[k] + self.offset[k]);
+        f(&mut self.off);
+        self.offset = self.off.total();
+        self.pos = core::array::from_fn(|k| machine[k] - self.offset[k]);
     }
 }
 
 /// The modal state before a line, restored when the line turns out to be bad.
-struct StateSnapshot(
-    std::sync::Arc<MachineConfig>,
-    [f64; 4],
-    [f64; 4],
-    bool,
-    bool,
-    bool,
-    usize,
-    Option<Motion>,
-    Option<f64>,
-    (crate::tools::Spindle, f64),
-);
+struct StateSnapshot {
+    cfg: std::sync::Arc<MachineConfig>,
+    pos: [f64; 4],
+    off: crate::wcs::Offsets,
+    offset: [f64; 4],
+    modes: (bool, bool, bool, usize, bool),
+    motion: Option<Motion>,
+    feed: Option<f64>,
+    spindle: (crate::tools::Spindle, f64),
+    drill: Option<crate::drill::Sticky>,
+}
 
 impl StateSnapshot {
     fn of(s: &State) -> Self {
-        Self(
-            s.cfg.clone(),
-            s.pos,
-            s.offset,
-            s.inch,
-            s.relative,
-            s.e_relative,
-            s.plane,
-            s.motion,
-            s.feed,
-            (s.spindle, s.spindle_speed),
-        )
+        Self {
+            cfg: s.cfg.clone(),
+            pos: s.pos,
+            off: s.off,
+            offset: s.offset,
+            modes: (s.inch, s.relative, s.e_relative, s.plane, s.retract_to_r),
+            motion: s.motion,
+            feed: s.feed,
+            spindle: (s.spindle, s.spindle_speed),
+            drill: s.drill,
+        }
     }
     fn restore(self, s: &mut State) {
-        (
-            s.cfg,
-            s.pos,
-            s.offset,
-            s.inch,
-            s.relative,
-            s.e_relative,
-            s.plane,
-            s.motion,
-            s.feed,
-            (s.spindle, s.spindle_speed),
-        ) = (
-            self.0, self.1, self.2, self.3, self.4, self.5, self.6, self.7, self.8, self.9,
-        );
+        s.cfg = self.cfg;
+        s.pos = self.pos;
+        s.off = self.off;
+        s.offset = self.offset;
+        (s.inch, s.relative, s.e_relative, s.plane, s.retract_to_r) = self.modes;
+        s.motion = self.motion;
+        s.feed = self.feed;
+        (s.spindle, s.spindle_speed) = self.spindle;
+        s.drill = self.drill;
     }
 }
 
 pub(crate) type LineResult = Result<(), (usize, String)>;
-
-fn line_ops(
-    st: &mut State,
-    words: &[Word],
-    line: usize,
-    ops: &mut Vec<Op>,
-    warns: &mut Vec<Warning>,
-) -> LineResult {
-    // Only G28 may name axes without numbers (`G28 X Y`).
-    let homing = words.iter().any(|w| w.letter == 'G' && w.value == 28.0);
-    if let Some(w) = words
-        .iter()
-        .find(|w| w.value.is_nan() && !(homing && AXIS_LETTERS.contains(&w.letter)))
-    {
-        return Err((w.col, format!("word `{}` has no number", w.letter)));
-    }
-    let mut axes: [Option<(f64, usize)>; 4] = [None; 4];
-    let mut ijk: [Option<f64>; 3] = [None; 3];
-    let (mut r, mut p, mut s, mut f) = (None, None, None, None);
-    let mut gs: Vec<(f64, usize)> = Vec::new();
-    let mut m: Option<(u32, usize)> = None;
-    for w in words {
-        match w.letter {
-            'G' => gs.push((w.value, w.col)),
-            'M' => {
-                if m.is_some() {
-                    return Err((w.col, "more than one M code on a line".into()));
-                }
-                if w.value.fract() != 0.0 || w.value < 0.0 {
-                    return Err((w.col, format!("M{} is not a valid M code", w.value)));
-                }
-                m = Some((w.value as u32, w.col));
-            }
-            'X' | 'Y' | 'Z' | 'E' => {
-                let k = AXIS_LETTERS
-                    .iter()
-                    .position(|&c| c == w.letter)
-                    .unwrap_or(0);
-                if axes[k].is_some() {
-                    return Err((w.col, format!("{} given twice", w.letter)));
-                }
-                axes[k] = Some((w.value, w.col));
-            }
-            'I' | 'J' | 'K' => ijk[(w.letter as u8 - b'I') as usize] = Some(w.value),
-            'R' => r = Some((w.value, w.col)),
-            'P' => p = Some((w.value, w.col)),
-            'S' => s = Some((w.value, w.col)),
-            'F' => f = Some((w.value, w.col)),
-            'N' | 'D' | 'H' => {}
-            'T' => warns.push(Warning {
-                line,
-                col: w.col,
-                msg: "tool change skipped (paw has no tool changer)".into(),
-            }),
-            'A' | 'B' | 'C' | 'U' | 'V' | 'W' => {
-                return Err((
-                    w.col,
-                    format!(
-                        "axis {} is not supported: paw drives X, Y, Z and E",
-                        w.letter
-                    ),
-                ))
-            }
-            other => return Err((w.col, format!("unknown word `{other}`"))),
-        }
-    }
-    // Modal G codes first, then the rest.
-    let mut action: Option<(f64, usize)> = None;
-    for &(g, col) in &gs {
-        let code = (g * 10.0).round() as i64;
-        match code {
-            200 => st.inch = true,
-            210 => st.inch = false,
-            900 => {
-                st.relative = false;
-                st.e_relative = false;
-            }
-            910 => {
-                st.relative = true;
-                st.e_relative = true;
-            }
-            170 => st.plane = 0,
-            180 => st.plane = 1,
-            190 => st.plane = 2,
-            940 | 540 | 400 | 800 | 490 | 610 | 640 => {}
-            0 | 10 | 20 | 30 | 40 | 280 | 920 | 382..=385 => {
-                if action.is_some() {
-                    return Err((col, "two motion or setting codes on one line".into()));
-                }
-                action = Some((g, col));
-            }
-            _ => {
-                if let Some(why) = unsupported_g(g) {
-                    return Err((col, format!("G{g} ({why}) is not implemented")));
-                }
-                if let Some(why) = skipped_g(g) {
-                    warns.push(Warning {
-                        line,
-                        col,
-                        msg: format!("G{g} skipped ({why})"),
-                    });
-                    continue;
-                }
-                return Err((col, format!("unknown code G{g}")));
-            }
-        }
-    }
-    let unit = if st.inch { 25.4 } else { 1.0 };
-    if let Some((v, col)) = f {
-        if !(v > 0.0) {
-            return Err((col, format!("feed F{v} must be greater than zero")));
-        }
-        if !(v * unit >= MIN_FEED) || !(v * unit <= MAX_FEED) {
-            return Err((
-                col,
-                format!(
-                    "feed F{v} is outside the {MIN_FEED}…{MAX_FEED} mm/min a board can be told"
-                ),
-            ));
-        }
-        st.feed = Some(v * unit);
-        st.feed_col = col;
-    }
-    if let Some((code, col)) = m {
-        mcode(st, code, col, &axes, p, s, line, ops, warns)?;
-        // Many M codes take axis letters as parameters (M92, M201, M203, M350 …): only an
-        // explicit G code, or the E-mode codes M82/M83, let coordinates on the line move.
-        if action.is_none() && !matches!(code, 82 | 83) {
-            return Ok(());
-        }
-    }
-    let dwell = matches!(action, Some((g, _)) if (g * 10.0).round() as i64 == 40);
-    if let Some(w) = s {
-        if m.is_none() && !dwell {
-            // A new spindle speed (or laser power) from here on, applied between the moves.
-            st.spindle_speed = crate::tools::speed(w)?;
-            if st.spindle != crate::tools::Spindle::Off {
-                ops.push(crate::tools::spindle_op(
-                    st.spindle,
-                    st.spindle_speed,
-                    &st.cfg,
-                ));
-            }
-        }
-    }
-    let any_axis = axes.iter().any(Option::is_some);
-    let code = match action {
-        Some((g, col)) => Some(((g * 10.0).round() as i64, col)),
-        None if any_axis => match st.motion {
-            Some(mo) => Some((
-                match mo {
-                    Motion::Rapid => 0,
-                    Motion::Linear => 10,
-                    Motion::Cw => 20,
-                    Motion::Ccw => 30,
-                },
-                1,
-            )),
-            None => {
-                return Err((
-                    axes.iter().flatten().next().map_or(1, |a| a.1),
-                    "coordinates without a motion mode (G0/G1/G2/G3)".into(),
-                ))
-            }
-        },
-        None => None,
-    };
-    let Some((code, col)) = code else {
-        return Ok(());
-    };
-    match code {
-        40 => {
-            let per_s = if st.p_seconds { 1.0 } else { 1000.0 };
-            let (v, c) = p
-                .map(|(v, c)| (v / per_s, c))
-                .or(s)
-                .ok_or((col, "G4 needs P (ms) or S (s)".to_string()))?;
-            if !(v >= 0.0) {
-                return Err((c, "dwell must not be negative".into()));
-            }
-            if v > MAX_DWELL_S {
-                return Err((
-                    c,
-                    format!("dwell of {v} s is longer than the {MAX_DWELL_S} s (24 h) paw allows"),
-                ));
-            }
-            ops.push(Op::Dwell(v));
-        }
-        920 => {
-            let mut any = false;
-            for (k, given) in axes.iter().enumerate() {
-                if let Some((v, _)) = *given {
-                    let v = v * unit;
-                    let machine = st.pos[k] + st.offset[k];
-                    st.pos[k] = v;
-                    st.offset[k] = machine - v;
-                    any = true;
-                }
-            }
-            if !any {
-                for k in 0..4 {
-                    st.offset[k] += st.pos[k];
-                    st.pos[k] = 0.0;
-                }
-            }
-        }
-        280 => crate::cycles::home(st, &axes, line, col, ops)?,
-        382..=385 => {
-            let target = targets(st, &axes, unit);
-            crate::cycles::probe(st, target, code, (line, col), columns(&axes, col), ops)?;
-        }
-        0 | 10 => {
-            st.motion = Some(if code == 0 {
-                Motion::Rapid
-            } else {
-                Motion::Linear
-            });
-            let target = targets(st, &axes, unit);
-            if code == 10 && st.feed.is_none() {
-                return Err((col, "G1 without a feed rate (F)".into()));
-            }
-            linear(st, target, code == 0, line, columns(&axes, col), ops)?;
-        }
-        20 | 30 => {
-            st.motion = Some(if code == 20 { Motion::Cw } else { Motion::Ccw });
-            if st.feed.is_none() {
-                return Err((col, "arc without a feed rate (F)".into()));
-            }
-            let target = targets(st, &axes, unit);
-            arc(
-                st,
-                target,
-                ijk,
-                r,
-                code == 20,
-                unit,
-                (line, col),
-                columns(&axes, col),
-                ops,
-            )?;
-        }
-        _ => {}
-    }
-    Ok(())
-}
-
-fn targets(st: &State, axes: &[Option<(f64, usize)>; 4], unit: f64) -> [f64; 4] {
-    core::array::from_fn(|k| match axes[k] {
-        Some((v, _)) => {
-            let rel = if k == 3 { st.e_relative } else { st.relative };
-            if rel {
-                st.pos[k] + v * unit
-            } else {
-                v * unit
-            }
-        }
-        None => st.pos[k],
-    })
-}
-
-/// The column of each axis word, or `col` for axes not on the line.
-fn columns(axes: &[Option<(f64, usize)>; 4], col: usize) -> [usize; 4] {
-    core::array::from_fn(|k| axes[k].map_or(col, |a| a.1))
-}
 
 pub(crate) fn linear(
     st: &mut State,
@@ -834,7 +579,7 @@ fn chord_point(
 }
 
 #[allow(clippy::too_many_arguments)]
-fn arc(
+pub(crate) fn arc(
     st: &mut State,
     target: [f64; 4],
     ijk: [Option<f64>; 3],
@@ -913,57 +658,18 @@ fn arc(
     Ok(())
 }
 
-#[allow(clippy::too_many_arguments)]
-fn mcode(
+/// The machine codes that change the configuration (M92, M203, M204, M350, M870, M871):
+/// `named` are the line's axis words (axis, value, column).
+pub(crate) fn configure(
     st: &mut State,
-    code: u32,
+    code: i64,
     col: usize,
-    axes: &[Option<(f64, usize)>; 4],
-    p: Option<(f64, usize)>,
-    s: Option<(f64, usize)>,
-    line: usize,
+    named: Vec<(usize, f64, usize)>,
+    (p, s): (crate::block::Val, crate::block::Val),
     ops: &mut Vec<Op>,
-    warns: &mut Vec<Warning>,
 ) -> LineResult {
-    let named = |_: &State| -> Vec<(usize, f64, usize)> {
-        (0..4)
-            .filter_map(|k| axes[k].map(|(v, c)| (k, v, c)))
-            .collect()
-    };
-    if let Some(r) = crate::tools::mcode(
-        code,
-        col,
-        p,
-        s,
-        &mut st.spindle,
-        &mut st.spindle_speed,
-        &st.cfg,
-    ) {
-        ops.extend(r?);
-        return Ok(());
-    }
+    let named = |_: &State| named.clone();
     match code {
-        82 => st.e_relative = false,
-        83 => st.e_relative = true,
-        2 | 30 => st.ended = true,
-        17 => ops.push(Op::Motors(true)),
-        18 | 84 => ops.push(Op::Motors(false)),
-        112 => ops.push(Op::EmergencyStop),
-        400 => ops.push(Op::Wait),
-        220 => {
-            let (v, c) = s.ok_or((
-                col,
-                "M220 needs S, the feed override in percent".to_string(),
-            ))?;
-            if !(10.0..=200.0).contains(&v) {
-                return Err((c, format!("feed override S{v} is outside 10…200 %")));
-            }
-            ops.push(Op::FeedOverride(v.round() as u8));
-        }
-        0 | 1 => ops.push(Op::Pause {
-            optional: code == 1,
-        }),
-        114 => ops.push(Op::Report(st.pos)),
         92 => {
             for (k, v, c) in named(st) {
                 if !(v > 0.0) {
@@ -977,9 +683,7 @@ fn mcode(
         }
         350 => {
             let given: Vec<(usize, f64, usize)> = match s {
-                Some((v, c)) if axes.iter().all(Option::is_none) => {
-                    (0..4).map(|k| (k, v, c)).collect()
-                }
+                Some((v, c)) if named(st).is_empty() => (0..4).map(|k| (k, v, c)).collect(),
                 _ => named(st),
             };
             for (k, v, c) in given {
@@ -1028,7 +732,8 @@ fn mcode(
             // Maximum jerk, mm/s³: S for X, Y and Z, or per axis; 0 turns S-curves off.
             let mut set: Vec<(usize, f64, usize)> = named(st);
             if let Some((v, c)) = s {
-                set.extend((0..3).filter(|k| axes[*k].is_none()).map(|k| (k, v, c)));
+                let given: Vec<usize> = named(st).iter().map(|n| n.0).collect();
+                set.extend((0..3).filter(|k| !given.contains(k)).map(|k| (k, v, c)));
             }
             if set.is_empty() {
                 return Err((
@@ -1053,14 +758,7 @@ fn mcode(
             }
             std::sync::Arc::make_mut(&mut st.cfg).ramp = v.0;
         }
-        other => match skipped_m(other) {
-            Some(why) => warns.push(Warning {
-                line,
-                col,
-                msg: format!("M{other} skipped ({why})"),
-            }),
-            None => return Err((col, format!("unknown code M{other}"))),
-        },
+        _ => {}
     }
     Ok(())
 }

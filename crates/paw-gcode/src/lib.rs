@@ -11,14 +11,17 @@
 //!   over its planned time (what a plot of it draws).
 
 pub mod arc;
+mod block;
 pub mod config;
 pub mod config_edit;
 pub mod config_file;
 mod cycles;
 mod dc;
+pub mod drill;
 pub mod interp;
 pub mod job;
 pub mod lex;
+mod line;
 mod live;
 pub mod lookahead;
 pub mod resume;
@@ -26,12 +29,13 @@ pub mod source;
 pub mod stream;
 pub mod timeline;
 mod tools;
+pub mod wcs;
 pub mod wire;
 
 pub use config::MachineConfig;
 pub use interp::{
-    parse_bytes, parse_bytes_from, parse_bytes_probed, parse_program, Move, Op, Program, Warning,
-    MAX_DWELL_S, MAX_FEED, MAX_FILE_BYTES, MAX_LINE_BYTES, MAX_MOVE_S, MAX_OPS_PER_LINE,
+    parse_bytes, parse_bytes_from, parse_bytes_probed, parse_program, Dialect, Move, Op, Program,
+    Warning, MAX_DWELL_S, MAX_FEED, MAX_FILE_BYTES, MAX_LINE_BYTES, MAX_MOVE_S, MAX_OPS_PER_LINE,
     MAX_POSITION_MM, MAX_STEPS, MIN_FEED,
 };
 pub use job::{Job, Step};

@@ -25,6 +25,12 @@ pub struct Modes {
     pub spindle_speed: f64,
     /// The spindle's M code: 3, 4 or 5.
     pub spindle: u32,
+    /// The coordinate system: 0 = G54 … 8 = G59.3.
+    pub system: usize,
+    /// G99 (canned cycles retract to R) rather than G98.
+    pub retract_to_r: bool,
+    /// The tool length offset (G43.1), mm: 0 is G49.
+    pub tool_length: f64,
 }
 
 /// A G-code interpreter fed one line at a time; modes, position and offsets carry over.
@@ -76,6 +82,13 @@ impl Interpreter {
             col,
             msg,
         };
+        if line.as_ref().is_ok_and(|t| t.trim() == "%") {
+            // RS-274/NGC's program delimiters: the first `%` starts the program, the second
+            // ends it (what follows is not read).
+            self.st.ended = self.st.percent;
+            self.st.percent = true;
+            return Ok(());
+        }
         let words = line.and_then(lex_line).map_err(err)?;
         self.st.run_line_into(&words, n, out).map_err(err)
     }
@@ -96,9 +109,10 @@ impl Interpreter {
             .unwrap_or_default()
     }
 
-    /// Reads G4's P as seconds, as Grbl does (paw and Marlin read milliseconds).
-    pub fn set_dwell_p_seconds(&mut self, on: bool) {
-        self.st.p_seconds = on;
+    /// Reads the codes the dialects differ on as `dialect` does (G28, G30, G4's P: docs/gcode.md).
+    pub fn set_dialect(&mut self, dialect: crate::Dialect) {
+        self.st.dialect = dialect;
+        self.st.p_seconds = dialect == crate::Dialect::Grbl;
     }
 
     /// Whether the program ended (M2, M30, `%`): later lines are not run.
@@ -116,9 +130,21 @@ impl Interpreter {
         core::array::from_fn(|k| self.st.pos[k] + self.st.offset[k])
     }
 
-    /// The G92 offset per axis (machine = program + offset), mm.
+    /// The total work offset per axis (machine = program + offset: the active coordinate
+    /// system, G92 and the tool length), mm — Grbl's `WCO:`.
     pub fn offset(&self) -> [f64; 4] {
         self.st.offset
+    }
+
+    /// The offsets in force, each on its own (`$#`).
+    pub fn offsets(&self) -> crate::wcs::Offsets {
+        self.st.off
+    }
+
+    /// Takes over another interpreter's offsets (a door's new session after a reset keeps the
+    /// coordinate systems); the machine stays where it is.
+    pub fn set_offsets(&mut self, off: crate::wcs::Offsets) {
+        self.st.change_offsets(|o| *o = off);
     }
 
     /// The machine stands at `machine` (mm) — after a stop, an abort, a homing cycle or a
@@ -148,6 +174,9 @@ impl Interpreter {
             feed: self.st.feed.unwrap_or(0.0),
             spindle_speed: self.st.spindle_speed,
             spindle: self.st.spindle.m_code(),
+            system: self.st.off.active,
+            retract_to_r: self.st.retract_to_r,
+            tool_length: self.st.off.tool_length,
         }
     }
 }

@@ -276,6 +276,11 @@ impl<R: BufRead> Planner<R> {
         self.last_op_line
     }
 
+    /// The work offsets in force after the lines read so far.
+    pub fn offsets(&self) -> crate::wcs::Offsets {
+        self.interp.offsets()
+    }
+
     /// The first move whose feed the board's step rate capped, so far.
     pub fn step_rate_cap(&self) -> Option<crate::lookahead::StepRateCap> {
         self.streamer.step_rate_cap()

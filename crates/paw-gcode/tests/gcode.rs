@@ -251,7 +251,8 @@ fn spindle_coolant_and_fan_codes_become_tool_outputs_in_order() {
 #[test]
 fn errors_name_the_line_and_column() {
     let cases = [
-        ("G1 X1 F100\n  G1 Q5\n", 2, 6, "unknown word"),
+        ("G1 X1 F100\n  G1 O5\n", 2, 6, "unknown word"),
+        ("G1 X1 F100\n  G1 X2 Q5\n", 2, 9, "read only by G83"),
         ("G7\n", 1, 1, "unknown code G7"),
         ("M999\n", 1, 1, "unknown code M999"),
         ("G1 X F100\n", 1, 4, "has no number"),
@@ -265,7 +266,7 @@ fn errors_name_the_line_and_column() {
         ("G2 X10 Y0 I3 J0 F100\n", 1, 1, "not on the circle"),
         ("M350 X3\n", 1, 6, "microstep"),
         ("G1 X1 X2 F100\n", 1, 7, "twice"),
-        ("G55\n", 1, 1, "work coordinate"),
+        ("G59.4\n", 1, 1, "unknown code G59.4"),
         ("G4\n", 1, 1, "G4 needs"),
     ];
     for (text, line, col, what) in cases {

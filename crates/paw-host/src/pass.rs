@@ -79,6 +79,8 @@ pub struct Outline {
     pub timeline: Option<Timeline>,
     /// How long the check took, s.
     pub seconds: f64,
+    /// The work offsets in force after the last line (what G10, G28.1, G30.1, G92 … left).
+    pub offsets: paw_gcode::wcs::Offsets,
 }
 
 impl Outline {
@@ -210,6 +212,7 @@ impl Checker {
             last_op_line: p.last_op_line(),
             step_rate_cap: p.step_rate_cap(),
             timeline: self.pic.map(|b| b.finish(None)),
+            offsets: p.offsets(),
             ..self.o
         }
     }

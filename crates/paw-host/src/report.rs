@@ -54,6 +54,46 @@ pub struct Report {
     pub first_move_s: Option<f64>,
     /// The most memory the process held (its peak resident set, bytes), where the system says.
     pub peak_rss_bytes: Option<u64>,
+    /// The work offsets the program left in force (none for a program read once).
+    pub work_offsets: Option<WorkOffsets>,
+}
+
+/// The work offsets at a job's end: the work position is the machine's less `total_mm`.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct WorkOffsets {
+    /// The active coordinate system (`G54` …).
+    pub system: String,
+    /// Machine = work + this (the system, G92 and the tool length): Grbl's `WCO`.
+    pub total_mm: Axes<f64>,
+    /// The G92 offset.
+    pub g92_mm: Axes<f64>,
+    /// The tool length offset (G43.1), mm.
+    pub tool_length_mm: f64,
+    /// Every system's origin, machine mm (X, Y, Z), by name.
+    pub systems_mm: std::collections::BTreeMap<String, [f64; 3]>,
+}
+
+impl WorkOffsets {
+    /// Of an interpreter's offsets.
+    pub fn of(o: &paw_gcode::wcs::Offsets) -> Self {
+        let axes = |v: [f64; 4]| Axes {
+            x: v[0],
+            y: v[1],
+            z: v[2],
+            e: v[3],
+        };
+        Self {
+            system: o.active_name().into(),
+            total_mm: axes(o.total()),
+            g92_mm: axes(o.g92),
+            tool_length_mm: o.tool_length,
+            systems_mm: paw_gcode::wcs::SYSTEMS
+                .iter()
+                .map(|n| n.to_string())
+                .zip(o.stored.systems)
+                .collect(),
+        }
+    }
 }
 
 /// The process' peak resident set so far, bytes (Linux: `VmHWM` of /proc/self/status).
@@ -145,6 +185,7 @@ impl Report {
             check_lines_per_s: streamed.check.map(|c| c.1),
             first_move_s: streamed.first_move_s,
             peak_rss_bytes: peak_rss_bytes(),
+            work_offsets: None,
         }
     }
 }

@@ -13,6 +13,11 @@ use super::super::Machine;
 use super::{mm3, Grbl, Lock, RX_BUFFER};
 use paw_host::client::ClientError;
 
+/// A motion mode's code as `$G` shows it (G0, G1 … G81).
+fn motion_name(tenths: u32) -> String {
+    format!("G{}", tenths / 10)
+}
+
 impl Grbl {
     /// `$` commands.
     pub(super) fn system<T: Transport>(
@@ -34,11 +39,17 @@ impl Grbl {
                 self.ok();
             }
             "#" => {
-                for g in ["G54", "G55", "G56", "G57", "G58", "G59", "G28", "G30"] {
-                    self.say(&format!("[{g}:0.000,0.000,0.000]"));
+                // Grbl's six systems and its two stored positions (LinuxCNC's G59.1–G59.3
+                // are set and used the same way, but Grbl's senders know only these).
+                let o = m.interp.offsets();
+                let xyz = |v: [f64; 3]| mm3([v[0], v[1], v[2], 0.0]);
+                for (name, v) in paw_gcode::wcs::SYSTEMS.iter().zip(o.stored.systems).take(6) {
+                    self.say(&format!("[{name}:{}]", xyz(v)));
                 }
-                self.say(&format!("[G92:{}]", mm3(m.interp.offset())));
-                self.say("[TLO:0.000]");
+                self.say(&format!("[G28:{}]", xyz(o.stored.g28)));
+                self.say(&format!("[G30:{}]", xyz(o.stored.g30)));
+                self.say(&format!("[G92:{}]", mm3(o.g92)));
+                self.say(&format!("[TLO:{:.3}]", o.tool_length));
                 let (p, c) = m.probe.map_or(([0.0; 4], 0), |p| {
                     (paw_host::to_mm(p.position), u8::from(p.contact))
                 });
@@ -48,8 +59,9 @@ impl Grbl {
             "G" => {
                 let g = m.interp.modes();
                 self.say(&format!(
-                    "[GC:G{} G54 G{} G{} G{} G94 M{} M9 T0 F{} S{}]",
-                    g.motion / 10,
+                    "[GC:{} {} G{} G{} G{} G94 M{} M9 T0 F{} S{}]",
+                    motion_name(g.motion),
+                    paw_gcode::wcs::SYSTEMS[g.system],
                     17 + g.plane,
                     if g.inch { 20 } else { 21 },
                     if g.relative { 91 } else { 90 },
