@@ -97,13 +97,11 @@ const CAM: &str = "G21 G90 G17 G94\nM3 S800\nG0 Z5\nG0 X2 Y1\nG1 Z-1 F300\nG1 X2
 G2 X30 Y11 I0 J10\nG1 X30 Y30\nG3 X20 Y40 I-10 J0\nG1 X2 Y40\nG2 X2 Y20 R10\nG1 X2 Y1.5\n\
 G0 Z5\nM5\nG0 X0 Y0\n";
 
-fn run_cncjs(file: &Path, pty: &str, hold: bool) -> serde_json::Value {
+fn run_cncjs(file: &Path, pty: &str, mode: Option<&str>) -> serde_json::Value {
     let dir = cncjs();
     let mut cmd = Command::new("node");
     cmd.arg(driver("cncjs.js")).arg(&dir).arg(pty).arg(file);
-    if hold {
-        cmd.arg("hold");
-    }
+    cmd.args(mode);
     let out = cmd.output().expect("node runs");
     let v = json_line(&out);
     assert!(v.get("error").is_none(), "cncjs: {v}");
@@ -117,7 +115,7 @@ fn cncjs_runs_a_cam_file_with_arcs_to_the_steps_paw_send_gives() {
     std::fs::write(&file, CAM).unwrap();
     let want = send_steps(&file, &[], &dir);
     let door = Door::start("--grbl", &[], &dir);
-    let seen = run_cncjs(&file, &door.pty, false);
+    let seen = run_cncjs(&file, &door.pty, None);
     let (report, journal) = door.finish();
     assert_eq!(steps(&report), want);
     let pos = &report["position_mm"];
@@ -131,6 +129,31 @@ fn cncjs_runs_a_cam_file_with_arcs_to_the_steps_paw_send_gives() {
         .filter(|t| !t.starts_with("G4"))
         .collect();
     assert_eq!(texts, queued_lines(CAM), "every line once, in order");
+}
+
+#[test]
+fn cncjs_zeroes_the_work_origin_runs_the_job_there_and_parks_in_machine_coordinates() {
+    let dir = scratch("cncjs-zero");
+    let file = dir.join("cam.nc");
+    std::fs::write(&file, CAM).unwrap();
+    let cfg = dir.join("mill.toml");
+    std::fs::write(&cfg, "").unwrap();
+    let door = Door::start("--grbl", &["--config", cfg.to_str().unwrap()], &dir);
+    let seen = run_cncjs(&file, &door.pty, Some("zero"));
+    let (report, _) = door.finish();
+    // cncjs' "zero" at machine X10 Y20: WCO 10, 20, 0 and the work position 0, 0, 0.
+    let zeroed = &seen["zeroed"];
+    assert_eq!(zeroed["wco"]["x"], "10.000", "{seen}");
+    assert_eq!(zeroed["wco"]["y"], "20.000", "{seen}");
+    assert_eq!(zeroed["wpos"]["x"], "0.000", "{seen}");
+    // The job ends at work X0 Y0 Z5: machine 10, 20, 5; the macro parks at machine Z0.
+    assert_eq!(seen["jobEnd"]["wpos"]["z"], "5.000", "{seen}");
+    assert_eq!(seen["jobEnd"]["mpos"]["x"], "10.000", "{seen}");
+    assert_eq!(seen["parked"]["mpos"]["z"], "0.000", "{seen}");
+    assert_eq!(seen["parked"]["wpos"]["y"], "0.000", "{seen}");
+    assert_eq!(steps(&report)[..3], [800, 1600, 0], "80, 80, 400 steps/mm");
+    let kept = std::fs::read_to_string(dir.join("mill.offsets.toml")).unwrap();
+    assert!(kept.contains("G54 = [10.0, 20.0, 0.0]"), "{kept}");
 }
 
 #[test]
@@ -151,7 +174,7 @@ fn cncjs_holds_mid_job_stands_still_and_resumes_to_the_same_steps() {
     std::fs::write(&file, &text).unwrap();
     let want = send_steps(&file, &[], &dir);
     let door = Door::start("--grbl", &["--realtime"], &dir);
-    let seen = run_cncjs(&file, &door.pty, true);
+    let seen = run_cncjs(&file, &door.pty, Some("hold"));
     let (report, journal) = door.finish();
     let hold = &seen["holds"][0];
     assert_eq!(hold["state"], "Hold", "cncjs saw the hold: {seen}");

@@ -30,6 +30,8 @@ pub struct Summary {
     pub resends: usize,
     /// Starved stops on the board.
     pub starved: u32,
+    /// The work offsets in force at the end.
+    pub work_offsets: paw_host::report::WorkOffsets,
 }
 
 impl<T: Transport> Machine<T> {
@@ -58,6 +60,7 @@ impl<T: Transport> Machine<T> {
             overflows,
             resends,
             starved: s.starved,
+            work_offsets: paw_host::report::WorkOffsets::of(&self.interp.offsets()),
         })
     }
 }

@@ -1,6 +1,8 @@
 // Drives a real cncjs server (installed by the test) through its own socket.io API: open the
 // GRBL door's pseudo-terminal as a Grbl controller, load a G-code file, run it, and report
-// what cncjs saw. Usage: node cncjs.js CNCJS_DIR PORT GCODE_FILE [hold]
+// what cncjs saw. Usage: node cncjs.js CNCJS_DIR PORT GCODE_FILE [hold | zero]
+// `zero`: first jog to X10 Y20 and press "zero" as cncjs' buttons do (G10 L20 P1 X0 Y0 Z0),
+// then run the job in work coordinates, then a parking macro (G53 G0 Z0).
 // Prints one JSON line at the end: {"mpos": {...}, "activeState": ..., "sender": {...}, ...}.
 'use strict';
 const fs = require('fs');
@@ -41,6 +43,10 @@ let sender = null; // the sender's status once it has sent and had answered ever
 let started = false;
 let running = false;
 const holds = [];
+let zeroPhase = 0; // zero mode: 1 zeroing sent, 2 zeroed, 3 parking sent
+let zeroed = null;
+let parked = null;
+let jobEnd = null;
 
 function connect(tries) {
   const token = jwt.sign({ id: '', name: 'paw-test' }, secret, { expiresIn: '1h' });
@@ -59,7 +65,15 @@ function connect(tries) {
     setInterval(() => {
       if (!state || !state.status) return;
       if (mode === 'hold' && running) hold(socket, state);
-      if (running && workflow === 'idle' && sender && state.status.activeState === 'Idle') finish();
+      const idle = running && workflow === 'idle' && sender && state.status.activeState === 'Idle';
+      if (idle && mode === 'zero' && zeroPhase === 2) {
+        zeroPhase = 3;
+        jobEnd = { mpos: state.status.mpos, wpos: state.status.wpos };
+        socket.emit('command', port, 'gcode', 'G53 G0 Z0');
+      } else if (idle && zeroPhase === 3 && Number(state.status.mpos.z) === 0) {
+        parked = { mpos: state.status.mpos, wpos: state.status.wpos };
+        finish();
+      } else if (idle && mode !== 'zero') finish();
     }, 100);
     socket.emit('open', port, { controllerType: 'Grbl', baudrate: 115200 }, (err) => {
       if (err) fail(`open: ${err}`);
@@ -82,7 +96,16 @@ function connect(tries) {
   socket.on('controller:state', (type, s) => {
     state = s;
     const active = s && s.status && s.status.activeState;
-    if (!started && active === 'Idle') {
+    if (!started && active === 'Idle' && mode === 'zero' && zeroPhase === 0) {
+      zeroPhase = 1;
+      socket.emit('command', port, 'gcode', 'G0 X10 Y20\nG10 L20 P1 X0 Y0 Z0');
+    }
+    const wco = s && s.status && s.status.wco;
+    if (zeroPhase === 1 && active === 'Idle' && wco && Number(wco.x) === 10 && Number(wco.y) === 20) {
+      zeroPhase = 2;
+      zeroed = { wco: wco, wpos: s.status.wpos };
+    }
+    if (!started && active === 'Idle' && (mode !== 'zero' || zeroPhase === 2)) {
       started = true;
       socket.emit('command', port, 'gcode:load', 'job.nc', gcode, {}, (err) => {
         if (err) fail(`load: ${err}`);
@@ -122,6 +145,9 @@ function finish() {
     activeState: state.status.activeState,
     sender: { sent: sender.sent, received: sender.received, total: sender.total },
     holds,
+    zeroed,
+    jobEnd,
+    parked,
     log: process.env.PAW_DEBUG ? log : log.slice(-10),
     server: process.env.PAW_DEBUG ? serverLog : '',
   }));
