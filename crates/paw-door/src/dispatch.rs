@@ -175,7 +175,11 @@ impl<T: Transport> Machine<T> {
             };
             self.finished_lines += 1;
             if let Some(j) = self.journal.as_mut() {
-                let text = self.texts.iter().find(|t| t.0 == line).map_or("", |t| &t.1);
+                let text = self
+                    .texts
+                    .iter()
+                    .rfind(|t| t.0 == line)
+                    .map_or("", |t| &t.1);
                 let _ = writeln!(j, "{line}\t{text}");
             }
         }

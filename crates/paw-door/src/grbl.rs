@@ -55,6 +55,9 @@ pub struct Grbl {
     pub answered: usize,
 }
 
+/// Stands in the buffer for a line that was longer than it (no G-code has a NUL byte).
+const TOO_LONG: u8 = 0;
+
 fn mm3(p: [f64; 4]) -> String {
     format!("{:.3},{:.3},{:.3}", p[0], p[1], p[2])
 }
@@ -142,8 +145,22 @@ impl Grbl {
                 0x90..=0x97 => self.override_byte(b),
                 // Spindle overrides: paw's spindle power follows S only (reported at 100 %).
                 0x80..=0xff => {}
-                _ if self.discarding => self.discarding = b != b'\n' && b != b'\r',
+                // The rest of a line longer than the buffer: dropped up to its end, where a
+                // marker takes its place (answered `error:11` in turn, the next line read).
+                b'\n' | b'\r' if self.discarding => {
+                    self.discarding = false;
+                    self.rx.extend([TOO_LONG, b'\n']);
+                }
+                _ if self.discarding => {}
                 _ if self.rx.len() < RX_BUFFER => self.rx.push_back(b),
+                // A full buffer holding no line end is one line longer than the buffer.
+                _ if !self.rx.iter().any(|&c| c == b'\n' || c == b'\r') => {
+                    self.rx.clear();
+                    match b {
+                        b'\n' | b'\r' => self.rx.extend([TOO_LONG, b'\n']),
+                        _ => self.discarding = true,
+                    }
+                }
                 _ => self.overflows += 1,
             }
         }
@@ -271,15 +288,6 @@ impl Grbl {
         }
         while self.awaiting.is_none() && self.lock != Lock::Critical && m.has_room() {
             let Some(end) = self.rx.iter().position(|&b| b == b'\n' || b == b'\r') else {
-                if self.rx.len() == RX_BUFFER {
-                    // No line end in a full buffer: the line is too long for Grbl's buffer.
-                    self.rx.clear();
-                    self.discarding = true;
-                    self.error(
-                        code::OVERFLOW,
-                        "the line is longer than the 128-byte buffer",
-                    );
-                }
                 break;
             };
             let bytes: Vec<u8> = self.rx.drain(..=end).take(end).collect();
@@ -338,6 +346,14 @@ impl Grbl {
 
     fn line<T: Transport>(&mut self, m: &mut Machine<T>, text: &str) -> Result<(), ClientError> {
         self.line_no += 1;
+        if text.as_bytes() == [TOO_LONG] {
+            self.overflows += 1;
+            self.error(
+                code::OVERFLOW,
+                "the line is longer than the 128-byte buffer",
+            );
+            return Ok(());
+        }
         if text.is_empty() {
             self.ok();
             return Ok(());
@@ -358,6 +374,11 @@ impl Grbl {
                     self.awaiting = Some(self.line_no);
                 } else {
                     self.ok();
+                }
+                if taken.estop {
+                    // The board stands latched: G-code is locked out until `$X`, as in alarm.
+                    self.say("[MSG:paw: emergency stop (M112): '$X' to unlock]");
+                    self.lock = Lock::Alarm;
                 }
             }
             Err(msg) if code::is_soft_limit(&msg) && !self.check => {

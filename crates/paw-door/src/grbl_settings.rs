@@ -16,6 +16,21 @@ pub enum SettingError {
     /// `$0` outside what a driver's pulse can be.
     #[error("$0: {0} µs is outside 0.001…100 µs")]
     PulseRange(f64),
+    /// A mask setting ($3, $23) that is not a whole number of the axes' bits.
+    #[error("${0}: {1} is not an axis mask (a whole number 0…7: 1 X, 2 Y, 4 Z)")]
+    Mask(u32, f64),
+    /// A switch setting ($20, $21, $22) that is neither 0 nor 1.
+    #[error("${0}: {1} is not 0 (off) or 1 (on)")]
+    Flag(u32, f64),
+    /// A value that must be greater than zero.
+    #[error("${0}: {1} must be greater than zero")]
+    NotPositive(u32, f64),
+    /// A homing setting on a machine with no homing switch: it would do nothing.
+    #[error("${0} sets homing, and no axis has an endstop: it would do nothing (set one in the machine config, or $22=1)")]
+    NoHoming(u32),
+    /// A travel ($130…) of an axis with no endstop: soft limits need a homed origin.
+    #[error("${0} is the travel soft limits measure from home, and {1} has no endstop: it would do nothing")]
+    NoEndstop(u32, char),
     /// A setting Grbl has and paw keeps fixed.
     #[error("${0} is fixed on a paw board (docs/frontends.md)")]
     Fixed(u32),
@@ -83,12 +98,30 @@ pub fn read(cfg: &MachineConfig, n: u32) -> Option<f64> {
     })
 }
 
+/// Refuses a value of the wrong kind for setting `n`, and settings of what the machine lacks.
+fn check_kind(cfg: &MachineConfig, n: u32, v: f64) -> Result<(), SettingError> {
+    let homing = cfg.axes[..3].iter().any(|a| a.endstop.is_some());
+    match n {
+        3 | 23 if !(v.fract() == 0.0 && (0.0..=7.0).contains(&v)) => Err(SettingError::Mask(n, v)),
+        20..=22 if v != 0.0 && v != 1.0 => Err(SettingError::Flag(n, v)),
+        23..=27 if !homing => Err(SettingError::NoHoming(n)),
+        11 | 12 | 24 | 25 | 27 | 30 | 100..=133 if !(v > 0.0) => {
+            Err(SettingError::NotPositive(n, v))
+        }
+        130..=132 if cfg.axes[(n - 130) as usize].endstop.is_none() => Err(
+            SettingError::NoEndstop(n, ['X', 'Y', 'Z'][(n - 130) as usize]),
+        ),
+        _ => Ok(()),
+    }
+}
+
 /// Changes setting `n` to `v` in `cfg` (which then must still validate): the file edits that
 /// keep it ([`MachineConfig::edits`]), or why it cannot be written.
 pub fn write(cfg: &mut MachineConfig, n: u32, v: f64) -> Result<Vec<Edit>, SettingError> {
     if !v.is_finite() {
         return Err(SettingError::NotANumber(n, v));
     }
+    check_kind(cfg, n, v)?;
     let flag = v != 0.0;
     let bits = v as u32;
     let setting = match n {
@@ -183,4 +216,35 @@ pub fn write(cfg: &mut MachineConfig, n: u32, v: f64) -> Result<Vec<Edit>, Setti
     };
     cfg.validate()?;
     Ok(cfg.edits(setting))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn values_of_the_wrong_kind_are_refused_not_truncated() {
+        let mut cfg = MachineConfig::default();
+        cfg.axes[0].endstop = Some(Endstop::Min);
+        for (n, v) in [(3, -1.0), (3, 1.5), (23, 99.0), (21, 2.0), (110, 0.0)] {
+            let before = cfg.clone();
+            assert!(write(&mut cfg, n, v).is_err(), "${n}={v}");
+            assert_eq!(cfg, before, "${n}={v} changed nothing");
+        }
+        assert!(write(&mut cfg, 3, 5.0).is_ok());
+        assert!(cfg.axes[0].invert && !cfg.axes[1].invert && cfg.axes[2].invert);
+    }
+
+    #[test]
+    fn homing_settings_of_a_machine_without_switches_say_they_would_do_nothing() {
+        let mut cfg = MachineConfig::default();
+        for n in [24, 25, 27, 130] {
+            let e = write(&mut cfg, n, 100.0).unwrap_err();
+            assert!(e.to_string().contains("would do nothing"), "${n}: {e}");
+        }
+        cfg.axes[0].endstop = Some(Endstop::Min);
+        assert!(write(&mut cfg, 24, 100.0).is_ok());
+        assert!(write(&mut cfg, 130, 250.0).is_ok());
+        assert!(write(&mut cfg, 131, 250.0).is_err(), "Y has no endstop");
+    }
 }

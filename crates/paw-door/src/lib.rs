@@ -101,6 +101,8 @@ pub struct Taken {
     /// The line waits for the machine (M400, a homing or probing cycle): its answer comes
     /// with [`Happened::Done`] (or the cycle's failure).
     pub blocking: bool,
+    /// The line was an emergency stop (M112): the board stands latched.
+    pub estop: bool,
 }
 
 /// A board behind a door: the interpreter's modes, the lookahead window, the link.
@@ -306,6 +308,7 @@ impl<T: Transport> Machine<T> {
         Ok(Taken {
             warnings: warns,
             blocking: blocking && !check,
+            estop: !check && ops.contains(&Op::EmergencyStop),
         })
     }
 
@@ -368,6 +371,8 @@ impl<T: Transport> Machine<T> {
         self.streamer.clear();
         self.wait = None;
         self.running.clear();
+        // The journal lists lines of this session only: line numbers start again after it.
+        self.texts.clear();
         self.packer = Packer::new();
         self.client.connect(Duration::from_secs(5))?;
         // What the last session was told has been acted on.

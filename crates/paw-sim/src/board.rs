@@ -25,6 +25,12 @@ use crate::motor::DcMotor;
 use paw_proto::frame::MAX_FRAME;
 use paw_proto::transport::Transport;
 
+/// How long a board in virtual time waits for a host that promised a next move and went
+/// silent before it lets the move starve (a host that died): far longer than the link's
+/// longest retransmit backoff (1 s) or any stall a busy test machine gives a live host (a
+/// 2 s bound once starved a job on a loaded 2-core machine and changed its trace).
+pub const HOST_SILENCE: Duration = Duration::from_secs(30);
+
 /// The simulated board's tick rate, Hz (what the firmware runs under QEMU): the step
 /// interrupt's, the profile advancing every eighth tick.
 pub const SIM_TICK_HZ: u32 = 200_000;
@@ -397,10 +403,10 @@ impl SimBoard {
     }
 
     /// Virtual time only: the host promised a next move and has room to send it, and spoke
-    /// within the last 2 s (longer than the link's longest retransmit backoff, 1 s) — so wait
-    /// for it rather than starve on the host's latency or a lost frame.
+    /// within the last [`HOST_SILENCE`] — so wait for it rather than starve on the host's
+    /// latency, a lost frame or a machine too busy to run the host for a while.
     fn waits_for_host(&mut self) -> bool {
-        self.device.promised() && self.last_rx.elapsed() < Duration::from_secs(2)
+        self.device.promised() && self.last_rx.elapsed() < HOST_SILENCE
     }
 
     /// Serves the link on `io` until `stop` is set.
