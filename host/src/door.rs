@@ -55,11 +55,26 @@ pub struct ServeArgs {
     /// Stop after this many seconds (default: until interrupted).
     #[arg(long)]
     pub seconds: Option<f64>,
+    /// Answer the sender at the pace of a real UART at this baud rate (8N1: ten bits a
+    /// byte, both ways), as a board's USB-serial link would — senders that race their reader
+    /// and writer threads go wrong against answers that come back at once.
+    #[arg(long, value_name = "BAUD")]
+    pub pace: Option<u32>,
 }
 
 /// Runs `paw serve`.
 pub fn run(args: &ServeArgs) -> Result<()> {
     let cfg = load_config(args.config.as_deref())?;
+    if args.pace == Some(0) {
+        return Err(UsageError::arg("--pace", "a baud rate must be greater than zero").into());
+    }
+    if args.pace.is_some() && args.listen != "pty" {
+        return Err(UsageError::arg(
+            "--pace",
+            "paces the pseudo-terminal's line; TCP has no baud rate",
+        )
+        .into());
+    }
     if let Some(s) = args.seconds {
         if !(s > 0.0 && s <= 1.0e7) {
             return Err(UsageError::arg("--seconds", format!("{s} is not a time in s")).into());
@@ -96,21 +111,16 @@ pub fn run(args: &ServeArgs) -> Result<()> {
     let mut m = Machine::start(client, &cfg, journal)?;
     let saved = config_path(args.config.as_deref());
     m.keep_offsets(saved.as_deref().map(paw_gcode::config_file::offsets_path));
-    if saved.is_none() {
-        eprintln!(
-            "paw serve: no machine config file: work offsets set by G10, G28.1 or G30.1 last until paw serve ends (paw keeps them beside the config)"
-        );
-    }
     let summary = if args.grbl {
         m.grbl_dialect();
         let mut door = Grbl::new(saved);
-        serve(&mut door, &mut m, tcp, &stop, until)?;
+        serve(&mut door, &mut m, (tcp, args.pace), &stop, until)?;
         (door.answered, door.overflows, 0)
     } else {
         m.set_dialect(paw_gcode::Dialect::Marlin);
         let mut door = Marlin::new();
-        serve(&mut door, &mut m, tcp, &stop, until)?;
-        (0, 0, door.resends)
+        serve(&mut door, &mut m, (tcp, args.pace), &stop, until)?;
+        (door.answered, 0, door.resends)
     };
     finish(args, &mut m, summary)?;
     drop(m);
@@ -121,7 +131,7 @@ pub fn run(args: &ServeArgs) -> Result<()> {
 fn serve<D: Door>(
     door: &mut D,
     m: &mut Machine<paw_host::SerialTransport>,
-    tcp: Option<&str>,
+    (tcp, pace): (Option<&str>, Option<u32>),
     stop: &AtomicBool,
     until: Option<Instant>,
 ) -> Result<()> {
@@ -132,7 +142,7 @@ fn serve<D: Door>(
             println!("tcp:{}", l.local_addr()?);
             listen::serve_tcp(door, m, &l, stop, until)?;
         }
-        None => serve_pty(door, m, stop, until)?,
+        None => serve_pty(door, m, stop, until, pace)?,
     }
     Ok(())
 }
@@ -144,13 +154,45 @@ fn serve_pty<D: Door>(
     m: &mut Machine<paw_host::SerialTransport>,
     stop: &AtomicBool,
     until: Option<Instant>,
+    pace: Option<u32>,
 ) -> Result<()> {
-    let (mut io, slave, path) = paw_host::serial::pty_pair()?;
+    let (io, slave, path) = paw_host::serial::pty_pair()?;
     println!("{path}");
     // The sender may hang up and come back: the pty stays, so does the door.
-    listen::serve(door, m, &mut io, stop, until)?;
+    match pace {
+        Some(baud) => listen::serve(
+            door,
+            m,
+            &mut PacedLine(paw_sim::Paced::new(io, baud)),
+            stop,
+            until,
+        )?,
+        None => listen::serve(door, m, &mut { io }, stop, until)?,
+    };
     drop(slave);
     Ok(())
+}
+
+/// The door's pseudo-terminal at a UART's pace (`--pace`).
+struct PacedLine(paw_sim::Paced<paw_host::SerialTransport>);
+
+impl paw_proto::transport::Transport for PacedLine {
+    fn write_all(&mut self, bytes: &[u8]) -> std::io::Result<()> {
+        self.0.write_all(bytes)
+    }
+
+    fn read_available(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        self.0.read_available(buf)
+    }
+}
+
+impl listen::Sender for PacedLine {
+    /// Bytes on their way either side come due within a byte time or so: wait no longer
+    /// than a millisecond, so none is held back longer than the line would hold it.
+    fn wait(&mut self, timeout: Duration) -> std::io::Result<()> {
+        std::thread::sleep(timeout.min(Duration::from_millis(1)));
+        Ok(())
+    }
 }
 
 #[cfg(not(unix))]
@@ -159,6 +201,7 @@ fn serve_pty<D: Door>(
     _: &mut Machine<paw_host::SerialTransport>,
     _: &AtomicBool,
     _: Option<Instant>,
+    _: Option<u32>,
 ) -> Result<()> {
     Err(UsageError::arg(
         "--listen",

@@ -86,3 +86,42 @@ fn settings_of_the_wrong_kind_or_for_missing_switches_are_refused() {
     assert!(l.ask("$$").contains(&"$3=0".to_string()));
     door.finish();
 }
+
+#[test]
+fn the_marlin_door_counts_the_lines_it_answered_and_refuses_an_m110_that_does_not_fit() {
+    let dir = scratch("door-marlin-counts");
+    let door = Door::start("--marlin", &[], &dir);
+    let mut l = Line::open(&door.pty);
+    l.until(|x| x == "start");
+    l.until(|x| x.starts_with("echo:paw"));
+    let mut ask = |s: &str| {
+        l.write(format!("{s}\n").as_bytes());
+        l.until(|x| x.starts_with("ok"))
+    };
+    for bad in ["M110 N-5", "M110 N99999999999"] {
+        let got = ask(bad);
+        assert!(got[0].starts_with("Error:M110 N"), "{bad}: {got:?}");
+    }
+    assert_eq!(ask("M110 N7"), ["ok"]);
+    assert_eq!(ask(&common::door::numbered(8, "G1 X1 F600")), ["ok"]);
+    assert_eq!(ask("M400"), ["ok"]);
+    let (report, _) = door.finish();
+    assert_eq!(report["lines_answered"], 5);
+    assert_eq!(steps(&report)[0], 80);
+}
+
+#[test]
+fn with_pace_the_answers_take_at_least_the_time_a_uart_at_that_baud_needs() {
+    let dir = scratch("door-pace");
+    let door = Door::start("--grbl", &["--pace", "9600"], &dir);
+    let mut l = Line::open(&door.pty);
+    l.reset();
+    let t = std::time::Instant::now();
+    let got = l.ask("$$");
+    let elapsed = t.elapsed().as_secs_f64();
+    // Every byte both ways is ten bits on the line; the lines read lost only "\r\n".
+    let bytes: usize = got.iter().map(|x| x.len() + 2).sum::<usize>() + 3;
+    let line_time = bytes as f64 * 10.0 / 9600.0;
+    assert!(elapsed >= line_time * 0.95, "{elapsed:.3} s for {bytes} bytes at 9600 baud");
+    door.finish();
+}

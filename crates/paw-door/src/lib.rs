@@ -222,11 +222,15 @@ impl<T: Transport> Machine<T> {
         if now == self.offsets.1 {
             return Ok(());
         }
+        let first = self.offsets.1 == self.interp.config().offsets;
         self.offsets.1 = now;
         match &self.offsets.0 {
             Some(file) => {
                 paw_gcode::config_file::save_offsets(file, &now).map_err(|e| e.to_string())
             }
+            None if first => Err(
+                "no machine config file to keep them beside: they last until paw serve ends".into(),
+            ),
             None => Ok(()),
         }
     }

@@ -33,6 +33,8 @@ pub struct Marlin {
     out: Vec<u8>,
     /// `Resend:` requests sent.
     pub resends: usize,
+    /// Lines answered `ok`.
+    pub answered: usize,
     /// M112, M410 and M108 lines read and not yet acted on: Marlin's emergency parser acts on
     /// them as they arrive, ahead of every line buffered before them.
     emergency: Vec<&'static str>,
@@ -56,6 +58,18 @@ fn emergency_code(line: &str) -> Option<&'static str> {
     ["M112", "M410", "M108"]
         .into_iter()
         .find(|c| word.eq_ignore_ascii_case(c))
+}
+
+/// A line number a host may set with `M110`: 0 … 2³¹ − 1 (Marlin's 32-bit counter).
+fn line_number(n: i64) -> Result<i64, String> {
+    if (0..=i64::from(i32::MAX)).contains(&n) {
+        Ok(n)
+    } else {
+        Err(format!(
+            "Error:M110 N{n} is not a line number 0…{}",
+            i32::MAX
+        ))
+    }
 }
 
 /// What a numbered line is once its number and checksum are checked.
@@ -82,6 +96,7 @@ impl Marlin {
             halted: false,
             out: Vec::new(),
             resends: 0,
+            answered: 0,
             emergency: Vec::new(),
         };
         m.say("start");
@@ -100,6 +115,12 @@ impl Marlin {
     fn say(&mut self, line: &str) {
         self.out.extend_from_slice(line.as_bytes());
         self.out.push(b'\n');
+    }
+
+    /// A line's `ok` (with what follows it on the same line, as `ok T:0`), counted.
+    fn ok(&mut self, rest: &str) {
+        self.answered += 1;
+        self.say(&format!("ok{rest}"));
     }
 
     /// Takes bytes from the host.
@@ -164,7 +185,7 @@ impl Marlin {
                         self.last_n
                     ));
                     self.say(&format!("Resend: {}", self.last_n + 1));
-                    self.say("ok");
+                    self.ok("");
                 }
             }
             for h in m.pump()? {
@@ -179,7 +200,7 @@ impl Marlin {
             Happened::Done { line } => {
                 if self.awaiting.is_some_and(|a| a.0 == line) {
                     self.awaiting = None;
-                    self.say("ok");
+                    self.ok("");
                 }
             }
             Happened::HomingFailed { outcome, .. } => {
@@ -221,7 +242,7 @@ impl Marlin {
 
     fn finish_awaited(&mut self) {
         if self.awaiting.take().is_some() {
-            self.say("ok");
+            self.ok("");
         }
     }
 
@@ -265,12 +286,19 @@ impl Marlin {
                 self.resends += 1;
                 self.say(&format!("Error:{why}, Last Line: {}", self.last_n));
                 self.say(&format!("Resend: {}", self.last_n + 1));
-                self.say("ok");
+                self.ok("");
                 return Ok(());
             }
             Checked::Renumber(n) => {
-                self.last_n = n;
-                self.say("ok");
+                // `N-1 M110` (Printrun's reset) makes the next line 0.
+                match line_number(n + 1) {
+                    Ok(_) => self.last_n = n,
+                    Err(_) => self.say(&format!(
+                        "Error:N{n} M110 is not a line number -1…{}",
+                        i32::MAX - 1
+                    )),
+                }
+                self.ok("");
                 return Ok(());
             }
         };
@@ -288,11 +316,21 @@ impl Marlin {
             "M110" => {
                 // Unnumbered M110 N…: the next line is N + 1.
                 if let Some(n) = upper.split_whitespace().find_map(|w| w.strip_prefix('N')) {
-                    self.last_n = n.parse().unwrap_or(self.last_n);
+                    match n
+                        .parse::<i64>()
+                        .map_err(|_| n.to_string())
+                        .and_then(|v| line_number(v).map_err(|_| n.to_string()))
+                    {
+                        Ok(v) => self.last_n = v,
+                        Err(bad) => self.say(&format!(
+                            "Error:M110 N{bad} is not a line number 0…{}",
+                            i32::MAX
+                        )),
+                    }
                 }
-                self.say("ok");
+                self.ok("");
             }
-            "M105" => self.say("ok T:0"),
+            "M105" => self.ok(" T:0"),
             "M115" => {
                 self.say(&format!(
                     "FIRMWARE_NAME:paw {} (Marlin host protocol; no heaters) SOURCE_CODE_URL:docs/frontends.md PROTOCOL_VERSION:1.0 MACHINE_TYPE:paw EXTRUDER_COUNT:1",
@@ -309,7 +347,7 @@ impl Marlin {
                 ] {
                     self.say(&format!("Cap:{cap}:{on}"));
                 }
-                self.say("ok");
+                self.ok("");
             }
             "M114" => {
                 let p = m.planned();
@@ -325,7 +363,7 @@ impl Marlin {
                     s.steps[1],
                     s.steps[2]
                 ));
-                self.say("ok");
+                self.ok("");
             }
             // The emergency parser acted on these when they arrived (`run`); in their turn
             // they are only answered.
@@ -333,17 +371,17 @@ impl Marlin {
                 self.halted = true;
                 self.say("Error:Printer halted. kill() called! (M999 clears it)");
             }
-            "M410" | "M108" => self.say("ok"),
+            "M410" | "M108" => self.ok(""),
             "M999" => {
                 m.client.send(Command::Unlock, t)?;
                 m.reset()?;
                 self.halted = false;
-                self.say("ok");
+                self.ok("");
             }
             _ if self.halted => {
                 // Nothing runs; the `ok` lets a host that waits for it send M999.
                 self.say("Error:Printer halted. kill() called! (M999 clears it)");
-                self.say("ok");
+                self.ok("");
             }
             _ => match m.line(self.count, &text, false).map_err(|e| e.msg) {
                 Ok(taken) => {
@@ -354,16 +392,16 @@ impl Marlin {
                         self.awaiting = Some((self.count, Instant::now()));
                         self.keepalive = Instant::now();
                     } else {
-                        self.say("ok");
+                        self.ok("");
                     }
                 }
                 Err(msg) if msg.starts_with("unknown code") => {
                     self.say(&format!("echo:Unknown command: \"{text}\""));
-                    self.say("ok");
+                    self.ok("");
                 }
                 Err(msg) => {
                     self.say(&format!("Error:{msg}"));
-                    self.say("ok");
+                    self.ok("");
                 }
             },
         }
