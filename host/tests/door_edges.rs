@@ -122,6 +122,9 @@ fn with_pace_the_answers_take_at_least_the_time_a_uart_at_that_baud_needs() {
     // Every byte both ways is ten bits on the line; the lines read lost only "\r\n".
     let bytes: usize = got.iter().map(|x| x.len() + 2).sum::<usize>() + 3;
     let line_time = bytes as f64 * 10.0 / 9600.0;
-    assert!(elapsed >= line_time * 0.95, "{elapsed:.3} s for {bytes} bytes at 9600 baud");
+    assert!(
+        elapsed >= line_time * 0.95,
+        "{elapsed:.3} s for {bytes} bytes at 9600 baud"
+    );
     door.finish();
 }

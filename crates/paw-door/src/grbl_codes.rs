@@ -92,7 +92,7 @@ pub fn for_message(msg: &str) -> u8 {
         UNSUPPORTED_COORD_SYS
     } else if has("G43.1 takes Z only") {
         G43_DYNAMIC_AXIS
-    } else if has("G43.1 needs Z") {
+    } else if has("G43.1 needs Z") || has("needs axis words") {
         NO_AXIS_WORDS
     } else if has("G10 needs") || has("G4 needs") {
         VALUE_WORD_MISSING

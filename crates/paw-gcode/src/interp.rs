@@ -144,6 +144,11 @@ pub(crate) struct State {
     pub(crate) feed: Option<f64>,
     /// Column of the F word that set `feed` (for errors about the feed).
     pub(crate) feed_col: usize,
+    /// G93: F is the inverse of each move's time (1/min), given on every feed line.
+    pub(crate) inverse_time: bool,
+    /// This line's feed, mm/min, where it is not the modal one (G93's, from its F and the
+    /// motion's length).
+    pub(crate) line_feed: Option<f64>,
     pub(crate) spindle: crate::tools::Spindle,
     /// The modal spindle speed (S).
     pub(crate) spindle_speed: f64,
@@ -157,6 +162,8 @@ pub(crate) struct State {
     pub(crate) probe_count: usize,
     /// G4's P is seconds (Grbl) rather than milliseconds (Marlin, paw).
     pub(crate) p_seconds: bool,
+    /// G93's F on this line (1/min), if one was given.
+    pub(crate) inverse: Option<f64>,
     /// Arcs made into chords only as they are planned ([`crate::Planner`]): each checked
     /// whole here, then kept as its [`ArcMoves`] and where it goes among the line's operations.
     pub(crate) lazy_arcs: Option<Vec<(usize, ArcMoves)>>,
@@ -318,6 +325,8 @@ impl State {
             motion: None,
             feed: None,
             feed_col: 1,
+            inverse_time: false,
+            line_feed: None,
             spindle: crate::tools::Spindle::Off,
             spindle_speed: 0.0,
             ended: false,
@@ -326,6 +335,7 @@ impl State {
             probe_count: 0,
             p_seconds: false,
             lazy_arcs: None,
+            inverse: None,
         }
     }
 
@@ -395,7 +405,7 @@ struct StateSnapshot {
     pos: [f64; 4],
     off: crate::wcs::Offsets,
     offset: [f64; 4],
-    modes: (bool, bool, bool, usize, bool),
+    modes: (bool, bool, bool, usize, bool, bool),
     motion: Option<Motion>,
     feed: Option<f64>,
     spindle: (crate::tools::Spindle, f64),
@@ -409,7 +419,14 @@ impl StateSnapshot {
             pos: s.pos,
             off: s.off,
             offset: s.offset,
-            modes: (s.inch, s.relative, s.e_relative, s.plane, s.retract_to_r),
+            modes: (
+                s.inch,
+                s.relative,
+                s.e_relative,
+                s.plane,
+                s.retract_to_r,
+                s.inverse_time,
+            ),
             motion: s.motion,
             feed: s.feed,
             spindle: (s.spindle, s.spindle_speed),
@@ -421,7 +438,14 @@ impl StateSnapshot {
         s.pos = self.pos;
         s.off = self.off;
         s.offset = self.offset;
-        (s.inch, s.relative, s.e_relative, s.plane, s.retract_to_r) = self.modes;
+        (
+            s.inch,
+            s.relative,
+            s.e_relative,
+            s.plane,
+            s.retract_to_r,
+            s.inverse_time,
+        ) = self.modes;
         s.motion = self.motion;
         s.feed = self.feed;
         (s.spindle, s.spindle_speed) = self.spindle;
@@ -478,7 +502,7 @@ pub(crate) fn linear(
     let feed = if rapid {
         f64::INFINITY
     } else {
-        st.feed.unwrap_or(0.0)
+        st.line_feed.or(st.feed).unwrap_or(0.0)
     };
     if from != to {
         let d: [f64; 4] = core::array::from_fn(|k| to[k] - from[k]);
@@ -624,6 +648,17 @@ pub(crate) fn arc(
         .chord_points(st.cfg.arc_tolerance)
         .map_err(|m| (col, m.to_string()))?;
     let point = |(pt, frac)| chord_point(from, target, (a, b, c), pt, frac);
+    if let Some(inv) = st.inverse {
+        // G93: the whole arc takes 1/F minutes, every chord at the one feed that gives it.
+        let (mut at, mut length) = (from, 0.0);
+        for chord in chords.clone() {
+            let p = point(chord);
+            let d: [f64; 4] = core::array::from_fn(|k| p[k] - at[k]);
+            length += crate::lookahead::path_speed_cap(&d, &st.cfg).0;
+            at = p;
+        }
+        st.line_feed = Some(crate::line::inverse_feed(length, inv, col)?);
+    }
     if st.lazy_arcs.is_none() {
         for chord in chords {
             linear(st, point(chord), false, line, cols, ops)?;
@@ -631,7 +666,11 @@ pub(crate) fn arc(
         return Ok(());
     }
     // Every chord checked as it will run, none kept: they are made again as they are planned.
-    let (offset, feed, ramp) = (st.offset, st.feed.unwrap_or(0.0), st.cfg.ramp);
+    let (offset, feed, ramp) = (
+        st.offset,
+        st.line_feed.or(st.feed).unwrap_or(0.0),
+        st.cfg.ramp,
+    );
     let (mut made, mut one) = (ops.len(), Vec::with_capacity(1));
     for chord in chords.clone() {
         linear(st, point(chord), false, line, cols, &mut one)?;

@@ -39,7 +39,7 @@ fn unsupported_g(code: i64) -> Option<&'static str> {
         510 | 500 => "scaling",
         680 | 690 => "coordinate rotation",
         901 => "absolute arc centres",
-        930 | 950 => "feed modes other than G94",
+        950 => "feed per revolution",
         840..=890 => "canned cycles other than G81, G82 and G83",
         50..=59 => "splines",
         _ => return None,
@@ -73,7 +73,18 @@ pub(crate) fn line_ops(
     modes(st, &b, line, warns)?;
     unused(st, &b)?;
     let unit = st.unit();
-    if let Some((v, col)) = b.f {
+    st.inverse = None;
+    st.line_feed = None;
+    if let Some((v, col)) = b.f.filter(|_| st.inverse_time) {
+        if !(v > 0.0 && v.is_finite()) {
+            return Err((
+                col,
+                format!("inverse-time feed F{v} must be greater than zero"),
+            ));
+        }
+        st.inverse = Some(v);
+        st.feed_col = col;
+    } else if let Some((v, col)) = b.f {
         if !(v > 0.0) {
             return Err((col, format!("feed F{v} must be greater than zero")));
         }
@@ -185,7 +196,8 @@ fn modes(st: &mut State, b: &Block, line: usize, warns: &mut Vec<Warning>) -> Li
                 st.relative = true;
                 st.e_relative = true;
             }
-            (4, 911) | (5, 940) | (7, 400) | (13, _) => {}
+            (5, 930) | (5, 940) => st.inverse_time = code == 930,
+            (4, 911) | (7, 400) | (13, _) => {}
             (10, _) => st.retract_to_r = code == 990,
             (12, _) | (8, _) => {}
             _ => {
@@ -320,6 +332,11 @@ fn motion(st: &mut State, b: &Block, line: usize, ops: &mut Vec<Op>) -> LineResu
         None => return Ok(()),
     };
     let cols = columns(&b.axes, col);
+    let centre = b.ijk.iter().any(Option::is_some) || b.r.is_some();
+    if matches!(code, 0 | 10 | 20 | 30) && !b.any_axis() && !(code >= 20 && centre) {
+        // A motion code alone sets the mode for the lines after it (Grbl, LinuxCNC).
+        return set_motion(st, code, col);
+    }
     if let Some((_, gcol)) = b.machine {
         if !matches!(code, 0 | 10) {
             return Err((gcol, format!("G53 needs G0 or G1, not {}", name('G', code))));
@@ -334,13 +351,20 @@ fn motion(st: &mut State, b: &Block, line: usize, ops: &mut Vec<Op>) -> LineResu
         }
         0 | 10 => {
             let target = targets(st, b, unit);
-            if code == 10 && st.feed.is_none() {
+            if code == 10 && st.inverse_time {
+                let inv = inverse_f(st, col)?;
+                let d: [f64; 4] = core::array::from_fn(|k| target[k] - st.pos[k]);
+                let length = crate::lookahead::path_speed_cap(&d, &st.cfg).0;
+                st.line_feed = Some(inverse_feed(length, inv, col)?);
+            } else if code == 10 && st.feed.is_none() {
                 return Err((col, "G1 without a feed rate (F)".into()));
             }
             linear(st, target, code == 0, line, cols, ops)?;
         }
         20 | 30 => {
-            if st.feed.is_none() {
+            if st.inverse_time {
+                inverse_f(st, col)?;
+            } else if st.feed.is_none() {
                 return Err((col, "arc without a feed rate (F)".into()));
             }
             if let (Some((_, rcol)), true) = (b.r, b.ijk.iter().any(Option::is_some)) {
@@ -363,10 +387,37 @@ fn motion(st: &mut State, b: &Block, line: usize, ops: &mut Vec<Op>) -> LineResu
                 ops,
             )?;
         }
+        810..=830 if st.inverse_time => {
+            return Err((
+                col,
+                "canned cycles cannot run in inverse time (G93): G94 first".into(),
+            ))
+        }
         810..=830 => crate::drill::cycle(st, code, b, (line, col), was_drilling, ops)?,
         _ => {}
     }
     Ok(())
+}
+
+/// G93's F for this motion line, which it must give.
+fn inverse_f(st: &State, col: usize) -> Result<f64, (usize, String)> {
+    st.inverse.ok_or((
+        col,
+        "G93 (inverse time) needs a feed rate (F) on every G1, G2 and G3 line".into(),
+    ))
+}
+
+/// The feed (mm/min) that takes a path of `length` mm in 1/`inv` minutes (G93), within what a
+/// board can be told.
+pub(crate) fn inverse_feed(length: f64, inv: f64, col: usize) -> Result<f64, (usize, String)> {
+    let feed = length * inv;
+    if length > 0.0 && !(MIN_FEED..=MAX_FEED).contains(&feed) {
+        return Err((
+            col,
+            format!("inverse-time F{inv} over {length:.3} mm is a feed of {feed:.3} mm/min, outside the {MIN_FEED}…{MAX_FEED} a board can be told"),
+        ));
+    }
+    Ok(feed)
 }
 
 /// Where a move's named axes go (work mm), in the distance mode, or in machine coordinates

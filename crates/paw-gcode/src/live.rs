@@ -31,6 +31,8 @@ pub struct Modes {
     pub retract_to_r: bool,
     /// The tool length offset (G43.1), mm: 0 is G49.
     pub tool_length: f64,
+    /// G93 (inverse time) rather than G94.
+    pub inverse_time: bool,
 }
 
 /// A G-code interpreter fed one line at a time; modes, position and offsets carry over.
@@ -177,6 +179,7 @@ impl Interpreter {
             system: self.st.off.active,
             retract_to_r: self.st.retract_to_r,
             tool_length: self.st.off.tool_length,
+            inverse_time: self.st.inverse_time,
         }
     }
 }

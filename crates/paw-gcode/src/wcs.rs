@@ -210,6 +210,12 @@ pub(crate) fn g92(st: &mut State, code: i64, col: usize, b: &Block, unit: f64) -
         }),
         922 => st.change_offsets(|o| o.g92 = [0.0; 4]),
         923 => st.change_offsets(|o| o.g92 = o.g92_saved),
+        _ if !b.any_axis() && st.dialect == crate::Dialect::Grbl => {
+            return Err((
+                col,
+                "G92 needs axis words in Grbl's reading (paw's and Marlin's bare G92 sets every axis to 0)".into(),
+            ));
+        }
         _ => {
             let machine = st.machine();
             let mut g92 = st.off.g92;

@@ -284,3 +284,45 @@ fn an_interpreter_started_where_the_board_stands_keeps_that_machine_position_und
     let it = Interpreter::new("t", &cfg, [5.0, 6.0, 7.0, 0.0]);
     assert_eq!(it.machine_position(), [5.0, 6.0, 7.0, 0.0]);
 }
+
+#[test]
+fn g93_makes_each_feed_move_take_one_over_f_minutes_and_wants_f_on_every_line() {
+    // 30 mm at F2 (1/min): half a minute, so 60 mm/min; a quarter circle of radius 10 at F4.
+    let m: Vec<f64> = ops("G93 G1 X30 F2\nG2 X40 Y-10 I0 J-10 F4\nG94 G1 X0 F600\n")
+        .iter()
+        .filter_map(|o| match o {
+            Op::Move(m) => Some(m.feed),
+            _ => None,
+        })
+        .collect();
+    assert!((m[0] - 60.0).abs() < 1e-9, "{m:?}");
+    let arc_len = 10.0 * std::f64::consts::FRAC_PI_2;
+    assert!(m[1..m.len() - 1].iter().all(|f| (f - m[1]).abs() < 1e-9));
+    assert!((m[1] - arc_len * 4.0).abs() < 0.01 * m[1], "{m:?}");
+    assert_eq!(*m.last().unwrap(), 600.0);
+    assert!(error("G93 G1 X1 F2\nG1 X2").contains("needs a feed rate (F) on every"));
+    assert!(error("G93 G81 X1 Z-1 R1 F2").contains("inverse time"));
+}
+
+#[test]
+fn a_motion_code_alone_sets_the_mode_for_the_lines_after_it() {
+    assert!(near(
+        after(Dialect::Grbl, "G1\nX5 F100"),
+        [5.0, 0.0, 0.0, 0.0]
+    ));
+    assert!(near(
+        after(Dialect::Grbl, "G2\nG0 X1"),
+        [1.0, 0.0, 0.0, 0.0]
+    ));
+    // A full circle needs no axis words: its centre is given.
+    assert!(ops("G2 I5 F100\n").len() > 10);
+}
+
+#[test]
+fn a_bare_g92_is_refused_in_grbls_reading_and_zeroes_every_axis_in_paws() {
+    assert!(error("G0 X5\nG92").contains("G92 needs axis words"));
+    let mut it = Interpreter::new("t", &MachineConfig::default(), [0.0; 4]);
+    it.line(1, Ok("G0 X5")).unwrap();
+    it.line(2, Ok("G92")).unwrap();
+    assert_eq!(it.offsets().g92[0], 5.0);
+}

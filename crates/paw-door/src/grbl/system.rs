@@ -59,12 +59,13 @@ impl Grbl {
             "G" => {
                 let g = m.interp.modes();
                 self.say(&format!(
-                    "[GC:{} {} G{} G{} G{} G94 M{} M9 T0 F{} S{}]",
+                    "[GC:{} {} G{} G{} G{} G{} M{} M9 T0 F{} S{}]",
                     motion_name(g.motion),
                     paw_gcode::wcs::SYSTEMS[g.system],
                     17 + g.plane,
                     if g.inch { 20 } else { 21 },
                     if g.relative { 91 } else { 90 },
+                    if g.inverse_time { 93 } else { 94 },
                     g.spindle,
                     fmt_setting(g.feed),
                     fmt_setting(g.spindle_speed)
