@@ -35,6 +35,21 @@ pub struct Modes {
     pub inverse_time: bool,
 }
 
+/// The column of a `*` outside comments, if the line has one.
+fn star_column(text: &str) -> Option<usize> {
+    let mut depth = false;
+    for (i, c) in text.chars().enumerate() {
+        match c {
+            ';' if !depth => return None,
+            '(' => depth = true,
+            ')' => depth = false,
+            '*' if !depth => return Some(i + 1),
+            _ => {}
+        }
+    }
+    None
+}
+
 /// A G-code interpreter fed one line at a time; modes, position and offsets carry over.
 #[derive(Clone)]
 pub struct Interpreter {
@@ -90,6 +105,16 @@ impl Interpreter {
             self.st.ended = self.st.percent;
             self.st.percent = true;
             return Ok(());
+        }
+        if self.st.dialect == crate::Dialect::Grbl {
+            if let Ok(t) = line {
+                if let Some(col) = star_column(t) {
+                    return Err(err((
+                        col,
+                        "`*` is not G-code in Grbl's reading (checksums are Marlin's)".into(),
+                    )));
+                }
+            }
         }
         let words = line.and_then(lex_line).map_err(err)?;
         self.st.run_line_into(&words, n, out).map_err(err)
