@@ -191,7 +191,7 @@ fn paw_console_runs_lines_with_modal_state_answers_each_and_runs_nothing_of_a_ba
         [
             "ok",
             "ok",
-            "error: unknown word `Q`",
+            "error: Q is read only by G83 (the peck depth): nothing on this line uses it",
             "ok",
             "Idle X10.000 Y0.000 Z0.000 E0.000 queue 0"
         ],
