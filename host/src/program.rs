@@ -23,6 +23,8 @@ pub struct CheckMode {
     pub timeline: bool,
     /// No progress bar.
     pub quiet: bool,
+    /// The check is a send's: a refusal says nothing was sent.
+    pub sending: bool,
 }
 
 /// Checks `plan`'s whole file; errors (all of them) make it unusable unless `lenient`, and so
@@ -83,12 +85,13 @@ pub fn check(plan: &Plan, mode: CheckMode) -> Result<Outline> {
     if o.errors > SHOWN_ERRORS {
         eprintln!("{file}: and {} more errors", o.errors - SHOWN_ERRORS);
     }
+    let then = if mode.sending { ": nothing sent" } else { "" };
     if o.errors > 0 && !mode.lenient {
-        return Err(anyhow!("{} error(s) in {file}: nothing sent", o.errors));
+        return Err(anyhow!("{} error(s) in {file}{then}", o.errors));
     }
     if let Some((line, code)) = o.refused {
         return Err(anyhow!(
-            "{file}:{line}: the board would refuse this line ({code:?}): nothing sent"
+            "{file}:{line}: the board would refuse this line ({code:?}){then}"
         ));
     }
     if let Some(n) = plan.from_line {

@@ -121,7 +121,7 @@ pub fn check(file: &Path, config: Option<&Path>, show_config: bool) -> Result<()
     let o = crate::program::check(&plan(file, &cfg, SIM_TICK_HZ, [0.0; 4]), mode)?;
     say_step_rate_cap(&o);
     println!(
-        "{}: ok — {} moves, {} warnings, planned {:.1} s",
+        "{}: ok — {} moves, {} warnings, planned {:.2} s",
         name(file),
         o.moves,
         o.warnings.total,
@@ -184,6 +184,7 @@ pub fn send(args: &SendArgs) -> Result<()> {
         warn: true,
         timeline: args.plot.is_some(),
         quiet: args.quiet,
+        sending: true,
     };
     let mut outline = match once {
         true => None,

@@ -66,7 +66,10 @@ fn checking_dev_zero_within_a_64_mb_cap_stops_at_the_line_limit_and_names_it() {
         err.contains("/dev/zero:1:1: the line is longer than 4194304 bytes (4 MiB)"),
         "{err}"
     );
-    assert!(err.contains("nothing sent"), "{err}");
+    assert!(
+        !err.contains("nothing sent"),
+        "paw check never sends: {err}"
+    );
 }
 
 #[test]

@@ -92,8 +92,12 @@ fn check(text: &str, config: Option<&str>) -> (Option<i32>, String) {
         std::fs::write(&p, c).unwrap();
         args.extend(["--config".to_string(), p.display().to_string()]);
     }
-    let args: Vec<&str> = args.iter().map(String::as_str).collect();
-    let o = paw(&args);
+    let argv: Vec<&str> = args.iter().map(String::as_str).collect();
+    let o = paw(&argv);
+    let _ = std::fs::remove_file(&file);
+    if config.is_some() {
+        let _ = std::fs::remove_file(&args[3]);
+    }
     (
         o.status.code(),
         String::from_utf8_lossy(&o.stderr).into_owned(),

@@ -93,7 +93,13 @@ impl Arc {
             return Err(ArcError::Unusable { radius: r });
         }
         let sweep = self.sweep();
-        let tol = tolerance.max(1e-6).min(r);
+        // The config refuses tolerances outside its range; a caller's own is held to it too.
+        let tol = tolerance
+            .clamp(
+                *crate::config::ARC_TOLERANCE.start(),
+                *crate::config::ARC_TOLERANCE.end(),
+            )
+            .min(r);
         // A chord of angle θ deviates r(1 − cos θ/2) from the arc.
         let theta = 2.0 * (1.0 - tol / r).acos();
         let needed = (sweep.abs() / theta).ceil();

@@ -96,6 +96,7 @@ struct AxisFile {
     max_feed: Option<f64>,
     max_accel: Option<f64>,
     max_jerk: Option<f64>,
+    #[serde(default, deserialize_with = "two_values")]
     soft_limits: Option<(f64, f64)>,
     invert: Option<bool>,
     driver: Option<paw_hal::Driver>,
@@ -108,6 +109,18 @@ struct AxisFile {
     pull_off: Option<f64>,
     home_position: Option<f64>,
     travel: Option<f64>,
+}
+
+/// `[min, max]`: exactly two numbers (a third is refused, not dropped).
+fn two_values<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<(f64, f64)>, D::Error> {
+    let v = Vec::<f64>::deserialize(d)?;
+    match v[..] {
+        [lo, hi] => Ok(Some((lo, hi))),
+        _ => Err(serde::de::Error::custom(format!(
+            "soft_limits takes two values, [min, max]; this gives {}",
+            v.len()
+        ))),
+    }
 }
 
 impl AxisFile {
@@ -318,6 +331,11 @@ pub struct MachineConfig {
     pub offsets: crate::wcs::Stored,
 }
 
+/// The chord tolerances an arc may have, mm: the range Grbl's `$12` is used in, widened.
+pub const ARC_TOLERANCE: core::ops::RangeInclusive<f64> = 0.000_001..=1.0;
+/// The largest junction deviation, mm (Grbl's `$11` is 0.01 by default; 5 mm is no corner).
+pub const MAX_JUNCTION_DEVIATION: f64 = 5.0;
+
 impl Default for MachineConfig {
     fn default() -> Self {
         Self {
@@ -499,6 +517,12 @@ impl MachineConfig {
                 }
             }
             if let Some((lo, hi)) = a.soft_limits {
+                if !(lo.is_finite() && hi.is_finite()) {
+                    return Err(ConfigError::value(
+                        format!("axis.{name}.soft_limits"),
+                        "the limits must be finite numbers",
+                    ));
+                }
                 if !(lo < hi) {
                     return Err(ConfigError::value(
                         format!("axis.{name}.soft_limits"),
@@ -591,16 +615,24 @@ impl MachineConfig {
         if !(0.0..=0.5).contains(&self.ramp) {
             return Err(ConfigError::value("ramp", "must be in [0, 0.5]"));
         }
-        if !(self.junction_deviation > 0.0) {
+        if !(self.junction_deviation > 0.0 && self.junction_deviation <= MAX_JUNCTION_DEVIATION) {
             return Err(ConfigError::value(
                 "junction_deviation",
-                "must be greater than zero",
+                format!(
+                    "{} is outside (0, {MAX_JUNCTION_DEVIATION}] mm",
+                    self.junction_deviation
+                ),
             ));
         }
-        if !(self.arc_tolerance > 0.0) {
+        if !(ARC_TOLERANCE.contains(&self.arc_tolerance)) {
             return Err(ConfigError::value(
                 "arc_tolerance",
-                "must be greater than zero",
+                format!(
+                    "{} is outside {}…{} mm (finer is below what a step resolves; coarser is no longer the arc)",
+                    self.arc_tolerance,
+                    ARC_TOLERANCE.start(),
+                    ARC_TOLERANCE.end()
+                ),
             ));
         }
         Ok(())

@@ -162,6 +162,9 @@ pub(crate) struct State {
     pub(crate) probe_count: usize,
     /// G4's P is seconds (Grbl) rather than milliseconds (Marlin, paw).
     pub(crate) p_seconds: bool,
+    /// The board's drivers, for axes whose config leaves the driver to the board (M350 is
+    /// held to what they can select).
+    pub(crate) board_drivers: Option<[paw_hal::Driver; 4]>,
     /// G93's F on this line (1/min), if one was given.
     pub(crate) inverse: Option<f64>,
     /// Arcs made into chords only as they are planned ([`crate::Planner`]): each checked
@@ -249,6 +252,7 @@ pub fn parse_bytes_probed(
         });
         return prog;
     }
+    let bytes = bytes.strip_prefix(crate::source::BOM).unwrap_or(bytes);
     let lines = split_lines(bytes).map(|line| {
         if line.len() > MAX_LINE_BYTES {
             return Err((
@@ -336,6 +340,7 @@ impl State {
             p_seconds: false,
             lazy_arcs: None,
             inverse: None,
+            board_drivers: None,
         }
     }
 
@@ -730,8 +735,8 @@ pub(crate) fn configure(
                 if v.fract() != 0.0 || paw_plan::Microstep::new(d).is_err() {
                     return Err((c, format!("microstep {v} is not one of 1, 2, 4, … 256")));
                 }
-                crate::config::check_microstep(st.cfg.axes[k].driver, d)
-                    .map_err(|e| (c, e.to_string()))?;
+                let driver = st.cfg.axes[k].driver.or(st.board_drivers.map(|b| b[k]));
+                crate::config::check_microstep(driver, d).map_err(|e| (c, e.to_string()))?;
                 // The motor's steps per mm stay; the driver counts d/old as many.
                 let ax = &mut std::sync::Arc::make_mut(&mut st.cfg).axes[k];
                 ax.steps_per_mm *= f64::from(d) / f64::from(ax.microstep);

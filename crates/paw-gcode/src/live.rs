@@ -136,6 +136,11 @@ impl Interpreter {
             .unwrap_or_default()
     }
 
+    /// Holds `M350` on axes whose config names no driver to the board's `drivers`.
+    pub fn set_board_drivers(&mut self, drivers: [paw_hal::Driver; 4]) {
+        self.st.board_drivers = Some(drivers);
+    }
+
     /// Reads the codes the dialects differ on as `dialect` does (G28, G30, G4's P: docs/gcode.md).
     pub fn set_dialect(&mut self, dialect: crate::Dialect) {
         self.st.dialect = dialect;

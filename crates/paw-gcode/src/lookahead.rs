@@ -164,7 +164,9 @@ pub fn limits(mv: &Move, cfg: &MachineConfig, tick_hz: u32) -> Planned {
     // The wire carries thousandths of mm/min; plan with the value the device will use.
     let feed = (mv.feed.min(l.speed) * 1000.0).floor().max(1.0) / 1000.0;
     let v_max = (feed / 60.0).min(rate_cap);
-    let capped = (rate_cap < feed / 60.0).then_some(axis);
+    // Told only where the cap takes something a user would notice (0.1 %), not the step
+    // rate's own margin of a millionth: "15000 capped at 15000" says nothing.
+    let capped = (rate_cap < feed / 60.0 * (1.0 - 1e-3)).then_some(axis);
     let accel = l.accel.min(1.0e6);
     // The ramp travels as a byte (1/255); plan with the value the device will use.
     let p = (ramp_byte(mv.ramp) as f64 / 255.0).min(0.5);

@@ -101,7 +101,15 @@ impl<R: BufRead> LineReader<R> {
         }
         match self.fill() {
             Ok(false) => None,
-            Ok(true) => Some(Ok((self.line, text(&self.buf)))),
+            Ok(true) => {
+                // A UTF-8 byte-order mark (some Windows editors write one) is not text.
+                let bom = if self.line == 1 && self.buf.starts_with(BOM) {
+                    BOM.len()
+                } else {
+                    0
+                };
+                Some(Ok((self.line, text(&self.buf[bom..]))))
+            }
             Err(e) => {
                 self.failed = true;
                 Some(Err(e))
@@ -192,6 +200,9 @@ pub enum Event {
     Stopped(ReadError),
 }
 
+/// The UTF-8 byte-order mark, skipped at the start of a file.
+pub(crate) const BOM: &[u8] = b"\xEF\xBB\xBF";
+
 /// A program planned as it is read: lines → the interpreter → the lookahead → steps, with the
 /// configuration sent first. What it holds is a line's operations, the lookahead's window of
 /// moves (see [`Streamer::exact`]) and the steps ready to run.
@@ -274,6 +285,11 @@ impl<R: BufRead> Planner<R> {
     /// The last line that gave an operation, so far.
     pub fn last_op_line(&self) -> usize {
         self.last_op_line
+    }
+
+    /// Holds `M350` on axes whose config names no driver to the board's `drivers`.
+    pub fn set_board_drivers(&mut self, drivers: [paw_hal::Driver; 4]) {
+        self.interp.set_board_drivers(drivers);
     }
 
     /// The work offsets in force after the lines read so far.

@@ -39,7 +39,8 @@ impl Plan {
         lines: Lines,
         probes: &[[f64; 4]],
     ) -> Planner<Box<dyn std::io::BufRead + Send>> {
-        let p = Planner::new(lines, &self.cfg, self.tick_hz, (self.start, probes));
+        let mut p = Planner::new(lines, &self.cfg, self.tick_hz, (self.start, probes));
+        p.set_board_drivers(self.drivers);
         match self.from_line {
             Some(n) => p.from_line(n, self.start),
             None => p,
@@ -156,6 +157,7 @@ pub fn check_lines<R: std::io::BufRead>(
     drivers: [Driver; AXES],
 ) -> Outline {
     let mut p = Planner::new(lines, cfg, tick_hz, ([0.0; 4], &[]));
+    p.set_board_drivers(drivers);
     let mut c = Checker::new(tick_hz, drivers, false);
     while let Some(e) = p.next_event() {
         c.take(e);

@@ -1,0 +1,74 @@
+//! What a careful user tripped on (issue 32), each as that user met it: errors that name the
+//! wrong thing, a check that said it sent nothing, a byte-order mark, flags that were ignored.
+
+mod common;
+
+use common::{paw, scratch};
+
+fn run(args: &[&str]) -> (bool, String, String) {
+    let o = paw(args);
+    (
+        o.status.success(),
+        String::from_utf8_lossy(&o.stdout).into_owned(),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn an_unsupported_microstep_names_its_line_column_driver_and_divisors() {
+    let dir = scratch("careful-microstep");
+    let g = dir.join("t.gcode");
+    std::fs::write(&g, "G1 X1 F100\nM350 X32\n").unwrap();
+    let (ok, _, err) = run(&["check", g.to_str().unwrap()]);
+    assert!(!ok);
+    assert!(
+        err.contains(
+            "t.gcode:2:6: 32 is not a divisor the a4988 driver can select (1, 2, 4, 8, 16)"
+        ),
+        "{err}"
+    );
+    let cfg = dir.join("m.toml");
+    std::fs::write(&cfg, "[axis.x]\nmicrostep = 32\n").unwrap();
+    let (ok, _, err) = run(&[
+        "check",
+        g.to_str().unwrap(),
+        "--config",
+        cfg.to_str().unwrap(),
+    ]);
+    assert!(!ok);
+    assert!(
+        err.contains("m.toml: axis.x.microstep: 32 is not a divisor the a4988 driver"),
+        "{err}"
+    );
+    assert!(!err.contains(":0:"), "no line 0: {err}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn paw_check_never_says_nothing_sent_and_prints_the_planned_time_as_paw_send_does() {
+    let dir = scratch("careful-check");
+    let bad = dir.join("bad.gcode");
+    std::fs::write(&bad, "G1 X1 F100\nG1 X2 Q1\n").unwrap();
+    let (ok, _, err) = run(&["check", bad.to_str().unwrap()]);
+    assert!(!ok && err.contains("1 error(s) in"), "{err}");
+    assert!(!err.contains("nothing sent"), "{err}");
+    let good = dir.join("good.gcode");
+    // A dwell of 0.85 s: `paw check` once said "planned 0.9 s".
+    std::fs::write(&good, "G4 P850\n").unwrap();
+    let (ok, out, _) = run(&["check", good.to_str().unwrap()]);
+    assert!(ok && out.contains("planned 0.85 s"), "{out}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_byte_order_mark_at_the_start_of_a_file_is_skipped() {
+    let dir = scratch("careful-bom");
+    let f = dir.join("bom.gcode");
+    std::fs::write(&f, b"\xEF\xBB\xBFG21\nG1 X1 F100\n").unwrap();
+    let (ok, out, err) = run(&["check", f.to_str().unwrap()]);
+    assert!(ok, "{err}");
+    assert!(out.contains("1 moves"), "{out}");
+    let (ok, _, err) = run(&["send", f.to_str().unwrap(), "--quiet"]);
+    assert!(ok, "{err}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
