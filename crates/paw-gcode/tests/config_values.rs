@@ -64,3 +64,13 @@ fn a_feed_the_step_rate_allows_to_within_its_margin_is_not_called_capped() {
         Some(0)
     );
 }
+
+#[test]
+fn the_sample_config_in_the_docs_is_one_the_config_reads() {
+    let doc = include_str!("../../../docs/gcode.md");
+    let start = doc.find("```toml\nport = ").expect("the sample config") + "```toml\n".len();
+    let text = &doc[start..start + doc[start..].find("```").unwrap()];
+    // Every key once, each in its table (top-level keys under `[axis.x]` were refused).
+    let cfg = MachineConfig::from_toml("docs/gcode.md", text);
+    assert!(cfg.is_ok(), "{:?}", cfg.err().map(|e| e.to_string()));
+}
