@@ -54,6 +54,13 @@ pub fn run(args: &FlashArgs) -> Result<()> {
         }
         other => other.into(),
     })?;
+    if image.entry.is_some() && args.address.is_some() {
+        return Err(UsageError::arg(
+            "--address",
+            "an ELF carries its own load addresses; --address places a raw .bin image",
+        )
+        .into());
+    }
     let io = SerialTransport::open_even(&args.port, args.baud)
         .with_context(|| format!("opening {}", args.port))?;
     let bar = if args.quiet {

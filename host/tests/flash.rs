@@ -329,6 +329,19 @@ fn an_image_starting_inside_a_sector_is_refused_so_the_vector_table_survives() {
 }
 
 #[test]
+fn an_elf_with_an_address_is_refused_naming_why_and_nothing_is_written() {
+    let sim = Sim::start(programmed());
+    let o = paw_flash(&firmware(), &sim.path, &["--address", "0x08020000"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("--address") && err.contains("an ELF carries its own load addresses"),
+        "{err}"
+    );
+    assert!(sim.finish().flash.mem.iter().all(|&b| b == 0x00));
+}
+
+#[test]
 fn an_elf_for_another_architecture_is_refused_and_nothing_is_written() {
     // The paw binary itself: an x86-64 ELF.
     let sim = Sim::start(programmed());

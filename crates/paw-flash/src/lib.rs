@@ -69,6 +69,49 @@ pub enum FlashError {
     Io(#[from] std::io::Error),
 }
 
+/// Refuses an image whose pieces overlap, or whose first piece in a sector starts inside it:
+/// erasing is by whole sector, so that piece (at 0x0800_0100, or at 0x0802_0100 after a gap)
+/// would wipe bytes before it the image was not asked to touch — the vector table, another
+/// program's data. Gaps between pieces within a sector the image already starts in (the
+/// alignment between .rodata and .data) and the bytes after the image's end in its last
+/// sector are erased, as every flashing tool does.
+fn check_layout(path: &Path, chunks: &[Chunk]) -> Result<(), FlashError> {
+    let end = |c: &Chunk| u64::from(c.addr) + c.data.len() as u64;
+    for w in chunks.windows(2) {
+        if u64::from(w[1].addr) < end(&w[0]) {
+            return Err(FlashError::Image(format!(
+                "{}: two load segments overlap at {:#010x}..{:#010x}: nothing written",
+                path.display(),
+                w[1].addr,
+                end(&w[0]).min(end(&w[1]))
+            )));
+        }
+    }
+    for (i, c) in chunks.iter().enumerate() {
+        let Some(&(a, size)) = sectors()
+            .iter()
+            .find(|&&(a, s)| a <= c.addr && c.addr < a + s)
+        else {
+            continue;
+        };
+        // A piece after another in the same sector (an alignment gap between .rodata and
+        // .data) lies in a sector the image erases anyway, from the image's own start on.
+        let shared = i > 0 && end(&chunks[i - 1]) > u64::from(a);
+        if a != c.addr && !shared {
+            return Err(FlashError::Image(format!(
+                "{}: a segment starts at {:#010x}, inside sector {a:#010x}..{:#010x}: erasing it \
+                 would destroy the {} bytes before it, which the image does not hold: nothing \
+                 written (start each segment at a sector boundary, or right after the one before)",
+                path.display(),
+                c.addr,
+                a + size,
+                c.addr - a
+            )));
+        }
+    }
+    Ok(())
+}
+
 /// A contiguous piece of the image.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Chunk {
@@ -165,24 +208,7 @@ impl Image {
         }
         let mut image = image;
         image.chunks.retain(|c| !c.data.is_empty());
-        // Erasing is by whole sector: an image that starts inside one would wipe the bytes
-        // before it (at 0x0800_0100, the vector table), which it does not hold.
-        let start = image.chunks[0].addr;
-        if let Some(&(a, s)) = sectors()
-            .iter()
-            .find(|&&(a, s)| a <= start && start < a + s)
-        {
-            if a != start {
-                return Err(FlashError::Image(format!(
-                    "{}: starts at {start:#010x}, inside sector {:#010x}..{:#010x}: erasing it \
-                     would destroy the {} bytes before the image; start at a sector boundary",
-                    path.display(),
-                    a,
-                    a + s,
-                    start - a
-                )));
-            }
-        }
+        check_layout(path, &image.chunks)?;
         Ok(image)
     }
 
