@@ -17,7 +17,7 @@ use crate::config::load_config;
 /// Options of `paw jog`.
 #[derive(Debug, clap::Args)]
 pub struct JogArgs {
-    /// Serial port (or pseudo-terminal) of the board; with --arm, the simulated board when
+    /// Serial port (or pseudo-terminal) of the board; the simulated board when
     /// absent.
     #[arg(long)]
     pub port: Option<String>,
@@ -66,23 +66,29 @@ pub fn run(args: &JogArgs) -> Result<()> {
     if args.arm.is_some() {
         return crate::jog_arm::run(args);
     }
-    let port = args.port.clone().ok_or_else(|| {
-        crate::UsageError::new("paw jog needs --port (or --arm, which can jog the simulated arm)")
-    })?;
-    let board = crate::serve::PortArgs {
-        port,
-        baud: args.baud,
-    };
     let cfg = load_config(args.config.as_deref())?;
-    let (mut client, _) = board.connect()?;
+    // No --port: the simulated board, as `paw send` starts one (on the wall clock: a jog is
+    // watched as it moves).
+    let sim = paw_host::SimOptions {
+        realtime: true,
+        ..paw_host::SimOptions::machine(&cfg)
+    };
+    let mut board = paw_host::Board::open(args.port.as_deref(), args.baud, sim)?;
+    if board.is_simulated() {
+        eprintln!("no --port: jogging the simulated board on {}", board.path);
+    }
+    let client = &mut board.client;
+    client.connect(Duration::from_secs(3))?;
     let s = args
         .takeover
-        .claim(&mut client, &std::sync::atomic::AtomicBool::new(false))?;
-    if std::io::stdin().is_terminal() {
-        keys(&mut client, &cfg, &s)
+        .claim(client, &std::sync::atomic::AtomicBool::new(false))?;
+    let r = if std::io::stdin().is_terminal() {
+        keys(client, &cfg, &s)
     } else {
-        lines(&mut client, &cfg, std::io::BufReader::new(std::io::stdin()))
-    }
+        lines(client, &cfg, std::io::BufReader::new(std::io::stdin()))
+    };
+    board.close();
+    r
 }
 
 /// The position of `s` in mm.

@@ -105,6 +105,10 @@ pub fn run(args: &JogArgs) -> Result<()> {
     let errors: Vec<String> = client.refusals();
     conn.close();
     let max_lag_s = targets.iter().filter_map(|t| t.lag_s).fold(0.0, f64::max);
+    let (count, refused) = (
+        targets.len(),
+        targets.iter().filter(|t| t.refused.is_some()).count(),
+    );
     println!(
         "{} targets, {} refused; lag at most {:.3} s (T_nav {} s)",
         targets.len(),
@@ -123,10 +127,14 @@ pub fn run(args: &JogArgs) -> Result<()> {
         };
         std::fs::write(p, serde_json::to_string_pretty(&r)? + "\n")?;
     }
-    if errors.is_empty() {
-        Ok(())
-    } else {
+    if !errors.is_empty() {
         Err(anyhow::anyhow!("the board refused {}", errors.join(", ")))
+    } else if refused > 0 {
+        Err(anyhow::anyhow!(
+            "{refused} of {count} targets refused (out of reach or past a joint's range): the arm did not go there"
+        ))
+    } else {
+        Ok(())
     }
 }
 

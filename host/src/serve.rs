@@ -16,7 +16,9 @@ use crate::UsageError;
 /// Options of `paw sim`.
 #[derive(Debug, Args)]
 pub struct SimArgs {
-    /// Record every step to this CSV file (tick,axis,dir), written as the board runs.
+    /// Record every step, output change and switch change to this CSV file, written as the board
+    /// runs: `tick,channel,value` — an axis (`x` … `e`) and its direction (1/-1), an output
+    /// (`spindle`, `fan`, `servo0` …) and its value, or a switch (`limit_x` …) and its level.
     #[arg(long)]
     pub trace: Option<PathBuf>,
     /// Corrupt the board's link at this rate per byte (flips, drops, duplicates, garbage), both ways.
@@ -105,7 +107,7 @@ pub fn sim(args: &SimArgs) -> Result<()> {
         Some(path) => {
             let f = std::fs::File::create(path).with_context(|| format!("{}", path.display()))?;
             let mut w = std::io::BufWriter::new(f);
-            writeln!(w, "tick,axis,dir")?;
+            writeln!(w, "{}", paw_sim::TRACE_HEADER)?;
             Some(w)
         }
         None => None,

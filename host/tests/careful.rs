@@ -72,3 +72,18 @@ fn a_byte_order_mark_at_the_start_of_a_file_is_skipped() {
     assert!(ok, "{err}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn paw_jog_without_a_port_jogs_the_simulated_board_as_paw_send_would() {
+    let o = common::paw_fed(&["jog"], &[(0, b"X 1\n"), (0, b"Y -2\n")]);
+    let (out, err) = (
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr),
+    );
+    assert!(o.status.success(), "{out}\n{err}");
+    assert!(
+        err.contains("no --port: jogging the simulated board"),
+        "{err}"
+    );
+    assert!(out.contains("at X1.000 Y-2.000 Z0.000"), "{out}");
+}

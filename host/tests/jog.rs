@@ -160,8 +160,9 @@ fn a_paced_jog_never_has_more_than_one_segment_waiting_so_its_lag_stays_within_t
     assert_eq!(x, 15_000);
 }
 
-/// `paw jog --arm` fed `lines` (each after its delay, ms), with `--report`: the report.
-fn jog_arm(lines: &[(u64, &str)], extra: &[&str]) -> serde_json::Value {
+/// `paw jog --arm` fed `lines` (each after its delay, ms), with `--report`: the report. It
+/// must exit 0 unless `refusals` targets were refused, and then exit 1 saying how many.
+fn jog_arm(lines: &[(u64, &str)], extra: &[&str], refusals: usize) -> serde_json::Value {
     let report = std::env::temp_dir().join(format!("paw-jogarm-{}.json", std::process::id()));
     let r = report.display().to_string();
     let mut args = vec![
@@ -180,12 +181,16 @@ fn jog_arm(lines: &[(u64, &str)], extra: &[&str]) -> serde_json::Value {
         .collect();
     let input: Vec<(u64, &[u8])> = owned.iter().map(|(ms, b)| (*ms, b.as_slice())).collect();
     let o = common::paw_fed(&args, &input);
-    assert!(
-        o.status.success(),
-        "{}\n{}",
+    let (out, err) = (
         String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
+        String::from_utf8_lossy(&o.stderr),
     );
+    if refusals == 0 {
+        assert!(o.status.success(), "{out}\n{err}");
+    } else {
+        assert_eq!(o.status.code(), Some(1), "{out}\n{err}");
+        assert!(err.contains(&format!("{refusals} of ")), "{err}");
+    }
     serde_json::from_str(&std::fs::read_to_string(&report).unwrap()).unwrap()
 }
 
@@ -205,6 +210,7 @@ fn scripted_arm_jog_reaches_each_target_refuses_the_unreachable_and_lags_at_most
             (2000, "quit"),
         ],
         &["--speed", "200"],
+        1,
     );
     let t = r["targets"].as_array().unwrap();
     assert_eq!(t.len(), 5, "{r}");
@@ -275,7 +281,7 @@ fn pad_jog(script: &str, speed: &str) -> serde_json::Value {
     let file = common::scratch("pad").join(format!("pad-{speed}.txt"));
     std::fs::write(&file, script).unwrap();
     let path = file.display().to_string();
-    jog_arm(&[], &["--speed", speed, "--gamepad-script", &path])
+    jog_arm(&[], &["--speed", speed, "--gamepad-script", &path], 0)
 }
 
 /// The numbers of a JSON array.

@@ -53,7 +53,10 @@ fn paw_sim_trace_records_every_step_of_a_move() {
     sim.wait();
     let text = std::fs::read_to_string(&file).unwrap();
     let rows: Vec<&str> = text.lines().collect();
-    assert_eq!(rows[0], "tick,axis,dir");
+    assert_eq!(
+        rows[0], "tick,channel,value",
+        "one header for steps, outputs and switches"
+    );
     assert_eq!(rows.iter().filter(|r| r.ends_with(",x,1")).count(), 1280);
     assert_eq!(rows.iter().filter(|r| r.ends_with(",y,-1")).count(), 640);
     assert_eq!(rows.len(), 1 + 1280 + 640);

@@ -31,6 +31,10 @@ use paw_proto::transport::Transport;
 /// 2 s bound once starved a job on a loaded 2-core machine and changed its trace).
 pub const HOST_SILENCE: Duration = Duration::from_secs(30);
 
+/// The trace CSV's header: one that fits every row — a step (`tick,x,1`: the axis and its
+/// direction), an output change (`tick,servo0,1500`) and a switch change (`tick,limit_x,1`).
+pub const TRACE_HEADER: &str = "tick,channel,value";
+
 /// The simulated board's tick rate, Hz (what the firmware runs under QEMU): the step
 /// interrupt's, the profile advancing every eighth tick.
 pub const SIM_TICK_HZ: u32 = 200_000;
@@ -446,7 +450,8 @@ impl SimBoard {
         Ok(())
     }
 
-    /// Writes what the pins saw since the last call as CSV rows in board-time order —
+    /// Writes what the pins saw since the last call as CSV rows under [`TRACE_HEADER`], in
+    /// board-time order —
     /// `tick,axis,dir` for a step, `tick,output,value` for an output change, `tick,switch,level`
     /// for a switch the engine saw change — and forgets the steps.
     pub fn drain_trace(&mut self, out: &mut impl Write) -> io::Result<()> {

@@ -17,7 +17,7 @@ pub mod bootloader;
 pub mod motor;
 pub mod uart;
 
-pub use board::{tool_row, RecordingPins, SimBoard, SIM_DRIVERS, SIM_TICK_HZ};
+pub use board::{tool_row, RecordingPins, SimBoard, SIM_DRIVERS, SIM_TICK_HZ, TRACE_HEADER};
 pub use bootloader::{Bootloader, Faults, Flash};
 pub use motor::DcMotor;
 pub use uart::Paced;
