@@ -151,6 +151,9 @@ fn bootloader(args: &SimArgs, mut io: SerialTransport, slave: impl Sized) -> Res
         drop_after_writes: args.drop_after_writes,
     };
     let stop = Arc::new(AtomicBool::new(false));
+    // Ctrl-C, SIGTERM and SIGHUP end the session as `--seconds` does: the dump is written.
+    let on_signal = stop.clone();
+    let _ = ctrlc::set_handler(move || on_signal.store(true, Ordering::Relaxed));
     let flag = stop.clone();
     let seconds = args.seconds;
     let timer = std::thread::spawn(move || {

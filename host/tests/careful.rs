@@ -87,3 +87,26 @@ fn paw_jog_without_a_port_jogs_the_simulated_board_as_paw_send_would() {
     );
     assert!(out.contains("at X1.000 Y-2.000 Z0.000"), "{out}");
 }
+
+#[test]
+fn the_simulated_bootloader_writes_its_dump_when_it_is_stopped_by_a_signal() {
+    let dir = scratch("careful-dump");
+    let dump = dir.join("flash.bin");
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_paw"))
+        .args(["sim", "--bootloader", "--dump", dump.to_str().unwrap()])
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let path = common::first_line(&mut child);
+    assert!(path.starts_with("/dev/"), "{path}");
+    let pid = child.id().to_string();
+    assert!(std::process::Command::new("kill")
+        .args(["-TERM", &pid])
+        .status()
+        .unwrap()
+        .success());
+    assert!(child.wait().unwrap().success());
+    let mem = std::fs::read(&dump).unwrap();
+    assert_eq!(mem.len(), 1024 * 1024, "the whole flash");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
