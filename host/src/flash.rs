@@ -77,11 +77,17 @@ pub fn run(args: &FlashArgs) -> Result<()> {
         go: args.go,
         mass_erase: args.mass_erase,
     };
+    // Ctrl-C, SIGTERM and SIGHUP stop between blocks, so paw can say what the chip holds.
+    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let flag = stop.clone();
+    let _ = ctrlc::set_handler(move || flag.store(true, std::sync::atomic::Ordering::Relaxed));
     let r = flash(io, &image, opts, &mut |done, total| {
         bar.set_length(total);
         bar.set_position(done);
-    })?;
+        !stop.load(std::sync::atomic::Ordering::Relaxed)
+    });
     bar.finish_and_clear();
+    let r = r?;
     let rate = r.bytes as f64 / 1024.0 / r.seconds.max(1e-9);
     if r.verified {
         println!(

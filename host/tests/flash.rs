@@ -4,7 +4,7 @@
 mod common;
 
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Arc;
 use std::thread;
 use std::time::{Duration, Instant};
@@ -16,9 +16,26 @@ use paw_sim::bootloader::{Bootloader, Faults, FLASH_BASE};
 use serialport::{SerialPort, TTYPort};
 use xtask::qemu::build_firmware;
 
+/// A line that counts the bytes read from it.
+struct Counted(SerialTransport, Arc<AtomicUsize>);
+
+impl paw_proto::transport::Transport for Counted {
+    fn write_all(&mut self, bytes: &[u8]) -> std::io::Result<()> {
+        self.0.write_all(bytes)
+    }
+
+    fn read_available(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        let n = self.0.read_available(buf)?;
+        self.1.fetch_add(n, Ordering::Relaxed);
+        Ok(n)
+    }
+}
+
 /// A simulated bootloader on a pseudo-terminal, in a thread; returns it when stopped.
 struct Sim {
     path: String,
+    /// Bytes the bootloader has read from its line so far.
+    received: Arc<AtomicUsize>,
     stop: Arc<AtomicBool>,
     handle: Option<thread::JoinHandle<Bootloader>>,
     _slave: TTYPort,
@@ -36,18 +53,21 @@ impl Sim {
         let path = slave.name().unwrap();
         let stop = Arc::new(AtomicBool::new(false));
         let flag = stop.clone();
+        let received = Arc::new(AtomicUsize::new(0));
+        let count = received.clone();
         let handle = thread::spawn(move || {
             while !delay.is_zero() && master.bytes_to_read().unwrap() == 0 {
                 thread::sleep(Duration::from_millis(1));
             }
             thread::sleep(delay);
             let mut bl = bl;
-            let mut io = SerialTransport::from_port(Box::new(master)).unwrap();
-            bl.serve(&mut io, &flag).unwrap();
+            let io = SerialTransport::from_port(Box::new(master)).unwrap();
+            bl.serve(&mut Counted(io, count), &flag).unwrap();
             bl
         });
         Self {
             path,
+            received,
             stop,
             handle: Some(handle),
             _slave: slave,
@@ -199,7 +219,57 @@ fn a_nack_mid_write_is_an_error_naming_the_address_and_nothing_is_reported_flash
         .collect();
     let at = format!("Write Memory at {:#010x}", blocks[5]);
     assert!(err.contains(&at) && err.contains("NACK"), "{err}");
+    // What the chip is left holding: the sectors the image covers erased, five blocks written.
+    let end = image
+        .chunks
+        .last()
+        .map(|c| c.addr + c.data.len() as u32)
+        .unwrap();
+    let last_sector = paw_flash::chip::sectors()
+        .iter()
+        .position(|&(a, s)| a <= end - 1 && end - 1 < a + s)
+        .unwrap();
+    let state = format!(
+        "sectors 0–{last_sector} erased, written up to {:#010x}: the board will not boot until it is flashed again",
+        blocks[4] + 256
+    );
+    assert!(err.contains(&state), "{err}");
     assert!(!String::from_utf8_lossy(&o.stdout).contains("flashed"));
+    sim.finish();
+}
+
+#[test]
+fn a_flash_killed_mid_write_leaves_a_bootloader_the_next_flash_brings_in_step_at_once() {
+    use std::io::{Read, Write};
+    let sim = Sim::start(Bootloader::default());
+    // A flash that dies inside a Write Memory: sync, the command, its address, then 100 of
+    // the 256 data bytes — and the port closes.
+    {
+        let mut p = serialport::new(&sim.path, 115_200)
+            .timeout(Duration::from_secs(2))
+            .open()
+            .unwrap();
+        let mut ack = |p: &mut Box<dyn serialport::SerialPort>| {
+            let mut b = [0u8; 1];
+            p.read_exact(&mut b).unwrap();
+            assert_eq!(b[0], 0x79);
+        };
+        p.write_all(&[0x7F]).unwrap();
+        ack(&mut p);
+        p.write_all(&[0x31, 0xCE]).unwrap();
+        ack(&mut p);
+        let a = 0x0800_0000u32.to_be_bytes();
+        p.write_all(&a).unwrap();
+        p.write_all(&[a.iter().fold(0, |x, y| x ^ y)]).unwrap();
+        ack(&mut p);
+        p.write_all(&[255]).unwrap();
+        p.write_all(&[0xAA; 100]).unwrap();
+        p.flush().unwrap();
+    }
+    let o = paw_flash(&firmware(), &sim.path, &["--verify"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "the first flash after it: {err}");
+    assert!(String::from_utf8_lossy(&o.stdout).contains("flashed and verified"));
     sim.finish();
 }
 
@@ -214,12 +284,57 @@ fn a_dropped_connection_is_a_timeout_error() {
     });
     let o = paw_flash(&firmware(), &sim.path, &["--verify"]);
     assert_eq!(o.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&o.stderr);
+    // The erase was answered, so BOOT0 and the wiring were fine: the link dropped.
     assert!(
-        String::from_utf8_lossy(&o.stderr).contains("timeout"),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
+        err.contains("the link dropped mid-write") && err.contains("written up to"),
+        "{err}"
     );
+    assert!(!err.contains("BOOT0"), "{err}");
     assert!(!String::from_utf8_lossy(&o.stdout).contains("flashed"));
+    sim.finish();
+}
+
+#[test]
+fn a_flash_stopped_by_sigterm_says_what_the_chip_holds() {
+    let sim = Sim::start(Bootloader {
+        baud: Some(115_200),
+        ..Bootloader::default()
+    });
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_paw"))
+        .args([
+            "flash",
+            firmware().to_str().unwrap(),
+            "--port",
+            &sim.path,
+            "--quiet",
+        ])
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // The paced line takes seconds to carry the image: stop it once writing is under way — a
+    // few blocks have crossed the line (the sync, checks and erase are under 100 bytes) —
+    // not after a guessed delay.
+    let start = std::time::Instant::now();
+    while sim.received.load(Ordering::Relaxed) < 2000 {
+        assert!(
+            start.elapsed() < Duration::from_secs(120),
+            "no block was written"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let pid = child.id().to_string();
+    std::process::Command::new("kill")
+        .args(["-TERM", &pid])
+        .status()
+        .unwrap();
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("stopped (Ctrl-C or SIGTERM)") && err.contains("erased, written up to"),
+        "{err}"
+    );
     sim.finish();
 }
 

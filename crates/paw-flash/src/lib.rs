@@ -67,6 +67,57 @@ pub enum FlashError {
     /// The serial link failed.
     #[error("serial link: {0}")]
     Io(#[from] std::io::Error),
+    /// The operator stopped the flash (Ctrl-C, SIGTERM).
+    #[error("stopped (Ctrl-C or SIGTERM)")]
+    Stopped,
+    /// Flashing failed after the chip was erased: what it is left holding.
+    #[error(
+        "{}; {state}: the board will not boot until it is flashed again",
+        mid_write(cause)
+    )]
+    PartlyWritten {
+        /// What failed.
+        cause: Box<FlashError>,
+        /// The sectors erased and how far the writing got, in words.
+        state: String,
+    },
+}
+
+/// A failure once the writing began, in words that fit it: a timeout then is the link
+/// dropping mid-write, not BOOT0 or the wiring (they were fine: the erase was answered).
+fn mid_write(e: &FlashError) -> String {
+    match e {
+        FlashError::Timeout { what, timeout } => {
+            format!("the link dropped mid-write: no answer to {what} within {timeout:?}")
+        }
+        other => other.to_string(),
+    }
+}
+
+/// "sectors 0–1 erased, written up to 0x08000500" (or "nothing written yet").
+fn chip_state(erased: &[u16], mass: bool, written_to: Option<u32>) -> String {
+    let sectors = if mass {
+        "the whole flash erased".to_string()
+    } else {
+        match (erased.first(), erased.last()) {
+            (Some(a), Some(b)) if a == b => format!("sector {a} erased"),
+            (Some(a), Some(b)) if usize::from(b - a) + 1 == erased.len() => {
+                format!("sectors {a}–{b} erased")
+            }
+            _ => format!(
+                "sectors {} erased",
+                erased
+                    .iter()
+                    .map(u16::to_string)
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        }
+    };
+    match written_to {
+        Some(a) => format!("{sectors}, written up to {a:#010x}"),
+        None => format!("{sectors}, nothing written yet"),
+    }
 }
 
 /// Refuses an image whose pieces overlap, or whose first piece in a sector starts inside it:
@@ -327,17 +378,46 @@ impl<T: Transport> Stm32Boot<T> {
     /// both sides are in step again. An ACK instead is a fresh bootloader's late answer to the
     /// 0x7F (a slow adapter, a loaded machine): it has taken the 0x80 as a command's first
     /// byte, so paw sends its complement 0x7F and reads the NACK of that unknown command.
+    ///
+    /// A bootloader left inside a command by a flash that was killed mid-write (it waits for
+    /// the rest of a Write Memory's 256 data bytes) answers neither: paw then sends 0xFF bytes
+    /// until it has had the bytes it waits for (programming 0xFF changes no flash bit) and
+    /// refuses the pairs that follow, reads its answers away, and synchronises again.
     pub fn sync(&mut self) -> Result<(), FlashError> {
+        match self.sync_once() {
+            Err(FlashError::Timeout { .. }) => {
+                self.io.write_all(&[0xFF; 2 * 256 + 8])?;
+                self.drain(Duration::from_millis(300))?;
+                self.sync_once()
+            }
+            other => other,
+        }
+    }
+
+    /// Reads and drops whatever comes until the line has been quiet for `quiet`.
+    fn drain(&mut self, quiet: Duration) -> Result<(), FlashError> {
+        let mut buf = [0u8; 256];
+        let mut last = Instant::now();
+        while last.elapsed() < quiet {
+            match self.io.read_available(&mut buf)? {
+                0 => std::thread::sleep(Duration::from_millis(2)),
+                _ => last = Instant::now(),
+            }
+        }
+        Ok(())
+    }
+
+    fn sync_once(&mut self) -> Result<(), FlashError> {
         self.io.write_all(&[0x7F])?;
         let saved = self.timeout;
         self.timeout = saved.min(Duration::from_millis(300));
         let first = self.read(1, "the 0x7F sync");
-        self.timeout = saved;
         let answer = match first {
             Ok(b) => b[0],
             Err(FlashError::Timeout { .. }) => {
                 self.io.write_all(&[0x80])?;
                 let what = "the 0x7F sync (sent again as a command)";
+                self.timeout = saved;
                 let late = self.read(1, what)?[0];
                 if late == ACK {
                     self.io.write_all(&[0x7F])?;
@@ -345,8 +425,12 @@ impl<T: Transport> Stm32Boot<T> {
                 }
                 late
             }
-            Err(e) => return Err(e),
+            Err(e) => {
+                self.timeout = saved;
+                return Err(e);
+            }
         };
+        self.timeout = saved;
         match answer {
             ACK | NACK => Ok(()),
             other => Err(FlashError::Unexpected {
@@ -468,12 +552,15 @@ pub struct FlashReport {
 }
 
 /// Writes `image` through the bootloader on `io`: sync, check the chip, erase the sectors the
-/// image touches, write in 256-byte blocks, optionally verify and Go.
+/// image touches, write in 256-byte blocks, optionally verify and Go. `progress` hears
+/// (bytes done, of total) and answers whether to go on: `false` (the operator's Ctrl-C) stops
+/// between blocks. A failure once the erase has begun is [`FlashError::PartlyWritten`],
+/// saying which sectors are erased and how far the writing got.
 pub fn flash<T: Transport>(
     io: T,
     image: &Image,
     opts: FlashOptions,
-    progress: &mut dyn FnMut(u64, u64),
+    progress: &mut dyn FnMut(u64, u64) -> bool,
 ) -> Result<FlashReport, FlashError> {
     let mut b = Stm32Boot::new(io, Duration::from_secs(2));
     b.sync()?;
@@ -506,24 +593,41 @@ pub fn flash<T: Transport>(
         }
     }
     erase.sort_unstable();
-    if opts.mass_erase {
-        b.mass_erase()?;
-    } else {
-        b.erase_sectors(&erase)?;
+    if !progress(0, 0) {
+        return Err(FlashError::Stopped);
     }
+    // From the erase on, a failure says what the chip is left holding.
+    let mut written_to = None;
+    let left = |cause: FlashError, written_to: Option<u32>| FlashError::PartlyWritten {
+        cause: Box::new(cause),
+        state: chip_state(&erase, opts.mass_erase, written_to),
+    };
+    let erased = if opts.mass_erase {
+        b.mass_erase()
+    } else {
+        b.erase_sectors(&erase)
+    };
+    erased.map_err(|e| left(e, None))?;
     let verify = opts.verify;
     let total = (image.len() * if verify { 2 } else { 1 }) as u64;
     let mut done = 0u64;
-    progress(done, total);
+    if !progress(done, total) {
+        return Err(left(FlashError::Stopped, written_to));
+    }
     for c in &image.chunks {
         for (k, block) in c.data.chunks(256).enumerate() {
             let mut block = block.to_vec();
             while block.len() % 4 != 0 {
                 block.push(0xFF); // erased value: pads without changing anything
             }
-            b.write_memory(c.addr + 256 * k as u32, &block)?;
+            let addr = c.addr + 256 * k as u32;
+            b.write_memory(addr, &block)
+                .map_err(|e| left(e, written_to))?;
+            written_to = Some(addr + block.len() as u32);
             done += block.len().min(c.data.len() - 256 * k) as u64;
-            progress(done, total);
+            if !progress(done, total) {
+                return Err(left(FlashError::Stopped, written_to));
+            }
         }
     }
     let mut verified = false;
@@ -531,21 +635,28 @@ pub fn flash<T: Transport>(
         for c in &image.chunks {
             for (k, block) in c.data.chunks(256).enumerate() {
                 let addr = c.addr + 256 * k as u32;
-                let back = b.read_memory(addr, block.len())?;
+                let back = b
+                    .read_memory(addr, block.len())
+                    .map_err(|e| left(e, written_to))?;
                 if back != block {
                     let i = back
                         .iter()
                         .zip(block)
                         .position(|(x, y)| x != y)
                         .unwrap_or(0);
-                    return Err(FlashError::Verify {
-                        addr: addr + i as u32,
-                        read: back[i],
-                        wrote: block[i],
-                    });
+                    return Err(left(
+                        FlashError::Verify {
+                            addr: addr + i as u32,
+                            read: back[i],
+                            wrote: block[i],
+                        },
+                        written_to,
+                    ));
                 }
                 done += block.len() as u64;
-                progress(done, total);
+                if !progress(done, total) {
+                    return Err(left(FlashError::Stopped, written_to));
+                }
             }
         }
         verified = true;
