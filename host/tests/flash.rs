@@ -227,7 +227,7 @@ fn a_nack_mid_write_is_an_error_naming_the_address_and_nothing_is_reported_flash
         .unwrap();
     let last_sector = paw_flash::chip::sectors()
         .iter()
-        .position(|&(a, s)| a <= end - 1 && end - 1 < a + s)
+        .position(|&(a, s)| a < end && end <= a + s)
         .unwrap();
     let state = format!(
         "sectors 0–{last_sector} erased, written up to {:#010x}: the board will not boot until it is flashed again",
@@ -249,7 +249,7 @@ fn a_flash_killed_mid_write_leaves_a_bootloader_the_next_flash_brings_in_step_at
             .timeout(Duration::from_secs(2))
             .open()
             .unwrap();
-        let mut ack = |p: &mut Box<dyn serialport::SerialPort>| {
+        let ack = |p: &mut Box<dyn serialport::SerialPort>| {
             let mut b = [0u8; 1];
             p.read_exact(&mut b).unwrap();
             assert_eq!(b[0], 0x79);
