@@ -301,7 +301,7 @@ fn a_flash_stopped_by_sigterm_says_what_the_chip_holds() {
         baud: Some(115_200),
         ..Bootloader::default()
     });
-    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_paw"))
+    let child = std::process::Command::new(env!("CARGO_BIN_EXE_paw"))
         .args([
             "flash",
             firmware().to_str().unwrap(),
