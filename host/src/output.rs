@@ -33,5 +33,7 @@ pub fn emit(text: &str) -> std::io::Result<()> {
 
 /// Checks a `--plot` file's name before anything runs (paw draws .png and .svg).
 pub fn check_plot_path(path: &std::path::Path) -> Result<(), crate::UsageError> {
-    paw_plot::check_path(path).map_err(|e| crate::UsageError::arg("--plot", e))
+    paw_plot::check_path(path).map_err(|e| crate::UsageError::arg("--plot", e))?;
+    // Before anything is computed: a folder that does not exist fails now, in words.
+    paw_host::report::check_writable(path).map_err(|e| crate::UsageError::arg("--plot", e))
 }

@@ -380,3 +380,53 @@ fn plan_scurve_plots_the_s_curve_against_the_trapezoid() {
         "a plot was drawn"
     );
 }
+
+#[test]
+fn a_motion_far_shorter_than_a_sample_period_still_has_its_t_zero_row() {
+    let o = paw(&[
+        "plan",
+        "lspb",
+        "--from",
+        "0",
+        "--to",
+        "10",
+        "--velocity",
+        "1e308",
+        "--accel",
+        "1e308",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let out = String::from_utf8_lossy(&o.stdout);
+    let rows: Vec<&str> = out.lines().collect();
+    assert_eq!(rows.len(), 3, "the header, t = 0 and the end: {out}");
+    assert!(rows[1].starts_with("0,0,"), "{out}");
+    assert!(rows[2].split(',').nth(1) == Some("10"), "{out}");
+}
+
+#[test]
+fn a_plot_into_a_folder_that_does_not_exist_fails_before_anything_is_computed() {
+    let o = paw(&[
+        "plan",
+        "scurve",
+        "--from",
+        "0",
+        "--to",
+        "10",
+        "--vmax",
+        "1",
+        "--amax",
+        "1",
+        "--jmax",
+        "1",
+        "--plot",
+        "/nonexistent/x.png",
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("--plot") && err.contains("/nonexistent"),
+        "{err}"
+    );
+    assert!(!err.contains("backend error"), "{err}");
+    assert!(o.stdout.is_empty(), "nothing computed or printed");
+}

@@ -94,6 +94,13 @@ impl<T: Real, P: Trajectory<T> + ?Sized> Iterator for Sampler<'_, T, P> {
             return None;
         }
         let (t0, t1) = (self.traj.start_time(), self.traj.end_time());
+        // The start always comes first, however short the motion (a move of 1e-150 s still
+        // has its t = t0 row, then its end).
+        if self.k == 0 {
+            self.k = 1;
+            self.done = !(t1 > t0);
+            return Some((t0, self.traj.at(t0)));
+        }
         // A tolerance of a millionth of a period keeps a sample that lands on the end time (up to
         // rounding) from appearing twice.
         let t = t0 + T::lit(self.k as f64) * self.dt;
