@@ -216,6 +216,26 @@ fn negative_times_after_at_are_read_as_times() {
 }
 
 #[test]
+fn a_field_goal_inside_an_obstacle_or_beyond_what_f64_computes_is_a_usage_error() {
+    let rest = "start = [0.0, 0.0]\nzeta = 1.0\nd_star = 2.0\neta = 1.0\nrho0 = 1.0\n\
+                tolerance = 0.01\nstep = 0.01\nmax_iterations = 1000\n\
+                [[obstacle]]\ncenter = [5.0, 0.0]\nradius = 1.0\n";
+    for (goal, what) in [
+        ("[5.0, 0.5]", "goal is inside obstacle 1"),
+        ("[1e300, 1e300]", "goal coordinate 1e300 is beyond"),
+    ] {
+        let o = paw_on(
+            "field-goal.toml",
+            format!("goal = {goal}\n{rest}").as_bytes(),
+            &["plan", "field"],
+        );
+        assert_eq!(o.status.code(), Some(2), "{goal}: {}", stderr(&o));
+        assert!(stderr(&o).contains(what), "{goal}: {}", stderr(&o));
+        assert!(!stderr(&o).contains("local minimum"), "{}", stderr(&o));
+    }
+}
+
+#[test]
 fn field_files_that_would_run_forever_or_start_inside_an_obstacle_are_usage_errors() {
     let base =
         "goal = [10.0, 0.0]\nzeta = 1.0\nd_star = 2.0\neta = 1.0\nrho0 = 1.0\ntolerance = 0.01\n";

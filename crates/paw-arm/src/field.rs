@@ -33,6 +33,10 @@ pub struct FieldFile {
     pub obstacle: Vec<ObstacleEntry>,
 }
 
+/// The largest coordinate a field file may give (its units): beyond, squared distances and
+/// gains overflow.
+pub const MAX_COORDINATE: f64 = 1e9;
+
 /// `[[obstacle]]`.
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -117,19 +121,30 @@ pub fn run<const D: usize>(name: &str, f: &FieldFile) -> Result<FieldRun<D>, Inp
             f.max_iterations
         )));
     }
-    // The obstacle's own surface is where the repulsion is infinite: starting on or inside it
-    // has no meaningful descent.
-    for (i, o) in field.obstacles.iter().enumerate() {
-        let d: f64 = (0..D)
-            .map(|k| (start[k] - o.center[k]).powi(2))
-            .sum::<f64>()
-            .sqrt();
-        if d <= o.radius {
+    // Far enough out, the squared distances overflow f64 and the forces become infinite or
+    // NaN: a goal of 1e300 would look like a local minimum at the start.
+    for (what, p) in [("start", &start), ("goal", &field.goal)] {
+        if let Some(x) = p.iter().find(|x| !(x.abs() <= MAX_COORDINATE)) {
             return Err(InputError::new(format!(
-                "{name}: start is inside obstacle {} (distance {d:.4} from its centre, radius {})",
-                i + 1,
-                o.radius
+                "{name}: {what} coordinate {x:e} is beyond the ±{MAX_COORDINATE:e} a field is computed over"
             )));
+        }
+    }
+    // The obstacle's own surface is where the repulsion is infinite: starting or ending on or
+    // inside it has no meaningful descent.
+    for (i, o) in field.obstacles.iter().enumerate() {
+        for (what, p) in [("start", &start), ("goal", &field.goal)] {
+            let d: f64 = (0..D)
+                .map(|k| (p[k] - o.center[k]).powi(2))
+                .sum::<f64>()
+                .sqrt();
+            if d <= o.radius {
+                return Err(InputError::new(format!(
+                    "{name}: {what} is inside obstacle {} (distance {d:.4} from its centre, radius {})",
+                    i + 1,
+                    o.radius
+                )));
+            }
         }
     }
     let mut path = Vec::new();
