@@ -53,6 +53,61 @@ pub struct ArmArgs {
     pub plot: Option<PathBuf>,
 }
 
+/// `--keypoints`: the joints at each keypoint and the cubic coefficients per segment per joint
+/// (degrees) — as JSON, one object with both lists; as CSV, two tables parted by an empty line.
+fn print_keypoints(plan: &paw_arm::arm::ArmPlan, format: Format) -> Result<()> {
+    let d = |v: &[f64; 3]| v.map(f64::to_degrees);
+    let keypoints: Vec<serde_json::Value> = plan
+        .q
+        .iter()
+        .zip(&plan.qd)
+        .enumerate()
+        .map(|(i, (q, qd))| {
+            serde_json::json!({ "keypoint": i + 1, "t": plan.times[i], "q": d(q), "qd": d(qd) })
+        })
+        .collect();
+    let mut segments = Vec::new();
+    for (j, s) in plan.splines.iter().enumerate() {
+        for (i, seg) in s.segments().iter().enumerate() {
+            let c = seg.global_coefficients().map(f64::to_degrees);
+            segments.push((i + 1, j + 1, c));
+        }
+    }
+    let out = match format {
+        Format::Json => {
+            let segs: Vec<serde_json::Value> = segments
+                .iter()
+                .map(|(i, j, c)| serde_json::json!({ "segment": i, "joint": j, "a": c }))
+                .collect();
+            serde_json::json!({ "keypoints": keypoints, "segments": segs }).to_string() + "\n"
+        }
+        Format::Csv => {
+            let mut out = String::from("keypoint,t,q1,q2,q3,qd1,qd2,qd3\n");
+            for (i, (q, qd)) in plan.q.iter().zip(&plan.qd).enumerate() {
+                let (q, qd) = (d(q), d(qd));
+                out += &format!(
+                    "{},{},{},{},{},{},{},{}\n",
+                    i + 1,
+                    plan.times[i],
+                    q[0],
+                    q[1],
+                    q[2],
+                    qd[0],
+                    qd[1],
+                    qd[2]
+                );
+            }
+            out += "\nsegment,joint,a0,a1,a2,a3\n";
+            for (i, j, c) in &segments {
+                out += &format!("{i},{j},{},{},{},{}\n", c[0], c[1], c[2], c[3]);
+            }
+            out
+        }
+    };
+    crate::output::emit(&out)?;
+    Ok(())
+}
+
 /// `paw plan arm FILE`.
 pub fn run(a: &ArmArgs) -> Result<()> {
     if let Some(p) = &a.plot {
@@ -61,33 +116,10 @@ pub fn run(a: &ArmArgs) -> Result<()> {
     let name = a.file.display().to_string();
     let (plan, file) = plan_arm(&name, &read(&a.file)?)?;
     if a.keypoints {
-        let mut out = String::from("keypoint,t,q1,q2,q3,qd1,qd2,qd3\n");
-        for (i, (q, qd)) in plan.q.iter().zip(&plan.qd).enumerate() {
-            let d = |v: f64| v.to_degrees();
-            out += &format!(
-                "{},{},{},{},{},{},{},{}\n",
-                i + 1,
-                plan.times[i],
-                d(q[0]),
-                d(q[1]),
-                d(q[2]),
-                d(qd[0]),
-                d(qd[1]),
-                d(qd[2])
-            );
-        }
-        out += "segment,joint,a0,a1,a2,a3\n";
-        for (j, s) in plan.splines.iter().enumerate() {
-            for (i, seg) in s.segments().iter().enumerate() {
-                let c = seg.global_coefficients().map(f64::to_degrees);
-                out += &format!("{},{},{},{},{},{}\n", i + 1, j + 1, c[0], c[1], c[2], c[3]);
-            }
-        }
-        crate::output::emit(&out)?;
-        return Ok(());
+        return print_keypoints(&plan, a.format);
     }
     let mut table = if a.cartesian {
-        plan.cartesian_table()?
+        plan.cartesian_table(a.at.as_deref())?
     } else {
         plan.table(a.at.as_deref())?
     };

@@ -93,7 +93,7 @@ fn keypoints_match_their_coefficients(file: &str) -> Vec<Vec<f64>> {
     let o = paw(&["plan", "arm", file, "--keypoints"]);
     assert!(o.status.success(), "{}", stderr(&o));
     let text = String::from_utf8_lossy(&o.stdout);
-    let (kp, coef) = text.split_once("segment,joint,a0,a1,a2,a3\n").unwrap();
+    let (kp, coef) = text.split_once("\nsegment,joint,a0,a1,a2,a3\n").unwrap();
     let kp = rows(kp);
     let coef = rows(&format!("h\n{coef}"));
     assert_eq!(kp.len(), 5);

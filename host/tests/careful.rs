@@ -110,3 +110,34 @@ fn the_simulated_bootloader_writes_its_dump_when_it_is_stopped_by_a_signal() {
     assert_eq!(mem.len(), 1024 * 1024, "the whole flash");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn plan_arm_cartesian_honours_at_and_keypoints_honours_the_format() {
+    let arm = common::example("arm-line.toml");
+    let (ok, out, err) = run(&["plan", "arm", &arm, "--cartesian", "--at", "0,2.05,4.1"]);
+    assert!(ok, "{err}");
+    assert_eq!(
+        out.lines().count(),
+        4,
+        "a header and the three times: {out}"
+    );
+    assert!(out.lines().nth(2).unwrap().starts_with("2.05,"), "{out}");
+    let (ok, out, err) = run(&["plan", "arm", &arm, "--keypoints", "--format", "json"]);
+    assert!(ok, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).expect("JSON");
+    assert_eq!(v["keypoints"].as_array().unwrap().len(), 5);
+    assert_eq!(
+        v["segments"].as_array().unwrap().len(),
+        12,
+        "4 segments × 3 joints"
+    );
+    let (ok, out, _) = run(&["plan", "arm", &arm, "--keypoints"]);
+    assert!(ok);
+    let tables: Vec<&str> = out.split("\n\n").collect();
+    assert_eq!(
+        tables.len(),
+        2,
+        "two CSV tables parted by an empty line: {out}"
+    );
+    assert!(tables[1].starts_with("segment,joint,a0"), "{out}");
+}

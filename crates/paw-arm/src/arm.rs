@@ -298,9 +298,10 @@ impl ArmPlan {
     }
 
     /// The same samples, but following the task-space path exactly: a cubic Hermite per task
-    /// coordinate through the keypoint poses and velocities, IK at every sample.
-    pub fn cartesian_table(&self) -> Result<Table, InputError> {
-        let elbow = self.elbow;
+    /// coordinate through the keypoint poses and velocities, IK at every sample — at the rate,
+    /// or at `at` (each row's acceleration the backward difference over one sample period, as
+    /// the sampled rows have it).
+    pub fn cartesian_table(&self, at: Option<&[f64]>) -> Result<Table, InputError> {
         let kind = SplineKind::Hermite;
         let mut task = Vec::new();
         for c in 0..3 {
@@ -312,28 +313,53 @@ impl ArmPlan {
             );
         }
         let sampler = Sampler::new(&task[0], self.rate).map_err(|e| InputError::arg("rate", e))?;
-        crate::table::check_samples(task[0].end_time() - task[0].start_time(), self.rate, "rate")?;
-        let mut rows = Vec::new();
-        let mut prev: Option<(f64, [f64; 3])> = None;
-        let mut qprev = self.q[0];
-        for (t, _) in sampler {
+        let dt = sampler.period();
+        let times: Vec<f64> = match at {
+            Some(t) => t.to_vec(),
+            None => {
+                crate::table::check_samples(
+                    task[0].end_time() - task[0].start_time(),
+                    self.rate,
+                    "rate",
+                )?;
+                sampler.map(|(t, _)| t).collect()
+            }
+        };
+        // The joints and their velocities where the tool is at `t`, each angle on the branch
+        // nearest `near` (no jump of 360°).
+        let ik = |t: f64, near: [f64; 3]| -> Result<([f64; 3], [f64; 3]), InputError> {
             let pose = Vector3::new(task[0].at(t).q, task[1].at(t).q, task[2].at(t).q);
             let vel = Vector3::new(task[0].at(t).qd, task[1].at(t).qd, task[2].at(t).qd);
             let mut q = self
                 .arm
-                .inverse(&pose, elbow)
+                .inverse(&pose, self.elbow)
                 .map_err(|e| InputError::new(format!("t = {t:.4}: {e}")))?;
             for j in 0..3 {
-                let mut pair = [qprev[j], q[j]];
+                let mut pair = [near[j], q[j]];
                 unwrap_angles(&mut pair);
                 q[j] = pair[1];
             }
-            qprev = q;
             let qd = self
                 .arm
                 .joint_velocity(&q, &vel)
                 .map_err(|e| InputError::new(format!("t = {t:.4}: {e}")))?;
-            let qdd = match prev {
+            Ok((q, qd))
+        };
+        let t0 = task[0].start_time();
+        let mut rows = Vec::new();
+        let mut prev: Option<(f64, [f64; 3])> = None;
+        let mut qprev = self.q[0];
+        for t in times {
+            let (q, qd) = ik(t, qprev)?;
+            qprev = q;
+            // The sampled rows difference against the sample before; a row at a given time
+            // against the point one period earlier, as it would have been sampled.
+            let before = match (at, prev) {
+                (None, Some(p)) => Some(p),
+                (Some(_), _) if t - dt >= t0 => Some((t - dt, ik(t - dt, q)?.1)),
+                _ => None,
+            };
+            let qdd = match before {
                 Some((tp, qdp)) if t > tp => core::array::from_fn(|j| (qd[j] - qdp[j]) / (t - tp)),
                 _ => [0.0; 3],
             };
