@@ -141,3 +141,58 @@ fn plan_arm_cartesian_honours_at_and_keypoints_honours_the_format() {
     );
     assert!(tables[1].starts_with("segment,joint,a0"), "{out}");
 }
+
+/// docs/math.md, as a `&str` to look figures up in.
+fn math_md() -> String {
+    std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../docs/math.md")).unwrap()
+}
+
+#[test]
+fn the_dc_arm_and_pad_figures_in_the_docs_are_what_their_commands_print() {
+    let dir = scratch("careful-figures");
+    // The DC arm's loop updates.
+    let r = dir.join("dc.json");
+    let (ok, _, err) = run(&[
+        "plan",
+        "arm",
+        &common::example("arm-dc.toml"),
+        "--send",
+        "--config",
+        &common::example("arm-dc.machine.toml"),
+        "--report",
+        r.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&r).unwrap()).unwrap();
+    let updates = v["dc_joints"][0]["updates"].as_u64().unwrap();
+    let thousands = format!("{} {:03} updates each", updates / 1000, updates % 1000);
+    assert!(
+        math_md().contains(&thousands),
+        "docs/math.md should say {thousands}"
+    );
+    // The pad steering for 1 s at 50 mm/s.
+    let pad = dir.join("pad.txt");
+    std::fs::write(&pad, "0 ABS_X 32767\n1000 ABS_X 0\n500 BTN_START 1\n").unwrap();
+    let r = dir.join("pad.json");
+    let o = common::paw_fed(
+        &[
+            "jog",
+            "--arm",
+            &common::example("arm-line.toml"),
+            "--t-nav",
+            "0.1",
+            "--speed",
+            "50",
+            "--gamepad-script",
+            pad.to_str().unwrap(),
+            "--report",
+            r.to_str().unwrap(),
+        ],
+        &[],
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&r).unwrap()).unwrap();
+    let x = format!("x = {:.3} mm", v["final_pose"][0].as_f64().unwrap());
+    assert!(math_md().contains(&x), "docs/math.md should say {x}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
