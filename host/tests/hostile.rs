@@ -97,7 +97,7 @@ fn paw_check_runs_the_boards_rules_so_what_it_passes_the_board_takes() {
     let err = stderr(&o);
     assert_eq!(o.status.code(), Some(1), "{err}");
     assert!(
-        err.contains(":2:") && err.contains("UnsupportedMicrostep"),
+        err.contains(":2:6:") && err.contains("256 is not a divisor the a4988 driver can select"),
         "{err}"
     );
     let cfg = tmp("tiny-steps.toml");
