@@ -117,7 +117,7 @@ impl TimelineBuilder {
             Step::Send(Command::Dwell { ms }, None) => {
                 let d = paw_proto::units::Milli(*ms).to_f64();
                 self.pic.speed.extend([(t, 0.0), (t + d, 0.0)]);
-                self.mark(t, format!("dwell {d:.1} s"));
+                self.mark(t, format!("dwell {} s", seconds(d)));
                 self.t += d;
             }
             Step::Pause { .. } => self.mark(t, "M0 pause".into()),
@@ -232,6 +232,13 @@ fn extremes(series: &[(f64, f64)], span: f64) -> Vec<(f64, f64)> {
     out
 }
 
+/// A duration as a label gives it: to the millisecond, without trailing zeros (a 250 ms dwell
+/// is "0.25", not "0.2").
+fn seconds(d: f64) -> String {
+    let s = format!("{d:.3}");
+    s.trim_end_matches('0').trim_end_matches('.').to_string()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -249,6 +256,12 @@ mod tests {
         let end = t.speed.last().unwrap().0;
         assert!((end - j.planned_duration()).abs() < 1e-9, "{end}");
         assert!(t.marks.iter().any(|m| m.1 == "dwell 0.5 s"));
+        assert_eq!(
+            seconds(0.25),
+            "0.25",
+            "weld.gcode's dwells were labelled 0.2 s"
+        );
+        assert_eq!(seconds(2.0), "2");
         assert!(t
             .marks
             .iter()

@@ -20,6 +20,25 @@ fn color(kind: Kind) -> RGBColor {
     }
 }
 
+/// The plot area's height in pixels, about (the picture's less its title, margins and labels).
+const PLOT_PX: f64 = 600.0;
+
+/// The XY chart's ranges for a path within `xs` × `ys` and a legend of `labels` lines: equal
+/// scales on both axes (circles look round), and a band above the path as tall as the legend,
+/// where it sits (upper right) without covering any of the path.
+fn xy_ranges(
+    (x0, x1): (f64, f64),
+    (y0, y1): (f64, f64),
+    labels: usize,
+) -> (std::ops::Range<f64>, std::ops::Range<f64>) {
+    let span = (x1 - x0).max(y1 - y0);
+    let band = ((labels as f64 * 22.0 + 24.0) / PLOT_PX).min(0.5);
+    let whole = span / (1.0 - band);
+    let (cx, cy) = ((x0 + x1) / 2.0, (y0 + y1) / 2.0);
+    let bottom = cy - span / 2.0;
+    (cx - whole / 2.0..cx + whole / 2.0, bottom..bottom + whole)
+}
+
 /// Draws a job laid out over its planned time (`paw_gcode::timeline`, "stopped here" marked
 /// where it was stopped) to `path` (.png or .svg).
 pub fn plot(pic: &Timeline, title: &str, path: &Path) -> Result<()> {
@@ -52,17 +71,18 @@ where
     let pts = || pic.paths.iter().flat_map(|p| p.1.iter());
     let (x0, x1) = bounds(pts().map(|p| p.0));
     let (y0, y1) = bounds(pts().map(|p| p.1));
-    // Equal scales on both axes so circles look round.
-    let span = (x1 - x0).max(y1 - y0);
-    let (cx, cy) = ((x0 + x1) / 2.0, (y0 + y1) / 2.0);
+    let kinds = pic.paths.iter().fold(Vec::new(), |mut v, p| {
+        if !v.contains(&p.0) {
+            v.push(p.0);
+        }
+        v
+    });
+    let (xr, yr) = xy_ranges((x0, x1), (y0, y1), kinds.len());
     let mut xy = ChartBuilder::on(&left)
         .margin(15)
         .x_label_area_size(35)
         .y_label_area_size(50)
-        .build_cartesian_2d(
-            cx - span / 2.0..cx + span / 2.0,
-            cy - span / 2.0..cy + span / 2.0,
-        )
+        .build_cartesian_2d(xr, yr)
         .map_err(e)?;
     xy.configure_mesh()
         .x_desc("X (mm)")
@@ -84,6 +104,7 @@ where
         }
     }
     xy.configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
         .background_style(WHITE.mix(0.8))
         .border_style(BLACK)
         .draw()
@@ -141,4 +162,28 @@ where
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_legend_band_lies_above_the_whole_path_at_equal_scales() {
+        // A wide path and a tall one, with three kinds in the legend.
+        for (xs, ys) in [((0.0, 200.0), (0.0, 50.0)), ((0.0, 10.0), (-40.0, 40.0))] {
+            let (xr, yr) = xy_ranges(xs, ys, 3);
+            assert!(
+                (xr.end - xr.start - (yr.end - yr.start)).abs() < 1e-9,
+                "equal scales"
+            );
+            let legend_px = 3.0 * 22.0 + 24.0;
+            let legend_bottom = yr.end - (yr.end - yr.start) * legend_px / PLOT_PX;
+            assert!(
+                ys.1 <= legend_bottom + 1e-9,
+                "{ys:?} reaches into the legend"
+            );
+            assert!(xr.start <= xs.0 && xs.1 <= xr.end && yr.start <= ys.0);
+        }
+    }
 }
