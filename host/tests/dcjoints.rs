@@ -49,7 +49,7 @@ fn last_keypoint(arm: &str) -> [f64; 3] {
     let text = String::from_utf8_lossy(&o.stdout).into_owned();
     let row: Vec<f64> = text
         .lines()
-        .take_while(|l| !l.starts_with("segment"))
+        .take_while(|l| !l.is_empty())
         .last()
         .unwrap()
         .split(',')
