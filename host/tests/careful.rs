@@ -196,3 +196,21 @@ fn the_dc_arm_and_pad_figures_in_the_docs_are_what_their_commands_print() {
     assert!(math_md().contains(&x), "docs/math.md should say {x}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn the_drivers_paw_plans_for_an_unset_driver_are_the_simulated_boards() {
+    assert!(paw_sim::SIM_DRIVERS
+        .iter()
+        .all(|d| *d == paw_gcode::config::BOARD_DRIVER));
+    let (ok, out, err) = run(&["check", &common::example("weld.gcode"), "--show-config"]);
+    assert!(ok, "{err}");
+    // The A4988's datasheet figures, as the simulated board times its pulses (was 1900/650).
+    let x = out.lines().find(|l| l.starts_with("x ")).unwrap();
+    let words: Vec<&str> = x.split_whitespace().collect();
+    assert!(
+        words
+            .windows(3)
+            .any(|w| w == ["board's", "(a4988)", "1000/200"]),
+        "{out}"
+    );
+}

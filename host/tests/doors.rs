@@ -123,8 +123,8 @@ fn settings_written_with_dollar_go_into_the_config_file_and_change_the_steps() {
     assert_eq!(std::fs::read_to_string(&cfg).unwrap(), text);
     // $0 is every axis' shortest step pulse, µs.
     assert!(
-        l.ask("$$").contains(&"$0=1.900".to_string()),
-        "the DRV8825's 1.9 µs unless set"
+        l.ask("$$").contains(&"$0=1".to_string()),
+        "the board's A4988's 1 µs unless set (as the board times it)"
     );
     assert_eq!(l.ask("G1 X1 F600").last().unwrap(), "ok");
     let (report, _) = door.finish();

@@ -331,6 +331,11 @@ pub struct MachineConfig {
     pub offsets: crate::wcs::Stored,
 }
 
+/// The driver paw assumes an axis has when the config leaves it to the board: the A4988 the
+/// simulated board and the STM32F405 firmware fit (`paw_sim::SIM_DRIVERS`). The host plans
+/// step rates and checks microsteps with its datasheet figures, as the board times its pulses.
+pub const BOARD_DRIVER: paw_hal::Driver = paw_hal::Driver::A4988;
+
 /// The chord tolerances an arc may have, mm: the range Grbl's `$12` is used in, widened.
 pub const ARC_TOLERANCE: core::ops::RangeInclusive<f64> = 0.000_001..=1.0;
 /// The largest junction deviation, mm (Grbl's `$11` is 0.01 by default; 5 mm is no corner).
@@ -658,7 +663,7 @@ impl MachineConfig {
     /// (a driver not named gets the slowest paw knows, the DRV8825's).
     pub fn timing(&self, k: usize) -> paw_hal::DriverTiming {
         let a = &self.axes[k];
-        let sheet = a.driver.unwrap_or(paw_hal::Driver::Fixed).timing();
+        let sheet = a.driver.unwrap_or(BOARD_DRIVER).timing();
         paw_hal::DriverTiming {
             pulse_ns: a.step_pulse_ns.unwrap_or(sheet.pulse_ns),
             dir_setup_ns: a.dir_setup_ns.unwrap_or(sheet.dir_setup_ns),

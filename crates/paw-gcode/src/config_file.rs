@@ -103,7 +103,7 @@ pub fn save_offsets(path: &Path, stored: &crate::wcs::Stored) -> Result<(), File
 /// board ticking at `tick_hz`.
 pub fn describe(cfg: &MachineConfig, tick_hz: u32) -> String {
     let mut out = String::from(
-        "axis  steps/mm  microstep  max_feed mm/min  max_accel mm/s²  max_jerk mm/s³  soft limits mm  endstop  driver  pulse/set-up ns  steps/s\n",
+        "axis  steps/mm  microstep  max_feed mm/min  max_accel mm/s²  max_jerk mm/s³  soft limits mm  endstop  driver           pulse/set-up ns  steps/s\n",
     );
     for (k, (a, name)) in cfg.axes.iter().zip(["x", "y", "z", "e"]).enumerate() {
         let limits = a
@@ -112,7 +112,10 @@ pub fn describe(cfg: &MachineConfig, tick_hz: u32) -> String {
         let endstop = a
             .endstop
             .map_or("-".into(), |e| format!("{e:?}").to_lowercase());
-        let driver = a.driver.map_or("board's".into(), |d| d.name().to_string());
+        let driver = a.driver.map_or_else(
+            || format!("board's ({})", crate::config::BOARD_DRIVER.name()),
+            |d| d.name().to_string(),
+        );
         let jerk = if a.max_jerk > 0.0 {
             a.max_jerk.to_string()
         } else {
@@ -126,7 +129,7 @@ pub fn describe(cfg: &MachineConfig, tick_hz: u32) -> String {
             if t.dual_edge { ",dual-edge" } else { "" }
         );
         out += &format!(
-            "{name:<5} {:<9} {:<10} {:<16} {:<16} {jerk:<15} {limits:<15} {endstop:<8} {driver:<7} {timing:<16} {:.0}\n",
+            "{name:<5} {:<9} {:<10} {:<16} {:<16} {jerk:<15} {limits:<15} {endstop:<8} {driver:<16} {timing:<16} {:.0}\n",
             a.steps_per_mm,
             a.microstep,
             a.max_feed,
