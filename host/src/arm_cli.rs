@@ -230,7 +230,14 @@ fn field_arm(name: &str, f: &FieldFile, arm_file: &Path, plot: Option<&Path>) ->
     };
     crate::output::emit(&table.to_csv())?;
     if let Some(p) = plot {
-        paw_plot::profile::plot(&table, &format!("joint-space field {name} (degrees)"), p)?;
+        let obstacles = field::run::<2>(name, f)?.field.obstacles;
+        paw_plot::arm_field::plot(
+            &plan.arm,
+            &table,
+            &obstacles,
+            &format!("joint-space field {name} on {arm_name}"),
+            p,
+        )?;
     }
     eprintln!("joint-space field: {ended}; {m} keypoints handed to the C² joint spline");
     Ok(())

@@ -241,6 +241,39 @@ fn a_joint_space_field_hands_its_path_to_the_arm_pipeline() {
 }
 
 #[test]
+fn the_field_steers_every_link_end_clear_of_the_obstacle_a_plain_joint_move_would_hit() {
+    use paw_plan::kin::field::Obstacle;
+    let arm = paw_plan::kin::planar::PlanarArm::new([500.0, 400.0, 100.0]).unwrap();
+    let obstacle = [Obstacle {
+        center: [390.0, 455.0],
+        radius: 30.0,
+    }];
+    let r = rows(&String::from_utf8_lossy(&field_arm(&[]).stdout));
+    let q = |row: &Vec<f64>| [row[1], row[2], row[3]];
+    let steered = r
+        .iter()
+        .map(|row| paw_arm::field_arm::clearance(&arm, &q(row), &obstacle))
+        .fold(f64::INFINITY, f64::min);
+    assert!(
+        steered > 0.0,
+        "a link end came {steered:.3} mm into the obstacle"
+    );
+    // The same ends, joined by a straight line in joint space: the wrist goes through it.
+    let (a, b) = (q(&r[0]), q(r.last().unwrap()));
+    let plain = (0..=200)
+        .map(|k| {
+            let s = f64::from(k) / 200.0;
+            let p: [f64; 3] = core::array::from_fn(|j| a[j] + (b[j] - a[j]) * s);
+            paw_arm::field_arm::clearance(&arm, &p, &obstacle)
+        })
+        .fold(f64::INFINITY, f64::min);
+    assert!(
+        plain < 0.0,
+        "the plain move clears it by {plain:.3} mm: no test of the field"
+    );
+}
+
+#[test]
 fn a_joint_space_field_draws_its_plot_when_asked() {
     let png = std::env::temp_dir().join(format!("paw-field-arm-{}.png", std::process::id()));
     let _ = std::fs::remove_file(&png);

@@ -59,6 +59,24 @@ pub fn path_csv(path: &[Vec<f64>]) -> String {
 /// The most keypoints a joint-space descent hands to the spline.
 pub const FIELD_KEYPOINTS: usize = 12;
 
+/// How far the arm at joints `q_deg` (degrees) keeps its link ends outside `obstacles`: the
+/// least distance from a link end to an obstacle's surface (negative: inside one).
+pub fn clearance(
+    arm: &paw_plan::kin::planar::PlanarArm<3>,
+    q_deg: &[f64; 3],
+    obstacles: &[paw_plan::kin::field::Obstacle<2>],
+) -> f64 {
+    let q = q_deg.map(f64::to_radians);
+    arm.link_ends(&q)
+        .iter()
+        .flat_map(|p| {
+            obstacles
+                .iter()
+                .map(move |o| (p[0] - o.center[0]).hypot(p[1] - o.center[1]) - o.radius)
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
 /// The field `f` (named `name`) in `plan`'s joint space, from its first keypoint to its last:
 /// how the descent ended and, when it reached the goal, the joint trajectory (degrees, at the
 /// plan's rate) and the keypoints it took.

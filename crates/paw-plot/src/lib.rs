@@ -9,6 +9,7 @@
 use std::path::Path;
 use std::sync::Once;
 
+pub mod arm_field;
 pub mod field;
 pub mod job;
 pub mod profile;
