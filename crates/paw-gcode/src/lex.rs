@@ -57,26 +57,40 @@ pub fn quote(text: &str) -> String {
 /// Splits one line into words, in time linear in its length. Errors carry only the column
 /// (1-based, in characters); the caller adds file and line.
 pub fn lex_line(text: &str) -> Result<Vec<Word>, (usize, String)> {
+    let mut words = Vec::with_capacity(8);
+    lex_line_into(text, &mut words)?;
+    Ok(words)
+}
+
+/// [`lex_line`] into `words` (cleared first: a buffer a reader keeps from line to line).
+pub fn lex_line_into(text: &str, words: &mut Vec<Word>) -> Result<(), (usize, String)> {
+    words.clear();
     // Nearly every line is ASCII: its bytes are its characters, so nothing is copied.
     if text.is_ascii() {
-        lex_chars(text, text.as_bytes())
+        lex_chars(text, text.as_bytes(), words)
     } else {
-        lex_chars(text, &text.chars().collect::<Vec<char>>())
+        lex_chars(text, &text.chars().collect::<Vec<char>>(), words)
     }
 }
 
 /// [`lex_line`] over the line's characters (`chars`: its bytes when it is ASCII).
-fn lex_chars<C: Copy + Into<char>>(text: &str, chars: &[C]) -> Result<Vec<Word>, (usize, String)> {
+fn lex_chars<C: Copy + Into<char>>(
+    text: &str,
+    chars: &[C],
+    words: &mut Vec<Word>,
+) -> Result<(), (usize, String)> {
     let ascii = chars.len() == text.len();
     let at = |i: usize| -> char { chars[i].into() };
     let body = checksummed_body(text, chars)?;
     // Compact lines (`G1X5Y3E2`) glue every word to the next; in a line with spaces between its
-    // words, a number glued to an E (`X1e3`) is an exponent someone meant, and ambiguous.
-    let spaced = chars[..body].windows(2).any(|w| {
-        let (a, b): (char, char) = (w[0].into(), w[1].into());
-        white(a) && b.is_ascii_alphabetic()
-    });
-    let mut words = Vec::with_capacity(8);
+    // words, a number glued to an E (`X1e3`) is an exponent someone meant, and ambiguous. Asked
+    // only where a number runs into an E (rare), not of every line.
+    let spaced = || {
+        chars[..body].windows(2).any(|w| {
+            let (a, b): (char, char) = (w[0].into(), w[1].into());
+            white(a) && b.is_ascii_alphabetic()
+        })
+    };
     let mut i = 0;
     while i < body {
         let c = at(i);
@@ -113,11 +127,11 @@ fn lex_chars<C: Copy + Into<char>>(text: &str, chars: &[C]) -> Result<Vec<Word>,
                         .collect::<String>()
                         .into()
                 };
-                if spaced
-                    && !num.is_empty()
+                if !num.is_empty()
                     && i + 1 < body
                     && matches!(at(i), 'e' | 'E')
                     && (at(i + 1).is_ascii_digit() || matches!(at(i + 1), '+' | '-' | '.'))
+                    && spaced()
                 {
                     return Err((
                         col,
@@ -156,7 +170,7 @@ fn lex_chars<C: Copy + Into<char>>(text: &str, chars: &[C]) -> Result<Vec<Word>,
             }
         }
     }
-    Ok(words)
+    Ok(())
 }
 
 /// Where the line's words end: at a checksum `*NN` outside comments (RepRap convention: the XOR

@@ -3,7 +3,7 @@
 
 use crate::config::MachineConfig;
 use crate::interp::State;
-use crate::lex::{lex_line, GcodeError};
+use crate::lex::{lex_line_into, GcodeError, Word};
 use crate::{Op, Warning};
 
 /// The modes in force, as Grbl's `$G` reports them.
@@ -55,6 +55,8 @@ fn star_column(text: &str) -> Option<usize> {
 pub struct Interpreter {
     st: State,
     name: String,
+    /// The words of the line being run (a buffer kept from line to line).
+    words: Vec<Word>,
 }
 
 impl Interpreter {
@@ -64,6 +66,7 @@ impl Interpreter {
         Self {
             st: State::new(cfg, start),
             name: name.to_string(),
+            words: Vec::with_capacity(16),
         }
     }
 
@@ -116,8 +119,11 @@ impl Interpreter {
                 }
             }
         }
-        let words = line.and_then(lex_line).map_err(err)?;
-        self.st.run_line_into(&words, n, out).map_err(err)
+        let mut words = std::mem::take(&mut self.words);
+        let lexed = line.and_then(|t| lex_line_into(t, &mut words));
+        let r = lexed.and_then(|()| self.st.run_line_into(&words, n, out));
+        self.words = words;
+        r.map_err(err)
     }
 
     /// Makes arcs into chords only as they are taken ([`Interpreter::take_arcs`]) instead of
