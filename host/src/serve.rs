@@ -88,10 +88,17 @@ pub fn sim(args: &SimArgs) -> Result<()> {
         );
     }
     let (io, slave, path) = open_pty()?;
-    println!("{path}");
     if args.bootloader {
-        return bootloader(args, io, slave);
+        // Ctrl-C, SIGTERM and SIGHUP end the session as `--seconds` does, the dump written:
+        // caught before the path is printed, so a client that reads it and signals is heard.
+        let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+        let on_signal = stop.clone();
+        let _ =
+            ctrlc::set_handler(move || on_signal.store(true, std::sync::atomic::Ordering::Relaxed));
+        println!("{path}");
+        return bootloader(args, io, slave, stop);
     }
+    println!("{path}");
     if args.pace == Some(0) {
         return Err(UsageError::arg("--pace", "a baud rate must be greater than zero").into());
     }
@@ -136,9 +143,13 @@ pub fn sim(args: &SimArgs) -> Result<()> {
 }
 
 /// `paw sim --bootloader`: the simulated AN3155 bootloader on the pseudo-terminal.
-fn bootloader(args: &SimArgs, mut io: SerialTransport, slave: impl Sized) -> Result<()> {
-    use std::sync::atomic::{AtomicBool, Ordering};
-    use std::sync::Arc;
+fn bootloader(
+    args: &SimArgs,
+    mut io: SerialTransport,
+    slave: impl Sized,
+    stop: std::sync::Arc<std::sync::atomic::AtomicBool>,
+) -> Result<()> {
+    use std::sync::atomic::Ordering;
     let mut bl = paw_sim::Bootloader {
         baud: args.pace,
         ..Default::default()
@@ -150,10 +161,6 @@ fn bootloader(args: &SimArgs, mut io: SerialTransport, slave: impl Sized) -> Res
         nack_write: args.nack_write,
         drop_after_writes: args.drop_after_writes,
     };
-    let stop = Arc::new(AtomicBool::new(false));
-    // Ctrl-C, SIGTERM and SIGHUP end the session as `--seconds` does: the dump is written.
-    let on_signal = stop.clone();
-    let _ = ctrlc::set_handler(move || on_signal.store(true, Ordering::Relaxed));
     let flag = stop.clone();
     let seconds = args.seconds;
     let timer = std::thread::spawn(move || {
