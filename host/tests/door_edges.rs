@@ -34,10 +34,17 @@ fn a_line_longer_than_the_buffer_in_one_write_gets_error_11_and_the_next_line_is
 #[test]
 fn after_m112_motion_is_refused_with_error_9_until_unlocked() {
     let dir = scratch("door-estop");
-    let door = Door::start("--grbl", &[], &dir);
+    let door = Door::start("--grbl", &["--realtime"], &dir);
     let mut l = Line::open(&door.pty);
     l.reset();
+    // A 10 s move under way: M112 stops it at once, not when it ends.
+    assert_eq!(l.ask("G1 X100 F600").last().unwrap(), "ok");
+    std::thread::sleep(std::time::Duration::from_millis(300));
     assert_eq!(l.ask("M112").last().unwrap(), "ok");
+    let stopped = common::door::mpos(&l.status());
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    assert_eq!(common::door::mpos(&l.status()), stopped, "it stands");
+    assert!(stopped[0] < 100.0, "stopped at {stopped:?}");
     for line in ["G1 X5 F100", "G0 Y1"] {
         let got = l.ask(line);
         assert_eq!(got.last().unwrap(), "error:9", "{line}: {got:?}");
@@ -45,10 +52,15 @@ fn after_m112_motion_is_refused_with_error_9_until_unlocked() {
     }
     assert!(l.status().starts_with("<Alarm"));
     assert_eq!(l.ask("$X").last().unwrap(), "ok");
-    assert_eq!(l.ask("G0 X1").last().unwrap(), "ok");
+    assert_eq!(l.ask("G91 G0 X1").last().unwrap(), "ok");
     assert_eq!(l.ask("G4 P0").last().unwrap(), "ok");
     let (report, _) = door.finish();
-    assert_eq!(steps(&report)[..2], [80, 0]);
+    let x = steps(&report)[0];
+    assert_eq!(
+        x,
+        (stopped[0] * 80.0).round() as i64 + 80,
+        "1 mm on from where it stopped"
+    );
 }
 
 #[test]

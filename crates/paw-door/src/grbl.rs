@@ -376,7 +376,9 @@ impl Grbl {
                     self.ok();
                 }
                 if taken.estop {
-                    // The board stands latched: G-code is locked out until `$X`, as in alarm.
+                    // At once, not behind what is queued (Marlin's emergency parser acts so
+                    // too); then the board stands latched and G-code is locked out until `$X`.
+                    m.emergency_stop()?;
                     self.say("[MSG:paw: emergency stop (M112): '$X' to unlock]");
                     self.lock = Lock::Alarm;
                 }

@@ -400,6 +400,14 @@ impl<T: Transport> Machine<T> {
         self.wait = None;
         self.running.clear();
         self.packer = Packer::new();
+        self.resync()
+    }
+
+    /// The next line starts where the board stands (after an e-stop cut a move short, the
+    /// program's planned position is not the machine's).
+    pub fn resync(&mut self) -> Result<(), ClientError> {
+        let s = self.client.status(Duration::from_secs(3))?;
+        self.interp.resync(mm(s.position));
         Ok(())
     }
 

@@ -96,6 +96,8 @@ impl Grbl {
             }
             "X" => {
                 m.client.send(Command::Unlock, Duration::from_secs(5))?;
+                // After an e-stop or an alarm the machine stands where it stopped.
+                m.resync()?;
                 if self.lock != Lock::Open {
                     self.say("[MSG:Caution: Unlocked]");
                 }
