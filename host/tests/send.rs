@@ -216,7 +216,11 @@ fn paw_check_says_which_config_it_used_and_shows_its_effective_figures() {
     // No driver named: the board's own, planned as the A4988 the simulated board fits and the
     // board's rules are checked against (one truth; it said 1900/650 while the board timed
     // 1000/200).
-    assert_eq!(cols[8..], ["board's", "(a4988)", "1000/200", "100000"], "{z}");
+    assert_eq!(
+        cols[8..],
+        ["board's", "(a4988)", "1000/200", "100000"],
+        "{z}"
+    );
 }
 
 #[test]

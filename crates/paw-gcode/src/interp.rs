@@ -160,8 +160,6 @@ pub(crate) struct State {
     pub(crate) probes: Vec<[f64; 4]>,
     /// Probing moves seen so far.
     pub(crate) probe_count: usize,
-    /// G4's P is seconds (Grbl) rather than milliseconds (Marlin, paw).
-    pub(crate) p_seconds: bool,
     /// The board's drivers, for axes whose config leaves the driver to the board (M350 is
     /// held to what they can select).
     pub(crate) board_drivers: Option<[paw_hal::Driver; 4]>,
@@ -337,7 +335,6 @@ impl State {
             percent: false,
             probes: Vec::new(),
             probe_count: 0,
-            p_seconds: false,
             lazy_arcs: None,
             inverse: None,
             board_drivers: None,

@@ -143,14 +143,13 @@ pub(crate) fn line_ops(
         // G0 … G3 with no axes set the mode for the lines after.
         set_motion(st, c, col)?;
     }
-    if let Some((code, col)) = b.m_stop {
+    if let Some((code, _)) = b.m_stop {
         match code {
             2 | 30 => st.ended = true,
             _ => ops.push(Op::Pause {
                 optional: code == 1,
             }),
         }
-        let _ = col;
     }
     Ok(())
 }
@@ -261,7 +260,12 @@ fn non_modal(
     let unit = st.unit();
     match code {
         40 => {
-            let per_s = if st.p_seconds { 1.0 } else { 1000.0 };
+            // G4's P: seconds in Grbl's reading, milliseconds in paw's and Marlin's.
+            let per_s = if st.dialect == Dialect::Grbl {
+                1.0
+            } else {
+                1000.0
+            };
             let (v, c) =
                 b.p.map(|(v, c)| (v / per_s, c))
                     .or(b.s)
@@ -279,7 +283,7 @@ fn non_modal(
         }
         100 => crate::wcs::g10(st, col, b, unit)?,
         920..=923 => crate::wcs::g92(st, code, col, b, unit)?,
-        281 | 301 => crate::wcs::store(st, code, col, b)?,
+        281 | 301 => crate::wcs::store(st, code, b)?,
         280 if st.dialect != Dialect::Grbl => crate::cycles::home(st, &b.axes, line, col, ops)?,
         300 if st.dialect == Dialect::Marlin => warns.push(Warning {
             line,

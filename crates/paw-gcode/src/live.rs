@@ -150,7 +150,6 @@ impl Interpreter {
     /// Reads the codes the dialects differ on as `dialect` does (G28, G30, G4's P: docs/gcode.md).
     pub fn set_dialect(&mut self, dialect: crate::Dialect) {
         self.st.dialect = dialect;
-        self.st.p_seconds = dialect == crate::Dialect::Grbl;
     }
 
     /// Whether the program ended (M2, M30, `%`): later lines are not run.

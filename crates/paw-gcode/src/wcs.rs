@@ -278,7 +278,7 @@ pub(crate) fn tool_length(
 }
 
 /// `G28.1` / `G30.1`: the machine's position becomes the stored one.
-pub(crate) fn store(st: &mut State, code: i64, col: usize, b: &Block) -> LineResult {
+pub(crate) fn store(st: &mut State, code: i64, b: &Block) -> LineResult {
     if let Some((_, c)) = b.axes.iter().flatten().next() {
         return Err((
             *c,
@@ -290,7 +290,6 @@ pub(crate) fn store(st: &mut State, code: i64, col: usize, b: &Block) -> LineRes
     }
     let m = st.machine();
     let at = [m[0], m[1], m[2]];
-    let _ = col;
     st.change_offsets(|o| match code {
         281 => o.stored.g28 = at,
         _ => o.stored.g30 = at,
