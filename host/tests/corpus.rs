@@ -123,7 +123,10 @@ fn through_the_grbl_door(file: &Path, dir: &Path) -> Outcome {
     let text = std::fs::read_to_string(file).unwrap();
     let mut out = Taken;
     for (i, line) in text.lines().enumerate() {
-        let got = l.ask(line);
+        // A dwell's line is answered when it has run: dwell.nc's `G4 P2000` is 2000 s in
+        // Grbl's reading, which the board runs in virtual time — in seconds of the machine's
+        // time, more on a loaded one. The wait is for a hung door, not a measure of speed.
+        let got = l.ask_within(line, std::time::Duration::from_secs(600));
         let last = got.last().unwrap();
         if let Some(n) = last.strip_prefix("error:") {
             out = Refused(i + 1, n.parse().unwrap());

@@ -136,7 +136,12 @@ impl Line {
 
     /// Reads lines until one satisfies `done` (or 10 s pass: then panics); every line read.
     pub fn until(&mut self, done: impl Fn(&str) -> bool) -> Vec<String> {
-        let end = Instant::now() + Duration::from_secs(10);
+        self.until_within(done, Duration::from_secs(10))
+    }
+
+    /// [`Line::until`] waiting up to `limit`.
+    pub fn until_within(&mut self, done: impl Fn(&str) -> bool, limit: Duration) -> Vec<String> {
+        let end = Instant::now() + limit;
         let mut lines = Vec::new();
         loop {
             while let Some(i) = self.buf.iter().position(|&b| b == b'\n') {
@@ -161,8 +166,17 @@ impl Line {
 
     /// Sends one line and reads up to its answer (`ok`, `error:N`, or an `ALARM:`): every line.
     pub fn ask(&mut self, line: &str) -> Vec<String> {
+        self.ask_within(line, Duration::from_secs(10))
+    }
+
+    /// [`Line::ask`] waiting up to `limit` (a line whose answer comes when its motion or dwell
+    /// has run).
+    pub fn ask_within(&mut self, line: &str, limit: Duration) -> Vec<String> {
         self.write(format!("{line}\n").as_bytes());
-        self.until(|l| l == "ok" || l.starts_with("error:") || l.starts_with("ALARM:"))
+        self.until_within(
+            |l| l == "ok" || l.starts_with("error:") || l.starts_with("ALARM:"),
+            limit,
+        )
     }
 
     /// A GRBL `?` answer.
