@@ -94,8 +94,13 @@ impl AxisSettings {
     /// The step nearest to `um`, if it fits the step counter (±2³⁰).
     pub fn to_steps(&self, um: Micrometres) -> Option<i32> {
         let p = i128::from(um) * self.numerator();
-        let d = 1_000_000i128;
-        let s = (p + p.signum() * d / 2) / d;
+        let half = p.signum() * 500_000;
+        // Nearly always within 64 bits: a division by a constant there is a multiply, while a
+        // 128-bit division is a long software routine (on the host and the Cortex-M alike).
+        let s = match i64::try_from(p + half) {
+            Ok(q) => i128::from(q / 1_000_000),
+            Err(_) => (p + half) / 1_000_000,
+        };
         i32::try_from(s)
             .ok()
             .filter(|s| i64::from(*s).abs() <= paw_hal::MAX_STEPS)
@@ -117,5 +122,41 @@ impl AxisSettings {
     /// Millimetres per microstep.
     pub fn mm_per_step(&self) -> f32 {
         1000.0 / self.steps_per_mm_milli as f32
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_position_rounds_to_the_nearest_step_halves_away_from_zero_at_every_resolution() {
+        let reference = |um: i32, n: u32| {
+            let p = i128::from(um) * i128::from(n);
+            let s = (p + p.signum() * 500_000) / 1_000_000;
+            i32::try_from(s)
+                .ok()
+                .filter(|s| i64::from(*s).abs() <= paw_hal::MAX_STEPS)
+        };
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut next = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            seed
+        };
+        let edges = [i32::MIN, i32::MIN + 1, -1, 0, 1, 12_500, -12_500, i32::MAX];
+        let resolutions = [1, 80_000, 1_280_000, 3_200_000, u32::MAX];
+        let random = (0..100_000).map(|_| (next() as i32, next() as u32));
+        let grid = edges
+            .iter()
+            .flat_map(|&um| resolutions.iter().map(move |&n| (um, n)));
+        for (um, n) in grid.chain(random) {
+            let a = AxisSettings {
+                steps_per_mm_milli: n,
+                ..AxisSettings::default()
+            };
+            assert_eq!(a.to_steps(um), reference(um, n), "{um} µm at {n}");
+        }
     }
 }

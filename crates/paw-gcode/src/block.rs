@@ -157,7 +157,7 @@ impl Block {
     }
 
     fn g(&mut self, w: &Word) -> Result<(), (usize, String)> {
-        let code = (w.value * 10.0).round() as i64;
+        let code = paw_proto::units::round(w.value * 10.0) as i64;
         let Some(group) = g_group(code) else {
             // Codes outside the groups (G29 levelling, G5 splines …) are the caller's to judge.
             self.modal.push((u8::MAX, code, w.col));

@@ -63,75 +63,50 @@ pub fn lex_line(text: &str) -> Result<Vec<Word>, (usize, String)> {
 }
 
 /// [`lex_line`] into `words` (cleared first: a buffer a reader keeps from line to line).
+///
+/// One pass over the line's bytes: every character G-code gives meaning to is ASCII, and in
+/// UTF-8 no byte of a longer character is one, so bytes decide everything; a character beyond
+/// ASCII is looked at only where it stands (whitespace, or an error). Columns count characters:
+/// the bytes before, less the continuation bytes among them.
 pub fn lex_line_into(text: &str, words: &mut Vec<Word>) -> Result<(), (usize, String)> {
     words.clear();
-    // Nearly every line is ASCII: its bytes are its characters, so nothing is copied.
-    if text.is_ascii() {
-        lex_chars(text, text.as_bytes(), words)
-    } else {
-        lex_chars(text, &text.chars().collect::<Vec<char>>(), words)
-    }
-}
-
-/// [`lex_line`] over the line's characters (`chars`: its bytes when it is ASCII).
-fn lex_chars<C: Copy + Into<char>>(
-    text: &str,
-    chars: &[C],
-    words: &mut Vec<Word>,
-) -> Result<(), (usize, String)> {
-    let ascii = chars.len() == text.len();
-    let at = |i: usize| -> char { chars[i].into() };
-    let body = checksummed_body(text, chars)?;
-    // Compact lines (`G1X5Y3E2`) glue every word to the next; in a line with spaces between its
-    // words, a number glued to an E (`X1e3`) is an exponent someone meant, and ambiguous. Asked
-    // only where a number runs into an E (rare), not of every line.
-    let spaced = || {
-        chars[..body].windows(2).any(|w| {
-            let (a, b): (char, char) = (w[0].into(), w[1].into());
-            white(a) && b.is_ascii_alphabetic()
-        })
-    };
+    let b = text.as_bytes();
+    let ascii = text.is_ascii();
+    let body = checksummed_body(text)?;
+    // Continuation bytes before `i` (none in an ASCII line): column = i + 1 − this.
+    let mut cont = 0;
+    let continuation = |range: &[u8]| range.iter().filter(|&&c| c & 0xc0 == 0x80).count();
     let mut i = 0;
     while i < body {
-        let c = at(i);
-        let col = i + 1;
+        let c = b[i];
+        let col = i + 1 - cont;
         match c {
-            ';' => break,
-            '(' => {
-                match chars[i..body].iter().position(|&ch| ch.into() == ')') {
-                    Some(k) => i += k + 1,
-                    None => return Err((col, "comment `(` is never closed".into())),
+            b';' => break,
+            b'(' => {
+                let Some(k) = memchr::memchr(b')', &b[i..body]) else {
+                    return Err((col, "comment `(` is never closed".into()));
+                };
+                if !ascii {
+                    cont += continuation(&b[i..i + k]);
                 }
-                continue;
+                i += k + 1;
             }
-            c if white(c) => {
-                i += 1;
-                continue;
-            }
+            b'\t'..=b'\r' | b' ' => i += 1,
             c if c.is_ascii_alphabetic() => {
-                let letter = c.to_ascii_uppercase();
+                let letter = char::from(c.to_ascii_uppercase());
                 i += 1;
-                while i < body && at(i) == ' ' {
+                while i < body && b[i] == b' ' {
                     i += 1;
                 }
                 let start = i;
-                while i < body && (at(i).is_ascii_digit() || matches!(at(i), '.' | '+' | '-')) {
-                    i += 1;
-                }
-                let num: std::borrow::Cow<str> = if ascii {
-                    text[start..i].into()
-                } else {
-                    chars[start..i]
-                        .iter()
-                        .map(|&c| c.into())
-                        .collect::<String>()
-                        .into()
-                };
+                let (len, number) = scan_number(&b[start..body]);
+                i += len;
+                let num = &text[start..i];
                 if !num.is_empty()
                     && i + 1 < body
-                    && matches!(at(i), 'e' | 'E')
-                    && (at(i + 1).is_ascii_digit() || matches!(at(i + 1), '+' | '-' | '.'))
-                    && spaced()
+                    && matches!(b[i], b'e' | b'E')
+                    && matches!(b[i + 1], b'0'..=b'9' | b'+' | b'-' | b'.')
+                    && spaced(&b[..body])
                 {
                     return Err((
                         col,
@@ -139,9 +114,9 @@ fn lex_chars<C: Copy + Into<char>>(
                             "`{letter}{}{}…`: exponent notation is not G-code (it would read as \
                              {letter}{} and an E word); write the number out, or put a space \
                              before E",
-                            quote(&num),
-                            at(i),
-                            quote(&num)
+                            quote(num),
+                            char::from(b[i]),
+                            quote(num)
                         ),
                     ));
                 }
@@ -149,57 +124,71 @@ fn lex_chars<C: Copy + Into<char>>(
                 let value = if num.is_empty() {
                     f64::NAN
                 } else {
-                    parse_number(&num).ok_or_else(|| {
+                    number.ok_or_else(|| {
                         (
                             col,
-                            format!(
-                                "`{letter}{}`: `{}` is not a number",
-                                quote(&num),
-                                quote(&num)
-                            ),
+                            format!("`{letter}{}`: `{}` is not a number", quote(num), quote(num)),
                         )
                     })?
                 };
                 words.push(Word { letter, value, col });
             }
-            other => {
+            _ => {
+                // Beyond ASCII (the only bytes left that are not errors at once): its character.
+                let other = text[i..]
+                    .chars()
+                    .next()
+                    .unwrap_or(char::REPLACEMENT_CHARACTER);
+                if c >= 0x80 && other.is_whitespace() {
+                    cont += other.len_utf8() - 1;
+                    i += other.len_utf8();
+                    continue;
+                }
                 return Err((
                     col,
                     format!("unexpected character `{}`", quote(&other.to_string())),
-                ))
+                ));
             }
         }
     }
     Ok(())
 }
 
-/// Where the line's words end: at a checksum `*NN` outside comments (RepRap convention: the XOR
-/// of every byte before the `*`), which is checked, or at the end.
-fn checksummed_body<C: Copy + Into<char>>(
-    text: &str,
-    chars: &[C],
-) -> Result<usize, (usize, String)> {
-    if memchr::memchr(b'*', text.as_bytes()).is_none() {
-        return Ok(chars.len()); // no checksum anywhere
+/// Whether a line (its words' bytes) has a space before a letter: compact lines (`G1X5Y3E2`)
+/// glue every word to the next; in a line with spaces between its words, a number glued to an
+/// E (`X1e3`) is an exponent someone meant, and ambiguous. Asked only where a number runs into
+/// an E (rare), not of every line. Whitespace beyond ASCII counts as it does between words.
+fn spaced(b: &[u8]) -> bool {
+    let text = String::from_utf8_lossy(b);
+    let chars: Vec<char> = text.chars().collect();
+    chars
+        .windows(2)
+        .any(|w| white(w[0]) && w[1].is_ascii_alphabetic())
+}
+
+/// Where the line's words end (a byte index): at a checksum `*NN` outside comments (RepRap
+/// convention: the XOR of every byte before the `*`), which is checked, or at the end.
+fn checksummed_body(text: &str) -> Result<usize, (usize, String)> {
+    let b = text.as_bytes();
+    if memchr::memchr(b'*', b).is_none() {
+        return Ok(b.len()); // no checksum anywhere
     }
+    let col = |i: usize| text[..i].chars().count() + 1;
     let mut in_paren = false;
-    let mut byte = 0;
-    for (i, &c) in chars.iter().enumerate() {
-        let c: char = c.into();
+    for (i, &c) in b.iter().enumerate() {
         match c {
-            '(' if !in_paren => in_paren = true,
-            ')' if in_paren => in_paren = false,
-            ';' if !in_paren => return Ok(chars.len()),
-            '*' if !in_paren => {
-                let rest: String = chars[i + 1..].iter().map(|&c| c.into()).collect();
-                let digits = rest.split(';').next().unwrap_or("").trim();
+            b'(' if !in_paren => in_paren = true,
+            b')' if in_paren => in_paren = false,
+            b';' if !in_paren => return Ok(b.len()),
+            b'*' if !in_paren => {
+                let digits = text[i + 1..].split(';').next().unwrap_or("").trim();
                 let want: u8 = digits
                     .parse()
-                    .map_err(|_| (i + 1, format!("malformed checksum `*{}`", quote(digits))))?;
-                let got = text.as_bytes()[..byte].iter().fold(0u8, |a, b| a ^ b);
+                    .map_err(|_| (col(i), format!("malformed checksum `*{}`", quote(digits))))?;
+                let got = b[..i].iter().fold(0u8, |a, b| a ^ b);
                 if got != want {
                     return Err((
-                        i + 1,
+                        col(i),
                         format!("checksum mismatch: line says {want}, bytes give {got}"),
                     ));
                 }
@@ -207,9 +196,8 @@ fn checksummed_body<C: Copy + Into<char>>(
             }
             _ => {}
         }
-        byte += c.len_utf8();
     }
-    Ok(chars.len())
+    Ok(b.len())
 }
 
 /// `char::is_whitespace`, with ASCII (nearly every character) decided at once.
@@ -221,40 +209,51 @@ fn white(c: char) -> bool {
     }
 }
 
-/// Numbers as G-code writes them: `5`, `5.`, `.5`, `-.25`, `+1`; nothing else.
-fn parse_number(s: &str) -> Option<f64> {
-    let b = s.as_bytes();
-    let (negative, digits) = match b.first() {
-        Some(b'-') => (true, &b[1..]),
-        Some(b'+') => (false, &b[1..]),
-        _ => (false, b),
+/// A number as G-code writes it at the start of `b` — `5`, `5.`, `.5`, `-.25`, `+1`, nothing
+/// else — read in the one pass that finds where it ends: the length of the run of digits,
+/// points and signs there (what the word's number is), and its value if the run is a number.
+fn scan_number(b: &[u8]) -> (usize, Option<f64>) {
+    let (negative, mut i) = match b.first() {
+        Some(b'-') => (true, 1),
+        Some(b'+') => (false, 1),
+        _ => (false, 0),
     };
-    // One pass: the digits as an integer, and how many follow the point.
-    let (mut m, mut n, mut after, mut point) = (0u64, 0u32, 0i32, false);
-    for &c in digits {
+    // The digits as an integer, and how many follow the point.
+    let (mut m, mut n, mut after, mut point, mut ok) = (0u64, 0u32, 0i32, false, true);
+    while let Some(&c) = b.get(i) {
         match c {
             b'0'..=b'9' => {
                 n += 1;
                 m = m.wrapping_mul(10).wrapping_add(u64::from(c - b'0'));
                 after += i32::from(point);
             }
-            b'.' if !point => point = true,
-            _ => return None,
+            b'.' => {
+                ok &= !point;
+                point = true;
+            }
+            b'+' | b'-' => ok = false,
+            _ => break,
         }
+        i += 1;
     }
-    if n == 0 {
-        return None; // empty, or a lone point
+    if !ok || n == 0 {
+        return (i, None); // empty, a lone point or sign, two points, a sign inside
     }
     // Up to 15 digits and 22 decimals, m and 10^k are exact doubles and one division rounds
     // correctly: the value `str::parse` gives (its own fast path). Longer ones go to it.
     let v = if n <= 15 && after <= 22 {
         m as f64 / POW10[after as usize]
     } else {
-        let v: f64 = s.parse().ok().or_else(|| format!("{s}0").parse().ok())?;
-        v.abs()
+        // The run is ASCII (digits, a point, a sign).
+        let s = core::str::from_utf8(&b[..i]).unwrap_or("");
+        let parsed: Option<f64> = s.parse().ok().or_else(|| format!("{s}0").parse().ok());
+        match parsed {
+            Some(v) => v.abs(),
+            None => return (i, None),
+        }
     };
     let v = if negative { -v } else { v };
-    v.is_finite().then_some(v)
+    (i, v.is_finite().then_some(v))
 }
 
 /// 10⁰ … 10²², each exact as an f64.
@@ -274,6 +273,14 @@ mod tests {
             .chain(['\u{a0}', '\u{2003}', 'é'])
         {
             assert_eq!(white(c), c.is_whitespace(), "{c:?}");
+        }
+    }
+
+    /// The whole of `s` as a number.
+    fn parse_number(s: &str) -> Option<f64> {
+        match scan_number(s.as_bytes()) {
+            (len, v) if len == s.len() => v,
+            _ => None,
         }
     }
 

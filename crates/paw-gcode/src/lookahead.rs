@@ -6,6 +6,8 @@ use paw_plan::{
     Trapezoid,
 };
 
+use paw_proto::units::{floor, round};
+
 use crate::config::MachineConfig;
 use crate::Move;
 
@@ -150,6 +152,17 @@ pub fn path_speed_cap(d: &[f64; 4], cfg: &MachineConfig) -> (f64, f64) {
 /// of the path; a blend fraction p turns into a = V²(1 − p)/(pD); no axis may exceed
 /// the step rate its driver's timing allows on a board ticking at `tick_hz` (the board's rule).
 pub fn limits(mv: &Move, cfg: &MachineConfig, tick_hz: u32) -> Planned {
+    limits_at(mv, cfg, &step_rates(cfg, tick_hz))
+}
+
+/// Each axis' highest step rate on a board ticking at `tick_hz`, steps/s: what [`limits`] caps
+/// a move with (a streamer works it out once per configuration, not once per move).
+pub fn step_rates(cfg: &MachineConfig, tick_hz: u32) -> [f64; 4] {
+    core::array::from_fn(|k| cfg.max_step_rate(k, tick_hz))
+}
+
+/// [`limits`] with each axis' step rate (`rates`, from [`step_rates`]).
+pub fn limits_at(mv: &Move, cfg: &MachineConfig, rates: &[f64; 4]) -> Planned {
     let d: [f64; 4] = core::array::from_fn(|k| mv.to[k] - mv.from[k]);
     let l = axis_limits(cfg, &d);
     let length = l.length;
@@ -157,12 +170,12 @@ pub fn limits(mv: &Move, cfg: &MachineConfig, tick_hz: u32) -> Planned {
     let (rate_cap, axis) = (0..4)
         .filter(|&k| l.share[k] > 0.0)
         .map(|k| {
-            let cap = cfg.max_step_rate(k, tick_hz) / (cfg.steps_per_mm(k) * l.share[k]);
+            let cap = rates[k] / (cfg.steps_per_mm(k) * l.share[k]);
             (cap * (1.0 - 1e-6), k)
         })
         .fold((f64::INFINITY, 0), |a, b| if b.0 < a.0 { b } else { a });
     // The wire carries thousandths of mm/min; plan with the value the device will use.
-    let feed = (mv.feed.min(l.speed) * 1000.0).floor().max(1.0) / 1000.0;
+    let feed = floor(mv.feed.min(l.speed) * 1000.0).max(1.0) / 1000.0;
     let v_max = (feed / 60.0).min(rate_cap);
     // Told only where the cap takes something a user would notice (0.1 %), not the step
     // rate's own margin of a millionth: "15000 capped at 15000" says nothing.
@@ -181,7 +194,7 @@ pub fn limits(mv: &Move, cfg: &MachineConfig, tick_hz: u32) -> Planned {
         [0.0; 3]
     };
     // The board is told whole mm/s³: plan with what it will use.
-    let max_jerk = core::array::from_fn(|k| cfg.axes[k].max_jerk.round());
+    let max_jerk = core::array::from_fn(|k| round(cfg.axes[k].max_jerk));
     Planned {
         mv: Move { feed, ..*mv },
         length,
@@ -278,7 +291,7 @@ pub fn settled(run: &[Planned], delta: f64) -> usize {
 pub fn fraction(speed: f64, feed_mm_min: f64) -> u8 {
     let f = speed / (feed_mm_min / 60.0) * 255.0;
     if f.is_finite() {
-        f.floor().clamp(0.0, 255.0) as u8
+        floor(f).clamp(0.0, 255.0) as u8
     } else {
         0
     }
@@ -286,5 +299,5 @@ pub fn fraction(speed: f64, feed_mm_min: f64) -> u8 {
 
 /// A blend fraction as the wire's byte.
 pub fn ramp_byte(ramp: f64) -> u8 {
-    (ramp * 255.0).round().clamp(0.0, 255.0) as u8
+    round(ramp * 255.0).clamp(0.0, 255.0) as u8
 }

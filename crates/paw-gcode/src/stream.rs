@@ -16,6 +16,8 @@ use crate::Op;
 pub struct Streamer {
     cfg: MachineConfig,
     tick_hz: u32,
+    /// Each axis' step rate at `tick_hz` under `cfg` ([`lookahead::step_rates`]).
+    rates: [f64; 4],
     window: usize,
     /// The first move whose feed the step rate capped.
     capped: Option<StepRateCap>,
@@ -49,6 +51,7 @@ impl Streamer {
         Self {
             cfg: cfg.clone(),
             tick_hz,
+            rates: lookahead::step_rates(cfg, tick_hz),
             window: window.max(1),
             capped: None,
             moves: Vec::new(),
@@ -75,7 +78,7 @@ impl Streamer {
     pub fn push(&mut self, op: &Op, line: usize) {
         match op {
             Op::Move(m) => {
-                let p = lookahead::limits(m, &self.cfg, self.tick_hz);
+                let p = lookahead::limits_at(m, &self.cfg, &self.rates);
                 if self.capped.is_none() {
                     self.capped = p.step_rate_cap(&self.cfg, self.tick_hz);
                 }
@@ -224,6 +227,7 @@ impl Streamer {
             }
             Op::Configure(c) => {
                 self.cfg = (**c).clone();
+                self.rates = lookahead::step_rates(&self.cfg, self.tick_hz);
                 for c in configure(&self.cfg) {
                     self.out.push_back(step(Step::Send(c, None)));
                 }

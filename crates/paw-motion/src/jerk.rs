@@ -185,7 +185,8 @@ fn fill_scurve(
         n = n.max(1);
     }
     let last = (0..n).rev().find(|&i| seg.ticks[i] > 0).unwrap_or(0);
-    for k in 0..AXES {
+    // An axis that does not move keeps its zero coefficients (what the sums below give it).
+    for k in (0..AXES).filter(|&k| delta[k] != 0) {
         let mut done: i128 = 0;
         for (i, &(start, end_tick, j, ph)) in phases[..n].iter().enumerate() {
             let ticks = seg.ticks[i];

@@ -361,7 +361,8 @@ fn fill_three(
         seg.ticks[1] = 1;
     }
     let last = (0..PHASES).rev().find(|&i| seg.ticks[i] > 0).unwrap_or(1);
-    for k in 0..AXES {
+    // An axis that does not move keeps its zero coefficients (what the sums below give it).
+    for k in (0..AXES).filter(|&k| delta[k] != 0) {
         let mut done: i128 = 0;
         for i in 0..3 {
             let n = seg.ticks[i];
@@ -393,7 +394,8 @@ fn check_speed(cfg: &EngineConfig, seg: &mut Segment) -> Result<(), MotionError>
     let max: [i64; AXES] = core::array::from_fn(|k| cfg.max_increment(k));
     for i in (0..PHASES).filter(|&i| seg.ticks[i] > 0) {
         for (k, &max) in max.iter().enumerate() {
-            if peak_increment(&seg.coef[i][k], seg.ticks[i]) > max {
+            let c = &seg.coef[i][k];
+            if *c != Coef::default() && peak_increment(c, seg.ticks[i]) > max {
                 return Err(MotionError::TooFast { axis: k });
             }
         }

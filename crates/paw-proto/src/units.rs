@@ -11,7 +11,7 @@ pub struct Micrometres(pub i32);
 impl Micrometres {
     /// `mm` millimetres, to the nearest micrometre.
     pub fn from_mm(mm: f64) -> Self {
-        Self((mm * 1000.0).round() as i32)
+        Self(round(mm * 1000.0) as i32)
     }
 
     /// In millimetres.
@@ -32,7 +32,7 @@ pub struct Millidegrees(pub i32);
 impl Millidegrees {
     /// `deg` degrees, to the nearest millidegree.
     pub fn from_deg(deg: f64) -> Self {
-        Self((deg * 1000.0).round() as i32)
+        Self(round(deg * 1000.0) as i32)
     }
 
     /// In degrees.
@@ -49,7 +49,7 @@ pub struct Milli(pub u32);
 impl Milli {
     /// `x`, to the nearest thousandth (a negative value saturates to 0).
     pub fn from_f64(x: f64) -> Self {
-        Self((x * 1000.0).round() as u32)
+        Self(round(x * 1000.0) as u32)
     }
 
     /// As a float.
@@ -58,9 +58,88 @@ impl Milli {
     }
 }
 
+/// 2⁵²: every f64 at least this large in magnitude is a whole number.
+const WHOLE: f64 = 4_503_599_627_370_496.0;
+
+/// `f64::round`'s value (halves away from zero, the sign of zero kept) without the library
+/// call it compiles to where the CPU has no rounding instruction (x86-64's baseline, the
+/// Cortex-M4): the host rounds several numbers of every G-code line.
+pub fn round(x: f64) -> f64 {
+    if !(x.abs() < WHOLE) {
+        return x; // whole already, infinite or NaN
+    }
+    // Truncation is exact below 2⁵², and so is the fraction x − t (same sign, |t| ≤ |x| < 2|t|
+    // or t = 0).
+    let t = (x as i64 as f64).copysign(x);
+    let f = x - t;
+    if f >= 0.5 {
+        t + 1.0
+    } else if f <= -0.5 {
+        t - 1.0
+    } else {
+        t
+    }
+}
+
+/// `f64::floor`'s value without the library call (see [`round`]).
+pub fn floor(x: f64) -> f64 {
+    if !(x.abs() < WHOLE) {
+        return x;
+    }
+    let t = (x as i64 as f64).copysign(x);
+    if t > x {
+        t - 1.0
+    } else {
+        t
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn round_and_floor_give_the_standard_library_s_values_bit_for_bit() {
+        let mut seed = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            seed
+        };
+        let special = [
+            0.0,
+            -0.0,
+            0.5,
+            -0.5,
+            1.5,
+            -2.5,
+            0.499_999_999_999_999_94,
+            -0.499_999_999_999_999_94,
+            WHOLE - 0.5,
+            -(WHOLE - 0.5),
+            WHOLE,
+            WHOLE * 3.0,
+            f64::MAX,
+            f64::MIN_POSITIVE,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        ];
+        let random = (0..200_000).map(|i| {
+            let bits = next();
+            match i % 3 {
+                // Any bit pattern; halves and thousandths, where rounding is decided.
+                0 => f64::from_bits(bits),
+                1 => (bits % 2_000_001) as f64 / 2.0 - 500_000.0,
+                _ => (bits % 20_000_001) as f64 / 1000.0 - 10_000.0,
+            }
+        });
+        for x in special.into_iter().chain(random).filter(|x| !x.is_nan()) {
+            assert_eq!(round(x).to_bits(), x.round().to_bits(), "round({x:e})");
+            assert_eq!(floor(x).to_bits(), x.floor().to_bits(), "floor({x:e})");
+        }
+        assert!(round(f64::NAN).is_nan() && floor(f64::NAN).is_nan());
+    }
 
     #[test]
     fn conversions_round_to_the_nearest_unit_and_saturate_instead_of_wrapping() {
