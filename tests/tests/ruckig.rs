@@ -146,3 +146,69 @@ fn s_curves_between_moving_states_are_as_fast_as_ruckigs() {
 fn s_curves_between_states_without_acceleration_are_as_fast_as_ruckigs() {
     compare(&cases(1000, 0x0017_5eed, true));
 }
+
+/// Random starts beyond the limits: a velocity above V, an acceleration above A, or one that
+/// will carry the velocity above V before the jerk can take it back (what a feed override
+/// cut, a lowered limit or a hand-over from another planner leaves); targets within them.
+fn beyond_cases(n: usize, seed: u64) -> Vec<[f64; 9]> {
+    let mut r = Rng(seed);
+    let mut out = Vec::new();
+    while out.len() < n {
+        let (vm, am, jm) = (
+            r.uniform(0.2, 3.0),
+            r.uniform(0.2, 3.5),
+            r.uniform(0.2, 6.0),
+        );
+        let (v0, a0) = (
+            r.uniform(-2.0 * vm, 2.0 * vm),
+            r.uniform(-1.5 * am, 1.5 * am),
+        );
+        let coast = v0 + a0 * a0.abs() / (2.0 * jm);
+        if v0.abs() <= vm && a0.abs() <= am && coast.abs() <= vm {
+            continue; // within the limits: the other tests' cases
+        }
+        let (vf, af) = (r.uniform(-vm, vm), r.uniform(-am, am));
+        if (vf - af * af.abs() / (2.0 * jm)).abs() > vm {
+            continue;
+        }
+        let (p0, pf) = (r.uniform(-5.0, 5.0), r.uniform(-5.0, 5.0));
+        out.push([p0, v0, a0, pf, vf, af, vm, am, jm]);
+    }
+    out
+}
+
+#[test]
+fn from_states_beyond_the_limits_s_curves_are_never_slower_than_ruckigs() {
+    let cases = beyond_cases(1000, 0xb00c_0033);
+    let want = reference(&cases);
+    let (mut slower, mut faster, mut equal) = (Vec::new(), 0, 0);
+    for (c, w) in cases.iter().zip(&want) {
+        let st = |q, qd, qdd| State {
+            q,
+            qd,
+            qdd,
+            jerk: 0.0,
+        };
+        let l = JerkLimits::new(c[6], c[7], c[8]).unwrap();
+        let got =
+            SCurve::between(st(c[0], c[1], c[2]), st(c[3], c[4], c[5]), l).map(|p| p.end_time());
+        match (got, w) {
+            (Ok(t), Some(w)) if t <= w * (1.0 + 1e-9) => {
+                if t < w * (1.0 - 1e-9) {
+                    faster += 1
+                } else {
+                    equal += 1
+                }
+            }
+            (got, w) => slower.push(format!("{c:?}: paw {got:?}, Ruckig {w:?}")),
+        }
+    }
+    eprintln!("faster {faster}, equal {equal}, slower {}", slower.len());
+    assert!(
+        slower.is_empty(),
+        "{} of {} slower than Ruckig:\n{}",
+        slower.len(),
+        cases.len(),
+        slower[..slower.len().min(20)].join("\n")
+    );
+}

@@ -56,18 +56,31 @@ pub(crate) fn finite_state<T: Real>(
     })
 }
 
-/// The brake pre-phase: nothing when `s` is within the limits and can stay so. Else an
-/// acceleration beyond ±A is first ramped back to it (at full jerk towards zero, which leaves
-/// the velocity it coasts to unchanged), then, when the velocity is (or, with the acceleration
-/// it has, will be) beyond ±V, the fastest velocity change to (±V, 0).
-pub(crate) fn brake<T: Real>(s: State<T>, l: &JerkLimits<T>) -> [(T, T); BRAKE] {
+/// Where a start beyond the limits comes back within them: the acceleration ramp that
+/// brings an acceleration beyond ±A back to it (at full jerk towards zero; zero length when
+/// within), the state after it, and — when the velocity is (or, with the acceleration it
+/// has, will be) beyond ±V — the velocity `to` (±V) it comes back at and the acceleration
+/// `deepest` the hardest brake (full jerk against the motion, then −A held) has there, or the
+/// deepest that does not carry the velocity past the opposite limit: the brake's end state is
+/// (`to`, a) for any a from `deepest` to 0 (docs/math.md, "From beyond the limits").
+pub(crate) struct Reentry<T> {
+    /// The acceleration ramp (duration, jerk).
+    pub ramp: (T, T),
+    /// The state after the ramp.
+    pub after: State<T>,
+    /// The velocity the brake ends at and the acceleration of the hardest brake there.
+    pub brake: Option<(T, T)>,
+}
+
+/// The [`Reentry`] of `s` under `l`.
+pub(crate) fn reentry<T: Real>(s: State<T>, l: &JerkLimits<T>) -> Reentry<T> {
     let (vm, am, j) = (l.velocity, l.accel, l.jerk);
-    let mut out = [(T::zero(), T::zero()); BRAKE];
+    let mut ramp = (T::zero(), T::zero());
     if s.qdd.abs() > am {
-        out[0] = ((s.qdd.abs() - am) / j, -s.qdd.signum() * j);
+        ramp = ((s.qdd.abs() - am) / j, -s.qdd.signum() * j);
     }
-    let s = run(s, &out[..1]);
-    let (v, a) = (s.qd, s.qdd);
+    let after = run(s, &[ramp]);
+    let (v, a) = (after.qd, after.qdd);
     // The velocity once the acceleration has been ramped to zero as fast as allowed.
     let coast = v + a * a.abs() / (T::lit(2.0) * j);
     let over = |x: T| x > vm + tol(vm);
@@ -76,88 +89,297 @@ pub(crate) fn brake<T: Real>(s: State<T>, l: &JerkLimits<T>) -> [(T, T); BRAKE] 
     } else if over(-v) || over(-coast) {
         -vm
     } else {
-        return out;
+        return Reentry {
+            ramp,
+            after,
+            brake: None,
+        };
     };
-    if let Some(change) = vc::fastest((v, a), (to, T::zero()), am, j) {
-        out[1..].copy_from_slice(&change);
+    // In the frame where the brake slows +V: the hardest brake crosses V with the acceleration
+    // −√(a² + 2J(v − V)) while its ramp lasts, −A once the ramp has reached it.
+    // An end acceleration beyond √(4JV) would carry the velocity on past the opposite limit
+    // (from V, −a takes it down by a²/2J before the jerk can stop it): the brake ends before.
+    let sg = to.signum();
+    let (vs, as_) = (v * sg, a * sg);
+    let two = T::lit(2.0);
+    let crossing = (as_ * as_ + two * j * (vs - vm)).max(T::zero()).sqrt();
+    let opposite = (two * two * j * vm).sqrt();
+    let deepest = -crossing.min(am).min(opposite) * sg;
+    Reentry {
+        ramp,
+        after,
+        brake: Some((to, deepest)),
     }
-    out
+}
+
+/// A brake's phases and the state it ends in.
+pub(crate) type Brake<T> = ([(T, T); BRAKE], State<T>);
+
+/// A start and target checked, and the limits.
+type Checked<T> = (State<T>, State<T>, JerkLimits<T>);
+
+/// The brake pre-phase from `r` ending at acceleration `a_end` (from `deepest` to 0; 0: at
+/// rest acceleration, the brake paw had before), and the state it ends in — after a velocity
+/// change exactly (±V, `a_end`), the long brake's rounding left out (it would put the start
+/// of the profile proper an ulp beyond the limit).
+pub(crate) fn brake_to<T: Real>(r: &Reentry<T>, a_end: T, l: &JerkLimits<T>) -> Option<Brake<T>> {
+    let mut pre = [(T::zero(), T::zero()); BRAKE];
+    pre[0] = r.ramp;
+    let Some((to, _)) = r.brake else {
+        return Some((pre, r.after));
+    };
+    let change = vc::fastest((r.after.qd, r.after.qdd), (to, a_end), l.accel, l.jerk)?;
+    pre[1..].copy_from_slice(&change);
+    let mut from = run(r.after, &change);
+    from.qd = to;
+    from.qdd = a_end;
+    Some((pre, from))
+}
+
+/// The brake to (±V, 0) (what a profile stretched to a longer duration starts with).
+pub(crate) fn braked<T: Real>(start: State<T>, l: &JerkLimits<T>) -> Brake<T> {
+    let r = reentry(start, l);
+    brake_to(&r, T::zero(), l).unwrap_or(([(T::zero(), T::zero()); BRAKE], r.after))
 }
 
 impl<T: Real> SCurve<T> {
     /// The time-optimal profile from `start` to `target` (position, velocity, acceleration;
     /// jerk ignored) under `limits`. The target's velocity and acceleration must be within the
-    /// limits; a start beyond them is first braked into them (four phases at most, before the
-    /// seven of the profile proper).
+    /// limits. A start beyond them is first braked back within them as fast as the jerk
+    /// allows (four phases at most, before the seven of the profile proper), the brake ending
+    /// at whichever acceleration makes the whole profile fastest (docs/math.md, "From beyond
+    /// the limits").
     pub fn between(
         start: State<T>,
         target: State<T>,
         limits: JerkLimits<T>,
     ) -> Result<Self, PlanError> {
-        let start = finite_state("start", start)?;
-        let target = finite_state("target", target)?;
-        let l = JerkLimits::new(limits.velocity, limits.accel, limits.jerk)?;
-        // The velocity the target had before its acceleration was ramped up: beyond ±V, no
-        // profile within the limits arrives there.
-        let arrival = target.qd - target.qdd * target.qdd.abs() / (T::lit(2.0) * l.jerk);
-        for (what, value, limit) in [
-            ("target velocity", target.qd, l.velocity),
-            ("target acceleration", target.qdd, l.accel),
-            (
-                "target velocity before its acceleration",
-                arrival,
-                l.velocity,
-            ),
-        ] {
-            if value.abs() > limit {
-                return Err(PlanError::OutsideLimits {
-                    what,
-                    value: value.wide(),
-                    limit: limit.wide(),
-                });
+        let (start, target, l) = checked(start, target, limits)?;
+        let r = reentry(start, &l);
+        let (pre, from, d, s) = match r.brake {
+            None => main_after(start, target, &l, &r, T::zero()).ok_or(PlanError::NoProfile)?,
+            Some(_) => best_brake(start, target, &l, &r)?,
+        };
+        assemble(start, target, &l, (pre, from, d, s))
+    }
+
+    /// The accelerations a brake from `start` may end at (from the hardest brake's to zero),
+    /// as `(deepest, 0)` or `(0, deepest)`; `None` when `start` needs no velocity brake.
+    /// [`SCurve::between`] takes the best of them; [`SCurve::between_braking_to`] plans one.
+    pub fn brake_ends(start: State<T>, limits: JerkLimits<T>) -> Option<(T, T)> {
+        let (_, deepest) = reentry(start, &limits).brake?;
+        Some((deepest.min(T::zero()), deepest.max(T::zero())))
+    }
+
+    /// The fastest profile from `start` to `target` whose brake ends at acceleration `a_end`
+    /// (one of [`SCurve::brake_ends`]; ignored when `start` needs no velocity brake): what
+    /// [`SCurve::between`] chooses among. `NoProfile` where none exists from there (a
+    /// brake end beyond the range, or one from which the target cannot be met in the limits).
+    pub fn between_braking_to(
+        start: State<T>,
+        target: State<T>,
+        limits: JerkLimits<T>,
+        a_end: T,
+    ) -> Result<Self, PlanError> {
+        let (start, target, l) = checked(start, target, limits)?;
+        let r = reentry(start, &l);
+        let a_end = finite("brake end acceleration", a_end)?;
+        if let Some((lo, hi)) = Self::brake_ends(start, l) {
+            if a_end < lo || a_end > hi {
+                return Err(PlanError::NoProfile);
             }
         }
-        let (pre, from) = braked(start, &l);
-        let mut best: Option<(T, [T; 7], T)> = None;
-        for s in [T::one(), -T::one()] {
-            let flip = |x: State<T>| State {
-                q: (x.q - start.q) * s,
-                qd: x.qd * s,
-                qdd: x.qdd * s,
-                jerk: T::zero(),
-            };
-            cases(flip(from), flip(target), &l, |d| {
-                let t = d.iter().fold(T::zero(), |a, &b| a + b);
-                let main = core::array::from_fn(|k| (d[k], T::lit(PATTERN[k]) * s * l.jerk));
-                if best.is_none_or(|b| t < b.0) && fits(start, from, target, &l, main) {
-                    best = Some((t, d, s));
-                }
-            });
-        }
-        let (_, d, s) = best.ok_or(PlanError::NoProfile)?;
-        let mut phases = [(T::zero(), T::zero()); super::PH];
-        phases[..BRAKE].copy_from_slice(&pre);
-        for k in 0..7 {
-            phases[BRAKE + k] = (d[k], T::lit(PATTERN[k]) * s * l.jerk);
-        }
-        Self::from_phases(start, phases)
-            .rebased(from, &phases)
-            .ending_on(target)
-            .checked()
+        let main = main_after(start, target, &l, &r, a_end).ok_or(PlanError::NoProfile)?;
+        assemble(start, target, &l, main)
     }
 }
 
-/// The brake pre-phase from `start` and the state it ends in: after a velocity change to
-/// (±V, 0) exactly that (a long brake's rounding left out, which would put the start of the
-/// profile proper an ulp beyond the limit).
-pub(crate) fn braked<T: Real>(start: State<T>, l: &JerkLimits<T>) -> ([(T, T); BRAKE], State<T>) {
-    let pre = brake(start, l);
-    let mut from = run(start, &pre);
-    if pre[1..].iter().any(|p| p.0 > T::zero()) {
-        from.qd = from.qd.signum() * l.velocity;
-        from.qdd = T::zero();
+/// `start`, `target` and `limits` checked: finite states, positive limits, a target within
+/// the limits (and its velocity before its acceleration too).
+fn checked<T: Real>(
+    start: State<T>,
+    target: State<T>,
+    limits: JerkLimits<T>,
+) -> Result<Checked<T>, PlanError> {
+    let start = finite_state("start", start)?;
+    let target = finite_state("target", target)?;
+    let l = JerkLimits::new(limits.velocity, limits.accel, limits.jerk)?;
+    // The velocity the target had before its acceleration was ramped up: beyond ±V, no
+    // profile within the limits arrives there.
+    let arrival = target.qd - target.qdd * target.qdd.abs() / (T::lit(2.0) * l.jerk);
+    for (what, value, limit) in [
+        ("target velocity", target.qd, l.velocity),
+        ("target acceleration", target.qdd, l.accel),
+        (
+            "target velocity before its acceleration",
+            arrival,
+            l.velocity,
+        ),
+    ] {
+        if value.abs() > limit {
+            return Err(PlanError::OutsideLimits {
+                what,
+                value: value.wide(),
+                limit: limit.wide(),
+            });
+        }
     }
-    (pre, from)
+    Ok((start, target, l))
+}
+
+/// A brake and main profile: the brake's phases, the state it ends in, the main phases'
+/// durations and their direction.
+type Braked<T> = ([(T, T); BRAKE], State<T>, [T; 7], T);
+
+/// The profile of `plan` from `start`, checked to end on `target` within the limits.
+fn assemble<T: Real>(
+    start: State<T>,
+    target: State<T>,
+    l: &JerkLimits<T>,
+    (pre, from, d, s): Braked<T>,
+) -> Result<SCurve<T>, PlanError> {
+    let mut phases = [(T::zero(), T::zero()); super::PH];
+    phases[..BRAKE].copy_from_slice(&pre);
+    for k in 0..7 {
+        phases[BRAKE + k] = (d[k], T::lit(PATTERN[k]) * s * l.jerk);
+    }
+    SCurve::from_phases(start, phases)
+        .rebased(from, &phases)
+        .ending_on(target)
+        .checked()
+}
+
+/// The brake of `r` ending at `a_end` and the fastest main profile after it, with the
+/// whole duration first.
+fn timed_after<T: Real>(
+    start: State<T>,
+    target: State<T>,
+    l: &JerkLimits<T>,
+    r: &Reentry<T>,
+    a_end: T,
+) -> Option<(T, Braked<T>)> {
+    let (pre, from) = brake_to(r, a_end, l)?;
+    let (t, d, s) = fastest_main(start, from, target, l)?;
+    Some((vc::total(&pre) + t, (pre, from, d, s)))
+}
+
+/// [`timed_after`] without its duration.
+fn main_after<T: Real>(
+    start: State<T>,
+    target: State<T>,
+    l: &JerkLimits<T>,
+    r: &Reentry<T>,
+    a_end: T,
+) -> Option<Braked<T>> {
+    timed_after(start, target, l, r, a_end).map(|p| p.1)
+}
+
+/// The fastest main profile (durations, direction) from `from` (after the brake from
+/// `start`) to `target`, with its duration.
+fn fastest_main<T: Real>(
+    start: State<T>,
+    from: State<T>,
+    target: State<T>,
+    l: &JerkLimits<T>,
+) -> Option<(T, [T; 7], T)> {
+    let mut best: Option<(T, [T; 7], T)> = None;
+    for s in [T::one(), -T::one()] {
+        let flip = |x: State<T>| State {
+            q: (x.q - start.q) * s,
+            qd: x.qd * s,
+            qdd: x.qdd * s,
+            jerk: T::zero(),
+        };
+        cases(flip(from), flip(target), l, |d| {
+            let t = d.iter().fold(T::zero(), |a, &b| a + b);
+            let main = core::array::from_fn(|k| (d[k], T::lit(PATTERN[k]) * s * l.jerk));
+            if best.is_none_or(|b| t < b.0) && fits(start, from, target, l, main) {
+                best = Some((t, d, s));
+            }
+        });
+    }
+    best
+}
+
+/// Samples of the brake's end acceleration before the search refines the best.
+const BRAKE_SAMPLES: usize = 16;
+
+/// The brake and main profile together fastest from a start beyond the limits: the brake's
+/// end acceleration (`deepest` … 0, as a fraction of `deepest`) sampled, the best sample's
+/// neighbourhood refined by golden section, the faster of that and every sample taken.
+fn best_brake<T: Real>(
+    start: State<T>,
+    target: State<T>,
+    l: &JerkLimits<T>,
+    r: &Reentry<T>,
+) -> Result<Braked<T>, PlanError> {
+    let deepest = r.brake.map_or(T::zero(), |b| b.1);
+    // Only profiles that meet the target to a tight tolerance: where a case's root is about
+    // to vanish (a double root), the nearest approach passes `fits`' looser one, and a search
+    // over the brake would settle on that near miss, a hair faster than what is possible.
+    let scale = (target.q - start.q).abs() + l.velocity * l.velocity / l.accel;
+    let tight = T::epsilon().sqrt() * T::epsilon().sqrt().sqrt() * scale;
+    let meets = |(_, from, d, s): &Braked<T>| {
+        let main: [(T, T); 7] =
+            core::array::from_fn(|k| (d[k].max(T::zero()), T::lit(PATTERN[k]) * *s * l.jerk));
+        (run(*from, &main).q - target.q).abs() <= tight
+    };
+    let plan = |f: T| timed_after(start, target, l, r, deepest * f).filter(|p| meets(&p.1));
+    let n = T::lit(BRAKE_SAMPLES as f64);
+    let mut best: Option<(T, T, Braked<T>)> = None; // (time, fraction, plan)
+    let keep = |f: T, best: &mut Option<(T, T, Braked<T>)>| -> T {
+        match plan(f) {
+            Some((t, p)) => {
+                if best.as_ref().is_none_or(|b| t < b.0) {
+                    *best = Some((t, f, p));
+                }
+                t
+            }
+            None => T::max_value(),
+        }
+    };
+    let times: [T; BRAKE_SAMPLES + 1] =
+        core::array::from_fn(|i| keep(T::lit(i as f64) / n, &mut best));
+    best.as_ref().ok_or(PlanError::NoProfile)?;
+    // Golden section around the best three samples that are local minima (two basins can
+    // end within 10⁻⁹ of each other), keeping the best point it tries: the optimum may sit at
+    // a jump (where the main profile's case changes), which a bracket's midpoint can land on
+    // the wrong side of.
+    let mut minima: [(T, usize); 3] = [(T::max_value(), 0); 3];
+    for i in 0..=BRAKE_SAMPLES {
+        let left = if i > 0 { times[i - 1] } else { T::max_value() };
+        let right = times.get(i + 1).copied().unwrap_or(T::max_value());
+        if times[i] < T::max_value() && times[i] <= left && times[i] <= right {
+            if let Some(slot) = minima.iter().position(|m| times[i] < m.0) {
+                minima[slot..].rotate_right(1);
+                minima[slot] = (times[i], i);
+            }
+        }
+    }
+    let step = T::one() / n;
+    let r = T::lit(0.618_033_988_749_894_8);
+    for &(t, i) in &minima {
+        if t == T::max_value() {
+            continue;
+        }
+        let f = T::lit(i as f64) / n;
+        let (mut a, mut b) = ((f - step).max(T::zero()), (f + step).min(T::one()));
+        let (mut c, mut d) = (b - (b - a) * r, a + (b - a) * r);
+        let (mut tc, mut td) = (keep(c, &mut best), keep(d, &mut best));
+        // 80 steps shrink the bracket to rounding (0.618⁸⁰ ≈ 2·10⁻¹⁷).
+        for _ in 0..80 {
+            if tc < td {
+                (b, d, td) = (d, c, tc);
+                c = b - (b - a) * r;
+                tc = keep(c, &mut best);
+            } else {
+                (a, c, tc) = (c, d, td);
+                d = a + (b - a) * r;
+                td = keep(d, &mut best);
+            }
+        }
+    }
+    best.map(|b| b.2).ok_or(PlanError::NoProfile)
 }
 
 /// Whether the main phases (duration, jerk) take `from` (the state after the brake from
