@@ -3,7 +3,7 @@
 
 use anyhow::Result;
 use clap::Args;
-use paw_arm::scurves::{synchronised, MAX_DOF};
+use paw_arm::scurves::{synchronised, Sync, MAX_DOF};
 use paw_arm::table::{Joint, Table, Times};
 use paw_plan::{JerkLimits, PlanError, SCurve, State, Trajectory};
 
@@ -94,9 +94,24 @@ pub struct ScurveArgs {
     /// acceleration jumps where the S-curve's ramps.
     #[arg(long)]
     pub compare: bool,
+    /// How the degrees of freedom are synchronised: `time` (all end together, each on its own
+    /// profile shape) or `phase` (all follow one normalised profile, so a straight line stays
+    /// straight; where the start's or target's velocity or acceleration does not lie along the
+    /// line from start to target, time, and a note says so).
+    #[arg(long, value_enum, default_value = "time")]
+    pub sync: SyncArg,
     /// Output options.
     #[command(flatten)]
     pub out: Output,
+}
+
+/// `--sync`'s values.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum SyncArg {
+    /// All end together.
+    Time,
+    /// All follow one normalised profile.
+    Phase,
 }
 
 /// The argument lists, checked and spread to one value per degree of freedom.
@@ -187,8 +202,17 @@ pub fn run(a: &ScurveArgs) -> Result<()> {
         }
         trapezoid(&d, d.start.len())?;
     }
-    let profiles =
-        synchronised(&d.start, &d.target, &d.limits).map_err(|e| UsageError::arg(arg_of(&e), e))?;
+    let sync = match a.sync {
+        SyncArg::Time => Sync::Time,
+        SyncArg::Phase => Sync::Phase,
+    };
+    let (profiles, phased) = synchronised(&d.start, &d.target, &d.limits, sync)
+        .map_err(|e| UsageError::arg(arg_of(&e), e))?;
+    if sync == Sync::Phase && !phased {
+        eprintln!(
+            "note: --sync phase: the start's or target's velocity or acceleration does not lie along the line from start to target; the degrees of freedom are time-synchronised"
+        );
+    }
     let joints: Vec<Joint<'_>> = profiles.iter().map(|p| p as Joint<'_>).collect();
     let times = match &a.out.at {
         Some(list) => Times::At(list.clone()),

@@ -430,3 +430,42 @@ fn a_plot_into_a_folder_that_does_not_exist_fails_before_anything_is_computed() 
     assert!(!err.contains("backend error"), "{err}");
     assert!(o.stdout.is_empty(), "nothing computed or printed");
 }
+
+#[test]
+fn plan_scurve_sync_phase_keeps_a_straight_line_straight_and_says_when_it_cannot() {
+    let line = "plan scurve --from 1,-2,0.5 --to 7,3,-4 --vmax 2,1.5,3 --amax 3,5,2 --jmax 9,7,12 \
+                --format csv --rate 200";
+    let off = |o: &std::process::Output| {
+        let (d, a) = ([6.0, 5.0, -4.5], [1.0, -2.0, 0.5]);
+        let len = (36.0f64 + 25.0 + 20.25).sqrt();
+        rows(&stdout(o))
+            .iter()
+            .map(|r| {
+                let p: [f64; 3] = core::array::from_fn(|k| r[1 + k] - a[k]);
+                let along = (0..3).map(|k| p[k] * d[k] / len).sum::<f64>();
+                (0..3)
+                    .map(|k| (p[k] - along * d[k] / len).powi(2))
+                    .sum::<f64>()
+                    .sqrt()
+            })
+            .fold(0.0, f64::max)
+    };
+    let phase = paw_line(&format!("{line} --sync phase"));
+    assert!(phase.status.success(), "{}", stderr(&phase));
+    assert!(off(&phase) < 1e-9, "phase: {} off the line", off(&phase));
+    assert!(!stderr(&phase).contains("time-synchronised"));
+    let time = paw_line(line);
+    assert!(
+        off(&time) > 1e-3,
+        "time sync bends the path: {}",
+        off(&time)
+    );
+    // A start moving off the line: time synchronised, and told.
+    let off_line = paw_line(&format!("{line} --v0 0.5,0,0 --sync phase"));
+    assert!(off_line.status.success(), "{}", stderr(&off_line));
+    assert!(
+        stderr(&off_line).contains("time-synchronised"),
+        "{}",
+        stderr(&off_line)
+    );
+}

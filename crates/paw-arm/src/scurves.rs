@@ -6,13 +6,27 @@ use paw_plan::{JerkLimits, PlanError, SCurve, SCurves, State};
 /// The most degrees of freedom [`synchronised`] plans together.
 pub const MAX_DOF: usize = 8;
 
+/// How degrees of freedom are synchronised (Ruckig's `Synchronization`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Sync {
+    /// All end together, each on its own profile shape.
+    #[default]
+    Time,
+    /// All follow one normalised profile, so a straight line stays straight
+    /// ([`SCurves::between_phase`]); time synchronisation where the states do not lie along
+    /// the line.
+    Phase,
+}
+
 /// The time-optimal profiles from `start` to `target` within `limits` (one each per degree of
-/// freedom, 1 … [`MAX_DOF`] of them), all ending together.
+/// freedom, 1 … [`MAX_DOF`] of them), all ending together, and whether they are phase
+/// synchronised (asked for with [`Sync::Phase`], and the states along the line).
 pub fn synchronised(
     start: &[State<f64>],
     target: &[State<f64>],
     limits: &[JerkLimits<f64>],
-) -> Result<Vec<SCurve<f64>>, PlanError> {
+    sync: Sync,
+) -> Result<(Vec<SCurve<f64>>, bool), PlanError> {
     let n = start.len();
     if n == 0 || target.len() != n || limits.len() != n {
         return Err(PlanError::NotPositive {
@@ -28,14 +42,14 @@ pub fn synchronised(
         });
     }
     match n {
-        1 => solve::<1>(start, target, limits),
-        2 => solve::<2>(start, target, limits),
-        3 => solve::<3>(start, target, limits),
-        4 => solve::<4>(start, target, limits),
-        5 => solve::<5>(start, target, limits),
-        6 => solve::<6>(start, target, limits),
-        7 => solve::<7>(start, target, limits),
-        _ => solve::<8>(start, target, limits),
+        1 => solve::<1>(start, target, limits, sync),
+        2 => solve::<2>(start, target, limits, sync),
+        3 => solve::<3>(start, target, limits, sync),
+        4 => solve::<4>(start, target, limits, sync),
+        5 => solve::<5>(start, target, limits, sync),
+        6 => solve::<6>(start, target, limits, sync),
+        7 => solve::<7>(start, target, limits, sync),
+        _ => solve::<8>(start, target, limits, sync),
     }
 }
 
@@ -43,11 +57,16 @@ fn solve<const N: usize>(
     start: &[State<f64>],
     target: &[State<f64>],
     limits: &[JerkLimits<f64>],
-) -> Result<Vec<SCurve<f64>>, PlanError> {
+    sync: Sync,
+) -> Result<(Vec<SCurve<f64>>, bool), PlanError> {
     let arr = |v: &[State<f64>]| -> [State<f64>; N] { core::array::from_fn(|k| v[k]) };
     let limits: [JerkLimits<f64>; N] = core::array::from_fn(|k| limits[k]);
-    let s = SCurves::between(arr(start), arr(target), limits)?;
-    Ok((0..N).filter_map(|k| s.dof(k).copied()).collect())
+    let s = match sync {
+        Sync::Time => SCurves::between(arr(start), arr(target), limits)?,
+        Sync::Phase => SCurves::between_phase(arr(start), arr(target), limits)?,
+    };
+    let dofs = (0..N).filter_map(|k| s.dof(k).copied()).collect();
+    Ok((dofs, s.phase_synchronised()))
 }
 
 #[cfg(test)]
@@ -70,7 +89,9 @@ mod tests {
         for n in 1..=MAX_DOF {
             let start: Vec<_> = (0..n).map(|k| at(k as f64)).collect();
             let target: Vec<_> = (0..n).map(|k| at(-2.0 * k as f64 + 1.0)).collect();
-            let p = synchronised(&start, &target, &vec![l; n]).unwrap();
+            let (p, phase) = synchronised(&start, &target, &vec![l; n], Sync::Phase).unwrap();
+            // From rest to rest the states lie along the line: phase synchronised.
+            assert!(phase, "{n} dof");
             assert_eq!(p.len(), n);
             let end = p[0].end_time();
             for (k, s) in p.iter().enumerate() {
@@ -79,7 +100,7 @@ mod tests {
             }
         }
         let nine = vec![at(0.0); MAX_DOF + 1];
-        assert!(synchronised(&nine, &nine, &vec![l; MAX_DOF + 1]).is_err());
-        assert!(synchronised(&[], &[], &[]).is_err());
+        assert!(synchronised(&nine, &nine, &vec![l; MAX_DOF + 1], Sync::Time).is_err());
+        assert!(synchronised(&[], &[], &[], Sync::Time).is_err());
     }
 }

@@ -9,6 +9,7 @@
 
 mod any;
 mod path;
+mod phase;
 mod roots;
 mod sync;
 mod vc;

@@ -205,6 +205,9 @@ fn softer<T: Real>(
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SCurves<T, const N: usize> {
     dofs: [SCurve<T>; N],
+    /// Whether every degree of freedom follows one normalised profile (phase
+    /// synchronisation), not only ends with the others.
+    phase: bool,
 }
 
 impl<T: Real, const N: usize> SCurves<T, N> {
@@ -228,7 +231,7 @@ impl<T: Real, const N: usize> SCurves<T, N> {
             let limits = (v_max[k], a_max[k], j_max[k]);
             dofs[k] = SCurve::rest_to_rest_in(q0[k], qf[k], limits, slowest)?;
         }
-        Ok(Self { dofs })
+        Ok(Self::from_dofs(dofs, false))
     }
 
     /// Plans every degree of freedom `k` from `start[k]` to `target[k]` within `limits[k]`,
@@ -264,7 +267,7 @@ impl<T: Real, const N: usize> SCurves<T, N> {
             Ok(Some(dofs))
         };
         if let Some(dofs) = all(slowest)? {
-            return Ok(Self { dofs });
+            return Ok(Self::from_dofs(dofs, false));
         }
         // The earliest each degree of freedom's stretch family reaches: the common end there.
         let mut tf = slowest;
@@ -277,7 +280,7 @@ impl<T: Real, const N: usize> SCurves<T, N> {
         }
         if tf > slowest {
             if let Some(dofs) = all(tf)? {
-                return Ok(Self { dofs });
+                return Ok(Self::from_dofs(dofs, false));
             }
         }
         // Later until every one fits, then back towards the earliest that does (to 2⁻¹²
@@ -301,7 +304,19 @@ impl<T: Real, const N: usize> SCurves<T, N> {
                 None => bad = mid,
             }
         }
-        Ok(Self { dofs })
+        Ok(Self::from_dofs(dofs, false))
+    }
+
+    /// The profiles, `phase`: whether they follow one normalised profile.
+    pub(super) fn from_dofs(dofs: [SCurve<T>; N], phase: bool) -> Self {
+        Self { dofs, phase }
+    }
+
+    /// Whether the degrees of freedom follow one normalised profile (what
+    /// [`SCurves::between_phase`] plans where the states lie along the line), so a straight
+    /// line stays straight; `false`: they only start and end together.
+    pub fn phase_synchronised(&self) -> bool {
+        self.phase
     }
 
     /// Degree of freedom `k`'s profile.
