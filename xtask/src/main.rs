@@ -55,9 +55,10 @@ fn main() {
         Some("ticks") => ticks(),
         Some("fuzz") => fuzz(&args[1..]),
         Some("bigfile") => bigfile(&args[1..]),
+        Some("ruckig-times") => xtask::ruckig::run(&repo()),
         _ => {
             eprintln!(
-                "usage: cargo xtask <test | qemu | size | ticks | fuzz [--minutes N] | bigfile [--mb 10,100,1000] [--send-seconds S] [--against PAW] | bench [criterion args]>"
+                "usage: cargo xtask <test | qemu | size | ticks | fuzz [--minutes N] | bigfile [--mb 10,100,1000] [--send-seconds S] [--against PAW] | ruckig-times | bench [criterion args]>"
             );
             exit(2);
         }

@@ -155,6 +155,12 @@ impl<T: Real> SCurve<T> {
         limits: JerkLimits<T>,
     ) -> Result<Self, PlanError> {
         let (start, target, l) = checked(start, target, limits)?;
+        let rest = |x: State<T>| x.qd == T::zero() && x.qdd == T::zero();
+        if rest(start) && rest(target) {
+            // At rest at both ends: the closed form (the general solver's profile, faster).
+            let (v, a, j) = (l.velocity, l.accel, l.jerk);
+            return Self::rest_to_rest(start.q, target.q, v, a, j);
+        }
         let r = reentry(start, &l);
         let (pre, from, d, s) = match r.brake {
             None => main_after(start, target, &l, &r, T::zero()).ok_or(PlanError::NoProfile)?,
@@ -358,16 +364,18 @@ fn best_brake<T: Real>(
     }
     let step = T::one() / n;
     let r = T::lit(0.618_033_988_749_894_8);
+    let first = minima[0].0;
     for &(t, i) in &minima {
-        if t == T::max_value() {
+        // Another basin only where its sample is within a hundredth of the best one's.
+        if t == T::max_value() || t > first * T::lit(1.01) {
             continue;
         }
         let f = T::lit(i as f64) / n;
         let (mut a, mut b) = ((f - step).max(T::zero()), (f + step).min(T::one()));
         let (mut c, mut d) = (b - (b - a) * r, a + (b - a) * r);
         let (mut tc, mut td) = (keep(c, &mut best), keep(d, &mut best));
-        // 80 steps shrink the bracket to rounding (0.618⁸⁰ ≈ 2·10⁻¹⁷).
-        for _ in 0..80 {
+        // 56 steps shrink the bracket to 2·10⁻¹³ of the range.
+        for _ in 0..56 {
             if tc < td {
                 (b, d, td) = (d, c, tc);
                 c = b - (b - a) * r;

@@ -243,6 +243,13 @@ impl<T: Real, const N: usize> SCurves<T, N> {
         target: [State<T>; N],
         limits: [JerkLimits<T>; N],
     ) -> Result<Self, PlanError> {
+        let rest = |x: &State<T>| x.qd == T::zero() && x.qdd == T::zero();
+        if start.iter().chain(&target).all(rest) {
+            // At rest at both ends: the closed forms (what the general search finds, faster).
+            let l = |f: fn(&JerkLimits<T>) -> T| core::array::from_fn(|k| f(&limits[k]));
+            let (v, a, j) = (l(|l| l.velocity), l(|l| l.accel), l(|l| l.jerk));
+            return Self::rest_to_rest(start.map(|s| s.q), target.map(|s| s.q), v, a, j);
+        }
         let mut fastest =
             [SCurve::from_main(State::rest(T::zero()), [T::zero(); 7], [T::zero(); 7]); N];
         let mut slowest = T::zero();
