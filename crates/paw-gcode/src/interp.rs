@@ -121,9 +121,15 @@ pub enum Dialect {
 /// The modal machine's state between lines.
 #[derive(Clone)]
 pub(crate) struct State {
-    /// Shared until a line changes it (M92, M203 …): the snapshot taken before every line
-    /// costs a reference count, not a copy.
+    /// Shared until a line changes it (M92, M203 …; through [`State::cfg_mut`]).
     pub(crate) cfg: std::sync::Arc<MachineConfig>,
+    /// What the line being run changed of the configuration and the offsets, as they were
+    /// before it (kept only once it changes them: most lines change neither), for an error
+    /// to restore.
+    undo: (
+        Option<std::sync::Arc<MachineConfig>>,
+        Option<crate::wcs::Offsets>,
+    ),
     /// Logical position (what the program's coordinates mean), mm.
     pub(crate) pos: [f64; 4],
     /// The offsets in force (work coordinate systems, G92, tool length).
@@ -314,6 +320,7 @@ impl State {
         let offset = off.total();
         Self {
             cfg: std::sync::Arc::new(cfg.clone()),
+            undo: (None, None),
             pos: core::array::from_fn(|k| start[k] - offset[k]),
             off,
             offset,
@@ -353,10 +360,26 @@ impl State {
         let (n_ops, n_warns) = (ops.len(), warns.len());
         let n_arcs = self.lazy_arcs.as_ref().map_or(0, Vec::len);
         let before = StateSnapshot::of(self);
+        // `undo` is empty between lines: filled only by a line that changes what it keeps.
         match crate::line::line_ops(self, words, line, ops, warns) {
-            Ok(()) => Ok(()),
+            Ok(()) => {
+                // Emptied in place (a `take` would copy the offsets out to drop them).
+                if self.undo.0.is_some() {
+                    self.undo.0 = None;
+                }
+                if self.undo.1.is_some() {
+                    self.undo.1 = None;
+                }
+                Ok(())
+            }
             Err(e) => {
                 before.restore(self);
+                if let Some(cfg) = self.undo.0.take() {
+                    self.cfg = cfg;
+                }
+                if let Some(off) = self.undo.1.take() {
+                    self.off = off;
+                }
                 ops.truncate(n_ops);
                 warns.truncate(n_warns);
                 if let Some(a) = &mut self.lazy_arcs {
@@ -365,6 +388,14 @@ impl State {
                 Err(e)
             }
         }
+    }
+
+    /// The configuration, to change (the one before the line kept first, for an error).
+    pub(crate) fn cfg_mut(&mut self) -> &mut MachineConfig {
+        if self.undo.0.is_none() {
+            self.undo.0 = Some(self.cfg.clone());
+        }
+        std::sync::Arc::make_mut(&mut self.cfg)
     }
 
     /// The motion mode as its G number ×10 (0 G0, 10 G1, 20 G2, 30 G3), if one is set.
@@ -394,6 +425,9 @@ impl State {
 
     /// Changes the offsets; the machine stays where it is, so the work position moves.
     pub(crate) fn change_offsets(&mut self, f: impl FnOnce(&mut crate::wcs::Offsets)) {
+        if self.undo.1.is_none() {
+            self.undo.1 = Some(self.off);
+        }
         let machine: [f64; 4] = core::array::from_fn(|k| self.pos[k] + self.offset[k]);
         f(&mut self.off);
         self.offset = self.off.total();
@@ -401,11 +435,10 @@ impl State {
     }
 }
 
-/// The modal state before a line, restored when the line turns out to be bad.
+/// The modal state before a line, restored when the line turns out to be bad (with what
+/// [`State`]'s `undo` kept of the configuration and the offsets).
 struct StateSnapshot {
-    cfg: std::sync::Arc<MachineConfig>,
     pos: [f64; 4],
-    off: crate::wcs::Offsets,
     offset: [f64; 4],
     modes: (bool, bool, bool, usize, bool, bool),
     motion: Option<Motion>,
@@ -417,9 +450,7 @@ struct StateSnapshot {
 impl StateSnapshot {
     fn of(s: &State) -> Self {
         Self {
-            cfg: s.cfg.clone(),
             pos: s.pos,
-            off: s.off,
             offset: s.offset,
             modes: (
                 s.inch,
@@ -436,9 +467,7 @@ impl StateSnapshot {
         }
     }
     fn restore(self, s: &mut State) {
-        s.cfg = self.cfg;
         s.pos = self.pos;
-        s.off = self.off;
         s.offset = self.offset;
         (
             s.inch,
@@ -717,7 +746,7 @@ pub(crate) fn configure(
                     return Err((c, "steps per unit must be greater than zero".into()));
                 }
                 // Marlin's meaning (and paw's): steps per mm at the current microstepping.
-                std::sync::Arc::make_mut(&mut st.cfg).axes[k].steps_per_mm = v;
+                st.cfg_mut().axes[k].steps_per_mm = v;
                 st.cfg.validate().map_err(|e| (c, e.to_string()))?;
             }
             ops.push(Op::Configure(Box::new((*st.cfg).clone())));
@@ -735,7 +764,7 @@ pub(crate) fn configure(
                 let driver = st.cfg.axes[k].driver.or(st.board_drivers.map(|b| b[k]));
                 crate::config::check_microstep(driver, d).map_err(|e| (c, e.to_string()))?;
                 // The motor's steps per mm stay; the driver counts d/old as many.
-                let ax = &mut std::sync::Arc::make_mut(&mut st.cfg).axes[k];
+                let ax = &mut st.cfg_mut().axes[k];
                 ax.steps_per_mm *= f64::from(d) / f64::from(ax.microstep);
                 ax.microstep = d;
                 st.cfg.validate().map_err(|e| (c, e.to_string()))?;
@@ -747,7 +776,7 @@ pub(crate) fn configure(
                 if !(v > 0.0) {
                     return Err((c, "maximum feed must be greater than zero".into()));
                 }
-                std::sync::Arc::make_mut(&mut st.cfg).axes[k].max_feed = v * 60.0; // Marlin: mm/s
+                st.cfg_mut().axes[k].max_feed = v * 60.0; // Marlin: mm/s
                 st.cfg.validate().map_err(|e| (c, e.to_string()))?;
             }
             ops.push(Op::Configure(Box::new((*st.cfg).clone())));
@@ -759,11 +788,7 @@ pub(crate) fn configure(
             if !(v.0 > 0.0) {
                 return Err((v.1, "acceleration must be greater than zero".into()));
             }
-            for ax in std::sync::Arc::make_mut(&mut st.cfg)
-                .axes
-                .iter_mut()
-                .take(3)
-            {
+            for ax in st.cfg_mut().axes.iter_mut().take(3) {
                 ax.max_accel = v.0;
             }
             st.cfg.validate().map_err(|e| (v.1, e.to_string()))?;
@@ -784,7 +809,7 @@ pub(crate) fn configure(
                 ));
             }
             for (k, v, c) in set {
-                std::sync::Arc::make_mut(&mut st.cfg).axes[k].max_jerk = v;
+                st.cfg_mut().axes[k].max_jerk = v;
                 st.cfg.validate().map_err(|e| (c, e.to_string()))?;
             }
             ops.push(Op::Configure(Box::new((*st.cfg).clone())));
@@ -797,7 +822,7 @@ pub(crate) fn configure(
             if !(0.0..=0.5).contains(&v.0) {
                 return Err((v.1, format!("blend fraction {} is outside [0, 0.5]", v.0)));
             }
-            std::sync::Arc::make_mut(&mut st.cfg).ramp = v.0;
+            st.cfg_mut().ramp = v.0;
         }
         _ => {}
     }

@@ -218,31 +218,41 @@ fn scan_number(b: &[u8]) -> (usize, Option<f64>) {
         Some(b'+') => (false, 1),
         _ => (false, 0),
     };
-    // The digits as an integer, and how many follow the point.
-    let (mut m, mut n, mut after, mut point, mut ok) = (0u64, 0u32, 0i32, false, true);
-    while let Some(&c) = b.get(i) {
-        match c {
-            b'0'..=b'9' => {
-                n += 1;
-                m = m.wrapping_mul(10).wrapping_add(u64::from(c - b'0'));
-                after += i32::from(point);
-            }
-            b'.' => {
-                ok &= !point;
-                point = true;
-            }
-            b'+' | b'-' => ok = false,
-            _ => break,
-        }
+    // The digits as an integer (the integer part, then the fraction's), and how many follow
+    // the point: two tight loops, the common case.
+    let digit = |i: usize| b.get(i).map(|c| c.wrapping_sub(b'0')).filter(|&d| d < 10);
+    let (mut m, start) = (0u64, i);
+    while let Some(d) = digit(i) {
+        m = m.wrapping_mul(10).wrapping_add(u64::from(d));
         i += 1;
     }
-    if !ok || n == 0 {
+    let (mut after, point) = (0usize, b.get(i) == Some(&b'.'));
+    if point {
+        i += 1;
+        while let Some(d) = digit(i) {
+            m = m.wrapping_mul(10).wrapping_add(u64::from(d));
+            i += 1;
+            after += 1;
+        }
+    }
+    let n = i - start - usize::from(point); // digits
+                                            // Anything else of the run (a second point, a sign inside) makes it no number; the run
+                                            // goes on to its end all the same (that is the word's number as written).
+    let mut ok = n > 0;
+    while let Some(&c) = b.get(i) {
+        if !matches!(c, b'0'..=b'9' | b'.' | b'+' | b'-') {
+            break;
+        }
+        ok = false;
+        i += 1;
+    }
+    if !ok {
         return (i, None); // empty, a lone point or sign, two points, a sign inside
     }
     // Up to 15 digits and 22 decimals, m and 10^k are exact doubles and one division rounds
     // correctly: the value `str::parse` gives (its own fast path). Longer ones go to it.
     let v = if n <= 15 && after <= 22 {
-        m as f64 / POW10[after as usize]
+        m as f64 / POW10[after]
     } else {
         // The run is ASCII (digits, a point, a sign).
         let s = core::str::from_utf8(&b[..i]).unwrap_or("");

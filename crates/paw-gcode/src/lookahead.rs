@@ -152,17 +152,31 @@ pub fn path_speed_cap(d: &[f64; 4], cfg: &MachineConfig) -> (f64, f64) {
 /// of the path; a blend fraction p turns into a = V²(1 − p)/(pD); no axis may exceed
 /// the step rate its driver's timing allows on a board ticking at `tick_hz` (the board's rule).
 pub fn limits(mv: &Move, cfg: &MachineConfig, tick_hz: u32) -> Planned {
-    limits_at(mv, cfg, &step_rates(cfg, tick_hz))
+    limits_at(mv, cfg, &Caps::of(cfg, tick_hz))
 }
 
-/// Each axis' highest step rate on a board ticking at `tick_hz`, steps/s: what [`limits`] caps
-/// a move with (a streamer works it out once per configuration, not once per move).
-pub fn step_rates(cfg: &MachineConfig, tick_hz: u32) -> [f64; 4] {
-    core::array::from_fn(|k| cfg.max_step_rate(k, tick_hz))
+/// What [`limits`] caps every move with that depends only on the configuration: a streamer
+/// works it out once per configuration, not once per move.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Caps {
+    /// Each axis' highest step rate on a board ticking at the rate given, steps/s.
+    pub step_rate: [f64; 4],
+    /// Each axis' jerk limit in whole mm/s³, as the board is told it.
+    pub jerk: [f64; 4],
 }
 
-/// [`limits`] with each axis' step rate (`rates`, from [`step_rates`]).
-pub fn limits_at(mv: &Move, cfg: &MachineConfig, rates: &[f64; 4]) -> Planned {
+impl Caps {
+    /// The caps of `cfg` on a board ticking at `tick_hz`.
+    pub fn of(cfg: &MachineConfig, tick_hz: u32) -> Self {
+        Self {
+            step_rate: core::array::from_fn(|k| cfg.max_step_rate(k, tick_hz)),
+            jerk: core::array::from_fn(|k| round(cfg.axes[k].max_jerk)),
+        }
+    }
+}
+
+/// [`limits`] with the configuration's [`Caps`] worked out already.
+pub fn limits_at(mv: &Move, cfg: &MachineConfig, caps: &Caps) -> Planned {
     let d: [f64; 4] = core::array::from_fn(|k| mv.to[k] - mv.from[k]);
     let l = axis_limits(cfg, &d);
     let length = l.length;
@@ -170,7 +184,7 @@ pub fn limits_at(mv: &Move, cfg: &MachineConfig, rates: &[f64; 4]) -> Planned {
     let (rate_cap, axis) = (0..4)
         .filter(|&k| l.share[k] > 0.0)
         .map(|k| {
-            let cap = rates[k] / (cfg.steps_per_mm(k) * l.share[k]);
+            let cap = caps.step_rate[k] / (cfg.steps_per_mm(k) * l.share[k]);
             (cap * (1.0 - 1e-6), k)
         })
         .fold((f64::INFINITY, 0), |a, b| if b.0 < a.0 { b } else { a });
@@ -193,14 +207,13 @@ pub fn limits_at(mv: &Move, cfg: &MachineConfig, rates: &[f64; 4]) -> Planned {
     } else {
         [0.0; 3]
     };
-    // The board is told whole mm/s³: plan with what it will use.
-    let max_jerk = core::array::from_fn(|k| round(cfg.axes[k].max_jerk));
     Planned {
         mv: Move { feed, ..*mv },
         length,
         v_max,
         accel,
-        jerk: path_jerk(&l.share, &max_jerk),
+        // The board is told whole mm/s³: plan with what it will use.
+        jerk: path_jerk(&l.share, &caps.jerk),
         entry: 0.0,
         exit: 0.0,
         dir,

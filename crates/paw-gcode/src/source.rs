@@ -357,6 +357,14 @@ impl<R: BufRead> Planner<R> {
                 if !ops.is_empty() || !arcs.is_empty() {
                     self.last_op_line = n;
                 }
+                if arcs.is_empty() {
+                    // Nearly every line: its operations in order, nothing between them.
+                    for op in ops.drain(..) {
+                        self.push(op, n);
+                    }
+                    (self.ops, self.warns) = (ops, warns);
+                    return;
+                }
                 // An arc's chords are made one at a time as they are planned.
                 let mut arcs = arcs.into_iter().peekable();
                 for (i, op) in ops.drain(..).enumerate() {

@@ -16,8 +16,8 @@ use crate::Op;
 pub struct Streamer {
     cfg: MachineConfig,
     tick_hz: u32,
-    /// Each axis' step rate at `tick_hz` under `cfg` ([`lookahead::step_rates`]).
-    rates: [f64; 4],
+    /// What caps the moves under `cfg` at `tick_hz` ([`lookahead::Caps`]).
+    caps: lookahead::Caps,
     window: usize,
     /// The first move whose feed the step rate capped.
     capped: Option<StepRateCap>,
@@ -51,7 +51,7 @@ impl Streamer {
         Self {
             cfg: cfg.clone(),
             tick_hz,
-            rates: lookahead::step_rates(cfg, tick_hz),
+            caps: lookahead::Caps::of(cfg, tick_hz),
             window: window.max(1),
             capped: None,
             moves: Vec::new(),
@@ -78,7 +78,7 @@ impl Streamer {
     pub fn push(&mut self, op: &Op, line: usize) {
         match op {
             Op::Move(m) => {
-                let p = lookahead::limits_at(m, &self.cfg, &self.rates);
+                let p = lookahead::limits_at(m, &self.cfg, &self.caps);
                 if self.capped.is_none() {
                     self.capped = p.step_rate_cap(&self.cfg, self.tick_hz);
                 }
@@ -227,7 +227,7 @@ impl Streamer {
             }
             Op::Configure(c) => {
                 self.cfg = (**c).clone();
-                self.rates = lookahead::step_rates(&self.cfg, self.tick_hz);
+                self.caps = lookahead::Caps::of(&self.cfg, self.tick_hz);
                 for c in configure(&self.cfg) {
                     self.out.push_back(step(Step::Send(c, None)));
                 }

@@ -326,3 +326,23 @@ fn a_bare_g92_is_refused_in_grbls_reading_and_zeroes_every_axis_in_paws() {
     it.line(2, Ok("G92")).unwrap();
     assert_eq!(it.offsets().g92[0], 5.0);
 }
+
+#[test]
+fn a_line_that_fails_after_changing_the_configuration_or_the_offsets_changes_neither() {
+    let cfg = MachineConfig::default();
+    let mut it = Interpreter::new("t.nc", &cfg, [0.0; 4]);
+    it.line(1, Ok("G10 L2 P2 X10")).unwrap();
+    let (spm, off) = (it.config().axes[0].steps_per_mm, it.offsets());
+    // M92 sets X, then refuses Y: X is as before.
+    assert!(it.line(2, Ok("M92 X123 Y-1")).is_err());
+    assert_eq!(it.config().axes[0].steps_per_mm, spm);
+    // G55 selects the system, then the move is refused: still G54.
+    assert!(it.line(3, Ok("G55 G1 X1 F-5")).is_err());
+    assert_eq!(it.offsets(), off);
+    assert_eq!(it.machine_position(), [0.0; 4]);
+    // The same lines without the error take effect.
+    it.line(4, Ok("M92 X123")).unwrap();
+    assert_eq!(it.config().axes[0].steps_per_mm, 123.0);
+    it.line(5, Ok("G55 G1 X1 F100")).unwrap();
+    assert_eq!(it.machine_position()[0], 11.0);
+}
