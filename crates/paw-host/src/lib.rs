@@ -40,6 +40,7 @@ pub mod pass;
 pub mod pendant;
 pub mod prepare;
 pub mod program;
+pub mod read_ahead;
 pub mod report;
 pub mod serial;
 pub mod session;

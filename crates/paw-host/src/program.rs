@@ -53,10 +53,12 @@ pub fn open(file: &Path) -> Result<(Lines, Option<u64>), ProgramError> {
     };
     let f = std::fs::File::open(file).map_err(failed)?;
     let meta = f.metadata().map_err(failed)?;
-    let r: Box<dyn BufRead + Send> = Box::new(std::io::BufReader::with_capacity(1 << 16, f));
     if meta.is_file() {
+        // Read ahead on a thread of its own: the planning thread only plans.
+        let r: Box<dyn BufRead + Send> = Box::new(crate::read_ahead::ReadAhead::new(f));
         Ok((LineReader::file(&n, r), Some(meta.len())))
     } else {
+        let r: Box<dyn BufRead + Send> = Box::new(std::io::BufReader::with_capacity(1 << 16, f));
         Ok((LineReader::stream(&n, r), None))
     }
 }
