@@ -78,7 +78,9 @@ pub fn run(args: &JogArgs) -> Result<()> {
         let text = crate::output::read(script)?;
         let events = paw_host::gamepad::parse_script(&script.display().to_string(), &text)?;
         pad = Some(Pad::new([PadRange::XPAD_STICK; 3]));
-        std::thread::spawn(move || paw_host::gamepad::replay(events, tx));
+        // All of them before the first period (the channel holds them): each applies when its
+        // time on the jog's clock comes, never later because a thread was slow to hand it on.
+        paw_host::gamepad::replay(events, tx);
     } else if let Some(path) = &args.gamepad {
         let (ranges, source, name) =
             paw_host::gamepad::open(path).map_err(|e| UsageError::arg("--gamepad", e))?;

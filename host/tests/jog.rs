@@ -298,8 +298,9 @@ fn a_scripted_pad_steers_the_tool_at_the_jog_speed_and_stops_it_at_the_edge_of_i
     // Full right for 1 s, centred for half a second, then Start.
     let r = pad_jog("0 ABS_X 32767\n1000 ABS_X 0\n500 BTN_START 1\n", "50");
     let p = floats(&r["final_pose"]);
-    // From (200, 300, -90°): 50 mm/s for 1 s, to a period (5 mm) either way.
-    assert!((p[0] - 250.0).abs() <= 5.5, "{p:?}");
+    // From (200, 300, -90°): 50 mm/s for 1 s, ten periods of 5 mm (the script's events are
+    // all queued before the first period, so none applies a period late on a busy machine).
+    assert!((p[0] - 250.0).abs() <= 0.05, "{p:?}");
     assert!(
         (p[1] - 300.0).abs() < 0.2 && (p[2] + 90.0).abs() < 0.02,
         "{p:?}"

@@ -66,9 +66,14 @@ fn brute(from: State<f64>, to: State<f64>, l: JerkLimits<f64>, (lo, hi): (f64, f
     best
 }
 
+/// 400 random starts beyond the limits (`SEED=n` for another 400: twenty more seeds passed
+/// when this was written).
 #[test]
 fn from_beyond_the_limits_the_brake_ends_where_the_whole_profile_is_fastest() {
-    let mut r = Rng(0x0b0c_2026);
+    let mut r = Rng(std::env::var("SEED")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(0x0b0c_2026));
     let (mut n, mut inside_range) = (0, 0);
     while n < 400 {
         let (vm, am, jm) = (

@@ -10,6 +10,7 @@
 //! is checked against the limits, and the fastest valid profile is taken. A start beyond the
 //! limits is first brought within them (the brake pre-phase). docs/math.md derives the cases.
 
+use super::brake::{best_brake, main_after, reentry, Braked};
 use super::roots::{each_root, each_root_outside, refine};
 use super::vc::{self, tol};
 use super::{distance, run, SCurve, BRAKE};
@@ -40,7 +41,7 @@ impl<T: Real> JerkLimits<T> {
 }
 
 /// The main profile's jerk signs for direction +1.
-const PATTERN: [f64; 7] = [1.0, 0.0, -1.0, 0.0, -1.0, 0.0, 1.0];
+pub(crate) const PATTERN: [f64; 7] = [1.0, 0.0, -1.0, 0.0, -1.0, 0.0, 1.0];
 
 /// Checks a state's entries are finite; `what` names the state.
 pub(crate) fn finite_state<T: Real>(
@@ -54,92 +55,6 @@ pub(crate) fn finite_state<T: Real>(
         jerk: T::zero(),
         ..s
     })
-}
-
-/// Where a start beyond the limits comes back within them: the acceleration ramp that
-/// brings an acceleration beyond ±A back to it (at full jerk towards zero; zero length when
-/// within), the state after it, and — when the velocity is (or, with the acceleration it
-/// has, will be) beyond ±V — the velocity `to` (±V) it comes back at and the acceleration
-/// `deepest` the hardest brake (full jerk against the motion, then −A held) has there, or the
-/// deepest that does not carry the velocity past the opposite limit: the brake's end state is
-/// (`to`, a) for any a from `deepest` to 0 (docs/math.md, "From beyond the limits").
-pub(crate) struct Reentry<T> {
-    /// The acceleration ramp (duration, jerk).
-    pub ramp: (T, T),
-    /// The state after the ramp.
-    pub after: State<T>,
-    /// The velocity the brake ends at and the acceleration of the hardest brake there.
-    pub brake: Option<(T, T)>,
-}
-
-/// The [`Reentry`] of `s` under `l`.
-pub(crate) fn reentry<T: Real>(s: State<T>, l: &JerkLimits<T>) -> Reentry<T> {
-    let (vm, am, j) = (l.velocity, l.accel, l.jerk);
-    let mut ramp = (T::zero(), T::zero());
-    if s.qdd.abs() > am {
-        ramp = ((s.qdd.abs() - am) / j, -s.qdd.signum() * j);
-    }
-    let after = run(s, &[ramp]);
-    let (v, a) = (after.qd, after.qdd);
-    // The velocity once the acceleration has been ramped to zero as fast as allowed.
-    let coast = v + a * a.abs() / (T::lit(2.0) * j);
-    let over = |x: T| x > vm + tol(vm);
-    let to = if over(v) || over(coast) {
-        vm
-    } else if over(-v) || over(-coast) {
-        -vm
-    } else {
-        return Reentry {
-            ramp,
-            after,
-            brake: None,
-        };
-    };
-    // In the frame where the brake slows +V: the hardest brake crosses V with the acceleration
-    // −√(a² + 2J(v − V)) while its ramp lasts, −A once the ramp has reached it.
-    // An end acceleration beyond √(4JV) would carry the velocity on past the opposite limit
-    // (from V, −a takes it down by a²/2J before the jerk can stop it): the brake ends before.
-    let sg = to.signum();
-    let (vs, as_) = (v * sg, a * sg);
-    let two = T::lit(2.0);
-    let crossing = (as_ * as_ + two * j * (vs - vm)).max(T::zero()).sqrt();
-    let opposite = (two * two * j * vm).sqrt();
-    let deepest = -crossing.min(am).min(opposite) * sg;
-    Reentry {
-        ramp,
-        after,
-        brake: Some((to, deepest)),
-    }
-}
-
-/// A brake's phases and the state it ends in.
-pub(crate) type Brake<T> = ([(T, T); BRAKE], State<T>);
-
-/// A start and target checked, and the limits.
-type Checked<T> = (State<T>, State<T>, JerkLimits<T>);
-
-/// The brake pre-phase from `r` ending at acceleration `a_end` (from `deepest` to 0; 0: at
-/// rest acceleration, the brake paw had before), and the state it ends in — after a velocity
-/// change exactly (±V, `a_end`), the long brake's rounding left out (it would put the start
-/// of the profile proper an ulp beyond the limit).
-pub(crate) fn brake_to<T: Real>(r: &Reentry<T>, a_end: T, l: &JerkLimits<T>) -> Option<Brake<T>> {
-    let mut pre = [(T::zero(), T::zero()); BRAKE];
-    pre[0] = r.ramp;
-    let Some((to, _)) = r.brake else {
-        return Some((pre, r.after));
-    };
-    let change = vc::fastest((r.after.qd, r.after.qdd), (to, a_end), l.accel, l.jerk)?;
-    pre[1..].copy_from_slice(&change);
-    let mut from = run(r.after, &change);
-    from.qd = to;
-    from.qdd = a_end;
-    Some((pre, from))
-}
-
-/// The brake to (±V, 0) (what a profile stretched to a longer duration starts with).
-pub(crate) fn braked<T: Real>(start: State<T>, l: &JerkLimits<T>) -> Brake<T> {
-    let r = reentry(start, l);
-    brake_to(&r, T::zero(), l).unwrap_or(([(T::zero(), T::zero()); BRAKE], r.after))
 }
 
 impl<T: Real> SCurve<T> {
@@ -200,6 +115,9 @@ impl<T: Real> SCurve<T> {
     }
 }
 
+/// A start and target checked, and the limits.
+type Checked<T> = (State<T>, State<T>, JerkLimits<T>);
+
 /// `start`, `target` and `limits` checked: finite states, positive limits, a target within
 /// the limits (and its velocity before its acceleration too).
 fn checked<T: Real>(
@@ -233,10 +151,6 @@ fn checked<T: Real>(
     Ok((start, target, l))
 }
 
-/// A brake and main profile: the brake's phases, the state it ends in, the main phases'
-/// durations and their direction.
-type Braked<T> = ([(T, T); BRAKE], State<T>, [T; 7], T);
-
 /// The profile of `plan` from `start`, checked to end on `target` within the limits.
 fn assemble<T: Real>(
     start: State<T>,
@@ -255,34 +169,9 @@ fn assemble<T: Real>(
         .checked()
 }
 
-/// The brake of `r` ending at `a_end` and the fastest main profile after it, with the
-/// whole duration first.
-fn timed_after<T: Real>(
-    start: State<T>,
-    target: State<T>,
-    l: &JerkLimits<T>,
-    r: &Reentry<T>,
-    a_end: T,
-) -> Option<(T, Braked<T>)> {
-    let (pre, from) = brake_to(r, a_end, l)?;
-    let (t, d, s) = fastest_main(start, from, target, l)?;
-    Some((vc::total(&pre) + t, (pre, from, d, s)))
-}
-
-/// [`timed_after`] without its duration.
-fn main_after<T: Real>(
-    start: State<T>,
-    target: State<T>,
-    l: &JerkLimits<T>,
-    r: &Reentry<T>,
-    a_end: T,
-) -> Option<Braked<T>> {
-    timed_after(start, target, l, r, a_end).map(|p| p.1)
-}
-
 /// The fastest main profile (durations, direction) from `from` (after the brake from
 /// `start`) to `target`, with its duration.
-fn fastest_main<T: Real>(
+pub(crate) fn fastest_main<T: Real>(
     start: State<T>,
     from: State<T>,
     target: State<T>,
@@ -305,89 +194,6 @@ fn fastest_main<T: Real>(
         });
     }
     best
-}
-
-/// Samples of the brake's end acceleration before the search refines the best.
-const BRAKE_SAMPLES: usize = 16;
-
-/// The brake and main profile together fastest from a start beyond the limits: the brake's
-/// end acceleration (`deepest` … 0, as a fraction of `deepest`) sampled, the best sample's
-/// neighbourhood refined by golden section, the faster of that and every sample taken.
-fn best_brake<T: Real>(
-    start: State<T>,
-    target: State<T>,
-    l: &JerkLimits<T>,
-    r: &Reentry<T>,
-) -> Result<Braked<T>, PlanError> {
-    let deepest = r.brake.map_or(T::zero(), |b| b.1);
-    // Only profiles that meet the target to a tight tolerance: where a case's root is about
-    // to vanish (a double root), the nearest approach passes `fits`' looser one, and a search
-    // over the brake would settle on that near miss, a hair faster than what is possible.
-    let scale = (target.q - start.q).abs() + l.velocity * l.velocity / l.accel;
-    let tight = T::epsilon().sqrt() * T::epsilon().sqrt().sqrt() * scale;
-    let meets = |(_, from, d, s): &Braked<T>| {
-        let main: [(T, T); 7] =
-            core::array::from_fn(|k| (d[k].max(T::zero()), T::lit(PATTERN[k]) * *s * l.jerk));
-        (run(*from, &main).q - target.q).abs() <= tight
-    };
-    let plan = |f: T| timed_after(start, target, l, r, deepest * f).filter(|p| meets(&p.1));
-    let n = T::lit(BRAKE_SAMPLES as f64);
-    let mut best: Option<(T, T, Braked<T>)> = None; // (time, fraction, plan)
-    let keep = |f: T, best: &mut Option<(T, T, Braked<T>)>| -> T {
-        match plan(f) {
-            Some((t, p)) => {
-                if best.as_ref().is_none_or(|b| t < b.0) {
-                    *best = Some((t, f, p));
-                }
-                t
-            }
-            None => T::max_value(),
-        }
-    };
-    let times: [T; BRAKE_SAMPLES + 1] =
-        core::array::from_fn(|i| keep(T::lit(i as f64) / n, &mut best));
-    best.as_ref().ok_or(PlanError::NoProfile)?;
-    // Golden section around the best three samples that are local minima (two basins can
-    // end within 10⁻⁹ of each other), keeping the best point it tries: the optimum may sit at
-    // a jump (where the main profile's case changes), which a bracket's midpoint can land on
-    // the wrong side of.
-    let mut minima: [(T, usize); 3] = [(T::max_value(), 0); 3];
-    for i in 0..=BRAKE_SAMPLES {
-        let left = if i > 0 { times[i - 1] } else { T::max_value() };
-        let right = times.get(i + 1).copied().unwrap_or(T::max_value());
-        if times[i] < T::max_value() && times[i] <= left && times[i] <= right {
-            if let Some(slot) = minima.iter().position(|m| times[i] < m.0) {
-                minima[slot..].rotate_right(1);
-                minima[slot] = (times[i], i);
-            }
-        }
-    }
-    let step = T::one() / n;
-    let r = T::lit(0.618_033_988_749_894_8);
-    let first = minima[0].0;
-    for &(t, i) in &minima {
-        // Another basin only where its sample is within a hundredth of the best one's.
-        if t == T::max_value() || t > first * T::lit(1.01) {
-            continue;
-        }
-        let f = T::lit(i as f64) / n;
-        let (mut a, mut b) = ((f - step).max(T::zero()), (f + step).min(T::one()));
-        let (mut c, mut d) = (b - (b - a) * r, a + (b - a) * r);
-        let (mut tc, mut td) = (keep(c, &mut best), keep(d, &mut best));
-        // 56 steps shrink the bracket to 2·10⁻¹³ of the range.
-        for _ in 0..56 {
-            if tc < td {
-                (b, d, td) = (d, c, tc);
-                c = b - (b - a) * r;
-                tc = keep(c, &mut best);
-            } else {
-                (a, c, tc) = (c, d, td);
-                d = a + (b - a) * r;
-                td = keep(d, &mut best);
-            }
-        }
-    }
-    best.map(|b| b.2).ok_or(PlanError::NoProfile)
 }
 
 /// Whether the main phases (duration, jerk) take `from` (the state after the brake from

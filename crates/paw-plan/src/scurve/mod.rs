@@ -8,6 +8,7 @@
 //! `sync`), and the evaluator every profile of phases shares.
 
 mod any;
+mod brake;
 mod path;
 mod phase;
 mod roots;

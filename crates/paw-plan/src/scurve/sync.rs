@@ -3,7 +3,8 @@
 //! the cruise, and a velocity change to the target; `vc` is the root of "the profile takes
 //! `T`" (scanned on both sides of zero, as a profile may cruise backwards).
 
-use super::any::{braked, finite_state, fits, JerkLimits};
+use super::any::{finite_state, fits, JerkLimits};
+use super::brake::braked;
 use super::roots::{each_root, golden};
 use super::vc::{self, total};
 use super::{distance, SCurve, BRAKE, PH};
