@@ -62,7 +62,12 @@ pub(crate) fn line_ops(
     {
         return Err((w.col, format!("word `{}` has no number", w.letter)));
     }
-    let b = Block::of(words)?;
+    // Borrowed where it lies, not moved out of the result (the block is over 500 bytes).
+    let block = Block::of(words);
+    let b = match &block {
+        Ok(b) => b,
+        Err(e) => return Err(e.clone()),
+    };
     if let Some((_, col)) = b.t {
         warns.push(Warning {
             line,
@@ -70,8 +75,8 @@ pub(crate) fn line_ops(
             msg: "tool change skipped (paw has no tool changer)".into(),
         });
     }
-    modes(st, &b, line, warns)?;
-    unused(st, &b)?;
+    modes(st, b, line, warns)?;
+    unused(st, b)?;
     let unit = st.unit();
     st.inverse = None;
     st.line_feed = None;
@@ -112,10 +117,10 @@ pub(crate) fn line_ops(
         }
     }
     for (code, col) in [b.m_spindle, b.m_coolant].into_iter().flatten() {
-        tool(st, code, col, &b, ops)?;
+        tool(st, code, col, b, ops)?;
     }
     if let Some((code, col)) = b.m_other {
-        mcode(st, code, col, &b, line, ops, warns)?;
+        mcode(st, code, col, b, line, ops, warns)?;
     }
     // Axis words belong to one command: a non-modal one (G10, G28, G30, G92), G43.1, a machine
     // code taking axis letters as parameters (M92, M203 …), or else the motion.
@@ -135,10 +140,10 @@ pub(crate) fn line_ops(
     } || (b.m_other.is_some_and(|(c, _)| !matches!(c, 82 | 83))
         && b.motion.is_none());
     if let Some((code, col)) = b.non_modal {
-        non_modal(st, code, col, &b, line, ops, warns)?;
+        non_modal(st, code, col, b, line, ops, warns)?;
     }
     if !axes_taken {
-        motion(st, &b, line, ops)?;
+        motion(st, b, line, ops)?;
     } else if let Some((c, col)) = b.motion {
         // G0 … G3 with no axes set the mode for the lines after.
         set_motion(st, c, col)?;

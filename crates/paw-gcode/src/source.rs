@@ -308,7 +308,8 @@ impl<R: BufRead> Planner<R> {
             if let Some(e) = self.pending.pop_front() {
                 return Some(e);
             }
-            if let Some((step, line)) = self.streamer.pop() {
+            // Looked at in place, then moved once into the event.
+            if let Some((step, _)) = self.streamer.peek() {
                 if matches!(
                     step,
                     Step::Cycle {
@@ -318,7 +319,10 @@ impl<R: BufRead> Planner<R> {
                 ) {
                     self.after_probe = true;
                 }
-                return Some(Event::Step(step, line));
+                return self
+                    .streamer
+                    .pop()
+                    .map(|(step, line)| Event::Step(step, line));
             }
             if std::mem::take(&mut self.after_probe) {
                 // The caller has had the probe's step: read on at its next call.

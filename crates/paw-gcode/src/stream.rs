@@ -200,10 +200,14 @@ impl Streamer {
         let delta = self.cfg.junction_deviation;
         lookahead::plan_with(&mut self.moves, delta, self.entry, &mut self.junction);
         self.entry = self.moves[n - 1].exit;
+        // Nearly always none: not even looked at then (a peek copies the command).
+        let any_tools = !self.tools.is_empty();
         let mut tools = std::mem::take(&mut self.tools).into_iter().peekable();
         for (i, p) in self.moves.drain(..n).enumerate() {
-            while let Some((_, cmd, line)) = tools.next_if(|t| t.0 == i) {
-                self.out.push_back((Step::Send(cmd, None), line));
+            if any_tools {
+                while let Some((_, cmd, line)) = tools.next_if(|t| t.0 == i) {
+                    self.out.push_back((Step::Send(cmd, None), line));
+                }
             }
             let line = p.mv.line;
             if p.mv.rapid != self.rapid {
