@@ -109,21 +109,24 @@ fn cases(n: usize, seed: u64, zero_accel: bool) -> Vec<[f64; 9]> {
     out
 }
 
+/// paw's time-optimal duration for case `c` (p0 v0 a0 pf vf af vmax amax jmax).
+fn duration(c: &[f64; 9]) -> Result<f64, paw_plan::PlanError> {
+    let st = |q, qd, qdd| State {
+        q,
+        qd,
+        qdd,
+        jerk: 0.0,
+    };
+    let l = JerkLimits::new(c[6], c[7], c[8])?;
+    SCurve::between(st(c[0], c[1], c[2]), st(c[3], c[4], c[5]), l).map(|p| p.end_time())
+}
+
 fn compare(cases: &[[f64; 9]]) {
     let want = reference(cases);
     assert_eq!(want.len(), cases.len(), "Ruckig answered every case");
     let mut bad = Vec::new();
     for (c, w) in cases.iter().zip(&want) {
-        let st = |q, qd, qdd| State {
-            q,
-            qd,
-            qdd,
-            jerk: 0.0,
-        };
-        let l = JerkLimits::new(c[6], c[7], c[8]).unwrap();
-        let got =
-            SCurve::between(st(c[0], c[1], c[2]), st(c[3], c[4], c[5]), l).map(|p| p.end_time());
-        match (got, w) {
+        match (duration(c), w) {
             (Ok(t), Some(w)) if ((t - w) / w).abs() <= 1e-9 => {}
             (got, w) => bad.push(format!("{c:?}: paw {got:?}, Ruckig {w:?}")),
         }
@@ -183,16 +186,7 @@ fn from_states_beyond_the_limits_s_curves_are_never_slower_than_ruckigs() {
     let want = reference(&cases);
     let (mut slower, mut faster, mut equal) = (Vec::new(), 0, 0);
     for (c, w) in cases.iter().zip(&want) {
-        let st = |q, qd, qdd| State {
-            q,
-            qd,
-            qdd,
-            jerk: 0.0,
-        };
-        let l = JerkLimits::new(c[6], c[7], c[8]).unwrap();
-        let got =
-            SCurve::between(st(c[0], c[1], c[2]), st(c[3], c[4], c[5]), l).map(|p| p.end_time());
-        match (got, w) {
+        match (duration(c), w) {
             (Ok(t), Some(w)) if t <= w * (1.0 + 1e-9) => {
                 if t < w * (1.0 - 1e-9) {
                     faster += 1
