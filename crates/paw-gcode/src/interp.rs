@@ -537,8 +537,23 @@ pub(crate) fn linear(
     };
     if from != to {
         let d: [f64; 4] = core::array::from_fn(|k| to[k] - from[k]);
-        let (length, cap) = crate::lookahead::path_speed_cap(&d, &st.cfg);
-        let t = length / (feed.min(cap) / 60.0);
+        // At once where a bound says so (nearly every move): the path is at most the sum of
+        // the axes' distances, and the feed cap at least the slowest axis' `max_feed` (each
+        // axis' share of the path is at most all of it).
+        let longest = d.iter().map(|x| x.abs()).sum::<f64>();
+        let slowest = st
+            .cfg
+            .axes
+            .iter()
+            .map(|a| a.max_feed)
+            .fold(f64::INFINITY, f64::min);
+        let surely = longest / (feed.min(slowest) / 60.0) <= MAX_MOVE_S;
+        let (t, cap) = if surely {
+            (0.0, feed)
+        } else {
+            let (length, cap) = crate::lookahead::path_speed_cap(&d, &st.cfg);
+            (length / (feed.min(cap) / 60.0), cap)
+        };
         if !(t <= MAX_MOVE_S) {
             let col = if rapid { cols[0] } else { st.feed_col };
             return Err((

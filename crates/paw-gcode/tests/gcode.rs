@@ -364,3 +364,19 @@ fn the_streamers_window_plans_no_faster_than_the_whole_file_and_joins_every_move
         .filter(|(w, f)| (w.exit - f.exit).abs() < 1e-9);
     assert!(same.count() * 10 >= whole.len() * 9);
 }
+
+#[test]
+fn a_move_longer_than_the_boards_twelve_hours_is_refused_and_one_just_within_runs() {
+    // X, Y and Z 1 000 mm each: a path of 1 732 mm. At 1 mm/min it takes 103 923 s.
+    let (line, col, msg) = one_error("G1 X1000 Y1000 Z1000 F1");
+    assert_eq!((line, col), (1, 22), "{msg}"); // the F word
+    assert!(
+        msg.contains("takes 103923 s") && msg.contains("(12 h)"),
+        "{msg}"
+    );
+    // At 3 mm/min 34 641 s: within, though the sum of the axes' distances (3 000 mm) at that
+    // feed would not be — the quick bound only ever lets a move through, never refuses one.
+    let p = parse("G1 X1000 Y1000 Z1000 F3");
+    assert!(p.errors.is_empty(), "{:?}", p.errors);
+    assert_eq!(moves(&p).len(), 1);
+}
