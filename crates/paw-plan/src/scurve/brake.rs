@@ -198,12 +198,16 @@ pub(crate) fn best_brake<T: Real>(
     // Only profiles that meet the target to a tight tolerance: where a case's root is about
     // to vanish (a double root), the nearest approach passes `fits`' looser one, and a search
     // over the brake would settle on that near miss, a hair faster than what is possible.
-    let scale = (target.q - start.q).abs() + l.velocity * l.velocity / l.accel;
-    let tight = T::epsilon().sqrt() * T::epsilon().sqrt().sqrt() * scale;
+    // The tolerance scales with how far the profile goes and where (a brake from far beyond
+    // the limits under a low jerk can end millions of units away, where positions round at
+    // that size).
+    let ulps = T::epsilon().sqrt() * T::epsilon().sqrt().sqrt();
+    let room = l.velocity * l.velocity / l.accel + start.q.abs() + target.q.abs();
     let meets = |(_, from, d, s): &Braked<T>| {
         let main: [(T, T); 7] =
             core::array::from_fn(|k| (d[k].max(T::zero()), T::lit(PATTERN[k]) * *s * l.jerk));
-        (run(*from, &main).q - target.q).abs() <= tight
+        let scale = room + (target.q - from.q).abs() + from.q.abs();
+        (run(*from, &main).q - target.q).abs() <= ulps * scale
     };
     let plan = |f: T| timed_after(start, target, l, r, deepest * f).filter(|p| meets(&p.1));
     let mut search = Search { plan, best: None };
