@@ -31,6 +31,25 @@ fn off_line(p: &SCurves<f64, 3>, a: [f64; 3], b: [f64; 3]) -> f64 {
         .fold(0.0, f64::max)
 }
 
+/// Asserts every degree of freedom of `p` keeps its velocity and acceleration limits at `n` + 1
+/// samples (`what` names the case in a failure).
+fn within_limits(p: &SCurves<f64, 3>, limits: &[JerkLimits<f64>; 3], n: u32, what: &str) {
+    let end = p.end_time();
+    for i in 0..=n {
+        let s = p.at(end * f64::from(i) / f64::from(n));
+        for k in 0..3 {
+            assert!(
+                s[k].qd.abs() <= limits[k].velocity * (1.0 + 1e-9),
+                "{what}: v{k} at sample {i}"
+            );
+            assert!(
+                s[k].qdd.abs() <= limits[k].accel * (1.0 + 1e-9),
+                "{what}: a{k} at sample {i}"
+            );
+        }
+    }
+}
+
 #[test]
 fn a_phase_synchronised_straight_line_stays_on_the_line_to_1e_9() {
     let (a, b) = ([1.0, -2.0, 0.5], [7.0, 3.0, -4.0]);
@@ -58,19 +77,7 @@ fn a_phase_synchronised_straight_line_stays_on_the_line_to_1e_9() {
         end >= time.end_time() * (1.0 - 1e-9),
         "never faster than time sync"
     );
-    for i in 0..=20_000 {
-        let s = phase.at(end * f64::from(i) / 20_000.0);
-        for k in 0..3 {
-            assert!(
-                s[k].qd.abs() <= limits[k].velocity * (1.0 + 1e-9),
-                "v {k} {i}"
-            );
-            assert!(
-                s[k].qdd.abs() <= limits[k].accel * (1.0 + 1e-9),
-                "a {k} {i}"
-            );
-        }
-    }
+    within_limits(&phase, &limits, 20_000, "the line");
     for k in 0..3 {
         let (s0, s1) = (phase.at(0.0)[k], phase.at(end)[k]);
         assert_eq!(
@@ -137,19 +144,6 @@ fn random_lines_stay_straight_and_every_axis_within_its_limits() {
             off <= 1e-9 * len.max(1.0),
             "case {case}: {off} off the line"
         );
-        let end = p.end_time();
-        for i in 0..=2_000 {
-            let s = p.at(end * f64::from(i) / 2_000.0);
-            for k in 0..3 {
-                assert!(
-                    s[k].qd.abs() <= limits[k].velocity * (1.0 + 1e-9),
-                    "{case} v{k}"
-                );
-                assert!(
-                    s[k].qdd.abs() <= limits[k].accel * (1.0 + 1e-9),
-                    "{case} a{k}"
-                );
-            }
-        }
+        within_limits(&p, &limits, 2_000, &format!("case {case}"));
     }
 }
