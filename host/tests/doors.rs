@@ -299,12 +299,23 @@ fn a_feed_hold_stops_within_the_deceleration_distance_and_resumes_to_the_target(
     std::thread::sleep(std::time::Duration::from_millis(600));
     l.write(b"!");
     let held = mpos(&l.status())[0];
+    // The hold takes 25 ms of machine time; the simulated board keeps the wall clock, so a
+    // minute of statuses still in Hold:1 is a hold that never ends (not a slow machine).
+    let began = std::time::Instant::now();
+    let mut seen = Vec::new();
     let stood = loop {
         let s = l.status();
         if s.starts_with("<Hold:0") {
             break mpos(&s)[0];
         }
         assert!(s.starts_with("<Hold:1"), "{s}");
+        seen.push(s);
+        assert!(
+            began.elapsed() < std::time::Duration::from_secs(60),
+            "still holding after a minute: first {:?}, last {:?}",
+            seen.first(),
+            seen.last()
+        );
     };
     // v²/2a, plus what the machine runs before the board's main loop plans the stop (its
     // service round is 1 ms: 0.05 mm at 50 mm/s), plus a step.

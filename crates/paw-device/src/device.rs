@@ -441,7 +441,8 @@ impl<M: MotionPort> Device<M> {
         let state = match engine_state {
             EngineState::Idle if queued == 0 && self.cycles.active.is_none() => MachineState::Idle,
             EngineState::Idle | EngineState::Running => MachineState::Running,
-            EngineState::Holding | EngineState::Held => MachineState::Hold,
+            EngineState::Holding => MachineState::Holding,
+            EngineState::Held => MachineState::Hold,
             EngineState::EStop => MachineState::EStop,
             EngineState::Alarm => MachineState::Alarm,
         };

@@ -230,7 +230,9 @@ impl Grbl {
             _ if self.check => "Check",
             MachineState::Alarm | MachineState::EStop | MachineState::Error => "Alarm",
             _ if self.lock != Lock::Open => "Alarm",
-            MachineState::Hold if m.speed > 0.0 => "Hold:1",
+            // The board says whether the hold still decelerates: a speed from two reports
+            // reads 0 between the slow last steps of the stop.
+            MachineState::Holding => "Hold:1",
             MachineState::Hold => "Hold:0",
             _ if self.homing => "Home",
             _ if self.jogging && !m.is_idle() => "Jog",

@@ -445,7 +445,7 @@ impl<T: Transport> Machine<T> {
         } else {
             self.status = Some((now, s));
         }
-        if !matches!(s.state, MachineState::Running | MachineState::Hold) {
+        if !(s.state == MachineState::Running || s.state.is_hold()) {
             self.speed = 0.0;
         }
         Ok(s)

@@ -31,7 +31,7 @@ pub fn claim<T: Transport>(
     controls: &dyn Controls,
 ) -> Result<Status, SessionError> {
     let s = client.status(SILENCE)?;
-    if !matches!(s.state, MachineState::Running | MachineState::Hold) {
+    if !(s.state == MachineState::Running || s.state.is_hold()) {
         return Ok(s);
     }
     match leftover {
@@ -41,7 +41,7 @@ pub fn claim<T: Transport>(
             at: crate::to_mm(s.position),
         }),
         Leftover::Resume => {
-            if s.state == MachineState::Hold {
+            if s.state.is_hold() {
                 client.send(Command::Resume, SILENCE)?;
             }
             let every = std::time::Duration::from_millis(2);

@@ -505,7 +505,7 @@ impl<T: Transport> Client<T> {
     /// running nor held (a hold from the board's own button is resumed by its start button),
     /// nothing queued, every command answered (what [`Client::wait_idle`] waits for).
     pub fn settled(&self, s: &Status) -> bool {
-        !matches!(s.state, MachineState::Running | MachineState::Hold)
+        !(s.state == MachineState::Running || s.state.is_hold())
             && s.queue_depth == 0
             && self.all_answered()
     }

@@ -241,7 +241,7 @@ pub fn wait_for_operator<T: Transport>(
                 .status(EXCHANGE)
                 .map_err(|e| e.waiting_for("the operator to resume"))?;
             match s.state {
-                MachineState::Hold => {}
+                MachineState::Hold | MachineState::Holding => {}
                 MachineState::EStop | MachineState::Alarm => return Ok(Some(Operator::EStop)),
                 _ => {
                     eprintln!("paw: the board resumed (its cycle-start button)");
@@ -270,7 +270,7 @@ pub fn abort<T: Transport>(
         let s = client
             .status(EXCHANGE)
             .map_err(|e| e.waiting_for(waiting))?;
-        if s.state != MachineState::Running && s.state != MachineState::Hold && s.queue_depth == 0 {
+        if s.state != MachineState::Running && !s.state.is_hold() && s.queue_depth == 0 {
             return Ok(s);
         }
         client.alive(waiting)?;

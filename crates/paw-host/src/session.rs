@@ -96,7 +96,7 @@ pub enum SessionError {
 }
 
 fn busy_word(state: MachineState) -> &'static str {
-    if state == MachineState::Hold {
+    if state.is_hold() {
         "holding"
     } else {
         "running"

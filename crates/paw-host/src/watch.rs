@@ -96,9 +96,10 @@ impl Watch {
     }
 
     /// Whether a board in `state` is expected to move now: running one of this session's
-    /// moves.
+    /// moves, or decelerating for a hold.
     fn should_move(&self, state: MachineState) -> bool {
-        state == MachineState::Running && self.queued.values().next().copied().unwrap_or(false)
+        matches!(state, MachineState::Running | MachineState::Holding)
+            && self.queued.values().next().copied().unwrap_or(false)
     }
 
     /// Forgets the commands of an earlier session (a new handshake numbers from 0).

@@ -470,7 +470,7 @@ pub enum MachineState {
     Idle,
     /// Executing the queue.
     Running,
-    /// Stopped by a feed hold; resumable.
+    /// Stopped by a feed hold (standing still); resumable.
     Hold,
     /// Stopped by an emergency stop; the queue was flushed. Latched: motion is refused until
     /// [`Command::Unlock`]; a new session does not clear it.
@@ -480,6 +480,15 @@ pub enum MachineState {
     /// A hard limit tripped: motion is refused until [`Command::Unlock`]; a new session does
     /// not clear it.
     Alarm,
+    /// Decelerating for a feed hold (moving still); [`MachineState::Hold`] once it stands.
+    Holding,
+}
+
+impl MachineState {
+    /// A feed hold, decelerating or standing.
+    pub fn is_hold(self) -> bool {
+        matches!(self, Self::Hold | Self::Holding)
+    }
 }
 
 /// A status report.
