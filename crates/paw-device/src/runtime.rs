@@ -26,6 +26,7 @@ use heapless::spsc::{Consumer, Producer, Queue};
 use paw_hal::{
     BoardIo, ByteLink, Clock, DcJoints, IsrIo, StepDir, SwitchInputs, Tool, ToolOutputs,
 };
+use paw_motion::shaper::Shaping;
 use paw_motion::{Engine, MotionPort, QueueFull, Segment, SegmentSource, QUEUE};
 use paw_proto::frame::MAX_FRAME;
 
@@ -40,6 +41,8 @@ pub struct IsrMotion {
     pub engine: Engine,
     /// Where it takes its segments from.
     pub segments: Consumer<'static, Segment, { QUEUE + 1 }>,
+    /// The axes' input shaping and its history.
+    pub shaping: Shaping,
 }
 
 /// Where a board keeps [`IsrMotion`]: `static ENGINE: EngineCell = EngineCell::new(RefCell::new(None));`
@@ -73,6 +76,7 @@ impl SplitMotion {
             cell.borrow_ref_mut(cs).replace(IsrMotion {
                 engine,
                 segments: consumer,
+                shaping: Shaping::new(),
             });
         });
         Self {
@@ -89,6 +93,16 @@ impl MotionPort for SplitMotion {
         critical_section::with(|cs| match self.cell.borrow(cs).try_borrow_mut() {
             Ok(mut side) => match side.as_mut() {
                 Some(side) => f(&mut side.engine, &mut side.segments),
+                None => halt(),
+            },
+            Err(_) => halt(),
+        })
+    }
+    fn shaping<R>(&mut self, f: impl FnOnce(&mut Engine, &mut Shaping) -> R) -> R {
+        let halt = self.halt;
+        critical_section::with(|cs| match self.cell.borrow(cs).try_borrow_mut() {
+            Ok(mut side) => match side.as_mut() {
+                Some(side) => f(&mut side.engine, &mut side.shaping),
                 None => halt(),
             },
             Err(_) => halt(),
@@ -185,7 +199,8 @@ pub fn tick<O: IsrIo>(engine: &EngineCell, pins: &PinCell<O>, halt: Halt) {
         let (Some(side), Some(out)) = (side.as_mut(), out.as_mut()) else {
             halt()
         };
-        side.engine.tick(out, &mut side.segments);
+        side.engine
+            .tick_shaped(out, &mut side.segments, &mut side.shaping);
     });
 }
 

@@ -18,6 +18,7 @@ pub use ahead::{NoSpeed, HOLD_AHEAD};
 use crate::fine::{plan_all, Fine};
 use crate::replay::Replay;
 use crate::segment::{Coef, LaserScale, MicrostepChange, Segment, SegmentSource, PHASES, SUBTICKS};
+use crate::shaper::{NoShaping, Shape};
 
 /// The step-trace checksum's CRC (CRC-32/ISO-HDLC).
 pub const TRACE_CRC: Crc<u32> = Crc::<u32>::new(&CRC_32_ISO_HDLC);
@@ -97,6 +98,12 @@ pub struct Engine {
     stopping: bool,
     /// An alarm raised from the main loop: the next tick halts the outputs.
     halt_due: bool,
+    /// The shaping's commanded positions still move behind the planned ones (the machine
+    /// runs on after the planned motion ended).
+    tail: bool,
+    /// The position was set from the steps (a halt): the shaping's history is reseated there
+    /// at the next profile tick.
+    reseat_due: bool,
 }
 
 /// Segments without ticks (tool and microstep markers) one tick may take before the next
@@ -141,12 +148,24 @@ impl Engine {
             contact: None,
             stopping: false,
             halt_due: false,
+            tail: false,
+            reseat_due: false,
         }
     }
 
-    /// One real-time (step) tick: end pulses, on a profile tick advance the profile and plan
-    /// its step ticks, then play this tick's slot.
+    /// One real-time (step) tick without input shaping ([`Engine::tick_shaped`]).
     pub fn tick<O: IsrIo, S: SegmentSource>(&mut self, out: &mut O, src: &mut S) {
+        self.tick_shaped(out, src, &mut NoShaping);
+    }
+
+    /// One real-time (step) tick: end pulses, on a profile tick advance the profile, shape it
+    /// and plan its step ticks, then play this tick's slot.
+    pub fn tick_shaped<O: IsrIo, S: SegmentSource, H: Shape>(
+        &mut self,
+        out: &mut O,
+        src: &mut S,
+        shape: &mut H,
+    ) {
         self.ticks = self.ticks.wrapping_add(1);
         let now = self.ticks as u32;
         // A rising-edge driver's pulse ends after its width; it then stays low as long.
@@ -159,7 +178,7 @@ impl Engine {
             return;
         }
         if self.sub == 0 {
-            self.profile_tick(out, src);
+            self.profile_tick(out, src, shape);
         }
         let slot = self.replay.plan[(self.sub & (SUBTICKS - 1)) as usize];
         self.sub = (self.sub + 1) & (SUBTICKS - 1);
@@ -177,7 +196,12 @@ impl Engine {
     /// The profile tick: switches, the next segment, the profile advanced one planner tick, and
     /// the interpolation's increment to it (out of line: the step ticks stay short).
     #[inline(never)]
-    fn profile_tick<O: IsrIo, S: SegmentSource>(&mut self, out: &mut O, src: &mut S) {
+    fn profile_tick<O: IsrIo, S: SegmentSource, H: Shape>(
+        &mut self,
+        out: &mut O,
+        src: &mut S,
+        shape: &mut H,
+    ) {
         self.profile_count = self.profile_count.wrapping_add(1);
         self.start_pending_hold();
         let moving = self.current.is_some();
@@ -210,6 +234,10 @@ impl Engine {
             // Markers take no time: the next moving segment starts in the same tick, so a
             // tool change between two moves does not stall the motion.
             for _ in 0..MARKERS_PER_TICK {
+                if self.tail && src.next_is_microstep() {
+                    // A new resolution rescales the steps: only once the axes stand.
+                    break;
+                }
                 match src.next_segment() {
                     Some(seg) => self.load(seg, out),
                     None => {
@@ -230,13 +258,22 @@ impl Engine {
                 self.set_laser(None, out); // a hold's deceleration ended: the laser stands off
             }
         }
-        for k in 0..AXES {
-            if !moving && self.current.is_none() {
+        if self.reseat_due {
+            // After a halt or a new microstep divisor the history is of another position.
+            self.reseat_due = false;
+            shape.reseat(&self.x);
+        }
+        let commanded = shape.shape(&self.x);
+        let was_tail = self.tail;
+        self.tail = !shape.settled();
+        let standing = !moving && self.current.is_none() && !was_tail;
+        for (k, (fine, x)) in self.fine.iter_mut().zip(commanded).enumerate() {
+            if standing {
                 // Standing: the interpolation is within a few 2⁻²⁴ of the position: it joins.
-                self.fine[k].stand(self.steps[k], self.x[k]);
+                fine.stand(self.steps[k], x);
             } else {
                 // The steps follow the exact profile from where they are: no error adds up.
-                self.fine[k].aim(self.steps[k], self.x[k]);
+                fine.aim(self.steps[k], x);
             }
         }
         self.replay.plan = plan_all(&mut self.fine, self.ticks as u32);
@@ -408,6 +445,7 @@ impl Engine {
         }
         self.x[k] = i64::from(self.steps[k]) << 32;
         self.fine[k].stand(self.steps[k], self.x[k]);
+        self.reseat_due = true;
         if let Some(levels) = ms.levels {
             out.set_microstep(k, levels);
         }
@@ -445,9 +483,19 @@ impl Engine {
             [0; AXES]
         }
     }
-    /// The engine's state.
+    /// The engine's state, as the machine moves: the planned motion that ended while the
+    /// shaping's tail still runs reads as running (or holding).
     pub fn state(&self) -> EngineState {
-        self.state
+        match self.state {
+            EngineState::Idle if self.tail => EngineState::Running,
+            EngineState::Held if self.tail => EngineState::Holding,
+            s => s,
+        }
+    }
+
+    /// Whether the shaping still moves the axes after the planned motion.
+    pub fn shaping_tail(&self) -> bool {
+        self.tail
     }
     /// The segment being executed.
     pub fn current(&self) -> Option<&Segment> {
@@ -501,6 +549,8 @@ impl Engine {
             return u64::MAX; // halted: no pulse pending, nothing runs
         }
         let standing = self.current.is_none()
+            && !self.tail
+            && !self.reseat_due
             && self.laser.is_none()
             && self.limit_mask == 0
             && self.controls == 0
@@ -588,6 +638,9 @@ impl Engine {
             self.x[k] = i64::from(self.steps[k]) << 32;
             self.fine[k].stand(self.steps[k], self.x[k]);
         }
+        // Shaping stops with the pulses: its history starts again where the axes stand.
+        self.tail = false;
+        self.reseat_due = true;
         self.laser = None;
         self.laser_duty = 0;
         for tool in [

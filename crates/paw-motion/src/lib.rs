@@ -14,6 +14,7 @@ pub mod planner;
 pub mod port;
 mod replay;
 pub mod segment;
+pub mod shaper;
 
 pub use engine::{Engine, EngineState, NoSpeed, HOLD_AHEAD, TRACE_CRC};
 pub use planner::{

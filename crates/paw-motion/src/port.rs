@@ -7,6 +7,7 @@ use paw_hal::IsrIo;
 
 use crate::engine::Engine;
 use crate::segment::{Segment, SegmentSource};
+use crate::shaper::Shaping;
 
 /// Segments the engine's queue holds (the device keeps its lookahead in its own, longer queue
 /// of moves not yet converted).
@@ -21,6 +22,9 @@ pub trait MotionPort {
     /// Runs `f` with the engine and the queue's consumer end — on an MCU inside a short critical
     /// section, so keep `f` small (no planning in it).
     fn engine<R>(&mut self, f: impl FnOnce(&mut Engine, &mut dyn SegmentSource) -> R) -> R;
+    /// Runs `f` with the engine and the axes' input shaping (a short critical section on an
+    /// MCU: setting taps reseats the history, 8 KiB of stores).
+    fn shaping<R>(&mut self, f: impl FnOnce(&mut Engine, &mut Shaping) -> R) -> R;
     /// Queues a segment for the interrupt.
     fn enqueue(&mut self, seg: Segment) -> Result<(), QueueFull>;
     /// Segments waiting.
@@ -34,6 +38,7 @@ pub trait MotionPort {
 pub struct LocalMotion {
     engine: Engine,
     queue: Deque<Segment, QUEUE>,
+    shaping: Shaping,
 }
 
 impl LocalMotion {
@@ -42,12 +47,14 @@ impl LocalMotion {
         Self {
             engine,
             queue: Deque::new(),
+            shaping: Shaping::new(),
         }
     }
 
     /// One real-time tick.
     pub fn tick<O: IsrIo>(&mut self, out: &mut O) {
-        self.engine.tick(out, &mut self.queue);
+        self.engine
+            .tick_shaped(out, &mut self.queue, &mut self.shaping);
     }
 
     /// Ticks from now in which nothing would happen ([`Engine::quiet_ticks`]).
@@ -78,6 +85,9 @@ impl MotionPort for LocalMotion {
     fn engine<R>(&mut self, f: impl FnOnce(&mut Engine, &mut dyn SegmentSource) -> R) -> R {
         f(&mut self.engine, &mut self.queue)
     }
+    fn shaping<R>(&mut self, f: impl FnOnce(&mut Engine, &mut Shaping) -> R) -> R {
+        f(&mut self.engine, &mut self.shaping)
+    }
     fn enqueue(&mut self, seg: Segment) -> Result<(), QueueFull> {
         self.queue.push_back(seg).map_err(|_| QueueFull)
     }
@@ -95,12 +105,16 @@ impl MotionPort for LocalMotion {
 #[derive(Debug)]
 pub struct DiscardMotion {
     engine: Engine,
+    shaping: Shaping,
 }
 
 impl DiscardMotion {
     /// An idle engine that never receives a segment.
     pub fn new(engine: Engine) -> Self {
-        Self { engine }
+        Self {
+            engine,
+            shaping: Shaping::new(),
+        }
     }
 }
 
@@ -116,6 +130,9 @@ impl MotionPort for DiscardMotion {
     fn engine<R>(&mut self, f: impl FnOnce(&mut Engine, &mut dyn SegmentSource) -> R) -> R {
         f(&mut self.engine, &mut Nothing)
     }
+    fn shaping<R>(&mut self, f: impl FnOnce(&mut Engine, &mut Shaping) -> R) -> R {
+        f(&mut self.engine, &mut self.shaping)
+    }
     fn enqueue(&mut self, _: Segment) -> Result<(), QueueFull> {
         Ok(())
     }
@@ -130,5 +147,8 @@ impl MotionPort for DiscardMotion {
 impl SegmentSource for &mut dyn SegmentSource {
     fn next_segment(&mut self) -> Option<Segment> {
         (**self).next_segment()
+    }
+    fn next_is_microstep(&self) -> bool {
+        (**self).next_is_microstep()
     }
 }

@@ -170,11 +170,19 @@ impl Segment {
 pub trait SegmentSource {
     /// The next segment, if one is ready.
     fn next_segment(&mut self) -> Option<Segment>;
+    /// Whether the next segment changes a microstep divisor (the engine waits for its shaping
+    /// to settle before it takes one).
+    fn next_is_microstep(&self) -> bool {
+        false
+    }
 }
 
 impl<const N: usize> SegmentSource for heapless::spsc::Consumer<'_, Segment, N> {
     fn next_segment(&mut self) -> Option<Segment> {
         self.dequeue()
+    }
+    fn next_is_microstep(&self) -> bool {
+        self.peek().is_some_and(|s| s.microstep.is_some())
     }
 }
 
@@ -182,10 +190,16 @@ impl<const N: usize> SegmentSource for heapless::spsc::Queue<Segment, N> {
     fn next_segment(&mut self) -> Option<Segment> {
         self.dequeue()
     }
+    fn next_is_microstep(&self) -> bool {
+        self.peek().is_some_and(|s| s.microstep.is_some())
+    }
 }
 
 impl<const N: usize> SegmentSource for heapless::Deque<Segment, N> {
     fn next_segment(&mut self) -> Option<Segment> {
         self.pop_front()
+    }
+    fn next_is_microstep(&self) -> bool {
+        self.front().is_some_and(|s| s.microstep.is_some())
     }
 }

@@ -22,6 +22,7 @@ use paw_hal::{
 };
 
 use crate::motor::DcMotor;
+use crate::resonance::Carriage;
 use paw_proto::frame::MAX_FRAME;
 use paw_proto::transport::Transport;
 
@@ -97,6 +98,8 @@ pub struct RecordingPins {
     switches_written: u16,
     /// The DC joints on the board's bridges and encoders, where fitted.
     pub motors: [Option<DcMotor>; JOINTS],
+    /// Each axis' carriage on its belt, where the axis is modelled as resonant.
+    pub carriages: [Option<Carriage>; AXES],
 }
 
 /// How long a simulated button stays pressed: 100 ms of board time.
@@ -134,9 +137,14 @@ impl RecordingPins {
         }
     }
 
-    /// Lets `ticks` step ticks pass: the clock and the DC joints' rotors move on.
+    /// Lets `ticks` step ticks pass: the clock, the DC joints' rotors and the carriages move on.
     pub fn advance(&mut self, ticks: u64) {
         self.now += ticks;
+        for (k, c) in self.carriages.iter_mut().enumerate() {
+            if let Some(c) = c {
+                c.advance(self.position[k] as f64, ticks);
+            }
+        }
         let s = ticks as f64 / f64::from(SIM_TICK_HZ);
         for m in self.motors.iter_mut().flatten() {
             m.advance(s);

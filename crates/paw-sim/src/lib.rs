@@ -15,9 +15,11 @@
 pub mod board;
 pub mod bootloader;
 pub mod motor;
+pub mod resonance;
 pub mod uart;
 
 pub use board::{tool_row, RecordingPins, SimBoard, SIM_DRIVERS, SIM_TICK_HZ, TRACE_HEADER};
 pub use bootloader::{Bootloader, Faults, Flash};
 pub use motor::DcMotor;
+pub use resonance::Carriage;
 pub use uart::Paced;

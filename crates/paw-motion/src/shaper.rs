@@ -1,0 +1,408 @@
+//! Input shaping: each axis' commanded position is the weighted sum of its planned position at a
+//! few delays (the shaper's impulses), so a frame resonance the motion would ring is cancelled
+//! by the motion itself.
+//!
+//! The main loop works out a shaper's impulses in floating point ([`Impulses::new`]) and turns
+//! them into [`Taps`]: weights in 16 fractional bits that sum to exactly one, delays in profile
+//! ticks. The interrupt keeps each axis' planned position every [`SAMPLE`] profile ticks in a
+//! ring of [`HISTORY`] samples ([`Shaping`]), reads the delayed positions back with a linear
+//! interpolation (a multiply by 0‥7 and a shift) and sums them relative to the position now, so
+//! once the planned position stands still every term is zero and the axis ends exactly on the
+//! planned step. No float, no division in [`Shaping::shape`].
+//!
+//! docs/math.md ("Input shaping") derives the impulse tables and their residual vibration.
+
+#[allow(unused_imports)] // float methods come from here on targets whose core lacks them
+use num_traits::Float;
+use paw_hal::AXES;
+
+/// The shapers paw knows (impulse tables in docs/math.md).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ShaperKind {
+    /// Zero vibration: two impulses half a damped period apart.
+    Zv,
+    /// Modified ZV: three impulses 3/8 of a period apart (less delay than ZVD).
+    Mzv,
+    /// Zero vibration and derivative: three impulses, robust to a mistuned frequency.
+    Zvd,
+    /// Extra-insensitive, 5 % vibration allowed at the tuned frequency: three impulses.
+    Ei,
+    /// Two-hump extra-insensitive: four impulses, the widest band.
+    TwoHumpEi,
+}
+
+impl ShaperKind {
+    /// Every shaper, in the order of their wire codes.
+    pub const ALL: [ShaperKind; 5] = [
+        ShaperKind::Zv,
+        ShaperKind::Mzv,
+        ShaperKind::Zvd,
+        ShaperKind::Ei,
+        ShaperKind::TwoHumpEi,
+    ];
+
+    /// The configuration's name of the shaper (`zv`, `mzv`, `zvd`, `ei`, `2hump_ei`).
+    pub fn name(self) -> &'static str {
+        match self {
+            ShaperKind::Zv => "zv",
+            ShaperKind::Mzv => "mzv",
+            ShaperKind::Zvd => "zvd",
+            ShaperKind::Ei => "ei",
+            ShaperKind::TwoHumpEi => "2hump_ei",
+        }
+    }
+
+    /// The shaper of a configuration name.
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|k| k.name() == name)
+    }
+}
+
+/// Impulses a shaper has at most.
+pub const MAX_IMPULSES: usize = 4;
+/// Planned-position samples each axis keeps.
+pub const HISTORY: usize = 256;
+/// Profile ticks per sample, as a shift.
+pub const SAMPLE_SHIFT: u32 = 3;
+/// Profile ticks per sample (8: 320 µs at 25 kHz).
+pub const SAMPLE: u32 = 1 << SAMPLE_SHIFT;
+/// The longest delay an impulse may have, profile ticks: the ring holds it and the sample
+/// after it (81.3 ms at 25 kHz).
+pub const MAX_DELAY: u32 = ((HISTORY as u32) - 2) << SAMPLE_SHIFT;
+/// Fractional bits of a tap's weight.
+pub const WEIGHT_BITS: u32 = 16;
+/// The vibration the EI shapers leave at their tuned frequency.
+const EI_TOLERANCE: f64 = 0.05;
+
+/// Why a shaper cannot be set.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum ShaperError {
+    /// The frequency is not a finite number above zero.
+    Frequency,
+    /// The damping ratio is not in [0, 1).
+    Damping,
+    /// The shaper's last impulse comes later than [`MAX_DELAY`] allows (the frequency is too
+    /// low for the board's history); the lowest frequency it takes, in mHz.
+    TooLow {
+        /// The lowest frequency this shaper takes at this damping, mHz.
+        min_mhz: u32,
+    },
+}
+
+impl core::fmt::Display for ShaperError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            ShaperError::Frequency => write!(f, "the shaper's frequency must be above 0 Hz"),
+            ShaperError::Damping => write!(f, "the shaper's damping ratio must be in [0, 1)"),
+            ShaperError::TooLow { min_mhz } => write!(
+                f,
+                "the shaper's frequency is below the {:.1} Hz the board's history allows",
+                f64::from(*min_mhz) / 1000.0
+            ),
+        }
+    }
+}
+
+/// A shaper's impulses: amplitudes summing to one, times in seconds from the first.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Impulses {
+    /// Amplitudes (the first `n`).
+    pub a: [f64; MAX_IMPULSES],
+    /// Times, s (the first `n`; the first is 0).
+    pub t: [f64; MAX_IMPULSES],
+    /// How many.
+    pub n: usize,
+}
+
+impl Impulses {
+    /// The impulses of `kind` tuned to a resonance of natural frequency `freq_hz` and damping
+    /// ratio `damping`.
+    pub fn new(kind: ShaperKind, freq_hz: f64, damping: f64) -> Result<Self, ShaperError> {
+        if !(freq_hz.is_finite() && freq_hz > 0.0) {
+            return Err(ShaperError::Frequency);
+        }
+        if !(0.0..1.0).contains(&damping) {
+            return Err(ShaperError::Damping);
+        }
+        let root = (1.0 - damping * damping).sqrt();
+        // The damped period, and the decay over half of it.
+        let td = 1.0 / (freq_hz * root);
+        let k = (-damping * core::f64::consts::PI / root).exp();
+        let (a, t, n): ([f64; MAX_IMPULSES], [f64; MAX_IMPULSES], usize) = match kind {
+            ShaperKind::Zv => ([1.0, k, 0.0, 0.0], [0.0, 0.5 * td, 0.0, 0.0], 2),
+            ShaperKind::Zvd => ([1.0, 2.0 * k, k * k, 0.0], [0.0, 0.5 * td, td, 0.0], 3),
+            ShaperKind::Mzv => {
+                // Impulses 3/8 of a period apart: the decay over that spacing.
+                let k = (-0.75 * damping * core::f64::consts::PI / root).exp();
+                let a1 = 1.0 - core::f64::consts::FRAC_1_SQRT_2;
+                (
+                    [a1, (core::f64::consts::SQRT_2 - 1.0) * k, a1 * k * k, 0.0],
+                    [0.0, 0.375 * td, 0.75 * td, 0.0],
+                    3,
+                )
+            }
+            ShaperKind::Ei => {
+                let v = EI_TOLERANCE;
+                let a1 = 0.25 * (1.0 + v);
+                (
+                    [a1, 0.5 * (1.0 - v) * k, a1 * k * k, 0.0],
+                    [0.0, 0.5 * td, td, 0.0],
+                    3,
+                )
+            }
+            ShaperKind::TwoHumpEi => {
+                let v2 = EI_TOLERANCE * EI_TOLERANCE;
+                let x = (v2 * ((1.0 - v2).sqrt() + 1.0)).cbrt();
+                let a1 = (3.0 * x * x + 2.0 * x + 3.0 * v2) / (16.0 * x);
+                let a2 = (0.5 - a1) * k;
+                (
+                    [a1, a2, a2 * k, a1 * k * k * k],
+                    [0.0, 0.5 * td, td, 1.5 * td],
+                    4,
+                )
+            }
+        };
+        let sum: f64 = a[..n].iter().sum();
+        Ok(Self {
+            a: a.map(|ai| ai / sum),
+            t,
+            n,
+        })
+    }
+
+    /// The residual vibration these impulses leave on a resonance of natural frequency
+    /// `freq_hz` and damping `damping`, relative to a single impulse (1: no reduction).
+    pub fn residual(&self, freq_hz: f64, damping: f64) -> f64 {
+        let w = 2.0 * core::f64::consts::PI * freq_hz;
+        let wd = w * (1.0 - damping * damping).sqrt();
+        let last = self.t[self.n - 1];
+        let (mut c, mut s) = (0.0, 0.0);
+        for i in 0..self.n {
+            let decay = (-damping * w * (last - self.t[i])).exp();
+            c += self.a[i] * decay * (wd * self.t[i]).cos();
+            s += self.a[i] * decay * (wd * self.t[i]).sin();
+        }
+        (c * c + s * s).sqrt()
+    }
+
+    /// The delay the shaper adds to the motion: its impulses' centre of mass, s.
+    pub fn delay(&self) -> f64 {
+        (0..self.n).map(|i| self.a[i] * self.t[i]).sum()
+    }
+}
+
+/// One axis' shaper in fixed point: weights in [`WEIGHT_BITS`] fractional bits summing to
+/// exactly one, delays in profile ticks (the first 0, the others at least [`SAMPLE`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Taps {
+    weight: [u32; MAX_IMPULSES],
+    delay: [u16; MAX_IMPULSES],
+    n: u8,
+}
+
+impl Taps {
+    /// No shaping: the planned position as it is.
+    pub const OFF: Taps = Taps {
+        weight: [1 << WEIGHT_BITS, 0, 0, 0],
+        delay: [0; MAX_IMPULSES],
+        n: 1,
+    };
+
+    /// `imp` in fixed point at `profile_hz` profile ticks a second (`None` when its last
+    /// impulse comes later than [`MAX_DELAY`]).
+    pub fn new(imp: &Impulses, profile_hz: u32) -> Option<Self> {
+        let hz = f64::from(profile_hz);
+        let n = imp.n.clamp(1, MAX_IMPULSES);
+        if !(imp.t[n - 1] * hz <= f64::from(MAX_DELAY)) {
+            return None;
+        }
+        let mut t = Taps {
+            n: n as u8,
+            ..Taps::default()
+        };
+        let one = 1u32 << WEIGHT_BITS;
+        for i in 0..n {
+            t.weight[i] = (imp.a[i] * f64::from(one)).round() as u32;
+            let d = (imp.t[i] * hz).round() as u16;
+            t.delay[i] = if i == 0 { 0 } else { d.max(SAMPLE as u16) };
+        }
+        // Exactly one in sum: the largest weight takes the rounding.
+        let sum: u32 = t.weight.iter().sum();
+        let big = (0..n).max_by_key(|&i| t.weight[i]).unwrap_or(0);
+        t.weight[big] = (t.weight[big] + one).wrapping_sub(sum);
+        Some(t)
+    }
+
+    /// The taps of `kind` at `freq_hz` and `damping` for a board of `profile_hz`, with the
+    /// lowest frequency the board takes named when `freq_hz` is below it.
+    pub fn for_axis(
+        kind: ShaperKind,
+        freq_hz: f64,
+        damping: f64,
+        profile_hz: u32,
+    ) -> Result<Self, ShaperError> {
+        let imp = Impulses::new(kind, freq_hz, damping)?;
+        Self::new(&imp, profile_hz).ok_or_else(|| {
+            // Every delay scales as 1/f: the frequency whose last delay just fits.
+            let span = imp.t[imp.n - 1] * freq_hz * f64::from(profile_hz);
+            ShaperError::TooLow {
+                min_mhz: (span / f64::from(MAX_DELAY) * 1000.0).ceil() as u32,
+            }
+        })
+    }
+
+    /// The weights (the first [`Taps::len`]), 2⁻¹⁶.
+    pub fn weights(&self) -> &[u32] {
+        &self.weight[..usize::from(self.n)]
+    }
+
+    /// The delays (the first [`Taps::len`]), profile ticks.
+    pub fn delays(&self) -> &[u16] {
+        &self.delay[..usize::from(self.n)]
+    }
+
+    /// How many impulses.
+    pub fn len(&self) -> usize {
+        usize::from(self.n)
+    }
+
+    /// Whether it has no impulse (never: [`Taps::OFF`] has one).
+    pub fn is_empty(&self) -> bool {
+        self.n == 0
+    }
+
+    /// Whether it shapes (more than one impulse).
+    pub fn shapes(&self) -> bool {
+        self.n > 1
+    }
+
+    /// The last impulse's delay, profile ticks.
+    pub fn span(&self) -> u32 {
+        u32::from(self.delay[usize::from(self.n.max(1)) - 1])
+    }
+}
+
+/// What the step engine asks of its shaping each profile tick ([`Shaping`], or [`NoShaping`]).
+pub trait Shape {
+    /// Takes this profile tick's planned positions (2⁻³² steps) and gives the positions the
+    /// axes are commanded to.
+    fn shape(&mut self, x: &[i64; AXES]) -> [i64; AXES];
+    /// Whether every axis' commanded position has reached its planned one and stands.
+    fn settled(&self) -> bool;
+    /// Forgets the history: every axis stands at `x` (after an e-stop, or when set).
+    fn reseat(&mut self, x: &[i64; AXES]);
+}
+
+/// No shaping: the planned positions as they are.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct NoShaping;
+
+impl Shape for NoShaping {
+    fn shape(&mut self, x: &[i64; AXES]) -> [i64; AXES] {
+        *x
+    }
+    fn settled(&self) -> bool {
+        true
+    }
+    fn reseat(&mut self, _: &[i64; AXES]) {}
+}
+
+/// Every axis' taps and its history of planned positions (8 KiB: the interrupt's side keeps
+/// it beside the engine, which the main loop copies for holds and so must stay small).
+#[derive(Debug, Clone)]
+pub struct Shaping {
+    taps: [Taps; AXES],
+    ring: [[i64; HISTORY]; AXES],
+    /// Profile ticks since the history was reseated (wrapping).
+    now: u32,
+    /// Profile ticks each axis' planned position has stood still (saturating), and where.
+    calm: [u32; AXES],
+    last: [i64; AXES],
+}
+
+impl Default for Shaping {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl Shaping {
+    /// No axis shaped, every axis at 0.
+    pub fn new() -> Self {
+        Self {
+            taps: [Taps::OFF; AXES],
+            ring: [[0; HISTORY]; AXES],
+            now: 0,
+            calm: [u32::MAX; AXES],
+            last: [0; AXES],
+        }
+    }
+
+    /// Axis `k`'s taps.
+    pub fn taps(&self, k: usize) -> Taps {
+        self.taps[k % AXES]
+    }
+
+    /// Sets axis `k`'s taps, the axes standing at `x` (the main loop does so only with the
+    /// engine idle and [`Shape::settled`]).
+    pub fn set_taps(&mut self, k: usize, taps: Taps, x: &[i64; AXES]) {
+        if k < AXES {
+            self.taps[k] = taps;
+        }
+        self.reseat(x);
+    }
+}
+
+impl Shape for Shaping {
+    fn shape(&mut self, x: &[i64; AXES]) -> [i64; AXES] {
+        let now = self.now;
+        self.now = now.wrapping_add(1);
+        let slot = (now >> SAMPLE_SHIFT) as usize % HISTORY;
+        let mut out = *x;
+        for k in 0..AXES {
+            if x[k] == self.last[k] {
+                self.calm[k] = self.calm[k].saturating_add(1);
+            } else {
+                (self.calm[k], self.last[k]) = (0, x[k]);
+            }
+            let taps = &self.taps[k];
+            if taps.n <= 1 {
+                continue;
+            }
+            let ring = &mut self.ring[k];
+            if now & (SAMPLE - 1) == 0 {
+                ring[slot] = x[k];
+            }
+            // Σ wᵢ (x(t − dᵢ) − x(t)), in 2⁻²⁴ steps times the weights' 2⁻¹⁶: the first
+            // impulse (delay 0) adds nothing.
+            let mut acc: i64 = 0;
+            for i in 1..usize::from(taps.n).min(MAX_IMPULSES) {
+                let q = now.wrapping_sub(u32::from(taps.delay[i]));
+                let n = (q >> SAMPLE_SHIFT) as usize;
+                let f = i64::from(q & (SAMPLE - 1));
+                let s0 = ring[n % HISTORY];
+                let s1 = ring[(n + 1) % HISTORY];
+                let at = s0.wrapping_add(s1.wrapping_sub(s0).wrapping_mul(f) >> SAMPLE_SHIFT);
+                // At most 2²² steps behind (a clamp that only a corrupt history reaches): the
+                // product stays within 63 bits.
+                let d = (at.wrapping_sub(x[k]) >> 8).clamp(-(1 << 46), 1 << 46);
+                acc = acc.wrapping_add(d.wrapping_mul(i64::from(taps.weight[i])));
+            }
+            out[k] = x[k].wrapping_add(acc >> (WEIGHT_BITS - 8));
+        }
+        out
+    }
+
+    fn settled(&self) -> bool {
+        (0..AXES).all(|k| !self.taps[k].shapes() || self.calm[k] > self.taps[k].span() + SAMPLE)
+    }
+
+    fn reseat(&mut self, x: &[i64; AXES]) {
+        for (ring, &x) in self.ring.iter_mut().zip(x) {
+            *ring = [x; HISTORY];
+        }
+        self.last = *x;
+        self.calm = [u32::MAX; AXES];
+    }
+}
