@@ -6,6 +6,7 @@ mod cycle;
 mod dc;
 mod motion;
 mod parts;
+mod shaping;
 mod speed;
 mod watchdog;
 
@@ -598,6 +599,7 @@ impl<M: MotionPort> Device<M> {
             }
             Command::Probe(p) => self.probe(index, &p).map(|()| None),
             Command::ConfigureAxis(c) => self.configure(index, &c).map(|()| None),
+            Command::Shaper(c) => self.set_shaper(&c).map(|()| None),
             Command::SegmentJoints(ends) => {
                 self.joints.check(Some(&ends))?;
                 self.lookahead.segment_joints = Some((index, ends));

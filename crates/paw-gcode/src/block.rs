@@ -23,6 +23,8 @@ pub(crate) struct Block {
     pub p: Val,
     pub s: Val,
     pub f: Val,
+    /// D (M593's damping; G41's tool radius, which paw does not compensate).
+    pub d: Val,
     pub q: Val,
     pub l: Val,
     /// T (a tool number: skipped, paw has no tool changer).
@@ -140,7 +142,8 @@ impl Block {
                 'Q' => once(&mut b.q, val, w)?,
                 'L' => once(&mut b.l, val, w)?,
                 'T' => once(&mut b.t, val, w)?,
-                'N' | 'D' | 'H' => {}
+                'D' => once(&mut b.d, val, w)?,
+                'N' | 'H' => {}
                 'A' | 'B' | 'C' | 'U' | 'V' | 'W' => {
                     return Err((
                         w.col,

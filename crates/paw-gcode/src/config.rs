@@ -45,6 +45,9 @@ pub struct AxisConfig {
     pub home_position: f64,
     /// The axis' travel, mm (GRBL's `$130`): homing looks for the switch over 1.5 × this.
     pub travel: f64,
+    /// Input shaping against the axis' frame resonance (`shaper`, `shaper_freq_hz`,
+    /// `shaper_damping`; `M593`); none unless set.
+    pub shaper: Option<crate::shaping::AxisShaper>,
 }
 
 /// Which end of its travel an axis' switch sits at.
@@ -77,6 +80,7 @@ impl AxisConfig {
             pull_off: 1.0,
             home_position: 0.0,
             travel: 200.0,
+            shaper: None,
         }
     }
 }
@@ -109,6 +113,9 @@ struct AxisFile {
     pull_off: Option<f64>,
     home_position: Option<f64>,
     travel: Option<f64>,
+    shaper: Option<paw_proto::msg::ShaperKind>,
+    shaper_freq_hz: Option<f64>,
+    shaper_damping: Option<f64>,
 }
 
 /// `[min, max]`: exactly two numbers (a third is refused, not dropped).
@@ -124,9 +131,16 @@ fn two_values<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<(f64, f64
 }
 
 impl AxisFile {
-    fn over(self, d: AxisConfig) -> AxisConfig {
+    fn over(self, d: AxisConfig, name: &str) -> Result<AxisConfig, ConfigError> {
         let max_feed = self.max_feed.unwrap_or(d.max_feed);
-        AxisConfig {
+        let shaper = crate::shaping::from_keys(
+            name,
+            self.shaper,
+            self.shaper_freq_hz,
+            self.shaper_damping,
+            d.shaper,
+        )?;
+        Ok(AxisConfig {
             steps_per_mm: self.steps_per_mm.unwrap_or(d.steps_per_mm),
             microstep: self.microstep.unwrap_or(d.microstep),
             max_feed,
@@ -145,7 +159,8 @@ impl AxisFile {
             pull_off: self.pull_off.unwrap_or(d.pull_off),
             home_position: self.home_position.unwrap_or(d.home_position),
             travel: self.travel.unwrap_or(d.travel),
-        }
+            shaper,
+        })
     }
 }
 
@@ -208,6 +223,9 @@ pub struct SimConfig {
     /// stays closed 100 ms); none wired unless set.
     #[serde(default)]
     pub buttons: SimButtons,
+    /// The axes' carriages on springs; none unless set.
+    #[serde(default)]
+    pub resonance: crate::shaping::SimResonance,
 }
 
 /// `[sim] buttons = { hold = 1.5, start = 3.0, estop = 9.0 }`.
@@ -437,7 +455,20 @@ impl MachineConfig {
         let d = Self::default();
         let [dx, dy, dz, de] = d.axes.clone();
         let a = f.axis.unwrap_or_default();
-        let axes = [a.x.over(dx), a.y.over(dy), a.z.over(dz), a.e.over(de)];
+        let axes = [
+            a.x.over(dx, "x"),
+            a.y.over(dy, "y"),
+            a.z.over(dz, "z"),
+            a.e.over(de, "e"),
+        ];
+        let [x, y, z, e] = axes;
+        let in_file = |e: ConfigError| e.in_file(name);
+        let axes = [
+            x.map_err(in_file)?,
+            y.map_err(in_file)?,
+            z.map_err(in_file)?,
+            e.map_err(in_file)?,
+        ];
         let cfg = Self {
             axes,
             ramp: f.ramp.unwrap_or(d.ramp),
@@ -501,6 +532,9 @@ impl MachineConfig {
                     format!("axis.{name}.max_jerk"),
                     format!("{} is outside 10…1000000000 mm/s³ (0: none)", a.max_jerk),
                 ));
+            }
+            if let Some(s) = &a.shaper {
+                crate::shaping::check(name, s)?;
             }
             if paw_plan::Microstep::new(a.microstep).is_err() {
                 return Err(ConfigError::value(
@@ -584,6 +618,7 @@ impl MachineConfig {
                 ));
             }
         }
+        self.sim.resonance.check()?;
         if self.sim.probe_z.is_some_and(|v| !v.is_finite()) {
             return Err(ConfigError::value(
                 "sim.probe_z",

@@ -123,6 +123,7 @@ pub fn configure(cfg: &MachineConfig) -> Vec<Command> {
                 dual_edge: a.dual_edge,
             })
         })
+        .chain(crate::shaping::commands(cfg))
         .chain(std::iter::once(Command::HardLimits {
             mask: cfg.limit_mask(),
         }))

@@ -25,6 +25,7 @@ mod line;
 mod live;
 pub mod lookahead;
 pub mod resume;
+pub mod shaping;
 pub mod source;
 pub mod stream;
 pub mod timeline;

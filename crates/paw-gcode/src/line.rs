@@ -54,8 +54,11 @@ pub(crate) fn line_ops(
     ops: &mut Vec<Op>,
     warns: &mut Vec<Warning>,
 ) -> LineResult {
-    // Only G28 may name axes without numbers (`G28 X Y`, Marlin's homing of those axes).
-    let homing = words.iter().any(|w| w.letter == 'G' && w.value == 28.0);
+    // Only G28 and M593 may name axes without numbers (`G28 X Y`, Marlin's homing of those
+    // axes; `M593 X F40`, the axes shaped).
+    let homing = words
+        .iter()
+        .any(|w| (w.letter == 'G' && w.value == 28.0) || (w.letter == 'M' && w.value == 593.0));
     if let Some(w) = words
         .iter()
         .find(|w| w.value.is_nan() && !(homing && AXIS_LETTERS.contains(&w.letter)))
@@ -89,7 +92,7 @@ pub(crate) fn line_ops(
         }
         st.inverse = Some(v);
         st.feed_col = col;
-    } else if let Some((v, col)) = b.f {
+    } else if let Some((v, col)) = b.f.filter(|_| b.m_other.is_none_or(|m| m.0 != 593)) {
         if !(v > 0.0) {
             return Err((col, format!("feed F{v} must be greater than zero")));
         }
@@ -486,6 +489,13 @@ fn mcode(
             ops.push(Op::FeedOverride(v.round() as u8));
         }
         114 => ops.push(Op::Report(st.pos)),
+        593 => {
+            // The shaping changes with the machine standing: everything before runs first.
+            let axes: Vec<(usize, usize)> = named.iter().map(|n| (n.0, n.2)).collect();
+            crate::shaping::m593(st.cfg_mut(), &axes, b.f, b.d, p, col)?;
+            ops.push(Op::Wait);
+            ops.push(Op::Configure(Box::new((*st.cfg).clone())));
+        }
         92 | 350 | 203 | 204 | 871 | 870 => {
             crate::interp::configure(st, code, col, named, (p, s), ops)?
         }

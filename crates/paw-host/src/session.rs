@@ -612,6 +612,8 @@ pub struct SimOptions {
     pub buttons_s: [Option<f64>; 3],
     /// The rotors on its DC joints' bridges and encoders (at rest at 0°).
     pub motors: [Option<paw_sim::DcMotor>; paw_hal::JOINTS],
+    /// X, Y and Z's carriages on springs: natural frequency (Hz) and damping ratio.
+    pub resonance: [Option<(f64, f64)>; 3],
 }
 
 impl SimOptions {
@@ -627,6 +629,11 @@ impl SimOptions {
             }
         }
         board.pins.motors = self.motors;
+        for (k, r) in self.resonance.iter().enumerate() {
+            board.pins.carriages[k] = r.map(|(f, z)| {
+                paw_sim::Carriage::new(f, z, board.pins.position[k] as f64, paw_sim::SIM_TICK_HZ)
+            });
+        }
     }
 
     /// The machine around the simulated board as `cfg` describes it (`[sim]`, each
@@ -638,6 +645,11 @@ impl SimOptions {
             endstops_mm: cfg.sim.endstops.mm(),
             probe_z_mm: cfg.sim.probe_z,
             buttons_s: cfg.sim.buttons.seconds(),
+            resonance: cfg
+                .sim
+                .resonance
+                .modes()
+                .map(|m| m.map(|m| (m.freq_hz, m.damping))),
             motors: cfg.joints.map(|j| {
                 j.map(|j| {
                     let mut m = paw_sim::DcMotor::new(

@@ -14,7 +14,9 @@
 
 #[allow(unused_imports)] // float methods come from here on targets whose core lacks them
 use num_traits::Float;
-use paw_hal::AXES;
+
+mod history;
+pub use history::{Advance, NoShaping, Shape, Shaping};
 
 /// The shapers paw knows (impulse tables in docs/math.md).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -280,129 +282,5 @@ impl Taps {
     /// The last impulse's delay, profile ticks.
     pub fn span(&self) -> u32 {
         u32::from(self.delay[usize::from(self.n.max(1)) - 1])
-    }
-}
-
-/// What the step engine asks of its shaping each profile tick ([`Shaping`], or [`NoShaping`]).
-pub trait Shape {
-    /// Takes this profile tick's planned positions (2⁻³² steps) and gives the positions the
-    /// axes are commanded to.
-    fn shape(&mut self, x: &[i64; AXES]) -> [i64; AXES];
-    /// Whether every axis' commanded position has reached its planned one and stands.
-    fn settled(&self) -> bool;
-    /// Forgets the history: every axis stands at `x` (after an e-stop, or when set).
-    fn reseat(&mut self, x: &[i64; AXES]);
-}
-
-/// No shaping: the planned positions as they are.
-#[derive(Debug, Clone, Copy, Default)]
-pub struct NoShaping;
-
-impl Shape for NoShaping {
-    fn shape(&mut self, x: &[i64; AXES]) -> [i64; AXES] {
-        *x
-    }
-    fn settled(&self) -> bool {
-        true
-    }
-    fn reseat(&mut self, _: &[i64; AXES]) {}
-}
-
-/// Every axis' taps and its history of planned positions (8 KiB: the interrupt's side keeps
-/// it beside the engine, which the main loop copies for holds and so must stay small).
-#[derive(Debug, Clone)]
-pub struct Shaping {
-    taps: [Taps; AXES],
-    ring: [[i64; HISTORY]; AXES],
-    /// Profile ticks since the history was reseated (wrapping).
-    now: u32,
-    /// Profile ticks each axis' planned position has stood still (saturating), and where.
-    calm: [u32; AXES],
-    last: [i64; AXES],
-}
-
-impl Default for Shaping {
-    fn default() -> Self {
-        Self::new()
-    }
-}
-
-impl Shaping {
-    /// No axis shaped, every axis at 0.
-    pub fn new() -> Self {
-        Self {
-            taps: [Taps::OFF; AXES],
-            ring: [[0; HISTORY]; AXES],
-            now: 0,
-            calm: [u32::MAX; AXES],
-            last: [0; AXES],
-        }
-    }
-
-    /// Axis `k`'s taps.
-    pub fn taps(&self, k: usize) -> Taps {
-        self.taps[k % AXES]
-    }
-
-    /// Sets axis `k`'s taps, the axes standing at `x` (the main loop does so only with the
-    /// engine idle and [`Shape::settled`]).
-    pub fn set_taps(&mut self, k: usize, taps: Taps, x: &[i64; AXES]) {
-        if k < AXES {
-            self.taps[k] = taps;
-        }
-        self.reseat(x);
-    }
-}
-
-impl Shape for Shaping {
-    fn shape(&mut self, x: &[i64; AXES]) -> [i64; AXES] {
-        let now = self.now;
-        self.now = now.wrapping_add(1);
-        let slot = (now >> SAMPLE_SHIFT) as usize % HISTORY;
-        let mut out = *x;
-        for k in 0..AXES {
-            if x[k] == self.last[k] {
-                self.calm[k] = self.calm[k].saturating_add(1);
-            } else {
-                (self.calm[k], self.last[k]) = (0, x[k]);
-            }
-            let taps = &self.taps[k];
-            if taps.n <= 1 {
-                continue;
-            }
-            let ring = &mut self.ring[k];
-            if now & (SAMPLE - 1) == 0 {
-                ring[slot] = x[k];
-            }
-            // Σ wᵢ (x(t − dᵢ) − x(t)), in 2⁻²⁴ steps times the weights' 2⁻¹⁶: the first
-            // impulse (delay 0) adds nothing.
-            let mut acc: i64 = 0;
-            for i in 1..usize::from(taps.n).min(MAX_IMPULSES) {
-                let q = now.wrapping_sub(u32::from(taps.delay[i]));
-                let n = (q >> SAMPLE_SHIFT) as usize;
-                let f = i64::from(q & (SAMPLE - 1));
-                let s0 = ring[n % HISTORY];
-                let s1 = ring[(n + 1) % HISTORY];
-                let at = s0.wrapping_add(s1.wrapping_sub(s0).wrapping_mul(f) >> SAMPLE_SHIFT);
-                // At most 2²² steps behind (a clamp that only a corrupt history reaches): the
-                // product stays within 63 bits.
-                let d = (at.wrapping_sub(x[k]) >> 8).clamp(-(1 << 46), 1 << 46);
-                acc = acc.wrapping_add(d.wrapping_mul(i64::from(taps.weight[i])));
-            }
-            out[k] = x[k].wrapping_add(acc >> (WEIGHT_BITS - 8));
-        }
-        out
-    }
-
-    fn settled(&self) -> bool {
-        (0..AXES).all(|k| !self.taps[k].shapes() || self.calm[k] > self.taps[k].span() + SAMPLE)
-    }
-
-    fn reseat(&mut self, x: &[i64; AXES]) {
-        for (ring, &x) in self.ring.iter_mut().zip(x) {
-            *ring = [x; HISTORY];
-        }
-        self.last = *x;
-        self.calm = [u32::MAX; AXES];
     }
 }

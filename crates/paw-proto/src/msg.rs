@@ -161,6 +161,40 @@ pub enum Command {
         /// Milliseconds without a command, 0 = off.
         ms: u16,
     },
+    /// One axis' input shaper (machine config `shaper`, `M593`). A change is refused
+    /// [`ErrorCode::Busy`] unless the machine stands idle; the same shaper again is accepted
+    /// at any time and changes nothing.
+    Shaper(ShaperConfig),
+}
+
+/// The input shapers (impulse tables in docs/math.md); in the machine config by these names.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Schema)]
+#[serde(rename_all = "snake_case")]
+pub enum ShaperKind {
+    /// Zero vibration (2 impulses).
+    Zv,
+    /// Modified ZV (3 impulses, 3/8 of a period apart).
+    Mzv,
+    /// Zero vibration and derivative (3 impulses).
+    Zvd,
+    /// Extra-insensitive (3 impulses).
+    Ei,
+    /// Two-hump extra-insensitive (4 impulses).
+    #[serde(rename = "2hump_ei")]
+    TwoHumpEi,
+}
+
+/// One axis' input shaper on the wire.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Schema)]
+pub struct ShaperConfig {
+    /// Which axis.
+    pub axis: Axis,
+    /// The shaper; `None` turns shaping off.
+    pub shaper: Option<ShaperKind>,
+    /// The resonance's natural frequency, mHz.
+    pub freq_mhz: u32,
+    /// Its damping ratio, millionths (0 … 999 999).
+    pub damping_ppm: u32,
 }
 
 /// One axis' homing cycle, in the axis' machine coordinates.
@@ -258,6 +292,7 @@ impl Command {
             | Self::QueryStatus
             | Self::QueryProbe
             | Self::QueryJoint { .. }
+            | Self::Shaper(_)
             | Self::Motors { .. }
             | Self::EmergencyStop
             | Self::FeedHold

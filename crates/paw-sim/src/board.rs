@@ -100,7 +100,16 @@ pub struct RecordingPins {
     pub motors: [Option<DcMotor>; JOINTS],
     /// Each axis' carriage on its belt, where the axis is modelled as resonant.
     pub carriages: [Option<Carriage>; AXES],
+    /// (tick, axis, carriage position in steps) every [`CARRIAGE_SAMPLE`] ticks while a
+    /// carriage moves, when recording the trace.
+    pub carriage_rows: Vec<(u64, u8, f64)>,
 }
+
+/// Ticks between two recorded carriage positions (1 ms).
+pub const CARRIAGE_SAMPLE: u64 = SIM_TICK_HZ as u64 / 1000;
+
+/// A carriage closer than this to standing on its motor (steps) is not recorded.
+const STILL: f64 = 1e-4;
 
 /// How long a simulated button stays pressed: 100 ms of board time.
 pub const PRESS_TICKS: u64 = SIM_TICK_HZ as u64 / 10;
@@ -139,12 +148,24 @@ impl RecordingPins {
 
     /// Lets `ticks` step ticks pass: the clock, the DC joints' rotors and the carriages move on.
     pub fn advance(&mut self, ticks: u64) {
-        self.now += ticks;
+        let recording = self.trace.is_some();
         for (k, c) in self.carriages.iter_mut().enumerate() {
-            if let Some(c) = c {
-                c.advance(self.position[k] as f64, ticks);
+            let Some(c) = c else { continue };
+            let u = self.position[k] as f64;
+            let (mut t, end) = (self.now, self.now + ticks);
+            // Sampled at each whole millisecond the interval crosses, while it still moves.
+            while recording && t < end && c.swing(u) > STILL {
+                let next = (t / CARRIAGE_SAMPLE + 1) * CARRIAGE_SAMPLE;
+                let to = next.min(end);
+                c.advance(u, to - t);
+                t = to;
+                if t == next {
+                    self.carriage_rows.push((t, k as u8, c.position()));
+                }
             }
+            c.advance(u, end - t);
         }
+        self.now += ticks;
         let s = ticks as f64 / f64::from(SIM_TICK_HZ);
         for m in self.motors.iter_mut().flatten() {
             m.advance(s);
@@ -484,6 +505,10 @@ impl SimBoard {
         }
         pins.switches_written = before;
         pins.unwritten_switches = pins.switch_changes.len();
+        for (t, a, x) in pins.carriage_rows.drain(..) {
+            let axis = ["x", "y", "z", "e"][usize::from(a)];
+            rows.push((t, 3, format!("{t},carriage_{axis},{x:.4}")));
+        }
         if let Some(trace) = pins.trace.as_mut() {
             for (t, a, d) in trace.drain(..) {
                 let axis = ["x", "y", "z", "e"][usize::from(a)];

@@ -1,7 +1,10 @@
-//! A resonant axis: the carriage is a mass on a spring (the belt) behind the motor, damped,
+//! What stands behind the motors. A resonant axis: the carriage is a mass on a spring (the belt) behind the motor, damped,
 //! `x'' = ω²(u − x) − 2ζω x'`, with `u` the motor's position. Between two steps `u` stands
 //! still, so the carriage moves by the oscillator's exact solution over that time: no
 //! integration error, however long the interval.
+//!
+//! An extruder's melt: what leaves the nozzle lags what the motor pushes, to first order
+//! (`τ m' + m = u`), solved exactly between steps as well.
 //!
 //! Positions are in steps (the board's unit); the trace converts them.
 
@@ -88,9 +91,67 @@ impl Carriage {
     }
 }
 
+/// An extruder's melt: the filament out of the nozzle `m` follows the motor's `u` with a
+/// first-order lag of `tau` seconds.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Melt {
+    tau: f64,
+    m: f64,
+    /// e^(−dt/τ) over one tick.
+    decay: f64,
+    tick_s: f64,
+}
+
+impl Melt {
+    /// A melt at rest at `at` steps with lag `tau_s` (> 0), advanced in ticks of `tick_hz`.
+    pub fn new(tau_s: f64, at: f64, tick_hz: u32) -> Self {
+        let tick_s = 1.0 / f64::from(tick_hz);
+        let tau = tau_s.max(1e-6);
+        Self {
+            tau,
+            m: at,
+            decay: (-tick_s / tau).exp(),
+            tick_s,
+        }
+    }
+
+    /// Lets `ticks` ticks pass with the motor at `u` steps.
+    pub fn advance(&mut self, u: f64, ticks: u64) {
+        let decay = if ticks == 1 {
+            self.decay
+        } else {
+            (-(ticks as f64) * self.tick_s / self.tau).exp()
+        };
+        self.m = u + (self.m - u) * decay;
+    }
+
+    /// The filament out of the nozzle so far, steps.
+    pub fn extruded(&self) -> f64 {
+        self.m
+    }
+
+    /// The flow out of the nozzle with the motor at `u`, steps/s.
+    pub fn flow(&self, u: f64) -> f64 {
+        (u - self.m) / self.tau
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_melt_closes_a_step_of_the_motor_by_1_minus_1_over_e_in_one_lag() {
+        let mut m = Melt::new(0.04, 0.0, 200_000);
+        m.advance(100.0, 8_000); // 40 ms at once
+        assert!((m.extruded() - 100.0 * (1.0 - (-1.0f64).exp())).abs() < 1e-9);
+        let mut n = Melt::new(0.04, 0.0, 200_000);
+        for _ in 0..8_000 {
+            n.advance(100.0, 1);
+        }
+        assert!((n.extruded() - m.extruded()).abs() < 1e-9);
+        assert!((m.flow(100.0) - (100.0 - m.extruded()) / 0.04).abs() < 1e-9);
+    }
 
     #[test]
     fn a_step_of_the_motor_rings_at_the_damped_frequency_and_decays_at_the_damping() {

@@ -34,8 +34,8 @@ fn run(taps: Taps, res_hz: f64, targets: &[[i32; AXES]]) -> Run {
     let cfg = cfg();
     let mut eng = Engine::with_timing(cfg.timing);
     let mut shaping = Shaping::new();
-    shaping.set_taps(0, taps, &[0; AXES]);
-    shaping.set_taps(1, taps, &[0; AXES]);
+    assert!(shaping.set_taps(0, taps, &[0; AXES]));
+    assert!(shaping.set_taps(1, taps, &[0; AXES]));
     let mut pins = RecordingPins::default();
     pins.carriages[0] = Some(Carriage::new(res_hz, ZETA, 0.0, SIM_TICK_HZ));
     pins.carriages[1] = Some(Carriage::new(res_hz, ZETA, 0.0, SIM_TICK_HZ));

@@ -61,6 +61,7 @@ pub fn machine_sim_board(
         },
         probe_z: None,
         buttons: Default::default(),
+        resonance: Default::default(),
     };
     sim_machine(realtime, record, baud, sim)
 }
