@@ -199,10 +199,14 @@ pub fn send(args: &SendArgs) -> Result<()> {
     let _ = ctrlc::set_handler(move || flag.store(true, Ordering::Relaxed));
     let port = args.port.clone().or(cfg.port.clone());
     let baud = args.baud.unwrap_or(cfg.baud);
+    let machine = SimOptions::machine(&cfg);
     let pacing = SimOptions {
         realtime: args.realtime,
         baud: args.pace,
-        ..SimOptions::machine(&cfg)
+        // With a plot, what the motors drove too, where the machine models it.
+        sample_motion: args.plot.is_some()
+            && (machine.resonance.iter().any(Option::is_some) || machine.melt_lag_s.is_some()),
+        ..machine
     };
     let mut board = Board::open(port.as_deref(), baud, pacing)?;
     if board.is_simulated() {
@@ -320,7 +324,7 @@ pub fn send(args: &SendArgs) -> Result<()> {
         .as_ref()
         .map(|o| paw_host::report::WorkOffsets::of(&o.offsets));
     let stats = client.link_stats();
-    board.close();
+    let samples = board.close();
     println!(
         "{} of {} moves finished, planned {:.2} s, streamed in {:.2} s; final X{:.3} Y{:.3} Z{:.3} E{:.3} mm; trace {:#010x}; starved stops {}; frames {} retransmits {} crc errors {}",
         report.moves_finished,
@@ -356,6 +360,24 @@ pub fn send(args: &SendArgs) -> Result<()> {
             None => steps.timeline(stopped_at),
         };
         paw_plot::job::plot(&pic, &name(&args.file), p)?;
+        if !samples.is_empty() {
+            let machine = machine_plot_path(p);
+            let loads: Vec<paw_plot::loads::Load> = samples
+                .iter()
+                .map(|s| {
+                    let k = usize::from(s.axis);
+                    let mm = |steps: f64| steps / cfg.steps_per_mm(k);
+                    let t = s.tick as f64 / f64::from(paw_sim::SIM_TICK_HZ);
+                    (t, k, mm(s.motor as f64), mm(s.load))
+                })
+                .collect();
+            let dt = paw_sim::SAMPLE_TICKS as f64 / f64::from(paw_sim::SIM_TICK_HZ);
+            paw_plot::loads::plot(&loads, dt, &name(&args.file), &machine)?;
+            eprintln!(
+                "the simulated machine's motors and carriages: {}",
+                machine.display()
+            );
+        }
     }
     if interrupted {
         return Err(anyhow!("stream stopped before the end"));
@@ -394,4 +416,12 @@ fn keep_offsets(
         ),
     }
     Ok(())
+}
+
+/// Where `--plot PATH` puts the simulated machine's picture: `PATH` with `-machine` before its
+/// extension.
+fn machine_plot_path(plot: &std::path::Path) -> std::path::PathBuf {
+    let stem = plot.file_stem().unwrap_or_default().to_string_lossy();
+    let ext = plot.extension().unwrap_or_default().to_string_lossy();
+    plot.with_file_name(format!("{stem}-machine.{ext}"))
 }

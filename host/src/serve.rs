@@ -109,6 +109,7 @@ pub fn sim(args: &SimArgs) -> Result<()> {
     }
     if args.trace.is_some() {
         board.pins.trace = Some(Vec::new());
+        board.pins.sample_motion = true;
     }
     let mut trace = match &args.trace {
         Some(path) => {

@@ -205,6 +205,8 @@ struct File {
     hard_limits: Option<bool>,
     homing_order: Option<Vec<String>>,
     host_timeout_ms: Option<u16>,
+    pressure_advance: Option<f64>,
+    pressure_advance_smooth_s: Option<f64>,
     sim: Option<SimConfig>,
 }
 
@@ -226,6 +228,8 @@ pub struct SimConfig {
     /// The axes' carriages on springs; none unless set.
     #[serde(default)]
     pub resonance: crate::shaping::SimResonance,
+    /// The extruder's melt lags the filament pushed by this, s (first order); none unless set.
+    pub melt_lag_s: Option<f64>,
 }
 
 /// `[sim] buttons = { hold = 1.5, start = 3.0, estop = 9.0 }`.
@@ -342,6 +346,12 @@ pub struct MachineConfig {
     /// The board's link watchdog, ms (`host_timeout_ms`; 0, the default, is off): a board
     /// moving a job that hears nothing from its host for this long holds and drops the job.
     pub host_timeout_ms: u16,
+    /// Pressure advance on E, s (`pressure_advance`, `M900 K`; 0, the default, is off): E
+    /// leads by this times the extrusion speed.
+    pub pressure_advance: f64,
+    /// The window the extrusion speed is averaged over for it, s
+    /// (`pressure_advance_smooth_s`); every axis runs half of it late while it is on.
+    pub pressure_advance_smooth_s: f64,
     /// The simulated board's machine (`[sim]`).
     pub sim: SimConfig,
     /// The work offsets kept across restarts (G54–G59.3, G28.1, G30.1): not in the config's
@@ -374,6 +384,8 @@ impl Default for MachineConfig {
             hard_limits: false,
             homing_order: vec![2, 0, 1],
             host_timeout_ms: 0,
+            pressure_advance: 0.0,
+            pressure_advance_smooth_s: crate::shaping::DEFAULT_SMOOTH_S,
             sim: SimConfig::default(),
             offsets: crate::wcs::Stored::default(),
         }
@@ -487,6 +499,10 @@ impl MachineConfig {
                 None => d.homing_order,
             },
             host_timeout_ms: f.host_timeout_ms.unwrap_or(d.host_timeout_ms),
+            pressure_advance: f.pressure_advance.unwrap_or(d.pressure_advance),
+            pressure_advance_smooth_s: f
+                .pressure_advance_smooth_s
+                .unwrap_or(d.pressure_advance_smooth_s),
             sim: f.sim.unwrap_or_default(),
             offsets: d.offsets,
         };
@@ -619,6 +635,13 @@ impl MachineConfig {
             }
         }
         self.sim.resonance.check()?;
+        if self.sim.melt_lag_s.is_some_and(|s| !(s > 0.0 && s <= 1.0)) {
+            return Err(ConfigError::value(
+                "sim.melt_lag_s",
+                "must be a time in seconds above 0 and up to 1",
+            ));
+        }
+        crate::shaping::check_advance(self)?;
         if self.sim.probe_z.is_some_and(|v| !v.is_finite()) {
             return Err(ConfigError::value(
                 "sim.probe_z",

@@ -489,6 +489,11 @@ fn mcode(
             ops.push(Op::FeedOverride(v.round() as u8));
         }
         114 => ops.push(Op::Report(st.pos)),
+        900 => {
+            crate::shaping::m900(st.cfg_mut(), b.ijk[2], col)?;
+            ops.push(Op::Wait);
+            ops.push(Op::Configure(Box::new((*st.cfg).clone())));
+        }
         593 => {
             // The shaping changes with the machine standing: everything before runs first.
             let axes: Vec<(usize, usize)> = named.iter().map(|n| (n.0, n.2)).collect();

@@ -9,6 +9,37 @@ use crate::config::{ConfigError, MachineConfig};
 /// The damping ratio assumed when the configuration names none (a belt-driven frame's usual).
 pub const DEFAULT_DAMPING: f64 = 0.1;
 
+/// The pressure advance's smoothing window unless the configuration names one, s.
+pub const DEFAULT_SMOOTH_S: f64 = 0.02;
+
+/// The largest pressure advance, s, and the window's range, s (one sample of the board's
+/// history to most of it: paw-motion's `shaper::Advance`).
+pub const MAX_ADVANCE_S: f64 = 1.0;
+/// See [`MAX_ADVANCE_S`].
+pub const SMOOTH_S: core::ops::RangeInclusive<f64> = 0.001..=0.08;
+
+/// `pressure_advance` and its window within what the board takes.
+pub(crate) fn check_advance(cfg: &MachineConfig) -> Result<(), ConfigError> {
+    if !(0.0..=MAX_ADVANCE_S).contains(&cfg.pressure_advance) {
+        return Err(ConfigError::value(
+            "pressure_advance",
+            format!("{} is outside 0…{MAX_ADVANCE_S} s", cfg.pressure_advance),
+        ));
+    }
+    if !SMOOTH_S.contains(&cfg.pressure_advance_smooth_s) {
+        return Err(ConfigError::value(
+            "pressure_advance_smooth_s",
+            format!(
+                "{} is outside {}…{} s",
+                cfg.pressure_advance_smooth_s,
+                SMOOTH_S.start(),
+                SMOOTH_S.end()
+            ),
+        ));
+    }
+    Ok(())
+}
+
 /// One axis' input shaper.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AxisShaper {
@@ -82,16 +113,42 @@ pub(crate) fn check(name: &str, s: &AxisShaper) -> Result<(), ConfigError> {
     Ok(())
 }
 
-/// Each axis' `Command::Shaper` for a configuration (shaping off where it has none).
+/// The pressure advance's `Command::PressureAdvance`, then each axis' `Command::Shaper`, for a
+/// configuration (shaping off where it has none).
 pub fn commands(cfg: &MachineConfig) -> impl Iterator<Item = Command> + '_ {
-    cfg.axes.iter().enumerate().map(|(k, a)| {
+    let us = |s: f64| (s * 1e6).round() as u32;
+    let advance = Command::PressureAdvance {
+        k_us: us(cfg.pressure_advance),
+        smooth_us: us(cfg.pressure_advance_smooth_s),
+    };
+    std::iter::once(advance).chain(cfg.axes.iter().enumerate().map(|(k, a)| {
         Command::Shaper(ShaperConfig {
             axis: Axis(k as u8),
             shaper: a.shaper.map(|s| s.kind),
             freq_mhz: a.shaper.map_or(0, |s| (s.freq_hz * 1000.0).round() as u32),
             damping_ppm: a.shaper.map_or(0, |s| (s.damping * 1e6).round() as u32),
         })
-    })
+    }))
+}
+
+/// `M900 K`: the pressure advance, s (0 turns it off). Returns the error's column and message.
+pub(crate) fn m900(
+    cfg: &mut MachineConfig,
+    k: Option<(f64, usize)>,
+    col: usize,
+) -> Result<(), (usize, String)> {
+    let (v, c) = k.ok_or((
+        col,
+        "M900 needs K, the pressure advance in s (0 = off)".into(),
+    ))?;
+    if !(0.0..=MAX_ADVANCE_S).contains(&v) {
+        return Err((
+            c,
+            format!("pressure advance K{v} is outside 0…{MAX_ADVANCE_S} s"),
+        ));
+    }
+    cfg.pressure_advance = v;
+    Ok(())
 }
 
 /// `M593`: axis letters choose the axes (none: X and Y), `F` the frequency (0 turns shaping

@@ -594,8 +594,12 @@ pub fn simulate(job: &Job) -> Result<Status, SessionError> {
     Ok(s)
 }
 
-/// A simulated board serving in a thread: the flag that stops it, and the thread.
-pub type ServedBoard = (Arc<AtomicBool>, thread::JoinHandle<std::io::Result<()>>);
+/// A simulated board serving in a thread: the flag that stops it, and the thread (which
+/// ends with the motion it sampled, [`SimOptions::sample_motion`]).
+pub type ServedBoard = (
+    Arc<AtomicBool>,
+    thread::JoinHandle<std::io::Result<Vec<paw_sim::Sample>>>,
+);
 
 /// How the in-process simulated board keeps time, and the machine around it.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -614,6 +618,11 @@ pub struct SimOptions {
     pub motors: [Option<paw_sim::DcMotor>; paw_hal::JOINTS],
     /// X, Y and Z's carriages on springs: natural frequency (Hz) and damping ratio.
     pub resonance: [Option<(f64, f64)>; 3],
+    /// E's melt lag, s.
+    pub melt_lag_s: Option<f64>,
+    /// Sample the carriages and the melt every millisecond they move, for a plot: the
+    /// thread hands them back when it ends ([`SimHandle::close`]).
+    pub sample_motion: bool,
 }
 
 impl SimOptions {
@@ -634,6 +643,10 @@ impl SimOptions {
                 paw_sim::Carriage::new(f, z, board.pins.position[k] as f64, paw_sim::SIM_TICK_HZ)
             });
         }
+        board.pins.sample_motion = self.sample_motion;
+        board.pins.melt = self
+            .melt_lag_s
+            .map(|s| paw_sim::Melt::new(s, board.pins.position[3] as f64, paw_sim::SIM_TICK_HZ));
     }
 
     /// The machine around the simulated board as `cfg` describes it (`[sim]`, each
@@ -650,6 +663,8 @@ impl SimOptions {
                 .resonance
                 .modes()
                 .map(|m| m.map(|m| (m.freq_hz, m.damping))),
+            melt_lag_s: cfg.sim.melt_lag_s,
+            sample_motion: false,
             motors: cfg.joints.map(|j| {
                 j.map(|j| {
                     let mut m = paw_sim::DcMotor::new(
@@ -676,9 +691,10 @@ pub fn serve_in_thread<T: Transport + Send + 'static>(io: T, pacing: SimOptions)
         board.realtime = pacing.realtime || pacing.baud.is_some();
         pacing.place(&mut board);
         match pacing.baud {
-            Some(baud) => board.run(&mut Paced::new(io, baud), &flag),
-            None => board.run(&mut { io }, &flag),
+            Some(baud) => board.run(&mut Paced::new(io, baud), &flag)?,
+            None => board.run(&mut { io }, &flag)?,
         }
+        Ok(std::mem::take(&mut board.pins.samples))
     });
     (stop, handle)
 }
@@ -726,9 +742,10 @@ impl Board {
         self.sim.is_some()
     }
 
-    /// Stops the simulated board, if this started one.
-    pub fn close(self) {
-        SimHandle(self.sim).close();
+    /// Stops the simulated board, if this started one: what it sampled
+    /// ([`SimOptions::sample_motion`]).
+    pub fn close(self) -> Vec<paw_sim::Sample> {
+        SimHandle(self.sim).close()
     }
 
     /// The client, and what stops the simulated board (if this started one) when done.
@@ -742,13 +759,16 @@ impl Board {
 pub struct SimHandle(Option<(ServedBoard, Box<dyn std::any::Any>)>);
 
 impl SimHandle {
-    /// Stops the simulated board, if there is one.
-    pub fn close(self) {
-        if let Some(((flag, handle), slave)) = self.0 {
-            flag.store(true, Ordering::Relaxed);
-            let _ = handle.join();
-            drop(slave);
-        }
+    /// Stops the simulated board, if there is one: what it sampled
+    /// ([`SimOptions::sample_motion`]).
+    pub fn close(self) -> Vec<paw_sim::Sample> {
+        let Some(((flag, handle), slave)) = self.0 else {
+            return Vec::new();
+        };
+        flag.store(true, Ordering::Relaxed);
+        let samples = handle.join().ok().and_then(|r| r.ok()).unwrap_or_default();
+        drop(slave);
+        samples
     }
 }
 

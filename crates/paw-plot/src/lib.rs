@@ -2,7 +2,8 @@
 //!
 //! - [`profile`]: a sampled trajectory's columns against time, in stacked panels;
 //! - [`job`]: a job at a glance — its XY path by kind, path speed and Z against time;
-//! - [`field`]: a 2-D potential-field run — contours, obstacles, the path.
+//! - [`field`]: a 2-D potential-field run — contours, obstacles, the path;
+//! - [`loads`]: a simulated machine's motors beside their carriages and the extruder's melt.
 //!
 //! The format follows the file's extension ([`check_path`]).
 
@@ -12,6 +13,7 @@ use std::sync::Once;
 pub mod arm_field;
 pub mod field;
 pub mod job;
+pub mod loads;
 pub mod profile;
 
 /// Why a picture could not be drawn.

@@ -165,6 +165,15 @@ pub enum Command {
     /// [`ErrorCode::Busy`] unless the machine stands idle; the same shaper again is accepted
     /// at any time and changes nothing.
     Shaper(ShaperConfig),
+    /// Pressure advance on E (machine config `pressure_advance`, `M900 K`): E leads by `k_us`
+    /// times the extrusion speed averaged over `smooth_us`, and every axis runs half that
+    /// window late. Refused and accepted as [`Command::Shaper`] is.
+    PressureAdvance {
+        /// K, µs (0 = off).
+        k_us: u32,
+        /// The averaging window, µs.
+        smooth_us: u32,
+    },
 }
 
 /// The input shapers (impulse tables in docs/math.md); in the machine config by these names.
@@ -293,6 +302,7 @@ impl Command {
             | Self::QueryProbe
             | Self::QueryJoint { .. }
             | Self::Shaper(_)
+            | Self::PressureAdvance { .. }
             | Self::Motors { .. }
             | Self::EmergencyStop
             | Self::FeedHold

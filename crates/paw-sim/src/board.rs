@@ -22,7 +22,7 @@ use paw_hal::{
 };
 
 use crate::motor::DcMotor;
-use crate::resonance::Carriage;
+use crate::resonance::{carry, Carriage, Melt, Sample};
 use paw_proto::frame::MAX_FRAME;
 use paw_proto::transport::Transport;
 
@@ -100,16 +100,14 @@ pub struct RecordingPins {
     pub motors: [Option<DcMotor>; JOINTS],
     /// Each axis' carriage on its belt, where the axis is modelled as resonant.
     pub carriages: [Option<Carriage>; AXES],
-    /// (tick, axis, carriage position in steps) every [`CARRIAGE_SAMPLE`] ticks while a
-    /// carriage moves, when recording the trace.
-    pub carriage_rows: Vec<(u64, u8, f64)>,
+    /// E's melt, where the extruder is modelled.
+    pub melt: Option<Melt>,
+    /// Record [`RecordingPins::samples`].
+    pub sample_motion: bool,
+    /// Every [`crate::resonance::SAMPLE_TICKS`] ticks while a carriage or the melt moves: the motor and what
+    /// it drives.
+    pub samples: Vec<Sample>,
 }
-
-/// Ticks between two recorded carriage positions (1 ms).
-pub const CARRIAGE_SAMPLE: u64 = SIM_TICK_HZ as u64 / 1000;
-
-/// A carriage closer than this to standing on its motor (steps) is not recorded.
-const STILL: f64 = 1e-4;
 
 /// How long a simulated button stays pressed: 100 ms of board time.
 pub const PRESS_TICKS: u64 = SIM_TICK_HZ as u64 / 10;
@@ -148,22 +146,16 @@ impl RecordingPins {
 
     /// Lets `ticks` step ticks pass: the clock, the DC joints' rotors and the carriages move on.
     pub fn advance(&mut self, ticks: u64) {
-        let recording = self.trace.is_some();
+        let span = (self.now, ticks);
+        let rows = self.sample_motion.then_some(&mut self.samples);
+        let mut rows = rows;
         for (k, c) in self.carriages.iter_mut().enumerate() {
-            let Some(c) = c else { continue };
-            let u = self.position[k] as f64;
-            let (mut t, end) = (self.now, self.now + ticks);
-            // Sampled at each whole millisecond the interval crosses, while it still moves.
-            while recording && t < end && c.swing(u) > STILL {
-                let next = (t / CARRIAGE_SAMPLE + 1) * CARRIAGE_SAMPLE;
-                let to = next.min(end);
-                c.advance(u, to - t);
-                t = to;
-                if t == next {
-                    self.carriage_rows.push((t, k as u8, c.position()));
-                }
+            if let Some(c) = c {
+                carry(c, k as u8, self.position[k], span, rows.as_deref_mut());
             }
-            c.advance(u, end - t);
+        }
+        if let Some(m) = &mut self.melt {
+            carry(m, 3, self.position[3], span, rows);
         }
         self.now += ticks;
         let s = ticks as f64 / f64::from(SIM_TICK_HZ);
@@ -505,9 +497,11 @@ impl SimBoard {
         }
         pins.switches_written = before;
         pins.unwritten_switches = pins.switch_changes.len();
-        for (t, a, x) in pins.carriage_rows.drain(..) {
-            let axis = ["x", "y", "z", "e"][usize::from(a)];
-            rows.push((t, 3, format!("{t},carriage_{axis},{x:.4}")));
+        for s in pins.samples.drain(..) {
+            let (t, x) = (s.tick, s.load);
+            let name =
+                ["carriage_x", "carriage_y", "carriage_z", "nozzle_e"][usize::from(s.axis) % AXES];
+            rows.push((t, 3, format!("{t},{name},{x:.4}")));
         }
         if let Some(trace) = pins.trace.as_mut() {
             for (t, a, d) in trace.drain(..) {

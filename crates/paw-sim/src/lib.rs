@@ -21,5 +21,5 @@ pub mod uart;
 pub use board::{tool_row, RecordingPins, SimBoard, SIM_DRIVERS, SIM_TICK_HZ, TRACE_HEADER};
 pub use bootloader::{Bootloader, Faults, Flash};
 pub use motor::DcMotor;
-pub use resonance::{Carriage, Melt};
+pub use resonance::{Carriage, Melt, Sample, SAMPLE_TICKS};
 pub use uart::Paced;

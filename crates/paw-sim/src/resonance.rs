@@ -136,6 +136,91 @@ impl Melt {
     }
 }
 
+/// A motor and its load at one moment.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sample {
+    /// Board tick.
+    pub tick: u64,
+    /// Which axis.
+    pub axis: u8,
+    /// The motor's position, steps.
+    pub motor: i64,
+    /// The carriage's position (X, Y, Z), or the filament out of the nozzle (E), steps.
+    pub load: f64,
+}
+
+/// Ticks between two samples (1 ms).
+pub const SAMPLE_TICKS: u64 = crate::board::SIM_TICK_HZ as u64 / 1000;
+
+/// The most samples a run keeps (14 MB: ten minutes of one axis moving); later ones are
+/// dropped.
+pub const MAX_SAMPLES: usize = 600_000;
+
+/// A load closer than this to standing on its motor (steps) is not sampled.
+const STILL: f64 = 1e-4;
+
+/// A carriage or a melt: what [`RecordingPins::advance`] moves on behind a motor.
+pub(crate) trait Load {
+    fn advance(&mut self, u: f64, ticks: u64);
+    fn position(&self) -> f64;
+    /// How far it still is from standing on its motor at `u`.
+    fn unsettled(&self, u: f64) -> f64;
+}
+
+impl Load for Carriage {
+    fn advance(&mut self, u: f64, ticks: u64) {
+        Carriage::advance(self, u, ticks);
+    }
+    fn position(&self) -> f64 {
+        Carriage::position(self)
+    }
+    fn unsettled(&self, u: f64) -> f64 {
+        self.swing(u)
+    }
+}
+
+impl Load for Melt {
+    fn advance(&mut self, u: f64, ticks: u64) {
+        Melt::advance(self, u, ticks);
+    }
+    fn position(&self) -> f64 {
+        self.extruded()
+    }
+    fn unsettled(&self, u: f64) -> f64 {
+        (u - self.extruded()).abs()
+    }
+}
+
+/// Moves `load` on `ticks` ticks from `now` behind a motor at `u`, sampled at each whole
+/// [`SAMPLE_TICKS`] the interval crosses while it still moves (when `samples` is given).
+pub(crate) fn carry(
+    load: &mut dyn Load,
+    axis: u8,
+    u: i64,
+    (now, ticks): (u64, u64),
+    mut samples: Option<&mut Vec<Sample>>,
+) {
+    let (mut t, end) = (now, now + ticks);
+    let uf = u as f64;
+    if let Some(rows) = samples.as_mut() {
+        while t < end && load.unsettled(uf) > STILL {
+            let next = (t / SAMPLE_TICKS + 1) * SAMPLE_TICKS;
+            let to = next.min(end);
+            load.advance(uf, to - t);
+            t = to;
+            if t == next && rows.len() < MAX_SAMPLES {
+                rows.push(Sample {
+                    tick: t,
+                    axis,
+                    motor: u,
+                    load: load.position(),
+                });
+            }
+        }
+    }
+    load.advance(uf, end - t);
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -2,7 +2,7 @@
 //! fixed-point taps here, in the main loop, and handed over with the machine standing.
 
 use paw_hal::AXES;
-use paw_motion::shaper::{ShaperKind, Taps};
+use paw_motion::shaper::{Advance, ShaperKind, Taps};
 use paw_motion::{MotionPort, SUB_SHIFT};
 use paw_proto::msg::{ErrorCode, ShaperConfig, ShaperKind as WireKind};
 
@@ -48,6 +48,31 @@ impl<M: MotionPort> Device<M> {
         if self
             .motion
             .shaping(|e, s| s.set_taps(k, taps, &e.position()))
+        {
+            Ok(())
+        } else {
+            Err(ErrorCode::OutOfRange)
+        }
+    }
+
+    /// Sets the pressure advance on E: refused as [`Device::set_shaper`] is.
+    pub(super) fn set_advance(&mut self, k_us: u32, smooth_us: u32) -> Result<(), ErrorCode> {
+        let profile_hz = self.cfg.tick_hz >> SUB_SHIFT;
+        let adv = Advance::new(
+            f64::from(k_us) / 1e6,
+            f64::from(smooth_us) / 1e6,
+            profile_hz,
+        )
+        .ok_or(ErrorCode::OutOfRange)?;
+        if self.motion.shaping(|_, s| s.advance()) == adv {
+            return Ok(());
+        }
+        if !self.is_idle() {
+            return Err(ErrorCode::Busy);
+        }
+        if self
+            .motion
+            .shaping(|e, s| s.set_advance(adv, &e.position()))
         {
             Ok(())
         } else {

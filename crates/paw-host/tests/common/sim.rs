@@ -62,6 +62,7 @@ pub fn machine_sim_board(
         probe_z: None,
         buttons: Default::default(),
         resonance: Default::default(),
+        melt_lag_s: None,
     };
     sim_machine(realtime, record, baud, sim)
 }
