@@ -183,14 +183,9 @@ fn at_the_tuned_frequency_every_shaper_leaves_a_twentieth_of_the_vibration_or_le
 }
 
 #[test]
-fn twenty_percent_off_the_tuned_frequency_mzv_and_ei_still_leave_a_quarter_or_less() {
+fn twenty_percent_off_the_tuned_frequency_every_shaper_but_zv_leaves_a_quarter_or_less() {
     let sharp = [[12_800, 0, 0, 0]];
-    for kind in [
-        ShaperKind::Mzv,
-        ShaperKind::Ei,
-        ShaperKind::TwoHumpEi,
-        ShaperKind::Zvd,
-    ] {
+    for kind in ShaperKind::ALL {
         for res in [RES_HZ * 0.8, RES_HZ * 1.2] {
             let (none, shaped, theory) = reduction(kind, res, &sharp);
             println!(
@@ -199,10 +194,10 @@ fn twenty_percent_off_the_tuned_frequency_mzv_and_ei_still_leave_a_quarter_or_le
                 none / shaped,
                 theory
             );
-            assert!(
-                none / shaped >= 4.0,
-                "{kind:?} at {res}: {none} -> {shaped}"
-            );
+            // ZV alone is narrow: it leaves about a quarter there (its theory's 0.28 and 0.26).
+            if kind != ShaperKind::Zv {
+                assert!(none / shaped >= 4.0, "{kind:?} at {res}: {none} -> {shaped}");
+            }
             let measured = shaped / none;
             assert!(
                 (measured - theory).abs() < 0.1 * theory + 0.003,
