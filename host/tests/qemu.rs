@@ -104,6 +104,25 @@ fn a_probing_move_runs_as_a_cycle_on_the_emulated_board_and_matches_the_simulati
 }
 
 #[test]
+fn shaped_axes_and_pressure_advance_on_the_emulated_board_match_the_host_simulation_exactly() {
+    // 2-hump EI on X and Y (four impulses), MZV on Z, pressure advance on E: the interrupt's
+    // fixed-point shaping is the same code on both, so the same steps at the same ticks.
+    let moves = "G1 X8 Y3 E0.4 F6000\nG1 Y-4 Z0.6 E0.5\nG1 E-1 F2400\nG1 X-6 Y0 Z0 E0.9 F4800\n\
+                 G1 X0 E0.3\n";
+    let shaped = format!("G21 G90 M83\nM593 X Y F42 D0.08 P5\nM593 Z F60 P2\nM900 K0.04\n{moves}");
+    let file = temp_gcode("shaped", &shaped).display().to_string();
+    let board = send_to_qemu(&file);
+    assert_eq!(board, simulated(&file));
+    // And the shaping ran: without it the same moves end on the same steps by other ticks.
+    let plain = temp_gcode("plain", &format!("G21 G90 M83\n{moves}"))
+        .display()
+        .to_string();
+    let unshaped = simulated(&plain);
+    assert_eq!(unshaped.0, board.0);
+    assert_ne!(unshaped.1, board.1);
+}
+
+#[test]
 fn random_moves_on_the_emulated_board_match_the_host_simulation_exactly() {
     let mut rng = StdRng::seed_from_u64(6);
     let mut text = String::from("G21 G90\n");

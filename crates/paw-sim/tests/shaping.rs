@@ -196,7 +196,10 @@ fn twenty_percent_off_the_tuned_frequency_every_shaper_but_zv_leaves_a_quarter_o
             );
             // ZV alone is narrow: it leaves about a quarter there (its theory's 0.28 and 0.26).
             if kind != ShaperKind::Zv {
-                assert!(none / shaped >= 4.0, "{kind:?} at {res}: {none} -> {shaped}");
+                assert!(
+                    none / shaped >= 4.0,
+                    "{kind:?} at {res}: {none} -> {shaped}"
+                );
             }
             let measured = shaped / none;
             assert!(
@@ -204,5 +207,45 @@ fn twenty_percent_off_the_tuned_frequency_every_shaper_but_zv_leaves_a_quarter_o
                 "{kind:?} at {res}: {measured} left, the theory says {theory}"
             );
         }
+    }
+}
+
+#[test]
+fn how_long_the_machine_stood_before_a_move_changes_none_of_its_steps() {
+    // A board runs its idle ticks, a simulation skips them: the history must not age while
+    // everything stands, or the samples fall elsewhere in the move and the steps move.
+    let cfg = cfg();
+    let checksum = |idle: u64| {
+        let mut eng = Engine::with_timing(cfg.timing);
+        let mut shaping = Shaping::new();
+        assert!(shaping.set_taps(0, taps(ShaperKind::TwoHumpEi), &[0; AXES]));
+        let mut pins = RecordingPins::default();
+        let mut q: Deque<Segment, 4> = Deque::new();
+        for _ in 0..idle {
+            eng.tick_shaped(&mut pins, &mut q, &mut shaping);
+        }
+        let mv = LinearMove {
+            index: 0,
+            target: [3_001, 0, 0, 0],
+            limits: Resume {
+                v_max: 60.0,
+                accel: 5000.0,
+                jerk: 0.0,
+                v_exit: 0.0,
+                path_per_step: [1.0 / STEPS_PER_MM as f32; 4],
+            },
+            v_entry: 0.0,
+        };
+        q.push_back(plan_linear(&cfg, eng.position(), &mv).unwrap())
+            .unwrap();
+        for _ in 0..SIM_TICK_HZ {
+            eng.tick_shaped(&mut pins, &mut q, &mut shaping);
+        }
+        assert_eq!(eng.steps()[0], 3_001);
+        eng.trace_checksum()
+    };
+    let first = checksum(0);
+    for idle in [1, 7, 8, 63, 64, 1_001, 77_777] {
+        assert_eq!(checksum(idle), first, "after {idle} idle ticks");
     }
 }

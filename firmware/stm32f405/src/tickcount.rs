@@ -15,6 +15,7 @@ use heapless::Deque;
 use paw_device::runtime::{self, EngineCell, PinCell, SegmentQueue, SharedOutputs, SplitMotion};
 use paw_device::{Device, DeviceConfig};
 use paw_hal::StepTiming;
+use paw_motion::shaper::{Advance, ShaperKind, Taps};
 use paw_motion::MotionPort;
 use paw_motion::{reference_full_rate_move, reference_move, Engine, EngineConfig, Segment};
 use paw_proto::frame::{encode, Decoder, Header, Kind, MAX_FRAME};
@@ -209,6 +210,29 @@ fn isr_body(syst: &mut SYST, pins: Pins) {
     let mut motion = SplitMotion::new(Engine::with_timing(cfg.timing), queue, &ENGINE, crate::halt);
     let _ = motion.enqueue(seg);
     let _out = SharedOutputs::new(pins, &PINS, crate::halt);
+    isr_rate(syst, "no shaping");
+    // A printer's shaping: X and Y each a 2-hump EI (four impulses, the most), pressure advance
+    // on E (every axis delayed half its window); then every axis shaped so.
+    let profile_hz = crate::TICK_HZ >> paw_motion::SUB_SHIFT;
+    let (Ok(taps), Some(adv)) = (
+        Taps::for_axis(ShaperKind::TwoHumpEi, 42.0, 0.1, profile_hz),
+        Advance::new(0.04, 0.02, profile_hz),
+    ) else {
+        return;
+    };
+    for (axes, what) in [(2, "X, Y 2-hump EI, E pressure advance"), (4, "every axis 2-hump EI, E pressure advance")] {
+        let set = motion.shaping(|e, s| {
+            let x = e.position();
+            (0..axes).all(|k| s.set_taps(k, taps, &x)) && s.set_advance(adv, &x)
+        });
+        if set {
+            isr_rate(syst, what);
+        }
+    }
+}
+
+/// [`runtime::tick`] on the running move: instructions per tick and the share of the CPU.
+fn isr_rate(syst: &mut SYST, what: &str) {
     for _ in 0..100_000 {
         runtime::tick(&ENGINE, &PINS, crate::halt);
     }
@@ -224,7 +248,8 @@ fn isr_body(syst: &mut SYST, pins: Pins) {
     });
     let per_tick = (u64::from(ticks.saturating_sub(empty)) * 1000 / 168) / u64::from(N);
     hprintln!(
-        "the interrupt's body at full rate (runtime::tick: critical section, cells, engine): {} instructions per tick, {}% of 168 MHz at 1.25 cycles each",
+        "the interrupt's body at full rate (runtime::tick: critical section, cells, engine; {}): {} instructions per tick, {}% of 168 MHz at 1.25 cycles each",
+        what,
         per_tick,
         per_tick * 125 * u64::from(crate::TICK_HZ) / 168_000_000
     );

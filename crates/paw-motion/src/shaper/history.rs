@@ -184,6 +184,12 @@ impl Shaping {
 
 impl Shape for Shaping {
     fn shape(&mut self, x: &[i64; AXES]) -> [i64; AXES] {
+        if *x == self.last && self.settled() {
+            // Everything stands and the history reads `x` as far back as it looks: time stands
+            // still for it too, so where the samples fall in the next move does not depend on
+            // how long the machine stood (a simulation skips those ticks, a board runs them).
+            return *x;
+        }
         let now = self.now;
         self.now = now.wrapping_add(1);
         let sample = now & (SAMPLE - 1) == 0;
