@@ -642,6 +642,7 @@ impl MachineConfig {
             ));
         }
         crate::shaping::check_advance(self)?;
+        crate::shaping::check_fit(self)?;
         if self.sim.probe_z.is_some_and(|v| !v.is_finite()) {
             return Err(ConfigError::value(
                 "sim.probe_z",

@@ -491,6 +491,8 @@ fn mcode(
         114 => ops.push(Op::Report(st.pos)),
         900 => {
             crate::shaping::m900(st.cfg_mut(), b.ijk[2], col)?;
+            let at = b.ijk[2].map_or(col, |k| k.1);
+            st.cfg.validate().map_err(|e| (at, e.to_string()))?;
             ops.push(Op::Wait);
             ops.push(Op::Configure(Box::new((*st.cfg).clone())));
         }
@@ -498,6 +500,8 @@ fn mcode(
             // The shaping changes with the machine standing: everything before runs first.
             let axes: Vec<(usize, usize)> = named.iter().map(|n| (n.0, n.2)).collect();
             crate::shaping::m593(st.cfg_mut(), &axes, b.f, b.d, p, col)?;
+            let at = b.f.or(b.d).or(p).map_or(col, |v| v.1);
+            st.cfg.validate().map_err(|e| (at, e.to_string()))?;
             ops.push(Op::Wait);
             ops.push(Op::Configure(Box::new((*st.cfg).clone())));
         }

@@ -96,6 +96,52 @@ pub(crate) fn from_keys(
     Ok(Some(s))
 }
 
+/// The boards' profile rate (their 200 kHz step tick, eighth ticks): what the shapers' and the
+/// pressure advance's delays are checked against here, as the board checks them again.
+pub const BOARD_PROFILE_HZ: u32 = 25_000;
+
+/// paw-motion's shaper of a configuration's.
+fn motion_kind(k: ShaperKind) -> paw_motion::shaper::ShaperKind {
+    use paw_motion::shaper::ShaperKind as M;
+    match k {
+        ShaperKind::Zv => M::Zv,
+        ShaperKind::Mzv => M::Mzv,
+        ShaperKind::Zvd => M::Zvd,
+        ShaperKind::Ei => M::Ei,
+        ShaperKind::TwoHumpEi => M::TwoHumpEi,
+    }
+}
+
+/// Every axis' shaper and the pressure advance together within the board's history (its
+/// last impulse after the advance's delay).
+pub(crate) fn check_fit(cfg: &MachineConfig) -> Result<(), ConfigError> {
+    use paw_motion::shaper::{Advance, Taps, MAX_DELAY};
+    let hz = BOARD_PROFILE_HZ;
+    let delay = Advance::new(cfg.pressure_advance, cfg.pressure_advance_smooth_s, hz)
+        .map_or(0, |a| a.delay());
+    for (a, name) in cfg.axes.iter().zip(["x", "y", "z", "e"]) {
+        let Some(s) = a.shaper else { continue };
+        let taps = Taps::for_axis(motion_kind(s.kind), s.freq_hz, s.damping, hz).map_err(|e| {
+            ConfigError::value(format!("axis.{name}.shaper_freq_hz"), e.to_string())
+        })?;
+        if taps.span() + delay > MAX_DELAY {
+            let ms = |ticks: u32| f64::from(ticks) * 1000.0 / f64::from(hz);
+            return Err(ConfigError::value(
+                format!("axis.{name}.shaper_freq_hz"),
+                format!(
+                    "the shaper's last impulse ({:.1} ms) after pressure advance's {:.1} ms is beyond \
+                     the board's {:.1} ms history: raise the frequency or shorten \
+                     pressure_advance_smooth_s",
+                    ms(taps.span()),
+                    ms(delay),
+                    ms(MAX_DELAY)
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// A shaper's frequency and damping as the board takes them.
 pub(crate) fn check(name: &str, s: &AxisShaper) -> Result<(), ConfigError> {
     if !(s.freq_hz.is_finite() && s.freq_hz >= 1.0 && s.freq_hz <= 1000.0) {

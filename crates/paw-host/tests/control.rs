@@ -345,3 +345,77 @@ fn a_stop_during_a_homing_cycle_brakes_within_50_ms_and_leaves_the_board_idle() 
     r.assert_stood_after_braking(500.0 / 60.0);
     assert!(r.status.steps[0] < 0 && r.status.steps[0] > -20 * 80);
 }
+
+/// X shaped by a 2-hump EI at 42 Hz (its last impulse 36 ms after the first), with pressure
+/// advance on E (every axis 10 ms late).
+fn shaped() -> MachineConfig {
+    MachineConfig::from_toml(
+        "m.toml",
+        "pressure_advance = 0.04\n[axis.x]\nshaper = \"2hump_ei\"\nshaper_freq_hz = 42.0\n",
+    )
+    .unwrap()
+}
+
+/// The shaping's whole delay on X, ms: its last impulse and the advance's half window.
+const SHAPED_MS: f64 = 36.0 + 10.0;
+
+#[test]
+fn with_x_shaped_an_estop_still_stops_the_pulses_within_50_ms() {
+    // The e-stop is not shaped: the pulses end at once, the machine stands where they ended.
+    let r = Run::configured(
+        Clocked::start(),
+        &shaped(),
+        &full_queue(),
+        &[(1000, Operator::EStop)],
+    );
+    assert_eq!(r.status.state, MachineState::EStop);
+    assert!(r.last_step() <= r.request + ticks(50.0));
+    r.assert_position_is_the_report();
+}
+
+#[test]
+fn with_x_shaped_a_hold_stands_after_the_braking_and_the_shapers_tail_and_resumes_exactly() {
+    use paw_hal::switch::{CYCLE_START, FEED_HOLD};
+    let b = Clocked::with(|board| {
+        board.pins.press(FEED_HOLD, ticks(500.0));
+        board.pins.press(CYCLE_START, ticks(1500.0));
+    });
+    let mut r = Run::configured(b, &shaped(), "G1 X20 F600\n", &[]);
+    r.request = ticks(500.0);
+    assert!(!r.interrupted);
+    assert_eq!(
+        r.status.steps[0],
+        20 * 80,
+        "the move ends on its target step"
+    );
+    let x = r.x();
+    // The stop is shaped like any motion: it stands once the braking and the tail have run.
+    let stood = ticks(50.0 + braking_ms(10.0) + SHAPED_MS);
+    assert_eq!(
+        x[(r.request + stood) as usize],
+        x[(r.request + ticks(990.0)) as usize]
+    );
+    assert!(x[(r.request + ticks(1100.0)) as usize] > x[(r.request + ticks(990.0)) as usize]);
+    // A weighted mean of accelerations within the limit is within it.
+    r.assert_within_the_acceleration_limit();
+    r.assert_position_is_the_report();
+}
+
+#[test]
+fn with_x_shaped_a_stop_leaves_the_board_idle_only_once_the_tail_has_run() {
+    let r = Run::configured(
+        Clocked::start(),
+        &shaped(),
+        &full_queue(),
+        &[(1000, Operator::Stop)],
+    );
+    assert!(r.interrupted);
+    assert_eq!(
+        (r.status.state, r.status.queue_depth),
+        (MachineState::Idle, 0)
+    );
+    assert!(r.last_step() <= r.request + ticks(50.0 + braking_ms(10.0) + SHAPED_MS));
+    // Idle means standing: nothing stepped after the status said so.
+    r.assert_within_the_acceleration_limit();
+    r.assert_position_is_the_report();
+}

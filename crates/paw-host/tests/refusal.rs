@@ -69,3 +69,45 @@ fn a_board_that_stops_answering_in_the_final_wait_is_an_error_within_seconds_not
         start.elapsed()
     );
 }
+
+#[test]
+fn a_shaper_change_sent_while_the_machine_moves_is_refused_busy_but_the_same_one_is_taken() {
+    // With X shaped, M204 mid-program sends the configuration again, shapers included, while
+    // the machine moves: the same shaper again changes nothing and is accepted.
+    let cfg = MachineConfig::from_toml(
+        "m.toml",
+        "[axis.x]\nshaper = \"mzv\"\nshaper_freq_hz = 40.0\n",
+    )
+    .unwrap();
+    let prog = parse_program("t.gcode", "G1 X10 F3000\nM204 S500\nG1 X0\n", &cfg);
+    let job = job::build(&prog, &cfg, SIM_TICK_HZ);
+    let (mut client, stop, h) = common::sim_board(true, false);
+    let r = stream(&mut client, &job, &Silent, &AtomicBool::new(false));
+    stop.store(true, Ordering::Relaxed);
+    let board = h.join().unwrap();
+    assert!(r.is_ok(), "{r:?}");
+    assert_eq!(board.pins.position[0], 0);
+    // A change sent behind a move without waiting for it (as no G-code does: M593 waits).
+    let prog = parse_program("t.gcode", "G1 X10 F3000\nG1 X11\n", &cfg);
+    let mut job = job::build(&prog, &cfg, SIM_TICK_HZ);
+    let i = job.lines.iter().position(|&l| l == 2).unwrap();
+    job.steps[i] = Step::Send(
+        Command::Shaper(paw_proto::msg::ShaperConfig {
+            axis: paw_proto::msg::Axis(0),
+            shaper: Some(paw_proto::msg::ShaperKind::Zv),
+            freq_mhz: 55_000,
+            damping_ppm: 100_000,
+        }),
+        None,
+    );
+    let (mut client, stop, h) = common::sim_board(true, false);
+    let r = stream(&mut client, &job, &Silent, &AtomicBool::new(false));
+    stop.store(true, Ordering::Relaxed);
+    h.join().unwrap();
+    match r {
+        Err(SessionError::Refused { line, code }) => {
+            assert_eq!((line, code), (2, ErrorCode::Busy));
+        }
+        other => panic!("expected a refusal, got {other:?}"),
+    }
+}
