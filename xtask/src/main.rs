@@ -30,18 +30,22 @@ struct Firmware {
 }
 
 /// Every board's firmware.
+/// Static RAM each firmware may take: 32 KiB of the STM32F405's 128 KiB and the RP2040's
+/// 264 KiB (16 KiB until input shaping's 10 KiB history per board, docs/firmware.md).
+const RAM_BUDGET: u64 = 32 * 1024;
+
 const FIRMWARES: &[Firmware] = &[
     Firmware {
         dir: "stm32f405",
         elf: "target/thumbv7em-none-eabihf/release/paw-firmware-stm32f405",
         flash_budget: 128 * 1024,
-        ram_budget: 16 * 1024,
+        ram_budget: RAM_BUDGET,
     },
     Firmware {
         dir: "rp2040",
         elf: "target/thumbv6m-none-eabi/release/paw-firmware-rp2040",
         flash_budget: 128 * 1024,
-        ram_budget: 16 * 1024,
+        ram_budget: RAM_BUDGET,
     },
 ];
 

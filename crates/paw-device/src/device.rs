@@ -599,10 +599,8 @@ impl<M: MotionPort> Device<M> {
             }
             Command::Probe(p) => self.probe(index, &p).map(|()| None),
             Command::ConfigureAxis(c) => self.configure(index, &c).map(|()| None),
-            Command::Shaper(c) => self.set_shaper(&c).map(|()| None),
-            Command::PressureAdvance { k_us, smooth_us } => {
-                self.set_advance(k_us, smooth_us).map(|()| None)
-            }
+            Command::Shaper(ref c) => self.set_shaper(c).map(|()| None),
+            Command::PressureAdvance(c) => self.set_advance(&c).map(|()| None),
             Command::SegmentJoints(ends) => {
                 self.joints.check(Some(&ends))?;
                 self.lookahead.segment_joints = Some((index, ends));

@@ -41,8 +41,9 @@ pub struct IsrMotion {
     pub engine: Engine,
     /// Where it takes its segments from.
     pub segments: Consumer<'static, Segment, { QUEUE + 1 }>,
-    /// The axes' input shaping and its history.
-    pub shaping: Shaping,
+    /// The axes' input shaping and its history (10 KiB: a board keeps it in a static of its
+    /// own, zeroed memory, so the cell that holds this stays small).
+    pub shaping: &'static mut Shaping,
 }
 
 /// Where a board keeps [`IsrMotion`]: `static ENGINE: EngineCell = EngineCell::new(RefCell::new(None));`
@@ -63,11 +64,11 @@ pub struct SplitMotion {
 pub type Halt = fn() -> !;
 
 impl SplitMotion {
-    /// Splits `queue` and puts the engine with the consumer end into `cell`; call once, before
-    /// the tick interrupt starts. `halt` is the board's safe stop.
+    /// Splits `queue` and puts the engine with the consumer end and `shaping` into `cell`; call
+    /// once, before the tick interrupt starts. `halt` is the board's safe stop.
     pub fn new(
         engine: Engine,
-        queue: &'static mut SegmentQueue,
+        (queue, shaping): (&'static mut SegmentQueue, &'static mut Shaping),
         cell: &'static EngineCell,
         halt: Halt,
     ) -> Self {
@@ -76,7 +77,7 @@ impl SplitMotion {
             cell.borrow_ref_mut(cs).replace(IsrMotion {
                 engine,
                 segments: consumer,
-                shaping: Shaping::new(),
+                shaping,
             });
         });
         Self {
@@ -102,7 +103,7 @@ impl MotionPort for SplitMotion {
         let halt = self.halt;
         critical_section::with(|cs| match self.cell.borrow(cs).try_borrow_mut() {
             Ok(mut side) => match side.as_mut() {
-                Some(side) => f(&mut side.engine, &mut side.shaping),
+                Some(side) => f(&mut side.engine, side.shaping),
                 None => halt(),
             },
             Err(_) => halt(),
@@ -200,7 +201,7 @@ pub fn tick<O: IsrIo>(engine: &EngineCell, pins: &PinCell<O>, halt: Halt) {
             halt()
         };
         side.engine
-            .tick_shaped(out, &mut side.segments, &mut side.shaping);
+            .tick_shaped(out, &mut side.segments, side.shaping);
     });
 }
 

@@ -113,7 +113,7 @@ struct AxisFile {
     pull_off: Option<f64>,
     home_position: Option<f64>,
     travel: Option<f64>,
-    shaper: Option<paw_proto::msg::ShaperKind>,
+    shaper: Option<String>,
     shaper_freq_hz: Option<f64>,
     shaper_damping: Option<f64>,
 }
@@ -133,9 +133,13 @@ fn two_values<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<(f64, f64
 impl AxisFile {
     fn over(self, d: AxisConfig, name: &str) -> Result<AxisConfig, ConfigError> {
         let max_feed = self.max_feed.unwrap_or(d.max_feed);
+        let kind = match &self.shaper {
+            Some(s) => Some(crate::shaping::kind_of(s, name)?),
+            None => None,
+        };
         let shaper = crate::shaping::from_keys(
             name,
-            self.shaper,
+            kind,
             self.shaper_freq_hz,
             self.shaper_damping,
             d.shaper,

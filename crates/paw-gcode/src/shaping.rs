@@ -2,7 +2,8 @@
 //! `shaper_damping` per axis, `M593` (docs/gcode.md), and the `Command::Shaper` each axis is
 //! sent. The board turns them into its fixed-point impulses (paw-motion's `shaper`).
 
-use paw_proto::msg::{Axis, Command, ShaperConfig, ShaperKind};
+use paw_motion::shaper::{Advance, ShaperKind, Taps, MAX_DELAY};
+use paw_proto::msg::{AdvanceConfig, Axis, Command, ShaperConfig};
 
 use crate::config::{ConfigError, MachineConfig};
 
@@ -52,13 +53,17 @@ pub struct AxisShaper {
 }
 
 /// The shapers in `M593 P`'s numbering (1 …), and 0 for none.
-pub const BY_NUMBER: [ShaperKind; 5] = [
-    ShaperKind::Zv,
-    ShaperKind::Mzv,
-    ShaperKind::Zvd,
-    ShaperKind::Ei,
-    ShaperKind::TwoHumpEi,
-];
+pub const BY_NUMBER: [ShaperKind; 5] = ShaperKind::ALL;
+
+/// The shaper a configuration names (`zv`, `mzv`, `zvd`, `ei`, `2hump_ei`).
+pub(crate) fn kind_of(name: &str, axis: &str) -> Result<ShaperKind, ConfigError> {
+    ShaperKind::from_name(name).ok_or_else(|| {
+        ConfigError::value(
+            format!("axis.{axis}.shaper"),
+            format!("`{name}` is not one of zv, mzv, zvd, ei, 2hump_ei"),
+        )
+    })
+}
 
 /// An axis' shaper keys as the file gives them: the shaper, its frequency, its damping.
 pub(crate) fn from_keys(
@@ -100,28 +105,15 @@ pub(crate) fn from_keys(
 /// pressure advance's delays are checked against here, as the board checks them again.
 pub const BOARD_PROFILE_HZ: u32 = 25_000;
 
-/// paw-motion's shaper of a configuration's.
-fn motion_kind(k: ShaperKind) -> paw_motion::shaper::ShaperKind {
-    use paw_motion::shaper::ShaperKind as M;
-    match k {
-        ShaperKind::Zv => M::Zv,
-        ShaperKind::Mzv => M::Mzv,
-        ShaperKind::Zvd => M::Zvd,
-        ShaperKind::Ei => M::Ei,
-        ShaperKind::TwoHumpEi => M::TwoHumpEi,
-    }
-}
-
 /// Every axis' shaper and the pressure advance together within the board's history (its
 /// last impulse after the advance's delay).
 pub(crate) fn check_fit(cfg: &MachineConfig) -> Result<(), ConfigError> {
-    use paw_motion::shaper::{Advance, Taps, MAX_DELAY};
     let hz = BOARD_PROFILE_HZ;
     let delay = Advance::new(cfg.pressure_advance, cfg.pressure_advance_smooth_s, hz)
         .map_or(0, |a| a.delay());
     for (a, name) in cfg.axes.iter().zip(["x", "y", "z", "e"]) {
         let Some(s) = a.shaper else { continue };
-        let taps = Taps::for_axis(motion_kind(s.kind), s.freq_hz, s.damping, hz).map_err(|e| {
+        let taps = Taps::for_axis(s.kind, s.freq_hz, s.damping, hz).map_err(|e| {
             ConfigError::value(format!("axis.{name}.shaper_freq_hz"), e.to_string())
         })?;
         if taps.span() + delay > MAX_DELAY {
@@ -160,19 +152,36 @@ pub(crate) fn check(name: &str, s: &AxisShaper) -> Result<(), ConfigError> {
 }
 
 /// The pressure advance's `Command::PressureAdvance`, then each axis' `Command::Shaper`, for a
-/// configuration (shaping off where it has none).
+/// configuration (shaping off where it has none), in the fixed point of a board whose profile
+/// rate is [`BOARD_PROFILE_HZ`] (a board of another rate refuses them).
 pub fn commands(cfg: &MachineConfig) -> impl Iterator<Item = Command> + '_ {
-    let us = |s: f64| (s * 1e6).round() as u32;
-    let advance = Command::PressureAdvance {
-        k_us: us(cfg.pressure_advance),
-        smooth_us: us(cfg.pressure_advance_smooth_s),
-    };
-    std::iter::once(advance).chain(cfg.axes.iter().enumerate().map(|(k, a)| {
+    let hz = BOARD_PROFILE_HZ;
+    let (half, gain) = Advance::new(cfg.pressure_advance, cfg.pressure_advance_smooth_s, hz)
+        .unwrap_or(Advance::OFF)
+        .parts();
+    let advance = Command::PressureAdvance(AdvanceConfig {
+        profile_hz: hz,
+        half,
+        gain,
+    });
+    std::iter::once(advance).chain(cfg.axes.iter().enumerate().map(move |(k, a)| {
+        let taps = a
+            .shaper
+            .and_then(|s| Taps::for_axis(s.kind, s.freq_hz, s.damping, hz).ok())
+            .filter(|t| t.shapes());
+        let impulses = taps
+            .map(|t| {
+                t.weights()
+                    .iter()
+                    .copied()
+                    .zip(t.delays().iter().copied())
+                    .collect()
+            })
+            .unwrap_or_default();
         Command::Shaper(ShaperConfig {
             axis: Axis(k as u8),
-            shaper: a.shaper.map(|s| s.kind),
-            freq_mhz: a.shaper.map_or(0, |s| (s.freq_hz * 1000.0).round() as u32),
-            damping_ppm: a.shaper.map_or(0, |s| (s.damping * 1e6).round() as u32),
+            profile_hz: hz,
+            impulses,
         })
     }))
 }

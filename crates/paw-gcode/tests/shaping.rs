@@ -3,7 +3,8 @@
 
 use paw_gcode::shaping::AxisShaper;
 use paw_gcode::{job, parse_program, MachineConfig, Op, Program};
-use paw_proto::msg::{Command, ShaperKind};
+use paw_motion::shaper::{Advance, ShaperKind, Taps};
+use paw_proto::msg::{AdvanceConfig, Command};
 
 fn parse(text: &str) -> Program {
     parse_program("t.gcode", text, &MachineConfig::default())
@@ -149,24 +150,31 @@ fn the_config_keys_set_the_shapers_and_the_advance_and_the_board_is_sent_them() 
         5,
         "the advance and every axis' shaper (off included)"
     );
+    // In the board's fixed point, at its 25 kHz profile rate.
+    let (half, gain) = Advance::new(0.03, 0.01, 25_000).unwrap().parts();
+    assert_eq!(
+        (half, gain),
+        (125, 196_608),
+        "K / window = 3 per profile tick"
+    );
     assert_eq!(
         sent[0],
-        Command::PressureAdvance {
-            k_us: 30_000,
-            smooth_us: 10_000
-        }
+        Command::PressureAdvance(AdvanceConfig {
+            profile_hz: 25_000,
+            half,
+            gain
+        })
     );
-    let Command::Shaper(s) = sent[2] else {
+    let Command::Shaper(s) = &sent[2] else {
         panic!()
     };
-    assert_eq!(
-        (s.axis.0, s.shaper, s.freq_mhz, s.damping_ppm),
-        (1, Some(ShaperKind::TwoHumpEi), 55_500, 100_000)
-    );
-    let Command::Shaper(s) = sent[1] else {
+    let taps = Taps::for_axis(ShaperKind::TwoHumpEi, 55.5, 0.1, 25_000).unwrap();
+    assert_eq!((s.axis.0, s.profile_hz, s.impulses.len()), (1, 25_000, 4));
+    assert_eq!(Taps::from_parts(&s.impulses), Some(taps));
+    let Command::Shaper(s) = &sent[1] else {
         panic!()
     };
-    assert_eq!(s.shaper, None);
+    assert!(s.impulses.is_empty(), "X: off");
 }
 
 #[test]

@@ -94,9 +94,9 @@ fn a_shaper_change_sent_while_the_machine_moves_is_refused_busy_but_the_same_one
     job.steps[i] = Step::Send(
         Command::Shaper(paw_proto::msg::ShaperConfig {
             axis: paw_proto::msg::Axis(0),
-            shaper: Some(paw_proto::msg::ShaperKind::Zv),
-            freq_mhz: 55_000,
-            damping_ppm: 100_000,
+            profile_hz: SIM_TICK_HZ / 8,
+            // ZV at 55 Hz: two halves, 9 ms apart.
+            impulses: [(32_768, 0), (32_768, 227)].into_iter().collect(),
         }),
         None,
     );

@@ -19,6 +19,7 @@ use paw_device::runtime::{
 use paw_device::{Device, DeviceConfig};
 use paw_gcode::{job, MachineConfig};
 use paw_host::{simulate, stream, Client, Silent, SIM_TICK_HZ};
+use paw_motion::shaper::Shaping;
 use paw_motion::Engine;
 use paw_proto::frame::MAX_FRAME;
 use paw_proto::transport::{memory_pair, Transport};
@@ -45,7 +46,13 @@ fn serve_split<T: Transport + Send + 'static>(
             firmware: (0, 1, 0),
             drivers: SIM_DRIVERS,
         };
-        let motion = SplitMotion::new(Engine::with_timing(cfg.timing()), queue, engine, halted);
+        let shaping: &'static mut Shaping = Box::leak(Box::new(Shaping::new()));
+        let motion = SplitMotion::new(
+            Engine::with_timing(cfg.timing()),
+            (queue, shaping),
+            engine,
+            halted,
+        );
         let mut device = Device::with_motion(cfg, motion);
         // The interrupt's pins in their cell, the DC joints (none here) the main loop's own.
         let mut out = MainIo {

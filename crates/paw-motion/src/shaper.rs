@@ -75,6 +75,36 @@ pub const MAX_DELAY: u32 = ((HISTORY as u32) - 2) << SAMPLE_SHIFT;
 pub const WEIGHT_BITS: u32 = 16;
 /// The vibration the EI shapers leave at their tuned frequency.
 const EI_TOLERANCE: f64 = 0.05;
+/// The 2-hump EI's first amplitude at that tolerance: `(3X² + 2X + 3v²) / 16X` with
+/// `X = (v²(√(1 − v²) + 1))^⅓` (a constant, so no cube root runs on the board; a test checks
+/// it against the formula).
+const TWO_HUMP_A1: f64 = 0.159_797_202_155_408_05;
+
+/// `e^x` for `x ≤ 0` from additions, multiplications, divisions and exact conversions only, so
+/// that the board and the host (whose libm `exp` may differ in the last place) compute the
+/// same bits, the same weights and the same steps.
+pub fn exp(x: f64) -> f64 {
+    if !(x > -700.0) {
+        return 0.0;
+    }
+    // x = n ln 2 + r, |r| ≤ ln 2 / 2; ln 2 in two parts so that n ln 2 is exact enough.
+    const LN2_HI: f64 = 0.693_147_180_369_123_8;
+    const LN2_LO: f64 = 1.908_214_929_270_587_7e-10;
+    let t = x * core::f64::consts::LOG2_E;
+    let n = if t < 0.0 {
+        (t - 0.5) as i64
+    } else {
+        (t + 0.5) as i64
+    };
+    let r = (x - n as f64 * LN2_HI) - n as f64 * LN2_LO;
+    // Taylor to r¹⁴ (|r| ≤ 0.35: the next term is below 10⁻¹⁷), by Horner.
+    let mut p = 1.0;
+    for k in (1..=14).rev() {
+        p = 1.0 + p * r / f64::from(k);
+    }
+    // × 2ⁿ, n ≥ −1010 here: an exponent's bits.
+    p * f64::from_bits(((n + 1023) as u64) << 52)
+}
 
 /// Why a shaper cannot be set.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -130,13 +160,13 @@ impl Impulses {
         let root = (1.0 - damping * damping).sqrt();
         // The damped period, and the decay over half of it.
         let td = 1.0 / (freq_hz * root);
-        let k = (-damping * core::f64::consts::PI / root).exp();
+        let k = exp(-damping * core::f64::consts::PI / root);
         let (a, t, n): ([f64; MAX_IMPULSES], [f64; MAX_IMPULSES], usize) = match kind {
             ShaperKind::Zv => ([1.0, k, 0.0, 0.0], [0.0, 0.5 * td, 0.0, 0.0], 2),
             ShaperKind::Zvd => ([1.0, 2.0 * k, k * k, 0.0], [0.0, 0.5 * td, td, 0.0], 3),
             ShaperKind::Mzv => {
                 // Impulses 3/8 of a period apart: the decay over that spacing.
-                let k = (-0.75 * damping * core::f64::consts::PI / root).exp();
+                let k = exp(-0.75 * damping * core::f64::consts::PI / root);
                 let a1 = 1.0 - core::f64::consts::FRAC_1_SQRT_2;
                 (
                     [a1, (core::f64::consts::SQRT_2 - 1.0) * k, a1 * k * k, 0.0],
@@ -154,9 +184,7 @@ impl Impulses {
                 )
             }
             ShaperKind::TwoHumpEi => {
-                let v2 = EI_TOLERANCE * EI_TOLERANCE;
-                let x = (v2 * ((1.0 - v2).sqrt() + 1.0)).cbrt();
-                let a1 = (3.0 * x * x + 2.0 * x + 3.0 * v2) / (16.0 * x);
+                let a1 = TWO_HUMP_A1;
                 let a2 = (0.5 - a1) * k;
                 (
                     [a1, a2, a2 * k, a1 * k * k * k],
@@ -254,6 +282,33 @@ impl Taps {
         })
     }
 
+    /// Taps as the wire gives them, `(weight in 2⁻¹⁶, delay in profile ticks)` (none: no
+    /// shaping), if they are taps the history can run and that end every move on its step:
+    /// at most [`MAX_IMPULSES`], weights summing to exactly one, the first at delay 0, the
+    /// others in order from one sample to [`MAX_DELAY`].
+    pub fn from_parts(parts: &[(u32, u16)]) -> Option<Self> {
+        if parts.is_empty() {
+            return Some(Self::OFF);
+        }
+        if parts.len() > MAX_IMPULSES || parts[0].1 != 0 {
+            return None;
+        }
+        let mut t = Taps {
+            n: parts.len() as u8,
+            ..Taps::default()
+        };
+        let mut sum: u64 = 0;
+        for (i, &(w, d)) in parts.iter().enumerate() {
+            let after = i == 0 || (u32::from(d) >= SAMPLE && d >= parts[i - 1].1);
+            if !after || u32::from(d) > MAX_DELAY {
+                return None;
+            }
+            sum += u64::from(w);
+            (t.weight[i], t.delay[i]) = (w, d);
+        }
+        (sum == 1 << WEIGHT_BITS).then_some(t)
+    }
+
     /// The weights (the first [`Taps::len`]), 2⁻¹⁶.
     pub fn weights(&self) -> &[u32] {
         &self.weight[..usize::from(self.n)]
@@ -282,5 +337,35 @@ impl Taps {
     /// The last impulse's delay, profile ticks.
     pub fn span(&self) -> u32 {
         u32::from(self.delay[usize::from(self.n.max(1)) - 1])
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    extern crate std;
+    use super::*;
+
+    #[test]
+    fn the_boards_exp_is_the_libms_to_a_few_parts_in_ten_to_the_sixteen() {
+        let mut x = 0.0;
+        while x > -40.0 {
+            let (ours, std) = (exp(x), std::primitive::f64::exp(x));
+            assert!(
+                (ours - std).abs() <= 4e-16 * std,
+                "{x}: {ours} against {std}"
+            );
+            x -= 0.013_7;
+        }
+        assert_eq!(exp(0.0), 1.0);
+        assert_eq!(exp(f64::NAN), 0.0);
+        assert_eq!(exp(-1e9), 0.0);
+    }
+
+    #[test]
+    fn the_two_hump_constant_is_its_formula() {
+        let v2 = EI_TOLERANCE * EI_TOLERANCE;
+        let x = std::primitive::f64::cbrt(v2 * ((1.0 - v2).sqrt() + 1.0));
+        let a1 = (3.0 * x * x + 2.0 * x + 3.0 * v2) / (16.0 * x);
+        assert!((a1 - TWO_HUMP_A1).abs() < 1e-16, "{a1}");
     }
 }

@@ -161,49 +161,41 @@ pub enum Command {
         /// Milliseconds without a command, 0 = off.
         ms: u16,
     },
-    /// One axis' input shaper (machine config `shaper`, `M593`). A change is refused
-    /// [`ErrorCode::Busy`] unless the machine stands idle; the same shaper again is accepted
-    /// at any time and changes nothing.
+    /// One axis' input shaper (machine config `shaper`, `M593`), as fixed-point impulses the
+    /// host worked out. A change is refused [`ErrorCode::Busy`] unless the machine stands
+    /// idle; the same shaper again is accepted at any time and changes nothing.
     Shaper(ShaperConfig),
-    /// Pressure advance on E (machine config `pressure_advance`, `M900 K`): E leads by `k_us`
-    /// times the extrusion speed averaged over `smooth_us`, and every axis runs half that
-    /// window late. Refused and accepted as [`Command::Shaper`] is.
-    PressureAdvance {
-        /// K, µs (0 = off).
-        k_us: u32,
-        /// The averaging window, µs.
-        smooth_us: u32,
-    },
+    /// Pressure advance on E (machine config `pressure_advance`, `M900 K`): E leads by K times
+    /// the extrusion speed averaged over a window, and every axis runs half that window late.
+    /// Refused and accepted as [`Command::Shaper`] is.
+    PressureAdvance(AdvanceConfig),
 }
 
-/// The input shapers (impulse tables in docs/math.md); in the machine config by these names.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Schema)]
-#[serde(rename_all = "snake_case")]
-pub enum ShaperKind {
-    /// Zero vibration (2 impulses).
-    Zv,
-    /// Modified ZV (3 impulses, 3/8 of a period apart).
-    Mzv,
-    /// Zero vibration and derivative (3 impulses).
-    Zvd,
-    /// Extra-insensitive (3 impulses).
-    Ei,
-    /// Two-hump extra-insensitive (4 impulses).
-    #[serde(rename = "2hump_ei")]
-    TwoHumpEi,
-}
+/// Impulses a shaper has at most on the wire.
+pub const MAX_IMPULSES: usize = 4;
 
-/// One axis' input shaper on the wire.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Schema)]
+/// One axis' input shaper on the wire: its impulses in the board's fixed point.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize, Schema)]
 pub struct ShaperConfig {
     /// Which axis.
     pub axis: Axis,
-    /// The shaper; `None` turns shaping off.
-    pub shaper: Option<ShaperKind>,
-    /// The resonance's natural frequency, mHz.
-    pub freq_mhz: u32,
-    /// Its damping ratio, millionths (0 … 999 999).
-    pub damping_ppm: u32,
+    /// The profile rate the delays count, Hz (the board's tick rate / 8): refused
+    /// ([`ErrorCode::OutOfRange`]) unless it is the board's own.
+    pub profile_hz: u32,
+    /// (weight in 2⁻¹⁶, delay in profile ticks) per impulse, the first at delay 0, the
+    /// weights summing to exactly 2¹⁶; none: shaping off.
+    pub impulses: heapless::Vec<(u32, u16), MAX_IMPULSES>,
+}
+
+/// Pressure advance on the wire, in the board's fixed point.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Schema)]
+pub struct AdvanceConfig {
+    /// The profile rate the window counts, Hz, as [`ShaperConfig::profile_hz`].
+    pub profile_hz: u32,
+    /// Half the averaging window, profile ticks.
+    pub half: u16,
+    /// K / window, 2⁻¹⁶ per profile tick (0: off).
+    pub gain: u32,
 }
 
 /// One axis' homing cycle, in the axis' machine coordinates.
@@ -302,7 +294,7 @@ impl Command {
             | Self::QueryProbe
             | Self::QueryJoint { .. }
             | Self::Shaper(_)
-            | Self::PressureAdvance { .. }
+            | Self::PressureAdvance(_)
             | Self::Motors { .. }
             | Self::EmergencyStop
             | Self::FeedHold

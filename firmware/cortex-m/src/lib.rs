@@ -25,6 +25,7 @@ use paw_device::runtime::{
 };
 use paw_device::{Device, DeviceConfig};
 use paw_hal::{ByteLink, Clock, DcJoints, IsrIo, TickSource};
+use paw_motion::shaper::Shaping;
 use paw_motion::Engine;
 
 /// SysTick counting the core clock, as paw-hal's tick source.
@@ -238,12 +239,15 @@ pub fn run<O, J, R, T, S>(
     T: embedded_hal_nb::serial::Write<u8>,
     S: TickSource,
 {
-    let Some(queue) = cortex_m::singleton!(: SegmentQueue = SegmentQueue::new()) else {
+    let (Some(queue), Some(shaping)) = (
+        cortex_m::singleton!(: SegmentQueue = SegmentQueue::new()),
+        cortex_m::singleton!(: Shaping = Shaping::new()),
+    ) else {
         return;
     };
     let motion = SplitMotion::new(
         Engine::with_timing(cfg.timing()),
-        queue,
+        (queue, shaping),
         &shared.engine,
         shared.halt,
     );

@@ -15,7 +15,7 @@ use heapless::Deque;
 use paw_device::runtime::{self, EngineCell, PinCell, SegmentQueue, SharedOutputs, SplitMotion};
 use paw_device::{Device, DeviceConfig};
 use paw_hal::StepTiming;
-use paw_motion::shaper::{Advance, ShaperKind, Taps};
+use paw_motion::shaper::{Advance, ShaperKind, Shaping, Taps};
 use paw_motion::MotionPort;
 use paw_motion::{reference_full_rate_move, reference_move, Engine, EngineConfig, Segment};
 use paw_proto::frame::{encode, Decoder, Header, Kind, MAX_FRAME};
@@ -201,13 +201,19 @@ pub fn run(syst: &mut SYST, mut board_pins: Pins) -> ! {
 /// section, the engine's and the pins' cells, the engine tick) at the full rate.
 fn isr_body(syst: &mut SYST, pins: Pins) {
     let cfg = EngineConfig::uniform(crate::TICK_HZ, StepTiming::default());
-    let (Ok(seg), Some(queue)) = (
+    let (Ok(seg), Some(queue), Some(shaping)) = (
         reference_full_rate_move(&cfg, [400_000; 4]),
         cortex_m::singleton!(: SegmentQueue = SegmentQueue::new()),
+        cortex_m::singleton!(: Shaping = Shaping::new()),
     ) else {
         return;
     };
-    let mut motion = SplitMotion::new(Engine::with_timing(cfg.timing), queue, &ENGINE, crate::halt);
+    let mut motion = SplitMotion::new(
+        Engine::with_timing(cfg.timing),
+        (queue, shaping),
+        &ENGINE,
+        crate::halt,
+    );
     let _ = motion.enqueue(seg);
     let _out = SharedOutputs::new(pins, &PINS, crate::halt);
     isr_rate(syst, "no shaping");
@@ -220,7 +226,10 @@ fn isr_body(syst: &mut SYST, pins: Pins) {
     ) else {
         return;
     };
-    for (axes, what) in [(2, "X, Y 2-hump EI, E pressure advance"), (4, "every axis 2-hump EI, E pressure advance")] {
+    for (axes, what) in [
+        (2, "X, Y 2-hump EI, E pressure advance"),
+        (4, "every axis 2-hump EI, E pressure advance"),
+    ] {
         let set = motion.shaping(|e, s| {
             let x = e.position();
             (0..axes).all(|k| s.set_taps(k, taps, &x)) && s.set_advance(adv, &x)

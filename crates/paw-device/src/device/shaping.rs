@@ -1,43 +1,34 @@
-//! The axes' input shaping (`Command::Shaper`): the wire's shaper turned into the interrupt's
-//! fixed-point taps here, in the main loop, and handed over with the machine standing.
+//! The axes' input shaping (`Command::Shaper`) and E's pressure advance
+//! (`Command::PressureAdvance`): the host works out their fixed point (paw-motion's `shaper`),
+//! the board checks it — impulses it can run, weights summing to exactly one, its own profile
+//! rate — and hands it to the interrupt with the machine standing. No float here.
 
 use paw_hal::AXES;
-use paw_motion::shaper::{Advance, ShaperKind, Taps};
+use paw_motion::shaper::{Advance, Taps};
 use paw_motion::{MotionPort, SUB_SHIFT};
-use paw_proto::msg::{ErrorCode, ShaperConfig, ShaperKind as WireKind};
+use paw_proto::msg::{AdvanceConfig, ErrorCode, ShaperConfig};
 
 use super::Device;
 
-/// The step engine's shaper of a wire one.
-fn kind(k: WireKind) -> ShaperKind {
-    match k {
-        WireKind::Zv => ShaperKind::Zv,
-        WireKind::Mzv => ShaperKind::Mzv,
-        WireKind::Zvd => ShaperKind::Zvd,
-        WireKind::Ei => ShaperKind::Ei,
-        WireKind::TwoHumpEi => ShaperKind::TwoHumpEi,
-    }
-}
-
 impl<M: MotionPort> Device<M> {
-    /// Sets one axis' shaper: `OutOfRange` for a frequency or damping the board cannot take
-    /// (below the lowest frequency its history holds, among them), `Busy` for a change while
-    /// the machine moves.
+    /// Whether fixed point counted at `profile_hz` is this board's.
+    fn own_rate(&self, profile_hz: u32) -> Result<(), ErrorCode> {
+        if profile_hz == self.cfg.tick_hz >> SUB_SHIFT {
+            Ok(())
+        } else {
+            Err(ErrorCode::OutOfRange)
+        }
+    }
+
+    /// Sets one axis' shaper: `OutOfRange` for impulses the board cannot run (or counted at
+    /// another rate), `Busy` for a change while the machine moves.
     pub(super) fn set_shaper(&mut self, c: &ShaperConfig) -> Result<(), ErrorCode> {
         let k = usize::from(c.axis.0);
         if k >= AXES {
             return Err(ErrorCode::NoSuchAxis);
         }
-        let taps = match c.shaper {
-            None => Taps::OFF,
-            Some(s) => {
-                let freq = f64::from(c.freq_mhz) / 1000.0;
-                let damping = f64::from(c.damping_ppm) / 1e6;
-                let profile_hz = self.cfg.tick_hz >> SUB_SHIFT;
-                Taps::for_axis(kind(s), freq, damping, profile_hz)
-                    .map_err(|_| ErrorCode::OutOfRange)?
-            }
-        };
+        self.own_rate(c.profile_hz)?;
+        let taps = Taps::from_parts(&c.impulses).ok_or(ErrorCode::OutOfRange)?;
         if self.motion.shaping(|_, s| s.taps(k)) == taps {
             return Ok(());
         }
@@ -56,14 +47,9 @@ impl<M: MotionPort> Device<M> {
     }
 
     /// Sets the pressure advance on E: refused as [`Device::set_shaper`] is.
-    pub(super) fn set_advance(&mut self, k_us: u32, smooth_us: u32) -> Result<(), ErrorCode> {
-        let profile_hz = self.cfg.tick_hz >> SUB_SHIFT;
-        let adv = Advance::new(
-            f64::from(k_us) / 1e6,
-            f64::from(smooth_us) / 1e6,
-            profile_hz,
-        )
-        .ok_or(ErrorCode::OutOfRange)?;
+    pub(super) fn set_advance(&mut self, c: &AdvanceConfig) -> Result<(), ErrorCode> {
+        self.own_rate(c.profile_hz)?;
+        let adv = Advance::from_parts(c.half, c.gain).ok_or(ErrorCode::OutOfRange)?;
         if self.motion.shaping(|_, s| s.advance()) == adv {
             return Ok(());
         }

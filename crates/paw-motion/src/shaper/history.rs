@@ -71,6 +71,21 @@ impl Advance {
         })
     }
 
+    /// As the wire gives it: half the window (profile ticks) and the gain (2⁻¹⁶ per profile
+    /// tick), if the history holds the window (both 0: off).
+    pub fn from_parts(half: u16, gain: u32) -> Option<Self> {
+        if gain == 0 {
+            return Some(Self::OFF);
+        }
+        let fits = u32::from(half) >= SAMPLE && 2 * u32::from(half) <= MAX_DELAY;
+        fits.then_some(Self { half, gain })
+    }
+
+    /// Half the window, profile ticks, and the gain, 2⁻¹⁶ per profile tick (0, 0: off).
+    pub fn parts(&self) -> (u16, u32) {
+        (self.half, self.gain)
+    }
+
     /// Whether it advances E.
     pub fn is_on(&self) -> bool {
         self.gain != 0
