@@ -23,7 +23,7 @@ pub trait MotionPort {
     /// section, so keep `f` small (no planning in it).
     fn engine<R>(&mut self, f: impl FnOnce(&mut Engine, &mut dyn SegmentSource) -> R) -> R;
     /// Runs `f` with the engine and the axes' input shaping (a short critical section on an
-    /// MCU: setting taps reseats the history, 8 KiB of stores).
+    /// MCU: setting taps reseats the history, 10 KiB of stores).
     fn shaping<R>(&mut self, f: impl FnOnce(&mut Engine, &mut Shaping) -> R) -> R;
     /// Queues a segment for the interrupt.
     fn enqueue(&mut self, seg: Segment) -> Result<(), QueueFull>;

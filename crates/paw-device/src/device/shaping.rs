@@ -29,40 +29,50 @@ impl<M: MotionPort> Device<M> {
         }
         self.own_rate(c.profile_hz)?;
         let taps = Taps::from_parts(&c.impulses).ok_or(ErrorCode::OutOfRange)?;
-        if self.motion.shaping(|_, s| s.taps(k)) == taps {
-            return Ok(());
-        }
-        if !self.is_idle() {
-            return Err(ErrorCode::Busy);
-        }
-        // Refused where the taps and the pressure advance's delay overrun the history.
-        if self
-            .motion
-            .shaping(|e, s| s.set_taps(k, taps, &e.position()))
-        {
-            Ok(())
-        } else {
-            Err(ErrorCode::OutOfRange)
-        }
+        self.change(Change::Taps(k, taps))
     }
 
     /// Sets the pressure advance on E: refused as [`Device::set_shaper`] is.
     pub(super) fn set_advance(&mut self, c: &AdvanceConfig) -> Result<(), ErrorCode> {
         self.own_rate(c.profile_hz)?;
         let adv = Advance::from_parts(c.half, c.gain).ok_or(ErrorCode::OutOfRange)?;
-        if self.motion.shaping(|_, s| s.advance()) == adv {
+        self.change(Change::Advance(adv))
+    }
+
+    /// Makes `change` unless it changes nothing: only with the machine standing, and only
+    /// where the history holds it.
+    fn change(&mut self, change: Change) -> Result<(), ErrorCode> {
+        let same = self.motion.shaping(|_, s| match change {
+            Change::Taps(k, t) => s.taps(k) == t,
+            Change::Advance(a) => s.advance() == a,
+        });
+        if same {
             return Ok(());
         }
         if !self.is_idle() {
             return Err(ErrorCode::Busy);
         }
-        if self
-            .motion
-            .shaping(|e, s| s.set_advance(adv, &e.position()))
-        {
+        let made = self.motion.shaping(|e, s| {
+            let x = e.position();
+            match change {
+                Change::Taps(k, t) => s.set_taps(k, t, &x),
+                Change::Advance(a) => s.set_advance(a, &x),
+            }
+        });
+        // Refused where the taps and the pressure advance's delay overrun the history.
+        if made {
             Ok(())
         } else {
             Err(ErrorCode::OutOfRange)
         }
     }
+}
+
+/// What a shaping command changes.
+#[derive(Clone, Copy)]
+enum Change {
+    /// One axis' taps.
+    Taps(usize, Taps),
+    /// The pressure advance.
+    Advance(Advance),
 }

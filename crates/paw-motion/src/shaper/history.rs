@@ -139,6 +139,13 @@ fn delayed(ring: &[i64; HISTORY], now: u32, d: u32) -> i64 {
     s0.wrapping_add(s1.wrapping_sub(s0).wrapping_mul(f) >> SAMPLE_SHIFT)
 }
 
+/// Every sample of `ring` at `x` (one copy of the unrolled loop for every ring: code size on
+/// the boards).
+#[inline(never)]
+fn fill(ring: &mut [i64; HISTORY], x: i64) {
+    ring.fill(x);
+}
+
 /// `a − b` in 2⁻²⁴ steps, within ±2²² steps (a bound only a corrupt history reaches): times a
 /// weight below 2¹⁷ it stays within 63 bits.
 fn apart(a: i64, b: i64) -> i64 {
@@ -269,11 +276,12 @@ impl Shape for Shaping {
         axes && (!self.advance.is_on() || self.calm[EXTRUDED] > 2 * base + SAMPLE)
     }
 
+    #[inline(never)]
     fn reseat(&mut self, x: &[i64; AXES]) {
         for (ring, &x) in self.ring.iter_mut().zip(x) {
-            *ring = [x; HISTORY];
+            fill(ring, x);
         }
-        self.ring[EXTRUDED] = [self.extruded; HISTORY];
+        fill(&mut self.ring[EXTRUDED], self.extruded);
         self.last = *x;
         self.calm = [u32::MAX; AXES + 1];
     }
