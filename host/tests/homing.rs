@@ -214,6 +214,37 @@ fn g38_2_reports_contact_at_the_surface_within_one_step_and_stops_past_it() {
     );
 }
 
+#[test]
+fn with_z_shaped_and_pressure_advance_a_probe_still_reports_contact_where_the_probe_closed() {
+    // MZV on Z at 40 Hz (its last impulse 19 ms after the first) and every axis 10 ms late for
+    // the pressure advance: the machine runs on past the contact by up to F × 29 ms (48 µm at
+    // F100) more, but the contact is where the probe closed, within a step.
+    let shaped = format!(
+        "pressure_advance = 0.04\n{}",
+        MACHINE.replace(
+            "[axis.z]\n",
+            "[axis.z]\nshaper = \"mzv\"\nshaper_freq_hz = 40.0\n"
+        )
+    );
+    let (_, result) = contact(&shaped, "G38.2 Z-20 F100\n");
+    assert!(result.contact);
+    assert!(
+        (result.position[2] + 7_250).abs() <= 3,
+        "{:?}",
+        result.position
+    );
+    let (r, b) = run(&shaped, "G38.2 Z-20 F100\nG91 G1 Z5 F600\n");
+    let (s, _) = r.unwrap();
+    // Five up from where it stood after the probe's stop and the shaping's tail: the report
+    // is the pins' position, so nothing ran after the status that planned the move.
+    assert_eq!(i64::from(s.steps[2]), b.pins.position[2]);
+    let stood_um = s.position[2] - 5_000;
+    assert!(
+        (-7_250 - 150..-7_250).contains(&stood_um),
+        "stood at {stood_um} µm after the probe"
+    );
+}
+
 /// The probe result a job's last probing move reported.
 fn contact(cfg_text: &str, gcode: &str) -> (Status, paw_proto::msg::ProbeResult) {
     let cfg = MachineConfig::from_toml("paw.toml", cfg_text).unwrap();

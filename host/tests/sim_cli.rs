@@ -260,3 +260,71 @@ fn an_arm_on_dc_joints_sent_to_paw_sim_shows_each_joints_loop_in_paw_status() {
         "joint 3 is not configured: {text}"
     );
 }
+
+#[test]
+fn the_trace_of_a_resonant_machine_shows_the_shaped_axis_still_and_the_other_ringing() {
+    // X and Y ring at 42 Hz behind their motors; only X is shaped (MZV). 640 steps/mm, so a
+    // step (1.6 µm) is far below the ringing measured. Each move is followed by a dwell.
+    let dir = std::env::temp_dir().join(format!("paw-resonant-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let cfg = dir.join("paw.toml");
+    std::fs::write(
+        &cfg,
+        "[axis.x]\nsteps_per_mm = 640.0\nmax_accel = 5000.0\nshaper = \"mzv\"\n\
+         shaper_freq_hz = 42.0\nshaper_damping = 0.08\n\
+         [axis.y]\nsteps_per_mm = 640.0\nmax_accel = 5000.0\n\
+         [sim]\nresonance = { x = { freq_hz = 42.0, damping = 0.08 }, \
+         y = { freq_hz = 42.0, damping = 0.08 } }\n",
+    )
+    .unwrap();
+    let gcode = dir.join("moves.gcode");
+    std::fs::write(&gcode, "G1 X20 F3600\nG4 P300\nG1 Y20\nG4 P300\n").unwrap();
+    let trace = dir.join("trace.csv");
+    let (cfg, trace_s) = (cfg.to_str().unwrap(), trace.to_str().unwrap());
+    let sim = Sim::start(&["--seconds", "10", "--config", cfg, "--trace", trace_s]);
+    let out = paw(&[
+        "send",
+        gcode.to_str().unwrap(),
+        "--port",
+        &sim.path,
+        "--config",
+        cfg,
+        "--quiet",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    sim.wait();
+    let text = std::fs::read_to_string(&trace).unwrap();
+    // The motor's position from its steps, the carriage's from its rows, both in steps.
+    let swing = |axis: &str| {
+        let (mut motor, mut last_step, mut rows) = (0i64, 0u64, Vec::new());
+        for line in text.lines().skip(1) {
+            let mut f = line.split(',');
+            let (tick, ch, v) = (f.next().unwrap(), f.next().unwrap(), f.next().unwrap());
+            let tick: u64 = tick.parse().unwrap();
+            if ch == axis {
+                motor += v.parse::<i64>().unwrap();
+                last_step = tick;
+            } else if ch == format!("carriage_{axis}") {
+                rows.push((tick, v.parse::<f64>().unwrap(), motor));
+            }
+        }
+        assert_eq!(motor, 12_800, "{axis} ends on its exact step");
+        // The ring-down from 5 to 200 ms after the motor's last step, in µm.
+        let t = |ms: u64| last_step + ms * 200;
+        rows.iter()
+            .filter(|r| r.0 >= t(5) && r.0 <= t(200))
+            .map(|r| (r.1 - r.2 as f64).abs() / 640.0 * 1000.0)
+            .fold(0.0, f64::max)
+    };
+    let (x, y) = (swing("x"), swing("y"));
+    println!(
+        "ring-down from the trace: X (shaped) {x:.2} µm, Y {y:.2} µm: {:.0}x",
+        y / x
+    );
+    assert!(y > 20.0, "unshaped Y rings by {y} µm");
+    assert!(y / x >= 20.0, "shaped X rings by {x} µm against Y's {y}");
+}
