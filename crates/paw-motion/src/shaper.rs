@@ -81,8 +81,8 @@ const EI_TOLERANCE: f64 = 0.05;
 const TWO_HUMP_A1: f64 = 0.159_797_202_155_408_05;
 
 /// `e^x` for `x ≤ 0` from additions, multiplications, divisions and exact conversions only, so
-/// that the board and the host (whose libm `exp` may differ in the last place) compute the
-/// same bits, the same weights and the same steps.
+/// that every host (whose libms' `exp` may differ in the last place) works out the same
+/// weights, and so the same steps and trace.
 pub fn exp(x: f64) -> f64 {
     if !(x > -700.0) {
         return 0.0;
