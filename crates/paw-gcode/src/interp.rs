@@ -587,7 +587,7 @@ fn too_many(cols: [usize; 4]) -> (usize, String) {
     )
 }
 
-/// An arc's moves, made one chord at a time as it is planned: what [`linear`] makes of each
+/// An arc's moves, made one chord at a time as it is planned: what `linear` makes of each
 /// chord, the arc having been checked whole first.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ArcMoves {

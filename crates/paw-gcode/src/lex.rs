@@ -35,7 +35,7 @@ impl fmt::Display for GcodeError {
 /// The longest piece of the input an error message quotes; longer ones are cut with `…`.
 const QUOTE: usize = 24;
 
-/// `text` for an error message: control characters escaped, at most [`QUOTE`] characters.
+/// `text` for an error message: control characters escaped, at most `QUOTE` characters.
 pub fn quote(text: &str) -> String {
     let mut out: String = text
         .chars()

@@ -1,5 +1,5 @@
 //! Where a stream's steps come from: a [`Job`] planned in memory, or a program planned as it
-//! is read ([`crate::program::FileSteps`]). The stream asks for one step at a time and says
+//! is read ([`crate::feed::FileSteps`]). The stream asks for one step at a time and says
 //! where each probing move stopped, so the rest can be planned from there.
 
 use std::borrow::Cow;

@@ -695,7 +695,7 @@ impl Engine {
 
     /// Raises the alarm for the main loop (a homing cycle that failed, on `switches`): as a
     /// tripped hard limit, no motion until unlocked; the next tick halts the outputs
-    /// ([`Engine::halt`]: the main loop has no pins).
+    /// (`Engine::halt`: the main loop has no pins).
     pub fn raise_alarm(&mut self, switches: u16) {
         self.current = None;
         self.state = EngineState::Alarm;
