@@ -246,11 +246,13 @@ impl Shape for Shaping {
             // Σ wᵢ (x(t − dᵢ) − x(t)), in 2⁻²⁴ steps times the weights' 2⁻¹⁶; a tap at delay
             // 0 adds nothing. The weights sum to one, so the axis stands where it is planned.
             let mut acc: i64 = 0;
-            for i in 0..taps.len().min(super::MAX_IMPULSES) {
-                let d = u32::from(taps.delays()[i]) + base;
+            // The fixed arrays indexed below their length: no bounds check, no panic path.
+            let n = usize::from(taps.n).min(super::MAX_IMPULSES);
+            for (&w, &d) in taps.weight[..n].iter().zip(&taps.delay[..n]) {
+                let d = u32::from(d) + base;
                 if d != 0 {
                     let d = apart(delayed(ring, now, d), x[k]);
-                    acc = acc.wrapping_add(d.wrapping_mul(i64::from(taps.weights()[i])));
+                    acc = acc.wrapping_add(d.wrapping_mul(i64::from(w)));
                 }
             }
             out[k] = x[k].wrapping_add(acc >> (WEIGHT_BITS - 8));
