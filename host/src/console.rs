@@ -48,7 +48,7 @@ pub fn run(
             .claim(&mut client, &AtomicBool::new(false))?
             .position,
     );
-    for c in job::configure(&cfg) {
+    for c in job::configure(&cfg, info.tick_hz) {
         client.send(c, t)?;
     }
     println!("paw console on {}: {HELP}", board.port);

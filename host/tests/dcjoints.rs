@@ -417,7 +417,7 @@ fn a_feed_hold_stops_a_dc_joint_with_the_steppers_and_the_resume_finishes_both_t
     };
     let (mut client, stop, h) = board(opts);
     client.connect(T).unwrap();
-    for c in paw_gcode::job::configure(&cfg) {
+    for c in paw_gcode::job::configure(&cfg, paw_host::SIM_TICK_HZ) {
         client.send(c, T).unwrap();
     }
     client

@@ -295,7 +295,7 @@ fn a_queued_command_sent_during_a_cycle_is_refused_as_busy() {
     let cfg = MachineConfig::from_toml("paw.toml", MACHINE).unwrap();
     let (mut client, stop, h) = common::sim_machine(false, false, None, cfg.sim);
     let t = Duration::from_secs(10);
-    for c in job::configure(&cfg) {
+    for c in job::configure(&cfg, SIM_TICK_HZ) {
         client.send(c, t).unwrap();
     }
     let probe = job_of(&cfg, "G38.2 Z-20 F100\n").commands().pop().unwrap();

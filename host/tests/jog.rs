@@ -36,7 +36,7 @@ fn holding_right_for_a_second_at_10_mm_s_jogs_10_mm_and_stops_on_release() {
     let mut client = Client::new(host);
     let t = Duration::from_secs(10);
     client.connect(t).unwrap();
-    for c in paw_gcode::job::configure(&MachineConfig::default()) {
+    for c in paw_gcode::job::configure(&MachineConfig::default(), paw_host::SIM_TICK_HZ) {
         client.send(c, t).unwrap();
     }
     for c in cmds {

@@ -187,7 +187,7 @@ impl<T: Transport> Machine<T> {
     /// `cfg`'s default modes.
     fn configure(&mut self, cfg: &MachineConfig) -> Result<(), ClientError> {
         let t = Duration::from_secs(5);
-        for c in job::configure(cfg) {
+        for c in job::configure(cfg, self.tick_hz) {
             self.client.send(c, t)?;
         }
         let s = self.client.status(t)?;
@@ -383,7 +383,7 @@ impl<T: Transport> Machine<T> {
         self.client.alarm = None;
         let cfg = self.interp.config().clone();
         let t = Duration::from_secs(5);
-        for c in job::configure(&cfg) {
+        for c in job::configure(&cfg, self.tick_hz) {
             self.client.send(c, t)?;
         }
         self.refused = self.client.errors.len();
@@ -454,7 +454,7 @@ impl<T: Transport> Machine<T> {
     /// Writes a setting change into the interpreter and the board.
     pub fn set_config(&mut self, cfg: MachineConfig) -> Result<(), ClientError> {
         let t = Duration::from_secs(5);
-        for c in job::configure(&cfg) {
+        for c in job::configure(&cfg, self.tick_hz) {
             self.client.send(c, t)?;
         }
         self.interp.set_config(cfg.clone());

@@ -101,9 +101,10 @@ impl Job {
     }
 }
 
-/// The four `ConfigureAxis` commands for a configuration, which switches are hard limits, and
-/// the link watchdog when `host_timeout_ms` sets one.
-pub fn configure(cfg: &MachineConfig) -> Vec<Command> {
+/// The four `ConfigureAxis` commands for a configuration, the shaping and pressure advance in
+/// the fixed point of a board ticking at `tick_hz`, which switches are hard limits, and the
+/// link watchdog when `host_timeout_ms` sets one.
+pub fn configure(cfg: &MachineConfig, tick_hz: u32) -> Vec<Command> {
     cfg.axes
         .iter()
         .enumerate()
@@ -123,7 +124,7 @@ pub fn configure(cfg: &MachineConfig) -> Vec<Command> {
                 dual_edge: a.dual_edge,
             })
         })
-        .chain(crate::shaping::commands(cfg))
+        .chain(crate::shaping::commands(cfg, tick_hz))
         .chain(std::iter::once(Command::HardLimits {
             mask: cfg.limit_mask(),
         }))
@@ -137,7 +138,7 @@ pub fn configure(cfg: &MachineConfig) -> Vec<Command> {
 /// timing).
 pub fn build(prog: &Program, cfg: &MachineConfig, tick_hz: u32) -> Job {
     let mut job = Job::default();
-    for c in configure(cfg) {
+    for c in configure(cfg, tick_hz) {
         job.push(Step::Send(c, None), 0);
     }
     // Every run of moves is planned as it would be whole.

@@ -101,8 +101,9 @@ pub(crate) fn from_keys(
     Ok(Some(s))
 }
 
-/// The boards' profile rate (their 200 kHz step tick, eighth ticks): what the shapers' and the
-/// pressure advance's delays are checked against here, as the board checks them again.
+/// The profile rate a configuration's shapers and pressure advance are checked at: the
+/// fastest board's (200 kHz ticks, an eighth of them), whose history is the shortest in time —
+/// a board ticking slower holds longer delays. The commands are worked out at each board's own.
 pub const BOARD_PROFILE_HZ: u32 = 25_000;
 
 /// Every axis' shaper and the pressure advance together within the board's history (its
@@ -152,10 +153,10 @@ pub(crate) fn check(name: &str, s: &AxisShaper) -> Result<(), ConfigError> {
 }
 
 /// The pressure advance's `Command::PressureAdvance`, then each axis' `Command::Shaper`, for a
-/// configuration (shaping off where it has none), in the fixed point of a board whose profile
-/// rate is [`BOARD_PROFILE_HZ`] (a board of another rate refuses them).
-pub fn commands(cfg: &MachineConfig) -> impl Iterator<Item = Command> + '_ {
-    let hz = BOARD_PROFILE_HZ;
+/// configuration (shaping off where it has none), in the fixed point of a board ticking at
+/// `tick_hz` (its profile rate an eighth of it).
+pub fn commands(cfg: &MachineConfig, tick_hz: u32) -> impl Iterator<Item = Command> + '_ {
+    let hz = tick_hz >> paw_motion::SUB_SHIFT;
     let (half, gain) = Advance::new(cfg.pressure_advance, cfg.pressure_advance_smooth_s, hz)
         .unwrap_or(Advance::OFF)
         .parts();

@@ -234,7 +234,7 @@ impl<R: BufRead> Planner<R> {
         let mut interp = Interpreter::new(&lines.name, cfg, start);
         interp.set_probes(probes);
         interp.set_lazy_arcs(true);
-        let pending = configure(cfg)
+        let pending = configure(cfg, tick_hz)
             .into_iter()
             .map(|c| Event::Step(Step::Send(c, None), 0))
             .collect();

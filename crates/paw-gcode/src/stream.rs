@@ -232,7 +232,7 @@ impl Streamer {
             Op::Configure(c) => {
                 self.cfg = (**c).clone();
                 self.caps = lookahead::Caps::of(&self.cfg, self.tick_hz);
-                for c in configure(&self.cfg) {
+                for c in configure(&self.cfg, self.tick_hz) {
                     self.out.push_back(step(Step::Send(c, None)));
                 }
             }

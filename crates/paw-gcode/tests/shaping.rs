@@ -141,7 +141,7 @@ fn the_config_keys_set_the_shapers_and_the_advance_and_the_board_is_sent_them() 
         (y.kind, y.freq_hz, y.damping),
         (ShaperKind::TwoHumpEi, 55.5, 0.1)
     );
-    let sent: Vec<Command> = job::configure(&cfg)
+    let sent: Vec<Command> = job::configure(&cfg, 200_000)
         .into_iter()
         .filter(|c| matches!(c, Command::Shaper(_) | Command::PressureAdvance { .. }))
         .collect();
@@ -175,6 +175,18 @@ fn the_config_keys_set_the_shapers_and_the_advance_and_the_board_is_sent_them() 
         panic!()
     };
     assert!(s.impulses.is_empty(), "X: off");
+    // For a board ticking at 100 kHz (the RP2040's), at its own 12.5 kHz profile rate.
+    let slow = job::configure(&cfg, 100_000);
+    let Some(Command::Shaper(s)) = slow
+        .iter()
+        .filter(|c| matches!(c, Command::Shaper(_)))
+        .nth(1)
+    else {
+        panic!()
+    };
+    let taps = Taps::for_axis(ShaperKind::TwoHumpEi, 55.5, 0.1, 12_500).unwrap();
+    assert_eq!(s.profile_hz, 12_500);
+    assert_eq!(Taps::from_parts(&s.impulses), Some(taps));
 }
 
 #[test]

@@ -16,7 +16,7 @@ fn mdi_lines_keep_their_modes_and_a_refused_line_moves_nothing_and_changes_no_mo
     let (mut client, stop, h) = common::sim_board(false, false);
     client.connect(Duration::from_secs(5)).unwrap();
     let t = Duration::from_secs(3);
-    for c in job::configure(&cfg) {
+    for c in job::configure(&cfg, paw_host::SIM_TICK_HZ) {
         client.send(c, t).unwrap();
     }
     let mut mdi = Mdi::new(&cfg, [0.0; 4], SIM_TICK_HZ);

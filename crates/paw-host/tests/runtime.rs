@@ -33,8 +33,17 @@ fn halted() -> ! {
 
 /// A board as the firmware builds it, on the host: statics leaked instead of declared.
 fn serve_split<T: Transport + Send + 'static>(
+    io: T,
+    stop: Arc<AtomicBool>,
+) -> thread::JoinHandle<RecordingPins> {
+    serve_split_at(io, stop, SIM_TICK_HZ)
+}
+
+/// [`serve_split`] for a board ticking at `tick_hz`.
+fn serve_split_at<T: Transport + Send + 'static>(
     mut io: T,
     stop: Arc<AtomicBool>,
+    tick_hz: u32,
 ) -> thread::JoinHandle<RecordingPins> {
     thread::spawn(move || {
         let engine: &'static EngineCell = Box::leak(Box::new(Mutex::new(RefCell::new(None))));
@@ -42,7 +51,7 @@ fn serve_split<T: Transport + Send + 'static>(
             Box::leak(Box::new(Mutex::new(RefCell::new(None))));
         let queue: &'static mut SegmentQueue = Box::leak(Box::new(SegmentQueue::new()));
         let cfg = DeviceConfig {
-            tick_hz: SIM_TICK_HZ,
+            tick_hz,
             firmware: (0, 1, 0),
             drivers: SIM_DRIVERS,
         };
@@ -134,4 +143,39 @@ fn a_tick_before_the_runtime_is_set_up_calls_the_boards_halt_instead_of_skipping
     let why = r.expect_err("an empty cell must halt the board");
     let msg = why.downcast_ref::<&str>().copied().unwrap_or_default();
     assert!(msg.contains("halted the board"), "{msg}");
+}
+
+#[test]
+fn a_board_ticking_at_the_rp2040s_100_khz_takes_the_shaping_worked_out_for_its_rate_only() {
+    // 2-hump EI on X and Y, pressure advance on E: the host works the fixed point out at the
+    // board's own profile rate (12.5 kHz here), and a board refuses one counted at another.
+    let cfg = MachineConfig::from_toml(
+        "m.toml",
+        "pressure_advance = 0.04\n[axis.x]\nshaper = \"2hump_ei\"\nshaper_freq_hz = 42.0\n\
+         [axis.y]\nshaper = \"2hump_ei\"\nshaper_freq_hz = 42.0\n",
+    )
+    .unwrap();
+    let prog = paw_gcode::parse_program("t.gcode", "M83\nG1 X10 Y5 E1 F3000\nG1 X0 E1\n", &cfg);
+    let run = |built_for: u32| {
+        let job = job::build(&prog, &cfg, built_for);
+        let (host, dev) = memory_pair();
+        let stop = Arc::new(AtomicBool::new(false));
+        let h = serve_split_at(dev, stop.clone(), 100_000);
+        let mut client = Client::new(host);
+        client.connect(Duration::from_secs(10)).unwrap();
+        let r = stream(&mut client, &job, &Silent, &AtomicBool::new(false));
+        stop.store(true, Ordering::Relaxed);
+        (r, h.join().unwrap())
+    };
+    let (r, pins) = run(100_000);
+    let (s, _) = r.unwrap();
+    // X back to 0, Y at 5 mm (80 steps/mm): every step on the pins, none refused.
+    assert_eq!(s.steps[..2], [0, 400]);
+    assert_eq!(pins.position[..2], [0, 400]);
+    match run(SIM_TICK_HZ).0 {
+        Err(paw_host::SessionError::Refused { code, .. }) => {
+            assert_eq!(code, paw_proto::msg::ErrorCode::OutOfRange);
+        }
+        other => panic!("a 200 kHz board's shaping on a 100 kHz board: {other:?}"),
+    }
 }
