@@ -265,8 +265,7 @@ fn an_arm_on_dc_joints_sent_to_paw_sim_shows_each_joints_loop_in_paw_status() {
 fn the_trace_of_a_resonant_machine_shows_the_shaped_axis_still_and_the_other_ringing() {
     // X and Y ring at 42 Hz behind their motors; only X is shaped (MZV). 640 steps/mm, so a
     // step (1.6 µm) is far below the ringing measured. Each move is followed by a dwell.
-    let dir = std::env::temp_dir().join(format!("paw-resonant-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = common::scratch("resonant");
     let cfg = dir.join("paw.toml");
     std::fs::write(
         &cfg,
@@ -281,7 +280,8 @@ fn the_trace_of_a_resonant_machine_shows_the_shaped_axis_still_and_the_other_rin
     std::fs::write(&gcode, "G1 X20 F3600\nG4 P300\nG1 Y20\nG4 P300\n").unwrap();
     let trace = dir.join("trace.csv");
     let (cfg, trace_s) = (cfg.to_str().unwrap(), trace.to_str().unwrap());
-    let sim = Sim::start(&["--seconds", "10", "--config", cfg, "--trace", trace_s]);
+    // Served until the trace holds the whole ring-down, however slow this machine is.
+    let sim = Sim::start(&["--seconds", "3600", "--config", cfg, "--trace", trace_s]);
     let out = paw(&[
         "send",
         gcode.to_str().unwrap(),
@@ -296,8 +296,34 @@ fn the_trace_of_a_resonant_machine_shows_the_shaped_axis_still_and_the_other_rin
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    sim.wait();
-    let text = std::fs::read_to_string(&trace).unwrap();
+    // The board is idle once `paw send` is done (the last dwell ran in board time): the trace
+    // then has every row up to it, written out within a round of the serve loop.
+    let done = |t: &str| {
+        let y_steps = t.lines().filter(|l| l.ends_with(",y,1")).count();
+        let last_row = t
+            .lines()
+            .last()
+            .and_then(|l| l.split(',').next()?.parse::<u64>().ok());
+        let last_y = t.lines().filter(|l| l.ends_with(",y,1")).last();
+        let last_y = last_y.and_then(|l| l.split(',').next()?.parse::<u64>().ok());
+        y_steps == 12_800
+            && last_row
+                .zip(last_y)
+                .is_some_and(|(r, y)| r >= y + 200 * 200)
+    };
+    let started = std::time::Instant::now();
+    let text = loop {
+        let t = std::fs::read_to_string(&trace).unwrap_or_default();
+        if done(&t) {
+            break t;
+        }
+        assert!(
+            started.elapsed() < std::time::Duration::from_secs(120),
+            "the trace never held the ring-down"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    };
+    drop(sim);
     // The motor's position from its steps, the carriage's from its rows, both in steps.
     let swing = |axis: &str| {
         let (mut motor, mut last_step, mut rows) = (0i64, 0u64, Vec::new());

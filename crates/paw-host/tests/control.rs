@@ -36,6 +36,11 @@ impl Run {
     /// `gcode` on a board whose buttons are pressed at `presses` (button, s of board time);
     /// the request tick is the first press's.
     fn pressed(gcode: &str, presses: &[(u16, f64)]) -> Self {
+        Self::pressed_in(&MachineConfig::default(), gcode, presses)
+    }
+
+    /// [`Run::pressed`] on the machine `cfg`.
+    fn pressed_in(cfg: &MachineConfig, gcode: &str, presses: &[(u16, f64)]) -> Self {
         let at: Vec<(u16, u64)> = presses
             .iter()
             .map(|&(b, s)| (b, (s * f64::from(SIM_TICK_HZ)) as u64))
@@ -46,7 +51,7 @@ impl Run {
                 board.pins.press(button, tick);
             }
         });
-        let mut r = Self::on(b, gcode, &[]);
+        let mut r = Self::configured(b, cfg, gcode, &[]);
         r.request = first;
         r
     }
@@ -140,6 +145,21 @@ impl Run {
             (MachineState::Idle, 0)
         );
         assert!(self.last_step() <= self.request + ticks(50.0 + braking_ms(v)));
+        self.assert_within_the_acceleration_limit();
+        self.assert_position_is_the_report();
+    }
+
+    /// A hold at the request and a start 1 s later on `G1 X20`: X stood from `stood` ms after
+    /// the hold to the start, moved again by `moving` ms, ended on its target, within the
+    /// acceleration limit, every step accounted for.
+    fn assert_held_then_resumed(&self, stood: f64, moving: f64) {
+        assert!(!self.interrupted);
+        assert_eq!(self.status.steps[0], 20 * 80, "the move ends on its target");
+        let x = self.x();
+        let at = |ms: f64| x[(self.request + ticks(ms)) as usize];
+        // Standing between the hold's stop and the start.
+        assert_eq!(at(stood), at(990.0));
+        assert!(at(moving) > at(990.0));
         self.assert_within_the_acceleration_limit();
         self.assert_position_is_the_report();
     }
@@ -307,18 +327,7 @@ fn the_estop_button_stops_the_pulses_and_the_spindle_in_the_profile_tick_it_clos
 fn the_hold_and_start_buttons_hold_at_the_limit_and_resume_to_the_exact_end() {
     use paw_hal::switch::{CYCLE_START, FEED_HOLD};
     let r = Run::pressed("G1 X20 F600\n", &[(FEED_HOLD, 0.5), (CYCLE_START, 1.5)]);
-    assert!(!r.interrupted);
-    assert_eq!(r.status.steps[0], 20 * 80, "the move ends on its target");
-    let x = r.x();
-    // Standing between the hold's stop and the start.
-    let stood = ticks(50.0 + braking_ms(10.0));
-    assert_eq!(
-        x[(r.request + stood) as usize],
-        x[(r.request + ticks(990.0)) as usize]
-    );
-    assert!(x[(r.request + ticks(1050.0)) as usize] > x[(r.request + ticks(990.0)) as usize]);
-    r.assert_within_the_acceleration_limit();
-    r.assert_position_is_the_report();
+    r.assert_held_then_resumed(50.0 + braking_ms(10.0), 1050.0);
 }
 
 #[test]
@@ -376,29 +385,11 @@ fn with_x_shaped_an_estop_still_stops_the_pulses_within_50_ms() {
 #[test]
 fn with_x_shaped_a_hold_stands_after_the_braking_and_the_shapers_tail_and_resumes_exactly() {
     use paw_hal::switch::{CYCLE_START, FEED_HOLD};
-    let b = Clocked::with(|board| {
-        board.pins.press(FEED_HOLD, ticks(500.0));
-        board.pins.press(CYCLE_START, ticks(1500.0));
-    });
-    let mut r = Run::configured(b, &shaped(), "G1 X20 F600\n", &[]);
-    r.request = ticks(500.0);
-    assert!(!r.interrupted);
-    assert_eq!(
-        r.status.steps[0],
-        20 * 80,
-        "the move ends on its target step"
-    );
-    let x = r.x();
-    // The stop is shaped like any motion: it stands once the braking and the tail have run.
-    let stood = ticks(50.0 + braking_ms(10.0) + SHAPED_MS);
-    assert_eq!(
-        x[(r.request + stood) as usize],
-        x[(r.request + ticks(990.0)) as usize]
-    );
-    assert!(x[(r.request + ticks(1100.0)) as usize] > x[(r.request + ticks(990.0)) as usize]);
-    // A weighted mean of accelerations within the limit is within it.
-    r.assert_within_the_acceleration_limit();
-    r.assert_position_is_the_report();
+    let presses = [(FEED_HOLD, 0.5), (CYCLE_START, 1.5)];
+    let r = Run::pressed_in(&shaped(), "G1 X20 F600\n", &presses);
+    // The stop is shaped like any motion: it stands once the braking and the tail have run,
+    // and a weighted mean of accelerations within the limit is within it.
+    r.assert_held_then_resumed(50.0 + braking_ms(10.0) + SHAPED_MS, 1100.0);
 }
 
 #[test]

@@ -5,7 +5,7 @@
 
 use paw_hal::AXES;
 use paw_motion::shaper::{Advance, Taps};
-use paw_motion::{MotionPort, SUB_SHIFT};
+use paw_motion::MotionPort;
 use paw_proto::msg::{AdvanceConfig, ErrorCode, ShaperConfig};
 
 use super::Device;
@@ -13,7 +13,7 @@ use super::Device;
 impl<M: MotionPort> Device<M> {
     /// Whether fixed point counted at `profile_hz` is this board's.
     fn own_rate(&self, profile_hz: u32) -> Result<(), ErrorCode> {
-        if profile_hz == self.cfg.tick_hz >> SUB_SHIFT {
+        if profile_hz == self.engine.profile_hz() {
             Ok(())
         } else {
             Err(ErrorCode::OutOfRange)

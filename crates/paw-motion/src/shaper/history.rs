@@ -61,14 +61,12 @@ impl Advance {
             return Some(Self::OFF);
         }
         let half = (smooth_s * hz / 2.0).round();
-        if !(half >= f64::from(SAMPLE) && 2.0 * half <= f64::from(MAX_DELAY)) {
+        if !(half <= f64::from(MAX_DELAY)) {
             return None;
         }
         let gain = (k_s * hz / (2.0 * half) * f64::from(1u32 << WEIGHT_BITS)).round();
-        Some(Self {
-            half: half as u16,
-            gain: gain as u32,
-        })
+        // The window's bounds are the wire's: one rule for both.
+        Self::from_parts(half as u16, gain as u32)
     }
 
     /// As the wire gives it: half the window (profile ticks) and the gain (2⁻¹⁶ per profile
@@ -117,6 +115,9 @@ pub struct Shaping {
     now: u32,
     /// Profile ticks each channel has stood still (saturating).
     calm: [u32; AXES + 1],
+    /// Whether, as of the last profile tick, every channel has stood for its last delay
+    /// ([`Shape::settled`], worked out once a tick).
+    still: bool,
     /// The planned positions of the last profile tick, and E's extrusion so far (2⁻³² steps).
     last: [i64; AXES],
     extruded: i64,
@@ -161,6 +162,7 @@ impl Shaping {
             ring: [[0; HISTORY]; AXES + 1],
             now: 0,
             calm: [u32::MAX; AXES + 1],
+            still: true,
             last: [0; AXES],
             extruded: 0,
         }
@@ -206,7 +208,7 @@ impl Shaping {
 
 impl Shape for Shaping {
     fn shape(&mut self, x: &[i64; AXES]) -> [i64; AXES] {
-        if *x == self.last && self.settled() {
+        if *x == self.last && self.still {
             // Everything stands and the history reads `x` as far back as it looks: time stands
             // still for it too, so where the samples fall in the next move does not depend on
             // how long the machine stood (a simulation skips those ticks, a board runs them).
@@ -266,16 +268,12 @@ impl Shape for Shaping {
             let lead = lead.clamp(-(1 << 62), 1 << 62) as i64;
             out[3] = out[3].wrapping_add(lead);
         }
+        self.still = self.stands();
         out
     }
 
     fn settled(&self) -> bool {
-        let base = self.advance.delay();
-        let axes = (0..AXES).all(|k| {
-            let span = self.taps[k].span() + base;
-            span == 0 || self.calm[k] > span + SAMPLE
-        });
-        axes && (!self.advance.is_on() || self.calm[EXTRUDED] > 2 * base + SAMPLE)
+        self.still
     }
 
     #[inline(never)]
@@ -286,5 +284,19 @@ impl Shape for Shaping {
         fill(&mut self.ring[EXTRUDED], self.extruded);
         self.last = *x;
         self.calm = [u32::MAX; AXES + 1];
+        self.still = true;
+    }
+}
+
+impl Shaping {
+    /// Whether every channel has stood for its last delay (and so each axis stands where it
+    /// is planned).
+    fn stands(&self) -> bool {
+        let base = self.advance.delay();
+        let axes = (0..AXES).all(|k| {
+            let span = self.taps[k].span() + base;
+            span == 0 || self.calm[k] > span + SAMPLE
+        });
+        axes && (!self.advance.is_on() || self.calm[EXTRUDED] > 2 * base + SAMPLE)
     }
 }
