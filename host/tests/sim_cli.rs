@@ -300,12 +300,9 @@ fn the_trace_of_a_resonant_machine_shows_the_shaped_axis_still_and_the_other_rin
     // then has every row up to it, written out within a round of the serve loop.
     let done = |t: &str| {
         let y_steps = t.lines().filter(|l| l.ends_with(",y,1")).count();
-        let last_row = t
-            .lines()
-            .last()
-            .and_then(|l| l.split(',').next()?.parse::<u64>().ok());
-        let last_y = t.lines().filter(|l| l.ends_with(",y,1")).last();
-        let last_y = last_y.and_then(|l| l.split(',').next()?.parse::<u64>().ok());
+        let tick = |l: &str| l.split(',').next()?.parse::<u64>().ok();
+        let last_row = t.lines().next_back().and_then(tick);
+        let last_y = t.lines().rfind(|l| l.ends_with(",y,1")).and_then(tick);
         y_steps == 12_800
             && last_row
                 .zip(last_y)
