@@ -117,7 +117,8 @@ fn a_streamed_file_ends_on_the_steps_and_checksum_of_the_whole_plan_within_64_mb
     let old = paw_gcode::job::build(&prog, &cfg, paw_host::SIM_TICK_HZ);
     let s = paw_host::simulate(&old).unwrap();
     assert_eq!(r["moves"].as_u64(), Some(old.moves().count() as u64));
-    assert_eq!(r["starved"], 0, "the board never waited for the host");
+    assert_eq!(r["starved"], 0, "the streamed board starved");
+    assert_eq!(s.starved, 0, "the whole plan's board starved");
     assert_eq!(
         r["trace_checksum"].as_u64(),
         Some(u64::from(s.trace_checksum))

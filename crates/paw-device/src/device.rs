@@ -82,6 +82,9 @@ pub struct Device<M: MotionPort = LocalMotion> {
     buttons_closed: u16,
     /// The DC joints' loops.
     joints: crate::joints::Joints,
+    /// Pending moves are converted only in the main loop's own [`Device::service`] calls,
+    /// not in those `receive` and `poll_transmit` make ([`Device::feed_only_in_service`]).
+    feed_in_service_only: bool,
 }
 
 impl<M: MotionPort> core::fmt::Debug for Device<M> {
@@ -169,6 +172,7 @@ impl<M: MotionPort> Device<M> {
             buttons_wired: 0,
             buttons_closed: 0,
             joints: crate::joints::Joints::new(cfg.tick_hz, cfg.tick_hz >> paw_motion::SUB_SHIFT),
+            feed_in_service_only: false,
         }
     }
 
@@ -255,11 +259,31 @@ impl<M: MotionPort> Device<M> {
     /// Main-loop housekeeping: feeds the engine from the pending queue, reports finished
     /// moves, pushes queued replies into the link.
     pub fn service(&mut self) {
+        self.housekeep(true);
+    }
+
+    /// Whether only the main loop's own [`Device::service`] calls convert pending moves into
+    /// segments — not the housekeeping `receive` and `poll_transmit` do as bytes come and go.
+    /// A board in virtual time sets it: a move's exit speed depends on the moves queued behind
+    /// it when it is converted, and that then depends on the commands alone, not on how far
+    /// the host's bytes had arrived when the board answered.
+    pub fn feed_only_in_service(&mut self, yes: bool) {
+        self.feed_in_service_only = yes;
+    }
+
+    /// [`Device::service`], from inside `receive` and `poll_transmit`.
+    fn service_link(&mut self) {
+        self.housekeep(!self.feed_in_service_only);
+    }
+
+    fn housekeep(&mut self, feed: bool) {
         self.account_finished();
         self.check_alarm();
         self.finish_abort();
         self.run_cycle();
-        self.feed();
+        if feed {
+            self.feed();
+        }
         self.follow_override();
         self.watchdog();
         while self.session.link.can_send() {
@@ -398,7 +422,7 @@ impl<M: MotionPort> Device<M> {
 
     /// The next frame to write to the host.
     pub fn poll_transmit(&mut self, now_ms: u64, buf: &mut [u8; MAX_FRAME]) -> Option<usize> {
-        self.service();
+        self.service_link();
         self.session.link.poll_transmit(now_ms, buf)
     }
 
@@ -421,7 +445,7 @@ impl<M: MotionPort> Device<M> {
             }
         }
         let _ = self.session.outbox.push_back(r);
-        self.service();
+        self.service_link();
     }
 
     /// Free move-queue slots (the pending queue's: the engine's own is filled from it).

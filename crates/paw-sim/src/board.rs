@@ -8,7 +8,8 @@
 //! [`crate::Paced`] for a serial line's rate). Without it, motion runs in virtual time as fast
 //! as the host computes — and waits for the host wherever the host has promised a next move
 //! (the newest move may leave faster than standstill), so a fast host never sees the board
-//! starve on its own latency and the result depends on the commands alone. The link's timers
+//! starve on its own latency and the result depends on the commands alone; moves are converted
+//! only as the board runs, from what had arrived when it chose to run. The link's timers
 //! use wall-clock milliseconds, as the host's do.
 
 use std::io::{self, Write};
@@ -333,6 +334,9 @@ impl SimBoard {
     /// now, so a command that arrived meanwhile acts at a tick no earlier than it arrived, as
     /// on a board whose main loop takes it as it comes. Returns whether anything happened.
     pub fn step<T: Transport>(&mut self, io: &mut T) -> io::Result<bool> {
+        // In virtual time moves are converted only as the board runs, from what had arrived
+        // when it chose to run: never from half the host's latest bytes.
+        self.device.feed_only_in_service(!self.realtime);
         if self.realtime {
             let moved = self.advance();
             Ok(self.exchange(io)? | moved)
