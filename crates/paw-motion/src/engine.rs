@@ -71,6 +71,8 @@ pub struct Engine {
     steps: [i32; AXES],
     coef: [Coef; AXES],
     err: [u32; AXES],
+    /// The jerk remainders' counters (see [`Coef`]).
+    jerr: [u32; AXES],
     current: Option<Segment>,
     phase: usize,
     phase_ticks: u32,
@@ -129,6 +131,7 @@ impl Engine {
             steps: [0; AXES],
             coef: [Coef::default(); AXES],
             err: [0; AXES],
+            jerr: [0; AXES],
             current: None,
             phase: 0,
             phase_ticks: 0,
@@ -379,6 +382,7 @@ impl Engine {
                 self.phase_ticks = self.left;
                 self.coef = seg.coef[self.phase];
                 self.err = [0; AXES];
+                self.jerr = [self.left >> 1; AXES];
                 return;
             }
             self.phase += 1;
@@ -410,17 +414,24 @@ impl Engine {
         let n = self.phase_ticks;
         for k in 0..AXES {
             // In locals: the compiler need not reload what a store might have changed.
-            let Coef { v, a, j, rem } = self.coef[k];
+            let Coef { v, a, j, rem, jrem } = self.coef[k];
             let mut x = self.x[k].wrapping_add(v);
             let mut err = self.err[k].wrapping_add(rem);
             if err >= n {
                 x = x.wrapping_add(1);
                 err = err.wrapping_sub(n);
             }
+            let mut next_a = a.wrapping_add(j);
+            let mut jerr = self.jerr[k].wrapping_add(jrem);
+            if jerr >= n {
+                next_a = next_a.wrapping_add(1);
+                jerr = jerr.wrapping_sub(n);
+            }
             self.x[k] = x;
             self.err[k] = err;
+            self.jerr[k] = jerr;
             self.coef[k].v = v.wrapping_add(a);
-            self.coef[k].a = a.wrapping_add(j);
+            self.coef[k].a = next_a;
         }
         self.left = self.left.saturating_sub(1);
         if self.left == 0 {

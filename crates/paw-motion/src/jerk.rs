@@ -3,11 +3,13 @@
 //!
 //! Phase boundaries are rounded to the nearest tick; each phase starts from the continuous
 //! profile's state at its rounded start, with its own jerk, so the acceleration the engine
-//! runs differs from the continuous one at a boundary by at most the jerk times half a tick,
-//! plus what the integer jerk (2⁻³² steps per tick³, rounded by δj ≤ ½) gathers over the
-//! phase: δj·n per tick² of acceleration, δj·n²/12 of speed at its ends (n its ticks), which
-//! a jerk-limited move's speed cap leaves room for. Every phase's distance is made exact as in
-//! a trapezoid.
+//! runs differs from the continuous one at a boundary by at most the jerk times half a tick.
+//! The jerk is a whole number of units (2⁻³² steps per tick³) and a remainder the interrupt
+//! spreads over the phase (`Coef::jrem`): the acceleration stays within about a unit of the
+//! continuous one and the speed within about n units at a phase's ends (n its ticks) —
+//! where a whole-unit jerk alone (δj ≤ ½) was off by δj·n²/12, 0.6 mm/s at 10³ mm/s³ over
+//! 15 600 ticks. A jerk-limited move's speed cap leaves room for it. Every phase's distance is
+//! made exact as in a trapezoid, the remainder's sum included (`Coef::distance`).
 
 #[allow(unused_imports)] // float methods come from here on targets whose core lacks them
 use num_traits::Float;
@@ -18,18 +20,25 @@ use crate::planner::{make_exact, path_speed, whole_ticks, EngineConfig, MotionEr
 use crate::segment::{Coef, Segment, ONE, PHASES};
 
 /// Forward differences of a cubic with increment `v`, its change `a` and that change's change
-/// `jt` per tick (2⁻³² steps) over `ticks`: `v + a/2 + jt/6`, `a + jt`, `jt`. The integer
-/// jerk is off by δj: its m²·δj/2 in each tick's increment is balanced by −m·n·δj/2, so the
-/// speed error is symmetric over the phase, at most δj·n²/12 at its ends rather than δj·n²/3
-/// at one (the distance is the caller's, by `make_exact`).
+/// `jt` per tick (2⁻³² steps) over `ticks`: `v + a/2 + jt/6`, `a + jt`, `jt` — the jerk as a
+/// whole unit and a remainder `jrem` of `ticks`, which the interrupt spreads over the phase
+/// (`a` gains one unit `jrem` times, evenly): the acceleration stays within a unit of the
+/// continuous one and the speed within about `ticks` units, however low the jerk (the
+/// distance is the caller's, by `make_exact`).
 fn cubic(v: f32, a: f32, jt: f32, ticks: u32) -> Coef {
-    let j_int = jt.round();
-    let dj = j_int - jt;
+    let whole = jt.floor();
+    let share = ((jt - whole) * ticks as f32).round();
+    let (whole, jrem) = if share >= ticks as f32 {
+        (whole + 1.0, 0)
+    } else {
+        (whole, share.max(0.0) as u32)
+    };
     Coef {
         v: (v + a / 2.0 + jt / 6.0).round() as i64,
-        a: (a + jt + dj / 2.0 - dj * ticks as f32 / 2.0).round() as i64,
-        j: j_int as i64,
+        a: (a + jt).round() as i64,
+        j: whole as i64,
         rem: 0,
+        jrem,
     }
 }
 
@@ -144,11 +153,12 @@ fn fill_along(
     } else {
         vx
     };
-    // Room below the engine's rate for the integer jerk's speed error (δj·n²/12, n the
-    // longest jerk phase in ticks; see the module's doc), in mm/s, and a thousandth for the
-    // f32 phase boundaries' rounding spread over a short phase.
+    // Room below the engine's rate for the spread jerk remainder's speed error (a unit of
+    // acceleration at most, so about n units of speed over the longest jerk phase's n ticks;
+    // see the module's doc), in mm/s, and a thousandth for the f32 phase boundaries'
+    // rounding spread over a short phase.
     let n = (accel / jerk).min((vmax / jerk).sqrt()) * hz;
-    let room_units = n * n / 24.0 + 8.0;
+    let room_units = 2.0 * n + 8.0;
     let vmax = vmax.min(
         (path.v_cap * (1.0 - 1e-3) - room_units / ONE as f32 * hz / path.fastest.max(1e-9))
             .max(path.v_cap / 2.0),

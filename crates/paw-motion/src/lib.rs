@@ -9,6 +9,7 @@
 
 pub mod engine;
 mod fine;
+mod floorsum;
 mod jerk;
 pub mod planner;
 pub mod port;

@@ -134,16 +134,10 @@ pub(crate) fn path_speed(v: &[i64; AXES], path_per_step: &[f32; AXES], hz: f32) 
         .sqrt()
 }
 
-/// Exact distance the forward differences travel in `n` ticks (without the remainder).
+/// Exact distance the forward differences travel in `n` ticks (without the remainder `rem`,
+/// with the jerk's).
 fn travelled(c: &Coef, n: u32) -> i128 {
-    // n(n−1)/2 and n(n−1)(n−2)/6 without a 128-bit division (a long software routine on a
-    // Cortex-M): n < 2³², so n(n−1)/2 fits 64 bits, and t₂(n−2) is a multiple of 3, so with
-    // t₂ = 3q + r it is 3q(n−2) + r(n−2), r(n−2) itself a multiple of 3.
-    let n64 = u64::from(n);
-    let t2 = n64 * n64.saturating_sub(1) / 2;
-    let m = n64.saturating_sub(2);
-    let t3 = i128::from(t2 / 3) * i128::from(m) + i128::from((t2 % 3) * m / 3);
-    i128::from(c.v) * i128::from(n64) + i128::from(c.a) * i128::from(t2) + i128::from(c.j) * t3
+    c.distance(n) - i128::from(c.rem)
 }
 
 /// Sets `c.v` and `c.rem` so that `n` ticks travel exactly `distance`.
@@ -166,16 +160,25 @@ pub(crate) fn make_exact(c: &mut Coef, n: u32, distance: i128) -> Result<(), Mot
     Ok(())
 }
 
-/// Largest |increment| a phase produces (its ends, and the turning point of a cubic's).
+/// Largest |increment| a phase produces (its ends, and the turning point of a cubic's): the
+/// jerk's remainder counted as its share of a unit per tick, and the unit its spreading
+/// rounds `a` by at most as a unit of increment per tick more.
 fn peak_increment(c: &Coef, n: u32) -> i64 {
+    let share = if n == 0 {
+        0.0
+    } else {
+        c.jrem as f32 / n as f32
+    };
     let at = |k: f32| {
-        let (v, a, j) = (c.v as f32, c.a as f32, c.j as f32);
-        (v + a * k + j * k * (k - 1.0) / 2.0).abs() + if c.rem > 0 { 1.0 } else { 0.0 }
+        let (v, a, j) = (c.v as f32, c.a as f32, c.j as f32 + share);
+        (v + a * k + j * k * (k - 1.0) / 2.0).abs()
+            + if c.rem > 0 { 1.0 } else { 0.0 }
+            + if c.jrem > 0 { k } else { 0.0 }
     };
     let last = n.saturating_sub(1) as f32;
     let mut peak = at(0.0).max(at(last));
-    if c.j != 0 {
-        let k = 0.5 - c.a as f32 / c.j as f32;
+    if c.j != 0 || c.jrem != 0 {
+        let k = 0.5 - c.a as f32 / (c.j as f32 + share);
         if k > 0.0 && k < last {
             peak = peak.max(at(k));
         }
@@ -517,6 +520,7 @@ pub fn plan_stop(
             a: -vk / i64::from(n),
             j: 0,
             rem: 0,
+            jrem: 0,
         };
     }
     seg.resume = current.resume;
@@ -595,6 +599,7 @@ mod tests {
             a: 987_654_321,
             j: -3_210_987,
             rem: 0,
+            jrem: 0,
         };
         let mut x = 0x9e37_79b9_7f4a_7c15u64;
         let lengths = (0..=10)

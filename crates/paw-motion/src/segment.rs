@@ -18,12 +18,12 @@ pub const SUBTICKS: u32 = 1 << SUB_SHIFT;
 /// jerk-limited S-curve up to seven (each of constant jerk).
 pub const PHASES: usize = 7;
 
-/// Forward-difference coefficients of one axis in one phase.
+/// Forward-difference coefficients of one axis in one phase of `N` ticks.
 ///
-/// Each tick: `x += v; v += a; a += j; err += rem; if err ≥ ticks { x += 1; err −= ticks }`.
-/// Over `ticks` ticks the axis moves exactly
-/// `v·N + a·N(N−1)/2 + j·N(N−1)(N−2)/6 + rem` (fixed point), which the planner makes equal to
-/// the wanted distance.
+/// Each tick: `x += v; v += a; a += j; err += rem; if err ≥ N { x += 1; err −= N }` and
+/// `jerr += jrem; if jerr ≥ N { a += 1; jerr −= N }` (`err` starts at 0, `jerr` at `N/2`): the
+/// jerk is `j + jrem/N` units, exact to the tick's rounding, however low. Over the phase the
+/// axis moves exactly [`Coef::distance`], which the planner makes equal to the wanted distance.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct Coef {
     /// First increment (2⁻³² steps per tick).
@@ -32,8 +32,63 @@ pub struct Coef {
     pub a: i64,
     /// Change of `a` per tick (cubic segments only).
     pub j: i64,
-    /// Remainder spread over the phase, `0 ≤ rem < ticks`.
+    /// Remainder spread over the phase, `0 ≤ rem < N`.
     pub rem: u32,
+    /// The jerk's remainder spread over the phase, `0 ≤ jrem < N`: `a` gains one unit
+    /// `jrem` times, evenly.
+    pub jrem: u32,
+}
+
+impl Coef {
+    /// Where the axis is `tau` ticks into a phase of `n` ticks (2⁻³² steps from the phase's
+    /// start), exactly as the interrupt runs it, `tau ≤ n`.
+    pub fn position(&self, n: u32, tau: u32) -> i128 {
+        let t = u64::from(tau);
+        let t2 = t * t.saturating_sub(1) / 2;
+        let t3 = i128::from(t2 / 3) * i128::from(t.saturating_sub(2))
+            + i128::from((t2 % 3) * t.saturating_sub(2) / 3);
+        let rem = if n == 0 {
+            0
+        } else {
+            u64::from(tau) * u64::from(self.rem) / u64::from(n)
+        };
+        i128::from(self.v) * i128::from(t)
+            + i128::from(self.a) * i128::from(t2)
+            + i128::from(self.j) * t3
+            + i128::from(rem)
+            + crate::floorsum::carried(self.jrem, n / 2, n, tau)
+    }
+
+    /// The exact distance the whole phase of `n` ticks travels (2⁻³² steps).
+    pub fn distance(&self, n: u32) -> i128 {
+        self.position(n, n)
+    }
+
+    /// The increment and its change after `tau` ticks of a phase of `n` ticks (what the next
+    /// tick would add), `tau ≤ n`.
+    pub fn after(&self, n: u32, tau: u32) -> (i128, i128) {
+        let t = i128::from(tau);
+        let (jrem, e) = (u64::from(self.jrem), u64::from(n / 2));
+        let gained = |k: u32| {
+            if n == 0 || jrem == 0 {
+                0
+            } else {
+                i128::from((e + u64::from(k) * jrem) / u64::from(n))
+            }
+        };
+        let sum_gained = if tau == 0 || jrem == 0 || n == 0 {
+            0
+        } else {
+            crate::floorsum::sums(jrem, e, u64::from(n), u64::from(tau - 1)).0
+        };
+        (
+            i128::from(self.v)
+                + i128::from(self.a) * t
+                + i128::from(self.j) * t * (t - 1) / 2
+                + sum_gained,
+            i128::from(self.a) + i128::from(self.j) * t + gained(tau),
+        )
+    }
 }
 
 /// One move (or one piece of a held/resumed move), ready for the interrupt.

@@ -29,9 +29,8 @@ fn limits(v_max: f32, accel: f32, jerk: f32) -> Resume {
 
 /// The increment of the first tick after `n` ticks of `c`, and its change then.
 fn after(c: &Coef, n: u32) -> (f64, f64) {
-    let n = f64::from(n);
-    let (v, a, j) = (c.v as f64, c.a as f64, c.j as f64);
-    (v + a * n + j * n * (n - 1.0) / 2.0, a + j * n)
+    let (v, a) = c.after(n, n);
+    (v as f64, a as f64)
 }
 
 proptest! {
@@ -62,9 +61,9 @@ proptest! {
         prop_assert!((ticks - want).abs() <= 4.0, "{ticks} ticks against {want}");
         // Two ticks of jerk per axis (each boundary rounded to its nearest tick by up to half
         // a tick, a phase shorter than a tick between two others, at up to 2J between
-        // them), in the engine's units (2⁻³² steps per tick³), plus the
-        // integer jerk's rounding (half a unit per tick of the phases on both sides, each
-        // balanced about its middle) and a and j's own.
+        // them), in the engine's units (2⁻³² steps per tick³), plus a unit or so each side
+        // for the jerk's remainder and the rounding of a and j (no longer half a unit per
+        // tick of the phases: the jerk's remainder is spread over the phase).
         let one_tick = |k: usize| f64::from(jerk) * [x, y][k].unsigned_abs() as f64 / f64::from(dist)
             / f64::from(HZ).powi(3) * 2f64.powi(32);
         let mut t = 0u32;
@@ -77,16 +76,15 @@ proptest! {
             let next = (i + 1..PHASES).find(|&m| seg.ticks[m] > 0);
             for (k, pk) in pos.iter_mut().enumerate() {
                 let co = &seg.coef[i][k];
-                let nn = i128::from(n);
-                *pk += i128::from(co.v) * nn + i128::from(co.a) * nn * (nn - 1) / 2
-                    + i128::from(co.j) * nn * (nn - 1) * (nn - 2) / 6 + i128::from(co.rem);
+                *pk += co.distance(n);
                 if let Some(m) = next {
                     // Second differences less the jerk: the continuous acceleration at the
                     // boundary as each phase's cubic has it.
-                    let a_end = after(co, n).1 - co.j as f64;
-                    let a_next = seg.coef[m][k].a as f64 - seg.coef[m][k].j as f64;
+                    let jerk_of = |c: &Coef, n: u32| c.j as f64 + f64::from(c.jrem) / f64::from(n);
+                    let a_end = after(co, n).1 - jerk_of(co, n);
+                    let a_next = seg.coef[m][k].a as f64 - jerk_of(&seg.coef[m][k], seg.ticks[m]);
                     let jump = (a_next - a_end).abs();
-                    prop_assert!(jump <= 2.0 * one_tick(k) + 2.0 + f64::from(n + seg.ticks[m]) * 0.5,
+                    prop_assert!(jump <= 2.0 * one_tick(k) + 4.0,
                         "axis {k}: acceleration jumps {jump} at phase {i}→{m} (one tick of jerk {})", one_tick(k));
                 }
             }
@@ -172,5 +170,58 @@ fn a_hold_during_an_s_curve_starts_from_the_acceleration_the_axis_has() {
     assert!(
         v_end.abs() <= 4.0 * one_tick * 1e3 + 1e3,
         "ends at rest: {v_end}"
+    );
+}
+
+#[test]
+fn a_low_jerk_s_curve_runs_at_the_continuous_profiles_speed_at_every_tick() {
+    // About 10³ mm/s³ on 80 steps/mm is 22.5 units of jerk per tick³ (2⁻³² steps at 25 kHz):
+    // a whole-unit jerk alone was off by half a unit, and its speed by δj·n²/12 ≈ 0.6 mm/s
+    // at the ends of its 15 600-tick phases (a speed jump where the next phase starts from
+    // the continuous profile).
+    let c = cfg();
+    let jerk = 22.5 * (HZ as f32).powi(3) / (80.0 * ONE as f32);
+    let (v_max, accel) = (400.0f32, 1_000.0f32);
+    let mv = LinearMove {
+        index: 0,
+        target: [48_000, 0, 0, 0],
+        limits: limits(v_max, accel, jerk),
+        v_entry: 0.0,
+    };
+    let seg = plan_linear(&c, [0; AXES], &mv).unwrap();
+    let p = SCurve::between(
+        State::rest(0.0f32),
+        State::rest(600.0),
+        JerkLimits::new(v_max, accel, jerk).unwrap(),
+    )
+    .unwrap();
+    let mut eng = Engine::with_timing(c.timing);
+    let mut src: Deque<Segment, 4> = Deque::new();
+    src.push_back(seg).unwrap();
+    let mm_s = |v: i64| v as f64 / 2f64.powi(32) * f64::from(HZ) / 80.0;
+    let (mut worst, mut worst_jump, mut last) = (0.0f64, 0.0f64, 0.0f64);
+    for t in 0..seg.duration_ticks() {
+        for _ in 0..SUBTICKS {
+            eng.tick(&mut NoPins, &mut src);
+        }
+        if eng.current().is_none() {
+            break;
+        }
+        // The increment the next profile tick adds is the speed over (t + 1, t + 2).
+        let v = mm_s(eng.velocity()[0]);
+        let want = f64::from(p.at((t as f32 + 1.5) / HZ as f32).qd);
+        worst = worst.max((v - want).abs());
+        worst_jump = worst_jump.max((v - last).abs());
+        last = v;
+    }
+    assert_eq!(eng.steps()[0], 48_000, "ends on its step");
+    // The profile's own f32 rounding at its phase boundaries is a few µm/s; the whole-unit
+    // jerk alone was 0.6 mm/s.
+    assert!(worst < 0.02, "{worst} mm/s from the continuous speed");
+    // One tick of the acceleration limit is 0.04 mm/s: no jump beyond it.
+    let one_tick = f64::from(accel) / f64::from(HZ);
+    assert!(
+        worst_jump <= one_tick * 1.01,
+        "the speed jumps {worst_jump} mm/s in a tick (the acceleration limit allows {one_tick})"
     );
 }

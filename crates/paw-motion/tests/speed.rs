@@ -136,7 +136,10 @@ fn an_s_curve_takes_a_new_speed_once_it_cruises_within_its_acceleration_and_jerk
         assert_eq!(e.state(), EngineState::Idle);
         assert_eq!(&e.steps()[..2], &[40_000, -12_000], "{new}: ends on target");
         // The limits, X's share of 3000 mm/s² and 40 000 mm/s³ (80 steps/mm) per profile tick
-        // (2⁻³² steps), with a percent for the integer jerk's rounding.
+        // (2⁻³² steps), with room for the phases' boundaries: each is placed at the profile's
+        // f32 position, 2⁻²⁴ of the move's 40 000 steps (10⁷ units), and a phase whose
+        // distance is made exact spreads that over its ticks (625 here: 1.6·10⁴ units of
+        // speed between two phases, 1 % of a tick's acceleration, 0.001 mm/s).
         let hz = f64::from(cfg().profile_hz());
         let fixed = |x: f64, n: i32| (x * share() * 80.0 / hz.powi(n) * ONE as f64) as i64;
         let accel = fixed(3000.0, 2);
@@ -154,7 +157,7 @@ fn an_s_curve_takes_a_new_speed_once_it_cruises_within_its_acceleration_and_jerk
         assert!(jerk >= fixed(40_000.0, 3));
         let joined: Vec<i64> = before.iter().chain(&after).copied().collect();
         assert!(
-            largest_change(&joined) <= accel + accel / 100 + 2,
+            largest_change(&joined) <= accel + 2 * ((40_000 * ONE) >> 24) / 625,
             "{new}: above the acceleration limit ({} > {accel})",
             largest_change(&joined)
         );

@@ -99,22 +99,21 @@ pub fn long_move(cfg: &EngineConfig, jerk: f32) -> Segment {
 /// The engine's continuous profile of one phase at profile time `tau` (profile ticks into the
 /// phase, real), relative to the phase's start, in 2⁻³² steps:
 /// v τ + a τ(τ−1)/2 + j τ(τ−1)(τ−2)/6 + rem·τ/N — the polynomial whose values at whole ticks
-/// are the forward differences' sums.
+/// are the forward differences' sums — plus what the jerk's remainder has added by then
+/// (exact at whole ticks, along the chord between them).
 pub fn continuous(c: &Coef, big_n: u32, tau: f64) -> f64 {
     let (v, a, j) = (c.v as f64, c.a as f64, c.j as f64);
+    let plain = Coef { jrem: 0, ..*c };
+    let carried = |t: u32| (c.position(big_n, t) - plain.position(big_n, t)) as f64;
+    let lo = (tau.max(0.0).floor() as u32).min(big_n);
+    let hi = (lo + 1).min(big_n);
+    let f = (tau - f64::from(lo)).clamp(0.0, 1.0);
     v * tau
         + a * tau * (tau - 1.0) / 2.0
         + j * tau * (tau - 1.0) * (tau - 2.0) / 6.0
         + f64::from(c.rem) * tau / f64::from(big_n)
-}
-
-/// The exact distance of a whole phase (its forward differences' sum and remainder).
-fn phase_distance(c: &Coef, n: u32) -> i128 {
-    let n = i128::from(n);
-    i128::from(c.v) * n
-        + i128::from(c.a) * (n * (n - 1) / 2)
-        + i128::from(c.j) * (n * (n - 1) * (n - 2) / 6)
-        + i128::from(c.rem)
+        + carried(lo)
+        + f * (carried(hi) - carried(lo))
 }
 
 /// How far the step ticks' linear interpolation may be from the profile within a phase, in
@@ -201,7 +200,7 @@ pub fn run_checked_with(
                 }
             }
             for (b, c) in base.iter_mut().zip(&seg.coef[p]) {
-                *b += phase_distance(c, big_n);
+                *b += c.distance(big_n);
             }
         }
         // A marker tick lets a zero-length segment load and finish.
