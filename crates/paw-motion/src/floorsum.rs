@@ -7,32 +7,56 @@
 //! line by columns or by rows), which takes `(a, c)` to `(c mod a, a)` as Euclid's algorithm
 //! does.
 
+use core::ops::{Add, Mul, Shr, Sub};
+
+/// The integers the sums are taken in: `i64` where they fit (phases below 2¹⁹ ticks, the
+/// sums below 2⁶¹: a Cortex-M's 64-bit arithmetic is a few instructions, its 128-bit one
+/// dozens), `i128` beyond.
+pub(crate) trait Wide:
+    Copy
+    + From<i64>
+    + Add<Output = Self>
+    + Sub<Output = Self>
+    + Mul<Output = Self>
+    + Shr<u32, Output = Self>
+{
+}
+impl Wide for i64 {}
+impl Wide for i128 {}
+
 /// `(f, g, h)` for `i = 0 ..= n`: `f = Σ ⌊(a i + b)/c⌋`, `g = Σ i ⌊(a i + b)/c⌋`,
-/// `h = Σ ⌊(a i + b)/c⌋²`. Needs `c > 0` and `n < 2³²`; exact while the sums fit `i128`
-/// (they do for arguments below 2³²; every call below has `n` and `m − 1` below the phase's
-/// ticks).
-pub(crate) fn sums(a: u64, b: u64, c: u64, n: u64) -> (i128, i128, i128) {
+/// `h = Σ ⌊(a i + b)/c⌋²`. Needs `c > 0` and `n < 2³²`; exact while the sums fit `T`.
+/// Every value below is at most about `N³` for a first call with `a, b, c, n + 1 ≤ N` (the
+/// lattice points under the line, counted with weights up to `N`), and every recursive call
+/// has its `n` below `N`.
+pub(crate) fn sums<T: Wide>(a: u64, b: u64, c: u64, n: u64) -> (T, T, T) {
+    let w = |x: u64| T::from(x as i64);
+    let zero = w(0);
     if c == 0 {
-        return (0, 0, 0);
+        return (zero, zero, zero);
     }
-    let (ac, bc) = (i128::from(a / c), i128::from(b / c));
-    let nn = i128::from(n);
-    // Σ i and Σ i² = n(n+1)(2n+1)/6 without a 128-bit division (a long routine on a
-    // Cortex-M): Σ i = 3q + r, and r(2n+1) is then a multiple of 3.
-    // (n ≤ u32::MAX here, so n(n+1) fits 64 bits.)
+    let (ac, bc) = (w(a / c), w(b / c));
+    let nn = w(n);
+    let two = w(2);
+    // Σ i and Σ i² = n(n+1)(2n+1)/6 without a wide division (a long routine on a Cortex-M):
+    // Σ i = 3q + r, and r(2n+1) is then a multiple of 3 (n < 2³²: n(n+1) fits 64 bits).
     let t = n * (n + 1) / 2;
-    let s1 = i128::from(t);
-    let s2 = i128::from(t / 3) * (2 * nn + 1) + i128::from((t % 3) * (2 * n + 1) / 3);
-    if ac != 0 || bc != 0 {
-        let (f, g, h) = sums(a % c, b % c, c, n);
+    let s1 = w(t);
+    let s2 = w(t / 3) * (two * nn + w(1)) + w((t % 3) * (2 * n + 1) / 3);
+    if a >= c || b >= c {
+        let (f, g, h) = sums::<T>(a % c, b % c, c, n);
         return (
-            f + ac * s1 + bc * (nn + 1),
+            f + ac * s1 + bc * (nn + w(1)),
             g + ac * s2 + bc * s1,
-            h + ac * ac * s2 + bc * bc * (nn + 1) + 2 * ac * bc * s1 + 2 * bc * f + 2 * ac * g,
+            h + ac * ac * s2
+                + bc * bc * (nn + w(1))
+                + two * ac * bc * s1
+                + two * bc * f
+                + two * ac * g,
         );
     }
     if a == 0 {
-        return (0, 0, 0); // every term ⌊b/c⌋ = 0
+        return (zero, zero, zero); // every term ⌊b/c⌋ = 0
     }
     // a, b < c: m = the largest value the floor takes; count by rows instead.
     // In 64 bits below 2³² (a < c, b < c): (c−1)(n+1) fits.
@@ -41,13 +65,13 @@ pub(crate) fn sums(a: u64, b: u64, c: u64, n: u64) -> (i128, i128, i128) {
         None => ((u128::from(a) * u128::from(n) + u128::from(b)) / u128::from(c)) as u64,
     };
     if m == 0 {
-        return (0, 0, 0);
+        return (zero, zero, zero);
     }
-    let (f1, g1, h1) = sums(c, c - b - 1, a, m - 1);
-    let mm = i128::from(m);
+    let (f1, g1, h1) = sums::<T>(c, c - b - 1, a, m - 1);
+    let mm = w(m);
     let f = nn * mm - f1;
-    let g = (mm * nn * (nn + 1) - h1 - f1) >> 1; // even: the rows' count twice
-    let h = nn * mm * (mm + 1) - 2 * g1 - 2 * f1 - f;
+    let g = (mm * nn * (nn + w(1)) - h1 - f1) >> 1; // even: the rows' count twice
+    let h = nn * mm * (mm + w(1)) - two * g1 - two * f1 - f;
     (f, g, h)
 }
 
@@ -58,8 +82,14 @@ pub(crate) fn carried(r: u32, e: u32, n: u32, tau: u32) -> i128 {
     if tau < 2 || r == 0 || n == 0 {
         return 0;
     }
-    let (f, g, _) = sums(u64::from(r), u64::from(e), u64::from(n), u64::from(tau - 1));
-    i128::from(tau - 1) * f - g
+    let args = (u64::from(r), u64::from(e), u64::from(n), u64::from(tau - 1));
+    if n < 1 << 19 {
+        let (f, g, _) = sums::<i64>(args.0, args.1, args.2, args.3);
+        i128::from(i64::from(tau - 1) * f - g)
+    } else {
+        let (f, g, _) = sums::<i128>(args.0, args.1, args.2, args.3);
+        i128::from(tau - 1) * f - g
+    }
 }
 
 #[cfg(test)]
@@ -85,11 +115,57 @@ mod tests {
         for _ in 0..3000 {
             let c = 1 + next(5000);
             let (a, b, n) = (next(3 * c), next(3 * c), next(3000));
+            let (f, g, h) = brute(a, b, c, n);
             assert_eq!(
-                sums(a, b, c, n),
-                brute(a, b, c, n),
+                sums::<i128>(a, b, c, n),
+                (f, g, h),
                 "a {a} b {b} c {c} n {n}"
             );
+            let narrow = (f as i64, g as i64, h as i64);
+            assert_eq!(
+                sums::<i64>(a, b, c, n),
+                narrow,
+                "i64: a {a} b {b} c {c} n {n}"
+            );
+        }
+    }
+
+    #[test]
+    fn the_64_bit_sums_agree_with_the_128_bit_ones_up_to_their_bound() {
+        let mut x = 0x2545_f491_4f6c_dd1du64;
+        let mut next = || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            x
+        };
+        let edge = (1u32 << 19) - 1;
+        let mut cases: heapless::Vec<(u32, u32, u32), 1100> = heapless::Vec::new();
+        for r in [1, 2, 3, 1000, edge / 3, edge / 2 + 1, edge - 2, edge - 1] {
+            for tau in [2, edge / 2, edge] {
+                let _ = cases.push((edge, r, tau));
+            }
+        }
+        while !cases.is_full() {
+            let n = 2 + (next() % u64::from(edge - 1)) as u32;
+            let (r, tau) = (
+                (next() % u64::from(n)) as u32,
+                2 + (next() % u64::from(n - 1)) as u32,
+            );
+            let _ = cases.push((n, r, tau));
+        }
+        for (n, r, tau) in cases {
+            let args = (
+                u64::from(r),
+                u64::from(n / 2),
+                u64::from(n),
+                u64::from(tau - 1),
+            );
+            let (f, g, h) = sums::<i128>(args.0, args.1, args.2, args.3);
+            let wide = i128::from(tau - 1) * f - g;
+            assert!(h < 1 << 61 && g < 1 << 61, "r {r}: within 64 bits");
+            // (A debug build panics on an overflow of the 64-bit path's own steps.)
+            assert_eq!(carried(r, n / 2, n, tau), wide, "n {n} r {r} tau {tau}");
         }
     }
 

@@ -137,7 +137,7 @@ pub(crate) fn path_speed(v: &[i64; AXES], path_per_step: &[f32; AXES], hz: f32) 
 /// Exact distance the forward differences travel in `n` ticks (without the remainder `rem`,
 /// with the jerk's).
 fn travelled(c: &Coef, n: u32) -> i128 {
-    c.distance(n) - i128::from(c.rem)
+    c.differences(n, n)
 }
 
 /// Sets `c.v` and `c.rem` so that `n` ticks travel exactly `distance`.

@@ -43,19 +43,24 @@ impl Coef {
     /// Where the axis is `tau` ticks into a phase of `n` ticks (2⁻³² steps from the phase's
     /// start), exactly as the interrupt runs it, `tau ≤ n`.
     pub fn position(&self, n: u32, tau: u32) -> i128 {
-        let t = u64::from(tau);
-        let t2 = t * t.saturating_sub(1) / 2;
-        let t3 = i128::from(t2 / 3) * i128::from(t.saturating_sub(2))
-            + i128::from((t2 % 3) * t.saturating_sub(2) / 3);
         let rem = if n == 0 {
             0
         } else {
             u64::from(tau) * u64::from(self.rem) / u64::from(n)
         };
+        self.differences(n, tau) + i128::from(rem)
+    }
+
+    /// [`Coef::position`] without the distance's remainder `rem` (what the forward
+    /// differences and the jerk's remainder alone travel: no division).
+    pub(crate) fn differences(&self, n: u32, tau: u32) -> i128 {
+        let t = u64::from(tau);
+        let t2 = t * t.saturating_sub(1) / 2;
+        let t3 = i128::from(t2 / 3) * i128::from(t.saturating_sub(2))
+            + i128::from((t2 % 3) * t.saturating_sub(2) / 3);
         i128::from(self.v) * i128::from(t)
             + i128::from(self.a) * i128::from(t2)
             + i128::from(self.j) * t3
-            + i128::from(rem)
             + crate::floorsum::carried(self.jrem, n / 2, n, tau)
     }
 
@@ -79,7 +84,7 @@ impl Coef {
         let sum_gained = if tau == 0 || jrem == 0 || n == 0 {
             0
         } else {
-            crate::floorsum::sums(jrem, e, u64::from(n), u64::from(tau - 1)).0
+            crate::floorsum::sums::<i128>(jrem, e, u64::from(n), u64::from(tau - 1)).0
         };
         (
             i128::from(self.v)
