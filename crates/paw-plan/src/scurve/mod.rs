@@ -195,6 +195,17 @@ impl<T: Real> SCurve<T> {
         duration: T,
     ) -> Result<Self, PlanError> {
         let fastest = Self::rest_to_rest(q0, qf, v_max, a_max, j_max)?;
+        Self::stretched_to(fastest, q0, qf, (v_max, a_max, j_max), duration)
+    }
+
+    /// [`SCurve::rest_to_rest_in`] from the time-optimal profile `fastest` already planned.
+    pub(crate) fn stretched_to(
+        fastest: Self,
+        q0: T,
+        qf: T,
+        (v_max, a_max, j_max): (T, T, T),
+        duration: T,
+    ) -> Result<Self, PlanError> {
         let tf = finite("duration", duration)?;
         let t_min = fastest.end_time();
         if tf < t_min * (T::one() - T::lit(1e-12)) {

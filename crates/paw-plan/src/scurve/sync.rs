@@ -229,8 +229,10 @@ impl<T: Real, const N: usize> SCurves<T, N> {
             slowest = slowest.max(dofs[k].end_time());
         }
         for k in 0..N {
-            let limits = (v_max[k], a_max[k], j_max[k]);
-            dofs[k] = SCurve::rest_to_rest_in(q0[k], qf[k], limits, slowest)?;
+            if dofs[k].end_time() < slowest {
+                let limits = (v_max[k], a_max[k], j_max[k]);
+                dofs[k] = SCurve::stretched_to(dofs[k], q0[k], qf[k], limits, slowest)?;
+            }
         }
         Ok(Self::from_dofs(dofs, false))
     }
