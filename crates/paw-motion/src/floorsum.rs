@@ -78,10 +78,16 @@ pub(crate) fn sums<T: Wide>(a: u64, b: u64, c: u64, n: u64) -> (T, T, T) {
 /// `Σ_{s<τ} (τ−1−s)·⌊(s·r + e)/n⌋`: the distance (in units of the increment) that a change
 /// of increment gaining one unit whenever `e + s·r` passes a multiple of `n` adds over the
 /// first `τ` ticks, `r < n`, `e < n`.
+#[inline]
 pub(crate) fn carried(r: u32, e: u32, n: u32, tau: u32) -> i128 {
     if tau < 2 || r == 0 || n == 0 {
-        return 0;
+        return 0; // no remainder (every trapezoid): nothing to sum
     }
+    carried_sum(r, e, n, tau)
+}
+
+/// [`carried`] where there is something to sum (out of line).
+fn carried_sum(r: u32, e: u32, n: u32, tau: u32) -> i128 {
     let args = (u64::from(r), u64::from(e), u64::from(n), u64::from(tau - 1));
     if n < 1 << 19 {
         let (f, g, _) = sums::<i64>(args.0, args.1, args.2, args.3);

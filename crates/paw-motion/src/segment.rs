@@ -53,6 +53,7 @@ impl Coef {
 
     /// [`Coef::position`] without the distance's remainder `rem` (what the forward
     /// differences and the jerk's remainder alone travel: no division).
+    #[inline]
     pub(crate) fn differences(&self, n: u32, tau: u32) -> i128 {
         let t = u64::from(tau);
         let t2 = t * t.saturating_sub(1) / 2;
