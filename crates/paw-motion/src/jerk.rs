@@ -7,7 +7,7 @@
 //! The jerk is a whole number of units (2⁻³² steps per tick³) and a remainder the interrupt
 //! spreads over the phase (`Coef::jrem`): the acceleration stays within about a unit of the
 //! continuous one and the speed within about n units at a phase's ends (n its ticks) —
-//! where a whole-unit jerk alone (δj ≤ ½) was off by δj·n²/12, 0.6 mm/s at 10³ mm/s³ over
+//! where a whole-unit jerk alone (δj ≤ ½) was off by δj·n²/12, 0.74 mm/s at 10³ mm/s³ over
 //! 15 600 ticks. A jerk-limited move's speed cap leaves room for it. Every phase's distance is
 //! made exact as in a trapezoid, the remainder's sum included (`Coef::distance`).
 
@@ -121,7 +121,7 @@ pub(crate) fn plan_jerk(
 
 /// [`plan_jerk`] at the path speed limit `vmax` from the entry speed `ve`, which slows to the
 /// limit where `slow` (else it is held to it): the exit moved to one the move reaches, the
-/// limit kept below the drivers' cap by the integer jerk's error.
+/// limit kept below the drivers' cap by the spread jerk remainder's error.
 fn fill_along(
     cfg: &EngineConfig,
     seg: &mut Segment,

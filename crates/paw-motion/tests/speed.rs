@@ -143,8 +143,8 @@ fn an_s_curve_takes_a_new_speed_once_it_cruises_within_its_acceleration_and_jerk
         let hz = f64::from(cfg().profile_hz());
         let fixed = |x: f64, n: i32| (x * share() * 80.0 / hz.powi(n) * ONE as f64) as i64;
         let accel = fixed(3000.0, 2);
-        // The jerk: what the plain run itself has, where its phases meet included (the integer
-        // jerk's speed error at a phase's ends, δj·n²/12: docs/math.md, "On the board").
+        // The jerk: what the plain run itself has, where its phases meet included (the phase
+        // boundaries' rounding: docs/math.md, "On the board").
         let mut plain = Engine::with_timing(cfg().timing);
         let mut q2: Deque<Segment, 2> = Deque::new();
         q2.push_back(a_move(40_000.0)).unwrap();
