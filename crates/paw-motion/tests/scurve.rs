@@ -177,8 +177,8 @@ fn a_hold_during_an_s_curve_starts_from_the_acceleration_the_axis_has() {
 fn a_low_jerk_s_curve_runs_at_the_continuous_profiles_speed_at_every_tick() {
     // About 10³ mm/s³ on 80 steps/mm is 22.5 units of jerk per tick³ (2⁻³² steps at 25 kHz):
     // a whole-unit jerk alone was off by half a unit, and its speed by δj·n²/12 (0.74 mm/s
-    // measured) at the ends of its 15 600-tick phases (a speed jump where the next phase starts from
-    // the continuous profile).
+    // measured) at the ends of its 15 600-tick phases (a speed jump where the next phase
+    // starts from the continuous profile).
     let c = cfg();
     let jerk = 22.5 * (HZ as f32).powi(3) / (80.0 * ONE as f32);
     let (v_max, accel) = (400.0f32, 1_000.0f32);
