@@ -121,6 +121,16 @@ fn duration(c: &[f64; 9]) -> Result<f64, paw_plan::PlanError> {
     SCurve::between(st(c[0], c[1], c[2]), st(c[3], c[4], c[5]), l).map(|p| p.end_time())
 }
 
+/// How many random cases a comparison takes: `default`, or `CASES=n` (a million of each
+/// passed on 2026-12-22; before the quartic cases' roots were found without a scan, one in
+/// 300 000 was missed).
+fn count(default: usize) -> usize {
+    std::env::var("CASES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(default)
+}
+
 fn compare(cases: &[[f64; 9]]) {
     let want = reference(cases);
     assert_eq!(want.len(), cases.len(), "Ruckig answered every case");
@@ -142,12 +152,30 @@ fn compare(cases: &[[f64; 9]]) {
 
 #[test]
 fn s_curves_between_moving_states_are_as_fast_as_ruckigs() {
-    compare(&cases(2000, 0x5eed_0017, false));
+    compare(&cases(count(2000), 0x5eed_0017, false));
+}
+
+/// A case the eight-part scan missed (one of 300 000): the peak held at the acceleration limit
+/// and two roots of its quartic 0.07 apart between two samples, the one between them Ruckig's
+/// 1.308 s profile (paw took 1.969 s).
+#[test]
+fn two_close_roots_of_a_held_peaks_equation_are_both_found() {
+    compare(&[[
+        -1.710003145161303,
+        1.344044264579639,
+        -1.0382850375375956,
+        -1.0404525111548475,
+        -0.19223252882950081,
+        -0.739592384610621,
+        1.798546262600145,
+        1.3584057887858765,
+        1.7370743999198288,
+    ]]);
 }
 
 #[test]
 fn s_curves_between_states_without_acceleration_are_as_fast_as_ruckigs() {
-    compare(&cases(1000, 0x0017_5eed, true));
+    compare(&cases(count(1000), 0x0017_5eed, true));
 }
 
 /// Random starts beyond the limits: a velocity above V, an acceleration above A, or one that

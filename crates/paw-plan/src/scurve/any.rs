@@ -11,7 +11,7 @@
 //! limits is first brought within them (the brake pre-phase). docs/math.md derives the cases.
 
 use super::brake::{best_brake, main_after, reentry, Braked};
-use super::roots::{each_root, each_root_outside, refine};
+use super::roots::{each_root, each_root_outside, each_root_quartic_outside, refine};
 use super::vc::{self, tol};
 use super::{distance, run, SCurve, BRAKE};
 use crate::real::{finite, positive, Real};
@@ -312,7 +312,8 @@ fn cases<T: Real>(from: State<T>, to: State<T>, l: &JerkLimits<T>, mut keep: imp
         |low: T| (dv - (two * am * am - two * low * low - a0 * a0 + af * af) / (two * j)) / am;
     let m0 = (two * am * am - a0 * a0 + af * af - two * j * dv) / two;
     let p0 = |low: T| phases(am, hold0(low), low, T::zero());
-    each_root_outside(
+    // (Its hold is quadratic in `low`, so the position equation is a quartic: no scan.)
+    each_root_quartic_outside(
         -am,
         af.min(am),
         sqrt_pos(m0),
@@ -323,7 +324,8 @@ fn cases<T: Real>(from: State<T>, to: State<T>, l: &JerkLimits<T>, mut keep: imp
     let hold1 = |ap: T| ((two * ap * ap - two * am * am - a0 * a0 + af * af) / (two * j) - dv) / am;
     let m1 = (two * am * am + a0 * a0 - af * af + two * j * dv) / two;
     let p1 = |ap: T| phases(ap, T::zero(), -am, hold1(ap));
-    each_root_outside(
+    // (A quartic in `ap` likewise.)
+    each_root_quartic_outside(
         a0.max(-am),
         am,
         sqrt_pos(m1),

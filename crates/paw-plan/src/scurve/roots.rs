@@ -151,3 +151,209 @@ pub(crate) fn each_root_outside<T: Real>(
         each_root(lo, hi, f, found);
     }
 }
+
+/// Every root in `[lo, hi]` of `f`, a polynomial of degree four at most (to rounding): what
+/// [`each_root`] finds, without a scan. Five samples give the quartic; its extrema (the roots
+/// of its cubic derivative, bracketed between the derivative's own extrema, a quadratic's
+/// roots) split the interval into pieces on which `f` is monotone, so each piece holds one
+/// root at most and a sign change of `f` at its ends shows it — however close two roots are.
+/// An extremum where `|f|` comes near zero without a sign change is offered as a double root
+/// (the caller's check of the end state accepts it or not), and so is an end `f` falls
+/// towards, as in [`each_root`].
+pub(crate) fn each_root_quartic<T: Real>(
+    lo: T,
+    hi: T,
+    f: impl Fn(T) -> T,
+    mut found: impl FnMut(T),
+) {
+    if !(lo <= hi) || !lo.is_finite() || !hi.is_finite() {
+        return;
+    }
+    let (two, half) = (T::lit(2.0), T::lit(0.5));
+    let (mid, w) = ((lo + hi) * half, (hi - lo) * half);
+    let at = |t: T| {
+        if t <= -T::one() {
+            lo
+        } else if t >= T::one() {
+            hi
+        } else {
+            mid + w * t
+        }
+    };
+    let (fm2, fm1, f0, f1, f2) = (f(lo), f(at(-half)), f(mid), f(at(half)), f(hi));
+    if w == T::zero() {
+        if f0 == T::zero() {
+            found(lo);
+        }
+        return;
+    }
+    // p(t) = c0 + c1 t + … + c4 t⁴ through t = −1, −½, 0, ½, 1: the even and odd parts.
+    let three = T::lit(3.0);
+    let (e1, e2) = ((f1 + fm1) * half - f0, (f2 + fm2) * half - f0);
+    let (o1, o2) = ((f1 - fm1) * half, (f2 - fm2) * half);
+    let c2 = (T::lit(16.0) * e1 - e2) / three;
+    let c4 = e2 - c2;
+    let c1 = (T::lit(8.0) * o1 - o2) / three;
+    let c3 = o2 - c1;
+    // p′(t) = c1 + 2c2 t + 3c3 t² + 4c4 t³, and its extrema from p″ = 2c2 + 6c3 t + 12c4 t².
+    let d = |t: T| c1 + t * (two * c2 + t * (three * c3 + t * T::lit(4.0) * c4));
+    let mut cuts = [T::zero(); 4];
+    let mut n = 0;
+    for t in quadratic_roots(T::lit(12.0) * c4, T::lit(6.0) * c3, two * c2) {
+        if t > -T::one() && t < T::one() {
+            cuts[n] = t;
+            n += 1;
+        }
+    }
+    if n == 2 && cuts[1] < cuts[0] {
+        cuts.swap(0, 1);
+    }
+    // The extrema of p: a root of p′ on each monotone piece of p′ where it changes sign.
+    let mut ext = [T::zero(); 3];
+    let mut m = 0;
+    let mut a = -T::one();
+    for &b in cuts[..n].iter().chain([T::one()].iter()) {
+        let (da, db) = (d(a), d(b));
+        if da == T::zero() && a > -T::one() {
+            ext[m] = a;
+            m += 1;
+        } else if da * db < T::zero() {
+            ext[m] = refine(a, da, b, db, &d);
+            m += 1;
+        }
+        a = b;
+    }
+    // The points in order: the ends and the extrema, with f's values there.
+    let mut xs = [T::zero(); 5];
+    let mut fs = [T::zero(); 5];
+    (xs[0], fs[0]) = (lo, fm2);
+    for i in 0..m {
+        xs[i + 1] = at(ext[i]);
+        fs[i + 1] = f(xs[i + 1]);
+    }
+    (xs[m + 1], fs[m + 1]) = (hi, f2);
+    let last = m + 1;
+    // How near zero an extremum must come to be offered as a double root: well within the
+    // samples' own scale (the caller's check of the end state is the judge).
+    let near = T::lit(1e-6) * (fm2.abs() + f0.abs() + f2.abs());
+    if fs[0] == T::zero() || (last > 0 && fs[0].abs() < fs[1].abs()) {
+        found(xs[0]);
+    }
+    if fs[last] != T::zero() && fs[last].abs() < fs[last - 1].abs() {
+        found(xs[last]);
+    }
+    for i in 1..=last {
+        if fs[i] == T::zero() {
+            if i < last {
+                found(xs[i]);
+            }
+        } else if fs[i - 1] * fs[i] < T::zero() {
+            found(refine(xs[i - 1], fs[i - 1], xs[i], fs[i], &f));
+        } else if i < last
+            && fs[i].abs() <= near
+            && fs[i].abs() < fs[i - 1].abs()
+            && fs[i].abs() < fs[i + 1].abs()
+        {
+            // An extremum of one sign with its neighbours, nearer zero than they are: the
+            // nearest approach, a double root to rounding where it touches.
+            found(xs[i]);
+        }
+    }
+}
+
+/// The real roots of `a t² + b t + c` (none, one or two; a linear equation where `a` is 0),
+/// in the form that keeps the smaller root's digits.
+fn quadratic_roots<T: Real>(a: T, b: T, c: T) -> impl Iterator<Item = T> {
+    let mut r = [T::nan(); 2];
+    if a == T::zero() {
+        if b != T::zero() {
+            r[0] = -c / b;
+        }
+    } else {
+        let disc = b * b - T::lit(4.0) * a * c;
+        if disc >= T::zero() {
+            let q = -(b + b.signum() * disc.sqrt()) / T::lit(2.0);
+            r[0] = q / a;
+            if q != T::zero() {
+                r[1] = c / q;
+            }
+        }
+    }
+    r.into_iter().filter(|x| x.is_finite())
+}
+
+/// [`each_root_quartic`] on `[lo, hi]` without the open interval `(−s, s)`, as
+/// [`each_root_outside`].
+pub(crate) fn each_root_quartic_outside<T: Real>(
+    lo: T,
+    hi: T,
+    s: T,
+    f: impl Fn(T) -> T,
+    mut found: impl FnMut(T),
+) {
+    if s > T::zero() {
+        each_root_quartic(lo, hi.min(-s), &f, &mut found);
+        each_root_quartic(lo.max(s), hi, &f, &mut found);
+    } else {
+        each_root_quartic(lo, hi, f, found);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Roots of `f` on `[lo, hi]` as `each_root_quartic` reports them, sorted.
+    fn roots(lo: f64, hi: f64, f: impl Fn(f64) -> f64) -> heapless::Vec<f64, 16> {
+        let mut r = heapless::Vec::new();
+        each_root_quartic(lo, hi, &f, |x| {
+            let _ = r.push(x);
+        });
+        r.sort_unstable_by(f64::total_cmp);
+        r
+    }
+
+    #[test]
+    fn two_roots_closer_than_a_scans_parts_are_both_found() {
+        // 0.07 apart between two of the eight-part scan's samples (0.477, 0.740), the
+        // function of one sign at every sample: the scan saw neither.
+        let f = |x: f64| 1e-3 * (x - 0.54) * (x - 0.61) * (x + 3.0) * (x + 5.0);
+        let (lo, hi) = (-1.3584, 0.7396);
+        let xs: heapless::Vec<f64, 9> = (0..=8).map(|i| lo + (hi - lo) * i as f64 / 8.0).collect();
+        assert!(xs.iter().all(|&x| f(x) > 0.0), "a scan sees no sign change");
+        let r = roots(lo, hi, f);
+        assert!(r.iter().any(|x| (x - 0.54).abs() < 1e-12), "{r:?}");
+        assert!(r.iter().any(|x| (x - 0.61).abs() < 1e-12), "{r:?}");
+    }
+
+    #[test]
+    fn every_root_of_random_quartics_is_found() {
+        let mut x = 0x2545_f491_4f6c_dd1du64;
+        let mut uniform = |lo: f64, hi: f64| {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            lo + (hi - lo) * ((x >> 11) as f64 / (1u64 << 53) as f64)
+        };
+        for _ in 0..2000 {
+            let z: [f64; 4] = core::array::from_fn(|_| uniform(-2.0, 2.0));
+            let scale = uniform(1e-6, 1e3);
+            let f = |t: f64| scale * z.iter().fold(1.0, |p, &r| p * (t - r));
+            let r = roots(-1.0, 1.0, f);
+            for &want in z.iter().filter(|r| r.abs() < 0.999) {
+                // Two roots within 1e-6 of each other are one double root to this precision.
+                assert!(
+                    r.iter().any(|g| (g - want).abs() < 1e-6),
+                    "{want} of {z:?} not among {r:?}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn a_double_root_is_offered_where_it_touches() {
+        let f = |x: f64| (x - 0.3) * (x - 0.3) * (x + 2.0);
+        let r = roots(-1.0, 1.0, f);
+        assert!(r.iter().any(|x| (x - 0.3).abs() < 1e-9), "{r:?}");
+    }
+}
