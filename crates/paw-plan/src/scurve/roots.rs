@@ -1,12 +1,15 @@
 //! Every root of a continuous function on an interval: the interval scanned in equal parts,
-//! each sign change refined by false position (Illinois) with bisection as the fallback.
+//! each sign change refined by false position (Illinois) with bisection as the fallback — or,
+//! for a quartic, split where the quartic turns, so every root has a piece of its own.
 //! Used where a profile case leaves one unknown whose equation is a polynomial of low degree.
 
 use crate::real::Real;
 
-/// Parts the interval is scanned in: the case equations have at most four roots, which this
-/// many parts separate except where two nearly coincide — which the dip search finds. (Against
-/// Ruckig on 40 000 random cases three parts were still enough, two not: eight keep a margin.)
+/// Parts the interval is scanned in (the cases whose equation is not a polynomial in its
+/// unknown, and the stretch of a synchronised profile): at most four roots, which this many
+/// parts separate except where two nearly coincide — which the dip search finds. (Eight parts
+/// had also scanned the quartic cases, and missed two close roots in one of 300 000 random
+/// cases against Ruckig: those cases take [`each_root_quartic`] now.)
 pub(crate) const PARTS: usize = 8;
 
 /// Calls `found` with every root of `f` in `[lo, hi]` that the scan brackets (roots exactly
