@@ -382,7 +382,7 @@ impl Engine {
                 self.phase_ticks = self.left;
                 self.coef = seg.coef[self.phase];
                 self.err = [0; AXES];
-                self.jerr = [self.left >> 1; AXES];
+                self.jerr = [crate::segment::jerk_counter_start(self.left); AXES];
                 return;
             }
             self.phase += 1;

@@ -39,6 +39,13 @@ pub struct Coef {
     pub jrem: u32,
 }
 
+/// Where a phase of `n` ticks starts the jerk remainder's counter (half way: the gained
+/// units fall evenly about the ideal acceleration) — the interrupt's start and the planner's
+/// sums alike.
+pub(crate) const fn jerk_counter_start(n: u32) -> u32 {
+    n >> 1
+}
+
 impl Coef {
     /// Where the axis is `tau` ticks into a phase of `n` ticks (2⁻³² steps from the phase's
     /// start), exactly as the interrupt runs it, `tau ≤ n`.
@@ -62,7 +69,7 @@ impl Coef {
         i128::from(self.v) * i128::from(t)
             + i128::from(self.a) * i128::from(t2)
             + i128::from(self.j) * t3
-            + crate::floorsum::carried(self.jrem, n / 2, n, tau)
+            + crate::floorsum::carried(self.jrem, jerk_counter_start(n), n, tau)
     }
 
     /// The exact distance the whole phase of `n` ticks travels (2⁻³² steps).
@@ -74,7 +81,7 @@ impl Coef {
     /// tick would add), `tau ≤ n`.
     pub fn after(&self, n: u32, tau: u32) -> (i128, i128) {
         let t = i128::from(tau);
-        let (jrem, e) = (u64::from(self.jrem), u64::from(n / 2));
+        let (jrem, e) = (u64::from(self.jrem), u64::from(jerk_counter_start(n)));
         let gained = |k: u32| {
             if n == 0 || jrem == 0 {
                 0

@@ -147,11 +147,17 @@ pub(crate) fn each_root_outside<T: Real>(
     f: impl Fn(T) -> T,
     mut found: impl FnMut(T),
 ) {
+    outside(lo, hi, s, |a, b| each_root(a, b, &f, &mut found));
+}
+
+/// Calls `on` with `[lo, hi]` less the open interval `(−s, s)`: one range, or the two either
+/// side of it.
+fn outside<T: Real>(lo: T, hi: T, s: T, mut on: impl FnMut(T, T)) {
     if s > T::zero() {
-        each_root(lo, hi.min(-s), &f, &mut found);
-        each_root(lo.max(s), hi, &f, &mut found);
+        on(lo, hi.min(-s));
+        on(lo.max(s), hi);
     } else {
-        each_root(lo, hi, f, found);
+        on(lo, hi);
     }
 }
 
@@ -294,12 +300,7 @@ pub(crate) fn each_root_quartic_outside<T: Real>(
     f: impl Fn(T) -> T,
     mut found: impl FnMut(T),
 ) {
-    if s > T::zero() {
-        each_root_quartic(lo, hi.min(-s), &f, &mut found);
-        each_root_quartic(lo.max(s), hi, &f, &mut found);
-    } else {
-        each_root_quartic(lo, hi, f, found);
-    }
+    outside(lo, hi, s, |a, b| each_root_quartic(a, b, &f, &mut found));
 }
 
 #[cfg(test)]
